@@ -1,0 +1,60 @@
+"""Exception types of terratrac.
+
+Every error a user can cause derives from :class:`TerratracError`; the CLI turns
+these into one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+
+class TerratracError(Exception):
+    """Base class of every error terratrac raises on purpose."""
+
+
+class InputError(TerratracError, ValueError):
+    """Bad user input: a file, a column, a value, a flag.
+
+    Parameters
+    ----------
+    message
+        What is wrong, in one line.
+    source
+        Where: a file name, flag or field (optional).
+    line
+        1-based line number in the file (optional).
+    column
+        Column name (optional).
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        source: str | None = None,
+        line: int | None = None,
+        column: str | None = None,
+    ) -> None:
+        self.message = message
+        self.source = source
+        self.line = line
+        self.column = column
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = []
+        if self.source is not None:
+            where.append(str(self.source))
+        if self.line is not None:
+            where.append(f"line {self.line}")
+        if self.column is not None:
+            where.append(f"column '{self.column}'")
+        prefix = ", ".join(where)
+        return f"{prefix}: {self.message}" if prefix else self.message
+
+
+class RobotError(InputError):
+    """A robot or tire description that is missing, malformed or unphysical."""
+
+
+class NoInformativeSamplesError(TerratracError):
+    """The input had no sample from which the terrain could be estimated."""

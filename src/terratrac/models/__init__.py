@@ -1,0 +1,1 @@
+"""Layer 1: the paper's equations as pure, vectorized NumPy functions."""

@@ -1,0 +1,440 @@
+"""Brixius traction model: mobility number, traction, resistance, friction and its peak.
+
+Paper eq. 2-7. Every function is vectorized (NumPy broadcasting), accepts
+scalars and returns a float for scalar input, and keeps NaN: a NaN input gives a
+NaN output, and inputs outside the model's domain (Bn <= 0, |S| > 1) give NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from terratrac.models._array import FloatArray, as_float, unwrap
+from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
+
+PAPER_MU_A = 0.932
+"""Paper eq. 6: mu_p = a Bn / (b + Bn), coefficient a [-]."""
+PAPER_MU_B = 9.557
+"""Paper eq. 6, coefficient b [-]."""
+PAPER_SLIP_A = 0.6943
+"""Paper eq. 7: S_p = a Bn / (b + Bn), coefficient a [-]."""
+PAPER_SLIP_B = 6.0487
+"""Paper eq. 7, coefficient b [-]."""
+
+
+def mobility_number(
+    rci_kpa: ArrayLike,
+    width_m: ArrayLike,
+    diameter_m: ArrayLike,
+    load_kn: ArrayLike,
+    section_height_m: ArrayLike,
+    deflection_m: ArrayLike,
+) -> Any:
+    """Brixius mobility number Bn, paper eq. 2.
+
+    .. math:: B_n = \\frac{RCI\\, b\\, d}{W}\\,\\frac{1 + 5\\delta/h}{1 + 3 b/d}
+
+    Parameters
+    ----------
+    rci_kpa
+        Rating cone index RCI [kPa].
+    width_m
+        Tire section width b [m].
+    diameter_m
+        Tire diameter d [m].
+    load_kn
+        Vertical wheel load W [kN].
+    section_height_m
+        Tire section height h [m].
+    deflection_m
+        Tire deflection delta [m].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Bn [-]; NaN where the load, width, diameter or section height is not
+        positive.
+    """
+    rci = as_float(rci_kpa)
+    b = as_float(width_m)
+    d = as_float(diameter_m)
+    w = as_float(load_kn)
+    h = as_float(section_height_m)
+    delta = as_float(deflection_m)
+    ok = (w > 0) & (b > 0) & (d > 0) & (h > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        bn = rci * b * d / w * (1.0 + 5.0 * delta / h) / (1.0 + 3.0 * b / d)
+    return unwrap(np.where(ok, bn, np.nan))
+
+
+def _traction_amplitude(bn: FloatArray, c: BrixiusCoefficients) -> FloatArray:
+    """C1 (1 - exp(-C2 Bn)): the saturated gross traction ratio of eq. 3."""
+    return c.c1 * -np.expm1(-c.c2 * bn)
+
+
+def _domain(bn: FloatArray, s: FloatArray) -> FloatArray:
+    """Boolean mask of Bn > 0 and |S| <= 1 (NaN compares False)."""
+    return (bn > 0) & (np.abs(s) <= 1.0)
+
+
+def gross_traction_ratio(
+    slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
+) -> Any:
+    """Gross traction over wheel load, GT/W, paper eq. 3.
+
+    .. math:: GT/W = \\pm\\left[C_1(1-e^{-C_2 B_n})(1-e^{\\mp C_3 S}) + C_4\\right]
+
+    with the upper sign for driving (S >= 0) and the lower for braking (S < 0).
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set (default: the paper's bias-ply set).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        GT/W [-]; NaN outside the domain.
+    """
+    s = as_float(slip)
+    b = as_float(bn)
+    ok = _domain(b, s)
+    with np.errstate(invalid="ignore", over="ignore"):
+        sign = np.where(s >= 0, 1.0, -1.0)
+        gt = sign * (_traction_amplitude(b, coefficients) * -np.expm1(-coefficients.c3 * np.abs(s)))
+        gt = gt + sign * coefficients.c4
+    return unwrap(np.where(ok, gt, np.nan))
+
+
+def motion_resistance_ratio(
+    slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
+) -> Any:
+    """Motion resistance over wheel load, MR/W, paper eq. 4.
+
+    .. math:: MR/W = \\frac{C_5}{B_n} + C_4 \\pm \\frac{C_6 S}{\\sqrt{B_n}}
+
+    With the paper's sign convention the slip term is ``C6 |S| / sqrt(Bn)`` on both
+    branches: resistance grows with slip whether driving or braking.
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        MR/W [-], positive; NaN outside the domain.
+    """
+    s = as_float(slip)
+    b = as_float(bn)
+    ok = _domain(b, s)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mr = coefficients.c5 / b + coefficients.c4 + coefficients.c6 * np.abs(s) / np.sqrt(b)
+    return unwrap(np.where(ok, mr, np.nan))
+
+
+def friction_coefficient(
+    slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
+) -> Any:
+    """Net traction coefficient mu = NT/W as a function of slip, paper eq. 5.
+
+    .. math:: \\mu = \\pm\\left[C_1(1-e^{-C_2 B_n})(1-e^{\\mp C_3 S})
+              - \\left(\\frac{C_5}{B_n} \\pm \\frac{C_6 S}{\\sqrt{B_n}}\\right)\\right]
+
+    For driving (S >= 0) this equals ``GT/W - MR/W`` of eq. 3-4 exactly. For
+    braking (S < 0) eq. 5 as printed is the odd mirror of the driving branch,
+    ``mu(-S) = -mu(S)``, which is what makes the allowable region of eq. 17
+    symmetric; we keep the paper's form (see ``docs/conventions.md``).
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        mu [-] (positive: driving force, negative: braking force); NaN outside
+        the domain.
+    """
+    s = as_float(slip)
+    b = as_float(bn)
+    ok = _domain(b, s)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        a = np.abs(s)
+        mu = _traction_amplitude(b, coefficients) * -np.expm1(-coefficients.c3 * a) - (
+            coefficients.c5 / b + coefficients.c6 * a / np.sqrt(b)
+        )
+        mu = np.where(s >= 0, mu, -mu)
+    return unwrap(np.where(ok, mu, np.nan))
+
+
+@dataclass(frozen=True, slots=True)
+class TractionPeak:
+    """Peak of the friction-slip curve (eq. 5) for driving and braking.
+
+    Attributes
+    ----------
+    mu_peak
+        Largest driving mu over 0 <= S <= 1 [-]. Negative where the wheel
+        cannot produce net traction at any slip (very soft soil).
+    slip_peak
+        Slip at which ``mu_peak`` is reached [-], in [0, 1].
+    mu_peak_braking
+        Most negative mu over -1 <= S <= 0 [-] (``-mu_peak`` by eq. 5's symmetry).
+    slip_peak_braking
+        Slip of the braking peak [-] (``-slip_peak``).
+    interior
+        True where the peak is a stationary point 0 < S_p < 1; False where it
+        lies on a boundary (S_p = 0: no interior peak, mu decreases for every
+        S > 0; S_p = 1: mu still rising at full spin).
+    """
+
+    mu_peak: Any
+    slip_peak: Any
+    mu_peak_braking: Any
+    slip_peak_braking: Any
+    interior: Any
+
+
+def peak_slip(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> Any:
+    """Exact optimal slip S_p of the driving branch of eq. 5, in closed form.
+
+    Setting d mu / dS = 0 in eq. 5 for S > 0 gives
+
+    .. math:: S^* = \\frac{1}{C_3}\\ln\\frac{C_1(1-e^{-C_2 B_n}) C_3 \\sqrt{B_n}}{C_6}
+
+    and since d^2 mu / dS^2 < 0 the stationary point is the maximum. S_p is S*
+    clipped to [0, 1]: S_p = 0 when no interior peak exists (the argument of the
+    logarithm is <= 1), and S_p = 1 for very large Bn (or C6 = 0).
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        S_p [-] in [0, 1]; NaN for Bn <= 0 or NaN.
+    """
+    b = as_float(bn)
+    ok = b > 0
+    c = coefficients
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if c.c6 == 0.0:
+            s = np.ones_like(b)
+        else:
+            ratio = _traction_amplitude(b, c) * c.c3 * np.sqrt(b) / c.c6
+            s = np.clip(np.log(ratio) / c.c3, 0.0, 1.0)
+    return unwrap(np.where(ok, s, np.nan))
+
+
+def traction_peak(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> TractionPeak:
+    """Exact peak friction coefficient and optimal slip of eq. 5, both branches.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    TractionPeak
+        ``mu_peak = mu(S_p)`` with ``S_p`` from :func:`peak_slip`, and the
+        braking peak by the odd symmetry of eq. 5. NaN for Bn <= 0 or NaN.
+    """
+    s_p = as_float(peak_slip(bn, coefficients))
+    mu_p = as_float(friction_coefficient(s_p, bn, coefficients))
+    interior = (s_p > 0.0) & (s_p < 1.0)
+    return TractionPeak(
+        mu_peak=unwrap(mu_p),
+        slip_peak=unwrap(s_p),
+        mu_peak_braking=unwrap(-mu_p),
+        slip_peak_braking=unwrap(-s_p),
+        interior=interior if interior.ndim else bool(interior),
+    )
+
+
+def saturating_model(bn: ArrayLike, a: float, b: float) -> Any:
+    """The regression form of paper eq. 6-7, ``a Bn / (b + Bn)``.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+    a, b
+        Model coefficients [-].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Model value; NaN for Bn <= 0.
+    """
+    x = as_float(bn)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        y = a * x / (b + x)
+    return unwrap(np.where(x > 0, y, np.nan))
+
+
+def paper_peak_friction(bn: ArrayLike) -> Any:
+    """The paper's regression for the peak friction coefficient, eq. 6.
+
+    ``mu_p = 0.932 Bn / (9.557 + Bn)``. Off the exact peak by +30 % at Bn = 10
+    and by a factor of seven at Bn = 5; kept for comparison.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        mu_p [-] as the paper predicts it.
+    """
+    return saturating_model(bn, PAPER_MU_A, PAPER_MU_B)
+
+
+def paper_peak_slip(bn: ArrayLike) -> Any:
+    """The paper's regression for the optimal slip, eq. 7.
+
+    ``S_p = 0.6943 Bn / (6.0487 + Bn)``.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        S_p [-] as the paper predicts it.
+    """
+    return saturating_model(bn, PAPER_SLIP_A, PAPER_SLIP_B)
+
+
+@dataclass(frozen=True, slots=True)
+class PeakModelFit:
+    """Least-squares refit of ``a Bn / (b + Bn)`` to the exact peaks.
+
+    Attributes
+    ----------
+    mu_a, mu_b
+        Coefficients of the mu_p model (paper eq. 6: 0.932, 9.557).
+    slip_a, slip_b
+        Coefficients of the S_p model (paper eq. 7: 0.6943, 6.0487).
+    max_rel_error_mu, max_rel_error_slip
+        Largest |model - exact| / exact over the fitted Bn grid [-].
+    bn_min, bn_max
+        The fitted Bn range.
+    """
+
+    mu_a: float
+    mu_b: float
+    slip_a: float
+    slip_b: float
+    max_rel_error_mu: float
+    max_rel_error_slip: float
+    bn_min: float
+    bn_max: float
+
+    def to_dict(self) -> dict[str, float]:
+        """Return the fields as a plain dict (for JSON)."""
+        return {
+            "mu_a": self.mu_a,
+            "mu_b": self.mu_b,
+            "slip_a": self.slip_a,
+            "slip_b": self.slip_b,
+            "max_rel_error_mu": self.max_rel_error_mu,
+            "max_rel_error_slip": self.max_rel_error_slip,
+            "bn_min": self.bn_min,
+            "bn_max": self.bn_max,
+        }
+
+
+def fit_peak_models(
+    bn_min: float = 10.0,
+    bn_max: float = 100.0,
+    *,
+    points: int = 181,
+    coefficients: BrixiusCoefficients = BIAS_PLY,
+) -> PeakModelFit:
+    """Refit the paper's regression form (eq. 6-7) to the exact peaks.
+
+    Nonlinear least squares (``scipy.optimize.curve_fit``, unweighted, absolute
+    residuals, as a regression on the curves of the paper's Fig. 4 would be) of
+    ``a Bn / (b + Bn)`` to the exact mu_p and S_p of :func:`traction_peak` on
+    ``points`` evenly spaced Bn in [bn_min, bn_max].
+
+    Parameters
+    ----------
+    bn_min, bn_max
+        Bn range of the fit, 0 < bn_min < bn_max.
+    points
+        Number of grid points (>= 3).
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    PeakModelFit
+        The fitted coefficients and the largest relative error on the grid.
+
+    Raises
+    ------
+    ValueError
+        If the range or the number of points is invalid.
+    """
+    from scipy.optimize import curve_fit
+
+    if not (0 < bn_min < bn_max) or not np.isfinite(bn_max):
+        msg = f"need 0 < bn_min < bn_max, got bn_min={bn_min}, bn_max={bn_max}"
+        raise ValueError(msg)
+    if points < 3:
+        msg = f"need at least 3 points, got {points}"
+        raise ValueError(msg)
+    grid = np.linspace(bn_min, bn_max, points)
+    peak = traction_peak(grid, coefficients)
+    mu = as_float(peak.mu_peak)
+    sp = as_float(peak.slip_peak)
+
+    def model(x: FloatArray, a: float, b: float) -> FloatArray:
+        return a * x / (b + x)
+
+    p0 = (float(mu[-1]) * 1.1, bn_min)
+    (mu_a, mu_b), _ = curve_fit(model, grid, mu, p0=p0, maxfev=20000)
+    (sl_a, sl_b), _ = curve_fit(model, grid, sp, p0=(float(sp[-1]) * 1.1, bn_min), maxfev=20000)
+    err_mu = float(np.max(np.abs(model(grid, mu_a, mu_b) - mu) / np.abs(mu)))
+    err_sl = float(np.max(np.abs(model(grid, sl_a, sl_b) - sp) / np.abs(sp)))
+    return PeakModelFit(
+        mu_a=float(mu_a),
+        mu_b=float(mu_b),
+        slip_a=float(sl_a),
+        slip_b=float(sl_b),
+        max_rel_error_mu=err_mu,
+        max_rel_error_slip=err_sl,
+        bn_min=float(bn_min),
+        bn_max=float(bn_max),
+    )

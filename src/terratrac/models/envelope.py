@@ -1,0 +1,158 @@
+"""Allowable traction region (paper eq. 17) and maximum traction against load (Fig. 13)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from terratrac.models._array import as_float, unwrap
+from terratrac.models.brixius import mobility_number, traction_peak
+from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
+
+
+@dataclass(frozen=True, slots=True)
+class TractionEnvelope:
+    """Allowable longitudinal force range of eq. 17.
+
+    Attributes
+    ----------
+    min_traction_kn
+        Braking end, ``mu_p_braking * W`` [kN] (negative).
+    max_traction_kn
+        Driving end, ``mu_p * W`` [kN].
+    """
+
+    min_traction_kn: Any
+    max_traction_kn: Any
+
+
+def traction_envelope(
+    mu_peak: ArrayLike,
+    load_kn: ArrayLike,
+    *,
+    mu_peak_braking: ArrayLike | None = None,
+    wheels: int = 1,
+) -> TractionEnvelope:
+    """Allowable traction region of a wheel or an axle, paper eq. 17.
+
+    .. math:: -\\mu_p W\\,(S=-S_p) \\le F_T \\le \\mu_p W\\,(S=S_p)
+
+    Parameters
+    ----------
+    mu_peak
+        Driving peak friction coefficient mu_p [-].
+    load_kn
+        Vertical load W on one wheel [kN].
+    mu_peak_braking
+        Braking peak (negative) [-]; default ``-mu_peak`` (eq. 5 is odd in S).
+    wheels
+        Number of wheels sharing this load and terrain (2 for an axle).
+
+    Returns
+    -------
+    TractionEnvelope
+        The braking and driving ends [kN], for ``wheels`` wheels together.
+    """
+    mu = as_float(mu_peak)
+    w = as_float(load_kn)
+    mub = -mu if mu_peak_braking is None else as_float(mu_peak_braking)
+    return TractionEnvelope(
+        min_traction_kn=unwrap(mub * w * wheels),
+        max_traction_kn=unwrap(mu * w * wheels),
+    )
+
+
+def max_traction_vs_load(
+    rci_kpa: ArrayLike,
+    load_kn: ArrayLike,
+    width_m: float,
+    diameter_m: float,
+    section_height_m: float,
+    deflection_m: float,
+    coefficients: BrixiusCoefficients = BIAS_PLY,
+) -> Any:
+    """Maximum traction of one wheel as its load varies at fixed RCI (paper Fig. 13).
+
+    ``F_max(W) = mu_p(Bn(RCI, W)) * W``: a heavier wheel presses harder but sinks
+    in, lowering Bn and mu_p, so F_max has a maximum (:func:`best_load`).
+
+    Parameters
+    ----------
+    rci_kpa
+        Rating cone index [kPa].
+    load_kn
+        Wheel loads W [kN].
+    width_m, diameter_m, section_height_m, deflection_m
+        Tire geometry [m].
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Maximum traction force [kN] (negative where the wheel cannot move).
+    """
+    bn = mobility_number(rci_kpa, width_m, diameter_m, load_kn, section_height_m, deflection_m)
+    return unwrap(as_float(traction_peak(bn, coefficients).mu_peak) * as_float(load_kn))
+
+
+@cache
+def best_mobility_number(coefficients: BrixiusCoefficients = BIAS_PLY) -> float:
+    """Mobility number at which a wheel's maximum traction is largest.
+
+    With ``W = K / Bn`` (eq. 2, K = RCI b d (1+5 delta/h)/(1+3 b/d)), the maximum
+    traction ``mu_p(Bn) W = K mu_p(Bn) / Bn`` is largest where ``mu_p(Bn) / Bn``
+    is: a number that depends on the coefficient set only, found by bounded
+    Brent search.
+
+    Parameters
+    ----------
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float
+        Bn* [-].
+    """
+    from scipy.optimize import minimize_scalar
+
+    def neg(bn: float) -> float:
+        return -float(traction_peak(bn, coefficients).mu_peak) / bn
+
+    res = minimize_scalar(neg, bounds=(0.5, 200.0), method="bounded", options={"xatol": 1e-10})
+    return float(res.x)
+
+
+def best_load(
+    rci_kpa: ArrayLike,
+    width_m: float,
+    diameter_m: float,
+    section_height_m: float,
+    deflection_m: float,
+    coefficients: BrixiusCoefficients = BIAS_PLY,
+) -> Any:
+    """Wheel load [kN] that maximises the maximum traction at a given RCI (Fig. 13).
+
+    Parameters
+    ----------
+    rci_kpa
+        Rating cone index [kPa].
+    width_m, diameter_m, section_height_m, deflection_m
+        Tire geometry [m].
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        W* [kN] such that ``mobility_number(rci, ..., W*) == best_mobility_number()``.
+    """
+    bn_per_unit_load = as_float(
+        mobility_number(rci_kpa, width_m, diameter_m, 1.0, section_height_m, deflection_m)
+    )
+    return unwrap(bn_per_unit_load / best_mobility_number(coefficients))

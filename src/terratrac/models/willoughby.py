@@ -1,0 +1,124 @@
+"""Willoughby sinkage model (paper eq. 8) and its inverse for RCI (eq. 9)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from terratrac.models._array import as_float, unwrap
+
+FIVE_POW_3_5 = 5.0**0.6
+"""5^(3/5) = 2.6265..., the constant printed in paper eq. 9."""
+
+
+def _deflection_factor(section_height_m: ArrayLike, deflection_m: ArrayLike) -> Any:
+    """(1 - delta/h)^(3/2); NaN for delta/h outside [0, 1)."""
+    h = as_float(section_height_m)
+    delta = as_float(deflection_m)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = 1.0 - delta / h
+        return np.where((h > 0) & (q > 0) & (q <= 1.0), q**1.5, np.nan)
+
+
+def willoughby_sinkage(
+    rci_kpa: ArrayLike,
+    slip: ArrayLike,
+    load_kn: ArrayLike,
+    width_m: ArrayLike,
+    diameter_m: ArrayLike,
+    section_height_m: ArrayLike,
+    deflection_m: ArrayLike,
+    passes: ArrayLike = 1,
+) -> Any:
+    """Wheel sinkage from the Willoughby model, paper eq. 8.
+
+    .. math:: z = \\frac{5 d \\sqrt{N}}
+              {\\left[\\frac{RCI\\, b\\, d}{W (1-\\delta/h)^{3/2} S^{1/5}}\\right]^{5/3}}
+
+    Parameters
+    ----------
+    rci_kpa
+        Rating cone index RCI [kPa], > 0.
+    slip
+        Slip ratio S [-], in [0, 1]; braking slip uses |S|.
+    load_kn
+        Vertical wheel load W [kN], > 0.
+    width_m, diameter_m
+        Tire section width b and diameter d [m], > 0.
+    section_height_m, deflection_m
+        Tire section height h and deflection delta [m], 0 <= delta < h.
+    passes
+        Number of passes N of a wheel over the same rut [-], >= 1.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Sinkage z [m]; 0 at zero slip; NaN outside the domain.
+    """
+    rci = as_float(rci_kpa)
+    s = np.abs(as_float(slip))
+    w = as_float(load_kn)
+    b = as_float(width_m)
+    d = as_float(diameter_m)
+    n = as_float(passes)
+    k = _deflection_factor(section_height_m, deflection_m)
+    ok = (rci > 0) & (s <= 1.0) & (w > 0) & (b > 0) & (d > 0) & (n >= 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # z = 5 d sqrt(N) * (W k S^(1/5) / (RCI b d))^(5/3); S^(1/5 * 5/3) = S^(1/3)
+        z = 5.0 * d * np.sqrt(n) * (w * k / (rci * b * d)) ** (5.0 / 3.0) * np.cbrt(s)
+    return unwrap(np.where(ok, z, np.nan))
+
+
+def rci_from_sinkage(
+    sinkage_m: ArrayLike,
+    slip: ArrayLike,
+    load_kn: ArrayLike,
+    width_m: ArrayLike,
+    diameter_m: ArrayLike,
+    section_height_m: ArrayLike,
+    deflection_m: ArrayLike,
+    passes: ArrayLike = 1,
+) -> Any:
+    """Rating cone index from measured sinkage and slip: eq. 8 solved for RCI.
+
+    Eq. 9 is garbled in the paper's text; solving eq. 8 gives
+
+    .. math:: RCI = \\frac{(5\\sqrt{N})^{3/5}\\, W (1-\\delta/h)^{3/2} S^{1/5}}
+              {b\\, d^{2/5} z^{3/5}}
+
+    which for N = 1 has the paper's constant 5^(3/5) = 2.6265.
+
+    Parameters
+    ----------
+    sinkage_m
+        Measured sinkage z [m], > 0.
+    slip
+        Slip ratio S [-], in (0, 1]; braking slip uses |S|.
+    load_kn
+        Vertical wheel load W [kN], > 0.
+    width_m, diameter_m
+        Tire section width b and diameter d [m], > 0.
+    section_height_m, deflection_m
+        Tire section height h and deflection delta [m], 0 <= delta < h.
+    passes
+        Number of passes N [-], >= 1.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        RCI [kPa]; NaN where sinkage or slip is zero, negative or NaN (such a
+        sample carries no information about the soil) or the tire is unphysical.
+    """
+    z = as_float(sinkage_m)
+    s = np.abs(as_float(slip))
+    w = as_float(load_kn)
+    b = as_float(width_m)
+    d = as_float(diameter_m)
+    n = as_float(passes)
+    k = _deflection_factor(section_height_m, deflection_m)
+    ok = (z > 0) & (s > 0) & (s <= 1.0) & (w > 0) & (b > 0) & (d > 0) & (n >= 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rci = (5.0 * np.sqrt(n)) ** 0.6 * w * k * s**0.2 / (b * d**0.4 * z**0.6)
+    return unwrap(np.where(ok, rci, np.nan))
