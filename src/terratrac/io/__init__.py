@@ -1,0 +1,72 @@
+"""Drive-log readers and writers: CSV, Parquet and ROS 2 bags.
+
+Reading::
+
+    from terratrac.io import open_log
+    for chunk in open_log("run.csv", chunk_rows=65_536):
+        chunk.columns["sinkage_m"]  # float64 array
+
+Writing (atomic: nothing appears unless the block ends cleanly)::
+
+    from terratrac.io import open_writer
+    with open_writer("out.parquet", ["time_s", "mu_p"]) as out:
+        out.write({"time_s": t, "mu_p": mu})
+
+The log contract (column names and units) is described in
+:mod:`terratrac.io._common`; ROS 2 topic maps, time ordering and alignment in
+:mod:`terratrac.io.bag`.
+"""
+
+from __future__ import annotations
+
+from terratrac.io._common import (
+    DEFAULT_CHUNK_ROWS,
+    KNOWN_COLUMNS,
+    OPTIONAL_COLUMNS,
+    REQUIRED_COLUMNS,
+    SPEED_COLUMNS,
+    LogChunk,
+    LogReader,
+)
+from terratrac.io.bag import (
+    DEFAULT_MAX_GAP_S,
+    SUPPORTED_TYPES,
+    BagLogReader,
+    BagSummary,
+    TopicSummary,
+    align_stream,
+    inspect_bag,
+    load_topic_map,
+    parse_topic_map,
+)
+from terratrac.io.csvlog import CsvLogReader
+from terratrac.io.parquetlog import ParquetLogReader
+from terratrac.io.reader import LOG_SUFFIXES, open_log, read_log
+from terratrac.io.writer import WRITER_SUFFIXES, LogWriter, open_writer
+
+__all__ = [
+    "DEFAULT_CHUNK_ROWS",
+    "DEFAULT_MAX_GAP_S",
+    "KNOWN_COLUMNS",
+    "LOG_SUFFIXES",
+    "OPTIONAL_COLUMNS",
+    "REQUIRED_COLUMNS",
+    "SPEED_COLUMNS",
+    "SUPPORTED_TYPES",
+    "WRITER_SUFFIXES",
+    "BagLogReader",
+    "BagSummary",
+    "CsvLogReader",
+    "LogChunk",
+    "LogReader",
+    "LogWriter",
+    "ParquetLogReader",
+    "TopicSummary",
+    "align_stream",
+    "inspect_bag",
+    "load_topic_map",
+    "open_log",
+    "open_writer",
+    "parse_topic_map",
+    "read_log",
+]

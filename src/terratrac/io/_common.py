@@ -1,0 +1,262 @@
+"""Shared pieces of the log readers: the chunk type, the reader base class, validation.
+
+A drive log is a table with one row per sample and float64 columns. The contract
+with the estimator:
+
+- required ``time_s`` [s] and ``sinkage_m`` [m];
+- either ``slip`` [-] or both ``wheel_speed_radps`` [rad/s] and
+  ``body_speed_mps`` [m/s] (``slip`` wins when present);
+- optional ``wheel_load_kn`` [kN];
+- every other column is carried through unchanged as an extra column.
+
+NaN and ±inf cells are sensor faults and are passed on as such.
+"""
+
+from __future__ import annotations
+
+import difflib
+from abc import ABC, abstractmethod
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Self
+
+import numpy as np
+import numpy.typing as npt
+
+from terratrac.errors import InputError
+
+__all__ = [
+    "DEFAULT_CHUNK_ROWS",
+    "KNOWN_COLUMNS",
+    "OPTIONAL_COLUMNS",
+    "REQUIRED_COLUMNS",
+    "SPEED_COLUMNS",
+    "FloatArray",
+    "LogChunk",
+    "LogReader",
+    "check_column_names",
+    "rechunk",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Default number of rows per :class:`LogChunk` (65 536 rows of 8 columns is 4 MB).
+DEFAULT_CHUNK_ROWS = 65_536
+
+#: Columns every drive log must have.
+REQUIRED_COLUMNS: tuple[str, ...] = ("time_s", "sinkage_m")
+#: Columns from which slip is computed (eq. 1) when ``slip`` is absent.
+SPEED_COLUMNS: tuple[str, ...] = ("wheel_speed_radps", "body_speed_mps")
+#: Optional columns the estimator understands.
+OPTIONAL_COLUMNS: tuple[str, ...] = ("slip", "wheel_load_kn")
+#: Every column name with a meaning to terratrac (used for spelling suggestions).
+KNOWN_COLUMNS: tuple[str, ...] = REQUIRED_COLUMNS + SPEED_COLUMNS + OPTIONAL_COLUMNS
+
+
+@dataclass(frozen=True)
+class LogChunk:
+    """A block of consecutive rows of a drive log.
+
+    Attributes
+    ----------
+    columns
+        Column name -> float64 array; every array has the same length.
+    first_line
+        1-based line number in the file of the chunk's first row (for CSV the
+        header is line 1, so the first data row is line 2; for Parquet and ROS 2
+        bags, which have no lines, it is the 1-based row number). Row ``i`` of
+        the chunk is line ``first_line + i``.
+    first_row
+        0-based index of the chunk's first row in the whole log.
+    """
+
+    columns: dict[str, FloatArray]
+    first_line: int
+    first_row: int
+
+    @property
+    def n_rows(self) -> int:
+        """Number of rows in the chunk."""
+        for values in self.columns.values():
+            return int(values.shape[0])
+        return 0
+
+    def __len__(self) -> int:
+        return self.n_rows
+
+
+class LogReader(ABC):
+    """A drive log opened for reading in chunks.
+
+    The header (or bag topology) is validated when the reader is created, so a
+    reader that exists has the required columns. Iterating yields
+    :class:`LogChunk` objects in file order; a reader may be iterated more than
+    once (each iteration reads the source again). Errors found while reading
+    (a cell that is not a number) raise :class:`~terratrac.errors.InputError`.
+
+    Attributes
+    ----------
+    columns
+        Column names, in file order.
+    source
+        The path the log was opened from.
+    chunk_rows
+        Rows per chunk (the last chunk may be shorter).
+    """
+
+    columns: list[str]
+    source: Path
+    chunk_rows: int
+
+    @abstractmethod
+    def __iter__(self) -> Iterator[LogChunk]:
+        """Yield the log's rows as chunks of at most ``chunk_rows`` rows."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook, not abstract
+        """Release resources (readers hold none between iterations)."""
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({str(self.source)!r}, columns={self.columns!r})"
+
+
+def _nearest(name: str, candidates: Sequence[str]) -> str:
+    """Return " (did you mean 'x'?)" for the closest candidate, or ''."""
+    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def check_column_names(names: Sequence[str], source: str, *, validate: bool = True) -> None:
+    """Check a header: names present, unique and (if ``validate``) the required ones there.
+
+    Parameters
+    ----------
+    names
+        Column names in file order.
+    source
+        File name used in error messages.
+    validate
+        Also check the drive-log contract (required columns).
+
+    Raises
+    ------
+    InputError
+        On an empty or duplicate name or a missing required column, with a
+        spelling suggestion when a present name is close to the missing one.
+    """
+    for position, name in enumerate(names, start=1):
+        if not name:
+            raise InputError(f"empty column name in the header (column {position})", source=source)
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            raise InputError(f"duplicate column name '{name}' in the header", source=source)
+        seen.add(name)
+    if not validate:
+        return
+    if not seen.intersection(KNOWN_COLUMNS) and not any(
+        difflib.get_close_matches(n, KNOWN_COLUMNS, n=1, cutoff=0.6) for n in names
+    ):
+        shown = ", ".join(repr(n) for n in names[:4]) + (", ..." if len(names) > 4 else "")
+        raise InputError(
+            "does not look like a drive log: no known column in the header "
+            f"(found {shown}; expected {', '.join(REQUIRED_COLUMNS + SPEED_COLUMNS)})",
+            source=source,
+        )
+    present = list(names)
+    for name in REQUIRED_COLUMNS:
+        if name not in seen:
+            raise InputError(f"missing column '{name}'{_nearest(name, present)}", source=source)
+    if "slip" not in seen:
+        for name in SPEED_COLUMNS:
+            if name not in seen:
+                raise InputError(
+                    f"missing column '{name}'{_nearest(name, present)} "
+                    "(give wheel_speed_radps and body_speed_mps, or slip)",
+                    source=source,
+                )
+
+
+def rechunk(
+    blocks: Iterable[dict[str, FloatArray]],
+    names: Sequence[str],
+    chunk_rows: int,
+    *,
+    line_offset: int,
+    trim_trailing_empty: bool = False,
+) -> Iterator[LogChunk]:
+    """Regroup blocks of any size into chunks of exactly ``chunk_rows`` rows.
+
+    Parameters
+    ----------
+    blocks
+        Column dicts, in order.
+    names
+        Column order of the output.
+    chunk_rows
+        Rows per chunk; the last chunk holds the remainder.
+    line_offset
+        ``first_line = first_row + line_offset`` (2 for CSV with a header line).
+    trim_trailing_empty
+        Drop rows at the very end of the log in which every value is NaN
+        (blank lines at the end of a CSV file).
+
+    Yields
+    ------
+    LogChunk
+        Chunks in order; memory held is at most about two chunks plus one block.
+    """
+    pending: list[dict[str, FloatArray]] = []
+    n_pending = 0
+    first_row = 0
+
+    def take(n: int) -> dict[str, FloatArray]:
+        nonlocal pending, n_pending
+        merged = {
+            name: (
+                pending[0][name]
+                if len(pending) == 1
+                else np.concatenate([block[name] for block in pending])
+            )
+            for name in names
+        }
+        head = {name: values[:n] for name, values in merged.items()}
+        tail = {name: values[n:] for name, values in merged.items()}
+        n_pending -= n
+        pending = [tail] if n_pending else []
+        return head
+
+    for block in blocks:
+        n = int(block[names[0]].shape[0]) if names else 0
+        if n == 0:
+            continue
+        pending.append(block)
+        n_pending += n
+        # Keep more than one chunk back so the final chunk can be trimmed.
+        while n_pending > chunk_rows:
+            columns = take(chunk_rows)
+            yield LogChunk(columns, first_row + line_offset, first_row)
+            first_row += chunk_rows
+    if n_pending:
+        columns = take(n_pending)
+        if trim_trailing_empty:
+            stacked = np.vstack([columns[name] for name in names])
+            empty = np.all(np.isnan(stacked), axis=0)
+            keep = len(empty)
+            while keep and empty[keep - 1]:
+                keep -= 1
+            columns = {name: values[:keep] for name, values in columns.items()}
+        if columns and next(iter(columns.values())).shape[0]:
+            yield LogChunk(columns, first_row + line_offset, first_row)

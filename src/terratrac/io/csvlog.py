@@ -1,0 +1,240 @@
+"""Chunked reader for comma-separated drive logs.
+
+The header is parsed and checked in Python when the file is opened; the rows
+are parsed by pyarrow's streaming CSV reader (:func:`pyarrow.csv.open_csv`)
+with every column typed float64, so memory stays flat (a few 1 MB blocks plus
+one chunk) however long the file is.
+
+Cell rules
+----------
+- empty, ``nan``, ``NaN``, ``inf``, ``-inf`` (any case, also ``infinity``): a
+  sensor fault, read as NaN or ±inf;
+- anything else that is not a decimal number (``abc``, ``0x10``, ``true``):
+  :class:`~terratrac.errors.InputError` naming the file, the 1-based line,
+  the column and the value. pyarrow does not report the row of a conversion
+  error, so the failing block is re-scanned with the :mod:`csv` module to
+  find it;
+- a blank line inside the data is a row of faults (all NaN); blank lines at
+  the end of the file are ignored. Values may not contain line breaks, so
+  line ``n`` of the file is always row ``n - 2``.
+"""
+
+from __future__ import annotations
+
+import codecs
+import csv
+import itertools
+import re
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from terratrac.errors import InputError
+from terratrac.io._common import (
+    DEFAULT_CHUNK_ROWS,
+    FloatArray,
+    LogChunk,
+    LogReader,
+    check_column_names,
+    rechunk,
+)
+
+__all__ = ["CsvLogReader"]
+
+_SNIFF_BYTES = 64 * 1024
+_BLOCK_BYTES = 1 << 20
+_OTHER_DELIMITERS = {";": "';' (semicolon)", "\t": "a tab", "|": "'|'"}
+_CONVERSION = re.compile(r"column #(\d+): CSV conversion error to double: invalid value '(.*)'")
+_COLUMN_COUNT = re.compile(r"Expected (\d+) columns, got (\d+)")
+
+
+def _delimiter_hint(text: str) -> str:
+    for delimiter, name in _OTHER_DELIMITERS.items():
+        if delimiter in text:
+            return f"; the line looks separated by {name}, terratrac reads comma-separated CSV"
+    return ""
+
+
+class CsvLogReader(LogReader):
+    """Read a comma-separated drive log in chunks.
+
+    Parameters
+    ----------
+    path
+        The ``.csv`` file.
+    chunk_rows
+        Rows per chunk.
+    validate
+        Check the drive-log contract (required columns) at open. With
+        ``False`` any numeric CSV table is accepted (e.g. estimator output).
+
+    Raises
+    ------
+    InputError
+        Missing or empty file, binary content, no data rows, wrong delimiter,
+        empty/duplicate/missing column names.
+    """
+
+    def __init__(
+        self, path: str | Path, *, chunk_rows: int = DEFAULT_CHUNK_ROWS, validate: bool = True
+    ) -> None:
+        self.source = Path(path)
+        self.chunk_rows = chunk_rows
+        self.columns = self._read_header(validate)
+
+    # -- opening -------------------------------------------------------------
+
+    def _read_header(self, validate: bool) -> list[str]:
+        src = str(self.source)
+        try:
+            with self.source.open("rb") as stream:
+                head = stream.read(_SNIFF_BYTES)
+        except FileNotFoundError:
+            raise InputError("file not found", source=src) from None
+        except IsADirectoryError:
+            raise InputError("is a directory, not a CSV file", source=src) from None
+        except OSError as err:
+            raise InputError(f"cannot read file: {err.strerror}", source=src) from None
+        if not head.strip():
+            raise InputError("file is empty", source=src)
+        if head.startswith(b"PAR1"):
+            raise InputError("is a Parquet file, not CSV (name it .parquet)", source=src)
+        if b"\x00" in head:
+            raise InputError("is a binary file, not a CSV drive log", source=src)
+        try:
+            text = codecs.getincrementaldecoder("utf-8-sig")().decode(head, final=False)
+        except UnicodeDecodeError:
+            raise InputError(
+                "is not UTF-8 text (binary file?), not a CSV drive log", source=src
+            ) from None
+        lines = text.splitlines()
+        header = lines[0]
+        names = [name.strip() for name in next(csv.reader([header]))]
+        if len(names) == 1:
+            for delimiter, label in _OTHER_DELIMITERS.items():
+                if delimiter in header:
+                    raise InputError(
+                        f"wrong delimiter: the header is separated by {label}; "
+                        "terratrac reads comma-separated CSV",
+                        source=src,
+                        line=1,
+                    )
+        check_column_names(names, src, validate=validate)
+        complete = len(head) < _SNIFF_BYTES
+        rest = lines[1:] if complete else lines[1:-1]
+        if complete and not any(line.strip() for line in rest):
+            raise InputError("has a header but no data rows", source=src)
+        return names
+
+    # -- reading -------------------------------------------------------------
+
+    def __iter__(self) -> Iterator[LogChunk]:
+        blocks = self._blocks()
+        return rechunk(
+            blocks, self.columns, self.chunk_rows, line_offset=2, trim_trailing_empty=True
+        )
+
+    def _blocks(self) -> Iterator[dict[str, FloatArray]]:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        bad_rows: list[Any] = []
+
+        def on_invalid_row(row: Any) -> str:
+            bad_rows.append(row)
+            return "error"
+
+        read_options = pacsv.ReadOptions(
+            column_names=self.columns,
+            skip_rows=1,
+            block_size=_BLOCK_BYTES,
+            encoding="utf8",
+        )
+        parse_options = pacsv.ParseOptions(
+            delimiter=",", ignore_empty_lines=False, invalid_row_handler=on_invalid_row
+        )
+        convert_options = pacsv.ConvertOptions(
+            column_types=dict.fromkeys(self.columns, pa.float64()),
+            null_values=[""],
+            strings_can_be_null=False,
+            quoted_strings_can_be_null=True,
+        )
+        rows_done = 0
+        try:
+            reader = pacsv.open_csv(
+                self.source,
+                read_options=read_options,
+                parse_options=parse_options,
+                convert_options=convert_options,
+            )
+        except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
+            raise self._locate(err, rows_done, bad_rows) from None
+        except StopIteration:  # pragma: no cover - header checked already
+            return
+        with reader:
+            while True:
+                try:
+                    batch = reader.read_next_batch()
+                except StopIteration:
+                    return
+                except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
+                    raise self._locate(err, rows_done, bad_rows) from None
+                rows_done += batch.num_rows
+                yield {
+                    name: np.asarray(
+                        batch.column(i).to_numpy(zero_copy_only=False), dtype=np.float64
+                    )
+                    for i, name in enumerate(self.columns)
+                }
+
+    def _locate(self, err: Exception, rows_done: int, bad_rows: list[Any]) -> InputError:
+        """Turn a pyarrow parse/convert error into an InputError with line, column, value."""
+        src = str(self.source)
+        first_line = rows_done + 2
+        message = str(err)
+        if match := _CONVERSION.search(message):
+            index, value = int(match.group(1)), match.group(2)
+            column = self.columns[index] if index < len(self.columns) else None
+            line = self._find_value(first_line, index, value)
+            return InputError(f"not a number: {value!r}", source=src, line=line, column=column)
+        if bad_rows or _COLUMN_COUNT.search(message):
+            expected = actual = None
+            text = ""
+            line = None
+            if bad_rows:
+                row = bad_rows[-1]
+                expected, actual, text = row.expected_columns, row.actual_columns, row.text
+                line = row.number
+            elif count := _COLUMN_COUNT.search(message):
+                expected, actual = int(count.group(1)), int(count.group(2))
+            if line is None:
+                line = self._find_bad_row(first_line, len(self.columns))
+            return InputError(
+                f"expected {expected} values, found {actual}{_delimiter_hint(text)}",
+                source=src,
+                line=line,
+            )
+        if "UTF8" in message or "utf8" in message.lower():
+            return InputError("is not UTF-8 text", source=src)
+        return InputError(f"cannot parse CSV: {message.splitlines()[0]}", source=src)
+
+    def _data_lines(self, first_line: int) -> Iterator[tuple[int, list[str]]]:
+        with self.source.open(encoding="utf-8", errors="replace", newline="") as stream:
+            numbered = enumerate(stream, start=1)
+            for lineno, text in itertools.islice(numbered, first_line - 1, None):
+                cells = next(csv.reader([text]), [])
+                yield lineno, cells
+
+    def _find_value(self, first_line: int, index: int, value: str) -> int | None:
+        for lineno, cells in self._data_lines(first_line):
+            if index < len(cells) and cells[index].strip() == value.strip():
+                return lineno
+        return None
+
+    def _find_bad_row(self, first_line: int, n_columns: int) -> int | None:
+        for lineno, cells in self._data_lines(first_line):
+            if cells and len(cells) != n_columns:
+                return lineno
+        return None

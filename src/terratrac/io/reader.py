@@ -1,0 +1,127 @@
+"""Open a drive log of any supported format: :func:`open_log` and :func:`read_log`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from terratrac.errors import InputError
+from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogReader
+from terratrac.io.bag import BAG_SUFFIXES, DEFAULT_MAX_GAP_S, BagLogReader
+from terratrac.io.csvlog import CsvLogReader
+from terratrac.io.parquetlog import ParquetLogReader
+
+__all__ = ["LOG_SUFFIXES", "open_log", "read_log"]
+
+#: File suffixes :func:`open_log` recognises (a directory is a ROS 2 bag).
+LOG_SUFFIXES = (".csv", ".parquet", ".pq", *BAG_SUFFIXES)
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+_MCAP_MAGIC = b"\x89MCAP"
+
+
+def _sniff(path: Path) -> str:
+    """Guess the format of a file with an unknown suffix from its first bytes."""
+    try:
+        with path.open("rb") as stream:
+            head = stream.read(16)
+    except OSError as err:
+        raise InputError(f"cannot read file: {err.strerror}", source=str(path)) from None
+    if head.startswith(b"PAR1"):
+        return "parquet"
+    if head.startswith((_SQLITE_MAGIC, _MCAP_MAGIC)):
+        raise InputError(
+            "looks like a ROS 2 bag file; name it .db3 (sqlite3) or .mcap", source=str(path)
+        )
+    return "csv"
+
+
+def open_log(
+    path: str | Path,
+    *,
+    chunk_rows: int = DEFAULT_CHUNK_ROWS,
+    topics: Mapping[str, str] | str | Path | None = None,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+    validate: bool = True,
+) -> LogReader:
+    """Open a drive log for chunked reading; the format follows the path.
+
+    Parameters
+    ----------
+    path
+        ``.csv``, ``.parquet`` (or ``.pq``), a ROS 2 bag directory, or a
+        ``.db3`` / ``.mcap`` bag file. Other suffixes are read as CSV unless
+        the content is Parquet.
+    chunk_rows
+        Rows per :class:`~terratrac.io.LogChunk` (the last may be shorter).
+    topics
+        Bags only: topic map ``{input: "topic[:joint]"}`` or a TOML file with a
+        ``[map]`` table; ``None`` guesses it (see :func:`~terratrac.io.inspect_bag`).
+    max_gap_s
+        Bags only: longest gap [s] across which a stream is interpolated.
+    validate
+        CSV and Parquet: check the drive-log contract (required columns).
+        ``False`` opens any numeric table.
+
+    Returns
+    -------
+    LogReader
+        Knows ``columns`` and ``source``; iterate it for chunks.
+
+    Raises
+    ------
+    InputError
+        Any problem with the file, named in one line.
+    """
+    if chunk_rows < 1:
+        raise InputError(f"chunk_rows must be at least 1, got {chunk_rows}", source="chunk_rows")
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if p.is_dir() or suffix in BAG_SUFFIXES:
+        if not p.exists():
+            raise InputError("bag not found (no such file or directory)", source=str(p))
+        return BagLogReader(p, topics, chunk_rows=chunk_rows, max_gap_s=max_gap_s)
+    if topics is not None:
+        raise InputError("a topic map applies to ROS 2 bags only", source=str(p))
+    if not p.exists():
+        raise InputError("file not found", source=str(p))
+    if suffix in (".parquet", ".pq") or (suffix != ".csv" and _sniff(p) == "parquet"):
+        return ParquetLogReader(p, chunk_rows=chunk_rows, validate=validate)
+    return CsvLogReader(p, chunk_rows=chunk_rows, validate=validate)
+
+
+def read_log(
+    path: str | Path,
+    *,
+    topics: Mapping[str, str] | str | Path | None = None,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+    validate: bool = True,
+) -> dict[str, FloatArray]:
+    """Read a whole (small) drive log into memory.
+
+    Parameters
+    ----------
+    path, topics, max_gap_s, validate
+        As for :func:`open_log`.
+
+    Returns
+    -------
+    dict[str, numpy.ndarray]
+        Column name -> float64 array, in file column order.
+
+    Raises
+    ------
+    InputError
+        Any problem with the file.
+    """
+    reader = open_log(path, topics=topics, max_gap_s=max_gap_s, validate=validate)
+    parts: dict[str, list[FloatArray]] = {name: [] for name in reader.columns}
+    for chunk in reader:
+        for name, values in chunk.columns.items():
+            parts[name].append(values)
+    return {
+        name: np.concatenate(arrays) if arrays else np.empty(0, dtype=np.float64)
+        for name, arrays in parts.items()
+    }

@@ -1,0 +1,244 @@
+"""Atomic, chunked writers for CSV and Parquet tables.
+
+:func:`open_writer` returns a context manager. Rows go to a hidden temporary
+file in the destination directory; when the ``with`` block ends without an
+exception the file is renamed onto the destination (:func:`os.replace`, atomic
+on POSIX and Windows), otherwise it is deleted and no output is left. So a
+reader of the destination sees either the old file or the complete new one.
+
+CSV format (written by :func:`pyarrow.csv.write_csv`):
+
+- floats in the shortest form that reads back to the identical float64
+  (``0.1``, ``1e+300``, ``5e-324``), ``nan``, ``inf``, ``-inf``;
+- booleans as ``true`` / ``false``;
+- integers as integers; text quoted with ``"`` (doubled inside), a missing
+  text value (None) as an empty cell;
+- a header line of column names, LF line ends, UTF-8.
+
+Parquet: each :meth:`LogWriter.write` call becomes one row group, with the
+column types of the first call (float64, bool, int64 or string).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Self
+
+import numpy as np
+import numpy.typing as npt
+
+from terratrac.errors import InputError
+
+__all__ = ["WRITER_SUFFIXES", "LogWriter", "open_writer"]
+
+#: Output formats by file suffix.
+WRITER_SUFFIXES = (".csv", ".parquet")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+class LogWriter:
+    """Write a table in chunks to a temporary file and publish it atomically.
+
+    Use :func:`open_writer` to create one.
+
+    Parameters
+    ----------
+    path
+        Destination file (``.csv`` or ``.parquet``).
+    columns
+        Column names, in output order; every :meth:`write` gives all of them.
+
+    Attributes
+    ----------
+    path
+        The destination.
+    columns
+        The column names.
+    rows_written
+        Rows written so far.
+    """
+
+    def __init__(self, path: str | Path, columns: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.columns = list(columns)
+        self.rows_written = 0
+        src = str(self.path)
+        self._format = self.path.suffix.lower()
+        if self._format not in WRITER_SUFFIXES:
+            raise InputError(
+                f"cannot write '{self.path.suffix}' files; use {' or '.join(WRITER_SUFFIXES)}",
+                source=src,
+            )
+        if not self.columns:
+            raise InputError("no columns to write", source=src)
+        if len(set(self.columns)) != len(self.columns):
+            dupes = sorted({c for c in self.columns if self.columns.count(c) > 1})
+            raise InputError(f"duplicate output column(s) {', '.join(dupes)}", source=src)
+        parent = self.path.parent
+        if not parent.is_dir():
+            raise InputError(f"output directory '{parent}' does not exist", source=src)
+        if self.path.is_dir():
+            raise InputError("is a directory", source=src)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=parent)
+        except OSError as err:
+            raise InputError(f"cannot write here: {err.strerror}", source=src) from None
+        os.close(fd)
+        self._tmp = Path(tmp)
+        self._sink: Any = None
+        self._schema: Any = None
+        self._closed = False
+
+    # -- writing -------------------------------------------------------------
+
+    def write(self, columns: Mapping[str, npt.ArrayLike]) -> None:
+        """Append rows.
+
+        Parameters
+        ----------
+        columns
+            One array per column (exactly the writer's columns), all the same
+            length: float, bool, int or str (``None`` allowed in text columns).
+
+        Raises
+        ------
+        ValueError
+            Wrong column set or unequal lengths (a programming error).
+        """
+        import pyarrow as pa
+
+        if self._closed:
+            raise ValueError("write() after the writer was closed")
+        if set(columns) != set(self.columns):
+            missing = sorted(set(self.columns) - set(columns))
+            extra = sorted(set(columns) - set(self.columns))
+            raise ValueError(f"columns differ from the header: missing {missing}, extra {extra}")
+        arrays = [self._to_arrow(name, columns[name]) for name in self.columns]
+        lengths = {len(a) for a in arrays}
+        if len(lengths) > 1:
+            raise ValueError(f"columns have different lengths {sorted(lengths)}")
+        if self._schema is None:
+            self._schema = pa.schema(
+                [(n, a.type) for n, a in zip(self.columns, arrays, strict=True)]
+            )
+            self._open_sink()
+        table = pa.Table.from_arrays(arrays, schema=self._schema)
+        self._sink.write_table(table)
+        self.rows_written += table.num_rows
+
+    def _to_arrow(self, name: str, values: npt.ArrayLike) -> Any:
+        import pyarrow as pa
+
+        array = np.asarray(values)
+        if array.ndim != 1:
+            raise ValueError(f"column '{name}' must be one-dimensional")
+        if array.dtype.kind in "US":
+            arrow = pa.array(array.astype(str).tolist(), type=pa.string())
+        elif array.dtype.kind == "O":
+            arrow = pa.array(array.tolist())
+            if pa.types.is_null(arrow.type):
+                arrow = arrow.cast(pa.string())
+        else:
+            arrow = pa.array(array)
+        if self._schema is not None:
+            wanted = self._schema.field(name).type
+            if arrow.type != wanted:
+                arrow = arrow.cast(wanted)
+        return arrow
+
+    def _open_sink(self) -> None:
+        import pyarrow.csv as pacsv
+        import pyarrow.parquet as pq
+
+        if self._format == ".csv":
+            self._sink = pacsv.CSVWriter(
+                str(self._tmp),
+                self._schema,
+                write_options=pacsv.WriteOptions(quoting_style="needed"),
+            )
+        else:
+            self._sink = pq.ParquetWriter(str(self._tmp), self._schema)
+
+    # -- finishing -----------------------------------------------------------
+
+    def _close_sink(self) -> None:
+        if self._sink is None:
+            import pyarrow as pa
+
+            # Nothing written: the header (CSV) or an empty table (Parquet), float64 columns.
+            self._schema = pa.schema([(name, pa.float64()) for name in self.columns])
+            self._open_sink()
+        self._sink.close()
+        self._sink = None
+
+    def commit(self) -> None:
+        """Finish the file and rename it onto the destination."""
+        if self._closed:
+            return
+        try:
+            self._close_sink()
+            self._tmp.chmod(0o666 & ~_umask())
+            self._tmp.replace(self.path)
+        except BaseException:
+            self.abort()
+            raise
+        self._closed = True
+
+    def abort(self) -> None:
+        """Drop the temporary file; the destination is left as it was."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._sink is not None:
+            with contextlib.suppress(Exception):
+                self._sink.close()
+            self._sink = None
+        with contextlib.suppress(FileNotFoundError):
+            self._tmp.unlink()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.abort()
+
+
+def open_writer(path: str | Path, columns: Sequence[str]) -> LogWriter:
+    """Open an atomic chunked writer for a ``.csv`` or ``.parquet`` table.
+
+    Parameters
+    ----------
+    path
+        Destination file; its suffix picks the format.
+    columns
+        Column names in output order.
+
+    Returns
+    -------
+    LogWriter
+        Use as ``with open_writer(path, names) as out: out.write({...})``.
+
+    Raises
+    ------
+    InputError
+        Unsupported suffix, missing output directory, duplicate column names.
+    """
+    return LogWriter(path, columns)
