@@ -49,7 +49,9 @@ class Tire:
     def __post_init__(self) -> None:
         for name in ("width_m", "diameter_m", "section_height_m"):
             _require_positive(name, getattr(self, name))
-        if not (math.isfinite(self.deflection_m) and 0 <= self.deflection_m < self.section_height_m):
+        if not (
+            math.isfinite(self.deflection_m) and 0 <= self.deflection_m < self.section_height_m
+        ):
             msg = (
                 f"deflection_m must be in [0, section_height_m={self.section_height_m}), "
                 f"got {self.deflection_m}"
@@ -188,7 +190,9 @@ def _coefficients_from(value: Any, source: str) -> BrixiusCoefficients:
                 source=str(value.get("source", source)),
             )
         except KeyError as exc:
-            raise RobotError(f"tire coefficients need c1..c6, missing {exc}", source=source) from None
+            raise RobotError(
+                f"tire coefficients need c1..c6, missing {exc}", source=source
+            ) from None
         except (TypeError, ValueError) as exc:
             raise RobotError(f"bad tire coefficients: {exc}", source=source) from None
     raise RobotError(f"tire coefficients must be a name or a table, got {value!r}", source=source)
@@ -256,7 +260,9 @@ def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
 def preset_names() -> list[str]:
     """Names of the robot presets shipped with terratrac."""
     folder = resources.files("terratrac") / "data" / "robots"
-    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
 
 
 def load_robot(name_or_path: str | Path) -> Robot:

@@ -7,11 +7,12 @@ NaN output, and inputs outside the model's domain (Bn <= 0, |S| > 1) give NaN.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from terratrac.models._array import FloatArray, as_float, unwrap
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
@@ -34,9 +35,9 @@ def mobility_number(
     section_height_m: ArrayLike,
     deflection_m: ArrayLike,
 ) -> Any:
-    """Brixius mobility number Bn, paper eq. 2.
+    r"""Brixius mobility number Bn, paper eq. 2.
 
-    .. math:: B_n = \\frac{RCI\\, b\\, d}{W}\\,\\frac{1 + 5\\delta/h}{1 + 3 b/d}
+    .. math:: B_n = \frac{RCI\, b\, d}{W}\,\frac{1 + 5\delta/h}{1 + 3 b/d}
 
     Parameters
     ----------
@@ -76,7 +77,7 @@ def _traction_amplitude(bn: FloatArray, c: BrixiusCoefficients) -> FloatArray:
     return c.c1 * -np.expm1(-c.c2 * bn)
 
 
-def _domain(bn: FloatArray, s: FloatArray) -> FloatArray:
+def _domain(bn: FloatArray, s: FloatArray) -> NDArray[np.bool_]:
     """Boolean mask of Bn > 0 and |S| <= 1 (NaN compares False)."""
     return (bn > 0) & (np.abs(s) <= 1.0)
 
@@ -84,9 +85,9 @@ def _domain(bn: FloatArray, s: FloatArray) -> FloatArray:
 def gross_traction_ratio(
     slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
 ) -> Any:
-    """Gross traction over wheel load, GT/W, paper eq. 3.
+    r"""Gross traction over wheel load, GT/W, paper eq. 3.
 
-    .. math:: GT/W = \\pm\\left[C_1(1-e^{-C_2 B_n})(1-e^{\\mp C_3 S}) + C_4\\right]
+    .. math:: GT/W = \pm\left[C_1(1-e^{-C_2 B_n})(1-e^{\mp C_3 S}) + C_4\right]
 
     with the upper sign for driving (S >= 0) and the lower for braking (S < 0).
 
@@ -117,9 +118,9 @@ def gross_traction_ratio(
 def motion_resistance_ratio(
     slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
 ) -> Any:
-    """Motion resistance over wheel load, MR/W, paper eq. 4.
+    r"""Motion resistance over wheel load, MR/W, paper eq. 4.
 
-    .. math:: MR/W = \\frac{C_5}{B_n} + C_4 \\pm \\frac{C_6 S}{\\sqrt{B_n}}
+    .. math:: MR/W = \frac{C_5}{B_n} + C_4 \pm \frac{C_6 S}{\sqrt{B_n}}
 
     With the paper's sign convention the slip term is ``C6 |S| / sqrt(Bn)`` on both
     branches: resistance grows with slip whether driving or braking.
@@ -149,10 +150,10 @@ def motion_resistance_ratio(
 def friction_coefficient(
     slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
 ) -> Any:
-    """Net traction coefficient mu = NT/W as a function of slip, paper eq. 5.
+    r"""Net traction coefficient mu = NT/W as a function of slip, paper eq. 5.
 
-    .. math:: \\mu = \\pm\\left[C_1(1-e^{-C_2 B_n})(1-e^{\\mp C_3 S})
-              - \\left(\\frac{C_5}{B_n} \\pm \\frac{C_6 S}{\\sqrt{B_n}}\\right)\\right]
+    .. math:: \mu = \pm\left[C_1(1-e^{-C_2 B_n})(1-e^{\mp C_3 S})
+              - \left(\frac{C_5}{B_n} \pm \frac{C_6 S}{\sqrt{B_n}}\right)\right]
 
     For driving (S >= 0) this equals ``GT/W - MR/W`` of eq. 3-4 exactly. For
     braking (S < 0) eq. 5 as printed is the odd mirror of the driving branch,
@@ -215,11 +216,11 @@ class TractionPeak:
 
 
 def peak_slip(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> Any:
-    """Exact optimal slip S_p of the driving branch of eq. 5, in closed form.
+    r"""Exact optimal slip S_p of the driving branch of eq. 5, in closed form.
 
     Setting d mu / dS = 0 in eq. 5 for S > 0 gives
 
-    .. math:: S^* = \\frac{1}{C_3}\\ln\\frac{C_1(1-e^{-C_2 B_n}) C_3 \\sqrt{B_n}}{C_6}
+    .. math:: S^* = \frac{1}{C_3}\ln\frac{C_1(1-e^{-C_2 B_n}) C_3 \sqrt{B_n}}{C_6}
 
     and since d^2 mu / dS^2 < 0 the stationary point is the maximum. S_p is S*
     clipped to [0, 1]: S_p = 0 when no interior peak exists (the argument of the
@@ -278,7 +279,7 @@ def traction_peak(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -
 
 
 def saturating_model(bn: ArrayLike, a: float, b: float) -> Any:
-    """The regression form of paper eq. 6-7, ``a Bn / (b + Bn)``.
+    """Evaluate the regression form of paper eq. 6-7, ``a Bn / (b + Bn)``.
 
     Parameters
     ----------
@@ -299,7 +300,7 @@ def saturating_model(bn: ArrayLike, a: float, b: float) -> Any:
 
 
 def paper_peak_friction(bn: ArrayLike) -> Any:
-    """The paper's regression for the peak friction coefficient, eq. 6.
+    """Return the paper's regression for the peak friction coefficient, eq. 6.
 
     ``mu_p = 0.932 Bn / (9.557 + Bn)``. Off the exact peak by +30 % at Bn = 10
     and by a factor of seven at Bn = 5; kept for comparison.
@@ -318,7 +319,7 @@ def paper_peak_friction(bn: ArrayLike) -> Any:
 
 
 def paper_peak_slip(bn: ArrayLike) -> Any:
-    """The paper's regression for the optimal slip, eq. 7.
+    """Return the paper's regression for the optimal slip, eq. 7.
 
     ``S_p = 0.6943 Bn / (6.0487 + Bn)``.
 
@@ -438,3 +439,37 @@ def fit_peak_models(
         bn_min=float(bn_min),
         bn_max=float(bn_max),
     )
+
+
+def traction_peak_scalar(
+    bn: float, coefficients: BrixiusCoefficients = BIAS_PLY
+) -> tuple[float, float]:
+    """Driving peak ``(mu_p, S_p)`` of eq. 5 for one float Bn, with the math module.
+
+    The same closed form as :func:`peak_slip` and :func:`traction_peak`, for the
+    streaming estimator's hot path (NumPy's per-call overhead on scalars is ~1 µs
+    an operation). The tests check it against the vectorized form.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    tuple of float
+        (mu_p, S_p); (NaN, NaN) for Bn <= 0 or NaN.
+    """
+    if not bn > 0.0:
+        return math.nan, math.nan
+    c = coefficients
+    amp = -c.c1 * math.expm1(-c.c2 * bn)
+    root = math.sqrt(bn)
+    if c.c6 == 0.0:
+        s = 1.0
+    else:
+        ratio = amp * c.c3 * root / c.c6
+        s = min(max(math.log(ratio) / c.c3, 0.0), 1.0) if ratio > 0.0 else 0.0
+    return amp * -math.expm1(-c.c3 * s) - (c.c5 / bn + c.c6 * s / root), s

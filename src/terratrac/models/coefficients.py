@@ -10,6 +10,7 @@ A user may build their own set with ``BrixiusCoefficients(c1=..., ...)``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -42,7 +43,7 @@ class BrixiusCoefficients:
 
     def __post_init__(self) -> None:
         values = (self.c1, self.c2, self.c3, self.c4, self.c5, self.c6)
-        if not all(v == v and abs(v) != float("inf") for v in values):
+        if not all(math.isfinite(v) for v in values):
             msg = f"Brixius coefficients must be finite, got {values}"
             raise ValueError(msg)
         if self.c1 <= 0 or self.c2 <= 0 or self.c3 <= 0 or self.c6 < 0 or self.c5 < 0:
@@ -59,8 +60,7 @@ BIAS_PLY = BrixiusCoefficients(
     c6=0.5,
     name="bias-ply",
     source=(
-        "Brixius (1987), ASAE paper 87-1622; ASABE Standard D497; "
-        "as used in the paper, section II"
+        "Brixius (1987), ASAE paper 87-1622; ASABE Standard D497; as used in the paper, section II"
     ),
 )
 """Bias-ply tires: the coefficients used by the paper (section II, after eq. 5)."""

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.models._array import as_float, unwrap
@@ -37,9 +36,9 @@ def traction_envelope(
     mu_peak_braking: ArrayLike | None = None,
     wheels: int = 1,
 ) -> TractionEnvelope:
-    """Allowable traction region of a wheel or an axle, paper eq. 17.
+    r"""Return the allowable traction region of a wheel or an axle, paper eq. 17.
 
-    .. math:: -\\mu_p W\\,(S=-S_p) \\le F_T \\le \\mu_p W\\,(S=S_p)
+    .. math:: -\mu_p W\,(S=-S_p) \le F_T \le \mu_p W\,(S=S_p)
 
     Parameters
     ----------

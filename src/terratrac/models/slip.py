@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -17,10 +20,10 @@ def slip_ratio(
     wheel_radius_m: ArrayLike,
     *,
     standstill_mps: float = STANDSTILL_MPS,
-) -> float | np.ndarray:
-    """Longitudinal slip ratio of a wheel, paper eq. 1.
+) -> Any:
+    r"""Longitudinal slip ratio of a wheel, paper eq. 1.
 
-    .. math:: S = \\frac{r\\omega - v_x}{\\max(v_x, r\\omega)}
+    .. math:: S = \frac{r\omega - v_x}{\max(v_x, r\omega)}
 
     Driving (the rim is faster than the body) gives ``0 < S <= 1``; braking gives
     ``-1 <= S < 0``. Reversing is handled with speed magnitudes, so the sign of S
@@ -55,3 +58,36 @@ def slip_ratio(
     with np.errstate(invalid="ignore", divide="ignore"):
         s = np.where(ok, (arim - av) / np.where(ok, denom, 1.0), np.nan)
     return unwrap(np.asarray(s, dtype=np.float64))
+
+
+def slip_ratio_scalar(
+    body_speed_mps: float,
+    wheel_speed_radps: float,
+    wheel_radius_m: float,
+    standstill_mps: float = STANDSTILL_MPS,
+) -> float:
+    """:func:`slip_ratio` for one sample, with plain floats (streaming hot path).
+
+    Parameters
+    ----------
+    body_speed_mps
+        Longitudinal body speed v_x [m/s].
+    wheel_speed_radps
+        Wheel angular speed omega [rad/s].
+    wheel_radius_m
+        Rolling radius r [m].
+    standstill_mps
+        Standstill threshold [m/s].
+
+    Returns
+    -------
+    float
+        Slip ratio S [-], NaN where :func:`slip_ratio` gives NaN.
+    """
+    rim = wheel_speed_radps * wheel_radius_m
+    av = abs(body_speed_mps)
+    arim = abs(rim)
+    denom = max(av, arim)
+    if not (denom >= standstill_mps and body_speed_mps * rim >= 0.0 and wheel_radius_m > 0.0):
+        return math.nan
+    return (arim - av) / denom

@@ -32,10 +32,10 @@ def willoughby_sinkage(
     deflection_m: ArrayLike,
     passes: ArrayLike = 1,
 ) -> Any:
-    """Wheel sinkage from the Willoughby model, paper eq. 8.
+    r"""Wheel sinkage from the Willoughby model, paper eq. 8.
 
-    .. math:: z = \\frac{5 d \\sqrt{N}}
-              {\\left[\\frac{RCI\\, b\\, d}{W (1-\\delta/h)^{3/2} S^{1/5}}\\right]^{5/3}}
+    .. math:: z = \frac{5 d \sqrt{N}}
+              {\left[\frac{RCI\, b\, d}{W (1-\delta/h)^{3/2} S^{1/5}}\right]^{5/3}}
 
     Parameters
     ----------
@@ -81,12 +81,12 @@ def rci_from_sinkage(
     deflection_m: ArrayLike,
     passes: ArrayLike = 1,
 ) -> Any:
-    """Rating cone index from measured sinkage and slip: eq. 8 solved for RCI.
+    r"""Rating cone index from measured sinkage and slip: eq. 8 solved for RCI.
 
     Eq. 9 is garbled in the paper's text; solving eq. 8 gives
 
-    .. math:: RCI = \\frac{(5\\sqrt{N})^{3/5}\\, W (1-\\delta/h)^{3/2} S^{1/5}}
-              {b\\, d^{2/5} z^{3/5}}
+    .. math:: RCI = \frac{(5\sqrt{N})^{3/5}\, W (1-\delta/h)^{3/2} S^{1/5}}
+              {b\, d^{2/5} z^{3/5}}
 
     which for N = 1 has the paper's constant 5^(3/5) = 2.6265.
 

@@ -1,0 +1,178 @@
+r"""Scalar recursive least squares with exponential forgetting.
+
+The filter estimates a constant theta from measurements x_k = theta + e_k with
+noise variance 1/w_k (w_k is the measurement's information weight; w_k = 0
+skips a sample), minimising the exponentially forgotten weighted cost
+
+.. math:: J_k(\theta) = \sum_{i \le k} \lambda^{k-i} w_i (x_i - \theta)^2 .
+
+The object form :class:`RecursiveLeastSquares` runs the textbook covariance
+update (gain K, covariance P); the procedural form :func:`rls_filter` runs the
+equivalent information form R = 1/P over whole arrays with two first-order IIR
+filters (``scipy.signal.lfilter``). The tests check they agree to round-off.
+
+The paper smooths its mobility number with this filter, forgetting factor 0.93
+(section IV-C).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from terratrac.models._array import FloatArray, as_float
+
+PAPER_FORGETTING = 0.93
+"""Forgetting factor lambda of the paper's RLS filter (section IV-C)."""
+
+
+def check_forgetting(forgetting: float, name: str = "forgetting") -> float:
+    """Return ``forgetting`` if it is a valid factor in (0, 1], else raise ValueError."""
+    if not (isinstance(forgetting, int | float) and 0.0 < forgetting <= 1.0):
+        msg = f"{name} must be in (0, 1], got {forgetting!r}"
+        raise ValueError(msg)
+    return float(forgetting)
+
+
+class RecursiveLeastSquares:
+    """Scalar RLS with exponential forgetting (object form, one sample at a time).
+
+    Parameters
+    ----------
+    forgetting
+        Forgetting factor lambda in (0, 1]; 1 gives the plain least-squares mean.
+
+    Attributes
+    ----------
+    theta : float
+        Current estimate (NaN before the first informative sample).
+    P : float
+        Estimate covariance, in units of 1/w (inf before the first sample).
+    K : float
+        Gain of the last update.
+    forgetting : float
+        lambda.
+    """
+
+    __slots__ = ("K", "P", "forgetting", "theta")
+
+    def __init__(self, forgetting: float = PAPER_FORGETTING) -> None:
+        self.forgetting = check_forgetting(forgetting)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything: theta = NaN, P = inf."""
+        self.theta = math.nan
+        self.P = math.inf
+        self.K = 0.0
+
+    def update(self, x: float, w: float = 1.0) -> float:
+        """Fold in one measurement and return the new estimate.
+
+        Parameters
+        ----------
+        x
+            Measurement.
+        w
+            Information weight (inverse noise variance), >= 0; 0 only forgets.
+
+        Returns
+        -------
+        float
+            theta after the update.
+        """
+        lam = self.forgetting
+        if w <= 0.0:
+            self.K = 0.0
+            self.P = self.P / lam  # P_k = P_{k-1} / lambda (no information)
+            return self.theta
+        if math.inf == self.P:  # first information: theta = x, P = 1/w
+            self.K = 1.0
+            self.theta = x
+            self.P = 1.0 / w
+            return x
+        p = self.P
+        self.K = k = w * p / (lam + w * p)  # K_k = P phi / (lambda/w + phi P phi), phi = 1
+        self.theta = self.theta + k * (x - self.theta)  # theta_k = theta + K (x - phi theta)
+        self.P = p / (lam + w * p)  # P_k = (1 - K phi) P / lambda
+        return self.theta
+
+
+@dataclass(frozen=True, slots=True)
+class RlsResult:
+    """Output of :func:`rls_filter`.
+
+    Attributes
+    ----------
+    theta
+        Estimate after each sample (NaN before the first informative one).
+    P
+        Covariance after each sample (inf before the first informative one).
+    """
+
+    theta: FloatArray
+    P: FloatArray
+
+
+def exponential_sum(u: ArrayLike, forgetting: float, initial: float = 0.0) -> FloatArray:
+    """First-order recursion ``y_k = lambda y_{k-1} + u_k`` with ``y_{-1} = initial``.
+
+    Parameters
+    ----------
+    u
+        Input sequence.
+    forgetting
+        lambda.
+    initial
+        The value before the first input.
+
+    Returns
+    -------
+    numpy.ndarray
+        y, same length as u.
+    """
+    from scipy.signal import lfilter
+
+    arr = as_float(u)
+    if arr.size == 0:
+        return arr.copy()
+    out, _ = lfilter([1.0], [1.0, -forgetting], arr, zi=[forgetting * initial])
+    return np.asarray(out, dtype=np.float64)
+
+
+def rls_filter(x: ArrayLike, w: ArrayLike, forgetting: float = PAPER_FORGETTING) -> RlsResult:
+    r"""Scalar RLS with forgetting over whole arrays (procedural, information form).
+
+    With R_k = 1/P_k the update of :class:`RecursiveLeastSquares` is
+
+    .. math:: R_k = \lambda R_{k-1} + w_k, \qquad
+              R_k \theta_k = \lambda R_{k-1} \theta_{k-1} + w_k x_k ,
+
+    two first-order linear recursions evaluated with ``scipy.signal.lfilter``.
+
+    Parameters
+    ----------
+    x
+        Measurements (ignored where w == 0; may be NaN there).
+    w
+        Information weights, >= 0.
+    forgetting
+        lambda in (0, 1].
+
+    Returns
+    -------
+    RlsResult
+        theta and P after every sample.
+    """
+    lam = check_forgetting(forgetting)
+    xa = as_float(x)
+    wa = as_float(w)
+    info = exponential_sum(wa, lam)
+    wx = np.where(wa > 0, wa * xa, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        theta = np.where(info > 0, exponential_sum(wx, lam) / info, np.nan)
+        p = np.where(info > 0, 1.0 / info, np.inf)
+    return RlsResult(theta=theta, P=p)

@@ -1,0 +1,143 @@
+"""Layer 4: whole jobs that tie readers, the estimator and writers together.
+
+The CLI calls these; they are also the library entry points for scripts.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from terratrac.errors import InputError
+from terratrac.estimation.estimator import (
+    ESTIMATE_COLUMNS,
+    EstimatorConfig,
+    OnlineEstimator,
+    summarize,
+)
+from terratrac.io import open_log, open_writer
+from terratrac.robot import Robot
+
+INPUT_COLUMNS = (
+    "time_s",
+    "body_speed_mps",
+    "wheel_speed_radps",
+    "slip",
+    "sinkage_m",
+    "wheel_load_kn",
+)
+"""Columns of a drive log the estimator reads (see README, "Log format")."""
+
+
+def _summary_accumulator() -> dict[str, Any]:
+    return {"samples": 0, "valid_samples": 0, "used_samples": 0, "reasons": {}, "final": None}
+
+
+def _merge(total: dict[str, Any], part: dict[str, Any]) -> None:
+    for key in ("samples", "valid_samples", "used_samples"):
+        total[key] += part[key]
+    for reason, count in part["reasons"].items():
+        total["reasons"][reason] = total["reasons"].get(reason, 0) + count
+    if part["final"] is not None:
+        total["final"] = part["final"]
+
+
+def estimate_log(
+    log_path: str | Path,
+    out_path: str | Path | None,
+    robot: Robot,
+    config: EstimatorConfig | None = None,
+    *,
+    topics: Mapping[str, str] | str | Path | None = None,
+    chunk_rows: int = 262_144,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Estimate the traction peak along a drive log, chunk by chunk.
+
+    Memory stays flat: the log is read, estimated and written ``chunk_rows`` rows
+    at a time, and the output file appears (atomically) only when complete.
+    Columns of the log that the estimator does not produce (ground truth, other
+    sensors) are carried through to the output after the estimate columns.
+
+    Parameters
+    ----------
+    log_path
+        CSV, Parquet or ROS 2 bag.
+    out_path
+        Output ``.csv`` or ``.parquet``; None writes nothing.
+    robot
+        The robot.
+    config
+        Estimator settings.
+    topics
+        Topic map for ROS 2 bags.
+    chunk_rows
+        Rows per chunk.
+    progress
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    dict
+        Summary (see :func:`terratrac.estimation.estimator.summarize`) with
+        ``input`` and ``output`` paths.
+
+    Raises
+    ------
+    InputError
+        Bad log, bad output path (no output is left behind).
+    """
+    reader = open_log(log_path, chunk_rows=chunk_rows, topics=topics)
+    names = reader.columns
+    use_slip = "slip" in names
+    passthrough = [c for c in names if c not in ESTIMATE_COLUMNS]
+    estimator = OnlineEstimator(robot, config)
+    total = _summary_accumulator()
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(reader)
+        columns = [*ESTIMATE_COLUMNS, *passthrough]
+        writer = stack.enter_context(open_writer(out_path, columns)) if out_path else None
+        bar: Any = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = stack.enter_context(
+                tqdm(unit=" samples", unit_scale=True, desc="estimate", leave=False)
+            )
+        for chunk in reader:
+            cols = chunk.columns
+            table = estimator.update_many(
+                cols["time_s"],
+                cols["sinkage_m"],
+                body_speed_mps=None if use_slip else cols.get("body_speed_mps"),
+                wheel_speed_radps=None if use_slip else cols.get("wheel_speed_radps"),
+                slip=cols["slip"] if use_slip else None,
+                wheel_load_kn=cols.get("wheel_load_kn"),
+            )
+            _merge(total, summarize(table))
+            if writer is not None:
+                writer.write({**table.columns, **{c: cols[c] for c in passthrough}})
+            if bar is not None:
+                bar.update(len(table))
+        if total["samples"] == 0:
+            raise InputError("log has no samples", source=str(log_path))
+    total["input"] = str(log_path)
+    total["output"] = None if out_path is None else str(out_path)
+    return total
+
+
+def finite_or_none(value: Any) -> Any:
+    """JSON-safe value: NaN and inf become None, NumPy scalars become Python ones."""
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_or_none(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
