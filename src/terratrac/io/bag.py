@@ -18,7 +18,7 @@ input         message type                            field
 body_speed    nav_msgs/msg/Odometry                   twist.twist.linear.x [m/s]
 body_speed    geometry_msgs/msg/TwistStamped          twist.linear.x [m/s]
 wheel_speed   sensor_msgs/msg/JointState              velocity[joint] [rad/s]
-sinkage       sensor_msgs/msg/Range                   range [m]
+sinkage       sensor_msgs/msg/Range                   range [m], float32
 sinkage       std_msgs/msg/Float64                    data [m]
 load          std_msgs/msg/Float64                    data [kN]
 slip          std_msgs/msg/Float64                    data [-]

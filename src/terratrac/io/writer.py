@@ -13,7 +13,7 @@ CSV format (written by :func:`pyarrow.csv.write_csv`):
 - booleans as ``true`` / ``false``;
 - integers as integers; text quoted with ``"`` (doubled inside), a missing
   text value (None) as an empty cell;
-- a header line of column names, LF line ends, UTF-8.
+- a header line of column names (quoted only when needed), LF line ends, UTF-8.
 
 Parquet: each :meth:`LogWriter.write` call becomes one row group, with the
 column types of the first call (float64, bool, int64 or string).
@@ -22,6 +22,8 @@ column types of the first call (float64, bool, int64 or string).
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import os
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -96,6 +98,7 @@ class LogWriter:
         os.close(fd)
         self._tmp = Path(tmp)
         self._sink: Any = None
+        self._file: Any = None
         self._schema: Any = None
         self._closed = False
 
@@ -161,10 +164,17 @@ class LogWriter:
         import pyarrow.parquet as pq
 
         if self._format == ".csv":
+            import pyarrow as pa
+
+            # Header written by hand so names are quoted only when needed.
+            self._file = pa.OSFile(str(self._tmp), "wb")
+            line = io.StringIO()
+            csv.writer(line, lineterminator="\n").writerow(self.columns)
+            self._file.write(line.getvalue().encode("utf-8"))
             self._sink = pacsv.CSVWriter(
-                str(self._tmp),
+                self._file,
                 self._schema,
-                write_options=pacsv.WriteOptions(quoting_style="needed"),
+                write_options=pacsv.WriteOptions(include_header=False, quoting_style="needed"),
             )
         else:
             self._sink = pq.ParquetWriter(str(self._tmp), self._schema)
@@ -180,6 +190,9 @@ class LogWriter:
             self._open_sink()
         self._sink.close()
         self._sink = None
+        if self._file is not None:
+            self._file.close()
+            self._file = None
 
     def commit(self) -> None:
         """Finish the file and rename it onto the destination."""
@@ -203,6 +216,10 @@ class LogWriter:
             with contextlib.suppress(Exception):
                 self._sink.close()
             self._sink = None
+        if self._file is not None:
+            with contextlib.suppress(Exception):
+                self._file.close()
+            self._file = None
         with contextlib.suppress(FileNotFoundError):
             self._tmp.unlink()
 

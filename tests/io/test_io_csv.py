@@ -1,0 +1,207 @@
+"""CSV drive logs: reading, chunking, faults and bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from terratrac.errors import InputError
+from terratrac.io import open_log, open_writer, read_log
+
+HEADER = "time_s,wheel_speed_radps,body_speed_mps,sinkage_m\n"
+
+
+def _table(n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {
+        "time_s": np.arange(n) * 0.01,
+        "wheel_speed_radps": rng.uniform(0, 5, n),
+        "body_speed_mps": rng.uniform(0, 2, n),
+        "sinkage_m": rng.lognormal(-5, 1, n),
+        "true_rci_kpa": rng.uniform(100, 2000, n),
+    }
+
+
+def _write(path: Path, table: dict[str, np.ndarray]) -> Path:
+    with open_writer(path, list(table)) as out:
+        out.write(table)
+    return path
+
+
+def test_round_trip_through_writer_is_bit_exact(tmp_path: Path) -> None:
+    table = _table(1000)
+    table["sinkage_m"][[3, 4, 5]] = [np.nan, np.inf, -np.inf]
+    back = read_log(_write(tmp_path / "run.csv", table))
+    assert list(back) == list(table)
+    for name, values in table.items():
+        np.testing.assert_array_equal(back[name], values)
+
+
+def test_chunked_read_gives_the_same_data_as_one_read(tmp_path: Path) -> None:
+    path = _write(tmp_path / "run.csv", _table(1003))
+    whole = read_log(path)
+    chunks = list(open_log(path, chunk_rows=100))
+    assert [len(c) for c in chunks] == [100] * 10 + [3]
+    for name, values in whole.items():
+        np.testing.assert_array_equal(np.concatenate([c.columns[name] for c in chunks]), values)
+
+
+def test_chunk_first_row_and_first_line_count_from_the_header(tmp_path: Path) -> None:
+    path = _write(tmp_path / "run.csv", _table(250))
+    chunks = list(open_log(path, chunk_rows=100))
+    assert [c.first_row for c in chunks] == [0, 100, 200]
+    assert [c.first_line for c in chunks] == [2, 102, 202]
+
+
+def test_chunk_columns_are_float64(write_csv) -> None:
+    chunk = next(iter(open_log(write_csv(HEADER + "0,1,2,3\n"))))
+    assert all(v.dtype == np.float64 for v in chunk.columns.values())
+
+
+def test_empty_nan_and_inf_cells_are_sensor_faults(write_csv) -> None:
+    path = write_csv(HEADER + "0,,nan,inf\n1,NaN,-inf,Inf\n")
+    log = read_log(path)
+    np.testing.assert_array_equal(log["wheel_speed_radps"], [np.nan, np.nan])
+    np.testing.assert_array_equal(log["body_speed_mps"], [np.nan, -np.inf])
+    np.testing.assert_array_equal(log["sinkage_m"], [np.inf, np.inf])
+
+
+def test_extra_columns_are_carried_through(write_csv) -> None:
+    log = read_log(write_csv("time_s,slip,sinkage_m,true_bn\n0,0.1,0.01,37.5\n"))
+    assert list(log) == ["time_s", "slip", "sinkage_m", "true_bn"]
+    assert log["true_bn"][0] == 37.5
+
+
+def test_slip_alone_replaces_the_speed_columns(write_csv) -> None:
+    log = read_log(write_csv("time_s,sinkage_m,slip\n0,0.01,0.1\n"))
+    assert log["slip"][0] == 0.1
+
+
+def test_header_names_are_stripped_and_may_be_quoted(write_csv) -> None:
+    log = read_log(write_csv('"time_s", sinkage_m ,slip\n0,0.01,0.1\n'))
+    assert list(log) == ["time_s", "sinkage_m", "slip"]
+
+
+def test_blank_lines_at_the_end_are_ignored(write_csv) -> None:
+    log = read_log(write_csv(HEADER + "0,1,2,3\n1,1,2,3\n\n\n"))
+    assert len(log["time_s"]) == 2
+
+
+def test_windows_line_ends_are_read(write_csv) -> None:
+    log = read_log(write_csv(HEADER.replace("\n", "\r\n") + "0,1,2,3\r\n1,1,2,3\r\n"))
+    np.testing.assert_array_equal(log["sinkage_m"], [3, 3])
+
+
+def test_validate_false_accepts_any_numeric_table(write_csv) -> None:
+    log = read_log(write_csv("a,b\n1,2\n"), validate=False)
+    assert log["b"][0] == 2
+
+
+# -- bad input -----------------------------------------------------------------
+
+
+def _error(path: Path, **kwargs: object) -> InputError:
+    with pytest.raises(InputError) as info:
+        read_log(path, **kwargs)  # type: ignore[arg-type]
+    message = str(info.value)
+    assert path.name in message
+    assert "\n" not in message
+    return info.value
+
+
+def test_text_cell_names_file_line_column_and_value(write_csv) -> None:
+    err = _error(write_csv(HEADER + "0,1,2,3\n1,1,abc,3\n"))
+    assert (err.line, err.column) == (3, "body_speed_mps")
+    assert "'abc'" in str(err)
+    assert "line 3" in str(err)
+    assert "column 'body_speed_mps'" in str(err)
+
+
+def test_text_cell_deep_in_a_large_file_is_located_exactly(tmp_path: Path) -> None:
+    path = tmp_path / "big.csv"
+    rows = [f"{i},1.25,0.5,0.0125" for i in range(200_000)]
+    rows[150_000] = "150000,1.25,0.5,oops"
+    path.write_text(HEADER + "\n".join(rows) + "\n")
+    reader = open_log(path, chunk_rows=10_000)
+    with pytest.raises(InputError) as info:
+        for _ in reader:
+            pass
+    assert (info.value.line, info.value.column) == (150_002, "sinkage_m")
+    assert "'oops'" in str(info.value)
+
+
+def test_row_with_too_few_values_names_the_line(write_csv) -> None:
+    err = _error(write_csv(HEADER + "0,1,2,3\n1,1,2\n"))
+    assert err.line == 3
+    assert "expected 4 values, found 3" in str(err)
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    assert "not found" in str(_error(tmp_path / "nope.csv"))
+
+
+def test_empty_file(write_csv) -> None:
+    assert "empty" in str(_error(write_csv("")))
+
+
+def test_header_without_rows(write_csv) -> None:
+    assert "no data rows" in str(_error(write_csv(HEADER)))
+
+
+@pytest.mark.parametrize(("delimiter", "word"), [(";", "semicolon"), ("\t", "tab")])
+def test_wrong_delimiter_is_named(write_csv, delimiter: str, word: str) -> None:
+    text = HEADER.replace(",", delimiter) + delimiter.join("0123") + "\n"
+    err = _error(write_csv(text))
+    assert "delimiter" in str(err)
+    assert word in str(err)
+
+
+def test_semicolon_rows_under_a_comma_header_are_named(write_csv) -> None:
+    err = _error(write_csv(HEADER + "0;1;2;3\n"))
+    assert err.line == 2
+    assert "semicolon" in str(err)
+
+
+def test_binary_file_is_not_a_log(tmp_path: Path) -> None:
+    path = tmp_path / "run.csv"
+    path.write_bytes(bytes(range(256)) * 4)
+    assert "binary" in str(_error(path))
+
+
+def test_random_text_is_not_a_log(write_csv) -> None:
+    err = _error(write_csv("It was a dark and stormy night\nthe rain fell in torrents\n"))
+    assert "does not look like a drive log" in str(err)
+
+
+def test_parquet_content_in_a_csv_name_is_named(tmp_path: Path) -> None:
+    path = tmp_path / "run.csv"
+    path.write_bytes(b"PAR1" + b"\x00" * 64)
+    assert "Parquet" in str(_error(path))
+
+
+def test_missing_column_suggests_the_nearest_name(write_csv) -> None:
+    err = _error(write_csv("time_s,slip,sinkage_mm\n0,0.1,2\n"))
+    assert "missing column 'sinkage_m' (did you mean 'sinkage_mm'?)" in str(err)
+
+
+def test_missing_speed_column_without_slip(write_csv) -> None:
+    err = _error(write_csv("time_s,sinkage_m,wheel_speed_radps\n0,0.1,2\n"))
+    assert "missing column 'body_speed_mps'" in str(err)
+
+
+def test_duplicate_column_names(write_csv) -> None:
+    err = _error(write_csv("time_s,sinkage_m,slip,slip\n0,0.1,2,3\n"))
+    assert "duplicate column name 'slip'" in str(err)
+
+
+def test_empty_column_name(write_csv) -> None:
+    assert "empty column name" in str(_error(write_csv("time_s,sinkage_m,slip,\n0,1,2,3\n")))
+
+
+def test_directory_is_not_a_csv(tmp_path: Path) -> None:
+    path = tmp_path / "logs.csv"
+    path.mkdir()
+    with pytest.raises(InputError, match=r"logs\.csv"):
+        open_log(path)
