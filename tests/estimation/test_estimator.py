@@ -1,0 +1,286 @@
+"""Tests of the online estimator: streaming == batch, recovery, gating and faults."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from terratrac.estimation.estimator import (
+    ESTIMATE_COLUMNS,
+    EstimateTable,
+    EstimatorConfig,
+    OnlineEstimator,
+    estimate_batch,
+    summarize,
+)
+from terratrac.models.brixius import mobility_number, traction_peak
+from terratrac.models.willoughby import willoughby_sinkage
+from terratrac.robot import Robot, load_robot
+
+ROBOT = load_robot("default")
+T = ROBOT.tire
+
+
+def sinkage(rci: float | np.ndarray, slip: np.ndarray, load: float | np.ndarray | None = None):
+    w = ROBOT.wheel_load_kn if load is None else load
+    return willoughby_sinkage(
+        rci, slip, w, T.width_m, T.diameter_m, T.section_height_m, T.deflection_m
+    )
+
+
+def noisy_log(n: int = 3000, rci: float = 200.0, seed: int = 0) -> dict[str, np.ndarray]:
+    """A paper-mode log: slip noise 0.005 absolute, sinkage noise 5 % relative."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 100.0
+    s_true = 0.12 + 0.04 * np.sin(0.7 * t)
+    z_true = sinkage(rci, s_true)
+    return {
+        "time_s": t,
+        "slip": s_true + rng.normal(0, 0.005, n),
+        "sinkage_m": z_true * (1 + rng.normal(0, 0.05, n)),
+    }
+
+
+def stream(robot: Robot, log: dict[str, np.ndarray], config: EstimatorConfig | None = None):
+    est = OnlineEstimator(robot, config)
+    rows = []
+    keys = [k for k in ("body_speed_mps", "wheel_speed_radps", "slip", "wheel_load_kn") if k in log]
+    for i in range(log["time_s"].size):
+        kw = {k: float(log[k][i]) for k in keys}
+        rows.append(est.update(float(log["time_s"][i]), float(log["sinkage_m"][i]), **kw))
+    return rows
+
+
+def batch(log: dict[str, np.ndarray], config: EstimatorConfig | None = None) -> EstimateTable:
+    kw = {
+        k: log[k]
+        for k in ("body_speed_mps", "wheel_speed_radps", "slip", "wheel_load_kn")
+        if k in log
+    }
+    return estimate_batch(ROBOT, log["time_s"], log["sinkage_m"], config=config, **kw)
+
+
+def assert_same(table: EstimateTable, rows: list) -> None:
+    for col in ESTIMATE_COLUMNS:
+        got = table[col]
+        want = np.array([getattr(r, col) for r in rows])
+        if got.dtype.kind == "f":
+            # Same recursions in covariance (stream) and information (batch) form:
+            # they differ by a few ulps per step, and the filters are contractive.
+            np.testing.assert_allclose(
+                got, want, rtol=1e-12, atol=1e-300, equal_nan=True, err_msg=col
+            )
+        else:
+            np.testing.assert_array_equal(got, want, err_msg=col)
+
+
+def faulty_log(seed: int = 1) -> dict[str, np.ndarray]:
+    log = noisy_log(2500, seed=seed)
+    rng = np.random.default_rng(seed)
+    z, s, t = log["sinkage_m"], log["slip"], log["time_s"]
+    z[rng.choice(z.size, 25, replace=False)] *= 3.0  # spikes
+    z[100:110] = np.nan
+    z[200] = -0.01
+    s[300:305] = -0.2  # braking
+    s[400] = 1.5
+    s[500] = np.inf
+    z[600:630] = z[600]  # stuck sensor
+    t[700] = t[699]  # duplicate timestamp
+    t[800] = t[790]  # time going backwards
+    t[1200:] += 2.0  # a gap that resets the filter
+    t[1500] = np.nan
+    return log
+
+
+def test_noise_free_log_recovers_the_true_rci() -> None:
+    t = np.arange(50) / 100
+    s = np.full(50, 0.1)
+    table = estimate_batch(ROBOT, t, sinkage(350.0, s), slip=s)
+    # Willoughby round trip in log space: exact up to a few ulps of ln(350).
+    np.testing.assert_allclose(table["rci_kpa"][table["valid"]], 350.0, rtol=1e-12)
+
+
+def test_estimate_matches_the_model_chain_at_the_sample_load() -> None:
+    t = np.arange(20) / 100
+    s = np.full(20, 0.1)
+    load = np.full(20, 3.0)
+    table = estimate_batch(ROBOT, t, sinkage(500.0, s, 3.0), slip=s, wheel_load_kn=load)
+    bn = mobility_number(500.0, T.width_m, T.diameter_m, 3.0, T.section_height_m, T.deflection_m)
+    peak = traction_peak(bn)
+    assert table["mobility_number"][-1] == pytest.approx(bn, rel=1e-12)
+    assert table["mu_peak"][-1] == pytest.approx(peak.mu_peak, rel=1e-12)
+    assert table["max_traction_kn"][-1] == pytest.approx(peak.mu_peak * 3.0, rel=1e-12)
+
+
+def test_streaming_equals_batch_on_a_clean_log() -> None:
+    log = noisy_log()
+    assert_same(batch(log), stream(ROBOT, log))
+
+
+def test_streaming_equals_batch_on_a_log_full_of_faults() -> None:
+    log = faulty_log()
+    assert_same(batch(log), stream(ROBOT, log))
+
+
+def test_streaming_equals_batch_with_slip_from_speeds_and_load() -> None:
+    rng = np.random.default_rng(3)
+    n = 1500
+    t = np.arange(n) / 100
+    v = 1.0 + 0.2 * np.sin(t)
+    s_true = 0.1 + 0.02 * np.cos(t)
+    omega = v / (1 - s_true) / ROBOT.radius_m
+    load = 2.45 + 0.3 * np.sin(0.3 * t)
+    log = {
+        "time_s": t,
+        "body_speed_mps": v + rng.normal(0, 0.01, n),
+        "wheel_speed_radps": omega + rng.normal(0, 0.01, n),
+        "sinkage_m": sinkage(600.0, s_true, load) * (1 + rng.normal(0, 0.05, n)),
+        "wheel_load_kn": load,
+    }
+    log["body_speed_mps"][50:60] = 0.0
+    log["wheel_speed_radps"][50:60] = 0.0  # standstill
+    log["wheel_speed_radps"][70] = -3.0  # wheel against travel
+    log["wheel_load_kn"][80] = -1.0
+    assert_same(batch(log), stream(ROBOT, log))
+
+
+def test_paper_single_filter_streaming_equals_batch() -> None:
+    cfg = EstimatorConfig(slow_forgetting=None)
+    log = faulty_log(5)
+    assert_same(batch(log, cfg), stream(ROBOT, log, cfg))
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 333, 2500])
+def test_chunked_batch_equals_one_batch(chunk: int) -> None:
+    log = faulty_log(2)
+    whole = batch(log)
+    est = OnlineEstimator(ROBOT)
+    parts = [
+        est.update_many(
+            log["time_s"][i : i + chunk],
+            log["sinkage_m"][i : i + chunk],
+            slip=log["slip"][i : i + chunk],
+        )
+        for i in range(0, log["time_s"].size, chunk)
+    ]
+    for col in ESTIMATE_COLUMNS:
+        joined = np.concatenate([p[col] for p in parts])
+        if joined.dtype.kind == "f":
+            np.testing.assert_allclose(joined, whole[col], rtol=1e-12, equal_nan=True, err_msg=col)
+        else:
+            np.testing.assert_array_equal(joined, whole[col], err_msg=col)
+
+
+def test_fault_reasons_are_reported() -> None:
+    table = batch(faulty_log())
+    reason = table["reason"]
+    assert set(reason[100:110]) == {"input_nonfinite"}
+    assert reason[200] == "sinkage_below_noise"
+    assert set(reason[300:305]) == {"braking"}
+    assert reason[400] == "slip_out_of_range"
+    assert reason[500] == "input_nonfinite"
+    assert "stuck_sensor" in set(reason[600:630])
+    assert reason[700] == "time_not_increasing"
+    assert reason[800] == "time_not_increasing"
+    assert reason[1200] == "gap_reset"
+    assert reason[1500] == "time_invalid"
+    assert "outlier" in set(reason)
+
+
+def test_estimates_stay_finite_after_the_first_valid_sample_except_after_a_reset() -> None:
+    table = batch(faulty_log())
+    valid = table["valid"]
+    first = int(np.flatnonzero(valid)[0])
+    for col in ("rci_kpa", "mu_peak", "slip_peak", "max_traction_kn", "mu_peak_lo", "mu_peak_hi"):
+        seg = table[col][first:1200]
+        assert np.isfinite(seg).all(), col
+    # After the gap the filter restarts: a few warm-up samples, then valid again.
+    assert not valid[1200]
+    assert valid[1200 + 10 :].sum() > 1000
+
+
+def test_no_valid_estimate_without_informative_samples() -> None:
+    t = np.arange(100) / 100
+    table = estimate_batch(ROBOT, t, np.full(100, 0.01), slip=np.zeros(100))
+    assert not table["valid"].any()
+    assert set(table["reason"]) == {"slip_below_noise"}
+    assert summarize(table)["final"] is None
+
+
+def _rci_error_after(log: dict[str, np.ndarray], start: int, rci: float) -> float:
+    table = batch(log)
+    return float(np.max(np.abs(table["rci_kpa"][start:] / rci - 1)))
+
+
+def test_one_percent_of_ten_sigma_spikes_moves_the_estimate_less_than_one_percent() -> None:
+    clean = noisy_log(4000, seed=11)
+    spiky = {k: v.copy() for k, v in clean.items()}
+    rng = np.random.default_rng(12)
+    idx = rng.choice(4000, 40, replace=False)
+    sign = rng.choice([-1.0, 1.0], 40)
+    # 10 sigma of the 5 % sinkage noise: +/- 50 % of the sinkage (kept positive).
+    spiky["sinkage_m"][idx] *= np.maximum(1 + sign * 0.5, 0.05)
+    a = batch(clean)["mu_peak"][100:]
+    b = batch(spiky)["mu_peak"][100:]
+    assert np.max(np.abs(b / a - 1)) < 0.01
+
+
+def test_terrain_change_is_tracked_within_one_second() -> None:
+    n = 2000
+    t = np.arange(n) / 100
+    rng = np.random.default_rng(4)
+    s = np.full(n, 0.1)
+    rci = np.where(t < 10, 2000.0, 200.0)
+    log = {
+        "time_s": t,
+        "slip": s + rng.normal(0, 0.005, n),
+        "sinkage_m": sinkage(rci, s) * (1 + rng.normal(0, 0.05, n)),
+    }
+    table = batch(log)
+    mu_true = traction_peak(0.05 * 200.0 * 2.45 / ROBOT.wheel_load_kn).mu_peak
+    after = table["mu_peak"][(t >= 11.0)]
+    assert np.max(np.abs(after / mu_true - 1)) < 0.05
+
+
+def test_steady_estimate_is_more_precise_with_the_slow_filter() -> None:
+    errs = {}
+    for name, cfg in (
+        ("paper", EstimatorConfig(slow_forgetting=None)),
+        ("slow", EstimatorConfig()),
+    ):
+        table = batch(noisy_log(5000, seed=21), cfg)
+        errs[name] = float(np.sqrt(np.mean((table["rci_kpa"][500:] / 200 - 1) ** 2)))
+    # Effective window (1 + lambda) / (1 - lambda): 27.6 samples vs 199: rms ratio ~ 2.7.
+    assert errs["slow"] < errs["paper"] / 2
+
+
+def test_interval_brackets_the_estimate() -> None:
+    table = batch(noisy_log())
+    v = table["valid"]
+    for name in ("rci_kpa", "mobility_number", "mu_peak", "slip_peak", "max_traction_kn"):
+        assert (table[f"{name}_lo"][v] <= table[name][v]).all()
+        assert (table[name][v] <= table[f"{name}_hi"][v]).all()
+
+
+def test_update_rejects_mismatched_column_lengths() -> None:
+    with pytest.raises(ValueError, match="sinkage_m"):
+        estimate_batch(ROBOT, np.arange(3.0), np.ones(2), slip=np.ones(3))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"forgetting": 0.0}, {"slow_forgetting": 1.5}, {"slip_noise": 0.0}, {"confidence": 1.0}],
+)
+def test_invalid_config_is_rejected(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ValueError):
+        EstimatorConfig(**kwargs)
+
+
+def test_to_pandas_has_every_column() -> None:
+    table = batch(noisy_log(50))
+    df = table.to_pandas()
+    assert list(df.columns) == list(ESTIMATE_COLUMNS)
+    assert len(df) == 50
+    assert math.isfinite(df["mu_peak"].iloc[-1])
