@@ -274,7 +274,8 @@ def test_update_rejects_mismatched_column_lengths() -> None:
     [{"forgetting": 0.0}, {"slow_forgetting": 1.5}, {"slip_noise": 0.0}, {"confidence": 1.0}],
 )
 def test_invalid_config_is_rejected(kwargs: dict[str, float]) -> None:
-    with pytest.raises(ValueError):
+    (name,) = kwargs
+    with pytest.raises(ValueError, match=name):
         EstimatorConfig(**kwargs)
 
 
