@@ -194,6 +194,22 @@ def test_align_stream_propagates_faults() -> None:
     assert np.isnan(out).all()
 
 
+def test_streams_on_different_clocks_are_refused_with_a_hint(tmp_path: Path) -> None:
+    messages: list[BagMessage] = []
+    for k in range(5):
+        rx = T0 + k * 10 * MS
+        messages.append(("/sinkage", "std_msgs/msg/Float64", rx, float64(0.01)))
+        # header stamps on simulation time (starting at 0) while the bag runs on wall time
+        messages.append(("/odom", "nav_msgs/msg/Odometry", rx, odometry(1 + k * 10 * MS, 1.0)))
+        messages.append(("/slip", "std_msgs/msg/Float64", rx, float64(0.1)))
+    bag = write_bag(tmp_path / "bag", messages)
+    topics = {"sinkage": "/sinkage", "slip": "/slip", "body_speed": "/odom"}
+    with pytest.raises(InputError, match="different clocks"):
+        open_log(bag, topics=topics)
+    log = read_log(bag, topics=topics, use_receive_time=True)
+    np.testing.assert_array_equal(log["body_speed_mps"], np.ones(5))
+
+
 # -- errors ----------------------------------------------------------------------------
 
 
@@ -277,7 +293,10 @@ def test_inspect_bag_counts_rates_and_suggests_a_mapping(tmp_path: Path) -> None
         "body_speed": "/odom",
         "wheel_speed": "/joint_states:front_wheel",
     }
-    json.dumps(summary.to_dict())
+    data = json.loads(json.dumps(summary.to_dict()))
+    sinkage = next(t for t in data["topics"] if t["name"] == "/sinkage")
+    assert sinkage["type"] == "sensor_msgs/msg/Range"
+    assert sinkage["count"] == 20
 
 
 def test_wheel_odometry_is_not_suggested_as_body_speed(tmp_path: Path) -> None:

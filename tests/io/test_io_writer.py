@@ -122,3 +122,11 @@ def test_wrong_columns_in_write_is_a_programming_error(tmp_path: Path) -> None:
     ):
         out.write({"a": [1.0]})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_integer_columns_are_written_as_float64(tmp_path: Path) -> None:
+    path = tmp_path / "out.parquet"
+    with open_writer(path, ["n"]) as out:
+        out.write({"n": np.arange(3)})
+        out.write({"n": np.array([2.5])})
+    np.testing.assert_array_equal(read_log(path, validate=False)["n"], [0, 1, 2, 2.5])

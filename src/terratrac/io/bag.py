@@ -38,7 +38,11 @@ times (:func:`align_stream`). A row gets NaN (a flagged sample, never an
 extrapolated one) for a stream when its time is before the stream's first or
 after its last message, or when the two messages that bracket it are more than
 ``max_gap_s`` (default 0.2 s) apart, unless the time coincides with a message.
-``time_s`` is in seconds since the first sinkage message;
+A mapped stream whose time range lies entirely more than ``max_gap_s`` away
+from the sinkage stream's is refused (:class:`~terratrac.errors.InputError`):
+that is nearly always header stamps on one clock (e.g. simulation time) and
+receive times on another; ``use_receive_time=True`` stamps every message with
+its receive time instead. ``time_s`` is in seconds since the first sinkage message;
 :attr:`BagLogReader.time_origin_ns` holds that origin as bag time in ns.
 
 Memory
@@ -295,9 +299,9 @@ def _open_any_reader(path: Path) -> Any:
 def _stamp_ns(msg: Any, receive_ns: int) -> int:
     header = getattr(msg, "header", None)
     if header is None:
-        return receive_ns
+        return int(receive_ns)
     stamp_ns = int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
-    return stamp_ns if stamp_ns != 0 else receive_ns
+    return stamp_ns if stamp_ns != 0 else int(receive_ns)
 
 
 def _extractor(
@@ -376,6 +380,9 @@ class BagLogReader(LogReader):
         Rows per chunk.
     max_gap_s
         Longest gap [s] in a resampled stream across which it is interpolated.
+    use_receive_time
+        Stamp every message with its bag receive time, ignoring header stamps
+        (for bags whose header stamps come from another clock).
 
     Attributes
     ----------
@@ -401,10 +408,12 @@ class BagLogReader(LogReader):
         *,
         chunk_rows: int = DEFAULT_CHUNK_ROWS,
         max_gap_s: float = DEFAULT_MAX_GAP_S,
+        use_receive_time: bool = False,
     ) -> None:
         self.source = Path(path)
         self.chunk_rows = chunk_rows
         self.max_gap_s = max_gap_s
+        self.use_receive_time = use_receive_time
         src = str(self.source)
         if isinstance(topics, str | Path):
             mapping: Mapping[str, str] = load_topic_map(topics)
@@ -459,7 +468,7 @@ class BagLogReader(LogReader):
         try:
             for connection, receive_ns, raw in reader.messages(connections=connections):
                 msg = reader.deserialize(raw, connection.msgtype)
-                stamp = _stamp_ns(msg, int(receive_ns))
+                stamp = int(receive_ns) if self.use_receive_time else _stamp_ns(msg, receive_ns)
                 for _, stream in by_topic[connection.topic]:
                     stream.stamps.append(stamp)
                     stream.values.append(stream.extract(msg))
@@ -492,8 +501,27 @@ class BagLogReader(LogReader):
                 table[column] = values[order].copy()
                 continue
             stamps = (np.frombuffer(stream.stamps, dtype=np.int64) - self.time_origin_ns) / 1e9
+            self._check_overlap(specs[input_name].topic, stamps, t_s)
             table[column] = align_stream(t_s, stamps, values, max_gap_s=self.max_gap_s)
         return table
+
+    def _check_overlap(self, topic: str, stamps_s: FloatArray, t_s: FloatArray) -> None:
+        """Refuse a stream whose time range is far from the sinkage stream's (clock mismatch)."""
+        if stamps_s.size == 0:
+            raise InputError(f"topic '{topic}' has no messages", source=str(self.source))
+        lo, hi = float(stamps_s.min()), float(stamps_s.max())
+        if lo - float(t_s[-1]) > self.max_gap_s or float(t_s[0]) - hi > self.max_gap_s:
+            hint = (
+                ""
+                if self.use_receive_time
+                else "; header stamps and receive times may come from different clocks "
+                "(try use_receive_time=True)"
+            )
+            raise InputError(
+                f"topic '{topic}' covers {lo:.3f}..{hi:.3f} s, which does not overlap the "
+                f"sinkage topic's 0..{float(t_s[-1]):.3f} s{hint}",
+                source=str(self.source),
+            )
 
     def __iter__(self) -> Iterator[LogChunk]:
         for start in range(0, self.n_rows, self.chunk_rows):
@@ -551,9 +579,18 @@ class BagSummary:
     suggested_mapping: dict[str, str]
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the summary as plain JSON-serialisable data (NaN rates become None)."""
+        """Return the summary as plain JSON-serialisable data.
+
+        Returns
+        -------
+        dict
+            ``source``, ``duration_s``, ``suggested_mapping`` and ``topics``, a
+            list of ``{name, type, count, rate_hz, joints}`` (``rate_hz`` is None
+            when it cannot be measured).
+        """
         data = asdict(self)
         for topic in data["topics"]:
+            topic["type"] = topic.pop("msgtype")
             if not np.isfinite(topic["rate_hz"]):
                 topic["rate_hz"] = None
         return data

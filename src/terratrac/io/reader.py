@@ -44,6 +44,7 @@ def open_log(
     chunk_rows: int = DEFAULT_CHUNK_ROWS,
     topics: Mapping[str, str] | str | Path | None = None,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
+    use_receive_time: bool = False,
     validate: bool = True,
 ) -> LogReader:
     """Open a drive log for chunked reading; the format follows the path.
@@ -61,6 +62,8 @@ def open_log(
         ``[map]`` table; ``None`` guesses it (see :func:`~terratrac.io.inspect_bag`).
     max_gap_s
         Bags only: longest gap [s] across which a stream is interpolated.
+    use_receive_time
+        Bags only: stamp messages with the bag receive time, not ``header.stamp``.
     validate
         CSV and Parquet: check the drive-log contract (required columns).
         ``False`` opens any numeric table.
@@ -82,8 +85,14 @@ def open_log(
     if p.is_dir() or suffix in BAG_SUFFIXES:
         if not p.exists():
             raise InputError("bag not found (no such file or directory)", source=str(p))
-        return BagLogReader(p, topics, chunk_rows=chunk_rows, max_gap_s=max_gap_s)
-    if topics is not None:
+        return BagLogReader(
+            p,
+            topics,
+            chunk_rows=chunk_rows,
+            max_gap_s=max_gap_s,
+            use_receive_time=use_receive_time,
+        )
+    if topics:
         raise InputError("a topic map applies to ROS 2 bags only", source=str(p))
     if not p.exists():
         raise InputError("file not found", source=str(p))
@@ -97,13 +106,14 @@ def read_log(
     *,
     topics: Mapping[str, str] | str | Path | None = None,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
+    use_receive_time: bool = False,
     validate: bool = True,
 ) -> dict[str, FloatArray]:
     """Read a whole (small) drive log into memory.
 
     Parameters
     ----------
-    path, topics, max_gap_s, validate
+    path, topics, max_gap_s, use_receive_time, validate
         As for :func:`open_log`.
 
     Returns
@@ -116,7 +126,13 @@ def read_log(
     InputError
         Any problem with the file.
     """
-    reader = open_log(path, topics=topics, max_gap_s=max_gap_s, validate=validate)
+    reader = open_log(
+        path,
+        topics=topics,
+        max_gap_s=max_gap_s,
+        use_receive_time=use_receive_time,
+        validate=validate,
+    )
     parts: dict[str, list[FloatArray]] = {name: [] for name in reader.columns}
     for chunk in reader:
         for name, values in chunk.columns.items():

@@ -11,12 +11,13 @@ CSV format (written by :func:`pyarrow.csv.write_csv`):
 - floats in the shortest form that reads back to the identical float64
   (``0.1``, ``1e+300``, ``5e-324``), ``nan``, ``inf``, ``-inf``;
 - booleans as ``true`` / ``false``;
-- integers as integers; text quoted with ``"`` (doubled inside), a missing
-  text value (None) as an empty cell;
+- integer arrays as float64 (``3`` in CSV);
+- text quoted with ``"`` (doubled inside), a missing text value (None) as an
+  empty cell;
 - a header line of column names (quoted only when needed), LF line ends, UTF-8.
 
 Parquet: each :meth:`LogWriter.write` call becomes one row group, with the
-column types of the first call (float64, bool, int64 or string).
+column types of the first call (float64, bool or string).
 """
 
 from __future__ import annotations
@@ -151,6 +152,9 @@ class LogWriter:
             arrow = pa.array(array.tolist())
             if pa.types.is_null(arrow.type):
                 arrow = arrow.cast(pa.string())
+        elif array.dtype.kind in "iuf":
+            # Integers too: a column typed int by its first chunk could not take floats later.
+            arrow = pa.array(array.astype(np.float64, copy=False))
         else:
             arrow = pa.array(array)
         if self._schema is not None:
