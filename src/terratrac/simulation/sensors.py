@@ -1,0 +1,147 @@
+"""Simulated sensors: Gaussian noise on the measured wheel's signals (section IV-B).
+
+The paper (section IV-B) puts Gaussian noise on "the most important variables
+such as slip ratio S and sinkage z". Two noise modes are offered, both drawn
+from ``numpy.random.default_rng(seed)`` in a fixed order, so a run is
+reproducible per seed:
+
+``paper``
+    noise put directly on the slip (``slip_sigma``, absolute, default 0.005) and
+    on the sinkage (``sinkage_rel_sigma``, multiplicative, default 5 % of the
+    true sinkage); body speed and wheel speed are written clean. The log then
+    has a ``slip`` column, which the estimator uses instead of eq. 1.
+``sensor``
+    noise on the raw sensors: body speed (``body_speed_sigma_mps``, default
+    0.01 m/s), wheel speed (``wheel_speed_sigma_radps``, default 0.01 rad/s)
+    and sinkage (``sinkage_sigma_m``, absolute, default 0.5 mm); the log has no
+    ``slip`` column, the estimator computes slip from the speeds (eq. 1).
+
+The measured wheel is the front-left wheel. Sinkage readings are not clipped: a
+laser reading under noise can be negative, and the estimator must handle it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from terratrac.errors import InputError
+from terratrac.models._array import FloatArray
+
+NoiseMode = Literal["paper", "sensor"]
+NOISE_MODES: tuple[str, ...] = ("paper", "sensor")
+
+
+@dataclass(frozen=True, slots=True)
+class NoiseModel:
+    """Noise mode and standard deviations of the simulated sensors.
+
+    Attributes
+    ----------
+    mode
+        ``"paper"`` (noise on slip and sinkage) or ``"sensor"`` (noise on body
+        speed, wheel speed and sinkage); see the module docstring.
+    slip_sigma
+        Paper mode: standard deviation of the additive slip noise [-].
+    sinkage_rel_sigma
+        Paper mode: standard deviation of the multiplicative sinkage noise, as a
+        fraction of the true sinkage [-].
+    body_speed_sigma_mps
+        Sensor mode: body speed noise [m/s].
+    wheel_speed_sigma_radps
+        Sensor mode: wheel speed noise [rad/s].
+    sinkage_sigma_m
+        Sensor mode: additive sinkage noise [m].
+    """
+
+    mode: NoiseMode = "paper"
+    slip_sigma: float = 0.005
+    sinkage_rel_sigma: float = 0.05
+    body_speed_sigma_mps: float = 0.01
+    wheel_speed_sigma_radps: float = 0.01
+    sinkage_sigma_m: float = 0.0005
+
+    def __post_init__(self) -> None:
+        if self.mode not in NOISE_MODES:
+            msg = f"noise mode must be one of {', '.join(NOISE_MODES)}, got {self.mode!r}"
+            raise InputError(msg)
+        for name in (
+            "slip_sigma",
+            "sinkage_rel_sigma",
+            "body_speed_sigma_mps",
+            "wheel_speed_sigma_radps",
+            "sinkage_sigma_m",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (
+                isinstance(value, int | float) and math.isfinite(value) and value >= 0
+            ):
+                raise InputError(f"{name} must be a number >= 0, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Measurements:
+    """Noisy readings of the front-left wheel at the sample instants.
+
+    Attributes
+    ----------
+    body_speed_mps
+        Measured body speed [m/s].
+    wheel_speed_radps
+        Measured angular speed of the front-left wheel [rad/s].
+    slip
+        Measured slip [-] (paper mode) or ``None`` (sensor mode).
+    sinkage_m
+        Measured sinkage of the front-left wheel [m].
+    """
+
+    body_speed_mps: FloatArray
+    wheel_speed_radps: FloatArray
+    slip: FloatArray | None
+    sinkage_m: FloatArray
+
+
+def measure(
+    noise: NoiseModel,
+    *,
+    body_speed_mps: FloatArray,
+    wheel_speed_radps: FloatArray,
+    slip: FloatArray,
+    sinkage_m: FloatArray,
+    seed: int,
+) -> Measurements:
+    """Add sensor noise to the true signals of the measured wheel.
+
+    Parameters
+    ----------
+    noise
+        Mode and standard deviations.
+    body_speed_mps
+        True body speed [m/s].
+    wheel_speed_radps
+        True angular speed of the front-left wheel [rad/s].
+    slip
+        True slip of the front-left wheel [-].
+    sinkage_m
+        True sinkage of the front-left wheel [m].
+    seed
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    Measurements
+        The readings; equal seeds give equal readings.
+    """
+    rng = np.random.default_rng(seed)
+    count = body_speed_mps.shape[0]
+    if noise.mode == "paper":
+        noisy_slip = slip + noise.slip_sigma * rng.standard_normal(count)
+        noisy_z = sinkage_m * (1.0 + noise.sinkage_rel_sigma * rng.standard_normal(count))
+        return Measurements(body_speed_mps.copy(), wheel_speed_radps.copy(), noisy_slip, noisy_z)
+    v = body_speed_mps + noise.body_speed_sigma_mps * rng.standard_normal(count)
+    w = wheel_speed_radps + noise.wheel_speed_sigma_radps * rng.standard_normal(count)
+    z = sinkage_m + noise.sinkage_sigma_m * rng.standard_normal(count)
+    return Measurements(v, w, None, z)

@@ -1,0 +1,376 @@
+"""Layer 2: terrain along the path, as segments of rating cone index and slope.
+
+A :class:`TerrainProfile` is a sequence of :class:`TerrainSegment` ordered by
+their start position along the path. Segment ``i`` covers positions
+``[start_m[i], start_m[i + 1])``; the first segment extends backwards to minus
+infinity (so an axle behind the start still stands on it) and the last one
+forwards to plus infinity.
+
+Presets (see :func:`terrain_names`): ``sandy`` (RCI 200 kPa), ``firm`` (600 kPa)
+and ``grass`` (2000 kPa), flat, the paper's three terrains (section IV, Table I;
+with the default robot Bn = 10, 30 and 100), and ``transition``: grass until
+:data:`TRANSITION_START_M`, then sand.
+
+A profile can be read from a TOML table (:func:`terrain_from_dict`,
+:func:`load_terrain`)::
+
+    [terrain]
+    name = "sandy hill"
+    segments = [
+        { start_m = 0.0, rci_kpa = 200.0, slope_deg = 0.0, name = "flat sand" },
+        { start_m = 8.0, rci_kpa = 200.0, slope_deg = 10.0, name = "sand climb" },
+    ]
+
+(``[[terrain.segments]]`` arrays of tables are the same thing in TOML.)
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from terratrac.errors import InputError
+
+MAX_SLOPE_DEG = 60.0
+"""Largest accepted |slope| [deg]; steeper ground is outside any traction model here."""
+
+TRANSITION_START_M = 6.0
+"""Path position [m] where the ``transition`` preset changes from grass to sand.
+
+The ``transition`` scenario reaches it about 6 s into the run (at 1.2 m/s)."""
+
+
+@dataclass(frozen=True, slots=True)
+class TerrainSegment:
+    """A stretch of uniform soil and constant slope along the path.
+
+    Attributes
+    ----------
+    start_m
+        Path position where the segment starts [m].
+    rci_kpa
+        Rating cone index RCI of the soil [kPa], > 0 (eq. 2, eq. 8).
+    slope_deg
+        Surface inclination beta [deg] (eq. 10-14); positive uphill in the
+        direction of travel.
+    name
+        Free label (for plots and reports).
+    """
+
+    start_m: float
+    rci_kpa: float
+    slope_deg: float = 0.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.start_m, int | float) and math.isfinite(self.start_m)):
+            raise InputError(f"start_m must be a finite number, got {self.start_m!r}")
+        if not (
+            isinstance(self.rci_kpa, int | float)
+            and math.isfinite(self.rci_kpa)
+            and self.rci_kpa > 0
+        ):
+            raise InputError(f"rci_kpa must be a positive number, got {self.rci_kpa!r}")
+        if not (
+            isinstance(self.slope_deg, int | float)
+            and math.isfinite(self.slope_deg)
+            and abs(self.slope_deg) <= MAX_SLOPE_DEG
+        ):
+            msg = f"slope_deg must be a number in [-{MAX_SLOPE_DEG}, {MAX_SLOPE_DEG}], "
+            raise InputError(msg + f"got {self.slope_deg!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class TerrainProfile:
+    """Piecewise-constant RCI and slope along the path.
+
+    Attributes
+    ----------
+    segments
+        The segments, with strictly increasing ``start_m`` (a list is accepted
+        and stored as a tuple).
+    name
+        Identifier (a preset name or a user label).
+    """
+
+    segments: tuple[TerrainSegment, ...]
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        segs = tuple(self.segments)
+        object.__setattr__(self, "segments", segs)
+        if not segs:
+            raise InputError("a terrain profile needs at least one segment")
+        for i in range(1, len(segs)):
+            if not segs[i].start_m > segs[i - 1].start_m:
+                msg = (
+                    f"segment starts must increase: segment {i} starts at {segs[i].start_m} m, "
+                    f"segment {i - 1} at {segs[i - 1].start_m} m"
+                )
+                raise InputError(msg)
+
+    @property
+    def boundaries_m(self) -> tuple[float, ...]:
+        """Starts of segments 1..n-1 [m]: where the soil or slope changes."""
+        return tuple(float(s.start_m) for s in self.segments[1:])
+
+    def index(self, position_m: ArrayLike) -> Any:
+        """Index of the segment under each path position.
+
+        Parameters
+        ----------
+        position_m
+            Path position(s) [m].
+
+        Returns
+        -------
+        int or numpy.ndarray
+            Segment index, 0 for positions before the second segment's start.
+        """
+        x = np.asarray(position_m, dtype=np.float64)
+        idx = np.searchsorted(np.asarray(self.boundaries_m, dtype=np.float64), x, side="right")
+        return int(idx) if idx.ndim == 0 else idx
+
+    def segment_index(self, position_m: float) -> int:
+        """Scalar, fast form of :meth:`index` for simulation loops."""
+        return bisect.bisect_right(self.boundaries_m, position_m)
+
+    def rci_kpa(self, position_m: ArrayLike) -> Any:
+        """Rating cone index under each path position [kPa] (vectorized).
+
+        Parameters
+        ----------
+        position_m
+            Path position(s) [m].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            RCI [kPa].
+        """
+        values = np.array([s.rci_kpa for s in self.segments], dtype=np.float64)
+        out = values[np.asarray(self.index(position_m))]
+        return float(out) if out.ndim == 0 else out
+
+    def slope_deg(self, position_m: ArrayLike) -> Any:
+        """Surface inclination under each path position [deg] (vectorized).
+
+        Parameters
+        ----------
+        position_m
+            Path position(s) [m].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            Slope beta [deg], positive uphill.
+        """
+        values = np.array([s.slope_deg for s in self.segments], dtype=np.float64)
+        out = values[np.asarray(self.index(position_m))]
+        return float(out) if out.ndim == 0 else out
+
+    def at(self, position_m: ArrayLike) -> tuple[Any, Any]:
+        """RCI [kPa] and slope [deg] under each path position (vectorized)."""
+        return self.rci_kpa(position_m), self.slope_deg(position_m)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the profile as a TOML-ready mapping (inverse of :func:`terrain_from_dict`)."""
+        return {
+            "name": self.name,
+            "segments": [
+                {
+                    "start_m": float(s.start_m),
+                    "rci_kpa": float(s.rci_kpa),
+                    "slope_deg": float(s.slope_deg),
+                    "name": s.name,
+                }
+                for s in self.segments
+            ],
+        }
+
+
+def uniform(rci_kpa: float, slope_deg: float = 0.0, name: str = "uniform") -> TerrainProfile:
+    """Return a profile with one soil and one slope everywhere.
+
+    Parameters
+    ----------
+    rci_kpa
+        Rating cone index [kPa].
+    slope_deg
+        Slope [deg].
+    name
+        Profile name.
+
+    Returns
+    -------
+    TerrainProfile
+        The one-segment profile.
+    """
+    return TerrainProfile((TerrainSegment(0.0, rci_kpa, slope_deg, name),), name=name)
+
+
+_PRESETS: dict[str, TerrainProfile] = {
+    "sandy": uniform(200.0, name="sandy"),
+    "firm": uniform(600.0, name="firm"),
+    "grass": uniform(2000.0, name="grass"),
+    "transition": TerrainProfile(
+        (
+            TerrainSegment(0.0, 2000.0, 0.0, "grass"),
+            TerrainSegment(TRANSITION_START_M, 200.0, 0.0, "sand"),
+        ),
+        name="transition",
+    ),
+}
+
+
+def terrain_names() -> list[str]:
+    """Names of the terrain presets."""
+    return sorted(_PRESETS)
+
+
+def terrain_preset(name: str) -> TerrainProfile:
+    """Return a terrain preset by name.
+
+    Parameters
+    ----------
+    name
+        One of :func:`terrain_names`.
+
+    Returns
+    -------
+    TerrainProfile
+        The preset.
+
+    Raises
+    ------
+    InputError
+        If the name is unknown.
+    """
+    if name not in _PRESETS:
+        raise InputError(f"unknown terrain '{name}' (presets: {', '.join(terrain_names())})")
+    return _PRESETS[name]
+
+
+_SEGMENT_KEYS = ("start_m", "rci_kpa", "slope_deg", "name")
+
+
+def _number(value: Any, key: str, source: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"key '{key}': expected a number, got {value!r}", source=source)
+    return float(value)
+
+
+def terrain_from_dict(data: Any, *, source: str = "<dict>", key: str = "terrain") -> TerrainProfile:
+    """Build a :class:`TerrainProfile` from a parsed TOML value.
+
+    Parameters
+    ----------
+    data
+        A preset name (string) or a table with ``segments`` (a list of tables
+        with ``start_m``, ``rci_kpa`` and optional ``slope_deg`` and ``name``)
+        and an optional ``name``.
+    source
+        File the data came from, for error messages.
+    key
+        Dotted key of ``data`` in that file, for error messages.
+
+    Returns
+    -------
+    TerrainProfile
+        The validated profile.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the key, on an unknown preset or key, a missing or
+        mistyped value or an unphysical one.
+    """
+    if isinstance(data, str):
+        try:
+            return terrain_preset(data)
+        except InputError as exc:
+            raise InputError(f"key '{key}': {exc.message}", source=source) from None
+    if not isinstance(data, dict):
+        msg = f"key '{key}': expected a preset name or a table, got {data!r}"
+        raise InputError(msg, source=source)
+    for k in data:
+        if k not in ("name", "segments"):
+            raise InputError(f"unknown key '{key}.{k}'", source=source)
+    name = data.get("name", "custom")
+    if not isinstance(name, str):
+        raise InputError(f"key '{key}.name': expected a string, got {name!r}", source=source)
+    raw_segments = data.get("segments")
+    if not isinstance(raw_segments, list) or not raw_segments:
+        msg = f"key '{key}.segments': expected a non-empty list of tables"
+        raise InputError(msg, source=source)
+    segments = []
+    for i, seg in enumerate(raw_segments):
+        here = f"{key}.segments[{i}]"
+        if not isinstance(seg, dict):
+            raise InputError(f"key '{here}': expected a table, got {seg!r}", source=source)
+        for k in seg:
+            if k not in _SEGMENT_KEYS:
+                raise InputError(f"unknown key '{here}.{k}'", source=source)
+        for k in ("start_m", "rci_kpa"):
+            if k not in seg:
+                raise InputError(f"missing key '{here}.{k}'", source=source)
+        label = seg.get("name", "")
+        if not isinstance(label, str):
+            raise InputError(f"key '{here}.name': expected a string, got {label!r}", source=source)
+        values = {
+            k: _number(seg[k], f"{here}.{k}", source)
+            for k in ("start_m", "rci_kpa", "slope_deg")
+            if k in seg
+        }
+        try:
+            segments.append(TerrainSegment(name=label, **values))
+        except InputError as exc:
+            field = exc.message.split(" ", 1)[0]
+            raise InputError(f"key '{here}.{field}': {exc.message}", source=source) from None
+    try:
+        return TerrainProfile(tuple(segments), name=name)
+    except InputError as exc:
+        raise InputError(f"key '{key}.segments': {exc.message}", source=source) from None
+
+
+def load_terrain(name_or_path: str | Path) -> TerrainProfile:
+    """Load a terrain preset by name, or a TOML file holding a ``[terrain]`` table.
+
+    Parameters
+    ----------
+    name_or_path
+        A preset name (see :func:`terrain_names`) or a path to a ``.toml`` file.
+
+    Returns
+    -------
+    TerrainProfile
+        The validated profile.
+
+    Raises
+    ------
+    InputError
+        If the preset or file is unknown or unreadable, or the table is invalid
+        (the message names the file and the key).
+    """
+    text = str(name_or_path)
+    if text in _PRESETS:
+        return _PRESETS[text]
+    path = Path(text)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError("terrain file not found", source=text) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read terrain file: {exc}", source=text) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"not valid TOML: {exc}", source=text) from None
+    if "terrain" not in data:
+        raise InputError("missing key 'terrain'", source=text)
+    return terrain_from_dict(data["terrain"], source=text)
