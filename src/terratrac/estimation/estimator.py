@@ -45,10 +45,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.estimation.rls import (
+    EMPTY_INFORMATION,
     PAPER_FORGETTING,
     RecursiveLeastSquares,
     check_forgetting,
-    exponential_sum,
+    exponential_sums,
 )
 from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import mobility_number
@@ -291,6 +292,10 @@ class _InputState:
 class OnlineEstimator:
     """Streaming traction estimator: one sample in, one :class:`Estimate` out.
 
+    Every sample, informative or not, advances the filters by one step of
+    forgetting; a sample that carries no information (or is rejected) only
+    forgets, which leaves the estimate where it was.
+
     Parameters
     ----------
     robot
@@ -320,7 +325,7 @@ class OnlineEstimator:
         sinkage_model: SinkageInversion | None = None,
     ) -> None:
         self.robot = robot
-        self.config = config or EstimatorConfig()
+        self.config = cfg = config or EstimatorConfig()
         tire = robot.tire
         self.traction_model: TractionModel = traction_model or BrixiusTraction(tire.coefficients)
         self.sinkage_model: SinkageInversion = sinkage_model or WilloughbyInversion(
@@ -331,7 +336,12 @@ class OnlineEstimator:
                 1.0, tire.width_m, tire.diameter_m, 1.0, tire.section_height_m, tire.deflection_m
             )
         )
-        self._z = NormalDist().inv_cdf(0.5 + self.config.confidence / 2)
+        self._z = NormalDist().inv_cdf(0.5 + cfg.confidence / 2)
+        self._speed_noise = math.hypot(
+            cfg.body_speed_noise_mps, robot.radius_m * cfg.wheel_speed_noise_radps
+        )
+        self._outlier2 = cfg.outlier_sigma**2
+        self._clip = 2.0 * cfg.outlier_sigma**2
         self._inputs = _InputState()
         self._filters = self._new_filters()
 
@@ -383,7 +393,6 @@ class OnlineEstimator:
         """
         cfg = self.config
         inp = self._inputs
-        f = self._filters
         t = float(time_s)
         z = float(sinkage_m)
         reset = False
@@ -393,45 +402,39 @@ class OnlineEstimator:
         elif t <= inp.t_last:
             code = TIME_NOT_INCREASING
         else:
-            if t - inp.t_last > cfg.gap_reset_s and inp.t_last > -math.inf:
-                reset = True
+            reset = t - inp.t_last > cfg.gap_reset_s and inp.t_last > -math.inf
             inp.t_last = t
         if reset:
             self.reset()
-            f = self._filters
+        radius = self.robot.radius_m
         if slip is None:
             v = math.nan if body_speed_mps is None else float(body_speed_mps)
             om = math.nan if wheel_speed_radps is None else float(wheel_speed_radps)
-            radius = self.robot.radius_m
             s = slip_ratio_scalar(v, om, radius, cfg.standstill_mps)
             finite = math.isfinite(v) and math.isfinite(om) and math.isfinite(z)
             chan = (z, v, om)
-            if finite and not math.isnan(s):
-                sig_s = math.hypot(cfg.body_speed_noise_mps, radius * cfg.wheel_speed_noise_radps)
-                sig_s /= max(abs(v), abs(om * radius))
-            else:
-                sig_s = math.nan
+            denom = max(abs(v), abs(om * radius))
+            sig_s = self._speed_noise / denom if denom > 0.0 else math.inf
         else:
             s = float(slip)
             finite = math.isfinite(s) and math.isfinite(z)
             chan = (z, s, math.nan)
             sig_s = cfg.slip_noise
+            denom = math.nan
         stuck = self._stuck(chan)
-        if wheel_load_kn is None:
-            load = self.robot.wheel_load_kn
-            load_ok = True
-        else:
-            load = float(wheel_load_kn)
-            load_ok = math.isfinite(load) and load > 0
-            if not load_ok:
-                load = self.robot.wheel_load_kn
-        sig_z = math.hypot(cfg.sinkage_noise_m, cfg.sinkage_noise_rel * z) if finite else math.nan
+        load = self.robot.wheel_load_kn
+        load_ok = True
+        if wheel_load_kn is not None:
+            w_in = float(wheel_load_kn)
+            load_ok = math.isfinite(w_in) and w_in > 0
+            if load_ok:
+                load = w_in
+        sig_z = math.hypot(cfg.sinkage_noise_m, cfg.sinkage_noise_rel * z)
         if code == OK:
             if not finite:
                 code = INPUT_NONFINITE
             elif math.isnan(s):  # slip from speeds undefined: standstill or wheel against travel
-                moving = max(abs(chan[1]), abs(chan[2] * self.robot.radius_m)) >= cfg.standstill_mps
-                code = SLIP_OUT_OF_RANGE if moving else STANDSTILL
+                code = SLIP_OUT_OF_RANGE if denom >= cfg.standstill_mps else STANDSTILL
             elif s > 1.0 or s < -1.0:
                 code = SLIP_OUT_OF_RANGE
             elif s < 0.0:
@@ -445,15 +448,19 @@ class OnlineEstimator:
             elif stuck:
                 code = STUCK_SENSOR
         x = math.nan
+        w = 0.0
         if code == OK:
             x = self.sinkage_model.log_rci_scalar(s, z, load)
             ds, dz = self.sinkage_model.sensitivities()
             w = 1.0 / ((ds * sig_s / s) ** 2 + (dz * sig_z / z) ** 2)
-            code = self._fold(f, x, w)
-        used = code in (OK, OUTLIER)
+        accept = self._fold(x, w)
+        used = code == OK
+        if used and not accept:
+            code = OUTLIER
         if code == OK and reset:
             code = GAP_RESET
-        valid = f.accepted >= cfg.warmup_samples and math.isfinite(f.theta)
+        f = self._filters
+        valid = f.accepted >= cfg.warmup_samples and not math.isnan(f.theta)
         if code == OK and not valid:
             code = WARMING_UP
         return self._emit(t, s, x, load, valid, used, code)
@@ -472,49 +479,57 @@ class OnlineEstimator:
                 stuck = True
         return stuck
 
-    def _fold(self, f: _Filters, x: float, w: float) -> int:
-        """Outlier test against filter A, then update A, the scale, B and C."""
+    def _fold(self, x: float, w: float) -> bool:
+        """One step of all filters: outlier test against A, update A, scale, B, C.
+
+        Returns True when an informative sample (``w > 0``) was accepted.
+        """
         cfg = self.config
+        f = self._filters
         a = f.a
-        s2_prior = f.scale_sum / f.scale_count
-        if math.inf == a.P:
-            q = 0.0
-            accept = True
-        else:
-            q = (x - a.theta) ** 2 / (1.0 / w + a.P)  # normalised squared innovation
-            accept = q <= cfg.outlier_sigma**2 * s2_prior
-        a.update(x, w)
         lam_s = cfg.scale_forgetting
-        f.scale_sum = lam_s * f.scale_sum + min(q, 2.0 * cfg.outlier_sigma**2)
-        f.scale_count = lam_s * f.scale_count + 1.0
-        s2 = f.scale_sum / f.scale_count
+        accept = False
+        if w > 0.0:
+            if a.P * EMPTY_INFORMATION > 1.0:  # empty reference: nothing to test against
+                q = 0.0
+                accept = True
+            else:
+                q = (x - a.theta) ** 2 / (1.0 / w + a.P)  # normalised squared innovation
+                accept = q <= self._outlier2 * (f.scale_sum / f.scale_count)
+            f.scale_sum = lam_s * f.scale_sum + min(q, self._clip)
+            f.scale_count = lam_s * f.scale_count + 1.0
+        else:
+            f.scale_sum = lam_s * f.scale_sum
+            f.scale_count = lam_s * f.scale_count
+        a.update(x, w)
         wa = w if accept else 0.0
-        f.b.update(x, wa)
-        lam = cfg.forgetting
+        b = f.b
+        b.update(x, wa)
+        lam = b.forgetting
         f.q_b = lam * lam * f.q_b + wa
-        theta_b = f.b.theta
-        var_b = s2 * f.q_b * f.b.P * f.b.P
-        theta, var = theta_b, var_b
-        if f.c is not None:
-            f.c.update(x, wa)
-            lam_c = f.c.forgetting
+        theta = b.theta
+        var = f.scale_sum / f.scale_count * f.q_b * b.P * b.P
+        c = f.c
+        if c is not None:
+            c.update(x, wa)
+            lam_c = c.forgetting
             f.q_c = lam_c * lam_c * f.q_c + wa
-            var_c = s2 * f.q_c * f.c.P * f.c.P
-            if abs(theta_b - f.c.theta) <= cfg.switch_sigma * math.sqrt(var_b):
-                theta, var = f.c.theta, var_c
+            if abs(theta - c.theta) <= cfg.switch_sigma * math.sqrt(var):
+                theta = c.theta
+                var = f.scale_sum / f.scale_count * f.q_c * c.P * c.P
         if accept:
             f.accepted += 1
         if not math.isnan(theta):
             f.theta = theta
             f.sigma = math.sqrt(var)
-        return OK if accept else OUTLIER
+        return accept
 
     def _emit(
         self, t: float, s: float, x: float, load: float, valid: bool, used: bool, code: int
     ) -> Estimate:
         f = self._filters
-        nan = math.nan
         if not valid:
+            nan = math.nan
             return Estimate._make((t, s, math.exp(x), *([nan] * 18), False, used, REASONS[code]))
         half = self._z * f.sigma
         rci = math.exp(f.theta)
@@ -548,9 +563,9 @@ class OnlineEstimator:
             mu_lo * load,
             mu_hi * load,
             -mu * load,
-            valid=True,
-            used=used,
-            reason=REASONS[code],
+            True,
+            used,
+            REASONS[code],
         )
 
     # -- batch ---------------------------------------------------------------
@@ -568,8 +583,9 @@ class OnlineEstimator:
 
         Gives the same estimates as calling :meth:`update` on every sample in
         turn (to round-off), vectorized: the filters are first-order linear
-        recursions run with ``scipy.signal.lfilter``. Chunks of one log may be
-        passed one after another.
+        recursions run with ``scipy.signal.lfilter``, and every gate depends on
+        the past of filter A only. Chunks of one log may be passed one after
+        another.
 
         Parameters
         ----------
@@ -595,17 +611,14 @@ class OnlineEstimator:
         finite_t = np.isfinite(t)
         tm = np.where(finite_t, t, -np.inf)
         prev = np.maximum.accumulate(np.concatenate(([inp.t_last], tm)))[:-1]
-        time_ok = finite_t & (t > prev)
+        time_ok = t > prev
         gap = time_ok & (t - prev > cfg.gap_reset_s) & (prev > -np.inf)
         if n:
             inp.t_last = float(max(inp.t_last, float(tm.max())))
-        code = np.full(n, OK, dtype=np.int8)
-        code[finite_t & ~time_ok] = TIME_NOT_INCREASING
-        code[~finite_t] = TIME_INVALID
 
         radius = self.robot.radius_m
-        nan_col = np.full(n, np.nan)
         if slip is None:
+            nan_col = np.full(n, np.nan)
             v = nan_col if body_speed_mps is None else _column(body_speed_mps, n, "body_speed_mps")
             om = (
                 nan_col
@@ -614,41 +627,114 @@ class OnlineEstimator:
             )
             s = as_float(slip_ratio(v, om, radius, standstill_mps=cfg.standstill_mps))
             finite = np.isfinite(v) & np.isfinite(om) & np.isfinite(z)
-            chans = (z, v, om)
+            chans: tuple[FloatArray, ...] = (z, v, om)
             denom = np.maximum(np.abs(v), np.abs(om * radius))
             with np.errstate(invalid="ignore", divide="ignore"):
-                noise = math.hypot(cfg.body_speed_noise_mps, radius * cfg.wheel_speed_noise_radps)
-                sig_s = noise / denom
-            nan_code = np.where(denom >= cfg.standstill_mps, SLIP_OUT_OF_RANGE, STANDSTILL)
+                sig_s: Any = np.where(denom > 0.0, self._speed_noise / denom, np.inf)
         else:
             s = _column(slip, n, "slip")
             finite = np.isfinite(s) & np.isfinite(z)
-            chans = (z, s, nan_col)
-            sig_s = np.full(n, cfg.slip_noise)
-            nan_code = np.full(n, INPUT_NONFINITE)
-        stuck = self._stuck_many(chans)
+            chans = (z, s)
+            sig_s = cfg.slip_noise
+            denom = None
+        stuck = self._stuck_many(chans, n)
         static = self.robot.wheel_load_kn
         if wheel_load_kn is None:
             load = np.full(n, static)
-            load_ok = np.ones(n, dtype=bool)
+            load_ok: Any = True
         else:
             w_in = _column(wheel_load_kn, n, "wheel_load_kn")
             load_ok = np.isfinite(w_in) & (w_in > 0)
             load = np.where(load_ok, w_in, static)
-        sig_z = np.where(finite, np.hypot(cfg.sinkage_noise_m, cfg.sinkage_noise_rel * z), np.nan)
+        sig_z = np.hypot(cfg.sinkage_noise_m, cfg.sinkage_noise_rel * z)
         with np.errstate(invalid="ignore"):
-            gate = np.select(
+            good = (
+                time_ok
+                & finite
+                & (s > cfg.gate_sigma * sig_s)
+                & (s <= 1.0)
+                & (z > cfg.gate_sigma * sig_z)
+                & load_ok
+                & ~stuck
+            )
+        code = np.zeros(n, dtype=np.int8)
+        bad = np.flatnonzero(~good)
+        if bad.size:
+            code[bad] = self._codes(
+                bad, finite_t, time_ok, finite, s, sig_s, z, sig_z, load_ok, stuck, denom
+            )
+        ui = np.flatnonzero(good)
+        x = np.full(n, np.nan)
+        w = np.zeros(n)
+        if ui.size:
+            sg = s[ui]
+            zg = z[ui]
+            x[ui] = as_float(self.sinkage_model.log_rci(sg, zg, load[ui]))
+            ds, dz = self.sinkage_model.sensitivities()
+            ss = sig_s if np.ndim(sig_s) == 0 else sig_s[ui]
+            w[ui] = 1.0 / ((ds * ss / sg) ** 2 + (dz * sig_z[ui] / zg) ** 2)
+
+        theta = np.empty(n)
+        sigma = np.empty(n)
+        accepted = np.empty(n, dtype=np.int64)
+        accept = np.zeros(n, dtype=bool)
+        bounds = [0, *np.flatnonzero(gap).tolist(), n]
+        for start, stop in itertools.pairwise(bounds):
+            if start == stop:
+                continue
+            if gap[start]:
+                self.reset()
+            seg = slice(start, stop)
+            self._fold_many(x[seg], w[seg], theta[seg], sigma[seg], accepted[seg], accept[seg])
+
+        code[good & ~accept] = OUTLIER
+        ok = code == OK
+        code[ok & gap] = GAP_RESET
+        valid = (accepted >= cfg.warmup_samples) & ~np.isnan(theta)
+        code[(code == OK) & ~valid] = WARMING_UP
+        return self._table(t, s, x, load, theta, sigma, valid, good, code)
+
+    def _codes(
+        self,
+        idx: np.ndarray,
+        finite_t: np.ndarray,
+        time_ok: np.ndarray,
+        finite: np.ndarray,
+        s: FloatArray,
+        sig_s: Any,
+        z: FloatArray,
+        sig_z: FloatArray,
+        load_ok: Any,
+        stuck: np.ndarray,
+        denom: FloatArray | None,
+    ) -> np.ndarray:
+        """Reason codes of the samples ``idx`` that fail a gate (the first failing gate)."""
+        cfg = self.config
+        si = s[idx]
+        zi = z[idx]
+        ssi = sig_s if np.ndim(sig_s) == 0 else sig_s[idx]
+        if denom is None:
+            nan_code: Any = INPUT_NONFINITE
+        else:
+            nan_code = np.where(denom[idx] >= cfg.standstill_mps, SLIP_OUT_OF_RANGE, STANDSTILL)
+        lok = load_ok if np.ndim(load_ok) == 0 else load_ok[idx]
+        with np.errstate(invalid="ignore"):
+            return np.select(
                 [
-                    ~finite,
-                    np.isnan(s),
-                    (s > 1.0) | (s < -1.0),
-                    s < 0.0,
-                    s <= cfg.gate_sigma * sig_s,
-                    z <= cfg.gate_sigma * sig_z,
-                    ~load_ok,
-                    stuck,
+                    ~finite_t[idx],
+                    ~time_ok[idx],
+                    ~finite[idx],
+                    np.isnan(si),
+                    (si > 1.0) | (si < -1.0),
+                    si < 0.0,
+                    si <= cfg.gate_sigma * ssi,
+                    zi <= cfg.gate_sigma * sig_z[idx],
+                    ~np.asarray(lok, dtype=bool),
+                    stuck[idx],
                 ],
                 [
+                    TIME_INVALID,
+                    TIME_NOT_INCREASING,
                     INPUT_NONFINITE,
                     nan_code,
                     SLIP_OUT_OF_RANGE,
@@ -660,125 +746,98 @@ class OnlineEstimator:
                 ],
                 OK,
             )
-        code = np.where(code == OK, gate, code).astype(np.int8)
-        informative = code == OK
-        x = np.full(n, np.nan)
-        w = np.zeros(n)
-        if informative.any():
-            ui = np.flatnonzero(informative)
-            x[ui] = as_float(self.sinkage_model.log_rci(s[ui], z[ui], load[ui]))
-            ds, dz = self.sinkage_model.sensitivities()
-            w[ui] = 1.0 / ((ds * sig_s[ui] / s[ui]) ** 2 + (dz * sig_z[ui] / z[ui]) ** 2)
 
-        theta = np.full(n, np.nan)
-        sigma = np.full(n, np.nan)
-        accepted = np.zeros(n, dtype=np.int64)
-        bounds = [0, *np.flatnonzero(gap).tolist(), n]
-        for start, stop in itertools.pairwise(bounds):
-            if start == stop:
-                continue
-            if gap[start]:
-                self.reset()
-            self._fold_segment(start, stop, x, w, code, theta, sigma, accepted)
-
-        used = (code == OK) | (code == OUTLIER)
-        code[(code == OK) & gap] = GAP_RESET
-        valid = (accepted >= cfg.warmup_samples) & np.isfinite(theta)
-        code[(code == OK) & ~valid] = WARMING_UP
-        return self._table(t, s, x, load, theta, sigma, valid, used, code)
-
-    def _stuck_many(self, chans: tuple[FloatArray, FloatArray, FloatArray]) -> np.ndarray:
+    def _stuck_many(self, chans: tuple[FloatArray, ...], n: int) -> np.ndarray:
+        """Vectorized :meth:`_stuck`: a used input repeated ``stuck_samples`` times."""
         inp = self._inputs
         n_stuck = self.config.stuck_samples
-        n = chans[0].size
-        pos = np.arange(n)
         stuck = np.zeros(n, dtype=bool)
-        for i, c in enumerate(chans):
-            if n == 0:
-                break
-            prev = np.concatenate(([inp.last[i]], c[:-1]))
-            brk = np.where(c != prev, pos, -1)
-            last_brk = np.maximum.accumulate(brk)
-            run = np.where(last_brk >= 0, pos - last_brk, inp.runs[i] + pos + 1)
+        if n == 0:
+            return stuck
+        for i in range(3):
+            if i >= len(chans):  # a channel that is always NaN never repeats
+                inp.last[i] = math.nan
+                inp.runs[i] = 0
+                continue
+            c = chans[i]
+            same = np.empty(n, dtype=bool)
+            same[0] = c[0] == inp.last[i]
+            np.equal(c[1:], c[:-1], out=same[1:])
+            breaks = np.flatnonzero(~same)
             if n_stuck:
-                stuck |= run >= n_stuck
+                # run_k >= n  <=>  the last n comparisons (with the carried run) all equal
+                carried = min(inp.runs[i], n_stuck)
+                ext = np.concatenate((np.ones(carried, dtype=np.int64), same.astype(np.int64)))
+                cs = np.concatenate(([0], np.cumsum(ext)))
+                hi = cs[carried + 1 : carried + 1 + n]
+                lo_idx = np.arange(carried + 1, carried + 1 + n) - n_stuck
+                lo = cs[np.maximum(lo_idx, 0)]
+                stuck |= (lo_idx >= 0) & (hi - lo == n_stuck)
+            inp.runs[i] = (n - 1 - int(breaks[-1])) if breaks.size else inp.runs[i] + n
             inp.last[i] = float(c[-1])
-            inp.runs[i] = int(run[-1])
         return stuck
 
-    def _fold_segment(
+    def _fold_many(
         self,
-        start: int,
-        stop: int,
         x: FloatArray,
         w: FloatArray,
-        code: np.ndarray,
-        theta: FloatArray,
-        sigma: FloatArray,
-        accepted: np.ndarray,
+        theta_out: FloatArray,
+        sigma_out: FloatArray,
+        accepted_out: np.ndarray,
+        accept_out: np.ndarray,
     ) -> None:
-        """Vectorized :meth:`_fold` over the informative samples of one segment."""
+        """Vectorized :meth:`_fold` over one reset-free segment (writes the outputs)."""
         cfg = self.config
         f = self._filters
-        ui = np.flatnonzero(code[start:stop] == OK) + start
-        theta0, sigma0, count0 = f.theta, f.sigma, f.accepted
-        if ui.size:
-            xs, ws = x[ui], w[ui]
-            lam = cfg.forgetting
-            ra0, na0 = _information(f.a)
-            ra = exponential_sum(ws, lam, ra0)
-            na = exponential_sum(ws * xs, lam, na0)
-            ra_prior = np.concatenate(([ra0], ra[:-1]))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                tha = na / ra
-                tha_prior = np.concatenate(([f.a.theta], tha[:-1]))
-                first = ra_prior == 0.0
-                q = np.where(first, 0.0, (xs - tha_prior) ** 2 / (1.0 / ws + 1.0 / ra_prior))
-            lam_s = cfg.scale_forgetting
-            ss = exponential_sum(np.minimum(q, 2.0 * cfg.outlier_sigma**2), lam_s, f.scale_sum)
-            sc = exponential_sum(np.ones_like(q), lam_s, f.scale_count)
-            s2 = ss / sc
-            s2_prior = np.concatenate(([f.scale_sum / f.scale_count], s2[:-1]))
-            accept = first | (q <= cfg.outlier_sigma**2 * s2_prior)
-            wa = np.where(accept, ws, 0.0)
-            rb, th_b, q_b = _run_filter(f.b, xs, wa, f.q_b)
-            var_b = s2 * q_b * (1.0 / rb) * (1.0 / rb)
-            th, var = th_b, var_b
+        informative = w > 0.0
+        xw = np.where(informative, x, 0.0)
+        lam = cfg.forgetting
+        ra0, na0 = _information(f.a)
+        ra, na = exponential_sums(np.stack((w, w * xw)), lam, (ra0, na0))
+        ra_prior = np.concatenate(([ra0], ra[:-1]))
+        na_prior = np.concatenate(([na0], na[:-1]))
+        empty = ra_prior <= EMPTY_INFORMATION
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = (xw - na_prior / ra_prior) ** 2 / (1.0 / w + 1.0 / ra_prior)
+        q[empty | ~informative] = 0.0
+        lam_s = cfg.scale_forgetting
+        scale_sum, scale_count = exponential_sums(
+            np.stack((np.minimum(q, self._clip), informative.astype(np.float64))),
+            lam_s,
+            (f.scale_sum, f.scale_count),
+        )
+        s2 = scale_sum / scale_count
+        s2_prior = np.concatenate(([f.scale_sum / f.scale_count], s2[:-1]))
+        accept = informative & (empty | (q <= self._outlier2 * s2_prior))
+        wa = np.where(accept, w, 0.0)
+        rb, th_b, q_b = _run_filter(f.b, xw, wa, f.q_b)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            var = s2 * q_b * (1.0 / rb) * (1.0 / rb)
+            th = th_b
             if f.c is not None:
-                rc, th_c, q_c = _run_filter(f.c, xs, wa, f.q_c)
-                var_c = s2 * q_c * (1.0 / rc) * (1.0 / rc)
-                use_c = np.abs(th_b - th_c) <= cfg.switch_sigma * np.sqrt(var_b)
+                rc, th_c, q_c = _run_filter(f.c, xw, wa, f.q_c)
+                use_c = np.abs(th_b - th_c) <= cfg.switch_sigma * np.sqrt(var)
                 th = np.where(use_c, th_c, th_b)
-                var = np.where(use_c, var_c, var_b)
+                var = np.where(use_c, s2 * q_c * (1.0 / rc) * (1.0 / rc), var)
                 f.q_c = float(q_c[-1])
-            f.q_b = float(q_b[-1])
-            _set_information(f.a, float(ra[-1]), float(na[-1]))
-            f.scale_sum, f.scale_count = float(ss[-1]), float(sc[-1])
-            code[ui[~accept]] = OUTLIER
-            counts = count0 + np.cumsum(accept)
-            f.accepted = int(counts[-1])
-            good = np.isfinite(th)
-            hold = np.full(stop - start, -1)
-            hold[ui[good] - start] = np.flatnonzero(good)
-            hold = np.maximum.accumulate(hold)
-            have = hold >= 0
-            th_g, sd_g = th[good], np.sqrt(var[good])
-            theta[start:stop] = np.where(
-                have, th_g[np.maximum(hold, 0)] if good.any() else theta0, theta0
-            )
-            sigma[start:stop] = np.where(
-                have, sd_g[np.maximum(hold, 0)] if good.any() else sigma0, sigma0
-            )
-            if good.any():
-                f.theta, f.sigma = float(th_g[-1]), float(sd_g[-1])
-            cnt = np.full(stop - start, -1)
-            cnt[ui - start] = np.arange(ui.size)
-            cnt = np.maximum.accumulate(cnt)
-            accepted[start:stop] = np.where(cnt >= 0, counts[np.maximum(cnt, 0)], count0)
-        else:
-            theta[start:stop] = theta0
-            sigma[start:stop] = sigma0
-            accepted[start:stop] = count0
+        f.q_b = float(q_b[-1])
+        _set_information(f.a, float(ra[-1]), float(na[-1]))
+        f.scale_sum, f.scale_count = float(scale_sum[-1]), float(scale_count[-1])
+        counts = f.accepted + np.cumsum(accept)
+        sd = np.sqrt(var)
+        missing = np.isnan(th)
+        if missing.any():  # hold the last estimate where the filters are empty
+            last = np.where(missing, -1, np.arange(th.size))
+            last = np.maximum.accumulate(last)
+            have = last >= 0
+            th = np.where(have, th[np.maximum(last, 0)], f.theta)
+            sd = np.where(have, sd[np.maximum(last, 0)], f.sigma)
+        theta_out[:] = th
+        sigma_out[:] = sd
+        accepted_out[:] = counts
+        accept_out[:] = accept
+        f.accepted = int(counts[-1])
+        f.theta, f.sigma = float(th[-1]), float(sd[-1])
 
     def _table(
         self,
@@ -795,36 +854,33 @@ class OnlineEstimator:
         half = self._z * sigma
         with np.errstate(invalid="ignore", over="ignore"):
             th = np.where(valid, theta, np.nan)
-            rci = np.exp(th)
-            rci_lo = np.exp(th - half)
-            rci_hi = np.exp(th + half)
             k = self._bn_per_rci_kn / load
-            bn, bn_lo, bn_hi = rci * k, rci_lo * k, rci_hi * k
-            mu, sp = (as_float(a) for a in self.traction_model.peak(bn))
-            mu_lo, sp_lo = (as_float(a) for a in self.traction_model.peak(bn_lo))
-            mu_hi, sp_hi = (as_float(a) for a in self.traction_model.peak(bn_hi))
+            rci3 = np.exp(np.stack((th, th - half, th + half)))
+            bn3 = rci3 * k
+            mu3, sp3 = (as_float(a) for a in self.traction_model.peak(bn3))
+            trac3 = mu3 * load
             cols: dict[str, np.ndarray] = {
                 "time_s": t,
                 "slip": s,
                 "rci_raw_kpa": np.exp(x),
-                "rci_kpa": rci,
-                "rci_kpa_lo": rci_lo,
-                "rci_kpa_hi": rci_hi,
-                "mobility_number": bn,
-                "mobility_number_lo": bn_lo,
-                "mobility_number_hi": bn_hi,
-                "mu_peak": mu,
-                "mu_peak_lo": mu_lo,
-                "mu_peak_hi": mu_hi,
-                "slip_peak": sp,
-                "slip_peak_lo": sp_lo,
-                "slip_peak_hi": sp_hi,
-                "mu_peak_braking": -mu,
-                "slip_peak_braking": -sp,
-                "max_traction_kn": mu * load,
-                "max_traction_kn_lo": mu_lo * load,
-                "max_traction_kn_hi": mu_hi * load,
-                "min_traction_kn": -mu * load,
+                "rci_kpa": rci3[0],
+                "rci_kpa_lo": rci3[1],
+                "rci_kpa_hi": rci3[2],
+                "mobility_number": bn3[0],
+                "mobility_number_lo": bn3[1],
+                "mobility_number_hi": bn3[2],
+                "mu_peak": mu3[0],
+                "mu_peak_lo": mu3[1],
+                "mu_peak_hi": mu3[2],
+                "slip_peak": sp3[0],
+                "slip_peak_lo": sp3[1],
+                "slip_peak_hi": sp3[2],
+                "mu_peak_braking": -mu3[0],
+                "slip_peak_braking": -sp3[0],
+                "max_traction_kn": trac3[0],
+                "max_traction_kn_lo": trac3[1],
+                "max_traction_kn_hi": trac3[2],
+                "min_traction_kn": -trac3[0],
                 "valid": valid,
                 "used": used,
                 "reason": np.asarray(REASONS)[code],
@@ -842,14 +898,14 @@ def _column(values: ArrayLike, n: int, name: str) -> FloatArray:
 
 def _information(rls: RecursiveLeastSquares) -> tuple[float, float]:
     """(R, R theta) of a filter: the information form of (theta, P)."""
-    if math.inf == rls.P or rls.theta != rls.theta:
+    if rls.P * EMPTY_INFORMATION > 1.0:
         return 0.0, 0.0
     r = 1.0 / rls.P
     return r, r * rls.theta
 
 
 def _set_information(rls: RecursiveLeastSquares, r: float, n: float) -> None:
-    if r > 0.0:
+    if r > EMPTY_INFORMATION:
         rls.P = 1.0 / r
         rls.theta = n / r
     else:
@@ -859,14 +915,17 @@ def _set_information(rls: RecursiveLeastSquares, r: float, n: float) -> None:
 def _run_filter(
     rls: RecursiveLeastSquares, xs: FloatArray, ws: FloatArray, q0: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Run one filter over a segment in information form; update its state."""
+    """Run one filter over a segment in information form; update its state.
+
+    Returns the information R, the estimate theta (NaN where the filter is
+    empty) and Q = sum lambda^(2(k-i)) w_i (for the variance Q / R^2).
+    """
     lam = rls.forgetting
     r0, n0 = _information(rls)
-    r = exponential_sum(ws, lam, r0)
-    nn = exponential_sum(ws * xs, lam, n0)
-    q = exponential_sum(ws, lam * lam, q0)
+    r, nn = exponential_sums(np.stack((ws, ws * xs)), lam, (r0, n0))
+    (q,) = exponential_sums(ws[np.newaxis], lam * lam, (q0,))
     with np.errstate(invalid="ignore", divide="ignore"):
-        th = nn / r
+        th = np.where(r > EMPTY_INFORMATION, nn / r, np.nan)
     _set_information(rls, float(r[-1]), float(nn[-1]))
     return r, th, q
 

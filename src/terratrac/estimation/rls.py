@@ -28,6 +28,14 @@ from terratrac.models._array import FloatArray, as_float
 PAPER_FORGETTING = 0.93
 """Forgetting factor lambda of the paper's RLS filter (section IV-C)."""
 
+EMPTY_INFORMATION = 1e-290
+"""Information R = 1/P below which a filter counts as empty (theta undefined).
+
+Forgetting without new data shrinks R geometrically; below this level (about
+9,000 empty samples at lambda = 0.93) the ratio R theta / R loses precision,
+so the filter restarts from the next measurement instead.
+"""
+
 
 def check_forgetting(forgetting: float, name: str = "forgetting") -> float:
     """Return ``forgetting`` if it is a valid factor in (0, 1], else raise ValueError."""
@@ -143,6 +151,30 @@ def exponential_sum(u: ArrayLike, forgetting: float, initial: float = 0.0) -> Fl
     return np.asarray(out, dtype=np.float64)
 
 
+def exponential_sums(u: FloatArray, forgetting: float, initial: ArrayLike) -> FloatArray:
+    """:func:`exponential_sum` over each row of a 2-D array in one call.
+
+    Parameters
+    ----------
+    u
+        Inputs, shape (rows, samples).
+    forgetting
+        lambda, shared by all rows.
+    initial
+        The value before the first input, one per row.
+
+    Returns
+    -------
+    numpy.ndarray
+        y, shape of u.
+    """
+    from scipy.signal import lfilter
+
+    zi = forgetting * as_float(initial).reshape(-1, 1)
+    out, _ = lfilter([1.0], [1.0, -forgetting], u, axis=1, zi=zi)
+    return np.asarray(out, dtype=np.float64)
+
+
 def rls_filter(x: ArrayLike, w: ArrayLike, forgetting: float = PAPER_FORGETTING) -> RlsResult:
     r"""Scalar RLS with forgetting over whole arrays (procedural, information form).
 
@@ -172,7 +204,8 @@ def rls_filter(x: ArrayLike, w: ArrayLike, forgetting: float = PAPER_FORGETTING)
     wa = as_float(w)
     info = exponential_sum(wa, lam)
     wx = np.where(wa > 0, wa * xa, 0.0)
+    full = info > EMPTY_INFORMATION
     with np.errstate(invalid="ignore", divide="ignore"):
-        theta = np.where(info > 0, exponential_sum(wx, lam) / info, np.nan)
-        p = np.where(info > 0, 1.0 / info, np.inf)
+        theta = np.where(full, exponential_sum(wx, lam) / info, np.nan)
+        p = np.where(full, 1.0 / info, np.inf)
     return RlsResult(theta=theta, P=p)
