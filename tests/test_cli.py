@@ -256,11 +256,6 @@ def test_curves_unsupported_figure_suffix_is_bad_input(capsys, tmp_path):
     assert_bad_input(result, mentions=[str(fig)], directory=tmp_path, before=before)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli.py cmd_curves writes --csv before checking the --out suffix: "
-    "a partial output (the CSV) is left behind on exit 2",
-)
 def test_curves_bad_figure_suffix_leaves_no_csv_behind(capsys, tmp_path):
     before = snapshot(tmp_path)
     fig = tmp_path / "fig.txt"
@@ -268,11 +263,6 @@ def test_curves_bad_figure_suffix_leaves_no_csv_behind(capsys, tmp_path):
     assert_bad_input(result, mentions=[str(fig)], directory=tmp_path, before=before)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="figures.atomic_path publishes the mkstemp file as is: mode 0600, umask ignored "
-    "(the CSV/Parquet writer chmods to 0666 & ~umask)",
-)
 def test_curves_figure_file_mode_follows_umask_like_csv(capsys, tmp_path):
     fig, pts = tmp_path / "fig.png", tmp_path / "pts.csv"
     assert run_cli(capsys, "curves", "--bn", 15, "--out", fig, "--csv", pts).code == 0
@@ -282,11 +272,6 @@ def test_curves_figure_file_mode_follows_umask_like_csv(capsys, tmp_path):
     assert stat.S_IMODE(fig.stat().st_mode) == 0o666 & ~mask
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="figures.friction_curves names columns mu_bn_{bn:g}: Bn that agree to 6 digits "
-    "collide and one curve silently replaces the other",
-)
 def test_curves_csv_keeps_one_column_per_bn_even_for_close_values(capsys, tmp_path):
     pts = tmp_path / "pts.csv"
     assert run_cli(capsys, "curves", "--bn", 10, "10.0000001", "--csv", pts).code == 0

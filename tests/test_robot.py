@@ -254,41 +254,17 @@ def test_bad_coefficient_table(tmp_path, table):
     _assert_robot_error(path, path, "coefficients")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=(TypeError, ValueError),
-    reason=(
-        "robot.py:222 calls dict() on the [tire] value outside the try block: `tire = "
-        '"bias-ply"` raises ValueError and `tire = 3` TypeError instead of RobotError'
-    ),
-)
 @pytest.mark.parametrize("value", ['"bias-ply"', "3"])
 def test_tire_not_a_table_is_a_robot_error(tmp_path, value):
     path = _write(tmp_path, f"name = 'x'\ntire = {value}\n")
     _assert_robot_error(path, path, "tire")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "robot.py:253 reports a non-numeric value as 'bad value: could not convert string "
-        "to float' without naming the key"
-    ),
-)
 def test_non_numeric_value_names_the_key(tmp_path):
     path = _write(tmp_path, _replace_line(DEFAULT_TOML, "width_m", 'width_m = "wide"'))
     _assert_robot_error(path, path, "width_m")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason=(
-        "robot.py:247 float(value) silently turns a TOML boolean into 1.0/0.0 "
-        "(mass_kg = true gives a 1 kg robot)"
-    ),
-)
 def test_boolean_for_a_number_is_rejected(tmp_path):
     path = _write(tmp_path, _replace_line(DEFAULT_TOML, "mass_kg", "mass_kg = true"))
     _assert_robot_error(path, path, "mass_kg")
@@ -357,14 +333,6 @@ def test_with_overrides_validates(field, value):
         load_robot("default").with_overrides(**{field: value})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=TypeError,
-    reason=(
-        "robot.py:169 passes tire= twice to dataclasses.replace when 'tire' (a Robot field, "
-        "documented as overridable) is given: TypeError"
-    ),
-)
 def test_with_overrides_whole_tire():
     new_tire = Tire(width_m=0.3)
     assert load_robot("default").with_overrides(tire=new_tire).tire == new_tire

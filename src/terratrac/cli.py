@@ -178,17 +178,27 @@ def cmd_curves(args: argparse.Namespace) -> int:
     if args.out is None and args.csv is None:
         raise InputError("give --out FIG.png and/or --csv POINTS.csv")
     coeff = COEFFICIENT_SETS[args.tire]
-    written = []
-    if args.csv is not None:
-        cols = friction_curves(args.bn, coeff)
-        with open_writer(args.csv, list(cols)) as out:
-            out.write(cols)
-        written.append(str(args.csv))
+    cols = friction_curves(args.bn, coeff)  # checks the Bn list before anything is written
     if args.out is not None:
         if args.out.suffix.lower() not in (".png", ".svg", ".pdf"):
             raise InputError("figure must be .png, .svg or .pdf", source=str(args.out))
+        if not args.out.parent.is_dir():
+            raise InputError(
+                f"output directory '{args.out.parent}' does not exist", source=str(args.out)
+            )
+    written = []
+    if args.out is not None:
         plot_friction_curves(args.bn, args.out, coeff)
         written.append(str(args.out))
+    if args.csv is not None:
+        try:
+            with open_writer(args.csv, list(cols)) as out:
+                out.write(cols)
+        except BaseException:
+            if args.out is not None:
+                args.out.unlink(missing_ok=True)
+            raise
+        written.append(str(args.csv))
     _print(
         {"mobility_numbers": ", ".join(f"{b:g}" for b in args.bn), "written": written}, args.json
     )

@@ -50,6 +50,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp_path.chmod(0o666 & ~umask)
         tmp_path.replace(dest)
     finally:
         with contextlib.suppress(FileNotFoundError):
@@ -99,8 +102,16 @@ def friction_curves(
     slip = np.linspace(0.0, 1.0, points)
     cols: dict[str, np.ndarray] = {"slip": slip}
     for bn in bns:
-        cols[f"mu_bn_{bn:g}"] = np.asarray(friction_coefficient(slip, bn, coefficients))
+        name = curve_column(bn)
+        if name in cols:
+            raise InputError(f"Bn {bn!r} given twice (column '{name}')")
+        cols[name] = np.asarray(friction_coefficient(slip, bn, coefficients))
     return cols
+
+
+def curve_column(bn: float) -> str:
+    """Column name of the friction curve at ``bn``: ``mu_bn_<shortest repr>``."""
+    return f"mu_bn_{float(bn)!r}".removesuffix(".0")
 
 
 def plot_friction_curves(
@@ -120,7 +131,7 @@ def plot_friction_curves(
     cols = friction_curves(bns, coefficients)
     fig, ax = new_figure(figsize=(6.4, 4.2))
     for bn in bns:
-        (line,) = ax.plot(cols["slip"], cols[f"mu_bn_{bn:g}"], label=f"Bn = {bn:g}")
+        (line,) = ax.plot(cols["slip"], cols[curve_column(bn)], label=f"Bn = {bn:g}")
         peak = traction_peak(bn, coefficients)
         ax.plot(peak.slip_peak, peak.mu_peak, "o", color=line.get_color())
     ax.set_xlabel("slip ratio S [-]")

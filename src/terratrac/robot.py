@@ -162,17 +162,30 @@ class Robot:
             The new robot (validated).
         """
         tire_names = {f.name for f in fields(Tire)}
-        tire_kw = {k: v for k, v in overrides.items() if k in tire_names and v is not None}
-        robot_kw = {k: v for k, v in overrides.items() if k not in tire_names and v is not None}
+        given = {k: v for k, v in overrides.items() if v is not None}
+        base_tire = given.pop("tire", self.tire)
+        tire_kw = {k: v for k, v in given.items() if k in tire_names}
+        robot_kw = {k: v for k, v in given.items() if k not in tire_names}
         unknown = set(robot_kw) - {f.name for f in fields(Robot)}
         if unknown:
             raise RobotError(f"unknown robot field(s): {', '.join(sorted(unknown))}")
-        tire = replace(self.tire, **tire_kw) if tire_kw else self.tire
+        tire = replace(base_tire, **tire_kw) if tire_kw else base_tire
         return replace(self, tire=tire, **robot_kw)
 
 
+def _is_number(value: Any) -> bool:
+    """Return True for an int or float that is not a bool (TOML ``true`` is no mass)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _number_field(key: str, value: Any, source: str) -> float:
+    if not _is_number(value):
+        raise RobotError(f"must be a number, got {value!r}", source=source, column=key)
+    return float(value)
+
+
 def _require_positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+    if not (_is_number(value) and math.isfinite(value) and value > 0):
         raise RobotError(f"{name} must be a positive number, got {value!r}", column=name)
 
 
@@ -223,13 +236,18 @@ def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
         On an unknown key, a wrong type or an unphysical value.
     """
     data = dict(data)
-    tire_data = dict(data.pop("tire", {}))
+    raw_tire = data.pop("tire", {})
+    if not isinstance(raw_tire, dict):
+        raise RobotError(f"'tire' must be a table, got {raw_tire!r}", source=source)
+    tire_data = dict(raw_tire)
     robot_names = {f.name for f in fields(Robot)} - {"tire"}
     tire_names = {f.name for f in fields(Tire)} - {"coefficients"}
     for key in data:
         if key not in robot_names:
             raise RobotError(f"unknown robot key '{key}'", source=source)
     coeff: BrixiusCoefficients = BIAS_PLY
+    if "coefficients" in tire_data and "type" in tire_data:
+        raise RobotError("give either tire.type or [tire.coefficients], not both", source=source)
     if "coefficients" in tire_data:
         coeff = _coefficients_from(tire_data.pop("coefficients"), source)
     if "type" in tire_data:
@@ -238,7 +256,8 @@ def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
         if key not in tire_names:
             raise RobotError(f"unknown tire key '{key}'", source=source)
     try:
-        tire = Tire(**{k: float(v) for k, v in tire_data.items()}, coefficients=coeff)
+        tire_kw = {k: _number_field(f"tire.{k}", v, source) for k, v in tire_data.items()}
+        tire = Tire(**tire_kw, coefficients=coeff)
         kwargs: dict[str, Any] = {}
         for key, value in data.items():
             if key == "name":
@@ -248,7 +267,7 @@ def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
                     raise RobotError(f"wheels must be an integer, got {value!r}", source=source)
                 kwargs[key] = value
             else:
-                kwargs[key] = float(value)
+                kwargs[key] = _number_field(key, value, source)
         return Robot(tire=tire, **kwargs)
     except RobotError as exc:
         exc.source = source

@@ -111,15 +111,6 @@ def test_mobility_number_is_nan_for_bad_geometry_or_nan(bad):
     assert math.isnan(_quiet(mobility_number, **kw))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "mobility_number accepts deflection outside [0, h): delta < 0 gives a negative Bn "
-        "and delta >= h an inflated one, while willoughby_sinkage and Tire reject the same "
-        "tire (brixius.py:68 checks only w, b, d, h)"
-    ),
-)
 @pytest.mark.parametrize("delta", [-0.1, 0.2, 0.3])
 def test_mobility_number_is_nan_for_deflection_outside_0_h(delta):
     assert math.isnan(_quiet(mobility_number, 600.0, 0.25, 0.7, 2.45, 0.2, delta))

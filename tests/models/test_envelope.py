@@ -94,20 +94,14 @@ def test_envelope_propagates_nan():
     assert math.isnan(env.min_traction_kn)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "doubtful: for Bn below ~4.6 (bias-ply) mu_p < 0 and traction_envelope returns an "
-        "inverted region (min > max, 'min' positive although documented negative); eq. 17 "
-        "has no meaning there. envelope.py:186-190 should flag it (NaN or empty region)."
-    ),
-)
 @pytest.mark.parametrize("bn", [0.5, 2.0, 4.0])
-def test_envelope_is_never_inverted(bn):
+def test_envelope_is_empty_nan_where_mu_peak_is_negative(bn):
+    # Below Bn ~ 4.6 (bias-ply) mu_p < 0: no slip gives net traction, eq. 17 has no region.
     peak = traction_peak(bn)
+    assert peak.mu_peak < 0
     env = traction_envelope(peak.mu_peak, 2.45, mu_peak_braking=peak.mu_peak_braking)
-    assert env.min_traction_kn <= env.max_traction_kn
+    assert math.isnan(env.min_traction_kn)
+    assert math.isnan(env.max_traction_kn)
 
 
 # ---------------------------------------------------------- Fig. 13, best load
@@ -181,14 +175,6 @@ def test_best_mobility_number_maximises_mu_over_bn(tire, ref):
     assert best_mobility_number(tire) == pytest.approx(10.0**res.x, rel=1e-5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "best_mobility_number searches only 0.5 <= Bn <= 200 (envelope.py:251) and silently "
-        "returns the bound when a user set's optimum lies outside (here ~237 for C5 = 100)"
-    ),
-)
 def test_best_mobility_number_not_clipped_by_search_bracket(ref):
     heavy_resistance = BrixiusCoefficients(c1=0.88, c2=0.1, c3=7.5, c4=0.04, c5=100.0, c6=0.5)
     c = _tuple(heavy_resistance)
@@ -213,14 +199,6 @@ def test_best_load_nan_for_nan_rci():
     assert math.isnan(_quiet(best_load, math.nan, *GEOM))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "best_load returns a non-positive load (0 or negative kN) for RCI <= 0 instead of "
-        "NaN (envelope.py:279-282 divides Bn-per-unit-load without a domain check)"
-    ),
-)
 @pytest.mark.parametrize("rci", [0.0, -100.0])
 def test_best_load_nan_for_non_positive_rci(rci):
     assert math.isnan(_quiet(best_load, rci, *GEOM))

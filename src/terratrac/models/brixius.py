@@ -58,7 +58,7 @@ def mobility_number(
     -------
     float or numpy.ndarray
         Bn [-]; NaN where the load, width, diameter or section height is not
-        positive.
+        positive, or the deflection is outside [0, h).
     """
     rci = as_float(rci_kpa)
     b = as_float(width_m)
@@ -66,7 +66,7 @@ def mobility_number(
     w = as_float(load_kn)
     h = as_float(section_height_m)
     delta = as_float(deflection_m)
-    ok = (w > 0) & (b > 0) & (d > 0) & (h > 0)
+    ok = (w > 0) & (b > 0) & (d > 0) & (h > 0) & (delta >= 0) & (delta < h)
     with np.errstate(invalid="ignore", divide="ignore"):
         bn = rci * b * d / w * (1.0 + 5.0 * delta / h) / (1.0 + 3.0 * b / d)
     return unwrap(np.where(ok, bn, np.nan))
@@ -199,7 +199,9 @@ class TractionPeak:
     slip_peak
         Slip at which ``mu_peak`` is reached [-], in [0, 1].
     mu_peak_braking
-        Most negative mu over -1 <= S <= 0 [-] (``-mu_peak`` by eq. 5's symmetry).
+        Braking peak [-]: ``-mu_peak``, the mirror of the driving peak by the odd
+        symmetry of eq. 5 (the most negative mu over -1 <= S < 0 wherever the
+        driving peak is positive).
     slip_peak_braking
         Slip of the braking peak [-] (``-slip_peak``).
     interior

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.models._array import as_float, unwrap
@@ -54,14 +56,17 @@ def traction_envelope(
     Returns
     -------
     TractionEnvelope
-        The braking and driving ends [kN], for ``wheels`` wheels together.
+        The braking and driving ends [kN], for ``wheels`` wheels together. Both
+        NaN where the region is empty: mu_p <= 0 (the wheel cannot produce net
+        traction at any slip, very soft soil) or a non-positive load.
     """
     mu = as_float(mu_peak)
     w = as_float(load_kn)
     mub = -mu if mu_peak_braking is None else as_float(mu_peak_braking)
+    exists = (mu > 0) & (mub < 0) & (w > 0)
     return TractionEnvelope(
-        min_traction_kn=unwrap(mub * w * wheels),
-        max_traction_kn=unwrap(mu * w * wheels),
+        min_traction_kn=unwrap(np.where(exists, mub * w * wheels, np.nan)),
+        max_traction_kn=unwrap(np.where(exists, mu * w * wheels, np.nan)),
     )
 
 
@@ -106,7 +111,7 @@ def best_mobility_number(coefficients: BrixiusCoefficients = BIAS_PLY) -> float:
     With ``W = K / Bn`` (eq. 2, K = RCI b d (1+5 delta/h)/(1+3 b/d)), the maximum
     traction ``mu_p(Bn) W = K mu_p(Bn) / Bn`` is largest where ``mu_p(Bn) / Bn``
     is: a number that depends on the coefficient set only, found by bounded
-    Brent search.
+    Brent search over ln Bn in [ln 1e-2, ln 1e6].
 
     Parameters
     ----------
@@ -117,14 +122,26 @@ def best_mobility_number(coefficients: BrixiusCoefficients = BIAS_PLY) -> float:
     -------
     float
         Bn* [-].
+
+    Raises
+    ------
+    ValueError
+        If the optimum lies on a bound of that range.
     """
     from scipy.optimize import minimize_scalar
 
     def neg(bn: float) -> float:
         return -float(traction_peak(bn, coefficients).mu_peak) / bn
 
-    res = minimize_scalar(neg, bounds=(0.5, 200.0), method="bounded", options={"xatol": 1e-10})
-    return float(res.x)
+    def neg_log(log_bn: float) -> float:
+        return neg(math.exp(log_bn))
+
+    lo, hi = math.log(1e-2), math.log(1e6)
+    res = minimize_scalar(neg_log, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+    if not lo + 1e-6 < res.x < hi - 1e-6:
+        msg = f"no interior optimum of mu_p / Bn for Bn in [1e-2, 1e6] with {coefficients}"
+        raise ValueError(msg)
+    return float(math.exp(res.x))
 
 
 def best_load(
@@ -149,9 +166,12 @@ def best_load(
     Returns
     -------
     float or numpy.ndarray
-        W* [kN] such that ``mobility_number(rci, ..., W*) == best_mobility_number()``.
+        W* [kN] such that ``mobility_number(rci, ..., W*) == best_mobility_number()``;
+        NaN for RCI <= 0.
     """
     bn_per_unit_load = as_float(
         mobility_number(rci_kpa, width_m, diameter_m, 1.0, section_height_m, deflection_m)
     )
-    return unwrap(bn_per_unit_load / best_mobility_number(coefficients))
+    with np.errstate(invalid="ignore"):
+        load = np.where(bn_per_unit_load > 0, bn_per_unit_load, np.nan)
+    return unwrap(load / best_mobility_number(coefficients))
