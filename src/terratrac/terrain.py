@@ -44,7 +44,8 @@ MAX_SLOPE_DEG = 60.0
 TRANSITION_START_M = 6.0
 """Path position [m] where the ``transition`` preset changes from grass to sand.
 
-The ``transition`` scenario reaches it about 6 s into the run (at 1.2 m/s)."""
+In the ``transition`` scenario (1.5 m/s) the front axle reaches it about 5.1 s into
+the run (centre of gravity at 5.4 m), the rear axle 0.8 s later."""
 
 
 @dataclass(frozen=True, slots=True)

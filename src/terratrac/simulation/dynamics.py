@@ -88,8 +88,11 @@ STANDSTILL_MPS = 0.05
 ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 """gamma of the L-stable ROS2 Rosenbrock-W method."""
 
-NEWTON_TOL_N = 1e-9
-"""Convergence threshold of the load-transfer solve on F_x [N]."""
+NEWTON_ACCEPT_N = 1e-2
+"""Newton step on F_x [N] below which the load-transfer solve stops.
+
+The residual |R''/R'| of F_x - n (F_xf(W_f(F_x)) + F_xr(W_r(F_x))) is below 1e-5 per N
+for the Brixius force law, so the error left after such a step is below 1e-9 N."""
 
 RESTART_FRACTION = 1.0 / 128.0
 """First step after a jump (start, terrain boundary), as a fraction of the step.
@@ -147,15 +150,21 @@ class SpeedProfile:
 
     def speed(self, t_s: float) -> float:
         """Return the reference speed at time ``t_s`` [m/s]."""
-        return float(np.interp(t_s, self.time_s, self.speed_mps))
+        t, v = self.time_s, self.speed_mps
+        i = bisect.bisect_right(t, t_s)
+        if i == 0:
+            return v[0]
+        if i == len(t):
+            return v[-1]
+        return v[i - 1] + (v[i] - v[i - 1]) * (t_s - t[i - 1]) / (t[i] - t[i - 1])
 
     def acceleration(self, t_s: float) -> float:
         """Return the reference acceleration at ``t_s`` [m/s^2] (slope of the segment ahead)."""
         t, v = self.time_s, self.speed_mps
-        for i in range(len(t) - 1):
-            if t[i] <= t_s < t[i + 1]:
-                return (v[i + 1] - v[i]) / (t[i + 1] - t[i])
-        return 0.0
+        i = bisect.bisect_right(t, t_s)
+        if i == 0 or i == len(t):
+            return 0.0
+        return (v[i] - v[i - 1]) / (t[i] - t[i - 1])
 
 
 @dataclass(frozen=True, slots=True)
@@ -415,35 +424,6 @@ class LongitudinalModel:
         sqrt = math.sqrt
         model = self
 
-        def kinematics(omega: float, v: float) -> tuple[float, float, float, float, float]:
-            """Slip, dS/domega, dS/dV, MR fade phi(u), MR sign."""
-            rim = r * omega
-            av = v if v >= 0.0 else -v
-            ar = rim if rim >= 0.0 else -rim
-            if ar >= av:
-                u = ar
-                du_dw = r if rim >= 0.0 else -r
-                du_dv = 0.0
-            else:
-                u = av
-                du_dw = 0.0
-                du_dv = 1.0 if v >= 0.0 else -1.0
-            if u >= v0:
-                den, dden, phi = u, 1.0, 1.0
-            else:
-                q = u * inv_v0
-                den, dden, phi = 0.5 * (u * u * inv_v0 + v0), q, q * (2.0 - q)
-            s = (rim - v) / den
-            ds_dw = (r - s * dden * du_dw) / den
-            ds_dv = (-1.0 - s * dden * du_dv) / den
-            if s > 1.0:
-                s, ds_dw, ds_dv = 1.0, 0.0, 0.0
-            elif s < -1.0:
-                s, ds_dw, ds_dv = -1.0, 0.0, 0.0
-            # sign of the motion-resistance term: against travel, or sgn(S) (eq. 5 as printed)
-            sign_mr = (1.0 if s >= 0.0 else -1.0) if paper else (1.0 if v + rim >= 0.0 else -1.0)
-            return s, ds_dw, ds_dv, phi, sign_mr
-
         def evaluate(
             _x: float, v: float, wf: float, wr: float, tf: float, tr: float, xt: float
         ) -> tuple[float, ...]:
@@ -453,8 +433,64 @@ class LongitudinalModel:
             sb, cb = sin_b[i_cg], cos_b[i_cg]
             kf = rci_k[bisect_right(bounds, xt + lf)]
             kr = rci_k[bisect_right(bounds, xt - lr)]
-            sf, dsf_dw, dsf_dv, phif, sgf = kinematics(wf, v)
-            sr, dsr_dw, dsr_dv, phir, sgr = kinematics(wr, v)
+            # Slip (eq. 1, regularized below v0), its partials, the MR fade and sign,
+            # for the front (_f) and rear (_r) wheels.
+            rim_f = r * wf
+            av_f = v if v >= 0.0 else -v
+            ar_f = rim_f if rim_f >= 0.0 else -rim_f
+            if ar_f >= av_f:
+                u_f = ar_f
+                du_dw_f = r if rim_f >= 0.0 else -r
+                du_dv_f = 0.0
+            else:
+                u_f = av_f
+                du_dw_f = 0.0
+                du_dv_f = 1.0 if v >= 0.0 else -1.0
+            if u_f >= v0:
+                den_f, dden_f, phi_f = u_f, 1.0, 1.0
+            else:
+                q_f = u_f * inv_v0
+                den_f, dden_f, phi_f = 0.5 * (u_f * u_f * inv_v0 + v0), q_f, q_f * (2.0 - q_f)
+            s_f = (rim_f - v) / den_f
+            ds_dw_f = (r - s_f * dden_f * du_dw_f) / den_f
+            ds_dv_f = (-1.0 - s_f * dden_f * du_dv_f) / den_f
+            if s_f > 1.0:
+                s_f, ds_dw_f, ds_dv_f = 1.0, 0.0, 0.0
+            elif s_f < -1.0:
+                s_f, ds_dw_f, ds_dv_f = -1.0, 0.0, 0.0
+            # sign of the motion-resistance term: against travel, or sgn(S) (eq. 5 as printed)
+            sign_mr_f = (
+                (1.0 if s_f >= 0.0 else -1.0) if paper else (1.0 if v + rim_f >= 0.0 else -1.0)
+            )
+            rim_r = r * wr
+            av_r = v if v >= 0.0 else -v
+            ar_r = rim_r if rim_r >= 0.0 else -rim_r
+            if ar_r >= av_r:
+                u_r = ar_r
+                du_dw_r = r if rim_r >= 0.0 else -r
+                du_dv_r = 0.0
+            else:
+                u_r = av_r
+                du_dw_r = 0.0
+                du_dv_r = 1.0 if v >= 0.0 else -1.0
+            if u_r >= v0:
+                den_r, dden_r, phi_r = u_r, 1.0, 1.0
+            else:
+                q_r = u_r * inv_v0
+                den_r, dden_r, phi_r = 0.5 * (u_r * u_r * inv_v0 + v0), q_r, q_r * (2.0 - q_r)
+            s_r = (rim_r - v) / den_r
+            ds_dw_r = (r - s_r * dden_r * du_dw_r) / den_r
+            ds_dv_r = (-1.0 - s_r * dden_r * du_dv_r) / den_r
+            if s_r > 1.0:
+                s_r, ds_dw_r, ds_dv_r = 1.0, 0.0, 0.0
+            elif s_r < -1.0:
+                s_r, ds_dw_r, ds_dv_r = -1.0, 0.0, 0.0
+            # sign of the motion-resistance term: against travel, or sgn(S) (eq. 5 as printed)
+            sign_mr_r = (
+                (1.0 if s_r >= 0.0 else -1.0) if paper else (1.0 if v + rim_r >= 0.0 else -1.0)
+            )
+            sf, dsf_dw, dsf_dv, phif, sgf = s_f, ds_dw_f, ds_dv_f, phi_f, sign_mr_f
+            sr, dsr_dw, dsr_dv, phir, sgr = s_r, ds_dw_r, ds_dv_r, phi_r, sign_mr_r
             asf = sf if sf >= 0.0 else -sf
             asr = sr if sr >= 0.0 else -sr
             e3f = exp(-c3 * asf)
@@ -485,11 +521,22 @@ class LongitudinalModel:
                 dmr = c1 * c2 * e2r * gtr + mrr * (c5 / (bnr * bnr) + 0.5 * c6 * asr * qr / bnr)
                 ff = w_f * muf
                 fr = w_r * mur
+                gpf = muf - bnf * dmf
+                gpr = mur - bnr * dmr
                 resid = fx - n * (ff + fr)
-                slope = 1.0 + n * a_load * ((muf - bnf * dmf) - (mur - bnr * dmr))
-                step = resid / slope
+                step = resid / (1.0 + n * a_load * (gpf - gpr))
                 fx -= step
-                if -NEWTON_TOL_N < step < NEWTON_TOL_N:
+                if -NEWTON_ACCEPT_N < step < NEWTON_ACCEPT_N:
+                    # Newton converges quadratically: after this step the residual is
+                    # ~ |R''/R'| step^2 / 2 < 1e-5 step^2 < 1e-9 N. Move the loads and
+                    # forces to the new F_x to first order (error of the same size).
+                    dw = a_load * step
+                    w_f += dw
+                    w_r -= dw
+                    ff += gpf * dw
+                    fr -= gpr * dw
+                    bnf = kf / w_f
+                    bnr = kr / w_r
                     break
             model._last_fx_n = fx
             drag = -k_drag * v * (v if v >= 0.0 else -v)
@@ -733,7 +780,7 @@ def integrate(
         raise InputError(f"unknown integrator '{method}' (ros2, radau, bdf)")
     count = round(duration_s * sample_hz) + 1
     dt = 1.0 / sample_hz
-    rec = np.empty((count, 21))
+    rows: list[tuple[float, ...]] = []
     model.reset()
     controller.reset()
     evaluate = model._evaluate
@@ -826,9 +873,7 @@ def integrate(
         )
         ref = Reference(profile.speed(t), profile.acceleration(t))
         tf, tr = controller.torque_nm(t, state, ref)
-        rec[k, 0:4] = (x, v, ref.speed_mps, out[1])
-        rec[k, 4:8] = (wf, wr, tf, tr)
-        rec[k, 8:21] = out[8:21]
+        rows.append((x, v, ref.speed_mps, out[1], wf, wr, tf, tr, *out[8:20]))
         if k == count - 1:
             break
         if solve_ivp is not None:
@@ -881,8 +926,9 @@ def integrate(
             remaining -= hs
             o = None
         if not (math.isfinite(v) and math.isfinite(wf) and math.isfinite(wr)):
-            rec[k + 1 :] = np.nan
+            rows += [(math.nan,) * 20] * (count - k - 1)
             break
+    rec = np.array(rows, dtype=np.float64)
     return Trajectory(
         time_s=np.arange(count, dtype=np.float64) * dt,
         position_m=rec[:, 0].copy(),

@@ -1,0 +1,205 @@
+"""Scenarios from TOML, the simulated sensor log and its ground truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from terratrac.errors import InputError
+from terratrac.models.brixius import traction_peak
+from terratrac.models.willoughby import willoughby_sinkage
+from terratrac.simulation import (
+    NoiseModel,
+    load_scenario,
+    scenario_names,
+    scenario_to_toml,
+    simulate,
+)
+
+PAPER_COLUMNS = [
+    "time_s",
+    "body_speed_mps",
+    "wheel_speed_radps",
+    "slip",
+    "sinkage_m",
+    "wheel_load_kn",
+    "true_rci_kpa",
+    "true_mobility_number",
+    "true_mu_peak",
+    "true_slip_peak",
+    "true_slip",
+    "true_body_speed_mps",
+]
+
+
+@pytest.fixture(scope="module")
+def sandy():
+    return simulate(load_scenario("sandy"))
+
+
+def test_presets_are_the_four_terrains():
+    assert scenario_names() == ["firm", "grass", "sandy", "transition"]
+
+
+@pytest.mark.parametrize("name", ["sandy", "firm", "grass", "transition"])
+def test_preset_runs_from_rest_without_nan_and_excites_slip(name):
+    # Informative for the estimator: a good share of samples with slip well above
+    # the paper-mode slip noise (0.005), and slips still physically plausible.
+    result = simulate(load_scenario(name))
+    cols = result.log_columns()
+    for key, values in cols.items():
+        assert np.all(np.isfinite(values)), key
+    s = result.true_slip
+    assert 0.03 < s.max() < 0.3
+    assert np.mean(s > 3 * 0.005) > 0.2
+    assert np.all(s < result.true_slip_peak)
+    assert 20.0 <= result.scenario.duration_s <= 30.0 or name == "transition"
+
+
+def test_log_columns_order_in_paper_mode(sandy):
+    assert list(sandy.log_columns()) == PAPER_COLUMNS
+    frame = sandy.to_pandas()
+    assert list(frame.columns) == PAPER_COLUMNS
+    assert len(frame) == round(sandy.scenario.duration_s * 100) + 1
+
+
+def test_sensor_mode_has_no_slip_column():
+    result = simulate(load_scenario("firm", duration_s=3.0, noise_mode="sensor"))
+    assert list(result.log_columns()) == [c for c in PAPER_COLUMNS if c != "slip"]
+    assert result.slip is None
+
+
+def test_truth_is_the_front_left_wheel_through_the_models(sandy):
+    traj = sandy.trajectory
+    tire = sandy.scenario.robot.tire
+    np.testing.assert_array_equal(sandy.true_rci_kpa, traj.rci_front_kpa)
+    np.testing.assert_array_equal(sandy.wheel_load_kn, traj.load_front_kn)
+    np.testing.assert_array_equal(sandy.true_slip, traj.slip_front)
+    peak = traction_peak(sandy.true_mobility_number)
+    np.testing.assert_array_equal(sandy.true_mu_peak, peak.mu_peak)
+    z = willoughby_sinkage(
+        sandy.true_rci_kpa,
+        np.abs(sandy.true_slip),
+        sandy.wheel_load_kn,
+        tire.width_m,
+        tire.diameter_m,
+        tire.section_height_m,
+        tire.deflection_m,
+    )
+    np.testing.assert_allclose(sandy.true_sinkage_m, z, rtol=1e-15)
+
+
+def test_paper_mode_noise_has_the_documented_levels(sandy):
+    # Sample std of N ~ 2600 draws is within 3 * sigma / sqrt(2 N) ~ 4 % of sigma.
+    moving = sandy.true_sinkage_m > 1e-4
+    slip_err = sandy.slip - sandy.true_slip
+    rel_z = sandy.sinkage_m[moving] / sandy.true_sinkage_m[moving] - 1.0
+    assert np.std(slip_err) == pytest.approx(0.005, rel=0.05)
+    assert np.std(rel_z) == pytest.approx(0.05, rel=0.05)
+    np.testing.assert_array_equal(sandy.body_speed_mps, sandy.true_body_speed_mps)
+    np.testing.assert_array_equal(sandy.wheel_speed_radps, sandy.trajectory.wheel_speed_front_radps)
+
+
+def test_sensor_mode_noise_has_the_documented_levels():
+    result = simulate(load_scenario("grass", noise_mode="sensor"))
+    traj = result.trajectory
+    assert np.std(result.body_speed_mps - traj.body_speed_mps) == pytest.approx(0.01, rel=0.05)
+    dw = result.wheel_speed_radps - traj.wheel_speed_front_radps
+    assert np.std(dw) == pytest.approx(0.01, rel=0.05)
+    assert np.std(result.sinkage_m - result.true_sinkage_m) == pytest.approx(0.0005, rel=0.05)
+
+
+def test_same_seed_gives_identical_logs():
+    a = simulate(load_scenario("firm", duration_s=4.0, seed=7)).log_columns()
+    b = simulate(load_scenario("firm", duration_s=4.0, seed=7)).log_columns()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+
+
+def test_different_seeds_give_different_noise_but_the_same_truth():
+    a = simulate(load_scenario("firm", duration_s=4.0, seed=1))
+    b = simulate(load_scenario("firm", duration_s=4.0, seed=2))
+    assert not np.allclose(a.slip, b.slip)
+    assert not np.allclose(a.sinkage_m, b.sinkage_m)
+    np.testing.assert_array_equal(a.true_slip, b.true_slip)
+
+
+def test_transition_front_axle_reaches_sand_first():
+    result = simulate(load_scenario("transition"))
+    traj = result.trajectory
+    front_on_sand = traj.time_s[np.argmax(traj.rci_front_kpa < 1000)]
+    rear_on_sand = traj.time_s[np.argmax(traj.rci_rear_kpa < 1000)]
+    assert 3.0 < front_on_sand < rear_on_sand < 8.0
+    # front axle position x + L_f reaches the boundary at 6 m
+    i = np.argmax(traj.rci_front_kpa < 1000)
+    assert traj.position_m[i] + 0.6 >= 6.0 > traj.position_m[i - 1] + 0.6
+
+
+@pytest.mark.parametrize("name", ["sandy", "firm", "grass", "transition"])
+def test_toml_round_trip_of_presets(tmp_path, name):
+    scenario = load_scenario(name)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(scenario_to_toml(scenario), encoding="utf-8")
+    assert load_scenario(path) == scenario
+
+
+def test_toml_round_trip_with_custom_robot_and_noise(tmp_path):
+    scenario = load_scenario("sandy")
+    robot = scenario.robot.with_overrides(mass_kg=800.0, width_m=0.3, name="light")
+    from dataclasses import replace
+
+    custom = replace(
+        scenario, robot=robot, noise=NoiseModel(mode="sensor", sinkage_sigma_m=0.001), seed=9
+    )
+    path = tmp_path / "custom.toml"
+    path.write_text(scenario_to_toml(custom), encoding="utf-8")
+    assert load_scenario(path) == custom
+
+
+def test_overrides_replace_duration_seed_and_noise_mode():
+    s = load_scenario("grass", duration_s=5.0, seed=11, noise_mode="sensor")
+    assert (s.duration_s, s.seed, s.noise.mode) == (5.0, 11, "sensor")
+    assert s.noise.slip_sigma == load_scenario("grass").noise.slip_sigma
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "bad.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+GOOD = load_scenario("sandy")
+
+
+@pytest.mark.parametrize(
+    ("edit", "key"),
+    [
+        (lambda t: t.replace("duration_s = 26.0", 'duration_s = "long"'), "duration_s"),
+        (lambda t: t.replace("duration_s = 26.0", "duration_s = -1.0"), "duration_s"),
+        (lambda t: t.replace("duration_s = 26.0\n", ""), "duration_s"),
+        (lambda t: t.replace('mode = "paper"', 'mode = "loud"'), "noise.mode"),
+        (lambda t: t.replace("slip_sigma = 0.005", "slip_sigma = -0.1"), "noise.slip_sigma"),
+        (lambda t: t.replace("rci_kpa = 200.0", "rci_kpa = 0.0", 1), "terrain.segments[0].rci_kpa"),
+        (lambda t: t.replace("seed = 1", "seed = 1.5"), "seed"),
+        (lambda t: t.replace('robot = "default"', 'robot = "tank"'), "robot"),
+        (lambda t: "colour = 3\n" + t, "colour"),
+        (lambda t: t.replace("speed_mps = [", "speed_mps = [9.0, "), "speed_profile"),
+        (lambda t: t.replace("kp_n_per_mps = 4000.0", "kp_n_per_mps = true"), "controller.kp"),
+    ],
+)
+def test_bad_scenario_error_names_file_and_key(tmp_path, edit, key):
+    path = _write(tmp_path, edit(scenario_to_toml(GOOD)))
+    with pytest.raises(InputError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert "bad.toml" in message
+    assert key in message
+
+
+def test_unreadable_scenarios_raise_input_error(tmp_path):
+    with pytest.raises(InputError, match="not valid TOML"):
+        load_scenario(_write(tmp_path, "name = \n"))
+    with pytest.raises(InputError, match="not found"):
+        load_scenario(tmp_path / "missing.toml")
+    with pytest.raises(InputError, match="unknown scenario"):
+        load_scenario("swamp")

@@ -1,0 +1,95 @@
+"""Terrain profiles: lookup semantics, presets and TOML loading errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from terratrac.errors import InputError
+from terratrac.terrain import (
+    TRANSITION_START_M,
+    TerrainProfile,
+    TerrainSegment,
+    load_terrain,
+    terrain_from_dict,
+    terrain_names,
+    terrain_preset,
+)
+
+HILL = TerrainProfile(
+    (
+        TerrainSegment(0.0, 200.0, 0.0, "flat"),
+        TerrainSegment(5.0, 300.0, 10.0, "climb"),
+        TerrainSegment(9.0, 400.0, -5.0, "descent"),
+    ),
+    name="hill",
+)
+
+
+def test_lookup_is_vectorized_and_segments_are_half_open():
+    x = np.array([-3.0, 0.0, 4.999, 5.0, 8.0, 9.0, 100.0])
+    assert HILL.rci_kpa(x).tolist() == [200, 200, 200, 300, 300, 400, 400]
+    assert HILL.slope_deg(x).tolist() == [0, 0, 0, 10, 10, -5, -5]
+
+
+def test_scalar_lookup_returns_floats_and_agrees_with_fast_index():
+    rci, slope = HILL.at(6.0)
+    assert isinstance(rci, float)
+    assert (rci, slope) == (300.0, 10.0)
+    for x in (-1.0, 5.0, 8.9, 9.0, 12.0):
+        assert HILL.segment_index(x) == HILL.index(x)
+
+
+def test_presets_have_the_papers_rci():
+    assert terrain_names() == ["firm", "grass", "sandy", "transition"]
+    assert terrain_preset("sandy").rci_kpa(3.0) == 200.0
+    assert terrain_preset("firm").rci_kpa(3.0) == 600.0
+    assert terrain_preset("grass").rci_kpa(3.0) == 2000.0
+    tr = terrain_preset("transition")
+    assert tr.rci_kpa([TRANSITION_START_M - 1e-9, TRANSITION_START_M]).tolist() == [2000.0, 200.0]
+
+
+def test_dict_round_trip():
+    assert terrain_from_dict(HILL.to_dict()) == HILL
+
+
+def test_starts_must_increase():
+    with pytest.raises(InputError, match="increase"):
+        TerrainProfile((TerrainSegment(0.0, 200.0), TerrainSegment(0.0, 300.0)))
+
+
+@pytest.mark.parametrize(
+    ("table", "key"),
+    [
+        ({"segments": [{"start_m": 0.0, "rci_kpa": -1.0}]}, "terrain.segments[0].rci_kpa"),
+        ({"segments": [{"start_m": 0.0}]}, "terrain.segments[0].rci_kpa"),
+        ({"segments": [{"start_m": 0.0, "rci_kpa": "soft"}]}, "terrain.segments[0].rci_kpa"),
+        ({"segments": [{"start_m": 0, "rci_kpa": 1, "slope_deg": 80}]}, "segments[0].slope_deg"),
+        ({"segments": [{"start_m": 0.0, "rci_kpa": 1.0, "colour": 1}]}, "segments[0].colour"),
+        ({"segments": []}, "terrain.segments"),
+        ({"segmnts": []}, "terrain.segmnts"),
+    ],
+)
+def test_bad_table_error_names_file_and_key(table, key):
+    with pytest.raises(InputError) as info:
+        terrain_from_dict(table, source="hill.toml")
+    assert "hill.toml" in str(info.value)
+    assert key in str(info.value)
+
+
+def test_load_terrain_file_and_errors(tmp_path):
+    good = tmp_path / "hill.toml"
+    good.write_text(
+        '[terrain]\nname = "hill"\n[[terrain.segments]]\nstart_m = 0.0\nrci_kpa = 250.0\n',
+        encoding="utf-8",
+    )
+    assert load_terrain(good).rci_kpa(1.0) == 250.0
+    assert load_terrain("grass") is terrain_preset("grass")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[terrain\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"bad\.toml"):
+        load_terrain(bad)
+    with pytest.raises(InputError, match="not found"):
+        load_terrain(tmp_path / "missing.toml")
+    with pytest.raises(InputError, match="unknown terrain"):
+        terrain_preset("mud")
