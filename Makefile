@@ -14,7 +14,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/terratrac estimate src/terratrac/data/example_log.csv --out results/example_estimate.csv
+	$(BIN)/terratrac reproduce --out results/
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests bench

@@ -292,6 +292,79 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: '{text}'") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
+    return value
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Simulate a scenario and write its drive log (the format ``estimate`` reads)."""
+    from terratrac.report import write_simulation
+    from terratrac.simulation import load_scenario, simulate
+
+    if args.out.suffix.lower() not in (".csv", ".parquet"):
+        raise InputError("log must be .csv or .parquet", source=str(args.out))
+    for target in (args.out, args.plot):
+        if target is not None and not target.parent.is_dir():
+            raise InputError(
+                f"output directory '{target.parent}' does not exist", source=str(target)
+            )
+    if args.plot is not None and args.plot.suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise InputError("figure must be .png, .svg or .pdf", source=str(args.plot))
+    scenario = load_scenario(
+        args.terrain, duration_s=args.duration_s, seed=args.seed, noise_mode=args.noise
+    )
+    result = simulate(scenario)
+    _print(write_simulation(result, args.out, args.plot), args.json)
+    return EXIT_OK
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Reproduce the paper's Table II and figures into a directory, with a report."""
+    from terratrac.report import reproduce
+
+    result = reproduce(args.out, seeds=args.seeds, progress=args.progress)
+    if args.json:
+        _print(result.to_dict(), True)
+        return EXIT_OK
+    table = {
+        f"{r.terrain} {r.method}": (
+            f"mu_p {r.mu_peak_error_pct:.2f} +/- {r.mu_peak_ci95_pct:.2f} %, "
+            f"S_p {r.slip_peak_error_pct:.2f} +/- {r.slip_peak_ci95_pct:.2f} % "
+            f"(paper {r.paper_mu_peak_error_pct:g} / {r.paper_slip_peak_error_pct:g} %)"
+        )
+        for r in result.table2
+    }
+    _print(
+        {
+            "out_dir": str(result.out_dir),
+            "seeds": result.seeds,
+            "table2": table,
+            "transition_time_s": result.transition_time_s,
+            "runtime_s": result.runtime_s,
+            "report": str(result.out_dir / "report.md"),
+            "files": len(result.files),
+        },
+        False,
+    )
+    return EXIT_OK
+
+
 # -- parser --------------------------------------------------------------------
 def _examples(text: str) -> str:
     return "example:\n  " + text
@@ -411,6 +484,47 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("bag", type=Path, help="ROS 2 bag directory or .db3/.mcap file")
     p.set_defaults(func=cmd_inspect)
+
+    p = command(
+        "simulate",
+        "simulate a drive (paper eq. 10-16) and write its log in the format estimate reads",
+        "terratrac simulate --terrain sandy --duration-s 20 --seed 1 --out run.csv "
+        "--plot run.png\n"
+        "  terratrac estimate run.csv --out est.csv",
+    )
+    p.add_argument(
+        "--terrain",
+        required=True,
+        metavar="NAME|FILE.toml",
+        help="scenario preset (sandy, firm, grass, transition) or a scenario .toml file",
+    )
+    p.add_argument("--duration-s", type=positive, help="run length [s] (default: the scenario's)")
+    p.add_argument("--seed", type=_seed, help="noise seed, >= 0 (default: the scenario's)")
+    p.add_argument(
+        "--noise",
+        choices=["paper", "sensor"],
+        help="noise on slip and sinkage (paper) or on speeds and sinkage (sensor)",
+    )
+    p.add_argument("--out", type=Path, required=True, help="drive log (.csv or .parquet)")
+    p.add_argument("--plot", type=Path, help="figure of speed, slip and sinkage (.png)")
+    p.set_defaults(func=cmd_simulate)
+
+    p = command(
+        "reproduce",
+        "reproduce the paper's Table II and Fig. 3, 4, 9-13 with a Markdown report",
+        "terratrac reproduce --out results/ --seeds 20",
+    )
+    p.add_argument(
+        "--out", type=Path, required=True, help="output directory (created; parent must exist)"
+    )
+    p.add_argument("--seeds", type=_count, default=20, help="noise seeds per terrain (default: 20)")
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="progress bar over the runs on stderr (default: on)",
+    )
+    p.set_defaults(func=cmd_reproduce)
     return parser
 
 

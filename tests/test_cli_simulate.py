@@ -1,0 +1,212 @@
+"""End-to-end tests of ``terratrac simulate`` and ``terratrac reproduce``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cli_helpers import (
+    ESTIMATE_OUTPUT_COLUMNS,
+    PNG_SIGNATURE,
+    assert_bad_input,
+    read_table,
+    run_cli,
+    run_subprocess,
+    snapshot,
+)
+from terratrac.simulation import load_scenario, simulate
+
+
+def test_simulate_then_estimate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    run = tmp_path / "run.csv"
+    plot = tmp_path / "run.png"
+    res = run_cli(
+        capsys,
+        "simulate",
+        "--terrain",
+        "sandy",
+        "--duration-s",
+        "6",
+        "--seed",
+        "3",
+        "--out",
+        run,
+        "--plot",
+        plot,
+        "--json",
+    )
+    assert res.code == 0, res
+    summary = res.json()
+    assert summary["samples"] == 601
+    assert summary["duration_s"] == pytest.approx(6.0)
+    assert summary["output"] == str(run)
+    assert summary["plot"] == str(plot)
+    assert 0 < summary["mean_true_slip"] < 0.2
+    assert plot.read_bytes().startswith(PNG_SIGNATURE)
+
+    log = read_table(run)
+    assert list(log)[:6] == [
+        "time_s",
+        "body_speed_mps",
+        "wheel_speed_radps",
+        "slip",
+        "sinkage_m",
+        "wheel_load_kn",
+    ]
+    # the same numbers as the library's simulation with that seed
+    direct = simulate(load_scenario("sandy", duration_s=6.0, seed=3))
+    assert np.array_equal(np.asarray(log["slip"]), direct.slip)
+
+    est = tmp_path / "est.csv"
+    res = run_cli(capsys, "estimate", run, "--out", est, "--json")
+    assert res.code == 0, res
+    out = read_table(est)
+    assert set(ESTIMATE_OUTPUT_COLUMNS) <= set(out)
+    assert "true_mu_peak" in out  # the truth is carried through
+    valid = np.asarray(out["valid"], dtype=bool)
+    assert valid.mean() > 0.8
+    mu = np.asarray(out["mu_peak"], dtype=float)[valid]
+    truth = np.asarray(out["true_mu_peak"], dtype=float)[valid]
+    assert np.median(np.abs(mu - truth) / truth) < 0.05
+
+
+def test_simulate_sensor_mode_parquet(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    run = tmp_path / "run.parquet"
+    res = run_cli(
+        capsys,
+        "simulate",
+        "--terrain",
+        "firm",
+        "--duration-s",
+        "4",
+        "--noise",
+        "sensor",
+        "--out",
+        run,
+    )
+    assert res.code == 0, res
+    assert "slip" not in read_table(run)
+    est = tmp_path / "est.parquet"
+    assert run_cli(capsys, "estimate", run, "--out", est).code in (0, 1)
+
+
+def test_simulate_scenario_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    from terratrac.simulation import scenario_to_toml
+
+    path = tmp_path / "mine.toml"
+    path.write_text(scenario_to_toml(load_scenario("grass", duration_s=2.0)), encoding="utf-8")
+    res = run_cli(capsys, "simulate", "--terrain", path, "--out", tmp_path / "g.csv", "--json")
+    assert res.code == 0, res
+    assert res.json()["samples"] == 201
+
+
+@pytest.mark.parametrize(
+    ("args", "mentions"),
+    [
+        (["--terrain", "moon"], ["moon"]),
+        (["--terrain", "missing.toml"], ["missing.toml"]),
+        (["--terrain", "bad.toml"], ["bad.toml", "TOML"]),
+        (["--terrain", "sandy", "--duration-s", "-1"], ["--duration-s"]),
+        (["--terrain", "sandy", "--duration-s", "abc"], ["--duration-s"]),
+        (["--terrain", "sandy", "--seed", "-2"], ["--seed"]),
+        (["--terrain", "sandy", "--noise", "loud"], ["--noise"]),
+    ],
+)
+def test_simulate_bad_input(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, args: list[str], mentions: list[str]
+) -> None:
+    (tmp_path / "bad.toml").write_text("name = [\n", encoding="utf-8")
+    before = snapshot(tmp_path)
+    res = run_cli(
+        capsys,
+        "simulate",
+        *[str(tmp_path / a) if a.endswith(".toml") else a for a in args],
+        "--duration-s" if "--duration-s" not in args else "--seed",
+        "1",
+        "--out",
+        tmp_path / "run.csv",
+        "--plot",
+        tmp_path / "run.png",
+    )
+    assert_bad_input(res, mentions=mentions, directory=tmp_path, before=before)
+
+
+@pytest.mark.parametrize(
+    ("out", "plot", "mentions"),
+    [
+        ("run.txt", None, ["run.txt"]),
+        ("nodir/run.csv", None, ["nodir"]),
+        ("run.csv", "run.gif", ["run.gif"]),
+        ("run.csv", "nodir/run.png", ["nodir"]),
+    ],
+)
+def test_simulate_bad_outputs(
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    out: str,
+    plot: str | None,
+    mentions: list[str],
+) -> None:
+    before = snapshot(tmp_path)
+    extra = [] if plot is None else ["--plot", tmp_path / plot]
+    res = run_cli(
+        capsys,
+        "simulate",
+        "--terrain",
+        "sandy",
+        "--duration-s",
+        "1",
+        "--out",
+        tmp_path / out,
+        *extra,
+    )
+    assert_bad_input(res, mentions=mentions, directory=tmp_path, before=before)
+
+
+def test_reproduce_missing_parent(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    before = snapshot(tmp_path)
+    res = run_cli(capsys, "reproduce", "--out", tmp_path / "no" / "such" / "dir", "--seeds", "2")
+    assert_bad_input(res, mentions=["does not exist"], directory=tmp_path, before=before)
+    assert not (tmp_path / "no").exists()
+
+
+@pytest.mark.parametrize("seeds", ["0", "-1", "two"])
+def test_reproduce_bad_seeds(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, seeds: str
+) -> None:
+    before = snapshot(tmp_path)
+    res = run_cli(capsys, "reproduce", "--out", tmp_path / "out", "--seeds", seeds)
+    assert_bad_input(res, mentions=["--seeds"], directory=tmp_path, before=before)
+
+
+def test_reproduce_missing_parent_in_a_process(tmp_path: Path) -> None:
+    res = run_subprocess("reproduce", "--out", tmp_path / "x" / "y", cwd=tmp_path)
+    assert res.code == 2
+    assert len(res.err_lines) == 1
+    assert "Traceback" not in res.err
+
+
+@pytest.mark.parametrize("name", ["simulate", "reproduce"])
+def test_help_has_an_example(capsys: pytest.CaptureFixture[str], name: str) -> None:
+    res = run_cli(capsys, name, "--help")
+    assert res.code == 0
+    assert "example:" in res.out
+    assert f"terratrac {name} " in res.out
+
+
+def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    res = run_cli(capsys, "reproduce", "--out", out, "--seeds", "2", "--json", "--no-progress")
+    assert res.code == 0, res
+    data = res.json()
+    assert data["seeds"] == 2
+    assert len(data["table2"]) == 6
+    assert data["runtime_s"] > 0
+    assert (out / "report.md").is_file()
+    assert (out / "table2.csv").is_file()
+    assert res.err == ""  # no progress bar when asked not to
+    res = run_cli(capsys, "reproduce", "--out", out, "--seeds", "2", "--no-progress")
+    assert res.code == 0, res  # an existing directory is reused
+    assert "transition_time_s" in res.out
