@@ -512,10 +512,11 @@ def _seed0_summary(
     est_bn = as_float(table["mobility_number"])
     both = ok & np.isfinite(raw_bn)
 
-    def rms_pct(x: FloatArray) -> float:
-        if not both.any():
+    def rms_pct(x: FloatArray, where: np.ndarray = both) -> float:
+        if not where.any():
             return math.nan
-        return float(100.0 * np.sqrt(np.mean(((x[both] - true_bn[both]) / true_bn[both]) ** 2)))
+        rel = (x[where] - true_bn[where]) / true_bn[where]
+        return float(100.0 * np.sqrt(np.mean(rel**2)))
 
     static_bn = float(
         mobility_number(
@@ -535,6 +536,7 @@ def _seed0_summary(
         "raw_fraction": float(np.count_nonzero(both) / max(int(np.count_nonzero(ok)), 1)),
         "raw_bn_rms_pct": rms_pct(raw_bn),
         "est_bn_rms_pct": rms_pct(est_bn),
+        "est_bn_rms_all_pct": rms_pct(est_bn, ok),
     }
 
 
@@ -1233,6 +1235,11 @@ def reproduce(
 # ---------------------------------------------------------------- report text
 
 
+def _eq6_error_pct(bn: float) -> float:
+    """Relative error of the paper's eq. 6 against the exact mu_p at ``bn`` [%]."""
+    return 100.0 * (float(paper_peak_friction(bn)) / float(traction_peak(bn).mu_peak) - 1.0)
+
+
 def _zero_traction_bn() -> float:
     """Mobility number below which the exact mu_p of eq. 5 is negative (bias-ply)."""
     from scipy.optimize import brentq
@@ -1340,6 +1347,7 @@ def _report_markdown(
             _fmt(seed0[t]["est_bn_median"], 1),
             _fmt(seed0[t]["raw_bn_rms_pct"], 1) + " %",
             _fmt(seed0[t]["est_bn_rms_pct"], 2) + " %",
+            _fmt(seed0[t]["est_bn_rms_all_pct"], 2) + " %",
             _fmt(seed0[t]["true_mu_static"], 3),
             _fmt(seed0[t]["est_mu_median"], 3),
         )
@@ -1377,11 +1385,14 @@ def _report_markdown(
         f"{pct(ex['firm'], 'mu_peak')} on firm soil and {pct(ex['grass'], 'mu_peak')} on grass "
         f"(largest on {worst_ex}). With the paper's regressions the mu_p error is "
         f"{pct(pr['sandy'], 'mu_peak')}, {pct(pr['firm'], 'mu_peak')} and "
-        f"{pct(pr['grass'], 'mu_peak')} (largest on {worst_pr}). The paper reports 11.43, 3.51 "
-        "and 2.45 % and attributes the sandy-soil error to the regression itself; our runs agree "
-        f"on the cause: at Bn = 10 eq. 6 gives mu_p = {paper_bn10:.3f} against the exact "
-        f"{exact_bn10:.3f}, a model error of {100 * (paper_bn10 / exact_bn10 - 1):+.1f} % "
-        "that no filter can remove. The S_p errors are "
+        f"{pct(pr['grass'], 'mu_peak')} (largest on {worst_pr}). The paper reports "
+        + ", ".join(f"{PAPER_TABLE2[t][0]:g}" for t in TERRAINS)
+        + " % and attributes the sandy-soil error to the modelling error of its regressions. "
+        f"At Bn = 10 eq. 6 gives mu_p = {paper_bn10:.3f} against the exact peak "
+        f"{exact_bn10:.3f}, a model error of {_eq6_error_pct(10.0):+.1f} % that "
+        "no filter can remove; on sand the paper-regression error here is "
+        f"{pr['sandy'].mu_peak_error_pct / max(ex['sandy'].mu_peak_error_pct, 1e-12):.1f} times "
+        "the exact estimator's. The S_p errors are "
         f"{pct(ex['sandy'], 'slip_peak')}, {pct(ex['firm'], 'slip_peak')}, "
         f"{pct(ex['grass'], 'slip_peak')} (exact) and {pct(pr['sandy'], 'slip_peak')}, "
         f"{pct(pr['firm'], 'slip_peak')}, {pct(pr['grass'], 'slip_peak')} (paper regression), "
@@ -1405,8 +1416,10 @@ def _report_markdown(
         f"gives mu_p = {fit.mu_a:.4f} Bn / ({fit.mu_b:.4f} + Bn) (paper: 0.932, 9.557) and "
         f"S_p = {fit.slip_a:.4f} Bn / ({fit.slip_b:.4f} + Bn) (paper: 0.6943, 6.0487), with "
         f"largest relative errors of {100 * fit.max_rel_error_mu:.1f} % and "
-        f"{100 * fit.max_rel_error_slip:.1f} % on the grid. The paper's eq. 6 is well above the "
-        "exact peak at low Bn, which is where the sandy-soil error of Table II comes from.",
+        f"{100 * fit.max_rel_error_slip:.1f} % on the grid. Eq. 6 departs most from the exact "
+        "peak at low Bn: "
+        + ", ".join(f"{_eq6_error_pct(b):+.1f} % at Bn = {b:g}" for b in (10.0, 30.0, 100.0))
+        + ".",
     ]
     for terrain in ("grass", "firm", "sandy"):
         name, number = _PAPER_FIGURE[terrain]
@@ -1425,7 +1438,9 @@ def _report_markdown(
             f"(the others were gated: slip or sinkage below the noise floor, or braking; the "
             f"estimate is held there), the RMS error of Bn against the truth is "
             f"{s['raw_bn_rms_pct']:.1f} % for the raw values and {s['est_bn_rms_pct']:.2f} % for "
-            f"the filtered estimate. Median estimated mu_p {s['est_mu_median']:.3f} "
+            f"the filtered estimate; over all valid samples, held ones included, the filtered "
+            f"estimate's RMS error is {s['est_bn_rms_all_pct']:.2f} %. "
+            f"Median estimated mu_p {s['est_mu_median']:.3f} "
             f"(true at the static load {s['true_mu_static']:.3f}).",
         ]
     parts += [
@@ -1436,7 +1451,8 @@ def _report_markdown(
                 "static Bn",
                 "median est. Bn",
                 "raw Bn RMS error",
-                "filtered Bn RMS error",
+                "filtered Bn RMS error (same samples)",
+                "filtered Bn RMS error (all valid)",
                 "true mu_p (static)",
                 "median est. mu_p",
             ),
@@ -1494,8 +1510,10 @@ def _report_markdown(
         "estimated and actual values but gives no formula, time window or aggregation. We use "
         f"the mean absolute percentage error over each run after its first {SCORE_START_S:g} s "
         "(the filters' warm-up), over the samples the estimator flags valid, averaged over "
-        'noise seeds. The paper\'s "94 %" and "95 %" accuracy read as 100 % minus an '
-        "average of its Table II errors.",
+        'noise seeds. The paper\'s overall "94 %" (mu_p) and "95 %" (S_p) accuracy match 100 % '
+        "minus the mean of its three Table II errors ("
+        f"{100 - sum(v[0] for v in PAPER_TABLE2.values()) / 3:.1f} % and "
+        f"{100 - sum(v[1] for v in PAPER_TABLE2.values()) / 3:.1f} %).",
         '- **The truth.** "Actual values on each terrain model" is taken as the exact peak '
         "of eq. 5 at the true Bn of the measured wheel at its dynamic load (eq. 12-13), for "
         "both methods. Scoring the paper-regression method against eq. 6-7 at the true Bn "
