@@ -54,8 +54,8 @@ def slip_ratio(
     av = np.abs(v)
     arim = np.abs(rim)
     denom = np.maximum(av, arim)
-    ok = (denom >= standstill_mps) & (v * rim >= 0.0) & (r > 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
+        ok = (denom >= standstill_mps) & (v * rim >= 0.0) & (r > 0.0)
         s = np.where(ok, (arim - av) / np.where(ok, denom, 1.0), np.nan)
     return unwrap(np.asarray(s, dtype=np.float64))
 
