@@ -1,0 +1,84 @@
+"""Run every terratrac benchmark and print each figure next to its target.
+
+``make bench`` runs this file. Each benchmark measures its own baseline in the
+same run (so the ratios hold on any machine); absolute figures are for the
+machine at hand. Nothing here is a unit test: no timing is asserted.
+
+1. Estimator: batch throughput and streaming cost (``estimator_bench``).
+2. Simulator: realtime factor and speed against ``solve_ivp`` (``simulation_bench``).
+3. Memory: ``terratrac estimate`` on a 10-million-row CSV in a subprocess under
+   ``/usr/bin/time -v``, next to a read-only pass over the same file.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import estimator_bench  # noqa: E402
+import io_bench  # noqa: E402
+import simulation_bench  # noqa: E402
+
+ROWS = 10_000_000
+PEAK_RSS_TARGET_MB = 300.0
+
+
+def _peak_rss_mb(stderr: str) -> float:
+    match = re.search(r"Maximum resident set size \(kbytes\): (\d+)", stderr)
+    return int(match.group(1)) / 1024 if match else float("nan")
+
+
+def memory_bench(rows: int = ROWS) -> None:
+    """Estimate a large CSV through the CLI; print peak RSS and rows/s."""
+    time_bin = shutil.which("time") or "/usr/bin/time"
+    terratrac = [sys.executable, "-m", "terratrac"]
+    with tempfile.TemporaryDirectory(prefix="terratrac-bench-") as tmp:
+        source = Path(tmp) / "drive.csv"
+        io_bench.generate(source, rows)
+        size_mb = source.stat().st_size / 2**20
+        base, base_rss = io_bench.run_child("read", source, Path(""))
+        out = Path(tmp) / "estimate.parquet"
+        cmd = [time_bin, "-v", *terratrac, "estimate", str(source), "--out", str(out), "--json"]
+        start = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        seconds = time.perf_counter() - start
+        if proc.returncode not in (0, 1):
+            sys.exit(f"terratrac estimate failed:\n{proc.stderr}")
+        summary = json.loads(proc.stdout.strip().splitlines()[-1])
+        rss = _peak_rss_mb(proc.stderr)
+        print(f"memory: {rows:,} rows ({size_mb:,.0f} MB CSV) -> Parquet estimates")
+        print(
+            f"  read only          {base['rows'] / base['seconds']:>12,.0f} rows/s"
+            f"   peak RSS {base_rss:6.0f} MB   (baseline)"
+        )
+        verdict = "PASS" if rss < PEAK_RSS_TARGET_MB else "MISS"
+        print(
+            f"  terratrac estimate {summary['samples'] / seconds:>12,.0f} rows/s"
+            f"   peak RSS {rss:6.0f} MB   target < {PEAK_RSS_TARGET_MB:.0f} MB: {verdict}"
+        )
+        print(
+            f"  estimate / read-only: time x{seconds / base['seconds']:.1f}, "
+            f"memory x{rss / base_rss:.2f}; valid samples {summary['valid_samples']:,}"
+        )
+
+
+def main() -> None:
+    """Run the three benchmarks in turn."""
+    print("== estimator ==")
+    estimator_bench.main()
+    print("\n== simulator ==")
+    simulation_bench.main()
+    print("\n== memory on a 10-million-row log ==")
+    memory_bench()
+
+
+if __name__ == "__main__":
+    main()
