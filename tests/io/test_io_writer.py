@@ -130,3 +130,42 @@ def test_integer_columns_are_written_as_float64(tmp_path: Path) -> None:
         out.write({"n": np.arange(3)})
         out.write({"n": np.array([2.5])})
     np.testing.assert_array_equal(read_log(path, validate=False)["n"], [0, 1, 2, 2.5])
+
+
+class _Categorical:
+    """A minimal categorical column: integer codes and their labels."""
+
+    def __init__(self, codes: list[int], categories: list[str]) -> None:
+        self.codes = np.asarray(codes)
+        self.categories = categories
+
+    def __len__(self) -> int:
+        return len(self.codes)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_categorical_column_is_written_as_its_labels(tmp_path, suffix):
+    path = tmp_path / f"cat{suffix}"
+    labels = ["ok", "outlier", "braking"]
+    with open_writer(path, ["a", "reason"]) as out:
+        out.write({"a": np.arange(3.0), "reason": _Categorical([0, 2, 1], labels)})
+        out.write({"a": np.arange(2.0), "reason": _Categorical([1, 1], labels)})
+    if suffix == ".csv":
+        rows = path.read_text(encoding="utf-8").splitlines()
+        assert [r.split(",")[1].strip('"') for r in rows[1:]] == [
+            "ok",
+            "braking",
+            "outlier",
+            "outlier",
+            "outlier",
+        ]
+    else:
+        import pyarrow.parquet as pq
+
+        assert pq.read_table(path).column("reason").to_pylist() == [
+            "ok",
+            "braking",
+            "outlier",
+            "outlier",
+            "outlier",
+        ]

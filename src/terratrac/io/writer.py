@@ -112,7 +112,10 @@ class LogWriter:
         ----------
         columns
             One array per column (exactly the writer's columns), all the same
-            length: float, bool, int or str (``None`` allowed in text columns).
+            length: float, bool, int or str (``None`` allowed in text columns), or
+            a categorical text column: any object with ``codes`` (integer
+            indices) and ``categories`` (their labels), such as
+            :class:`pandas.Categorical`.
 
         Raises
         ------
@@ -143,6 +146,18 @@ class LogWriter:
     def _to_arrow(self, name: str, values: npt.ArrayLike) -> Any:
         import pyarrow as pa
 
+        codes = getattr(values, "codes", None)
+        categories = getattr(values, "categories", None)
+        if codes is not None and categories is not None:
+            # A categorical text column (e.g. the estimator's ``reason``): written as
+            # a dictionary array, no per-row Python strings.
+            arrow = pa.DictionaryArray.from_arrays(
+                pa.array(np.asarray(codes, dtype=np.int32)),
+                pa.array([str(c) for c in categories], type=pa.string()),
+            )
+            if self._schema is not None and arrow.type != self._schema.field(name).type:
+                arrow = arrow.cast(self._schema.field(name).type)
+            return arrow
         array = np.asarray(values)
         if array.ndim != 1:
             raise ValueError(f"column '{name}' must be one-dimensional")
