@@ -34,12 +34,12 @@ batch path with ``scipy.signal.lfilter`` at tens of millions of samples a second
 
 from __future__ import annotations
 
-import itertools
+import importlib
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from statistics import NormalDist
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -49,7 +49,6 @@ from terratrac.estimation.rls import (
     PAPER_FORGETTING,
     RecursiveLeastSquares,
     check_forgetting,
-    exponential_sums,
 )
 from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import mobility_number
@@ -582,10 +581,9 @@ class OnlineEstimator:
         """Fold in a whole chunk of samples at once, continuing the current state.
 
         Gives the same estimates as calling :meth:`update` on every sample in
-        turn (to round-off), vectorized: the filters are first-order linear
-        recursions run with ``scipy.signal.lfilter``, and every gate depends on
-        the past of filter A only. Chunks of one log may be passed one after
-        another.
+        turn (to round-off): the gates are vectorized, and the filters run in
+        one compiled pass (:func:`_fold_kernel`, the same recursions as
+        :meth:`_fold`). Chunks of one log may be passed one after another.
 
         Parameters
         ----------
@@ -604,19 +602,14 @@ class OnlineEstimator:
             One row per sample.
         """
         cfg = self.config
-        inp = self._inputs
         t = as_float(time_s).ravel()
         n = t.size
         z = _column(sinkage_m, n, "sinkage_m")
-        finite_t = np.isfinite(t)
-        tm = np.where(finite_t, t, -np.inf)
-        prev = np.maximum.accumulate(np.concatenate(([inp.t_last], tm)))[:-1]
-        time_ok = t > prev
-        gap = time_ok & (t - prev > cfg.gap_reset_s) & (prev > -np.inf)
-        if n:
-            inp.t_last = float(max(inp.t_last, float(tm.max())))
+        time_ok, gap = self._time_many(t)
 
         radius = self.robot.radius_m
+        v: FloatArray | None = None
+        om: FloatArray | None = None
         if slip is None:
             nan_col = np.full(n, np.nan)
             v = nan_col if body_speed_mps is None else _column(body_speed_mps, n, "body_speed_mps")
@@ -626,86 +619,106 @@ class OnlineEstimator:
                 else _column(wheel_speed_radps, n, "wheel_speed_radps")
             )
             s = as_float(slip_ratio(v, om, radius, standstill_mps=cfg.standstill_mps))
-            finite = np.isfinite(v) & np.isfinite(om) & np.isfinite(z)
             chans: tuple[FloatArray, ...] = (z, v, om)
-            denom = np.maximum(np.abs(v), np.abs(om * radius))
+            speed = np.maximum(np.abs(v), np.abs(om * radius))
+            denom: FloatArray | None = speed
             with np.errstate(invalid="ignore", divide="ignore"):
-                sig_s: Any = np.where(denom > 0.0, self._speed_noise / denom, np.inf)
+                sig_s: Any = np.where(speed > 0.0, self._speed_noise / speed, np.inf)
         else:
             s = _column(slip, n, "slip")
-            finite = np.isfinite(s) & np.isfinite(z)
             chans = (z, s)
             sig_s = cfg.slip_noise
             denom = None
         stuck = self._stuck_many(chans, n)
         static = self.robot.wheel_load_kn
-        if wheel_load_kn is None:
-            load = np.full(n, static)
-            load_ok: Any = True
-        else:
+        load: Any = static
+        load_ok: Any = True
+        if wheel_load_kn is not None:
             w_in = _column(wheel_load_kn, n, "wheel_load_kn")
             load_ok = np.isfinite(w_in) & (w_in > 0)
             load = np.where(load_ok, w_in, static)
-        sig_z = np.hypot(cfg.sinkage_noise_m, cfg.sinkage_noise_rel * z)
+        sig_z = _sinkage_noise(z, cfg.sinkage_noise_m, cfg.sinkage_noise_rel)
         with np.errstate(invalid="ignore"):
-            good = (
-                time_ok
-                & finite
-                & (s > cfg.gate_sigma * sig_s)
-                & (s <= 1.0)
-                & (z > cfg.gate_sigma * sig_z)
-                & load_ok
-                & ~stuck
-            )
+            # The gates of update(); a finite slip and sinkage are implied by the
+            # two range tests (NaN and inf fail them), the speeds are tested apart.
+            good = s > cfg.gate_sigma * sig_s
+            good &= s <= 1.0
+            good &= z > cfg.gate_sigma * sig_z
+        if v is not None and om is not None:
+            good &= np.isfinite(v)
+            good &= np.isfinite(om)
+        if time_ok is not None:
+            good &= time_ok
+        if load_ok is not True:
+            good &= load_ok
+        if stuck is not None:
+            good &= ~stuck
         code = np.zeros(n, dtype=np.int8)
-        bad = np.flatnonzero(~good)
-        if bad.size:
-            code[bad] = self._codes(
-                bad, finite_t, time_ok, finite, s, sig_s, z, sig_z, load_ok, stuck, denom
-            )
         ui = np.flatnonzero(good)
-        x = np.full(n, np.nan)
-        w = np.zeros(n)
-        if ui.size:
-            sg = s[ui]
-            zg = z[ui]
-            x[ui] = as_float(self.sinkage_model.log_rci(sg, zg, load[ui]))
-            ds, dz = self.sinkage_model.sensitivities()
-            ss = sig_s if np.ndim(sig_s) == 0 else sig_s[ui]
-            w[ui] = 1.0 / ((ds * ss / sg) ** 2 + (dz * sig_z[ui] / zg) ** 2)
-
-        theta = np.empty(n)
+        if ui.size < n:
+            bad = np.flatnonzero(~good)
+            code[bad] = self._codes(
+                bad, t, time_ok, s, v, om, sig_s, z, sig_z, load_ok, stuck, denom
+            )
+        if ui.size == n:  # every sample informative: no gathering
+            x = as_float(self.sinkage_model.log_rci(s, z, load))
+            w = _information_weight(self.sinkage_model, s, sig_s, z, sig_z)
+        else:
+            x = np.full(n, np.nan)
+            w = np.zeros(n)
+            if ui.size:
+                sg = s[ui]
+                zg = z[ui]
+                lg = load if np.ndim(load) == 0 else load[ui]
+                ss = sig_s if np.ndim(sig_s) == 0 else sig_s[ui]
+                x[ui] = as_float(self.sinkage_model.log_rci(sg, zg, lg))
+                w[ui] = _information_weight(self.sinkage_model, sg, ss, zg, sig_z[ui])
+        rci3 = np.empty((3, n))  # ln RCI, then RCI, of the estimate and its interval
         sigma = np.empty(n)
-        accepted = np.empty(n, dtype=np.int64)
-        accept = np.zeros(n, dtype=bool)
-        bounds = [0, *np.flatnonzero(gap).tolist(), n]
-        for start, stop in itertools.pairwise(bounds):
-            if start == stop:
-                continue
-            if gap[start]:
-                self.reset()
-            seg = slice(start, stop)
-            self._fold_many(x[seg], w[seg], theta[seg], sigma[seg], accepted[seg], accept[seg])
+        valid = np.empty(n, dtype=bool)
+        counts = np.zeros(len(REASONS), dtype=np.int64)
+        self._fold_many(x, w, gap, code, rci3[0], sigma, valid, counts)
+        return self._table(t, s, x, load, rci3, sigma, valid, good, code, counts)
 
-        code[good & ~accept] = OUTLIER
-        ok = code == OK
-        code[ok & gap] = GAP_RESET
-        valid = (accepted >= cfg.warmup_samples) & ~np.isnan(theta)
-        code[(code == OK) & ~valid] = WARMING_UP
-        return self._table(t, s, x, load, theta, sigma, valid, good, code)
+    def _time_many(self, t: FloatArray) -> tuple[np.ndarray | None, np.ndarray]:
+        """Time-order checks of a chunk: (time_ok, or None when all are ok; gap resets)."""
+        inp = self._inputs
+        gap_s = self.config.gap_reset_s
+        n = t.size
+        gap = np.empty(n, dtype=bool)
+        if n == 0:
+            return None, gap
+        d = np.diff(t)
+        if t[0] > inp.t_last and math.isfinite(t[-1]) and bool((d > 0.0).all()):
+            # strictly increasing and finite (the common case): prev_k = t_(k-1)
+            gap[0] = inp.t_last > -math.inf and t[0] - inp.t_last > gap_s
+            np.greater(d, gap_s, out=gap[1:])
+            inp.t_last = float(t[-1])
+            return None, gap
+        finite_t = np.isfinite(t)
+        tm = np.where(finite_t, t, -np.inf)
+        prev = np.maximum.accumulate(np.concatenate(([inp.t_last], tm)))[:-1]
+        time_ok = t > prev
+        with np.errstate(invalid="ignore"):
+            np.greater(t - prev, gap_s, out=gap)
+        gap &= time_ok
+        gap &= prev > -np.inf
+        inp.t_last = float(max(inp.t_last, float(tm.max())))
+        return time_ok, gap
 
     def _codes(
         self,
         idx: np.ndarray,
-        finite_t: np.ndarray,
-        time_ok: np.ndarray,
-        finite: np.ndarray,
+        t: FloatArray,
+        time_ok: np.ndarray | None,
         s: FloatArray,
+        v: FloatArray | None,
+        om: FloatArray | None,
         sig_s: Any,
         z: FloatArray,
         sig_z: FloatArray,
         load_ok: Any,
-        stuck: np.ndarray,
+        stuck: np.ndarray | None,
         denom: FloatArray | None,
     ) -> np.ndarray:
         """Reason codes of the samples ``idx`` that fail a gate (the first failing gate)."""
@@ -713,24 +726,28 @@ class OnlineEstimator:
         si = s[idx]
         zi = z[idx]
         ssi = sig_s if np.ndim(sig_s) == 0 else sig_s[idx]
-        if denom is None:
+        finite = np.isfinite(zi)
+        if v is None or om is None or denom is None:
+            finite &= np.isfinite(si)
             nan_code: Any = INPUT_NONFINITE
         else:
+            finite &= np.isfinite(v[idx]) & np.isfinite(om[idx])
             nan_code = np.where(denom[idx] >= cfg.standstill_mps, SLIP_OUT_OF_RANGE, STANDSTILL)
         lok = load_ok if np.ndim(load_ok) == 0 else load_ok[idx]
+        no = np.zeros(idx.size, dtype=bool)
         with np.errstate(invalid="ignore"):
             return np.select(
                 [
-                    ~finite_t[idx],
-                    ~time_ok[idx],
-                    ~finite[idx],
+                    ~np.isfinite(t[idx]),
+                    no if time_ok is None else ~time_ok[idx],
+                    ~finite,
                     np.isnan(si),
                     (si > 1.0) | (si < -1.0),
                     si < 0.0,
                     si <= cfg.gate_sigma * ssi,
                     zi <= cfg.gate_sigma * sig_z[idx],
                     ~np.asarray(lok, dtype=bool),
-                    stuck[idx],
+                    no if stuck is None else stuck[idx],
                 ],
                 [
                     TIME_INVALID,
@@ -747,122 +764,145 @@ class OnlineEstimator:
                 OK,
             )
 
-    def _stuck_many(self, chans: tuple[FloatArray, ...], n: int) -> np.ndarray:
-        """Vectorized :meth:`_stuck`: a used input repeated ``stuck_samples`` times."""
+    def _stuck_many(self, chans: tuple[FloatArray, ...], n: int) -> np.ndarray | None:
+        """Vectorized :meth:`_stuck`: a used input repeated ``stuck_samples`` times.
+
+        Returns the stuck mask, or None when no sample is stuck. Only the
+        repeats are visited (a noisy sensor has almost none): the run of
+        repeats ending at a sample is its distance to the start of its group
+        of consecutive repeats, plus the run carried in from the last chunk.
+        """
         inp = self._inputs
         n_stuck = self.config.stuck_samples
-        stuck = np.zeros(n, dtype=bool)
+        stuck: np.ndarray | None = None
         if n == 0:
             return stuck
+        same = np.empty(n, dtype=bool)
         for i in range(3):
             if i >= len(chans):  # a channel that is always NaN never repeats
                 inp.last[i] = math.nan
                 inp.runs[i] = 0
                 continue
             c = chans[i]
-            same = np.empty(n, dtype=bool)
             same[0] = c[0] == inp.last[i]
             np.equal(c[1:], c[:-1], out=same[1:])
-            breaks = np.flatnonzero(~same)
-            if n_stuck:
-                # run_k >= n  <=>  the last n comparisons (with the carried run) all equal
-                carried = min(inp.runs[i], n_stuck)
-                ext = np.concatenate((np.ones(carried, dtype=np.int64), same.astype(np.int64)))
-                cs = np.concatenate(([0], np.cumsum(ext)))
-                hi = cs[carried + 1 : carried + 1 + n]
-                lo_idx = np.arange(carried + 1, carried + 1 + n) - n_stuck
-                lo = cs[np.maximum(lo_idx, 0)]
-                stuck |= (lo_idx >= 0) & (hi - lo == n_stuck)
-            inp.runs[i] = (n - 1 - int(breaks[-1])) if breaks.size else inp.runs[i] + n
+            rep = np.flatnonzero(same)
+            carried = inp.runs[i]
             inp.last[i] = float(c[-1])
+            if rep.size == 0:
+                inp.runs[i] = 0
+                continue
+            # run_k = run_(k-1) + 1 on a repeat, 0 otherwise (run_(-1) = carried)
+            starts = np.flatnonzero(np.diff(rep) != 1) + 1
+            group = np.zeros(rep.size, dtype=np.int64)
+            group[starts] = starts
+            np.maximum.accumulate(group, out=group)
+            run = np.arange(1, rep.size + 1) - group
+            if rep[0] == 0:
+                first = starts[0] if starts.size else rep.size
+                run[:first] += carried
+            inp.runs[i] = int(run[-1]) if rep[-1] == n - 1 else 0
+            if n_stuck:
+                hit = rep[run >= n_stuck]
+                if hit.size:
+                    if stuck is None:
+                        stuck = np.zeros(n, dtype=bool)
+                    stuck[hit] = True
         return stuck
 
     def _fold_many(
         self,
         x: FloatArray,
         w: FloatArray,
+        gap: np.ndarray,
+        code: np.ndarray,
         theta_out: FloatArray,
         sigma_out: FloatArray,
-        accepted_out: np.ndarray,
-        accept_out: np.ndarray,
+        valid_out: np.ndarray,
+        counts: np.ndarray,
     ) -> None:
-        """Vectorized :meth:`_fold` over one reset-free segment (writes the outputs)."""
+        """:meth:`_fold` and the reason logic of :meth:`update` over a chunk, compiled.
+
+        Packs the filter state into an array, runs :func:`_fold_kernel` and
+        unpacks the state back, so streaming and batch calls can be mixed.
+        """
         cfg = self.config
         f = self._filters
-        informative = w > 0.0
-        xw = np.where(informative, x, 0.0)
-        lam = cfg.forgetting
-        ra0, na0 = _information(f.a)
-        ra, na = exponential_sums(np.stack((w, w * xw)), lam, (ra0, na0))
-        ra_prior = np.concatenate(([ra0], ra[:-1]))
-        na_prior = np.concatenate(([na0], na[:-1]))
-        empty = ra_prior <= EMPTY_INFORMATION
-        with np.errstate(invalid="ignore", divide="ignore"):
-            q = (xw - na_prior / ra_prior) ** 2 / (1.0 / w + 1.0 / ra_prior)
-        q[empty | ~informative] = 0.0
-        lam_s = cfg.scale_forgetting
-        scale_sum, scale_count = exponential_sums(
-            np.stack((np.minimum(q, self._clip), informative.astype(np.float64))),
-            lam_s,
-            (f.scale_sum, f.scale_count),
+        c = f.c
+        state = np.array(
+            [
+                f.a.theta,
+                f.a.P,
+                f.a.K,
+                f.b.theta,
+                f.b.P,
+                f.b.K,
+                math.nan if c is None else c.theta,
+                math.inf if c is None else c.P,
+                0.0 if c is None else c.K,
+                f.q_b,
+                f.q_c,
+                f.scale_sum,
+                f.scale_count,
+                float(f.accepted),
+                f.theta,
+                f.sigma,
+            ]
         )
-        s2 = scale_sum / scale_count
-        s2_prior = np.concatenate(([f.scale_sum / f.scale_count], s2[:-1]))
-        accept = informative & (empty | (q <= self._outlier2 * s2_prior))
-        wa = np.where(accept, w, 0.0)
-        rb, th_b, q_b = _run_filter(f.b, xw, wa, f.q_b)
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            var = s2 * q_b * (1.0 / rb) * (1.0 / rb)
-            th = th_b
-            if f.c is not None:
-                rc, th_c, q_c = _run_filter(f.c, xw, wa, f.q_c)
-                use_c = np.abs(th_b - th_c) <= cfg.switch_sigma * np.sqrt(var)
-                th = np.where(use_c, th_c, th_b)
-                var = np.where(use_c, s2 * q_c * (1.0 / rc) * (1.0 / rc), var)
-                f.q_c = float(q_c[-1])
-        f.q_b = float(q_b[-1])
-        _set_information(f.a, float(ra[-1]), float(na[-1]))
-        f.scale_sum, f.scale_count = float(scale_sum[-1]), float(scale_count[-1])
-        counts = f.accepted + np.cumsum(accept)
-        sd = np.sqrt(var)
-        missing = np.isnan(th)
-        if missing.any():  # hold the last estimate where the filters are empty
-            last = np.where(missing, -1, np.arange(th.size))
-            last = np.maximum.accumulate(last)
-            have = last >= 0
-            th = np.where(have, th[np.maximum(last, 0)], f.theta)
-            sd = np.where(have, sd[np.maximum(last, 0)], f.sigma)
-        theta_out[:] = th
-        sigma_out[:] = sd
-        accepted_out[:] = counts
-        accept_out[:] = accept
-        f.accepted = int(counts[-1])
-        f.theta, f.sigma = float(th[-1]), float(sd[-1])
+        _fold_kernel(
+            x,
+            w,
+            gap,
+            code,
+            state,
+            cfg.forgetting,
+            cfg.forgetting if cfg.slow_forgetting is None else cfg.slow_forgetting,
+            c is not None,
+            cfg.scale_forgetting,
+            self._outlier2,
+            self._clip,
+            cfg.switch_sigma,
+            cfg.warmup_samples,
+            theta_out,
+            sigma_out,
+            valid_out,
+            counts,
+        )
+        st = state.tolist()
+        f.a.theta, f.a.P, f.a.K, f.b.theta, f.b.P, f.b.K = st[0:6]
+        if c is not None:
+            c.theta, c.P, c.K = st[6:9]
+        f.q_b, f.q_c, f.scale_sum, f.scale_count = st[9:13]
+        f.accepted = int(st[13])
+        f.theta, f.sigma = st[14], st[15]
 
     def _table(
         self,
         t: FloatArray,
         s: FloatArray,
         x: FloatArray,
-        load: FloatArray,
-        theta: FloatArray,
+        load: Any,
+        rci3: FloatArray,
         sigma: FloatArray,
         valid: np.ndarray,
         used: np.ndarray,
         code: np.ndarray,
+        counts: np.ndarray,
     ) -> EstimateTable:
-        half = self._z * sigma
         with np.errstate(invalid="ignore", over="ignore"):
-            th = np.where(valid, theta, np.nan)
-            k = self._bn_per_rci_kn / load
-            rci3 = np.exp(np.stack((th, th - half, th + half)))
-            bn3 = rci3 * k
+            # rci3[0] holds ln RCI; it and sigma are NaN where the estimate is not valid
+            theta = rci3[0]
+            half = np.multiply(sigma, self._z, out=sigma)
+            np.subtract(theta, half, out=rci3[1])
+            np.add(theta, half, out=rci3[2])
+            np.exp(rci3, out=rci3)
+            bn3 = rci3 * (self._bn_per_rci_kn / load)
             mu3, sp3 = (as_float(a) for a in self.traction_model.peak(bn3))
             trac3 = mu3 * load
             cols: dict[str, np.ndarray] = {
                 "time_s": t,
                 "slip": s,
-                "rci_raw_kpa": np.exp(x),
+                "rci_raw_kpa": np.exp(x, out=x),
                 "rci_kpa": rci3[0],
                 "rci_kpa_lo": rci3[1],
                 "rci_kpa_hi": rci3[2],
@@ -883,7 +923,7 @@ class OnlineEstimator:
                 "min_traction_kn": -trac3[0],
                 "valid": valid,
                 "used": used,
-                "reason": np.asarray(REASONS)[code],
+                "reason": np.take(_reason_names(counts), code),
             }
         return EstimateTable(cols)
 
@@ -896,38 +936,182 @@ def _column(values: ArrayLike, n: int, name: str) -> FloatArray:
     return arr
 
 
-def _information(rls: RecursiveLeastSquares) -> tuple[float, float]:
-    """(R, R theta) of a filter: the information form of (theta, P)."""
-    if rls.P * EMPTY_INFORMATION > 1.0:
-        return 0.0, 0.0
-    r = 1.0 / rls.P
-    return r, r * rls.theta
+def _reason_names(counts: np.ndarray) -> np.ndarray:
+    """REASONS as a str array just wide enough for the codes that occur (``counts > 0``).
 
-
-def _set_information(rls: RecursiveLeastSquares, r: float, n: float) -> None:
-    if r > EMPTY_INFORMATION:
-        rls.P = 1.0 / r
-        rls.theta = n / r
-    else:
-        rls.reset()
-
-
-def _run_filter(
-    rls: RecursiveLeastSquares, xs: FloatArray, ws: FloatArray, q0: float
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Run one filter over a segment in information form; update its state.
-
-    Returns the information R, the estimate theta (NaN where the filter is
-    empty) and Q = sum lambda^(2(k-i)) w_i (for the variance Q / R^2).
+    The reason column is then ``<U10`` rather than ``<U19`` on a log without
+    sinkage or slip faults, which halves the largest column of the table.
     """
-    lam = rls.forgetting
-    r0, n0 = _information(rls)
-    r, nn = exponential_sums(np.stack((ws, ws * xs)), lam, (r0, n0))
-    (q,) = exponential_sums(ws[np.newaxis], lam * lam, (q0,))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        th = np.where(r > EMPTY_INFORMATION, nn / r, np.nan)
-    _set_information(rls, float(r[-1]), float(nn[-1]))
-    return r, th, q
+    width = max((len(REASONS[i]) for i in np.flatnonzero(counts)), default=1)
+    return np.asarray(REASONS, dtype=f"<U{width}")
+
+
+def _sinkage_noise(z: Any, noise_m: float, noise_rel: float) -> Any:
+    """Return the standard deviation of a sinkage reading, ``sqrt(abs^2 + (rel z)^2)`` [m].
+
+    ``hypot(0, y) == |y|`` exactly, so the common relative-only case skips the hypot.
+    """
+    rel = np.multiply(z, noise_rel)
+    if noise_m == 0.0:
+        return np.abs(rel, out=rel)
+    return np.hypot(noise_m, rel, out=rel)
+
+
+def _information_weight(
+    model: SinkageInversion, s: FloatArray, sig_s: Any, z: FloatArray, sig_z: FloatArray
+) -> FloatArray:
+    """Return ``1 / Var(ln RCI)`` of informative samples, as in :meth:`OnlineEstimator.update`."""
+    ds, dz = model.sensitivities()
+    w: FloatArray = np.divide(ds * sig_s, s)  # (ds sig_s / s)^2 + (dz sig_z / z)^2, then 1/.
+    np.multiply(w, w, out=w)
+    tz = np.multiply(sig_z, dz)
+    np.divide(tz, z, out=tz)
+    np.multiply(tz, tz, out=tz)
+    np.add(w, tz, out=w)
+    np.divide(1.0, w, out=w)
+    return w
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _jit(fn: F) -> F:
+    """Compile ``fn`` with numba when it is installed (cached on disk), else leave it."""
+    try:
+        numba = importlib.import_module("numba")
+    except ImportError:  # pragma: no cover - numba is a dependency; pure Python is the fallback
+        return fn
+    return cast(F, numba.njit(cache=True, nogil=True)(fn))
+
+
+@_jit
+def _fold_kernel(
+    x: FloatArray,
+    w: FloatArray,
+    gap: np.ndarray,
+    code: np.ndarray,
+    state: FloatArray,
+    lam: float,
+    lam_c: float,
+    has_c: bool,
+    lam_s: float,
+    outlier2: float,
+    clip: float,
+    switch_sigma: float,
+    warmup: int,
+    theta_out: FloatArray,
+    sigma_out: FloatArray,
+    valid_out: np.ndarray,
+    counts: np.ndarray,
+) -> None:
+    """Run the sequential part of :meth:`OnlineEstimator.update_many` over a chunk.
+
+    Line for line the recursions of :meth:`OnlineEstimator._fold` (covariance
+    form of :class:`~terratrac.estimation.rls.RecursiveLeastSquares`, the
+    innovation scale, the B/C switch and the output hold) and the reason logic
+    after it in :meth:`OnlineEstimator.update`, in the same floating-point
+    order, so the streaming and batch paths agree to the last bit. ``state``
+    (theta, P, K of A, B, C; Q_B, Q_C; scale sum and count; accepted; held
+    theta and sigma) is read and written in place; ``gap`` marks the samples
+    before which the filters restart. Writes ``theta``/``sigma`` (NaN where not
+    valid), ``valid``, the final ``code`` and adds the codes to ``counts``.
+    """
+    a_th, a_p, a_k, b_th, b_p, b_k, c_th, c_p, c_k = state[0:9]
+    q_b, q_c, s_sum, s_cnt, acc, th_hold, sd_hold = state[9:16]
+    for i in range(x.size):
+        if gap[i]:  # OnlineEstimator.reset()
+            a_th, a_p, a_k = math.nan, math.inf, 0.0
+            b_th, b_p, b_k = math.nan, math.inf, 0.0
+            c_th, c_p, c_k = math.nan, math.inf, 0.0
+            q_b = q_c = 0.0
+            s_sum = s_cnt = _SCALE_PRIOR
+            acc = 0.0
+            th_hold = sd_hold = math.nan
+        xi = x[i]
+        wi = w[i]
+        accept = False
+        if wi > 0.0:
+            if a_p * EMPTY_INFORMATION > 1.0:  # empty reference: nothing to test against
+                q = 0.0
+                accept = True
+            else:
+                q = (xi - a_th) ** 2 / (1.0 / wi + a_p)  # normalised squared innovation
+                accept = q <= outlier2 * (s_sum / s_cnt)
+            s_sum = lam_s * s_sum + min(q, clip)
+            s_cnt = lam_s * s_cnt + 1.0
+        else:
+            s_sum = lam_s * s_sum
+            s_cnt = lam_s * s_cnt
+        # A: every informative sample (RecursiveLeastSquares.update)
+        if wi <= 0.0:
+            a_k = 0.0
+            a_p = a_p / lam
+        elif math.inf == a_p:
+            a_k = 1.0
+            a_th = xi
+            a_p = 1.0 / wi
+        else:
+            p = a_p
+            a_k = wi * p / (lam + wi * p)
+            a_th = a_th + a_k * (xi - a_th)
+            a_p = p / (lam + wi * p)
+        wa = wi if accept else 0.0
+        # B: the accepted samples, same forgetting
+        if wa <= 0.0:
+            b_k = 0.0
+            b_p = b_p / lam
+        elif math.inf == b_p:
+            b_k = 1.0
+            b_th = xi
+            b_p = 1.0 / wa
+        else:
+            p = b_p
+            b_k = wa * p / (lam + wa * p)
+            b_th = b_th + b_k * (xi - b_th)
+            b_p = p / (lam + wa * p)
+        q_b = lam * lam * q_b + wa
+        theta = b_th
+        var = s_sum / s_cnt * q_b * b_p * b_p
+        if has_c:  # C: the accepted samples, slow forgetting
+            if wa <= 0.0:
+                c_k = 0.0
+                c_p = c_p / lam_c
+            elif math.inf == c_p:
+                c_k = 1.0
+                c_th = xi
+                c_p = 1.0 / wa
+            else:
+                p = c_p
+                c_k = wa * p / (lam_c + wa * p)
+                c_th = c_th + c_k * (xi - c_th)
+                c_p = p / (lam_c + wa * p)
+            q_c = lam_c * lam_c * q_c + wa
+            if abs(theta - c_th) <= switch_sigma * math.sqrt(var):
+                theta = c_th
+                var = s_sum / s_cnt * q_c * c_p * c_p
+        if accept:
+            acc += 1.0
+        if not math.isnan(theta):
+            th_hold = theta
+            sd_hold = math.sqrt(var)
+        valid = acc >= warmup and not math.isnan(th_hold)
+        valid_out[i] = valid
+        if valid:
+            theta_out[i] = th_hold
+            sigma_out[i] = sd_hold
+        else:
+            theta_out[i] = math.nan
+            sigma_out[i] = math.nan
+        if code[i] == OK:
+            if not accept:
+                code[i] = OUTLIER
+            elif gap[i]:
+                code[i] = GAP_RESET
+            elif not valid:
+                code[i] = WARMING_UP
+        counts[code[i]] += 1
+    state[0:9] = (a_th, a_p, a_k, b_th, b_p, b_k, c_th, c_p, c_k)
+    state[9:16] = (q_b, q_c, s_sum, s_cnt, acc, th_hold, sd_hold)
 
 
 def estimate_batch(

@@ -241,15 +241,73 @@ def peak_slip(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> An
         S_p [-] in [0, 1]; NaN for Bn <= 0 or NaN.
     """
     b = as_float(bn)
-    ok = b > 0
-    c = coefficients
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if c.c6 == 0.0:
-            s = np.ones_like(b)
-        else:
-            ratio = _traction_amplitude(b, c) * c.c3 * np.sqrt(b) / c.c6
-            s = np.clip(np.log(ratio) / c.c3, 0.0, 1.0)
-    return unwrap(np.where(ok, s, np.nan))
+    s, _ = _peak(b.ravel(), coefficients)
+    return unwrap(s.reshape(b.shape))
+
+
+_PEAK_CHUNK = 16384
+"""Samples per block of :func:`_peak`: its temporaries stay in the L2 cache."""
+
+
+def _peak(bn: FloatArray, c: BrixiusCoefficients) -> tuple[FloatArray, FloatArray]:
+    """Driving peak ``(S_p, mu_p)`` of eq. 5 for a 1-D array of Bn, NaN where Bn <= 0.
+
+    The one implementation behind :func:`peak_slip`, :func:`traction_peak` and
+    :class:`~terratrac.models.protocols.BrixiusTraction` (and, with the math
+    module, :func:`traction_peak_scalar`): ``S_p = clip(ln(A sqrt(Bn) C3 / C6) /
+    C3, 0, 1)`` with ``A = C1 (1 - e^{-C2 Bn})``, and ``mu_p`` exactly (bit for
+    bit) as :func:`friction_coefficient` evaluates eq. 5 at ``S_p``. Evaluated
+    block by block with in-place ufuncs, so that no full-size temporary is made
+    and the temporaries stay in cache.
+    """
+    n = bn.size
+    s_out = np.empty(n)
+    mu_out = np.empty(n)
+    if n == 0:
+        return s_out, mu_out
+    m = min(n, _PEAK_CHUNK)
+    namp_buf = np.empty(m)
+    root_buf = np.empty(m)
+    tmp_buf = np.empty(m)
+    ratio_scale = -c.c3 / c.c6 if c.c6 != 0.0 else math.nan
+    inv_c3 = 1.0 / c.c3
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for start in range(0, n, m):
+            stop = min(start + m, n)
+            k = stop - start
+            b = bn[start:stop]
+            s = s_out[start:stop]
+            mu = mu_out[start:stop]
+            namp = namp_buf[:k]
+            root = root_buf[:k]
+            tmp = tmp_buf[:k]
+            # namp = -A = C1 expm1(-C2 Bn) (negation is exact)
+            np.multiply(b, -c.c2, out=namp)
+            np.expm1(namp, out=namp)
+            np.multiply(namp, c.c1, out=namp)
+            np.sqrt(b, out=root)  # NaN for Bn < 0
+            if c.c6 == 0.0:
+                s.fill(1.0)  # no slip term: mu still rises at full spin
+            else:
+                # S* = ln(A sqrt(Bn) C3 / C6) / C3, clipped to [0, 1]
+                np.multiply(namp, root, out=s)
+                np.multiply(s, ratio_scale, out=s)
+                np.log(s, out=s)
+                np.multiply(s, inv_c3, out=s)
+                np.clip(s, 0.0, 1.0, out=s)
+            if not b.min() > 0.0:  # some Bn <= 0 or NaN: outside the domain, S_p = NaN
+                s[~(b > 0.0)] = np.nan
+            # mu(S_p), eq. 5 for S >= 0, with friction_coefficient's roundings:
+            # A * -expm1(-C3 S) - (C5/Bn + C6 S/sqrt(Bn)), and A * -e == -A * e exactly.
+            np.multiply(s, -c.c3, out=mu)
+            np.expm1(mu, out=mu)
+            np.multiply(mu, namp, out=mu)
+            np.multiply(s, c.c6, out=tmp)
+            np.divide(tmp, root, out=tmp)
+            np.divide(c.c5, b, out=namp)
+            np.add(namp, tmp, out=tmp)
+            np.subtract(mu, tmp, out=mu)
+    return s_out, mu_out
 
 
 def traction_peak(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> TractionPeak:
@@ -268,8 +326,10 @@ def traction_peak(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -
         ``mu_peak = mu(S_p)`` with ``S_p`` from :func:`peak_slip`, and the
         braking peak by the odd symmetry of eq. 5. NaN for Bn <= 0 or NaN.
     """
-    s_p = as_float(peak_slip(bn, coefficients))
-    mu_p = as_float(friction_coefficient(s_p, bn, coefficients))
+    b = as_float(bn)
+    s, mu = _peak(b.ravel(), coefficients)
+    s_p = s.reshape(b.shape)
+    mu_p = mu.reshape(b.shape)
     interior = (s_p > 0.0) & (s_p < 1.0)
     return TractionPeak(
         mu_peak=unwrap(mu_p),
@@ -467,11 +527,11 @@ def traction_peak_scalar(
     if not bn > 0.0:
         return math.nan, math.nan
     c = coefficients
-    amp = -c.c1 * math.expm1(-c.c2 * bn)
+    namp = c.c1 * math.expm1(-c.c2 * bn)  # -A, as in the vectorized form
     root = math.sqrt(bn)
     if c.c6 == 0.0:
         s = 1.0
     else:
-        ratio = amp * c.c3 * root / c.c6
-        s = min(max(math.log(ratio) / c.c3, 0.0), 1.0) if ratio > 0.0 else 0.0
-    return amp * -math.expm1(-c.c3 * s) - (c.c5 / bn + c.c6 * s / root), s
+        ratio = namp * root * (-c.c3 / c.c6)
+        s = min(max(math.log(ratio) * (1.0 / c.c3), 0.0), 1.0) if ratio > 0.0 else 0.0
+    return namp * math.expm1(-c.c3 * s) - (c.c5 / bn + c.c6 * s / root), s

@@ -17,9 +17,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.models._array import as_float
-from terratrac.models.brixius import traction_peak, traction_peak_scalar
+from terratrac.models.brixius import _peak, traction_peak, traction_peak_scalar
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
-from terratrac.models.willoughby import rci_from_sinkage
 
 
 class TractionModel(Protocol):
@@ -58,8 +57,13 @@ class BrixiusTraction:
 
     def peak(self, bn: ArrayLike) -> tuple[Any, Any]:
         """Return ``(mu_peak, slip_peak)`` of :func:`traction_peak`."""
-        p = traction_peak(bn, self.coefficients)
-        return p.mu_peak, p.slip_peak
+        b = as_float(bn)
+        if b.ndim == 0:
+            p = traction_peak(b, self.coefficients)
+            return p.mu_peak, p.slip_peak
+        # the implementation of traction_peak, without the braking and interior fields
+        s, mu = _peak(b.ravel(), self.coefficients)
+        return mu.reshape(b.shape), s.reshape(b.shape)
 
     def peak_scalar(self, bn: float) -> tuple[float, float]:
         """Return ``(mu_peak, slip_peak)`` of :func:`traction_peak_scalar`."""
@@ -87,25 +91,40 @@ class WilloughbyInversion:
         object.__setattr__(self, "_log_c", math.log(c))
 
     def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> Any:
-        """Return ln of :func:`rci_from_sinkage` (NaN outside its domain)."""
-        rci = as_float(
-            rci_from_sinkage(
-                sinkage_m,
-                slip,
-                load_kn,
-                self.width_m,
-                self.diameter_m,
-                self.section_height_m,
-                self.deflection_m,
-                self.passes,
-            )
-        )
+        """Return ln of :func:`~terratrac.models.willoughby.rci_from_sinkage` (NaN off its domain).
+
+        Evaluated in log space, ``(ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the
+        expression of :meth:`log_rci_scalar`.
+        """
+        s = np.abs(as_float(slip))
+        z = as_float(sinkage_m)
+        w = as_float(load_kn)
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.log(rci)
+            x = np.log(s, out=np.empty(np.broadcast_shapes(s.shape, z.shape, w.shape)))
+            np.multiply(x, 0.2, out=x)
+            lz = np.log(z, out=np.empty(z.shape))
+            np.multiply(lz, 0.6, out=lz)
+            np.subtract(x, lz, out=x)
+            if w.ndim == 0:
+                x += self._log_c + math.log(w) if w > 0 else math.nan
+            else:
+                x += self._log_c + np.log(w)
+            # domain of rci_from_sinkage: z > 0, 0 < |S| <= 1, W > 0 (NaN compares False);
+            # min/max first, as a log of informative samples is inside it
+            inside = s.size > 0 and s.min() > 0 and s.max() <= 1.0 and z.min() > 0
+            if not (inside and (w.ndim == 0 or w.min() > 0)):
+                ok = (s > 0) & (s <= 1.0)
+                ok = ok & (z > 0)
+                if w.ndim:
+                    ok = ok & (w > 0)
+                x[~np.broadcast_to(ok, x.shape)] = np.nan
+        return x if x.ndim else float(x)
 
     def log_rci_scalar(self, slip: float, sinkage_m: float, load_kn: float) -> float:
         """Return ln RCI for one informative sample (inputs already checked)."""
-        return self._log_c + math.log(load_kn * abs(slip) ** 0.2 / sinkage_m**0.6)
+        return (0.2 * math.log(abs(slip)) - 0.6 * math.log(sinkage_m)) + (
+            self._log_c + math.log(load_kn)
+        )
 
     def sensitivities(self) -> tuple[float, float]:
         """Return (1/5, -3/5): the exponents of S and z in eq. 9."""
