@@ -1,0 +1,822 @@
+"""Traction control against velocity control, and the traversability model against the simulator.
+
+Three measurements, all in the simulator of :mod:`terratrac.simulation.dynamics`
+(paper eq. 10-16):
+
+* :func:`compare_controllers`: each scenario preset run with the velocity (PI)
+  controller and with :class:`~terratrac.simulation.traction_control.TractionController`,
+  scored by :func:`run_metrics`;
+* :func:`steepest_slope_deg`: the steepest sandy slope each controller climbs,
+  by bisection on :func:`climb`, next to the physical limit of
+  :func:`terratrac.traversability.traverse` (brentq on the models, no simulator);
+* :func:`validate_traversability`: random (RCI, slope, payload) cases, go/no-go
+  predicted by :func:`~terratrac.traversability.traverse` against a simulated
+  constant-speed climb.
+
+The climb test (:class:`ClimbTest`)
+-----------------------------------
+The robot starts at rest on flat soil, the reference speed ramps to
+``speed_mps`` over ``ramp_s`` and then holds. The slope starts at path position
+``approach_m`` (time enough for the estimator to warm up) and is
+``slope_length_m`` long, flat again beyond. The climb **succeeds** when the
+centre of gravity reaches the top of the slope (``approach_m + slope_length_m``)
+at a body speed of at least ``threshold_fraction * speed_mps``, within the run
+(``ramp_s + approach_m / speed_mps + slope_length_m / (threshold_fraction *
+speed_mps) + 1`` s).
+
+Tolerance of that definition: a robot just beyond its steady-state limit
+decelerates at ``dF / m`` (dF, the traction deficit) and still reaches the top
+at the threshold speed if ``dF <= m (V^2 - V_th^2) / (2 L)``. With V = 1 m/s,
+V_th = 0.5 m/s and L = 20 m that is 1.9 % of the weight, 0.11 deg of slope
+(0.22 deg for L = 10 m): the bisected slope lies that much above the
+steady-state limit at most.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
+
+import numpy as np
+
+from terratrac.errors import InputError
+from terratrac.models._array import as_float
+from terratrac.models.brixius import traction_peak
+from terratrac.robot import Robot, load_robot
+from terratrac.simulation.dynamics import SpeedProfile
+from terratrac.simulation.scenario import Scenario, SimulationResult, load_scenario, simulate
+from terratrac.simulation.sensors import NoiseModel
+from terratrac.simulation.traction_control import TractionControlConfig, TractionController
+from terratrac.terrain import TerrainProfile, TerrainSegment
+from terratrac.traversability import traverse
+
+ControllerKind = Literal["velocity", "traction"]
+CONTROLLERS: tuple[ControllerKind, ...] = ("velocity", "traction")
+
+PRESETS: tuple[str, ...] = ("sandy_climb", "sandy_launch", "grass_to_sand")
+"""Scenario presets of the controller comparison."""
+
+TARGET_BAND = 0.05
+"""Relative band around the final reference speed for the time-to-target metric."""
+
+SPIN_SLIP = 0.9
+"""A wheel with slip above this is spinning (the ``slip_above_0_9_s`` metric)."""
+
+GENEROUS_TORQUE_NM = 20_000.0
+"""Motor limit per wheel [N m] of the validation robot: no motor stalls any case of
+:func:`validate_traversability` (the steepest 35 deg climb with 500 kg asks about
+1.4 kN m of the rear wheels), so the test is one of traction only, in both the
+prediction and the simulation."""
+
+
+def _pd() -> Any:
+    # importlib keeps mypy --strict clean without pandas stubs
+    return importlib.import_module("pandas")
+
+
+# ---------------------------------------------------------------- run metrics
+
+
+@dataclass(frozen=True, slots=True)
+class RunMetrics:
+    """Scores of one simulated run.
+
+    Attributes
+    ----------
+    scenario
+        Scenario name.
+    controller
+        ``"velocity"`` or ``"traction"``.
+    time_to_target_s
+        Time [s] from the start of the last reference change until the body speed
+        enters the band of +-5 % around the final reference speed and stays in it
+        to the end of the run; inf if it never settles.
+    distance_m
+        Distance made good, final minus initial path position [m].
+    energy_j
+        Drive energy [J], ``sum over wheels of integral |T omega| dt`` (torques
+        held over each sample period, left Riemann sum).
+    energy_per_m_j
+        ``energy_j / distance_m`` [J/m]; inf if the robot made no headway.
+    slip_above_0_9_s
+        Time [s] with the slip of any axle above 0.9.
+    time_past_peak_s
+        Time [s] with the slip of any axle above its true S_p (exact peak of
+        eq. 5 at that axle's Bn).
+    saturated
+        The ground could not take the torque: some axle ran past its peak
+        (``time_past_peak_s > 0``).
+    max_torque_nm
+        Largest wheel torque applied [N m].
+    """
+
+    scenario: str
+    controller: str
+    time_to_target_s: float
+    distance_m: float
+    energy_j: float
+    energy_per_m_j: float
+    slip_above_0_9_s: float
+    time_past_peak_s: float
+    saturated: bool
+    max_torque_nm: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the fields as a plain dict."""
+        return {
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "time_to_target_s": self.time_to_target_s,
+            "distance_m": self.distance_m,
+            "energy_j": self.energy_j,
+            "energy_per_m_j": self.energy_per_m_j,
+            "slip_above_0_9_s": self.slip_above_0_9_s,
+            "time_past_peak_s": self.time_past_peak_s,
+            "saturated": self.saturated,
+            "max_torque_nm": self.max_torque_nm,
+        }
+
+
+def last_change_start_s(profile: SpeedProfile) -> float:
+    """Start time [s] of the last change of a piecewise-linear reference speed (0 if none)."""
+    t, v = profile.time_s, profile.speed_mps
+    for i in range(len(v) - 1, 0, -1):
+        if v[i] != v[i - 1]:
+            return t[i - 1]
+    return 0.0
+
+
+def time_to_target_s(
+    time_s: np.ndarray, speed_mps: np.ndarray, target_mps: float, start_s: float
+) -> float:
+    """Settling time into the +-5 % band of ``target_mps`` after ``start_s`` [s].
+
+    Parameters
+    ----------
+    time_s, speed_mps
+        Samples of the run.
+    target_mps
+        Final reference speed [m/s].
+    start_s
+        Start of the reference change [s].
+
+    Returns
+    -------
+    float
+        ``t - start_s`` for the first sample time t >= start_s from which on the
+        speed stays within ``TARGET_BAND * |target|``; inf if the last sample is
+        outside the band.
+    """
+    band = TARGET_BAND * abs(target_mps)
+    inside = np.abs(speed_mps - target_mps) <= band
+    inside &= np.isfinite(speed_mps)
+    if not inside[-1]:
+        return math.inf
+    outside = np.nonzero(~inside)[0]
+    first = 0 if outside.size == 0 else int(outside[-1]) + 1
+    t = max(float(time_s[first]), start_s)
+    return t - start_s
+
+
+def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
+    """Score a simulated run (definitions in :class:`RunMetrics`).
+
+    Parameters
+    ----------
+    result
+        The run.
+    controller
+        Label of the controller that drove it.
+
+    Returns
+    -------
+    RunMetrics
+        The scores.
+    """
+    scenario = result.scenario
+    tr = result.trajectory
+    n = scenario.robot.wheels // 2
+    dt = 1.0 / scenario.sample_hz
+    power = n * (
+        np.abs(tr.torque_front_nm * tr.wheel_speed_front_radps)
+        + np.abs(tr.torque_rear_nm * tr.wheel_speed_rear_radps)
+    )
+    energy = float(np.nansum(power[:-1]) * dt)
+    distance = float(tr.position_m[-1] - tr.position_m[0])
+    coeff = scenario.robot.tire.coefficients
+    peak_f = as_float(traction_peak(tr.mobility_front, coeff).slip_peak)
+    peak_r = as_float(traction_peak(tr.mobility_rear, coeff).slip_peak)
+    with np.errstate(invalid="ignore"):
+        past = (tr.slip_front > peak_f) | (tr.slip_rear > peak_r)
+        spin = np.maximum(tr.slip_front, tr.slip_rear) > SPIN_SLIP
+    profile = scenario.speed_profile
+    return RunMetrics(
+        scenario=scenario.name,
+        controller=controller,
+        time_to_target_s=time_to_target_s(
+            tr.time_s, tr.body_speed_mps, profile.speed_mps[-1], last_change_start_s(profile)
+        ),
+        distance_m=distance,
+        energy_j=energy,
+        energy_per_m_j=energy / distance if distance > 0 else math.inf,
+        slip_above_0_9_s=float(np.count_nonzero(spin) * dt),
+        time_past_peak_s=float(np.count_nonzero(past) * dt),
+        saturated=bool(np.any(past)),
+        max_torque_nm=float(
+            np.nanmax(np.maximum(np.abs(tr.torque_front_nm), np.abs(tr.torque_rear_nm)))
+        ),
+    )
+
+
+def run(
+    scenario: Scenario,
+    controller: ControllerKind,
+    config: TractionControlConfig | None = None,
+) -> SimulationResult:
+    """Simulate a scenario with the velocity or the traction controller.
+
+    Parameters
+    ----------
+    scenario
+        The scenario.
+    controller
+        ``"velocity"`` (the scenario's PI controller) or ``"traction"``
+        (:meth:`TractionController.for_scenario`).
+    config
+        Slip-limiter settings of the traction controller.
+
+    Returns
+    -------
+    SimulationResult
+        The run.
+    """
+    if controller == "velocity":
+        return simulate(scenario)
+    if controller == "traction":
+        return simulate(scenario, controller=TractionController.for_scenario(scenario, config))
+    raise InputError(f"unknown controller '{controller}' (velocity, traction)")
+
+
+# ---------------------------------------------------------------- climb test
+
+
+@dataclass(frozen=True, slots=True)
+class ClimbTest:
+    """Definition of a climb (see the module docstring).
+
+    Attributes
+    ----------
+    rci_kpa
+        Soil [kPa] (flat approach, slope and beyond).
+    speed_mps
+        Reference speed [m/s].
+    ramp_s
+        Time of the reference ramp from rest [s].
+    approach_m
+        Path position of the foot of the slope [m].
+    slope_length_m
+        Length of the slope segment along the path [m].
+    threshold_fraction
+        Success needs a body speed of at least this fraction of ``speed_mps``
+        at the top.
+    payload_kg
+        Payload at the centre of gravity [kg].
+    noise
+        Sensor noise (used by the traction controller's sensors).
+    seed
+        Noise seed.
+    """
+
+    rci_kpa: float = 200.0
+    speed_mps: float = 1.0
+    ramp_s: float = 2.0
+    approach_m: float = 6.0
+    slope_length_m: float = 20.0
+    threshold_fraction: float = 0.5
+    payload_kg: float = 0.0
+    onset_m: float = 0.0
+    onset_step_deg: float = 0.5
+    noise: NoiseModel = field(default_factory=NoiseModel)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.onset_m) and 0 <= self.onset_m < self.approach_m):
+            raise InputError(f"onset_m must be in [0, approach_m), got {self.onset_m}")
+        for name in (
+            "rci_kpa",
+            "speed_mps",
+            "ramp_s",
+            "approach_m",
+            "slope_length_m",
+            "onset_step_deg",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be positive, got {value}")
+        if not 0 < self.threshold_fraction <= 1:
+            raise InputError(f"threshold_fraction must be in (0, 1], got {self.threshold_fraction}")
+        if not (math.isfinite(self.payload_kg) and self.payload_kg >= 0):
+            raise InputError(f"payload_kg must be >= 0, got {self.payload_kg}")
+
+    @property
+    def top_m(self) -> float:
+        """Path position of the top of the slope [m]."""
+        return self.approach_m + self.slope_length_m
+
+    @property
+    def threshold_mps(self) -> float:
+        """Speed needed at the top [m/s]."""
+        return self.threshold_fraction * self.speed_mps
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the run [s]."""
+        return (
+            self.ramp_s
+            + self.approach_m / self.speed_mps
+            + self.slope_length_m / self.threshold_mps
+            + 1.0
+        )
+
+    def scenario(self, robot: Robot, slope_deg: float) -> Scenario:
+        """Build the scenario of this climb at ``slope_deg`` (robot mass plus payload)."""
+        loaded = robot.with_overrides(mass_kg=robot.mass_kg + self.payload_kg)
+        segments = [TerrainSegment(0.0, self.rci_kpa, 0.0, "approach")]
+        steps = math.ceil(abs(slope_deg) / self.onset_step_deg) if self.onset_m > 0 else 0
+        if steps > 1:
+            # the grade rises in equal steps over onset_m before the slope proper
+            start = self.approach_m - self.onset_m
+            segments.extend(
+                TerrainSegment(
+                    start + self.onset_m * (i - 1) / (steps - 1),
+                    self.rci_kpa,
+                    slope_deg * i / steps,
+                    "onset",
+                )
+                for i in range(1, steps)
+            )
+        segments.append(TerrainSegment(self.approach_m, self.rci_kpa, slope_deg, "slope"))
+        segments.append(TerrainSegment(self.top_m, self.rci_kpa, 0.0, "top"))
+        terrain = TerrainProfile(tuple(segments), name="climb")
+        return Scenario(
+            name=f"climb {slope_deg:.3f} deg",
+            robot=loaded,
+            terrain=terrain,
+            speed_profile=SpeedProfile((0.0, self.ramp_s), (0.0, self.speed_mps)),
+            noise=self.noise,
+            duration_s=self.duration_s,
+            seed=self.seed,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class ClimbOutcome:
+    """Result of one :func:`climb`.
+
+    Attributes
+    ----------
+    success
+        The robot reached the top at the threshold speed or faster.
+    slope_deg
+        The slope [deg].
+    top_speed_mps
+        Body speed when the centre of gravity reached the top [m/s] (NaN if it
+        never did).
+    top_time_s
+        Time it got there [s] (NaN if never).
+    """
+
+    success: bool
+    slope_deg: float
+    top_speed_mps: float
+    top_time_s: float
+
+
+def climb(
+    robot: Robot,
+    slope_deg: float,
+    controller: ControllerKind,
+    test: ClimbTest | None = None,
+    config: TractionControlConfig | None = None,
+) -> ClimbOutcome:
+    """Simulate one climb and decide success (definition in the module docstring).
+
+    Parameters
+    ----------
+    robot
+        The robot (without payload; the test adds it).
+    slope_deg
+        Slope [deg].
+    controller
+        ``"velocity"`` or ``"traction"``.
+    test
+        The climb definition (default :class:`ClimbTest`).
+    config
+        Slip-limiter settings of the traction controller.
+
+    Returns
+    -------
+    ClimbOutcome
+        Success, and the speed and time at the top.
+    """
+    test = test or ClimbTest()
+    result = run(test.scenario(robot, slope_deg), controller, config)
+    tr = result.trajectory
+    reached = np.nonzero(tr.position_m >= test.top_m)[0]
+    if reached.size == 0:
+        return ClimbOutcome(False, float(slope_deg), math.nan, math.nan)
+    k = int(reached[0])
+    v = float(tr.body_speed_mps[k])
+    return ClimbOutcome(v >= test.threshold_mps, float(slope_deg), v, float(tr.time_s[k]))
+
+
+def steepest_slope_deg(
+    robot: Robot,
+    controller: ControllerKind,
+    test: ClimbTest | None = None,
+    *,
+    lo_deg: float = 0.0,
+    hi_deg: float = 45.0,
+    tol_deg: float = 0.01,
+    config: TractionControlConfig | None = None,
+) -> float:
+    """Steepest slope a controller climbs, by bisection on :func:`climb`.
+
+    Keeps ``lo`` a success and ``hi`` a failure and halves the bracket until it
+    is narrower than ``tol_deg`` (12 runs for the defaults); assumes success is
+    monotone in the slope.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    controller
+        ``"velocity"`` or ``"traction"``.
+    test
+        The climb definition.
+    lo_deg, hi_deg
+        Initial bracket [deg].
+    tol_deg
+        Width of the final bracket [deg].
+    config
+        Slip-limiter settings of the traction controller.
+
+    Returns
+    -------
+    float
+        The last successful slope [deg] (``lo_deg`` if even that fails, in which
+        case the bracket was wrong; ``hi_deg`` if that succeeds).
+    """
+    test = test or ClimbTest()
+    if not climb(robot, lo_deg, controller, test, config).success:
+        return lo_deg
+    if climb(robot, hi_deg, controller, test, config).success:
+        return hi_deg
+    lo, hi = lo_deg, hi_deg
+    while hi - lo > tol_deg:
+        mid = 0.5 * (lo + hi)
+        if climb(robot, mid, controller, test, config).success:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@dataclass(frozen=True, slots=True)
+class ClimbLimits:
+    """Steepest slope climbed by each controller next to the physical limit.
+
+    Attributes
+    ----------
+    rci_kpa
+        Soil [kPa].
+    physical_limit_deg
+        Steepest steady climb from the models (:func:`terratrac.traversability.traverse`,
+        ``max_slope_deg`` at the test speed): both axles at their own peak
+        traction, each at its transferred load and Bn (eq. 12-13).
+    velocity_deg, traction_deg
+        Steepest slope climbed in the simulator [deg], by bisection.
+    tol_deg
+        Bisection tolerance [deg].
+    """
+
+    rci_kpa: float
+    physical_limit_deg: float
+    velocity_deg: float
+    traction_deg: float
+    tol_deg: float
+
+    def relative_error(self, controller: ControllerKind) -> float:
+        """(climbed - limit) / limit for one controller [-]."""
+        value = self.traction_deg if controller == "traction" else self.velocity_deg
+        return (value - self.physical_limit_deg) / self.physical_limit_deg
+
+
+def climb_limits(
+    robot: Robot | None = None,
+    test: ClimbTest | None = None,
+    *,
+    tol_deg: float = 0.01,
+    config: TractionControlConfig | None = None,
+) -> ClimbLimits:
+    """Bisect the steepest climb of both controllers and compare with the physical limit.
+
+    Parameters
+    ----------
+    robot
+        The robot (default preset ``default``).
+    test
+        Climb definition (default :class:`ClimbTest`: sand, 1 m/s, 20 m slope).
+    tol_deg
+        Bisection tolerance [deg].
+    config
+        Slip-limiter settings of the traction controller.
+
+    Returns
+    -------
+    ClimbLimits
+        The three slopes.
+    """
+    robot = robot or load_robot("default")
+    test = test or ClimbTest()
+    limit = traverse(
+        robot, test.rci_kpa, 0.0, test.payload_kg, speed_mps=test.speed_mps
+    ).max_slope_deg
+    hi = min(limit + 10.0, 60.0)
+    vel = steepest_slope_deg(robot, "velocity", test, hi_deg=hi, tol_deg=tol_deg, config=config)
+    tc = steepest_slope_deg(robot, "traction", test, hi_deg=hi, tol_deg=tol_deg, config=config)
+    return ClimbLimits(test.rci_kpa, limit, vel, tc, tol_deg)
+
+
+# ---------------------------------------------------------------- comparison
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerComparison:
+    """Velocity against traction control on a set of presets.
+
+    Attributes
+    ----------
+    runs
+        One :class:`RunMetrics` per preset and controller.
+    climb
+        Steepest sandy slope of each controller and the physical limit (None if
+        not measured).
+    """
+
+    runs: tuple[RunMetrics, ...]
+    climb: ClimbLimits | None = None
+
+    def get(self, scenario: str, controller: str) -> RunMetrics:
+        """Return the metrics of one preset and controller."""
+        for r in self.runs:
+            if r.scenario == scenario and r.controller == controller:
+                return r
+        raise KeyError((scenario, controller))
+
+    @property
+    def scenarios(self) -> tuple[str, ...]:
+        """Preset names in run order."""
+        return tuple(dict.fromkeys(r.scenario for r in self.runs))
+
+    def traction_beats_velocity(self, scenario: str) -> bool:
+        """Tell whether traction control is better than velocity control on a preset.
+
+        Better means: not slower to the target speed, a distance made good of at
+        least 99 % of the velocity controller's (a velocity controller that
+        overshoots its reference travels further), less energy per metre and no
+        more time with spinning wheels.
+        """
+        v = self.get(scenario, "velocity")
+        t = self.get(scenario, "traction")
+        return (
+            t.time_to_target_s <= v.time_to_target_s
+            and t.distance_m >= 0.99 * v.distance_m
+            and t.energy_per_m_j < v.energy_per_m_j
+            and t.slip_above_0_9_s <= v.slip_above_0_9_s
+        )
+
+    def to_pandas(self) -> Any:
+        """One row per preset and controller (:class:`RunMetrics` fields) as a DataFrame."""
+        return _pd().DataFrame([r.to_dict() for r in self.runs])
+
+
+def compare_controllers(
+    presets: Sequence[str | Scenario] = PRESETS,
+    *,
+    climb_test: ClimbTest | None = None,
+    measure_climb: bool = True,
+    tol_deg: float = 0.01,
+    config: TractionControlConfig | None = None,
+) -> ControllerComparison:
+    """Run every preset with both controllers; bisect the steepest sandy climb.
+
+    Parameters
+    ----------
+    presets
+        Scenario preset names (or scenarios).
+    climb_test
+        Definition of the climb for the steepest-slope bisection.
+    measure_climb
+        Bisect the steepest slope (about 25 runs).
+    tol_deg
+        Bisection tolerance [deg].
+    config
+        Slip-limiter settings of the traction controller.
+
+    Returns
+    -------
+    ControllerComparison
+        Metrics per preset and controller, and the climb limits.
+    """
+    scenarios = [load_scenario(p) if isinstance(p, str) else p for p in presets]
+    runs = [run_metrics(run(s, kind, config), kind) for s in scenarios for kind in CONTROLLERS]
+    limits = None
+    if measure_climb:
+        limits = climb_limits(test=climb_test, tol_deg=tol_deg, config=config)
+    return ControllerComparison(tuple(runs), limits)
+
+
+# ---------------------------------------------------------------- validation
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationCase:
+    """One random case of :func:`validate_traversability`.
+
+    Attributes
+    ----------
+    rci_kpa, slope_deg, payload_kg
+        The case.
+    predicted_go
+        :func:`~terratrac.traversability.traverse` says go.
+    simulated_go
+        The simulated climb succeeded.
+    predicted_limit_deg
+        ``max_slope_deg`` of the prediction [deg].
+    distance_deg
+        ``slope_deg - predicted_limit_deg`` [deg] (negative: below the limit).
+    """
+
+    rci_kpa: float
+    slope_deg: float
+    payload_kg: float
+    predicted_go: bool
+    simulated_go: bool
+    predicted_limit_deg: float
+    distance_deg: float
+
+    @property
+    def agrees(self) -> bool:
+        """Prediction and simulation agree."""
+        return self.predicted_go == self.simulated_go
+
+
+@dataclass(frozen=True, slots=True)
+class TraversabilityValidation:
+    """Agreement of :func:`~terratrac.traversability.traverse` with the simulator.
+
+    Attributes
+    ----------
+    cases
+        Every case.
+    controller
+        Controller of the simulated climbs.
+    seed
+        Seed of the case draw.
+    """
+
+    cases: tuple[ValidationCase, ...]
+    controller: str
+    seed: int
+
+    @property
+    def agreement(self) -> float:
+        """Fraction of cases where prediction and simulation agree."""
+        return sum(c.agrees for c in self.cases) / len(self.cases)
+
+    @property
+    def disagreements(self) -> tuple[ValidationCase, ...]:
+        """The cases that disagree."""
+        return tuple(c for c in self.cases if not c.agrees)
+
+    @property
+    def max_disagreement_deg(self) -> float:
+        """Largest |distance from the predicted limit| over the disagreements [deg] (0 if none)."""
+        return max((abs(c.distance_deg) for c in self.disagreements), default=0.0)
+
+    def to_pandas(self) -> Any:
+        """One row per case as a DataFrame."""
+        rows = [
+            {
+                "rci_kpa": c.rci_kpa,
+                "slope_deg": c.slope_deg,
+                "payload_kg": c.payload_kg,
+                "predicted_go": c.predicted_go,
+                "simulated_go": c.simulated_go,
+                "predicted_limit_deg": c.predicted_limit_deg,
+                "distance_deg": c.distance_deg,
+                "agrees": c.agrees,
+            }
+            for c in self.cases
+        ]
+        return _pd().DataFrame(rows)
+
+
+VALIDATION_TEST = ClimbTest(
+    speed_mps=1.0, ramp_s=1.5, approach_m=5.0, slope_length_m=10.0, onset_m=3.0
+)
+"""Climb of the validation: 1 m/s, 10 m of slope, 0.5 m/s at the top (0.22 deg tolerance)."""
+
+
+def draw_cases(count: int, seed: int) -> np.ndarray:
+    """Draw cases: RCI log-uniform in [150, 2500] kPa, slope in [0, 35] deg, payload in [0, 500] kg.
+
+    Parameters
+    ----------
+    count
+        Number of cases.
+    seed
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(count, 3)`` array of (RCI [kPa], slope [deg], payload [kg]).
+    """
+    rng = np.random.default_rng(seed)
+    rci = np.exp(rng.uniform(math.log(150.0), math.log(2500.0), count))
+    slope = rng.uniform(0.0, 35.0, count)
+    payload = rng.uniform(0.0, 500.0, count)
+    return np.column_stack([rci, slope, payload])
+
+
+def _validate_one(
+    args: tuple[Robot, float, float, float, ControllerKind, ClimbTest],
+) -> ValidationCase:
+    robot, rci, slope, payload, controller, base = args
+    test = replace(base, rci_kpa=rci, payload_kg=payload)
+    pred = traverse(robot, rci, slope, payload, speed_mps=test.speed_mps)
+    sim = climb(robot, slope, controller, test)
+    return ValidationCase(
+        rci_kpa=rci,
+        slope_deg=slope,
+        payload_kg=payload,
+        predicted_go=pred.go,
+        simulated_go=sim.success,
+        predicted_limit_deg=pred.max_slope_deg,
+        distance_deg=slope - pred.max_slope_deg,
+    )
+
+
+def validate_traversability(
+    count: int = 200,
+    *,
+    seed: int = 20240605,
+    controller: ControllerKind = "velocity",
+    robot: Robot | None = None,
+    test: ClimbTest = VALIDATION_TEST,
+    processes: int = 1,
+) -> TraversabilityValidation:
+    """Predict go/no-go with :func:`traverse` and check it with a simulated climb.
+
+    Both the prediction and the simulation use the robot with a motor limit of
+    :data:`GENEROUS_TORQUE_NM`, so that only traction can stall it.
+
+    Parameters
+    ----------
+    count
+        Number of random cases (:func:`draw_cases`).
+    seed
+        Seed of the draw.
+    controller
+        Controller of the simulated climb (the brief: ``"velocity"``).
+    robot
+        The robot (default preset ``default``).
+    test
+        Climb definition (RCI and payload replaced per case).
+    processes
+        Worker processes (1: in this process).
+
+    Returns
+    -------
+    TraversabilityValidation
+        The cases, the agreement and the disagreements.
+    """
+    base = (robot or load_robot("default")).with_overrides(max_wheel_torque_nm=GENEROUS_TORQUE_NM)
+    jobs = [
+        (base, float(r), float(s), float(p), controller, test)
+        for r, s, p in draw_cases(count, seed)
+    ]
+    if processes > 1:
+        workers = min(processes, os.cpu_count() or 1)
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            cases = list(pool.map(_validate_one, jobs, chunksize=max(1, count // (4 * workers))))
+    else:
+        cases = [_validate_one(j) for j in jobs]
+    return TraversabilityValidation(tuple(cases), controller, seed)

@@ -1,0 +1,748 @@
+"""Traction control: hold each axle's slip at the live estimate of S_p (paper eq. 1, 5, 16, 17).
+
+The velocity (PI) controller asks for a total traction force and splits it
+equally over the wheels. On soft ground it may ask for more than the ground can
+take: past the peak of the friction-slip curve (eq. 5) the net traction falls
+as slip grows, so under a held torque the wheel spins up (eq. 16 becomes
+unstable) and the robot loses traction just when it needs it.
+:class:`TractionController` wraps the velocity controller's law and caps each
+axle's torque with a slip-feedback loop that holds the axle's slip just below the
+*estimated* optimal slip S_p, the estimate coming from one
+:class:`~terratrac.estimation.estimator.OnlineEstimator` per axle fed with that
+axle's measured slip, sinkage and load as the robot drives.
+
+What the controller sees
+------------------------
+The simulator hands a controller the clean state (:class:`VehicleState`). The
+traction controller uses that clean state only where the baseline velocity
+controller does (the body speed of its speed loop, so that the two are compared
+on equal terms) and otherwise reads *measurements*: :class:`SimulatedAxleSensors`
+turns the state into what the robot's sensors would report under the scenario's
+noise model (:mod:`terratrac.simulation.sensors`): noisy slip (paper mode) or
+noisy body and wheel speeds (sensor mode), noisy sinkage (eq. 8 at the true
+RCI, which is what a laser measures), and the axle load (written clean, as the
+simulator's own log does). The front axle's readings reproduce, sample by
+sample, the front-left sensor log that :func:`~terratrac.simulation.simulate`
+writes (same seed, same draw order); the rear axle has its own noise stream.
+A real robot plugs its own sensors in through the :class:`AxleSensors` protocol.
+
+Controller design (per sample, sample period dt)
+------------------------------------------------
+1. **Speed loop**: the law of :class:`PISpeedController` (same gains, same
+   feedforward, same motor saturation and conditional integration), giving the
+   demanded torque T_d of every wheel. With the slip limiter inactive the
+   output equals the PI controller's bit for bit.
+2. **Slip reference** of axle i: ``S_ref = (1 - margin) S_p_est``. The margin
+   (5 % by default) costs almost nothing: near the peak
+   ``mu(S) ~ mu_p - |mu''| (S - S_p)^2 / 2`` and at Bn = 10 a 5 % margin loses
+   0.1 % of mu_p, while it keeps the axle on the stable side of the peak when
+   the estimate is a little high. Before the axle's estimator is valid the
+   reference is :func:`fallback_slip_peak`: the smallest S_p of any soil on which
+   a wheel can produce net traction at all (mu_p > 0), so it never lies past the
+   true peak of a soil the robot can drive on.
+3. **Slip limiter** of axle i: a torque ceiling ``C = I + K_p (S_ref - S)``.
+   Linearising eq. 1 and 16 near the peak (dF/dS ~ 0) the slip obeys
+   ``dS/dt ~ b (T - r F)`` with ``b = (1 - S) / (J omega)``, an integrator whose
+   gain falls with wheel speed. The gains are scheduled on the measured wheel
+   speed so that the loop has the same dynamics at every speed:
+   ``K_p = lambda / b`` and ``K_i = K_p lambda / 4`` place a double closed-loop
+   pole at ``-lambda / 2`` (``lambda = bandwidth_per_s``, 20/s by default: fast
+   against the 17/s at which a wheel past the peak spins up at Bn = 10, slow
+   against the 100 Hz sampling, lambda dt = 0.2). The limiter engages when the
+   slip exceeds ``engage_fraction * S_ref``, starting its integrator bumplessly
+   at the torque the ground took over the last sample (eq. 16 inverted,
+   ``T - J d(omega)/dt``), and releases when the slip is back below
+   ``release_fraction * S_ref`` with the ceiling not binding.
+   **Anti-windup**: the ceiling's integrator is clamped to [0, T_max] and only
+   integrates while the ceiling binds or the slip is too high (conditional
+   integration).
+4. **Allocation**: each axle gets ``min(T_d, C_i)``; what a capped axle cannot
+   take goes to the other axle up to its own ceiling (so both axles work at
+   their own peak, with their own transferred load and Bn, eq. 12-13). Every
+   torque is clipped to ``+-robot.max_wheel_torque_nm``.
+5. **Speed-loop anti-windup**: the speed integrator is frozen while the
+   delivered total is below the demand and the speed error would push it
+   further, exactly as the PI controller does at its motor limit.
+
+Braking torques (T_d < 0) pass through unlimited: in the simulator's default
+(resistive) braking branch |mu| grows monotonically with |S|, so limiting
+braking slip would only lose braking force in this longitudinal model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Protocol
+
+import numpy as np
+
+from terratrac.errors import InputError
+from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
+from terratrac.models._array import FloatArray
+from terratrac.models.brixius import friction_coefficient, mobility_number, traction_peak_scalar
+from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
+from terratrac.models.slip import slip_ratio_scalar
+from terratrac.models.willoughby import willoughby_sinkage
+from terratrac.robot import Robot
+from terratrac.simulation.dynamics import STANDSTILL_MPS, PISpeedController, Reference, VehicleState
+from terratrac.simulation.scenario import Scenario
+from terratrac.simulation.sensors import NoiseModel
+
+MAX_SLIP_REFERENCE = 0.95
+"""Largest slip the limiter is ever asked to hold [-] (S_p -> 1 only as Bn -> inf)."""
+
+ACCEL_FILTER_S = 0.05
+"""Time constant [s] of the low-pass on the measured body acceleration (wheel-spin
+feedforward). With the sensor-mode speed noise (0.01 m/s at 100 Hz) the filtered
+acceleration has a noise of about 0.4 m/s^2, 3 N m of torque on the default robot."""
+
+MIN_SLIP_REFERENCE = 0.05
+"""Smallest slip reference [-]: below it the slip is within a few noise sigmas of 0."""
+
+
+@cache
+def fallback_slip_peak(coefficients: BrixiusCoefficients = BIAS_PLY) -> float:
+    """Smallest optimal slip of any soil on which a wheel can produce net traction.
+
+    mu_p(Bn) and S_p(Bn) of eq. 5 both increase with Bn; mu_p crosses zero at
+    some Bn_0 (about 4.7 for the bias-ply set: below it motion resistance beats
+    gross traction at every slip). S_p(Bn_0) is therefore a slip that lies at or
+    below the true S_p of every soil the robot can move on: a safe slip limit
+    before the estimator has seen enough of the terrain.
+
+    Parameters
+    ----------
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float
+        S_p(Bn_0) [-] (0.32 for the bias-ply set).
+    """
+    from scipy.optimize import brentq
+
+    def mu_p(bn: float) -> float:
+        return traction_peak_scalar(bn, coefficients)[0]
+
+    bn0 = float(brentq(mu_p, 0.1, 1e4, xtol=1e-12))
+    return traction_peak_scalar(bn0, coefficients)[1]
+
+
+@dataclass(frozen=True, slots=True)
+class AxleMeasurements:
+    """What the robot's sensors report at one control instant, per axle (one wheel each).
+
+    Attributes
+    ----------
+    time_s
+        Sample time [s].
+    body_speed_mps
+        Measured body speed [m/s].
+    wheel_speed_front_radps, wheel_speed_rear_radps
+        Measured wheel speeds [rad/s].
+    slip_front, slip_rear
+        Measured slip [-] (paper mode), or eq. 1 on the measured speeds (sensor
+        mode; NaN at standstill).
+    sinkage_front_m, sinkage_rear_m
+        Measured sinkage [m].
+    load_front_kn, load_rear_kn
+        Wheel load [kN].
+    slip_measured
+        True when the slip is a direct measurement (paper mode), False when it is
+        computed from the speeds.
+    """
+
+    time_s: float
+    body_speed_mps: float
+    wheel_speed_front_radps: float
+    wheel_speed_rear_radps: float
+    slip_front: float
+    slip_rear: float
+    sinkage_front_m: float
+    sinkage_rear_m: float
+    load_front_kn: float
+    load_rear_kn: float
+    slip_measured: bool
+
+
+class AxleSensors(Protocol):
+    """Source of per-axle measurements for :class:`TractionController`."""
+
+    def reset(self) -> None:
+        """Restart the measurement streams (a new run)."""
+
+    def read(self, state: VehicleState) -> AxleMeasurements:
+        """Return the measurements at the instant of ``state``."""
+        ...
+
+
+@dataclass(slots=True)
+class SimulatedAxleSensors:
+    """The scenario's sensor model applied to both axles, sample by sample.
+
+    The front axle's noise is drawn from ``numpy.random.default_rng(seed)`` in
+    the order of :func:`~terratrac.simulation.sensors.measure` (all slip draws,
+    then all sinkage draws in paper mode; body speed, wheel speed, sinkage in
+    sensor mode), so it equals the front-left log of
+    :func:`~terratrac.simulation.simulate` for the same scenario. The rear axle
+    draws from ``default_rng([seed, 1])`` and shares the body-speed sensor.
+
+    Parameters
+    ----------
+    robot
+        The robot (tire geometry for the sinkage, radius for eq. 1).
+    noise
+        Noise mode and standard deviations.
+    seed
+        Seed of the scenario.
+    samples
+        Samples to pre-draw (``round(duration_s * sample_hz) + 1``); later
+        samples draw from a spill-over stream.
+    sample_hz
+        Sample rate [Hz] (maps a time to its sample index).
+    standstill_mps
+        Speed below which eq. 1 on measured speeds is undefined [m/s].
+    """
+
+    robot: Robot
+    noise: NoiseModel = field(default_factory=NoiseModel)
+    seed: int = 0
+    samples: int = 2501
+    sample_hz: float = 100.0
+    standstill_mps: float = STANDSTILL_MPS
+    _front: FloatArray = field(init=False)
+    _rear: FloatArray = field(init=False)
+    _spill: np.random.Generator = field(init=False)
+    _k_bn: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        if self.samples < 1 or not (math.isfinite(self.sample_hz) and self.sample_hz > 0):
+            raise InputError("samples must be >= 1 and sample_hz > 0")
+        tire = self.robot.tire
+        self._k_bn = float(
+            mobility_number(
+                1.0, tire.width_m, tire.diameter_m, 1.0, tire.section_height_m, tire.deflection_m
+            )
+        )
+        self.reset()
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario) -> SimulatedAxleSensors:
+        """Sensors that reproduce ``simulate(scenario)``'s front-left log on the front axle."""
+        return cls(
+            robot=scenario.robot,
+            noise=scenario.noise,
+            seed=scenario.seed,
+            samples=round(scenario.duration_s * scenario.sample_hz) + 1,
+            sample_hz=scenario.sample_hz,
+            standstill_mps=scenario.standstill_mps,
+        )
+
+    def reset(self) -> None:
+        """Redraw the noise streams from the seed."""
+        n = self.samples
+        rows = 2 if self.noise.mode == "paper" else 3
+        front = np.random.default_rng(self.seed)
+        self._front = np.stack([front.standard_normal(n) for _ in range(rows)])
+        rear = np.random.default_rng([self.seed, 1])
+        self._rear = np.stack([rear.standard_normal(n) for _ in range(rows)])
+        self._spill = np.random.default_rng([self.seed, 2])
+
+    def _draws(self, k: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        if 0 <= k < self.samples:
+            return tuple(self._front[:, k].tolist()), tuple(self._rear[:, k].tolist())
+        rows = self._front.shape[0]
+        extra = self._spill.standard_normal(2 * rows).tolist()
+        return tuple(extra[:rows]), tuple(extra[rows:])
+
+    def _sinkage_m(self, slip: float, mobility: float, load_kn: float) -> float:
+        """Return the true Willoughby sinkage (eq. 8) at the RCI under the axle (Bn W / k)."""
+        tire = self.robot.tire
+        rci = mobility * load_kn / self._k_bn
+        return float(
+            willoughby_sinkage(
+                rci,
+                abs(slip),
+                load_kn,
+                tire.width_m,
+                tire.diameter_m,
+                tire.section_height_m,
+                tire.deflection_m,
+            )
+        )
+
+    def read(self, state: VehicleState) -> AxleMeasurements:
+        """Return the noisy measurements of both axles at the instant of ``state``."""
+        k = round(state.time_s * self.sample_hz)
+        df, dr = self._draws(k)
+        nz = self.noise
+        zf = self._sinkage_m(state.slip_front, state.mobility_front, state.load_front_kn)
+        zr = self._sinkage_m(state.slip_rear, state.mobility_rear, state.load_rear_kn)
+        if nz.mode == "paper":
+            return AxleMeasurements(
+                time_s=state.time_s,
+                body_speed_mps=state.body_speed_mps,
+                wheel_speed_front_radps=state.wheel_speed_front_radps,
+                wheel_speed_rear_radps=state.wheel_speed_rear_radps,
+                slip_front=state.slip_front + nz.slip_sigma * df[0],
+                slip_rear=state.slip_rear + nz.slip_sigma * dr[0],
+                sinkage_front_m=zf * (1.0 + nz.sinkage_rel_sigma * df[1]),
+                sinkage_rear_m=zr * (1.0 + nz.sinkage_rel_sigma * dr[1]),
+                load_front_kn=state.load_front_kn,
+                load_rear_kn=state.load_rear_kn,
+                slip_measured=True,
+            )
+        v = state.body_speed_mps + nz.body_speed_sigma_mps * df[0]
+        wf = state.wheel_speed_front_radps + nz.wheel_speed_sigma_radps * df[1]
+        wr = state.wheel_speed_rear_radps + nz.wheel_speed_sigma_radps * dr[1]
+        r = self.robot.radius_m
+        return AxleMeasurements(
+            time_s=state.time_s,
+            body_speed_mps=v,
+            wheel_speed_front_radps=wf,
+            wheel_speed_rear_radps=wr,
+            slip_front=slip_ratio_scalar(v, wf, r, self.standstill_mps),
+            slip_rear=slip_ratio_scalar(v, wr, r, self.standstill_mps),
+            sinkage_front_m=zf + nz.sinkage_sigma_m * df[2],
+            sinkage_rear_m=zr + nz.sinkage_sigma_m * dr[2],
+            load_front_kn=state.load_front_kn,
+            load_rear_kn=state.load_rear_kn,
+            slip_measured=False,
+        )
+
+
+def estimator_config_for(noise: NoiseModel) -> EstimatorConfig:
+    """Estimator settings matching a sensor noise model (sigmas floored at 1e-6).
+
+    Parameters
+    ----------
+    noise
+        The scenario's noise model.
+
+    Returns
+    -------
+    EstimatorConfig
+        Default settings with the noise standard deviations of ``noise``.
+    """
+    tiny = 1e-6
+    if noise.mode == "paper":
+        return EstimatorConfig(
+            slip_noise=max(noise.slip_sigma, tiny),
+            sinkage_noise_rel=max(noise.sinkage_rel_sigma, tiny),
+            sinkage_noise_m=0.0,
+        )
+    return EstimatorConfig(
+        body_speed_noise_mps=max(noise.body_speed_sigma_mps, tiny),
+        wheel_speed_noise_radps=noise.wheel_speed_sigma_radps,
+        sinkage_noise_rel=0.0,
+        sinkage_noise_m=max(noise.sinkage_sigma_m, tiny),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class TractionControlConfig:
+    """Settings of the slip limiter of :class:`TractionController`.
+
+    Attributes
+    ----------
+    margin
+        Slip reference ``(1 - margin) S_p_est`` [-], in [0, 0.5).
+    bandwidth_per_s
+        lambda, closed-loop rate of the slip loop [1/s] (double pole at -lambda/2).
+    engage_fraction
+        The limiter engages when the slip exceeds this fraction of the reference.
+    release_fraction
+        It releases below this fraction with its ceiling not binding (< engage).
+    fallback_slip
+        Slip peak used before the estimator is valid [-]; None:
+        :func:`fallback_slip_peak` of the robot's tire.
+    """
+
+    margin: float = 0.05
+    bandwidth_per_s: float = 20.0
+    engage_fraction: float = 0.8
+    release_fraction: float = 0.5
+    fallback_slip: float | None = None
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.margin < 0.5:
+            raise InputError(f"margin must be in [0, 0.5), got {self.margin}")
+        if not (math.isfinite(self.bandwidth_per_s) and self.bandwidth_per_s > 0):
+            raise InputError(f"bandwidth_per_s must be positive, got {self.bandwidth_per_s}")
+        if not 0.0 < self.release_fraction < self.engage_fraction <= 1.0:
+            msg = "need 0 < release_fraction < engage_fraction <= 1, got "
+            raise InputError(msg + f"{self.release_fraction} and {self.engage_fraction}")
+        if self.fallback_slip is not None and not 0.0 < self.fallback_slip < 1.0:
+            raise InputError(f"fallback_slip must be in (0, 1), got {self.fallback_slip}")
+
+
+@dataclass(slots=True)
+class _Axle:
+    """State of one axle's estimator and slip limiter."""
+
+    estimator: OnlineEstimator
+    slip_peak: float = math.nan  # last valid estimate of S_p
+    mobility: float = math.nan  # last valid estimate of Bn at the axle's load
+    model_mode: bool = False  # True once a valid estimate gives the feedforward
+    feedforward_nm: float = 0.0
+    engaged: bool = False
+    integral_nm: float = 0.0
+    last_torque_nm: float = 0.0
+    last_omega_radps: float = math.nan
+    ceiling_nm: float = math.inf
+    gain_i: float = 0.0
+    error: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class TractionSample:
+    """What the traction controller did at one instant (for plots and tests).
+
+    Attributes
+    ----------
+    time_s
+        Time [s].
+    demand_nm
+        Torque per wheel asked by the speed loop [N m].
+    torque_front_nm, torque_rear_nm
+        Applied torques [N m].
+    ceiling_front_nm, ceiling_rear_nm
+        Slip-limiter ceilings [N m] (inf when released).
+    slip_reference_front, slip_reference_rear
+        Slip references [-].
+    slip_peak_front, slip_peak_rear
+        S_p estimates [-] (NaN before the estimator is valid).
+    """
+
+    time_s: float
+    demand_nm: float
+    torque_front_nm: float
+    torque_rear_nm: float
+    ceiling_front_nm: float
+    ceiling_rear_nm: float
+    slip_reference_front: float
+    slip_reference_rear: float
+    slip_peak_front: float
+    slip_peak_rear: float
+
+
+@dataclass(slots=True)
+class TractionController:
+    """Velocity control with a per-axle slip limiter at the estimated S_p (module docstring).
+
+    Implements the :class:`~terratrac.simulation.dynamics.Controller` protocol.
+
+    Parameters
+    ----------
+    speed_controller
+        The velocity controller whose law (robot, gains, feedforward) is
+        wrapped; it is not called, its integrator stays untouched.
+    sensors
+        Per-axle measurements (default: :class:`SimulatedAxleSensors` with the
+        default noise model and seed 0).
+    config
+        Slip-limiter settings.
+    estimator_config
+        Settings of the two estimators (default: :func:`estimator_config_for`
+        the sensors' noise model when they are simulated, else the defaults).
+    record
+        Keep a :class:`TractionSample` per call in :attr:`history`.
+
+    Examples
+    --------
+    >>> from terratrac.simulation import load_scenario, simulate
+    >>> scenario = load_scenario("sandy_launch")
+    >>> result = simulate(scenario, controller=TractionController.for_scenario(scenario))
+    """
+
+    speed_controller: PISpeedController
+    sensors: AxleSensors | None = None
+    config: TractionControlConfig = field(default_factory=TractionControlConfig)
+    estimator_config: EstimatorConfig | None = None
+    record: bool = False
+    history: list[TractionSample] = field(default_factory=list, init=False)
+    _front: _Axle = field(init=False)
+    _rear: _Axle = field(init=False)
+    _integral_mps_s: float = field(default=0.0, init=False)
+    _last_t_s: float | None = field(default=None, init=False)
+    _fallback: float = field(init=False)
+    _coefficients: BrixiusCoefficients = field(init=False)
+    _accel_mps2: float = field(default=0.0, init=False)
+    _last_speed_mps: float = field(default=math.nan, init=False)
+
+    def __post_init__(self) -> None:
+        robot = self.speed_controller.robot
+        if self.sensors is None:
+            self.sensors = SimulatedAxleSensors(robot)
+        if self.estimator_config is None and isinstance(self.sensors, SimulatedAxleSensors):
+            self.estimator_config = estimator_config_for(self.sensors.noise)
+        self._coefficients = robot.tire.coefficients
+        fb = self.config.fallback_slip
+        self._fallback = fallback_slip_peak(robot.tire.coefficients) if fb is None else fb
+        self.reset()
+
+    @classmethod
+    def for_scenario(
+        cls,
+        scenario: Scenario,
+        config: TractionControlConfig | None = None,
+        *,
+        record: bool = False,
+    ) -> TractionController:
+        """Traction controller with the scenario's PI gains and its sensor model.
+
+        Parameters
+        ----------
+        scenario
+            The scenario to be simulated.
+        config
+            Slip-limiter settings (default :class:`TractionControlConfig`).
+        record
+            Keep the per-sample history.
+
+        Returns
+        -------
+        TractionController
+            Ready for ``simulate(scenario, controller=...)``.
+        """
+        gains = scenario.controller
+        speed = PISpeedController(
+            scenario.robot,
+            kp_n_per_mps=gains.kp_n_per_mps,
+            ki_n_per_m=gains.ki_n_per_m,
+            feedforward=gains.feedforward,
+        )
+        return cls(
+            speed,
+            SimulatedAxleSensors.for_scenario(scenario),
+            config or TractionControlConfig(),
+            record=record,
+        )
+
+    @property
+    def robot(self) -> Robot:
+        """The robot of the wrapped speed controller."""
+        return self.speed_controller.robot
+
+    def reset(self) -> None:
+        """Restart the speed integrator, both estimators, the limiters and the sensors."""
+        robot = self.robot
+        self._front = _Axle(OnlineEstimator(robot, self.estimator_config))
+        self._rear = _Axle(OnlineEstimator(robot, self.estimator_config))
+        self._integral_mps_s = 0.0
+        self._last_t_s = None
+        self._accel_mps2 = 0.0
+        self._last_speed_mps = math.nan
+        self.history = []
+        if self.sensors is not None:
+            self.sensors.reset()
+
+    # -- estimation ----------------------------------------------------------
+    def _estimate(
+        self,
+        axle: _Axle,
+        t_s: float,
+        meas: AxleMeasurements,
+        slip: float,
+        omega: float,
+        sinkage_m: float,
+        load_kn: float,
+    ) -> float:
+        """Feed the axle's estimator; return the slip reference (1 - margin) S_p."""
+        if meas.slip_measured:
+            est = axle.estimator.update(t_s, sinkage_m, slip=slip, wheel_load_kn=load_kn)
+        else:
+            est = axle.estimator.update(
+                t_s,
+                sinkage_m,
+                body_speed_mps=meas.body_speed_mps,
+                wheel_speed_radps=omega,
+                wheel_load_kn=load_kn,
+            )
+        if est.valid and math.isfinite(est.slip_peak) and math.isfinite(est.mobility_number):
+            axle.slip_peak = float(est.slip_peak)
+            axle.mobility = float(est.mobility_number)
+        s_p = axle.slip_peak if math.isfinite(axle.slip_peak) else self._fallback
+        s_p = min(max(s_p, MIN_SLIP_REFERENCE), MAX_SLIP_REFERENCE)
+        return (1.0 - self.config.margin) * s_p
+
+    # -- slip limiter --------------------------------------------------------
+    def _ceiling(
+        self, axle: _Axle, slip_ref: float, slip: float, omega: float, load_kn: float, dt: float
+    ) -> float:
+        """Torque ceiling of one axle [N m] (inf while the fallback limiter is released)."""
+        cfg = self.config
+        robot = self.robot
+        limit = robot.max_wheel_torque_nm
+        s = 0.0 if math.isnan(slip) else slip
+        lam = cfg.bandwidth_per_s
+        omega_min = STANDSTILL_MPS / robot.radius_m
+        # K_p = lambda / b with b = (1 - S) / (J omega): slip-loop gain scheduled on omega
+        gain_p = lam * robot.wheel_inertia_kgm2 * max(abs(omega), omega_min) / (1.0 - slip_ref)
+        axle.gain_i = gain_p * lam / 4.0
+        axle.error = slip_ref - s
+        if math.isfinite(axle.mobility):
+            # model mode: eq. 5 at the estimated Bn and the reference slip, times r W
+            mu_ref = float(friction_coefficient(slip_ref, axle.mobility, self._coefficients))
+            # eq. 16 at the reference slip: J d(omega)/dt = T - r F with
+            # omega = V / (r (1 - S_ref)), so T = r mu(S_ref) W + J a / (r (1 - S_ref))
+            spin_nm = (
+                robot.wheel_inertia_kgm2
+                * max(self._accel_mps2, 0.0)
+                / (robot.radius_m * (1.0 - slip_ref))
+            )
+            ground_nm = robot.radius_m * mu_ref * load_kn * 1000.0
+            axle.feedforward_nm = min(max(ground_nm + spin_nm, 0.0), limit)
+            if not axle.model_mode:
+                axle.model_mode = True
+                axle.engaged = True
+                axle.integral_nm = 0.0
+        else:
+            axle.feedforward_nm = 0.0
+            if not axle.engaged and s > cfg.engage_fraction * slip_ref:
+                axle.engaged = True
+                ground = axle.last_torque_nm
+                if dt > 0 and math.isfinite(axle.last_omega_radps):
+                    # eq. 16 inverted: the torque the ground took over the last sample
+                    ground -= robot.wheel_inertia_kgm2 * (omega - axle.last_omega_radps) / dt
+                axle.integral_nm = min(max(ground, 0.0), max(axle.last_torque_nm, 0.0))
+            if not axle.engaged:
+                axle.ceiling_nm = math.inf
+                return math.inf
+        ceiling = axle.feedforward_nm + axle.integral_nm + gain_p * axle.error
+        axle.ceiling_nm = min(max(ceiling, 0.0), limit)
+        return axle.ceiling_nm
+
+    def _after(
+        self, axle: _Axle, applied_nm: float, slip_ref: float, slip: float, dt: float
+    ) -> None:
+        """Anti-windup integration of the ceiling, and the release test of the fallback."""
+        s = 0.0 if math.isnan(slip) else slip
+        if axle.engaged:
+            binding = applied_nm >= axle.ceiling_nm - 1e-9
+            if binding or axle.error < 0.0:
+                # conditional integration, the ceiling kept inside [0, T_max]
+                lo = -axle.feedforward_nm
+                hi = self.robot.max_wheel_torque_nm - axle.feedforward_nm
+                axle.integral_nm = min(
+                    max(axle.integral_nm + axle.gain_i * axle.error * dt, lo), hi
+                )
+            release = s < self.config.release_fraction * slip_ref
+            if not axle.model_mode and not binding and release:
+                axle.engaged = False
+                axle.ceiling_nm = math.inf
+        axle.last_torque_nm = applied_nm
+
+    def _coast(self, axle: _Axle, applied_nm: float) -> None:
+        """Braking or coasting: the limiter holds its state (released in fallback mode)."""
+        if not axle.model_mode:
+            axle.engaged = False
+            axle.ceiling_nm = math.inf
+        axle.last_torque_nm = applied_nm
+
+    # -- the Controller protocol -----------------------------------------------
+    def torque_nm(
+        self, t_s: float, state: VehicleState, reference: Reference
+    ) -> tuple[float, float]:
+        """Torque of each front and each rear wheel [N m], slip-limited and saturated."""
+        robot = self.robot
+        pi = self.speed_controller
+        sensors = self.sensors
+        assert sensors is not None  # set in __post_init__
+        meas = sensors.read(state)
+        # 1. speed loop: PISpeedController's law, verbatim
+        error = reference.speed_mps - state.body_speed_mps
+        dt = 0.0 if self._last_t_s is None else t_s - self._last_t_s
+        self._last_t_s = t_s
+        ff = robot.mass_kg * reference.acceleration_mps2 if pi.feedforward else 0.0
+        scale = robot.radius_m / robot.wheels
+        limit = robot.max_wheel_torque_nm
+        trial = self._integral_mps_s + error * dt
+        demand = (ff + pi.kp_n_per_mps * error + pi.ki_n_per_m * trial) * scale
+        integrate = abs(demand) <= limit or (demand > limit) != (error > 0)
+        if not integrate:
+            demand = (ff + pi.kp_n_per_mps * error + pi.ki_n_per_m * self._integral_mps_s) * scale
+        demand = min(limit, max(-limit, demand))
+        # body acceleration from the measured speed, first-order low-pass (ACCEL_FILTER_S)
+        if dt > 0 and math.isfinite(self._last_speed_mps):
+            raw = (meas.body_speed_mps - self._last_speed_mps) / dt
+            self._accel_mps2 += dt / (ACCEL_FILTER_S + dt) * (raw - self._accel_mps2)
+        self._last_speed_mps = meas.body_speed_mps
+        # 2. slip references from the live estimates
+        front, rear = self._front, self._rear
+        ref_f = self._estimate(
+            front,
+            t_s,
+            meas,
+            meas.slip_front,
+            meas.wheel_speed_front_radps,
+            meas.sinkage_front_m,
+            meas.load_front_kn,
+        )
+        ref_r = self._estimate(
+            rear,
+            t_s,
+            meas,
+            meas.slip_rear,
+            meas.wheel_speed_rear_radps,
+            meas.sinkage_rear_m,
+            meas.load_rear_kn,
+        )
+        if demand <= 0.0:
+            # braking or coasting: no slip limiting (see the module docstring)
+            tf = tr = demand
+            self._coast(front, tf)
+            self._coast(rear, tr)
+        else:
+            # 3. ceilings, 4. allocation with spill-over to the other axle
+            cf = self._ceiling(
+                front,
+                ref_f,
+                meas.slip_front,
+                meas.wheel_speed_front_radps,
+                meas.load_front_kn,
+                dt,
+            )
+            cr = self._ceiling(
+                rear, ref_r, meas.slip_rear, meas.wheel_speed_rear_radps, meas.load_rear_kn, dt
+            )
+            cf = min(cf, limit)
+            cr = min(cr, limit)
+            tf = min(demand, cf)
+            tr = min(demand, cr)
+            spare = 2.0 * demand - tf - tr
+            if spare > 0.0:
+                extra = min(spare, cf - tf)
+                tf += extra
+                spare -= extra
+                tr += min(spare, cr - tr)
+            # 5. speed-loop anti-windup: freeze while the demand is not delivered
+            if tf + tr < 2.0 * demand - 1e-9 and error > 0:
+                integrate = False
+            self._after(front, tf, ref_f, meas.slip_front, dt)
+            self._after(rear, tr, ref_r, meas.slip_rear, dt)
+        if integrate:
+            self._integral_mps_s = trial
+        front.last_omega_radps = meas.wheel_speed_front_radps
+        rear.last_omega_radps = meas.wheel_speed_rear_radps
+        tf = min(limit, max(-limit, tf))
+        tr = min(limit, max(-limit, tr))
+        if self.record:
+            self.history.append(
+                TractionSample(
+                    t_s,
+                    demand,
+                    tf,
+                    tr,
+                    front.ceiling_nm,
+                    rear.ceiling_nm,
+                    ref_f,
+                    ref_r,
+                    front.slip_peak,
+                    rear.slip_peak,
+                )
+            )
+        return tf, tr
