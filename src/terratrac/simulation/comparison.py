@@ -113,6 +113,8 @@ class RunMetrics:
         (``time_past_peak_s > 0``).
     max_torque_nm
         Largest wheel torque applied [N m].
+    max_overshoot_mps
+        Largest excess of the body speed over the reference speed [m/s].
     """
 
     scenario: str
@@ -125,6 +127,7 @@ class RunMetrics:
     time_past_peak_s: float
     saturated: bool
     max_torque_nm: float
+    max_overshoot_mps: float
 
     def to_dict(self) -> dict[str, Any]:
         """Return the fields as a plain dict."""
@@ -139,6 +142,7 @@ class RunMetrics:
             "time_past_peak_s": self.time_past_peak_s,
             "saturated": self.saturated,
             "max_torque_nm": self.max_torque_nm,
+            "max_overshoot_mps": self.max_overshoot_mps,
         }
 
 
@@ -230,6 +234,7 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
         max_torque_nm=float(
             np.nanmax(np.maximum(np.abs(tr.torque_front_nm), np.abs(tr.torque_rear_nm)))
         ),
+        max_overshoot_mps=float(np.nanmax(tr.body_speed_mps - tr.reference_speed_mps)),
     )
 
 
@@ -587,16 +592,16 @@ class ControllerComparison:
     def traction_beats_velocity(self, scenario: str) -> bool:
         """Tell whether traction control is better than velocity control on a preset.
 
-        Better means: not slower to the target speed, a distance made good of at
-        least 99 % of the velocity controller's (a velocity controller that
-        overshoots its reference travels further), less energy per metre and no
-        more time with spinning wheels.
+        Better means: not slower to the target speed, less energy per metre
+        and no more time with spinning wheels. Distance made good is reported
+        but not part of the test: over a fixed run time a velocity controller
+        that overshoots its reference travels further (see
+        :attr:`RunMetrics.max_overshoot_mps`).
         """
         v = self.get(scenario, "velocity")
         t = self.get(scenario, "traction")
         return (
             t.time_to_target_s <= v.time_to_target_s
-            and t.distance_m >= 0.99 * v.distance_m
             and t.energy_per_m_j < v.energy_per_m_j
             and t.slip_above_0_9_s <= v.slip_above_0_9_s
         )

@@ -81,10 +81,9 @@ import numpy as np
 from terratrac.errors import InputError
 from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
 from terratrac.models._array import FloatArray
-from terratrac.models.brixius import friction_coefficient, mobility_number, traction_peak_scalar
+from terratrac.models.brixius import mobility_number, traction_peak_scalar
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 from terratrac.models.slip import slip_ratio_scalar
-from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.robot import Robot
 from terratrac.simulation.dynamics import STANDSTILL_MPS, PISpeedController, Reference, VehicleState
 from terratrac.simulation.scenario import Scenario
@@ -129,6 +128,33 @@ def fallback_slip_peak(coefficients: BrixiusCoefficients = BIAS_PLY) -> float:
 
     bn0 = float(brentq(mu_p, 0.1, 1e4, xtol=1e-12))
     return traction_peak_scalar(bn0, coefficients)[1]
+
+
+def driving_friction(slip: float, bn: float, coefficients: BrixiusCoefficients) -> float:
+    """Driving branch of eq. 5 for one float, with the math module (controller hot path).
+
+    ``mu = C1 (1 - e^{-C2 Bn}) (1 - e^{-C3 S}) - (C5 / Bn + C6 S / sqrt(Bn))`` for
+    0 <= S <= 1, Bn > 0; the tests check it against
+    :func:`~terratrac.models.brixius.friction_coefficient`.
+
+    Parameters
+    ----------
+    slip
+        Slip S [-], in [0, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float
+        mu [-].
+    """
+    c = coefficients
+    return c.c1 * -math.expm1(-c.c2 * bn) * -math.expm1(-c.c3 * slip) - (
+        c.c5 / bn + c.c6 * slip / math.sqrt(bn)
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -216,17 +242,20 @@ class SimulatedAxleSensors:
     _front: FloatArray = field(init=False)
     _rear: FloatArray = field(init=False)
     _spill: np.random.Generator = field(init=False)
-    _k_bn: float = field(init=False)
+    _c_sinkage: float = field(init=False)
 
     def __post_init__(self) -> None:
         if self.samples < 1 or not (math.isfinite(self.sample_hz) and self.sample_hz > 0):
             raise InputError("samples must be >= 1 and sample_hz > 0")
         tire = self.robot.tire
-        self._k_bn = float(
+        k_bn = float(
             mobility_number(
                 1.0, tire.width_m, tire.diameter_m, 1.0, tire.section_height_m, tire.deflection_m
             )
         )
+        b, d = tire.width_m, tire.diameter_m
+        defl = (1.0 - tire.deflection_m / tire.section_height_m) ** 1.5
+        self._c_sinkage = 5.0 * d * (k_bn * defl / (b * d)) ** (5.0 / 3.0)
         self.reset()
 
     @classmethod
@@ -258,29 +287,24 @@ class SimulatedAxleSensors:
         extra = self._spill.standard_normal(2 * rows).tolist()
         return tuple(extra[:rows]), tuple(extra[rows:])
 
-    def _sinkage_m(self, slip: float, mobility: float, load_kn: float) -> float:
-        """Return the true Willoughby sinkage (eq. 8) at the RCI under the axle (Bn W / k)."""
-        tire = self.robot.tire
-        rci = mobility * load_kn / self._k_bn
-        return float(
-            willoughby_sinkage(
-                rci,
-                abs(slip),
-                load_kn,
-                tire.width_m,
-                tire.diameter_m,
-                tire.section_height_m,
-                tire.deflection_m,
-            )
-        )
+    def _sinkage_m(self, slip: float, mobility: float) -> float:
+        """Return the true Willoughby sinkage (eq. 8, N = 1) under the axle [m].
+
+        With RCI = Bn W / k (eq. 2), eq. 8 reads ``z = c Bn^(-5/3) |S|^(1/3)``,
+        ``c = 5 d (k (1 - delta/h)^(3/2) / (b d))^(5/3)``; the tests check it
+        against :func:`~terratrac.models.willoughby.willoughby_sinkage`.
+        """
+        if not (mobility > 0.0 and math.isfinite(mobility)):
+            return math.nan
+        return self._c_sinkage * mobility ** (-5.0 / 3.0) * abs(slip) ** (1.0 / 3.0)
 
     def read(self, state: VehicleState) -> AxleMeasurements:
         """Return the noisy measurements of both axles at the instant of ``state``."""
         k = round(state.time_s * self.sample_hz)
         df, dr = self._draws(k)
         nz = self.noise
-        zf = self._sinkage_m(state.slip_front, state.mobility_front, state.load_front_kn)
-        zr = self._sinkage_m(state.slip_rear, state.mobility_rear, state.load_rear_kn)
+        zf = self._sinkage_m(state.slip_front, state.mobility_front)
+        zr = self._sinkage_m(state.slip_rear, state.mobility_rear)
         if nz.mode == "paper":
             return AxleMeasurements(
                 time_s=state.time_s,
@@ -586,7 +610,7 @@ class TractionController:
         axle.error = slip_ref - s
         if math.isfinite(axle.mobility):
             # model mode: eq. 5 at the estimated Bn and the reference slip, times r W
-            mu_ref = float(friction_coefficient(slip_ref, axle.mobility, self._coefficients))
+            mu_ref = driving_friction(slip_ref, axle.mobility, self._coefficients)
             # eq. 16 at the reference slip: J d(omega)/dt = T - r F with
             # omega = V / (r (1 - S_ref)), so T = r mu(S_ref) W + J a / (r (1 - S_ref))
             spin_nm = (
