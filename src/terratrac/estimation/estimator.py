@@ -34,6 +34,7 @@ batch path with ``scipy.signal.lfilter`` at tens of millions of samples a second
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 from collections.abc import Callable, Iterator
@@ -231,6 +232,9 @@ class Estimate(NamedTuple):
 
 ESTIMATE_COLUMNS: tuple[str, ...] = Estimate._fields
 """Column names of an estimate table, in order."""
+
+_new_estimate = tuple.__new__  # Estimate from a tuple without the Python-level __new__
+_NAN18 = (math.nan,) * 18
 
 
 @dataclass(frozen=True, slots=True)
@@ -466,27 +470,28 @@ class OnlineEstimator:
 
     def _stuck(self, chan: tuple[float, float, float]) -> bool:
         inp = self._inputs
+        last = inp.last
+        runs = inp.runs
+        v0, v1, v2 = chan
+        # run_i = run_i + 1 on a bit-for-bit repeat of channel i, else 0
+        r0 = runs[0] + 1 if v0 == last[0] else 0
+        r1 = runs[1] + 1 if v1 == last[1] else 0
+        r2 = runs[2] + 1 if v2 == last[2] else 0
+        runs[0], runs[1], runs[2] = r0, r1, r2
+        last[0], last[1], last[2] = v0, v1, v2
         n = self.config.stuck_samples
-        stuck = False
-        for i, value in enumerate(chan):
-            if value == inp.last[i]:
-                inp.runs[i] += 1
-            else:
-                inp.runs[i] = 0
-            inp.last[i] = value
-            if n and inp.runs[i] >= n:
-                stuck = True
-        return stuck
+        return bool(n) and (r0 >= n or r1 >= n or r2 >= n)
 
     def _fold(self, x: float, w: float) -> bool:
         """One step of all filters: outlier test against A, update A, scale, B, C.
 
         Returns True when an informative sample (``w > 0``) was accepted.
         """
-        cfg = self.config
         f = self._filters
         a = f.a
-        lam_s = cfg.scale_forgetting
+        lam_s = self.config.scale_forgetting
+        s_sum = f.scale_sum
+        s_cnt = f.scale_count
         accept = False
         if w > 0.0:
             if a.P * EMPTY_INFORMATION > 1.0:  # empty reference: nothing to test against
@@ -494,28 +499,32 @@ class OnlineEstimator:
                 accept = True
             else:
                 q = (x - a.theta) ** 2 / (1.0 / w + a.P)  # normalised squared innovation
-                accept = q <= self._outlier2 * (f.scale_sum / f.scale_count)
-            f.scale_sum = lam_s * f.scale_sum + min(q, self._clip)
-            f.scale_count = lam_s * f.scale_count + 1.0
+                accept = q <= self._outlier2 * (s_sum / s_cnt)
+            s_sum = lam_s * s_sum + min(q, self._clip)
+            s_cnt = lam_s * s_cnt + 1.0
         else:
-            f.scale_sum = lam_s * f.scale_sum
-            f.scale_count = lam_s * f.scale_count
+            s_sum = lam_s * s_sum
+            s_cnt = lam_s * s_cnt
+        f.scale_sum = s_sum
+        f.scale_count = s_cnt
         a.update(x, w)
         wa = w if accept else 0.0
         b = f.b
         b.update(x, wa)
         lam = b.forgetting
-        f.q_b = lam * lam * f.q_b + wa
+        f.q_b = q_b = lam * lam * f.q_b + wa
         theta = b.theta
-        var = f.scale_sum / f.scale_count * f.q_b * b.P * b.P
+        p_b = b.P
+        var = s_sum / s_cnt * q_b * p_b * p_b
         c = f.c
         if c is not None:
             c.update(x, wa)
             lam_c = c.forgetting
-            f.q_c = lam_c * lam_c * f.q_c + wa
-            if abs(theta - c.theta) <= cfg.switch_sigma * math.sqrt(var):
+            f.q_c = q_c = lam_c * lam_c * f.q_c + wa
+            if abs(theta - c.theta) <= self.config.switch_sigma * math.sqrt(var):
                 theta = c.theta
-                var = f.scale_sum / f.scale_count * f.q_c * c.P * c.P
+                p_c = c.P
+                var = s_sum / s_cnt * q_c * p_c * p_c
         if accept:
             f.accepted += 1
         if not math.isnan(theta):
@@ -528,43 +537,46 @@ class OnlineEstimator:
     ) -> Estimate:
         f = self._filters
         if not valid:
-            nan = math.nan
-            return Estimate._make((t, s, math.exp(x), *([nan] * 18), False, used, REASONS[code]))
+            return _new_estimate(Estimate, (t, s, math.exp(x), *_NAN18, False, used, REASONS[code]))
+        theta = f.theta
         half = self._z * f.sigma
-        rci = math.exp(f.theta)
-        rci_lo = math.exp(f.theta - half)
-        rci_hi = math.exp(f.theta + half)
+        rci = math.exp(theta)
+        rci_lo = math.exp(theta - half)
+        rci_hi = math.exp(theta + half)
         k = self._bn_per_rci_kn / load
         bn, bn_lo, bn_hi = rci * k, rci_lo * k, rci_hi * k
         peak = self.traction_model.peak_scalar
         mu, sp = peak(bn)
         mu_lo, sp_lo = peak(bn_lo)
         mu_hi, sp_hi = peak(bn_hi)
-        return Estimate(
-            t,
-            s,
-            math.exp(x),
-            rci,
-            rci_lo,
-            rci_hi,
-            bn,
-            bn_lo,
-            bn_hi,
-            mu,
-            mu_lo,
-            mu_hi,
-            sp,
-            sp_lo,
-            sp_hi,
-            -mu,
-            -sp,
-            mu * load,
-            mu_lo * load,
-            mu_hi * load,
-            -mu * load,
-            True,
-            used,
-            REASONS[code],
+        return _new_estimate(
+            Estimate,
+            (
+                t,
+                s,
+                math.exp(x),
+                rci,
+                rci_lo,
+                rci_hi,
+                bn,
+                bn_lo,
+                bn_hi,
+                mu,
+                mu_lo,
+                mu_hi,
+                sp,
+                sp_lo,
+                sp_hi,
+                -mu,
+                -sp,
+                mu * load,
+                mu_lo * load,
+                mu_hi * load,
+                -mu * load,
+                True,
+                used,
+                REASONS[code],
+            ),
         )
 
     # -- batch ---------------------------------------------------------------
@@ -674,11 +686,10 @@ class OnlineEstimator:
                 x[ui] = as_float(self.sinkage_model.log_rci(sg, zg, lg))
                 w[ui] = _information_weight(self.sinkage_model, sg, ss, zg, sig_z[ui])
         rci3 = np.empty((3, n))  # ln RCI, then RCI, of the estimate and its interval
-        sigma = np.empty(n)
         valid = np.empty(n, dtype=bool)
-        counts = np.zeros(len(REASONS), dtype=np.int64)
-        self._fold_many(x, w, gap, code, rci3[0], sigma, valid, counts)
-        return self._table(t, s, x, load, rci3, sigma, valid, good, code, counts)
+        present = np.zeros(1, dtype=np.int64)  # bit k set: reason k occurs
+        self._fold_many(x, w, gap, code, rci3, valid, present)
+        return self._table(t, s, x, load, rci3, valid, good, code, int(present[0]))
 
     def _time_many(self, t: FloatArray) -> tuple[np.ndarray | None, np.ndarray]:
         """Time-order checks of a chunk: (time_ok, or None when all are ok; gap resets)."""
@@ -816,10 +827,9 @@ class OnlineEstimator:
         w: FloatArray,
         gap: np.ndarray,
         code: np.ndarray,
-        theta_out: FloatArray,
-        sigma_out: FloatArray,
+        ln_rci_out: FloatArray,
         valid_out: np.ndarray,
-        counts: np.ndarray,
+        present: np.ndarray,
     ) -> None:
         """:meth:`_fold` and the reason logic of :meth:`update` over a chunk, compiled.
 
@@ -863,10 +873,10 @@ class OnlineEstimator:
             self._clip,
             cfg.switch_sigma,
             cfg.warmup_samples,
-            theta_out,
-            sigma_out,
+            self._z,
+            ln_rci_out,
             valid_out,
-            counts,
+            present,
         )
         st = state.tolist()
         f.a.theta, f.a.P, f.a.K, f.b.theta, f.b.P, f.b.K = st[0:6]
@@ -883,18 +893,13 @@ class OnlineEstimator:
         x: FloatArray,
         load: Any,
         rci3: FloatArray,
-        sigma: FloatArray,
         valid: np.ndarray,
         used: np.ndarray,
         code: np.ndarray,
-        counts: np.ndarray,
+        present: int,
     ) -> EstimateTable:
         with np.errstate(invalid="ignore", over="ignore"):
-            # rci3[0] holds ln RCI; it and sigma are NaN where the estimate is not valid
-            theta = rci3[0]
-            half = np.multiply(sigma, self._z, out=sigma)
-            np.subtract(theta, half, out=rci3[1])
-            np.add(theta, half, out=rci3[2])
+            # rci3 holds ln RCI and its interval bounds, NaN where the estimate is not valid
             np.exp(rci3, out=rci3)
             bn3 = rci3 * (self._bn_per_rci_kn / load)
             mu3, sp3 = (as_float(a) for a in self.traction_model.peak(bn3))
@@ -923,7 +928,7 @@ class OnlineEstimator:
                 "min_traction_kn": -trac3[0],
                 "valid": valid,
                 "used": used,
-                "reason": np.take(_reason_names(counts), code),
+                "reason": _reason_column(code, present),
             }
         return EstimateTable(cols)
 
@@ -936,14 +941,25 @@ def _column(values: ArrayLike, n: int, name: str) -> FloatArray:
     return arr
 
 
-def _reason_names(counts: np.ndarray) -> np.ndarray:
-    """REASONS as a str array just wide enough for the codes that occur (``counts > 0``).
+def _reason_column(code: np.ndarray, present: int) -> np.ndarray:
+    """Return ``REASONS[code]`` as a str array just wide enough for the codes present.
 
-    The reason column is then ``<U10`` rather than ``<U19`` on a log without
-    sinkage or slip faults, which halves the largest column of the table.
+    ``present`` has bit k set when code k occurs. The column is then ``<U10``
+    rather than ``<U19`` on a log without sinkage or slip faults, which halves
+    the largest column of the table; it is filled with the most frequent code
+    (``ok`` where there is one) and the other codes are scattered in.
     """
-    width = max((len(REASONS[i]) for i in np.flatnonzero(counts)), default=1)
-    return np.asarray(REASONS, dtype=f"<U{width}")
+    codes = [k for k in range(len(REASONS)) if present >> k & 1]
+    width = max((len(REASONS[k]) for k in codes), default=1)
+    names = np.asarray(REASONS, dtype=f"<U{width}")
+    if not codes:
+        return np.empty(0, dtype=names.dtype)
+    common = OK if OK in codes else codes[0]
+    out = np.full(code.size, REASONS[common], dtype=names.dtype)
+    if len(codes) > 1:
+        other = np.flatnonzero(code != common)
+        out[other] = names[code[other]]
+    return out
 
 
 def _sinkage_noise(z: Any, noise_m: float, noise_rel: float) -> Any:
@@ -979,8 +995,14 @@ def _jit(fn: F) -> F:
     """Compile ``fn`` with numba when it is installed (cached on disk), else leave it."""
     try:
         numba = importlib.import_module("numba")
-    except ImportError:  # pragma: no cover - numba is a dependency; pure Python is the fallback
-        return fn
+    except ImportError:  # pure Python: same results, about 1 us a sample
+
+        @functools.wraps(fn)
+        def plain(*args: Any, **kwargs: Any) -> Any:
+            with np.errstate(all="ignore"):  # NumPy scalars warn where floats do not
+                return fn(*args, **kwargs)
+
+        return cast(F, plain)
     return cast(F, numba.njit(cache=True, nogil=True)(fn))
 
 
@@ -999,10 +1021,10 @@ def _fold_kernel(
     clip: float,
     switch_sigma: float,
     warmup: int,
-    theta_out: FloatArray,
-    sigma_out: FloatArray,
+    z_conf: float,
+    ln_rci_out: FloatArray,
     valid_out: np.ndarray,
-    counts: np.ndarray,
+    present: np.ndarray,
 ) -> None:
     """Run the sequential part of :meth:`OnlineEstimator.update_many` over a chunk.
 
@@ -1013,11 +1035,14 @@ def _fold_kernel(
     order, so the streaming and batch paths agree to the last bit. ``state``
     (theta, P, K of A, B, C; Q_B, Q_C; scale sum and count; accepted; held
     theta and sigma) is read and written in place; ``gap`` marks the samples
-    before which the filters restart. Writes ``theta``/``sigma`` (NaN where not
-    valid), ``valid``, the final ``code`` and adds the codes to ``counts``.
+    before which the filters restart. Writes the held ln RCI and its interval
+    bounds ``theta -/+ z_conf sigma`` (rows of ``ln_rci_out``, NaN where not
+    valid, as :meth:`OnlineEstimator._emit`), ``valid`` and the final ``code``;
+    sets bit k of ``present[0]`` for every code k that occurs.
     """
     a_th, a_p, a_k, b_th, b_p, b_k, c_th, c_p, c_k = state[0:9]
     q_b, q_c, s_sum, s_cnt, acc, th_hold, sd_hold = state[9:16]
+    seen = present[0]
     for i in range(x.size):
         if gap[i]:  # OnlineEstimator.reset()
             a_th, a_p, a_k = math.nan, math.inf, 0.0
@@ -1097,11 +1122,14 @@ def _fold_kernel(
         valid = acc >= warmup and not math.isnan(th_hold)
         valid_out[i] = valid
         if valid:
-            theta_out[i] = th_hold
-            sigma_out[i] = sd_hold
+            half = z_conf * sd_hold
+            ln_rci_out[0, i] = th_hold
+            ln_rci_out[1, i] = th_hold - half
+            ln_rci_out[2, i] = th_hold + half
         else:
-            theta_out[i] = math.nan
-            sigma_out[i] = math.nan
+            ln_rci_out[0, i] = math.nan
+            ln_rci_out[1, i] = math.nan
+            ln_rci_out[2, i] = math.nan
         if code[i] == OK:
             if not accept:
                 code[i] = OUTLIER
@@ -1109,7 +1137,8 @@ def _fold_kernel(
                 code[i] = GAP_RESET
             elif not valid:
                 code[i] = WARMING_UP
-        counts[code[i]] += 1
+        seen |= 1 << int(code[i])
+    present[0] = seen
     state[0:9] = (a_th, a_p, a_k, b_th, b_p, b_k, c_th, c_p, c_k)
     state[9:16] = (q_b, q_c, s_sum, s_cnt, acc, th_hold, sd_hold)
 

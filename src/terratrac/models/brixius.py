@@ -527,11 +527,17 @@ def traction_peak_scalar(
     if not bn > 0.0:
         return math.nan, math.nan
     c = coefficients
+    c3 = c.c3
+    c6 = c.c6
     namp = c.c1 * math.expm1(-c.c2 * bn)  # -A, as in the vectorized form
     root = math.sqrt(bn)
-    if c.c6 == 0.0:
+    if c6 == 0.0:
         s = 1.0
     else:
-        ratio = namp * root * (-c.c3 / c.c6)
-        s = min(max(math.log(ratio) * (1.0 / c.c3), 0.0), 1.0) if ratio > 0.0 else 0.0
-    return namp * math.expm1(-c.c3 * s) - (c.c5 / bn + c.c6 * s / root), s
+        ratio = namp * root * (-c3 / c6)
+        if ratio > 0.0:
+            s = math.log(ratio) * (1.0 / c3)
+            s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)  # clip to [0, 1], NaN kept
+        else:
+            s = 0.0
+    return namp * math.expm1(-c3 * s) - (c.c5 / bn + c6 * s / root), s

@@ -96,7 +96,9 @@ class WilloughbyInversion:
         Evaluated in log space, ``(ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the
         expression of :meth:`log_rci_scalar`.
         """
-        s = np.abs(as_float(slip))
+        s = as_float(slip)
+        if not (s.size and s.min() > 0):  # |S| (braking), skipped for a driving log
+            s = np.abs(s)
         z = as_float(sinkage_m)
         w = as_float(load_kn)
         with np.errstate(invalid="ignore", divide="ignore"):
