@@ -1077,9 +1077,10 @@ def _fold_kernel(
             a_p = 1.0 / wi
         else:
             p = a_p
-            a_k = wi * p / (lam + wi * p)
+            g = 1.0 / (lam + wi * p)
+            a_k = wi * p * g
             a_th = a_th + a_k * (xi - a_th)
-            a_p = p / (lam + wi * p)
+            a_p = p * g
         wa = wi if accept else 0.0
         # B: the accepted samples, same forgetting
         if wa <= 0.0:
@@ -1091,9 +1092,10 @@ def _fold_kernel(
             b_p = 1.0 / wa
         else:
             p = b_p
-            b_k = wa * p / (lam + wa * p)
+            g = 1.0 / (lam + wa * p)
+            b_k = wa * p * g
             b_th = b_th + b_k * (xi - b_th)
-            b_p = p / (lam + wa * p)
+            b_p = p * g
         q_b = lam * lam * q_b + wa
         theta = b_th
         var = s_sum / s_cnt * q_b * b_p * b_p
@@ -1107,9 +1109,10 @@ def _fold_kernel(
                 c_p = 1.0 / wa
             else:
                 p = c_p
-                c_k = wa * p / (lam_c + wa * p)
+                g = 1.0 / (lam_c + wa * p)
+                c_k = wa * p * g
                 c_th = c_th + c_k * (xi - c_th)
-                c_p = p / (lam_c + wa * p)
+                c_p = p * g
             q_c = lam_c * lam_c * q_c + wa
             if abs(theta - c_th) <= switch_sigma * math.sqrt(var):
                 theta = c_th

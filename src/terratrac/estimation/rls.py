@@ -103,9 +103,10 @@ class RecursiveLeastSquares:
             self.P = 1.0 / w
             return x
         p = self.P
-        self.K = k = w * p / (lam + w * p)  # K_k = P phi / (lambda/w + phi P phi), phi = 1
+        g = 1.0 / (lam + w * p)  # 1 / (lambda + w phi P phi), phi = 1
+        self.K = k = w * p * g  # K_k = P phi / (lambda/w + phi P phi)
         self.theta = self.theta + k * (x - self.theta)  # theta_k = theta + K (x - phi theta)
-        self.P = p / (lam + w * p)  # P_k = (1 - K phi) P / lambda
+        self.P = p * g  # P_k = (1 - K phi) P / lambda
         return self.theta
 
 
