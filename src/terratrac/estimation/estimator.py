@@ -992,18 +992,28 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def _jit(fn: F) -> F:
-    """Compile ``fn`` with numba when it is installed (cached on disk), else leave it."""
-    try:
-        numba = importlib.import_module("numba")
-    except ImportError:  # pure Python: same results, about 1 us a sample
+    """Compile ``fn`` with numba on its first call (cached on disk), if numba is installed.
 
-        @functools.wraps(fn)
-        def plain(*args: Any, **kwargs: Any) -> Any:
+    numba is imported only then, so importing the estimator (the CLI) stays fast.
+    Without numba ``fn`` runs as plain Python: the same results, about 1 us a sample.
+    """
+    compiled: list[Callable[..., Any]] = []
+
+    @functools.wraps(fn)
+    def call(*args: Any) -> Any:
+        if not compiled:
+            try:
+                numba = importlib.import_module("numba")
+            except ImportError:
+                compiled.append(fn)
+            else:
+                compiled.append(numba.njit(cache=True, nogil=True)(fn))
+        if compiled[0] is fn:
             with np.errstate(all="ignore"):  # NumPy scalars warn where floats do not
-                return fn(*args, **kwargs)
+                return fn(*args)
+        return compiled[0](*args)
 
-        return cast(F, plain)
-    return cast(F, numba.njit(cache=True, nogil=True)(fn))
+    return cast(F, call)
 
 
 @_jit
