@@ -26,10 +26,12 @@ side by side (all scalar RLS, :mod:`terratrac.estimation.rls`):
   ``switch_sigma`` standard deviations of ``B``, and ``B`` (fast, the paper's
   filter) when they do not, i.e. right after the terrain changes.
 
-All gates depend on the past of ``A`` only, never on the outputs, so the whole
-estimator is a set of first-order linear recursions plus element-wise logic: the
-streaming object and the batch path compute the same numbers (to round-off), the
-batch path with ``scipy.signal.lfilter`` at tens of millions of samples a second.
+All gates depend on the past of ``A`` only, never on the outputs, so the batch
+path vectorizes every gate and runs the recursions themselves in one compiled
+pass (:func:`_fold_kernel`, numba when installed) that repeats the streaming
+object's floating-point operations: the streaming object and the batch path
+compute the same numbers (to round-off), the batch path at about ten million
+samples a second on one core.
 """
 
 from __future__ import annotations
@@ -415,16 +417,15 @@ class OnlineEstimator:
             om = math.nan if wheel_speed_radps is None else float(wheel_speed_radps)
             s = slip_ratio_scalar(v, om, radius, cfg.standstill_mps)
             finite = math.isfinite(v) and math.isfinite(om) and math.isfinite(z)
-            chan = (z, v, om)
+            stuck = self._stuck(z, v, om)
             denom = max(abs(v), abs(om * radius))
             sig_s = self._speed_noise / denom if denom > 0.0 else math.inf
         else:
             s = float(slip)
             finite = math.isfinite(s) and math.isfinite(z)
-            chan = (z, s, math.nan)
+            stuck = self._stuck(z, s, math.nan)
             sig_s = cfg.slip_noise
             denom = math.nan
-        stuck = self._stuck(chan)
         load = self.robot.wheel_load_kn
         load_ok = True
         if wheel_load_kn is not None:
@@ -432,7 +433,9 @@ class OnlineEstimator:
             load_ok = math.isfinite(w_in) and w_in > 0
             if load_ok:
                 load = w_in
-        sig_z = math.hypot(cfg.sinkage_noise_m, cfg.sinkage_noise_rel * z)
+        noise_m = cfg.sinkage_noise_m  # hypot(0, y) == |y| exactly, as _sinkage_noise
+        rel_z = cfg.sinkage_noise_rel * z
+        sig_z = abs(rel_z) if noise_m == 0.0 else math.hypot(noise_m, rel_z)
         if code == OK:
             if not finite:
                 code = INPUT_NONFINITE
@@ -468,11 +471,10 @@ class OnlineEstimator:
             code = WARMING_UP
         return self._emit(t, s, x, load, valid, used, code)
 
-    def _stuck(self, chan: tuple[float, float, float]) -> bool:
+    def _stuck(self, v0: float, v1: float, v2: float) -> bool:
         inp = self._inputs
         last = inp.last
         runs = inp.runs
-        v0, v1, v2 = chan
         # run_i = run_i + 1 on a bit-for-bit repeat of channel i, else 0
         r0 = runs[0] + 1 if v0 == last[0] else 0
         r1 = runs[1] + 1 if v1 == last[1] else 0
