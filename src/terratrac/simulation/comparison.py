@@ -67,6 +67,15 @@ TARGET_BAND = 0.05
 SPIN_SLIP = 0.9
 """A wheel with slip above this is spinning (the ``slip_above_0_9_s`` metric)."""
 
+BLOW_UP_ACCEL_MPS2 = 10.0 * 9.81
+"""A run whose body speed changes faster than this between two samples has left the
+physical range: no wheel force of eq. 5 (|mu| < 2 for any Bn >= 1) plus gravity can
+accelerate the robot at 10 g. The fixed-step integrator of
+:mod:`terratrac.simulation.dynamics` can fail near standstill (slip regularization
+below ``standstill_mps``) with the wheels under torque, jumping to tens of m/s in one
+sample (seen in about 1 run in 200 of the validation with traction control). Such a
+climb counts as failed and is flagged (:attr:`ClimbOutcome.blown_up`)."""
+
 GENEROUS_TORQUE_NM = 20_000.0
 """Motor limit per wheel [N m] of the validation robot: no motor stalls any case of
 :func:`validate_traversability` (the steepest 35 deg climb with 500 kg asks about
@@ -394,12 +403,17 @@ class ClimbOutcome:
         never did).
     top_time_s
         Time it got there [s] (NaN if never).
+    blown_up
+        The run left the physical range (a body acceleration between two
+        samples above ``BLOW_UP_ACCEL_MPS2`` or a non-finite state): the
+        integrator failed, and the climb counts as failed.
     """
 
     success: bool
     slope_deg: float
     top_speed_mps: float
     top_time_s: float
+    blown_up: bool = False
 
 
 def climb(
@@ -432,12 +446,16 @@ def climb(
     test = test or ClimbTest()
     result = run(test.scenario(robot, slope_deg), controller, config)
     tr = result.trajectory
+    speed = tr.body_speed_mps
+    jump = np.abs(np.diff(speed)) * result.scenario.sample_hz
+    blown_up = bool(not np.all(np.isfinite(speed)) or np.max(jump) > BLOW_UP_ACCEL_MPS2)
     reached = np.nonzero(tr.position_m >= test.top_m)[0]
     if reached.size == 0:
-        return ClimbOutcome(False, float(slope_deg), math.nan, math.nan)
+        return ClimbOutcome(False, float(slope_deg), math.nan, math.nan, blown_up)
     k = int(reached[0])
-    v = float(tr.body_speed_mps[k])
-    return ClimbOutcome(v >= test.threshold_mps, float(slope_deg), v, float(tr.time_s[k]))
+    v = float(speed[k])
+    ok = v >= test.threshold_mps and not blown_up
+    return ClimbOutcome(ok, float(slope_deg), v, float(tr.time_s[k]), blown_up)
 
 
 def steepest_slope_deg(
@@ -666,6 +684,8 @@ class ValidationCase:
         ``max_slope_deg`` of the prediction [deg].
     distance_deg
         ``slope_deg - predicted_limit_deg`` [deg] (negative: below the limit).
+    blown_up
+        The simulated run failed numerically (:attr:`ClimbOutcome.blown_up`).
     """
 
     rci_kpa: float
@@ -675,6 +695,7 @@ class ValidationCase:
     simulated_go: bool
     predicted_limit_deg: float
     distance_deg: float
+    blown_up: bool = False
 
     @property
     def agrees(self) -> bool:
@@ -727,6 +748,7 @@ class TraversabilityValidation:
                 "predicted_limit_deg": c.predicted_limit_deg,
                 "distance_deg": c.distance_deg,
                 "agrees": c.agrees,
+                "blown_up": c.blown_up,
             }
             for c in self.cases
         ]
@@ -776,6 +798,7 @@ def _validate_one(
         simulated_go=sim.success,
         predicted_limit_deg=pred.max_slope_deg,
         distance_deg=slope - pred.max_slope_deg,
+        blown_up=sim.blown_up,
     )
 
 
@@ -787,11 +810,12 @@ def validate_traversability(
     robot: Robot | None = None,
     test: ClimbTest = VALIDATION_TEST,
     processes: int = 1,
+    max_wheel_torque_nm: float | None = GENEROUS_TORQUE_NM,
 ) -> TraversabilityValidation:
     """Predict go/no-go with :func:`traverse` and check it with a simulated climb.
 
-    Both the prediction and the simulation use the robot with a motor limit of
-    :data:`GENEROUS_TORQUE_NM`, so that only traction can stall it.
+    Both the prediction and the simulation use the same robot, by default with a
+    motor limit of :data:`GENEROUS_TORQUE_NM` so that only traction can stall it.
 
     Parameters
     ----------
@@ -807,13 +831,16 @@ def validate_traversability(
         Climb definition (RCI and payload replaced per case).
     processes
         Worker processes (1: in this process).
+    max_wheel_torque_nm
+        Motor limit per wheel of both the prediction and the simulation [N m]
+        (None: the robot's own, which ``traverse`` then includes as a cap).
 
     Returns
     -------
     TraversabilityValidation
         The cases, the agreement and the disagreements.
     """
-    base = (robot or load_robot("default")).with_overrides(max_wheel_torque_nm=GENEROUS_TORQUE_NM)
+    base = (robot or load_robot("default")).with_overrides(max_wheel_torque_nm=max_wheel_torque_nm)
     jobs = [
         (base, float(r), float(s), float(p), controller, test)
         for r, s, p in draw_cases(count, seed)
