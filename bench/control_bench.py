@@ -88,10 +88,12 @@ def main() -> None:
     lim = cmp.climb
     assert lim is not None
     print(
-        f"\n2. Steepest sandy slope (RCI {lim.rci_kpa:.0f} kPa, 1 m/s, 20 m slope, 0.5 m/s at the top)"
+        f"\n2. Steepest sandy slope (RCI {lim.rci_kpa:.0f} kPa, 1 m/s, 20 m slope, "
+        "0.5 m/s at the top)"
     )
     print(
-        f"  physical limit (mu_p per axle at its transferred load, brentq): {lim.physical_limit_deg:.3f} deg"
+        "  physical limit (mu_p per axle at its transferred load, brentq): "
+        f"{lim.physical_limit_deg:.3f} deg"
     )
     for kind in ("traction", "velocity"):
         value = lim.traction_deg if kind == "traction" else lim.velocity_deg

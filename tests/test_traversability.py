@@ -182,14 +182,22 @@ def test_probability_go_is_the_integral_over_the_log_normal():
 
 
 def test_small_validation_run_agrees():
-    """20 random cases: traverse's go/no-go against simulated velocity-control climbs.
+    """Random cases: traverse's go/no-go against simulated climbs.
 
-    The 200-case run agrees on 97.5 % with every miss within 0.86 deg of the
-    predicted limit (bench/control_bench.py); 20 cases must agree on at least 19,
-    any miss within 1 deg of the limit.
+    With traction control (both axles at their own peak, which is what traverse
+    assumes) every case agrees (200 of 200 in bench/control_bench.py). Velocity
+    control splits the torque equally, so the axle that reaches its peak first
+    spins and the robot stalls short of the limit: its misses are one-sided
+    (predicted go, simulated no-go) and, over four 200-case draws, 1.5-3.5 % of
+    the cases at up to 2.2 deg below the limit (soft sand with a heavy payload).
     """
-    v = validate_traversability(20, seed=11)
-    assert len(v.cases) == 20
-    assert v.agreement >= 0.95
-    assert v.max_disagreement_deg <= 1.0
-    assert len(v.to_pandas()) == 20
+    tc = validate_traversability(12, seed=11, controller="traction")
+    assert tc.agreement == 1.0
+    vc = validate_traversability(20, seed=11, controller="velocity")
+    assert len(vc.cases) == 20
+    assert len(vc.to_pandas()) == 20
+    assert vc.agreement >= 0.9
+    for miss in vc.disagreements:
+        assert miss.predicted_go
+        assert not miss.simulated_go
+        assert -2.5 < miss.distance_deg < 0.0
