@@ -40,22 +40,38 @@ Controller design (per sample, sample period dt)
    reference is :func:`fallback_slip_peak`: the smallest S_p of any soil on which
    a wheel can produce net traction at all (mu_p > 0), so it never lies past the
    true peak of a soil the robot can drive on.
-3. **Slip limiter** of axle i: a torque ceiling ``C = I + K_p (S_ref - S)``.
-   Linearising eq. 1 and 16 near the peak (dF/dS ~ 0) the slip obeys
-   ``dS/dt ~ b (T - r F)`` with ``b = (1 - S) / (J omega)``, an integrator whose
-   gain falls with wheel speed. The gains are scheduled on the measured wheel
-   speed so that the loop has the same dynamics at every speed:
-   ``K_p = lambda / b`` and ``K_i = K_p lambda / 4`` place a double closed-loop
-   pole at ``-lambda / 2`` (``lambda = bandwidth_per_s``, 20/s by default: fast
-   against the 17/s at which a wheel past the peak spins up at Bn = 10, slow
-   against the 100 Hz sampling, lambda dt = 0.2). The limiter engages when the
-   slip exceeds ``engage_fraction * S_ref``, starting its integrator bumplessly
-   at the torque the ground took over the last sample (eq. 16 inverted,
-   ``T - J d(omega)/dt``), and releases when the slip is back below
-   ``release_fraction * S_ref`` with the ceiling not binding.
-   **Anti-windup**: the ceiling's integrator is clamped to [0, T_max] and only
-   integrates while the ceiling binds or the slip is too high (conditional
-   integration).
+3. **Slip limiter** of axle i: a torque ceiling
+   ``C = T_ff + I + K_p (S_ref - S)``, clipped to [0, T_max].
+
+   * Feedforward, once the axle's estimate is valid: the torque that holds the
+     wheel at the reference slip, eq. 5 at the estimated Bn times r W (the
+     driving end of eq. 17 moved to S_ref) plus the torque that spins the wheel
+     up with the body (eq. 16 with ``omega = V / (r (1 - S_ref))``):
+     ``T_ff = r mu(S_ref, Bn_est) W + J a / (r (1 - S_ref))``, with ``a`` the
+     low-passed measured body acceleration. Below the peak the slip answers a
+     torque change within milliseconds (time constant ``J V / (r^2 W dmu/dS)``),
+     so a pure slip-feedback loop would be either sluggish there or unstable
+     near the peak; the model does the bulk of the work.
+   * Feedback on the slip error, for what the model misses: linearising eq. 1
+     and 16 near the peak (dF/dS ~ 0) the slip obeys ``dS/dt ~ b (T - r F)``
+     with ``b = (1 - S) / (J omega)``, an integrator whose gain falls with wheel
+     speed. The gains are scheduled on the measured wheel speed so that the
+     loop has the same dynamics at every speed: ``K_p = lambda / b`` and
+     ``K_i = K_p lambda / 4`` place a double closed-loop pole at ``-lambda / 2``
+     (``lambda = bandwidth_per_s``, 20/s by default: fast against the 17/s at
+     which a wheel past the peak spins up at Bn = 10, slow against the 100 Hz
+     sampling, lambda dt = 0.2).
+   * **Anti-windup**: the integrator I is clamped so that the ceiling stays in
+     [0, T_max], and only integrates while the ceiling binds or the slip is too
+     high (conditional integration).
+   * **Fallback** before the estimate is valid (no Bn, no feedforward): the
+     limiter engages when the slip exceeds ``engage_fraction * S_ref``, starting
+     I bumplessly at the torque the ground took over the last sample (eq. 16
+     inverted, ``T - J d(omega)/dt``), and releases when the slip is back below
+     ``release_fraction * S_ref`` with the ceiling not binding. From rest the
+     slip is undefined (eq. 1 is 0/0), so the very first samples of a
+     full-throttle launch spin the wheels until the fallback engages (about
+     0.04 s); the estimate is valid three samples later.
 4. **Allocation**: each axle gets ``min(T_d, C_i)``; what a capped axle cannot
    take goes to the other axle up to its own ceiling (so both axles work at
    their own peak, with their own transferred load and Bn, eq. 12-13). Every
@@ -296,7 +312,7 @@ class SimulatedAxleSensors:
         """
         if not (mobility > 0.0 and math.isfinite(mobility)):
             return math.nan
-        return self._c_sinkage * mobility ** (-5.0 / 3.0) * abs(slip) ** (1.0 / 3.0)
+        return float(self._c_sinkage * mobility ** (-5.0 / 3.0) * abs(slip) ** (1.0 / 3.0))
 
     def read(self, state: VehicleState) -> AxleMeasurements:
         """Return the noisy measurements of both axles at the instant of ``state``."""
