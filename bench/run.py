@@ -23,9 +23,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import estimator_bench  # noqa: E402
-import io_bench  # noqa: E402
-import simulation_bench  # noqa: E402
+import estimator_bench
+import io_bench
+import simulation_bench
 
 ROWS = 10_000_000
 PEAK_RSS_TARGET_MB = 300.0
@@ -44,7 +44,7 @@ def memory_bench(rows: int = ROWS) -> None:
         source = Path(tmp) / "drive.csv"
         io_bench.generate(source, rows)
         size_mb = source.stat().st_size / 2**20
-        base, base_rss = io_bench.run_child("read", source, Path(""))
+        base, base_rss = io_bench.run_child("read", source, Path())
         out = Path(tmp) / "estimate.parquet"
         cmd = [time_bin, "-v", *terratrac, "estimate", str(source), "--out", str(out), "--json"]
         start = time.perf_counter()

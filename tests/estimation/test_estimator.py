@@ -94,11 +94,15 @@ def faulty_log(seed: int = 1) -> dict[str, np.ndarray]:
     return log
 
 
+NOISE_FREE_SINKAGE = EstimatorConfig(sinkage_noise_rel=0.0)
+"""The bias compensation removes the configured sinkage noise: none here."""
+
+
 def test_noise_free_log_recovers_the_true_rci() -> None:
     t = np.arange(50) / 100
     s = np.full(50, 0.1)
-    table = estimate_batch(ROBOT, t, sinkage(350.0, s), slip=s)
-    # Willoughby round trip in log space: exact up to a few ulps of ln(350).
+    table = estimate_batch(ROBOT, t, sinkage(350.0, s), slip=s, config=NOISE_FREE_SINKAGE)
+    # Willoughby round trip (S = RCI^5 G z^3 / W^5): exact up to a few ulps of 350^5.
     np.testing.assert_allclose(table["rci_kpa"][table["valid"]], 350.0, rtol=1e-12)
 
 
@@ -106,7 +110,9 @@ def test_estimate_matches_the_model_chain_at_the_sample_load() -> None:
     t = np.arange(20) / 100
     s = np.full(20, 0.1)
     load = np.full(20, 3.0)
-    table = estimate_batch(ROBOT, t, sinkage(500.0, s, 3.0), slip=s, wheel_load_kn=load)
+    table = estimate_batch(
+        ROBOT, t, sinkage(500.0, s, 3.0), slip=s, wheel_load_kn=load, config=NOISE_FREE_SINKAGE
+    )
     bn = mobility_number(500.0, T.width_m, T.diameter_m, 3.0, T.section_height_m, T.deflection_m)
     peak = traction_peak(bn)
     assert table["mobility_number"][-1] == pytest.approx(bn, rel=1e-12)
@@ -204,8 +210,9 @@ def test_estimates_stay_finite_after_the_first_valid_sample_except_after_a_reset
 def test_no_valid_estimate_without_informative_samples() -> None:
     t = np.arange(100) / 100
     table = estimate_batch(ROBOT, t, np.full(100, 0.01), slip=np.zeros(100))
+    # Sinkage without slip: S = theta phi gives theta = RCI^5 = 0, no soil to report.
     assert not table["valid"].any()
-    assert set(table["reason"]) == {"slip_below_noise"}
+    assert set(table["reason"]) <= {"warming_up", "stuck_sensor"}  # constant columns repeat
     assert summarize(table)["final"] is None
 
 

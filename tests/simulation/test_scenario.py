@@ -37,8 +37,16 @@ def sandy():
     return simulate(load_scenario("sandy"))
 
 
-def test_presets_are_the_four_terrains():
-    assert scenario_names() == ["firm", "grass", "sandy", "transition"]
+def test_presets_include_the_four_terrains_and_the_controller_presets():
+    assert scenario_names() == [
+        "firm",
+        "grass",
+        "grass_to_sand",
+        "sandy",
+        "sandy_climb",
+        "sandy_launch",
+        "transition",
+    ]
 
 
 @pytest.mark.parametrize("name", ["sandy", "firm", "grass", "transition"])

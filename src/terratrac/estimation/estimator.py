@@ -1,37 +1,53 @@
 """The online traction estimator: slip and sinkage in, traction peak out.
 
 Pipeline per sample (paper Fig. 1, section III): slip S (eq. 1, or measured) and
-sinkage z give ln RCI through the inverted Willoughby model (eq. 8/9); a
-recursive least squares filter with forgetting smooths ln RCI; the smoothed RCI
+sinkage z give the soil's rating cone index RCI through the Willoughby model
+(eq. 8); a recursive least squares filter with forgetting smooths it; the RCI
 and the wheel load W give the mobility number Bn (eq. 2), the exact traction
 peak mu_p, S_p of eq. 5 and the traction envelope of eq. 17.
 
-terratrac filters ln RCI rather than Bn: RCI is the property of the soil, while
-Bn also moves with the wheel load (load transfer, eq. 12-13), and the noise of
-ln RCI is close to additive and Gaussian (ln RCI = ln c + ln W + ln S / 5 -
-3/5 ln z). Every sample carries an information weight, the inverse of its
-ln RCI variance propagated from the sensor noise:
+terratrac estimates the soil (RCI) rather than Bn: RCI is the property of the
+soil, while Bn also moves with the wheel load (load transfer, eq. 12-13).
+Raised to the third power, eq. 8 is a regression that is linear in a soil
+parameter,
 
-    Var(ln RCI) = (sigma_S / (5 S))^2 + (3 sigma_z / (5 z))^2,
+    S = theta * phi(z, W),   theta = RCI^5,   phi = G z^3 / W^5,
 
-so a sample with slip near its noise floor counts for little. Three filters run
-side by side (all scalar RLS, :mod:`terratrac.estimation.rls`):
+so the filter is a *bias-compensated* RLS (Sakai and Arase; Zheng): slip noise
+is additive in S (the regression's output), and the sinkage noise in the
+regressor phi is removed from the filter's moments by the Hermite identities of
+:meth:`~terratrac.models.protocols.WilloughbyInversion.regressor`. Samples are
+weighted by the inverse slip-noise variance. Unlike averaging the per-sample
+inversion of eq. 9 (ln RCI from ln S and ln z), this is unbiased when the slip
+is close to its noise floor: a slip reading of 0.002 +/- 0.005 at cruise, or a
+slightly negative one, enters as it is, carrying its (small) information;
+dropping or log-transforming such readings biases RCI upward by 10-20 % on firm
+soil and grass. Two filters run side by side (scalar RLS,
+:mod:`terratrac.estimation.rls`), both fed the accepted samples:
 
-* ``A`` (forgetting ``forgetting``, 0.93 as in the paper) sees every informative
-  sample and is the reference for the outlier test: a sample whose normalised
-  innovation exceeds ``outlier_sigma`` times the running innovation scale is
-  rejected (a spike);
-* ``B`` (same forgetting) and ``C`` (``slow_forgetting``) see the accepted
-  samples; the output is ``C`` (precise) while ``B`` and ``C`` agree within
-  ``switch_sigma`` standard deviations of ``B``, and ``B`` (fast, the paper's
-  filter) when they do not, i.e. right after the terrain changes.
+* ``A`` (forgetting ``forgetting``, 0.93 as in the paper) is the reference of
+  the outlier test: a sample whose own ln RCI (eq. 9) lies further from A's
+  than ``outlier_sigma`` times the running innovation scale, in standard
+  deviations of both, is rejected (a spike). ``change_samples`` rejections in a
+  row mean the terrain itself has changed: both filters restart from the
+  current sample;
+* ``C`` (``slow_forgetting``) gives the output (``A`` when ``slow_forgetting``
+  is None, the paper's single filter).
+
+The variance of the output is the sandwich form of the weighted least squares
+estimate, scaled by the running innovation scale (so a wrong noise setting
+widens the interval rather than making it over-confident); the interval of
+ln RCI is ``ln(theta)/5 +/- z sigma_theta / (5 theta)`` and maps through the
+monotone chain RCI -> Bn -> mu_p, S_p to the other intervals. The output holds
+the last estimate whose signal-to-noise ratio theta / sigma_theta is at least
+``min_snr``: while cruising on firm ground the data say little, and the
+estimate from the last excitation stands.
 
 All gates depend on the past of ``A`` only, never on the outputs, so the batch
 path vectorizes every gate and runs the recursions themselves in one compiled
-pass (:func:`_fold_kernel`, numba when installed) that repeats the streaming
-object's floating-point operations: the streaming object and the batch path
-compute the same numbers (to round-off), the batch path at about ten million
-samples a second on one core.
+pass (:func:`_fold_kernel`, numba) that repeats the streaming object's
+floating-point operations: the streaming object and the batch path compute the
+same numbers.
 """
 
 from __future__ import annotations
@@ -74,7 +90,6 @@ REASONS: tuple[str, ...] = (
     "standstill",
     "slip_out_of_range",
     "braking",
-    "slip_below_noise",
     "sinkage_below_noise",
     "load_invalid",
     "stuck_sensor",
@@ -92,7 +107,6 @@ REASONS: tuple[str, ...] = (
     STANDSTILL,
     SLIP_OUT_OF_RANGE,
     BRAKING,
-    SLIP_BELOW_NOISE,
     SINKAGE_BELOW_NOISE,
     LOAD_INVALID,
     STUCK_SENSOR,
@@ -123,15 +137,14 @@ class EstimatorConfig:
         Relative [-] and absolute [m] standard deviation of the sinkage sensor,
         combined as ``sqrt(abs^2 + (rel z)^2)``.
     gate_sigma
-        A sample is informative only when its slip and sinkage exceed this many
-        standard deviations of their noise.
+        A slip below ``-gate_sigma`` standard deviations of its noise is braking
+        (not used); a sinkage below ``-gate_sigma`` absolute standard deviations
+        (or not positive, with relative noise only) is a fault. Readings between
+        those and zero are noise around a small true value and are used.
     outlier_sigma
         Rejection threshold on the normalised innovation.
     scale_forgetting
         Forgetting factor of the running innovation scale.
-    switch_sigma
-        The slow filter is used while it is within this many standard
-        deviations of the fast one.
     gap_reset_s
         A time gap longer than this [s] resets the filters.
     stuck_samples
@@ -139,6 +152,12 @@ class EstimatorConfig:
         stuck sensor (0 disables the check).
     warmup_samples
         Accepted samples after a (re)start before the estimate is ``valid``.
+    change_samples
+        This many consecutive rejected samples mean the terrain has changed:
+        the filters restart from the current sample.
+    min_snr
+        The output estimate is updated only while theta / sigma_theta (theta =
+        RCI^5) is at least this; otherwise the last such estimate is held.
     confidence
         Level of the reported intervals.
     standstill_mps
@@ -146,7 +165,7 @@ class EstimatorConfig:
     """
 
     forgetting: float = PAPER_FORGETTING
-    slow_forgetting: float | None = 0.99
+    slow_forgetting: float | None = 0.995
     slip_noise: float = 0.005
     body_speed_noise_mps: float = 0.01
     wheel_speed_noise_radps: float = 0.01
@@ -155,10 +174,11 @@ class EstimatorConfig:
     gate_sigma: float = 3.0
     outlier_sigma: float = 5.0
     scale_forgetting: float = 0.99
-    switch_sigma: float = 3.0
     gap_reset_s: float = 0.5
     stuck_samples: int = 10
     warmup_samples: int = 3
+    min_snr: float = 3.0
+    change_samples: int = 8
     confidence: float = 0.95
     standstill_mps: float = STANDSTILL_MPS
 
@@ -167,7 +187,13 @@ class EstimatorConfig:
         check_forgetting(self.scale_forgetting, "scale_forgetting")
         if self.slow_forgetting is not None:
             check_forgetting(self.slow_forgetting, "slow_forgetting")
-        positive = ("slip_noise", "gate_sigma", "outlier_sigma", "switch_sigma", "gap_reset_s")
+        positive = (
+            "slip_noise",
+            "gate_sigma",
+            "outlier_sigma",
+            "gap_reset_s",
+            "min_snr",
+        )
         for name in positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -185,14 +211,14 @@ class EstimatorConfig:
             if not (math.isfinite(value) and value >= 0):
                 msg = f"{name} must be >= 0, got {value}"
                 raise ValueError(msg)
-        if self.sinkage_noise_rel == 0 and self.sinkage_noise_m == 0:
-            msg = "sinkage_noise_rel and sinkage_noise_m cannot both be 0"
-            raise ValueError(msg)
         if self.body_speed_noise_mps == 0 and self.wheel_speed_noise_radps == 0:
             msg = "body_speed_noise_mps and wheel_speed_noise_radps cannot both be 0"
             raise ValueError(msg)
         if not 0 < self.confidence < 1:
             msg = f"confidence must be in (0, 1), got {self.confidence}"
+            raise ValueError(msg)
+        if self.change_samples < 1:
+            msg = f"change_samples must be >= 1, got {self.change_samples}"
             raise ValueError(msg)
         if self.stuck_samples < 0 or self.warmup_samples < 1:
             msg = "stuck_samples must be >= 0 and warmup_samples >= 1"
@@ -271,16 +297,16 @@ class EstimateTable:
 
 @dataclass(slots=True)
 class _Filters:
-    """State of the three RLS filters, the innovation scale and the output hold."""
+    """State of the fast and slow RLS filters, the innovation scale and the output hold."""
 
-    a: RecursiveLeastSquares
-    b: RecursiveLeastSquares
-    c: RecursiveLeastSquares | None
-    q_b: float = 0.0  # sum of lambda^(2(k-i)) w_i of B (interval)
+    a: RecursiveLeastSquares  # fast, the paper's forgetting; reference of the outlier test
+    c: RecursiveLeastSquares | None  # slow
+    q_a: float = 0.0  # sandwich sum lambda^(2(k-i)) a_i phi_i^2 Var(e_i) of A (interval)
     q_c: float = 0.0
-    scale_sum: float = _SCALE_PRIOR  # forgotten sum of clipped squared innovations
+    scale_sum: float = _SCALE_PRIOR  # forgotten sum of accepted normalised squared innovations
     scale_count: float = _SCALE_PRIOR
     accepted: int = 0
+    rejects: int = 0  # consecutive rejected samples (a run of them is a terrain change)
     theta: float = math.nan  # held output ln RCI
     sigma: float = math.nan  # held output standard deviation of ln RCI
 
@@ -346,7 +372,14 @@ class OnlineEstimator:
             cfg.body_speed_noise_mps, robot.radius_m * cfg.wheel_speed_noise_radps
         )
         self._outlier2 = cfg.outlier_sigma**2
-        self._clip = 2.0 * cfg.outlier_sigma**2
+        self._power = float(self.sinkage_model.exponent)
+        ds, dz = self.sinkage_model.sensitivities()
+        self._ds2, self._dz2 = ds * ds, dz * dz
+        self._gate2 = cfg.gate_sigma**2
+        self._change_run = cfg.change_samples
+        # a sinkage at or below this reading is a fault: -gate sigma with absolute
+        # noise, 0 with relative noise only
+        self._z_floor = -cfg.gate_sigma * cfg.sinkage_noise_m
         self._inputs = _InputState()
         self._filters = self._new_filters()
 
@@ -354,11 +387,7 @@ class OnlineEstimator:
     def _new_filters(self) -> _Filters:
         cfg = self.config
         slow = None if cfg.slow_forgetting is None else RecursiveLeastSquares(cfg.slow_forgetting)
-        return _Filters(
-            a=RecursiveLeastSquares(cfg.forgetting),
-            b=RecursiveLeastSquares(cfg.forgetting),
-            c=slow,
-        )
+        return _Filters(a=RecursiveLeastSquares(cfg.forgetting), c=slow)
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -433,9 +462,7 @@ class OnlineEstimator:
             load_ok = math.isfinite(w_in) and w_in > 0
             if load_ok:
                 load = w_in
-        noise_m = cfg.sinkage_noise_m  # hypot(0, y) == |y| exactly, as _sinkage_noise
-        rel_z = cfg.sinkage_noise_rel * z
-        sig_z = abs(rel_z) if noise_m == 0.0 else math.hypot(noise_m, rel_z)
+        var_z = _sinkage_var(z, cfg.sinkage_noise_m, cfg.sinkage_noise_rel)
         if code == OK:
             if not finite:
                 code = INPUT_NONFINITE
@@ -443,23 +470,28 @@ class OnlineEstimator:
                 code = SLIP_OUT_OF_RANGE if denom >= cfg.standstill_mps else STANDSTILL
             elif s > 1.0 or s < -1.0:
                 code = SLIP_OUT_OF_RANGE
-            elif s < 0.0:
+            elif s < -cfg.gate_sigma * sig_s:
                 code = BRAKING
-            elif s <= cfg.gate_sigma * sig_s:
-                code = SLIP_BELOW_NOISE
-            elif z <= cfg.gate_sigma * sig_z:
+            elif not z > self._z_floor:
                 code = SINKAGE_BELOW_NOISE
             elif not load_ok:
                 code = LOAD_INVALID
             elif stuck:
                 code = STUCK_SENSOR
         x = math.nan
-        w = 0.0
+        x_var = 0.0
+        phi = phi_sq = phi_var = 0.0
+        noise_s = sig_s * sig_s
         if code == OK:
-            x = self.sinkage_model.log_rci_scalar(s, z, load)
-            ds, dz = self.sinkage_model.sensitivities()
-            w = 1.0 / ((ds * sig_s / s) ** 2 + (dz * sig_z / z) ** 2)
-        accept = self._fold(x, w)
+            if s != 0.0 and z > 0.0:
+                x = self.sinkage_model.log_rci_scalar(s, z, load)
+            if s > cfg.gate_sigma * sig_s and z * z > self._gate2 * var_z:
+                # Var(ln RCI) of this sample alone: the outlier test is made on it
+                x_var = self._ds2 * noise_s / (s * s) + self._dz2 * var_z / (z * z)
+            phi, phi_sq, phi_var = self.sinkage_model.regressor_scalar(z, load, var_z)
+        accept = self._fold(
+            s, phi, phi_sq / noise_s if code == OK else 0.0, phi_var, noise_s, x, x_var
+        )
         used = code == OK
         if used and not accept:
             code = OUTLIER
@@ -484,10 +516,25 @@ class OnlineEstimator:
         n = self.config.stuck_samples
         return bool(n) and (r0 >= n or r1 >= n or r2 >= n)
 
-    def _fold(self, x: float, w: float) -> bool:
+    def _fold(
+        self,
+        y: float,
+        phi: float,
+        d: float,
+        phi_var: float,
+        noise_y: float,
+        x: float,
+        x_var: float,
+    ) -> bool:
         """One step of all filters: outlier test against A, update A, scale, B, C.
 
-        Returns True when an informative sample (``w > 0``) was accepted.
+        ``y`` is the slip, ``phi`` its regressor, ``d = phi^2 / noise_y`` the
+        sample's bias-compensated information (0 for a sample not used),
+        ``phi_var`` the regressor's variance and ``noise_y`` the slip variance.
+        The outlier test compares the sample's own ln RCI ``x`` (variance
+        ``x_var``; 0 where slip or sinkage is too close to its noise for a
+        single-sample inversion, and then no test is made) with filter A's.
+        Returns True when an informative sample was accepted.
         """
         f = self._filters
         a = f.a
@@ -495,43 +542,69 @@ class OnlineEstimator:
         s_sum = f.scale_sum
         s_cnt = f.scale_count
         accept = False
-        if w > 0.0:
-            if a.P * EMPTY_INFORMATION > 1.0:  # empty reference: nothing to test against
-                q = 0.0
-                accept = True
-            else:
-                q = (x - a.theta) ** 2 / (1.0 / w + a.P)  # normalised squared innovation
+        tested = False
+        change = False
+        n = 0.0
+        q = 0.0
+        if d > 0.0:
+            n = phi * y / noise_y  # a phi y, a = 1 / noise_y
+            accept = True
+            th_a = a.theta
+            if x_var > 0.0 and th_a > 0.0 and a.P * EMPTY_INFORMATION <= 1.0:
+                # normalised squared innovation in ln RCI: the sample against A's prior
+                power = self._power
+                e = x - math.log(th_a) / power
+                q = e * e / (x_var + a.P / (power * power * th_a * th_a))
                 accept = q <= self._outlier2 * (s_sum / s_cnt)
-            s_sum = lam_s * s_sum + min(q, self._clip)
+                tested = True
+                if accept:
+                    f.rejects = 0
+                else:
+                    f.rejects += 1
+                    if f.rejects >= self._change_run:  # the terrain changed: start afresh
+                        change = accept = True
+        if tested and accept and not change:
+            s_sum = lam_s * s_sum + q
             s_cnt = lam_s * s_cnt + 1.0
         else:
             s_sum = lam_s * s_sum
             s_cnt = lam_s * s_cnt
         f.scale_sum = s_sum
         f.scale_count = s_cnt
-        a.update(x, w)
-        wa = w if accept else 0.0
-        b = f.b
-        b.update(x, wa)
-        lam = b.forgetting
-        f.q_b = q_b = lam * lam * f.q_b + wa
-        theta = b.theta
-        p_b = b.P
-        var = s_sum / s_cnt * q_b * p_b * p_b
         c = f.c
+        if change:
+            a.reset()
+            f.q_a = 0.0
+            f.rejects = 0
+            if c is not None:
+                c.reset()
+                f.q_c = 0.0
+        na = da = 0.0
+        if accept:
+            na, da = n, d
+        a.update_moments(na, da)
+        lam = a.forgetting
+        # sandwich term a^2 phi^2 Var(e), Var(e) at the filter's updated estimate
+        qa = da * (noise_y + a.theta * a.theta * phi_var) / noise_y if accept else 0.0
+        f.q_a = q_a = lam * lam * f.q_a + qa
+        theta = a.theta
+        p_a = a.P
+        var = s_sum / s_cnt * q_a * p_a * p_a
         if c is not None:
-            c.update(x, wa)
+            c.update_moments(na, da)
             lam_c = c.forgetting
-            f.q_c = q_c = lam_c * lam_c * f.q_c + wa
-            if abs(theta - c.theta) <= self.config.switch_sigma * math.sqrt(var):
-                theta = c.theta
-                p_c = c.P
-                var = s_sum / s_cnt * q_c * p_c * p_c
+            qa = da * (noise_y + c.theta * c.theta * phi_var) / noise_y if accept else 0.0
+            f.q_c = q_c = lam_c * lam_c * f.q_c + qa
+            theta = c.theta
+            p_c = c.P
+            var = s_sum / s_cnt * q_c * p_c * p_c
         if accept:
             f.accepted += 1
-        if not math.isnan(theta):
-            f.theta = theta
-            f.sigma = math.sqrt(var)
+        sd = math.sqrt(var)
+        if theta > 0.0 and theta >= self.config.min_snr * sd:
+            power = self._power
+            f.theta = math.log(theta) / power
+            f.sigma = sd / (power * theta)
         return accept
 
     def _emit(
@@ -651,13 +724,14 @@ class OnlineEstimator:
             w_in = _column(wheel_load_kn, n, "wheel_load_kn")
             load_ok = np.isfinite(w_in) & (w_in > 0)
             load = np.where(load_ok, w_in, static)
-        sig_z = _sinkage_noise(z, cfg.sinkage_noise_m, cfg.sinkage_noise_rel)
+        var_z = _sinkage_var(z, cfg.sinkage_noise_m, cfg.sinkage_noise_rel)
         with np.errstate(invalid="ignore"):
             # The gates of update(); a finite slip and sinkage are implied by the
-            # two range tests (NaN and inf fail them), the speeds are tested apart.
-            good = s > cfg.gate_sigma * sig_s
+            # range tests (NaN and inf fail them), the speeds are tested apart.
+            good = s >= -cfg.gate_sigma * sig_s
             good &= s <= 1.0
-            good &= z > cfg.gate_sigma * sig_z
+            good &= z > self._z_floor
+            good &= z < np.inf
         if v is not None and om is not None:
             good &= np.isfinite(v)
             good &= np.isfinite(om)
@@ -671,26 +745,38 @@ class OnlineEstimator:
         ui = np.flatnonzero(good)
         if ui.size < n:
             bad = np.flatnonzero(~good)
-            code[bad] = self._codes(
-                bad, t, time_ok, s, v, om, sig_s, z, sig_z, load_ok, stuck, denom
-            )
-        if ui.size == n:  # every sample informative: no gathering
+            code[bad] = self._codes(bad, t, time_ok, s, v, om, sig_s, z, load_ok, stuck, denom)
+        noise_s = np.broadcast_to(np.multiply(sig_s, sig_s), (n,))
+        with np.errstate(invalid="ignore", divide="ignore"):
             x = as_float(self.sinkage_model.log_rci(s, z, load))
-            w = _information_weight(self.sinkage_model, s, sig_s, z, sig_z)
-        else:
-            x = np.full(n, np.nan)
-            w = np.zeros(n)
-            if ui.size:
-                sg = s[ui]
-                zg = z[ui]
-                lg = load if np.ndim(load) == 0 else load[ui]
-                ss = sig_s if np.ndim(sig_s) == 0 else sig_s[ui]
-                x[ui] = as_float(self.sinkage_model.log_rci(sg, zg, lg))
-                w[ui] = _information_weight(self.sinkage_model, sg, ss, zg, sig_z[ui])
+            phi, phi_sq, phi_var = (
+                np.broadcast_to(as_float(c), (n,)).copy()
+                for c in self.sinkage_model.regressor(z, load, var_z)
+            )
+            d = phi_sq / noise_s
+        if ui.size < n:
+            d[~good] = 0.0
+            x[~good] = np.nan
         rci3 = np.empty((3, n))  # ln RCI, then RCI, of the estimate and its interval
         valid = np.empty(n, dtype=bool)
         present = np.zeros(1, dtype=np.int64)  # bit k set: reason k occurs
-        self._fold_many(x, w, gap, code, rci3, valid, present)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            test = (s > cfg.gate_sigma * sig_s) & (z * z > self._gate2 * var_z) & good
+            x_var = np.where(test, self._ds2 * noise_s / (s * s) + self._dz2 * var_z / (z * z), 0.0)
+        self._fold_many(
+            np.ascontiguousarray(x),
+            x_var,
+            s,
+            phi,
+            d,
+            phi_var,
+            noise_s,
+            gap,
+            code,
+            rci3,
+            valid,
+            present,
+        )
         return self._table(t, s, x, load, rci3, valid, good, code, int(present[0]))
 
     def _time_many(self, t: FloatArray) -> tuple[np.ndarray | None, np.ndarray]:
@@ -729,7 +815,6 @@ class OnlineEstimator:
         om: FloatArray | None,
         sig_s: Any,
         z: FloatArray,
-        sig_z: FloatArray,
         load_ok: Any,
         stuck: np.ndarray | None,
         denom: FloatArray | None,
@@ -756,9 +841,8 @@ class OnlineEstimator:
                     ~finite,
                     np.isnan(si),
                     (si > 1.0) | (si < -1.0),
-                    si < 0.0,
-                    si <= cfg.gate_sigma * ssi,
-                    zi <= cfg.gate_sigma * sig_z[idx],
+                    si < -cfg.gate_sigma * ssi,
+                    ~(zi > self._z_floor),
                     ~np.asarray(lok, dtype=bool),
                     no if stuck is None else stuck[idx],
                 ],
@@ -769,7 +853,6 @@ class OnlineEstimator:
                     nan_code,
                     SLIP_OUT_OF_RANGE,
                     BRAKING,
-                    SLIP_BELOW_NOISE,
                     SINKAGE_BELOW_NOISE,
                     LOAD_INVALID,
                     STUCK_SENSOR,
@@ -826,7 +909,12 @@ class OnlineEstimator:
     def _fold_many(
         self,
         x: FloatArray,
-        w: FloatArray,
+        x_var: FloatArray,
+        y: FloatArray,
+        phi: FloatArray,
+        d: FloatArray,
+        phi_var: FloatArray,
+        noise_y: FloatArray,
         gap: np.ndarray,
         code: np.ndarray,
         ln_rci_out: FloatArray,
@@ -846,24 +934,27 @@ class OnlineEstimator:
                 f.a.theta,
                 f.a.P,
                 f.a.K,
-                f.b.theta,
-                f.b.P,
-                f.b.K,
                 math.nan if c is None else c.theta,
                 math.inf if c is None else c.P,
                 0.0 if c is None else c.K,
-                f.q_b,
+                f.q_a,
                 f.q_c,
                 f.scale_sum,
                 f.scale_count,
                 float(f.accepted),
+                float(f.rejects),
                 f.theta,
                 f.sigma,
             ]
         )
         _fold_kernel(
             x,
-            w,
+            x_var,
+            np.ascontiguousarray(y),
+            phi,
+            d,
+            phi_var,
+            np.ascontiguousarray(noise_y),
             gap,
             code,
             state,
@@ -872,21 +963,23 @@ class OnlineEstimator:
             c is not None,
             cfg.scale_forgetting,
             self._outlier2,
-            self._clip,
-            cfg.switch_sigma,
             cfg.warmup_samples,
+            cfg.min_snr,
+            self._change_run,
+            self._power,
             self._z,
             ln_rci_out,
             valid_out,
             present,
         )
         st = state.tolist()
-        f.a.theta, f.a.P, f.a.K, f.b.theta, f.b.P, f.b.K = st[0:6]
+        f.a.theta, f.a.P, f.a.K = st[0:3]
         if c is not None:
-            c.theta, c.P, c.K = st[6:9]
-        f.q_b, f.q_c, f.scale_sum, f.scale_count = st[9:13]
-        f.accepted = int(st[13])
-        f.theta, f.sigma = st[14], st[15]
+            c.theta, c.P, c.K = st[3:6]
+        f.q_a, f.q_c, f.scale_sum, f.scale_count = st[6:10]
+        f.accepted = int(st[10])
+        f.rejects = int(st[11])
+        f.theta, f.sigma = st[12], st[13]
 
     def _table(
         self,
@@ -964,30 +1057,15 @@ def _reason_column(code: np.ndarray, present: int) -> np.ndarray:
     return out
 
 
-def _sinkage_noise(z: Any, noise_m: float, noise_rel: float) -> Any:
-    """Return the standard deviation of a sinkage reading, ``sqrt(abs^2 + (rel z)^2)`` [m].
+def _sinkage_var(z: Any, noise_m: float, noise_rel: float) -> Any:
+    """Return the variance of a sinkage reading ``z`` [m^2]: ``abs^2 + rel^2 z^2 / (1 + rel^2)``.
 
-    ``hypot(0, y) == |y|`` exactly, so the common relative-only case skips the hypot.
+    With relative noise ``z = z_true (1 + rel e)``, ``E[z^2] = z_true^2 (1 + rel^2)``,
+    so dividing by ``1 + rel^2`` makes ``rel^2 z^2`` an unbiased estimate of the
+    variance at the true sinkage.
     """
-    rel = np.multiply(z, noise_rel)
-    if noise_m == 0.0:
-        return np.abs(rel, out=rel)
-    return np.hypot(noise_m, rel, out=rel)
-
-
-def _information_weight(
-    model: SinkageInversion, s: FloatArray, sig_s: Any, z: FloatArray, sig_z: FloatArray
-) -> FloatArray:
-    """Return ``1 / Var(ln RCI)`` of informative samples, as in :meth:`OnlineEstimator.update`."""
-    ds, dz = model.sensitivities()
-    w: FloatArray = np.divide(ds * sig_s, s)  # (ds sig_s / s)^2 + (dz sig_z / z)^2, then 1/.
-    np.multiply(w, w, out=w)
-    tz = np.multiply(sig_z, dz)
-    np.divide(tz, z, out=tz)
-    np.multiply(tz, tz, out=tz)
-    np.add(w, tz, out=w)
-    np.divide(1.0, w, out=w)
-    return w
+    rel2 = noise_rel * noise_rel
+    return noise_m * noise_m + (rel2 / (1.0 + rel2)) * (z * z)
 
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -1021,7 +1099,12 @@ def _jit(fn: F) -> F:
 @_jit
 def _fold_kernel(
     x: FloatArray,
-    w: FloatArray,
+    x_var: FloatArray,
+    y: FloatArray,
+    phi: FloatArray,
+    d: FloatArray,
+    phi_var: FloatArray,
+    noise_y: FloatArray,
     gap: np.ndarray,
     code: np.ndarray,
     state: FloatArray,
@@ -1030,9 +1113,10 @@ def _fold_kernel(
     has_c: bool,
     lam_s: float,
     outlier2: float,
-    clip: float,
-    switch_sigma: float,
     warmup: int,
+    min_snr: float,
+    change_run: int,
+    power: float,
     z_conf: float,
     ln_rci_out: FloatArray,
     valid_out: np.ndarray,
@@ -1040,100 +1124,117 @@ def _fold_kernel(
 ) -> None:
     """Run the sequential part of :meth:`OnlineEstimator.update_many` over a chunk.
 
-    Line for line the recursions of :meth:`OnlineEstimator._fold` (covariance
-    form of :class:`~terratrac.estimation.rls.RecursiveLeastSquares`, the
-    innovation scale, the B/C switch and the output hold) and the reason logic
-    after it in :meth:`OnlineEstimator.update`, in the same floating-point
-    order, so the streaming and batch paths agree to the last bit. ``state``
-    (theta, P, K of A, B, C; Q_B, Q_C; scale sum and count; accepted; held
-    theta and sigma) is read and written in place; ``gap`` marks the samples
-    before which the filters restart. Writes the held ln RCI and its interval
-    bounds ``theta -/+ z_conf sigma`` (rows of ``ln_rci_out``, NaN where not
-    valid, as :meth:`OnlineEstimator._emit`), ``valid`` and the final ``code``;
+    Line for line the recursions of :meth:`OnlineEstimator._fold` (the
+    :meth:`~terratrac.estimation.rls.RecursiveLeastSquares.update_moments` step
+    of the fast and slow filters, the outlier test and change detection, the
+    innovation scale, the fast/slow switch and the output hold) and the reason
+    logic after it in :meth:`OnlineEstimator.update`, in the same
+    floating-point order, so the streaming and batch paths agree. ``state``
+    (theta, P, K of A and C; Q_A, Q_C; scale sum and count; accepted; rejection
+    run; held ln RCI and its sigma) is read and written in place; ``gap`` marks
+    the samples before which the filters restart; ``d`` is 0 for a sample not
+    used. Writes the held ln RCI and its interval bounds (rows of
+    ``ln_rci_out``, NaN where not valid), ``valid`` and the final ``code``;
     sets bit k of ``present[0]`` for every code k that occurs.
     """
-    a_th, a_p, a_k, b_th, b_p, b_k, c_th, c_p, c_k = state[0:9]
-    q_b, q_c, s_sum, s_cnt, acc, th_hold, sd_hold = state[9:16]
+    a_th, a_p, a_k, c_th, c_p, c_k = state[0:6]
+    q_a, q_c, s_sum, s_cnt, acc, rejects, th_hold, sd_hold = state[6:14]
     seen = present[0]
-    for i in range(x.size):
+    for i in range(y.size):
         if gap[i]:  # OnlineEstimator.reset()
             a_th, a_p, a_k = math.nan, math.inf, 0.0
-            b_th, b_p, b_k = math.nan, math.inf, 0.0
             c_th, c_p, c_k = math.nan, math.inf, 0.0
-            q_b = q_c = 0.0
+            q_a = q_c = 0.0
             s_sum = s_cnt = _SCALE_PRIOR
             acc = 0.0
+            rejects = 0.0
             th_hold = sd_hold = math.nan
-        xi = x[i]
-        wi = w[i]
+        di = d[i]
         accept = False
-        if wi > 0.0:
-            if a_p * EMPTY_INFORMATION > 1.0:  # empty reference: nothing to test against
-                q = 0.0
-                accept = True
-            else:
-                q = (xi - a_th) ** 2 / (1.0 / wi + a_p)  # normalised squared innovation
+        tested = False
+        change = False
+        ni = 0.0
+        ny = 1.0
+        pv = 0.0
+        q = 0.0
+        if di > 0.0:
+            ny = noise_y[i]
+            pv = phi_var[i]
+            ni = phi[i] * y[i] / ny
+            accept = True
+            xv = x_var[i]
+            if xv > 0.0 and a_th > 0.0 and a_p * EMPTY_INFORMATION <= 1.0:
+                # normalised squared innovation in ln RCI: the sample against A's prior
+                e = x[i] - math.log(a_th) / power
+                q = e * e / (xv + a_p / (power * power * a_th * a_th))
                 accept = q <= outlier2 * (s_sum / s_cnt)
-            s_sum = lam_s * s_sum + min(q, clip)
+                tested = True
+                if accept:
+                    rejects = 0.0
+                else:
+                    rejects += 1.0
+                    if rejects >= change_run:  # the terrain changed: start afresh
+                        change = True
+                        accept = True
+        if tested and accept and not change:
+            s_sum = lam_s * s_sum + q
             s_cnt = lam_s * s_cnt + 1.0
         else:
             s_sum = lam_s * s_sum
             s_cnt = lam_s * s_cnt
-        # A: every informative sample (RecursiveLeastSquares.update)
-        if wi <= 0.0:
+        if change:
+            a_th, a_p, a_k = math.nan, math.inf, 0.0
+            q_a = 0.0
+            rejects = 0.0
+            if has_c:
+                c_th, c_p, c_k = math.nan, math.inf, 0.0
+                q_c = 0.0
+        na = da = 0.0
+        if accept:
+            na, da = ni, di
+        # A: fast (RecursiveLeastSquares.update_moments)
+        if da <= 0.0:
             a_k = 0.0
             a_p = a_p / lam
         elif math.inf == a_p:
             a_k = 1.0
-            a_th = xi
-            a_p = 1.0 / wi
+            a_th = na / da
+            a_p = 1.0 / da
         else:
             p = a_p
-            g = 1.0 / (lam + wi * p)
-            a_k = wi * p * g
-            a_th = a_th + a_k * (xi - a_th)
+            g = 1.0 / (lam + da * p)
             a_p = p * g
-        wa = wi if accept else 0.0
-        # B: the accepted samples, same forgetting
-        if wa <= 0.0:
-            b_k = 0.0
-            b_p = b_p / lam
-        elif math.inf == b_p:
-            b_k = 1.0
-            b_th = xi
-            b_p = 1.0 / wa
-        else:
-            p = b_p
-            g = 1.0 / (lam + wa * p)
-            b_k = wa * p * g
-            b_th = b_th + b_k * (xi - b_th)
-            b_p = p * g
-        q_b = lam * lam * q_b + wa
-        theta = b_th
-        var = s_sum / s_cnt * q_b * b_p * b_p
-        if has_c:  # C: the accepted samples, slow forgetting
-            if wa <= 0.0:
+            a_k = da * a_p
+            a_th = a_th + a_p * (na - da * a_th)
+        # sandwich term a^2 phi^2 Var(e), Var(e) at the filter's updated estimate
+        qa = da * (ny + a_th * a_th * pv) / ny if accept else 0.0
+        q_a = lam * lam * q_a + qa
+        theta = a_th
+        var = s_sum / s_cnt * q_a * a_p * a_p
+        if has_c:  # C: slow forgetting
+            if da <= 0.0:
                 c_k = 0.0
                 c_p = c_p / lam_c
             elif math.inf == c_p:
                 c_k = 1.0
-                c_th = xi
-                c_p = 1.0 / wa
+                c_th = na / da
+                c_p = 1.0 / da
             else:
                 p = c_p
-                g = 1.0 / (lam_c + wa * p)
-                c_k = wa * p * g
-                c_th = c_th + c_k * (xi - c_th)
+                g = 1.0 / (lam_c + da * p)
                 c_p = p * g
-            q_c = lam_c * lam_c * q_c + wa
-            if abs(theta - c_th) <= switch_sigma * math.sqrt(var):
-                theta = c_th
-                var = s_sum / s_cnt * q_c * c_p * c_p
+                c_k = da * c_p
+                c_th = c_th + c_p * (na - da * c_th)
+            qa = da * (ny + c_th * c_th * pv) / ny if accept else 0.0
+            q_c = lam_c * lam_c * q_c + qa
+            theta = c_th
+            var = s_sum / s_cnt * q_c * c_p * c_p
         if accept:
             acc += 1.0
-        if not math.isnan(theta):
-            th_hold = theta
-            sd_hold = math.sqrt(var)
+        sd = math.sqrt(var)
+        if theta > 0.0 and theta >= min_snr * sd:
+            th_hold = math.log(theta) / power
+            sd_hold = sd / (power * theta)
         valid = acc >= warmup and not math.isnan(th_hold)
         valid_out[i] = valid
         if valid:
@@ -1154,8 +1255,8 @@ def _fold_kernel(
                 code[i] = WARMING_UP
         seen |= 1 << int(code[i])
     present[0] = seen
-    state[0:9] = (a_th, a_p, a_k, b_th, b_p, b_k, c_th, c_p, c_k)
-    state[9:16] = (q_b, q_c, s_sum, s_cnt, acc, th_hold, sd_hold)
+    state[0:6] = (a_th, a_p, a_k, c_th, c_p, c_k)
+    state[6:14] = (q_a, q_c, s_sum, s_cnt, acc, rejects, th_hold, sd_hold)
 
 
 def estimate_batch(

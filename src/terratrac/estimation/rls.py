@@ -109,6 +109,44 @@ class RecursiveLeastSquares:
         self.P = p * g  # P_k = (1 - K phi) P / lambda
         return self.theta
 
+    def update_moments(self, y_phi: float, phi_sq: float) -> float:
+        """Fold in one regression sample ``y = phi theta + e`` by its weighted moments.
+
+        The step of bias-compensated RLS: ``y_phi = a phi y`` and ``phi_sq = a phi^2``
+        for a sample of weight ``a`` (inverse variance of e), where a noisy regressor
+        ``phi`` has had its noise bias removed from both moments beforehand (so
+        ``phi_sq`` is an unbiased estimate of ``a E[phi]^2``). With phi = 1 it is
+        :meth:`update` with ``y_phi = w x``, ``phi_sq = w``.
+
+        Parameters
+        ----------
+        y_phi
+            Weighted cross moment a phi y.
+        phi_sq
+            Weighted information a phi^2, >= 0; 0 only forgets.
+
+        Returns
+        -------
+        float
+            theta after the update.
+        """
+        lam = self.forgetting
+        if phi_sq <= 0.0:
+            self.K = 0.0
+            self.P = self.P / lam  # P_k = P_{k-1} / lambda (no information)
+            return self.theta
+        if math.inf == self.P:  # first information: theta = y_phi / phi_sq, P = 1 / phi_sq
+            self.K = 1.0
+            self.theta = y_phi / phi_sq
+            self.P = 1.0 / phi_sq
+            return self.theta
+        p = self.P
+        g = 1.0 / (lam + phi_sq * p)
+        self.P = p_new = p * g  # P_k = P / (lambda + a phi^2 P)
+        self.K = phi_sq * p_new  # gain on the normalised innovation
+        self.theta = self.theta + p_new * (y_phi - phi_sq * self.theta)  # R_k theta_k = ...
+        return self.theta
+
 
 @dataclass(frozen=True, slots=True)
 class RlsResult:

@@ -34,10 +34,21 @@ class TractionModel(Protocol):
 
 
 class SinkageInversion(Protocol):
-    """Infers ln RCI [ln kPa] from one wheel's slip, sinkage and load."""
+    """A sinkage model written as a regression that is linear in a soil parameter.
+
+    ``slip = theta * phi(sinkage, load)`` with ``theta = RCI ** exponent``: the
+    estimator fits theta by bias-compensated recursive least squares, so the
+    model must say how sinkage noise biases ``phi`` and ``phi**2`` (see
+    :meth:`regressor`). It also inverts one sample for display (``log_rci``).
+    """
+
+    @property
+    def exponent(self) -> float:
+        """The power p of ``theta = RCI ** p``."""
+        ...
 
     def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> Any:
-        """Return ln RCI for arrays (NaN where the sample carries no information)."""
+        """Return ln RCI of single samples (NaN where a sample alone has none)."""
         ...
 
     def log_rci_scalar(self, slip: float, sinkage_m: float, load_kn: float) -> float:
@@ -45,7 +56,23 @@ class SinkageInversion(Protocol):
         ...
 
     def sensitivities(self) -> tuple[float, float]:
-        """Return (d ln RCI / d ln S, d ln RCI / d ln z), for noise propagation."""
+        """Return (d ln RCI / d ln S, d ln RCI / d ln z) of the single-sample inversion."""
+        ...
+
+    def regressor(
+        self, sinkage_m: ArrayLike, load_kn: ArrayLike, sinkage_var_m2: ArrayLike
+    ) -> tuple[Any, Any, Any]:
+        """Return ``(phi, phi_sq, phi_var)`` from measured sinkage with noise variance.
+
+        ``phi`` and ``phi_sq`` are unbiased estimates of phi(z) and phi(z)**2 at
+        the true sinkage; ``phi_var`` is the variance of ``phi``.
+        """
+        ...
+
+    def regressor_scalar(
+        self, sinkage_m: float, load_kn: float, sinkage_var_m2: float
+    ) -> tuple[float, float, float]:
+        """Return :meth:`regressor` for one sample, with floats."""
         ...
 
 
@@ -83,12 +110,17 @@ class WilloughbyInversion:
     section_height_m: float
     deflection_m: float
     passes: float = 1.0
+    exponent: float = field(default=5.0, init=False)
     _log_c: float = field(init=False, repr=False, compare=False)
+    _g: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         q = 1.0 - self.deflection_m / self.section_height_m
         c = (5.0 * math.sqrt(self.passes)) ** 0.6 * q**1.5 / (self.width_m * self.diameter_m**0.4)
         object.__setattr__(self, "_log_c", math.log(c))
+        bd = self.width_m * self.diameter_m
+        g = bd**5 / ((5.0 * self.diameter_m * math.sqrt(self.passes)) ** 3 * q**7.5)
+        object.__setattr__(self, "_g", g)
 
     def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> Any:
         """Return ln of :func:`~terratrac.models.willoughby.rci_from_sinkage` (NaN off its domain).
@@ -131,3 +163,53 @@ class WilloughbyInversion:
     def sensitivities(self) -> tuple[float, float]:
         """Return (1/5, -3/5): the exponents of S and z in eq. 9."""
         return 0.2, -0.6
+
+    def regressor(
+        self, sinkage_m: ArrayLike, load_kn: ArrayLike, sinkage_var_m2: ArrayLike
+    ) -> tuple[Any, Any, Any]:
+        r"""Return the Willoughby regressor: ``S = RCI^5 phi`` with ``phi = G z^3 / W^5``.
+
+        Eq. 8 raised to the power 3 gives :math:`S = RCI^5 \, G z^3 / W^5`, with
+        :math:`G = (b d)^5 / ((5 d \sqrt{N})^3 (1 - \delta/h)^{15/2})`. For a
+        sinkage reading ``z_m = z + e``, ``e ~ N(0, v)``, the Hermite
+        polynomials give unbiased estimates of the powers of the true z:
+        ``z^3 = E[z_m^3 - 3 v z_m]`` and
+        ``z^6 = E[z_m^6 - 15 v z_m^4 + 45 v^2 z_m^2 - 15 v^3]`` (the latter clipped
+        at 0, where the reading is far below its noise). ``phi_var`` is the
+        first-order variance ``(3 G z^2 / W^5)^2 v``.
+
+        Parameters
+        ----------
+        sinkage_m
+            Measured sinkage z_m [m].
+        load_kn
+            Wheel load W [kN].
+        sinkage_var_m2
+            Variance v of the sinkage reading [m^2].
+
+        Returns
+        -------
+        tuple
+            ``(phi, phi_sq, phi_var)`` [1/kPa^5, 1/kPa^10, 1/kPa^10].
+        """
+        z = as_float(sinkage_m)
+        v = as_float(sinkage_var_m2)
+        g = self._g / as_float(load_kn) ** 5
+        z2 = z * z
+        phi = g * z * (z2 - 3.0 * v)
+        phi_sq = g * g * np.maximum(((z2 - 15.0 * v) * z2 + 45.0 * v * v) * z2 - 15.0 * v**3, 0.0)
+        phi_var = 9.0 * v * (g * z2) ** 2
+        return phi, phi_sq, phi_var
+
+    def regressor_scalar(
+        self, sinkage_m: float, load_kn: float, sinkage_var_m2: float
+    ) -> tuple[float, float, float]:
+        """Return :meth:`regressor` for one sample, with floats."""
+        z = sinkage_m
+        v = sinkage_var_m2
+        g = self._g / load_kn**5
+        z2 = z * z
+        phi = g * z * (z2 - 3.0 * v)
+        phi_sq = g * g * max(((z2 - 15.0 * v) * z2 + 45.0 * v * v) * z2 - 15.0 * v**3, 0.0)
+        phi_var = 9.0 * v * (g * z2) ** 2
+        return phi, phi_sq, phi_var
