@@ -54,8 +54,25 @@ from terratrac.models.brixius import (
     traction_peak,
 )
 from terratrac.models.envelope import best_load, max_traction_vs_load, traction_envelope
-from terratrac.robot import Robot
+from terratrac.robot import Robot, load_robot
 from terratrac.simulation import Scenario, SimulationResult, load_scenario, simulate
+from terratrac.simulation.comparison import (
+    CONTROLLERS,
+    PRESETS,
+    SPIN_SLIP,
+    VALIDATION_TEST,
+    ClimbLimits,
+    ClimbTest,
+    ControllerComparison,
+    ControllerKind,
+    RunMetrics,
+    TraversabilityValidation,
+    run,
+    run_metrics,
+    steepest_slope_deg,
+    validate_traversability,
+)
+from terratrac.traversability import traverse
 
 TERRAINS: tuple[str, ...] = ("sandy", "firm", "grass")
 """Scenario presets of Table II, in the paper's column order."""
@@ -97,6 +114,64 @@ NOISE_SWEEP_SEEDS = 5
 SETTLE_TOLERANCE = 0.05
 """Relative band around the true mu_p the transition estimate must stay in."""
 
+COVERAGE_RUNS = 200
+"""Simulated runs per terrain of the interval-coverage measurement (seeds 0 .. N-1)."""
+
+COVERAGE_TARGET: tuple[float, float] = (0.93, 0.97)
+"""Range the coverage of the estimator's nominal 95 % interval of mu_p should fall in."""
+
+COVERAGE_COLUMNS: tuple[str, ...] = (
+    "terrain",
+    "runs",
+    "pooled_coverage",
+    "final_sample_coverage",
+    "final_sample_ci95_lo",
+    "final_sample_ci95_hi",
+)
+"""Columns of ``coverage.csv``, in order."""
+
+MANEUVER_PRESETS: tuple[str, ...] = PRESETS
+"""Scenario presets of the maneuverability section (velocity against traction control)."""
+
+CLIMB_TOL_DEG = 0.05
+"""Bisection tolerance [deg] of the steepest sandy slope climbed (the report's default)."""
+
+CLIMB_TEST = ClimbTest()
+"""Climb of the steepest-slope bisection: sand (RCI 200 kPa), 1 m/s, 20 m of slope."""
+
+VALIDATION_CASES = 60
+"""Random cases of the traversability validation in the report."""
+
+VALIDATION_CONTROLLER: ControllerKind = "traction"
+"""Controller of the simulated climbs of the traversability validation in the report."""
+
+VALIDATION_SEED = 20240605
+"""Seed of the validation's case draw (that of ``bench/control_bench.py``)."""
+
+GO_NO_GO_RCI_KPA: tuple[float, float] = (150.0, 2500.0)
+"""RCI range [kPa] of the go/no-go chart (that of the validation's case draw)."""
+
+CONTROLLER_COLUMNS: tuple[str, ...] = (
+    "scenario",
+    "controller",
+    "time_to_target_s",
+    "distance_m",
+    "energy_per_m_j",
+    "slip_above_0_9_s",
+    "time_past_peak_s",
+    "max_torque_nm",
+    "max_overshoot_mps",
+    "steepest_sandy_slope_deg",
+    "physical_limit_deg",
+)
+"""Columns of ``controllers.csv``, in order (the slopes repeat on every row of a controller)."""
+
+MANEUVER_FIGURE_NAMES: tuple[str, ...] = (
+    *(f"maneuver_{p}.png" for p in MANEUVER_PRESETS),
+    "go_no_go.png",
+)
+"""Figure files of the maneuverability section."""
+
 FIGURE_NAMES: tuple[str, ...] = (
     "fig03_friction_slip.png",
     "fig04_peak_models.png",
@@ -107,6 +182,7 @@ FIGURE_NAMES: tuple[str, ...] = (
     "fig13_traction_vs_weight.png",
     "noise_sweep.png",
     "transition.png",
+    *MANEUVER_FIGURE_NAMES,
 )
 """Figure files :func:`reproduce` writes."""
 
@@ -194,6 +270,62 @@ class NoiseSweepRow:
 
 
 @dataclass(frozen=True, slots=True)
+class CoverageRow:
+    """Coverage of the estimator's 95 % interval of mu_p on one terrain.
+
+    Attributes
+    ----------
+    terrain
+        Scenario preset.
+    runs
+        Simulated runs (noise seeds 0 .. runs-1).
+    pooled_coverage
+        Covered samples over scored samples, pooled over the runs [-]: a sample
+        is scored when it lies after the first second and is flagged valid, and
+        covered when ``mu_peak_lo <= true_mu_peak <= mu_peak_hi``.
+    final_sample_coverage
+        Fraction of the runs whose final sample is covered [-] (one Bernoulli
+        trial per run, over the runs whose final sample is scored).
+    final_sample_ci95_lo, final_sample_ci95_hi
+        Clopper-Pearson (exact binomial) 95 % interval of that fraction [-].
+    pooled_ci95_lo, pooled_ci95_hi
+        Normal 95 % interval of the pooled coverage with the run as the unit
+        (cluster-robust standard error of a ratio estimate: the samples of one
+        run are correlated, the runs are independent) [-].
+    final_sample_runs
+        Runs whose final sample is scored (the Bernoulli trials).
+    scored_samples
+        Scored samples, all runs.
+    run_coverage_min
+        Smallest per-run coverage [-].
+    final_abs_error_median_pct
+        Median over runs of ``|mu_peak - true_mu_peak| / true_mu_peak`` at the
+        final sample [%].
+    final_half_width_median_pct
+        Median over runs of the interval's half-width relative to the truth at
+        the final sample [%].
+    """
+
+    terrain: str
+    runs: int
+    pooled_coverage: float
+    final_sample_coverage: float
+    final_sample_ci95_lo: float
+    final_sample_ci95_hi: float
+    pooled_ci95_lo: float
+    pooled_ci95_hi: float
+    final_sample_runs: int
+    scored_samples: int
+    run_coverage_min: float
+    final_abs_error_median_pct: float
+    final_half_width_median_pct: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return all fields as a plain dict."""
+        return asdict(self)
+
+
+@dataclass(frozen=True, slots=True)
 class ReproductionResult:
     """Everything :func:`reproduce` measured.
 
@@ -219,6 +351,14 @@ class ReproductionResult:
         Output directory.
     files
         Files written, in order.
+    coverage
+        Interval coverage of mu_p per terrain (:func:`coverage_rows`).
+    controllers
+        Velocity against traction control on :data:`MANEUVER_PRESETS`, with the
+        steepest sandy slope of each next to the physical limit.
+    validation
+        Go/no-go of :func:`~terratrac.traversability.traverse` against simulated
+        climbs (:func:`~terratrac.simulation.comparison.validate_traversability`).
     """
 
     table2: tuple[Table2Row, ...]
@@ -231,6 +371,9 @@ class ReproductionResult:
     runtime_s: float
     out_dir: Path
     files: tuple[Path, ...]
+    coverage: tuple[CoverageRow, ...] = ()
+    controllers: ControllerComparison | None = None
+    validation: TraversabilityValidation | None = None
 
     def to_pandas(self) -> Any:
         """Return Table II (all :class:`Table2Row` fields) as a :class:`pandas.DataFrame`."""
@@ -249,8 +392,33 @@ class ReproductionResult:
             "transition_change_s": self.transition_change_s,
             "table2": [row.to_dict() for row in self.table2],
             "noise_sweep": [asdict(row) for row in self.noise_sweep],
+            "coverage": [row.to_dict() for row in self.coverage],
+            "controllers": _controllers_dict(self.controllers),
+            "validation": _validation_dict(self.validation),
             "files": [str(p) for p in self.files],
         }
+
+
+def _controllers_dict(cmp: ControllerComparison | None) -> dict[str, Any] | None:
+    if cmp is None:
+        return None
+    runs = [r.to_dict() for r in cmp.runs]
+    climb = None if cmp.climb is None else asdict(cmp.climb)
+    return {"runs": runs, "climb": climb}
+
+
+def _validation_dict(v: TraversabilityValidation | None) -> dict[str, Any] | None:
+    if v is None:
+        return None
+    return {
+        "controller": v.controller,
+        "seed": v.seed,
+        "cases": len(v.cases),
+        "agreement": v.agreement,
+        "max_disagreement_deg": v.max_disagreement_deg,
+        "blown_up": sum(c.blown_up for c in v.cases),
+        "disagreements": [asdict(c) for c in v.disagreements],
+    }
 
 
 # ---------------------------------------------------------------- scoring
@@ -411,6 +579,210 @@ def settling_time(
     return float(time_s[last + 1] - start_s)
 
 
+# ---------------------------------------------------------------- coverage
+
+
+def interval_coverage(
+    log: Mapping[str, FloatArray],
+    table: EstimateTable,
+    *,
+    start_s: float = SCORE_START_S,
+    name: str = "mu_peak",
+) -> dict[str, float]:
+    """Count how often the estimator's interval of one quantity covers the truth in one run.
+
+    A sample is *scored* when it lies at or after ``start_s`` and the estimator
+    flags it valid (the samples of Table II), and *covered* when
+    ``{name}_lo <= true_{name} <= {name}_hi`` (a NaN bound is a miss).
+
+    Parameters
+    ----------
+    log
+        Simulated log columns with the truth column ``true_{name}``.
+    table
+        The estimator's output on that log (columns ``{name}``, ``{name}_lo``,
+        ``{name}_hi``, ``valid``).
+    start_s
+        Samples before this time [s] are not scored.
+    name
+        Estimated quantity (``mu_peak`` or ``slip_peak``).
+
+    Returns
+    -------
+    dict of str to float
+        ``scored`` and ``covered`` sample counts; ``final_scored`` and
+        ``final_covered`` (1.0 or 0.0) for the run's final sample;
+        ``final_abs_error_pct`` and ``final_half_width_pct``, the absolute error
+        and the interval's half-width at the final sample relative to the truth
+        [%] (NaN when the final sample is not scored).
+    """
+    time_s = as_float(log["time_s"])
+    truth = as_float(log[f"true_{name}"])
+    est = as_float(table[name])
+    lo = as_float(table[f"{name}_lo"])
+    hi = as_float(table[f"{name}_hi"])
+    scored = (time_s >= start_s) & np.asarray(table["valid"], dtype=bool) & np.isfinite(truth)
+    with np.errstate(invalid="ignore"):
+        inside = (lo <= truth) & (truth <= hi)
+    last = time_s.size - 1
+    final = bool(last >= 0 and scored[last])
+    out = {
+        "scored": float(np.count_nonzero(scored)),
+        "covered": float(np.count_nonzero(scored & inside)),
+        "final_scored": 1.0 if final else 0.0,
+        "final_covered": 1.0 if final and bool(inside[last]) else 0.0,
+        "final_abs_error_pct": math.nan,
+        "final_half_width_pct": math.nan,
+    }
+    if final:
+        ref = abs(float(truth[last]))
+        out["final_abs_error_pct"] = 100.0 * abs(float(est[last] - truth[last])) / ref
+        out["final_half_width_pct"] = 100.0 * 0.5 * float(hi[last] - lo[last]) / ref
+    return out
+
+
+def clopper_pearson(successes: int, trials: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) binomial confidence interval of a proportion.
+
+    Parameters
+    ----------
+    successes
+        Successes k.
+    trials
+        Trials n (>= 0).
+    level
+        Confidence level.
+
+    Returns
+    -------
+    tuple of (float, float)
+        ``(lo, hi)``: the ``(1 - level) / 2`` quantile of Beta(k, n - k + 1)
+        (0 for k = 0) and the ``(1 + level) / 2`` quantile of Beta(k + 1, n - k)
+        (1 for k = n); (NaN, NaN) without trials.
+    """
+    from scipy.stats import beta
+
+    if trials <= 0:
+        return math.nan, math.nan
+    alpha = 1.0 - level
+    k, n = successes, trials
+    lo = 0.0 if k == 0 else float(beta.ppf(alpha / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - alpha / 2, k + 1, n - k))
+    return lo, hi
+
+
+def _pooled_ci95(covered: FloatArray, scored: FloatArray) -> tuple[float, float]:
+    """95 % interval of sum(covered) / sum(scored) with the run as the unit (ratio estimate)."""
+    keep = scored > 0
+    c, n = covered[keep], scored[keep]
+    k = int(c.size)
+    if k < 2:
+        return math.nan, math.nan
+    p = float(c.sum() / n.sum())
+    se = math.sqrt(k / (k - 1) * float(np.sum((c - p * n) ** 2))) / float(n.sum())
+    z = 1.959963984540054
+    return max(0.0, p - z * se), min(1.0, p + z * se)
+
+
+def coverage_rows(runs: Mapping[str, Sequence[Mapping[str, float]]]) -> tuple[CoverageRow, ...]:
+    """Aggregate per-run :func:`interval_coverage` counts into one :class:`CoverageRow` per terrain.
+
+    Parameters
+    ----------
+    runs
+        Terrain -> the per-run counts, in seed order.
+
+    Returns
+    -------
+    tuple of CoverageRow
+        One row per terrain, in the mapping's order.
+    """
+    rows = []
+    for terrain, per_run in runs.items():
+        covered = np.asarray([r["covered"] for r in per_run], dtype=np.float64)
+        scored = np.asarray([r["scored"] for r in per_run], dtype=np.float64)
+        final_n = sum(int(r["final_scored"]) for r in per_run)
+        final_k = sum(int(r["final_covered"]) for r in per_run)
+        ci_lo, ci_hi = clopper_pearson(final_k, final_n)
+        p_lo, p_hi = _pooled_ci95(covered, scored)
+        total = float(scored.sum())
+        with np.errstate(invalid="ignore", divide="ignore"):
+            per = covered[scored > 0] / scored[scored > 0]
+        err = [r["final_abs_error_pct"] for r in per_run if r["final_scored"]]
+        half = [r["final_half_width_pct"] for r in per_run if r["final_scored"]]
+        rows.append(
+            CoverageRow(
+                terrain=terrain,
+                runs=len(per_run),
+                pooled_coverage=float(covered.sum()) / total if total > 0 else math.nan,
+                final_sample_coverage=final_k / final_n if final_n else math.nan,
+                final_sample_ci95_lo=ci_lo,
+                final_sample_ci95_hi=ci_hi,
+                pooled_ci95_lo=p_lo,
+                pooled_ci95_hi=p_hi,
+                final_sample_runs=final_n,
+                scored_samples=int(total),
+                run_coverage_min=float(per.min()) if per.size else math.nan,
+                final_abs_error_median_pct=float(np.median(err)) if err else math.nan,
+                final_half_width_median_pct=float(np.median(half)) if half else math.nan,
+            )
+        )
+    return tuple(rows)
+
+
+def measure_coverage(
+    runs: int = COVERAGE_RUNS,
+    *,
+    terrains: Sequence[str] = TERRAINS,
+    duration_s: float | None = None,
+    workers: int = 2,
+    progress: bool = False,
+) -> tuple[CoverageRow, ...]:
+    """Measure the coverage of the estimator's 95 % interval of mu_p over simulated runs.
+
+    Each terrain preset is simulated ``runs`` times in the ``paper`` noise mode
+    (noise seeds 0 .. runs-1), the estimator runs with its default settings, and
+    :func:`interval_coverage` counts the covered samples (:func:`coverage_rows`).
+    :func:`reproduce` does the same on the runs it shares with Table II.
+
+    Parameters
+    ----------
+    runs
+        Runs per terrain, >= 1.
+    terrains
+        Scenario presets.
+    duration_s
+        Override the presets' run length [s].
+    workers
+        Processes (1: in this process). Results do not depend on it.
+    progress
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    tuple of CoverageRow
+        One row per terrain.
+
+    Raises
+    ------
+    InputError
+        Bad ``runs`` or ``workers``.
+    """
+    _check_count("runs", runs)
+    _check_count("workers", workers)
+    tasks = [_Task(t, seed, 1.0, duration_s) for t in terrains for seed in range(runs)]
+    results = _run_all(tasks, workers, progress)
+    by_terrain: dict[str, list[dict[str, float]]] = {t: [] for t in terrains}
+    for task, res in zip(tasks, results, strict=True):
+        by_terrain[task.scenario].append(res)
+    return coverage_rows(by_terrain)
+
+
+def _check_count(name: str, value: object) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError(f"{name} must be an integer >= 1, got {value!r}")
+
+
 # ---------------------------------------------------------------- runs
 
 
@@ -445,6 +817,8 @@ def _run_task(task: _Task) -> dict[str, float]:
         change = terrain_change_time(t, cols["true_rci_kpa"])
         settle = settling_time(t, as_float(table["mu_peak"]), cols["true_mu_peak"], change)
         return {"change_s": change, "settle_s": settle}
+    if task.noise_factor == 1.0:
+        return score_run(cols, table) | interval_coverage(cols, table)
     return score_run(cols, table)
 
 
@@ -864,6 +1238,243 @@ def plot_transition(
     save_figure(fig, path)
 
 
+# ---------------------------------------------------------------- maneuverability
+
+
+def _steepest(args: tuple[Robot, ControllerKind, ClimbTest, float, float]) -> float:
+    """Bisect one controller's steepest climb (top level: runs in worker processes)."""
+    robot, kind, test, hi_deg, tol_deg = args
+    return steepest_slope_deg(robot, kind, test, hi_deg=hi_deg, tol_deg=tol_deg)
+
+
+def controller_comparison(
+    presets: Sequence[str] = MANEUVER_PRESETS,
+    *,
+    climb_test: ClimbTest = CLIMB_TEST,
+    tol_deg: float = CLIMB_TOL_DEG,
+    workers: int = 2,
+) -> tuple[ControllerComparison, dict[str, dict[str, SimulationResult]]]:
+    """Run velocity and traction control on the presets and bisect the steepest sandy climb.
+
+    The same measurement as
+    :func:`~terratrac.simulation.comparison.compare_controllers` (the same
+    :func:`~terratrac.simulation.comparison.run` and
+    :func:`~terratrac.simulation.comparison.run_metrics` per preset and
+    controller, the physical limit from
+    :func:`~terratrac.traversability.traverse` and the bisection of
+    :func:`~terratrac.simulation.comparison.steepest_slope_deg` with the bracket
+    of :func:`~terratrac.simulation.comparison.climb_limits`), keeping the runs
+    for the figures and bisecting the two controllers in parallel.
+
+    Parameters
+    ----------
+    presets
+        Scenario presets.
+    climb_test
+        Climb of the bisection.
+    tol_deg
+        Bisection tolerance [deg].
+    workers
+        Processes for the two bisections (1: in this process).
+
+    Returns
+    -------
+    tuple of (ControllerComparison, dict)
+        The comparison, and preset -> controller -> simulated run.
+    """
+    robot = load_robot("default")
+    results: dict[str, dict[str, SimulationResult]] = {}
+    metrics: list[RunMetrics] = []
+    for name in presets:
+        scenario = load_scenario(name)
+        results[name] = {}
+        for kind in CONTROLLERS:
+            res = run(scenario, kind)
+            results[name][kind] = res
+            metrics.append(run_metrics(res, kind))
+    limit = traverse(
+        robot, climb_test.rci_kpa, 0.0, climb_test.payload_kg, speed_mps=climb_test.speed_mps
+    ).max_slope_deg
+    hi = min(limit + 10.0, 60.0)
+    jobs = [(robot, kind, climb_test, hi, tol_deg) for kind in CONTROLLERS]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+            slopes = list(pool.map(_steepest, jobs))
+    else:
+        slopes = [_steepest(j) for j in jobs]
+    by_kind = dict(zip(CONTROLLERS, slopes, strict=True))
+    climb = ClimbLimits(
+        climb_test.rci_kpa, limit, by_kind["velocity"], by_kind["traction"], tol_deg
+    )
+    return ControllerComparison(tuple(metrics), climb), results
+
+
+def controller_table(cmp: ControllerComparison) -> dict[str, list[Any]]:
+    """Return the comparison as the columns of ``controllers.csv`` (:data:`CONTROLLER_COLUMNS`).
+
+    Parameters
+    ----------
+    cmp
+        The comparison (with its climb limits).
+
+    Returns
+    -------
+    dict of str to list
+        Column -> values, one row per preset and controller.
+    """
+    climb = cmp.climb
+    cols: dict[str, list[Any]] = {c: [] for c in CONTROLLER_COLUMNS}
+    for r in cmp.runs:
+        d = r.to_dict()
+        for c in CONTROLLER_COLUMNS[:-2]:
+            cols[c].append(d[c])
+        if climb is None:
+            slope = math.nan
+        else:
+            slope = climb.traction_deg if r.controller == "traction" else climb.velocity_deg
+        cols["steepest_sandy_slope_deg"].append(slope)
+        cols["physical_limit_deg"].append(math.nan if climb is None else climb.physical_limit_deg)
+    return cols
+
+
+def plot_maneuver(runs: Mapping[str, SimulationResult], path: str | Path, title: str) -> None:
+    """Draw body speed, slip of both axles and wheel torque over time, one line per controller.
+
+    Parameters
+    ----------
+    runs
+        Controller name -> simulated run of the same scenario.
+    path
+        Output PNG.
+    title
+        Figure title.
+    """
+    colors = {"velocity": "C3", "traction": "C0"}
+    fig, axes = new_figure(3, 1, figsize=(8.0, 8.0), sharex=True)
+    first = next(iter(runs.values())).trajectory
+    axes[0].plot(first.time_s, first.reference_speed_mps, "k:", lw=1.2, label="reference")
+    slip_top = 0.0
+    for kind, res in runs.items():
+        tr = res.trajectory
+        c = colors.get(kind, "C2")
+        axes[0].plot(tr.time_s, tr.body_speed_mps, color=c, lw=1.4, label=f"{kind} control")
+        axes[1].plot(tr.time_s, tr.slip_front, color=c, lw=1.2, label=f"{kind}: front")
+        axes[1].plot(tr.time_s, tr.slip_rear, color=c, lw=1.2, ls="--", label=f"{kind}: rear")
+        axes[2].plot(tr.time_s, tr.torque_front_nm, color=c, lw=1.2, label=f"{kind}: front")
+        axes[2].plot(tr.time_s, tr.torque_rear_nm, color=c, lw=1.2, ls="--", label=f"{kind}: rear")
+        slip_top = max(slip_top, float(np.nanmax(np.maximum(tr.slip_front, tr.slip_rear))))
+    if "traction" in runs:
+        tr = runs["traction"].trajectory
+        coeff = runs["traction"].scenario.robot.tire.coefficients
+        sp = as_float(traction_peak(tr.mobility_rear, coeff).slip_peak)
+        axes[1].plot(tr.time_s, sp, color="0.5", lw=1, ls=":", label="true S_p, rear (traction)")
+    axes[1].axhline(SPIN_SLIP, color="0.3", lw=0.8, ls="-.", label=f"spin: slip {SPIN_SLIP:g}")
+    axes[1].set_ylim(-0.05, min(1.05, max(0.3, 1.1 * slip_top)))
+    axes[0].set_ylabel("body speed [m/s]")
+    axes[1].set_ylabel("slip S [-]")
+    axes[2].set_ylabel("wheel torque [N m]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right", ncol=2)
+    axes[0].set_title(title)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def go_no_go_boundary(
+    robot: Robot,
+    rci_kpa: FloatArray,
+    *,
+    payload_kg: float = 0.0,
+    speed_mps: float = VALIDATION_TEST.speed_mps,
+) -> FloatArray:
+    """Steepest steady climb [deg] against RCI (:func:`~terratrac.traversability.traverse`).
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    rci_kpa
+        RCI grid [kPa].
+    payload_kg
+        Payload [kg].
+    speed_mps
+        Steady climbing speed [m/s] (drag of eq. 11).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``max_slope_deg`` at each RCI [deg].
+    """
+    return np.asarray(
+        [
+            traverse(robot, float(r), 0.0, payload_kg, speed_mps=speed_mps).max_slope_deg
+            for r in rci_kpa
+        ],
+        dtype=np.float64,
+    )
+
+
+def plot_go_no_go(
+    robot: Robot,
+    path: str | Path,
+    *,
+    rci_range_kpa: tuple[float, float] = GO_NO_GO_RCI_KPA,
+    speed_mps: float = VALIDATION_TEST.speed_mps,
+) -> dict[str, float]:
+    """Draw the go/no-go chart: steepest climbable slope against RCI, go region shaded.
+
+    Parameters
+    ----------
+    robot
+        The robot (no payload).
+    path
+        Output PNG.
+    rci_range_kpa
+        RCI range of the log x axis [kPa].
+    speed_mps
+        Steady climbing speed [m/s].
+
+    Returns
+    -------
+    dict of str to float
+        Terrain preset (``sandy``, ``firm``, ``grass``) -> steepest slope [deg],
+        plus ``rci_min_kpa`` / ``rci_max_kpa`` -> the boundary at the range ends.
+    """
+    from terratrac.traversability import terrain_rci_kpa
+
+    rci = np.geomspace(rci_range_kpa[0], rci_range_kpa[1], 80)
+    limit = go_no_go_boundary(robot, rci, speed_mps=speed_mps)
+    fig, ax = new_figure(figsize=(7.0, 4.6))
+    top = max(float(np.max(limit)) * 1.15, 5.0)
+    ax.fill_between(rci, 0.0, limit, color="C2", alpha=0.25, lw=0, label="go")
+    ax.fill_between(rci, limit, top, color="C3", alpha=0.12, lw=0, label="no-go")
+    ax.plot(rci, limit, "k", lw=2, label="steepest steady climb (traverse)")
+    out: dict[str, float] = {}
+    for i, terrain in enumerate(TERRAINS):
+        r = terrain_rci_kpa(terrain)
+        s = float(traverse(robot, r, 0.0, speed_mps=speed_mps).max_slope_deg)
+        out[terrain] = s
+        ax.axvline(r, color=f"C{i}", lw=0.8, ls=":")
+        ax.plot(r, s, "o", color=f"C{i}", ms=8, label=f"{terrain} (RCI {r:g} kPa): {s:.1f} deg")
+    ax.set_xscale("log")
+    ax.set_xlim(*rci_range_kpa)
+    ax.set_ylim(0.0, top)
+    ax.set_xlabel("rating cone index RCI [kPa] (log scale)")
+    ax.set_ylabel("slope [deg]")
+    ax.set_title(
+        f"go/no-go of the default robot ({robot.mass_kg:g} kg, no payload, {speed_mps:g} m/s)"
+    )
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    save_figure(fig, path)
+    out["rci_min_kpa"] = float(limit[0])
+    out["rci_max_kpa"] = float(limit[-1])
+    return out
+
+
 def simulation_figure(result: SimulationResult) -> Any:
     """Return a figure of body and wheel speed, slip and sinkage over time of a simulated run.
 
@@ -1082,13 +1693,26 @@ def reproduce(
     *,
     duration_s: float | None = None,
     noise_seeds: int = NOISE_SWEEP_SEEDS,
-    workers: int = 1,
+    workers: int = 2,
     progress: bool = True,
+    coverage_runs: int = COVERAGE_RUNS,
+    validation_cases: int = VALIDATION_CASES,
+    climb_tol_deg: float = CLIMB_TOL_DEG,
 ) -> ReproductionResult:
     """Reproduce the paper's Table II and figures, plus a noise sweep and a transition study.
 
     Writes into ``out_dir``: ``table2.csv``, ``table2.md``, ``noise_sweep.csv``,
-    the figures of :data:`FIGURE_NAMES` and ``report.md`` (each file atomically).
+    ``coverage.csv``, ``controllers.csv``, ``validation.csv``, the figures of
+    :data:`FIGURE_NAMES` and ``report.md`` (each file atomically).
+
+    Besides the paper's results the report has the coverage of the estimator's
+    95 % interval of mu_p (:func:`coverage_rows`, on ``coverage_runs`` runs per
+    terrain, the first ``seeds`` of them shared with Table II) and a
+    maneuverability section: velocity against traction control on
+    :data:`MANEUVER_PRESETS` (:func:`controller_comparison`), the go/no-go chart
+    (:func:`plot_go_no_go`) and the traversability validation
+    (:func:`~terratrac.simulation.comparison.validate_traversability`, with
+    :data:`VALIDATION_CONTROLLER`).
 
     Parameters
     ----------
@@ -1102,19 +1726,28 @@ def reproduce(
     noise_seeds
         Seeds per terrain and noise level in the noise sweep (at most ``seeds``).
     workers
-        Processes for the runs (1: in this process). Results do not depend on it.
+        Processes for the runs, the two bisections and the validation (1: in
+        this process). Results do not depend on it.
     progress
         Show a progress bar over the runs on stderr.
+    coverage_runs
+        Runs per terrain of the coverage measurement (seeds 0 .. N-1), >= 1.
+    validation_cases
+        Random cases of the traversability validation, >= 1.
+    climb_tol_deg
+        Bisection tolerance of the steepest sandy slope [deg], > 0.
 
     Returns
     -------
     ReproductionResult
-        Table II, noise sweep, transition time, runtime and the files written.
+        Table II, noise sweep, transition time, coverage, controller comparison,
+        validation, runtime and the files written.
 
     Raises
     ------
     InputError
-        Bad ``seeds``, ``duration_s`` or ``workers``; ``out_dir`` not creatable.
+        Bad ``seeds``, ``duration_s``, ``workers``, ``coverage_runs``,
+        ``validation_cases`` or ``climb_tol_deg``; ``out_dir`` not creatable.
     """
     start = time.perf_counter()
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
@@ -1123,6 +1756,10 @@ def reproduce(
         raise InputError(f"workers must be an integer >= 1, got {workers!r}")
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > SCORE_START_S):
         raise InputError(f"duration_s must be above {SCORE_START_S} s, got {duration_s}")
+    _check_count("coverage_runs", coverage_runs)
+    _check_count("validation_cases", validation_cases)
+    if not (isinstance(climb_tol_deg, int | float) and 0 < climb_tol_deg < 10):
+        raise InputError(f"climb_tol_deg must be in (0, 10) deg, got {climb_tol_deg!r}")
     out_dir = Path(out_dir)
     _prepare_dir(out_dir)
     n_noise = max(1, min(noise_seeds, seeds))
@@ -1130,7 +1767,7 @@ def reproduce(
     # every run, each once: Table II (factor 1), the sweep (factor 1 shared), the transition
     keys: dict[_Task, None] = {}
     for terrain in TERRAINS:
-        for seed in range(seeds):
+        for seed in range(max(seeds, coverage_runs)):
             keys[_Task(terrain, seed, 1.0, duration_s)] = None
         for factor in NOISE_FACTORS:
             for seed in range(n_noise):
@@ -1152,6 +1789,23 @@ def reproduce(
                 sweep.append(NoiseSweepRow(terrain, method, factor, base * factor, mu, ci, n))
     trans = [results[_Task("transition", s)] for s in range(seeds)]
     settle_mean, settle_ci, _ = mean_ci95(r["settle_s"] for r in trans)
+    coverage = coverage_rows(
+        {t: [results[_Task(t, s, 1.0, duration_s)] for s in range(coverage_runs)] for t in TERRAINS}
+    )
+    t_runs = time.perf_counter() - start
+
+    # maneuverability: controllers on the presets, steepest climb, validation of traverse
+    t0 = time.perf_counter()
+    comparison, maneuvers = controller_comparison(tol_deg=climb_tol_deg, workers=workers)
+    t_cmp = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    validation = validate_traversability(
+        validation_cases,
+        seed=VALIDATION_SEED,
+        controller=VALIDATION_CONTROLLER,
+        processes=workers,
+    )
+    t_val = time.perf_counter() - t0
 
     files: list[Path] = []
 
@@ -1163,6 +1817,12 @@ def reproduce(
     _write_rows(path("table2.csv"), TABLE2_COLUMNS, table2)
     _write_text(path("table2.md"), table2_markdown(table2))
     _write_rows(path("noise_sweep.csv"), [f.name for f in fields(NoiseSweepRow)], sweep)
+    _write_rows(path("coverage.csv"), COVERAGE_COLUMNS, coverage)
+    with open_writer(path("controllers.csv"), CONTROLLER_COLUMNS) as writer:
+        writer.write(controller_table(comparison))
+    vframe = validation.to_pandas()
+    with open_writer(path("validation.csv"), list(vframe.columns)) as writer:
+        writer.write({c: vframe[c].to_list() for c in vframe.columns})
 
     # figures
     plot_friction_curves([10.0, 15.0, 30.0, 50.0, 100.0], path("fig03_friction_slip.png"))
@@ -1201,6 +1861,13 @@ def reproduce(
         tcols["time_s"], as_float(ttable["mu_peak"]), tcols["true_mu_peak"], change
     )
     plot_transition(tcols, ttable, change, settle0, path("transition.png"))
+    for name in MANEUVER_PRESETS:
+        plot_maneuver(
+            maneuvers[name],
+            path(f"maneuver_{name}.png"),
+            f"{name}: velocity (PI) control against traction control",
+        )
+    go_limits = plot_go_no_go(robot, path("go_no_go.png"))
 
     runtime = time.perf_counter() - start
     report = _report_markdown(
@@ -1217,6 +1884,15 @@ def reproduce(
         runtime_s=runtime,
         workers=workers,
     )
+    report += _extra_markdown(
+        coverage=coverage,
+        comparison=comparison,
+        maneuvers=maneuvers,
+        go_limits=go_limits,
+        validation=validation,
+        timings={"runs": t_runs, "comparison": t_cmp, "validation": t_val},
+        duration_s=duration_s,
+    )
     _write_text(path("report.md"), report)
     return ReproductionResult(
         table2=table2,
@@ -1229,6 +1905,9 @@ def reproduce(
         runtime_s=runtime,
         out_dir=out_dir,
         files=tuple(files),
+        coverage=coverage,
+        controllers=comparison,
+        validation=validation,
     )
 
 
@@ -1545,9 +2224,315 @@ def _report_markdown(
         "- **Transition time.** Measured from the first sample at which the RCI under the "
         "measured wheel changes until the last sample outside the 5 % band of the "
         "(load-dependent) true mu_p; samples without a valid estimate count as outside.",
-        "## Files",
-        "`table2.csv`, `table2.md`, `noise_sweep.csv`, "
-        + ", ".join(f"`{f}`" for f in FIGURE_NAMES)
-        + ", `report.md`.",
     ]
     return "\n".join(_paragraphs(*parts))
+
+
+def _fmt_time(value: float) -> str:
+    return "never (inf)" if value == math.inf else _fmt(value)
+
+
+def _pct(x: float, digits: int = 1) -> str:
+    return _fmt(100.0 * x, digits) + " %"
+
+
+def _target_verdict(x: float) -> str:
+    lo, hi = COVERAGE_TARGET
+    if not math.isfinite(x):
+        return "n/a"
+    if x < lo:
+        return "below"
+    if x > hi:
+        return "above"
+    return "yes"
+
+
+def _coverage_markdown(rows: Sequence[CoverageRow], duration_s: float | None) -> list[str]:
+    lo_t, hi_t = COVERAGE_TARGET
+    length = f"{duration_s:g} s" if duration_s is not None else "the presets' length"
+    runs = sorted({r.runs for r in rows})
+    runs_text = " / ".join(str(n) for n in runs)
+    header = (
+        "terrain",
+        "runs",
+        "scored samples",
+        "pooled coverage",
+        "pooled 95 % CI (run as unit)",
+        "lowest run",
+        "final-sample coverage",
+        "final-sample 95 % CI",
+        "runs scored at the end",
+        "in 93-97 % (pooled / final)",
+    )
+    body = [
+        (
+            r.terrain,
+            str(r.runs),
+            str(r.scored_samples),
+            _pct(r.pooled_coverage, 2),
+            f"{_pct(r.pooled_ci95_lo, 2)} - {_pct(r.pooled_ci95_hi, 2)}",
+            _pct(r.run_coverage_min, 1),
+            _pct(r.final_sample_coverage, 1),
+            f"{_pct(r.final_sample_ci95_lo, 1)} - {_pct(r.final_sample_ci95_hi, 1)}",
+            str(r.final_sample_runs),
+            f"{_target_verdict(r.pooled_coverage)} / {_target_verdict(r.final_sample_coverage)}",
+        )
+        for r in rows
+    ]
+    verdicts = []
+    for r in rows:
+        pooled = _target_verdict(r.pooled_coverage)
+        final = _target_verdict(r.final_sample_coverage)
+        text = (
+            f"On **{r.terrain}** the interval covers the true mu_p in "
+            f"{_pct(r.pooled_coverage, 2)} of the scored samples "
+            + ("(inside the target)" if pooled == "yes" else f"(**{pooled} the target**)")
+            + f" and at the final sample of {_pct(r.final_sample_coverage, 1)} of the runs "
+            f"(95 % CI {_pct(r.final_sample_ci95_lo, 1)} - {_pct(r.final_sample_ci95_hi, 1)}, "
+            + ("inside the target" if final == "yes" else f"**{final} the target**")
+            + "). At the final sample the median absolute error of mu_p is "
+            f"{_fmt(r.final_abs_error_median_pct, 3)} % of the truth and the median half-width "
+            f"of the interval {_fmt(r.final_half_width_median_pct, 3)} %"
+        )
+        ratio = r.final_abs_error_median_pct / max(r.final_half_width_median_pct, 1e-300)
+        if final == "below" and math.isfinite(ratio):
+            text += (
+                f": the typical error there is {ratio:.1f} times the half-width, so the "
+                "interval is too narrow for the error left at that instant (the estimate "
+                "carries a bias that its interval does not account for)."
+            )
+        elif final == "above" and math.isfinite(ratio):
+            text += f": the typical error is {ratio:.2f} times the half-width (a wide interval)."
+        else:
+            text += "."
+        verdicts.append(text)
+    return [
+        "## Coverage of the 95 % interval of mu_p (not in the paper)",
+        f"Each terrain preset was simulated {runs_text} times (noise seeds from 0, `paper` "
+        f"noise mode, run length {length}; the first runs are those of Table II) and the "
+        "estimator run with its default settings. A sample is scored when it lies after the "
+        "first second and the estimator flags it valid (the samples of Table II); it is "
+        "covered when `mu_peak_lo <= true_mu_peak <= mu_peak_hi`. The **pooled coverage** is "
+        "covered over scored samples, all runs together; its interval treats the run as the "
+        "unit (the samples of one run are strongly correlated, so a binomial interval over "
+        "samples would be far too narrow). The **final-sample coverage** looks at one fixed "
+        "instant, the last sample of each run: one independent Bernoulli trial per run, with "
+        "its exact (Clopper-Pearson) binomial 95 % interval. The nominal level is 95 %; the "
+        f"target is {100 * lo_t:g}-{100 * hi_t:g} %. The estimator was not tuned for this "
+        "measurement; the numbers are what it gives.",
+        _markdown_table(header, body),
+        *verdicts,
+    ]
+
+
+def _maneuver_paragraph(name: str, runs: Mapping[str, SimulationResult], cmp: Any) -> str:
+    parts = []
+    for kind in CONTROLLERS:
+        tr = runs[kind].trajectory
+        m = cmp.get(name, kind)
+        peak = float(np.nanmax(np.maximum(tr.slip_front, tr.slip_rear)))
+        parts.append(
+            f"With {kind} control the largest slip of either axle is {peak:.3f}, the slip "
+            f"exceeds {SPIN_SLIP:g} for {m.slip_above_0_9_s:.2f} s and an axle runs past its "
+            f"true S_p for {m.time_past_peak_s:.2f} s, the largest wheel torque is "
+            f"{m.max_torque_nm:.0f} N m, "
+            + (
+                "the speed never settles within 5 % of the final reference"
+                if m.time_to_target_s == math.inf
+                else f"the speed settles to the final reference {_fmt(m.time_to_target_s)} s "
+                "after its last change"
+            )
+            + f" and the run costs {_fmt(m.energy_per_m_j, 1)} J/m over {m.distance_m:.2f} m."
+        )
+    sc = runs["velocity"].scenario
+    desc = sc.description if getattr(sc, "description", "") else sc.name
+    return (
+        f"`{name}` ({desc.rstrip('.')}): body speed against the reference (top), slip of the "
+        "front (solid) and rear (dashed) axle with the rear axle's true S_p and the spin "
+        "threshold (middle) and the wheel torques (bottom), velocity control in red, "
+        "traction control in blue. "
+        + " ".join(parts)
+        + " Traction control is "
+        + ("" if cmp.traction_beats_velocity(name) else "**not** ")
+        + "better on this preset by the comparison's test (no slower to the target, less "
+        "energy per metre, no more spin time)."
+    )
+
+
+def _extra_markdown(
+    *,
+    coverage: Sequence[CoverageRow],
+    comparison: ControllerComparison,
+    maneuvers: Mapping[str, Mapping[str, SimulationResult]],
+    go_limits: Mapping[str, float],
+    validation: TraversabilityValidation,
+    timings: Mapping[str, float],
+    duration_s: float | None,
+) -> str:
+    parts = _coverage_markdown(coverage, duration_s)
+    climb = comparison.climb
+    assert climb is not None
+    header = (
+        "preset",
+        "controller",
+        "time to target [s]",
+        "distance [m]",
+        "energy per metre [J/m]",
+        "slip > 0.9 [s]",
+        "past true S_p [s]",
+        "max torque [N m]",
+        "traction better?",
+    )
+    body = [
+        (
+            r.scenario,
+            r.controller,
+            _fmt_time(r.time_to_target_s),
+            _fmt(r.distance_m),
+            _fmt(r.energy_per_m_j, 1),
+            _fmt(r.slip_above_0_9_s),
+            _fmt(r.time_past_peak_s),
+            _fmt(r.max_torque_nm, 0),
+            ("yes" if comparison.traction_beats_velocity(r.scenario) else "no")
+            if r.controller == "traction"
+            else "",
+        )
+        for r in comparison.runs
+    ]
+    better = [n for n in comparison.scenarios if comparison.traction_beats_velocity(n)]
+    ratios = {
+        n: comparison.get(n, "traction").energy_per_m_j
+        / comparison.get(n, "velocity").energy_per_m_j
+        for n in comparison.scenarios
+    }
+    energy_ratio = ", ".join(f"{n}: {r:.3g}" for n, r in ratios.items())
+    climb_rows = [
+        ("physical limit (traverse)", _fmt(climb.physical_limit_deg, 3), ""),
+        (
+            "velocity control",
+            _fmt(climb.velocity_deg, 3),
+            f"{100 * climb.relative_error('velocity'):+.2f} %",
+        ),
+        (
+            "traction control",
+            _fmt(climb.traction_deg, 3),
+            f"{100 * climb.relative_error('traction'):+.2f} %",
+        ),
+    ]
+    parts += [
+        "## Maneuverability: velocity control against traction control (not in the paper)",
+        "The velocity controller is the presets' PI speed loop on the total traction force; "
+        "the traction controller wraps the same loop and caps each axle's torque so that its "
+        "slip stays just below the S_p estimated live by one estimator per axle "
+        "(`terratrac.simulation.traction_control`). Both drive the same simulated robot with "
+        "the same sensor noise. Metrics (`terratrac.simulation.comparison.run_metrics`): "
+        "time from the last reference change until the speed stays within ±5 % of the final "
+        "reference (`inf`: never), distance made good, drive energy (sum of |T w|) per metre, "
+        f"time with the slip of any axle above {SPIN_SLIP:g} (spinning) and above the axle's "
+        "true S_p (past the peak). The table is `controllers.csv`.",
+        _markdown_table(header, body),
+        f"Traction control is better (no slower, less energy per metre, no more spinning) on "
+        f"{len(better)} of {len(comparison.scenarios)} presets"
+        + (f" ({', '.join(better)})" if better else "")
+        + f". Its energy per metre relative to velocity control is {energy_ratio}. Over a "
+        "fixed run time a velocity controller that overshoots travels further, so the "
+        "distance is reported but not part of the test.",
+    ]
+    for name in comparison.scenarios:
+        parts += [
+            f"### {name}",
+            f"![maneuver {name}](maneuver_{name}.png)",
+            _maneuver_paragraph(name, maneuvers[name], comparison),
+        ]
+    test = CLIMB_TEST
+    parts += [
+        "### Steepest sandy slope",
+        f"The steepest slope each controller climbs on sand (RCI {climb.rci_kpa:g} kPa): the "
+        f"robot starts at rest, ramps to {test.speed_mps:g} m/s, meets a "
+        f"{test.slope_length_m:g} m slope after {test.approach_m:g} m and must reach its top at "
+        f"{test.threshold_mps:g} m/s or faster; bisection in the simulator to "
+        f"{climb.tol_deg:g} deg. The physical limit is the steepest steady climb of "
+        "`traverse` (both axles at their own peak traction at their transferred loads, "
+        "eq. 5, 12-13).",
+        _markdown_table(("", "steepest slope [deg]", "against the limit"), climb_rows),
+        f"Traction control climbs {_fmt(climb.traction_deg, 2)} deg, "
+        f"{100 * climb.relative_error('traction'):+.2f} % of the physical limit of "
+        f"{_fmt(climb.physical_limit_deg, 2)} deg; velocity control "
+        f"{_fmt(climb.velocity_deg, 2)} deg ({100 * climb.relative_error('velocity'):+.2f} %): "
+        "past the peak of eq. 5 its wheels spin up and it stalls on slopes the ground "
+        "could carry. The bisection's tolerance and the success definition's own slack "
+        "(see `terratrac.simulation.comparison`) bound how far above the limit a result can "
+        "lie.",
+        "### Go/no-go chart",
+        "![go/no-go](go_no_go.png)",
+        "The steepest slope the default robot (no payload) can climb at a steady "
+        f"{VALIDATION_TEST.speed_mps:g} m/s against the soil's RCI, from "
+        "`terratrac.traversability.traverse` (peak traction of each axle at its transferred "
+        "load, motor limit included): below the line is go, above it no-go. It rises from "
+        f"{go_limits['rci_min_kpa']:.1f} deg at {GO_NO_GO_RCI_KPA[0]:g} kPa to "
+        f"{go_limits['rci_max_kpa']:.1f} deg at {GO_NO_GO_RCI_KPA[1]:g} kPa and flattens on "
+        "firm ground, where mu_p saturates. The three terrains: "
+        + ", ".join(f"{t} {go_limits[t]:.1f} deg" for t in TERRAINS)
+        + ".",
+        *_validation_markdown(validation),
+        "### Time spent",
+        f"Simulation and estimation runs (Table II, noise sweep, transition, coverage): "
+        f"{timings['runs']:.1f} s; controller comparison and the two bisections: "
+        f"{timings['comparison']:.1f} s; validation: {timings['validation']:.1f} s.",
+        "## Files",
+        "`table2.csv`, `table2.md`, `noise_sweep.csv`, `coverage.csv`, `controllers.csv`, "
+        "`validation.csv`, " + ", ".join(f"`{f}`" for f in FIGURE_NAMES) + ", `report.md`.",
+    ]
+    return "\n" + "\n".join(_paragraphs(*parts))
+
+
+def _validation_markdown(v: TraversabilityValidation) -> list[str]:
+    n = len(v.cases)
+    agree = sum(c.agrees for c in v.cases)
+    lo, hi = clopper_pearson(agree, n)
+    dis = v.disagreements
+    blown = sum(c.blown_up for c in v.cases)
+    pred_go = sum(c.predicted_go for c in v.cases)
+    text = (
+        f"`validate_traversability` drew {n} random cases (seed {v.seed}: RCI log-uniform in "
+        "150-2500 kPa, slope 0-35 deg, payload 0-500 kg), predicted go/no-go with "
+        f"`traverse` ({pred_go} go, {n - pred_go} no-go) and simulated each climb "
+        f"({VALIDATION_TEST.slope_length_m:g} m of slope at {VALIDATION_TEST.speed_mps:g} m/s, "
+        f"success at {VALIDATION_TEST.threshold_mps:g} m/s or faster at the top) with "
+        f"**{v.controller} control**, the motor limit lifted in both so that only traction "
+        f"decides. Agreement: **{agree} of {n} ({_pct(v.agreement, 1)}; exact 95 % CI "
+        f"{_pct(lo, 1)} - {_pct(hi, 1)})**; {blown} simulated runs were flagged as "
+        "integrator blow-ups (counted as failed climbs). "
+    )
+    if not dis:
+        text += "There are no disagreements. The full case list is `validation.csv`."
+        return ["### Traversability validation", text]
+    text += (
+        f"{len(dis)} disagreement{'s' if len(dis) > 1 else ''}, the farthest "
+        f"{v.max_disagreement_deg:.2f} deg from the predicted limit (all cases: "
+        "`validation.csv`):"
+    )
+    rows = [
+        (
+            _fmt(c.rci_kpa, 1),
+            _fmt(c.slope_deg),
+            _fmt(c.payload_kg, 1),
+            "go" if c.predicted_go else "no-go",
+            "go" if c.simulated_go else "no-go",
+            _fmt(c.predicted_limit_deg),
+            f"{c.distance_deg:+.2f}",
+            "yes" if c.blown_up else "",
+        )
+        for c in dis
+    ]
+    header = (
+        "RCI [kPa]",
+        "slope [deg]",
+        "payload [kg]",
+        "predicted",
+        "simulated",
+        "predicted limit [deg]",
+        "slope - limit [deg]",
+        "blow-up",
+    )
+    return ["### Traversability validation", text, _markdown_table(header, rows)]
