@@ -329,8 +329,49 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(
         args.terrain, duration_s=args.duration_s, seed=args.seed, noise_mode=args.noise
     )
-    result = simulate(scenario)
+    controller = None
+    if args.controller == "traction":
+        from terratrac.simulation.traction_control import TractionController
+
+        controller = TractionController.for_scenario(scenario)
+    result = simulate(scenario, controller=controller)
     _print(write_simulation(result, args.out, args.plot), args.json)
+    return EXIT_OK
+
+
+def cmd_traverse(args: argparse.Namespace) -> int:
+    """Go/no-go answer for a slope on a terrain (optionally from an estimate log)."""
+    from terratrac.jobs import last_valid_terrain
+    from terratrac.traversability import traverse
+
+    robot = _robot(args)
+    interval = None
+    if args.from_log is not None:
+        if args.terrain is not None:
+            raise InputError("give either --terrain or --from-log, not both")
+        rci, lo, hi = last_valid_terrain(args.from_log)
+        terrain: float | str = rci
+        interval = (lo, hi)
+    elif args.terrain is None:
+        raise InputError("give --terrain sandy|firm|grass|RCI_KPA or --from-log EST.csv")
+    else:
+        try:
+            terrain = float(args.terrain)
+        except ValueError:
+            terrain = args.terrain
+    result = traverse(
+        robot,
+        terrain,
+        args.slope_deg,
+        args.payload_kg,
+        speed_mps=args.speed_mps,
+        rci_interval_kpa=interval,
+    )
+    out = result.to_dict()
+    out["rci_kpa"] = result.rci_kpa
+    if interval is not None:
+        out["rci_kpa_lo"], out["rci_kpa_hi"] = interval
+    _print(out, args.json)
     return EXIT_OK
 
 
@@ -447,8 +488,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--slow-forgetting",
         type=_number("0 or in (0, 1]", lambda v: 0 <= v <= 1),
-        default=0.99,
-        help="slow RLS forgetting used while the terrain is steady; 0 = the paper's single filter",
+        default=0.995,
+        help="forgetting of the slow RLS filter that gives the estimate; "
+        "0 = the paper's single filter (--forgetting)",
     )
     p.add_argument("--slip-noise", type=positive, default=0.005, help="std of a measured slip [-]")
     p.add_argument(
@@ -507,7 +549,37 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", type=Path, required=True, help="drive log (.csv or .parquet)")
     p.add_argument("--plot", type=Path, help="figure of speed, slip and sinkage (.png)")
+    p.add_argument(
+        "--controller",
+        choices=["velocity", "traction"],
+        default="velocity",
+        help="PI speed control, or speed control with each axle's slip held at the "
+        "live estimate of S_p (default: velocity)",
+    )
     p.set_defaults(func=cmd_simulate)
+
+    p = command(
+        "traverse",
+        "go/no-go on a slope: margin, steepest slope, acceleration, braking, best payload",
+        "terratrac traverse --terrain sandy --slope-deg 15 --payload-kg 100 --json\n"
+        "  terratrac traverse --from-log est.csv --slope-deg 12 --json",
+    )
+    p.add_argument(
+        "--terrain",
+        metavar="sandy|firm|grass|RCI_KPA",
+        help="terrain preset or a rating cone index [kPa]",
+    )
+    p.add_argument("--slope-deg", type=any_finite, required=True, help="slope [deg], + uphill")
+    p.add_argument("--payload-kg", type=non_negative, default=0.0, help="payload [kg]")
+    p.add_argument("--speed-mps", type=non_negative, default=0.0, help="climb speed for drag [m/s]")
+    p.add_argument(
+        "--from-log",
+        type=Path,
+        metavar="EST.csv",
+        help="take the terrain (RCI and its interval) from the last valid row of an estimate",
+    )
+    _add_robot_options(p)
+    p.set_defaults(func=cmd_traverse)
 
     p = command(
         "reproduce",

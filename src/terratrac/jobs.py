@@ -15,11 +15,12 @@ import numpy as np
 from terratrac.errors import InputError
 from terratrac.estimation.estimator import (
     ESTIMATE_COLUMNS,
+    REASONS,
     EstimatorConfig,
     OnlineEstimator,
     summarize,
 )
-from terratrac.io import open_log, open_writer
+from terratrac.io import Categorical, open_log, open_writer
 from terratrac.robot import Robot
 
 INPUT_COLUMNS = (
@@ -53,7 +54,7 @@ def estimate_log(
     config: EstimatorConfig | None = None,
     *,
     topics: Mapping[str, str] | str | Path | None = None,
-    chunk_rows: int = 262_144,
+    chunk_rows: int = 16_384,
     progress: bool = False,
 ) -> dict[str, Any]:
     """Estimate the traction peak along a drive log, chunk by chunk.
@@ -120,7 +121,10 @@ def estimate_log(
             )
             _merge(total, summarize(table))
             if writer is not None:
-                writer.write({**table.columns, **{c: cols[c] for c in passthrough}})
+                out: dict[str, Any] = dict(table.columns)
+                if table.reason_code is not None:  # no per-row Python strings
+                    out["reason"] = Categorical(table.reason_code, REASONS)
+                writer.write({**out, **{c: cols[c] for c in passthrough}})
             if bar is not None:
                 bar.update(len(table))
         if total["samples"] == 0:
@@ -141,3 +145,61 @@ def finite_or_none(value: Any) -> Any:
     if isinstance(value, float) and not np.isfinite(value):
         return None
     return value
+
+
+def last_valid_terrain(estimate_path: str | Path) -> tuple[float, float, float]:
+    """RCI and its interval [kPa] from the last valid row of an estimate file.
+
+    Parameters
+    ----------
+    estimate_path
+        A ``.csv`` or ``.parquet`` written by :func:`estimate_log`.
+
+    Returns
+    -------
+    tuple of float
+        ``(rci_kpa, rci_kpa_lo, rci_kpa_hi)``.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, not an estimate, or has no valid row.
+    """
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    path = Path(estimate_path)
+    needed = ["rci_kpa", "rci_kpa_lo", "rci_kpa_hi", "valid"]
+    if not path.is_file():
+        raise InputError("file not found", source=str(path))
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            names = pq.read_schema(path).names
+            missing = [c for c in needed if c not in names]
+            table = None if missing else pq.read_table(path, columns=needed)
+        else:
+            with path.open("rb") as fh:
+                header = fh.readline().decode("utf-8", errors="replace").strip()
+            names = [n.strip().strip('"') for n in header.split(",")]
+            missing = [c for c in needed if c not in names]
+            table = None
+            if not missing:
+                types = {c: pa.float64() for c in needed[:3]} | {"valid": pa.bool_()}
+                opts = pacsv.ConvertOptions(include_columns=needed, column_types=types)
+                table = pacsv.read_csv(path, convert_options=opts)
+    except (pa.ArrowInvalid, OSError, UnicodeDecodeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"cannot read the estimate: {first}", source=str(path)) from None
+    if missing or table is None:
+        raise InputError(
+            f"not an estimate file (no column {', '.join(repr(c) for c in missing)}); "
+            "write one with terratrac estimate --out",
+            source=str(path),
+        )
+    valid = np.flatnonzero(table.column("valid").to_numpy(zero_copy_only=False))
+    if valid.size == 0:
+        raise InputError("the estimate has no valid row", source=str(path))
+    i = int(valid[-1])
+    rci, lo, hi = (float(table.column(c)[i].as_py()) for c in needed[:3])
+    return rci, lo, hi

@@ -273,9 +273,13 @@ class EstimateTable:
     ----------
     columns
         Column name -> array (float64; ``valid``/``used`` bool; ``reason`` str).
+    reason_code
+        The ``reason`` column as indices into :data:`REASONS` (int8), for
+        writers that store it as a categorical column.
     """
 
     columns: dict[str, np.ndarray]
+    reason_code: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.columns["time_s"])
@@ -1025,7 +1029,7 @@ class OnlineEstimator:
                 "used": used,
                 "reason": _reason_column(code, present),
             }
-        return EstimateTable(cols)
+        return EstimateTable(cols, reason_code=code)
 
 
 def _column(values: ArrayLike, n: int, name: str) -> FloatArray:

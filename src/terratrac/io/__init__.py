@@ -42,7 +42,7 @@ from terratrac.io.bag import (
 from terratrac.io.csvlog import CsvLogReader
 from terratrac.io.parquetlog import ParquetLogReader
 from terratrac.io.reader import LOG_SUFFIXES, open_log, read_log
-from terratrac.io.writer import WRITER_SUFFIXES, LogWriter, open_writer
+from terratrac.io.writer import WRITER_SUFFIXES, Categorical, LogWriter, open_writer
 
 __all__ = [
     "DEFAULT_CHUNK_ROWS",
@@ -56,6 +56,7 @@ __all__ = [
     "WRITER_SUFFIXES",
     "BagLogReader",
     "BagSummary",
+    "Categorical",
     "CsvLogReader",
     "LogChunk",
     "LogReader",

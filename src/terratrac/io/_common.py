@@ -20,7 +20,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Self
+from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
@@ -260,3 +260,12 @@ def rechunk(
             columns = {name: values[:keep] for name, values in columns.items()}
         if columns and next(iter(columns.values())).shape[0]:
             yield LogChunk(columns, first_row + line_offset, first_row)
+
+
+def float_column(array: Any) -> FloatArray:
+    """Copy a float64 Arrow array to NumPy, nulls as NaN (without pyarrow's pandas shim)."""
+    if array.null_count:
+        array = array.fill_null(float("nan"))
+    data = array.buffers()[1]  # [validity, values]; read directly, no pandas import
+    values = np.frombuffer(data, dtype=np.float64, count=array.offset + len(array))
+    return values[array.offset :].copy()

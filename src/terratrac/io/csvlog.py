@@ -29,8 +29,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from terratrac.errors import InputError
 from terratrac.io._common import (
     DEFAULT_CHUNK_ROWS,
@@ -38,6 +36,7 @@ from terratrac.io._common import (
     LogChunk,
     LogReader,
     check_column_names,
+    float_column,
     rechunk,
 )
 
@@ -182,12 +181,7 @@ class CsvLogReader(LogReader):
                 except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
                     raise self._locate(err, rows_done, bad_rows) from None
                 rows_done += batch.num_rows
-                yield {
-                    name: np.asarray(
-                        batch.column(i).to_numpy(zero_copy_only=False), dtype=np.float64
-                    )
-                    for i, name in enumerate(self.columns)
-                }
+                yield {name: float_column(batch.column(i)) for i, name in enumerate(self.columns)}
 
     def _locate(self, err: Exception, rows_done: int, bad_rows: list[Any]) -> InputError:
         """Turn a pyarrow parse/convert error into an InputError with line, column, value."""

@@ -14,8 +14,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from terratrac.errors import InputError
 from terratrac.io._common import (
     DEFAULT_CHUNK_ROWS,
@@ -23,6 +21,7 @@ from terratrac.io._common import (
     LogChunk,
     LogReader,
     check_column_names,
+    float_column,
     rechunk,
 )
 
@@ -107,10 +106,7 @@ class ParquetLogReader(LogReader):
             parquet = pq.ParquetFile(self.source)
             for batch in parquet.iter_batches(batch_size=self.chunk_rows):
                 yield {
-                    name: np.asarray(
-                        batch.column(i).cast(pa.float64()).to_numpy(zero_copy_only=False),
-                        dtype=np.float64,
-                    )
+                    name: float_column(batch.column(i).cast(pa.float64()))
                     for i, name in enumerate(self.columns)
                 }
         except (pa.ArrowInvalid, pa.ArrowIOError, OSError) as err:

@@ -28,6 +28,7 @@ import io
 import os
 import tempfile
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any, Self
@@ -47,6 +48,25 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+@dataclass(frozen=True, slots=True)
+class Categorical:
+    """A text column stored as integer codes into a short list of labels.
+
+    Attributes
+    ----------
+    codes
+        Index into ``categories`` for every row.
+    categories
+        The labels.
+    """
+
+    codes: np.ndarray
+    categories: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.codes)
 
 
 class LogWriter:
