@@ -216,7 +216,12 @@ class LogWriter:
                 write_options=pacsv.WriteOptions(include_header=False, quoting_style="needed"),
             )
         else:
-            self._sink = pq.ParquetWriter(str(self._tmp), self._schema)
+            # Dictionary encoding only where it pays (text, flags): on float
+            # measurements it costs five times the write time and saves nothing.
+            import pyarrow as pa
+
+            coded = [f.name for f in self._schema if not pa.types.is_floating(f.type)]
+            self._sink = pq.ParquetWriter(str(self._tmp), self._schema, use_dictionary=coded)
 
     # -- finishing -----------------------------------------------------------
 
