@@ -6,7 +6,9 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 
 1. Estimator: batch throughput and streaming cost (``estimator_bench``).
 2. Simulator: realtime factor and speed against ``solve_ivp`` (``simulation_bench``).
-3. Memory: ``terratrac estimate`` on a 10-million-row CSV in a subprocess under
+3. Fault recovery: samples until the estimate is back after each kind of fault.
+4. Traction control against velocity control, steepest slope, traversability.
+5. Memory: ``terratrac estimate`` on a 10-million-row CSV in a subprocess under
    ``/usr/bin/time -v``, next to a read-only pass over the same file.
 """
 
@@ -76,6 +78,10 @@ def main() -> None:
     estimator_bench.main()
     print("\n== simulator ==")
     simulation_bench.main()
+    print("\n== fault recovery ==")
+    fault_bench.main()
+    print("\n== traction control and traversability ==")
+    control_bench.main()
     print("\n== memory on a 10-million-row log ==")
     memory_bench()
 
