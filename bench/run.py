@@ -25,7 +25,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import control_bench
 import estimator_bench
+import fault_bench
 import io_bench
 import simulation_bench
 
