@@ -198,7 +198,20 @@ def test_help_has_an_example(capsys: pytest.CaptureFixture[str], name: str) -> N
 
 def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     out = tmp_path / "results"
-    res = run_cli(capsys, "reproduce", "--out", out, "--seeds", "2", "--json", "--no-progress")
+    res = run_cli(
+        capsys,
+        "reproduce",
+        "--out",
+        out,
+        "--seeds",
+        "2",
+        "--coverage-runs",
+        "3",
+        "--validation-cases",
+        "4",
+        "--json",
+        "--no-progress",
+    )
     assert res.code == 0, res
     data = res.json()
     assert data["seeds"] == 2

@@ -379,7 +379,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     """Reproduce the paper's Table II and figures into a directory, with a report."""
     from terratrac.report import reproduce
 
-    result = reproduce(args.out, seeds=args.seeds, progress=args.progress)
+    result = reproduce(
+        args.out,
+        seeds=args.seeds,
+        progress=args.progress,
+        coverage_runs=args.coverage_runs,
+        validation_cases=args.validation_cases,
+    )
     if args.json:
         _print(result.to_dict(), True)
         return EXIT_OK
@@ -590,6 +596,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, required=True, help="output directory (created; parent must exist)"
     )
     p.add_argument("--seeds", type=_count, default=20, help="noise seeds per terrain (default: 20)")
+    p.add_argument(
+        "--coverage-runs",
+        type=_count,
+        default=200,
+        help="runs per terrain for the coverage of the 95 %% intervals (default: 200)",
+    )
+    p.add_argument(
+        "--validation-cases",
+        type=_count,
+        default=60,
+        help="random cases of the traversability check against the simulator (default: 60)",
+    )
     p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,

@@ -376,6 +376,13 @@ class OnlineEstimator:
             cfg.body_speed_noise_mps, robot.radius_m * cfg.wheel_speed_noise_radps
         )
         self._outlier2 = cfg.outlier_sigma**2
+        # bound once: the streaming hot path calls these for every sample
+        self._log_rci_scalar = self.sinkage_model.log_rci_scalar
+        self._regressor_scalar = self.sinkage_model.regressor_scalar
+        self._peak_scalar = self.traction_model.peak_scalar
+        rel2 = cfg.sinkage_noise_rel * cfg.sinkage_noise_rel
+        self._var_rel = rel2 / (1.0 + rel2)  # as _sinkage_var
+        self._var_abs = cfg.sinkage_noise_m * cfg.sinkage_noise_m
         self._power = float(self.sinkage_model.exponent)
         ds, dz = self.sinkage_model.sensitivities()
         self._ds2, self._dz2 = ds * ds, dz * dz
@@ -466,7 +473,7 @@ class OnlineEstimator:
             load_ok = math.isfinite(w_in) and w_in > 0
             if load_ok:
                 load = w_in
-        var_z = _sinkage_var(z, cfg.sinkage_noise_m, cfg.sinkage_noise_rel)
+        var_z = self._var_abs + self._var_rel * (z * z)  # _sinkage_var, inline
         if code == OK:
             if not finite:
                 code = INPUT_NONFINITE
@@ -488,11 +495,11 @@ class OnlineEstimator:
         noise_s = sig_s * sig_s
         if code == OK:
             if s != 0.0 and z > 0.0:
-                x = self.sinkage_model.log_rci_scalar(s, z, load)
+                x = self._log_rci_scalar(s, z, load)
             if s > cfg.gate_sigma * sig_s and z * z > self._gate2 * var_z:
                 # Var(ln RCI) of this sample alone: the outlier test is made on it
                 x_var = self._ds2 * noise_s / (s * s) + self._dz2 * var_z / (z * z)
-            phi, phi_sq, phi_var = self.sinkage_model.regressor_scalar(z, load, var_z)
+            phi, phi_sq, phi_var = self._regressor_scalar(z, load, var_z)
         accept = self._fold(
             s, phi, phi_sq / noise_s if code == OK else 0.0, phi_var, noise_s, x, x_var
         )
@@ -624,7 +631,7 @@ class OnlineEstimator:
         rci_hi = math.exp(theta + half)
         k = self._bn_per_rci_kn / load
         bn, bn_lo, bn_hi = rci * k, rci_lo * k, rci_hi * k
-        peak = self.traction_model.peak_scalar
+        peak = self._peak_scalar
         mu, sp = peak(bn)
         mu_lo, sp_lo = peak(bn_lo)
         mu_hi, sp_hi = peak(bn_hi)
@@ -1040,24 +1047,18 @@ def _column(values: ArrayLike, n: int, name: str) -> FloatArray:
     return arr
 
 
-def _reason_column(code: np.ndarray, present: int) -> np.ndarray:
-    """Return ``REASONS[code]`` as a str array just wide enough for the codes present.
+_REASON_OBJECTS = np.array(REASONS, dtype=object)
 
-    ``present`` has bit k set when code k occurs. The column is then ``<U10``
-    rather than ``<U19`` on a log without sinkage or slip faults, which halves
-    the largest column of the table; it is filled with the most frequent code
-    (``ok`` where there is one) and the other codes are scattered in.
+
+def _reason_column(code: np.ndarray, present: int) -> np.ndarray:
+    """Return ``REASONS[code]`` as an object array of the (shared) reason strings.
+
+    Eight bytes a row, and no string is copied: a fixed-width str array would
+    be the largest column of the table. ``present`` (bit k set when code k
+    occurs) is kept for the callers' bookkeeping.
     """
-    codes = [k for k in range(len(REASONS)) if present >> k & 1]
-    width = max((len(REASONS[k]) for k in codes), default=1)
-    names = np.asarray(REASONS, dtype=f"<U{width}")
-    if not codes:
-        return np.empty(0, dtype=names.dtype)
-    common = OK if OK in codes else codes[0]
-    out = np.full(code.size, REASONS[common], dtype=names.dtype)
-    if len(codes) > 1:
-        other = np.flatnonzero(code != common)
-        out[other] = names[code[other]]
+    del present
+    out: np.ndarray = _REASON_OBJECTS[code]
     return out
 
 

@@ -194,12 +194,26 @@ class WilloughbyInversion:
         """
         z = as_float(sinkage_m)
         v = as_float(sinkage_var_m2)
-        g = self._g / as_float(load_kn) ** 5
+        w = as_float(load_kn)
+        g: Any = self._g / w**5 if w.ndim else self._g / float(w) ** 5
         z2 = z * z
-        phi = g * z * (z2 - 3.0 * v)
-        phi_sq = g * g * np.maximum(((z2 - 15.0 * v) * z2 + 45.0 * v * v) * z2 - 15.0 * v**3, 0.0)
-        phi_var = 9.0 * v * (g * z2) ** 2
-        return phi, phi_sq, phi_var
+        # phi = g z (z^2 - 3 v), in place
+        phi = np.subtract(z2, 3.0 * v)
+        phi *= z
+        phi *= g
+        # phi_sq = g^2 max(((z^2 - 15 v) z^2 + 45 v^2) z^2 - 15 v^3, 0)
+        phi_sq = np.subtract(z2, 15.0 * v)
+        phi_sq *= z2
+        phi_sq += 45.0 * v * v
+        phi_sq *= z2
+        phi_sq -= 15.0 * v**3
+        np.maximum(phi_sq, 0.0, out=phi_sq)
+        phi_sq *= g * g
+        # phi_var = 9 v (g z^2)^2
+        z2 *= g
+        np.multiply(z2, z2, out=z2)
+        z2 *= 9.0 * v
+        return phi, phi_sq, z2
 
     def regressor_scalar(
         self, sinkage_m: float, load_kn: float, sinkage_var_m2: float
