@@ -9,14 +9,13 @@ firm 600 -> 30, grass 2000 -> 100 (the paper's three terrains).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from terratrac.errors import RobotError
 from terratrac.models.coefficients import BIAS_PLY, COEFFICIENT_SETS, BrixiusCoefficients
+from terratrac.presets import preset_names_in, read_preset_or_file
 
 GRAVITY_MPS2 = 9.81
 """Standard gravity [m/s^2] (9.81, as in the paper's MATLAB-era simulations)."""
@@ -278,10 +277,7 @@ def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
 
 def preset_names() -> list[str]:
     """Names of the robot presets shipped with terratrac."""
-    folder = resources.files("terratrac") / "data" / "robots"
-    return sorted(
-        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
-    )
+    return preset_names_in("robots")
 
 
 def load_robot(name_or_path: str | Path) -> Robot:
@@ -303,23 +299,5 @@ def load_robot(name_or_path: str | Path) -> Robot:
         If the preset is unknown, the file is missing or not valid TOML, or a
         value is unphysical.
     """
-    text = str(name_or_path)
-    if text in preset_names():
-        ref = resources.files("terratrac") / "data" / "robots" / f"{text}.toml"
-        raw, source = ref.read_text(encoding="utf-8"), f"preset '{text}'"
-    else:
-        path = Path(text)
-        if path.suffix != ".toml" and not path.exists():
-            known = ", ".join(preset_names())
-            raise RobotError(f"unknown robot '{text}' (presets: {known}; or give a .toml file)")
-        try:
-            raw, source = path.read_text(encoding="utf-8"), str(path)
-        except FileNotFoundError:
-            raise RobotError("robot file not found", source=text) from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise RobotError(f"cannot read robot file: {exc}", source=text) from None
-    try:
-        data = tomllib.loads(raw)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotError(f"not valid TOML: {exc}", source=source) from None
+    data, source = read_preset_or_file(name_or_path, "robots", "robot", RobotError)
     return robot_from_dict(data, source=source)

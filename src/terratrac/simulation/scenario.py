@@ -36,9 +36,7 @@ from __future__ import annotations
 
 import importlib
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +47,7 @@ from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import traction_peak
 from terratrac.models.coefficients import COEFFICIENT_SETS
 from terratrac.models.willoughby import willoughby_sinkage
+from terratrac.presets import preset_names_in, read_preset_or_file
 from terratrac.robot import Robot, load_robot, preset_names, robot_from_dict
 from terratrac.simulation.dynamics import (
     STANDSTILL_MPS,
@@ -573,10 +572,7 @@ def scenario_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Scena
 
 def scenario_names() -> list[str]:
     """Names of the scenario presets shipped with terratrac."""
-    folder = resources.files("terratrac") / "data" / "scenarios"
-    return sorted(
-        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
-    )
+    return preset_names_in("scenarios")
 
 
 def load_scenario(
@@ -606,25 +602,7 @@ def load_scenario(
         If the preset or file is unknown or unreadable, not TOML, or invalid
         (the message names the file and the key).
     """
-    text = str(name_or_path)
-    if text in scenario_names():
-        ref = resources.files("terratrac") / "data" / "scenarios" / f"{text}.toml"
-        raw, source = ref.read_text(encoding="utf-8"), f"scenario preset '{text}'"
-    else:
-        path = Path(text)
-        if path.suffix != ".toml" and not path.exists():
-            known = ", ".join(scenario_names())
-            raise InputError(f"unknown scenario '{text}' (presets: {known}; or give a .toml file)")
-        try:
-            raw, source = path.read_text(encoding="utf-8"), str(path)
-        except FileNotFoundError:
-            raise InputError("scenario file not found", source=text) from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"cannot read scenario file: {exc}", source=text) from None
-    try:
-        data = tomllib.loads(raw)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"not valid TOML: {exc}", source=source) from None
+    data, source = read_preset_or_file(name_or_path, "scenarios", "scenario")
     scenario = scenario_from_dict(data, source=source)
     try:
         return scenario.with_overrides(duration_s=duration_s, seed=seed, noise_mode=noise_mode)
