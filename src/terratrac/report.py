@@ -1820,9 +1820,9 @@ def reproduce(
     _write_rows(path("coverage.csv"), COVERAGE_COLUMNS, coverage)
     with open_writer(path("controllers.csv"), CONTROLLER_COLUMNS) as writer:
         writer.write(controller_table(comparison))
-    vframe = validation.to_pandas()
-    with open_writer(path("validation.csv"), list(vframe.columns)) as writer:
-        writer.write({c: vframe[c].to_list() for c in vframe.columns})
+    vcols = validation.columns()
+    with open_writer(path("validation.csv"), list(vcols)) as writer:
+        writer.write(vcols)
 
     # figures
     plot_friction_curves([10.0, 15.0, 30.0, 50.0, 100.0], path("fig03_friction_slip.png"))

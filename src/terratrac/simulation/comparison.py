@@ -736,23 +736,24 @@ class TraversabilityValidation:
         """Largest |distance from the predicted limit| over the disagreements [deg] (0 if none)."""
         return max((abs(c.distance_deg) for c in self.disagreements), default=0.0)
 
+    def columns(self) -> dict[str, list[Any]]:
+        """One column per field, one entry per case (for writers and ``to_pandas``)."""
+        names = (
+            "rci_kpa",
+            "slope_deg",
+            "payload_kg",
+            "predicted_go",
+            "simulated_go",
+            "predicted_limit_deg",
+            "distance_deg",
+            "agrees",
+            "blown_up",
+        )
+        return {name: [getattr(c, name) for c in self.cases] for name in names}
+
     def to_pandas(self) -> Any:
         """One row per case as a DataFrame."""
-        rows = [
-            {
-                "rci_kpa": c.rci_kpa,
-                "slope_deg": c.slope_deg,
-                "payload_kg": c.payload_kg,
-                "predicted_go": c.predicted_go,
-                "simulated_go": c.simulated_go,
-                "predicted_limit_deg": c.predicted_limit_deg,
-                "distance_deg": c.distance_deg,
-                "agrees": c.agrees,
-                "blown_up": c.blown_up,
-            }
-            for c in self.cases
-        ]
-        return _pd().DataFrame(rows)
+        return _pd().DataFrame(self.columns())
 
 
 VALIDATION_TEST = ClimbTest(
