@@ -74,3 +74,32 @@ def test_exponential_sum_with_initial_value() -> None:
 def test_invalid_forgetting_is_rejected(lam: float) -> None:
     with pytest.raises(ValueError, match="forgetting"):
         RecursiveLeastSquares(lam)
+
+
+def test_update_moments_is_the_forgotten_ratio_of_moments() -> None:
+    # theta_k = sum lam^(k-i) n_i / sum lam^(k-i) d_i, evaluated directly
+    rng = np.random.default_rng(4)
+    lam = 0.95
+    n = rng.normal(2.0, 1.0, 150)
+    d = rng.uniform(0.5, 3.0, 150)
+    d[4::9] = 0.0  # samples without information (not the first: 0/0 there)
+    n[4::9] = 0.0
+    rls = RecursiveLeastSquares(lam)
+    got = np.array([rls.update_moments(ni, di) for ni, di in zip(n, d, strict=True)])
+    want = np.array(
+        [
+            np.sum(lam ** (k - np.arange(k + 1)) * n[: k + 1])
+            / np.sum(lam ** (k - np.arange(k + 1)) * d[: k + 1])
+            for k in range(150)
+        ]
+    )
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_update_moments_with_unit_regressor_equals_update() -> None:
+    rng = np.random.default_rng(5)
+    x = rng.normal(0.0, 1.0, 80)
+    w = rng.uniform(0.1, 2.0, 80)
+    a, b = RecursiveLeastSquares(0.9), RecursiveLeastSquares(0.9)
+    for xi, wi in zip(x, w, strict=True):
+        assert a.update_moments(wi * xi, wi) == pytest.approx(b.update(xi, wi), rel=1e-12)

@@ -113,7 +113,6 @@ REASONS: tuple[str, ...] = (
     OUTLIER,
 ) = range(len(REASONS))
 
-_FIRST_FAULT = TIME_INVALID
 _SCALE_PRIOR = 5.0  # pseudo-samples of unit normalised innovation the scale starts from
 
 

@@ -190,30 +190,6 @@ def exponential_sum(u: ArrayLike, forgetting: float, initial: float = 0.0) -> Fl
     return np.asarray(out, dtype=np.float64)
 
 
-def exponential_sums(u: FloatArray, forgetting: float, initial: ArrayLike) -> FloatArray:
-    """:func:`exponential_sum` over each row of a 2-D array in one call.
-
-    Parameters
-    ----------
-    u
-        Inputs, shape (rows, samples).
-    forgetting
-        lambda, shared by all rows.
-    initial
-        The value before the first input, one per row.
-
-    Returns
-    -------
-    numpy.ndarray
-        y, shape of u.
-    """
-    from scipy.signal import lfilter
-
-    zi = forgetting * as_float(initial).reshape(-1, 1)
-    out, _ = lfilter([1.0], [1.0, -forgetting], u, axis=1, zi=zi)
-    return np.asarray(out, dtype=np.float64)
-
-
 def rls_filter(x: ArrayLike, w: ArrayLike, forgetting: float = PAPER_FORGETTING) -> RlsResult:
     r"""Scalar RLS with forgetting over whole arrays (procedural, information form).
 
