@@ -379,13 +379,9 @@ def test_estimator_interval_covers_on_short_runs(
     assert row.pooled_coverage >= 0.885
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known miss, measured in the report: after the grass preset's slow-down the "
-    "estimate of mu_p is biased by about 0.15 % with a half-width of about 0.04 %, so the "
-    "final sample of full-length grass runs is almost never covered",
-)
 def test_grass_final_sample_covered_on_full_runs() -> None:
+    # The grass preset ends with a slow-down whose braking slip lies inside the slip
+    # noise; the estimator's deceleration gate keeps those samples out of the fit.
     (row,) = measure_coverage(COVERAGE_TEST_RUNS, terrains=("grass",), workers=1)
     assert row.final_sample_coverage >= 0.7  # same binomial bound as above
 

@@ -114,7 +114,7 @@ def estimate_log(
             table = estimator.update_many(
                 cols["time_s"],
                 cols["sinkage_m"],
-                body_speed_mps=None if use_slip else cols.get("body_speed_mps"),
+                body_speed_mps=cols.get("body_speed_mps"),
                 wheel_speed_radps=None if use_slip else cols.get("wheel_speed_radps"),
                 slip=cols["slip"] if use_slip else None,
                 wheel_load_kn=cols.get("wheel_load_kn"),

@@ -466,7 +466,7 @@ def _estimate(scenario: Scenario, cols: Mapping[str, FloatArray], config: Estima
         cols["time_s"],
         cols["sinkage_m"],
         slip=cols["slip"] if use_slip else None,
-        body_speed_mps=None if use_slip else cols["body_speed_mps"],
+        body_speed_mps=cols["body_speed_mps"],
         wheel_speed_radps=None if use_slip else cols["wheel_speed_radps"],
         wheel_load_kn=cols["wheel_load_kn"],
         config=config,

@@ -34,6 +34,14 @@ soil and grass. Two filters run side by side (scalar RLS,
 * ``C`` (``slow_forgetting``) gives the output (``A`` when ``slow_forgetting``
   is None, the paper's single filter).
 
+Braking samples are kept out: a slip below ``-gate_sigma`` standard deviations,
+and, where the body speed is given, a body decelerating faster than
+``braking_decel_mps2`` (gentle braking slips the wheels backwards by less than
+the slip noise, and the regression, which assumes driving, would take them with
+the wrong sign). The outlier test is made only where the slip that A predicts
+from the sinkage is clear of the slip noise, so which samples are tested does
+not depend on the slip noise itself.
+
 The variance of the output is the sandwich form of the weighted least squares
 estimate, scaled by the running innovation scale (so a wrong noise setting
 widens the interval rather than making it over-confident); the interval of
@@ -55,6 +63,7 @@ from __future__ import annotations
 import functools
 import importlib
 import math
+from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from statistics import NormalDist
@@ -151,6 +160,15 @@ class EstimatorConfig:
         stuck sensor (0 disables the check).
     warmup_samples
         Accepted samples after a (re)start before the estimate is ``valid``.
+    braking_decel_mps2
+        A body decelerating faster than this [m/s^2] (over the last
+        ``decel_window_samples`` samples of the body speed, when it is given)
+        is braking: its wheels slip backwards, by less than the slip noise when
+        it brakes gently, and such samples are not used. The default is three
+        standard deviations of a 0.1 s difference of a 0.01 m/s speed sensor,
+        so noise alone flags almost no sample.
+    decel_window_samples
+        Samples over which the deceleration is measured (>= 1).
     change_samples
         This many consecutive rejected samples mean the terrain has changed:
         the filters restart from the current sample.
@@ -178,6 +196,8 @@ class EstimatorConfig:
     warmup_samples: int = 3
     min_snr: float = 3.0
     change_samples: int = 8
+    braking_decel_mps2: float = 0.4
+    decel_window_samples: int = 10
     confidence: float = 0.95
     standstill_mps: float = STANDSTILL_MPS
 
@@ -215,6 +235,12 @@ class EstimatorConfig:
             raise ValueError(msg)
         if not 0 < self.confidence < 1:
             msg = f"confidence must be in (0, 1), got {self.confidence}"
+            raise ValueError(msg)
+        if not (math.isfinite(self.braking_decel_mps2) and self.braking_decel_mps2 > 0):
+            msg = f"braking_decel_mps2 must be > 0, got {self.braking_decel_mps2}"
+            raise ValueError(msg)
+        if self.decel_window_samples < 1:
+            msg = f"decel_window_samples must be >= 1, got {self.decel_window_samples}"
             raise ValueError(msg)
         if self.change_samples < 1:
             msg = f"change_samples must be >= 1, got {self.change_samples}"
@@ -321,6 +347,8 @@ class _InputState:
     t_last: float = -math.inf
     last: list[float] = field(default_factory=lambda: [math.nan] * 3)
     runs: list[int] = field(default_factory=lambda: [0] * 3)
+    # the last decel_window_samples (time, body speed) pairs, oldest first
+    speeds: deque[tuple[float, float]] = field(default_factory=deque)
 
 
 class OnlineEstimator:
@@ -391,6 +419,7 @@ class OnlineEstimator:
         # noise, 0 with relative noise only
         self._z_floor = -cfg.gate_sigma * cfg.sinkage_noise_m
         self._inputs = _InputState()
+        self._inputs.speeds.extend([(math.nan, math.nan)] * cfg.decel_window_samples)
         self._filters = self._new_filters()
 
     # -- state ---------------------------------------------------------------
@@ -465,6 +494,11 @@ class OnlineEstimator:
             stuck = self._stuck(z, s, math.nan)
             sig_s = cfg.slip_noise
             denom = math.nan
+            v = math.nan if body_speed_mps is None else float(body_speed_mps)
+        speeds = inp.speeds
+        t_old, v_old = speeds.popleft()
+        speeds.append((t, v))
+        decel = t - t_old > 0.0 and (v - v_old) < -cfg.braking_decel_mps2 * (t - t_old)
         load = self.robot.wheel_load_kn
         load_ok = True
         if wheel_load_kn is not None:
@@ -480,7 +514,7 @@ class OnlineEstimator:
                 code = SLIP_OUT_OF_RANGE if denom >= cfg.standstill_mps else STANDSTILL
             elif s > 1.0 or s < -1.0:
                 code = SLIP_OUT_OF_RANGE
-            elif s < -cfg.gate_sigma * sig_s:
+            elif s < -cfg.gate_sigma * sig_s or decel:
                 code = BRAKING
             elif not z > self._z_floor:
                 code = SINKAGE_BELOW_NOISE
@@ -495,9 +529,9 @@ class OnlineEstimator:
         if code == OK:
             if s != 0.0 and z > 0.0:
                 x = self._log_rci_scalar(s, z, load)
-            if s > cfg.gate_sigma * sig_s and z * z > self._gate2 * var_z:
-                # Var(ln RCI) of this sample alone: the outlier test is made on it
-                x_var = self._ds2 * noise_s / (s * s) + self._dz2 * var_z / (z * z)
+            if not math.isnan(x) and z * z > self._gate2 * var_z:
+                # sinkage part of Var(ln RCI) of this sample alone (the outlier test)
+                x_var = self._dz2 * var_z / (z * z)
             phi, phi_sq, phi_var = self._regressor_scalar(z, load, var_z)
         accept = self._fold(
             s, phi, phi_sq / noise_s if code == OK else 0.0, phi_var, noise_s, x, x_var
@@ -541,9 +575,11 @@ class OnlineEstimator:
         ``y`` is the slip, ``phi`` its regressor, ``d = phi^2 / noise_y`` the
         sample's bias-compensated information (0 for a sample not used),
         ``phi_var`` the regressor's variance and ``noise_y`` the slip variance.
-        The outlier test compares the sample's own ln RCI ``x`` (variance
-        ``x_var``; 0 where slip or sinkage is too close to its noise for a
-        single-sample inversion, and then no test is made) with filter A's.
+        The outlier test compares the sample's own ln RCI ``x`` with filter A's,
+        where both A's predicted slip (``theta_A phi``, free of the slip noise, so
+        the choice of the tested samples does not depend on it) and the sinkage
+        are clear of their noise; ``x_var`` is the sinkage part of the sample's
+        ln RCI variance (0: no test).
         Returns True when an informative sample was accepted.
         """
         f = self._filters
@@ -560,11 +596,18 @@ class OnlineEstimator:
             n = phi * y / noise_y  # a phi y, a = 1 / noise_y
             accept = True
             th_a = a.theta
-            if x_var > 0.0 and th_a > 0.0 and a.P * EMPTY_INFORMATION <= 1.0:
+            s_pred = th_a * phi  # slip A predicts from the sinkage: no slip noise in it
+            if (
+                x_var > 0.0
+                and th_a > 0.0
+                and s_pred * s_pred > self._gate2 * noise_y
+                and a.P * EMPTY_INFORMATION <= 1.0
+            ):
                 # normalised squared innovation in ln RCI: the sample against A's prior
                 power = self._power
                 e = x - math.log(th_a) / power
-                q = e * e / (x_var + a.P / (power * power * th_a * th_a))
+                v = self._ds2 * noise_y / (s_pred * s_pred) + x_var
+                q = e * e / (v + a.P / (power * power * th_a * th_a))
                 accept = q <= self._outlier2 * (s_sum / s_cnt)
                 tested = True
                 if accept:
@@ -726,6 +769,10 @@ class OnlineEstimator:
             chans = (z, s)
             sig_s = cfg.slip_noise
             denom = None
+        body = v if v is not None else None
+        if body is None and body_speed_mps is not None:
+            body = _column(body_speed_mps, n, "body_speed_mps")
+        decel = self._decel_many(t, body, n)
         stuck = self._stuck_many(chans, n)
         static = self.robot.wheel_load_kn
         load: Any = static
@@ -739,6 +786,7 @@ class OnlineEstimator:
             # The gates of update(); a finite slip and sinkage are implied by the
             # range tests (NaN and inf fail them), the speeds are tested apart.
             good = s >= -cfg.gate_sigma * sig_s
+            good &= ~decel
             good &= s <= 1.0
             good &= z > self._z_floor
             good &= z < np.inf
@@ -755,7 +803,9 @@ class OnlineEstimator:
         ui = np.flatnonzero(good)
         if ui.size < n:
             bad = np.flatnonzero(~good)
-            code[bad] = self._codes(bad, t, time_ok, s, v, om, sig_s, z, load_ok, stuck, denom)
+            code[bad] = self._codes(
+                bad, t, time_ok, s, v, om, sig_s, z, load_ok, stuck, denom, decel
+            )
         noise_s = np.broadcast_to(np.multiply(sig_s, sig_s), (n,))
         with np.errstate(invalid="ignore", divide="ignore"):
             x = as_float(self.sinkage_model.log_rci(s, z, load))
@@ -771,8 +821,8 @@ class OnlineEstimator:
         valid = np.empty(n, dtype=bool)
         present = np.zeros(1, dtype=np.int64)  # bit k set: reason k occurs
         with np.errstate(invalid="ignore", divide="ignore"):
-            test = (s > cfg.gate_sigma * sig_s) & (z * z > self._gate2 * var_z) & good
-            x_var = np.where(test, self._ds2 * noise_s / (s * s) + self._dz2 * var_z / (z * z), 0.0)
+            test = (z * z > self._gate2 * var_z) & good & ~np.isnan(x)
+            x_var = np.where(test, self._dz2 * var_z / (z * z), 0.0)
         self._fold_many(
             np.ascontiguousarray(x),
             x_var,
@@ -828,6 +878,7 @@ class OnlineEstimator:
         load_ok: Any,
         stuck: np.ndarray | None,
         denom: FloatArray | None,
+        decel: np.ndarray,
     ) -> np.ndarray:
         """Reason codes of the samples ``idx`` that fail a gate (the first failing gate)."""
         cfg = self.config
@@ -851,7 +902,7 @@ class OnlineEstimator:
                     ~finite,
                     np.isnan(si),
                     (si > 1.0) | (si < -1.0),
-                    si < -cfg.gate_sigma * ssi,
+                    (si < -cfg.gate_sigma * ssi) | decel[idx],
                     ~(zi > self._z_floor),
                     ~np.asarray(lok, dtype=bool),
                     no if stuck is None else stuck[idx],
@@ -869,6 +920,21 @@ class OnlineEstimator:
                 ],
                 OK,
             )
+
+    def _decel_many(self, t: FloatArray, body: FloatArray | None, n: int) -> np.ndarray:
+        """Vectorized deceleration gate of :meth:`update` (window carried across chunks)."""
+        inp = self._inputs
+        m = self.config.decel_window_samples
+        speeds = inp.speeds
+        v = np.full(n, np.nan) if body is None else body
+        ext_t = np.concatenate(([p[0] for p in speeds], t))
+        ext_v = np.concatenate(([p[1] for p in speeds], v))
+        dt = ext_t[m:] - ext_t[:n]
+        with np.errstate(invalid="ignore"):
+            decel = (dt > 0.0) & (ext_v[m:] - ext_v[:n] < -self.config.braking_decel_mps2 * dt)
+        speeds.clear()
+        speeds.extend(zip(ext_t[-m:].tolist(), ext_v[-m:].tolist(), strict=True))
+        return decel
 
     def _stuck_many(self, chans: tuple[FloatArray, ...], n: int) -> np.ndarray | None:
         """Vectorized :meth:`_stuck`: a used input repeated ``stuck_samples`` times.
@@ -977,6 +1043,8 @@ class OnlineEstimator:
             cfg.min_snr,
             self._change_run,
             self._power,
+            self._ds2,
+            self._gate2,
             self._z,
             ln_rci_out,
             valid_out,
@@ -1121,6 +1189,8 @@ def _fold_kernel(
     min_snr: float,
     change_run: int,
     power: float,
+    ds2: float,
+    gate2: float,
     z_conf: float,
     ln_rci_out: FloatArray,
     valid_out: np.ndarray,
@@ -1167,10 +1237,17 @@ def _fold_kernel(
             ni = phi[i] * y[i] / ny
             accept = True
             xv = x_var[i]
-            if xv > 0.0 and a_th > 0.0 and a_p * EMPTY_INFORMATION <= 1.0:
+            s_pred = a_th * phi[i]  # slip A predicts from the sinkage: no slip noise in it
+            if (
+                xv > 0.0
+                and a_th > 0.0
+                and s_pred * s_pred > gate2 * ny
+                and a_p * EMPTY_INFORMATION <= 1.0
+            ):
                 # normalised squared innovation in ln RCI: the sample against A's prior
                 e = x[i] - math.log(a_th) / power
-                q = e * e / (xv + a_p / (power * power * a_th * a_th))
+                v = ds2 * ny / (s_pred * s_pred) + xv
+                q = e * e / (v + a_p / (power * power * a_th * a_th))
                 accept = q <= outlier2 * (s_sum / s_cnt)
                 tested = True
                 if accept:
