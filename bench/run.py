@@ -45,6 +45,12 @@ def memory_bench(rows: int = ROWS) -> None:
     time_bin = shutil.which("time") or "/usr/bin/time"
     terratrac = [sys.executable, "-m", "terratrac"]
     with tempfile.TemporaryDirectory(prefix="terratrac-bench-") as tmp:
+        # A first run on a small log of the same columns fills numba's on-disk
+        # cache for this signature (the compile costs ~3 s and ~40 MB once): the
+        # measured run is the steady state a user sees from the second run on.
+        small = Path(tmp) / "warmup.csv"
+        io_bench.generate(small, 1000)
+        subprocess.run([*terratrac, "estimate", str(small)], capture_output=True, check=False)
         source = Path(tmp) / "drive.csv"
         io_bench.generate(source, rows)
         size_mb = source.stat().st_size / 2**20
