@@ -94,12 +94,3 @@ def test_update_moments_is_the_forgotten_ratio_of_moments() -> None:
         ]
     )
     np.testing.assert_allclose(got, want, rtol=1e-12)
-
-
-def test_update_moments_with_unit_regressor_equals_update() -> None:
-    rng = np.random.default_rng(5)
-    x = rng.normal(0.0, 1.0, 80)
-    w = rng.uniform(0.1, 2.0, 80)
-    a, b = RecursiveLeastSquares(0.9), RecursiveLeastSquares(0.9)
-    for xi, wi in zip(x, w, strict=True):
-        assert a.update_moments(wi * xi, wi) == pytest.approx(b.update(xi, wi), rel=1e-12)

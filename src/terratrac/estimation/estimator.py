@@ -819,7 +819,6 @@ class OnlineEstimator:
             x[~good] = np.nan
         rci3 = np.empty((3, n))  # ln RCI, then RCI, of the estimate and its interval
         valid = np.empty(n, dtype=bool)
-        present = np.zeros(1, dtype=np.int64)  # bit k set: reason k occurs
         with np.errstate(invalid="ignore", divide="ignore"):
             test = (z * z > self._gate2 * var_z) & good & ~np.isnan(x)
             x_var = np.where(test, self._dz2 * var_z / (z * z), 0.0)
@@ -835,9 +834,8 @@ class OnlineEstimator:
             code,
             rci3,
             valid,
-            present,
         )
-        return self._table(t, s, x, load, rci3, valid, good, code, int(present[0]))
+        return self._table(t, s, x, load, rci3, valid, good, code)
 
     def _time_many(self, t: FloatArray) -> tuple[np.ndarray | None, np.ndarray]:
         """Time-order checks of a chunk: (time_ok, or None when all are ok; gap resets)."""
@@ -995,7 +993,6 @@ class OnlineEstimator:
         code: np.ndarray,
         ln_rci_out: FloatArray,
         valid_out: np.ndarray,
-        present: np.ndarray,
     ) -> None:
         """:meth:`_fold` and the reason logic of :meth:`update` over a chunk, compiled.
 
@@ -1048,7 +1045,6 @@ class OnlineEstimator:
             self._z,
             ln_rci_out,
             valid_out,
-            present,
         )
         st = state.tolist()
         f.a.theta, f.a.P, f.a.K = st[0:3]
@@ -1069,7 +1065,6 @@ class OnlineEstimator:
         valid: np.ndarray,
         used: np.ndarray,
         code: np.ndarray,
-        present: int,
     ) -> EstimateTable:
         with np.errstate(invalid="ignore", over="ignore"):
             # rci3 holds ln RCI and its interval bounds, NaN where the estimate is not valid
@@ -1101,7 +1096,7 @@ class OnlineEstimator:
                 "min_traction_kn": -trac3[0],
                 "valid": valid,
                 "used": used,
-                "reason": _reason_column(code, present),
+                "reason": _REASON_OBJECTS[code],
             }
         return EstimateTable(cols, reason_code=code)
 
@@ -1115,18 +1110,8 @@ def _column(values: ArrayLike, n: int, name: str) -> FloatArray:
 
 
 _REASON_OBJECTS = np.array(REASONS, dtype=object)
-
-
-def _reason_column(code: np.ndarray, present: int) -> np.ndarray:
-    """Return ``REASONS[code]`` as an object array of the (shared) reason strings.
-
-    Eight bytes a row, and no string is copied: a fixed-width str array would
-    be the largest column of the table. ``present`` (bit k set when code k
-    occurs) is kept for the callers' bookkeeping.
-    """
-    del present
-    out: np.ndarray = _REASON_OBJECTS[code]
-    return out
+"""The reason strings as an object array: ``_REASON_OBJECTS[code]`` is the ``reason``
+column at eight bytes a row, no string copied."""
 
 
 def _sinkage_var(z: Any, noise_m: float, noise_rel: float) -> Any:
@@ -1194,7 +1179,6 @@ def _fold_kernel(
     z_conf: float,
     ln_rci_out: FloatArray,
     valid_out: np.ndarray,
-    present: np.ndarray,
 ) -> None:
     """Run the sequential part of :meth:`OnlineEstimator.update_many` over a chunk.
 
@@ -1208,12 +1192,10 @@ def _fold_kernel(
     run; held ln RCI and its sigma) is read and written in place; ``gap`` marks
     the samples before which the filters restart; ``d`` is 0 for a sample not
     used. Writes the held ln RCI and its interval bounds (rows of
-    ``ln_rci_out``, NaN where not valid), ``valid`` and the final ``code``;
-    sets bit k of ``present[0]`` for every code k that occurs.
+    ``ln_rci_out``, NaN where not valid), ``valid`` and the final ``code``.
     """
     a_th, a_p, a_k, c_th, c_p, c_k = state[0:6]
     q_a, q_c, s_sum, s_cnt, acc, rejects, th_hold, sd_hold = state[6:14]
-    seen = present[0]
     for i in range(y.size):
         if gap[i]:  # OnlineEstimator.reset()
             a_th, a_p, a_k = math.nan, math.inf, 0.0
@@ -1334,8 +1316,6 @@ def _fold_kernel(
                 code[i] = GAP_RESET
             elif not valid:
                 code[i] = WARMING_UP
-        seen |= 1 << int(code[i])
-    present[0] = seen
     state[0:6] = (a_th, a_p, a_k, c_th, c_p, c_k)
     state[6:14] = (q_a, q_c, s_sum, s_cnt, acc, rejects, th_hold, sd_hold)
 

@@ -90,24 +90,10 @@ class RecursiveLeastSquares:
         Returns
         -------
         float
-            theta after the update.
+            theta after the update (:meth:`update_moments` with phi = 1:
+            ``K = w P_{k-1} / (lambda + w P_{k-1})``, ``theta += K (x - theta)``).
         """
-        lam = self.forgetting
-        if w <= 0.0:
-            self.K = 0.0
-            self.P = self.P / lam  # P_k = P_{k-1} / lambda (no information)
-            return self.theta
-        if math.inf == self.P:  # first information: theta = x, P = 1/w
-            self.K = 1.0
-            self.theta = x
-            self.P = 1.0 / w
-            return x
-        p = self.P
-        g = 1.0 / (lam + w * p)  # 1 / (lambda + w phi P phi), phi = 1
-        self.K = k = w * p * g  # K_k = P phi / (lambda/w + phi P phi)
-        self.theta = self.theta + k * (x - self.theta)  # theta_k = theta + K (x - phi theta)
-        self.P = p * g  # P_k = (1 - K phi) P / lambda
-        return self.theta
+        return self.update_moments(w * x if w > 0.0 else 0.0, w)
 
     def update_moments(self, y_phi: float, phi_sq: float) -> float:
         """Fold in one regression sample ``y = phi theta + e`` by its weighted moments.
