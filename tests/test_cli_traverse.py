@@ -1,0 +1,95 @@
+"""End-to-end tests of ``terratrac traverse`` and ``simulate --controller traction``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from terratrac.cli import main
+from terratrac.models.brixius import mobility_number, traction_peak
+from terratrac.robot import load_robot
+
+KEYS = {"go", "margin", "max_slope_deg", "max_accel_mps2", "max_decel_mps2", "best_payload_kg"}
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse rejects a flag value by exiting (code 2)
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_flat_firm_ground_is_go_with_the_documented_keys(capsys):
+    code, out, _ = run(capsys, "traverse", "--terrain", "firm", "--slope-deg", "0", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) >= KEYS
+    assert data["go"] is True
+
+
+def test_slope_steeper_than_atan_mu_peak_is_no_go(capsys):
+    robot = load_robot("default")
+    t = robot.tire
+    bn = mobility_number(
+        200.0, t.width_m, t.diameter_m, robot.wheel_load_kn, t.section_height_m, t.deflection_m
+    )
+    limit = math.degrees(math.atan(traction_peak(bn).mu_peak))  # no slope can need less
+    code, out, _ = run(
+        capsys, "traverse", "--terrain", "sandy", "--slope-deg", f"{limit + 1:.3f}", "--json"
+    )
+    assert code == 0
+    assert json.loads(out)["go"] is False
+
+
+def test_from_log_gives_a_probability_of_go(capsys, tmp_path: Path):
+    log, est = tmp_path / "run.csv", tmp_path / "est.csv"
+    assert main(["simulate", "--terrain", "sandy", "--duration-s", "12", "--out", str(log)]) == 0
+    assert main(["estimate", str(log), "--out", str(est)]) == 0
+    capsys.readouterr()
+    code, out, _ = run(capsys, "traverse", "--from-log", str(est), "--slope-deg", "5", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert 0.0 <= data["probability_go"] <= 1.0
+    assert data["rci_kpa_lo"] <= data["rci_kpa"] <= data["rci_kpa_hi"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["traverse", "--terrain", "mud", "--slope-deg", "5"],
+        ["traverse", "--slope-deg", "5"],
+        ["traverse", "--from-log", "missing.csv", "--slope-deg", "5"],
+        ["traverse", "--terrain", "firm", "--slope-deg", "5", "--payload-kg", "-1"],
+    ],
+)
+def test_bad_traverse_input_is_one_line_and_exit_2(capsys, argv):
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1
+    assert "Traceback" not in err
+
+
+def test_simulate_with_the_traction_controller_writes_a_log(capsys, tmp_path: Path):
+    out = tmp_path / "climb.csv"
+    code, stdout, _ = run(
+        capsys,
+        "simulate",
+        "--terrain",
+        "sandy",
+        "--duration-s",
+        "5",
+        "--controller",
+        "traction",
+        "--out",
+        str(out),
+        "--json",
+    )
+    assert code == 0
+    assert json.loads(stdout)["samples"] == 501
+    assert out.read_text(encoding="utf-8").startswith("time_s,")
