@@ -52,6 +52,41 @@ class InputError(TerratracError, ValueError):
         return f"{prefix}: {self.message}" if prefix else self.message
 
 
+class ConfigError(InputError):
+    """A configuration value (TOML key, dict key or command-line flag) that is wrong.
+
+    Raised by the configuration schema with the dotted path of the key
+    (``tire.width_m``); the command line maps that path to its flag
+    (``--width-m``) and re-raises with :meth:`for_flag`, so that every error
+    names what the user typed.
+
+    Parameters
+    ----------
+    message
+        What is wrong, in one line.
+    key
+        Dotted key path of the value, e.g. ``"tire.width_m"`` (may be empty for
+        the whole document).
+    source
+        The file or mapping the key was read from (optional).
+    """
+
+    def __init__(self, message: str, *, key: str = "", source: str | None = None) -> None:
+        self.key = key
+        super().__init__(message, source=source, column=None)
+
+    def __str__(self) -> str:
+        where = [str(self.source)] if self.source is not None else []
+        if self.key:
+            where.append(self.key)
+        prefix = ": ".join(where)
+        return f"{prefix}: {self.message}" if prefix else self.message
+
+    def for_flag(self, flag: str) -> ConfigError:
+        """Return the same error, naming the command-line ``flag`` instead of the key."""
+        return ConfigError(self.message, key=flag, source=None)
+
+
 class RobotError(InputError):
     """A robot or tire description that is missing, malformed or unphysical."""
 

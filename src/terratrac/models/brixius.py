@@ -27,6 +27,57 @@ PAPER_SLIP_B = 6.0487
 """Paper eq. 7, coefficient b [-]."""
 
 
+def mobility_number_coefficient(
+    width_m: ArrayLike,
+    diameter_m: ArrayLike,
+    section_height_m: ArrayLike,
+    deflection_m: ArrayLike,
+) -> Any:
+    r"""Tire factor of the Brixius mobility number, paper eq. 2: Bn = k RCI / W.
+
+    .. math:: k = b\, d\,\frac{1 + 5\delta/h}{1 + 3 b/d}
+
+    The soil enters eq. 2 only through RCI and the load only through W, so a
+    tire is summed up by this one factor [m^2]; :func:`mobility_number` and
+    every recursion that needs Bn per sample (the estimator, the simulator, the
+    controllers) use it.
+
+    Parameters
+    ----------
+    width_m
+        Tire section width b [m].
+    diameter_m
+        Tire diameter d [m].
+    section_height_m
+        Tire section height h [m].
+    deflection_m
+        Tire deflection delta [m].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        k [m^2] (RCI in kPa and W in kN then give a dimensionless Bn); NaN where
+        the width, diameter or section height is not positive, or the deflection
+        is outside [0, h).
+
+    Examples
+    --------
+    The default robot's tire (DESIGN.md): Bn = 0.05 RCI at W = 2.4525 kN.
+
+    >>> k = mobility_number_coefficient(0.25, 0.70, 0.20, 0.018)
+    >>> round(k * 200.0 / 2.4525, 2)
+    9.99
+    """
+    b = as_float(width_m)
+    d = as_float(diameter_m)
+    h = as_float(section_height_m)
+    delta = as_float(deflection_m)
+    ok = (b > 0) & (d > 0) & (h > 0) & (delta >= 0) & (delta < h)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = b * d * (1.0 + 5.0 * delta / h) / (1.0 + 3.0 * b / d)
+    return unwrap(np.where(ok, k, np.nan))
+
+
 def mobility_number(
     rci_kpa: ArrayLike,
     width_m: ArrayLike,
@@ -61,15 +112,11 @@ def mobility_number(
         positive, or the deflection is outside [0, h).
     """
     rci = as_float(rci_kpa)
-    b = as_float(width_m)
-    d = as_float(diameter_m)
     w = as_float(load_kn)
-    h = as_float(section_height_m)
-    delta = as_float(deflection_m)
-    ok = (w > 0) & (b > 0) & (d > 0) & (h > 0) & (delta >= 0) & (delta < h)
+    k = as_float(mobility_number_coefficient(width_m, diameter_m, section_height_m, deflection_m))
     with np.errstate(invalid="ignore", divide="ignore"):
-        bn = rci * b * d / w * (1.0 + 5.0 * delta / h) / (1.0 + 3.0 * b / d)
-    return unwrap(np.where(ok, bn, np.nan))
+        bn = rci * k / w
+    return unwrap(np.where(w > 0, bn, np.nan))
 
 
 def _traction_amplitude(bn: FloatArray, c: BrixiusCoefficients) -> FloatArray:
