@@ -246,11 +246,13 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     if args.out is not None and args.out.resolve() == args.log.resolve():
         raise InputError("--out would overwrite the input log", source=str(args.out))
     progress = sys.stderr.isatty() if args.progress is None else args.progress
-    summary = estimate_log(
+    result = estimate_log(
         args.log, args.out, robot, config, topics=_topic_map(args), progress=progress
     )
+    summary = result.to_dict()
     if not args.json:
-        final = summary.pop("final")
+        final = result.final
+        summary.pop("final")
         _print(summary, False)
         if final is not None:
             keep = (
@@ -264,7 +266,7 @@ def cmd_estimate(args: argparse.Namespace) -> int:
             _print({"final": {k: final[k] for k in keep}}, False)
     else:
         _print(summary, True)
-    if summary["valid_samples"] == 0:
+    if result.valid_samples == 0:
         raise NoInformativeSamplesError(
             f"{args.log}: no valid estimate: no sample had slip and sinkage above their noise floor"
         )

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -14,37 +15,33 @@ import numpy as np
 
 from terratrac.errors import InputError
 from terratrac.estimation.estimator import (
+    EMPTY_SUMMARY,
     ESTIMATE_COLUMNS,
     REASONS,
+    EstimateSummary,
     EstimatorConfig,
     OnlineEstimator,
     summarize,
 )
 from terratrac.io import Categorical, open_log, open_writer
+from terratrac.results import JsonValue, json_value
 from terratrac.robot import Robot
 
-INPUT_COLUMNS = (
-    "time_s",
-    "body_speed_mps",
-    "wheel_speed_radps",
-    "slip",
-    "sinkage_m",
-    "wheel_load_kn",
-)
-"""Columns of a drive log the estimator reads (see README, "Log format")."""
 
+@dataclass(frozen=True, slots=True)
+class LogEstimateSummary(EstimateSummary):
+    """Summary of :func:`estimate_log`: the estimate's summary and the files.
 
-def _summary_accumulator() -> dict[str, Any]:
-    return {"samples": 0, "valid_samples": 0, "used_samples": 0, "reasons": {}, "final": None}
+    Attributes
+    ----------
+    input
+        The log that was read.
+    output
+        The estimate file written, or None.
+    """
 
-
-def _merge(total: dict[str, Any], part: dict[str, Any]) -> None:
-    for key in ("samples", "valid_samples", "used_samples"):
-        total[key] += part[key]
-    for reason, count in part["reasons"].items():
-        total["reasons"][reason] = total["reasons"].get(reason, 0) + count
-    if part["final"] is not None:
-        total["final"] = part["final"]
+    input: str
+    output: str | None
 
 
 def estimate_log(
@@ -56,7 +53,7 @@ def estimate_log(
     topics: Mapping[str, str] | str | Path | None = None,
     chunk_rows: int = 16_384,
     progress: bool = False,
-) -> dict[str, Any]:
+) -> LogEstimateSummary:
     """Estimate the traction peak along a drive log, chunk by chunk.
 
     Memory stays flat: the log is read, estimated and written ``chunk_rows`` rows
@@ -83,9 +80,9 @@ def estimate_log(
 
     Returns
     -------
-    dict
+    LogEstimateSummary
         Summary (see :func:`terratrac.estimation.estimator.summarize`) with
-        ``input`` and ``output`` paths.
+        the ``input`` and ``output`` paths.
 
     Raises
     ------
@@ -97,7 +94,7 @@ def estimate_log(
     use_slip = "slip" in names
     passthrough = [c for c in names if c not in ESTIMATE_COLUMNS]
     estimator = OnlineEstimator(robot, config)
-    total = _summary_accumulator()
+    total = EMPTY_SUMMARY
     with contextlib.ExitStack() as stack:
         stack.enter_context(reader)
         columns = [*ESTIMATE_COLUMNS, *passthrough]
@@ -119,7 +116,7 @@ def estimate_log(
                 slip=cols["slip"] if use_slip else None,
                 wheel_load_kn=cols.get("wheel_load_kn"),
             )
-            _merge(total, summarize(table))
+            total = total.merged(summarize(table))
             if writer is not None:
                 out: dict[str, Any] = dict(table.columns)
                 if table.reason_code is not None:  # no per-row Python strings
@@ -127,24 +124,25 @@ def estimate_log(
                 writer.write({**out, **{c: cols[c] for c in passthrough}})
             if bar is not None:
                 bar.update(len(table))
-        if total["samples"] == 0:
+        if total.samples == 0:
             raise InputError("log has no samples", source=str(log_path))
-    total["input"] = str(log_path)
-    total["output"] = None if out_path is None else str(out_path)
-    return total
+    return LogEstimateSummary(
+        samples=total.samples,
+        valid_samples=total.valid_samples,
+        used_samples=total.used_samples,
+        reasons=total.reasons,
+        final=total.final,
+        input=str(log_path),
+        output=None if out_path is None else str(out_path),
+    )
 
 
-def finite_or_none(value: Any) -> Any:
-    """JSON-safe value: NaN and inf become None, NumPy scalars become Python ones."""
-    if isinstance(value, dict):
-        return {k: finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [finite_or_none(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
+def finite_or_none(value: object) -> JsonValue:
+    """JSON-safe value: NaN and inf become None, NumPy scalars become Python ones.
+
+    :func:`terratrac.results.json_value` with ``finite=True``.
+    """
+    return json_value(value, finite=True)
 
 
 def last_valid_terrain(estimate_path: str | Path) -> tuple[float, float, float]:

@@ -213,7 +213,7 @@ def test_no_valid_estimate_without_informative_samples() -> None:
     # Sinkage without slip: S = theta phi gives theta = RCI^5 = 0, no soil to report.
     assert not table["valid"].any()
     assert set(table["reason"]) <= {"warming_up", "stuck_sensor"}  # constant columns repeat
-    assert summarize(table)["final"] is None
+    assert summarize(table).final is None
 
 
 def _rci_error_after(log: dict[str, np.ndarray], start: int, rci: float) -> float:

@@ -45,6 +45,46 @@ def check_forgetting(forgetting: float, name: str = "forgetting") -> float:
     return float(forgetting)
 
 
+def rls_step(
+    theta: float, p: float, forgetting: float, y_phi: float, phi_sq: float
+) -> tuple[float, float, float]:
+    r"""One step of scalar RLS with forgetting, by the sample's weighted moments.
+
+    The one implementation of the recursion: :meth:`RecursiveLeastSquares.update_moments`
+    calls it, and so does the estimator's compiled step (for its filters A and C),
+    so it takes and returns plain floats (numba compiles it there).
+
+    .. math:: P_k = \frac{P_{k-1}}{\lambda + a\phi^2 P_{k-1}}, \qquad
+              K_k = a\phi^2 P_k, \qquad
+              \theta_k = \theta_{k-1} + P_k (a\phi y - a\phi^2 \theta_{k-1})
+
+    Parameters
+    ----------
+    theta
+        Estimate before the sample (NaN for an empty filter).
+    p
+        Covariance P before the sample (inf for an empty filter).
+    forgetting
+        lambda in (0, 1].
+    y_phi
+        Weighted cross moment a phi y.
+    phi_sq
+        Weighted information a phi^2, >= 0; 0 only forgets (``P_k = P_{k-1} / lambda``).
+
+    Returns
+    -------
+    tuple of float
+        ``(theta, P, K)`` after the sample.
+    """
+    if phi_sq <= 0.0:
+        return theta, p / forgetting, 0.0  # P_k = P_{k-1} / lambda (no information)
+    if math.inf == p:  # first information: theta = y_phi / phi_sq, P = 1 / phi_sq
+        return y_phi / phi_sq, 1.0 / phi_sq, 1.0
+    p_new = p * (1.0 / (forgetting + phi_sq * p))  # P_k = P / (lambda + a phi^2 P)
+    # gain on the normalised innovation; R_k theta_k = lambda R theta + a phi y
+    return theta + p_new * (y_phi - phi_sq * theta), p_new, phi_sq * p_new
+
+
 class RecursiveLeastSquares:
     """Scalar RLS with exponential forgetting (object form, one sample at a time).
 
@@ -116,21 +156,7 @@ class RecursiveLeastSquares:
         float
             theta after the update.
         """
-        lam = self.forgetting
-        if phi_sq <= 0.0:
-            self.K = 0.0
-            self.P = self.P / lam  # P_k = P_{k-1} / lambda (no information)
-            return self.theta
-        if math.inf == self.P:  # first information: theta = y_phi / phi_sq, P = 1 / phi_sq
-            self.K = 1.0
-            self.theta = y_phi / phi_sq
-            self.P = 1.0 / phi_sq
-            return self.theta
-        p = self.P
-        g = 1.0 / (lam + phi_sq * p)
-        self.P = p_new = p * g  # P_k = P / (lambda + a phi^2 P)
-        self.K = phi_sq * p_new  # gain on the normalised innovation
-        self.theta = self.theta + p_new * (y_phi - phi_sq * self.theta)  # R_k theta_k = ...
+        self.theta, self.P, self.K = rls_step(self.theta, self.P, self.forgetting, y_phi, phi_sq)
         return self.theta
 
 

@@ -1,0 +1,686 @@
+"""The estimator's one step: every gate, both filters and the output, over one flat state.
+
+:func:`step` folds one sample into the estimator's state and writes the
+estimate after it. It is the only place where the estimator's recursion is
+written: :meth:`~terratrac.estimation.estimator.OnlineEstimator.update` calls it
+once per sample, and :meth:`~terratrac.estimation.estimator.OnlineEstimator.update_many`
+calls :func:`run`, a loop over the same :func:`step`. The stream and the batch
+therefore give the same numbers by construction.
+
+In order, one step:
+
+1. checks the time (finite, increasing; a gap longer than ``gap_reset_s``
+   restarts the filters);
+2. gets the slip (measured, or eq. 1 from the speeds) and its noise, the
+   stuck-sensor runs and the body's deceleration over the last
+   ``decel_window_samples`` samples, the wheel load and the sinkage variance;
+3. gates the sample (non-finite input, standstill, slip out of range,
+   braking, sinkage below its noise, invalid load, stuck sensor), giving the
+   first failing gate as the reason code;
+4. folds it (:func:`fold`): the outlier test of its own ln RCI (eq. 9)
+   against filter A, change detection, the innovation scale, one RLS step
+   (:func:`~terratrac.estimation.rls.rls_step`) of the fast filter A and of the
+   slow filter C with their sandwich variances, and the ``min_snr`` hold;
+5. writes the output (:func:`emit`): RCI and its interval, the mobility
+   number of eq. 2 (RCI times the tire factor over the load), the exact peak of
+   eq. 5 and the traction envelope of eq. 17.
+
+State and settings are float64 arrays indexed by the constants below, so one
+compiled function serves the object (which owns the arrays) and the batch
+loop. The functions are plain Python; :func:`kernels` compiles them with numba
+on first use (numba is imported only then, so importing the estimator stays
+fast), cached on disk, and compiles in memory when no cache directory is
+writable. numba's cache tracks the source file of the compiled function only:
+after editing :mod:`terratrac.estimation.rls` or :mod:`terratrac.models._compiled`
+in a checkout, delete this package's ``__pycache__/_step.*.nb*`` files.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import warnings
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from terratrac.estimation.rls import EMPTY_INFORMATION, rls_step
+from terratrac.models._array import FloatArray
+from terratrac.models._compiled import traction_peak_of, willoughby_log_rci, willoughby_regressor
+from terratrac.models.slip import slip_ratio_scalar
+
+REASONS: tuple[str, ...] = (
+    "ok",
+    "warming_up",
+    "gap_reset",
+    "time_invalid",
+    "time_not_increasing",
+    "input_nonfinite",
+    "standstill",
+    "slip_out_of_range",
+    "braking",
+    "sinkage_below_noise",
+    "load_invalid",
+    "stuck_sensor",
+    "outlier",
+)
+"""Why a sample was or was not used, by code (the ``reason`` output column)."""
+
+(
+    OK,
+    WARMING_UP,
+    GAP_RESET,
+    TIME_INVALID,
+    TIME_NOT_INCREASING,
+    INPUT_NONFINITE,
+    STANDSTILL,
+    SLIP_OUT_OF_RANGE,
+    BRAKING,
+    SINKAGE_BELOW_NOISE,
+    LOAD_INVALID,
+    STUCK_SENSOR,
+    OUTLIER,
+) = range(len(REASONS))
+
+# -- what a sample carries (the ``mode`` argument) -------------------------------
+SLIP_GIVEN = 1
+"""Mode bit: the slip is measured (else eq. 1 from the body and wheel speeds)."""
+LOAD_GIVEN = 2
+"""Mode bit: the wheel load is measured (else the robot's static load)."""
+
+# -- the state record ------------------------------------------------------------
+T_LAST = 0  # time of the last sample in time order [s] (-inf before the first)
+STUCK_LAST = 1  # 3 slots: the last value of each gated input channel
+STUCK_RUN = 4  # 3 slots: its run of bit-for-bit repeats
+A_THETA = 7  # filter A (fast): theta = RCI^5 [kPa^5] and its covariance P
+A_P = 8
+C_THETA = 9  # filter C (slow)
+C_P = 10
+Q_A = 11  # sandwich sums lambda^(2(k-i)) a_i phi_i^2 Var(e_i) of A and C
+Q_C = 12
+SCALE_SUM = 13  # forgotten sum of accepted normalised squared innovations
+SCALE_COUNT = 14  # and its forgotten count
+ACCEPTED = 15  # accepted samples since the last (re)start
+REJECTS = 16  # consecutive rejected samples (a run of them is a terrain change)
+HOLD_LN_RCI = 17  # held output ln RCI and its standard deviation
+HOLD_SIGMA = 18
+DECEL_HEAD = 19  # oldest slot of the deceleration window
+SPEEDS = 20  # window times [s], then as many body speeds [m/s]
+FILTERS = slice(A_THETA, HOLD_SIGMA + 1)
+"""The part of the state that :func:`reset_filters` restarts (the input history stays)."""
+
+SCALE_PRIOR = 5.0
+"""Pseudo-samples of unit normalised innovation the innovation scale starts from."""
+
+# -- the settings record -----------------------------------------------------------
+(
+    FORGETTING,  # lambda of A (paper: 0.93)
+    SLOW_FORGETTING,  # lambda of C; NaN for the paper's single filter
+    SCALE_FORGETTING,
+    OUTLIER2,  # outlier_sigma^2
+    WARMUP,
+    MIN_SNR,
+    CHANGE_RUN,
+    POWER,  # p of theta = RCI^p (5)
+    DS2,  # (d ln RCI / d ln S)^2 of eq. 9
+    DZ2,  # (d ln RCI / d ln z)^2 of eq. 9
+    GATE2,  # gate_sigma^2
+    GATE_SIGMA,
+    Z_CONF,  # standard normal quantile of the interval
+    GAP_RESET_S,
+    STUCK_SAMPLES,
+    SLIP_NOISE,  # [-]
+    SPEED_NOISE,  # hypot(body, r * wheel) speed noise [m/s]
+    RADIUS,  # rolling radius r [m]
+    STANDSTILL_SPEED,  # [m/s]
+    BRAKING_DECEL,  # [m/s^2]
+    DECEL_WINDOW,  # samples
+    Z_FLOOR,  # sinkage at or below this is a fault [m]
+    VAR_REL,  # rel^2 / (1 + rel^2) of the sinkage noise
+    VAR_ABS,  # abs^2 of the sinkage noise [m^2]
+    STATIC_LOAD,  # [kN]
+    LOG_C,  # ln c of eq. 9
+    G,  # G of eq. 8 cubed
+    BN_PER_RCI,  # tire factor k of eq. 2 [m^2]: Bn = k RCI / W
+    C1,  # Brixius coefficients of eq. 5
+    C2,
+    C3,
+    C5,
+    C6,
+) = range(33)
+N_SETTINGS = 33
+
+# -- the output record: the float fields of Estimate, in order ------------------------
+(
+    O_TIME,
+    O_SLIP,
+    O_RCI_RAW,
+    O_RCI,
+    O_RCI_LO,
+    O_RCI_HI,
+    O_BN,
+    O_BN_LO,
+    O_BN_HI,
+    O_MU,
+    O_MU_LO,
+    O_MU_HI,
+    O_SP,
+    O_SP_LO,
+    O_SP_HI,
+    O_MU_BRAKING,
+    O_SP_BRAKING,
+    O_TRACTION,
+    O_TRACTION_LO,
+    O_TRACTION_HI,
+    O_MIN_TRACTION,
+) = range(21)
+N_OUTPUTS = 21
+
+
+def new_state(decel_window: int) -> FloatArray:
+    """Return the state record of a fresh estimator (empty filters, no input history)."""
+    state = np.full(SPEEDS + 2 * decel_window, math.nan)
+    state[T_LAST] = -math.inf
+    state[STUCK_RUN : STUCK_RUN + 3] = 0.0
+    state[DECEL_HEAD] = 0.0
+    reset_filters(state)
+    return state
+
+
+def reset_filters(state: FloatArray) -> None:
+    """Forget the terrain: empty filters, prior innovation scale, no held output."""
+    state[A_THETA] = math.nan
+    state[A_P] = math.inf
+    state[C_THETA] = math.nan
+    state[C_P] = math.inf
+    state[Q_A] = 0.0
+    state[Q_C] = 0.0
+    state[SCALE_SUM] = SCALE_PRIOR
+    state[SCALE_COUNT] = SCALE_PRIOR
+    state[ACCEPTED] = 0.0
+    state[REJECTS] = 0.0
+    state[HOLD_LN_RCI] = math.nan
+    state[HOLD_SIGMA] = math.nan
+
+
+def stuck_sensor(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
+    """Advance the repeat runs of three input channels; True if one is stuck.
+
+    ``run_i = run_i + 1`` on a bit-for-bit repeat of channel i, else 0; a run of
+    ``stuck_samples`` (0 disables the check) is a stuck sensor. NaN never repeats.
+    """
+    r0 = state[STUCK_RUN] + 1.0 if v0 == state[STUCK_LAST] else 0.0
+    r1 = state[STUCK_RUN + 1] + 1.0 if v1 == state[STUCK_LAST + 1] else 0.0
+    r2 = state[STUCK_RUN + 2] + 1.0 if v2 == state[STUCK_LAST + 2] else 0.0
+    state[STUCK_RUN] = r0
+    state[STUCK_RUN + 1] = r1
+    state[STUCK_RUN + 2] = r2
+    state[STUCK_LAST] = v0
+    state[STUCK_LAST + 1] = v1
+    state[STUCK_LAST + 2] = v2
+    n = par[STUCK_SAMPLES]
+    return bool(n > 0.0 and (r0 >= n or r1 >= n or r2 >= n))
+
+
+def decelerating(state: FloatArray, par: FloatArray, t: float, v: float) -> bool:
+    """Push (t, v) into the deceleration window; True if the body brakes over it.
+
+    Braking is a body speed that fell faster than ``braking_decel_mps2`` since
+    the oldest sample of the window (``decel_window_samples`` samples ago).
+    NaN speeds or times never brake.
+    """
+    m = int(par[DECEL_WINDOW])
+    head = int(state[DECEL_HEAD])
+    t_old = state[SPEEDS + head]
+    v_old = state[SPEEDS + m + head]
+    state[SPEEDS + head] = t
+    state[SPEEDS + m + head] = v
+    state[DECEL_HEAD] = head + 1.0 if head + 1 < m else 0.0
+    return bool(t - t_old > 0.0 and (v - v_old) < -par[BRAKING_DECEL] * (t - t_old))
+
+
+def filter_step(
+    theta: float,
+    p: float,
+    q: float,
+    forgetting: float,
+    y_phi: float,
+    phi_sq: float,
+    noise_y: float,
+    phi_var: float,
+) -> tuple[float, float, float]:
+    """One RLS step of a filter (A or C) and its sandwich sum; returns (theta, P, Q).
+
+    ``Q_k = lambda^2 Q_{k-1} + a^2 phi^2 Var(e)``, with ``a phi^2 = phi_sq``
+    and ``Var(e) = noise_y + theta^2 phi_var`` at the updated estimate (0 for a
+    sample that carries no information).
+    """
+    theta, p, _ = rls_step(theta, p, forgetting, y_phi, phi_sq)
+    qa = phi_sq * (noise_y + theta * theta * phi_var) / noise_y if phi_sq > 0.0 else 0.0
+    return theta, p, forgetting * forgetting * q + qa
+
+
+def fold(
+    state: FloatArray,
+    par: FloatArray,
+    y: float,
+    phi: float,
+    d: float,
+    phi_var: float,
+    noise_y: float,
+    x: float,
+    x_var: float,
+) -> bool:
+    """Fold one sample into the filters: outlier test against A, A, the scale, C, the hold.
+
+    ``y`` is the slip, ``phi`` its regressor, ``d = phi^2 / noise_y`` the
+    sample's bias-compensated information (0 for a sample not used),
+    ``phi_var`` the regressor's variance and ``noise_y`` the slip variance.
+    The outlier test compares the sample's own ln RCI ``x`` (eq. 9) with filter
+    A's, where both A's predicted slip (``theta_A phi``, free of the slip noise,
+    so the choice of the tested samples does not depend on it) and the sinkage
+    are clear of their noise; ``x_var`` is the sinkage part of the sample's
+    ln RCI variance (0: no test). ``change_samples`` rejections in a row mean
+    the terrain changed: the filters restart from the current sample. The
+    output (C, or A without a slow filter) is held while its signal-to-noise
+    ratio theta / sigma_theta is below ``min_snr``.
+
+    Returns True when an informative sample was accepted.
+    """
+    a_th = state[A_THETA]
+    a_p = state[A_P]
+    lam_s = par[SCALE_FORGETTING]
+    s_sum = state[SCALE_SUM]
+    s_cnt = state[SCALE_COUNT]
+    power = par[POWER]
+    accept = False
+    tested = False
+    change = False
+    n = 0.0
+    q = 0.0
+    if d > 0.0:
+        n = phi * y / noise_y  # a phi y, a = 1 / noise_y
+        accept = True
+        s_pred = a_th * phi  # slip A predicts from the sinkage: no slip noise in it
+        if (
+            x_var > 0.0
+            and a_th > 0.0
+            and s_pred * s_pred > par[GATE2] * noise_y
+            and a_p * EMPTY_INFORMATION <= 1.0
+        ):
+            # normalised squared innovation in ln RCI: the sample against A's prior
+            e = x - math.log(a_th) / power
+            v = par[DS2] * noise_y / (s_pred * s_pred) + x_var
+            q = e * e / (v + a_p / (power * power * a_th * a_th))
+            accept = q <= par[OUTLIER2] * (s_sum / s_cnt)
+            tested = True
+            if accept:
+                state[REJECTS] = 0.0
+            else:
+                state[REJECTS] += 1.0
+                if state[REJECTS] >= par[CHANGE_RUN]:  # the terrain changed: start afresh
+                    change = True
+                    accept = True
+    if tested and accept and not change:
+        s_sum = lam_s * s_sum + q
+        s_cnt = lam_s * s_cnt + 1.0
+    else:
+        s_sum = lam_s * s_sum
+        s_cnt = lam_s * s_cnt
+    state[SCALE_SUM] = s_sum
+    state[SCALE_COUNT] = s_cnt
+    lam_c = par[SLOW_FORGETTING]
+    has_c = not math.isnan(lam_c)
+    q_a = state[Q_A]
+    if change:
+        a_th = math.nan
+        a_p = math.inf
+        q_a = 0.0
+        state[REJECTS] = 0.0
+        if has_c:
+            state[C_THETA] = math.nan
+            state[C_P] = math.inf
+            state[Q_C] = 0.0
+    na = da = 0.0
+    if accept:
+        na = n
+        da = d
+    a_th, a_p, q_a = filter_step(a_th, a_p, q_a, par[FORGETTING], na, da, noise_y, phi_var)
+    state[A_THETA] = a_th
+    state[A_P] = a_p
+    state[Q_A] = q_a
+    theta = a_th
+    var = s_sum / s_cnt * q_a * a_p * a_p
+    if has_c:
+        c_th, c_p, q_c = filter_step(
+            state[C_THETA], state[C_P], state[Q_C], lam_c, na, da, noise_y, phi_var
+        )
+        state[C_THETA] = c_th
+        state[C_P] = c_p
+        state[Q_C] = q_c
+        theta = c_th
+        var = s_sum / s_cnt * q_c * c_p * c_p
+    if accept:
+        state[ACCEPTED] += 1.0
+    sd = math.sqrt(var)
+    if theta > 0.0 and theta >= par[MIN_SNR] * sd:
+        state[HOLD_LN_RCI] = math.log(theta) / power
+        state[HOLD_SIGMA] = sd / (power * theta)
+    return accept
+
+
+def emit(
+    state: FloatArray,
+    par: FloatArray,
+    t: float,
+    s: float,
+    x: float,
+    load: float,
+    valid: bool,
+    out: FloatArray,
+    i: int,
+    n: int,
+) -> None:
+    """Write the estimate after a sample into column ``i`` of ``out`` (21 rows of ``n``).
+
+    The held ln RCI and its interval ``ln RCI +/- z sigma`` map through the
+    monotone chain RCI -> Bn = k RCI / W (eq. 2) -> (mu_p, S_p) (eq. 5) to the
+    other intervals; the braking peak is the mirror of the driving one and the
+    traction envelope of eq. 17 is ``[-mu_p W, mu_p W]``. NaN while not valid.
+    """
+    out[O_TIME * n + i] = t
+    out[O_SLIP * n + i] = s
+    out[O_RCI_RAW * n + i] = math.exp(x)
+    if not valid:
+        for k in range(O_RCI, N_OUTPUTS):
+            out[k * n + i] = math.nan
+        return
+    theta = state[HOLD_LN_RCI]
+    half = par[Z_CONF] * state[HOLD_SIGMA]
+    rci = math.exp(theta)
+    rci_lo = math.exp(theta - half)
+    rci_hi = math.exp(theta + half)
+    k = par[BN_PER_RCI] / load
+    bn = rci * k
+    bn_lo = rci_lo * k
+    bn_hi = rci_hi * k
+    c1, c2, c3, c5, c6 = par[C1], par[C2], par[C3], par[C5], par[C6]
+    mu, sp = traction_peak_of(bn, c1, c2, c3, c5, c6)
+    mu_lo, sp_lo = traction_peak_of(bn_lo, c1, c2, c3, c5, c6)
+    mu_hi, sp_hi = traction_peak_of(bn_hi, c1, c2, c3, c5, c6)
+    out[O_RCI * n + i] = rci
+    out[O_RCI_LO * n + i] = rci_lo
+    out[O_RCI_HI * n + i] = rci_hi
+    out[O_BN * n + i] = bn
+    out[O_BN_LO * n + i] = bn_lo
+    out[O_BN_HI * n + i] = bn_hi
+    out[O_MU * n + i] = mu
+    out[O_MU_LO * n + i] = mu_lo
+    out[O_MU_HI * n + i] = mu_hi
+    out[O_SP * n + i] = sp
+    out[O_SP_LO * n + i] = sp_lo
+    out[O_SP_HI * n + i] = sp_hi
+    out[O_MU_BRAKING * n + i] = -mu
+    out[O_SP_BRAKING * n + i] = -sp
+    out[O_TRACTION * n + i] = mu * load
+    out[O_TRACTION_LO * n + i] = mu_lo * load
+    out[O_TRACTION_HI * n + i] = mu_hi * load
+    out[O_MIN_TRACTION * n + i] = -mu * load
+
+
+def step(
+    t: float,
+    z: float,
+    v: float,
+    om: float,
+    s_in: float,
+    w_in: float,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+    out: FloatArray,
+    i: int,
+    n: int,
+) -> tuple[int, bool, bool]:
+    """Fold in one sample and write the estimate after it: the estimator's whole recursion.
+
+    Parameters
+    ----------
+    t
+        Sample time [s].
+    z
+        Measured sinkage [m].
+    v, om
+        Body speed [m/s] and wheel angular speed [rad/s] (NaN: not given).
+    s_in
+        Measured slip [-] (read when ``mode`` has :data:`SLIP_GIVEN`).
+    w_in
+        Wheel load [kN] (read when ``mode`` has :data:`LOAD_GIVEN`).
+    mode
+        :data:`SLIP_GIVEN` | :data:`LOAD_GIVEN` bits.
+    state
+        The state record (read and written).
+    par
+        The settings record.
+    out
+        Output buffer of ``21 * n`` floats; the estimate goes to column ``i``.
+    i, n
+        Column and number of columns of ``out``.
+
+    Returns
+    -------
+    tuple
+        ``(reason code, valid, used)``.
+    """
+    code = OK
+    reset = False
+    t_last = state[T_LAST]
+    if not math.isfinite(t):
+        code = TIME_INVALID
+    elif t <= t_last:
+        code = TIME_NOT_INCREASING
+    else:
+        reset = t - t_last > par[GAP_RESET_S] and t_last > -math.inf
+        state[T_LAST] = t
+    if reset:
+        reset_filters(state)
+    if mode & SLIP_GIVEN:
+        s = s_in
+        finite = math.isfinite(s) and math.isfinite(z)
+        stuck = stuck_sensor(state, par, z, s, math.nan)
+        sig_s = par[SLIP_NOISE]
+        denom = math.nan
+    else:
+        radius = par[RADIUS]
+        s = slip_ratio_scalar(v, om, radius, par[STANDSTILL_SPEED])  # eq. 1
+        finite = math.isfinite(v) and math.isfinite(om) and math.isfinite(z)
+        stuck = stuck_sensor(state, par, z, v, om)
+        denom = max(abs(v), abs(om * radius))
+        sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
+    decel = decelerating(state, par, t, v)
+    load = par[STATIC_LOAD]
+    load_ok = True
+    if mode & LOAD_GIVEN:
+        load_ok = math.isfinite(w_in) and w_in > 0.0
+        if load_ok:
+            load = w_in
+    # variance of the sinkage reading: abs^2 + rel^2 z^2 / (1 + rel^2), where the
+    # division makes rel^2 z^2 an unbiased estimate at the true sinkage
+    var_z = par[VAR_ABS] + par[VAR_REL] * (z * z)
+    if code == OK:
+        if not finite:
+            code = INPUT_NONFINITE
+        elif math.isnan(s):  # slip from speeds undefined: wheel against travel or standstill
+            code = SLIP_OUT_OF_RANGE if denom >= par[STANDSTILL_SPEED] else STANDSTILL
+        elif s > 1.0 or s < -1.0:
+            code = SLIP_OUT_OF_RANGE
+        elif s < -par[GATE_SIGMA] * sig_s or decel:
+            code = BRAKING
+        elif not z > par[Z_FLOOR]:
+            code = SINKAGE_BELOW_NOISE
+        elif not load_ok:
+            code = LOAD_INVALID
+        elif stuck:
+            code = STUCK_SENSOR
+    x = math.nan
+    x_var = 0.0
+    phi = phi_sq = phi_var = 0.0
+    noise_s = sig_s * sig_s
+    d = 0.0
+    if code == OK:
+        if s != 0.0 and z > 0.0:
+            x = willoughby_log_rci(s, z, load, par[LOG_C])  # eq. 9
+        if not math.isnan(x) and z * z > par[GATE2] * var_z:
+            # sinkage part of Var(ln RCI) of this sample alone (the outlier test)
+            x_var = par[DZ2] * var_z / (z * z)
+        phi, phi_sq, phi_var = willoughby_regressor(z, load, var_z, par[G])  # eq. 8 cubed
+        d = phi_sq / noise_s
+    accept = fold(state, par, s, phi, d, phi_var, noise_s, x, x_var)
+    used = code == OK
+    if used and not accept:
+        code = OUTLIER
+    if code == OK and reset:
+        code = GAP_RESET
+    valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
+    if code == OK and not valid:
+        code = WARMING_UP
+    emit(state, par, t, s, x, load, valid, out, i, n)
+    return code, valid, used
+
+
+def run(
+    t: FloatArray,
+    z: FloatArray,
+    v: FloatArray,
+    om: FloatArray,
+    s: FloatArray,
+    w: FloatArray,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+    out: FloatArray,
+    valid: NDArray[np.bool_],
+    used: NDArray[np.bool_],
+    code: NDArray[np.int8],
+) -> None:
+    """Run :func:`step` over a chunk of samples.
+
+    ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
+    one per sample or a single value for all (a column that is not given).
+    ``out`` holds ``21 * len(t)`` floats (21 rows of estimates); ``valid``,
+    ``used`` and ``code`` receive the flags and the reason codes.
+    """
+    n = t.size
+    dv = 1 if v.size == n else 0
+    dom = 1 if om.size == n else 0
+    ds = 1 if s.size == n else 0
+    dw = 1 if w.size == n else 0
+    for i in range(n):
+        c, ok, u = step(
+            t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par, out, i, n
+        )
+        code[i] = c
+        valid[i] = ok
+        used[i] = u
+
+
+StepFunction = Callable[
+    [float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray, int, int],
+    tuple[int, bool, bool],
+]
+RunFunction = Callable[
+    [
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        int,
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        NDArray[np.int8],
+    ],
+    None,
+]
+
+
+class Kernels(NamedTuple):
+    """The step and the batch loop, compiled (or plain Python without numba)."""
+
+    step: StepFunction
+    run: RunFunction
+
+
+_KERNELS: list[Kernels] = []
+
+_HELPERS = (
+    rls_step,
+    traction_peak_of,
+    willoughby_log_rci,
+    willoughby_regressor,
+    slip_ratio_scalar,
+    reset_filters,
+    stuck_sensor,
+    decelerating,
+    filter_step,
+    fold,
+    emit,
+    step,
+)
+"""The plain functions :func:`step` and :func:`run` call, registered with numba as jitable."""
+
+
+def kernels() -> Kernels:
+    """Return the compiled :func:`step` and :func:`run` (compiled on the first call).
+
+    numba is imported here, not at module import. Each function is compiled
+    for one signature, with ``cache=True`` (loaded from disk from the second
+    process on); where no cache directory is writable numba has no cache
+    locator, and the functions are compiled in memory instead, without a
+    warning. With ``NUMBA_DISABLE_JIT=1`` in the environment they run as
+    plain Python (the same results, for debugging; about a hundred times
+    slower).
+    """
+    if _KERNELS:
+        return _KERNELS[0]
+    numba = importlib.import_module("numba")
+    extending = importlib.import_module("numba.extending")
+    nb = importlib.import_module("numba.core.types")
+    for helper in _HELPERS:
+        extending.register_jitable(helper)
+    f8, i8, b1 = nb.float64, nb.int64, nb.boolean
+    vec = nb.Array(f8, 1, "C")
+    vec_ro = nb.Array(f8, 1, "C", readonly=True)  # accepts writable arrays too
+    step_sig = nb.Tuple((i8, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec, i8, i8)
+    run_sig = nb.void(
+        vec_ro,
+        vec_ro,
+        vec_ro,
+        vec_ro,
+        vec_ro,
+        vec_ro,
+        i8,
+        vec,
+        vec,
+        vec,
+        nb.Array(b1, 1, "C"),
+        nb.Array(b1, 1, "C"),
+        nb.Array(nb.int8, 1, "C"),
+    )
+    compiled = []
+    for fn, sig in ((step, step_sig), (run, run_sig)):
+        options = {"nogil": True, "error_model": "numpy"}
+        try:
+            compiled.append(numba.njit(sig, cache=True, **options)(fn))
+        except RuntimeError:  # "cannot cache function ...: no locator available"
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                compiled.append(numba.njit(sig, cache=False, **options)(fn))
+    _KERNELS.append(Kernels(*compiled))
+    return _KERNELS[0]

@@ -1,0 +1,133 @@
+"""Scalar faces of model equations in a form numba can compile (floats in, floats out).
+
+The estimator's one step (:mod:`terratrac.estimation._step`) is compiled with
+numba's ``njit``; it cannot call methods of the model objects, which bind their
+parameters in dataclasses. The functions here re-express, with plain floats and
+the :mod:`math` module only, equations that live in :mod:`terratrac.models`:
+
+* :func:`traction_peak_of` is :func:`~terratrac.models.brixius.traction_peak_scalar`
+  (the exact peak of eq. 5) with the coefficients passed as floats;
+* :func:`willoughby_log_rci` and :func:`willoughby_regressor` are
+  :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci_scalar` and
+  :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor_scalar`
+  (eq. 8 solved for RCI, and eq. 8 cubed as a regression) with the tire
+  constants passed as floats.
+
+Each keeps the operation order of the function it re-expresses, so it returns
+the same floats; ``tests/models/test_compiled.py`` checks them, as plain Python
+and compiled, against the vectorized functions. numba is not imported here:
+these are plain Python functions that the step's builder registers with numba.
+Powers are written with float exponents (``x ** 5.0``): numba computes an
+integer power by repeated multiplication, which rounds differently from the
+``pow`` that Python uses.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def traction_peak_of(
+    bn: float, c1: float, c2: float, c3: float, c5: float, c6: float
+) -> tuple[float, float]:
+    """Driving peak ``(mu_p, S_p)`` of eq. 5 for one Bn, coefficients as floats.
+
+    ``S_p = clip(ln(A sqrt(Bn) C3 / C6) / C3, 0, 1)`` with ``A = C1 (1 - e^{-C2 Bn})``
+    and ``mu_p = A (1 - e^{-C3 S_p}) - (C5 / Bn + C6 S_p / sqrt(Bn))``: the closed
+    form of :func:`~terratrac.models.brixius.traction_peak`, in the operation
+    order of :func:`~terratrac.models.brixius.traction_peak_scalar`.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+    c1, c2, c3, c5, c6
+        Brixius coefficients C1, C2, C3, C5, C6 of eq. 3-5 [-] (C4 cancels in eq. 5).
+
+    Returns
+    -------
+    tuple of float
+        (mu_p, S_p); (NaN, NaN) for Bn <= 0 or NaN.
+
+    Examples
+    --------
+    >>> from terratrac.models.coefficients import BIAS_PLY as c
+    >>> mu, s = traction_peak_of(10.0, c.c1, c.c2, c.c3, c.c5, c.c6)
+    >>> round(mu, 4), round(s, 4)
+    (0.3879, 0.2011)
+    """
+    if not bn > 0.0:
+        return math.nan, math.nan
+    namp = c1 * math.expm1(-c2 * bn)  # -A
+    root = math.sqrt(bn)
+    if c6 == 0.0:
+        s = 1.0  # no slip term: mu still rises at full spin
+    else:
+        ratio = namp * root * (-c3 / c6)
+        if ratio > 0.0:
+            s = math.log(ratio) * (1.0 / c3)
+            s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)  # clip to [0, 1], NaN kept
+        else:
+            s = 0.0
+    return namp * math.expm1(-c3 * s) - (c5 / bn + c6 * s / root), s
+
+
+def willoughby_log_rci(slip: float, sinkage_m: float, load_kn: float, log_c: float) -> float:
+    """Return ln RCI of one sample by eq. 9 (eq. 8 solved for RCI).
+
+    ``ln RCI = (ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the expression of
+    :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci_scalar`.
+
+    Parameters
+    ----------
+    slip
+        Slip S [-], nonzero (|S| is used).
+    sinkage_m
+        Sinkage z [m], > 0.
+    load_kn
+        Wheel load W [kN], > 0.
+    log_c
+        ln c of the tire, ``c = (5 sqrt(N))^(3/5) (1 - delta/h)^(3/2) / (b d^(2/5))``.
+
+    Returns
+    -------
+    float
+        ln RCI [ln kPa].
+    """
+    return (0.2 * math.log(abs(slip)) - 0.6 * math.log(sinkage_m)) + (log_c + math.log(load_kn))
+
+
+def willoughby_regressor(
+    sinkage_m: float, load_kn: float, sinkage_var_m2: float, g: float
+) -> tuple[float, float, float]:
+    """Return the bias-compensated regressor of eq. 8 cubed, ``S = RCI^5 G z^3 / W^5``.
+
+    The Hermite estimates of :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor`
+    for one sample, in the operation order of its ``regressor_scalar``:
+    ``phi = g z (z^2 - 3 v)``, ``phi_sq = g^2 max(((z^2 - 15 v) z^2 + 45 v^2) z^2 - 15 v^3, 0)``,
+    ``phi_var = 9 v (g z^2)^2`` with ``g = G / W^5``.
+
+    Parameters
+    ----------
+    sinkage_m
+        Measured sinkage z [m].
+    load_kn
+        Wheel load W [kN], > 0.
+    sinkage_var_m2
+        Variance v of the sinkage reading [m^2].
+    g
+        The tire constant G [m^2 kN^5 / kPa^5 / m^3] of eq. 8 cubed.
+
+    Returns
+    -------
+    tuple of float
+        ``(phi, phi_sq, phi_var)`` [1/kPa^5, 1/kPa^10, 1/kPa^10].
+    """
+    z = sinkage_m
+    v = sinkage_var_m2
+    gw = g / load_kn**5.0
+    z2 = z * z
+    phi = gw * z * (z2 - 3.0 * v)
+    phi_sq = gw * gw * max(((z2 - 15.0 * v) * z2 + 45.0 * v * v) * z2 - 15.0 * v**3.0, 0.0)
+    phi_var = 9.0 * v * (gw * z2) ** 2.0
+    return phi, phi_sq, phi_var
