@@ -48,7 +48,12 @@ from numpy.typing import NDArray
 
 from terratrac.estimation.rls import EMPTY_INFORMATION, rls_step
 from terratrac.models._array import FloatArray
-from terratrac.models._compiled import traction_peak_of, willoughby_log_rci, willoughby_regressor
+from terratrac.models._compiled import (
+    traction_peak_of,
+    willoughby_load_terms,
+    willoughby_log_rci,
+    willoughby_regressor,
+)
 from terratrac.models.slip import slip_ratio_scalar
 
 REASONS: tuple[str, ...] = (
@@ -107,7 +112,10 @@ REJECTS = 16  # consecutive rejected samples (a run of them is a terrain change)
 HOLD_LN_RCI = 17  # held output ln RCI and its standard deviation
 HOLD_SIGMA = 18
 DECEL_HEAD = 19  # oldest slot of the deceleration window
-SPEEDS = 20  # window times [s], then as many body speeds [m/s]
+LOAD_LAST = 20  # the load [kN] of the last informative sample, and its terms of eq. 8-9
+LOG_CW = 21
+GW = 22
+SPEEDS = 23  # window times [s], then as many body speeds [m/s]
 FILTERS = slice(A_THETA, HOLD_SIGMA + 1)
 """The part of the state that :func:`reset_filters` restarts (the input history stays)."""
 
@@ -530,12 +538,15 @@ def step(
     noise_s = sig_s * sig_s
     d = 0.0
     if code == OK:
+        if load != state[LOAD_LAST]:  # the load's terms, kept while it does not change
+            state[LOG_CW], state[GW] = willoughby_load_terms(load, par[LOG_C], par[G])
+            state[LOAD_LAST] = load
         if s != 0.0 and z > 0.0:
-            x = willoughby_log_rci(s, z, load, par[LOG_C])  # eq. 9
+            x = willoughby_log_rci(s, z, state[LOG_CW])  # eq. 9
         if not math.isnan(x) and z * z > par[GATE2] * var_z:
             # sinkage part of Var(ln RCI) of this sample alone (the outlier test)
             x_var = par[DZ2] * var_z / (z * z)
-        phi, phi_sq, phi_var = willoughby_regressor(z, load, var_z, par[G])  # eq. 8 cubed
+        phi, phi_sq, phi_var = willoughby_regressor(z, var_z, state[GW])  # eq. 8 cubed
         d = phi_sq / noise_s
     accept = fold(state, par, s, phi, d, phi_var, noise_s, x, x_var)
     used = code == OK
@@ -622,6 +633,7 @@ _KERNELS: list[Kernels] = []
 _HELPERS = (
     rls_step,
     traction_peak_of,
+    willoughby_load_terms,
     willoughby_log_rci,
     willoughby_regressor,
     slip_ratio_scalar,

@@ -10,8 +10,8 @@ the :mod:`math` module only, equations that live in :mod:`terratrac.models`:
 * :func:`willoughby_log_rci` and :func:`willoughby_regressor` are
   :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci_scalar` and
   :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor_scalar`
-  (eq. 8 solved for RCI, and eq. 8 cubed as a regression) with the tire
-  constants passed as floats.
+  (eq. 8 solved for RCI, and eq. 8 cubed as a regression) with the tire and
+  load constants passed as floats (:func:`willoughby_load_terms`).
 
 Each keeps the operation order of the function it re-expresses, so it returns
 the same floats; ``tests/models/test_compiled.py`` checks them, as plain Python
@@ -72,7 +72,32 @@ def traction_peak_of(
     return namp * math.expm1(-c3 * s) - (c5 / bn + c6 * s / root), s
 
 
-def willoughby_log_rci(slip: float, sinkage_m: float, load_kn: float, log_c: float) -> float:
+def willoughby_load_terms(load_kn: float, log_c: float, g: float) -> tuple[float, float]:
+    """Return the wheel load's terms of eq. 9 and of eq. 8 cubed: ``(ln c + ln W, G / W^5)``.
+
+    Split from :func:`willoughby_log_rci` and :func:`willoughby_regressor` so
+    that a caller can keep them while the load does not change (the values are
+    the same floats either way).
+
+    Parameters
+    ----------
+    load_kn
+        Wheel load W [kN], > 0.
+    log_c
+        ln c of the tire, ``c = (5 sqrt(N))^(3/5) (1 - delta/h)^(3/2) / (b d^(2/5))``.
+    g
+        The tire constant of eq. 8 cubed,
+        ``G = (b d)^5 / ((5 d sqrt(N))^3 (1 - delta/h)^(15/2))``.
+
+    Returns
+    -------
+    tuple of float
+        ``(ln c + ln W, G / W^5)``.
+    """
+    return log_c + math.log(load_kn), g / load_kn**5.0
+
+
+def willoughby_log_rci(slip: float, sinkage_m: float, log_cw: float) -> float:
     """Return ln RCI of one sample by eq. 9 (eq. 8 solved for RCI).
 
     ``ln RCI = (ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the expression of
@@ -84,21 +109,19 @@ def willoughby_log_rci(slip: float, sinkage_m: float, load_kn: float, log_c: flo
         Slip S [-], nonzero (|S| is used).
     sinkage_m
         Sinkage z [m], > 0.
-    load_kn
-        Wheel load W [kN], > 0.
-    log_c
-        ln c of the tire, ``c = (5 sqrt(N))^(3/5) (1 - delta/h)^(3/2) / (b d^(2/5))``.
+    log_cw
+        ``ln c + ln W``, the first of :func:`willoughby_load_terms`.
 
     Returns
     -------
     float
         ln RCI [ln kPa].
     """
-    return (0.2 * math.log(abs(slip)) - 0.6 * math.log(sinkage_m)) + (log_c + math.log(load_kn))
+    return (0.2 * math.log(abs(slip)) - 0.6 * math.log(sinkage_m)) + log_cw
 
 
 def willoughby_regressor(
-    sinkage_m: float, load_kn: float, sinkage_var_m2: float, g: float
+    sinkage_m: float, sinkage_var_m2: float, gw: float
 ) -> tuple[float, float, float]:
     """Return the bias-compensated regressor of eq. 8 cubed, ``S = RCI^5 G z^3 / W^5``.
 
@@ -111,12 +134,10 @@ def willoughby_regressor(
     ----------
     sinkage_m
         Measured sinkage z [m].
-    load_kn
-        Wheel load W [kN], > 0.
     sinkage_var_m2
         Variance v of the sinkage reading [m^2].
-    g
-        The tire constant G [m^2 kN^5 / kPa^5 / m^3] of eq. 8 cubed.
+    gw
+        ``G / W^5``, the second of :func:`willoughby_load_terms`.
 
     Returns
     -------
@@ -125,7 +146,6 @@ def willoughby_regressor(
     """
     z = sinkage_m
     v = sinkage_var_m2
-    gw = g / load_kn**5.0
     z2 = z * z
     phi = gw * z * (z2 - 3.0 * v)
     phi_sq = gw * gw * max(((z2 - 15.0 * v) * z2 + 45.0 * v * v) * z2 - 15.0 * v**3.0, 0.0)
