@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.models._array import FloatArray, as_float, unwrap
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
+
+LoadUnit = Literal["kN", "N"]
+"""Unit of the wheel load W in eq. 2 (see :func:`mobility_number_coefficient`)."""
+
+_LOAD_SCALE: dict[str, float] = {"kN": 1.0, "N": 1000.0}
 
 PAPER_MU_A = 0.932
 """Paper eq. 6: mu_p = a Bn / (b + Bn), coefficient a [-]."""
@@ -32,6 +37,8 @@ def mobility_number_coefficient(
     diameter_m: ArrayLike,
     section_height_m: ArrayLike,
     deflection_m: ArrayLike,
+    *,
+    load_unit: LoadUnit = "kN",
 ) -> Any:
     r"""Tire factor of the Brixius mobility number, paper eq. 2: Bn = k RCI / W.
 
@@ -52,13 +59,20 @@ def mobility_number_coefficient(
         Tire section height h [m].
     deflection_m
         Tire deflection delta [m].
+    load_unit
+        Unit of the load W that the factor is to be divided by: ``"kN"``
+        (default, Bn = k RCI[kPa] / W[kN]) or ``"N"`` (k is then 1000 times
+        larger, Bn = k RCI[kPa] / W[N], for callers that carry loads in N). The
+        unit scale is the leading factor of the product, ``scale b d (1 + 5
+        delta/h) / (1 + 3 b/d)``, so that each caller keeps the rounding it has
+        always had (with ``"kN"`` the scale is 1.0 and drops out exactly).
 
     Returns
     -------
     float or numpy.ndarray
-        k [m^2] (RCI in kPa and W in kN then give a dimensionless Bn); NaN where
-        the width, diameter or section height is not positive, or the deflection
-        is outside [0, h).
+        k [m^2 per unit of load over kPa]: RCI in kPa and W in ``load_unit`` then
+        give a dimensionless Bn. NaN where the width, diameter or section height
+        is not positive, or the deflection is outside [0, h).
 
     Examples
     --------
@@ -72,9 +86,13 @@ def mobility_number_coefficient(
     d = as_float(diameter_m)
     h = as_float(section_height_m)
     delta = as_float(deflection_m)
+    if load_unit not in _LOAD_SCALE:
+        msg = f"load_unit must be 'kN' or 'N', got {load_unit!r}"
+        raise ValueError(msg)
+    scale = _LOAD_SCALE[load_unit]
     ok = (b > 0) & (d > 0) & (h > 0) & (delta >= 0) & (delta < h)
     with np.errstate(invalid="ignore", divide="ignore"):
-        k = b * d * (1.0 + 5.0 * delta / h) / (1.0 + 3.0 * b / d)
+        k = scale * b * d * (1.0 + 5.0 * delta / h) / (1.0 + 3.0 * b / d)
     return unwrap(np.where(ok, k, np.nan))
 
 
@@ -232,6 +250,181 @@ def friction_coefficient(
         )
         mu = np.where(s >= 0, mu, -mu)
     return unwrap(np.where(ok, mu, np.nan))
+
+
+def friction_coefficient_scalar(
+    slip: float, bn: float, coefficients: BrixiusCoefficients = BIAS_PLY
+) -> float:
+    """:func:`friction_coefficient` (eq. 5 as printed) for one float, with the math module.
+
+    The same operations in the same order as the vectorized form, so the two
+    agree to the last bit; for hot scalar loops (the traction controller's
+    feedforward), where NumPy's per-call overhead on scalars dominates.
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float
+        mu [-]; NaN outside the domain (Bn <= 0, |S| > 1, NaN).
+    """
+    if not (bn > 0.0 and abs(slip) <= 1.0):
+        return math.nan
+    c = coefficients
+    a = abs(slip)
+    mu = c.c1 * -math.expm1(-c.c2 * bn) * -math.expm1(-c.c3 * a) - (
+        c.c5 / bn + c.c6 * a / math.sqrt(bn)
+    )
+    return mu if slip >= 0.0 else -mu
+
+
+BrakingBranch = Literal["resistive", "paper"]
+"""Form of eq. 5 for braking slip (S < 0), see :func:`resistance_factor_scalar`."""
+
+BRAKING_BRANCHES: tuple[BrakingBranch, ...] = ("resistive", "paper")
+"""The braking branches a caller can pick."""
+
+
+def resistance_factor_scalar(
+    slip: float, travel_mps: float, fade: float, braking: BrakingBranch
+) -> float:
+    r"""Signed weight sigma phi of the motion-resistance part of eq. 5.
+
+    Eq. 5 as printed is odd in S: for S < 0 it flips the sign of the motion
+    resistance ``C5/Bn + C6|S|/sqrt(Bn)`` too, which then pushes a braking
+    wheel *forwards* and puts a jump of ``2 C5/Bn`` into mu at S = 0. Two
+    branches are offered:
+
+    * ``"paper"``: ``sigma = sgn(S)`` (``+1`` for S >= 0), eq. 5 as printed;
+    * ``"resistive"``: ``sigma = sgn(travel)`` (``+1`` for travel >= 0): the
+      motion resistance keeps opposing the direction of travel, so mu is
+      continuous in S.
+
+    ``phi`` in [0, 1] fades the motion resistance in from standstill (a robot at
+    rest without torque must stay at rest rather than be pushed backwards by
+    ``mu(0) = -C5/Bn``); it is 1 away from rest.
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-].
+    travel_mps
+        A speed whose sign is the direction of travel of the contact [m/s]
+        (the simulator passes ``V + r omega``).
+    fade
+        phi [-], 1 away from standstill.
+    braking
+        ``"resistive"`` or ``"paper"``.
+
+    Returns
+    -------
+    float
+        ``sigma * phi`` [-].
+    """
+    if braking == "paper":
+        sign = 1.0 if slip >= 0.0 else -1.0
+    else:
+        sign = 1.0 if travel_mps >= 0.0 else -1.0
+    return sign * fade
+
+
+def friction_coefficient_regularized(
+    slip: ArrayLike,
+    bn: ArrayLike,
+    resistance_factor: ArrayLike = 1.0,
+    coefficients: BrixiusCoefficients = BIAS_PLY,
+) -> Any:
+    r"""Eq. 5 with a signed, faded motion-resistance term (the simulator's force law).
+
+    .. math:: \mu = \operatorname{sgn}(S)\, C_1(1-e^{-C_2 B_n})(1-e^{-C_3|S|})
+              - \sigma\varphi\left(\frac{C_5}{B_n} + \frac{C_6|S|}{\sqrt{B_n}}\right)
+
+    with ``sigma phi`` from :func:`resistance_factor_scalar`. With
+    ``resistance_factor = sgn(S)`` this is eq. 5 as printed
+    (:func:`friction_coefficient`, equal to round-off); with ``+1`` for S < 0 it
+    is the "resistive" braking branch, ``-(GT/W - C4) - (MR/W - C4)`` of eq. 3-4.
+    Evaluated in the operation order of :func:`friction_coefficient_regularized_scalar`
+    (``1 - e^x`` and ``1/sqrt``), which the simulator's hot loop uses.
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    resistance_factor
+        sigma phi [-].
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        mu [-]; NaN outside the domain (Bn <= 0, |S| > 1).
+    """
+    s = as_float(slip)
+    b = as_float(bn)
+    f = as_float(resistance_factor)
+    c = coefficients
+    ok = _domain(b, s)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        a = np.abs(s)
+        e3 = np.exp(-c.c3 * a)
+        gt = np.where(s >= 0.0, 1.0 - e3, e3 - 1.0)
+        q = 1.0 / np.sqrt(b)
+        mu = c.c1 * (1.0 - np.exp(-c.c2 * b)) * gt - f * (c.c5 / b + c.c6 * a * q)
+    return unwrap(np.where(ok, mu, np.nan))
+
+
+def friction_coefficient_regularized_scalar(
+    slip: float, bn: float, resistance_factor: float, coefficients: BrixiusCoefficients
+) -> tuple[float, float, float]:
+    """:func:`friction_coefficient_regularized` and its partials for one float.
+
+    The simulator's hot path (its Newton solve and Jacobian need the slopes):
+    plain ``math``, the operations of the vectorized form in the same order, no
+    domain check (the caller guarantees Bn > 0 and |S| <= 1).
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    resistance_factor
+        sigma phi of :func:`resistance_factor_scalar` [-].
+    coefficients
+        Brixius coefficient set.
+
+    Returns
+    -------
+    tuple of float
+        ``(mu, dmu/dBn, dmu/dS)``; the S-derivative holds sigma phi fixed.
+    """
+    c1, c2, c3, c5, c6 = (
+        coefficients.c1,
+        coefficients.c2,
+        coefficients.c3,
+        coefficients.c5,
+        coefficients.c6,
+    )
+    a = slip if slip >= 0.0 else -slip
+    e3 = math.exp(-c3 * a)
+    gt = (1.0 - e3) if slip >= 0.0 else (e3 - 1.0)  # sgn(S)(1 - e^{-C3|S|})
+    e2 = math.exp(-c2 * bn)
+    q = 1.0 / math.sqrt(bn)
+    f = resistance_factor
+    mu = c1 * (1.0 - e2) * gt - f * (c5 / bn + c6 * a * q)
+    dmu_dbn = c1 * c2 * e2 * gt + f * (c5 / (bn * bn) + 0.5 * c6 * a * q / bn)
+    dmu_ds = c1 * (1.0 - e2) * c3 * e3 - f * c6 * q * (1.0 if slip >= 0.0 else -1.0)
+    return mu, dmu_dbn, dmu_ds
 
 
 @dataclass(frozen=True, slots=True)

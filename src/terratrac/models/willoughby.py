@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.models._array import as_float, unwrap
+from terratrac.models.brixius import mobility_number_coefficient
 
 FIVE_POW_3_5 = 5.0**0.6
 """5^(3/5) = 2.6265..., the constant printed in paper eq. 9."""
@@ -122,3 +124,60 @@ def rci_from_sinkage(
     with np.errstate(invalid="ignore", divide="ignore"):
         rci = (5.0 * np.sqrt(n)) ** 0.6 * w * k * s**0.2 / (b * d**0.4 * z**0.6)
     return unwrap(np.where(ok, rci, np.nan))
+
+
+def sinkage_mobility_constant(
+    width_m: float, diameter_m: float, section_height_m: float, deflection_m: float
+) -> float:
+    r"""Constant c of eq. 8 written in the mobility number: ``z = c Bn^{-5/3} |S|^{1/3}``.
+
+    With RCI = Bn W / k (eq. 2, k from
+    :func:`~terratrac.models.brixius.mobility_number_coefficient`) the load
+    drops out of eq. 8 for one pass (N = 1):
+
+    .. math:: z = 5 d \left(\frac{k (1-\delta/h)^{3/2}}{b d}\right)^{5/3}
+              B_n^{-5/3} |S|^{1/3}
+
+    so a simulator that knows the true Bn under a wheel gets the sinkage a
+    laser would measure from :func:`sinkage_from_mobility_scalar`.
+
+    Parameters
+    ----------
+    width_m, diameter_m
+        Tire section width b and diameter d [m], > 0.
+    section_height_m, deflection_m
+        Tire section height h and deflection delta [m], 0 <= delta < h.
+
+    Returns
+    -------
+    float
+        c [m]; NaN for an unphysical tire.
+    """
+    k = float(mobility_number_coefficient(width_m, diameter_m, section_height_m, deflection_m))
+    b, d = width_m, diameter_m
+    q = 1.0 - deflection_m / section_height_m
+    if not (section_height_m > 0 and 0 < q <= 1.0 and b > 0 and d > 0):
+        return math.nan
+    return 5.0 * d * (k * q**1.5 / (b * d)) ** (5.0 / 3.0)
+
+
+def sinkage_from_mobility_scalar(slip: float, bn: float, constant_m: float) -> float:
+    """Sinkage of eq. 8 (N = 1) from the mobility number, ``c Bn^(-5/3) |S|^(1/3)`` [m].
+
+    Parameters
+    ----------
+    slip
+        Slip ratio S [-]; braking slip uses |S|.
+    bn
+        Mobility number Bn [-] under the wheel.
+    constant_m
+        c of :func:`sinkage_mobility_constant` [m].
+
+    Returns
+    -------
+    float
+        Sinkage z [m]; NaN where Bn is not positive and finite.
+    """
+    if not (bn > 0.0 and math.isfinite(bn)):
+        return math.nan
+    return float(constant_m * bn ** (-5.0 / 3.0) * abs(slip) ** (1.0 / 3.0))
