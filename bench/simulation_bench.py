@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from terratrac.models.axle import FRONT, REAR
 from terratrac.simulation import load_scenario, simulate
 
 DURATION_S = 60.0
@@ -26,11 +27,11 @@ def _errors(fast, ref):
     w = ref.time_s >= COMPARE_FROM_S
     dv = np.max(np.abs(fast.body_speed_mps[w] - ref.body_speed_mps[w]))
     ds = max(
-        np.max(np.abs(fast.slip_front[w] - ref.slip_front[w])),
-        np.max(np.abs(fast.slip_rear[w] - ref.slip_rear[w])),
+        np.max(np.abs(fast.slip[:, FRONT][w] - ref.slip[:, FRONT][w])),
+        np.max(np.abs(fast.slip[:, REAR][w] - ref.slip[:, REAR][w])),
     )
     v_scale = np.max(np.abs(ref.body_speed_mps))
-    s_scale = max(np.max(np.abs(ref.slip_front[w])), np.max(np.abs(ref.slip_rear[w])))
+    s_scale = max(np.max(np.abs(ref.slip[:, FRONT][w])), np.max(np.abs(ref.slip[:, REAR][w])))
     return dv / v_scale, ds / s_scale
 
 

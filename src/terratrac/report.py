@@ -41,6 +41,7 @@ from terratrac.estimation.estimator import EstimateTable, EstimatorConfig, estim
 from terratrac.figures import atomic_path, new_figure, plot_friction_curves, save_figure
 from terratrac.io import open_writer
 from terratrac.models._array import FloatArray, as_float
+from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import (
     PAPER_MU_A,
     PAPER_MU_B,
@@ -1358,15 +1359,17 @@ def plot_maneuver(runs: Mapping[str, SimulationResult], path: str | Path, title:
         tr = res.trajectory
         c = colors.get(kind, "C2")
         axes[0].plot(tr.time_s, tr.body_speed_mps, color=c, lw=1.4, label=f"{kind} control")
-        axes[1].plot(tr.time_s, tr.slip_front, color=c, lw=1.2, label=f"{kind}: front")
-        axes[1].plot(tr.time_s, tr.slip_rear, color=c, lw=1.2, ls="--", label=f"{kind}: rear")
-        axes[2].plot(tr.time_s, tr.torque_front_nm, color=c, lw=1.2, label=f"{kind}: front")
-        axes[2].plot(tr.time_s, tr.torque_rear_nm, color=c, lw=1.2, ls="--", label=f"{kind}: rear")
-        slip_top = max(slip_top, float(np.nanmax(np.maximum(tr.slip_front, tr.slip_rear))))
+        axes[1].plot(tr.time_s, tr.slip[:, FRONT], color=c, lw=1.2, label=f"{kind}: front")
+        axes[1].plot(tr.time_s, tr.slip[:, REAR], color=c, lw=1.2, ls="--", label=f"{kind}: rear")
+        axes[2].plot(tr.time_s, tr.torque_nm[:, FRONT], color=c, lw=1.2, label=f"{kind}: front")
+        axes[2].plot(
+            tr.time_s, tr.torque_nm[:, REAR], color=c, lw=1.2, ls="--", label=f"{kind}: rear"
+        )
+        slip_top = max(slip_top, float(np.nanmax(np.maximum(tr.slip[:, FRONT], tr.slip[:, REAR]))))
     if "traction" in runs:
         tr = runs["traction"].trajectory
         coeff = runs["traction"].scenario.robot.tire.coefficients
-        sp = as_float(traction_peak(tr.mobility_rear, coeff).slip_peak)
+        sp = as_float(traction_peak(tr.mobility[:, REAR], coeff).slip_peak)
         axes[1].plot(tr.time_s, sp, color="0.5", lw=1, ls=":", label="true S_p, rear (traction)")
     axes[1].axhline(SPIN_SLIP, color="0.3", lw=0.8, ls="-.", label=f"spin: slip {SPIN_SLIP:g}")
     axes[1].set_ylim(-0.05, min(1.05, max(0.3, 1.1 * slip_top)))
@@ -2330,7 +2333,7 @@ def _maneuver_paragraph(name: str, runs: Mapping[str, SimulationResult], cmp: An
     for kind in CONTROLLERS:
         tr = runs[kind].trajectory
         m = cmp.get(name, kind)
-        peak = float(np.nanmax(np.maximum(tr.slip_front, tr.slip_rear)))
+        peak = float(np.nanmax(np.maximum(tr.slip[:, FRONT], tr.slip[:, REAR])))
         parts.append(
             f"With {kind} control the largest slip of either axle is {peak:.3f}, the slip "
             f"exceeds {SPIN_SLIP:g} for {m.slip_above_0_9_s:.2f} s and an axle runs past its "

@@ -46,6 +46,7 @@ import numpy as np
 
 from terratrac.errors import InputError
 from terratrac.models._array import as_float
+from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import traction_peak
 from terratrac.robot import Robot, load_robot
 from terratrac.simulation.dynamics import SpeedProfile
@@ -216,17 +217,17 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
     n = scenario.robot.wheels // 2
     dt = 1.0 / scenario.sample_hz
     power = n * (
-        np.abs(tr.torque_front_nm * tr.wheel_speed_front_radps)
-        + np.abs(tr.torque_rear_nm * tr.wheel_speed_rear_radps)
+        np.abs(tr.torque_nm[:, FRONT] * tr.wheel_speed_radps[:, FRONT])
+        + np.abs(tr.torque_nm[:, REAR] * tr.wheel_speed_radps[:, REAR])
     )
     energy = float(np.nansum(power[:-1]) * dt)
     distance = float(tr.position_m[-1] - tr.position_m[0])
     coeff = scenario.robot.tire.coefficients
-    peak_f = as_float(traction_peak(tr.mobility_front, coeff).slip_peak)
-    peak_r = as_float(traction_peak(tr.mobility_rear, coeff).slip_peak)
+    peak_f = as_float(traction_peak(tr.mobility[:, FRONT], coeff).slip_peak)
+    peak_r = as_float(traction_peak(tr.mobility[:, REAR], coeff).slip_peak)
     with np.errstate(invalid="ignore"):
-        past = (tr.slip_front > peak_f) | (tr.slip_rear > peak_r)
-        spin = np.maximum(tr.slip_front, tr.slip_rear) > SPIN_SLIP
+        past = (tr.slip[:, FRONT] > peak_f) | (tr.slip[:, REAR] > peak_r)
+        spin = np.maximum(tr.slip[:, FRONT], tr.slip[:, REAR]) > SPIN_SLIP
     profile = scenario.speed_profile
     return RunMetrics(
         scenario=scenario.name,
@@ -241,7 +242,7 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
         time_past_peak_s=float(np.count_nonzero(past) * dt),
         saturated=bool(np.any(past)),
         max_torque_nm=float(
-            np.nanmax(np.maximum(np.abs(tr.torque_front_nm), np.abs(tr.torque_rear_nm)))
+            np.nanmax(np.maximum(np.abs(tr.torque_nm[:, FRONT]), np.abs(tr.torque_nm[:, REAR])))
         ),
         max_overshoot_mps=float(np.nanmax(tr.body_speed_mps - tr.reference_speed_mps)),
     )

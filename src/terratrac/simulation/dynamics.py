@@ -79,6 +79,19 @@ import numpy as np
 
 from terratrac.errors import InputError
 from terratrac.models._array import FloatArray
+from terratrac.models.axle import FRONT, REAR
+from terratrac.models.brixius import (
+    BRAKING_BRANCHES,
+    BrakingBranch,
+    friction_coefficient_regularized_scalar,
+    mobility_number_coefficient,
+    resistance_factor_scalar,
+)
+from terratrac.models.load_transfer import (
+    load_transfer_rate,
+    static_wheel_loads,
+    transferred_wheel_loads_scalar,
+)
 from terratrac.robot import GRAVITY_MPS2, Robot
 from terratrac.terrain import TerrainProfile
 
@@ -115,7 +128,25 @@ EDGE_M = 1e-9
 MIN_LOAD_FRACTION = 1e-3
 """Loads are kept above this fraction of the static wheel load (a lifted axle)."""
 
-BrakingBranch = Literal["resistive", "paper"]
+AxlePair = tuple[float, float]
+"""A per-axle quantity of one wheel of each axle, ``(front, rear)``, indexed by
+:data:`~terratrac.models.axle.FRONT` and :data:`~terratrac.models.axle.REAR`."""
+
+__all__ = [
+    "FRONT",
+    "REAR",
+    "AxlePair",
+    "BrakingBranch",
+    "Controller",
+    "Evaluation",
+    "LongitudinalModel",
+    "PISpeedController",
+    "Reference",
+    "SpeedProfile",
+    "Trajectory",
+    "VehicleState",
+    "integrate",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -195,27 +226,24 @@ class VehicleState:
         Path position of the centre of gravity [m].
     body_speed_mps
         Body speed V [m/s].
-    wheel_speed_front_radps, wheel_speed_rear_radps
-        Angular speed of each front / rear wheel [rad/s].
-    slip_front, slip_rear
-        Slip of a front / rear wheel (eq. 1, regularized at rest) [-].
-    load_front_kn, load_rear_kn
-        Dynamic load of one front / rear wheel (eq. 12-13) [kN].
-    mobility_front, mobility_rear
-        Mobility number under a front / rear wheel (eq. 2) [-].
+    wheel_speed_radps
+        Angular speed of a wheel of each axle [rad/s], ``(front, rear)``
+        (indexed by :data:`~terratrac.models.axle.FRONT`, ``REAR``).
+    slip
+        Slip of a wheel of each axle (eq. 1, regularized at rest) [-].
+    load_kn
+        Dynamic load of one wheel of each axle (eq. 12-13) [kN].
+    mobility
+        Mobility number under a wheel of each axle (eq. 2) [-].
     """
 
     time_s: float
     position_m: float
     body_speed_mps: float
-    wheel_speed_front_radps: float
-    wheel_speed_rear_radps: float
-    slip_front: float
-    slip_rear: float
-    load_front_kn: float
-    load_rear_kn: float
-    mobility_front: float
-    mobility_rear: float
+    wheel_speed_radps: AxlePair
+    slip: AxlePair
+    load_kn: AxlePair
+    mobility: AxlePair
 
 
 class Controller(Protocol):
@@ -228,10 +256,8 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Forget any internal state (integrators) before a new run."""
 
-    def torque_nm(
-        self, t_s: float, state: VehicleState, reference: Reference
-    ) -> tuple[float, float]:
-        """Torque of each front wheel and of each rear wheel [N m], held until the next call."""
+    def torque_nm(self, t_s: float, state: VehicleState, reference: Reference) -> AxlePair:
+        """Torque of a wheel of each axle ``(front, rear)`` [N m], held until the next call."""
         ...
 
 
@@ -270,9 +296,7 @@ class PISpeedController:
         self._integral_mps_s = 0.0
         self._last_t_s = None
 
-    def torque_nm(
-        self, t_s: float, state: VehicleState, reference: Reference
-    ) -> tuple[float, float]:
+    def torque_nm(self, t_s: float, state: VehicleState, reference: Reference) -> AxlePair:
         """Equal torque for every wheel [N m] (front, rear), saturated."""
         error = reference.speed_mps - state.body_speed_mps
         dt = 0.0 if self._last_t_s is None else t_s - self._last_t_s
@@ -296,22 +320,23 @@ class PISpeedController:
 class Evaluation:
     """Right-hand side of the dynamics and the algebraic quantities behind it.
 
-    All per-axle values are for one wheel of that axle.
+    Every per-axle value is a pair ``(front, rear)`` for one wheel of that axle
+    (indexed by :data:`~terratrac.models.axle.FRONT`, ``REAR``).
 
     Attributes
     ----------
     derivative
         ``dy/dt`` for ``y = (x, V, omega_f, omega_r)``.
-    force_front_n, force_rear_n
-        Longitudinal force F_xi of one front / rear wheel (eq. 15) [N].
-    load_front_n, load_rear_n
-        Dynamic load of one front / rear wheel (eq. 12-13) [N].
-    slip_front, slip_rear
+    force_n
+        Longitudinal force F_xi of one wheel of each axle (eq. 15) [N].
+    load_n
+        Dynamic load of one wheel of each axle (eq. 12-13) [N].
+    slip
         Slip (eq. 1, regularized near rest) [-].
-    mobility_front, mobility_rear
+    mobility
         Mobility number at the dynamic load (eq. 2) [-].
-    rci_front_kpa, rci_rear_kpa
-        RCI under the front / rear axle [kPa].
+    rci_kpa
+        RCI under each axle [kPa].
     slope_rad
         Slope under the centre of gravity [rad].
     drag_n
@@ -319,38 +344,38 @@ class Evaluation:
     """
 
     derivative: tuple[float, float, float, float]
-    force_front_n: float
-    force_rear_n: float
-    load_front_n: float
-    load_rear_n: float
-    slip_front: float
-    slip_rear: float
-    mobility_front: float
-    mobility_rear: float
-    rci_front_kpa: float
-    rci_rear_kpa: float
+    force_n: AxlePair
+    load_n: AxlePair
+    slip: AxlePair
+    mobility: AxlePair
+    rci_kpa: AxlePair
     slope_rad: float
     drag_n: float
 
 
-# Indices into the flat tuple returned by the fast evaluator.
-_F_DX, _F_DV, _F_DWF, _F_DWR = 0, 1, 2, 3
-_AUX = (
-    "force_front_n",
-    "force_rear_n",
-    "load_front_n",
-    "load_rear_n",
-    "slip_front",
-    "slip_rear",
-    "mobility_front",
-    "mobility_rear",
-    "rci_front_kpa",
-    "rci_rear_kpa",
-    "slope_rad",
-    "drag_n",
-)
+# Layout of the flat tuple returned by the fast evaluator: the four derivatives,
+# the Jacobian entries (dF/domega, dF/dV) of each axle, then (front, rear) pairs of
+# force [N], load [N], slip, Bn and RCI [kPa], the slope [rad], the drag [N] and
+# d|F_d|/dV. The integrator reads it by these indices.
+_O_JAC = 4  # af, bf, ar, br
+_O_FORCE, _O_LOAD, _O_SLIP, _O_BN, _O_RCI = 8, 10, 12, 14, 16
+_O_SLOPE, _O_DRAG, _O_DDRAG = 18, 19, 20
 
 _Evaluator = Callable[[float, float, float, float, float, float, float], tuple[float, ...]]
+
+
+def _evaluation(out: tuple[float, ...]) -> Evaluation:
+    """Unpack the evaluator's flat tuple into an :class:`Evaluation`."""
+    return Evaluation(
+        (out[0], out[1], out[2], out[3]),
+        force_n=(out[_O_FORCE], out[_O_FORCE + 1]),
+        load_n=(out[_O_LOAD], out[_O_LOAD + 1]),
+        slip=(out[_O_SLIP], out[_O_SLIP + 1]),
+        mobility=(out[_O_BN], out[_O_BN + 1]),
+        rci_kpa=(out[_O_RCI], out[_O_RCI + 1]),
+        slope_rad=out[_O_SLOPE],
+        drag_n=out[_O_DRAG],
+    )
 
 
 class LongitudinalModel:
@@ -378,7 +403,7 @@ class LongitudinalModel:
     ) -> None:
         if not (math.isfinite(standstill_mps) and standstill_mps > 0):
             raise InputError(f"standstill_mps must be positive, got {standstill_mps}")
-        if braking not in ("resistive", "paper"):
+        if braking not in BRAKING_BRANCHES:
             raise InputError(f"braking must be 'resistive' or 'paper', got {braking!r}")
         self.robot = robot
         self.terrain = terrain
@@ -392,37 +417,80 @@ class LongitudinalModel:
         self._last_fx_n = 0.0
 
     def _build(self) -> _Evaluator:
-        """Return the hot-loop evaluator with all constants bound as closure locals."""
+        """Return the hot-loop evaluator with all constants bound as closure locals.
+
+        Every formula is written once: the regularized slip in ``wheel_slip``,
+        eq. 2 through :func:`~terratrac.models.brixius.mobility_number_coefficient`,
+        eq. 5 and its braking branch through
+        :func:`~terratrac.models.brixius.friction_coefficient_regularized_scalar`
+        and :func:`~terratrac.models.brixius.resistance_factor_scalar`, eq. 12-13
+        through :mod:`terratrac.models.load_transfer`. The loop keeps one plain
+        local per axle (``_f``, ``_r``) because it runs in pure Python at every
+        stage of every step.
+        """
         rob = self.robot
         tire = rob.tire
         co = tire.coefficients
-        c1, c2, c3, c5, c6 = co.c1, co.c2, co.c3, co.c5, co.c6
-        b, d, h, dl = tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
-        # Bn = k_bn * RCI[kPa] / W[kN] = 1000 k_bn RCI / W[N] (eq. 2)
-        k_bn_n = 1000.0 * b * d * (1.0 + 5.0 * dl / h) / (1.0 + 3.0 * b / d)
+        # Bn = k_bn * RCI[kPa] / W[N] (eq. 2, the tire factor for loads in N)
+        k_bn_n = float(
+            mobility_number_coefficient(
+                tire.width_m,
+                tire.diameter_m,
+                tire.section_height_m,
+                tire.deflection_m,
+                load_unit="N",
+            )
+        )
         m = rob.mass_kg
         g = GRAVITY_MPS2
         r = rob.radius_m
         inv_j = 1.0 / rob.wheel_inertia_kgm2
         n = rob.wheels // 2
         lf, lr, lh = rob.front_axle_m, rob.rear_axle_m, rob.cg_height_m
-        wb = lf + lr
-        a_load = lh / (n * wb)  # dW_r/dF_x = -dW_f/dF_x per wheel [-]
+        a_load = load_transfer_rate(lf, lr, lh, n)  # dW_r/dF_x = -dW_f/dF_x per wheel [-]
         k_drag = 0.5 * rob.drag_coefficient * rob.air_density_kgpm3 * rob.frontal_area_m2
         w_min = MIN_LOAD_FRACTION * m * g / rob.wheels
         v0 = self.standstill_mps
         inv_v0 = 1.0 / v0
-        paper = self.braking == "paper"
+        braking = self.braking
         bounds = list(self.terrain.boundaries_m)
         rci_k = [k_bn_n * s.rci_kpa for s in self.terrain.segments]
-        rci_v = [s.rci_kpa for s in self.terrain.segments]
         sin_b = [math.sin(math.radians(s.slope_deg)) for s in self.terrain.segments]
         cos_b = [math.cos(math.radians(s.slope_deg)) for s in self.terrain.segments]
         rad_b = [math.radians(s.slope_deg) for s in self.terrain.segments]
-        bisect_right = __import__("bisect").bisect_right
-        exp = math.exp
-        sqrt = math.sqrt
+        bisect_right = bisect.bisect_right
+        friction = friction_coefficient_regularized_scalar
+        resistance = resistance_factor_scalar
+        loads = transferred_wheel_loads_scalar
         model = self
+
+        def wheel_slip(v: float, omega: float) -> tuple[float, float, float, float]:
+            """Slip (eq. 1, regularized below v0), dS/domega, dS/dV and sigma phi of eq. 5."""
+            rim = r * omega
+            av = v if v >= 0.0 else -v
+            ar = rim if rim >= 0.0 else -rim
+            if ar >= av:
+                u = ar
+                du_dw = r if rim >= 0.0 else -r
+                du_dv = 0.0
+            else:
+                u = av
+                du_dw = 0.0
+                du_dv = 1.0 if v >= 0.0 else -1.0
+            if u >= v0:
+                den, dden, phi = u, 1.0, 1.0
+            else:
+                q = u * inv_v0
+                den, dden, phi = 0.5 * (u * u * inv_v0 + v0), q, q * (2.0 - q)
+            s = (rim - v) / den
+            ds_dw = (r - s * dden * du_dw) / den
+            ds_dv = (-1.0 - s * dden * du_dv) / den
+            if s > 1.0:
+                s, ds_dw, ds_dv = 1.0, 0.0, 0.0
+            elif s < -1.0:
+                s, ds_dw, ds_dv = -1.0, 0.0, 0.0
+            # motion resistance against travel (v + rim), or sgn(S) (eq. 5 as printed)
+            return s, ds_dw, ds_dv, resistance(s, v + rim, phi, braking)
 
         def evaluate(
             _x: float, v: float, wf: float, wr: float, tf: float, tr: float, xt: float
@@ -433,94 +501,21 @@ class LongitudinalModel:
             sb, cb = sin_b[i_cg], cos_b[i_cg]
             kf = rci_k[bisect_right(bounds, xt + lf)]
             kr = rci_k[bisect_right(bounds, xt - lr)]
-            # Slip (eq. 1, regularized below v0), its partials, the MR fade and sign,
-            # for the front (_f) and rear (_r) wheels.
-            rim_f = r * wf
-            av_f = v if v >= 0.0 else -v
-            ar_f = rim_f if rim_f >= 0.0 else -rim_f
-            if ar_f >= av_f:
-                u_f = ar_f
-                du_dw_f = r if rim_f >= 0.0 else -r
-                du_dv_f = 0.0
-            else:
-                u_f = av_f
-                du_dw_f = 0.0
-                du_dv_f = 1.0 if v >= 0.0 else -1.0
-            if u_f >= v0:
-                den_f, dden_f, phi_f = u_f, 1.0, 1.0
-            else:
-                q_f = u_f * inv_v0
-                den_f, dden_f, phi_f = 0.5 * (u_f * u_f * inv_v0 + v0), q_f, q_f * (2.0 - q_f)
-            s_f = (rim_f - v) / den_f
-            ds_dw_f = (r - s_f * dden_f * du_dw_f) / den_f
-            ds_dv_f = (-1.0 - s_f * dden_f * du_dv_f) / den_f
-            if s_f > 1.0:
-                s_f, ds_dw_f, ds_dv_f = 1.0, 0.0, 0.0
-            elif s_f < -1.0:
-                s_f, ds_dw_f, ds_dv_f = -1.0, 0.0, 0.0
-            # sign of the motion-resistance term: against travel, or sgn(S) (eq. 5 as printed)
-            sign_mr_f = (
-                (1.0 if s_f >= 0.0 else -1.0) if paper else (1.0 if v + rim_f >= 0.0 else -1.0)
-            )
-            rim_r = r * wr
-            av_r = v if v >= 0.0 else -v
-            ar_r = rim_r if rim_r >= 0.0 else -rim_r
-            if ar_r >= av_r:
-                u_r = ar_r
-                du_dw_r = r if rim_r >= 0.0 else -r
-                du_dv_r = 0.0
-            else:
-                u_r = av_r
-                du_dw_r = 0.0
-                du_dv_r = 1.0 if v >= 0.0 else -1.0
-            if u_r >= v0:
-                den_r, dden_r, phi_r = u_r, 1.0, 1.0
-            else:
-                q_r = u_r * inv_v0
-                den_r, dden_r, phi_r = 0.5 * (u_r * u_r * inv_v0 + v0), q_r, q_r * (2.0 - q_r)
-            s_r = (rim_r - v) / den_r
-            ds_dw_r = (r - s_r * dden_r * du_dw_r) / den_r
-            ds_dv_r = (-1.0 - s_r * dden_r * du_dv_r) / den_r
-            if s_r > 1.0:
-                s_r, ds_dw_r, ds_dv_r = 1.0, 0.0, 0.0
-            elif s_r < -1.0:
-                s_r, ds_dw_r, ds_dv_r = -1.0, 0.0, 0.0
-            # sign of the motion-resistance term: against travel, or sgn(S) (eq. 5 as printed)
-            sign_mr_r = (
-                (1.0 if s_r >= 0.0 else -1.0) if paper else (1.0 if v + rim_r >= 0.0 else -1.0)
-            )
-            sf, dsf_dw, dsf_dv, phif, sgf = s_f, ds_dw_f, ds_dv_f, phi_f, sign_mr_f
-            sr, dsr_dw, dsr_dv, phir, sgr = s_r, ds_dw_r, ds_dv_r, phi_r, sign_mr_r
-            asf = sf if sf >= 0.0 else -sf
-            asr = sr if sr >= 0.0 else -sr
-            e3f = exp(-c3 * asf)
-            e3r = exp(-c3 * asr)
-            gtf = (1.0 - e3f) if sf >= 0.0 else (e3f - 1.0)  # sgn(S)(1 - e^{-C3|S|})
-            gtr = (1.0 - e3r) if sr >= 0.0 else (e3r - 1.0)
-            mrf = sgf * phif  # sign and fade of the motion-resistance term
-            mrr = sgr * phir
-            weight_n = m * g * cb
-            w0f = lr * weight_n / (n * wb)
-            w0r = lf * weight_n / (n * wb)
+            sf, dsf_dw, dsf_dv, mrf = wheel_slip(v, wf)
+            sr, dsr_dw, dsr_dv, mrr = wheel_slip(v, wr)
+            w0f, w0r = static_wheel_loads(m * g * cb, lf, lr, n)
+            # Eq. 12-13 make the loads depend on F_x = n (F_xf + F_xr), the forces on
+            # the loads: Newton on F_x, warm started from the last solution.
             fx = model._last_fx_n
             for _ in range(50):
-                w_f = w0f - a_load * fx
-                w_r = w0r + a_load * fx
-                w_f = max(w_f, w_min)
-                w_r = max(w_r, w_min)
+                w_f, w_r = loads(w0f, w0r, a_load, fx, w_min)
                 bnf = kf / w_f
                 bnr = kr / w_r
-                e2f = exp(-c2 * bnf)
-                e2r = exp(-c2 * bnr)
-                qf = 1.0 / sqrt(bnf)
-                qr = 1.0 / sqrt(bnr)
-                muf = c1 * (1.0 - e2f) * gtf - mrf * (c5 / bnf + c6 * asf * qf)
-                mur = c1 * (1.0 - e2r) * gtr - mrr * (c5 / bnr + c6 * asr * qr)
-                # d mu / d Bn, and d(W mu)/dW = mu - Bn dmu/dBn
-                dmf = c1 * c2 * e2f * gtf + mrf * (c5 / (bnf * bnf) + 0.5 * c6 * asf * qf / bnf)
-                dmr = c1 * c2 * e2r * gtr + mrr * (c5 / (bnr * bnr) + 0.5 * c6 * asr * qr / bnr)
+                muf, dmf, musf = friction(sf, bnf, mrf, co)
+                mur, dmr, musr = friction(sr, bnr, mrr, co)
                 ff = w_f * muf
                 fr = w_r * mur
+                # d(W mu)/dW = mu - Bn dmu/dBn
                 gpf = muf - bnf * dmf
                 gpr = mur - bnr * dmr
                 resid = fx - n * (ff + fr)
@@ -541,22 +536,16 @@ class LongitudinalModel:
             model._last_fx_n = fx
             drag = -k_drag * v * (v if v >= 0.0 else -v)
             dv = (n * (ff + fr) + drag - m * g * sb) / m
-            # Jacobian entries for the W-method (partials of the wheel forces).
-            musf = c1 * (1.0 - e2f) * c3 * e3f - mrf * c6 * qf * (1.0 if sf >= 0.0 else -1.0)
-            musr = c1 * (1.0 - e2r) * c3 * e3r - mrr * c6 * qr * (1.0 if sr >= 0.0 else -1.0)
-            af = w_f * musf * dsf_dw
-            bf = w_f * musf * dsf_dv
-            ar_ = w_r * musr * dsr_dw
-            br = w_r * musr * dsr_dv
             return (
                 v,
                 dv,
                 (tf - r * ff) * inv_j,
                 (tr - r * fr) * inv_j,
-                af,
-                bf,
-                ar_,
-                br,
+                # Jacobian entries for the W-method (partials of the wheel forces)
+                w_f * musf * dsf_dw,
+                w_f * musf * dsf_dv,
+                w_r * musr * dsr_dw,
+                w_r * musr * dsr_dv,
                 ff,
                 fr,
                 w_f,
@@ -572,10 +561,9 @@ class LongitudinalModel:
                 k_drag * 2.0 * (v if v >= 0.0 else -v),
             )
 
-        del rci_v
         return evaluate
 
-    def evaluate(self, y: Sequence[float], torque_nm: tuple[float, float]) -> Evaluation:
+    def evaluate(self, y: Sequence[float], torque_nm: AxlePair) -> Evaluation:
         """Evaluate the right-hand side and its algebraic quantities at one state.
 
         Parameters
@@ -583,7 +571,7 @@ class LongitudinalModel:
         y
             State ``(x [m], V [m/s], omega_f [rad/s], omega_r [rad/s])``.
         torque_nm
-            Torque of each front wheel and each rear wheel [N m].
+            Torque of a wheel of each axle ``(front, rear)`` [N m].
 
         Returns
         -------
@@ -591,10 +579,9 @@ class LongitudinalModel:
             Derivatives, forces, loads, slips and terrain under the axles.
         """
         x = float(y[0])
-        out = self._evaluate(x, float(y[1]), float(y[2]), float(y[3]), *torque_nm, x)
-        return Evaluation((out[0], out[1], out[2], out[3]), *out[8:20])
+        return _evaluation(self._evaluate(x, float(y[1]), float(y[2]), float(y[3]), *torque_nm, x))
 
-    def derivatives(self, t_s: float, y: FloatArray, torque_nm: tuple[float, float]) -> FloatArray:
+    def derivatives(self, t_s: float, y: FloatArray, torque_nm: AxlePair) -> FloatArray:
         """``dy/dt`` as an array, in the signature of :func:`scipy.integrate.solve_ivp`.
 
         Parameters
@@ -616,7 +603,7 @@ class LongitudinalModel:
         out = self._evaluate(x, float(y[1]), float(y[2]), float(y[3]), *torque_nm, x)
         return np.array(out[:4])
 
-    def jacobian(self, t_s: float, y: FloatArray, torque_nm: tuple[float, float]) -> FloatArray:
+    def jacobian(self, t_s: float, y: FloatArray, torque_nm: AxlePair) -> FloatArray:
         """Return the approximate Jacobian the ROS2 integrator uses (also for solve_ivp).
 
         Parameters
@@ -636,7 +623,8 @@ class LongitudinalModel:
         del t_s
         x = float(y[0])
         out = self._evaluate(x, float(y[1]), float(y[2]), float(y[3]), *torque_nm, x)
-        af, bf, ar, br, ddrag = out[4], out[5], out[6], out[7], out[20]
+        af, bf, ar, br = out[_O_JAC : _O_JAC + 4]
+        ddrag = out[_O_DDRAG]
         rob = self.robot
         n = rob.wheels // 2
         m, r, j = rob.mass_kg, rob.radius_m, rob.wheel_inertia_kgm2
@@ -656,9 +644,11 @@ class LongitudinalModel:
 class Trajectory:
     """Everything recorded at the sample instants of a run.
 
-    Per-axle arrays are for one wheel of that axle. Forces, loads, slips and
-    mobility numbers are the algebraic quantities at the recorded state; torques
-    are those applied from that instant until the next sample.
+    Per-axle arrays have shape ``(samples, 2)``, one wheel of each axle, the
+    last axis indexed by :data:`~terratrac.models.axle.FRONT` and ``REAR``
+    (``trajectory.slip[:, FRONT]``). Forces, loads, slips and mobility numbers
+    are the algebraic quantities at the recorded state; torques are those
+    applied from that instant until the next sample.
 
     Attributes
     ----------
@@ -670,19 +660,19 @@ class Trajectory:
         Body speed V [m/s].
     reference_speed_mps
         Controller reference speed [m/s].
-    wheel_speed_front_radps, wheel_speed_rear_radps
-        Wheel angular speeds [rad/s].
-    torque_front_nm, torque_rear_nm
-        Wheel torques [N m].
-    force_front_n, force_rear_n
-        Wheel longitudinal forces F_xi (eq. 15) [N].
-    load_front_kn, load_rear_kn
-        Dynamic wheel loads (eq. 12-13) [kN].
-    slip_front, slip_rear
-        Wheel slips (eq. 1, regularized below ``standstill_mps``) [-].
-    mobility_front, mobility_rear
-        Mobility numbers at the dynamic loads (eq. 2) [-].
-    rci_front_kpa, rci_rear_kpa
+    wheel_speed_radps
+        Wheel angular speeds [rad/s], per axle.
+    torque_nm
+        Wheel torques [N m], per axle.
+    force_n
+        Wheel longitudinal forces F_xi (eq. 15) [N], per axle.
+    load_kn
+        Dynamic wheel loads (eq. 12-13) [kN], per axle.
+    slip
+        Wheel slips (eq. 1, regularized below ``standstill_mps``) [-], per axle.
+    mobility
+        Mobility numbers at the dynamic loads (eq. 2) [-], per axle.
+    rci_kpa
         RCI under each axle [kPa].
     slope_deg
         Slope under the centre of gravity [deg].
@@ -696,20 +686,13 @@ class Trajectory:
     position_m: FloatArray
     body_speed_mps: FloatArray
     reference_speed_mps: FloatArray
-    wheel_speed_front_radps: FloatArray
-    wheel_speed_rear_radps: FloatArray
-    torque_front_nm: FloatArray
-    torque_rear_nm: FloatArray
-    force_front_n: FloatArray
-    force_rear_n: FloatArray
-    load_front_kn: FloatArray
-    load_rear_kn: FloatArray
-    slip_front: FloatArray
-    slip_rear: FloatArray
-    mobility_front: FloatArray
-    mobility_rear: FloatArray
-    rci_front_kpa: FloatArray
-    rci_rear_kpa: FloatArray
+    wheel_speed_radps: FloatArray
+    torque_nm: FloatArray
+    force_n: FloatArray
+    load_kn: FloatArray
+    slip: FloatArray
+    mobility: FloatArray
+    rci_kpa: FloatArray
     slope_deg: FloatArray
     drag_n: FloatArray
     acceleration_mps2: FloatArray
@@ -869,11 +852,17 @@ def integrate(
         t = k * dt
         out = evaluate(x, v, wf, wr, 0.0, 0.0, x)
         state = VehicleState(
-            t, x, v, wf, wr, out[12], out[13], out[10] / 1000.0, out[11] / 1000.0, out[14], out[15]
+            t,
+            x,
+            v,
+            (wf, wr),
+            (out[_O_SLIP], out[_O_SLIP + 1]),
+            (out[_O_LOAD] / 1000.0, out[_O_LOAD + 1] / 1000.0),
+            (out[_O_BN], out[_O_BN + 1]),
         )
         ref = Reference(profile.speed(t), profile.acceleration(t))
         tf, tr = controller.torque_nm(t, state, ref)
-        rows.append((x, v, ref.speed_mps, out[1], wf, wr, tf, tr, *out[8:20]))
+        rows.append((x, v, ref.speed_mps, out[1], wf, wr, tf, tr, *out[_O_FORCE : _O_DRAG + 1]))
         if k == count - 1:
             break
         if solve_ivp is not None:
@@ -934,20 +923,13 @@ def integrate(
         position_m=rec[:, 0].copy(),
         body_speed_mps=rec[:, 1].copy(),
         reference_speed_mps=rec[:, 2].copy(),
-        wheel_speed_front_radps=rec[:, 4].copy(),
-        wheel_speed_rear_radps=rec[:, 5].copy(),
-        torque_front_nm=rec[:, 6].copy(),
-        torque_rear_nm=rec[:, 7].copy(),
-        force_front_n=rec[:, 8].copy(),
-        force_rear_n=rec[:, 9].copy(),
-        load_front_kn=rec[:, 10] / 1000.0,
-        load_rear_kn=rec[:, 11] / 1000.0,
-        slip_front=rec[:, 12].copy(),
-        slip_rear=rec[:, 13].copy(),
-        mobility_front=rec[:, 14].copy(),
-        mobility_rear=rec[:, 15].copy(),
-        rci_front_kpa=rec[:, 16].copy(),
-        rci_rear_kpa=rec[:, 17].copy(),
+        wheel_speed_radps=rec[:, 4:6].copy(),
+        torque_nm=rec[:, 6:8].copy(),
+        force_n=rec[:, 8:10].copy(),
+        load_kn=rec[:, 10:12] / 1000.0,
+        slip=rec[:, 12:14].copy(),
+        mobility=rec[:, 14:16].copy(),
+        rci_kpa=rec[:, 16:18].copy(),
         slope_deg=np.degrees(rec[:, 18]),
         drag_n=rec[:, 19].copy(),
         acceleration_mps2=rec[:, 3].copy(),

@@ -44,6 +44,7 @@ import numpy as np
 
 from terratrac.errors import InputError
 from terratrac.models._array import FloatArray, as_float
+from terratrac.models.axle import FRONT
 from terratrac.models.brixius import traction_peak
 from terratrac.models.coefficients import COEFFICIENT_SETS
 from terratrac.models.willoughby import willoughby_sinkage
@@ -336,10 +337,10 @@ def simulate(
         rtol=rtol,
         atol=atol,
     )
-    rci = traj.rci_front_kpa
-    bn = traj.mobility_front
-    load = traj.load_front_kn
-    slip = traj.slip_front
+    rci = traj.rci_kpa[:, FRONT]
+    bn = traj.mobility[:, FRONT]
+    load = traj.load_kn[:, FRONT]
+    slip = traj.slip[:, FRONT]
     peak = traction_peak(bn, tire.coefficients)
     sinkage = as_float(
         willoughby_sinkage(
@@ -355,7 +356,7 @@ def simulate(
     meas = measure(
         scenario.noise,
         body_speed_mps=traj.body_speed_mps,
-        wheel_speed_radps=traj.wheel_speed_front_radps,
+        wheel_speed_radps=traj.wheel_speed_radps[:, FRONT],
         slip=slip,
         sinkage_m=sinkage,
         seed=scenario.seed,

@@ -97,11 +97,19 @@ import numpy as np
 from terratrac.errors import InputError
 from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
 from terratrac.models._array import FloatArray
-from terratrac.models.brixius import mobility_number, traction_peak_scalar
+from terratrac.models.axle import AXLES, FRONT, REAR
+from terratrac.models.brixius import friction_coefficient_scalar, traction_peak_scalar
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 from terratrac.models.slip import slip_ratio_scalar
+from terratrac.models.willoughby import sinkage_from_mobility_scalar, sinkage_mobility_constant
 from terratrac.robot import Robot
-from terratrac.simulation.dynamics import STANDSTILL_MPS, PISpeedController, Reference, VehicleState
+from terratrac.simulation.dynamics import (
+    STANDSTILL_MPS,
+    AxlePair,
+    PISpeedController,
+    Reference,
+    VehicleState,
+)
 from terratrac.simulation.scenario import Scenario
 from terratrac.simulation.sensors import NoiseModel
 
@@ -146,36 +154,12 @@ def fallback_slip_peak(coefficients: BrixiusCoefficients = BIAS_PLY) -> float:
     return traction_peak_scalar(bn0, coefficients)[1]
 
 
-def driving_friction(slip: float, bn: float, coefficients: BrixiusCoefficients) -> float:
-    """Driving branch of eq. 5 for one float, with the math module (controller hot path).
-
-    ``mu = C1 (1 - e^{-C2 Bn}) (1 - e^{-C3 S}) - (C5 / Bn + C6 S / sqrt(Bn))`` for
-    0 <= S <= 1, Bn > 0; the tests check it against
-    :func:`~terratrac.models.brixius.friction_coefficient`.
-
-    Parameters
-    ----------
-    slip
-        Slip S [-], in [0, 1].
-    bn
-        Mobility number Bn [-], > 0.
-    coefficients
-        Brixius coefficient set.
-
-    Returns
-    -------
-    float
-        mu [-].
-    """
-    c = coefficients
-    return c.c1 * -math.expm1(-c.c2 * bn) * -math.expm1(-c.c3 * slip) - (
-        c.c5 / bn + c.c6 * slip / math.sqrt(bn)
-    )
-
-
 @dataclass(frozen=True, slots=True)
 class AxleMeasurements:
     """What the robot's sensors report at one control instant, per axle (one wheel each).
+
+    Per-axle values are pairs ``(front, rear)`` indexed by
+    :data:`~terratrac.models.axle.FRONT` and :data:`~terratrac.models.axle.REAR`.
 
     Attributes
     ----------
@@ -183,14 +167,14 @@ class AxleMeasurements:
         Sample time [s].
     body_speed_mps
         Measured body speed [m/s].
-    wheel_speed_front_radps, wheel_speed_rear_radps
+    wheel_speed_radps
         Measured wheel speeds [rad/s].
-    slip_front, slip_rear
+    slip
         Measured slip [-] (paper mode), or eq. 1 on the measured speeds (sensor
         mode; NaN at standstill).
-    sinkage_front_m, sinkage_rear_m
+    sinkage_m
         Measured sinkage [m].
-    load_front_kn, load_rear_kn
+    load_kn
         Wheel load [kN].
     slip_measured
         True when the slip is a direct measurement (paper mode), False when it is
@@ -199,14 +183,10 @@ class AxleMeasurements:
 
     time_s: float
     body_speed_mps: float
-    wheel_speed_front_radps: float
-    wheel_speed_rear_radps: float
-    slip_front: float
-    slip_rear: float
-    sinkage_front_m: float
-    sinkage_rear_m: float
-    load_front_kn: float
-    load_rear_kn: float
+    wheel_speed_radps: AxlePair
+    slip: AxlePair
+    sinkage_m: AxlePair
+    load_kn: AxlePair
     slip_measured: bool
 
 
@@ -255,8 +235,7 @@ class SimulatedAxleSensors:
     samples: int = 2501
     sample_hz: float = 100.0
     standstill_mps: float = STANDSTILL_MPS
-    _front: FloatArray = field(init=False)
-    _rear: FloatArray = field(init=False)
+    _draws_by_axle: tuple[FloatArray, FloatArray] = field(init=False)
     _spill: np.random.Generator = field(init=False)
     _c_sinkage: float = field(init=False)
 
@@ -264,14 +243,10 @@ class SimulatedAxleSensors:
         if self.samples < 1 or not (math.isfinite(self.sample_hz) and self.sample_hz > 0):
             raise InputError("samples must be >= 1 and sample_hz > 0")
         tire = self.robot.tire
-        k_bn = float(
-            mobility_number(
-                1.0, tire.width_m, tire.diameter_m, 1.0, tire.section_height_m, tire.deflection_m
-            )
+        # eq. 8 in terms of Bn: z = c Bn^(-5/3) |S|^(1/3)
+        self._c_sinkage = sinkage_mobility_constant(
+            tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
         )
-        b, d = tire.width_m, tire.diameter_m
-        defl = (1.0 - tire.deflection_m / tire.section_height_m) ** 1.5
-        self._c_sinkage = 5.0 * d * (k_bn * defl / (b * d)) ** (5.0 / 3.0)
         self.reset()
 
     @classmethod
@@ -291,65 +266,58 @@ class SimulatedAxleSensors:
         n = self.samples
         rows = 2 if self.noise.mode == "paper" else 3
         front = np.random.default_rng(self.seed)
-        self._front = np.stack([front.standard_normal(n) for _ in range(rows)])
+        draws_front = np.stack([front.standard_normal(n) for _ in range(rows)])
         rear = np.random.default_rng([self.seed, 1])
-        self._rear = np.stack([rear.standard_normal(n) for _ in range(rows)])
+        draws_rear = np.stack([rear.standard_normal(n) for _ in range(rows)])
+        self._draws_by_axle = (draws_front, draws_rear)
         self._spill = np.random.default_rng([self.seed, 2])
 
     def _draws(self, k: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Standard-normal draws of sample ``k``, one tuple per axle (front, rear)."""
         if 0 <= k < self.samples:
-            return tuple(self._front[:, k].tolist()), tuple(self._rear[:, k].tolist())
-        rows = self._front.shape[0]
+            front, rear = (tuple(d[:, k].tolist()) for d in self._draws_by_axle)
+            return front, rear
+        rows = self._draws_by_axle[FRONT].shape[0]
         extra = self._spill.standard_normal(2 * rows).tolist()
         return tuple(extra[:rows]), tuple(extra[rows:])
-
-    def _sinkage_m(self, slip: float, mobility: float) -> float:
-        """Return the true Willoughby sinkage (eq. 8, N = 1) under the axle [m].
-
-        With RCI = Bn W / k (eq. 2), eq. 8 reads ``z = c Bn^(-5/3) |S|^(1/3)``,
-        ``c = 5 d (k (1 - delta/h)^(3/2) / (b d))^(5/3)``; the tests check it
-        against :func:`~terratrac.models.willoughby.willoughby_sinkage`.
-        """
-        if not (mobility > 0.0 and math.isfinite(mobility)):
-            return math.nan
-        return float(self._c_sinkage * mobility ** (-5.0 / 3.0) * abs(slip) ** (1.0 / 3.0))
 
     def read(self, state: VehicleState) -> AxleMeasurements:
         """Return the noisy measurements of both axles at the instant of ``state``."""
         k = round(state.time_s * self.sample_hz)
-        df, dr = self._draws(k)
+        draws = self._draws(k)
         nz = self.noise
-        zf = self._sinkage_m(state.slip_front, state.mobility_front)
-        zr = self._sinkage_m(state.slip_rear, state.mobility_rear)
+        # the true Willoughby sinkage (eq. 8, N = 1) under each axle
+        z = [
+            sinkage_from_mobility_scalar(state.slip[i], state.mobility[i], self._c_sinkage)
+            for i in AXLES
+        ]
         if nz.mode == "paper":
+            slip = [state.slip[i] + nz.slip_sigma * draws[i][0] for i in AXLES]
+            sinkage = [z[i] * (1.0 + nz.sinkage_rel_sigma * draws[i][1]) for i in AXLES]
             return AxleMeasurements(
                 time_s=state.time_s,
                 body_speed_mps=state.body_speed_mps,
-                wheel_speed_front_radps=state.wheel_speed_front_radps,
-                wheel_speed_rear_radps=state.wheel_speed_rear_radps,
-                slip_front=state.slip_front + nz.slip_sigma * df[0],
-                slip_rear=state.slip_rear + nz.slip_sigma * dr[0],
-                sinkage_front_m=zf * (1.0 + nz.sinkage_rel_sigma * df[1]),
-                sinkage_rear_m=zr * (1.0 + nz.sinkage_rel_sigma * dr[1]),
-                load_front_kn=state.load_front_kn,
-                load_rear_kn=state.load_rear_kn,
+                wheel_speed_radps=state.wheel_speed_radps,
+                slip=(slip[FRONT], slip[REAR]),
+                sinkage_m=(sinkage[FRONT], sinkage[REAR]),
+                load_kn=state.load_kn,
                 slip_measured=True,
             )
-        v = state.body_speed_mps + nz.body_speed_sigma_mps * df[0]
-        wf = state.wheel_speed_front_radps + nz.wheel_speed_sigma_radps * df[1]
-        wr = state.wheel_speed_rear_radps + nz.wheel_speed_sigma_radps * dr[1]
+        # one body-speed sensor, drawn from the front stream
+        v = state.body_speed_mps + nz.body_speed_sigma_mps * draws[FRONT][0]
+        omega = [
+            state.wheel_speed_radps[i] + nz.wheel_speed_sigma_radps * draws[i][1] for i in AXLES
+        ]
         r = self.robot.radius_m
+        slip = [slip_ratio_scalar(v, omega[i], r, self.standstill_mps) for i in AXLES]
+        sinkage = [z[i] + nz.sinkage_sigma_m * draws[i][2] for i in AXLES]
         return AxleMeasurements(
             time_s=state.time_s,
             body_speed_mps=v,
-            wheel_speed_front_radps=wf,
-            wheel_speed_rear_radps=wr,
-            slip_front=slip_ratio_scalar(v, wf, r, self.standstill_mps),
-            slip_rear=slip_ratio_scalar(v, wr, r, self.standstill_mps),
-            sinkage_front_m=zf + nz.sinkage_sigma_m * df[2],
-            sinkage_rear_m=zr + nz.sinkage_sigma_m * dr[2],
-            load_front_kn=state.load_front_kn,
-            load_rear_kn=state.load_rear_kn,
+            wheel_speed_radps=(omega[FRONT], omega[REAR]),
+            slip=(slip[FRONT], slip[REAR]),
+            sinkage_m=(sinkage[FRONT], sinkage[REAR]),
+            load_kn=state.load_kn,
             slip_measured=False,
         )
 
@@ -447,26 +415,22 @@ class TractionSample:
         Time [s].
     demand_nm
         Torque per wheel asked by the speed loop [N m].
-    torque_front_nm, torque_rear_nm
-        Applied torques [N m].
-    ceiling_front_nm, ceiling_rear_nm
-        Slip-limiter ceilings [N m] (inf when released).
-    slip_reference_front, slip_reference_rear
-        Slip references [-].
-    slip_peak_front, slip_peak_rear
-        S_p estimates [-] (NaN before the estimator is valid).
+    torque_nm
+        Applied torques [N m], ``(front, rear)``.
+    ceiling_nm
+        Slip-limiter ceilings [N m] (inf when released), per axle.
+    slip_reference
+        Slip references [-], per axle.
+    slip_peak
+        S_p estimates [-] (NaN before the estimator is valid), per axle.
     """
 
     time_s: float
     demand_nm: float
-    torque_front_nm: float
-    torque_rear_nm: float
-    ceiling_front_nm: float
-    ceiling_rear_nm: float
-    slip_reference_front: float
-    slip_reference_rear: float
-    slip_peak_front: float
-    slip_peak_rear: float
+    torque_nm: AxlePair
+    ceiling_nm: AxlePair
+    slip_reference: AxlePair
+    slip_peak: AxlePair
 
 
 @dataclass(slots=True)
@@ -504,8 +468,7 @@ class TractionController:
     estimator_config: EstimatorConfig | None = None
     record: bool = False
     history: list[TractionSample] = field(default_factory=list, init=False)
-    _front: _Axle = field(init=False)
-    _rear: _Axle = field(init=False)
+    _axles: tuple[_Axle, _Axle] = field(init=False)
     _integral_mps_s: float = field(default=0.0, init=False)
     _last_t_s: float | None = field(default=None, init=False)
     _fallback: float = field(init=False)
@@ -570,8 +533,10 @@ class TractionController:
     def reset(self) -> None:
         """Restart the speed integrator, both estimators, the limiters and the sensors."""
         robot = self.robot
-        self._front = _Axle(OnlineEstimator(robot, self.estimator_config))
-        self._rear = _Axle(OnlineEstimator(robot, self.estimator_config))
+        self._axles = (
+            _Axle(OnlineEstimator(robot, self.estimator_config)),
+            _Axle(OnlineEstimator(robot, self.estimator_config)),
+        )
         self._integral_mps_s = 0.0
         self._last_t_s = None
         self._accel_mps2 = 0.0
@@ -626,7 +591,7 @@ class TractionController:
         axle.error = slip_ref - s
         if math.isfinite(axle.mobility):
             # model mode: eq. 5 at the estimated Bn and the reference slip, times r W
-            mu_ref = driving_friction(slip_ref, axle.mobility, self._coefficients)
+            mu_ref = friction_coefficient_scalar(slip_ref, axle.mobility, self._coefficients)
             # eq. 16 at the reference slip: J d(omega)/dt = T - r F with
             # omega = V / (r (1 - S_ref)), so T = r mu(S_ref) W + J a / (r (1 - S_ref))
             spin_nm = (
@@ -684,10 +649,8 @@ class TractionController:
         axle.last_torque_nm = applied_nm
 
     # -- the Controller protocol -----------------------------------------------
-    def torque_nm(
-        self, t_s: float, state: VehicleState, reference: Reference
-    ) -> tuple[float, float]:
-        """Torque of each front and each rear wheel [N m], slip-limited and saturated."""
+    def torque_nm(self, t_s: float, state: VehicleState, reference: Reference) -> AxlePair:
+        """Torque of a wheel of each axle ``(front, rear)`` [N m], slip-limited and saturated."""
         robot = self.robot
         pi = self.speed_controller
         sensors = self.sensors
@@ -712,77 +675,66 @@ class TractionController:
             self._accel_mps2 += dt / (ACCEL_FILTER_S + dt) * (raw - self._accel_mps2)
         self._last_speed_mps = meas.body_speed_mps
         # 2. slip references from the live estimates
-        front, rear = self._front, self._rear
-        ref_f = self._estimate(
-            front,
-            t_s,
-            meas,
-            meas.slip_front,
-            meas.wheel_speed_front_radps,
-            meas.sinkage_front_m,
-            meas.load_front_kn,
-        )
-        ref_r = self._estimate(
-            rear,
-            t_s,
-            meas,
-            meas.slip_rear,
-            meas.wheel_speed_rear_radps,
-            meas.sinkage_rear_m,
-            meas.load_rear_kn,
-        )
+        axles = self._axles
+        refs = [
+            self._estimate(
+                axles[i],
+                t_s,
+                meas,
+                meas.slip[i],
+                meas.wheel_speed_radps[i],
+                meas.sinkage_m[i],
+                meas.load_kn[i],
+            )
+            for i in AXLES
+        ]
         if demand <= 0.0:
             # braking or coasting: no slip limiting (see the module docstring)
-            tf = tr = demand
-            self._coast(front, tf)
-            self._coast(rear, tr)
+            torque = [demand, demand]
+            for i in AXLES:
+                self._coast(axles[i], torque[i])
         else:
-            # 3. ceilings, 4. allocation with spill-over to the other axle
-            cf = self._ceiling(
-                front,
-                ref_f,
-                meas.slip_front,
-                meas.wheel_speed_front_radps,
-                meas.load_front_kn,
-                dt,
-            )
-            cr = self._ceiling(
-                rear, ref_r, meas.slip_rear, meas.wheel_speed_rear_radps, meas.load_rear_kn, dt
-            )
-            cf = min(cf, limit)
-            cr = min(cr, limit)
-            tf = min(demand, cf)
-            tr = min(demand, cr)
-            spare = 2.0 * demand - tf - tr
+            # 3. ceilings, 4. allocation with spill-over to the other axle (front first)
+            ceiling = [
+                min(
+                    self._ceiling(
+                        axles[i],
+                        refs[i],
+                        meas.slip[i],
+                        meas.wheel_speed_radps[i],
+                        meas.load_kn[i],
+                        dt,
+                    ),
+                    limit,
+                )
+                for i in AXLES
+            ]
+            torque = [min(demand, ceiling[i]) for i in AXLES]
+            spare = 2.0 * demand - torque[FRONT] - torque[REAR]
             if spare > 0.0:
-                extra = min(spare, cf - tf)
-                tf += extra
-                spare -= extra
-                tr += min(spare, cr - tr)
+                for i in AXLES:
+                    extra = min(spare, ceiling[i] - torque[i])
+                    torque[i] += extra
+                    spare -= extra
             # 5. speed-loop anti-windup: freeze while the demand is not delivered
-            if tf + tr < 2.0 * demand - 1e-9 and error > 0:
+            if torque[FRONT] + torque[REAR] < 2.0 * demand - 1e-9 and error > 0:
                 integrate = False
-            self._after(front, tf, ref_f, meas.slip_front, dt)
-            self._after(rear, tr, ref_r, meas.slip_rear, dt)
+            for i in AXLES:
+                self._after(axles[i], torque[i], refs[i], meas.slip[i], dt)
         if integrate:
             self._integral_mps_s = trial
-        front.last_omega_radps = meas.wheel_speed_front_radps
-        rear.last_omega_radps = meas.wheel_speed_rear_radps
-        tf = min(limit, max(-limit, tf))
-        tr = min(limit, max(-limit, tr))
+        for i in AXLES:
+            axles[i].last_omega_radps = meas.wheel_speed_radps[i]
+        tf, tr = (min(limit, max(-limit, t)) for t in torque)
         if self.record:
             self.history.append(
                 TractionSample(
                     t_s,
                     demand,
-                    tf,
-                    tr,
-                    front.ceiling_nm,
-                    rear.ceiling_nm,
-                    ref_f,
-                    ref_r,
-                    front.slip_peak,
-                    rear.slip_peak,
+                    (tf, tr),
+                    (axles[FRONT].ceiling_nm, axles[REAR].ceiling_nm),
+                    (refs[FRONT], refs[REAR]),
+                    (axles[FRONT].slip_peak, axles[REAR].slip_peak),
                 )
             )
         return tf, tr
