@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import friction_coefficient, mobility_number, traction_peak
 from terratrac.robot import GRAVITY_MPS2, load_robot
 from terratrac.simulation.dynamics import (
@@ -48,8 +49,8 @@ def test_wheel_force_is_eq5_times_load_on_the_driving_branch():
     for v, omega in [(1.0, 3.0), (0.5, 1.6), (2.0, 7.0), (1.0, 9.0)]:
         ev = model.evaluate((0.0, v, omega, omega * 0.99), (0.0, 0.0))
         for force, load, slip, bn, w in [
-            (ev.force_front_n, ev.load_front_n, ev.slip_front, ev.mobility_front, omega),
-            (ev.force_rear_n, ev.load_rear_n, ev.slip_rear, ev.mobility_rear, omega * 0.99),
+            (ev.force_n[FRONT], ev.load_n[FRONT], ev.slip[FRONT], ev.mobility[FRONT], omega),
+            (ev.force_n[REAR], ev.load_n[REAR], ev.slip[REAR], ev.mobility[REAR], omega * 0.99),
         ]:
             assert slip == pytest.approx(1.0 - v / (r * w), rel=1e-12)  # eq. 1, r w > v
             assert force / load == pytest.approx(friction_coefficient(slip, bn), rel=1e-12)
@@ -62,17 +63,20 @@ def test_mobility_number_uses_the_dynamic_load():
     tire = ROBOT.tire
     geometry = (tire.width_m, tire.diameter_m)
     shape = (tire.section_height_m, tire.deflection_m)
-    for bn, load_n in [(ev.mobility_front, ev.load_front_n), (ev.mobility_rear, ev.load_rear_n)]:
+    for bn, load_n in [
+        (ev.mobility[FRONT], ev.load_n[FRONT]),
+        (ev.mobility[REAR], ev.load_n[REAR]),
+    ]:
         assert bn == pytest.approx(
             mobility_number(400.0, *geometry, load_n / 1e3, *shape), rel=1e-12
         )
-    assert ev.mobility_front != pytest.approx(ev.mobility_rear, rel=1e-3)
+    assert ev.mobility[FRONT] != pytest.approx(ev.mobility[REAR], rel=1e-3)
 
 
 def test_loads_sum_to_weight_normal_component(hill_run):
     # Eq. 14: F_zf + F_zr = m g cos(beta); exact by construction, so round-off only.
     t = hill_run
-    total_n = N_AXLE * (t.load_front_kn + t.load_rear_kn) * 1e3
+    total_n = N_AXLE * (t.load_kn[:, FRONT] + t.load_kn[:, REAR]) * 1e3
     expect = ROBOT.mass_kg * GRAVITY_MPS2 * np.cos(np.radians(t.slope_deg))
     np.testing.assert_allclose(total_n, expect, rtol=1e-12)
 
@@ -87,15 +91,15 @@ def test_load_transfer_matches_eq12_with_recorded_acceleration(hill_run):
     fzf = (
         lh * (t.drag_n - m * g * np.sin(beta) - m * t.acceleration_mps2) + lr * m * g * np.cos(beta)
     ) / (lf + lr)
-    np.testing.assert_allclose(N_AXLE * t.load_front_kn * 1e3, fzf, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(N_AXLE * t.load_kn[:, FRONT] * 1e3, fzf, rtol=0, atol=1e-6)
 
 
 def test_rear_axle_carries_more_load_while_climbing(hill_run):
     t = hill_run
     climbing = (t.slope_deg > 5) & (np.abs(t.acceleration_mps2) < 0.1)
     assert climbing.sum() > 50
-    assert np.all(t.load_rear_kn[climbing] > t.load_front_kn[climbing])
-    assert np.all(t.mobility_rear[climbing] < t.mobility_front[climbing])
+    assert np.all(t.load_kn[:, REAR][climbing] > t.load_kn[:, FRONT][climbing])
+    assert np.all(t.mobility[:, REAR][climbing] < t.mobility[:, FRONT][climbing])
 
 
 def test_momentum_balance_of_a_run():
@@ -107,17 +111,17 @@ def test_momentum_balance_of_a_run():
     # ~ T dt^2 max|a''| / 12, below 1e-4 m/s.
     t = run(uniform(200.0, 0.0), SpeedProfile((0.0, 3.0), (0.0, 1.2)), duration_s=12.0)
     w = t.time_s >= 3.5
-    force = N_AXLE * (t.force_front_n + t.force_rear_n) + t.drag_n
+    force = N_AXLE * (t.force_n[:, FRONT] + t.force_n[:, REAR]) + t.drag_n
     dv_trapz = np.trapezoid(force[w] / ROBOT.mass_kg, t.time_s[w])
     dv = t.body_speed_mps[w][-1] - t.body_speed_mps[w][0]
     assert dv == pytest.approx(dv_trapz, abs=1e-4)
     # Wheel: the torque is held (zero-order) over each sample period, so integrate it
     # as a left Riemann sum; the force trapezoidally.
     tw = t.time_s[w]
-    impulse = np.sum(t.torque_front_nm[w][:-1] * np.diff(tw)) - ROBOT.radius_m * np.trapezoid(
-        t.force_front_n[w], tw
+    impulse = np.sum(t.torque_nm[:, FRONT][w][:-1] * np.diff(tw)) - ROBOT.radius_m * np.trapezoid(
+        t.force_n[:, FRONT][w], tw
     )
-    domega = t.wheel_speed_front_radps[w][-1] - t.wheel_speed_front_radps[w][0]
+    domega = t.wheel_speed_radps[:, FRONT][w][-1] - t.wheel_speed_radps[:, FRONT][w][0]
     assert ROBOT.wheel_inertia_kgm2 * domega == pytest.approx(impulse, abs=1e-3)
 
 
@@ -140,8 +144,16 @@ def test_steady_state_slip_on_flat_matches_brentq_balance(name):
     k_bn /= 1 + 3 * tire.width_m / tire.diameter_m
     rci = terrain.rci_kpa(0.0)
     for load_n, slip, label in [
-        ((ROBOT.rear_axle_m * m * g - ROBOT.cg_height_m * fx) / (N_AXLE * wb), t.slip_front, "f"),
-        ((ROBOT.front_axle_m * m * g + ROBOT.cg_height_m * fx) / (N_AXLE * wb), t.slip_rear, "r"),
+        (
+            (ROBOT.rear_axle_m * m * g - ROBOT.cg_height_m * fx) / (N_AXLE * wb),
+            t.slip[:, FRONT],
+            "f",
+        ),
+        (
+            (ROBOT.front_axle_m * m * g + ROBOT.cg_height_m * fx) / (N_AXLE * wb),
+            t.slip[:, REAR],
+            "r",
+        ),
     ]:
         bn = k_bn * rci / (load_n / 1e3)
         s_star = brentq(
@@ -162,15 +174,20 @@ def test_cruise_slip_levels_match_the_design_notes():
     profile = SpeedProfile((0.0, 3.0), (0.0, 1.5))
     for name, expect in [("sandy", 0.028), ("firm", 0.0055), ("grass", 0.0015)]:
         t = run(terrain_preset(name), profile, duration_s=12.0)
-        assert t.slip_front[-1] == pytest.approx(expect, rel=0.06), name
+        assert t.slip[:, FRONT][-1] == pytest.approx(expect, rel=0.06), name
 
 
 @pytest.mark.parametrize("name", ["sandy", "firm", "grass", "transition"])
 def test_start_from_standstill_is_finite_and_tracks(name):
     t = run(terrain_preset(name), DRIVE, duration_s=12.0)
-    for arr in (t.body_speed_mps, t.wheel_speed_front_radps, t.slip_rear, t.load_front_kn):
+    for arr in (
+        t.body_speed_mps,
+        t.wheel_speed_radps[:, FRONT],
+        t.slip[:, REAR],
+        t.load_kn[:, FRONT],
+    ):
         assert np.all(np.isfinite(arr))
-    assert np.all(np.abs(t.slip_front) <= 1.0)
+    assert np.all(np.abs(t.slip[:, FRONT]) <= 1.0)
     assert t.body_speed_mps.min() > -1e-6  # no roll-back at the start
     late = t.time_s > 4.0
     assert np.max(np.abs(t.body_speed_mps - t.reference_speed_mps)[late]) < 0.1
@@ -180,7 +197,7 @@ def test_robot_at_rest_without_torque_stays_at_rest():
     # eq. 5 gives mu(0) = -C5/Bn; the motion resistance fades out at rest, so no push back.
     t = run(uniform(200.0), SpeedProfile((0.0,), (0.0,)), duration_s=2.0)
     assert np.max(np.abs(t.body_speed_mps)) < 1e-9
-    assert np.max(np.abs(t.torque_front_nm)) < 1e-6
+    assert np.max(np.abs(t.torque_nm[:, FRONT])) < 1e-6
 
 
 def test_sand_climb_at_15_degrees_is_within_traction():
@@ -191,16 +208,20 @@ def test_sand_climb_at_15_degrees_is_within_traction():
     climbing = (t.slope_deg > 14) & (t.time_s > 9.0)
     assert climbing.sum() > 100
     assert np.max(np.abs(t.body_speed_mps[climbing] - 1.0)) < 0.01
-    assert np.all(t.slip_front[climbing] < traction_peak(t.mobility_front[climbing]).slip_peak)
-    assert np.all(t.slip_rear[climbing] < traction_peak(t.mobility_rear[climbing]).slip_peak)
-    assert 0.1 < t.slip_front[climbing].max() < 0.4
+    assert np.all(
+        t.slip[:, FRONT][climbing] < traction_peak(t.mobility[:, FRONT][climbing]).slip_peak
+    )
+    assert np.all(
+        t.slip[:, REAR][climbing] < traction_peak(t.mobility[:, REAR][climbing]).slip_peak
+    )
+    assert 0.1 < t.slip[:, FRONT][climbing].max() < 0.4
 
 
 def test_torque_is_saturated_and_integrator_does_not_wind_up():
     # A 2 m/s step asks for far more than 900 N m per wheel on firm soil; the wheels spin.
     t = run(uniform(600.0), SpeedProfile((0.0, 0.01), (0.0, 2.0)), duration_s=6.0)
-    assert np.max(np.abs(t.torque_front_nm)) <= ROBOT.max_wheel_torque_nm + 1e-9
-    assert np.isclose(t.torque_front_nm[:50], ROBOT.max_wheel_torque_nm).any()
+    assert np.max(np.abs(t.torque_nm[:, FRONT])) <= ROBOT.max_wheel_torque_nm + 1e-9
+    assert np.isclose(t.torque_nm[:, FRONT][:50], ROBOT.max_wheel_torque_nm).any()
     # With conditional integration the overshoot is that of the unsaturated PI loop
     # (double pole at 2 rad/s with the PI zero: ~14 %), not a wound-up integrator.
     assert t.body_speed_mps.max() < 2.0 * 1.2
@@ -211,7 +232,7 @@ def test_braking_branch_options_agree_while_driving():
     profile = SpeedProfile((0.0, 3.0), (0.0, 1.2))
     a = run(uniform(200.0), profile, duration_s=6.0)
     b = run(uniform(200.0), profile, duration_s=6.0, braking="paper")
-    assert a.slip_front.min() >= 0.0
+    assert a.slip[:, FRONT].min() >= 0.0
     np.testing.assert_allclose(a.body_speed_mps, b.body_speed_mps, rtol=0, atol=1e-12)
 
 
@@ -219,6 +240,6 @@ def test_braking_slip_is_negative_on_grass_deceleration():
     # On grass the motion resistance (C5/Bn = 0.01) cannot give 0.5 m/s^2: the wheels brake.
     t = run(terrain_preset("grass"), SpeedProfile((0.0, 3.0, 6.0, 8.0), (0, 1.5, 1.5, 0.5)), 9.0)
     braking = (t.time_s > 6.5) & (t.time_s < 7.9)
-    assert np.all(t.slip_front[braking] < 0.0)
-    assert np.all(np.isfinite(t.slip_front))
+    assert np.all(t.slip[:, FRONT][braking] < 0.0)
+    assert np.all(np.isfinite(t.slip[:, FRONT]))
     assert math.isclose(t.body_speed_mps[-1], 0.5, abs_tol=0.02)

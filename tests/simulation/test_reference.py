@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from terratrac.models.axle import AXLE_NAMES, AXLES, REAR
 from terratrac.robot import load_robot
 from terratrac.simulation.dynamics import (
     LongitudinalModel,
@@ -59,12 +60,12 @@ def test_body_speed_agrees_with_radau_within_half_a_percent(runs):
     assert err <= TOLERANCE * np.max(np.abs(ref.body_speed_mps))
 
 
-@pytest.mark.parametrize("axle", ["front", "rear"])
+@pytest.mark.parametrize("axle", AXLES, ids=AXLE_NAMES)
 def test_slip_agrees_with_radau_within_half_a_percent(runs, axle):
     fast, ref = runs
     w = ref.time_s >= COMPARE_FROM_S
-    s_fast = getattr(fast, f"slip_{axle}")[w]
-    s_ref = getattr(ref, f"slip_{axle}")[w]
+    s_fast = fast.slip[w, axle]
+    s_ref = ref.slip[w, axle]
     assert np.max(np.abs(s_ref)) > 0.1  # the run does excite slip
     assert np.max(np.abs(s_fast - s_ref)) <= TOLERANCE * np.max(np.abs(s_ref))
 
@@ -73,6 +74,9 @@ def test_wheel_speed_and_load_agree_with_radau(runs):
     fast, ref = runs
     w = ref.time_s >= COMPARE_FROM_S
     np.testing.assert_allclose(
-        fast.wheel_speed_rear_radps[w], ref.wheel_speed_rear_radps[w], rtol=0, atol=0.005 * 6.0
+        fast.wheel_speed_radps[:, REAR][w],
+        ref.wheel_speed_radps[:, REAR][w],
+        rtol=0,
+        atol=0.005 * 6.0,
     )
-    np.testing.assert_allclose(fast.load_rear_kn[w], ref.load_rear_kn[w], rtol=0.005)
+    np.testing.assert_allclose(fast.load_kn[:, REAR][w], ref.load_kn[:, REAR][w], rtol=0.005)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from terratrac.errors import InputError
+from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import traction_peak
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.simulation import (
@@ -80,9 +81,9 @@ def test_sensor_mode_has_no_slip_column():
 def test_truth_is_the_front_left_wheel_through_the_models(sandy):
     traj = sandy.trajectory
     tire = sandy.scenario.robot.tire
-    np.testing.assert_array_equal(sandy.true_rci_kpa, traj.rci_front_kpa)
-    np.testing.assert_array_equal(sandy.wheel_load_kn, traj.load_front_kn)
-    np.testing.assert_array_equal(sandy.true_slip, traj.slip_front)
+    np.testing.assert_array_equal(sandy.true_rci_kpa, traj.rci_kpa[:, FRONT])
+    np.testing.assert_array_equal(sandy.wheel_load_kn, traj.load_kn[:, FRONT])
+    np.testing.assert_array_equal(sandy.true_slip, traj.slip[:, FRONT])
     peak = traction_peak(sandy.true_mobility_number)
     np.testing.assert_array_equal(sandy.true_mu_peak, peak.mu_peak)
     z = willoughby_sinkage(
@@ -105,14 +106,16 @@ def test_paper_mode_noise_has_the_documented_levels(sandy):
     assert np.std(slip_err) == pytest.approx(0.005, rel=0.05)
     assert np.std(rel_z) == pytest.approx(0.05, rel=0.05)
     np.testing.assert_array_equal(sandy.body_speed_mps, sandy.true_body_speed_mps)
-    np.testing.assert_array_equal(sandy.wheel_speed_radps, sandy.trajectory.wheel_speed_front_radps)
+    np.testing.assert_array_equal(
+        sandy.wheel_speed_radps, sandy.trajectory.wheel_speed_radps[:, FRONT]
+    )
 
 
 def test_sensor_mode_noise_has_the_documented_levels():
     result = simulate(load_scenario("grass", noise_mode="sensor"))
     traj = result.trajectory
     assert np.std(result.body_speed_mps - traj.body_speed_mps) == pytest.approx(0.01, rel=0.05)
-    dw = result.wheel_speed_radps - traj.wheel_speed_front_radps
+    dw = result.wheel_speed_radps - traj.wheel_speed_radps[:, FRONT]
     assert np.std(dw) == pytest.approx(0.01, rel=0.05)
     assert np.std(result.sinkage_m - result.true_sinkage_m) == pytest.approx(0.0005, rel=0.05)
 
@@ -135,11 +138,11 @@ def test_different_seeds_give_different_noise_but_the_same_truth():
 def test_transition_front_axle_reaches_sand_first():
     result = simulate(load_scenario("transition"))
     traj = result.trajectory
-    front_on_sand = traj.time_s[np.argmax(traj.rci_front_kpa < 1000)]
-    rear_on_sand = traj.time_s[np.argmax(traj.rci_rear_kpa < 1000)]
+    front_on_sand = traj.time_s[np.argmax(traj.rci_kpa[:, FRONT] < 1000)]
+    rear_on_sand = traj.time_s[np.argmax(traj.rci_kpa[:, REAR] < 1000)]
     assert 3.0 < front_on_sand < rear_on_sand < 8.0
     # front axle position x + L_f reaches the boundary at 6 m
-    i = np.argmax(traj.rci_front_kpa < 1000)
+    i = np.argmax(traj.rci_kpa[:, FRONT] < 1000)
     assert traj.position_m[i] + 0.6 >= 6.0 > traj.position_m[i - 1] + 0.6
 
 

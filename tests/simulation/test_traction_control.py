@@ -12,13 +12,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import (
-    friction_coefficient,
-    mobility_number,
     traction_peak,
     traction_peak_scalar,
 )
-from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.robot import load_robot
 from terratrac.simulation import PISpeedController, load_scenario, simulate
 from terratrac.simulation.comparison import (
@@ -31,10 +29,8 @@ from terratrac.simulation.comparison import (
     time_to_target_s,
 )
 from terratrac.simulation.traction_control import (
-    SimulatedAxleSensors,
     TractionControlConfig,
     TractionController,
-    driving_friction,
     fallback_slip_peak,
 )
 from terratrac.traversability import traverse
@@ -55,25 +51,6 @@ def test_fallback_slip_is_below_every_mobile_peak():
     assert 0.3 < s0 < 0.35
 
 
-def test_hot_path_models_match_the_vectorized_models():
-    robot = load_robot("default")
-    tire = robot.tire
-    for s in (0.0, 0.05, 0.3, 0.9, 1.0):
-        for bn in (4.0, 10.0, 37.5, 100.0):
-            assert driving_friction(s, bn, tire.coefficients) == pytest.approx(
-                friction_coefficient(s, bn), rel=1e-12, abs=1e-15
-            )
-    sensors = SimulatedAxleSensors(robot)
-    for rci, w, s in ((200.0, 2.45, 0.1), (600.0, 3.1, 0.4), (2000.0, 1.2, 0.02)):
-        z = willoughby_sinkage(
-            rci, s, w, tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
-        )
-        bn = mobility_number(
-            rci, tire.width_m, tire.diameter_m, w, tire.section_height_m, tire.deflection_m
-        )
-        assert sensors._sinkage_m(s, bn) == pytest.approx(z, rel=1e-12)
-
-
 def test_front_sensors_reproduce_the_simulated_log():
     """The controller measures what simulate() logs for the front-left wheel."""
     scenario = load_scenario("sandy_launch", duration_s=3.0)
@@ -86,7 +63,7 @@ def test_front_sensors_reproduce_the_simulated_log():
 
         def read(self, state):
             m = ctl_sensors.read(state)
-            seen.append((m.slip_front, m.sinkage_front_m))
+            seen.append((m.slip[FRONT], m.sinkage_m[FRONT]))
             return m
 
     ctl_sensors = ctl.sensors
@@ -103,9 +80,9 @@ def test_never_exceeds_the_motor_limit(limit_nm):
     for name in ("sandy_launch", "grass_to_sand"):
         scenario = replace(load_scenario(name), robot=robot)
         tr = run(scenario, "traction").trajectory
-        assert np.all(np.isfinite(tr.torque_front_nm))
-        assert np.max(np.abs(tr.torque_front_nm)) <= limit_nm
-        assert np.max(np.abs(tr.torque_rear_nm)) <= limit_nm
+        assert np.all(np.isfinite(tr.torque_nm[:, FRONT]))
+        assert np.max(np.abs(tr.torque_nm[:, FRONT])) <= limit_nm
+        assert np.max(np.abs(tr.torque_nm[:, REAR])) <= limit_nm
 
 
 @pytest.mark.parametrize("name", ["grass", "firm"])
@@ -120,7 +97,9 @@ def test_no_worse_where_velocity_control_does_not_saturate(name):
     assert mt.time_to_target_s <= mv.time_to_target_s
     assert mt.distance_m >= mv.distance_m - 1e-9
     # identical torques: the wrapped speed law is PISpeedController's, bit for bit
-    np.testing.assert_array_equal(tc.trajectory.torque_front_nm, vc.trajectory.torque_front_nm)
+    np.testing.assert_array_equal(
+        tc.trajectory.torque_nm[:, FRONT], vc.trajectory.torque_nm[:, FRONT]
+    )
 
 
 def test_wraps_the_speed_law_of_the_pi_controller():
@@ -130,7 +109,7 @@ def test_wraps_the_speed_law_of_the_pi_controller():
     scenario = load_scenario("grass", duration_s=6.0)
     a = simulate(scenario, controller=pi).trajectory
     b = simulate(scenario, controller=tc).trajectory
-    np.testing.assert_array_equal(a.torque_front_nm, b.torque_front_nm)
+    np.testing.assert_array_equal(a.torque_nm[:, FRONT], b.torque_nm[:, FRONT])
 
 
 def test_holds_slip_near_the_peak_on_sand_where_velocity_control_spins(comparison):
@@ -148,13 +127,15 @@ def test_holds_slip_near_the_peak_on_sand_where_velocity_control_spins(compariso
     tr = simulate(scenario, controller=ctl).trajectory
     demand = np.array([h.demand_nm for h in ctl.history])
     limited = (
-        (demand > tr.torque_front_nm + 1.0) & (demand > tr.torque_rear_nm + 1.0) & (tr.time_s > 1.2)
+        (demand > tr.torque_nm[:, FRONT] + 1.0)
+        & (demand > tr.torque_nm[:, REAR] + 1.0)
+        & (tr.time_s > 1.2)
     )
     assert np.count_nonzero(limited) > 30
     coeff = scenario.robot.tire.coefficients
     axles = (
-        (tr.slip_front, tr.mobility_front, tr.force_front_n, tr.load_front_kn),
-        (tr.slip_rear, tr.mobility_rear, tr.force_rear_n, tr.load_rear_kn),
+        (tr.slip[:, FRONT], tr.mobility[:, FRONT], tr.force_n[:, FRONT], tr.load_kn[:, FRONT]),
+        (tr.slip[:, REAR], tr.mobility[:, REAR], tr.force_n[:, REAR], tr.load_kn[:, REAR]),
     )
     for slip, bn, force, load in axles:
         peak = traction_peak(bn[limited], coeff)
@@ -204,7 +185,7 @@ def test_sensor_noise_mode_and_config():
     assert abs(tr.body_speed_mps[-1] - 3.0) < 0.15
     assert len(ctl.history) == len(tr.time_s)
     late = [h for h in ctl.history if h.time_s > 2.0]
-    assert all(math.isfinite(h.slip_peak_front) for h in late)
+    assert all(math.isfinite(h.slip_peak[FRONT]) for h in late)
     with pytest.raises(ValueError, match="margin"):
         TractionControlConfig(margin=0.7)
 

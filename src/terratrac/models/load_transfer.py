@@ -88,7 +88,8 @@ def wheel_loads(
     denom = wheels_per_axle * (front_axle_m + rear_axle_m)
     front = (rear_axle_m * weight - cg_height_m * fx) / denom
     rear = (front_axle_m * weight + cg_height_m * fx) / denom
-    return np.maximum(np.stack(np.broadcast_arrays(front, rear), axis=-1), min_load_n)
+    loads: FloatArray = np.maximum(np.stack(np.broadcast_arrays(front, rear), axis=-1), min_load_n)
+    return loads
 
 
 def wheel_loads_scalar(

@@ -158,7 +158,7 @@ def sinkage_mobility_constant(
     q = 1.0 - deflection_m / section_height_m
     if not (section_height_m > 0 and 0 < q <= 1.0 and b > 0 and d > 0):
         return math.nan
-    return 5.0 * d * (k * q**1.5 / (b * d)) ** (5.0 / 3.0)
+    return float(5.0 * d * (k * q**1.5 / (b * d)) ** (5.0 / 3.0))
 
 
 def sinkage_from_mobility_scalar(slip: float, bn: float, constant_m: float) -> float:
