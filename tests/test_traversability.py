@@ -28,6 +28,19 @@ def _bn(rci, load_kn):
     )
 
 
+def _hand_loads_kn(slope_deg, mass_kg):
+    """Eq. 12-13 by hand for the default geometry at a steady climb, F_x = m g sin(beta).
+
+    L_f = L_r = 0.6 m, L_h = 0.4 m, two wheels per axle: W = (0.6 cos -+ 0.4 sin) m g / 2.4.
+    """
+    b = math.radians(slope_deg)
+    mg = mass_kg * G
+    return (
+        (0.6 * math.cos(b) - 0.4 * math.sin(b)) * mg / 2.4 / 1000,
+        (0.6 * math.cos(b) + 0.4 * math.sin(b)) * mg / 2.4 / 1000,
+    )
+
+
 def _no_transfer_limit_deg(rci, mass_kg):
     """tan(beta) = mu_p(Bn(m g cos(beta) / 4)): every wheel at the same load."""
 
@@ -45,7 +58,7 @@ def test_flat_firm_ground_is_go():
     r = traverse(ROBOT, 600.0, 0.0, speed_mps=1.0)
     assert r.go
     assert r.margin > 100  # only the drag (0.55 N) is required
-    assert r.to_dict().keys() == {
+    assert r.summary().keys() == {
         "go",
         "margin",
         "max_slope_deg",
@@ -53,6 +66,22 @@ def test_flat_firm_ground_is_go():
         "max_decel_mps2",
         "best_payload_kg",
     }
+    full = traverse(ROBOT, 600.0, 0.0).to_dict()
+    assert full["load_kn"] == [pytest.approx(ROBOT.wheel_load_kn, rel=1e-15)] * 2  # at rest
+    assert full["rci_kpa"] == 600.0
+
+
+@pytest.mark.parametrize("slope_deg", [-20.0, 0.0, 12.0, 25.0])
+def test_loads_and_mobility_numbers_by_hand(slope_deg):
+    """Loads of eq. 12-13 and Bn of eq. 2 by hand.
+
+    The default tire's factor is b d (1 + 5 delta/h) / (1 + 3 b/d) = 0.25 * 0.70 * 1.45 /
+    (1 + 0.75/0.70) = 0.1225 m^2, so Bn = 0.1225 RCI / W[kN]. Tolerance: a few roundings.
+    """
+    r = traverse(ROBOT, 300.0, slope_deg, speed_mps=0.0)
+    wf, wr = _hand_loads_kn(slope_deg, ROBOT.mass_kg)
+    assert r.load_kn == pytest.approx((wf, wr), rel=1e-12)
+    assert r.mobility == pytest.approx((0.1225 * 300.0 / wf, 0.1225 * 300.0 / wr), rel=1e-12)
 
 
 @pytest.mark.parametrize("rci", [150.0, 200.0, 600.0, 2000.0])
@@ -60,8 +89,8 @@ def test_flat_firm_ground_is_go():
 def test_steeper_than_atan_mu_p_is_no_go(rci, payload):
     """No wheel does better than the least-loaded (front) one, so tan(beta) <= mu_p(Bn_f)."""
     r = traverse(ROBOT, rci, 0.0, payload)
-    at_limit = traverse(ROBOT, rci, r.max_slope_deg, payload)
-    mu_front = traction_peak_scalar(at_limit.mobility_front)[0]
+    wf, _ = _hand_loads_kn(r.max_slope_deg, ROBOT.mass_kg + payload)
+    mu_front = traction_peak_scalar(_bn(rci, wf))[0]
     beyond = math.degrees(math.atan(mu_front)) + 0.5
     assert not traverse(ROBOT, rci, beyond, payload).go
     assert not traverse(ROBOT, rci, math.degrees(math.atan(BIAS_PLY.c1)) + 0.1, payload).go
@@ -78,10 +107,11 @@ def test_max_slope_between_the_bounds(rci):
     """
     r = traverse(ROBOT, rci, 0.0)
     at = traverse(ROBOT, rci, r.max_slope_deg)
-    lower = math.degrees(math.atan(traction_peak_scalar(at.mobility_rear)[0]))
+    wf, wr = _hand_loads_kn(r.max_slope_deg, ROBOT.mass_kg)
+    lower = math.degrees(math.atan(traction_peak_scalar(_bn(rci, wr))[0]))
     upper = _no_transfer_limit_deg(rci, ROBOT.mass_kg)
     assert lower - 1e-9 <= r.max_slope_deg <= upper + 1e-9
-    assert upper <= math.degrees(math.atan(traction_peak_scalar(at.mobility_front)[0]))
+    assert upper <= math.degrees(math.atan(traction_peak_scalar(_bn(rci, wf))[0]))
     # the limit is where available equals required (brentq, xtol 1e-9 deg)
     assert at.margin == pytest.approx(0.0, abs=1e-8)
 
@@ -162,7 +192,7 @@ def test_probability_go_centred_and_monotone():
     p_rci = [probability_go(ROBOT, lo, 2 * lo, 15.0) for lo in (80.0, 120.0, 160.0, 240.0)]
     assert all(a < b for a, b in itertools.pairwise(p_rci))
     r = traverse(ROBOT, "sandy", 15.0, rci_interval_kpa=(150.0, 300.0))
-    assert r.to_dict()["probability_go"] == r.probability_go
+    assert r.summary()["probability_go"] == r.probability_go
 
 
 def test_probability_go_is_the_integral_over_the_log_normal():

@@ -364,7 +364,7 @@ def cmd_traverse(args: argparse.Namespace) -> int:
         speed_mps=args.speed_mps,
         rci_interval_kpa=interval,
     )
-    out = result.to_dict()
+    out = result.summary()
     out["rci_kpa"] = result.rci_kpa
     if interval is not None:
         out["rci_kpa_lo"], out["rci_kpa_hi"] = interval

@@ -10,8 +10,9 @@ is answered from the traction models alone (no simulation):
 * the loads are those of eq. 12-13 in steady motion: with the total traction
   force F_x, per wheel ``W_f = (L_r m g cos(beta) - L_h F_x) / (n L)`` and
   ``W_r = (L_f m g cos(beta) + L_h F_x) / (n L)`` (n wheels per axle,
-  L = L_f + L_r; the same expressions the simulator uses), so climbing or
-  accelerating moves load to the rear axle and lowers its Bn;
+  L = L_f + L_r; :func:`~terratrac.models.load_transfer.wheel_loads_scalar`,
+  clamped at 0: a lifted wheel carries nothing), so climbing or accelerating
+  moves load to the rear axle and lowers its Bn;
 * a steady climb at speed V needs ``F_req = m g sin(beta) + F_drag(V)``
   (eq. 10-11 with dV/dt = 0) and has ``F_avail = n (F_max(W_f) + F_max(W_r))``
   evaluated at ``F_x = F_req``.
@@ -32,13 +33,16 @@ Terrain is given as a rating cone index [kPa] or a preset name: ``sandy``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from statistics import NormalDist
-from typing import Any
 
 from terratrac.errors import InputError
-from terratrac.models.brixius import mobility_number, traction_peak_scalar
+from terratrac.models.axle import FRONT, REAR
+from terratrac.models.brixius import mobility_number_coefficient, traction_peak_scalar
 from terratrac.models.envelope import best_load
+from terratrac.models.load_transfer import wheel_loads_scalar
+from terratrac.results import JsonValue, Result, json_value
 from terratrac.robot import GRAVITY_MPS2, Robot
 from terratrac.terrain import MAX_SLOPE_DEG, terrain_preset
 
@@ -54,7 +58,7 @@ UNIFORM_TERRAINS: tuple[str, ...] = ("sandy", "firm", "grass")
 
 
 @dataclass(frozen=True, slots=True)
-class TraverseResult:
+class TraverseResult(Result):
     """Answer of :func:`traverse` for one robot, terrain, slope and payload.
 
     Attributes
@@ -92,10 +96,11 @@ class TraverseResult:
         ``F_req`` [N] (negative: holding back on a downhill).
     available_traction_n
         Driving capacity ``F_avail`` [N], or the braking capacity on a downhill.
-    load_front_kn, load_rear_kn
-        Load of one front / rear wheel at ``F_x = F_req`` [kN].
-    mobility_front, mobility_rear
-        Bn of a front / rear wheel at those loads [-].
+    load_kn
+        Load of one wheel of each axle at ``F_x = F_req`` [kN], ``(front,
+        rear)`` (indexed by :data:`~terratrac.models.axle.FRONT`, ``REAR``).
+    mobility
+        Bn of a wheel of each axle at those loads [-], ``(front, rear)``.
     rci_kpa, slope_deg, payload_kg, speed_mps
         The inputs.
     """
@@ -109,17 +114,17 @@ class TraverseResult:
     probability_go: float | None
     required_traction_n: float
     available_traction_n: float
-    load_front_kn: float
-    load_rear_kn: float
-    mobility_front: float
-    mobility_rear: float
+    load_kn: tuple[float, float]
+    mobility: tuple[float, float]
     rci_kpa: float
     slope_deg: float
     payload_kg: float
     speed_mps: float
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return the answer as a plain dict (for JSON).
+    def summary(self) -> dict[str, JsonValue]:
+        """Return the answer alone, JSON-ready (what ``terratrac traverse`` prints).
+
+        :meth:`~terratrac.results.Result.to_dict` gives every field.
 
         Returns
         -------
@@ -127,17 +132,17 @@ class TraverseResult:
             ``go, margin, max_slope_deg, max_accel_mps2, max_decel_mps2,
             best_payload_kg`` and ``probability_go`` when an interval was given.
         """
-        out: dict[str, Any] = {
-            "go": self.go,
-            "margin": self.margin,
-            "max_slope_deg": self.max_slope_deg,
-            "max_accel_mps2": self.max_accel_mps2,
-            "max_decel_mps2": self.max_decel_mps2,
-            "best_payload_kg": self.best_payload_kg,
-        }
+        keys = [
+            "go",
+            "margin",
+            "max_slope_deg",
+            "max_accel_mps2",
+            "max_decel_mps2",
+            "best_payload_kg",
+        ]
         if self.probability_go is not None:
-            out["probability_go"] = self.probability_go
-        return out
+            keys.append("probability_go")
+        return {k: json_value(getattr(self, k)) for k in keys}
 
 
 def terrain_rci_kpa(terrain: float | str) -> float:
@@ -184,22 +189,20 @@ class _Vehicle:
         "mass_kg",
         "motor_n",
         "n",
-        "wb",
     )
 
     def __init__(self, robot: Robot, payload_kg: float) -> None:
         tire = robot.tire
         # Bn = k_bn RCI [kPa] / W [kN] (eq. 2)
         self.k_bn = float(
-            mobility_number(
-                1.0, tire.width_m, tire.diameter_m, 1.0, tire.section_height_m, tire.deflection_m
+            mobility_number_coefficient(
+                tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
             )
         )
         self.coefficients = tire.coefficients
         self.mass_kg = robot.mass_kg + payload_kg
         self.n = robot.wheels // 2
         self.lf, self.lr, self.lh = robot.front_axle_m, robot.rear_axle_m, robot.cg_height_m
-        self.wb = robot.wheelbase_m
         self.motor_n = robot.max_wheel_torque_nm / robot.radius_m
         self.k_drag = 0.5 * robot.drag_coefficient * robot.air_density_kgpm3 * robot.frontal_area_m2
 
@@ -210,9 +213,7 @@ class _Vehicle:
     def loads_n(self, slope_rad: float, fx_n: float) -> tuple[float, float]:
         """Load of one front and one rear wheel (eq. 12-13 with eq. 10) [N], >= 0."""
         weight = self.mass_kg * GRAVITY_MPS2 * math.cos(slope_rad)
-        wf = (self.lr * weight - self.lh * fx_n) / (self.n * self.wb)
-        wr = (self.lf * weight + self.lh * fx_n) / (self.n * self.wb)
-        return max(wf, 0.0), max(wr, 0.0)
+        return wheel_loads_scalar(weight, fx_n, self.lf, self.lr, self.lh, self.n, min_load_n=0.0)
 
     def mobility(self, rci_kpa: float, load_n: float) -> float:
         """Bn of a wheel at load W [N] (eq. 2); inf for an unloaded wheel."""
@@ -273,7 +274,7 @@ def _max_slope_deg(vehicle: _Vehicle, rci_kpa: float, speed_mps: float) -> float
     return MAX_SLOPE_DEG
 
 
-def _fixed_point_force_n(func: Any, scale_n: float) -> float:
+def _fixed_point_force_n(func: Callable[[float], float], scale_n: float) -> float:
     """Root of ``func(F) = capacity(F) - F`` (monotone decreasing), bracketed by doubling."""
     from scipy.optimize import brentq
 
@@ -373,17 +374,22 @@ def traverse(
 
     Examples
     --------
+    The default robot on sand (RCI 200 kPa) climbs 15 deg, and at most 20.7 deg;
+    climbing moves load to the rear wheels:
+
     >>> from terratrac.robot import load_robot
     >>> r = traverse(load_robot("default"), "sandy", 15.0)
     >>> r.go, round(r.max_slope_deg, 1)
-    (True, 20.1)
+    (True, 20.7)
+    >>> r.load_kn[1] > r.load_kn[0]
+    True
     """
     rci = terrain_rci_kpa(rci_kpa)
     _check(slope_deg, payload_kg, speed_mps)
     vehicle = _Vehicle(robot, payload_kg)
     rad = math.radians(slope_deg)
     need = vehicle.required_n(rad, speed_mps)
-    wf, wr = vehicle.loads_n(rad, need)
+    loads = vehicle.loads_n(rad, need)
     avail = vehicle.capacity_n(rci, rad, need)
     if need > 0:
         margin = avail / need - 1.0
@@ -413,10 +419,8 @@ def traverse(
         probability_go=prob,
         required_traction_n=float(need),
         available_traction_n=float(avail),
-        load_front_kn=wf / 1000.0,
-        load_rear_kn=wr / 1000.0,
-        mobility_front=vehicle.mobility(rci, wf),
-        mobility_rear=vehicle.mobility(rci, wr),
+        load_kn=(loads[FRONT] / 1000.0, loads[REAR] / 1000.0),
+        mobility=(vehicle.mobility(rci, loads[FRONT]), vehicle.mobility(rci, loads[REAR])),
         rci_kpa=rci,
         slope_deg=float(slope_deg),
         payload_kg=float(payload_kg),
