@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
 from terratrac.models.brixius import (
+    BRAKING_BRANCHES,
     PAPER_MU_A,
     PAPER_MU_B,
     PAPER_SLIP_A,
@@ -24,12 +25,17 @@ from terratrac.models.brixius import (
     TractionPeak,
     fit_peak_models,
     friction_coefficient,
+    friction_coefficient_regularized,
+    friction_coefficient_regularized_scalar,
+    friction_coefficient_scalar,
     gross_traction_ratio,
     mobility_number,
+    mobility_number_coefficient,
     motion_resistance_ratio,
     paper_peak_friction,
     paper_peak_slip,
     peak_slip,
+    resistance_factor_scalar,
     saturating_model,
     traction_peak,
 )
@@ -553,3 +559,95 @@ def test_refit_radial_ply_uses_its_coefficients():
     assert radial.max_rel_error_mu == pytest.approx(
         np.max(np.abs(fitted - exact) / exact), rel=1e-9
     )
+
+
+# -- eq. 2 factor per unit of load; scalar faces of eq. 5 -----------------------------
+
+
+def test_mobility_number_coefficient_for_loads_in_newton(ref):
+    """load_unit="N" is 1000 times the kN factor (to one rounding), and eq. 2 by hand."""
+    tire = (0.25, 0.70, 0.20, 0.018)
+    k_kn = mobility_number_coefficient(*tire)
+    k_n = mobility_number_coefficient(*tire, load_unit="N")
+    assert k_kn == pytest.approx(0.1225, rel=1e-15)  # 0.175 * 1.45 / (1 + 0.75 / 0.7)
+    assert k_n == pytest.approx(1000.0 * k_kn, rel=2 * EPS)
+    assert k_n * 200.0 / 2452.5 == pytest.approx(
+        ref.mobility_number(200.0, 0.25, 0.7, 2.4525, 0.2, 0.018)
+    )
+    with pytest.raises(ValueError, match="load_unit"):
+        mobility_number_coefficient(*tire, load_unit="lbf")  # type: ignore[arg-type]
+
+
+SLIPS = (-1.0, -0.6, -0.1, -1e-3, 0.0, 1e-3, 0.05, 0.3, 0.9, 1.0)
+MOBILITIES = (0.5, 4.0, 10.0, 37.5, 100.0, 1e3)
+
+
+def test_friction_scalar_equals_the_vectorized_form(ref):
+    """Same operation order; NumPy's expm1 and libm's may differ by an ulp (1e-14 relative)."""
+    for c in (BIAS_PLY, RADIAL_PLY):
+        for s in SLIPS:
+            for bn in MOBILITIES:
+                assert friction_coefficient_scalar(s, bn, c) == pytest.approx(
+                    friction_coefficient(s, bn, c), rel=1e-14, abs=1e-15
+                )
+    for s in (0.0, 0.2, 1.0):
+        assert friction_coefficient_scalar(s, 10.0) == pytest.approx(ref.mu(s, 10.0), rel=1e-12)
+    for s, bn in ((0.1, 0.0), (1.5, 10.0), (math.nan, 10.0), (0.1, math.nan), (0.1, -2.0)):
+        assert math.isnan(friction_coefficient_scalar(s, bn))
+
+
+def test_resistance_factor_branches():
+    # "paper": sgn(S); "resistive": sign of travel; both times the standstill fade
+    assert resistance_factor_scalar(-0.2, 1.0, 1.0, "paper") == -1.0
+    assert resistance_factor_scalar(0.0, -1.0, 1.0, "paper") == 1.0
+    assert resistance_factor_scalar(-0.2, 1.0, 1.0, "resistive") == 1.0
+    assert resistance_factor_scalar(0.2, -1.0, 0.25, "resistive") == -0.25
+    assert set(BRAKING_BRANCHES) == {"paper", "resistive"}
+
+
+def test_regularized_friction_is_eq5_and_its_resistive_mirror(ref):
+    """Paper branch: eq. 5 as printed. Resistive branch for S < 0: (GT + C4) - (MR - C4).
+
+    Tolerance 1e-13 absolute: the two forms round differently (1 - e^x against
+    -expm1(x), 1/sqrt against a division), each error a few ulp of terms of order 1.
+    """
+    s = np.array(SLIPS)[:, None]
+    bn = np.array(MOBILITIES)[None, :]
+    paper = friction_coefficient_regularized(s, bn, np.where(s >= 0, 1.0, -1.0))
+    np.testing.assert_allclose(paper, friction_coefficient(s, bn), rtol=0, atol=1e-13)
+    resistive = friction_coefficient_regularized(s, bn, 1.0)
+    gt = gross_traction_ratio(s, bn)
+    mr = motion_resistance_ratio(s, bn)
+    c4 = BIAS_PLY.c4
+    expect = np.where(s >= 0, gt - mr, (gt + c4) - (mr - c4))
+    np.testing.assert_allclose(resistive, expect, rtol=0, atol=1e-13)
+    for si in (0.0, 0.3, 1.0):
+        assert friction_coefficient_regularized(si, 10.0) == pytest.approx(ref.mu(si, 10.0))
+    # the fade scales the motion-resistance part only: at S = 0 mu = -phi C5 / Bn
+    assert friction_coefficient_regularized(0.0, 10.0, 0.25) == pytest.approx(-0.25 * 1.0 / 10.0)
+    assert math.isnan(friction_coefficient_regularized(0.1, -1.0))
+    assert math.isnan(friction_coefficient_regularized(1.1, 10.0))
+
+
+def test_regularized_scalar_face_and_its_partials():
+    """The scalar face equals the vectorized one (1e-15: NumPy's and libm's exp may
+    differ by an ulp); the partials equal central differences of the vectorized face
+    (step 1e-6, truncation error ~ 1e-12 times the third derivative, so 1e-7 suffices)."""
+    h = 1e-6
+    for c in (BIAS_PLY, RADIAL_PLY):
+        for s in (-0.9, -0.3, -0.02, 0.02, 0.3, 0.9):
+            for bn in (2.0, 10.0, 50.0):
+                for f in (1.0, -1.0, 0.4):
+                    mu, dmu_dbn, dmu_ds = friction_coefficient_regularized_scalar(s, bn, f, c)
+                    vec = friction_coefficient_regularized(s, bn, f, c)
+                    assert mu == pytest.approx(vec, rel=1e-15, abs=1e-15)
+                    d_bn = (
+                        friction_coefficient_regularized(s, bn + h, f, c)
+                        - friction_coefficient_regularized(s, bn - h, f, c)
+                    ) / (2 * h)
+                    d_s = (
+                        friction_coefficient_regularized(s + h, bn, f, c)
+                        - friction_coefficient_regularized(s - h, bn, f, c)
+                    ) / (2 * h)
+                    assert dmu_dbn == pytest.approx(d_bn, rel=1e-6, abs=1e-7)
+                    assert dmu_ds == pytest.approx(d_s, rel=1e-6, abs=1e-7)

@@ -10,7 +10,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from terratrac.models.willoughby import FIVE_POW_3_5, rci_from_sinkage, willoughby_sinkage
+from terratrac.models.willoughby import (
+    FIVE_POW_3_5,
+    rci_from_sinkage,
+    sinkage_from_mobility_scalar,
+    sinkage_mobility_constant,
+    willoughby_sinkage,
+)
 
 EPS = np.finfo(float).eps
 SEEDED = settings(derandomize=True, max_examples=200, deadline=None)
@@ -259,3 +265,38 @@ def test_scalar_in_float_out_and_broadcasting():
     assert z[1, 1] == _z(600.0, 0.1)
     back = _quiet(_rci, z, s)
     np.testing.assert_allclose(back[:, [0, 1, 3]], np.broadcast_to(rci, (3, 3)), rtol=1e-12)
+
+
+@SEEDED
+@given(
+    rci=st.floats(50.0, 5000.0),
+    s=st.floats(-1.0, 1.0),
+    w=st.floats(0.5, 10.0),
+    frac=st.floats(0.0, 0.5),
+)
+def test_sinkage_from_the_mobility_number_is_eq8(ref, rci, s, w, frac):
+    """z = c Bn^(-5/3) |S|^(1/3) with Bn of eq. 2 is eq. 8 written literally (N = 1).
+
+    Tolerance 1e-12: the two forms take the 5/3 power of differently rounded brackets.
+    """
+    tire = {**TIRE, "deflection_m": frac * TIRE["section_height_m"]}
+    b, d, h, delta = (
+        tire["width_m"],
+        tire["diameter_m"],
+        tire["section_height_m"],
+        tire["deflection_m"],
+    )
+    c = sinkage_mobility_constant(b, d, h, delta)
+    bn = ref.mobility_number(rci, b, d, w, h, delta)
+    z = sinkage_from_mobility_scalar(s, bn, c)
+    if s == 0.0:
+        assert z == 0.0
+    else:
+        assert z == pytest.approx(ref.sinkage(rci, abs(s), w, b, d, h, delta), rel=1e-12)
+
+
+def test_sinkage_from_mobility_outside_the_domain():
+    c = sinkage_mobility_constant(**TIRE)
+    for bn in (0.0, -1.0, math.inf, math.nan):
+        assert math.isnan(sinkage_from_mobility_scalar(0.1, bn, c))
+    assert math.isnan(sinkage_mobility_constant(0.25, 0.7, 0.2, 0.2))  # delta = h
