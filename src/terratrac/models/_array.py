@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 """A float64 NumPy array; model functions accept any array-like and scalars."""
+
+FloatOrArray = float | FloatArray
+"""What a vectorized model function returns: a float for scalar input, else an array."""
 
 
 def as_float(x: ArrayLike) -> FloatArray:
@@ -16,7 +17,7 @@ def as_float(x: ArrayLike) -> FloatArray:
     return np.asarray(x, dtype=np.float64)
 
 
-def unwrap(x: FloatArray) -> Any:
+def unwrap(x: FloatArray) -> FloatOrArray:
     """Return a 0-d array as a Python float, other arrays unchanged."""
     if x.ndim == 0:
         return float(x)

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from terratrac.models._array import FloatArray, as_float, unwrap
+from terratrac.models._array import FloatArray, FloatOrArray, as_float, unwrap
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
 LoadUnit = Literal["kN", "N"]
@@ -39,7 +39,7 @@ def mobility_number_coefficient(
     deflection_m: ArrayLike,
     *,
     load_unit: LoadUnit = "kN",
-) -> Any:
+) -> FloatOrArray:
     r"""Tire factor of the Brixius mobility number, paper eq. 2: Bn = k RCI / W.
 
     .. math:: k = b\, d\,\frac{1 + 5\delta/h}{1 + 3 b/d}
@@ -103,7 +103,7 @@ def mobility_number(
     load_kn: ArrayLike,
     section_height_m: ArrayLike,
     deflection_m: ArrayLike,
-) -> Any:
+) -> FloatOrArray:
     r"""Brixius mobility number Bn, paper eq. 2.
 
     .. math:: B_n = \frac{RCI\, b\, d}{W}\,\frac{1 + 5\delta/h}{1 + 3 b/d}
@@ -149,7 +149,7 @@ def _domain(bn: FloatArray, s: FloatArray) -> NDArray[np.bool_]:
 
 def gross_traction_ratio(
     slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
-) -> Any:
+) -> FloatOrArray:
     r"""Gross traction over wheel load, GT/W, paper eq. 3.
 
     .. math:: GT/W = \pm\left[C_1(1-e^{-C_2 B_n})(1-e^{\mp C_3 S}) + C_4\right]
@@ -182,7 +182,7 @@ def gross_traction_ratio(
 
 def motion_resistance_ratio(
     slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
-) -> Any:
+) -> FloatOrArray:
     r"""Motion resistance over wheel load, MR/W, paper eq. 4.
 
     .. math:: MR/W = \frac{C_5}{B_n} + C_4 \pm \frac{C_6 S}{\sqrt{B_n}}
@@ -214,7 +214,7 @@ def motion_resistance_ratio(
 
 def friction_coefficient(
     slip: ArrayLike, bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY
-) -> Any:
+) -> FloatOrArray:
     r"""Net traction coefficient mu = NT/W as a function of slip, paper eq. 5.
 
     .. math:: \mu = \pm\left[C_1(1-e^{-C_2 B_n})(1-e^{\mp C_3 S})
@@ -340,7 +340,7 @@ def friction_coefficient_regularized(
     bn: ArrayLike,
     resistance_factor: ArrayLike = 1.0,
     coefficients: BrixiusCoefficients = BIAS_PLY,
-) -> Any:
+) -> FloatOrArray:
     r"""Eq. 5 with a signed, faded motion-resistance term (the simulator's force law).
 
     .. math:: \mu = \operatorname{sgn}(S)\, C_1(1-e^{-C_2 B_n})(1-e^{-C_3|S|})
@@ -451,14 +451,14 @@ class TractionPeak:
         S > 0; S_p = 1: mu still rising at full spin).
     """
 
-    mu_peak: Any
-    slip_peak: Any
-    mu_peak_braking: Any
-    slip_peak_braking: Any
-    interior: Any
+    mu_peak: FloatOrArray
+    slip_peak: FloatOrArray
+    mu_peak_braking: FloatOrArray
+    slip_peak_braking: FloatOrArray
+    interior: bool | NDArray[np.bool_]
 
 
-def peak_slip(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> Any:
+def peak_slip(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> FloatOrArray:
     r"""Exact optimal slip S_p of the driving branch of eq. 5, in closed form.
 
     Setting d mu / dS = 0 in eq. 5 for S > 0 gives
@@ -581,7 +581,7 @@ def traction_peak(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -
     )
 
 
-def saturating_model(bn: ArrayLike, a: float, b: float) -> Any:
+def saturating_model(bn: ArrayLike, a: float, b: float) -> FloatOrArray:
     """Evaluate the regression form of paper eq. 6-7, ``a Bn / (b + Bn)``.
 
     Parameters
@@ -602,7 +602,7 @@ def saturating_model(bn: ArrayLike, a: float, b: float) -> Any:
     return unwrap(np.where(x > 0, y, np.nan))
 
 
-def paper_peak_friction(bn: ArrayLike) -> Any:
+def paper_peak_friction(bn: ArrayLike) -> FloatOrArray:
     """Return the paper's regression for the peak friction coefficient, eq. 6.
 
     ``mu_p = 0.932 Bn / (9.557 + Bn)``. Off the exact peak by +30 % at Bn = 10
@@ -621,7 +621,7 @@ def paper_peak_friction(bn: ArrayLike) -> Any:
     return saturating_model(bn, PAPER_MU_A, PAPER_MU_B)
 
 
-def paper_peak_slip(bn: ArrayLike) -> Any:
+def paper_peak_slip(bn: ArrayLike) -> FloatOrArray:
     """Return the paper's regression for the optimal slip, eq. 7.
 
     ``S_p = 0.6943 Bn / (6.0487 + Bn)``.

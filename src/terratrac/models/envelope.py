@@ -5,12 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from terratrac.models._array import as_float, unwrap
+from terratrac.models._array import FloatOrArray, as_float, unwrap
 from terratrac.models.brixius import mobility_number, traction_peak
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
@@ -27,8 +26,8 @@ class TractionEnvelope:
         Driving end, ``mu_p * W`` [kN].
     """
 
-    min_traction_kn: Any
-    max_traction_kn: Any
+    min_traction_kn: FloatOrArray
+    max_traction_kn: FloatOrArray
 
 
 def traction_envelope(
@@ -78,7 +77,7 @@ def max_traction_vs_load(
     section_height_m: float,
     deflection_m: float,
     coefficients: BrixiusCoefficients = BIAS_PLY,
-) -> Any:
+) -> FloatOrArray:
     """Maximum traction of one wheel as its load varies at fixed RCI (paper Fig. 13).
 
     ``F_max(W) = mu_p(Bn(RCI, W)) * W``: a heavier wheel presses harder but sinks
@@ -151,7 +150,7 @@ def best_load(
     section_height_m: float,
     deflection_m: float,
     coefficients: BrixiusCoefficients = BIAS_PLY,
-) -> Any:
+) -> FloatOrArray:
     """Wheel load [kN] that maximises the maximum traction at a given RCI (Fig. 13).
 
     Parameters

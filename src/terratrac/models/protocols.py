@@ -16,7 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from terratrac.models._array import as_float
+from terratrac.models._array import FloatOrArray, as_float
 from terratrac.models.brixius import _peak, traction_peak, traction_peak_scalar
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
@@ -24,7 +24,7 @@ from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 class TractionModel(Protocol):
     """Maps the mobility number to the driving traction peak."""
 
-    def peak(self, bn: ArrayLike) -> tuple[Any, Any]:
+    def peak(self, bn: ArrayLike) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(mu_peak, slip_peak)`` arrays for an array of Bn."""
         ...
 
@@ -47,7 +47,7 @@ class SinkageInversion(Protocol):
         """The power p of ``theta = RCI ** p``."""
         ...
 
-    def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> Any:
+    def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> FloatOrArray:
         """Return ln RCI of single samples (NaN where a sample alone has none)."""
         ...
 
@@ -61,7 +61,7 @@ class SinkageInversion(Protocol):
 
     def regressor(
         self, sinkage_m: ArrayLike, load_kn: ArrayLike, sinkage_var_m2: ArrayLike
-    ) -> tuple[Any, Any, Any]:
+    ) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
         """Return ``(phi, phi_sq, phi_var)`` from measured sinkage with noise variance.
 
         ``phi`` and ``phi_sq`` are unbiased estimates of phi(z) and phi(z)**2 at
@@ -82,7 +82,7 @@ class BrixiusTraction:
 
     coefficients: BrixiusCoefficients = BIAS_PLY
 
-    def peak(self, bn: ArrayLike) -> tuple[Any, Any]:
+    def peak(self, bn: ArrayLike) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(mu_peak, slip_peak)`` of :func:`traction_peak`."""
         b = as_float(bn)
         if b.ndim == 0:
@@ -122,7 +122,7 @@ class WilloughbyInversion:
         g = bd**5 / ((5.0 * self.diameter_m * math.sqrt(self.passes)) ** 3 * q**7.5)
         object.__setattr__(self, "_g", g)
 
-    def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> Any:
+    def log_rci(self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike) -> FloatOrArray:
         """Return ln of :func:`~terratrac.models.willoughby.rci_from_sinkage` (NaN off its domain).
 
         Evaluated in log space, ``(ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the
@@ -166,7 +166,7 @@ class WilloughbyInversion:
 
     def regressor(
         self, sinkage_m: ArrayLike, load_kn: ArrayLike, sinkage_var_m2: ArrayLike
-    ) -> tuple[Any, Any, Any]:
+    ) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
         r"""Return the Willoughby regressor: ``S = RCI^5 phi`` with ``phi = G z^3 / W^5``.
 
         Eq. 8 raised to the power 3 gives :math:`S = RCI^5 \, G z^3 / W^5`, with

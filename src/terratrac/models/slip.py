@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from terratrac.models._array import as_float, unwrap
+from terratrac.models._array import FloatOrArray, as_float, unwrap
 
 STANDSTILL_MPS = 1e-3
 """Speed [m/s] below which both the body and the wheel rim count as standing still."""
@@ -20,7 +19,7 @@ def slip_ratio(
     wheel_radius_m: ArrayLike,
     *,
     standstill_mps: float = STANDSTILL_MPS,
-) -> Any:
+) -> FloatOrArray:
     r"""Longitudinal slip ratio of a wheel, paper eq. 1.
 
     .. math:: S = \frac{r\omega - v_x}{\max(v_x, r\omega)}

@@ -3,19 +3,18 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from terratrac.models._array import as_float, unwrap
+from terratrac.models._array import FloatOrArray, as_float, unwrap
 from terratrac.models.brixius import mobility_number_coefficient
 
 FIVE_POW_3_5 = 5.0**0.6
 """5^(3/5) = 2.6265..., the constant printed in paper eq. 9."""
 
 
-def _deflection_factor(section_height_m: ArrayLike, deflection_m: ArrayLike) -> Any:
+def _deflection_factor(section_height_m: ArrayLike, deflection_m: ArrayLike) -> FloatOrArray:
     """(1 - delta/h)^(3/2); NaN for delta/h outside [0, 1)."""
     h = as_float(section_height_m)
     delta = as_float(deflection_m)
@@ -33,7 +32,7 @@ def willoughby_sinkage(
     section_height_m: ArrayLike,
     deflection_m: ArrayLike,
     passes: ArrayLike = 1,
-) -> Any:
+) -> FloatOrArray:
     r"""Wheel sinkage from the Willoughby model, paper eq. 8.
 
     .. math:: z = \frac{5 d \sqrt{N}}
@@ -82,7 +81,7 @@ def rci_from_sinkage(
     section_height_m: ArrayLike,
     deflection_m: ArrayLike,
     passes: ArrayLike = 1,
-) -> Any:
+) -> FloatOrArray:
     r"""Rating cone index from measured sinkage and slip: eq. 8 solved for RCI.
 
     Eq. 9 is garbled in the paper's text; solving eq. 8 gives
