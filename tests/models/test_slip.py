@@ -10,7 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from terratrac.models.slip import STANDSTILL_MPS, slip_ratio
+from terratrac.models.slip import (
+    STANDSTILL_MPS,
+    regularized_slip,
+    regularized_slip_scalar,
+    slip_ratio,
+)
 
 # Eq. 1 is one subtraction and one division: the result is exact to ~2 ulp of S,
 # so 4 machine epsilons absolute is a safe bound for |S| <= 1.
@@ -137,3 +142,62 @@ def test_reversing_is_mirror_of_forward(v, rim):
 def test_matches_eq1_formula(v, rim):
     expected = (rim - v) / max(v, rim)
     assert slip_ratio(v, rim, 1.0) == pytest.approx(expected, abs=EPS4)
+
+
+# -- the simulator's regularized slip -------------------------------------------------
+
+R_M, V0 = 0.35, 0.05
+
+
+@SEEDED
+@given(v=st.floats(0.05, 20.0), omega=st.floats(0.15, 60.0))
+def test_regularized_slip_is_eq1_away_from_rest(v, omega):
+    """For u = max(V, r omega) >= v0 and forward motion the regularization is eq. 1."""
+    s, _, _, phi = regularized_slip_scalar(v, omega, R_M, V0)
+    if max(v, R_M * omega) >= V0:
+        assert s == pytest.approx(slip_ratio(v, omega, R_M), abs=EPS4)
+        assert phi == 1.0
+
+
+def test_regularized_slip_through_standstill():
+    """At rest S = 0 and phi = 0; S and phi are continuous at u = v0; |S| <= 1."""
+    assert regularized_slip_scalar(0.0, 0.0, R_M, V0) == (
+        0.0,
+        R_M / (0.5 * V0),
+        -1.0 / (0.5 * V0),
+        0.0,
+    )
+    below = regularized_slip_scalar(0.0, (V0 - 1e-12) / R_M, R_M, V0)
+    above = regularized_slip_scalar(0.0, (V0 + 1e-12) / R_M, R_M, V0)
+    assert below[0] == pytest.approx(above[0], abs=1e-9)
+    assert below[3] == pytest.approx(above[3], abs=1e-9)
+    # a wheel spinning backwards under a forward body is clipped at -1, partials 0
+    assert regularized_slip_scalar(1.0, -10.0, R_M, V0) == (-1.0, 0.0, 0.0, 1.0)
+    # the fade is u/v0 (2 - u/v0) below v0
+    assert regularized_slip_scalar(0.02, 0.0, R_M, V0)[3] == pytest.approx(0.4 * 1.6)
+
+
+def test_regularized_slip_partials_and_vectorized_face():
+    """Partials against central differences (step 1e-7, error ~ 1e-14 S''' / 6, so 1e-6
+    relative); the vectorized face against the scalar one (same operations: exact)."""
+    h = 1e-7
+    pts = [(1.0, 3.0), (0.5, 1.0), (0.02, 0.1), (0.01, 0.0), (-0.5, -1.0), (0.03, 0.12), (1.0, 2.0)]
+    for v, w in pts:
+        s, ds_dw, ds_dv, phi = regularized_slip_scalar(v, w, R_M, V0)
+        fd_w = (
+            regularized_slip_scalar(v, w + h, R_M, V0)[0]
+            - regularized_slip_scalar(v, w - h, R_M, V0)[0]
+        ) / (2 * h)
+        fd_v = (
+            regularized_slip_scalar(v + h, w, R_M, V0)[0]
+            - regularized_slip_scalar(v - h, w, R_M, V0)[0]
+        ) / (2 * h)
+        assert ds_dw == pytest.approx(fd_w, rel=1e-6, abs=1e-6)
+        assert ds_dv == pytest.approx(fd_v, rel=1e-6, abs=1e-6)
+        vs, vphi = regularized_slip(v, w, R_M, V0)
+        assert (vs, vphi) == (s, phi)
+    v = np.array([p[0] for p in pts])
+    w = np.array([p[1] for p in pts])
+    vs, vphi = regularized_slip(v, w, R_M, V0)
+    assert vs.tolist() == [regularized_slip_scalar(a, b, R_M, V0)[0] for a, b in pts]
+    assert vphi.tolist() == [regularized_slip_scalar(a, b, R_M, V0)[3] for a, b in pts]

@@ -92,6 +92,7 @@ from terratrac.models.load_transfer import (
     static_wheel_loads,
     transferred_wheel_loads_scalar,
 )
+from terratrac.models.slip import regularized_slip_scalar
 from terratrac.robot import GRAVITY_MPS2, Robot
 from terratrac.terrain import TerrainProfile
 
@@ -419,7 +420,8 @@ class LongitudinalModel:
     def _build(self) -> _Evaluator:
         """Return the hot-loop evaluator with all constants bound as closure locals.
 
-        Every formula is written once: the regularized slip in ``wheel_slip``,
+        Every formula is written once: the regularized slip of eq. 1 through
+        :func:`~terratrac.models.slip.regularized_slip_scalar`,
         eq. 2 through :func:`~terratrac.models.brixius.mobility_number_coefficient`,
         eq. 5 and its braking branch through
         :func:`~terratrac.models.brixius.friction_coefficient_regularized_scalar`
@@ -451,7 +453,6 @@ class LongitudinalModel:
         k_drag = 0.5 * rob.drag_coefficient * rob.air_density_kgpm3 * rob.frontal_area_m2
         w_min = MIN_LOAD_FRACTION * m * g / rob.wheels
         v0 = self.standstill_mps
-        inv_v0 = 1.0 / v0
         braking = self.braking
         bounds = list(self.terrain.boundaries_m)
         rci_k = [k_bn_n * s.rci_kpa for s in self.terrain.segments]
@@ -460,37 +461,16 @@ class LongitudinalModel:
         rad_b = [math.radians(s.slope_deg) for s in self.terrain.segments]
         bisect_right = bisect.bisect_right
         friction = friction_coefficient_regularized_scalar
+        slip = regularized_slip_scalar
         resistance = resistance_factor_scalar
         loads = transferred_wheel_loads_scalar
         model = self
 
         def wheel_slip(v: float, omega: float) -> tuple[float, float, float, float]:
             """Slip (eq. 1, regularized below v0), dS/domega, dS/dV and sigma phi of eq. 5."""
-            rim = r * omega
-            av = v if v >= 0.0 else -v
-            ar = rim if rim >= 0.0 else -rim
-            if ar >= av:
-                u = ar
-                du_dw = r if rim >= 0.0 else -r
-                du_dv = 0.0
-            else:
-                u = av
-                du_dw = 0.0
-                du_dv = 1.0 if v >= 0.0 else -1.0
-            if u >= v0:
-                den, dden, phi = u, 1.0, 1.0
-            else:
-                q = u * inv_v0
-                den, dden, phi = 0.5 * (u * u * inv_v0 + v0), q, q * (2.0 - q)
-            s = (rim - v) / den
-            ds_dw = (r - s * dden * du_dw) / den
-            ds_dv = (-1.0 - s * dden * du_dv) / den
-            if s > 1.0:
-                s, ds_dw, ds_dv = 1.0, 0.0, 0.0
-            elif s < -1.0:
-                s, ds_dw, ds_dv = -1.0, 0.0, 0.0
-            # motion resistance against travel (v + rim), or sgn(S) (eq. 5 as printed)
-            return s, ds_dw, ds_dv, resistance(s, v + rim, phi, braking)
+            s, ds_dw, ds_dv, phi = slip(v, omega, r, v0)
+            # motion resistance against travel (v + r omega), or sgn(S) (eq. 5 as printed)
+            return s, ds_dw, ds_dv, resistance(s, v + r * omega, phi, braking)
 
         def evaluate(
             _x: float, v: float, wf: float, wr: float, tf: float, tr: float, xt: float
