@@ -285,13 +285,14 @@ def test_directory_with_toml_suffix_is_a_robot_error(tmp_path):
 # ----------------------------------------------------------------- direct build
 
 
-def test_tire_rejects_bad_values_with_column():
+def test_tire_rejects_bad_values_with_key():
     with pytest.raises(RobotError) as info:
         Tire(width_m=0.0)
-    assert info.value.column == "width_m"
+    assert info.value.key == "width_m"
+    assert str(info.value) == "width_m: must be > 0, got 0.0"
     with pytest.raises(RobotError) as info:
         Tire(deflection_m=math.nan)
-    assert info.value.column == "deflection_m"
+    assert info.value.key == "deflection_m"
 
 
 def test_rigid_tire_zero_deflection_is_allowed():

@@ -87,8 +87,12 @@ class ConfigError(InputError):
         return ConfigError(self.message, key=flag, source=None)
 
 
-class RobotError(InputError):
-    """A robot or tire description that is missing, malformed or unphysical."""
+class RobotError(ConfigError):
+    """A robot or tire description that is missing, malformed or unphysical.
+
+    A :class:`ConfigError` (it names the key path, e.g. ``tire.width_m``); kept
+    as its own type so that code catching robot errors keeps working.
+    """
 
 
 class NoInformativeSamplesError(TerratracError):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
-from terratrac.errors import InputError
+from terratrac.config import did_you_mean
+from terratrac.errors import ConfigError
 
 
 def preset_names_in(folder: str) -> list[str]:
@@ -16,12 +16,47 @@ def preset_names_in(folder: str) -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in path.iterdir() if p.name.endswith(".toml"))
 
 
+def read_toml(path: Path, kind: str, error: type[ConfigError] = ConfigError) -> dict[str, object]:
+    """Read and parse a TOML file: the one reader of every configuration file.
+
+    Parameters
+    ----------
+    path
+        The file.
+    kind
+        What it is (``"robot"``, ``"scenario"``, ``"topic map"``), for messages.
+    error
+        The :class:`~terratrac.errors.ConfigError` subclass to raise.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+
+    Raises
+    ------
+    ConfigError
+        (of type ``error``) if the file is missing or unreadable, or not valid TOML.
+    """
+    src = str(path)
+    try:
+        raw = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{kind} file not found", source=src) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"cannot read {kind} file: {exc}", source=src) from None
+    try:
+        return tomllib.loads(raw)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"not valid TOML: {exc}", source=src) from None
+
+
 def read_preset_or_file(
     name_or_path: str | Path,
     folder: str,
     kind: str,
-    error: type[InputError] = InputError,
-) -> tuple[dict[str, Any], str]:
+    error: type[ConfigError] = ConfigError,
+) -> tuple[dict[str, object], str]:
     """Parse a preset of ``terratrac/data/<folder>`` by name, or a TOML file by path.
 
     Parameters
@@ -33,16 +68,16 @@ def read_preset_or_file(
     kind
         What it is (``"robot"``, ``"scenario"``), for messages.
     error
-        The :class:`~terratrac.errors.InputError` subclass to raise.
+        The :class:`~terratrac.errors.ConfigError` subclass to raise.
 
     Returns
     -------
     tuple
-        The parsed mapping and its source for messages (``preset 'x'`` or the path).
+        The parsed mapping and its source for messages (``robot preset 'x'`` or the path).
 
     Raises
     ------
-    InputError
+    ConfigError
         (of type ``error``) if the name is unknown, the file is missing or
         unreadable, or it is not valid TOML.
     """
@@ -50,19 +85,14 @@ def read_preset_or_file(
     names = preset_names_in(folder)
     if text in names:
         ref = resources.files("terratrac") / "data" / folder / f"{text}.toml"
-        raw, source = ref.read_text(encoding="utf-8"), f"{kind} preset '{text}'"
-    else:
-        path = Path(text)
-        if path.suffix != ".toml" and not path.exists():
-            known = ", ".join(names)
-            raise error(f"unknown {kind} '{text}' (presets: {known}; or give a .toml file)")
+        source = f"{kind} preset '{text}'"
         try:
-            raw, source = path.read_text(encoding="utf-8"), str(path)
-        except FileNotFoundError:
-            raise error(f"{kind} file not found", source=text) from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise error(f"cannot read {kind} file: {exc}", source=text) from None
-    try:
-        return tomllib.loads(raw), source
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"not valid TOML: {exc}", source=source) from None
+            return tomllib.loads(ref.read_text(encoding="utf-8")), source
+        except tomllib.TOMLDecodeError as exc:  # pragma: no cover - shipped presets are valid
+            raise error(f"not valid TOML: {exc}", source=source) from None
+    path = Path(text)
+    if path.suffix != ".toml" and not path.exists():
+        known = ", ".join(names)
+        hint = did_you_mean(text, names)
+        raise error(f"unknown {kind} '{text}'{hint} (presets: {known}; or give a .toml file)")
+    return read_toml(path, kind, error), str(path)

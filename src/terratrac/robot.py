@@ -8,17 +8,60 @@ firm 600 -> 30, grass 2000 -> 100 (the paper's three terrains).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field, fields, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Annotated, ClassVar
 
-from terratrac.errors import RobotError
+from terratrac.config import (
+    ByName,
+    Interval,
+    MultipleOf,
+    NonNegative,
+    Positive,
+    Unit,
+    did_you_mean,
+    parse,
+    replace_keys,
+    validate,
+)
+from terratrac.errors import ConfigError, RobotError
 from terratrac.models.coefficients import BIAS_PLY, COEFFICIENT_SETS, BrixiusCoefficients
 from terratrac.presets import preset_names_in, read_preset_or_file
 
 GRAVITY_MPS2 = 9.81
 """Standard gravity [m/s^2] (9.81, as in the paper's MATLAB-era simulations)."""
+
+
+def coefficient_set(name: str) -> BrixiusCoefficients:
+    """Return a published Brixius coefficient set by name (``tire.type`` in a robot file).
+
+    Parameters
+    ----------
+    name
+        A key of :data:`~terratrac.models.coefficients.COEFFICIENT_SETS`.
+
+    Returns
+    -------
+    BrixiusCoefficients
+        The set (eq. 3-5).
+
+    Raises
+    ------
+    RobotError
+        On an unknown name.
+    """
+    if name not in COEFFICIENT_SETS:
+        known = ", ".join(sorted(COEFFICIENT_SETS))
+        raise RobotError(
+            f"unknown tire type '{name}'{did_you_mean(name, COEFFICIENT_SETS)} (known: {known})"
+        )
+    return COEFFICIENT_SETS[name]
+
+
+def coefficient_set_name(coefficients: BrixiusCoefficients) -> str | None:
+    """Return the name of a published set equal to ``coefficients``, or None for a custom one."""
+    return coefficients.name if COEFFICIENT_SETS.get(coefficients.name) == coefficients else None
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,26 +79,28 @@ class Tire:
     deflection_m
         Deflection under load delta [m], 0 <= delta < h.
     coefficients
-        Brixius coefficient set (eq. 3-5).
+        Brixius coefficient set (eq. 3-5); in a file ``type = "bias-ply"`` (a
+        published set, :func:`coefficient_set`) or a ``[tire.coefficients]``
+        table with ``c1`` .. ``c6``.
+
+    The constraints are declared on the fields and checked by
+    :func:`terratrac.config.validate`; errors are :class:`~terratrac.errors.RobotError`.
     """
 
-    width_m: float = 0.25
-    diameter_m: float = 0.70
-    section_height_m: float = 0.20
-    deflection_m: float = 0.018
-    coefficients: BrixiusCoefficients = BIAS_PLY
+    config_error: ClassVar[type[ConfigError]] = RobotError
+
+    width_m: Annotated[float, Positive, Unit("m")] = 0.25
+    diameter_m: Annotated[float, Positive, Unit("m")] = 0.70
+    section_height_m: Annotated[float, Positive, Unit("m")] = 0.20
+    deflection_m: Annotated[float, Interval(0, "section_height_m", closed="left"), Unit("m")] = (
+        0.018
+    )
+    coefficients: Annotated[
+        BrixiusCoefficients, ByName(coefficient_set, coefficient_set_name, key="type")
+    ] = BIAS_PLY
 
     def __post_init__(self) -> None:
-        for name in ("width_m", "diameter_m", "section_height_m"):
-            _require_positive(name, getattr(self, name))
-        if not (
-            math.isfinite(self.deflection_m) and 0 <= self.deflection_m < self.section_height_m
-        ):
-            msg = (
-                f"deflection_m must be in [0, section_height_m={self.section_height_m}), "
-                f"got {self.deflection_m}"
-            )
-            raise RobotError(msg, column="deflection_m")
+        validate(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,40 +138,25 @@ class Robot:
         Motor torque limit per wheel [N m].
     """
 
+    config_error: ClassVar[type[ConfigError]] = RobotError
+
     name: str = "default"
-    mass_kg: float = 1000.0
-    wheels: int = 4
+    mass_kg: Annotated[float, Positive, Unit("kg")] = 1000.0
+    wheels: Annotated[int, Interval(2, None, closed="left"), MultipleOf(2)] = 4
     tire: Tire = field(default_factory=Tire)
-    wheel_radius_m: float | None = None
-    load_kn: float | None = None
-    front_axle_m: float = 0.6
-    rear_axle_m: float = 0.6
-    cg_height_m: float = 0.4
-    drag_coefficient: float = 0.9
-    frontal_area_m2: float = 1.0
-    air_density_kgpm3: float = 1.225
-    wheel_inertia_kgm2: float = 1.2
-    max_wheel_torque_nm: float = 900.0
+    wheel_radius_m: Annotated[float | None, Positive, Unit("m")] = None
+    load_kn: Annotated[float | None, Positive, Unit("kN")] = None
+    front_axle_m: Annotated[float, Positive, Unit("m")] = 0.6
+    rear_axle_m: Annotated[float, Positive, Unit("m")] = 0.6
+    cg_height_m: Annotated[float, NonNegative, Unit("m")] = 0.4
+    drag_coefficient: Annotated[float, NonNegative, Unit("-")] = 0.9
+    frontal_area_m2: Annotated[float, NonNegative, Unit("m^2")] = 1.0
+    air_density_kgpm3: Annotated[float, NonNegative, Unit("kg/m^3")] = 1.225
+    wheel_inertia_kgm2: Annotated[float, Positive, Unit("kg m^2")] = 1.2
+    max_wheel_torque_nm: Annotated[float, Positive, Unit("N m")] = 900.0
 
     def __post_init__(self) -> None:
-        for name in (
-            "mass_kg",
-            "front_axle_m",
-            "rear_axle_m",
-            "wheel_inertia_kgm2",
-            "max_wheel_torque_nm",
-        ):
-            _require_positive(name, getattr(self, name))
-        for name in ("cg_height_m", "drag_coefficient", "frontal_area_m2", "air_density_kgpm3"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise RobotError(f"{name} must be >= 0, got {value}", column=name)
-        if self.wheels < 2 or self.wheels % 2:
-            raise RobotError(f"wheels must be an even number >= 2, got {self.wheels}")
-        if self.wheel_radius_m is not None:
-            _require_positive("wheel_radius_m", self.wheel_radius_m)
-        if self.load_kn is not None:
-            _require_positive("load_kn", self.load_kn)
+        validate(self)
 
     @property
     def radius_m(self) -> float:
@@ -145,7 +175,7 @@ class Robot:
         """L_f + L_r [m]."""
         return self.front_axle_m + self.rear_axle_m
 
-    def with_overrides(self, **overrides: Any) -> Robot:
+    def with_overrides(self, **overrides: object) -> Robot:
         """Return a copy with robot fields and tire fields (by name) replaced.
 
         Parameters
@@ -153,64 +183,44 @@ class Robot:
         **overrides
             Any :class:`Robot` field, or a :class:`Tire` field (``width_m``,
             ``diameter_m``, ``section_height_m``, ``deflection_m``,
-            ``coefficients``). ``None`` values are ignored.
+            ``coefficients``), keys of :data:`ROBOT_OVERRIDES`. ``None`` values
+            are ignored.
 
         Returns
         -------
         Robot
             The new robot (validated).
+
+        Raises
+        ------
+        RobotError
+            On an unknown name or an invalid value, with the key path of the
+            value (``tire.width_m``) as its ``key``: the command line maps it
+            back to its flag with :data:`ROBOT_OVERRIDES`.
         """
-        tire_names = {f.name for f in fields(Tire)}
-        given = {k: v for k, v in overrides.items() if v is not None}
-        base_tire = given.pop("tire", self.tire)
-        tire_kw = {k: v for k, v in given.items() if k in tire_names}
-        robot_kw = {k: v for k, v in given.items() if k not in tire_names}
-        unknown = set(robot_kw) - {f.name for f in fields(Robot)}
-        if unknown:
-            raise RobotError(f"unknown robot field(s): {', '.join(sorted(unknown))}")
-        tire = replace(base_tire, **tire_kw) if tire_kw else base_tire
-        return replace(self, tire=tire, **robot_kw)
+        changes: dict[str, object] = {}
+        for name, value in overrides.items():
+            if value is None:
+                continue
+            if name not in ROBOT_OVERRIDES:
+                hint = did_you_mean(name, ROBOT_OVERRIDES)
+                raise RobotError(f"unknown robot field{hint}", key=name)
+            changes[ROBOT_OVERRIDES[name]] = value
+        return replace_keys(self, changes)
 
 
-def _is_number(value: Any) -> bool:
-    """Return True for an int or float that is not a bool (TOML ``true`` is no mass)."""
-    return isinstance(value, int | float) and not isinstance(value, bool)
+ROBOT_OVERRIDES: dict[str, str] = {
+    **{f.name: f.name for f in fields(Robot)},
+    **{f.name: f"tire.{f.name}" for f in fields(Tire)},
+}
+"""Key path of each name :meth:`Robot.with_overrides` takes (``width_m`` -> ``tire.width_m``).
+
+A :class:`~terratrac.errors.ConfigError` from ``with_overrides`` names the key
+path; the command line inverts this mapping to name the flag (``--width-m``).
+"""
 
 
-def _number_field(key: str, value: Any, source: str) -> float:
-    if not _is_number(value):
-        raise RobotError(f"must be a number, got {value!r}", source=source, column=key)
-    return float(value)
-
-
-def _require_positive(name: str, value: float) -> None:
-    if not (_is_number(value) and math.isfinite(value) and value > 0):
-        raise RobotError(f"{name} must be a positive number, got {value!r}", column=name)
-
-
-def _coefficients_from(value: Any, source: str) -> BrixiusCoefficients:
-    if isinstance(value, str):
-        if value not in COEFFICIENT_SETS:
-            known = ", ".join(sorted(COEFFICIENT_SETS))
-            raise RobotError(f"unknown tire type '{value}' (known: {known})", source=source)
-        return COEFFICIENT_SETS[value]
-    if isinstance(value, dict):
-        try:
-            return BrixiusCoefficients(
-                **{k: float(value[k]) for k in ("c1", "c2", "c3", "c4", "c5", "c6")},
-                name=str(value.get("name", "custom")),
-                source=str(value.get("source", source)),
-            )
-        except KeyError as exc:
-            raise RobotError(
-                f"tire coefficients need c1..c6, missing {exc}", source=source
-            ) from None
-        except (TypeError, ValueError) as exc:
-            raise RobotError(f"bad tire coefficients: {exc}", source=source) from None
-    raise RobotError(f"tire coefficients must be a name or a table, got {value!r}", source=source)
-
-
-def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
+def robot_from_dict(data: Mapping[str, object], *, source: str = "<dict>") -> Robot:
     """Build a :class:`Robot` from a TOML-like mapping.
 
     The mapping has robot fields at top level and a ``[tire]`` table with tire
@@ -232,47 +242,17 @@ def robot_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Robot:
     Raises
     ------
     RobotError
-        On an unknown key, a wrong type or an unphysical value.
+        On an unknown key, a wrong type or an unphysical value, naming
+        ``source`` and the key path (``robot.toml: tire.width_m: must be > 0, got -1.0``).
     """
-    data = dict(data)
-    raw_tire = data.pop("tire", {})
-    if not isinstance(raw_tire, dict):
-        raise RobotError(f"'tire' must be a table, got {raw_tire!r}", source=source)
-    tire_data = dict(raw_tire)
-    robot_names = {f.name for f in fields(Robot)} - {"tire"}
-    tire_names = {f.name for f in fields(Tire)} - {"coefficients"}
-    for key in data:
-        if key not in robot_names:
-            raise RobotError(f"unknown robot key '{key}'", source=source)
-    coeff: BrixiusCoefficients = BIAS_PLY
-    if "coefficients" in tire_data and "type" in tire_data:
-        raise RobotError("give either tire.type or [tire.coefficients], not both", source=source)
-    if "coefficients" in tire_data:
-        coeff = _coefficients_from(tire_data.pop("coefficients"), source)
-    if "type" in tire_data:
-        coeff = _coefficients_from(tire_data.pop("type"), source)
-    for key in tire_data:
-        if key not in tire_names:
-            raise RobotError(f"unknown tire key '{key}'", source=source)
-    try:
-        tire_kw = {k: _number_field(f"tire.{k}", v, source) for k, v in tire_data.items()}
-        tire = Tire(**tire_kw, coefficients=coeff)
-        kwargs: dict[str, Any] = {}
-        for key, value in data.items():
-            if key == "name":
-                kwargs[key] = str(value)
-            elif key == "wheels":
-                if not isinstance(value, int) or isinstance(value, bool):
-                    raise RobotError(f"wheels must be an integer, got {value!r}", source=source)
-                kwargs[key] = value
-            else:
-                kwargs[key] = _number_field(key, value, source)
-        return Robot(tire=tire, **kwargs)
-    except RobotError as exc:
-        exc.source = source
-        raise RobotError(exc.message, source=source, column=exc.column) from None
-    except (TypeError, ValueError) as exc:
-        raise RobotError(f"bad value: {exc}", source=source) from None
+    return parse(Robot, data, source=source)
+
+
+def robot_preset_name(robot: Robot) -> str | None:
+    """Return the preset name of ``robot`` if it equals that preset, else None."""
+    if robot.name in preset_names() and load_robot(robot.name) == robot:
+        return robot.name
+    return None
 
 
 def preset_names() -> list[str]:
@@ -300,4 +280,4 @@ def load_robot(name_or_path: str | Path) -> Robot:
         value is unphysical.
     """
     data, source = read_preset_or_file(name_or_path, "robots", "robot", RobotError)
-    return robot_from_dict(data, source=source)
+    return parse(Robot, data, source=source)

@@ -27,16 +27,29 @@ A profile can be read from a TOML table (:func:`terrain_from_dict`,
 from __future__ import annotations
 
 import bisect
-import math
-import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from terratrac.errors import InputError
+from terratrac.config import (
+    Finite,
+    Increasing,
+    Interval,
+    NonEmpty,
+    Positive,
+    TomlValue,
+    Unit,
+    did_you_mean,
+    parse,
+    to_document,
+    validate,
+)
+from terratrac.errors import ConfigError
+from terratrac.presets import read_toml
 
 MAX_SLOPE_DEG = 60.0
 """Largest accepted |slope| [deg]; steeper ground is outside any traction model here."""
@@ -65,27 +78,13 @@ class TerrainSegment:
         Free label (for plots and reports).
     """
 
-    start_m: float
-    rci_kpa: float
-    slope_deg: float = 0.0
+    start_m: Annotated[float, Finite, Unit("m")]
+    rci_kpa: Annotated[float, Positive, Unit("kPa")]
+    slope_deg: Annotated[float, Interval(-MAX_SLOPE_DEG, MAX_SLOPE_DEG), Unit("deg")] = 0.0
     name: str = ""
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.start_m, int | float) and math.isfinite(self.start_m)):
-            raise InputError(f"start_m must be a finite number, got {self.start_m!r}")
-        if not (
-            isinstance(self.rci_kpa, int | float)
-            and math.isfinite(self.rci_kpa)
-            and self.rci_kpa > 0
-        ):
-            raise InputError(f"rci_kpa must be a positive number, got {self.rci_kpa!r}")
-        if not (
-            isinstance(self.slope_deg, int | float)
-            and math.isfinite(self.slope_deg)
-            and abs(self.slope_deg) <= MAX_SLOPE_DEG
-        ):
-            msg = f"slope_deg must be a number in [-{MAX_SLOPE_DEG}, {MAX_SLOPE_DEG}], "
-            raise InputError(msg + f"got {self.slope_deg!r}")
+        validate(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,21 +100,11 @@ class TerrainProfile:
         Identifier (a preset name or a user label).
     """
 
-    segments: tuple[TerrainSegment, ...]
+    segments: Annotated[tuple[TerrainSegment, ...], NonEmpty(), Increasing("start_m")]
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        segs = tuple(self.segments)
-        object.__setattr__(self, "segments", segs)
-        if not segs:
-            raise InputError("a terrain profile needs at least one segment")
-        for i in range(1, len(segs)):
-            if not segs[i].start_m > segs[i - 1].start_m:
-                msg = (
-                    f"segment starts must increase: segment {i} starts at {segs[i].start_m} m, "
-                    f"segment {i - 1} at {segs[i - 1].start_m} m"
-                )
-                raise InputError(msg)
+        validate(self)
 
     @property
     def boundaries_m(self) -> tuple[float, ...]:
@@ -181,20 +170,9 @@ class TerrainProfile:
         """RCI [kPa] and slope [deg] under each path position (vectorized)."""
         return self.rci_kpa(position_m), self.slope_deg(position_m)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, TomlValue]:
         """Return the profile as a TOML-ready mapping (inverse of :func:`terrain_from_dict`)."""
-        return {
-            "name": self.name,
-            "segments": [
-                {
-                    "start_m": float(s.start_m),
-                    "rci_kpa": float(s.rci_kpa),
-                    "slope_deg": float(s.slope_deg),
-                    "name": s.name,
-                }
-                for s in self.segments
-            ],
-        }
+        return to_document(self)
 
 
 def uniform(rci_kpa: float, slope_deg: float = 0.0, name: str = "uniform") -> TerrainProfile:
@@ -251,24 +229,18 @@ def terrain_preset(name: str) -> TerrainProfile:
 
     Raises
     ------
-    InputError
+    ConfigError
         If the name is unknown.
     """
     if name not in _PRESETS:
-        raise InputError(f"unknown terrain '{name}' (presets: {', '.join(terrain_names())})")
+        hint = did_you_mean(name, _PRESETS)
+        raise ConfigError(f"unknown terrain '{name}'{hint} (presets: {', '.join(terrain_names())})")
     return _PRESETS[name]
 
 
-_SEGMENT_KEYS = ("start_m", "rci_kpa", "slope_deg", "name")
-
-
-def _number(value: Any, key: str, source: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"key '{key}': expected a number, got {value!r}", source=source)
-    return float(value)
-
-
-def terrain_from_dict(data: Any, *, source: str = "<dict>", key: str = "terrain") -> TerrainProfile:
+def terrain_from_dict(
+    data: str | Mapping[str, object], *, source: str = "<dict>", key: str = "terrain"
+) -> TerrainProfile:
     """Build a :class:`TerrainProfile` from a parsed TOML value.
 
     Parameters
@@ -289,56 +261,16 @@ def terrain_from_dict(data: Any, *, source: str = "<dict>", key: str = "terrain"
 
     Raises
     ------
-    InputError
-        Naming the file and the key, on an unknown preset or key, a missing or
-        mistyped value or an unphysical one.
+    ConfigError
+        Naming the file and the key path (``terrain.segments[0].rci_kpa``), on
+        an unknown preset or key, a missing or mistyped value or an unphysical one.
     """
     if isinstance(data, str):
         try:
             return terrain_preset(data)
-        except InputError as exc:
-            raise InputError(f"key '{key}': {exc.message}", source=source) from None
-    if not isinstance(data, dict):
-        msg = f"key '{key}': expected a preset name or a table, got {data!r}"
-        raise InputError(msg, source=source)
-    for k in data:
-        if k not in ("name", "segments"):
-            raise InputError(f"unknown key '{key}.{k}'", source=source)
-    name = data.get("name", "custom")
-    if not isinstance(name, str):
-        raise InputError(f"key '{key}.name': expected a string, got {name!r}", source=source)
-    raw_segments = data.get("segments")
-    if not isinstance(raw_segments, list) or not raw_segments:
-        msg = f"key '{key}.segments': expected a non-empty list of tables"
-        raise InputError(msg, source=source)
-    segments = []
-    for i, seg in enumerate(raw_segments):
-        here = f"{key}.segments[{i}]"
-        if not isinstance(seg, dict):
-            raise InputError(f"key '{here}': expected a table, got {seg!r}", source=source)
-        for k in seg:
-            if k not in _SEGMENT_KEYS:
-                raise InputError(f"unknown key '{here}.{k}'", source=source)
-        for k in ("start_m", "rci_kpa"):
-            if k not in seg:
-                raise InputError(f"missing key '{here}.{k}'", source=source)
-        label = seg.get("name", "")
-        if not isinstance(label, str):
-            raise InputError(f"key '{here}.name': expected a string, got {label!r}", source=source)
-        values = {
-            k: _number(seg[k], f"{here}.{k}", source)
-            for k in ("start_m", "rci_kpa", "slope_deg")
-            if k in seg
-        }
-        try:
-            segments.append(TerrainSegment(name=label, **values))
-        except InputError as exc:
-            field = exc.message.split(" ", 1)[0]
-            raise InputError(f"key '{here}.{field}': {exc.message}", source=source) from None
-    try:
-        return TerrainProfile(tuple(segments), name=name)
-    except InputError as exc:
-        raise InputError(f"key '{key}.segments': {exc.message}", source=source) from None
+        except ConfigError as exc:
+            raise ConfigError(exc.message, key=key, source=source) from None
+    return parse(TerrainProfile, data, source=source, key=key)
 
 
 def load_terrain(name_or_path: str | Path) -> TerrainProfile:
@@ -356,22 +288,19 @@ def load_terrain(name_or_path: str | Path) -> TerrainProfile:
 
     Raises
     ------
-    InputError
+    ConfigError
         If the preset or file is unknown or unreadable, or the table is invalid
         (the message names the file and the key).
     """
     text = str(name_or_path)
     if text in _PRESETS:
         return _PRESETS[text]
-    path = Path(text)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("terrain file not found", source=text) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read terrain file: {exc}", source=text) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"not valid TOML: {exc}", source=text) from None
+    data = read_toml(Path(text), "terrain")
     if "terrain" not in data:
-        raise InputError("missing key 'terrain'", source=text)
-    return terrain_from_dict(data["terrain"], source=text)
+        raise ConfigError("required key is missing", key="terrain", source=text)
+    table = data["terrain"]
+    if not isinstance(table, str | Mapping):
+        raise ConfigError(
+            f"must be a preset name or a table, got {table!r}", key="terrain", source=text
+        )
+    return terrain_from_dict(table, source=text)

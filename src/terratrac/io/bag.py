@@ -56,18 +56,18 @@ driving), all held by the reader after opening.
 from __future__ import annotations
 
 import contextlib
-import difflib
-import tomllib
 from array import array
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, cast
 
 import numpy as np
 
-from terratrac.errors import InputError
+from terratrac.config import Pattern, parse, validate
+from terratrac.errors import ConfigError, InputError
 from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogChunk, LogReader
+from terratrac.presets import read_toml
 
 __all__ = [
     "BAG_SUFFIXES",
@@ -76,6 +76,7 @@ __all__ = [
     "SUPPORTED_TYPES",
     "BagLogReader",
     "BagSummary",
+    "TopicMap",
     "TopicSpec",
     "TopicSummary",
     "align_stream",
@@ -132,52 +133,72 @@ class TopicSpec:
         return f"{self.topic}:{self.joint}" if self.joint else self.topic
 
 
+_TOPIC = Pattern(r"\s*/", "a topic name starting with '/'")
+
+
+@dataclass(frozen=True, slots=True)
+class TopicMap:
+    """The ``[map]`` table of a topic map: which topic feeds which estimator input.
+
+    Each value is ``"topic"`` or, for a JointState, ``"topic:joint"``. The
+    fields are the keys of :data:`SUPPORTED_TYPES`; it needs ``sinkage`` and
+    either ``slip`` or both ``body_speed`` and ``wheel_speed``.
+
+    Attributes
+    ----------
+    body_speed
+        Odometry or TwistStamped topic of the body speed [m/s].
+    wheel_speed
+        JointState topic (and joint) of the wheel speed [rad/s].
+    sinkage
+        Range or Float64 topic of the sinkage [m].
+    load
+        Float64 topic of the wheel load [kN].
+    slip
+        Float64 topic of a measured slip [-].
+    """
+
+    body_speed: Annotated[str | None, _TOPIC] = None
+    wheel_speed: Annotated[str | None, _TOPIC] = None
+    sinkage: Annotated[str | None, _TOPIC] = None
+    load: Annotated[str | None, _TOPIC] = None
+    slip: Annotated[str | None, _TOPIC] = None
+
+    def __post_init__(self) -> None:
+        validate(self)
+        missing = [] if self.sinkage is not None else ["sinkage"]
+        if self.slip is None:
+            missing += [k for k in ("body_speed", "wheel_speed") if getattr(self, k) is None]
+        if missing:
+            needs = "needs sinkage, and body_speed with wheel_speed or slip"
+            raise ConfigError(f"lacks {', '.join(missing)} ({needs})")
+
+
 def parse_topic_map(mapping: Mapping[str, str], source: str = "topic map") -> dict[str, TopicSpec]:
     """Check a topic map and parse its entries.
 
     Parameters
     ----------
     mapping
-        ``{input_name: "topic[:joint]"}`` with input names from :data:`SUPPORTED_TYPES`.
+        ``{input_name: "topic[:joint]"}`` with input names from :data:`SUPPORTED_TYPES`
+        (the fields of :class:`TopicMap`).
     source
         Name used in error messages (a file name, a flag).
 
     Returns
     -------
     dict[str, TopicSpec]
-        The parsed map.
+        The parsed map, in the order of ``mapping``.
 
     Raises
     ------
-    InputError
-        Unknown input name, a value that is not a topic, or missing inputs
+    ConfigError
+        Naming the key (``map.sinkge``): an unknown input name (with the
+        nearest one), a value that is not a topic, or missing inputs
         (``sinkage``, and ``slip`` or both ``body_speed`` and ``wheel_speed``).
     """
-    specs: dict[str, TopicSpec] = {}
-    for key, value in mapping.items():
-        if key not in SUPPORTED_TYPES:
-            close = difflib.get_close_matches(key, list(SUPPORTED_TYPES), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise InputError(
-                f"unknown input '{key}'{hint}; inputs are {', '.join(SUPPORTED_TYPES)}",
-                source=source,
-            )
-        if not isinstance(value, str) or not value.strip().startswith("/"):
-            raise InputError(
-                f"input '{key}' must be a topic name starting with '/', got {value!r}",
-                source=source,
-            )
-        specs[key] = TopicSpec.parse(value)
-    missing = [name for name in ("sinkage",) if name not in specs]
-    if "slip" not in specs:
-        missing += [name for name in ("body_speed", "wheel_speed") if name not in specs]
-    if missing:
-        raise InputError(
-            f"topic map lacks {', '.join(missing)} "
-            "(needs sinkage, and body_speed with wheel_speed or slip)",
-            source=source,
-        )
-    return specs
+    table = parse(TopicMap, mapping, source=source, key="map")
+    return {name: TopicSpec.parse(cast(str, getattr(table, name))) for name in mapping}
 
 
 def load_topic_map(path: str | Path) -> dict[str, str]:
@@ -200,25 +221,16 @@ def load_topic_map(path: str | Path) -> dict[str, str]:
 
     Raises
     ------
-    InputError
+    ConfigError
         Missing file, TOML syntax error, no ``[map]`` table or a bad entry.
     """
     src = str(path)
-    try:
-        with Path(path).open("rb") as stream:
-            document = tomllib.load(stream)
-    except FileNotFoundError:
-        raise InputError("file not found", source=src) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"cannot read topic map: {err}", source=src) from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"invalid TOML: {err}", source=src) from None
+    document = read_toml(Path(path), "topic map")
     table = document.get("map")
     if not isinstance(table, dict):
-        raise InputError('no [map] table (e.g. [map] sinkage = "/sinkage")', source=src)
-    mapping = {str(key): value for key, value in table.items()}
-    parse_topic_map(mapping, src)
-    return mapping
+        raise ConfigError('no [map] table (e.g. [map] sinkage = "/sinkage")', source=src)
+    parse_topic_map(table, src)
+    return {str(key): value for key, value in table.items()}
 
 
 # -- alignment ---------------------------------------------------------------

@@ -35,20 +35,31 @@ Optional top-level keys: ``substeps`` (integrator steps per sample, default 1),
 from __future__ import annotations
 
 import importlib
-import math
-from dataclasses import dataclass, field, fields, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 
-from terratrac.errors import InputError
+from terratrac.config import (
+    ByName,
+    Interval,
+    KeyRequired,
+    NonNegative,
+    Positive,
+    Unit,
+    parse,
+    replace_keys,
+    to_toml,
+    validate,
+)
+from terratrac.errors import ConfigError
 from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import traction_peak
-from terratrac.models.coefficients import COEFFICIENT_SETS
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.presets import preset_names_in, read_preset_or_file
-from terratrac.robot import Robot, load_robot, preset_names, robot_from_dict
+from terratrac.robot import Robot, load_robot, robot_preset_name
 from terratrac.simulation.dynamics import (
     STANDSTILL_MPS,
     BrakingBranch,
@@ -60,8 +71,8 @@ from terratrac.simulation.dynamics import (
     Trajectory,
     integrate,
 )
-from terratrac.simulation.sensors import NOISE_MODES, NoiseMode, NoiseModel, measure
-from terratrac.terrain import TerrainProfile, terrain_from_dict
+from terratrac.simulation.sensors import NoiseMode, NoiseModel, measure
+from terratrac.terrain import TerrainProfile, terrain_preset
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,15 +89,12 @@ class ControllerGains:
         Add mass times reference acceleration to the command.
     """
 
-    kp_n_per_mps: float = 4000.0
-    ki_n_per_m: float = 4000.0
+    kp_n_per_mps: Annotated[float, NonNegative, Unit("N/(m/s)")] = 4000.0
+    ki_n_per_m: Annotated[float, NonNegative, Unit("N/m")] = 4000.0
     feedforward: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("kp_n_per_mps", "ki_n_per_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise InputError(f"{name} must be >= 0, got {value}")
+        validate(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,36 +132,21 @@ class Scenario:
     """
 
     name: str
-    robot: Robot
-    terrain: TerrainProfile
+    robot: Annotated[Robot, ByName(load_robot, robot_preset_name)]
+    terrain: Annotated[TerrainProfile, ByName(terrain_preset)]
     speed_profile: SpeedProfile
     noise: NoiseModel = field(default_factory=NoiseModel)
-    duration_s: float = 25.0
-    seed: int = 0
-    sample_hz: float = 100.0
+    duration_s: Annotated[float, Positive, Unit("s"), KeyRequired()] = 25.0
+    seed: Annotated[int, Interval(0, None, closed="left")] = 0
+    sample_hz: Annotated[float, Positive, Unit("Hz")] = 100.0
     controller: ControllerGains = field(default_factory=ControllerGains)
-    substeps: int = 1
+    substeps: Annotated[int, Interval(1, None, closed="left")] = 1
     braking: BrakingBranch = "resistive"
-    standstill_mps: float = STANDSTILL_MPS
+    standstill_mps: Annotated[float, Positive, Unit("m/s")] = STANDSTILL_MPS
     description: str = ""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
-            raise InputError(f"duration_s must be positive, got {self.duration_s}")
-        if not (math.isfinite(self.sample_hz) and self.sample_hz > 0):
-            raise InputError(f"sample_hz must be positive, got {self.sample_hz}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise InputError(f"seed must be an integer >= 0, got {self.seed!r}")
-        if (
-            isinstance(self.substeps, bool)
-            or not isinstance(self.substeps, int)
-            or self.substeps < 1
-        ):
-            raise InputError(f"substeps must be an integer >= 1, got {self.substeps!r}")
-        if self.braking not in ("resistive", "paper"):
-            raise InputError(f"braking must be 'resistive' or 'paper', got {self.braking!r}")
-        if not (math.isfinite(self.standstill_mps) and self.standstill_mps > 0):
-            raise InputError(f"standstill_mps must be positive, got {self.standstill_mps}")
+        validate(self)
 
     def with_overrides(
         self,
@@ -177,14 +170,27 @@ class Scenario:
         -------
         Scenario
             The new, validated scenario.
+
+        Raises
+        ------
+        ConfigError
+            On an invalid value, naming its key path (:data:`SCENARIO_OVERRIDES`).
         """
-        noise = self.noise if noise_mode is None else replace(self.noise, mode=noise_mode)
-        return replace(
-            self,
-            duration_s=self.duration_s if duration_s is None else float(duration_s),
-            seed=self.seed if seed is None else seed,
-            noise=noise,
-        )
+        overrides = {"duration_s": duration_s, "seed": seed, "noise_mode": noise_mode}
+        changes = {SCENARIO_OVERRIDES[k]: v for k, v in overrides.items() if v is not None}
+        return replace_keys(self, changes)
+
+
+SCENARIO_OVERRIDES: dict[str, str] = {
+    "duration_s": "duration_s",
+    "seed": "seed",
+    "noise_mode": "noise.mode",
+}
+"""Key path of each argument of :meth:`Scenario.with_overrides` (``noise_mode`` -> ``noise.mode``).
+
+A :class:`~terratrac.errors.ConfigError` from ``with_overrides`` names the key
+path; the command line inverts this mapping to name the flag.
+"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -379,134 +385,17 @@ def simulate(
     )
 
 
-# ---------------------------------------------------------------- TOML reading
-
-_TOP_KEYS = {
-    "name",
-    "description",
-    "robot",
-    "terrain",
-    "speed_profile",
-    "noise",
-    "controller",
-    "duration_s",
-    "seed",
-    "sample_hz",
-    "substeps",
-    "braking",
-    "standstill_mps",
-}
+# ---------------------------------------------------------------- TOML reading and writing
 
 
-def _num(
-    data: dict[str, Any], key: str, source: str, default: float | None = None, prefix: str = ""
-) -> float:
-    if key not in data:
-        if default is None:
-            raise InputError(f"missing key '{prefix}{key}'", source=source)
-        return default
-    value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        msg = f"key '{prefix}{key}': expected a number, got {value!r}"
-        raise InputError(msg, source=source)
-    return float(value)
-
-
-def _table(data: dict[str, Any], key: str, source: str) -> dict[str, Any]:
-    value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise InputError(f"key '{key}': expected a table, got {value!r}", source=source)
-    return value
-
-
-def _check_keys(table: dict[str, Any], allowed: set[str], prefix: str, source: str) -> None:
-    for k in table:
-        if k not in allowed:
-            raise InputError(f"unknown key '{prefix}{k}'", source=source)
-
-
-def _robot(value: Any, source: str) -> Robot:
-    try:
-        if isinstance(value, str):
-            return load_robot(value)
-        if isinstance(value, dict):
-            return robot_from_dict(value, source=source)
-    except InputError as exc:
-        raise InputError(f"key 'robot': {exc.message}", source=source) from None
-    msg = f"key 'robot': expected a preset name, a path or a table, got {value!r}"
-    raise InputError(msg, source=source)
-
-
-def _speed_profile(data: dict[str, Any], source: str) -> SpeedProfile:
-    if "speed_profile" not in data:
-        raise InputError("missing key 'speed_profile'", source=source)
-    table = _table(data, "speed_profile", source)
-    _check_keys(table, {"time_s", "speed_mps"}, "speed_profile.", source)
-    columns: list[list[float]] = []
-    for key in ("time_s", "speed_mps"):
-        values = table.get(key)
-        if not isinstance(values, list) or not values:
-            msg = f"key 'speed_profile.{key}': expected a non-empty list of numbers"
-            raise InputError(msg, source=source)
-        for i, v in enumerate(values):
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                msg = f"key 'speed_profile.{key}[{i}]': expected a number, got {v!r}"
-                raise InputError(msg, source=source)
-        columns.append([float(v) for v in values])
-    try:
-        return SpeedProfile(tuple(columns[0]), tuple(columns[1]))
-    except InputError as exc:
-        raise InputError(f"key 'speed_profile': {exc.message}", source=source) from None
-
-
-def _noise(data: dict[str, Any], source: str) -> NoiseModel:
-    table = _table(data, "noise", source)
-    names = {f.name for f in fields(NoiseModel)}
-    _check_keys(table, names, "noise.", source)
-    mode = table.get("mode", "paper")
-    if mode not in NOISE_MODES:
-        msg = f"key 'noise.mode': expected one of {', '.join(NOISE_MODES)}, got {mode!r}"
-        raise InputError(msg, source=source)
-    sigmas = {}
-    for k in sorted(names - {"mode"}):
-        if k in table:
-            value = table[k]
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                msg = f"key 'noise.{k}': expected a number, got {value!r}"
-                raise InputError(msg, source=source)
-            sigmas[k] = float(value)
-    try:
-        return NoiseModel(mode=mode, **sigmas)
-    except InputError as exc:
-        key = exc.message.split(" ", 1)[0]
-        raise InputError(f"key 'noise.{key}': {exc.message}", source=source) from None
-
-
-def _controller(data: dict[str, Any], source: str) -> ControllerGains:
-    table = _table(data, "controller", source)
-    _check_keys(table, {"kp_n_per_mps", "ki_n_per_m", "feedforward"}, "controller.", source)
-    ff = table.get("feedforward", True)
-    if not isinstance(ff, bool):
-        msg = f"key 'controller.feedforward': expected true or false, got {ff!r}"
-        raise InputError(msg, source=source)
-    try:
-        return ControllerGains(
-            kp_n_per_mps=_num(table, "kp_n_per_mps", source, 4000.0, "controller."),
-            ki_n_per_m=_num(table, "ki_n_per_m", source, 4000.0, "controller."),
-            feedforward=ff,
-        )
-    except InputError as exc:
-        key = exc.message.split(" ", 1)[0]
-        raise InputError(f"key 'controller.{key}': {exc.message}", source=source) from None
-
-
-def scenario_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Scenario:
+def scenario_from_dict(data: Mapping[str, object], *, source: str = "<dict>") -> Scenario:
     """Build a :class:`Scenario` from a parsed TOML mapping.
 
     Parameters
     ----------
     data
-        The mapping (format in the module docstring).
+        The mapping (format in the module docstring). ``name`` defaults to the
+        stem of ``source``, ``robot`` to the ``default`` preset.
     source
         Where it came from, for error messages.
 
@@ -517,57 +406,12 @@ def scenario_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Scena
 
     Raises
     ------
-    InputError
-        Naming the file and the key, on an unknown or missing key, a wrong type
-        or an unphysical value.
+    ConfigError
+        Naming the file and the key path, on an unknown or missing key, a wrong
+        type or an unphysical value.
     """
-    _check_keys(data, _TOP_KEYS, "", source)
-    name = data.get("name", Path(source).stem)
-    description = data.get("description", "")
-    for key, value in (("name", name), ("description", description)):
-        if not isinstance(value, str):
-            raise InputError(f"key '{key}': expected a string, got {value!r}", source=source)
-    if "terrain" not in data:
-        raise InputError("missing key 'terrain'", source=source)
-    terrain = terrain_from_dict(data["terrain"], source=source, key="terrain")
-    robot = _robot(data.get("robot", "default"), source)
-    ints: dict[str, int] = {}
-    for key, default in (("seed", 0), ("substeps", 1)):
-        value = data.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f"key '{key}': expected an integer, got {value!r}", source=source)
-        ints[key] = value
-    braking = data.get("braking", "resistive")
-    if braking not in ("resistive", "paper"):
-        msg = f"key 'braking': expected 'resistive' or 'paper', got {braking!r}"
-        raise InputError(msg, source=source)
-    values = {
-        "duration_s": _num(data, "duration_s", source),
-        "sample_hz": _num(data, "sample_hz", source, 100.0),
-        "standstill_mps": _num(data, "standstill_mps", source, STANDSTILL_MPS),
-    }
-    speed_profile = _speed_profile(data, source)
-    noise = _noise(data, source)
-    controller = _controller(data, source)
-    for key in ("duration_s", "sample_hz", "standstill_mps"):
-        if not (math.isfinite(values[key]) and values[key] > 0):
-            msg = f"key '{key}': must be positive, got {values[key]}"
-            raise InputError(msg, source=source)
-    if ints["seed"] < 0 or ints["substeps"] < 1:
-        raise InputError("key 'seed' must be >= 0 and 'substeps' >= 1", source=source)
-    return Scenario(
-        name=name,
-        robot=robot,
-        terrain=terrain,
-        speed_profile=speed_profile,
-        noise=noise,
-        controller=controller,
-        braking=braking,
-        description=description,
-        seed=ints["seed"],
-        substeps=ints["substeps"],
-        **values,
-    )
+    document = {"name": Path(source).stem, "robot": "default", **data}
+    return parse(Scenario, document, source=source)
 
 
 def scenario_names() -> list[str]:
@@ -598,74 +442,24 @@ def load_scenario(
 
     Raises
     ------
-    InputError
+    ConfigError
         If the preset or file is unknown or unreadable, not TOML, or invalid
-        (the message names the file and the key).
+        (the message names the file and the key path; for an override, the
+        source is ``"override of <file>"``).
     """
     data, source = read_preset_or_file(name_or_path, "scenarios", "scenario")
     scenario = scenario_from_dict(data, source=source)
     try:
         return scenario.with_overrides(duration_s=duration_s, seed=seed, noise_mode=noise_mode)
-    except InputError as exc:
-        raise InputError(f"override: {exc.message}", source=source) from None
-
-
-# ---------------------------------------------------------------- TOML writing
-
-
-def _toml_value(value: Any) -> str:  # noqa: PLR0911 - one return per TOML type
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-        return f'"{escaped}"'
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
-    raise TypeError(f"cannot write {value!r} as TOML")
-
-
-def _robot_table(robot: Robot) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for f in fields(Robot):
-        value = getattr(robot, f.name)
-        if f.name == "tire" or value is None:
-            continue
-        out[f.name] = value
-    tire = robot.tire
-    tire_table: dict[str, Any] = {
-        "width_m": tire.width_m,
-        "diameter_m": tire.diameter_m,
-        "section_height_m": tire.section_height_m,
-        "deflection_m": tire.deflection_m,
-    }
-    co = tire.coefficients
-    if COEFFICIENT_SETS.get(co.name) == co:
-        tire_table["type"] = co.name
-    else:
-        tire_table["coefficients"] = {
-            "c1": co.c1,
-            "c2": co.c2,
-            "c3": co.c3,
-            "c4": co.c4,
-            "c5": co.c5,
-            "c6": co.c6,
-            "name": co.name,
-            "source": co.source,
-        }
-    out["tire"] = tire_table
-    return out
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key=exc.key, source=f"override of {source}") from None
 
 
 def scenario_to_toml(scenario: Scenario) -> str:
     """Write a scenario as TOML text that :func:`load_scenario` reads back equal.
+
+    The robot is written as its preset name when it equals that preset, else
+    as a ``[robot]`` table; the terrain always as a table.
 
     Parameters
     ----------
@@ -675,54 +469,6 @@ def scenario_to_toml(scenario: Scenario) -> str:
     Returns
     -------
     str
-        TOML text.
+        TOML text (written by ``tomli-w``, :func:`terratrac.config.to_toml`).
     """
-    lines = [
-        f"name = {_toml_value(scenario.name)}",
-        f"description = {_toml_value(scenario.description)}",
-    ]
-    robot = scenario.robot
-    robot_is_preset = robot.name in preset_names() and load_robot(robot.name) == robot
-    if robot_is_preset:
-        lines.append(f"robot = {_toml_value(robot.name)}")
-    lines += [
-        f"duration_s = {_toml_value(float(scenario.duration_s))}",
-        f"seed = {scenario.seed}",
-        f"sample_hz = {_toml_value(float(scenario.sample_hz))}",
-        f"substeps = {scenario.substeps}",
-        f"braking = {_toml_value(scenario.braking)}",
-        f"standstill_mps = {_toml_value(float(scenario.standstill_mps))}",
-        "",
-        "[speed_profile]",
-        f"time_s = {_toml_value(list(scenario.speed_profile.time_s))}",
-        f"speed_mps = {_toml_value(list(scenario.speed_profile.speed_mps))}",
-        "",
-        "[noise]",
-    ]
-    for f in fields(NoiseModel):
-        value = getattr(scenario.noise, f.name)
-        lines.append(f"{f.name} = {_toml_value(value if f.name == 'mode' else float(value))}")
-    gains = scenario.controller
-    lines += [
-        "",
-        "[controller]",
-        f"kp_n_per_mps = {_toml_value(float(gains.kp_n_per_mps))}",
-        f"ki_n_per_m = {_toml_value(float(gains.ki_n_per_m))}",
-        f"feedforward = {_toml_value(gains.feedforward)}",
-        "",
-        "[terrain]",
-        f"name = {_toml_value(scenario.terrain.name)}",
-        "segments = [",
-    ]
-    lines += [f"    {_toml_value(seg)}," for seg in scenario.terrain.to_dict()["segments"]]
-    lines.append("]")
-    if not robot_is_preset:
-        table = _robot_table(robot)
-        tire = table.pop("tire")
-        lines += ["", "[robot]"] + [f"{k} = {_toml_value(v)}" for k, v in table.items()]
-        coeffs = tire.pop("coefficients", None)
-        lines += ["", "[robot.tire]"] + [f"{k} = {_toml_value(v)}" for k, v in tire.items()]
-        if coeffs is not None:
-            lines += ["", "[robot.tire.coefficients]"]
-            lines += [f"{k} = {_toml_value(v)}" for k, v in coeffs.items()]
-    return "\n".join(lines) + "\n"
+    return to_toml(scenario)

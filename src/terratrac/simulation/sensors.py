@@ -22,17 +22,16 @@ laser reading under noise can be negative, and the estimator must handle it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal, get_args
 
 import numpy as np
 
-from terratrac.errors import InputError
+from terratrac.config import NonNegative, Unit, validate
 from terratrac.models._array import FloatArray
 
 NoiseMode = Literal["paper", "sensor"]
-NOISE_MODES: tuple[str, ...] = ("paper", "sensor")
+NOISE_MODES: tuple[str, ...] = get_args(NoiseMode)
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,28 +57,14 @@ class NoiseModel:
     """
 
     mode: NoiseMode = "paper"
-    slip_sigma: float = 0.005
-    sinkage_rel_sigma: float = 0.05
-    body_speed_sigma_mps: float = 0.01
-    wheel_speed_sigma_radps: float = 0.01
-    sinkage_sigma_m: float = 0.0005
+    slip_sigma: Annotated[float, NonNegative, Unit("-")] = 0.005
+    sinkage_rel_sigma: Annotated[float, NonNegative, Unit("-")] = 0.05
+    body_speed_sigma_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.01
+    wheel_speed_sigma_radps: Annotated[float, NonNegative, Unit("rad/s")] = 0.01
+    sinkage_sigma_m: Annotated[float, NonNegative, Unit("m")] = 0.0005
 
     def __post_init__(self) -> None:
-        if self.mode not in NOISE_MODES:
-            msg = f"noise mode must be one of {', '.join(NOISE_MODES)}, got {self.mode!r}"
-            raise InputError(msg)
-        for name in (
-            "slip_sigma",
-            "sinkage_rel_sigma",
-            "body_speed_sigma_mps",
-            "wheel_speed_sigma_radps",
-            "sinkage_sigma_m",
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (
-                isinstance(value, int | float) and math.isfinite(value) and value >= 0
-            ):
-                raise InputError(f"{name} must be a number >= 0, got {value!r}")
+        validate(self)
 
 
 @dataclass(frozen=True, slots=True)
