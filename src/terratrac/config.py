@@ -382,9 +382,13 @@ def _error_type(cls: type, inherited: type[ConfigError] = ConfigError) -> type[C
     return inherited
 
 
-def _rekey(exc: ConfigError, prefix: str) -> ConfigError:
-    """Return the same error with its key placed under ``prefix``."""
-    return type(exc)(exc.message, key=join_key(prefix, exc.key), source=exc.source)
+def _rekey(exc: ConfigError, prefix: str, error: type[ConfigError] = ConfigError) -> ConfigError:
+    """Return the same error with its key placed under ``prefix``.
+
+    A plain :class:`ConfigError` takes the type ``error`` of the enclosing table.
+    """
+    kind = error if type(exc) is ConfigError else type(exc)
+    return kind(exc.message, key=join_key(prefix, exc.key), source=exc.source)
 
 
 def _as_written(value: object) -> str:
@@ -571,7 +575,7 @@ def _parse(
     try:
         return cls(**kwargs)
     except ConfigError as exc:
-        raise _rekey(exc, prefix) from None
+        raise _rekey(exc, prefix, error) from None
     except (InputError, ValueError) as exc:
         # a class without a declared schema checks itself (SpeedProfile, BrixiusCoefficients)
         message = exc.message if isinstance(exc, InputError) else str(exc)

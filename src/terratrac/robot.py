@@ -4,6 +4,13 @@ A robot is a frozen :class:`Robot` holding a :class:`Tire`. The preset
 ``default`` is the 1-ton, four-wheel robot of the paper's simulation (Table I),
 chosen so that Bn = 0.05 RCI at the static wheel load: sandy RCI 200 -> Bn 10,
 firm 600 -> 30, grass 2000 -> 100 (the paper's three terrains).
+
+Each field declares its type, range and unit (``Annotated``); the one engine of
+:mod:`terratrac.config` reads a robot file (:func:`load_robot`), checks a robot
+built in Python (``__post_init__``) and writes it back
+(:func:`terratrac.config.to_toml`). Errors are :class:`~terratrac.errors.RobotError`
+(a :class:`~terratrac.errors.ConfigError`) naming the key path, e.g.
+``robot.toml: tire.width_m: must be > 0, got -1.0``.
 """
 
 from __future__ import annotations
@@ -114,7 +121,7 @@ class Robot:
     mass_kg
         Total mass m [kg] (eq. 10).
     wheels
-        Number of wheels (two axles of ``wheels // 2``).
+        Number of wheels, even and >= 2 (two axles of ``wheels // 2``).
     tire
         The tire on every wheel.
     wheel_radius_m

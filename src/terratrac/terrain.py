@@ -27,13 +27,13 @@ A profile can be read from a TOML table (:func:`terrain_from_dict`,
 from __future__ import annotations
 
 import bisect
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, overload
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from terratrac.config import (
     Finite,
@@ -49,7 +49,11 @@ from terratrac.config import (
     validate,
 )
 from terratrac.errors import ConfigError
+from terratrac.models._array import FloatArray
 from terratrac.presets import read_toml
+
+IndexArray = NDArray[np.intp]
+"""An array of segment indices."""
 
 MAX_SLOPE_DEG = 60.0
 """Largest accepted |slope| [deg]; steeper ground is outside any traction model here."""
@@ -111,7 +115,11 @@ class TerrainProfile:
         """Starts of segments 1..n-1 [m]: where the soil or slope changes."""
         return tuple(float(s.start_m) for s in self.segments[1:])
 
-    def index(self, position_m: ArrayLike) -> Any:
+    @overload
+    def index(self, position_m: float) -> int: ...
+    @overload
+    def index(self, position_m: FloatArray | Sequence[float]) -> IndexArray: ...
+    def index(self, position_m: ArrayLike) -> int | IndexArray:
         """Index of the segment under each path position.
 
         Parameters
@@ -122,17 +130,29 @@ class TerrainProfile:
         Returns
         -------
         int or numpy.ndarray
-            Segment index, 0 for positions before the second segment's start.
+            Segment index, 0 for positions before the second segment's start
+            (an int for a scalar position).
         """
-        x = np.asarray(position_m, dtype=np.float64)
-        idx = np.searchsorted(np.asarray(self.boundaries_m, dtype=np.float64), x, side="right")
+        idx = self._index_array(position_m)
         return int(idx) if idx.ndim == 0 else idx
+
+    def _index_array(self, position_m: ArrayLike) -> IndexArray:
+        x = np.asarray(position_m, dtype=np.float64)
+        return np.searchsorted(np.asarray(self.boundaries_m, dtype=np.float64), x, side="right")
 
     def segment_index(self, position_m: float) -> int:
         """Scalar, fast form of :meth:`index` for simulation loops."""
         return bisect.bisect_right(self.boundaries_m, position_m)
 
-    def rci_kpa(self, position_m: ArrayLike) -> Any:
+    def _lookup(self, values: Sequence[float], position_m: ArrayLike) -> float | FloatArray:
+        out = np.asarray(values, dtype=np.float64)[self._index_array(position_m)]
+        return float(out) if out.ndim == 0 else out
+
+    @overload
+    def rci_kpa(self, position_m: float) -> float: ...
+    @overload
+    def rci_kpa(self, position_m: FloatArray | Sequence[float]) -> FloatArray: ...
+    def rci_kpa(self, position_m: ArrayLike) -> float | FloatArray:
         """Rating cone index under each path position [kPa] (vectorized).
 
         Parameters
@@ -143,13 +163,15 @@ class TerrainProfile:
         Returns
         -------
         float or numpy.ndarray
-            RCI [kPa].
+            RCI [kPa] (a float for a scalar position).
         """
-        values = np.array([s.rci_kpa for s in self.segments], dtype=np.float64)
-        out = values[np.asarray(self.index(position_m))]
-        return float(out) if out.ndim == 0 else out
+        return self._lookup([s.rci_kpa for s in self.segments], position_m)
 
-    def slope_deg(self, position_m: ArrayLike) -> Any:
+    @overload
+    def slope_deg(self, position_m: float) -> float: ...
+    @overload
+    def slope_deg(self, position_m: FloatArray | Sequence[float]) -> FloatArray: ...
+    def slope_deg(self, position_m: ArrayLike) -> float | FloatArray:
         """Surface inclination under each path position [deg] (vectorized).
 
         Parameters
@@ -160,15 +182,19 @@ class TerrainProfile:
         Returns
         -------
         float or numpy.ndarray
-            Slope beta [deg], positive uphill.
+            Slope beta [deg], positive uphill (a float for a scalar position).
         """
-        values = np.array([s.slope_deg for s in self.segments], dtype=np.float64)
-        out = values[np.asarray(self.index(position_m))]
-        return float(out) if out.ndim == 0 else out
+        return self._lookup([s.slope_deg for s in self.segments], position_m)
 
-    def at(self, position_m: ArrayLike) -> tuple[Any, Any]:
+    @overload
+    def at(self, position_m: float) -> tuple[float, float]: ...
+    @overload
+    def at(self, position_m: FloatArray | Sequence[float]) -> tuple[FloatArray, FloatArray]: ...
+    def at(self, position_m: ArrayLike) -> tuple[float | FloatArray, float | FloatArray]:
         """RCI [kPa] and slope [deg] under each path position (vectorized)."""
-        return self.rci_kpa(position_m), self.slope_deg(position_m)
+        return self._lookup([s.rci_kpa for s in self.segments], position_m), self._lookup(
+            [s.slope_deg for s in self.segments], position_m
+        )
 
     def to_dict(self) -> dict[str, TomlValue]:
         """Return the profile as a TOML-ready mapping (inverse of :func:`terrain_from_dict`)."""

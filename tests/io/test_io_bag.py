@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,9 @@ from io_bag_helpers import (
     write_bag,
 )
 
-from terratrac.errors import InputError
+from terratrac.errors import ConfigError, InputError
 from terratrac.io import align_stream, inspect_bag, load_topic_map, open_log, read_log
+from terratrac.io.bag import SUPPORTED_TYPES, TopicMap, parse_topic_map
 
 T0 = 1_700_000_000_000_000_000
 MS = 1_000_000
@@ -94,8 +96,52 @@ def test_toml_without_map_table(tmp_path: Path) -> None:
 
 def test_unknown_input_name_suggests_the_nearest(tmp_path: Path) -> None:
     bag = write_bag(tmp_path / "bag", drive_messages())
-    with pytest.raises(InputError, match="did you mean 'sinkage'"):
+    with pytest.raises(ConfigError, match=r"map\.sinkge: unknown key \(did you mean 'sinkage'"):
         open_log(bag, topics={**DRIVE_MAP, "sinkge": "/x"})
+
+
+def test_topic_map_inputs_are_the_supported_types() -> None:
+    assert [f.name for f in fields(TopicMap)] == list(SUPPORTED_TYPES)
+
+
+@pytest.mark.parametrize(
+    ("entry", "key", "message"),
+    [
+        ('body_speed = "odom"', "map.body_speed", "must be a topic name starting with '/'"),
+        ("load = 3", "map.load", "must be a string, got 3"),
+        ('slipp = "/slip"', "map.slipp", "did you mean 'slip'"),
+    ],
+)
+def test_bad_topic_map_entry_names_the_file_and_key(
+    tmp_path: Path, entry: str, key: str, message: str
+) -> None:
+    toml = tmp_path / "map.toml"
+    toml.write_text(f'[map]\nsinkage = "/sinkage"\nslip = "/slip"\n{entry}\n')
+    with pytest.raises(ConfigError) as info:
+        load_topic_map(toml)
+    assert info.value.key == key
+    assert str(info.value).startswith(f"{toml}: {key}: ")
+    assert message in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("mapping", "missing"),
+    [
+        ({"slip": "/slip"}, "sinkage"),
+        ({"sinkage": "/s", "body_speed": "/odom"}, "wheel_speed"),
+        ({"sinkage": "/s"}, "body_speed, wheel_speed"),
+    ],
+)
+def test_topic_map_lacking_inputs_names_them(mapping: dict[str, str], missing: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_topic_map(mapping, "map.toml")
+    assert str(info.value).startswith(f"map.toml: map: lacks {missing} (needs sinkage")
+
+
+def test_parsed_topic_map_keeps_the_order_and_splits_the_joint() -> None:
+    specs = parse_topic_map({"wheel_speed": " /js : left ", "sinkage": "/s", "slip": "/slip"})
+    assert list(specs) == ["wheel_speed", "sinkage", "slip"]
+    assert (specs["wheel_speed"].topic, specs["wheel_speed"].joint) == ("/js", "left")
 
 
 # -- time ordering and alignment -------------------------------------------------

@@ -30,6 +30,13 @@ A scenario file (presets in ``terratrac/data/scenarios``, see
 Optional top-level keys: ``substeps`` (integrator steps per sample, default 1),
 ``braking`` (``"resistive"`` or ``"paper"``, see
 :mod:`terratrac.simulation.dynamics`) and ``standstill_mps``.
+
+The file is read, checked and written by the schema engine of
+:mod:`terratrac.config` from the declarations on :class:`Scenario`,
+:class:`ControllerGains`, :class:`~terratrac.simulation.sensors.NoiseModel`,
+:class:`~terratrac.robot.Robot` and :class:`~terratrac.terrain.TerrainProfile`;
+every error is a :class:`~terratrac.errors.ConfigError` naming the file and the
+key path (``sandy.toml: terrain.segments[0].rci_kpa: must be > 0, got 0.0``).
 """
 
 from __future__ import annotations
