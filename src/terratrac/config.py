@@ -611,6 +611,16 @@ def parse(
     ConfigError
         (or the class's ``config_error``) on an unknown or missing key, a wrong
         type or a value outside its range, naming ``source`` and the key path.
+
+    Examples
+    --------
+    >>> from terratrac.robot import Robot
+    >>> parse(Robot, {"mass_kg": 500, "tire": {"width_m": 0.3, "type": "radial-ply"}}).mass_kg
+    500.0
+    >>> parse(Robot, {"tire": {"width_m": -1}}, source="robot.toml")
+    Traceback (most recent call last):
+    ...
+    terratrac.errors.RobotError: robot.toml: tire.width_m: must be > 0, got -1.0
     """
     try:
         return _parse(cls, data, key, ConfigError)
@@ -639,6 +649,12 @@ def replace_keys(obj: D, changes: Mapping[str, object]) -> D:
     ------
     ConfigError
         On an unknown key (with a did-you-mean) or an invalid value, naming the key path.
+
+    Examples
+    --------
+    >>> from terratrac.robot import Robot
+    >>> replace_keys(Robot(), {"tire.width_m": 0.3, "mass_kg": 800.0}).tire.width_m
+    0.3
     """
     error = _error_type(type(obj))
     names = [s.name for s in field_specs(type(obj))]
@@ -722,5 +738,15 @@ def to_toml(obj: object) -> str:
     -------
     str
         TOML that :func:`parse` (after :func:`tomllib.loads`) reads back equal.
+
+    Examples
+    --------
+    >>> from terratrac.terrain import uniform
+    >>> print(to_toml(uniform(200.0, name="sand")))
+    segments = [
+        { start_m = 0.0, rci_kpa = 200.0, slope_deg = 0.0, name = "sand" },
+    ]
+    name = "sand"
+    <BLANKLINE>
     """
     return tomli_w.dumps(to_document(obj))
