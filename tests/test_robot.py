@@ -7,12 +7,13 @@ import math
 
 import pytest
 
-from terratrac.errors import InputError, RobotError
+from terratrac.errors import ConfigError, InputError, RobotError
 from terratrac.models.brixius import mobility_number
 from terratrac.models.coefficients import BIAS_PLY, RADIAL_PLY
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.robot import (
     GRAVITY_MPS2,
+    ROBOT_OVERRIDES,
     Robot,
     Tire,
     load_robot,
@@ -332,6 +333,43 @@ def test_with_overrides_unknown_field():
 def test_with_overrides_validates(field, value):
     with pytest.raises(RobotError, match=field):
         load_robot("default").with_overrides(**{field: value})
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "key", "message"),
+    [
+        ("width_m", -1.0, "tire.width_m", "must be > 0, got -1.0"),
+        ("deflection_m", 0.5, "tire.deflection_m", "must be in [0, section_height_m=0.2), got 0.5"),
+        ("load_kn", 0.0, "load_kn", "must be > 0, got 0.0"),
+        ("wheels", 5, "wheels", "must be a multiple of 2, got 5"),
+        ("mass_kg", "heavy", "mass_kg", "must be a number, got 'heavy'"),
+    ],
+)
+def test_with_overrides_error_names_the_key_path(name, value, key, message):
+    assert ROBOT_OVERRIDES[name] == key
+    with pytest.raises(ConfigError) as info:
+        load_robot("default").with_overrides(**{name: value})
+    assert (info.value.key, info.value.message) == (key, message)
+    # what the command line does with it
+    assert str(info.value.for_flag("--" + name.replace("_", "-"))).startswith("--")
+
+
+def test_robot_overrides_cover_every_robot_and_tire_field():
+    paths = set(ROBOT_OVERRIDES.values())
+    assert {f.name for f in dataclasses.fields(Robot)} <= paths
+    assert {f"tire.{f.name}" for f in dataclasses.fields(Tire)} <= paths
+
+
+def test_with_overrides_unknown_field_suggests_the_nearest():
+    with pytest.raises(RobotError, match="did you mean 'width_m'"):
+        load_robot("default").with_overrides(widht_m=0.3)
+
+
+def test_toml_error_message_names_file_and_key_path(tmp_path):
+    path = _write(tmp_path, "[tire]\nwidth_m = -1\n")
+    with pytest.raises(RobotError) as info:
+        load_robot(path)
+    assert str(info.value) == f"{path}: tire.width_m: must be > 0, got -1.0"
 
 
 def test_with_overrides_whole_tire():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from terratrac.errors import InputError
+from terratrac.errors import ConfigError, InputError
 from terratrac.models.brixius import traction_peak
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.simulation import (
@@ -15,6 +15,7 @@ from terratrac.simulation import (
     scenario_to_toml,
     simulate,
 )
+from terratrac.simulation.scenario import SCENARIO_OVERRIDES
 
 PAPER_COLUMNS = [
     "time_s",
@@ -168,6 +169,21 @@ def test_overrides_replace_duration_seed_and_noise_mode():
     s = load_scenario("grass", duration_s=5.0, seed=11, noise_mode="sensor")
     assert (s.duration_s, s.seed, s.noise.mode) == (5.0, 11, "sensor")
     assert s.noise.slip_sigma == load_scenario("grass").noise.slip_sigma
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        ({"duration_s": 0.0}, "duration_s"),
+        ({"seed": -1}, "seed"),
+        ({"noise_mode": "x"}, "noise.mode"),
+    ],
+)
+def test_override_errors_name_the_key_path(overrides, key):
+    with pytest.raises(ConfigError) as info:
+        load_scenario("grass").with_overrides(**overrides)
+    assert info.value.key == key
+    assert SCENARIO_OVERRIDES[next(iter(overrides))] == key
 
 
 def _write(tmp_path, text):
