@@ -23,6 +23,7 @@ from terratrac.config import (
     Pattern,
     Positive,
     Unit,
+    describe,
     field_specs,
     parse,
     replace_keys,
@@ -183,8 +184,8 @@ def test_multiple_of_non_empty_increasing_and_pattern():
         ("flag", 1, "must be true or false, got 1"),
         ("name", 3, "must be a string, got 3"),
         ("mode", "c", "must be one of 'a', 'b', got 'c'"),
-        ("values", 1.0, "must be a list, got 1.0"),
-        ("values", "abc", "must be a list, got 'abc'"),
+        ("values", 1.0, "must be a list of numbers, got 1.0"),
+        ("values", "abc", "must be a list of numbers, got 'abc'"),
         ("inner", 3, "must be a name or a table, got 3"),
         ("limit", "x", "must be a number, got 'x'"),
     ],
@@ -287,6 +288,29 @@ def test_field_specs_carry_units_and_constraints():
         "speed_profile",
         "duration_s",
     }
+
+
+def _flat_keys(document, prefix=""):
+    for key, value in document.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            yield from _flat_keys(value, f"{path}.")
+        else:
+            yield path
+
+
+def test_describe_lists_every_key_with_its_type_unit_and_range():
+    described = describe(Robot)
+    assert described["tire.deflection_m"] == "a number [m], in [0, section_height_m)"
+    assert described["load_kn"] == "a number [kN], > 0, optional"
+    assert described["wheels"] == "an integer, >= 2, a multiple of 2"
+    assert described["tire.type"] == "a name"
+    assert describe(Scenario)["noise.mode"] == "one of 'paper', 'sensor'"
+    assert describe(Scenario)["speed_profile.time_s"] == "a list of numbers"
+    # the keys are those a written file has (a robot with every optional key set)
+    custom = BrixiusCoefficients(1.0, 0.1, 7.0, 0.04, 1.0, 0.5)
+    full = Robot(tire=Tire(coefficients=custom), wheel_radius_m=0.3, load_kn=2.0)
+    assert set(described) - {"tire.type"} == set(_flat_keys(to_document(full)))
 
 
 def test_config_error_formats_source_key_and_flag():

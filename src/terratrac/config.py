@@ -85,6 +85,7 @@ __all__ = [
     "Positive",
     "TomlValue",
     "Unit",
+    "describe",
     "did_you_mean",
     "field_specs",
     "join_key",
@@ -124,6 +125,10 @@ class Constraint:
         """
         raise NotImplementedError  # pragma: no cover - abstract
 
+    def describe(self, owner: object | None = None, /) -> str:
+        """Return the constraint as text (``> 0``), for messages and documentation."""
+        raise NotImplementedError  # pragma: no cover - abstract
+
 
 @dataclass(frozen=True, slots=True)
 class Interval(Constraint):
@@ -145,15 +150,17 @@ class Interval(Constraint):
     right: float | str | None
     closed: Closed = "both"
 
-    def _bound(self, bound: float | str | None, owner: object) -> tuple[float | None, str]:
+    def _bound(self, bound: float | str | None, owner: object | None) -> tuple[float | None, str]:
         if bound is None:
             return None, ""
         if isinstance(bound, str):
+            if owner is None:  # described without an object: name the field only
+                return math.nan, bound
             value = cast(float, getattr(owner, bound))
             return value, f"{bound}={value!r}"
         return bound, repr(bound)
 
-    def describe(self, owner: object) -> str:
+    def describe(self, owner: object | None = None, /) -> str:
         """Return the range as text: ``> 0``, ``>= 0``, ``in [0, section_height_m=0.2)``."""
         lo, lo_text = self._bound(self.left, owner)
         hi, hi_text = self._bound(self.right, owner)
@@ -201,9 +208,11 @@ class MultipleOf(Constraint):
     def check(self, value: object, _owner: object, /) -> str | None:
         """Return a message if ``value`` is not a multiple of ``step``."""
         number = cast(int, value)
-        return (
-            None if number % self.step == 0 else f"must be a multiple of {self.step}, got {number}"
-        )
+        return None if number % self.step == 0 else f"must be {self.describe()}, got {number}"
+
+    def describe(self, _owner: object | None = None, /) -> str:
+        """Return ``a multiple of <step>``."""
+        return f"a multiple of {self.step}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -213,6 +222,10 @@ class NonEmpty(Constraint):
     def check(self, value: object, _owner: object, /) -> str | None:
         """Return a message if ``value`` is empty."""
         return None if len(cast(Sequence[object], value)) else "must not be empty"
+
+    def describe(self, _owner: object | None = None, /) -> str:
+        """Return ``not empty``."""
+        return "not empty"
 
 
 @dataclass(frozen=True, slots=True)
@@ -234,6 +247,10 @@ class Increasing(Constraint):
                 )
         return None
 
+    def describe(self, _owner: object | None = None, /) -> str:
+        """Return ``increasing`` (naming ``attr``)."""
+        return f"{self.attr} increasing" if self.attr else "increasing"
+
 
 @dataclass(frozen=True, slots=True)
 class Pattern(Constraint):
@@ -246,6 +263,10 @@ class Pattern(Constraint):
         """Return a message if ``value`` does not match."""
         text = cast(str, value)
         return None if re.match(self.regex, text) else f"must be {self.description}, got {text!r}"
+
+    def describe(self, _owner: object | None = None, /) -> str:
+        """Return the pattern's description."""
+        return self.description
 
 
 @dataclass(frozen=True, slots=True)
@@ -309,6 +330,59 @@ class FieldSpec:
     unit: str | None
     by_name: ByName[object] | None
     required: bool
+
+    def describe(self) -> str:
+        """Return the field as text: ``a number [m], > 0`` (for help texts and documentation)."""
+        arm = _optional_arm(self.hint)
+        text = _describe_type(self.hint if arm is None else arm)
+        if self.unit is not None:
+            text += f" [{self.unit}]"
+        text = ", ".join([text, *(c.describe() for c in self.constraints)])
+        if self.by_name is not None and self.by_name.key is None:
+            text += ", or a name"
+        return text + (", optional" if arm is not None else "")
+
+
+def describe(cls: type, prefix: str = "") -> dict[str, str]:
+    """Return every key of a configuration class with its description, by key path.
+
+    Parameters
+    ----------
+    cls
+        A dataclass.
+    prefix
+        Key path of ``cls`` in its document.
+
+    Returns
+    -------
+    dict of str to str
+        ``{"tire.width_m": "a number [m], > 0", ...}``; nested dataclasses are
+        listed key by key, arrays of tables as ``key[]``.
+
+    Examples
+    --------
+    >>> from terratrac.robot import Robot
+    >>> describe(Robot)["tire.width_m"]
+    'a number [m], > 0'
+    >>> describe(Robot)["wheels"]
+    'an integer, >= 2, a multiple of 2'
+    """
+    out: dict[str, str] = {}
+    for spec in field_specs(cls):
+        key = join_key(prefix, spec.name)
+        arm = _optional_arm(spec.hint)
+        hint = spec.hint if arm is None else arm
+        item = get_args(hint)[0] if get_origin(hint) is tuple else None
+        if spec.by_name is not None:
+            name_key = join_key(prefix, spec.by_name.key) if spec.by_name.key else key
+            out[name_key] = "a name" + (", or a table" if name_key == key else "")
+        if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+            out.update(describe(hint, key))
+        elif isinstance(item, type) and dataclasses.is_dataclass(item):
+            out.update(describe(item, f"{key}[]"))
+        else:
+            out[key] = spec.describe()
+    return out
 
 
 _SPECS: dict[type, tuple[FieldSpec, ...]] = {}
@@ -407,8 +481,11 @@ def _describe_type(hint: object) -> str:  # noqa: PLR0911 - one return per kind
         return "true or false"
     if hint is str:
         return "a string"
+    if get_origin(hint) is Literal:
+        return "one of " + ", ".join(repr(o) for o in get_args(hint))
     if get_origin(hint) is tuple:
-        return "a list"
+        item = _describe_type(get_args(hint)[0])
+        return f"a list of {item.split(' ', 1)[1]}s" if item.startswith("a") else "a list"
     if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return "a table"
     return str(hint)  # pragma: no cover - unsupported hint
