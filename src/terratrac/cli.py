@@ -171,9 +171,9 @@ def cmd_fit(args: argparse.Namespace) -> int:
 
 def cmd_curves(args: argparse.Namespace) -> int:
     """Friction-slip curves (Fig. 3) as PNG and/or CSV."""
-    from terratrac.figures import friction_curves, plot_friction_curves
     from terratrac.io import open_writer
     from terratrac.models.coefficients import COEFFICIENT_SETS
+    from terratrac.plotting.friction import friction_curves, plot_friction_curves
 
     if args.out is None and args.csv is None:
         raise InputError("give --out FIG.png and/or --csv POINTS.csv")
@@ -311,7 +311,7 @@ _count = _integer(1)
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate a scenario and write its drive log (the format ``estimate`` reads)."""
-    from terratrac.report import write_simulation
+    from terratrac.plotting.simulation import write_simulation
     from terratrac.simulation import load_scenario, simulate
 
     if args.out.suffix.lower() not in (".csv", ".parquet"):
@@ -332,7 +332,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
         controller = TractionController.for_scenario(scenario)
     result = simulate(scenario, controller=controller)
-    _print(write_simulation(result, args.out, args.plot), args.json)
+    _print(write_simulation(result, args.out, args.plot).to_dict(), args.json)
     return EXIT_OK
 
 
@@ -374,7 +374,7 @@ def cmd_traverse(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Reproduce the paper's Table II and figures into a directory, with a report."""
-    from terratrac.report import reproduce
+    from terratrac.reproduce import reproduce
 
     result = reproduce(
         args.out,

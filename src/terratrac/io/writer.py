@@ -1,9 +1,10 @@
 """Atomic, chunked writers for CSV and Parquet tables.
 
 :func:`open_writer` returns a context manager. Rows go to a hidden temporary
-file in the destination directory; when the ``with`` block ends without an
-exception the file is renamed onto the destination (:func:`os.replace`, atomic
-on POSIX and Windows), otherwise it is deleted and no output is left. So a
+file in the destination directory (:class:`terratrac.io.atomic.AtomicFile`);
+when the ``with`` block ends without an exception the file is renamed onto the
+destination (atomic on POSIX and Windows), otherwise it is deleted and no
+output is left. So a
 reader of the destination sees either the old file or the complete new one.
 
 CSV format (written by :func:`pyarrow.csv.write_csv`):
@@ -25,8 +26,6 @@ from __future__ import annotations
 import contextlib
 import csv
 import io
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,17 +36,12 @@ import numpy as np
 import numpy.typing as npt
 
 from terratrac.errors import InputError
+from terratrac.io.atomic import AtomicFile
 
 __all__ = ["WRITER_SUFFIXES", "LogWriter", "open_writer"]
 
 #: Output formats by file suffix.
 WRITER_SUFFIXES = (".csv", ".parquet")
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,17 +101,8 @@ class LogWriter:
         if len(set(self.columns)) != len(self.columns):
             dupes = sorted({c for c in self.columns if self.columns.count(c) > 1})
             raise InputError(f"duplicate output column(s) {', '.join(dupes)}", source=src)
-        parent = self.path.parent
-        if not parent.is_dir():
-            raise InputError(f"output directory '{parent}' does not exist", source=src)
-        if self.path.is_dir():
-            raise InputError("is a directory", source=src)
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=parent)
-        except OSError as err:
-            raise InputError(f"cannot write here: {err.strerror}", source=src) from None
-        os.close(fd)
-        self._tmp = Path(tmp)
+        self._target = AtomicFile(self.path, suffix=".tmp")
+        self._tmp = self._target.tmp
         self._sink: Any = None
         self._file: Any = None
         self._schema: Any = None
@@ -244,8 +229,7 @@ class LogWriter:
             return
         try:
             self._close_sink()
-            self._tmp.chmod(0o666 & ~_umask())
-            self._tmp.replace(self.path)
+            self._target.commit()
         except BaseException:
             self.abort()
             raise
@@ -264,8 +248,7 @@ class LogWriter:
             with contextlib.suppress(Exception):
                 self._file.close()
             self._file = None
-        with contextlib.suppress(FileNotFoundError):
-            self._tmp.unlink()
+        self._target.abort()
 
     def __enter__(self) -> Self:
         return self

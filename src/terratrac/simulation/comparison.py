@@ -34,26 +34,28 @@ steady-state limit at most.
 
 from __future__ import annotations
 
-import importlib
 import math
-import os
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.models._array import as_float
+from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import traction_peak
+from terratrac.parallel import parallel_map
+from terratrac.results import JsonValue, Result, import_pandas, json_value
 from terratrac.robot import Robot, load_robot
-from terratrac.simulation.dynamics import SpeedProfile
+from terratrac.simulation.dynamics import SpeedProfile, Trajectory
 from terratrac.simulation.scenario import Scenario, SimulationResult, load_scenario, simulate
 from terratrac.simulation.sensors import NoiseModel
 from terratrac.simulation.traction_control import TractionControlConfig, TractionController
 from terratrac.terrain import TerrainProfile, TerrainSegment
 from terratrac.traversability import traverse
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from pandas import DataFrame  # type: ignore[import-untyped,unused-ignore]
 
 ControllerKind = Literal["velocity", "traction"]
 CONTROLLERS: tuple[ControllerKind, ...] = ("velocity", "traction")
@@ -83,16 +85,63 @@ GENEROUS_TORQUE_NM = 20_000.0
 prediction and the simulation."""
 
 
-def _pd() -> Any:
-    # importlib keeps mypy --strict clean without pandas stubs
-    return importlib.import_module("pandas")
-
-
 # ---------------------------------------------------------------- run metrics
 
 
 @dataclass(frozen=True, slots=True)
-class RunMetrics:
+class AxleSeries:
+    """Per-axle series of a simulated run, axis 0 the axle (0 front, 1 rear).
+
+    The one place of this module and of the reproduction that reads the
+    trajectory's per-axle fields.
+
+    Attributes
+    ----------
+    slip
+        Slip ratio of each axle (eq. 1) [-], shape ``(2, n)``.
+    torque_nm
+        Wheel torque of each axle [N m].
+    wheel_speed_radps
+        Wheel angular speed of each axle [rad/s].
+    mobility_number
+        True Bn of each axle at its transferred load (eq. 2, 12-13) [-].
+    """
+
+    slip: FloatArray
+    torque_nm: FloatArray
+    wheel_speed_radps: FloatArray
+    mobility_number: FloatArray
+
+    @property
+    def max_slip(self) -> FloatArray:
+        """Larger slip of the two axles at each sample [-] (NaN where either is NaN)."""
+        return as_float(np.max(self.slip, axis=0))
+
+
+def axle_series(trajectory: Trajectory) -> AxleSeries:
+    """Stack the front and rear series of a trajectory by axle (:class:`AxleSeries`).
+
+    Parameters
+    ----------
+    trajectory
+        The simulated state of both axles.
+
+    Returns
+    -------
+    AxleSeries
+        Arrays of shape ``(2, n)``, front first.
+    """
+    tr = trajectory
+    return AxleSeries(
+        slip=np.stack([tr.slip_front, tr.slip_rear]),
+        torque_nm=np.stack([tr.torque_front_nm, tr.torque_rear_nm]),
+        wheel_speed_radps=np.stack([tr.wheel_speed_front_radps, tr.wheel_speed_rear_radps]),
+        mobility_number=np.stack([tr.mobility_front, tr.mobility_rear]),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class RunMetrics(Result):
     """Scores of one simulated run.
 
     Attributes
@@ -137,22 +186,6 @@ class RunMetrics:
     saturated: bool
     max_torque_nm: float
     max_overshoot_mps: float
-
-    def to_dict(self) -> dict[str, Any]:
-        """Return the fields as a plain dict."""
-        return {
-            "scenario": self.scenario,
-            "controller": self.controller,
-            "time_to_target_s": self.time_to_target_s,
-            "distance_m": self.distance_m,
-            "energy_j": self.energy_j,
-            "energy_per_m_j": self.energy_per_m_j,
-            "slip_above_0_9_s": self.slip_above_0_9_s,
-            "time_past_peak_s": self.time_past_peak_s,
-            "saturated": self.saturated,
-            "max_torque_nm": self.max_torque_nm,
-            "max_overshoot_mps": self.max_overshoot_mps,
-        }
 
 
 def last_change_start_s(profile: SpeedProfile) -> float:
@@ -213,20 +246,17 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
     """
     scenario = result.scenario
     tr = result.trajectory
+    axles = axle_series(tr)
     n = scenario.robot.wheels // 2
     dt = 1.0 / scenario.sample_hz
-    power = n * (
-        np.abs(tr.torque_front_nm * tr.wheel_speed_front_radps)
-        + np.abs(tr.torque_rear_nm * tr.wheel_speed_rear_radps)
-    )
+    power = n * np.sum(np.abs(axles.torque_nm * axles.wheel_speed_radps), axis=0)
     energy = float(np.nansum(power[:-1]) * dt)
     distance = float(tr.position_m[-1] - tr.position_m[0])
     coeff = scenario.robot.tire.coefficients
-    peak_f = as_float(traction_peak(tr.mobility_front, coeff).slip_peak)
-    peak_r = as_float(traction_peak(tr.mobility_rear, coeff).slip_peak)
+    slip_peak = as_float(traction_peak(axles.mobility_number, coeff).slip_peak)
     with np.errstate(invalid="ignore"):
-        past = (tr.slip_front > peak_f) | (tr.slip_rear > peak_r)
-        spin = np.maximum(tr.slip_front, tr.slip_rear) > SPIN_SLIP
+        past = np.any(axles.slip > slip_peak, axis=0)
+        spin = axles.max_slip > SPIN_SLIP
     profile = scenario.speed_profile
     return RunMetrics(
         scenario=scenario.name,
@@ -240,9 +270,7 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
         slip_above_0_9_s=float(np.count_nonzero(spin) * dt),
         time_past_peak_s=float(np.count_nonzero(past) * dt),
         saturated=bool(np.any(past)),
-        max_torque_nm=float(
-            np.nanmax(np.maximum(np.abs(tr.torque_front_nm), np.abs(tr.torque_rear_nm)))
-        ),
+        max_torque_nm=float(np.nanmax(np.max(np.abs(axles.torque_nm), axis=0))),
         max_overshoot_mps=float(np.nanmax(tr.body_speed_mps - tr.reference_speed_mps)),
     )
 
@@ -389,7 +417,7 @@ class ClimbTest:
 
 
 @dataclass(frozen=True, slots=True)
-class ClimbOutcome:
+class ClimbOutcome(Result):
     """Result of one :func:`climb`.
 
     Attributes
@@ -511,7 +539,7 @@ def steepest_slope_deg(
 
 
 @dataclass(frozen=True, slots=True)
-class ClimbLimits:
+class ClimbLimits(Result):
     """Steepest slope climbed by each controller next to the physical limit.
 
     Attributes
@@ -540,14 +568,41 @@ class ClimbLimits:
         return (value - self.physical_limit_deg) / self.physical_limit_deg
 
 
+@dataclass(frozen=True, slots=True)
+class _Bisection:
+    """One controller's steepest-slope bisection (picklable, for :func:`parallel_map`)."""
+
+    robot: Robot
+    controller: ControllerKind
+    test: ClimbTest
+    hi_deg: float
+    tol_deg: float
+    config: TractionControlConfig | None
+
+
+def _bisect(job: _Bisection) -> float:
+    return steepest_slope_deg(
+        job.robot,
+        job.controller,
+        job.test,
+        hi_deg=job.hi_deg,
+        tol_deg=job.tol_deg,
+        config=job.config,
+    )
+
+
 def climb_limits(
     robot: Robot | None = None,
     test: ClimbTest | None = None,
     *,
     tol_deg: float = 0.01,
     config: TractionControlConfig | None = None,
+    workers: int = 1,
 ) -> ClimbLimits:
     """Bisect the steepest climb of both controllers and compare with the physical limit.
+
+    The bracket is ``[0, min(limit + 10, 60)]`` deg around the physical limit
+    of :func:`~terratrac.traversability.traverse`.
 
     Parameters
     ----------
@@ -559,6 +614,9 @@ def climb_limits(
         Bisection tolerance [deg].
     config
         Slip-limiter settings of the traction controller.
+    workers
+        Processes for the two bisections (1: in this process). Results do not
+        depend on it.
 
     Returns
     -------
@@ -571,8 +629,8 @@ def climb_limits(
         robot, test.rci_kpa, 0.0, test.payload_kg, speed_mps=test.speed_mps
     ).max_slope_deg
     hi = min(limit + 10.0, 60.0)
-    vel = steepest_slope_deg(robot, "velocity", test, hi_deg=hi, tol_deg=tol_deg, config=config)
-    tc = steepest_slope_deg(robot, "traction", test, hi_deg=hi, tol_deg=tol_deg, config=config)
+    jobs = [_Bisection(robot, kind, test, hi, tol_deg, config) for kind in CONTROLLERS]
+    vel, tc = parallel_map(_bisect, jobs, workers=workers)
     return ClimbLimits(test.rci_kpa, limit, vel, tc, tol_deg)
 
 
@@ -580,7 +638,7 @@ def climb_limits(
 
 
 @dataclass(frozen=True, slots=True)
-class ControllerComparison:
+class ControllerComparison(Result):
     """Velocity against traction control on a set of presets.
 
     Attributes
@@ -594,6 +652,7 @@ class ControllerComparison:
 
     runs: tuple[RunMetrics, ...]
     climb: ClimbLimits | None = None
+    _rows_field = "runs"
 
     def get(self, scenario: str, controller: str) -> RunMetrics:
         """Return the metrics of one preset and controller."""
@@ -624,9 +683,31 @@ class ControllerComparison:
             and t.slip_above_0_9_s <= v.slip_above_0_9_s
         )
 
-    def to_pandas(self) -> Any:
-        """One row per preset and controller (:class:`RunMetrics` fields) as a DataFrame."""
-        return _pd().DataFrame([r.to_dict() for r in self.runs])
+
+ControllerRuns = Mapping[str, Mapping[ControllerKind, SimulationResult]]
+"""Scenario name -> controller -> simulated run (:func:`controller_runs`)."""
+
+
+def controller_runs(
+    presets: Sequence[str | Scenario] = PRESETS,
+    config: TractionControlConfig | None = None,
+) -> dict[str, dict[ControllerKind, SimulationResult]]:
+    """Simulate every preset with both controllers (:func:`run`).
+
+    Parameters
+    ----------
+    presets
+        Scenario preset names (or scenarios).
+    config
+        Slip-limiter settings of the traction controller.
+
+    Returns
+    -------
+    dict
+        Scenario name -> controller (in :data:`CONTROLLERS` order) -> run.
+    """
+    scenarios = [load_scenario(p) if isinstance(p, str) else p for p in presets]
+    return {s.name: {kind: run(s, kind, config) for kind in CONTROLLERS} for s in scenarios}
 
 
 def compare_controllers(
@@ -636,13 +717,15 @@ def compare_controllers(
     measure_climb: bool = True,
     tol_deg: float = 0.01,
     config: TractionControlConfig | None = None,
+    workers: int = 1,
+    runs: ControllerRuns | None = None,
 ) -> ControllerComparison:
     """Run every preset with both controllers; bisect the steepest sandy climb.
 
     Parameters
     ----------
     presets
-        Scenario preset names (or scenarios).
+        Scenario preset names (or scenarios); ignored when ``runs`` is given.
     climb_test
         Definition of the climb for the steepest-slope bisection.
     measure_climb
@@ -651,25 +734,31 @@ def compare_controllers(
         Bisection tolerance [deg].
     config
         Slip-limiter settings of the traction controller.
+    workers
+        Processes for the two bisections (1: in this process).
+    runs
+        The preset runs, if already simulated (:func:`controller_runs`, e.g.
+        kept for figures); simulated here otherwise.
 
     Returns
     -------
     ControllerComparison
         Metrics per preset and controller, and the climb limits.
     """
-    scenarios = [load_scenario(p) if isinstance(p, str) else p for p in presets]
-    runs = [run_metrics(run(s, kind, config), kind) for s in scenarios for kind in CONTROLLERS]
+    if runs is None:
+        runs = controller_runs(presets, config)
+    metrics = [run_metrics(res, kind) for by_kind in runs.values() for kind, res in by_kind.items()]
     limits = None
     if measure_climb:
-        limits = climb_limits(test=climb_test, tol_deg=tol_deg, config=config)
-    return ControllerComparison(tuple(runs), limits)
+        limits = climb_limits(test=climb_test, tol_deg=tol_deg, config=config, workers=workers)
+    return ControllerComparison(tuple(metrics), limits)
 
 
 # ---------------------------------------------------------------- validation
 
 
 @dataclass(frozen=True, slots=True)
-class ValidationCase:
+class ValidationCase(Result):
     """One random case of :func:`validate_traversability`.
 
     Attributes
@@ -704,7 +793,7 @@ class ValidationCase:
 
 
 @dataclass(frozen=True, slots=True)
-class TraversabilityValidation:
+class TraversabilityValidation(Result):
     """Agreement of :func:`~terratrac.traversability.traverse` with the simulator.
 
     Attributes
@@ -736,7 +825,22 @@ class TraversabilityValidation:
         """Largest |distance from the predicted limit| over the disagreements [deg] (0 if none)."""
         return max((abs(c.distance_deg) for c in self.disagreements), default=0.0)
 
-    def columns(self) -> dict[str, list[Any]]:
+    def to_dict(self) -> dict[str, JsonValue]:
+        """Return a JSON-ready summary: counts, agreement and the disagreeing cases.
+
+        Every case is in :meth:`columns` and :meth:`to_pandas`.
+        """
+        return {
+            "controller": self.controller,
+            "seed": self.seed,
+            "cases": len(self.cases),
+            "agreement": self.agreement,
+            "max_disagreement_deg": self.max_disagreement_deg,
+            "blown_up": sum(c.blown_up for c in self.cases),
+            "disagreements": json_value(self.disagreements),
+        }
+
+    def columns(self) -> dict[str, list[float | bool]]:
         """One column per field, one entry per case (for writers and ``to_pandas``)."""
         names = (
             "rci_kpa",
@@ -751,9 +855,9 @@ class TraversabilityValidation:
         )
         return {name: [getattr(c, name) for c in self.cases] for name in names}
 
-    def to_pandas(self) -> Any:
-        """One row per case as a DataFrame."""
-        return _pd().DataFrame(self.columns())
+    def to_pandas(self) -> DataFrame:
+        """One row per case as a DataFrame (the columns of :meth:`columns`)."""
+        return import_pandas().DataFrame(self.columns())
 
 
 VALIDATION_TEST = ClimbTest(
@@ -784,10 +888,21 @@ def draw_cases(count: int, seed: int) -> np.ndarray:
     return np.column_stack([rci, slope, payload])
 
 
-def _validate_one(
-    args: tuple[Robot, float, float, float, ControllerKind, ClimbTest],
-) -> ValidationCase:
-    robot, rci, slope, payload, controller, base = args
+@dataclass(frozen=True, slots=True)
+class _Case:
+    """One validation case to simulate (picklable, for :func:`parallel_map`)."""
+
+    robot: Robot
+    rci_kpa: float
+    slope_deg: float
+    payload_kg: float
+    controller: ControllerKind
+    test: ClimbTest
+
+
+def _validate_one(case: _Case) -> ValidationCase:
+    robot, rci, slope, payload = case.robot, case.rci_kpa, case.slope_deg, case.payload_kg
+    controller, base = case.controller, case.test
     test = replace(base, rci_kpa=rci, payload_kg=payload)
     pred = traverse(robot, rci, slope, payload, speed_mps=test.speed_mps)
     sim = climb(robot, slope, controller, test)
@@ -843,13 +958,8 @@ def validate_traversability(
     """
     base = (robot or load_robot("default")).with_overrides(max_wheel_torque_nm=max_wheel_torque_nm)
     jobs = [
-        (base, float(r), float(s), float(p), controller, test)
+        _Case(base, float(r), float(s), float(p), controller, test)
         for r, s, p in draw_cases(count, seed)
     ]
-    if processes > 1:
-        workers = min(processes, os.cpu_count() or 1)
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            cases = list(pool.map(_validate_one, jobs, chunksize=max(1, count // (4 * workers))))
-    else:
-        cases = [_validate_one(j) for j in jobs]
+    cases = parallel_map(_validate_one, jobs, workers=processes)
     return TraversabilityValidation(tuple(cases), controller, seed)

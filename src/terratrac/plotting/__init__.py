@@ -1,0 +1,17 @@
+"""Layer 4: every figure of terratrac (matplotlib on the headless Agg backend).
+
+One module per figure; each ``plot_*`` function draws from data it is given or
+computes from the models, saves atomically (:mod:`terratrac.io.atomic`) and
+closes the figure. matplotlib is imported only when a figure is drawn.
+
+- :mod:`~terratrac.plotting.friction`: the paper's Fig. 3, friction-slip curves of eq. 5;
+- :mod:`~terratrac.plotting.peak_models`: Fig. 4, the exact peak against eq. 6-7 and a refit;
+- :mod:`~terratrac.plotting.estimation`: Fig. 9-11, estimated Bn, mu_p and S_p over time;
+- :mod:`~terratrac.plotting.envelope`: Fig. 12, the allowable traction region of eq. 17;
+- :mod:`~terratrac.plotting.traction_vs_weight`: Fig. 13, maximum traction against weight;
+- :mod:`~terratrac.plotting.noise_sweep`: Table II error against the slip noise;
+- :mod:`~terratrac.plotting.transition`: mu_p across a terrain change;
+- :mod:`~terratrac.plotting.maneuver`: velocity against traction control on one preset;
+- :mod:`~terratrac.plotting.go_no_go`: steepest climb against RCI;
+- :mod:`~terratrac.plotting.simulation`: a simulated run, and ``terratrac simulate``'s output.
+"""
