@@ -18,6 +18,12 @@ class BoomError(Exception):
     pass
 
 
+def _write_then_fail(target: Path) -> None:
+    with atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise BoomError
+
+
 @pytest.fixture
 def umask_027() -> Iterator[int]:
     old = os.umask(0o027)
@@ -42,9 +48,8 @@ def test_the_file_appears_only_when_the_block_ends(tmp_path: Path) -> None:
 def test_an_exception_leaves_the_old_file_and_no_temporary(tmp_path: Path) -> None:
     target = tmp_path / "out.txt"
     target.write_text("old")
-    with pytest.raises(BoomError), atomic_path(target) as tmp:
-        tmp.write_text("half")
-        raise BoomError
+    with pytest.raises(BoomError):
+        _write_then_fail(target)
     assert target.read_text() == "old"
     assert list(tmp_path.iterdir()) == [target]
 
