@@ -18,5 +18,5 @@ def test_readme_has_a_python_example() -> None:
 @pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
 def test_readme_python_block_runs(code: str, capsys: pytest.CaptureFixture[str]) -> None:
     namespace: dict[str, object] = {"__name__": "readme"}
-    exec(compile(code, str(README), "exec"), namespace)  # noqa: S102 - the README is ours
+    exec(compile(code, str(README), "exec"), namespace)
     assert capsys.readouterr().out.strip(), "the example prints its result"
