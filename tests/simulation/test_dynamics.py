@@ -9,7 +9,13 @@ import pytest
 from scipy.optimize import brentq
 
 from terratrac.models.axle import FRONT, REAR
-from terratrac.models.brixius import friction_coefficient, mobility_number, traction_peak
+from terratrac.models.brixius import (
+    friction_coefficient,
+    gross_traction_ratio,
+    mobility_number,
+    motion_resistance_ratio,
+    traction_peak,
+)
 from terratrac.robot import GRAVITY_MPS2, load_robot
 from terratrac.simulation.dynamics import (
     LongitudinalModel,
@@ -243,3 +249,27 @@ def test_braking_slip_is_negative_on_grass_deceleration():
     assert np.all(t.slip[:, FRONT][braking] < 0.0)
     assert np.all(np.isfinite(t.slip[:, FRONT]))
     assert math.isclose(t.body_speed_mps[-1], 0.5, abs_tol=0.02)
+
+
+@pytest.mark.parametrize("braking", ["resistive", "paper"])
+def test_braking_force_is_the_chosen_branch_of_eq5(braking):
+    """A wheel braking (r omega < V) away from rest: F / W is the picked branch of eq. 5.
+
+    "paper": eq. 5 as printed, its odd mirror (friction_coefficient); "resistive": gross
+    traction reversed, motion resistance against travel, (GT/W + C4) - (MR/W - C4) of
+    eq. 3-4. Tolerance: the forms round differently (a few ulp of terms of order 1), and
+    the load-transfer solve stops at 1e-9 N.
+    """
+    model = LongitudinalModel(ROBOT, uniform(400.0), braking=braking)
+    c4 = ROBOT.tire.coefficients.c4
+    for v, omega in [(1.0, 2.5), (2.0, 4.0), (0.5, 1.2)]:
+        ev = model.evaluate((0.0, v, omega, omega * 1.01), (0.0, 0.0))
+        for i in (FRONT, REAR):
+            s, bn = ev.slip[i], ev.mobility[i]
+            assert s < 0
+            if braking == "paper":
+                expect = friction_coefficient(s, bn)
+            else:
+                gt = gross_traction_ratio(s, bn)
+                expect = (gt + c4) - (motion_resistance_ratio(s, bn) - c4)
+            assert ev.force_n[i] / ev.load_n[i] == pytest.approx(expect, rel=1e-9, abs=1e-12)

@@ -7,7 +7,17 @@ centre of gravity x [m], body speed V [m/s] and the angular speeds of the front
 and rear wheels [rad/s]. The model is longitudinal, so the left and right wheels
 of an axle are identical: each axle has ``robot.wheels // 2`` wheels with one
 speed, one torque, one load and one force, and every per-axle quantity in this
-module is *per wheel* of that axle.
+module is *per wheel* of that axle, stored as a pair ``(front, rear)`` (or, in a
+:class:`Trajectory`, as the last axis of length 2) indexed by
+:data:`~terratrac.models.axle.FRONT` and :data:`~terratrac.models.axle.REAR`.
+
+Each equation is implemented once, in :mod:`terratrac.models`, and called from
+the evaluator: eq. 1 (regularized) :func:`~terratrac.models.slip.regularized_slip_scalar`,
+eq. 2 :func:`~terratrac.models.brixius.mobility_number_coefficient`, eq. 5 and its
+braking branches :func:`~terratrac.models.brixius.friction_coefficient_regularized_scalar`
+with :func:`~terratrac.models.brixius.resistance_factor_scalar`, eq. 12-13
+:mod:`terratrac.models.load_transfer` (affine form, loads clamped at
+``MIN_LOAD_FRACTION`` of the static load).
 
 Equations (paper section IV-A):
 
