@@ -476,12 +476,6 @@ class LongitudinalModel:
         loads = transferred_wheel_loads_scalar
         model = self
 
-        def wheel_slip(v: float, omega: float) -> tuple[float, float, float, float]:
-            """Slip (eq. 1, regularized below v0), dS/domega, dS/dV and sigma phi of eq. 5."""
-            s, ds_dw, ds_dv, phi = slip(v, omega, r, v0)
-            # motion resistance against travel (v + r omega), or sgn(S) (eq. 5 as printed)
-            return s, ds_dw, ds_dv, resistance(s, v + r * omega, phi, braking)
-
         def evaluate(
             _x: float, v: float, wf: float, wr: float, tf: float, tr: float, xt: float
         ) -> tuple[float, ...]:
@@ -491,8 +485,12 @@ class LongitudinalModel:
             sb, cb = sin_b[i_cg], cos_b[i_cg]
             kf = rci_k[bisect_right(bounds, xt + lf)]
             kr = rci_k[bisect_right(bounds, xt - lr)]
-            sf, dsf_dw, dsf_dv, mrf = wheel_slip(v, wf)
-            sr, dsr_dw, dsr_dv, mrr = wheel_slip(v, wr)
+            # slip (eq. 1, regularized below v0), its partials and the standstill fade;
+            # the motion resistance opposes travel (v + r omega), or sgn(S) (eq. 5 as printed)
+            sf, dsf_dw, dsf_dv, phif = slip(v, wf, r, v0)
+            sr, dsr_dw, dsr_dv, phir = slip(v, wr, r, v0)
+            mrf = resistance(sf, v + r * wf, phif, braking)
+            mrr = resistance(sr, v + r * wr, phir, braking)
             w0f, w0r = static_wheel_loads(m * g * cb, lf, lr, n)
             # Eq. 12-13 make the loads depend on F_x = n (F_xf + F_xr), the forces on
             # the loads: Newton on F_x, warm started from the last solution.

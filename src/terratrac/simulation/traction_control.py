@@ -275,8 +275,8 @@ class SimulatedAxleSensors:
     def _draws(self, k: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Standard-normal draws of sample ``k``, one tuple per axle (front, rear)."""
         if 0 <= k < self.samples:
-            front, rear = (tuple(d[:, k].tolist()) for d in self._draws_by_axle)
-            return front, rear
+            front, rear = self._draws_by_axle
+            return tuple(front[:, k].tolist()), tuple(rear[:, k].tolist())
         rows = self._draws_by_axle[FRONT].shape[0]
         extra = self._spill.standard_normal(2 * rows).tolist()
         return tuple(extra[:rows]), tuple(extra[rows:])
@@ -725,7 +725,8 @@ class TractionController:
             self._integral_mps_s = trial
         for i in AXLES:
             axles[i].last_omega_radps = meas.wheel_speed_radps[i]
-        tf, tr = (min(limit, max(-limit, t)) for t in torque)
+        tf = min(limit, max(-limit, torque[FRONT]))
+        tr = min(limit, max(-limit, torque[REAR]))
         if self.record:
             self.history.append(
                 TractionSample(
