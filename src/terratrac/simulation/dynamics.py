@@ -797,6 +797,8 @@ def integrate(
         # torques, so the sample's evaluation is reused for the first step.
         if o is None:
             o = evaluate(x, v, wf, wr, tf, tr, x)
+        # literal indices of the evaluator's layout (_O_JAC = 4, _O_FORCE = 8,
+        # _O_DDRAG = 20): this is the innermost loop
         fx, fv = o[0], o[1]
         ffw = (tf - r * o[8]) * inv_j
         frw = (tr - r * o[9]) * inv_j
