@@ -7,7 +7,17 @@ centre of gravity x [m], body speed V [m/s] and the angular speeds of the front
 and rear wheels [rad/s]. The model is longitudinal, so the left and right wheels
 of an axle are identical: each axle has ``robot.wheels // 2`` wheels with one
 speed, one torque, one load and one force, and every per-axle quantity in this
-module is *per wheel* of that axle.
+module is *per wheel* of that axle, stored as a pair ``(front, rear)`` (or, in a
+:class:`Trajectory`, as the last axis of length 2) indexed by
+:data:`~terratrac.models.axle.FRONT` and :data:`~terratrac.models.axle.REAR`.
+
+Each equation is implemented once, in :mod:`terratrac.models`, and called from
+the evaluator: eq. 1 (regularized) :func:`~terratrac.models.slip.regularized_slip_scalar`,
+eq. 2 :func:`~terratrac.models.brixius.mobility_number_coefficient`, eq. 5 and its
+braking branches :func:`~terratrac.models.brixius.friction_coefficient_regularized_scalar`
+with :func:`~terratrac.models.brixius.resistance_factor_scalar`, eq. 12-13
+:mod:`terratrac.models.load_transfer` (affine form, loads clamped at
+``MIN_LOAD_FRACTION`` of the static load).
 
 Equations (paper section IV-A):
 
@@ -466,12 +476,6 @@ class LongitudinalModel:
         loads = transferred_wheel_loads_scalar
         model = self
 
-        def wheel_slip(v: float, omega: float) -> tuple[float, float, float, float]:
-            """Slip (eq. 1, regularized below v0), dS/domega, dS/dV and sigma phi of eq. 5."""
-            s, ds_dw, ds_dv, phi = slip(v, omega, r, v0)
-            # motion resistance against travel (v + r omega), or sgn(S) (eq. 5 as printed)
-            return s, ds_dw, ds_dv, resistance(s, v + r * omega, phi, braking)
-
         def evaluate(
             _x: float, v: float, wf: float, wr: float, tf: float, tr: float, xt: float
         ) -> tuple[float, ...]:
@@ -481,8 +485,12 @@ class LongitudinalModel:
             sb, cb = sin_b[i_cg], cos_b[i_cg]
             kf = rci_k[bisect_right(bounds, xt + lf)]
             kr = rci_k[bisect_right(bounds, xt - lr)]
-            sf, dsf_dw, dsf_dv, mrf = wheel_slip(v, wf)
-            sr, dsr_dw, dsr_dv, mrr = wheel_slip(v, wr)
+            # slip (eq. 1, regularized below v0), its partials and the standstill fade;
+            # the motion resistance opposes travel (v + r omega), or sgn(S) (eq. 5 as printed)
+            sf, dsf_dw, dsf_dv, phif = slip(v, wf, r, v0)
+            sr, dsr_dw, dsr_dv, phir = slip(v, wr, r, v0)
+            mrf = resistance(sf, v + r * wf, phif, braking)
+            mrr = resistance(sr, v + r * wr, phir, braking)
             w0f, w0r = static_wheel_loads(m * g * cb, lf, lr, n)
             # Eq. 12-13 make the loads depend on F_x = n (F_xf + F_xr), the forces on
             # the loads: Newton on F_x, warm started from the last solution.
@@ -789,6 +797,8 @@ def integrate(
         # torques, so the sample's evaluation is reused for the first step.
         if o is None:
             o = evaluate(x, v, wf, wr, tf, tr, x)
+        # literal indices of the evaluator's layout (_O_JAC = 4, _O_FORCE = 8,
+        # _O_DDRAG = 20): this is the innermost loop
         fx, fv = o[0], o[1]
         ffw = (tf - r * o[8]) * inv_j
         frw = (tr - r * o[9]) * inv_j
