@@ -1,0 +1,404 @@
+"""Option groups that several commands share, and the one table from each flag to its field.
+
+* robot and tire: ``--robot`` (a preset or a TOML file) and overrides
+  (:data:`ROBOT_FLAGS`), for ``predict``, ``estimate`` and ``traverse``;
+* estimator settings (:data:`ESTIMATOR_FLAGS`, defaults read from
+  :class:`~terratrac.estimation.estimator.EstimatorConfig`), for ``estimate``;
+* scenario and its overrides (:func:`scenario_flags`), for ``simulate``;
+* the ROS 2 topic map (``--map``, ``--topics``), for ``estimate``;
+* output paths (figure suffixes, output directories).
+
+A :class:`FlagTable` maps a configuration key path (``tire.deflection_m``,
+the key of a :class:`~terratrac.errors.ConfigError`), or a bare field name (the
+``column`` of an :class:`~terratrac.errors.InputError`, or the field a
+``ValueError`` message starts with), to the flag that sets it, so that an error
+from the library names what the user typed (``--deflection-m: ...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from terratrac.cli._common import (
+    field_default,
+    fraction,
+    non_negative,
+    number,
+    parameter_default,
+    positive,
+    preset_or_file,
+    seed,
+)
+from terratrac.errors import ConfigError, InputError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.estimation.estimator import EstimatorConfig
+    from terratrac.robot import Robot
+    from terratrac.simulation import Scenario
+
+FIGURE_SUFFIXES: tuple[str, ...] = (".png", ".svg", ".pdf")
+"""Figure formats the ``--out``/``--plot`` figure options accept (matplotlib's vector and PNG)."""
+
+_FIELD = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*")
+
+
+@dataclass(frozen=True, slots=True)
+class Flag:
+    """One command-line flag and the configuration field it sets.
+
+    Attributes
+    ----------
+    flag
+        The flag, with its unit in the name (``--width-m``).
+    key
+        Dotted key path of the field (``tire.width_m``); its last part is the
+        field name.
+    parse
+        The argparse type of the value.
+    help
+        Help text (the default is appended by the help formatter).
+    choices
+        The values it takes, if it takes one of a few names.
+    """
+
+    flag: str
+    key: str
+    parse: Callable[[str], object]
+    help: str
+    choices: tuple[str, ...] | None = None
+
+    @property
+    def dest(self) -> str:
+        """Attribute of the parsed arguments (``--width-m`` -> ``width_m``)."""
+        return self.flag.removeprefix("--").replace("-", "_")
+
+    @property
+    def field(self) -> str:
+        """Field name: the last part of the key path."""
+        return self.key.rsplit(".", 1)[-1]
+
+
+@dataclass(frozen=True, slots=True)
+class FlagTable:
+    """Flags and the fields they set, both ways (one table per option group)."""
+
+    flags: tuple[Flag, ...]
+
+    def flag_for(self, key: str) -> Flag | None:
+        """Return the flag of a key path (``tire.deflection_m``) or a field (``deflection_m``)."""
+        leaf = key.rsplit(".", 1)[-1]
+        for flag in self.flags:
+            if key in (flag.key, flag.field) or leaf == flag.field:
+                return flag
+        return None
+
+    def given(self, args: argparse.Namespace) -> list[Flag]:
+        """Return the flags of this table that were given on the command line."""
+        return [f for f in self.flags if getattr(args, f.dest, None) is not None]
+
+    def error(self, exc: ValueError, args: argparse.Namespace) -> InputError:
+        """Return the library's error ``exc`` about a field, naming the flag that set it.
+
+        The field is the ``key`` of a :class:`~terratrac.errors.ConfigError`,
+        the ``column`` of an :class:`~terratrac.errors.InputError`, or else the
+        field name a ``ValueError`` message starts with. If the flag of that
+        field was not given (the bad value came from the robot or scenario and
+        another flag made it invalid, e.g. ``--section-height-m`` below the
+        preset's deflection), the flags of this table that were given are named.
+
+        Parameters
+        ----------
+        exc
+            The error raised while applying the flags.
+        args
+            The parsed arguments.
+
+        Returns
+        -------
+        InputError
+            A :class:`~terratrac.errors.ConfigError` keyed by the flag(s), with
+            the library's message; ``exc`` itself (as an ``InputError``) if it
+            is about no field of this table.
+        """
+        message = exc.message if isinstance(exc, InputError) else str(exc)
+        key = getattr(exc, "key", "") or getattr(exc, "column", None)
+        if not key:
+            match = _FIELD.match(message)
+            key = match.group(0) if match else ""
+        flag = self.flag_for(key) if key else None
+        if flag is None:
+            return exc if isinstance(exc, InputError) else InputError(message)
+        given = self.given(args)
+        named = [flag] if flag in given else given
+        return ConfigError(message, key=", ".join(f.flag for f in named))
+
+
+# -- robot and tire ------------------------------------------------------------
+ROBOT_FLAGS = FlagTable(
+    (
+        Flag("--load-kn", "load_kn", positive, "static wheel load W [kN]"),
+        Flag("--width-m", "tire.width_m", positive, "tire section width b [m]"),
+        Flag("--diameter-m", "tire.diameter_m", positive, "tire diameter d [m]"),
+        Flag("--section-height-m", "tire.section_height_m", positive, "tire section height h [m]"),
+        Flag("--deflection-m", "tire.deflection_m", non_negative, "tire deflection delta [m]"),
+        Flag("--wheel-radius-m", "wheel_radius_m", positive, "rolling radius r [m]"),
+    )
+)
+"""Robot and tire overrides: flag, key path in a robot TOML file, type, help."""
+
+TIRE_FLAG = Flag("--tire", "tire.coefficients", str, "Brixius coefficient set (eq. 3-5)")
+"""The tire's coefficient set, by name (:data:`~terratrac.models.coefficients.COEFFICIENT_SETS`)."""
+
+
+def add_tire_choice(parser: argparse.ArgumentParser, function: Callable[..., object]) -> None:
+    """Add ``--tire`` (a published coefficient set), default ``function``'s ``coefficients``."""
+    from terratrac.models.coefficients import COEFFICIENT_SETS, BrixiusCoefficients
+
+    default = parameter_default(function, "coefficients", BrixiusCoefficients)
+    parser.add_argument(
+        TIRE_FLAG.flag, choices=list(COEFFICIENT_SETS), default=default.name, help=TIRE_FLAG.help
+    )
+
+
+def default_robot_name() -> str:
+    """Return the robot preset used without ``--robot``: the name of the default :class:`Robot`."""
+    from terratrac.robot import Robot, preset_names
+
+    name = field_default(Robot, "name", str)
+    if name not in preset_names():  # pragma: no cover - packaging error
+        msg = f"no robot preset '{name}' in terratrac/data/robots"
+        raise RuntimeError(msg)
+    return name
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--robot``, ``--tire`` and the overrides of :data:`ROBOT_FLAGS` to ``parser``."""
+    from terratrac.models.coefficients import COEFFICIENT_SETS
+    from terratrac.robot import preset_names
+
+    names = preset_names()
+    group = parser.add_argument_group("robot and tire (a preset or TOML file, then overrides)")
+    group.add_argument(
+        "--robot",
+        type=preset_or_file("robot", names),
+        default=default_robot_name(),
+        metavar="|".join([*names, "FILE.toml"]),
+        help=f"robot preset (one of: {', '.join(names)}) or a robot .toml file",
+    )
+    group.add_argument(
+        TIRE_FLAG.flag,
+        choices=list(COEFFICIENT_SETS),
+        help=f"{TIRE_FLAG.help} (default: the --robot tire's)",
+    )
+    for flag in ROBOT_FLAGS.flags:
+        group.add_argument(
+            flag.flag, type=flag.parse, help=f"{flag.help} (default: the --robot value)"
+        )
+
+
+def robot_from_args(args: argparse.Namespace) -> Robot:
+    """Return the robot of ``--robot`` with the overrides given on the command line.
+
+    Raises
+    ------
+    ConfigError
+        If an override makes the robot invalid; the message names the flag.
+    RobotError
+        If the preset or file is unknown, unreadable or invalid (names the file).
+    """
+    from terratrac.models.coefficients import COEFFICIENT_SETS
+    from terratrac.robot import load_robot
+
+    robot = load_robot(args.robot)
+    overrides: dict[str, object] = {f.field: getattr(args, f.dest) for f in ROBOT_FLAGS.flags}
+    if args.tire is not None:
+        overrides[TIRE_FLAG.field] = COEFFICIENT_SETS[args.tire]
+    try:
+        return robot.with_overrides(**overrides)
+    except ValueError as exc:  # RobotError, ConfigError (both InputError)
+        table = FlagTable((*ROBOT_FLAGS.flags, TIRE_FLAG))
+        raise table.error(exc, args) from None
+
+
+# -- scenario ------------------------------------------------------------------
+def scenario_flags() -> FlagTable:
+    """Scenario overrides: flag, key path in a scenario TOML file, type, help, choices."""
+    from terratrac.simulation.sensors import NoiseMode
+
+    return FlagTable(
+        (
+            Flag("--duration-s", "duration_s", positive, "run length [s]"),
+            Flag("--seed", "seed", seed, "noise seed, >= 0"),
+            Flag(
+                "--noise",
+                "noise.mode",
+                str,
+                "noise on slip and sinkage (paper) or on speeds and sinkage (sensor)",
+                choices=typing.get_args(NoiseMode),
+            ),
+        )
+    )
+
+
+def add_scenario_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--terrain`` (a scenario preset or TOML file) and the :func:`scenario_flags`."""
+    from terratrac.simulation import scenario_names
+
+    names = scenario_names()
+    group = parser.add_argument_group("scenario (a preset or TOML file, then overrides)")
+    group.add_argument(
+        "--terrain",
+        type=preset_or_file("scenario", names),
+        required=True,
+        metavar="NAME|FILE.toml",
+        help=f"scenario preset ({', '.join(names)}) or a scenario .toml file",
+    )
+    for flag in scenario_flags().flags:
+        group.add_argument(
+            flag.flag,
+            type=flag.parse,
+            choices=flag.choices,
+            help=f"{flag.help} (default: the scenario's)",
+        )
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """Return the scenario of ``--terrain`` with the overrides given on the command line.
+
+    Raises
+    ------
+    ConfigError
+        If an override makes the scenario invalid; the message names the flag.
+    InputError
+        If the preset or file is unknown, unreadable or invalid (names the file).
+    """
+    from terratrac.simulation import load_scenario
+
+    scenario = load_scenario(args.terrain)
+    try:
+        return scenario.with_overrides(
+            duration_s=args.duration_s, seed=args.seed, noise_mode=args.noise
+        )
+    except ValueError as exc:  # InputError, ConfigError
+        raise scenario_flags().error(exc, args) from None
+
+
+# -- estimator -----------------------------------------------------------------
+_slow_forgetting = number("0 or in (0, 1]", lambda v: 0 <= v <= 1)
+
+ESTIMATOR_FLAGS = FlagTable(
+    (
+        Flag("--forgetting", "forgetting", fraction, "fast RLS forgetting factor lambda"),
+        Flag(
+            "--slow-forgetting",
+            "slow_forgetting",
+            _slow_forgetting,
+            "forgetting of the slow RLS filter that gives the estimate; "
+            "0 = the paper's single filter (--forgetting)",
+        ),
+        Flag("--slip-noise", "slip_noise", positive, "std of a measured slip [-]"),
+        Flag("--sinkage-noise-rel", "sinkage_noise_rel", non_negative, "relative sinkage std [-]"),
+        Flag("--sinkage-noise-m", "sinkage_noise_m", non_negative, "absolute sinkage std [m]"),
+        Flag("--gap-reset-s", "gap_reset_s", positive, "time gap that resets the filter [s]"),
+    )
+)
+"""Estimator settings: flag, :class:`EstimatorConfig` field, type, help."""
+
+
+def add_estimator_options(parser: argparse.ArgumentParser) -> None:
+    """Add the :data:`ESTIMATOR_FLAGS`, defaults from :class:`EstimatorConfig`."""
+    from terratrac.estimation.estimator import EstimatorConfig
+    from terratrac.estimation.rls import PAPER_FORGETTING
+
+    group = parser.add_argument_group("estimator (paper section III-B)")
+    for flag in ESTIMATOR_FLAGS.flags:
+        if flag.field == "slow_forgetting":
+            # None (the paper's single filter) is spelled 0 on the command line
+            slow = EstimatorConfig().slow_forgetting
+            default: float = 0.0 if slow is None else slow
+        else:
+            default = field_default(EstimatorConfig, flag.field, float)
+        helptext = flag.help
+        if flag.field == "forgetting":
+            helptext += f" (paper: {PAPER_FORGETTING})"
+        group.add_argument(flag.flag, type=flag.parse, default=default, help=helptext)
+
+
+def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
+    """Return the :class:`EstimatorConfig` of the estimator flags (other fields: defaults).
+
+    Raises
+    ------
+    ConfigError
+        If the settings are invalid; the message names the flag.
+    """
+    from terratrac.estimation.estimator import EstimatorConfig
+
+    values = {f.field: getattr(args, f.dest) for f in ESTIMATOR_FLAGS.flags}
+    if values["slow_forgetting"] == 0:
+        values["slow_forgetting"] = None
+    try:
+        return EstimatorConfig(**values)
+    except ValueError as exc:
+        raise ESTIMATOR_FLAGS.error(exc, args) from None
+
+
+# -- ROS 2 topic map -----------------------------------------------------------
+def add_topic_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--map INPUT=TOPIC[:JOINT]`` (repeatable) and ``--topics FILE.toml``."""
+    group = parser.add_argument_group("ROS 2 bags (default: the suggested mapping)")
+    group.add_argument(
+        "--map",
+        action="append",
+        default=[],
+        metavar="INPUT=TOPIC[:JOINT]",
+        help="ROS 2 bag topic for an input (repeatable)",
+    )
+    group.add_argument("--topics", type=Path, help="ROS 2 topic map TOML file ([map] table)")
+
+
+def topic_map_from_args(args: argparse.Namespace) -> Mapping[str, str] | Path | None:
+    """Return the topic map of ``--map`` flags or the ``--topics`` file (None: suggested).
+
+    Raises
+    ------
+    InputError
+        If both are given, or a ``--map`` is not ``INPUT=TOPIC[:JOINT]``.
+    """
+    if args.topics is not None and args.map:
+        raise InputError("give either --topics FILE.toml or --map flags, not both")
+    if args.topics is not None:
+        topics: Path = args.topics
+        return topics
+    if not args.map:
+        return None
+    mapping: dict[str, str] = {}
+    for item in args.map:
+        name, sep, topic = item.partition("=")
+        if not sep or not name or not topic:
+            raise InputError(f"--map expects INPUT=TOPIC[:JOINT], got '{item}'")
+        mapping[name.strip()] = topic.strip()
+    return mapping
+
+
+# -- output paths --------------------------------------------------------------
+def check_output_dir(path: Path) -> None:
+    """Raise :class:`InputError` (naming ``path``) if its directory does not exist."""
+    if not path.parent.is_dir():
+        raise InputError(f"output directory '{path.parent}' does not exist", source=str(path))
+
+
+def check_figure_path(path: Path) -> None:
+    """Raise :class:`InputError` (naming ``path``) unless it is a writable figure path."""
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(
+            f"figure must be {', '.join(FIGURE_SUFFIXES[:-1])} or {FIGURE_SUFFIXES[-1]}",
+            source=str(path),
+        )
+    check_output_dir(path)

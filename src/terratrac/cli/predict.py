@@ -1,0 +1,68 @@
+"""``terratrac predict``: RCI (eq. 9), Bn (eq. 2) and the traction limits from one measurement."""
+
+from __future__ import annotations
+
+import argparse
+
+from terratrac.cli._common import (
+    EXIT_OK,
+    Parser,
+    Subparsers,
+    add_command,
+    fraction,
+    positive,
+    print_result,
+)
+from terratrac.cli._options import add_robot_options, robot_from_args
+
+NAME = "predict"
+SUMMARY = "RCI, Bn and maximum traction from one slip and sinkage"
+EXAMPLE = "terratrac predict --slip 0.1 --sinkage-m 0.015 --json"
+
+
+def register(subparsers: Subparsers[Parser]) -> None:
+    """Add the ``predict`` command."""
+    parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run)
+    parser.add_argument("--slip", type=fraction, required=True, help="slip ratio S, in (0, 1]")
+    parser.add_argument("--sinkage-m", type=positive, required=True, help="wheel sinkage z [m]")
+    add_robot_options(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print RCI (Willoughby eq. 9), Bn (eq. 2), the peak of eq. 5 and the traction envelope."""
+    from terratrac.models.brixius import mobility_number, traction_peak
+    from terratrac.models.envelope import traction_envelope
+    from terratrac.models.willoughby import rci_from_sinkage
+
+    robot = robot_from_args(args)
+    tire = robot.tire
+    load_kn = robot.wheel_load_kn
+    rci_kpa = rci_from_sinkage(
+        args.sinkage_m,
+        args.slip,
+        load_kn,
+        tire.width_m,
+        tire.diameter_m,
+        tire.section_height_m,
+        tire.deflection_m,
+    )
+    bn = mobility_number(
+        rci_kpa, tire.width_m, tire.diameter_m, load_kn, tire.section_height_m, tire.deflection_m
+    )
+    peak = traction_peak(bn, tire.coefficients)
+    envelope = traction_envelope(peak.mu_peak, load_kn)
+    print_result(
+        {
+            "slip": args.slip,
+            "sinkage_m": args.sinkage_m,
+            "load_kn": load_kn,
+            "rci_kpa": rci_kpa,
+            "mobility_number": bn,
+            "mu_peak": peak.mu_peak,
+            "slip_peak": peak.slip_peak,
+            "max_traction_kn": envelope.max_traction_kn,
+            "min_traction_kn": envelope.min_traction_kn,
+        },
+        args.json,
+    )
+    return EXIT_OK

@@ -1,0 +1,100 @@
+"""``terratrac reproduce``: the paper's Table II and figures, with a Markdown report."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from terratrac.cli._common import (
+    EXIT_OK,
+    Parser,
+    Subparsers,
+    add_command,
+    count,
+    parameter_default,
+    print_result,
+)
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.report import ReproductionResult
+
+NAME = "reproduce"
+SUMMARY = "reproduce the paper's Table II and Fig. 3, 4, 9-13 with a Markdown report"
+EXAMPLE = "terratrac reproduce --out results/ --seeds 20"
+
+
+def _job() -> Callable[..., ReproductionResult]:
+    """Return the reproduction job (imported here only: it moves to ``terratrac.reproduce``)."""
+    from terratrac.report import reproduce
+
+    return reproduce
+
+
+def register(subparsers: Subparsers[Parser]) -> None:
+    """Add the ``reproduce`` command (defaults: the reproduction job's)."""
+    reproduce = _job()
+    parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run)
+    parser.add_argument(
+        "--out", type=Path, required=True, help="output directory (created; parent must exist)"
+    )
+    parser.add_argument(
+        "--seeds",
+        type=count,
+        default=parameter_default(reproduce, "seeds", int),
+        help="noise seeds per terrain",
+    )
+    parser.add_argument(
+        "--coverage-runs",
+        type=count,
+        default=parameter_default(reproduce, "coverage_runs", int),
+        help="runs per terrain for the coverage of the 95 %% intervals",
+    )
+    parser.add_argument(
+        "--validation-cases",
+        type=count,
+        default=parameter_default(reproduce, "validation_cases", int),
+        help="random cases of the traversability check against the simulator",
+    )
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=parameter_default(reproduce, "progress", bool),
+        help="progress bar over the runs on stderr",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the job into ``--out``; print Table II (text) or the result (``--json``)."""
+    result = _job()(
+        args.out,
+        seeds=args.seeds,
+        progress=args.progress,
+        coverage_runs=args.coverage_runs,
+        validation_cases=args.validation_cases,
+    )
+    if args.json:
+        print_result(result.to_dict(), True)
+        return EXIT_OK
+    table = {
+        f"{r.terrain} {r.method}": (
+            f"mu_p {r.mu_peak_error_pct:.2f} +/- {r.mu_peak_ci95_pct:.2f} %, "
+            f"S_p {r.slip_peak_error_pct:.2f} +/- {r.slip_peak_ci95_pct:.2f} % "
+            f"(paper {r.paper_mu_peak_error_pct:g} / {r.paper_slip_peak_error_pct:g} %)"
+        )
+        for r in result.table2
+    }
+    print_result(
+        {
+            "out_dir": str(result.out_dir),
+            "seeds": result.seeds,
+            "table2": table,
+            "transition_time_s": result.transition_time_s,
+            "runtime_s": result.runtime_s,
+            "report": str(result.out_dir / "report.md"),
+            "files": len(result.files),
+        },
+        False,
+    )
+    return EXIT_OK
