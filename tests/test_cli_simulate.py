@@ -216,7 +216,9 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
     data = res.json()
     assert data["seeds"] == 2
     assert len(data["table2"]) == 6
-    assert data["runtime_s"] > 0
+    # natural JSON types (not strings of numbers)
+    assert isinstance(data["runtime_s"], float)
+    assert all(isinstance(row["mu_peak_error_pct"], float) for row in data["table2"])
     assert (out / "report.md").is_file()
     assert (out / "table2.csv").is_file()
     assert res.err == ""  # no progress bar when asked not to

@@ -360,7 +360,11 @@ def add_topic_options(parser: argparse.ArgumentParser) -> None:
         metavar="INPUT=TOPIC[:JOINT]",
         help="ROS 2 bag topic for an input (repeatable)",
     )
-    group.add_argument("--topics", type=Path, help="ROS 2 topic map TOML file ([map] table)")
+    group.add_argument(
+        "--topics",
+        type=Path,
+        help="ROS 2 topic map TOML file ([map] table; default: none, see --map)",
+    )
 
 
 def topic_map_from_args(args: argparse.Namespace) -> Mapping[str, str] | Path | None:

@@ -29,8 +29,10 @@ def register(subparsers: Subparsers[Parser]) -> None:
         default=list(PAPER_FIG3_BN),
         help="mobility numbers Bn [-] (the paper's Fig. 3)",
     )
-    parser.add_argument("--out", type=Path, help="figure file (.png, .svg or .pdf)")
-    parser.add_argument("--csv", type=Path, help="write the curve points as CSV")
+    parser.add_argument(
+        "--out", type=Path, help="figure file (.png, .svg or .pdf; default: no figure)"
+    )
+    parser.add_argument("--csv", type=Path, help="write the curve points as CSV (default: no CSV)")
     add_tire_choice(parser, friction_curves)
 
 

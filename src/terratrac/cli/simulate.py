@@ -37,7 +37,9 @@ def register(subparsers: Subparsers[Parser]) -> None:
     add_scenario_options(parser)
     parser.add_argument("--out", type=Path, required=True, help="drive log (.csv or .parquet)")
     parser.add_argument(
-        "--plot", type=Path, help="figure of speed, slip and sinkage (.png, .svg or .pdf)"
+        "--plot",
+        type=Path,
+        help="figure of speed, slip and sinkage (.png, .svg or .pdf; default: no figure)",
     )
     parser.add_argument(
         "--controller",

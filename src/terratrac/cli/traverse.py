@@ -69,13 +69,14 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--terrain",
         type=_terrain(UNIFORM_TERRAINS),
         metavar="|".join([*UNIFORM_TERRAINS, "RCI_KPA"]),
-        help="terrain preset or a rating cone index [kPa]",
+        help="terrain preset or a rating cone index [kPa] (default: from --from-log)",
     )
     parser.add_argument(
         "--from-log",
         type=Path,
         metavar="EST.csv",
-        help="take the terrain (RCI and its interval) from the last valid row of an estimate",
+        help="take the terrain (RCI and its interval) from the last valid row of an estimate "
+        "(default: none; give --terrain)",
     )
     slope, payload, speed = CLIMB_FLAGS.flags
     parser.add_argument(slope.flag, type=slope.parse, required=True, help=slope.help)
