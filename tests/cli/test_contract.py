@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from cli_helpers import assert_bad_input, run_cli, snapshot, willoughby_log
+
 from terratrac.cli import COMMANDS, build_parser
 from terratrac.cli._options import (
     ESTIMATOR_FLAGS,
@@ -113,6 +113,42 @@ def test_traverse_help_lists_the_terrain_presets_and_the_chart_speed(capsys):
     speed = " ".join(_help_block(out, "--speed-mps").split())
     assert "(default: 0.0)" in speed
     assert f"{VALIDATION_TEST.speed_mps:g} m/s" in speed
+
+
+# -- every command has help with an example -----------------------------------
+def _subcommands() -> list[str]:
+    parser = build_parser()
+    choices: dict[str, object] = {}
+    for action in parser._actions:
+        if getattr(action, "choices", None) and hasattr(action, "_name_parser_map"):
+            choices.update(action.choices)
+    return sorted(choices)
+
+
+def test_known_subcommands_are_registered():
+    assert {"peak", "predict", "fit-peak-models", "curves", "estimate"} <= set(_subcommands())
+
+
+@pytest.mark.parametrize("command", _subcommands())
+def test_subcommand_help_exits_0_and_shows_an_example(capsys, command):
+    result = run_cli(capsys, command, "--help")
+    assert result.code == 0
+    assert "example" in result.out.lower()
+    assert f"terratrac {command}" in result.out
+
+
+def test_top_level_help_exits_0_and_shows_an_example(capsys):
+    result = run_cli(capsys, "--help")
+    assert result.code == 0
+    assert "example" in result.out.lower()
+
+
+def test_unknown_subcommand_exits_2_with_one_line(capsys):
+    result = run_cli(capsys, "frobnicate")
+    assert result.code == 2
+    assert "Traceback" not in result.err
+    assert len(result.err_lines) == 1
+    assert "frobnicate" in result.err
 
 
 # -- defaults are the library's ------------------------------------------------

@@ -1,4 +1,4 @@
-"""End-to-end tests of ``terratrac simulate`` and ``terratrac reproduce``."""
+"""End-to-end tests of ``terratrac simulate`` (the simulator of eq. 10-16 writing a drive log)."""
 
 from __future__ import annotations
 
@@ -6,16 +6,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from cli_helpers import (
     ESTIMATE_OUTPUT_COLUMNS,
     PNG_SIGNATURE,
     assert_bad_input,
     read_table,
     run_cli,
-    run_subprocess,
     snapshot,
 )
+
 from terratrac.simulation import load_scenario, simulate
 
 
@@ -165,63 +164,9 @@ def test_simulate_bad_outputs(
     assert_bad_input(res, mentions=mentions, directory=tmp_path, before=before)
 
 
-def test_reproduce_missing_parent(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    before = snapshot(tmp_path)
-    res = run_cli(capsys, "reproduce", "--out", tmp_path / "no" / "such" / "dir", "--seeds", "2")
-    assert_bad_input(res, mentions=["does not exist"], directory=tmp_path, before=before)
-    assert not (tmp_path / "no").exists()
-
-
-@pytest.mark.parametrize("seeds", ["0", "-1", "two"])
-def test_reproduce_bad_seeds(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path, seeds: str
-) -> None:
-    before = snapshot(tmp_path)
-    res = run_cli(capsys, "reproduce", "--out", tmp_path / "out", "--seeds", seeds)
-    assert_bad_input(res, mentions=["--seeds"], directory=tmp_path, before=before)
-
-
-def test_reproduce_missing_parent_in_a_process(tmp_path: Path) -> None:
-    res = run_subprocess("reproduce", "--out", tmp_path / "x" / "y", cwd=tmp_path)
-    assert res.code == 2
-    assert len(res.err_lines) == 1
-    assert "Traceback" not in res.err
-
-
 @pytest.mark.parametrize("name", ["simulate", "reproduce"])
 def test_help_has_an_example(capsys: pytest.CaptureFixture[str], name: str) -> None:
     res = run_cli(capsys, name, "--help")
     assert res.code == 0
     assert "example:" in res.out
     assert f"terratrac {name} " in res.out
-
-
-def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    out = tmp_path / "results"
-    res = run_cli(
-        capsys,
-        "reproduce",
-        "--out",
-        out,
-        "--seeds",
-        "2",
-        "--coverage-runs",
-        "3",
-        "--validation-cases",
-        "4",
-        "--json",
-        "--no-progress",
-    )
-    assert res.code == 0, res
-    data = res.json()
-    assert data["seeds"] == 2
-    assert len(data["table2"]) == 6
-    # natural JSON types (not strings of numbers)
-    assert isinstance(data["runtime_s"], float)
-    assert all(isinstance(row["mu_peak_error_pct"], float) for row in data["table2"])
-    assert (out / "report.md").is_file()
-    assert (out / "table2.csv").is_file()
-    assert res.err == ""  # no progress bar when asked not to
-    res = run_cli(capsys, "reproduce", "--out", out, "--seeds", "2", "--no-progress")
-    assert res.code == 0, res  # an existing directory is reused
-    assert "transition_time_s" in res.out

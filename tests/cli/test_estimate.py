@@ -1,0 +1,146 @@
+"""End-to-end tests of ``terratrac estimate`` on CSV and Parquet drive logs."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_helpers import (
+    ESTIMATE_OUTPUT_COLUMNS,
+    default_robot,
+    ln_rci_noise_std,
+    read_table,
+    run_cli,
+    speed_slip_noise,
+    willoughby_log,
+    write_table,
+)
+
+
+@pytest.fixture
+def slip_log(tmp_path) -> Path:
+    path = tmp_path / "run.csv"
+    willoughby_log(path)
+    return path
+
+
+def test_estimate_output_has_the_estimate_columns(capsys, tmp_path, slip_log):
+    out = tmp_path / "est.csv"
+    result = run_cli(capsys, "estimate", slip_log, "--out", out, "--json")
+    assert result.code == 0
+    table = read_table(out)
+    for column in ESTIMATE_OUTPUT_COLUMNS:
+        assert column in table, column
+    assert len(table["time_s"]) == 400
+    assert any(table["valid"])
+
+
+def test_estimate_carries_extra_input_columns_through(capsys, tmp_path, slip_log):
+    out = tmp_path / "est.csv"
+    assert run_cli(capsys, "estimate", slip_log, "--out", out).code == 0
+    table = read_table(out)
+    assert table["true_rci_kpa"] == [200.0] * 400
+    logged = read_table(slip_log)
+    assert table["sinkage_m"] == logged["sinkage_m"]
+    assert table["time_s"] == logged["time_s"]
+
+
+def test_estimate_json_summary_has_samples_valid_and_final(capsys, tmp_path, slip_log):
+    result = run_cli(capsys, "estimate", slip_log, "--out", tmp_path / "est.csv", "--json")
+    summary = result.json()
+    assert summary["samples"] == 400
+    assert 0 < summary["valid_samples"] <= 400
+    assert isinstance(summary["final"], dict)
+    assert math.isfinite(summary["final"]["rci_kpa"])
+
+
+def _rci_tolerance(per_sample_std: float) -> float:
+    # Tolerance on ln RCI of the final estimate, from the noise of the log. On
+    # steady soil the estimator outputs an exponentially weighted mean of the
+    # per-sample ln RCI (the slow filter, forgetting 0.99, or the fast one, 0.93,
+    # when they disagree). In steady state such a mean of i.i.d. samples of std
+    # sigma has std sigma * sqrt((1 - lam) / (1 + lam)); the fast filter is the
+    # worst case (0.19 sigma). Five of those standard deviations: a correct
+    # estimator fails with probability < 1e-6 (and the seed is fixed anyway).
+    lam = 0.93
+    return 5.0 * per_sample_std * math.sqrt((1 - lam) / (1 + lam))
+
+
+def test_estimate_final_rci_within_noise_of_truth_from_slip_column(capsys, tmp_path):
+    log = tmp_path / "run.csv"
+    willoughby_log(log, rci_kpa=200.0, slip=0.1, slip_noise=0.002, sinkage_noise_rel=0.02, seed=1)
+    summary = run_cli(capsys, "estimate", log, "--json").json()
+    # Per-sample std of ln RCI from eq. 9: hypot(0.002 / (5 * 0.1), 0.6 * 0.02) = 0.0126.
+    tol = _rci_tolerance(ln_rci_noise_std(0.1, 0.002, 0.02))
+    assert 0.005 < tol < 0.02  # about 1 % of RCI: the check is not vacuous
+    assert abs(math.log(summary["final"]["rci_kpa"] / 200.0)) < tol
+
+
+def test_estimate_final_rci_within_noise_of_truth_from_speeds(capsys, tmp_path):
+    log = tmp_path / "run.csv"
+    cols = willoughby_log(log, speeds=True, slip=0.1, speed_noise=0.003, seed=2)
+    assert "slip" not in cols
+    out = tmp_path / "est.csv"
+    summary = run_cli(capsys, "estimate", log, "--out", out, "--json").json()
+    robot = default_robot()
+    wheel = 1.0 / (robot.radius_m * 0.9)
+    slip_std = speed_slip_noise(0.1, 1.0, wheel, 0.003)
+    tol = _rci_tolerance(ln_rci_noise_std(0.1, slip_std, 0.02))
+    assert abs(math.log(summary["final"]["rci_kpa"] / 200.0)) < tol
+    # The slip column of the output is eq. 1 from the speeds.
+    table = read_table(out)
+    assert np.nanmean(table["slip"]) == pytest.approx(0.1, abs=5 * slip_std / math.sqrt(400))
+
+
+def test_estimate_writes_parquet_output(capsys, tmp_path, slip_log):
+    out = tmp_path / "est.parquet"
+    assert run_cli(capsys, "estimate", slip_log, "--out", out).code == 0
+    assert out.read_bytes()[:4] == b"PAR1"
+    table = read_table(out)
+    for column in (*ESTIMATE_OUTPUT_COLUMNS, "true_rci_kpa"):
+        assert column in table, column
+    csv_out = tmp_path / "est.csv"
+    assert run_cli(capsys, "estimate", slip_log, "--out", csv_out).code == 0
+    np.testing.assert_array_equal(
+        np.asarray(table["rci_kpa"], dtype=float),
+        np.asarray(read_table(csv_out)["rci_kpa"], dtype=float),
+    )
+
+
+def test_estimate_reads_parquet_log(capsys, tmp_path):
+    log = tmp_path / "run.parquet"
+    willoughby_log(log, seed=3)
+    summary = run_cli(capsys, "estimate", log, "--json").json()
+    assert summary["samples"] == 400
+    assert summary["final"]["rci_kpa"] == pytest.approx(200.0, rel=0.02)
+
+
+def test_estimate_text_output_shows_the_final_estimate(capsys, slip_log):
+    result = run_cli(capsys, "estimate", slip_log)
+    assert result.code == 0
+    assert "valid_samples" in result.out
+    assert "final:" in result.out
+    assert "rci_kpa" in result.out
+
+
+def test_estimate_no_informative_sample_exits_1_with_one_line(capsys, tmp_path):
+    log = tmp_path / "still.csv"
+    n = 50
+    write_table(
+        log,
+        {
+            "time_s": np.arange(n) * 0.01,
+            "slip": np.zeros(n),
+            "sinkage_m": np.full(n, 0.01),
+        },
+    )
+    result = run_cli(capsys, "estimate", log, "--json")
+    assert result.code == 1
+    assert "Traceback" not in result.err
+    assert len(result.err_lines) == 1
+    assert str(log) in result.err
+    summary = result.json()
+    assert summary["valid_samples"] == 0
+    assert summary["final"] is None

@@ -1,0 +1,58 @@
+"""End-to-end tests of ``terratrac peak`` (eq. 5 and the paper's eq. 6-7)."""
+
+from __future__ import annotations
+
+import pytest
+from cli_helpers import run_cli
+
+from terratrac.models.brixius import paper_peak_friction, paper_peak_slip, traction_peak
+from terratrac.models.coefficients import COEFFICIENT_SETS
+
+PEAK_KEYS = {
+    "mobility_number",
+    "mu_peak",
+    "slip_peak",
+    "mu_peak_braking",
+    "slip_peak_braking",
+    "mu_peak_paper",
+    "slip_peak_paper",
+}
+
+
+def test_peak_json_has_documented_keys(capsys):
+    result = run_cli(capsys, "peak", "--bn", 10, "--json")
+    assert result.code == 0
+    assert result.err == ""
+    assert set(result.json()) >= PEAK_KEYS
+
+
+def test_peak_json_exact_peak_matches_library(capsys):
+    data = run_cli(capsys, "peak", "--bn", 10, "--json").json()
+    peak = traction_peak(10.0)
+    assert data["mobility_number"] == 10.0
+    assert data["mu_peak"] == pytest.approx(peak.mu_peak, rel=1e-12)
+    assert data["slip_peak"] == pytest.approx(peak.slip_peak, rel=1e-12)
+    assert data["mu_peak_braking"] == pytest.approx(-peak.mu_peak, rel=1e-12)
+    assert data["slip_peak_braking"] == pytest.approx(-peak.slip_peak, rel=1e-12)
+
+
+def test_peak_json_paper_regressions_match_eq6_eq7_by_hand(capsys):
+    data = run_cli(capsys, "peak", "--bn", 10, "--json").json()
+    assert data["mu_peak_paper"] == pytest.approx(0.932 * 10 / (9.557 + 10), rel=1e-12)
+    assert data["slip_peak_paper"] == pytest.approx(0.6943 * 10 / (6.0487 + 10), rel=1e-12)
+    assert data["mu_peak_paper"] == pytest.approx(paper_peak_friction(10.0), rel=1e-12)
+    assert data["slip_peak_paper"] == pytest.approx(paper_peak_slip(10.0), rel=1e-12)
+
+
+def test_peak_radial_ply_uses_radial_coefficients(capsys):
+    data = run_cli(capsys, "peak", "--bn", 10, "--tire", "radial-ply", "--json").json()
+    expected = traction_peak(10.0, COEFFICIENT_SETS["radial-ply"])
+    assert data["mu_peak"] == pytest.approx(expected.mu_peak, rel=1e-12)
+    assert data["mu_peak"] != pytest.approx(traction_peak(10.0).mu_peak, rel=1e-6)
+
+
+def test_peak_text_output_lists_the_values(capsys):
+    result = run_cli(capsys, "peak", "--bn", 10)
+    assert result.code == 0
+    assert "mu_peak" in result.out
+    assert f"{traction_peak(10.0).mu_peak:.6g}" in result.out
