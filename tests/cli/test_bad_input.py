@@ -4,6 +4,8 @@ value or flag, no file written; and the exit codes of a real ``python -m terratr
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -266,3 +268,21 @@ def test_python_m_terratrac_no_informative_sample_exits_1(tmp_path):
     assert "Traceback" not in result.err
     assert len(result.err_lines) == 1
     assert result.json()["valid_samples"] == 0
+
+
+def test_python_m_terratrac_closed_stdout_exits_without_traceback(tmp_path):
+    # like `terratrac peak --bn 10 | head -0`: the reader is gone before the first write
+    # (the pipe is closed while the child is still importing, ~0.1 s before it prints)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "terratrac", "peak", "--bn", "10"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdout is not None
+    assert proc.stderr is not None
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141
+    assert "Traceback" not in err
+    assert err == ""

@@ -12,6 +12,7 @@ import dataclasses
 import inspect
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -27,6 +28,8 @@ EXIT_BAD_INPUT = 2
 """Bad input: a flag, a file, a value."""
 EXIT_INTERRUPTED = 130
 """Stopped by Ctrl-C (128 + SIGINT, as a shell reports it)."""
+EXIT_BROKEN_PIPE = 141
+"""The reader of stdout went away (``terratrac ... | head``): 128 + SIGPIPE, as shells say."""
 
 T = TypeVar("T")
 Subparsers = argparse._SubParsersAction  # argparse's type of add_subparsers()
@@ -243,7 +246,8 @@ def run_command(args: argparse.Namespace) -> int:
         The handler's exit code; :data:`EXIT_INVALID` on
         :class:`~terratrac.errors.NoInformativeSamplesError`;
         :data:`EXIT_BAD_INPUT` on any other
-        :class:`~terratrac.errors.TerratracError`; :data:`EXIT_INTERRUPTED` on Ctrl-C.
+        :class:`~terratrac.errors.TerratracError`; :data:`EXIT_INTERRUPTED` on Ctrl-C;
+        :data:`EXIT_BROKEN_PIPE` when stdout is closed early.
     """
     run: Handler = args.run
     try:
@@ -259,6 +263,12 @@ def run_command(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("terratrac: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # Python's recipe (signal module docs): point stdout at devnull so that
+        # the interpreter's final flush does not raise again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 def _one_line(message: object) -> str:
