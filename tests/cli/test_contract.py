@@ -49,7 +49,8 @@ def _help_block(help_text: str, option: str) -> str:
         if start.match(line):
             block = [line]
             for nxt in lines[i + 1 :]:
-                if not nxt.strip() or nxt.lstrip().startswith("-") or not nxt.startswith(" "):
+                # an entry starts at indent 2; its wrapped help lines are indented further
+                if not nxt.strip() or not nxt.startswith("   "):
                     break
                 block.append(nxt)
             return "\n".join(block)

@@ -117,7 +117,8 @@ def preset_or_file(kind: str, names: Sequence[str]) -> Callable[[str], str]:
     """
 
     def parse(text: str) -> str:
-        if text in names or text.endswith(".toml") or Path(text).exists():
+        # the library's rule (presets.read_preset_or_file), checked here to name the flag
+        if text in names or Path(text).suffix == ".toml" or Path(text).exists():
             return text
         known = ", ".join(names)
         raise argparse.ArgumentTypeError(
@@ -129,7 +130,7 @@ def preset_or_file(kind: str, names: Sequence[str]) -> Callable[[str], str]:
 
 # -- defaults read from the library --------------------------------------------
 def parameter_default(function: Callable[..., object], name: str, kind: type[T]) -> T:
-    """Default of parameter ``name`` of ``function`` (so that the CLI never types it again).
+    """Return the default of parameter ``name`` of ``function`` (never typed again here).
 
     Raises
     ------
@@ -144,7 +145,7 @@ def parameter_default(function: Callable[..., object], name: str, kind: type[T])
 
 
 def field_default(cls: type[object], name: str, kind: type[T]) -> T:
-    """Default of dataclass field ``name`` of ``cls``.
+    """Return the default of dataclass field ``name`` of ``cls`` (never typed again here).
 
     Raises
     ------

@@ -94,7 +94,7 @@ class FlagTable:
         """Return the flag of a key path (``tire.deflection_m``) or a field (``deflection_m``)."""
         leaf = key.rsplit(".", 1)[-1]
         for flag in self.flags:
-            if key in (flag.key, flag.field) or leaf == flag.field:
+            if key == flag.key or leaf == flag.field:
                 return flag
         return None
 
@@ -228,7 +228,7 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
 
 # -- scenario ------------------------------------------------------------------
 def scenario_flags() -> FlagTable:
-    """Scenario overrides: flag, key path in a scenario TOML file, type, help, choices."""
+    """Return the scenario overrides: flag, key path in a scenario TOML file, type, help."""
     from terratrac.simulation.sensors import NoiseMode
 
     return FlagTable(

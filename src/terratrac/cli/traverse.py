@@ -14,6 +14,7 @@ from terratrac.cli._common import (
     any_finite,
     non_negative,
     parameter_default,
+    positive,
     print_result,
 )
 from terratrac.cli._options import Flag, FlagTable, add_robot_options, robot_from_args
@@ -42,8 +43,7 @@ CLIMB_FLAGS = FlagTable(
 
 
 def _terrain(names: tuple[str, ...]) -> Callable[[str], float | str]:
-    """Argparse type of ``--terrain``: a uniform terrain preset, or an RCI [kPa] > 0."""
-    from terratrac.cli._common import positive
+    """Return the argparse type of ``--terrain``: a uniform terrain preset, or an RCI [kPa]."""
 
     def parse(text: str) -> float | str:
         if text in names:
