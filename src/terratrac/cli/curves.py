@@ -38,9 +38,9 @@ def register(subparsers: Subparsers[Parser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the figure and/or the CSV; both appear, or neither."""
-    from terratrac.plotting.friction import friction_curves, plot_friction_curves
     from terratrac.io import open_writer
     from terratrac.models.coefficients import COEFFICIENT_SETS
+    from terratrac.plotting.friction import friction_curves, plot_friction_curves
 
     if args.out is None and args.csv is None:
         raise InputError("give --out FIG.png and/or --csv POINTS.csv")

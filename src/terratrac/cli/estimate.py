@@ -63,17 +63,18 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and args.out.resolve() == args.log.resolve():
         raise InputError("would overwrite the input log", source=str(args.out))
     progress = sys.stderr.isatty() if args.progress is None else args.progress
-    summary = estimate_log(
+    result = estimate_log(
         args.log, args.out, robot, config, topics=topic_map_from_args(args), progress=progress
     )
+    summary = result.to_dict()
     if args.json:
         print_result(summary, True)
     else:
-        final = summary.pop("final")
+        summary.pop("final")
         print_result(summary, False)
-        if final is not None:
-            print_result({"final": {k: final[k] for k in FINAL_TEXT_KEYS}}, False)
-    if summary["valid_samples"] == 0:
+        if result.final is not None:
+            print_result({"final": {k: result.final[k] for k in FINAL_TEXT_KEYS}}, False)
+    if result.valid_samples == 0:
         raise NoInformativeSamplesError(
             f"{args.log}: no valid estimate: no sample had slip and sinkage above their noise floor"
         )
