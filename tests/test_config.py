@@ -251,6 +251,28 @@ def test_by_name_reads_a_name_and_writes_it_back():
     assert str(err) == "f: inner: unknown inner 'huge'"
 
 
+def test_former_key_reads_the_old_name_and_writes_the_new_one():
+    # the scenario noise keys were renamed to the estimator's names (slip_sigma -> slip_noise)
+    old = {"mode": "sensor", "slip_sigma": 0.01, "sinkage_sigma_m": 0.002}
+    noise = parse(NoiseModel, old)
+    assert noise == NoiseModel(mode="sensor", slip_noise=0.01, sinkage_noise_m=0.002)
+    written = to_document(noise)
+    assert "slip_sigma" not in written
+    assert written["slip_noise"] == 0.01
+    assert written["sinkage_noise_m"] == 0.002
+
+
+def test_former_key_and_current_key_together_are_refused():
+    err = _error(parse, NoiseModel, {"slip_sigma": 0.01, "slip_noise": 0.02}, source="f")
+    assert err.key == "slip_sigma"
+    assert "either slip_noise or its former name slip_sigma" in str(err)
+
+
+def test_former_key_is_checked_like_the_current_one():
+    err = _error(parse, NoiseModel, {"slip_sigma": -0.1}, source="f")
+    assert err.key == "slip_noise"
+
+
 def test_a_class_declares_its_error_type_and_nested_tables_inherit_it():
     with pytest.raises(OuterError) as info:
         parse(Strict, {"inner": {"x": 0.0}})

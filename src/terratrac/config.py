@@ -74,6 +74,7 @@ __all__ = [
     "ByName",
     "Constraint",
     "FieldSpec",
+    "FormerKey",
     "Finite",
     "Increasing",
     "Interval",
@@ -282,6 +283,18 @@ class KeyRequired:
 
 
 @dataclass(frozen=True, slots=True)
+class FormerKey:
+    """An older name of the key that documents may still use (read, never written).
+
+    ``Annotated[float, FormerKey("slip_sigma")]`` reads ``slip_sigma = 0.005``
+    into the field; :func:`to_document` writes the current name. Giving both
+    names is an error.
+    """
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
 class ByName(Generic[T]):
     """A nested object that a document may give by name (a preset) instead of a table.
 
@@ -330,6 +343,7 @@ class FieldSpec:
     unit: str | None
     by_name: ByName[object] | None
     required: bool
+    former: tuple[str, ...] = ()
 
     def describe(self) -> str:
         """Return the field as text: ``a number [m], > 0`` (for help texts and documentation)."""
@@ -425,6 +439,7 @@ def field_specs(cls: type) -> tuple[FieldSpec, ...]:
                 unit=next((e.symbol for e in extras if isinstance(e, Unit)), None),
                 by_name=next((e for e in extras if isinstance(e, ByName)), None),
                 required=not has_default or any(isinstance(e, KeyRequired) for e in extras),
+                former=tuple(e.name for e in extras if isinstance(e, FormerKey)),
             )
         )
     _SPECS[cls] = tuple(specs)
@@ -625,12 +640,21 @@ def _parse(
         raise error(f"must be a table, got {data!r}", key=prefix)
     specs = field_specs(cls)
     known = [s.name for s in specs] + [s.by_name.key for s in specs if s.by_name and s.by_name.key]
+    former = {old: s.name for s in specs for old in s.former}
     for k in data:
-        if k not in known:
+        if k not in known and k not in former:
             hint = did_you_mean(str(k), known)
             raise error(
                 f"unknown key{hint}; known keys: {', '.join(known)}", key=join_key(prefix, k)
             )
+    if former:
+        data = dict(data)
+        for old, name in former.items():
+            if old in data:
+                if name in data:
+                    msg = f"give either {join_key(prefix, name)} or its former name {old}, not both"
+                    raise error(msg, key=join_key(prefix, old))
+                data[name] = data.pop(old)
     kwargs: dict[str, object] = {}
     for spec in specs:
         key = join_key(prefix, spec.name)

@@ -23,7 +23,7 @@ from terratrac.cli._options import (
     estimator_config_from_args,
     robot_from_args,
 )
-from terratrac.errors import ConfigError, InputError, RobotError
+from terratrac.errors import ConfigError, InputError
 from terratrac.estimation.estimator import EstimatorConfig
 from terratrac.robot import load_robot, preset_names
 from terratrac.simulation import scenario_names
@@ -354,7 +354,7 @@ def _args(**values: object) -> argparse.Namespace:
     "error",
     [
         ConfigError("must be below the section height", key="tire.deflection_m"),  # schema
-        RobotError("must be below the section height", column="deflection_m"),  # today
+        InputError("must be below the section height", column="deflection_m"),  # a column
         ValueError("deflection_m must be below the section height"),  # a plain check
     ],
     ids=["config_key_path", "input_column", "value_error_message"],

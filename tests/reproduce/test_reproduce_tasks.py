@@ -28,9 +28,9 @@ def test_every_run_once() -> None:
 
 
 def test_noise_factor_scales_the_slip_noise_and_tells_the_estimator() -> None:
-    base = load_scenario("firm").noise.slip_sigma
+    base = load_scenario("firm").noise.slip_noise
     scenario, config = task_scenario(RunTask("firm", 3, 2.0, 5.0))
-    assert scenario.noise.slip_sigma == pytest.approx(2.0 * base)
+    assert scenario.noise.slip_noise == pytest.approx(2.0 * base)
     assert config.slip_noise == pytest.approx(2.0 * base)
     assert (scenario.seed, scenario.duration_s) == (3, 5.0)
     plain, default = task_scenario(RunTask("firm", 3, 1.0, 5.0))

@@ -161,7 +161,7 @@ def test_toml_round_trip_with_custom_robot_and_noise(tmp_path):
     from dataclasses import replace
 
     custom = replace(
-        scenario, robot=robot, noise=NoiseModel(mode="sensor", sinkage_sigma_m=0.001), seed=9
+        scenario, robot=robot, noise=NoiseModel(mode="sensor", sinkage_noise_m=0.001), seed=9
     )
     path = tmp_path / "custom.toml"
     path.write_text(scenario_to_toml(custom), encoding="utf-8")
@@ -171,7 +171,7 @@ def test_toml_round_trip_with_custom_robot_and_noise(tmp_path):
 def test_overrides_replace_duration_seed_and_noise_mode():
     s = load_scenario("grass", duration_s=5.0, seed=11, noise_mode="sensor")
     assert (s.duration_s, s.seed, s.noise.mode) == (5.0, 11, "sensor")
-    assert s.noise.slip_sigma == load_scenario("grass").noise.slip_sigma
+    assert s.noise.slip_noise == load_scenario("grass").noise.slip_noise
 
 
 @pytest.mark.parametrize(
@@ -205,7 +205,7 @@ GOOD = load_scenario("sandy")
         (lambda t: t.replace("duration_s = 26.0", "duration_s = -1.0"), "duration_s"),
         (lambda t: t.replace("duration_s = 26.0\n", ""), "duration_s"),
         (lambda t: t.replace('mode = "paper"', 'mode = "loud"'), "noise.mode"),
-        (lambda t: t.replace("slip_sigma = 0.005", "slip_sigma = -0.1"), "noise.slip_sigma"),
+        (lambda t: t.replace("slip_noise = 0.005", "slip_noise = -0.1"), "noise.slip_noise"),
         (lambda t: t.replace("rci_kpa = 200.0", "rci_kpa = 0.0", 1), "terrain.segments[0].rci_kpa"),
         (lambda t: t.replace("seed = 1", "seed = 1.5"), "seed"),
         (lambda t: t.replace('robot = "default"', 'robot = "tank"'), "robot"),

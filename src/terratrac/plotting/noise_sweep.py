@@ -22,7 +22,7 @@ class NoiseSweepPoint(Protocol):
         """Scored method."""
 
     @property
-    def slip_sigma(self) -> float:
+    def slip_noise(self) -> float:
         """Slip-noise standard deviation [-]."""
 
     @property
@@ -56,9 +56,9 @@ def plot_noise_sweep(rows: Sequence[NoiseSweepPoint], path: str | Path) -> None:
     for i, terrain in enumerate(terrains):
         for method, style in zip(methods, _METHOD_STYLES, strict=False):
             sel = [r for r in rows if r.terrain == terrain and r.method == method]
-            sel.sort(key=lambda r: r.slip_sigma)
+            sel.sort(key=lambda r: r.slip_noise)
             ax.errorbar(
-                [r.slip_sigma for r in sel],
+                [r.slip_noise for r in sel],
                 [r.mu_peak_error_pct for r in sel],
                 yerr=[0.0 if math.isnan(r.mu_peak_ci95_pct) else r.mu_peak_ci95_pct for r in sel],
                 fmt=style,

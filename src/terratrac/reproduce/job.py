@@ -270,7 +270,7 @@ def reproduce(
     table2 = table2_rows({t: scores(t, 1.0, seeds) for t in TERRAINS})
     sweep: list[NoiseSweepRow] = []
     for terrain in TERRAINS:
-        base = load_scenario(terrain).noise.slip_sigma
+        base = load_scenario(terrain).noise.slip_noise
         for factor in NOISE_FACTORS:
             sweep += noise_sweep_rows(
                 terrain, factor, base * factor, scores(terrain, factor, n_noise)

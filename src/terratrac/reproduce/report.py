@@ -367,7 +367,7 @@ def _figure_values(inp: ReportInputs) -> dict[str, object]:
     }
 
 
-def _sweep_values(inp: ReportInputs, slip_sigma: float) -> dict[str, object]:
+def _sweep_values(inp: ReportInputs, slip_noise: float) -> dict[str, object]:
     def point(terrain: str, method: str, factor: float) -> NoiseSweepRow:
         return next(
             x
@@ -397,7 +397,7 @@ def _sweep_values(inp: ReportInputs, slip_sigma: float) -> dict[str, object]:
         for terrain in TERRAINS
         for method in METHODS
     ]
-    header = ("terrain", "method", *[f"{f:g}x ({f * slip_sigma:g})" for f in NOISE_FACTORS])
+    header = ("terrain", "method", *[f"{f:g}x ({f * slip_noise:g})" for f in NOISE_FACTORS])
     return {
         "noise_factors": ", ".join(f"{f:g}" for f in NOISE_FACTORS),
         "noise_seeds": inp.noise_seeds,
@@ -677,8 +677,8 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
         "run_length": f"{inp.duration_s if inp.duration_s is not None else sandy.duration_s:g} s",
         "workers_text": f"{inp.workers} worker process{'es' if inp.workers > 1 else ''}",
         "runtime_s": f"{inp.runtime_s:.1f}",
-        "slip_sigma": f"{noise.slip_sigma:g}",
-        "sinkage_rel_pct": f"{100 * noise.sinkage_rel_sigma:g}",
+        "slip_noise": f"{noise.slip_noise:g}",
+        "sinkage_rel_pct": f"{100 * noise.sinkage_noise_rel:g}",
         "settle_band": f"{100 * SETTLE_TOLERANCE:g} %",
         "transition_change_s": f"{inp.transition.change_s:.2f}",
         "transition_settle_s": fmt(inp.transition.settle_s, 3),
@@ -699,7 +699,7 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
     }
     values |= _table2_values(inp)
     values |= _figure_values(inp)
-    values |= _sweep_values(inp, noise.slip_sigma)
+    values |= _sweep_values(inp, noise.slip_noise)
     values |= _coverage_values(inp)
     values |= _maneuver_values(inp)
     return values

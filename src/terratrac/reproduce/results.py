@@ -214,7 +214,7 @@ class NoiseSweepRow(Result):
         ``exact`` or ``paper-regression``.
     noise_factor
         Slip-noise standard deviation as a multiple of the scenario's [-].
-    slip_sigma
+    slip_noise
         The slip-noise standard deviation [-].
     mu_peak_error_pct, mu_peak_ci95_pct
         Mean over seeds of the MAPE of mu_p and its 95 % half-width [%].
@@ -225,7 +225,7 @@ class NoiseSweepRow(Result):
     terrain: str
     method: str
     noise_factor: float
-    slip_sigma: float
+    slip_noise: float
     mu_peak_error_pct: float
     mu_peak_ci95_pct: float
     seeds: int

@@ -422,7 +422,7 @@ def table2_rows(scores: Mapping[str, Sequence[RunScore]]) -> tuple[Table2Row, ..
 
 
 def noise_sweep_rows(
-    terrain: str, noise_factor: float, slip_sigma: float, runs: Sequence[RunScore]
+    terrain: str, noise_factor: float, slip_noise: float, runs: Sequence[RunScore]
 ) -> tuple[NoiseSweepRow, ...]:
     """Aggregate the runs of one terrain and noise level into one row per method.
 
@@ -432,7 +432,7 @@ def noise_sweep_rows(
         Scenario preset.
     noise_factor
         Slip noise as a multiple of the preset's [-].
-    slip_sigma
+    slip_noise
         The slip-noise standard deviation [-].
     runs
         The runs' scores, one per seed.
@@ -445,7 +445,7 @@ def noise_sweep_rows(
     rows = []
     for method in METHODS:
         mu, ci, n = mean_ci95(r.error(method).mu_peak_error_pct for r in runs)
-        rows.append(NoiseSweepRow(terrain, method, noise_factor, slip_sigma, mu, ci, n))
+        rows.append(NoiseSweepRow(terrain, method, noise_factor, slip_noise, mu, ci, n))
     return tuple(rows)
 
 

@@ -36,7 +36,7 @@ DEFAULT_SEEDS = 20
 """Noise seeds per terrain for Table II."""
 
 NOISE_FACTORS: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0)
-"""Slip-noise levels of the noise sweep, as multiples of the scenario's ``slip_sigma``."""
+"""Slip-noise levels of the noise sweep, as multiples of the scenario's ``slip_noise``."""
 
 NOISE_SWEEP_SEEDS = 5
 """Seeds per terrain and noise level in the noise sweep (at most the Table II seeds)."""
@@ -115,8 +115,8 @@ def task_scenario(task: RunTask) -> tuple[Scenario, EstimatorConfig]:
     scenario = load_scenario(task.scenario, duration_s=task.duration_s, seed=task.seed)
     config = EstimatorConfig()
     if task.noise_factor != 1.0:
-        sigma = scenario.noise.slip_sigma * task.noise_factor
-        scenario = replace(scenario, noise=replace(scenario.noise, slip_sigma=sigma))
+        sigma = scenario.noise.slip_noise * task.noise_factor
+        scenario = replace(scenario, noise=replace(scenario.noise, slip_noise=sigma))
         config = replace(config, slip_noise=sigma)
     return scenario, config
 

@@ -16,7 +16,7 @@ A scenario file (presets in ``terratrac/data/scenarios``, see
 
     [noise]                      # see terratrac.simulation.sensors
     mode = "paper"
-    slip_sigma = 0.005
+    slip_noise = 0.005
 
     [controller]                 # PI speed controller gains
     kp_n_per_mps = 4000.0

@@ -6,14 +6,14 @@ from ``numpy.random.default_rng(seed)`` in a fixed order, so a run is
 reproducible per seed:
 
 ``paper``
-    noise put directly on the slip (``slip_sigma``, absolute, default 0.005) and
-    on the sinkage (``sinkage_rel_sigma``, multiplicative, default 5 % of the
+    noise put directly on the slip (``slip_noise``, absolute, default 0.005) and
+    on the sinkage (``sinkage_noise_rel``, multiplicative, default 5 % of the
     true sinkage); body speed and wheel speed are written clean. The log then
     has a ``slip`` column, which the estimator uses instead of eq. 1.
 ``sensor``
-    noise on the raw sensors: body speed (``body_speed_sigma_mps``, default
-    0.01 m/s), wheel speed (``wheel_speed_sigma_radps``, default 0.01 rad/s)
-    and sinkage (``sinkage_sigma_m``, absolute, default 0.5 mm); the log has no
+    noise on the raw sensors: body speed (``body_speed_noise_mps``, default
+    0.01 m/s), wheel speed (``wheel_speed_noise_radps``, default 0.01 rad/s)
+    and sinkage (``sinkage_noise_m``, absolute, default 0.5 mm); the log has no
     ``slip`` column, the estimator computes slip from the speeds (eq. 1).
 
 The measured wheel is the front-left wheel. Sinkage readings are not clipped: a
@@ -27,7 +27,7 @@ from typing import Annotated, Literal, get_args
 
 import numpy as np
 
-from terratrac.config import NonNegative, Unit, validate
+from terratrac.config import FormerKey, NonNegative, Unit, validate
 from terratrac.models._array import FloatArray
 
 NoiseMode = Literal["paper", "sensor"]
@@ -43,25 +43,31 @@ class NoiseModel:
     mode
         ``"paper"`` (noise on slip and sinkage) or ``"sensor"`` (noise on body
         speed, wheel speed and sinkage); see the module docstring.
-    slip_sigma
+    slip_noise
         Paper mode: standard deviation of the additive slip noise [-].
-    sinkage_rel_sigma
+    sinkage_noise_rel
         Paper mode: standard deviation of the multiplicative sinkage noise, as a
         fraction of the true sinkage [-].
-    body_speed_sigma_mps
+    body_speed_noise_mps
         Sensor mode: body speed noise [m/s].
-    wheel_speed_sigma_radps
+    wheel_speed_noise_radps
         Sensor mode: wheel speed noise [rad/s].
-    sinkage_sigma_m
+    sinkage_noise_m
         Sensor mode: additive sinkage noise [m].
     """
 
     mode: NoiseMode = "paper"
-    slip_sigma: Annotated[float, NonNegative, Unit("-")] = 0.005
-    sinkage_rel_sigma: Annotated[float, NonNegative, Unit("-")] = 0.05
-    body_speed_sigma_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.01
-    wheel_speed_sigma_radps: Annotated[float, NonNegative, Unit("rad/s")] = 0.01
-    sinkage_sigma_m: Annotated[float, NonNegative, Unit("m")] = 0.0005
+    slip_noise: Annotated[float, NonNegative, FormerKey("slip_sigma"), Unit("-")] = 0.005
+    sinkage_noise_rel: Annotated[float, NonNegative, FormerKey("sinkage_rel_sigma"), Unit("-")] = (
+        0.05
+    )
+    body_speed_noise_mps: Annotated[
+        float, NonNegative, FormerKey("body_speed_sigma_mps"), Unit("m/s")
+    ] = 0.01
+    wheel_speed_noise_radps: Annotated[
+        float, NonNegative, FormerKey("wheel_speed_sigma_radps"), Unit("rad/s")
+    ] = 0.01
+    sinkage_noise_m: Annotated[float, NonNegative, FormerKey("sinkage_sigma_m"), Unit("m")] = 0.0005
 
     def __post_init__(self) -> None:
         validate(self)
@@ -123,10 +129,10 @@ def measure(
     rng = np.random.default_rng(seed)
     count = body_speed_mps.shape[0]
     if noise.mode == "paper":
-        noisy_slip = slip + noise.slip_sigma * rng.standard_normal(count)
-        noisy_z = sinkage_m * (1.0 + noise.sinkage_rel_sigma * rng.standard_normal(count))
+        noisy_slip = slip + noise.slip_noise * rng.standard_normal(count)
+        noisy_z = sinkage_m * (1.0 + noise.sinkage_noise_rel * rng.standard_normal(count))
         return Measurements(body_speed_mps.copy(), wheel_speed_radps.copy(), noisy_slip, noisy_z)
-    v = body_speed_mps + noise.body_speed_sigma_mps * rng.standard_normal(count)
-    w = wheel_speed_radps + noise.wheel_speed_sigma_radps * rng.standard_normal(count)
-    z = sinkage_m + noise.sinkage_sigma_m * rng.standard_normal(count)
+    v = body_speed_mps + noise.body_speed_noise_mps * rng.standard_normal(count)
+    w = wheel_speed_radps + noise.wheel_speed_noise_radps * rng.standard_normal(count)
+    z = sinkage_m + noise.sinkage_noise_m * rng.standard_normal(count)
     return Measurements(v, w, None, z)

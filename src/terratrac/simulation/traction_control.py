@@ -292,8 +292,8 @@ class SimulatedAxleSensors:
             for i in AXLES
         ]
         if nz.mode == "paper":
-            slip = [state.slip[i] + nz.slip_sigma * draws[i][0] for i in AXLES]
-            sinkage = [z[i] * (1.0 + nz.sinkage_rel_sigma * draws[i][1]) for i in AXLES]
+            slip = [state.slip[i] + nz.slip_noise * draws[i][0] for i in AXLES]
+            sinkage = [z[i] * (1.0 + nz.sinkage_noise_rel * draws[i][1]) for i in AXLES]
             return AxleMeasurements(
                 time_s=state.time_s,
                 body_speed_mps=state.body_speed_mps,
@@ -304,13 +304,13 @@ class SimulatedAxleSensors:
                 slip_measured=True,
             )
         # one body-speed sensor, drawn from the front stream
-        v = state.body_speed_mps + nz.body_speed_sigma_mps * draws[FRONT][0]
+        v = state.body_speed_mps + nz.body_speed_noise_mps * draws[FRONT][0]
         omega = [
-            state.wheel_speed_radps[i] + nz.wheel_speed_sigma_radps * draws[i][1] for i in AXLES
+            state.wheel_speed_radps[i] + nz.wheel_speed_noise_radps * draws[i][1] for i in AXLES
         ]
         r = self.robot.radius_m
         slip = [slip_ratio_scalar(v, omega[i], r, self.standstill_mps) for i in AXLES]
-        sinkage = [z[i] + nz.sinkage_sigma_m * draws[i][2] for i in AXLES]
+        sinkage = [z[i] + nz.sinkage_noise_m * draws[i][2] for i in AXLES]
         return AxleMeasurements(
             time_s=state.time_s,
             body_speed_mps=v,
@@ -338,15 +338,15 @@ def estimator_config_for(noise: NoiseModel) -> EstimatorConfig:
     tiny = 1e-6
     if noise.mode == "paper":
         return EstimatorConfig(
-            slip_noise=max(noise.slip_sigma, tiny),
-            sinkage_noise_rel=max(noise.sinkage_rel_sigma, tiny),
+            slip_noise=max(noise.slip_noise, tiny),
+            sinkage_noise_rel=max(noise.sinkage_noise_rel, tiny),
             sinkage_noise_m=0.0,
         )
     return EstimatorConfig(
-        body_speed_noise_mps=max(noise.body_speed_sigma_mps, tiny),
-        wheel_speed_noise_radps=noise.wheel_speed_sigma_radps,
+        body_speed_noise_mps=max(noise.body_speed_noise_mps, tiny),
+        wheel_speed_noise_radps=noise.wheel_speed_noise_radps,
         sinkage_noise_rel=0.0,
-        sinkage_noise_m=max(noise.sinkage_sigma_m, tiny),
+        sinkage_noise_m=max(noise.sinkage_noise_m, tiny),
     )
 
 
