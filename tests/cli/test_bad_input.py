@@ -186,7 +186,7 @@ def _out_equals_input_other_spelling(tmp):
 
 def _predict_deflection_above_section_height(tmp):
     return ["predict", "--slip", "0.1", "--sinkage-m", "0.01", "--deflection-m", "0.3"], [
-        "deflection_m"
+        "--deflection-m"
     ]
 
 

@@ -182,7 +182,7 @@ def test_robot_defaults_are_the_default_preset_unchanged():
         ),
         (
             ["reproduce", "--out", "x"],
-            "terratrac.report:reproduce",
+            "terratrac.reproduce:reproduce",
             ["seeds", "coverage_runs", "validation_cases", "progress"],
         ),
     ],
@@ -339,8 +339,7 @@ def test_bad_override_message_keeps_the_library_reason(capsys, tmp_path):
         capsys, "predict", "--slip", "0.1", "--sinkage-m", "0.01", "--deflection-m", "0.5"
     )
     assert result.err.strip() == (
-        "terratrac: error: --deflection-m: deflection_m must be in "
-        "[0, section_height_m=0.2), got 0.5"
+        "terratrac: error: --deflection-m: must be in [0, section_height_m=0.2), got 0.5"
     )
 
 

@@ -61,7 +61,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=parameter_default(reproduce, "progress", bool),
-        help="progress bar over the runs on stderr",
+        help="progress bar over the runs on stderr (shown only when stderr is a terminal)",
     )
 
 
