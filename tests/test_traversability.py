@@ -211,6 +211,7 @@ def test_probability_go_is_the_integral_over_the_log_normal():
         assert traverse(ROBOT, float(rci), slope).go == (rci >= crit)
 
 
+@pytest.mark.slow
 def test_small_validation_run_agrees():
     """Random cases: traverse's go/no-go against simulated climbs.
 

@@ -31,6 +31,7 @@ def test_reproduce_missing_parent_in_a_process(tmp_path: Path) -> None:
     assert "Traceback" not in res.err
 
 
+@pytest.mark.slow
 def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     out = tmp_path / "results"
     res = run_cli(

@@ -15,6 +15,8 @@ from terratrac.simulation.dynamics import (
 )
 from terratrac.terrain import TerrainProfile, TerrainSegment
 
+pytestmark = pytest.mark.slow  # a tight-tolerance Radau run (~15 s on 2 cores)
+
 ROBOT = load_robot("default")
 # Everything that makes the problem hard, in 10 s: start from rest (stiff slip ODE),
 # an RCI change under each axle in turn, a 12 deg climb (a jump in load and force), a
