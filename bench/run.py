@@ -8,8 +8,9 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 2. Simulator: realtime factor and speed against ``solve_ivp`` (``simulation_bench``).
 3. Fault recovery: samples until the estimate is back after each kind of fault.
 4. Traction control against velocity control, steepest slope, traversability.
-5. Memory: ``terratrac estimate`` on a 10-million-row CSV in a subprocess under
-   ``/usr/bin/time -v``, next to a read-only pass over the same file.
+5. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
+   each in a subprocess under ``/usr/bin/time -v``, next to a read-only pass over
+   the same file (``python bench/run.py memory [ROWS]`` runs this one alone).
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ def _peak_rss_mb(stderr: str) -> float:
     return int(match.group(1)) / 1024 if match else float("nan")
 
 
-def memory_bench(rows: int = ROWS) -> None:
-    """Estimate a large CSV through the CLI; print peak RSS and rows/s."""
+def memory_bench(rows: int = ROWS, outputs: tuple[str, ...] = ("parquet", "csv")) -> None:
+    """Estimate a large CSV through the CLI to each output format; print peak RSS and rows/s."""
     time_bin = shutil.which("time") or "/usr/bin/time"
     terratrac = [sys.executable, "-m", "terratrac"]
     with tempfile.TemporaryDirectory(prefix="terratrac-bench-") as tmp:
@@ -55,33 +56,38 @@ def memory_bench(rows: int = ROWS) -> None:
         io_bench.generate(source, rows)
         size_mb = source.stat().st_size / 2**20
         base, base_rss = io_bench.run_child("read", source, Path())
-        out = Path(tmp) / "estimate.parquet"
-        cmd = [time_bin, "-v", *terratrac, "estimate", str(source), "--out", str(out), "--json"]
-        start = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        seconds = time.perf_counter() - start
-        if proc.returncode not in (0, 1):
-            sys.exit(f"terratrac estimate failed:\n{proc.stderr}")
-        summary = json.loads(proc.stdout.strip().splitlines()[-1])
-        rss = _peak_rss_mb(proc.stderr)
-        print(f"memory: {rows:,} rows ({size_mb:,.0f} MB CSV) -> Parquet estimates")
+        print(f"memory: {rows:,} rows ({size_mb:,.0f} MB CSV) -> estimates")
         print(
-            f"  read only          {base['rows'] / base['seconds']:>12,.0f} rows/s"
+            f"  read only              {base['rows'] / base['seconds']:>12,.0f} rows/s"
             f"   peak RSS {base_rss:6.0f} MB   (baseline)"
         )
-        verdict = "PASS" if rss < PEAK_RSS_TARGET_MB else "MISS"
-        print(
-            f"  terratrac estimate {summary['samples'] / seconds:>12,.0f} rows/s"
-            f"   peak RSS {rss:6.0f} MB   target < {PEAK_RSS_TARGET_MB:.0f} MB: {verdict}"
-        )
-        print(
-            f"  estimate / read-only: time x{seconds / base['seconds']:.1f}, "
-            f"memory x{rss / base_rss:.2f}; valid samples {summary['valid_samples']:,}"
-        )
+        for fmt in outputs:
+            out = Path(tmp) / f"estimate.{fmt}"
+            cmd = [time_bin, "-v", *terratrac, "estimate", str(source), "--out", str(out), "--json"]
+            start = time.perf_counter()
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            seconds = time.perf_counter() - start
+            if proc.returncode not in (0, 1):
+                sys.exit(f"terratrac estimate failed:\n{proc.stderr}")
+            summary = json.loads(proc.stdout.strip().splitlines()[-1])
+            rss = _peak_rss_mb(proc.stderr)
+            out.unlink(missing_ok=True)
+            verdict = "PASS" if rss < PEAK_RSS_TARGET_MB else "MISS"
+            print(
+                f"  estimate -> {fmt:<10} {summary['samples'] / seconds:>12,.0f} rows/s"
+                f"   peak RSS {rss:6.0f} MB   target < {PEAK_RSS_TARGET_MB:.0f} MB: {verdict}"
+            )
+            print(
+                f"    / read-only: time x{seconds / base['seconds']:.1f}, "
+                f"memory x{rss / base_rss:.2f}; valid samples {summary['valid_samples']:,}"
+            )
 
 
 def main() -> None:
-    """Run the three benchmarks in turn."""
+    """Run every benchmark in turn, or only the memory one with ``run.py memory [ROWS]``."""
+    if sys.argv[1:2] == ["memory"]:
+        memory_bench(int(sys.argv[2]) if len(sys.argv) > 2 else ROWS)
+        return
     print("== estimator ==")
     estimator_bench.main()
     print("\n== simulator ==")

@@ -43,7 +43,7 @@ from terratrac.io._common import (
 __all__ = ["CsvLogReader"]
 
 _SNIFF_BYTES = 64 * 1024
-_BLOCK_BYTES = 1 << 20
+_BLOCK_BYTES = 1 << 18
 _OTHER_DELIMITERS = {";": "';' (semicolon)", "\t": "a tab", "|": "'|'"}
 _CONVERSION = re.compile(r"column #(\d+): CSV conversion error to double: invalid value '(.*)'")
 _COLUMN_COUNT = re.compile(r"Expected (\d+) columns, got (\d+)")

@@ -171,9 +171,14 @@ class LogWriter:
         if codes is not None and categories is not None:
             # A categorical text column (e.g. the estimator's ``reason``): written as
             # a dictionary array, no per-row Python strings.
+            labels = [str(c).encode("utf-8") for c in categories]
+            offsets = np.zeros(len(labels) + 1, dtype=np.int32)
+            np.cumsum([len(b) for b in labels], out=offsets[1:])
             arrow = pa.DictionaryArray.from_arrays(
-                pa.array(np.asarray(codes, dtype=np.int32)),
-                pa.array([str(c) for c in categories], type=pa.string()),
+                _from_numpy(np.asarray(codes, dtype=np.int32)),
+                pa.StringArray.from_buffers(
+                    len(labels), pa.py_buffer(offsets), pa.py_buffer(b"".join(labels))
+                ),
             )
             if self._schema is not None and arrow.type != self._schema.field(name).type:
                 arrow = arrow.cast(self._schema.field(name).type)
@@ -189,7 +194,9 @@ class LogWriter:
                 arrow = arrow.cast(pa.string())
         elif array.dtype.kind in "iuf":
             # Integers too: a column typed int by its first chunk could not take floats later.
-            arrow = pa.array(array.astype(np.float64, copy=False))
+            arrow = _from_numpy(array.astype(np.float64, copy=False))
+        elif array.dtype.kind == "b":
+            arrow = _from_numpy(array)
         else:
             arrow = pa.array(array)
         if self._schema is not None:
@@ -280,6 +287,23 @@ class LogWriter:
             self.commit()
         else:
             self.abort()
+
+
+def _from_numpy(array: npt.NDArray[np.generic]) -> Any:
+    """Wrap a 1-D float64, int32 or bool NumPy array as an Arrow array (no nulls).
+
+    Built from the array's buffer (booleans bit-packed), not with
+    :func:`pyarrow.array`, which imports pandas where it is installed (45 MB
+    of a chunked job's memory); NaN stays NaN.
+    """
+    import pyarrow as pa
+
+    if array.dtype == np.bool_:
+        bits = np.packbits(array, bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), array.size, [None, pa.py_buffer(bits)])
+    kind = pa.from_numpy_dtype(array.dtype)
+    data = pa.py_buffer(np.ascontiguousarray(array))
+    return pa.Array.from_buffers(kind, array.size, [None, data])
 
 
 def open_writer(path: str | Path, columns: Sequence[str]) -> LogWriter:
