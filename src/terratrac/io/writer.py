@@ -299,7 +299,7 @@ def _from_numpy(array: npt.NDArray[np.generic]) -> Any:
     import pyarrow as pa
 
     if array.dtype == np.bool_:
-        bits = np.packbits(array, bitorder="little")
+        bits = np.packbits(array.astype(np.bool_, copy=False), bitorder="little")
         return pa.Array.from_buffers(pa.bool_(), array.size, [None, pa.py_buffer(bits)])
     kind = pa.from_numpy_dtype(array.dtype)
     data = pa.py_buffer(np.ascontiguousarray(array))
