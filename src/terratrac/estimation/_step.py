@@ -39,9 +39,8 @@ from __future__ import annotations
 
 import importlib
 import math
-import warnings
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -661,7 +660,6 @@ def kernels() -> Kernels:
     """
     if _KERNELS:
         return _KERNELS[0]
-    numba = importlib.import_module("numba")
     extending = importlib.import_module("numba.extending")
     nb = importlib.import_module("numba.core.types")
     for helper in _HELPERS:
@@ -685,14 +683,22 @@ def kernels() -> Kernels:
         nb.Array(b1, 1, "C"),
         nb.Array(nb.int8, 1, "C"),
     )
-    compiled = []
-    for fn, sig in ((step, step_sig), (run, run_sig)):
-        options = {"nogil": True, "error_model": "numpy"}
-        try:
-            compiled.append(numba.njit(sig, cache=True, **options)(fn))
-        except RuntimeError:  # "cannot cache function ...: no locator available"
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                compiled.append(numba.njit(sig, cache=False, **options)(fn))
-    _KERNELS.append(Kernels(*compiled))
+    compiled_step = cast(StepFunction, compile_cached(step, step_sig))
+    _KERNELS.append(Kernels(compiled_step, cast(RunFunction, compile_cached(run, run_sig))))
     return _KERNELS[0]
+
+
+def compile_cached(fn: Callable[..., object], signature: object) -> Callable[..., object]:
+    """Compile ``fn`` for ``signature`` with numba, cached on disk where possible.
+
+    numba finds a cache directory next to the source or in the user's cache
+    directory; where neither is writable it has no cache locator and raises
+    RuntimeError (OSError where writing fails): ``fn`` is then compiled in
+    memory, for this process only.
+    """
+    numba = importlib.import_module("numba")
+    options = {"nogil": True, "error_model": "numpy"}
+    try:
+        return cast(Callable[..., object], numba.njit(signature, cache=True, **options)(fn))
+    except (RuntimeError, OSError):  # "cannot cache function ...: no locator available"
+        return cast(Callable[..., object], numba.njit(signature, cache=False, **options)(fn))

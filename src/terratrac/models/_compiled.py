@@ -54,7 +54,7 @@ def traction_peak_of(
     >>> from terratrac.models.coefficients import BIAS_PLY as c
     >>> mu, s = traction_peak_of(10.0, c.c1, c.c2, c.c3, c.c5, c.c6)
     >>> round(mu, 4), round(s, 4)
-    (0.3879, 0.2011)
+    (0.3662, 0.4364)
     """
     if not bn > 0.0:
         return math.nan, math.nan

@@ -1,0 +1,155 @@
+"""Tests of the estimator's one step (estimation/_step.py) and of how it is compiled."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numba
+import numpy as np
+import pytest
+from test_estimator import ROBOT, batch, faulty_log, stream
+
+from terratrac.estimation import _step
+from terratrac.estimation.estimator import (
+    ESTIMATE_COLUMNS,
+    REASONS,
+    EstimatorConfig,
+    OnlineEstimator,
+)
+from terratrac.estimation.rls import RecursiveLeastSquares
+
+
+def test_stream_and_batch_are_bit_identical() -> None:
+    # One step serves both paths: not close, equal.
+    log = faulty_log(3)
+    table = batch(log)
+    rows = stream(ROBOT, log)
+    for col in ESTIMATE_COLUMNS:
+        np.testing.assert_array_equal(table[col], [getattr(r, col) for r in rows], err_msg=col)
+
+
+def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
+    # The compiled step against its own source run by the interpreter: numba must
+    # not change the arithmetic (no fast-math, no contraction, the same libm).
+    log = faulty_log(4)
+    est = OnlineEstimator(ROBOT)
+    state = _step.new_state(est.config.decel_window_samples)
+    out = np.empty(_step.N_OUTPUTS)
+    rows = stream(ROBOT, log)
+    with np.errstate(all="ignore"):  # NumPy scalars warn on NaN arithmetic, floats do not
+        for i, row in enumerate(rows):
+            code, valid, used = _step.step(
+                float(log["time_s"][i]),
+                float(log["sinkage_m"][i]),
+                math.nan,
+                math.nan,
+                float(log["slip"][i]),
+                math.nan,
+                _step.SLIP_GIVEN,
+                state,
+                est._settings,
+                out,
+                0,
+                1,
+            )
+            assert (REASONS[code], bool(valid), bool(used)) == (row.reason, row.valid, row.used)
+            np.testing.assert_array_equal(out, row[: _step.N_OUTPUTS])
+
+
+def test_update_and_update_many_can_be_mixed() -> None:
+    log = faulty_log(6)
+    whole = batch(log)
+    est = OnlineEstimator(ROBOT)
+    rows = [
+        est.update(float(log["time_s"][i]), float(log["sinkage_m"][i]), slip=float(log["slip"][i]))
+        for i in range(700)
+    ]
+    rest = est.update_many(log["time_s"][700:], log["sinkage_m"][700:], slip=log["slip"][700:])
+    for col in ESTIMATE_COLUMNS:
+        got = np.concatenate([[getattr(r, col) for r in rows], rest[col]])
+        np.testing.assert_array_equal(got, whole[col], err_msg=col)
+
+
+def test_reset_forgets_the_terrain_but_keeps_the_time_order() -> None:
+    log = faulty_log(7)
+    est = OnlineEstimator(ROBOT)
+    est.update_many(log["time_s"][:500], log["sinkage_m"][:500], slip=log["slip"][:500])
+    est.reset()
+    e = est.update(float(log["time_s"][499]), 0.01, slip=0.1)
+    assert e.reason == "time_not_increasing"
+    e = est.update(float(log["time_s"][500]), float(log["sinkage_m"][500]), slip=0.1)
+    assert e.reason == "warming_up"
+    assert not e.valid
+
+
+def test_filters_follow_the_object_form_rls() -> None:
+    # Filter A of the step against RecursiveLeastSquares fed the same moments: on a
+    # clean log with the outlier test disabled, every sample is accepted and A's
+    # estimate is the textbook filter's (the step's theta_A, via the held output
+    # of the paper's single filter, min_snr ~ 0).
+    cfg = EstimatorConfig(slow_forgetting=None, min_snr=1e-300, outlier_sigma=1e150)
+    log = faulty_log(8)
+    n = 400
+    t, z, s = log["time_s"][:n], log["sinkage_m"][:n], log["slip"][:n]
+    est = OnlineEstimator(ROBOT, cfg)
+    table = est.update_many(t, z, slip=s)
+    inv = est.sinkage_model
+    rls = RecursiveLeastSquares(cfg.forgetting)
+    noise = cfg.slip_noise**2
+    rel2 = cfg.sinkage_noise_rel**2
+    assert table["used"].sum() > 350
+    for i in range(n):
+        if table["used"][i]:  # a sample that passed the gates brings its moments
+            var_z = rel2 / (1 + rel2) * (z[i] * z[i])
+            phi, phi_sq, _ = inv.regressor_scalar(z[i], ROBOT.wheel_load_kn, var_z)
+            rls.update_moments(phi * s[i] / noise, phi_sq / noise)
+        else:  # any other only forgets
+            rls.update_moments(0.0, 0.0)
+        if table["valid"][i]:
+            # ln RCI = ln(theta) / 5; the object and the step run the same rls_step
+            want = math.log(rls.theta) / 5
+            assert math.log(table["rci_kpa"][i]) == pytest.approx(want, rel=1e-13)
+
+
+def test_chunk_of_zero_samples_changes_nothing() -> None:
+    est = OnlineEstimator(ROBOT)
+    before = est._state.copy()
+    table = est.update_many(np.empty(0), np.empty(0), slip=np.empty(0))
+    assert len(table) == 0
+    np.testing.assert_array_equal(est._state, before)
+
+
+def test_other_models_are_refused() -> None:
+    class Peak:
+        def peak(self, bn):  # pragma: no cover - never called
+            return bn, bn
+
+        def peak_scalar(self, bn):  # pragma: no cover - never called
+            return bn, bn
+
+    with pytest.raises(TypeError, match="BrixiusTraction"):
+        OnlineEstimator(ROBOT, traction_model=Peak())
+
+
+def test_no_writable_cache_compiles_in_memory_without_a_warning(monkeypatch) -> None:
+    # A locator list that finds no cache directory for a source file outside
+    # IPython: numba raises at decoration, and compile_cached falls back.
+    monkeypatch.setattr(numba.config, "CACHE_LOCATOR_CLASSES", "IPythonCacheLocator")
+
+    def twice(x):
+        return 2.0 * x
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RuntimeError, match="no locator"):
+            numba.njit("float64(float64)", cache=True)(twice)
+        compiled = _step.compile_cached(twice, "float64(float64)")
+    assert compiled(1.5) == 3.0
+
+
+def test_reason_code_names_are_not_shadowed() -> None:
+    # The step's module holds reason codes, state and settings indices side by side;
+    # a settings index named STANDSTILL once replaced the reason code of that name.
+    for code, reason in enumerate(REASONS):
+        assert getattr(_step, reason.upper()) == code
