@@ -12,8 +12,9 @@ measures, each as the best of 5 with :func:`time.perf_counter`:
   called with the same keyword arguments.
 
 The baselines are measured in the same run so that the ratios stay meaningful
-on a loaded machine. The first batch call also compiles the fold kernel (or
-loads it from numba's cache); that time is printed apart and not timed.
+on a loaded machine. Both paths run the same compiled step
+(:mod:`terratrac.estimation._step`); the first batch call compiles it (or loads
+it from numba's cache), and that time is printed apart and not timed.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def bench_batch(log: dict[str, np.ndarray]) -> None:
 
     start = time.perf_counter()
     estimate_batch(robot, t[:10], z[:10], slip=s[:10], config=config)
-    print(f"first batch call (kernel compile or cache load): {time.perf_counter() - start:.2f} s")
+    print(f"first batch call (step compile or cache load): {time.perf_counter() - start:.2f} s")
 
     table = estimate_batch(robot, t, z, slip=s, config=config)
     missing = [c for c in ESTIMATE_COLUMNS if c not in table.columns]

@@ -6,10 +6,13 @@ skips a sample), minimising the exponentially forgotten weighted cost
 
 .. math:: J_k(\theta) = \sum_{i \le k} \lambda^{k-i} w_i (x_i - \theta)^2 .
 
-The object form :class:`RecursiveLeastSquares` runs the textbook covariance
-update (gain K, covariance P); the procedural form :func:`rls_filter` runs the
-equivalent information form R = 1/P over whole arrays with two first-order IIR
-filters (``scipy.signal.lfilter``). The tests check they agree to round-off.
+The step :func:`rls_step` is the textbook covariance update (gain K,
+covariance P) on plain floats, written once: the object form
+:class:`RecursiveLeastSquares` calls it, and so does the estimator's compiled
+step (:mod:`terratrac.estimation._step`) for both of its filters. The
+procedural form :func:`rls_filter` runs the equivalent information form
+R = 1/P over whole arrays with two first-order IIR filters
+(``scipy.signal.lfilter``). The tests check they agree to round-off.
 
 The paper smooths its mobility number with this filter, forgetting factor 0.93
 (section IV-C).
