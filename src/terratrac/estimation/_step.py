@@ -21,7 +21,7 @@ In order, one step:
    against filter A, change detection, the innovation scale, one RLS step
    (:func:`~terratrac.estimation.rls.rls_step`) of the fast filter A and of the
    slow filter C with their sandwich variances, and the ``min_snr`` hold;
-5. writes the output (:func:`emit`): RCI and its interval, the mobility
+5. writes the output (:func:`emit`; 1-4 are :func:`advance`): RCI and its interval, the mobility
    number of eq. 2 (RCI times the tire factor over the load), the exact peak of
    eq. 5 and the traction envelope of eq. 17.
 
@@ -379,13 +379,14 @@ def fold(
 
 
 def emit(
-    state: FloatArray,
     par: FloatArray,
     t: float,
     s: float,
     x: float,
     load: float,
     valid: bool,
+    ln_rci: float,
+    sigma: float,
     out: FloatArray,
     i: int,
     n: int,
@@ -396,6 +397,7 @@ def emit(
     monotone chain RCI -> Bn = k RCI / W (eq. 2) -> (mu_p, S_p) (eq. 5) to the
     other intervals; the braking peak is the mirror of the driving one and the
     traction envelope of eq. 17 is ``[-mu_p W, mu_p W]``. NaN while not valid.
+    ``x`` is the sample's own ln RCI (eq. 9), ``load`` its wheel load [kN].
     """
     out[O_TIME * n + i] = t
     out[O_SLIP * n + i] = s
@@ -404,8 +406,8 @@ def emit(
         for k in range(O_RCI, N_OUTPUTS):
             out[k * n + i] = math.nan
         return
-    theta = state[HOLD_LN_RCI]
-    half = par[Z_CONF] * state[HOLD_SIGMA]
+    theta = ln_rci
+    half = par[Z_CONF] * sigma
     rci = math.exp(theta)
     rci_lo = math.exp(theta - half)
     rci_hi = math.exp(theta + half)
@@ -437,7 +439,7 @@ def emit(
     out[O_MIN_TRACTION * n + i] = -mu * load
 
 
-def step(
+def advance(
     t: float,
     z: float,
     v: float,
@@ -447,39 +449,15 @@ def step(
     mode: int,
     state: FloatArray,
     par: FloatArray,
-    out: FloatArray,
-    i: int,
-    n: int,
-) -> tuple[int, bool, bool]:
-    """Fold in one sample and write the estimate after it: the estimator's whole recursion.
-
-    Parameters
-    ----------
-    t
-        Sample time [s].
-    z
-        Measured sinkage [m].
-    v, om
-        Body speed [m/s] and wheel angular speed [rad/s] (NaN: not given).
-    s_in
-        Measured slip [-] (read when ``mode`` has :data:`SLIP_GIVEN`).
-    w_in
-        Wheel load [kN] (read when ``mode`` has :data:`LOAD_GIVEN`).
-    mode
-        :data:`SLIP_GIVEN` | :data:`LOAD_GIVEN` bits.
-    state
-        The state record (read and written).
-    par
-        The settings record.
-    out
-        Output buffer of ``21 * n`` floats; the estimate goes to column ``i``.
-    i, n
-        Column and number of columns of ``out``.
+) -> tuple[int, bool, bool, float, float, float]:
+    """Fold in one sample (steps 1-4 of the module docstring); see :func:`step`.
 
     Returns
     -------
     tuple
-        ``(reason code, valid, used)``.
+        ``(reason code, valid, used, slip, x, load)``: the flags, the slip [-],
+        the sample's own ln RCI (eq. 9, NaN where it has none) and the wheel
+        load [kN] it was taken at, for :func:`emit`.
     """
     code = OK
     reset = False
@@ -556,7 +534,55 @@ def step(
     valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
     if code == OK and not valid:
         code = WARMING_UP
-    emit(state, par, t, s, x, load, valid, out, i, n)
+    return code, valid, used, s, x, load
+
+
+def step(
+    t: float,
+    z: float,
+    v: float,
+    om: float,
+    s_in: float,
+    w_in: float,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+    out: FloatArray,
+    i: int,
+    n: int,
+) -> tuple[int, bool, bool]:
+    """Fold in one sample and write the estimate after it: the estimator's whole recursion.
+
+    Parameters
+    ----------
+    t
+        Sample time [s].
+    z
+        Measured sinkage [m].
+    v, om
+        Body speed [m/s] and wheel angular speed [rad/s] (NaN: not given).
+    s_in
+        Measured slip [-] (read when ``mode`` has :data:`SLIP_GIVEN`).
+    w_in
+        Wheel load [kN] (read when ``mode`` has :data:`LOAD_GIVEN`).
+    mode
+        :data:`SLIP_GIVEN` | :data:`LOAD_GIVEN` bits.
+    state
+        The state record (read and written).
+    par
+        The settings record.
+    out
+        Output buffer of ``21 * n`` floats; the estimate goes to column ``i``.
+    i, n
+        Column and number of columns of ``out``.
+
+    Returns
+    -------
+    tuple
+        ``(reason code, valid, used)``.
+    """
+    code, valid, used, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
+    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[HOLD_SIGMA], out, i, n)
     return code, valid, used
 
 
@@ -575,7 +601,7 @@ def run(
     used: NDArray[np.bool_],
     code: NDArray[np.int8],
 ) -> None:
-    """Run :func:`step` over a chunk of samples.
+    """Run :func:`step` over a chunk of samples: :func:`advance` for each, then :func:`emit`.
 
     ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
     one per sample or a single value for all (a column that is not given).
@@ -587,13 +613,37 @@ def run(
     dom = 1 if om.size == n else 0
     ds = 1 if s.size == n else 0
     dw = 1 if w.size == n else 0
+    # Pass 1, the recursion: advance() sample by sample. What emit() needs goes to
+    # rows of out that emit() overwrites (slip, ln RCI of the sample, load, and
+    # the held ln RCI and its sigma).
     for i in range(n):
-        c, ok, u = step(
-            t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par, out, i, n
+        c, ok, u, s_i, x_i, load = advance(
+            t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
         )
         code[i] = c
         valid[i] = ok
         used[i] = u
+        out[O_SLIP * n + i] = s_i
+        out[O_RCI_RAW * n + i] = x_i
+        out[O_BN * n + i] = load
+        out[O_RCI * n + i] = state[HOLD_LN_RCI]
+        out[O_RCI_LO * n + i] = state[HOLD_SIGMA]
+    # Pass 2, the output stage: the samples are independent here, so the processor
+    # overlaps their exponentials and peaks instead of waiting on each in turn.
+    for i in range(n):
+        emit(
+            par,
+            t[i],
+            out[O_SLIP * n + i],
+            out[O_RCI_RAW * n + i],
+            out[O_BN * n + i],
+            valid[i],
+            out[O_RCI * n + i],
+            out[O_RCI_LO * n + i],
+            out,
+            i,
+            n,
+        )
 
 
 StepFunction = Callable[
@@ -642,6 +692,7 @@ _HELPERS = (
     filter_step,
     fold,
     emit,
+    advance,
     step,
 )
 """The plain functions :func:`step` and :func:`run` call, registered with numba as jitable."""
