@@ -57,6 +57,14 @@ def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
             np.testing.assert_array_equal(out, row[: _step.N_OUTPUTS])
 
 
+def test_table_rows_are_the_streamed_estimates() -> None:
+    log = faulty_log(5)
+    rows = list(batch(log).rows())
+    # repr() of a float is exact (and NaN == NaN in it)
+    assert [repr(r) for r in rows] == [repr(r) for r in stream(ROBOT, log)]
+    assert all(type(v) in (float, bool, str) for v in rows[0])
+
+
 def test_update_and_update_many_can_be_mixed() -> None:
     log = faulty_log(6)
     whole = batch(log)

@@ -294,9 +294,10 @@ class EstimateTable:
         return import_pandas().DataFrame(self.columns)
 
     def rows(self) -> Iterator[Estimate]:
-        """Iterate the rows as :class:`Estimate` tuples."""
-        for i in range(len(self)):
-            yield Estimate(*(self.columns[c][i].item() for c in ESTIMATE_COLUMNS))
+        """Iterate the rows as :class:`Estimate` tuples (Python floats, bools and str)."""
+        columns = [self.columns[c].tolist() for c in ESTIMATE_COLUMNS]
+        for values in zip(*columns, strict=True):
+            yield _new_estimate(Estimate, values)
 
 
 @dataclass(frozen=True, slots=True)
@@ -312,7 +313,8 @@ class EstimateSummary(Result):
     used_samples
         Rows whose sample passed every gate.
     reasons
-        Number of rows per reason (see :data:`REASONS`), in order of appearance.
+        Number of rows per reason (see :data:`REASONS`), sorted by name (in a
+        merged summary, reasons that first appear in a later chunk follow).
     final
         The last valid estimate, float column name -> value; None when no row
         is valid.
