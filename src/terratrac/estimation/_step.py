@@ -4,8 +4,10 @@
 estimate after it. It is the only place where the estimator's recursion is
 written: :meth:`~terratrac.estimation.estimator.OnlineEstimator.update` calls it
 once per sample, and :meth:`~terratrac.estimation.estimator.OnlineEstimator.update_many`
-calls :func:`run`, a loop over the same :func:`step`. The stream and the batch
-therefore give the same numbers by construction.
+calls :func:`run`, which runs the two halves of the same step, :func:`advance`
+(the recursion, steps 1-4 below) for every sample of a chunk and then
+:func:`emit` (the output, step 5) for every sample. The stream and the batch
+therefore give the same numbers by construction, bit for bit.
 
 In order, one step:
 
@@ -21,7 +23,7 @@ In order, one step:
    against filter A, change detection, the innovation scale, one RLS step
    (:func:`~terratrac.estimation.rls.rls_step`) of the fast filter A and of the
    slow filter C with their sandwich variances, and the ``min_snr`` hold;
-5. writes the output (:func:`emit`; 1-4 are :func:`advance`): RCI and its interval, the mobility
+5. writes the output (:func:`emit`): RCI and its interval, the mobility
    number of eq. 2 (RCI times the tire factor over the load), the exact peak of
    eq. 5 and the traction envelope of eq. 17.
 
