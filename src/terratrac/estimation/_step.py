@@ -4,8 +4,10 @@
 estimate after it. It is the only place where the estimator's recursion is
 written: :meth:`~terratrac.estimation.estimator.OnlineEstimator.update` calls it
 once per sample, and :meth:`~terratrac.estimation.estimator.OnlineEstimator.update_many`
-calls :func:`run`, a loop over the same :func:`step`. The stream and the batch
-therefore give the same numbers by construction.
+calls :func:`run`, which runs the two halves of the same step, :func:`advance`
+(the recursion, steps 1-4 below) for every sample of a chunk and then
+:func:`emit` (the output, step 5) for every sample. The stream and the batch
+therefore give the same numbers by construction, bit for bit.
 
 In order, one step:
 
@@ -39,9 +41,8 @@ from __future__ import annotations
 
 import importlib
 import math
-import warnings
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -380,13 +381,14 @@ def fold(
 
 
 def emit(
-    state: FloatArray,
     par: FloatArray,
     t: float,
     s: float,
     x: float,
     load: float,
     valid: bool,
+    ln_rci: float,
+    sigma: float,
     out: FloatArray,
     i: int,
     n: int,
@@ -397,6 +399,7 @@ def emit(
     monotone chain RCI -> Bn = k RCI / W (eq. 2) -> (mu_p, S_p) (eq. 5) to the
     other intervals; the braking peak is the mirror of the driving one and the
     traction envelope of eq. 17 is ``[-mu_p W, mu_p W]``. NaN while not valid.
+    ``x`` is the sample's own ln RCI (eq. 9), ``load`` its wheel load [kN].
     """
     out[O_TIME * n + i] = t
     out[O_SLIP * n + i] = s
@@ -405,8 +408,8 @@ def emit(
         for k in range(O_RCI, N_OUTPUTS):
             out[k * n + i] = math.nan
         return
-    theta = state[HOLD_LN_RCI]
-    half = par[Z_CONF] * state[HOLD_SIGMA]
+    theta = ln_rci
+    half = par[Z_CONF] * sigma
     rci = math.exp(theta)
     rci_lo = math.exp(theta - half)
     rci_hi = math.exp(theta + half)
@@ -438,7 +441,7 @@ def emit(
     out[O_MIN_TRACTION * n + i] = -mu * load
 
 
-def step(
+def advance(
     t: float,
     z: float,
     v: float,
@@ -448,39 +451,15 @@ def step(
     mode: int,
     state: FloatArray,
     par: FloatArray,
-    out: FloatArray,
-    i: int,
-    n: int,
-) -> tuple[int, bool, bool]:
-    """Fold in one sample and write the estimate after it: the estimator's whole recursion.
-
-    Parameters
-    ----------
-    t
-        Sample time [s].
-    z
-        Measured sinkage [m].
-    v, om
-        Body speed [m/s] and wheel angular speed [rad/s] (NaN: not given).
-    s_in
-        Measured slip [-] (read when ``mode`` has :data:`SLIP_GIVEN`).
-    w_in
-        Wheel load [kN] (read when ``mode`` has :data:`LOAD_GIVEN`).
-    mode
-        :data:`SLIP_GIVEN` | :data:`LOAD_GIVEN` bits.
-    state
-        The state record (read and written).
-    par
-        The settings record.
-    out
-        Output buffer of ``21 * n`` floats; the estimate goes to column ``i``.
-    i, n
-        Column and number of columns of ``out``.
+) -> tuple[int, bool, bool, float, float, float]:
+    """Fold in one sample (steps 1-4 of the module docstring); see :func:`step`.
 
     Returns
     -------
     tuple
-        ``(reason code, valid, used)``.
+        ``(reason code, valid, used, slip, x, load)``: the flags, the slip [-],
+        the sample's own ln RCI (eq. 9, NaN where it has none) and the wheel
+        load [kN] it was taken at, for :func:`emit`.
     """
     code = OK
     reset = False
@@ -557,7 +536,55 @@ def step(
     valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
     if code == OK and not valid:
         code = WARMING_UP
-    emit(state, par, t, s, x, load, valid, out, i, n)
+    return code, valid, used, s, x, load
+
+
+def step(
+    t: float,
+    z: float,
+    v: float,
+    om: float,
+    s_in: float,
+    w_in: float,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+    out: FloatArray,
+    i: int,
+    n: int,
+) -> tuple[int, bool, bool]:
+    """Fold in one sample and write the estimate after it: the estimator's whole recursion.
+
+    Parameters
+    ----------
+    t
+        Sample time [s].
+    z
+        Measured sinkage [m].
+    v, om
+        Body speed [m/s] and wheel angular speed [rad/s] (NaN: not given).
+    s_in
+        Measured slip [-] (read when ``mode`` has :data:`SLIP_GIVEN`).
+    w_in
+        Wheel load [kN] (read when ``mode`` has :data:`LOAD_GIVEN`).
+    mode
+        :data:`SLIP_GIVEN` | :data:`LOAD_GIVEN` bits.
+    state
+        The state record (read and written).
+    par
+        The settings record.
+    out
+        Output buffer of ``21 * n`` floats; the estimate goes to column ``i``.
+    i, n
+        Column and number of columns of ``out``.
+
+    Returns
+    -------
+    tuple
+        ``(reason code, valid, used)``.
+    """
+    code, valid, used, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
+    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[HOLD_SIGMA], out, i, n)
     return code, valid, used
 
 
@@ -576,7 +603,7 @@ def run(
     used: NDArray[np.bool_],
     code: NDArray[np.int8],
 ) -> None:
-    """Run :func:`step` over a chunk of samples.
+    """Run :func:`step` over a chunk of samples: :func:`advance` for each, then :func:`emit`.
 
     ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
     one per sample or a single value for all (a column that is not given).
@@ -588,13 +615,37 @@ def run(
     dom = 1 if om.size == n else 0
     ds = 1 if s.size == n else 0
     dw = 1 if w.size == n else 0
+    # Pass 1, the recursion: advance() sample by sample. What emit() needs goes to
+    # rows of out that emit() overwrites (slip, ln RCI of the sample, load, and
+    # the held ln RCI and its sigma).
     for i in range(n):
-        c, ok, u = step(
-            t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par, out, i, n
+        c, ok, u, s_i, x_i, load = advance(
+            t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
         )
         code[i] = c
         valid[i] = ok
         used[i] = u
+        out[O_SLIP * n + i] = s_i
+        out[O_RCI_RAW * n + i] = x_i
+        out[O_BN * n + i] = load
+        out[O_RCI * n + i] = state[HOLD_LN_RCI]
+        out[O_RCI_LO * n + i] = state[HOLD_SIGMA]
+    # Pass 2, the output stage: the samples are independent here, so the processor
+    # overlaps their exponentials and peaks instead of waiting on each in turn.
+    for i in range(n):
+        emit(
+            par,
+            t[i],
+            out[O_SLIP * n + i],
+            out[O_RCI_RAW * n + i],
+            out[O_BN * n + i],
+            valid[i],
+            out[O_RCI * n + i],
+            out[O_RCI_LO * n + i],
+            out,
+            i,
+            n,
+        )
 
 
 StepFunction = Callable[
@@ -643,6 +694,7 @@ _HELPERS = (
     filter_step,
     fold,
     emit,
+    advance,
     step,
 )
 """The plain functions :func:`step` and :func:`run` call, registered with numba as jitable."""
@@ -661,7 +713,6 @@ def kernels() -> Kernels:
     """
     if _KERNELS:
         return _KERNELS[0]
-    numba = importlib.import_module("numba")
     extending = importlib.import_module("numba.extending")
     nb = importlib.import_module("numba.core.types")
     for helper in _HELPERS:
@@ -685,14 +736,22 @@ def kernels() -> Kernels:
         nb.Array(b1, 1, "C"),
         nb.Array(nb.int8, 1, "C"),
     )
-    compiled = []
-    for fn, sig in ((step, step_sig), (run, run_sig)):
-        options = {"nogil": True, "error_model": "numpy"}
-        try:
-            compiled.append(numba.njit(sig, cache=True, **options)(fn))
-        except RuntimeError:  # "cannot cache function ...: no locator available"
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                compiled.append(numba.njit(sig, cache=False, **options)(fn))
-    _KERNELS.append(Kernels(*compiled))
+    compiled_step = cast(StepFunction, compile_cached(step, step_sig))
+    _KERNELS.append(Kernels(compiled_step, cast(RunFunction, compile_cached(run, run_sig))))
     return _KERNELS[0]
+
+
+def compile_cached(fn: Callable[..., object], signature: object) -> Callable[..., object]:
+    """Compile ``fn`` for ``signature`` with numba, cached on disk where possible.
+
+    numba finds a cache directory next to the source or in the user's cache
+    directory; where neither is writable it has no cache locator and raises
+    RuntimeError (OSError where writing fails): ``fn`` is then compiled in
+    memory, for this process only.
+    """
+    numba = importlib.import_module("numba")
+    options = {"nogil": True, "error_model": "numpy"}
+    try:
+        return cast(Callable[..., object], numba.njit(signature, cache=True, **options)(fn))
+    except (RuntimeError, OSError):  # "cannot cache function ...: no locator available"
+        return cast(Callable[..., object], numba.njit(signature, cache=False, **options)(fn))
