@@ -1,25 +1,26 @@
-"""Scalar faces of model equations in a form numba can compile (floats in, floats out).
+"""The scalar faces of model equations, in a form numba can compile (floats in, floats out).
 
-The estimator's one step (:mod:`terratrac.estimation._step`) is compiled with
-numba's ``njit``; it cannot call methods of the model objects, which bind their
-parameters in dataclasses. The functions here re-express, with plain floats and
-the :mod:`math` module only, equations that live in :mod:`terratrac.models`:
+Each closed form below is written once and runs two ways: as plain Python
+(the scalar faces of the models call it) and compiled by numba inside the
+estimator's one step (:mod:`terratrac.estimation._step`), which cannot call
+methods of the model objects that bind their parameters in dataclasses.
 
-* :func:`traction_peak_of` is :func:`~terratrac.models.brixius.traction_peak_scalar`
-  (the exact peak of eq. 5) with the coefficients passed as floats;
-* :func:`willoughby_log_rci` and :func:`willoughby_regressor` are
+* :func:`traction_peak_of` is the body of
+  :func:`~terratrac.models.brixius.traction_peak_scalar` (the exact peak of
+  eq. 5) with the coefficients passed as floats;
+* :func:`willoughby_log_rci` and :func:`willoughby_regressor` are the bodies of
   :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci_scalar` and
   :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor_scalar`
-  (eq. 8 solved for RCI, and eq. 8 cubed as a regression) with the tire and
+  (eq. 8 solved for RCI, and eq. 8 cubed as a regression), with the tire and
   load constants passed as floats (:func:`willoughby_load_terms`).
 
-Each keeps the operation order of the function it re-expresses, so it returns
-the same floats; ``tests/models/test_compiled.py`` checks them, as plain Python
-and compiled, against the vectorized functions. numba is not imported here:
-these are plain Python functions that the step's builder registers with numba.
-Powers are written with float exponents (``x ** 5.0``): numba computes an
-integer power by repeated multiplication, which rounds differently from the
-``pow`` that Python uses.
+Each keeps the operation order of the vectorized function of the same
+equation, so the faces agree to round-off; ``tests/models/test_compiled.py``
+checks them, as plain Python and compiled, against the vectorized functions.
+numba is not imported here: the step's builder registers these plain functions
+with numba. Powers are written with float exponents (``x ** 5.0``): numba
+computes an integer power by repeated multiplication, which rounds differently
+from the ``pow`` that Python uses.
 """
 
 from __future__ import annotations

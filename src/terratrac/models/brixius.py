@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.models._array import FloatArray, FloatOrArray, as_float, unwrap
+from terratrac.models._compiled import traction_peak_of
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
 LoadUnit = Literal["kN", "N"]
@@ -749,9 +750,11 @@ def traction_peak_scalar(
 ) -> tuple[float, float]:
     """Driving peak ``(mu_p, S_p)`` of eq. 5 for one float Bn, with the math module.
 
-    The same closed form as :func:`peak_slip` and :func:`traction_peak`, for the
-    streaming estimator's hot path (NumPy's per-call overhead on scalars is ~1 µs
-    an operation). The tests check it against the vectorized form.
+    The same closed form as :func:`peak_slip` and :func:`traction_peak`, for
+    scalar hot paths (NumPy's per-call overhead on scalars is ~1 µs an
+    operation): it is :func:`terratrac.models._compiled.traction_peak_of`, the
+    one scalar body that numba also compiles into the estimator's step. The
+    tests check it against the vectorized form.
 
     Parameters
     ----------
@@ -765,20 +768,5 @@ def traction_peak_scalar(
     tuple of float
         (mu_p, S_p); (NaN, NaN) for Bn <= 0 or NaN.
     """
-    if not bn > 0.0:
-        return math.nan, math.nan
     c = coefficients
-    c3 = c.c3
-    c6 = c.c6
-    namp = c.c1 * math.expm1(-c.c2 * bn)  # -A, as in the vectorized form
-    root = math.sqrt(bn)
-    if c6 == 0.0:
-        s = 1.0
-    else:
-        ratio = namp * root * (-c3 / c6)
-        if ratio > 0.0:
-            s = math.log(ratio) * (1.0 / c3)
-            s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)  # clip to [0, 1], NaN kept
-        else:
-            s = 0.0
-    return namp * math.expm1(-c3 * s) - (c.c5 / bn + c6 * s / root), s
+    return traction_peak_of(bn, c.c1, c.c2, c.c3, c.c5, c.c6)

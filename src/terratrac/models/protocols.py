@@ -17,6 +17,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.models._array import FloatOrArray, as_float
+from terratrac.models._compiled import (
+    willoughby_load_terms,
+    willoughby_log_rci,
+    willoughby_regressor,
+)
 from terratrac.models.brixius import _peak, traction_peak, traction_peak_scalar
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
@@ -156,9 +161,8 @@ class WilloughbyInversion:
 
     def log_rci_scalar(self, slip: float, sinkage_m: float, load_kn: float) -> float:
         """Return ln RCI for one informative sample (inputs already checked)."""
-        return (0.2 * math.log(abs(slip)) - 0.6 * math.log(sinkage_m)) + (
-            self._log_c + math.log(load_kn)
-        )
+        log_cw, _ = willoughby_load_terms(load_kn, self._log_c, self._g)
+        return willoughby_log_rci(slip, sinkage_m, log_cw)
 
     def sensitivities(self) -> tuple[float, float]:
         """Return (1/5, -3/5): the exponents of S and z in eq. 9."""
@@ -219,11 +223,5 @@ class WilloughbyInversion:
         self, sinkage_m: float, load_kn: float, sinkage_var_m2: float
     ) -> tuple[float, float, float]:
         """Return :meth:`regressor` for one sample, with floats."""
-        z = sinkage_m
-        v = sinkage_var_m2
-        g = self._g / load_kn**5
-        z2 = z * z
-        phi = g * z * (z2 - 3.0 * v)
-        phi_sq = g * g * max(((z2 - 15.0 * v) * z2 + 45.0 * v * v) * z2 - 15.0 * v**3, 0.0)
-        phi_var = 9.0 * v * (g * z2) ** 2
-        return phi, phi_sq, phi_var
+        _, gw = willoughby_load_terms(load_kn, self._log_c, self._g)
+        return willoughby_regressor(sinkage_m, sinkage_var_m2, gw)
