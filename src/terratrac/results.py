@@ -15,6 +15,7 @@ import importlib
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import PurePath
+from types import ModuleType
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -23,6 +24,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from pandas import DataFrame  # type: ignore[import-untyped,unused-ignore]
 else:
     DataFrame = Any
+
+__all__ = ["DataFrame", "JsonValue", "Result", "import_pandas", "json_value"]
 
 JsonValue = None | bool | int | float | str | list["JsonValue"] | dict[str, "JsonValue"]
 """A value that :func:`json.dumps` writes as its natural JSON type."""
@@ -75,7 +78,7 @@ def json_value(value: object, *, finite: bool = False) -> JsonValue:  # noqa: PL
     raise TypeError(msg)
 
 
-def import_pandas() -> Any:
+def import_pandas() -> ModuleType:
     """Import pandas lazily (an optional dependency of ``to_pandas``)."""
     # importlib keeps mypy --strict clean without pandas stubs
     return importlib.import_module("pandas")

@@ -68,6 +68,7 @@ from terratrac.config import Pattern, parse, validate
 from terratrac.errors import ConfigError, InputError
 from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogChunk, LogReader
 from terratrac.presets import read_toml
+from terratrac.results import JsonValue, json_value
 
 __all__ = [
     "BAG_SUFFIXES",
@@ -590,7 +591,7 @@ class BagSummary:
     topics: list[TopicSummary]
     suggested_mapping: dict[str, str]
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, JsonValue]:
         """Return the summary as plain JSON-serialisable data.
 
         Returns
@@ -605,7 +606,7 @@ class BagSummary:
             topic["type"] = topic.pop("msgtype")
             if not np.isfinite(topic["rate_hz"]):
                 topic["rate_hz"] = None
-        return data
+        return {str(k): json_value(v) for k, v in data.items()}
 
 
 def _pick(candidates: list[str], preferred: tuple[str, ...], avoid: tuple[str, ...] = ()) -> str:

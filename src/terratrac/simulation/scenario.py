@@ -41,11 +41,10 @@ key path (``sandy.toml: terrain.segments[0].rci_kpa: must be > 0, got 0.0``).
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import numpy as np
 
@@ -67,6 +66,7 @@ from terratrac.models.axle import FRONT
 from terratrac.models.brixius import traction_peak
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.presets import preset_names_in, read_preset_or_file
+from terratrac.results import DataFrame, import_pandas
 from terratrac.robot import Robot, load_robot, robot_preset_name
 from terratrac.simulation.dynamics import (
     STANDSTILL_MPS,
@@ -288,11 +288,9 @@ class SimulationResult:
         cols["true_body_speed_mps"] = self.true_body_speed_mps
         return cols
 
-    def to_pandas(self) -> Any:
+    def to_pandas(self) -> DataFrame:
         """Return the log columns as a :class:`pandas.DataFrame` (pandas imported lazily)."""
-        # importlib keeps mypy --strict clean without pandas stubs (not in the mypy overrides)
-        pd = importlib.import_module("pandas")
-        return pd.DataFrame(self.log_columns())
+        return import_pandas().DataFrame(self.log_columns())
 
 
 def simulate(
