@@ -10,8 +10,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from cli_helpers import PNG_SIGNATURE, assert_bad_input, run_cli, run_subprocess, snapshot
 
+from cli_helpers import PNG_SIGNATURE, assert_bad_input, run_cli, run_subprocess, snapshot
 from terratrac.models.brixius import traction_peak
 
 # -- bad input -------------------------------------------------------------------

@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 
 import pytest
-from cli_helpers import assert_bad_input, run_cli, snapshot, willoughby_log
 
+from cli_helpers import assert_bad_input, run_cli, snapshot, willoughby_log
 from terratrac.cli import COMMANDS, build_parser
 from terratrac.cli._options import (
     ESTIMATOR_FLAGS,

@@ -6,8 +6,8 @@ import os
 import stat
 
 import numpy as np
-from cli_helpers import PNG_SIGNATURE, assert_bad_input, read_table, run_cli, snapshot
 
+from cli_helpers import PNG_SIGNATURE, assert_bad_input, read_table, run_cli, snapshot
 from terratrac.models.brixius import friction_coefficient
 
 

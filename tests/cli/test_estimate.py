@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from cli_helpers import (
     ESTIMATE_OUTPUT_COLUMNS,
     default_robot,

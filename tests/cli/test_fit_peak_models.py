@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from cli_helpers import assert_bad_input, run_cli, snapshot
 
+from cli_helpers import assert_bad_input, run_cli, snapshot
 from terratrac.models.brixius import fit_peak_models
 
 FIT_KEYS = {"mu_a", "mu_b", "slip_a", "slip_b", "max_rel_error_mu", "max_rel_error_slip"}

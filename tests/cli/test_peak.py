@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from cli_helpers import run_cli
 
+from cli_helpers import run_cli
 from terratrac.models.brixius import paper_peak_friction, paper_peak_slip, traction_peak
 from terratrac.models.coefficients import COEFFICIENT_SETS
 

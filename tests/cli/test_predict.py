@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from cli_helpers import default_robot, run_cli
 
+from cli_helpers import default_robot, run_cli
 from terratrac.models.brixius import mobility_number, traction_peak
 from terratrac.models.coefficients import COEFFICIENT_SETS
 from terratrac.models.willoughby import rci_from_sinkage, willoughby_sinkage

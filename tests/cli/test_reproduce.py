@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from cli_helpers import assert_bad_input, run_cli, run_subprocess, snapshot
 
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from cli_helpers import (
     ESTIMATE_OUTPUT_COLUMNS,
     PNG_SIGNATURE,
@@ -14,7 +15,6 @@ from cli_helpers import (
     run_cli,
     snapshot,
 )
-
 from terratrac.simulation import load_scenario, simulate
 
 
