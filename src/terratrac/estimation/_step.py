@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from terratrac.estimation.rls import EMPTY_INFORMATION, rls_step
-from terratrac.models._array import FloatArray
+from terratrac.models._array import FloatArray, FloatOrArray
 from terratrac.models._compiled import (
     traction_peak_of,
     willoughby_load_terms,
@@ -441,6 +441,73 @@ def emit(
     out[O_MIN_TRACTION * n + i] = -mu * load
 
 
+EMIT_BLOCK = 16384
+"""Samples per block of :func:`emit_many`: its temporaries stay in the L2 cache."""
+
+PeakFunction = Callable[[FloatArray], tuple[FloatOrArray, FloatOrArray]]
+"""The vectorised face of the traction peak (eq. 5): Bn -> (mu_p, S_p), as
+:meth:`terratrac.models.protocols.BrixiusTraction.peak`."""
+
+
+def emit_many(
+    par: FloatArray, peak: PeakFunction, out: FloatArray, valid: NDArray[np.bool_]
+) -> None:
+    """Write the estimates of a chunk over whole arrays: :func:`emit`, vectorised.
+
+    The output stage is not a recursion: each sample's estimate depends only on
+    what :func:`run` left for it in ``out`` (shape ``(21, n)``), so it is
+    computed block by block with NumPy's ufuncs and the traction model's
+    vectorised face ``peak`` (eq. 5), one call for the estimate and both interval
+    bounds (rows side by side in the output record), in the
+    operation order of :func:`emit`: RCI and its interval
+    ``exp(ln RCI +/- z sigma)``, Bn = k RCI / W (eq. 2), the peak at the
+    estimate and at both interval bounds, the braking mirror and the envelope
+    ``[-mu_p W, mu_p W]`` of eq. 17; NaN from the RCI on where not ``valid``.
+
+    NumPy's SIMD ``exp``, ``expm1`` and ``log`` differ from the :mod:`math`
+    module's (which the streaming :func:`emit` uses) by at most one unit in the
+    last place, so the two faces agree to rounding, not bit for bit; the
+    recursion's outputs (time, slip, the flags and the held ln RCI) are the same
+    floats. ``tests/estimation/test_step.py`` states the tolerance.
+    """
+    n = valid.size
+    z_conf = par[Z_CONF]
+    bn_per_rci = par[BN_PER_RCI]
+    m = min(n, EMIT_BLOCK)
+    load_buf = np.empty(m)
+    k_buf = np.empty(m)
+    # rows side by side in the output record: estimate, lower and upper bound
+    rci = slice(O_RCI, O_RCI_HI + 1)
+    bn = slice(O_BN, O_BN_HI + 1)
+    mu = slice(O_MU, O_MU_HI + 1)
+    sp = slice(O_SP, O_SP_HI + 1)
+    traction = slice(O_TRACTION, O_TRACTION_HI + 1)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for start in range(0, n, m):
+            stop = min(start + m, n)
+            block = out[:, start:stop]
+            load = load_buf[: stop - start]
+            k = k_buf[: stop - start]
+            np.exp(block[O_RCI_RAW], out=block[O_RCI_RAW])
+            np.copyto(load, block[O_BN])
+            theta = block[O_RCI]
+            half = block[O_RCI_LO]
+            np.multiply(half, z_conf, out=half)  # z sigma
+            np.add(theta, half, out=block[O_RCI_HI])
+            np.subtract(theta, half, out=block[O_RCI_LO])
+            np.exp(block[rci], out=block[rci])
+            np.divide(bn_per_rci, load, out=k)  # eq. 2: Bn = k RCI / W
+            np.multiply(block[rci], k, out=block[bn])
+            block[mu], block[sp] = peak(block[bn])  # eq. 5
+            np.multiply(block[mu], load, out=block[traction])  # eq. 17
+            np.negative(block[O_MU], out=block[O_MU_BRAKING])
+            np.negative(block[O_SP], out=block[O_SP_BRAKING])
+            np.negative(block[O_TRACTION], out=block[O_MIN_TRACTION])
+            ok = valid[start:stop]
+            if not ok.all():
+                block[O_RCI:, ~ok] = math.nan
+
+
 def advance(
     t: float,
     z: float,
@@ -603,21 +670,24 @@ def run(
     used: NDArray[np.bool_],
     code: NDArray[np.int8],
 ) -> None:
-    """Run :func:`step` over a chunk of samples: :func:`advance` for each, then :func:`emit`.
+    """Run :func:`advance` over a chunk of samples, leaving what :func:`emit_many` needs in ``out``.
 
     ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
     one per sample or a single value for all (a column that is not given).
     ``out`` holds ``21 * len(t)`` floats (21 rows of estimates); ``valid``,
-    ``used`` and ``code`` receive the flags and the reason codes.
+    ``used`` and ``code`` receive the flags and the reason codes. ``out``
+    receives, per sample, what the output stage reads: the time and the slip in
+    their own rows, and in rows that :func:`emit_many` then overwrites with
+    the estimates, the sample's own ln RCI (eq. 9) in ``rci_raw_kpa``'s, the
+    wheel load [kN] in ``mobility_number``'s and the held ln RCI and its sigma
+    in ``rci_kpa``'s and ``rci_kpa_lo``'s. Only the recursion runs here, sample by sample; the
+    output stage is not a recursion and runs over whole arrays.
     """
     n = t.size
     dv = 1 if v.size == n else 0
     dom = 1 if om.size == n else 0
     ds = 1 if s.size == n else 0
     dw = 1 if w.size == n else 0
-    # Pass 1, the recursion: advance() sample by sample. What emit() needs goes to
-    # rows of out that emit() overwrites (slip, ln RCI of the sample, load, and
-    # the held ln RCI and its sigma).
     for i in range(n):
         c, ok, u, s_i, x_i, load = advance(
             t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
@@ -625,27 +695,12 @@ def run(
         code[i] = c
         valid[i] = ok
         used[i] = u
+        out[O_TIME * n + i] = t[i]
         out[O_SLIP * n + i] = s_i
         out[O_RCI_RAW * n + i] = x_i
         out[O_BN * n + i] = load
         out[O_RCI * n + i] = state[HOLD_LN_RCI]
         out[O_RCI_LO * n + i] = state[HOLD_SIGMA]
-    # Pass 2, the output stage: the samples are independent here, so the processor
-    # overlaps their exponentials and peaks instead of waiting on each in turn.
-    for i in range(n):
-        emit(
-            par,
-            t[i],
-            out[O_SLIP * n + i],
-            out[O_RCI_RAW * n + i],
-            out[O_BN * n + i],
-            valid[i],
-            out[O_RCI * n + i],
-            out[O_RCI_LO * n + i],
-            out,
-            i,
-            n,
-        )
 
 
 StepFunction = Callable[

@@ -426,6 +426,7 @@ class OnlineEstimator:
             )
             raise TypeError(msg)
         self._settings = _settings(robot, cfg, traction, sinkage)
+        self._peak = traction.peak  # the vectorised face of eq. 5, for the batch output
         self._state = _step.new_state(cfg.decel_window_samples)
         self._out = np.empty(_step.N_OUTPUTS)
         self._kernels: _step.Kernels | None = None
@@ -553,6 +554,7 @@ class OnlineEstimator:
         self._compiled().run(
             t, z, v, om, s, w, mode, self._state, self._settings, out.reshape(-1), valid, used, code
         )
+        _step.emit_many(self._settings, self._peak, out, valid)
         cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, out, strict=True))
         cols["valid"] = valid
         cols["used"] = used
