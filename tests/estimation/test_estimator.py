@@ -62,18 +62,64 @@ def batch(log: dict[str, np.ndarray], config: EstimatorConfig | None = None) -> 
     return estimate_batch(ROBOT, log["time_s"], log["sinkage_m"], config=config, **kw)
 
 
+RECURSION_COLUMNS = ("time_s", "slip", "valid", "used", "reason")
+"""Columns that stream and batch take from the same compiled step, bit for bit."""
+
+ROUNDING = 1e-14
+"""Relative tolerance of the output stage, stream against batch (~45 ulp): output_tolerance."""
+
+
+def output_tolerance(table: EstimateTable, col: str) -> np.ndarray:
+    """Largest |stream - batch| of an output column allowed by rounding alone.
+
+    The batch output stage evaluates exp, expm1 and log with NumPy's SIMD loops,
+    the stream with the math module; both are within 1 ulp (eps = 2.2e-16
+    relative) of the exact value, and every other operation is the same
+    IEEE operation on the same operands, so (in ulp): RCI = exp(.) <= 1,
+    Bn = k RCI <= 2 (eq. 2); in eq. 5, -A = C1 expm1(-C2 Bn) <= 4, sqrt(Bn) <= 2,
+    the ratio A sqrt(Bn) C3 / C6 <= 8, hence S_p = ln(ratio) / C3 is off by
+    <= 9 eps / C3 absolute (clipped S_p exactly); mu_p = T1 - T2 with
+    T1 = A (1 - e^{-C3 S}) <= C1 and T2 = C5 / Bn + C6 S / sqrt(Bn) is
+    stationary in S at an interior peak (dmu/dS = 0), so it is off by
+    <= ~10 eps (C1 + C5 / Bn + C6 / sqrt(Bn)) absolute; the traction mu_p W by
+    mu_p's relative error + 1 ulp. :data:`ROUNDING` (45 eps) bounds these
+    with a margin of 4 or more, while any real difference (a wrong operand, the
+    wrong interval bound) moves the values by orders of magnitude more.
+    """
+    c = ROBOT.tire.coefficients
+    want = np.abs(table[col])
+    suffix = col[-3:] if col.endswith(("_lo", "_hi")) else ""
+    bn = table["mobility_number" + suffix]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mu_scale = c.c1 + c.c5 / bn + c.c6 / np.sqrt(bn)  # >= |T1| + |T2|
+        if col.startswith("mu_peak"):
+            return ROUNDING * mu_scale
+        if col.startswith("slip_peak"):
+            return np.full(want.shape, ROUNDING * (1.0 + 1.0 / c.c3))
+        if "traction" in col:
+            return want * ROUNDING * (mu_scale / np.abs(table["mu_peak" + suffix]) + 1.0)
+        return ROUNDING * want  # RCI and Bn
+
+
 def assert_same(table: EstimateTable, rows: list) -> None:
+    """Assert that a batch table holds the streamed estimates (up to the output's rounding).
+
+    Both paths run the same compiled recursion, so the flags, the reasons, the
+    time and the slip are equal bit for bit; the output stage (RCI, Bn, eq. 5,
+    eq. 17) is the vectorised face in the batch and the scalar one in the
+    stream, equal to the rounding of :func:`output_tolerance`.
+    """
     for col in ESTIMATE_COLUMNS:
         got = table[col]
         want = np.array([getattr(r, col) for r in rows])
-        if got.dtype.kind == "f":
-            # Same recursions in covariance (stream) and information (batch) form:
-            # they differ by a few ulps per step, and the filters are contractive.
-            np.testing.assert_allclose(
-                got, want, rtol=1e-12, atol=1e-300, equal_nan=True, err_msg=col
-            )
-        else:
+        if col in RECURSION_COLUMNS:
             np.testing.assert_array_equal(got, want, err_msg=col)
+            continue
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(want), err_msg=col)
+        ok = ~np.isnan(want)
+        err = np.abs(got - want)[ok]
+        bound = output_tolerance(table, col)[ok]
+        assert (err <= bound).all(), (col, float(np.max(err / bound)))
 
 
 def faulty_log(seed: int = 1) -> dict[str, np.ndarray]:
@@ -171,12 +217,10 @@ def test_chunked_batch_equals_one_batch(chunk: int) -> None:
         )
         for i in range(0, log["time_s"].size, chunk)
     ]
+    # The recursion is the same step and the output stage is elementwise: equal, not close.
     for col in ESTIMATE_COLUMNS:
         joined = np.concatenate([p[col] for p in parts])
-        if joined.dtype.kind == "f":
-            np.testing.assert_allclose(joined, whole[col], rtol=1e-12, equal_nan=True, err_msg=col)
-        else:
-            np.testing.assert_array_equal(joined, whole[col], err_msg=col)
+        np.testing.assert_array_equal(joined, whole[col], err_msg=col)
 
 
 def test_fault_reasons_are_reported() -> None:

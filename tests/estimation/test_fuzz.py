@@ -12,6 +12,7 @@ import math
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_estimator import assert_same
 
 from terratrac.estimation.estimator import ESTIMATE_COLUMNS, OnlineEstimator, estimate_batch
 from terratrac.models.willoughby import willoughby_sinkage
@@ -150,8 +151,4 @@ def test_faulty_stream_stays_finite_or_flagged_and_recovers(faults, seed, rci):
         body_speed_mps=log["body_speed_mps"],
         wheel_speed_radps=log["wheel_speed_radps"],
     )
-    for c in ("rci_kpa", "mu_peak", "slip_peak", "mu_peak_lo", "mu_peak_hi"):
-        np.testing.assert_allclose(
-            table[c], [getattr(r, c) for r in rows], rtol=1e-12, equal_nan=True, err_msg=c
-        )
-    np.testing.assert_array_equal(table["reason"], [r.reason for r in rows])
+    assert_same(table, rows)  # the recursion bit for bit, the output to its rounding

@@ -8,25 +8,67 @@ import warnings
 import numba
 import numpy as np
 import pytest
-from test_estimator import ROBOT, batch, faulty_log, stream
+from test_estimator import ROBOT, assert_same, batch, faulty_log, output_tolerance, stream
 
 from terratrac.estimation import _step
 from terratrac.estimation.estimator import (
     ESTIMATE_COLUMNS,
     REASONS,
+    EstimateTable,
     EstimatorConfig,
     OnlineEstimator,
 )
 from terratrac.estimation.rls import RecursiveLeastSquares
 
 
-def test_stream_and_batch_are_bit_identical() -> None:
-    # One step serves both paths: not close, equal.
+def test_stream_and_batch_take_the_same_steps() -> None:
+    # One step serves both paths: the recursion's columns are equal, not close, and
+    # the output stage (scalar in the stream, vectorised in the batch) agrees to
+    # the rounding derived in test_estimator.output_tolerance.
     log = faulty_log(3)
-    table = batch(log)
-    rows = stream(ROBOT, log)
-    for col in ESTIMATE_COLUMNS:
-        np.testing.assert_array_equal(table[col], [getattr(r, col) for r in rows], err_msg=col)
+    assert_same(batch(log), stream(ROBOT, log))
+
+
+def test_vectorised_output_stage_is_the_scalar_one() -> None:
+    # emit_many against emit, sample by sample, on the scratch rows that run() leaves:
+    # the held ln RCI over a wide range (soft to firm soil), loads around the static
+    # one, a few samples not valid.
+    est = OnlineEstimator(ROBOT)
+    n = 5000
+    rng = np.random.default_rng(9)
+    out = np.empty((_step.N_OUTPUTS, n))
+    out[_step.O_TIME] = np.arange(n) / 100.0
+    out[_step.O_SLIP] = rng.uniform(-0.1, 0.5, n)
+    out[_step.O_RCI_RAW] = rng.uniform(math.log(20.0), math.log(3000.0), n)
+    out[_step.O_BN] = rng.uniform(1.0, 5.0, n)
+    out[_step.O_RCI] = rng.uniform(math.log(20.0), math.log(3000.0), n)
+    out[_step.O_RCI_LO] = rng.uniform(0.0, 0.3, n)
+    valid = rng.random(n) > 0.05
+    want = np.empty(_step.N_OUTPUTS)
+    scalar = np.empty((_step.N_OUTPUTS, n))
+    for i in range(n):
+        _step.emit(
+            est._settings,
+            *(float(out[r, i]) for r in (_step.O_TIME, _step.O_SLIP, _step.O_RCI_RAW, _step.O_BN)),
+            bool(valid[i]),
+            float(out[_step.O_RCI, i]),
+            float(out[_step.O_RCI_LO, i]),
+            want,
+            0,
+            1,
+        )
+        scalar[:, i] = want
+    _step.emit_many(est._settings, est._peak, out, valid)
+    table = EstimateTable(dict(zip(ESTIMATE_COLUMNS, out, strict=False)))
+    for r, col in enumerate(ESTIMATE_COLUMNS[: _step.N_OUTPUTS]):
+        np.testing.assert_array_equal(np.isnan(out[r]), np.isnan(scalar[r]), err_msg=col)
+        ok = ~np.isnan(scalar[r])
+        if col in ("time_s", "slip"):
+            np.testing.assert_array_equal(out[r], scalar[r], err_msg=col)
+        else:
+            err = np.abs(out[r] - scalar[r])[ok]
+            assert (err <= output_tolerance(table, col)[ok]).all(), col
+    assert np.isnan(out[_step.O_MU :, ~valid]).all()
 
 
 def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
@@ -59,10 +101,13 @@ def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
 
 def test_table_rows_are_the_streamed_estimates() -> None:
     log = faulty_log(5)
-    rows = list(batch(log).rows())
+    table = batch(log)
+    rows = list(table.rows())
     # repr() of a float is exact (and NaN == NaN in it)
-    assert [repr(r) for r in rows] == [repr(r) for r in stream(ROBOT, log)]
+    for col in ESTIMATE_COLUMNS:
+        assert [repr(getattr(r, col)) for r in rows] == [repr(v) for v in table[col].tolist()]
     assert all(type(v) in (float, bool, str) for v in rows[0])
+    assert_same(table, stream(ROBOT, log))
 
 
 def test_update_and_update_many_can_be_mixed() -> None:
@@ -74,9 +119,11 @@ def test_update_and_update_many_can_be_mixed() -> None:
         for i in range(700)
     ]
     rest = est.update_many(log["time_s"][700:], log["sinkage_m"][700:], slip=log["slip"][700:])
+    head = EstimateTable({col: whole[col][:700] for col in ESTIMATE_COLUMNS})
+    assert_same(head, rows)
+    # the streamed steps leave the state the batch would have: the rest is equal, not close
     for col in ESTIMATE_COLUMNS:
-        got = np.concatenate([[getattr(r, col) for r in rows], rest[col]])
-        np.testing.assert_array_equal(got, whole[col], err_msg=col)
+        np.testing.assert_array_equal(rest[col], whole[col][700:], err_msg=col)
 
 
 def test_reset_forgets_the_terrain_but_keeps_the_time_order() -> None:

@@ -471,6 +471,8 @@ def emit_many(
     floats. ``tests/estimation/test_step.py`` states the tolerance.
     """
     n = valid.size
+    if n == 0:
+        return
     z_conf = par[Z_CONF]
     bn_per_rci = par[BN_PER_RCI]
     m = min(n, EMIT_BLOCK)
