@@ -12,9 +12,11 @@ measures, each as the best of 5 with :func:`time.perf_counter`:
   called with the same keyword arguments.
 
 The baselines are measured in the same run so that the ratios stay meaningful
-on a loaded machine. Both paths run the same compiled step
-(:mod:`terratrac.estimation._step`); the first batch call compiles it (or loads
-it from numba's cache), and that time is printed apart and not timed.
+on a loaded machine. Both paths run the same compiled recursion
+(:mod:`terratrac.estimation._step`); the batch path then computes the output
+stage over whole arrays (:func:`~terratrac.estimation._step.emit_many`). The
+first batch call compiles the recursion (or loads it from numba's cache), and
+that time is printed apart and not timed.
 """
 
 from __future__ import annotations

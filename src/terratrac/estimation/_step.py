@@ -4,10 +4,16 @@
 estimate after it. It is the only place where the estimator's recursion is
 written: :meth:`~terratrac.estimation.estimator.OnlineEstimator.update` calls it
 once per sample, and :meth:`~terratrac.estimation.estimator.OnlineEstimator.update_many`
-calls :func:`run`, which runs the two halves of the same step, :func:`advance`
-(the recursion, steps 1-4 below) for every sample of a chunk and then
-:func:`emit` (the output, step 5) for every sample. The stream and the batch
-therefore give the same numbers by construction, bit for bit.
+runs the two halves of the same step: :func:`run`, the compiled loop of
+:func:`advance` (the recursion, steps 1-4 below) over every sample of a chunk,
+then :func:`emit_many`, the output (step 5) over the whole chunk. The output
+stage is not a recursion, so the batch computes it with the vectorised faces of
+the models (NumPy's SIMD ufuncs; ``emit`` runs libm's scalar ``exp`` and
+``expm1`` about sixteen times a sample, more than the recursion costs), and the
+stream with their scalar faces in :func:`emit`. The stream and the batch
+therefore take the same steps by construction: the flags, reasons, slip and
+held ln RCI are the same floats, and the outputs agree to the rounding of those
+functions (<= 1 ulp each, a few ulps through eq. 5).
 
 In order, one step:
 

@@ -55,8 +55,10 @@ The whole recursion, every gate included, is one compiled function over one
 flat state record, :func:`terratrac.estimation._step.step`:
 :meth:`OnlineEstimator.update` calls it once per sample and
 :meth:`OnlineEstimator.update_many` (and :func:`estimate_batch`) call a compiled
-loop over it, so the streaming object and the batch path compute the same
-numbers by construction.
+loop over its recursion half and then compute its output half (RCI, eq. 2,
+eq. 5, eq. 17) over whole arrays with the models' vectorised faces. The
+streaming object and the batch path therefore take the same steps by
+construction, and their outputs agree to the last few ulps of ``exp``/``expm1``.
 """
 
 from __future__ import annotations
@@ -511,9 +513,12 @@ class OnlineEstimator:
     ) -> EstimateTable:
         """Fold in a whole chunk of samples at once, continuing the current state.
 
-        Runs the step of :meth:`update` over every sample in turn, in one
-        compiled loop: the same estimates, bit for bit. Chunks of one log may
-        be passed one after another, and mixed with :meth:`update`.
+        Runs the recursion of :meth:`update` over every sample in turn, in one
+        compiled loop, then the output stage over the whole chunk with the
+        models' vectorised faces: the same steps as :meth:`update` (flags,
+        reasons and slip bit for bit), the same estimates to a few ulps. Chunks
+        of one log may be passed one after another (the estimates are then
+        those of one call, bit for bit), and mixed with :meth:`update`.
 
         Parameters
         ----------
@@ -636,7 +641,7 @@ def estimate_batch(
 ) -> EstimateTable:
     """Estimate the traction peak at every sample of a whole log (procedural form).
 
-    Feeds every sample to a fresh :class:`OnlineEstimator`, in one compiled loop.
+    Feeds every sample to a fresh :class:`OnlineEstimator` (:meth:`OnlineEstimator.update_many`).
 
     Parameters
     ----------
