@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from terratrac.estimation import estimator
 from terratrac.estimation.estimator import (
     ESTIMATE_COLUMNS,
     EstimateTable,
@@ -336,3 +337,19 @@ def test_to_pandas_has_every_column() -> None:
     assert list(df.columns) == list(ESTIMATE_COLUMNS)
     assert len(df) == 50
     assert math.isfinite(df["mu_peak"].iloc[-1])
+
+
+def test_pipelined_batch_equals_the_single_thread_batch(monkeypatch) -> None:
+    # A chunk longer than PIPELINE_BLOCK computes its output in a second thread, block
+    # by block, while the recursion runs on: the same floats as one thread.
+    n = 2 * estimator.PIPELINE_BLOCK + 123
+    log = noisy_log(n, seed=11)
+    log["sinkage_m"][1000:1010] = np.nan  # a few samples not used
+    log["time_s"][70000:] += 2.0  # a reset inside the second block
+    monkeypatch.setattr(estimator, "_cores", lambda: 2)
+    piped = batch(log)
+    monkeypatch.setattr(estimator, "_cores", lambda: 1)
+    single = batch(log)
+    assert (single["reason"] == "gap_reset").sum() == 1
+    for col in ESTIMATE_COLUMNS:
+        np.testing.assert_array_equal(piped[col], single[col], err_msg=col)

@@ -682,14 +682,15 @@ def run(
 
     ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
     one per sample or a single value for all (a column that is not given).
-    ``out`` holds ``21 * len(t)`` floats (21 rows of estimates); ``valid``,
-    ``used`` and ``code`` receive the flags and the reason codes. ``out``
-    receives, per sample, what the output stage reads: the time and the slip in
+    ``out`` has shape ``(21, len(t))`` (21 rows of estimates, any strides: a
+    block of columns of a larger table); ``valid``, ``used`` and ``code``
+    receive the flags and the reason codes. ``out`` receives, per sample, what
+    the output stage reads: the time and the slip in
     their own rows, and in rows that :func:`emit_many` then overwrites with
     the estimates, the sample's own ln RCI (eq. 9) in ``rci_raw_kpa``'s, the
     wheel load [kN] in ``mobility_number``'s and the held ln RCI and its sigma
-    in ``rci_kpa``'s and ``rci_kpa_lo``'s. Only the recursion runs here, sample by sample; the
-    output stage is not a recursion and runs over whole arrays.
+    in ``rci_kpa``'s and ``rci_kpa_lo``'s. Only the recursion runs here, sample
+    by sample; the output stage is not a recursion and runs over whole arrays.
     """
     n = t.size
     dv = 1 if v.size == n else 0
@@ -703,12 +704,12 @@ def run(
         code[i] = c
         valid[i] = ok
         used[i] = u
-        out[O_TIME * n + i] = t[i]
-        out[O_SLIP * n + i] = s_i
-        out[O_RCI_RAW * n + i] = x_i
-        out[O_BN * n + i] = load
-        out[O_RCI * n + i] = state[HOLD_LN_RCI]
-        out[O_RCI_LO * n + i] = state[HOLD_SIGMA]
+        out[O_TIME, i] = t[i]
+        out[O_SLIP, i] = s_i
+        out[O_RCI_RAW, i] = x_i
+        out[O_BN, i] = load
+        out[O_RCI, i] = state[HOLD_LN_RCI]
+        out[O_RCI_LO, i] = state[HOLD_SIGMA]
 
 
 StepFunction = Callable[
@@ -794,7 +795,7 @@ def kernels() -> Kernels:
         i8,
         vec,
         vec,
-        vec,
+        nb.Array(f8, 2, "A"),
         nb.Array(b1, 1, "C"),
         nb.Array(b1, 1, "C"),
         nb.Array(nb.int8, 1, "C"),

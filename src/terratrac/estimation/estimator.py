@@ -64,7 +64,9 @@ construction, and their outputs agree to the last few ulps of ``exp``/``expm1``.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from statistics import NormalDist
 from typing import TYPE_CHECKING, NamedTuple
@@ -556,15 +558,62 @@ class OnlineEstimator:
         valid = np.empty(n, dtype=bool)
         used = np.empty(n, dtype=bool)
         code = np.empty(n, dtype=np.int8)
-        self._compiled().run(
-            t, z, v, om, s, w, mode, self._state, self._settings, out.reshape(-1), valid, used, code
-        )
-        _step.emit_many(self._settings, self._peak, out, valid)
+        run = self._compiled().run
+        state, par, peak = self._state, self._settings, self._peak
+        pending: Future[None] | None = None
+        # The recursion of block k+1 (compiled, without the GIL) runs while another
+        # thread computes the output of block k (NumPy, mostly without the GIL).
+        step = PIPELINE_BLOCK if n > PIPELINE_BLOCK and _cores() > 1 else max(n, 1)
+        for start in range(0, n, step):
+            b = slice(start, min(start + step, n))
+            run(
+                t[b],
+                z[b],
+                v[b] if v.size == n else v,
+                om[b] if om.size == n else om,
+                s[b] if s.size == n else s,
+                w[b] if w.size == n else w,
+                mode,
+                state,
+                par,
+                out[:, b],
+                valid[b],
+                used[b],
+                code[b],
+            )
+            if step == n:
+                _step.emit_many(par, peak, out, valid)
+                break
+            if pending is not None:
+                pending.result()
+            pending = _output_thread().submit(_step.emit_many, par, peak, out[:, b], valid[b])
+        if pending is not None:
+            pending.result()
         cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, out, strict=True))
         cols["valid"] = valid
         cols["used"] = used
         cols["reason"] = _REASON_OBJECTS[code]
         return EstimateTable(cols, reason_code=code)
+
+
+PIPELINE_BLOCK = 65536
+"""Samples per block of a chunk longer than this, whose output is computed in a
+second thread while the recursion runs on (with more than one core)."""
+
+_OUTPUT_THREAD: list[ThreadPoolExecutor] = []
+
+
+def _output_thread() -> ThreadPoolExecutor:
+    """Return the one worker thread of the batch output stage (started on first use)."""
+    if not _OUTPUT_THREAD:
+        _OUTPUT_THREAD.append(ThreadPoolExecutor(1, thread_name_prefix="terratrac-output"))
+    return _OUTPUT_THREAD[0]
+
+
+def _cores() -> int:
+    """Return the number of cores this process may run on."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else os.cpu_count() or 1
 
 
 def _settings(
