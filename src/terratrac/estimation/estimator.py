@@ -517,7 +517,9 @@ class OnlineEstimator:
 
         Runs the recursion of :meth:`update` over every sample in turn, in one
         compiled loop, then the output stage over the whole chunk with the
-        models' vectorised faces: the same steps as :meth:`update` (flags,
+        models' vectorised faces (a chunk longer than :data:`PIPELINE_BLOCK`
+        samples block by block, the output of one block in a second thread
+        while the recursion runs on): the same steps as :meth:`update` (flags,
         reasons and slip bit for bit), the same estimates to a few ulps. Chunks
         of one log may be passed one after another (the estimates are then
         those of one call, bit for bit), and mixed with :meth:`update`.
@@ -563,9 +565,9 @@ class OnlineEstimator:
         pending: Future[None] | None = None
         # The recursion of block k+1 (compiled, without the GIL) runs while another
         # thread computes the output of block k (NumPy, mostly without the GIL).
-        step = PIPELINE_BLOCK if n > PIPELINE_BLOCK and _cores() > 1 else max(n, 1)
-        for start in range(0, n, step):
-            b = slice(start, min(start + step, n))
+        block = PIPELINE_BLOCK if n > PIPELINE_BLOCK and _cores() > 1 else max(n, 1)
+        for start in range(0, n, block):
+            b = slice(start, min(start + block, n))
             run(
                 t[b],
                 z[b],
@@ -581,7 +583,7 @@ class OnlineEstimator:
                 used[b],
                 code[b],
             )
-            if step == n:
+            if block == n:
                 _step.emit_many(par, peak, out, valid)
                 break
             if pending is not None:
