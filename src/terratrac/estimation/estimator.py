@@ -55,14 +55,18 @@ The whole recursion, every gate included, is one compiled function over one
 flat state record, :func:`terratrac.estimation._step.step`:
 :meth:`OnlineEstimator.update` calls it once per sample and
 :meth:`OnlineEstimator.update_many` (and :func:`estimate_batch`) call a compiled
-loop over it, so the streaming object and the batch path compute the same
-numbers by construction.
+loop over its recursion half and then compute its output half (RCI, eq. 2,
+eq. 5, eq. 17) over whole arrays with the models' vectorised faces. The
+streaming object and the batch path therefore take the same steps by
+construction, and their outputs agree to the last few ulps of ``exp``/``expm1``.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from statistics import NormalDist
 from typing import TYPE_CHECKING, NamedTuple
@@ -426,6 +430,7 @@ class OnlineEstimator:
             )
             raise TypeError(msg)
         self._settings = _settings(robot, cfg, traction, sinkage)
+        self._peak = traction.peak  # the vectorised face of eq. 5, for the batch output
         self._state = _step.new_state(cfg.decel_window_samples)
         self._out = np.empty(_step.N_OUTPUTS)
         self._kernels: _step.Kernels | None = None
@@ -510,9 +515,14 @@ class OnlineEstimator:
     ) -> EstimateTable:
         """Fold in a whole chunk of samples at once, continuing the current state.
 
-        Runs the step of :meth:`update` over every sample in turn, in one
-        compiled loop: the same estimates, bit for bit. Chunks of one log may
-        be passed one after another, and mixed with :meth:`update`.
+        Runs the recursion of :meth:`update` over every sample in turn, in one
+        compiled loop, then the output stage over the whole chunk with the
+        models' vectorised faces (a chunk longer than :data:`PIPELINE_BLOCK`
+        samples block by block, the output of one block in a second thread
+        while the recursion runs on): the same steps as :meth:`update` (flags,
+        reasons and slip bit for bit), the same estimates to a few ulps. Chunks
+        of one log may be passed one after another (the estimates are then
+        those of one call, bit for bit), and mixed with :meth:`update`.
 
         Parameters
         ----------
@@ -550,14 +560,62 @@ class OnlineEstimator:
         valid = np.empty(n, dtype=bool)
         used = np.empty(n, dtype=bool)
         code = np.empty(n, dtype=np.int8)
-        self._compiled().run(
-            t, z, v, om, s, w, mode, self._state, self._settings, out.reshape(-1), valid, used, code
-        )
+        run = self._compiled().run
+        state, par, peak = self._state, self._settings, self._peak
+        pending: Future[None] | None = None
+        # The recursion of block k+1 (compiled, without the GIL) runs while another
+        # thread computes the output of block k (NumPy, mostly without the GIL).
+        block = PIPELINE_BLOCK if n > PIPELINE_BLOCK and _cores() > 1 else max(n, 1)
+        for start in range(0, n, block):
+            b = slice(start, min(start + block, n))
+            run(
+                t[b],
+                z[b],
+                v[b] if v.size == n else v,
+                om[b] if om.size == n else om,
+                s[b] if s.size == n else s,
+                w[b] if w.size == n else w,
+                mode,
+                state,
+                par,
+                out[:, b],
+                valid[b],
+                used[b],
+                code[b],
+            )
+            if block == n:
+                _step.emit_many(par, peak, out, valid)
+                break
+            if pending is not None:
+                pending.result()
+            pending = _output_thread().submit(_step.emit_many, par, peak, out[:, b], valid[b])
+        if pending is not None:
+            pending.result()
         cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, out, strict=True))
         cols["valid"] = valid
         cols["used"] = used
         cols["reason"] = _REASON_OBJECTS[code]
         return EstimateTable(cols, reason_code=code)
+
+
+PIPELINE_BLOCK = 65536
+"""Samples per block of a chunk longer than this, whose output is computed in a
+second thread while the recursion runs on (with more than one core)."""
+
+_OUTPUT_THREAD: list[ThreadPoolExecutor] = []
+
+
+def _output_thread() -> ThreadPoolExecutor:
+    """Return the one worker thread of the batch output stage (started on first use)."""
+    if not _OUTPUT_THREAD:
+        _OUTPUT_THREAD.append(ThreadPoolExecutor(1, thread_name_prefix="terratrac-output"))
+    return _OUTPUT_THREAD[0]
+
+
+def _cores() -> int:
+    """Return the number of cores this process may run on."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else os.cpu_count() or 1
 
 
 def _settings(
@@ -634,7 +692,7 @@ def estimate_batch(
 ) -> EstimateTable:
     """Estimate the traction peak at every sample of a whole log (procedural form).
 
-    Feeds every sample to a fresh :class:`OnlineEstimator`, in one compiled loop.
+    Feeds every sample to a fresh :class:`OnlineEstimator` (:meth:`OnlineEstimator.update_many`).
 
     Parameters
     ----------
