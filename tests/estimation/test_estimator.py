@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
@@ -353,3 +356,19 @@ def test_pipelined_batch_equals_the_single_thread_batch(monkeypatch) -> None:
     assert (single["reason"] == "gap_reset").sum() == 1
     for col in ESTIMATE_COLUMNS:
         np.testing.assert_array_equal(piped[col], single[col], err_msg=col)
+
+
+def _estimate_in_child(n: int) -> bool:
+    return bool(batch(noisy_log(n, seed=12))["valid"].any())
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork start method only")
+def test_a_forked_child_estimates_after_the_parent_used_the_output_thread(monkeypatch) -> None:
+    # parallel_map's workers are forked: a child inherits the output thread's executor
+    # but not its thread, and must start its own instead of waiting on a dead one.
+    monkeypatch.setattr(estimator, "_cores", lambda: 2)
+    n = 2 * estimator.PIPELINE_BLOCK + 1
+    assert batch(noisy_log(n, seed=11))["valid"].any()  # the parent starts the thread
+    assert estimator._OUTPUT_THREAD
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        assert pool.submit(_estimate_in_child, n).result(timeout=120)

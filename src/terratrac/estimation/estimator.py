@@ -603,6 +603,9 @@ PIPELINE_BLOCK = 65536
 second thread while the recursion runs on (with more than one core)."""
 
 _OUTPUT_THREAD: list[ThreadPoolExecutor] = []
+# A forked child (parallel_map's workers) inherits the executor but not its thread:
+# drop it there, so that the child starts its own on first use instead of waiting forever.
+os.register_at_fork(after_in_child=_OUTPUT_THREAD.clear)
 
 
 def _output_thread() -> ThreadPoolExecutor:
