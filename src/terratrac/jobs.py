@@ -24,7 +24,6 @@ from terratrac.estimation.estimator import (
     summarize,
 )
 from terratrac.io import Categorical, open_log, open_writer
-from terratrac.results import JsonValue, json_value
 from terratrac.robot import Robot
 
 
@@ -135,14 +134,6 @@ def estimate_log(
         input=str(log_path),
         output=None if out_path is None else str(out_path),
     )
-
-
-def finite_or_none(value: object) -> JsonValue:
-    """JSON-safe value: NaN and inf become None, NumPy scalars become Python ones.
-
-    :func:`terratrac.results.json_value` with ``finite=True``.
-    """
-    return json_value(value, finite=True)
 
 
 def last_valid_terrain(estimate_path: str | Path) -> tuple[float, float, float]:

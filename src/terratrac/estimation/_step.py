@@ -123,8 +123,6 @@ LOAD_LAST = 20  # the load [kN] of the last informative sample, and its terms of
 LOG_CW = 21
 GW = 22
 SPEEDS = 23  # window times [s], then as many body speeds [m/s]
-FILTERS = slice(A_THETA, HOLD_SIGMA + 1)
-"""The part of the state that :func:`reset_filters` restarts (the input history stays)."""
 
 SCALE_PRIOR = 5.0
 """Pseudo-samples of unit normalised innovation the innovation scale starts from."""

@@ -23,7 +23,7 @@ laser reading under noise can be negative, and the estimator must handle it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Literal, get_args
+from typing import Annotated, Literal
 
 import numpy as np
 
@@ -31,7 +31,6 @@ from terratrac.config import FormerKey, NonNegative, Unit, validate
 from terratrac.models._array import FloatArray
 
 NoiseMode = Literal["paper", "sensor"]
-NOISE_MODES: tuple[str, ...] = get_args(NoiseMode)
 
 
 @dataclass(frozen=True, slots=True)
