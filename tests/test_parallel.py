@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from terratrac.parallel import parallel_map, progress_enabled
+from terratrac.parallel import parallel_map, progress_bar, progress_enabled
 
 
 class BoomError(Exception):
@@ -79,3 +79,15 @@ def test_bar_only_when_asked_and_stderr_is_a_terminal(monkeypatch: pytest.Monkey
 def test_bad_workers_are_refused(workers: object) -> None:
     with pytest.raises(ValueError, match="workers"):
         parallel_map(_square, range(3), workers=workers)  # type: ignore[arg-type]
+
+
+def test_stream_bar_counts_only_on_a_terminal(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the bar of a stream of unknown length (terratrac estimate) follows the same rule
+    with progress_bar(progress=True, desc="estimate") as bar:
+        assert bar.disable  # pytest's stderr is not a terminal
+    tty = _Terminal()
+    monkeypatch.setattr(sys, "stderr", tty)
+    with progress_bar(progress=True, desc="estimate", unit=" samples") as bar:
+        bar.update(7)
+    assert "estimate" in tty.getvalue()
+    assert "7" in tty.getvalue()

@@ -24,6 +24,7 @@ from terratrac.estimation.estimator import (
     summarize,
 )
 from terratrac.io import Categorical, open_log, open_writer
+from terratrac.parallel import progress_bar
 from terratrac.robot import Robot
 
 
@@ -98,13 +99,11 @@ def estimate_log(
         stack.enter_context(reader)
         columns = [*ESTIMATE_COLUMNS, *passthrough]
         writer = stack.enter_context(open_writer(out_path, columns)) if out_path else None
-        bar: Any = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = stack.enter_context(
-                tqdm(unit=" samples", unit_scale=True, desc="estimate", leave=False)
+        bar = stack.enter_context(
+            progress_bar(
+                progress=progress, desc="estimate", unit=" samples", unit_scale=True, leave=False
             )
+        )
         for chunk in reader:
             cols = chunk.columns
             table = estimator.update_many(
@@ -121,8 +120,7 @@ def estimate_log(
                 if table.reason_code is not None:  # no per-row Python strings
                     out["reason"] = Categorical(table.reason_code, REASONS)
                 writer.write({**out, **{c: cols[c] for c in passthrough}})
-            if bar is not None:
-                bar.update(len(table))
+            bar.update(len(table))
         if total.samples == 0:
             raise InputError("log has no samples", source=str(log_path))
     return LogEstimateSummary(

@@ -23,12 +23,12 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
-from typing import TypeVar
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
 
-__all__ = ["parallel_map", "progress_enabled"]
+__all__ = ["parallel_map", "progress_bar", "progress_enabled"]
 
 
 def progress_enabled(requested: bool = True) -> bool:
@@ -46,6 +46,49 @@ def progress_enabled(requested: bool = True) -> bool:
     """
     stream = sys.stderr
     return bool(requested and stream is not None and stream.isatty())
+
+
+def progress_bar(
+    total: int | None = None,
+    *,
+    progress: bool = True,
+    desc: str | None = None,
+    unit: str = "task",
+    unit_scale: bool = False,
+    leave: bool = True,
+) -> Any:
+    """Return the package's progress bar (tqdm on stderr), drawn per :func:`progress_enabled`.
+
+    Every progress bar of terratrac is made here, so that none is drawn into a
+    CI log or a redirected file. A disabled bar still counts (``update`` is free).
+
+    Parameters
+    ----------
+    total
+        Expected count, or None when unknown (a stream).
+    progress
+        The caller's wish.
+    desc, unit, unit_scale
+        Label, unit and SI scaling of the count.
+    leave
+        Keep the finished bar on the terminal.
+
+    Returns
+    -------
+    tqdm.tqdm
+        A context manager with ``update(n)`` and ``close()``.
+    """
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        unit_scale=unit_scale,
+        file=sys.stderr,
+        leave=leave,
+        disable=not progress_enabled(progress),
+    )
 
 
 def parallel_map(
@@ -96,8 +139,6 @@ def parallel_map(
     >>> parallel_map(abs, [-2, 1, -3])
     [2, 1, 3]
     """
-    from tqdm import tqdm
-
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         msg = f"workers must be an integer >= 1, got {workers!r}"
         raise ValueError(msg)
@@ -105,13 +146,7 @@ def parallel_map(
         msg = f"chunksize must be >= 1, got {chunksize!r}"
         raise ValueError(msg)
     tasks = list(items)
-    bar = tqdm(
-        total=len(tasks),
-        desc=desc,
-        unit=unit,
-        file=sys.stderr,
-        disable=not progress_enabled(progress),
-    )
+    bar = progress_bar(len(tasks), progress=progress, desc=desc, unit=unit)
     results: list[R] = []
     try:
         processes = min(workers, len(tasks))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from terratrac.cli._common import EXIT_OK, Parser, Subparsers, add_command, print_result
@@ -46,8 +45,8 @@ def register(subparsers: Subparsers[Parser]) -> None:
     parser.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on stderr (default: when stderr is a terminal)",
+        default=True,
+        help="progress bar on stderr (shown only when stderr is a terminal)",
     )
     add_estimator_options(parser)
     add_topic_options(parser)
@@ -62,9 +61,8 @@ def run(args: argparse.Namespace) -> int:
     config = estimator_config_from_args(args)
     if args.out is not None and args.out.resolve() == args.log.resolve():
         raise InputError("would overwrite the input log", source=str(args.out))
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
     result = estimate_log(
-        args.log, args.out, robot, config, topics=topic_map_from_args(args), progress=progress
+        args.log, args.out, robot, config, topics=topic_map_from_args(args), progress=args.progress
     )
     summary = result.to_dict()
     if args.json:
