@@ -81,7 +81,7 @@ def test_loads_and_mobility_numbers_by_hand(slope_deg):
     r = traverse(ROBOT, 300.0, slope_deg, speed_mps=0.0)
     wf, wr = _hand_loads_kn(slope_deg, ROBOT.mass_kg)
     assert r.load_kn == pytest.approx((wf, wr), rel=1e-12)
-    assert r.mobility == pytest.approx((0.1225 * 300.0 / wf, 0.1225 * 300.0 / wr), rel=1e-12)
+    assert r.mobility_number == pytest.approx((0.1225 * 300.0 / wf, 0.1225 * 300.0 / wr), rel=1e-12)
 
 
 @pytest.mark.parametrize("rci", [150.0, 200.0, 600.0, 2000.0])

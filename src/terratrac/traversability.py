@@ -99,7 +99,7 @@ class TraverseResult(Result):
     load_kn
         Load of one wheel of each axle at ``F_x = F_req`` [kN], ``(front,
         rear)`` (indexed by :data:`~terratrac.models.axle.FRONT`, ``REAR``).
-    mobility
+    mobility_number
         Bn of a wheel of each axle at those loads [-], ``(front, rear)``.
     rci_kpa, slope_deg, payload_kg, speed_mps
         The inputs.
@@ -115,7 +115,7 @@ class TraverseResult(Result):
     required_traction_n: float
     available_traction_n: float
     load_kn: tuple[float, float]
-    mobility: tuple[float, float]
+    mobility_number: tuple[float, float]
     rci_kpa: float
     slope_deg: float
     payload_kg: float
@@ -420,7 +420,7 @@ def traverse(
         required_traction_n=float(need),
         available_traction_n=float(avail),
         load_kn=(loads[FRONT] / 1000.0, loads[REAR] / 1000.0),
-        mobility=(vehicle.mobility(rci, loads[FRONT]), vehicle.mobility(rci, loads[REAR])),
+        mobility_number=(vehicle.mobility(rci, loads[FRONT]), vehicle.mobility(rci, loads[REAR])),
         rci_kpa=rci,
         slope_deg=float(slope_deg),
         payload_kg=float(payload_kg),

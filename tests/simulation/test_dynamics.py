@@ -55,8 +55,14 @@ def test_wheel_force_is_eq5_times_load_on_the_driving_branch():
     for v, omega in [(1.0, 3.0), (0.5, 1.6), (2.0, 7.0), (1.0, 9.0)]:
         ev = model.evaluate((0.0, v, omega, omega * 0.99), (0.0, 0.0))
         for force, load, slip, bn, w in [
-            (ev.force_n[FRONT], ev.load_n[FRONT], ev.slip[FRONT], ev.mobility[FRONT], omega),
-            (ev.force_n[REAR], ev.load_n[REAR], ev.slip[REAR], ev.mobility[REAR], omega * 0.99),
+            (ev.force_n[FRONT], ev.load_n[FRONT], ev.slip[FRONT], ev.mobility_number[FRONT], omega),
+            (
+                ev.force_n[REAR],
+                ev.load_n[REAR],
+                ev.slip[REAR],
+                ev.mobility_number[REAR],
+                omega * 0.99,
+            ),
         ]:
             assert slip == pytest.approx(1.0 - v / (r * w), rel=1e-12)  # eq. 1, r w > v
             assert force / load == pytest.approx(friction_coefficient(slip, bn), rel=1e-12)
@@ -70,13 +76,13 @@ def test_mobility_number_uses_the_dynamic_load():
     geometry = (tire.width_m, tire.diameter_m)
     shape = (tire.section_height_m, tire.deflection_m)
     for bn, load_n in [
-        (ev.mobility[FRONT], ev.load_n[FRONT]),
-        (ev.mobility[REAR], ev.load_n[REAR]),
+        (ev.mobility_number[FRONT], ev.load_n[FRONT]),
+        (ev.mobility_number[REAR], ev.load_n[REAR]),
     ]:
         assert bn == pytest.approx(
             mobility_number(400.0, *geometry, load_n / 1e3, *shape), rel=1e-12
         )
-    assert ev.mobility[FRONT] != pytest.approx(ev.mobility[REAR], rel=1e-3)
+    assert ev.mobility_number[FRONT] != pytest.approx(ev.mobility_number[REAR], rel=1e-3)
 
 
 def test_loads_sum_to_weight_normal_component(hill_run):
@@ -105,7 +111,7 @@ def test_rear_axle_carries_more_load_while_climbing(hill_run):
     climbing = (t.slope_deg > 5) & (np.abs(t.acceleration_mps2) < 0.1)
     assert climbing.sum() > 50
     assert np.all(t.load_kn[:, REAR][climbing] > t.load_kn[:, FRONT][climbing])
-    assert np.all(t.mobility[:, REAR][climbing] < t.mobility[:, FRONT][climbing])
+    assert np.all(t.mobility_number[:, REAR][climbing] < t.mobility_number[:, FRONT][climbing])
 
 
 def test_momentum_balance_of_a_run():
@@ -215,10 +221,10 @@ def test_sand_climb_at_15_degrees_is_within_traction():
     assert climbing.sum() > 100
     assert np.max(np.abs(t.body_speed_mps[climbing] - 1.0)) < 0.01
     assert np.all(
-        t.slip[:, FRONT][climbing] < traction_peak(t.mobility[:, FRONT][climbing]).slip_peak
+        t.slip[:, FRONT][climbing] < traction_peak(t.mobility_number[:, FRONT][climbing]).slip_peak
     )
     assert np.all(
-        t.slip[:, REAR][climbing] < traction_peak(t.mobility[:, REAR][climbing]).slip_peak
+        t.slip[:, REAR][climbing] < traction_peak(t.mobility_number[:, REAR][climbing]).slip_peak
     )
     assert 0.1 < t.slip[:, FRONT][climbing].max() < 0.4
 
@@ -265,7 +271,7 @@ def test_braking_force_is_the_chosen_branch_of_eq5(braking):
     for v, omega in [(1.0, 2.5), (2.0, 4.0), (0.5, 1.2)]:
         ev = model.evaluate((0.0, v, omega, omega * 1.01), (0.0, 0.0))
         for i in (FRONT, REAR):
-            s, bn = ev.slip[i], ev.mobility[i]
+            s, bn = ev.slip[i], ev.mobility_number[i]
             assert s < 0
             if braking == "paper":
                 expect = friction_coefficient(s, bn)

@@ -134,8 +134,13 @@ def test_holds_slip_near_the_peak_on_sand_where_velocity_control_spins(compariso
     assert np.count_nonzero(limited) > 30
     coeff = scenario.robot.tire.coefficients
     axles = (
-        (tr.slip[:, FRONT], tr.mobility[:, FRONT], tr.force_n[:, FRONT], tr.load_kn[:, FRONT]),
-        (tr.slip[:, REAR], tr.mobility[:, REAR], tr.force_n[:, REAR], tr.load_kn[:, REAR]),
+        (
+            tr.slip[:, FRONT],
+            tr.mobility_number[:, FRONT],
+            tr.force_n[:, FRONT],
+            tr.load_kn[:, FRONT],
+        ),
+        (tr.slip[:, REAR], tr.mobility_number[:, REAR], tr.force_n[:, REAR], tr.load_kn[:, REAR]),
     )
     for slip, bn, force, load in axles:
         peak = traction_peak(bn[limited], coeff)

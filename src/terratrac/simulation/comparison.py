@@ -136,7 +136,7 @@ def axle_series(trajectory: Trajectory) -> AxleSeries:
         slip=tr.slip.T,
         torque_nm=tr.torque_nm.T,
         wheel_speed_radps=tr.wheel_speed_radps.T,
-        mobility_number=tr.mobility.T,
+        mobility_number=tr.mobility_number.T,
     )
 
 

@@ -244,7 +244,7 @@ class VehicleState:
         Slip of a wheel of each axle (eq. 1, regularized at rest) [-].
     load_kn
         Dynamic load of one wheel of each axle (eq. 12-13) [kN].
-    mobility
+    mobility_number
         Mobility number under a wheel of each axle (eq. 2) [-].
     """
 
@@ -254,7 +254,7 @@ class VehicleState:
     wheel_speed_radps: AxlePair
     slip: AxlePair
     load_kn: AxlePair
-    mobility: AxlePair
+    mobility_number: AxlePair
 
 
 class Controller(Protocol):
@@ -344,7 +344,7 @@ class Evaluation:
         Dynamic load of one wheel of each axle (eq. 12-13) [N].
     slip
         Slip (eq. 1, regularized near rest) [-].
-    mobility
+    mobility_number
         Mobility number at the dynamic load (eq. 2) [-].
     rci_kpa
         RCI under each axle [kPa].
@@ -358,7 +358,7 @@ class Evaluation:
     force_n: AxlePair
     load_n: AxlePair
     slip: AxlePair
-    mobility: AxlePair
+    mobility_number: AxlePair
     rci_kpa: AxlePair
     slope_rad: float
     drag_n: float
@@ -382,7 +382,7 @@ def _evaluation(out: tuple[float, ...]) -> Evaluation:
         force_n=(out[_O_FORCE], out[_O_FORCE + 1]),
         load_n=(out[_O_LOAD], out[_O_LOAD + 1]),
         slip=(out[_O_SLIP], out[_O_SLIP + 1]),
-        mobility=(out[_O_BN], out[_O_BN + 1]),
+        mobility_number=(out[_O_BN], out[_O_BN + 1]),
         rci_kpa=(out[_O_RCI], out[_O_RCI + 1]),
         slope_rad=out[_O_SLOPE],
         drag_n=out[_O_DRAG],
@@ -658,7 +658,7 @@ class Trajectory:
         Dynamic wheel loads (eq. 12-13) [kN], per axle.
     slip
         Wheel slips (eq. 1, regularized below ``standstill_mps``) [-], per axle.
-    mobility
+    mobility_number
         Mobility numbers at the dynamic loads (eq. 2) [-], per axle.
     rci_kpa
         RCI under each axle [kPa].
@@ -679,7 +679,7 @@ class Trajectory:
     force_n: FloatArray
     load_kn: FloatArray
     slip: FloatArray
-    mobility: FloatArray
+    mobility_number: FloatArray
     rci_kpa: FloatArray
     slope_deg: FloatArray
     drag_n: FloatArray
@@ -918,7 +918,7 @@ def integrate(
         force_n=rec[:, 8:10].copy(),
         load_kn=rec[:, 10:12] / 1000.0,
         slip=rec[:, 12:14].copy(),
-        mobility=rec[:, 14:16].copy(),
+        mobility_number=rec[:, 14:16].copy(),
         rci_kpa=rec[:, 16:18].copy(),
         slope_deg=np.degrees(rec[:, 18]),
         drag_n=rec[:, 19].copy(),

@@ -349,7 +349,7 @@ def simulate(
         atol=atol,
     )
     rci = traj.rci_kpa[:, FRONT]
-    bn = traj.mobility[:, FRONT]
+    bn = traj.mobility_number[:, FRONT]
     load = traj.load_kn[:, FRONT]
     slip = traj.slip[:, FRONT]
     peak = traction_peak(bn, tire.coefficients)

@@ -288,7 +288,7 @@ class SimulatedAxleSensors:
         nz = self.noise
         # the true Willoughby sinkage (eq. 8, N = 1) under each axle
         z = [
-            sinkage_from_mobility_scalar(state.slip[i], state.mobility[i], self._c_sinkage)
+            sinkage_from_mobility_scalar(state.slip[i], state.mobility_number[i], self._c_sinkage)
             for i in AXLES
         ]
         if nz.mode == "paper":
@@ -393,7 +393,7 @@ class _Axle:
 
     estimator: OnlineEstimator
     slip_peak: float = math.nan  # last valid estimate of S_p
-    mobility: float = math.nan  # last valid estimate of Bn at the axle's load
+    mobility_number: float = math.nan  # last valid estimate of Bn at the axle's load
     model_mode: bool = False  # True once a valid estimate gives the feedforward
     feedforward_nm: float = 0.0
     engaged: bool = False
@@ -569,7 +569,7 @@ class TractionController:
             )
         if est.valid and math.isfinite(est.slip_peak) and math.isfinite(est.mobility_number):
             axle.slip_peak = float(est.slip_peak)
-            axle.mobility = float(est.mobility_number)
+            axle.mobility_number = float(est.mobility_number)
         s_p = axle.slip_peak if math.isfinite(axle.slip_peak) else self._fallback
         s_p = min(max(s_p, MIN_SLIP_REFERENCE), MAX_SLIP_REFERENCE)
         return (1.0 - self.config.margin) * s_p
@@ -589,9 +589,9 @@ class TractionController:
         gain_p = lam * robot.wheel_inertia_kgm2 * max(abs(omega), omega_min) / (1.0 - slip_ref)
         axle.gain_i = gain_p * lam / 4.0
         axle.error = slip_ref - s
-        if math.isfinite(axle.mobility):
+        if math.isfinite(axle.mobility_number):
             # model mode: eq. 5 at the estimated Bn and the reference slip, times r W
-            mu_ref = friction_coefficient_scalar(slip_ref, axle.mobility, self._coefficients)
+            mu_ref = friction_coefficient_scalar(slip_ref, axle.mobility_number, self._coefficients)
             # eq. 16 at the reference slip: J d(omega)/dt = T - r F with
             # omega = V / (r (1 - S_ref)), so T = r mu(S_ref) W + J a / (r (1 - S_ref))
             spin_nm = (
