@@ -40,6 +40,7 @@ from statistics import NormalDist
 from terratrac.errors import InputError
 from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import mobility_number_coefficient, traction_peak_scalar
+from terratrac.models.drag import drag_factor_kg_per_m
 from terratrac.models.envelope import best_load
 from terratrac.models.load_transfer import wheel_loads_scalar
 from terratrac.results import JsonValue, Result, json_value
@@ -204,7 +205,9 @@ class _Vehicle:
         self.n = robot.wheels // 2
         self.lf, self.lr, self.lh = robot.front_axle_m, robot.rear_axle_m, robot.cg_height_m
         self.motor_n = robot.max_wheel_torque_nm / robot.radius_m
-        self.k_drag = 0.5 * robot.drag_coefficient * robot.air_density_kgpm3 * robot.frontal_area_m2
+        self.k_drag = drag_factor_kg_per_m(  # eq. 11
+            robot.drag_coefficient, robot.frontal_area_m2, robot.air_density_kgpm3
+        )
 
     def drag_n(self, speed_mps: float) -> float:
         """Aerodynamic resistance |F_d| at a forward speed (eq. 11) [N]."""

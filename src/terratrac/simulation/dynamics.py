@@ -97,6 +97,7 @@ from terratrac.models.brixius import (
     mobility_number_coefficient,
     resistance_factor_scalar,
 )
+from terratrac.models.drag import drag_factor_kg_per_m
 from terratrac.models.load_transfer import (
     load_transfer_rate,
     static_wheel_loads,
@@ -460,7 +461,9 @@ class LongitudinalModel:
         n = rob.wheels // 2
         lf, lr, lh = rob.front_axle_m, rob.rear_axle_m, rob.cg_height_m
         a_load = load_transfer_rate(lf, lr, lh, n)  # dW_r/dF_x = -dW_f/dF_x per wheel [-]
-        k_drag = 0.5 * rob.drag_coefficient * rob.air_density_kgpm3 * rob.frontal_area_m2
+        k_drag = drag_factor_kg_per_m(  # eq. 11
+            rob.drag_coefficient, rob.frontal_area_m2, rob.air_density_kgpm3
+        )
         w_min = MIN_LOAD_FRACTION * m * g / rob.wheels
         v0 = self.standstill_mps
         braking = self.braking
