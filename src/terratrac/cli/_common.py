@@ -16,9 +16,12 @@ import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import NoReturn, TypeVar
+from typing import TYPE_CHECKING, NoReturn, TypeVar, cast
 
 from terratrac.errors import InputError, NoInformativeSamplesError, TerratracError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.config import Interval
 
 EXIT_OK = 0
 """The command ran and its result is valid."""
@@ -95,6 +98,65 @@ def integer(minimum: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"not an integer: '{text}'") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text}")
+        return value
+
+    return parse
+
+
+def field_number(owner: str, key: str) -> Callable[[str], float]:
+    """Return an argparse type checking the range declared on a schema field (written once).
+
+    The range comes from the field's :class:`~terratrac.config.Interval`
+    constraints (:mod:`terratrac.config`), looked up on first use so that
+    building the parser imports no library module. A bound that names another
+    field (the deflection below the section height) is checked by the library
+    after the overrides, which names the flag too.
+
+    Parameters
+    ----------
+    owner
+        ``"module:Class"`` of the dataclass, e.g. ``"terratrac.robot:Robot"``.
+    key
+        Dotted key path of the field in that class, e.g. ``"tire.width_m"``.
+
+    Returns
+    -------
+    callable
+        Text to float, raising :class:`argparse.ArgumentTypeError` with the
+        schema's message (``must be > 0, got -1.0``).
+    """
+    checks: list[Interval] = []
+
+    def resolve() -> None:
+        import importlib
+
+        from terratrac.config import field_specs
+
+        module, name = owner.split(":")
+        cls: object = getattr(importlib.import_module(module), name)
+        *tables, last = key.split(".")
+        for table in tables:
+            cls = next(s.hint for s in field_specs(cast(type, cls)) if s.name == table)
+        spec = next(s for s in field_specs(cast(type, cls)) if s.name == last)
+        from terratrac.config import Interval
+
+        for c in spec.constraints:
+            if isinstance(c, Interval):
+                lo = None if isinstance(c.left, str) else c.left
+                hi = None if isinstance(c.right, str) else c.right
+                checks.append(Interval(lo, hi, closed=c.closed))
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+        if not checks:
+            resolve()
+        for check in checks:
+            problem = check.check(value, None)
+            if problem is not None:
+                raise argparse.ArgumentTypeError(problem)
         return value
 
     return parse

@@ -27,11 +27,9 @@ from typing import TYPE_CHECKING
 
 from terratrac.cli._common import (
     field_default,
-    fraction,
-    non_negative,
+    field_number,
     number,
     parameter_default,
-    positive,
     preset_or_file,
     seed,
 )
@@ -140,14 +138,48 @@ class FlagTable:
 
 
 # -- robot and tire ------------------------------------------------------------
+# The flags' ranges are the ones declared on the library's fields (field_number).
+CONFIG = "terratrac.estimation.estimator:EstimatorConfig"
+SCENARIO = "terratrac.simulation.scenario:Scenario"
+
 ROBOT_FLAGS = FlagTable(
     (
-        Flag("--load-kn", "load_kn", positive, "static wheel load W [kN]"),
-        Flag("--width-m", "tire.width_m", positive, "tire section width b [m]"),
-        Flag("--diameter-m", "tire.diameter_m", positive, "tire diameter d [m]"),
-        Flag("--section-height-m", "tire.section_height_m", positive, "tire section height h [m]"),
-        Flag("--deflection-m", "tire.deflection_m", non_negative, "tire deflection delta [m]"),
-        Flag("--wheel-radius-m", "wheel_radius_m", positive, "rolling radius r [m]"),
+        Flag(
+            "--load-kn",
+            "load_kn",
+            field_number("terratrac.robot:Robot", "load_kn"),
+            "static wheel load W [kN]",
+        ),
+        Flag(
+            "--width-m",
+            "tire.width_m",
+            field_number("terratrac.robot:Robot", "tire.width_m"),
+            "tire section width b [m]",
+        ),
+        Flag(
+            "--diameter-m",
+            "tire.diameter_m",
+            field_number("terratrac.robot:Robot", "tire.diameter_m"),
+            "tire diameter d [m]",
+        ),
+        Flag(
+            "--section-height-m",
+            "tire.section_height_m",
+            field_number("terratrac.robot:Robot", "tire.section_height_m"),
+            "tire section height h [m]",
+        ),
+        Flag(
+            "--deflection-m",
+            "tire.deflection_m",
+            field_number("terratrac.robot:Robot", "tire.deflection_m"),
+            "tire deflection delta [m]",
+        ),
+        Flag(
+            "--wheel-radius-m",
+            "wheel_radius_m",
+            field_number("terratrac.robot:Robot", "wheel_radius_m"),
+            "rolling radius r [m]",
+        ),
     )
 )
 """Robot and tire overrides: flag, key path in a robot TOML file, type, help."""
@@ -233,7 +265,9 @@ def scenario_flags() -> FlagTable:
 
     return FlagTable(
         (
-            Flag("--duration-s", "duration_s", positive, "run length [s]"),
+            Flag(
+                "--duration-s", "duration_s", field_number(SCENARIO, "duration_s"), "run length [s]"
+            ),
             Flag("--seed", "seed", seed, "noise seed, >= 0"),
             Flag(
                 "--noise",
@@ -294,7 +328,12 @@ _slow_forgetting = number("0 or in (0, 1]", lambda v: 0 <= v <= 1)
 
 ESTIMATOR_FLAGS = FlagTable(
     (
-        Flag("--forgetting", "forgetting", fraction, "fast RLS forgetting factor lambda"),
+        Flag(
+            "--forgetting",
+            "forgetting",
+            field_number(CONFIG, "forgetting"),
+            "fast RLS forgetting factor lambda",
+        ),
         Flag(
             "--slow-forgetting",
             "slow_forgetting",
@@ -302,10 +341,30 @@ ESTIMATOR_FLAGS = FlagTable(
             "forgetting of the slow RLS filter that gives the estimate; "
             "0 = the paper's single filter (--forgetting)",
         ),
-        Flag("--slip-noise", "slip_noise", positive, "std of a measured slip [-]"),
-        Flag("--sinkage-noise-rel", "sinkage_noise_rel", non_negative, "relative sinkage std [-]"),
-        Flag("--sinkage-noise-m", "sinkage_noise_m", non_negative, "absolute sinkage std [m]"),
-        Flag("--gap-reset-s", "gap_reset_s", positive, "time gap that resets the filter [s]"),
+        Flag(
+            "--slip-noise",
+            "slip_noise",
+            field_number(CONFIG, "slip_noise"),
+            "std of a measured slip [-]",
+        ),
+        Flag(
+            "--sinkage-noise-rel",
+            "sinkage_noise_rel",
+            field_number(CONFIG, "sinkage_noise_rel"),
+            "relative sinkage std [-]",
+        ),
+        Flag(
+            "--sinkage-noise-m",
+            "sinkage_noise_m",
+            field_number(CONFIG, "sinkage_noise_m"),
+            "absolute sinkage std [m]",
+        ),
+        Flag(
+            "--gap-reset-s",
+            "gap_reset_s",
+            field_number(CONFIG, "gap_reset_s"),
+            "time gap that resets the filter [s]",
+        ),
     )
 )
 """Estimator settings: flag, :class:`EstimatorConfig` field, type, help."""

@@ -69,14 +69,16 @@ from collections.abc import Iterator, Mapping
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from statistics import NormalDist
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Annotated, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from terratrac.config import Interval, NonNegative, Positive, Unit, validate
+from terratrac.errors import ConfigError
 from terratrac.estimation import _step
 from terratrac.estimation._step import REASONS
-from terratrac.estimation.rls import PAPER_FORGETTING, check_forgetting
+from terratrac.estimation.rls import PAPER_FORGETTING
 from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import mobility_number_coefficient
 from terratrac.models.protocols import (
@@ -91,6 +93,12 @@ from terratrac.robot import Robot
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from pandas import DataFrame  # type: ignore[import-untyped,unused-ignore]
+
+
+FORGETTING_RANGE = Interval(0, 1, closed="right")
+"""A forgetting factor lambda is in (0, 1] (1: no forgetting)."""
+AT_LEAST_ONE = Interval(1, None)
+"""A count of samples that must be at least one."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,73 +157,31 @@ class EstimatorConfig:
         Speed below which eq. 1 is undefined [m/s].
     """
 
-    forgetting: float = PAPER_FORGETTING
-    slow_forgetting: float | None = 0.995
-    slip_noise: float = 0.005
-    body_speed_noise_mps: float = 0.01
-    wheel_speed_noise_radps: float = 0.01
-    sinkage_noise_rel: float = 0.05
-    sinkage_noise_m: float = 0.0
-    gate_sigma: float = 3.0
-    outlier_sigma: float = 5.0
-    scale_forgetting: float = 0.99
-    gap_reset_s: float = 0.5
-    stuck_samples: int = 10
-    warmup_samples: int = 3
-    min_snr: float = 3.0
-    change_samples: int = 8
-    braking_decel_mps2: float = 0.4
-    decel_window_samples: int = 10
-    confidence: float = 0.95
-    standstill_mps: float = STANDSTILL_MPS
+    forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = PAPER_FORGETTING
+    slow_forgetting: Annotated[float | None, FORGETTING_RANGE, Unit("-")] = 0.995
+    slip_noise: Annotated[float, Positive, Unit("-")] = 0.005
+    body_speed_noise_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.01
+    wheel_speed_noise_radps: Annotated[float, NonNegative, Unit("rad/s")] = 0.01
+    sinkage_noise_rel: Annotated[float, NonNegative, Unit("-")] = 0.05
+    sinkage_noise_m: Annotated[float, NonNegative, Unit("m")] = 0.0
+    gate_sigma: Annotated[float, Positive, Unit("-")] = 3.0
+    outlier_sigma: Annotated[float, Positive, Unit("-")] = 5.0
+    scale_forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = 0.99
+    gap_reset_s: Annotated[float, Positive, Unit("s")] = 0.5
+    stuck_samples: Annotated[int, NonNegative, Unit("-")] = 10
+    warmup_samples: Annotated[int, AT_LEAST_ONE, Unit("-")] = 3
+    min_snr: Annotated[float, Positive, Unit("-")] = 3.0
+    change_samples: Annotated[int, AT_LEAST_ONE, Unit("-")] = 8
+    braking_decel_mps2: Annotated[float, Positive, Unit("m/s^2")] = 0.4
+    decel_window_samples: Annotated[int, AT_LEAST_ONE, Unit("-")] = 10
+    confidence: Annotated[float, Interval(0, 1, closed="neither"), Unit("-")] = 0.95
+    standstill_mps: Annotated[float, NonNegative, Unit("m/s")] = STANDSTILL_MPS
 
     def __post_init__(self) -> None:
-        check_forgetting(self.forgetting, "forgetting")
-        check_forgetting(self.scale_forgetting, "scale_forgetting")
-        if self.slow_forgetting is not None:
-            check_forgetting(self.slow_forgetting, "slow_forgetting")
-        positive = (
-            "slip_noise",
-            "gate_sigma",
-            "outlier_sigma",
-            "gap_reset_s",
-            "min_snr",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                msg = f"{name} must be > 0, got {value}"
-                raise ValueError(msg)
-        non_negative = (
-            "body_speed_noise_mps",
-            "wheel_speed_noise_radps",
-            "sinkage_noise_rel",
-            "sinkage_noise_m",
-            "standstill_mps",
-        )
-        for name in non_negative:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                msg = f"{name} must be >= 0, got {value}"
-                raise ValueError(msg)
+        validate(self)  # the ranges declared on the fields (terratrac.config)
         if self.body_speed_noise_mps == 0 and self.wheel_speed_noise_radps == 0:
             msg = "body_speed_noise_mps and wheel_speed_noise_radps cannot both be 0"
-            raise ValueError(msg)
-        if not 0 < self.confidence < 1:
-            msg = f"confidence must be in (0, 1), got {self.confidence}"
-            raise ValueError(msg)
-        if not (math.isfinite(self.braking_decel_mps2) and self.braking_decel_mps2 > 0):
-            msg = f"braking_decel_mps2 must be > 0, got {self.braking_decel_mps2}"
-            raise ValueError(msg)
-        if self.decel_window_samples < 1:
-            msg = f"decel_window_samples must be >= 1, got {self.decel_window_samples}"
-            raise ValueError(msg)
-        if self.change_samples < 1:
-            msg = f"change_samples must be >= 1, got {self.change_samples}"
-            raise ValueError(msg)
-        if self.stuck_samples < 0 or self.warmup_samples < 1:
-            msg = "stuck_samples must be >= 0 and warmup_samples >= 1"
-            raise ValueError(msg)
+            raise ConfigError(msg, key="body_speed_noise_mps")
 
 
 class Estimate(NamedTuple):
