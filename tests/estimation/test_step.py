@@ -54,8 +54,6 @@ def test_vectorised_output_stage_is_the_scalar_one() -> None:
             float(out[_step.O_RCI, i]),
             float(out[_step.O_RCI_LO, i]),
             want,
-            0,
-            1,
         )
         scalar[:, i] = want
     _step.emit_many(est._settings, est._peak, out, valid)
@@ -92,8 +90,6 @@ def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
                 state,
                 est._settings,
                 out,
-                0,
-                1,
             )
             assert (REASONS[code], bool(valid), bool(used)) == (row.reason, row.valid, row.used)
             np.testing.assert_array_equal(out, row[: _step.N_OUTPUTS])

@@ -35,12 +35,13 @@ In order, one step:
 
 State and settings are float64 arrays indexed by the constants below, so one
 compiled function serves the object (which owns the arrays) and the batch
-loop. The functions are plain Python; :func:`kernels` compiles them with numba
-on first use (numba is imported only then, so importing the estimator stays
-fast), cached on disk, and compiles in memory when no cache directory is
-writable. numba's cache tracks the source file of the compiled function only:
-after editing :mod:`terratrac.estimation.rls` or :mod:`terratrac.models._compiled`
-in a checkout, delete this package's ``__pycache__/_step.*.nb*`` files.
+loop. The functions are plain Python; :func:`step_kernel` and
+:func:`run_kernel` compile them with numba on first use (numba is imported
+only then, so importing the estimator stays fast), cached on disk, and
+compiles in memory when no cache directory is writable. numba's cache tracks
+the source file of the compiled function only: after editing
+:mod:`terratrac.estimation.rls` or :mod:`terratrac.models._compiled` in a
+checkout, delete this package's ``__pycache__/_step.*.nb*`` files.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ from __future__ import annotations
 import importlib
 import math
 from collections.abc import Callable
-from typing import NamedTuple, cast
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -394,10 +395,8 @@ def emit(
     ln_rci: float,
     sigma: float,
     out: FloatArray,
-    i: int,
-    n: int,
 ) -> None:
-    """Write the estimate after a sample into column ``i`` of ``out`` (21 rows of ``n``).
+    """Write the estimate after a sample into ``out`` (:data:`N_OUTPUTS` floats, by ``O_*``).
 
     The held ln RCI and its interval ``ln RCI +/- z sigma`` map through the
     monotone chain RCI -> Bn = k RCI / W (eq. 2) -> (mu_p, S_p) (eq. 5) to the
@@ -405,12 +404,12 @@ def emit(
     traction envelope of eq. 17 is ``[-mu_p W, mu_p W]``. NaN while not valid.
     ``x`` is the sample's own ln RCI (eq. 9), ``load`` its wheel load [kN].
     """
-    out[O_TIME * n + i] = t
-    out[O_SLIP * n + i] = s
-    out[O_RCI_RAW * n + i] = math.exp(x)
+    out[O_TIME] = t
+    out[O_SLIP] = s
+    out[O_RCI_RAW] = math.exp(x)
     if not valid:
         for k in range(O_RCI, N_OUTPUTS):
-            out[k * n + i] = math.nan
+            out[k] = math.nan
         return
     theta = ln_rci
     half = par[Z_CONF] * sigma
@@ -425,24 +424,24 @@ def emit(
     mu, sp = traction_peak_of(bn, c1, c2, c3, c5, c6)
     mu_lo, sp_lo = traction_peak_of(bn_lo, c1, c2, c3, c5, c6)
     mu_hi, sp_hi = traction_peak_of(bn_hi, c1, c2, c3, c5, c6)
-    out[O_RCI * n + i] = rci
-    out[O_RCI_LO * n + i] = rci_lo
-    out[O_RCI_HI * n + i] = rci_hi
-    out[O_BN * n + i] = bn
-    out[O_BN_LO * n + i] = bn_lo
-    out[O_BN_HI * n + i] = bn_hi
-    out[O_MU * n + i] = mu
-    out[O_MU_LO * n + i] = mu_lo
-    out[O_MU_HI * n + i] = mu_hi
-    out[O_SP * n + i] = sp
-    out[O_SP_LO * n + i] = sp_lo
-    out[O_SP_HI * n + i] = sp_hi
-    out[O_MU_BRAKING * n + i] = -mu
-    out[O_SP_BRAKING * n + i] = -sp
-    out[O_TRACTION * n + i] = mu * load
-    out[O_TRACTION_LO * n + i] = mu_lo * load
-    out[O_TRACTION_HI * n + i] = mu_hi * load
-    out[O_MIN_TRACTION * n + i] = -mu * load
+    out[O_RCI] = rci
+    out[O_RCI_LO] = rci_lo
+    out[O_RCI_HI] = rci_hi
+    out[O_BN] = bn
+    out[O_BN_LO] = bn_lo
+    out[O_BN_HI] = bn_hi
+    out[O_MU] = mu
+    out[O_MU_LO] = mu_lo
+    out[O_MU_HI] = mu_hi
+    out[O_SP] = sp
+    out[O_SP_LO] = sp_lo
+    out[O_SP_HI] = sp_hi
+    out[O_MU_BRAKING] = -mu
+    out[O_SP_BRAKING] = -sp
+    out[O_TRACTION] = mu * load
+    out[O_TRACTION_LO] = mu_lo * load
+    out[O_TRACTION_HI] = mu_hi * load
+    out[O_MIN_TRACTION] = -mu * load
 
 
 EMIT_BLOCK = 16384
@@ -623,8 +622,6 @@ def step(
     state: FloatArray,
     par: FloatArray,
     out: FloatArray,
-    i: int,
-    n: int,
 ) -> tuple[int, bool, bool]:
     """Fold in one sample and write the estimate after it: the estimator's whole recursion.
 
@@ -647,9 +644,7 @@ def step(
     par
         The settings record.
     out
-        Output buffer of ``21 * n`` floats; the estimate goes to column ``i``.
-    i, n
-        Column and number of columns of ``out``.
+        Output buffer of :data:`N_OUTPUTS` floats (indexed by the ``O_*`` constants).
 
     Returns
     -------
@@ -657,7 +652,7 @@ def step(
         ``(reason code, valid, used)``.
     """
     code, valid, used, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
-    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[HOLD_SIGMA], out, i, n)
+    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[HOLD_SIGMA], out)
     return code, valid, used
 
 
@@ -711,7 +706,7 @@ def run(
 
 
 StepFunction = Callable[
-    [float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray, int, int],
+    [float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray],
     tuple[int, bool, bool],
 ]
 RunFunction = Callable[
@@ -734,14 +729,8 @@ RunFunction = Callable[
 ]
 
 
-class Kernels(NamedTuple):
-    """The step and the batch loop, compiled (or plain Python without numba)."""
-
-    step: StepFunction
-    run: RunFunction
-
-
-_KERNELS: list[Kernels] = []
+_COMPILED: dict[str, Callable[..., object]] = {}
+"""The compiled :func:`step` and :func:`run`, each compiled on its first use."""
 
 _HELPERS = (
     rls_step,
@@ -762,45 +751,61 @@ _HELPERS = (
 """The plain functions :func:`step` and :func:`run` call, registered with numba as jitable."""
 
 
-def kernels() -> Kernels:
-    """Return the compiled :func:`step` and :func:`run` (compiled on the first call).
-
-    numba is imported here, not at module import. Each function is compiled
-    for one signature, with ``cache=True`` (loaded from disk from the second
-    process on); where no cache directory is writable numba has no cache
-    locator, and the functions are compiled in memory instead, without a
-    warning. With ``NUMBA_DISABLE_JIT=1`` in the environment they run as
-    plain Python (the same results, for debugging; about a hundred times
-    slower).
-    """
-    if _KERNELS:
-        return _KERNELS[0]
+def _compile(name: str) -> Callable[..., object]:
+    """Compile :func:`step` or :func:`run` for its one signature (see :func:`step_kernel`)."""
+    compiled = _COMPILED.get(name)
+    if compiled is not None:
+        return compiled
     extending = importlib.import_module("numba.extending")
     nb = importlib.import_module("numba.core.types")
-    for helper in _HELPERS:
-        extending.register_jitable(helper)
+    if not _COMPILED:  # the first kernel: make the helpers callable from compiled code
+        for helper in _HELPERS:
+            extending.register_jitable(helper)
     f8, i8, b1 = nb.float64, nb.int64, nb.boolean
     vec = nb.Array(f8, 1, "C")
     vec_ro = nb.Array(f8, 1, "C", readonly=True)  # accepts writable arrays too
-    step_sig = nb.Tuple((i8, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec, i8, i8)
-    run_sig = nb.void(
-        vec_ro,
-        vec_ro,
-        vec_ro,
-        vec_ro,
-        vec_ro,
-        vec_ro,
-        i8,
-        vec,
-        vec,
-        nb.Array(f8, 2, "A"),
-        nb.Array(b1, 1, "C"),
-        nb.Array(b1, 1, "C"),
-        nb.Array(nb.int8, 1, "C"),
-    )
-    compiled_step = cast(StepFunction, compile_cached(step, step_sig))
-    _KERNELS.append(Kernels(compiled_step, cast(RunFunction, compile_cached(run, run_sig))))
-    return _KERNELS[0]
+    if name == "step":
+        signature = nb.Tuple((i8, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec)
+        fn: Callable[..., object] = step
+    else:
+        signature = nb.void(
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            i8,
+            vec,
+            vec,
+            nb.Array(f8, 2, "A"),
+            nb.Array(b1, 1, "C"),
+            nb.Array(b1, 1, "C"),
+            nb.Array(nb.int8, 1, "C"),
+        )
+        fn = run
+    _COMPILED[name] = compile_cached(fn, signature)
+    return _COMPILED[name]
+
+
+def step_kernel() -> StepFunction:
+    """Return :func:`step`, compiled on the first call (what the streaming object calls).
+
+    numba is imported here, not at module import, and each of :func:`step` and
+    :func:`run` is compiled only when first needed (a batch-only process never
+    loads the streaming kernel, and the reverse). Each is compiled for one
+    signature, with ``cache=True`` (loaded from disk from the second process
+    on); where no cache directory is writable numba has no cache locator, and
+    the function is compiled in memory instead, without a warning. With
+    ``NUMBA_DISABLE_JIT=1`` in the environment they run as plain Python (the
+    same results, for debugging; about a hundred times slower).
+    """
+    return cast(StepFunction, _compile("step"))
+
+
+def run_kernel() -> RunFunction:
+    """Return :func:`run`, compiled on the first call (the batch loop); see :func:`step_kernel`."""
+    return cast(RunFunction, _compile("run"))
 
 
 def compile_cached(fn: Callable[..., object], signature: object) -> Callable[..., object]:

@@ -399,12 +399,7 @@ class OnlineEstimator:
         self._peak = traction.peak  # the vectorised face of eq. 5, for the batch output
         self._state = _step.new_state(cfg.decel_window_samples)
         self._out = np.empty(_step.N_OUTPUTS)
-        self._kernels: _step.Kernels | None = None
-
-    def _compiled(self) -> _step.Kernels:
-        if self._kernels is None:
-            self._kernels = _step.kernels()
-        return self._kernels
+        self._step: _step.StepFunction | None = None  # compiled on the first update()
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -442,7 +437,9 @@ class OnlineEstimator:
         Estimate
             The estimate, its interval, validity and the reason code.
         """
-        kernels = self._kernels or self._compiled()
+        step = self._step
+        if step is None:
+            step = self._step = _step.step_kernel()
         mode = 0
         s = w = math.nan
         if slip is not None:
@@ -452,7 +449,7 @@ class OnlineEstimator:
             mode |= _step.LOAD_GIVEN
             w = float(wheel_load_kn)
         out = self._out
-        code, valid, used = kernels.step(
+        code, valid, used = step(
             float(time_s),
             float(sinkage_m),
             math.nan if body_speed_mps is None else float(body_speed_mps),
@@ -463,8 +460,6 @@ class OnlineEstimator:
             self._state,
             self._settings,
             out,
-            0,
-            1,
         )
         return _new_estimate(Estimate, (*out.tolist(), valid, used, REASONS[code]))
 
@@ -526,7 +521,7 @@ class OnlineEstimator:
         valid = np.empty(n, dtype=bool)
         used = np.empty(n, dtype=bool)
         code = np.empty(n, dtype=np.int8)
-        run = self._compiled().run
+        run = _step.run_kernel()
         state, par, peak = self._state, self._settings, self._peak
         pending: Future[None] | None = None
         # The recursion of block k+1 (compiled, without the GIL) runs while another
