@@ -153,7 +153,8 @@ def test_filters_follow_the_object_form_rls() -> None:
     for i in range(n):
         if table["used"][i]:  # a sample that passed the gates brings its moments
             var_z = rel2 / (1 + rel2) * (z[i] * z[i])
-            phi, phi_sq, _ = inv.regressor_scalar(z[i], ROBOT.wheel_load_kn, var_z)
+            one = inv.regressor(z[i : i + 1], ROBOT.wheel_load_kn, var_z)
+            phi, phi_sq = float(one[0][0]), float(one[1][0])
             rls.update_moments(phi * s[i] / noise, phi_sq / noise)
         else:  # any other only forgets
             rls.update_moments(0.0, 0.0)
@@ -174,9 +175,6 @@ def test_chunk_of_zero_samples_changes_nothing() -> None:
 def test_other_models_are_refused() -> None:
     class Peak:
         def peak(self, bn):  # pragma: no cover - never called
-            return bn, bn
-
-        def peak_scalar(self, bn):  # pragma: no cover - never called
             return bn, bn
 
     with pytest.raises(TypeError, match="BrixiusTraction"):

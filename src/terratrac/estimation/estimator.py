@@ -83,8 +83,6 @@ from terratrac.models._array import FloatArray, as_float
 from terratrac.models.brixius import mobility_number_coefficient
 from terratrac.models.protocols import (
     BrixiusTraction,
-    SinkageInversion,
-    TractionModel,
     WilloughbyInversion,
 )
 from terratrac.models.slip import STANDSTILL_MPS
@@ -375,20 +373,19 @@ class OnlineEstimator:
         robot: Robot,
         config: EstimatorConfig | None = None,
         *,
-        traction_model: TractionModel | None = None,
-        sinkage_model: SinkageInversion | None = None,
+        traction_model: BrixiusTraction | None = None,
+        sinkage_model: WilloughbyInversion | None = None,
     ) -> None:
         self.robot = robot
         self.config = cfg = config or EstimatorConfig()
         tire = robot.tire
-        self.traction_model: TractionModel = traction_model or BrixiusTraction(tire.coefficients)
-        self.sinkage_model: SinkageInversion = sinkage_model or WilloughbyInversion(
+        self.traction_model = traction_model or BrixiusTraction(tire.coefficients)
+        self.sinkage_model = sinkage_model or WilloughbyInversion(
             tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
         )
         traction, sinkage = self.traction_model, self.sinkage_model
-        if not isinstance(traction, BrixiusTraction) or not isinstance(
-            sinkage, WilloughbyInversion
-        ):
+        # exactly these classes: a subclass could override what the step compiles in
+        if type(traction) is not BrixiusTraction or type(sinkage) is not WilloughbyInversion:
             msg = (
                 "the estimator's compiled step implements BrixiusTraction and "
                 f"WilloughbyInversion, got {type(traction).__name__} and "

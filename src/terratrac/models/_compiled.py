@@ -8,11 +8,11 @@ methods of the model objects that bind their parameters in dataclasses.
 * :func:`traction_peak_of` is the body of
   :func:`~terratrac.models.brixius.traction_peak_scalar` (the exact peak of
   eq. 5) with the coefficients passed as floats;
-* :func:`willoughby_log_rci` and :func:`willoughby_regressor` are the bodies of
-  :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci_scalar` and
-  :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor_scalar`
-  (eq. 8 solved for RCI, and eq. 8 cubed as a regression), with the tire and
-  load constants passed as floats (:func:`willoughby_load_terms`).
+* :func:`willoughby_log_rci` and :func:`willoughby_regressor` are the scalar
+  faces of :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci` and
+  :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor` (eq. 8
+  solved for RCI, and eq. 8 cubed as a regression), with the tire and load
+  constants passed as floats (:func:`willoughby_load_terms`).
 
 Each keeps the operation order of the vectorized function of the same
 equation, so the faces agree to round-off; ``tests/models/test_compiled.py``
@@ -102,7 +102,7 @@ def willoughby_log_rci(slip: float, sinkage_m: float, log_cw: float) -> float:
     """Return ln RCI of one sample by eq. 9 (eq. 8 solved for RCI).
 
     ``ln RCI = (ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the expression of
-    :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci_scalar`.
+    :meth:`~terratrac.models.protocols.WilloughbyInversion.log_rci`.
 
     Parameters
     ----------
@@ -127,7 +127,7 @@ def willoughby_regressor(
     """Return the bias-compensated regressor of eq. 8 cubed, ``S = RCI^5 G z^3 / W^5``.
 
     The Hermite estimates of :meth:`~terratrac.models.protocols.WilloughbyInversion.regressor`
-    for one sample, in the operation order of its ``regressor_scalar``:
+    for one sample:
     ``phi = g z (z^2 - 3 v)``, ``phi_sq = g^2 max(((z^2 - 15 v) z^2 + 45 v^2) z^2 - 15 v^3, 0)``,
     ``phi_var = 9 v (g z^2)^2`` with ``g = G / W^5``.
 

@@ -1,10 +1,13 @@
-"""Pluggable model interfaces used by the estimator.
+"""Model interfaces of the estimator's two inputs: a traction model and a sinkage inversion.
 
-The estimator needs two things from the model layer: a sinkage model it can
-invert for the soil strength, and a traction model that turns the mobility
-number into the traction peak. Each is a small protocol with a vectorized
-method (batch) and a scalar one (streaming hot path); another empirical model
-(Wismer-Luth, the WES/VTI cone-index family) plugs in by implementing them.
+The estimator needs a sinkage model it can invert for the soil strength, and a
+traction model that turns the mobility number into the traction peak. Each
+protocol names the vectorized methods a model offers. The estimator's compiled
+step (:mod:`terratrac.estimation._step`) implements the pair
+:class:`BrixiusTraction` and :class:`WilloughbyInversion` through their scalar
+bodies in :mod:`terratrac.models._compiled`; another empirical model
+(Wismer-Luth, the WES/VTI cone-index family) needs its own compiled face there
+and a way for the step to select it: today the estimator refuses other models.
 """
 
 from __future__ import annotations
@@ -17,12 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.models._array import FloatOrArray, as_float
-from terratrac.models._compiled import (
-    willoughby_load_terms,
-    willoughby_log_rci,
-    willoughby_regressor,
-)
-from terratrac.models.brixius import _peak, traction_peak, traction_peak_scalar
+from terratrac.models.brixius import _peak, traction_peak
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
 
@@ -31,10 +29,6 @@ class TractionModel(Protocol):
 
     def peak(self, bn: ArrayLike) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(mu_peak, slip_peak)`` arrays for an array of Bn."""
-        ...
-
-    def peak_scalar(self, bn: float) -> tuple[float, float]:
-        """Return ``(mu_peak, slip_peak)`` for one float Bn."""
         ...
 
 
@@ -56,10 +50,6 @@ class SinkageInversion(Protocol):
         """Return ln RCI of single samples (NaN where a sample alone has none)."""
         ...
 
-    def log_rci_scalar(self, slip: float, sinkage_m: float, load_kn: float) -> float:
-        """Return ln RCI for one sample (slip > 0, sinkage > 0, load > 0)."""
-        ...
-
     def sensitivities(self) -> tuple[float, float]:
         """Return (d ln RCI / d ln S, d ln RCI / d ln z) of the single-sample inversion."""
         ...
@@ -72,12 +62,6 @@ class SinkageInversion(Protocol):
         ``phi`` and ``phi_sq`` are unbiased estimates of phi(z) and phi(z)**2 at
         the true sinkage; ``phi_var`` is the variance of ``phi``.
         """
-        ...
-
-    def regressor_scalar(
-        self, sinkage_m: float, load_kn: float, sinkage_var_m2: float
-    ) -> tuple[float, float, float]:
-        """Return :meth:`regressor` for one sample, with floats."""
         ...
 
 
@@ -96,10 +80,6 @@ class BrixiusTraction:
         # the implementation of traction_peak, without the braking and interior fields
         s, mu = _peak(b.ravel(), self.coefficients)
         return mu.reshape(b.shape), s.reshape(b.shape)
-
-    def peak_scalar(self, bn: float) -> tuple[float, float]:
-        """Return ``(mu_peak, slip_peak)`` of :func:`traction_peak_scalar`."""
-        return traction_peak_scalar(bn, self.coefficients)
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,7 +111,7 @@ class WilloughbyInversion:
         """Return ln of :func:`~terratrac.models.willoughby.rci_from_sinkage` (NaN off its domain).
 
         Evaluated in log space, ``(ln|S| / 5 - 3/5 ln z) + (ln c + ln W)``, the
-        expression of :meth:`log_rci_scalar`.
+        expression of :func:`~terratrac.models._compiled.willoughby_log_rci`.
         """
         s = as_float(slip)
         if not (s.size and s.min() > 0):  # |S| (braking), skipped for a driving log
@@ -158,11 +138,6 @@ class WilloughbyInversion:
                     ok = ok & (w > 0)
                 x[~np.broadcast_to(ok, x.shape)] = np.nan
         return x if x.ndim else float(x)
-
-    def log_rci_scalar(self, slip: float, sinkage_m: float, load_kn: float) -> float:
-        """Return ln RCI for one informative sample (inputs already checked)."""
-        log_cw, _ = willoughby_load_terms(load_kn, self._log_c, self._g)
-        return willoughby_log_rci(slip, sinkage_m, log_cw)
 
     def sensitivities(self) -> tuple[float, float]:
         """Return (1/5, -3/5): the exponents of S and z in eq. 9."""
@@ -218,10 +193,3 @@ class WilloughbyInversion:
         np.multiply(z2, z2, out=z2)
         z2 *= 9.0 * v
         return phi, phi_sq, z2
-
-    def regressor_scalar(
-        self, sinkage_m: float, load_kn: float, sinkage_var_m2: float
-    ) -> tuple[float, float, float]:
-        """Return :meth:`regressor` for one sample, with floats."""
-        _, gw = willoughby_load_terms(load_kn, self._log_c, self._g)
-        return willoughby_regressor(sinkage_m, sinkage_var_m2, gw)

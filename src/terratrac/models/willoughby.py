@@ -153,10 +153,10 @@ def sinkage_mobility_constant(
         c [m]; NaN for an unphysical tire.
     """
     k = float(mobility_number_coefficient(width_m, diameter_m, section_height_m, deflection_m))
+    if math.isnan(k):  # an unphysical tire (checked by the eq. 2 factor); never divide by h = 0
+        return math.nan
     b, d = width_m, diameter_m
     q = 1.0 - deflection_m / section_height_m
-    if not (section_height_m > 0 and 0 < q <= 1.0 and b > 0 and d > 0):
-        return math.nan
     return float(5.0 * d * (k * q**1.5 / (b * d)) ** (5.0 / 3.0))
 
 
