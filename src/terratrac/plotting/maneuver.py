@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from terratrac.models._array import as_float
+from terratrac.models.axle import REAR
 from terratrac.models.brixius import traction_peak
 from terratrac.plotting._figure import new_figure, save_figure
 from terratrac.simulation import SimulationResult
-from terratrac.simulation.comparison import SPIN_SLIP, ControllerKind, axle_series
+from terratrac.simulation.comparison import SPIN_SLIP, ControllerKind
 
 _COLORS = {"velocity": "C3", "traction": "C0"}
 _AXLES = (("front", "-"), ("rear", "--"))
@@ -40,20 +41,19 @@ def plot_maneuver(
     slip_top = 0.0
     for kind, res in runs.items():
         tr = res.trajectory
-        axles = axle_series(tr)
         c = _COLORS.get(kind, "C2")
         axes[0].plot(tr.time_s, tr.body_speed_mps, color=c, lw=1.4, label=f"{kind} control")
         for i, (axle, ls) in enumerate(_AXLES):
-            axes[1].plot(tr.time_s, axles.slip[i], color=c, lw=1.2, ls=ls, label=f"{kind}: {axle}")
+            axes[1].plot(tr.time_s, tr.slip[:, i], color=c, lw=1.2, ls=ls, label=f"{kind}: {axle}")
         for i, (axle, ls) in enumerate(_AXLES):
             axes[2].plot(
-                tr.time_s, axles.torque_nm[i], color=c, lw=1.2, ls=ls, label=f"{kind}: {axle}"
+                tr.time_s, tr.torque_nm[:, i], color=c, lw=1.2, ls=ls, label=f"{kind}: {axle}"
             )
-        slip_top = max(slip_top, float(np.nanmax(axles.max_slip)))
+        slip_top = max(slip_top, float(np.nanmax(np.max(tr.slip, axis=1))))
     if "traction" in runs:
         tr = runs["traction"].trajectory
         coeff = runs["traction"].scenario.robot.tire.coefficients
-        rear = axle_series(tr).mobility_number[1]
+        rear = tr.mobility_number[:, REAR]
         sp = as_float(traction_peak(rear, coeff).slip_peak)
         axes[1].plot(tr.time_s, sp, color="0.5", lw=1, ls=":", label="true S_p, rear (traction)")
     axes[1].axhline(SPIN_SLIP, color="0.3", lw=0.8, ls="-.", label=f"spin: slip {SPIN_SLIP:g}")

@@ -16,7 +16,6 @@ from pathlib import Path
 
 from terratrac.errors import InputError
 from terratrac.io.atomic import write_text
-from terratrac.models._array import as_float
 from terratrac.plotting.envelope import plot_envelopes
 from terratrac.plotting.estimation import plot_estimation
 from terratrac.plotting.friction import plot_friction_curves
@@ -50,9 +49,7 @@ from terratrac.reproduce.scoring import (
     estimation_summary,
     mean_ci95,
     noise_sweep_rows,
-    settling_time,
     table2_rows,
-    terrain_change_time,
 )
 from terratrac.reproduce.tables import (
     COVERAGE_COLUMNS,
@@ -83,6 +80,7 @@ from terratrac.reproduce.tasks import (
     estimated_run,
     reproduction_tasks,
     run_tasks,
+    transition_score,
 )
 from terratrac.simulation import load_scenario
 from terratrac.simulation.comparison import (
@@ -333,13 +331,15 @@ def reproduce(
     limits = plot_envelopes(robot, envelope_mu, path("fig12_envelope.png"), labels=TERRAIN_LABELS)
     best = plot_traction_vs_weight(robot, path("fig13_traction_vs_weight.png"), FIG13_RCI_KPA)
     plot_noise_sweep(sweep, path("noise_sweep.png"))
-    trun = estimated_run(RunTask(TRANSITION, 0))
-    change = terrain_change_time(trun.log["time_s"], trun.log["true_rci_kpa"])
-    settle0 = settling_time(
-        trun.log["time_s"], as_float(trun.table["mu_peak"]), trun.log["true_mu_peak"], change
-    )
+    trun = estimated_run(RunTask(TRANSITION, 0))  # the runs kept no log: this one is drawn
+    transition = transition_score(trun)
     plot_transition(
-        trun.log, trun.table, change, settle0, path("transition.png"), tolerance=SETTLE_TOLERANCE
+        trun.log,
+        trun.table,
+        transition.change_s,
+        transition.settle_s,
+        path("transition.png"),
+        tolerance=SETTLE_TOLERANCE,
     )
     for name in MANEUVER_PRESETS:
         plot_maneuver(
@@ -370,7 +370,7 @@ def reproduce(
             envelope_limits=limits,
             best_weight=best,
             robot=robot,
-            transition=TransitionScore(change, settle0),
+            transition=transition,
             transitions=transitions,
             transition_mean_s=settle_mean,
             transition_ci95_s=settle_ci,
@@ -387,10 +387,10 @@ def reproduce(
         out_dir=out_dir,
         seeds=seeds,
         runtime_s=runtime,
-        transition_time_s=settle0,
+        transition_time_s=transition.settle_s,
         transition_time_mean_s=settle_mean,
         transition_time_ci95_s=settle_ci,
-        transition_change_s=change,
+        transition_change_s=transition.change_s,
         table2=table2,
         noise_sweep=tuple(sweep),
         coverage=coverage,

@@ -71,7 +71,6 @@ from terratrac.simulation.comparison import (
     ControllerKind,
     ControllerRuns,
     TraversabilityValidation,
-    axle_series,
 )
 
 TABLE_FILES: tuple[str, ...] = (
@@ -462,7 +461,7 @@ def _maneuver_section(
     sentences = []
     for kind in CONTROLLERS:
         m = cmp.get(name, kind)
-        max_slip = float(np.nanmax(axle_series(runs[kind].trajectory).max_slip))
+        max_slip = float(np.nanmax(np.max(runs[kind].trajectory.slip, axis=1)))
         sentences.append(
             _fill(
                 "maneuver_controller",

@@ -42,12 +42,12 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.models._array import FloatArray, as_float
+from terratrac.models._array import as_float
 from terratrac.models.brixius import traction_peak
 from terratrac.parallel import parallel_map
 from terratrac.results import JsonValue, Result, import_pandas, json_value
 from terratrac.robot import Robot, load_robot
-from terratrac.simulation.dynamics import SpeedProfile, Trajectory
+from terratrac.simulation.dynamics import SpeedProfile
 from terratrac.simulation.scenario import Scenario, SimulationResult, load_scenario, simulate
 from terratrac.simulation.sensors import NoiseModel
 from terratrac.simulation.traction_control import TractionControlConfig, TractionController
@@ -86,58 +86,6 @@ prediction and the simulation."""
 
 
 # ---------------------------------------------------------------- run metrics
-
-
-@dataclass(frozen=True, slots=True)
-class AxleSeries:
-    """Per-axle series of a simulated run, axis 0 the axle (0 front, 1 rear).
-
-    The one place of this module and of the reproduction that reads the
-    trajectory's per-axle fields.
-
-    Attributes
-    ----------
-    slip
-        Slip ratio of each axle (eq. 1) [-], shape ``(2, n)``.
-    torque_nm
-        Wheel torque of each axle [N m].
-    wheel_speed_radps
-        Wheel angular speed of each axle [rad/s].
-    mobility_number
-        True Bn of each axle at its transferred load (eq. 2, 12-13) [-].
-    """
-
-    slip: FloatArray
-    torque_nm: FloatArray
-    wheel_speed_radps: FloatArray
-    mobility_number: FloatArray
-
-    @property
-    def max_slip(self) -> FloatArray:
-        """Larger slip of the two axles at each sample [-] (NaN where either is NaN)."""
-        return as_float(np.max(self.slip, axis=0))
-
-
-def axle_series(trajectory: Trajectory) -> AxleSeries:
-    """Stack the front and rear series of a trajectory by axle (:class:`AxleSeries`).
-
-    Parameters
-    ----------
-    trajectory
-        The simulated state of both axles.
-
-    Returns
-    -------
-    AxleSeries
-        Arrays of shape ``(2, n)``, front first.
-    """
-    tr = trajectory  # per-axle series are (n, 2), indexed by FRONT, REAR
-    return AxleSeries(
-        slip=tr.slip.T,
-        torque_nm=tr.torque_nm.T,
-        wheel_speed_radps=tr.wheel_speed_radps.T,
-        mobility_number=tr.mobility_number.T,
-    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -246,17 +194,17 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
     """
     scenario = result.scenario
     tr = result.trajectory
-    axles = axle_series(tr)
     n = scenario.robot.wheels // 2
     dt = 1.0 / scenario.sample_hz
-    power = n * np.sum(np.abs(axles.torque_nm * axles.wheel_speed_radps), axis=0)
+    # per-axle series are (samples, 2), indexed by FRONT, REAR
+    power = n * np.sum(np.abs(tr.torque_nm * tr.wheel_speed_radps), axis=1)
     energy = float(np.nansum(power[:-1]) * dt)
     distance = float(tr.position_m[-1] - tr.position_m[0])
     coeff = scenario.robot.tire.coefficients
-    slip_peak = as_float(traction_peak(axles.mobility_number, coeff).slip_peak)
+    slip_peak = as_float(traction_peak(tr.mobility_number, coeff).slip_peak)
     with np.errstate(invalid="ignore"):
-        past = np.any(axles.slip > slip_peak, axis=0)
-        spin = axles.max_slip > SPIN_SLIP
+        past = np.any(tr.slip > slip_peak, axis=1)
+        spin = np.max(tr.slip, axis=1) > SPIN_SLIP
     profile = scenario.speed_profile
     return RunMetrics(
         scenario=scenario.name,
@@ -270,7 +218,7 @@ def run_metrics(result: SimulationResult, controller: str) -> RunMetrics:
         slip_above_0_9_s=float(np.count_nonzero(spin) * dt),
         time_past_peak_s=float(np.count_nonzero(past) * dt),
         saturated=bool(np.any(past)),
-        max_torque_nm=float(np.nanmax(np.max(np.abs(axles.torque_nm), axis=0))),
+        max_torque_nm=float(np.nanmax(np.max(np.abs(tr.torque_nm), axis=1))),
         max_overshoot_mps=float(np.nanmax(tr.body_speed_mps - tr.reference_speed_mps)),
     )
 
