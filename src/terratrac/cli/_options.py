@@ -28,7 +28,6 @@ from typing import TYPE_CHECKING
 from terratrac.cli._common import (
     field_default,
     field_number,
-    number,
     parameter_default,
     preset_or_file,
     seed,
@@ -108,7 +107,8 @@ class FlagTable:
         field name a ``ValueError`` message starts with. If the flag of that
         field was not given (the bad value came from the robot or scenario and
         another flag made it invalid, e.g. ``--section-height-m`` below the
-        preset's deflection), the flags of this table that were given are named.
+        preset's deflection), the flags of this table that were given are named,
+        and the message names the field.
 
         Parameters
         ----------
@@ -133,8 +133,13 @@ class FlagTable:
         if flag is None:
             return exc if isinstance(exc, InputError) else InputError(message)
         given = self.given(args)
-        named = [flag] if flag in given else given
-        return ConfigError(message, key=", ".join(f.flag for f in named))
+        if flag in given:
+            error = ConfigError(message, key=flag.key)
+            named = [flag]
+        else:  # the bad value is the file's: say which field it is
+            error = ConfigError(f"{flag.key} {message}", key=flag.key)
+            named = given
+        return error.for_flag(", ".join(f.flag for f in named))
 
 
 # -- robot and tire ------------------------------------------------------------
@@ -324,7 +329,21 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 # -- estimator -----------------------------------------------------------------
-_slow_forgetting = number("0 or in (0, 1]", lambda v: 0 <= v <= 1)
+_slow_forgetting_range = field_number(CONFIG, "slow_forgetting")
+
+
+def _slow_forgetting(text: str) -> float:
+    """0 (the paper's single filter), or a forgetting factor in the field's range."""
+    try:
+        if float(text) == 0.0:
+            return 0.0
+    except ValueError:
+        pass  # the field's type says what is wrong
+    try:
+        return _slow_forgetting_range(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("must be ", "must be 0 or ", 1)) from None
+
 
 ESTIMATOR_FLAGS = FlagTable(
     (

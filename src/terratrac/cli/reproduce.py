@@ -26,7 +26,7 @@ EXAMPLE = "terratrac reproduce --out results/ --seeds 20"
 
 
 def _job() -> Callable[..., ReproductionResult]:
-    """Return the reproduction job (imported here only: it moves to ``terratrac.reproduce``)."""
+    """Return the reproduction job (imported on use: building the parser stays light)."""
     from terratrac.reproduce import reproduce
 
     return reproduce

@@ -99,7 +99,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print go/no-go, the margin and the limits; with ``--from-log`` also P(go)."""
     from terratrac.jobs import last_valid_terrain
-    from terratrac.traversability import traverse
+    from terratrac.traversability import UNIFORM_TERRAINS, traverse
 
     robot = robot_from_args(args)
     interval: tuple[float, float] | None = None
@@ -110,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
         rci_kpa, lo_kpa, hi_kpa = last_valid_terrain(args.from_log)
         terrain, interval = rci_kpa, (lo_kpa, hi_kpa)
     elif args.terrain is None:
-        raise InputError("give --terrain sandy|firm|grass|RCI_KPA or --from-log EST.csv")
+        choices = "|".join([*UNIFORM_TERRAINS, "RCI_KPA"])
+        raise InputError(f"give --terrain {choices} or --from-log EST.csv")
     else:
         terrain = args.terrain
     try:

@@ -604,9 +604,7 @@ class BagSummary:
         data = asdict(self)
         for topic in data["topics"]:
             topic["type"] = topic.pop("msgtype")
-            if not np.isfinite(topic["rate_hz"]):
-                topic["rate_hz"] = None
-        return {str(k): json_value(v) for k, v in data.items()}
+        return {str(k): json_value(v, finite=True) for k, v in data.items()}  # NaN rate: None
 
 
 def _pick(candidates: list[str], preferred: tuple[str, ...], avoid: tuple[str, ...] = ()) -> str:
