@@ -67,7 +67,7 @@ def batch(log: dict[str, np.ndarray], config: EstimatorConfig | None = None) -> 
     return estimate_batch(ROBOT, log["time_s"], log["sinkage_m"], config=config, **kw)
 
 
-RECURSION_COLUMNS = ("time_s", "slip", "valid", "used", "reason")
+RECURSION_COLUMNS = ("time_s", "slip", "slip_band_gap", "valid", "used", "model_mismatch", "reason")
 """Columns that stream and batch take from the same compiled step, bit for bit."""
 
 ROUNDING = 1e-14

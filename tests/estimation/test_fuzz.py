@@ -129,7 +129,7 @@ def test_faulty_stream_stays_finite_or_flagged_and_recovers(faults, seed, rci):
     numeric = [
         c
         for c in ESTIMATE_COLUMNS
-        if c not in ("time_s", "slip", "rci_raw_kpa", "valid", "used", "reason")
+        if c not in ("time_s", "slip", "slip_band_gap", "rci_raw_kpa", "valid", "used", "reason")
     ]
     for row in rows:
         if row.valid:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 import warnings
 
 import numba
@@ -40,6 +41,7 @@ def test_vectorised_output_stage_is_the_scalar_one(form: str) -> None:
     out = np.empty((_step.N_OUTPUTS, n))
     out[_step.O_TIME] = np.arange(n) / 100.0
     out[_step.O_SLIP] = rng.uniform(-0.1, 0.5, n)
+    out[_step.O_GAP] = rng.normal(0.0, 0.05, n)  # the recursion's, passed through
     out[_step.O_RCI_RAW] = rng.uniform(math.log(20.0), math.log(3000.0), n)
     out[_step.O_BN] = rng.uniform(1.0, 5.0, n)
     out[_step.O_RCI] = rng.uniform(math.log(20.0), math.log(3000.0), n)
@@ -48,6 +50,7 @@ def test_vectorised_output_stage_is_the_scalar_one(form: str) -> None:
     want = np.empty(_step.N_OUTPUTS)
     scalar = np.empty((_step.N_OUTPUTS, n))
     for i in range(n):
+        want[_step.O_GAP] = out[_step.O_GAP, i]
         _step.emit(
             est._settings,
             *(float(out[r, i]) for r in (_step.O_TIME, _step.O_SLIP, _step.O_RCI_RAW, _step.O_BN)),
@@ -62,7 +65,7 @@ def test_vectorised_output_stage_is_the_scalar_one(form: str) -> None:
     for r, col in enumerate(ESTIMATE_COLUMNS[: _step.N_OUTPUTS]):
         np.testing.assert_array_equal(np.isnan(out[r]), np.isnan(scalar[r]), err_msg=col)
         ok = ~np.isnan(scalar[r])
-        if col in ("time_s", "slip"):
+        if col in ("time_s", "slip", "slip_band_gap"):
             np.testing.assert_array_equal(out[r], scalar[r], err_msg=col)
         else:
             err = np.abs(out[r] - scalar[r])[ok]
@@ -80,7 +83,7 @@ def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
     rows = stream(ROBOT, log)
     with np.errstate(all="ignore"):  # NumPy scalars warn on NaN arithmetic, floats do not
         for i, row in enumerate(rows):
-            code, valid, used = _step.step(
+            code, valid, used, mismatch = _step.step(
                 float(log["time_s"][i]),
                 float(log["sinkage_m"][i]),
                 math.nan,
@@ -92,7 +95,12 @@ def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
                 est._settings,
                 out,
             )
-            assert (REASONS[code], bool(valid), bool(used)) == (row.reason, row.valid, row.used)
+            assert (REASONS[code], bool(valid), bool(used), bool(mismatch)) == (
+                row.reason,
+                row.valid,
+                row.used,
+                row.model_mismatch,
+            )
             np.testing.assert_array_equal(out, row[: _step.N_OUTPUTS])
 
 
@@ -140,7 +148,10 @@ def test_filters_follow_the_object_form_rls() -> None:
     # clean log with the outlier test disabled, every sample is accepted and A's
     # estimate is the textbook filter's (the step's theta_A, via the held output
     # of the paper's single filter, min_snr ~ 0).
-    cfg = EstimatorConfig(slow_forgetting=None, min_snr=1e-300, outlier_sigma=1e150)
+    # The configured noise (paper mode: not learned, no discrepancy), as the object form uses.
+    cfg = replace(
+        EstimatorConfig.paper_mode(), slow_forgetting=None, min_snr=1e-300, outlier_sigma=1e150
+    )
     log = faulty_log(8)
     n = 400
     t, z, s = log["time_s"][:n], log["sinkage_m"][:n], log["slip"][:n]

@@ -127,7 +127,30 @@ DECEL_HEAD = 19  # oldest slot of the deceleration window
 LOAD_LAST = 20  # the load [kN] of the last informative sample, and its terms of eq. 8-9
 LOG_CW = 21
 GW = 22
-SPEEDS = 23  # window times [s], then as many body speeds [m/s]
+NZ_SUM = 23  # forgotten sum of half squared differences of the sinkage [m^2] and its count
+NZ_CNT = 24
+NS_SUM = 25  # the same of the slip (or of r omega - V with speeds) and its count
+NS_CNT = 26
+Z_PREV = 27  # the previous sinkage reading and slip (or r omega - V) reading
+D_PREV = 28
+LO_THETA = 29  # band filters: theta, P, Q and count of the low-slip band, then the high-slip band
+LO_P = 30
+LO_Q = 31
+LO_N = 32
+HI_THETA = 33
+HI_P = 34
+HI_Q = 35
+HI_N = 36
+SLIP_EMA = 37  # smoothed slip of the samples before this one (the band of the next sample)
+SLIP_SUM = 38  # forgotten sum and count of the used slips (the band boundary)
+SLIP_CNT = 39
+GAP = 40  # ln RCI of the high-slip band minus the low-slip band's, and its standard deviation
+GAP_SD = 41
+OUT_SIGMA = 42  # the output's sigma of ln RCI: the held sigma with the discrepancy terms
+LO_S = 43  # forgotten sums of the slip in the low and the high band
+HI_S = 44
+GAP_GAIN = 45  # bias of the pooled estimate per unit gap under a zero-slip sinkage
+SPEEDS = 46  # window times [s], then as many body speeds [m/s]
 
 SCALE_PRIOR = 5.0
 """Pseudo-samples of unit normalised innovation the innovation scale starts from."""
@@ -168,13 +191,23 @@ SCALE_PRIOR = 5.0
     C5,
     C6,
     PHYSICAL_BRAKING,  # 1: braking limit of the physical form (locked wheel); 0: paper's mirror
-) = range(34)
-N_SETTINGS = 34
+    LEARN_NOISE,  # 1: sinkage and slip noise learned from the readings' differences
+    NOISE_FORGETTING,  # forgetting factor of the learned noise
+    NOISE_PRIOR,  # pseudo-samples of the configured noise the learned noise starts from
+    DISCREPANCY2,  # model discrepancy sigma_d^2 of ln RCI, added to every interval
+    WIDEN,  # kappa: the band gap beyond its noise, times this, widens the interval
+    MISMATCH_T,  # |gap| / sd(gap) above this (and above MISMATCH_MIN) is a model mismatch
+    MISMATCH_MIN,  # [ln RCI]
+    BAND_SMOOTH,  # smoothing factor of the slip that picks a sample's band
+    BAND_MIN,  # samples each band needs before the gap is tested
+) = range(43)
+N_SETTINGS = 43
 
 # -- the output record: the float fields of Estimate, in order ------------------------
 (
     O_TIME,
     O_SLIP,
+    O_GAP,
     O_RCI_RAW,
     O_RCI,
     O_RCI_LO,
@@ -194,8 +227,8 @@ N_SETTINGS = 34
     O_TRACTION_LO,
     O_TRACTION_HI,
     O_MIN_TRACTION,
-) = range(21)
-N_OUTPUTS = 21
+) = range(22)
+N_OUTPUTS = 22
 
 
 def new_state(decel_window: int) -> FloatArray:
@@ -204,6 +237,7 @@ def new_state(decel_window: int) -> FloatArray:
     state[T_LAST] = -math.inf
     state[STUCK_RUN : STUCK_RUN + 3] = 0.0
     state[DECEL_HEAD] = 0.0
+    state[NZ_SUM] = state[NZ_CNT] = state[NS_SUM] = state[NS_CNT] = 0.0
     reset_filters(state)
     return state
 
@@ -222,6 +256,140 @@ def reset_filters(state: FloatArray) -> None:
     state[REJECTS] = 0.0
     state[HOLD_LN_RCI] = math.nan
     state[HOLD_SIGMA] = math.nan
+    reset_bands(state)
+    state[OUT_SIGMA] = math.nan
+
+
+def reset_bands(state: FloatArray) -> None:
+    """Empty the two slip-band filters and forget the band boundary and the gap."""
+    for k in (LO_THETA, HI_THETA):
+        state[k] = math.nan  # theta
+        state[k + 1] = math.inf  # P
+        state[k + 2] = 0.0  # Q
+        state[k + 3] = 0.0  # count
+    state[SLIP_EMA] = math.nan
+    state[SLIP_SUM] = 0.0
+    state[SLIP_CNT] = 0.0
+    state[GAP] = math.nan
+    state[GAP_SD] = math.nan
+    state[LO_S] = 0.0
+    state[HI_S] = 0.0
+    state[GAP_GAIN] = math.nan
+
+
+def learned_variance(
+    state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
+) -> float:
+    """Fold a reading into its difference-based noise variance; return the variance.
+
+    The variance of a sensor's white noise is half the mean squared difference
+    of consecutive readings where the true signal moves little between samples
+    (Rice, 1984): ``v = E[(x_k - x_(k-1))^2] / 2``. The sums are forgotten with
+    ``noise_forgetting`` and start from ``noise_prior`` pseudo-samples of the
+    configured variance ``prior_var``; a half squared difference above
+    ``outlier_sigma^2`` times the current variance (a spike) counts at that bound.
+    ``total`` is the state slot of the sum (the count follows it, the previous
+    reading is at ``Z_PREV`` or ``D_PREV``). Non-finite readings are skipped.
+    """
+    prev_slot = Z_PREV if total == NZ_SUM else D_PREV
+    prior = par[NOISE_PRIOR]
+    var = float((prior * prior_var + state[total]) / (prior + state[total + 1]))
+    if not math.isfinite(value):
+        return var
+    diff = value - state[prev_slot]
+    state[prev_slot] = value
+    if math.isfinite(diff):
+        half_sq = min(0.5 * diff * diff, par[OUTLIER2] * var)
+        lam = par[NOISE_FORGETTING]
+        state[total] = lam * state[total] + half_sq
+        state[total + 1] = lam * state[total + 1] + 1.0
+        var = float((prior * prior_var + state[total]) / (prior + state[total + 1]))
+    return var
+
+
+def fold_bands(
+    state: FloatArray,
+    par: FloatArray,
+    s: float,
+    n: float,
+    d: float,
+    phi_var: float,
+    noise_y: float,
+) -> bool:
+    """Fold an accepted sample into its slip band; update the gap; True on a model mismatch.
+
+    The samples are split by the smoothed slip of the samples *before* each
+    one (so the split does not depend on the sample's own noise) against the
+    forgotten mean slip: low-slip samples (cruise) feed one filter, high-slip
+    samples (acceleration, climbing) the other, each the RLS of eq. 8 cubed
+    with the slow forgetting. Eq. 8 predicts the same RCI from both; a zero-
+    slip sinkage (static sinkage, laser offset), another slip exponent or a
+    soil that changed between them does not. The gap ``ln RCI_high - ln RCI_low``
+    and its standard deviation (from the two sandwich variances) are kept in
+    the state; a gap beyond ``mismatch_t`` standard deviations and beyond
+    ``mismatch_min`` is a model mismatch.
+    ``n`` and ``d`` are the sample's ``a phi y`` and ``a phi^2`` (0: the sample
+    is not used, only forgets).
+    """
+    lam = par[SLOW_FORGETTING]
+    if math.isnan(lam):
+        lam = par[FORGETTING]
+    ema = state[SLIP_EMA]
+    band = -1
+    if d > 0.0 and not math.isnan(ema) and state[SLIP_CNT] > 0.0:
+        band = HI_THETA if ema > state[SLIP_SUM] / state[SLIP_CNT] else LO_THETA
+    for k in (LO_THETA, HI_THETA):
+        na = n if k == band else 0.0
+        da = d if k == band else 0.0
+        th, p, q = filter_step(state[k], state[k + 1], state[k + 2], lam, na, da, noise_y, phi_var)
+        state[k] = th
+        state[k + 1] = p
+        state[k + 2] = q
+        state[k + 3] = lam * state[k + 3] + (1.0 if k == band else 0.0)
+        sums = LO_S if k == LO_THETA else HI_S
+        state[sums] = lam * state[sums] + (s if k == band else 0.0)
+    if d > 0.0:
+        alpha = par[BAND_SMOOTH]
+        state[SLIP_EMA] = s if math.isnan(ema) else ema + alpha * (s - ema)
+        state[SLIP_SUM] = lam * state[SLIP_SUM] + s
+        state[SLIP_CNT] = lam * state[SLIP_CNT] + 1.0
+    scale = state[SCALE_SUM] / state[SCALE_COUNT]
+    lo, hi = state[LO_THETA], state[HI_THETA]
+    if lo > 0.0 and hi > 0.0 and min(state[LO_N], state[HI_N]) >= par[BAND_MIN]:
+        power = par[POWER]
+        v_lo = scale * state[LO_Q] * state[LO_P] ** 2 / (power * lo) ** 2
+        v_hi = scale * state[HI_Q] * state[HI_P] ** 2 / (power * hi) ** 2
+        state[GAP] = (math.log(hi) - math.log(lo)) / power
+        state[GAP_SD] = math.sqrt(v_lo + v_hi)
+        # A zero-slip sinkage a biases a band's ln RCI by about (3/5) a / (beta u_b),
+        # u = S^(1/3) (eq. 8: z = a + beta u), so the pooled estimate (mostly
+        # low-slip samples) is off by gap / (1 - u_lo / u_hi).
+        s_lo = state[LO_S] / state[LO_N]
+        s_hi = state[HI_S] / state[HI_N]
+        if s_lo > 0.0 and s_hi > s_lo:
+            state[GAP_GAIN] = 1.0 / (1.0 - (s_lo / s_hi) ** (1.0 / 3.0))
+    gap = abs(state[GAP])
+    return bool(gap > par[MISMATCH_T] * state[GAP_SD] and gap > par[MISMATCH_MIN])
+
+
+def output_sigma(state: FloatArray, par: FloatArray) -> float:
+    """Return the output's sigma of ln RCI: the filter's, the discrepancy and the band gap.
+
+    ``sigma^2 = sigma_C^2 + sigma_d^2 + (kappa max(|gap| - 2 sd(gap), 0))^2``:
+    the sandwich sigma of the held estimate, the model discrepancy that no
+    number of samples removes (``model_discrepancy``), and the part of the gap
+    between the slip bands that their noise does not explain, times
+    ``mismatch_widening`` (what the data say the model misses widens the
+    interval instead of biasing it silently).
+    """
+    sigma = state[HOLD_SIGMA]
+    excess = abs(state[GAP]) - 2.0 * state[GAP_SD]
+    var = sigma * sigma + par[DISCREPANCY2]
+    if excess > 0.0:
+        gain = state[GAP_GAIN]
+        widen = par[WIDEN] * excess * (gain if gain > 1.0 else 1.0)
+        var += widen * widen
+    return math.sqrt(var)
 
 
 def stuck_sensor(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
@@ -362,6 +530,7 @@ def fold(
             state[C_THETA] = math.nan
             state[C_P] = math.inf
             state[Q_C] = 0.0
+        reset_bands(state)
     na = da = 0.0
     if accept:
         na = n
@@ -546,13 +715,14 @@ def advance(
     mode: int,
     state: FloatArray,
     par: FloatArray,
-) -> tuple[int, bool, bool, float, float, float]:
+) -> tuple[int, bool, bool, bool, float, float, float]:
     """Fold in one sample (steps 1-4 of the module docstring); see :func:`step`.
 
     Returns
     -------
     tuple
-        ``(reason code, valid, used, slip, x, load)``: the flags, the slip [-],
+        ``(reason code, valid, used, mismatch, slip, x, load)``: the flags
+        (``mismatch``: the slip bands disagree, see :func:`fold_bands`), the slip [-],
         the sample's own ln RCI (eq. 9, NaN where it has none) and the wheel
         load [kN] it was taken at, for :func:`emit`.
     """
@@ -574,6 +744,7 @@ def advance(
         stuck = stuck_sensor(state, par, z, s, math.nan)
         sig_s = par[SLIP_NOISE]
         denom = math.nan
+        reading = s  # the slip reading whose noise is learned
     else:
         radius = par[RADIUS]
         s = slip_ratio_scalar(v, om, radius, par[STANDSTILL_SPEED])  # eq. 1
@@ -581,6 +752,17 @@ def advance(
         stuck = stuck_sensor(state, par, z, v, om)
         denom = max(abs(v), abs(om * radius))
         sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
+        reading = om * radius - v  # the slip velocity, whose noise is the speeds'
+    if par[LEARN_NOISE] > 0.0 and code == OK:
+        # the configured noise is the prior; the readings' differences update it
+        var_s = learned_variance(
+            state, par, NS_SUM, reading, par[SLIP_NOISE if mode & SLIP_GIVEN else SPEED_NOISE] ** 2
+        )
+        sig_s = (
+            math.sqrt(var_s)
+            if mode & SLIP_GIVEN
+            else (math.sqrt(var_s) / denom if denom > 0.0 else math.inf)
+        )
     decel = decelerating(state, par, t, v)
     load = par[STATIC_LOAD]
     load_ok = True
@@ -591,6 +773,8 @@ def advance(
     # variance of the sinkage reading: abs^2 + rel^2 z^2 / (1 + rel^2), where the
     # division makes rel^2 z^2 an unbiased estimate at the true sinkage
     var_z = par[VAR_ABS] + par[VAR_REL] * (z * z)
+    if par[LEARN_NOISE] > 0.0 and code == OK:
+        var_z = learned_variance(state, par, NZ_SUM, z, var_z)
     if code == OK:
         if not finite:
             code = INPUT_NONFINITE
@@ -600,7 +784,9 @@ def advance(
             code = SLIP_OUT_OF_RANGE
         elif s < -par[GATE_SIGMA] * sig_s or decel:
             code = BRAKING
-        elif not z > par[Z_FLOOR]:
+        elif not z > (
+            par[Z_FLOOR] if par[LEARN_NOISE] == 0.0 else -par[GATE_SIGMA] * math.sqrt(var_z)
+        ):
             code = SINKAGE_BELOW_NOISE
         elif not load_ok:
             code = LOAD_INVALID
@@ -623,6 +809,11 @@ def advance(
         phi, phi_sq, phi_var = willoughby_regressor(z, var_z, state[GW])  # eq. 8 cubed
         d = phi_sq / noise_s
     accept = fold(state, par, s, phi, d, phi_var, noise_s, x, x_var)
+    if accept:
+        mismatch = fold_bands(state, par, s, phi * s / noise_s, d, phi_var, noise_s)
+    else:
+        mismatch = fold_bands(state, par, s, 0.0, 0.0, phi_var, noise_s)
+    state[OUT_SIGMA] = output_sigma(state, par)
     used = code == OK
     if used and not accept:
         code = OUTLIER
@@ -631,7 +822,7 @@ def advance(
     valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
     if code == OK and not valid:
         code = WARMING_UP
-    return code, valid, used, s, x, load
+    return code, valid, used, mismatch and valid, s, x, load
 
 
 def step(
@@ -645,7 +836,7 @@ def step(
     state: FloatArray,
     par: FloatArray,
     out: FloatArray,
-) -> tuple[int, bool, bool]:
+) -> tuple[int, bool, bool, bool]:
     """Fold in one sample and write the estimate after it: the estimator's whole recursion.
 
     Parameters
@@ -672,11 +863,12 @@ def step(
     Returns
     -------
     tuple
-        ``(reason code, valid, used)``.
+        ``(reason code, valid, used, model mismatch)``.
     """
-    code, valid, used, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
-    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[HOLD_SIGMA], out)
-    return code, valid, used
+    code, valid, used, mismatch, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
+    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[OUT_SIGMA], out)
+    out[O_GAP] = state[GAP]
+    return code, valid, used, mismatch
 
 
 def run(
@@ -693,6 +885,7 @@ def run(
     valid: NDArray[np.bool_],
     used: NDArray[np.bool_],
     code: NDArray[np.int8],
+    mismatch: NDArray[np.bool_],
 ) -> None:
     """Run :func:`advance` over a chunk of samples, leaving what :func:`emit_many` needs in ``out``.
 
@@ -714,23 +907,25 @@ def run(
     ds = 1 if s.size == n else 0
     dw = 1 if w.size == n else 0
     for i in range(n):
-        c, ok, u, s_i, x_i, load = advance(
+        c, ok, u, mm, s_i, x_i, load = advance(
             t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
         )
         code[i] = c
         valid[i] = ok
         used[i] = u
+        mismatch[i] = mm
+        out[O_GAP, i] = state[GAP]
         out[O_TIME, i] = t[i]
         out[O_SLIP, i] = s_i
         out[O_RCI_RAW, i] = x_i
         out[O_BN, i] = load
         out[O_RCI, i] = state[HOLD_LN_RCI]
-        out[O_RCI_LO, i] = state[HOLD_SIGMA]
+        out[O_RCI_LO, i] = state[OUT_SIGMA]
 
 
 StepFunction = Callable[
     [float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray],
-    tuple[int, bool, bool],
+    tuple[int, bool, bool, bool],
 ]
 RunFunction = Callable[
     [
@@ -747,6 +942,7 @@ RunFunction = Callable[
         NDArray[np.bool_],
         NDArray[np.bool_],
         NDArray[np.int8],
+        NDArray[np.bool_],
     ],
     None,
 ]
@@ -763,7 +959,11 @@ _HELPERS = (
     willoughby_log_rci,
     willoughby_regressor,
     slip_ratio_scalar,
+    reset_bands,
     reset_filters,
+    learned_variance,
+    fold_bands,
+    output_sigma,
     stuck_sensor,
     decelerating,
     filter_step,
@@ -789,7 +989,7 @@ def _compile(name: str) -> Callable[..., object]:
     vec = nb.Array(f8, 1, "C")
     vec_ro = nb.Array(f8, 1, "C", readonly=True)  # accepts writable arrays too
     if name == "step":
-        signature = nb.Tuple((i8, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec)
+        signature = nb.Tuple((i8, b1, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec)
         fn: Callable[..., object] = step
     else:
         signature = nb.void(
@@ -806,6 +1006,7 @@ def _compile(name: str) -> Callable[..., object]:
             nb.Array(b1, 1, "C"),
             nb.Array(b1, 1, "C"),
             nb.Array(nb.int8, 1, "C"),
+            nb.Array(b1, 1, "C"),
         )
         fn = run
     _COMPILED[name] = compile_cached(fn, signature, _HELPERS)

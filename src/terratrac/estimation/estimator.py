@@ -163,6 +163,38 @@ class EstimatorConfig:
         locked wheel, where motion resistance adds to the braking force) or
         ``"paper"`` (the mirror of the driving peak, eq. 5 and 17 as printed).
         The driving peak is the same in both.
+    passes
+        Passes N of eq. 8 under the logged wheel: 1 for a front wheel on fresh
+        soil, 2 for a rear wheel running in the front wheel's rut.
+    learn_noise
+        Learn the sinkage and slip (or speed) noise from the differences of
+        consecutive readings (the configured noise levels are then the prior,
+        worth ``noise_prior_samples`` samples); False uses them as given.
+    noise_forgetting
+        Forgetting factor of the learned noise.
+    noise_prior_samples
+        Pseudo-samples of the configured noise the learned noise starts from.
+    model_discrepancy
+        Standard deviation of ln RCI added to every interval [-]: what neither
+        the data nor the model can tell (a tire width or load the robot is
+        wrongly told, the scatter of the empirical models). It does not shrink
+        with the number of samples. Calibrated on the mismatch suite
+        (``terratrac.reproduce.mismatch``) as the smallest value whose intervals
+        cover a tire width or wheel load 10 % wrong (docs/estimator.md).
+    mismatch_widening
+        kappa: the gap between the low-slip and the high-slip estimate beyond
+        twice its standard deviation, times this, is added to the interval's
+        sigma of ln RCI (calibrated on the mismatch suite).
+    mismatch_sigma
+        A gap beyond this many standard deviations (and beyond
+        ``mismatch_min``) sets ``model_mismatch``.
+    mismatch_min
+        The smallest gap of ln RCI that counts as a mismatch [-].
+    band_smoothing
+        Smoothing factor of the slip that assigns a sample to the low- or the
+        high-slip band.
+    band_min_samples
+        Samples each band needs before the gap is tested.
     """
 
     forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = PAPER_FORGETTING
@@ -185,6 +217,28 @@ class EstimatorConfig:
     confidence: Annotated[float, Interval(0, 1, closed="neither"), Unit("-")] = 0.95
     standstill_mps: Annotated[float, NonNegative, Unit("m/s")] = STANDSTILL_MPS
     traction_form: TractionForm = "physical"
+    passes: Annotated[float, Interval(1, None), Unit("-")] = 1.0
+    learn_noise: bool = True
+    noise_forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = 0.99
+    noise_prior_samples: Annotated[float, NonNegative, Unit("-")] = 20.0
+    model_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.05
+    mismatch_widening: Annotated[float, NonNegative, Unit("-")] = 3.0
+    mismatch_sigma: Annotated[float, Positive, Unit("-")] = 4.0
+    mismatch_min: Annotated[float, NonNegative, Unit("-")] = 0.01
+    band_smoothing: Annotated[float, Interval(0, 1, closed="right"), Unit("-")] = 0.1
+    band_min_samples: Annotated[float, NonNegative, Unit("-")] = 20.0
+
+    @classmethod
+    def paper_mode(cls) -> EstimatorConfig:
+        """Return the settings of the estimator's own world (the paper's best case).
+
+        The noise as configured (not learned), no model discrepancy and no
+        widening by the slip bands: the intervals of a log made by exactly the
+        models the estimator inverts, with the noise it assumes. Table II and the
+        coverage study of the reproduction use it; the mismatch suite uses the
+        defaults.
+        """
+        return cls(learn_noise=False, model_discrepancy=0.0, mismatch_widening=0.0)
 
     def __post_init__(self) -> None:
         validate(self)  # the ranges declared on the fields (terratrac.config)
@@ -202,6 +256,7 @@ class Estimate(NamedTuple):
 
     time_s: float
     slip: float
+    slip_band_gap: float
     rci_raw_kpa: float
     rci_kpa: float
     rci_kpa_lo: float
@@ -223,6 +278,7 @@ class Estimate(NamedTuple):
     min_traction_kn: float
     valid: bool
     used: bool
+    model_mismatch: bool
     reason: str
 
 
@@ -392,7 +448,11 @@ class OnlineEstimator:
         tire = robot.tire
         self.traction_model = traction_model or BrixiusTraction(tire.coefficients)
         self.sinkage_model = sinkage_model or WilloughbyInversion(
-            tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
+            tire.width_m,
+            tire.diameter_m,
+            tire.section_height_m,
+            tire.deflection_m,
+            passes=cfg.passes,
         )
         traction, sinkage = self.traction_model, self.sinkage_model
         # exactly these classes: a subclass could override what the step compiles in
@@ -459,7 +519,7 @@ class OnlineEstimator:
             mode |= _step.LOAD_GIVEN
             w = float(wheel_load_kn)
         out = self._out
-        code, valid, used = step(
+        code, valid, used, mismatch = step(
             float(time_s),
             float(sinkage_m),
             math.nan if body_speed_mps is None else float(body_speed_mps),
@@ -471,7 +531,7 @@ class OnlineEstimator:
             self._settings,
             out,
         )
-        return _new_estimate(Estimate, (*out.tolist(), valid, used, REASONS[code]))
+        return _new_estimate(Estimate, (*out.tolist(), valid, used, mismatch, REASONS[code]))
 
     # -- batch ---------------------------------------------------------------
     def update_many(
@@ -531,6 +591,7 @@ class OnlineEstimator:
         valid = np.empty(n, dtype=bool)
         used = np.empty(n, dtype=bool)
         code = np.empty(n, dtype=np.int8)
+        mismatch = np.empty(n, dtype=bool)
         run = _step.run_kernel()
         state, par, peak, braking = self._state, self._settings, self._peak, self._braking
         pending: Future[None] | None = None
@@ -553,6 +614,7 @@ class OnlineEstimator:
                 valid[b],
                 used[b],
                 code[b],
+                mismatch[b],
             )
             if block == n:
                 _step.emit_many(par, peak, braking, out, valid)
@@ -567,6 +629,7 @@ class OnlineEstimator:
         cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, out, strict=True))
         cols["valid"] = valid
         cols["used"] = used
+        cols["model_mismatch"] = mismatch
         cols["reason"] = _REASON_OBJECTS[code]
         return EstimateTable(cols, reason_code=code)
 
@@ -642,6 +705,15 @@ def _settings(
     )
     par[_step.C1 : _step.C6 + 1] = (c.c1, c.c2, c.c3, c.c5, c.c6)
     par[_step.PHYSICAL_BRAKING] = 1.0 if cfg.traction_form == "physical" else 0.0
+    par[_step.LEARN_NOISE] = 1.0 if cfg.learn_noise else 0.0
+    par[_step.NOISE_FORGETTING] = cfg.noise_forgetting
+    par[_step.NOISE_PRIOR] = cfg.noise_prior_samples
+    par[_step.DISCREPANCY2] = cfg.model_discrepancy**2
+    par[_step.WIDEN] = cfg.mismatch_widening
+    par[_step.MISMATCH_T] = cfg.mismatch_sigma
+    par[_step.MISMATCH_MIN] = cfg.mismatch_min
+    par[_step.BAND_SMOOTH] = cfg.band_smoothing
+    par[_step.BAND_MIN] = cfg.band_min_samples
     return par
 
 

@@ -19,8 +19,9 @@ The predicted mu_p and S_p are compared with the measured maximum drawbar-pull r
 DP/W and the slip where it is reached. This is a record of how far the models carry,
 not a fit: every wheel here is rigid and small, several carry grousers and all run in
 granular planetary simulants, while Brixius (eq. 3-5) and Willoughby (eq. 8) were
-fitted on pneumatic tires in fine-grained soil. The estimator has no model-mismatch
-flag yet; its per-sample reasons (``warming_up``, ``outlier``...) are all it says.
+fitted on pneumatic tires in fine-grained soil. The estimator's ``model_mismatch``
+flag needs more points than a published test has, so its per-sample reasons
+(``warming_up``, ``outlier``...) and its interval are all it says.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from typing import ClassVar
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.estimation.estimator import estimate_batch, summarize
+from terratrac.estimation.estimator import EstimatorConfig, estimate_batch, summarize
 from terratrac.io.single_wheel import (
     EXPERIMENTS_FILE,
     SHARED_DATA_ENV,
@@ -112,6 +113,10 @@ class WheelComparison(Result):
         Whether the mu_p interval contains the measured DP/W maximum.
     covers_slip
         Whether the S_p interval contains the measured slip at the maximum.
+    model_mismatch
+        Whether the estimator flags any valid point ``model_mismatch`` (its
+        slip-band test needs ``band_min_samples`` points in each band: a test of a
+        dozen points can never raise it).
     reasons
         The estimator's per-sample reasons with their counts (``ok:4 warming_up:2``).
     outside_domain
@@ -147,6 +152,7 @@ class WheelComparison(Result):
     ratio: float
     covers_mu: bool
     covers_slip: bool
+    model_mismatch: bool
     reasons: str
     outside_domain: str
 
@@ -256,7 +262,12 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
     point_mu = point_mu[np.isfinite(point_mu)]
 
     time_s = SAMPLE_PERIOD_S * np.arange(test.slip.size, dtype=np.float64)
-    table = estimate_batch(robot, time_s, test.sinkage_m, slip=test.slip)
+    # The points of a test are not a time series (each is a steady run at its own
+    # slip), so their differences say nothing about the sensor noise: the noise is
+    # taken as configured; the discrepancy and the slip-band test stay on.
+    table = estimate_batch(
+        robot, time_s, test.sinkage_m, slip=test.slip, config=EstimatorConfig(learn_noise=False)
+    )
     summary = summarize(table)
     final = summary.final or {}
 
@@ -299,6 +310,7 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
         ratio=mu / measured,
         covers_mu=bool(mu_lo <= measured <= mu_hi),
         covers_slip=bool(sp_lo <= measured_slip <= sp_hi),
+        model_mismatch=bool(np.any(table["model_mismatch"] & table["valid"])),
         reasons=" ".join(f"{name}:{count}" for name, count in summary.reasons.items()),
         outside_domain=_outside_domain(test, _soil_note(test, simulants)),
     )
@@ -406,6 +418,7 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
             fmt(w.ratio, 2),
             fmt(w.point_ratio, 2),
             "yes" if w.covers_mu else "no",
+            "yes" if w.model_mismatch else "no",
             w.reasons,
         )
         for w in comparison.wheels
@@ -419,6 +432,7 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
         "estimator mu_p / DP/W max",
         "median per point / DP/W max",
         "interval covers",
+        "model_mismatch",
         "estimator's reasons",
     )
     valid = [w for w in comparison.wheels if w.valid]
@@ -443,10 +457,13 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
             f"On {', '.join(none)} it gives none: after the warm-up it rejects every point "
             "as an outlier, too few in a row to restart."
         )
+    flagged = [w.case for w in comparison.wheels if w.model_mismatch]
     parts.append(
-        f"The 95 % interval covers the measured maximum on {len(covered)} of "
-        f"{len(comparison.wheels)} wheels. The estimator has no model-mismatch flag: "
-        "nothing in its output says that these wheels are outside the models' domain. "
+        f"The 95 % interval (with the model discrepancy) covers the measured maximum on "
+        f"{len(covered)} of {len(comparison.wheels)} wheels, and `model_mismatch` is raised "
+        f"on {len(flagged)}: a test of a dozen points is too short for the slip-band test "
+        "(it needs 20 points in each band), so nothing in the output says that the other "
+        "wheels are outside the models' domain. "
         f"Domain per wheel, and every number: `{SINGLE_WHEEL_FILE}`."
     )
     return "\n\n".join(parts)
