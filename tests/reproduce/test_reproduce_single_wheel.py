@@ -234,5 +234,5 @@ def test_the_report_section_tabulates_the_five_wheels(comparison):
     ]
     assert [r.split(" | ")[0][2:] for r in rows] == list(MEASURED)
     assert "covers the measured maximum on 0 of 5 wheels" in text
-    assert "no model-mismatch flag" in text
+    assert "`model_mismatch` is raised on 0" in text
     assert "kls1_smooth_w59, kls1_lug10_w59 it gives none" in text
