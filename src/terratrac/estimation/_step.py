@@ -150,7 +150,9 @@ OUT_SIGMA = 42  # the output's sigma of ln RCI: the held sigma with the discrepa
 LO_S = 43  # forgotten sums of the slip in the low and the high band
 HI_S = 44
 GAP_GAIN = 45  # bias of the pooled estimate per unit gap under a zero-slip sinkage
-SPEEDS = 46  # window times [s], then as many body speeds [m/s]
+Z_SUM = 46  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
+Z_CNT = 47
+SPEEDS = 48  # window times [s], then as many body speeds [m/s]
 
 SCALE_PRIOR = 5.0
 """Pseudo-samples of unit normalised innovation the innovation scale starts from."""
@@ -200,8 +202,9 @@ SCALE_PRIOR = 5.0
     MISMATCH_MIN,  # [ln RCI]
     BAND_SMOOTH,  # smoothing factor of the slip that picks a sample's band
     BAND_MIN,  # samples each band needs before the gap is tested
-) = range(43)
-N_SETTINGS = 43
+    OFFSET_SD,  # standard deviation of an unknown zero-slip sinkage [m]
+) = range(44)
+N_SETTINGS = 44
 
 # -- the output record: the float fields of Estimate, in order ------------------------
 (
@@ -275,6 +278,8 @@ def reset_bands(state: FloatArray) -> None:
     state[LO_S] = 0.0
     state[HI_S] = 0.0
     state[GAP_GAIN] = math.nan
+    state[Z_SUM] = 0.0
+    state[Z_CNT] = 0.0
 
 
 def learned_variance(
@@ -311,6 +316,7 @@ def fold_bands(
     state: FloatArray,
     par: FloatArray,
     s: float,
+    z: float,
     n: float,
     d: float,
     phi_var: float,
@@ -328,8 +334,9 @@ def fold_bands(
     and its standard deviation (from the two sandwich variances) are kept in
     the state; a gap beyond ``mismatch_t`` standard deviations and beyond
     ``mismatch_min`` is a model mismatch.
-    ``n`` and ``d`` are the sample's ``a phi y`` and ``a phi^2`` (0: the sample
-    is not used, only forgets).
+    ``z`` is the sample's sinkage [m] (its forgotten mean is the sinkage level of
+    :func:`output_sigma`), ``n`` and ``d`` the sample's ``a phi y`` and
+    ``a phi^2`` (0: the sample is not used, only forgets).
     """
     lam = par[SLOW_FORGETTING]
     if math.isnan(lam):
@@ -349,6 +356,8 @@ def fold_bands(
         sums = LO_S if k == LO_THETA else HI_S
         state[sums] = lam * state[sums] + (s if k == band else 0.0)
     if d > 0.0:
+        state[Z_SUM] = lam * state[Z_SUM] + z
+        state[Z_CNT] = lam * state[Z_CNT] + 1.0
         alpha = par[BAND_SMOOTH]
         state[SLIP_EMA] = s if math.isnan(ema) else ema + alpha * (s - ema)
         state[SLIP_SUM] = lam * state[SLIP_SUM] + s
@@ -373,18 +382,25 @@ def fold_bands(
 
 
 def output_sigma(state: FloatArray, par: FloatArray) -> float:
-    """Return the output's sigma of ln RCI: the filter's, the discrepancy and the band gap.
+    """Return the output's sigma of ln RCI: the filter's, the discrepancies and the band gap.
 
-    ``sigma^2 = sigma_C^2 + sigma_d^2 + (kappa max(|gap| - 2 sd(gap), 0))^2``:
-    the sandwich sigma of the held estimate, the model discrepancy that no
-    number of samples removes (``model_discrepancy``), and the part of the gap
-    between the slip bands that their noise does not explain, times
+    ``sigma^2 = sigma_C^2 + sigma_d^2 + (3/5 sigma_a / z)^2
+    + (kappa g max(|gap| - 2 sd(gap), 0))^2``: the sandwich sigma of the held
+    estimate; the model discrepancy that no number of samples removes
+    (``model_discrepancy``); an unknown zero-slip sinkage of standard deviation
+    ``sigma_a`` (``zero_slip_sinkage_sd_m``: a laser offset, a static sinkage)
+    at the sinkage level z, through eq. 9 (ln RCI = ... - 3/5 ln z); and the
+    part of the gap between the slip bands that their noise does not explain,
+    times its gain g onto the pooled estimate (:func:`fold_bands`) and
     ``mismatch_widening`` (what the data say the model misses widens the
     interval instead of biasing it silently).
     """
     sigma = state[HOLD_SIGMA]
     excess = abs(state[GAP]) - 2.0 * state[GAP_SD]
     var = sigma * sigma + par[DISCREPANCY2]
+    if state[Z_CNT] > 0.0 and state[Z_SUM] > 0.0:
+        offset = 0.6 * par[OFFSET_SD] * state[Z_CNT] / state[Z_SUM]
+        var += offset * offset
     if excess > 0.0:
         gain = state[GAP_GAIN]
         widen = par[WIDEN] * excess * (gain if gain > 1.0 else 1.0)
@@ -810,9 +826,9 @@ def advance(
         d = phi_sq / noise_s
     accept = fold(state, par, s, phi, d, phi_var, noise_s, x, x_var)
     if accept:
-        mismatch = fold_bands(state, par, s, phi * s / noise_s, d, phi_var, noise_s)
+        mismatch = fold_bands(state, par, s, z, phi * s / noise_s, d, phi_var, noise_s)
     else:
-        mismatch = fold_bands(state, par, s, 0.0, 0.0, phi_var, noise_s)
+        mismatch = fold_bands(state, par, s, z, 0.0, 0.0, phi_var, noise_s)
     state[OUT_SIGMA] = output_sigma(state, par)
     used = code == OK
     if used and not accept:

@@ -195,6 +195,12 @@ class EstimatorConfig:
         high-slip band.
     band_min_samples
         Samples each band needs before the gap is tested.
+    zero_slip_sinkage_sd_m
+        Standard deviation of a sinkage at zero slip that the data may hold and
+        eq. 8 does not (a laser offset, a static sinkage) [m]. It widens the
+        interval of ln RCI by ``3/5 sigma / z`` at the sinkage level z (eq. 9):
+        little on soft soil, much where the sinkage is a millimetre. Set it to
+        the laser's calibration uncertainty; 0 trusts the zero of the reading.
     """
 
     forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = PAPER_FORGETTING
@@ -227,18 +233,24 @@ class EstimatorConfig:
     mismatch_min: Annotated[float, NonNegative, Unit("-")] = 0.01
     band_smoothing: Annotated[float, Interval(0, 1, closed="right"), Unit("-")] = 0.1
     band_min_samples: Annotated[float, NonNegative, Unit("-")] = 20.0
+    zero_slip_sinkage_sd_m: Annotated[float, NonNegative, Unit("m")] = 0.0005
 
     @classmethod
     def paper_mode(cls) -> EstimatorConfig:
         """Return the settings of the estimator's own world (the paper's best case).
 
-        The noise as configured (not learned), no model discrepancy and no
-        widening by the slip bands: the intervals of a log made by exactly the
+        The noise as configured (not learned), no model discrepancy, no unknown
+        zero-slip sinkage and no widening by the slip bands: the intervals of a log made by exactly the
         models the estimator inverts, with the noise it assumes. Table II and the
         coverage study of the reproduction use it; the mismatch suite uses the
         defaults.
         """
-        return cls(learn_noise=False, model_discrepancy=0.0, mismatch_widening=0.0)
+        return cls(
+            learn_noise=False,
+            model_discrepancy=0.0,
+            mismatch_widening=0.0,
+            zero_slip_sinkage_sd_m=0.0,
+        )
 
     def __post_init__(self) -> None:
         validate(self)  # the ranges declared on the fields (terratrac.config)
@@ -714,6 +726,7 @@ def _settings(
     par[_step.MISMATCH_MIN] = cfg.mismatch_min
     par[_step.BAND_SMOOTH] = cfg.band_smoothing
     par[_step.BAND_MIN] = cfg.band_min_samples
+    par[_step.OFFSET_SD] = cfg.zero_slip_sinkage_sd_m
     return par
 
 
