@@ -51,8 +51,8 @@ class LogEstimateSummary(EstimateSummary):
         :mod:`terratrac.io.plausibility`).
     """
 
-    input: str
-    output: str | None
+    input: str = ""
+    output: str | None = None
     sinkage_offset_m: float | None = None
     sinkage_offset_samples: int | None = None
     warnings: tuple[str, ...] = ()
@@ -211,6 +211,9 @@ def estimate_log(
         used_samples=total.used_samples,
         reasons=total.reasons,
         final=total.final,
+        mismatch_samples=total.mismatch_samples,
+        model_mismatch=total.model_mismatch,
+        mismatch_reason=total.mismatch_reason,
         input=str(log_path),
         output=None if out_path is None else str(out_path),
         sinkage_offset_m=None if bag is None else bag.sinkage_offset_m,

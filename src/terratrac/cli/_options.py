@@ -401,6 +401,25 @@ ESTIMATOR_FLAGS = FlagTable(
             "absolute sinkage std [m]",
         ),
         Flag(
+            "--zero-slip-sinkage-sd-m",
+            "zero_slip_sinkage_sd_m",
+            field_number(CONFIG, "zero_slip_sinkage_sd_m"),
+            "std of an unknown sinkage at zero slip (laser offset, static sinkage) [m]; "
+            "0 for a calibrated laser on soil without static sinkage",
+        ),
+        Flag(
+            "--model-discrepancy",
+            "model_discrepancy",
+            field_number(CONFIG, "model_discrepancy"),
+            "std of ln RCI added to every interval: what the data cannot tell [-]",
+        ),
+        Flag(
+            "--passes",
+            "passes",
+            field_number(CONFIG, "passes"),
+            "passes N of eq. 8 under the logged wheel (2: a rear wheel in the front's rut)",
+        ),
+        Flag(
             "--gap-reset-s",
             "gap_reset_s",
             field_number(CONFIG, "gap_reset_s"),
@@ -443,6 +462,17 @@ def add_estimator_options(parser: argparse.ArgumentParser) -> None:
         group.add_argument(
             flag.flag, type=flag.parse, default=default, choices=choices, help=helptext
         )
+    group.add_argument(
+        "--fixed-noise",
+        action="store_true",
+        help="use the noise flags as given instead of learning the noise from the readings",
+    )
+    group.add_argument(
+        "--paper-mode",
+        action="store_true",
+        help="the estimator's own world: --fixed-noise, no model discrepancy, no unknown "
+        "zero-slip sinkage, no widening by the slip bands (overrides those flags)",
+    )
 
 
 def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
@@ -455,11 +485,18 @@ def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
     """
     from terratrac.estimation.estimator import EstimatorConfig
 
-    values = {f.field: getattr(args, f.dest) for f in ESTIMATOR_FLAGS.flags}
+    values: dict[str, object] = {f.field: getattr(args, f.dest) for f in ESTIMATOR_FLAGS.flags}
     if values["slow_forgetting"] == 0:
         values["slow_forgetting"] = None
+    if getattr(args, "fixed_noise", False):
+        values["learn_noise"] = False
+    if getattr(args, "paper_mode", False):
+        paper = EstimatorConfig.paper_mode()
+        for name in ("learn_noise", "model_discrepancy", "mismatch_widening"):
+            values[name] = getattr(paper, name)
+        values["zero_slip_sinkage_sd_m"] = paper.zero_slip_sinkage_sd_m
     try:
-        return EstimatorConfig(**values)
+        return EstimatorConfig(**values)  # type: ignore[arg-type]
     except ValueError as exc:
         raise ESTIMATOR_FLAGS.error(exc, args) from None
 

@@ -240,7 +240,8 @@ class EstimatorConfig:
         """Return the settings of the estimator's own world (the paper's best case).
 
         The noise as configured (not learned), no model discrepancy, no unknown
-        zero-slip sinkage and no widening by the slip bands: the intervals of a log made by exactly the
+        zero-slip sinkage and no widening by the slip bands: the intervals of a log
+        made by exactly the
         models the estimator inverts, with the noise it assumes. Table II and the
         coverage study of the reproduction use it; the mismatch suite uses the
         defaults.
@@ -365,6 +366,12 @@ class EstimateSummary(Result):
     final
         The last valid estimate, float column name -> value; None when no row
         is valid.
+    mismatch_samples
+        Valid rows flagged ``model_mismatch``.
+    model_mismatch
+        Whether the last valid row is flagged.
+    mismatch_reason
+        Why, in words, when it is ("" otherwise).
     """
 
     samples: int
@@ -372,6 +379,9 @@ class EstimateSummary(Result):
     used_samples: int
     reasons: Mapping[str, int]
     final: Mapping[str, float] | None
+    mismatch_samples: int = 0
+    model_mismatch: bool = False
+    mismatch_reason: str = ""
 
     def merged(self, later: EstimateSummary) -> EstimateSummary:
         """Return the summary of this table followed by ``later`` (chunks of one log).
@@ -390,12 +400,16 @@ class EstimateSummary(Result):
         reasons = dict(self.reasons)
         for reason, count in later.reasons.items():
             reasons[reason] = reasons.get(reason, 0) + count
+        last = self if later.final is None else later
         return EstimateSummary(
             samples=self.samples + later.samples,
             valid_samples=self.valid_samples + later.valid_samples,
             used_samples=self.used_samples + later.used_samples,
             reasons=reasons,
-            final=self.final if later.final is None else later.final,
+            final=last.final,
+            mismatch_samples=self.mismatch_samples + later.mismatch_samples,
+            model_mismatch=last.model_mismatch,
+            mismatch_reason=last.mismatch_reason,
         )
 
 
@@ -808,15 +822,46 @@ def summarize(table: EstimateTable) -> EstimateSummary:
     counts = np.bincount(code, minlength=len(REASONS))
     reasons = {REASONS[c]: int(counts[c]) for c in _CODES_BY_NAME if counts[c]}
     final: dict[str, float] | None = None
+    flagged = np.asarray(table.columns.get("model_mismatch", np.zeros(valid.size)), dtype=bool)
+    mismatch = False
+    reason = ""
     if valid.any():
         i = int(np.flatnonzero(valid)[-1])
         final = {c: float(table[c][i]) for c in _FLOAT_COLUMNS}
+        mismatch = bool(flagged[i])
+        if mismatch:
+            reason = mismatch_reason(final["slip_band_gap"])
     return EstimateSummary(
         samples=len(table),
         valid_samples=int(valid.sum()),
         used_samples=int(np.asarray(table["used"], dtype=bool).sum()),
         reasons=reasons,
         final=final,
+        mismatch_samples=int((flagged & valid).sum()),
+        model_mismatch=mismatch,
+        mismatch_reason=reason,
+    )
+
+
+def mismatch_reason(gap: float) -> str:
+    """Say in words why the data contradict the model, from the slip-band gap of ln RCI.
+
+    Parameters
+    ----------
+    gap
+        ``slip_band_gap``: ln RCI of the high-slip samples minus the low-slip samples'.
+
+    Returns
+    -------
+    str
+        One sentence.
+    """
+    side = "lower" if gap > 0 else "higher"
+    return (
+        f"the low-slip samples give an RCI {100 * abs(math.expm1(-gap)):.0f} % {side} than "
+        "the high-slip samples: the sinkage does not grow with slip as eq. 8 says (a "
+        "zero-slip sinkage such as a laser offset or a static sinkage, another slip "
+        "exponent, or a soil that changed between them); the interval is widened by the gap"
     )
 
 
@@ -830,5 +875,6 @@ __all__ = [
     "EstimatorConfig",
     "OnlineEstimator",
     "estimate_batch",
+    "mismatch_reason",
     "summarize",
 ]

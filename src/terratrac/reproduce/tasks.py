@@ -131,12 +131,15 @@ def task_scenario(task: RunTask) -> tuple[Scenario, EstimatorConfig]:
     -------
     tuple of (Scenario, EstimatorConfig)
         The preset at the task's seed, length, slip noise and traction form; the
-        default estimator settings with ``slip_noise`` set to that noise.
+        estimator in paper mode (:meth:`EstimatorConfig.paper_mode`: the noise
+        as configured, no model discrepancy, the estimator's own world, which is
+        what these logs are) with ``slip_noise`` set to that noise. The mismatch
+        suite (:mod:`terratrac.reproduce.mismatch`) runs the defaults instead.
     """
     scenario = load_scenario(task.scenario, duration_s=task.duration_s, seed=task.seed)
     if scenario.traction_form != task.traction_form:
         scenario = replace(scenario, traction_form=task.traction_form)
-    config = EstimatorConfig()
+    config = EstimatorConfig.paper_mode()
     if task.noise_factor != 1.0:
         sigma = scenario.noise.slip_noise * task.noise_factor
         scenario = replace(scenario, noise=replace(scenario.noise, slip_noise=sigma))
