@@ -82,6 +82,9 @@ def test_every_column_has_one_float_per_sample_at_the_presets_rate(rig_log):
     np.testing.assert_array_equal(rig_log.columns["time_s"], np.arange(3000) / 100.0)
     for name in ("true_sinkage_m", "entry_angle_rad", "drawbar_pull_n", "torque_nm"):
         assert getattr(rig_log, name).shape == (3000,), name
+    frame = rig_log.to_pandas()
+    assert list(frame.columns) == list(rig_log.columns)
+    assert frame.shape == (3000, len(rig_log.columns))
 
 
 def test_the_truth_columns(rig_log):

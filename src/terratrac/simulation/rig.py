@@ -75,7 +75,7 @@ from terratrac.models.bekker import (
     wheel_forces,
     wheel_integrals,
 )
-from terratrac.results import Result
+from terratrac.results import DataFrame, Result, import_pandas
 from terratrac.robot import Robot
 from terratrac.simulation.sensors import NoiseModel, measure
 
@@ -326,6 +326,10 @@ class RigLog(Result):
     def log_columns(self) -> dict[str, FloatArray]:
         """Return the log columns, as ``SimulationResult.log_columns()`` does."""
         return dict(self.columns)
+
+    def to_pandas(self) -> DataFrame:
+        """Return the log columns as a :class:`pandas.DataFrame` (pandas imported lazily)."""
+        return import_pandas().DataFrame(self.columns)
 
 
 def _entry_angles(
