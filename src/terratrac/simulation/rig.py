@@ -235,12 +235,14 @@ RIG_DURATION_S = 30.0
 SLIP_GRID_POINTS = 33
 """Slips, equally spaced over the programme's range, at which the entry angle is solved.
 
-The not-a-knot cubic spline through them is in error by O(h^4) (Hall 1968:
-(5/384) h^4 max|theta_1''''| for the clamped spline). Over 0 to 0.55 (h = 0.017)
-the largest error of theta_1 against :func:`~terratrac.models.bekker.wheel_forces`
-at 300 random slips is 1.0e-7 rad on KLS-1 and 2.0e-7 rad on the Ding simulant
-(sinkage 2e-8 and 4e-8 m, DP 3e-4 and 4e-4 N, the vertical balance 1e-6 and
-3e-6 kN); 17 points give 16 times more, as h^4 says. ``tests/simulation/test_rig.py``
+The not-a-knot cubic spline through them is in error by O(h^4), most in its end
+pieces, which are to leading order the cubic through the first (last) four
+nodes: Lagrange's remainder bounds them by max|theta_1''''| h^4 / 24. On the
+default programme (slips 0.0095-0.508, h = 0.0156) the largest error of
+theta_1 against :func:`~terratrac.models.bekker.wheel_forces` at 1,500 slips is
+1.2e-7 rad on the Ding simulant and 5.6e-8 rad on KLS-1, in the first interval
+(0.7 of that bound; 1e-8 rad inside): 2e-8 m of sinkage, under 1e-3 N of DP.
+Half the points give 12 times the error (h^4: 16). ``tests/simulation/test_rig.py``
 checks the bound with theta_1'''' estimated from direct calls.
 """
 
@@ -332,7 +334,7 @@ class RigLog(Result):
         return import_pandas().DataFrame(self.columns)
 
 
-def _entry_angles(
+def _interpolated_entry_angles(
     slip: FloatArray,
     load_kn: float,
     radius_m: float,
@@ -412,7 +414,7 @@ def simulate_rig(
     time_s = np.arange(count, dtype=np.float64) / rig.sample_hz
     slip = rig.programme.slip(time_s, np.random.default_rng([rig.seed, JITTER_STREAM]))
 
-    theta1 = _entry_angles(slip, load_kn, radius_m, width_m, soil, coefficients)
+    theta1 = _interpolated_entry_angles(slip, load_kn, radius_m, width_m, soil, coefficients)
     sinkage_m = radius_m * (1.0 - np.cos(theta1))  # B7
     rim = wheel_integrals(theta1, slip, radius_m, width_m, soil, coefficients=coefficients)
     peak = drawbar_pull_peak(load_kn, radius_m, width_m, soil, coefficients=coefficients)
