@@ -110,6 +110,33 @@ def test_equal_seeds_give_equal_logs_and_other_seeds_other_ones():
         assert not np.array_equal(a.columns[name], other.columns[name]), name
 
 
+def test_the_truth_does_not_depend_on_the_noise_mode():
+    paper = simulate_rig(ROBOT, DING, RigConfig(duration_s=5.0, seed=2))
+    sensor = simulate_rig(
+        ROBOT, DING, RigConfig(duration_s=5.0, seed=2, noise=NoiseModel("sensor"))
+    )
+    for name in ("true_slip", "true_mu_peak", "true_slip_peak", "true_body_speed_mps"):
+        np.testing.assert_array_equal(paper.columns[name], sensor.columns[name], err_msg=name)
+    np.testing.assert_array_equal(paper.true_sinkage_m, sensor.true_sinkage_m)
+
+
+def test_the_wheel_is_solved_on_the_grid_only(monkeypatch):
+    # the root searches (about 1 ms each) run at SLIP_GRID_POINTS slips, not per sample:
+    # what keeps a 3,000-sample log near 0.1 s
+    from terratrac.simulation import rig
+
+    solved = []
+
+    def counting(slip, *args, **kwargs):
+        solved.append(np.size(slip))
+        return wheel_forces(slip, *args, **kwargs)
+
+    monkeypatch.setattr(rig, "wheel_forces", counting)
+    log = simulate_rig(ROBOT, KLS1)
+    assert log.columns["time_s"].size == 3000
+    assert sum(solved) == SLIP_GRID_POINTS
+
+
 def test_the_jitter_is_independent_of_the_slip_noise():
     # Both come from one seed; drawn from the same stream, the slip noise e_k and the
     # AR(1) jitter sqrt(1 - rho^2) e_k + rho g_(k-1) would correlate by sqrt(1 - rho^2) =
