@@ -21,6 +21,7 @@ from terratrac.robot import load_robot
 from terratrac.simulation import load_scenario, simulate
 from terratrac.simulation.rig import (
     BEKKER_SOILS,
+    MAX_SLIP,
     SLIP_GRID_POINTS,
     RigConfig,
     RigLog,
@@ -183,16 +184,21 @@ def test_the_jitter_has_its_standard_deviation_and_correlation_time():
     assert np.corrcoef(jitter[:-1], jitter[1:])[0, 1] == pytest.approx(rho, abs=4 * 0.011)
 
 
-def test_the_slip_stays_in_zero_one():
-    programme = SlipProgramme(low=0.0, high=1.0, jitter=0.05)
+def test_the_slip_stays_between_zero_and_the_largest_slip():
+    programme = SlipProgramme(low=0.0, high=MAX_SLIP, jitter=0.05)
     slip = programme.slip(np.arange(2000) / 100.0, np.random.default_rng(1))
     assert slip.min() == 0.0
-    assert slip.max() == 1.0
+    assert slip.max() == MAX_SLIP
+    # so the wheel speed of eq. 1 stays finite
+    log = simulate_rig(ROBOT, DING, RigConfig(duration_s=20.0, programme=programme))
+    assert np.isfinite(log.columns["wheel_speed_radps"]).all()
 
 
 def test_a_programme_below_its_low_end_is_refused():
     with pytest.raises(ConfigError, match="high"):
         SlipProgramme(low=0.3, high=0.2)
+    with pytest.raises(ConfigError, match="high"):
+        SlipProgramme(high=1.0)
     with pytest.raises(ConfigError, match="carriage_speed_mps"):
         RigConfig(carriage_speed_mps=0.0)
 

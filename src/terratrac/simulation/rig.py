@@ -25,7 +25,7 @@ speed is set so that its slip follows a programme. Here:
   ``low`` and ``high`` (repeated slow sweeps, default 0.02 to 0.5 every 10 s:
   three up-and-down sweeps in the default 30 s at the presets' 100 Hz) plus a
   small seeded jitter (a stationary AR(1) process, default standard deviation
-  0.005 and correlation time 0.2 s), clipped to [0, 1];
+  0.005 and correlation time 0.2 s), clipped to [0, 0.99] (:data:`MAX_SLIP`);
 * **the soil's response** is the steady state of B6 at each sample's slip
   (quasi-static: the sweeps are slow, and the models of B1-B7 have no
   dynamics): the entry angle theta_1 that carries W, the sinkage of B7, the
@@ -82,6 +82,7 @@ from terratrac.simulation.sensors import NoiseModel, measure
 __all__ = [
     "BEKKER_SOILS",
     "JITTER_STREAM",
+    "MAX_SLIP",
     "SLIP_GRID_POINTS",
     "RigConfig",
     "RigLog",
@@ -156,6 +157,10 @@ single-wheel test in the shared data (the K values are those of the tests).
 # ----------------------------------------------------------------- the programme
 
 
+MAX_SLIP = 0.99
+"""Largest slip the rig imposes [-]: at S = 1 a wheel on a moving carriage would spin
+infinitely fast (eq. 1, omega = V / (r (1 - S)))."""
+
 JITTER_STREAM = 1
 """Second entry of the jitter's seed, ``default_rng([seed, JITTER_STREAM])``.
 
@@ -172,7 +177,7 @@ class SlipProgramme:
     Attributes
     ----------
     low, high
-        Slips [-] at the bottom and top of each sweep, 0 <= low <= high <= 1.
+        Slips [-] at the bottom and top of each sweep, 0 <= low <= high <= :data:`MAX_SLIP`.
     sweep_period_s
         Period of one up-and-down sweep [s].
     jitter
@@ -182,8 +187,8 @@ class SlipProgramme:
         ``exp(-|dt| / jitter_time_s)``.
     """
 
-    low: Annotated[float, Interval(0, 1), Unit("-")] = 0.02
-    high: Annotated[float, Interval("low", 1), Unit("-")] = 0.5
+    low: Annotated[float, Interval(0, MAX_SLIP), Unit("-")] = 0.02
+    high: Annotated[float, Interval("low", MAX_SLIP), Unit("-")] = 0.5
     sweep_period_s: Annotated[float, Positive, Unit("s")] = 10.0
     jitter: Annotated[float, NonNegative, Unit("-")] = 0.005
     jitter_time_s: Annotated[float, Positive, Unit("s")] = 0.2
@@ -204,7 +209,8 @@ class SlipProgramme:
         Returns
         -------
         numpy.ndarray
-            Slip S [-] in [0, 1]: ``low`` at t = 0, ``high`` half a period later.
+            Slip S [-] in [0, :data:`MAX_SLIP`]: ``low`` at t = 0, ``high`` half a
+            period later, plus the jitter.
         """
         from scipy.signal import lfilter
 
@@ -220,7 +226,7 @@ class SlipProgramme:
                 [math.sqrt(1.0 - rho * rho)], [1.0, -rho], draws[1:], zi=[rho * draws[0]]
             )
             draws = np.concatenate([draws[:1], rest])
-        return np.clip(sweep + self.jitter * draws, 0.0, 1.0)
+        return np.clip(sweep + self.jitter * draws, 0.0, MAX_SLIP)
 
 
 # -------------------------------------------------------------------- the rig
