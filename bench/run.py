@@ -8,7 +8,8 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 2. Simulator: realtime factor and speed against ``solve_ivp``, and the physics checks
    (agreement per hard case and preset, energy balance, coast-down; ``simulation_bench``).
 3. Fault recovery: samples until the estimate is back after each kind of fault.
-4. The estimator against truths it does not contain (``mismatch_bench``, issue 10).
+4. The estimator against truths it does not contain (``mismatch_bench``, issue 10),
+   and how fast it follows a drift and a step of the soil (``tracking_bench``).
 5. Traction control against velocity control, steepest slope, traversability.
 6. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
    each in a subprocess under ``/usr/bin/time -v``, next to a read-only pass over
@@ -34,6 +35,7 @@ import fault_bench
 import io_bench
 import mismatch_bench
 import simulation_bench
+import tracking_bench
 
 ROWS = 10_000_000
 PEAK_RSS_TARGET_MB = 300.0
@@ -101,6 +103,8 @@ def main() -> None:
     fault_bench.main()
     print("\n== the estimator against truths it does not contain (issue 10) ==")
     mismatch_bench.main()
+    print("\n== the estimate following a changing soil: lag to a drift and a step (issue 10) ==")
+    tracking_bench.main()
     print("\n== traction control and traversability ==")
     control_bench.main()
     print("\n== memory on a 10-million-row log ==")

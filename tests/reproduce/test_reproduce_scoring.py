@@ -23,6 +23,7 @@ from terratrac.reproduce.scoring import (
     settling_time,
     table2_rows,
     terrain_change_time,
+    tracking_lag_s,
 )
 from terratrac.simulation import load_scenario, simulate
 
@@ -197,3 +198,18 @@ def test_coverage_rows_of_a_calibrated_interval() -> None:
     k = sum(r.final_covered for r in runs)
     assert row.final_sample_coverage == k / n
     assert row.scored_samples == 50 * n
+
+
+def test_tracking_lag_recovers_the_delay_of_a_shifted_ramp():
+    # A round trip: an estimate that is the truth delayed by 1.5 s (a ramp with a
+    # plateau, so the shift is defined) gives back 1.5 s to the grid step (0.05 s).
+    t = np.arange(0.0, 30.0, 0.01)
+    truth = 200.0 * np.exp(0.4 * np.clip(t - 5.0, 0.0, 15.0) / 15.0)
+    delayed = np.interp(t - 1.5, t, truth)
+    assert tracking_lag_s(t, delayed, truth) == pytest.approx(1.5, abs=0.05)
+
+
+def test_tracking_lag_of_an_estimate_on_time_is_zero():
+    t = np.arange(0.0, 10.0, 0.01)
+    truth = 300.0 + 10.0 * t
+    assert tracking_lag_s(t, truth, truth) == 0.0

@@ -298,7 +298,8 @@ def learned_variance(
     """
     prev_slot = Z_PREV if total == NZ_SUM else D_PREV
     prior = par[NOISE_PRIOR]
-    var = float((prior * prior_var + state[total]) / (prior + state[total + 1]))
+    weight = prior + state[total + 1]
+    var = float((prior * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
     if not math.isfinite(value):
         return var
     diff = value - state[prev_slot]
@@ -362,13 +363,15 @@ def fold_bands(
         state[SLIP_EMA] = s if math.isnan(ema) else ema + alpha * (s - ema)
         state[SLIP_SUM] = lam * state[SLIP_SUM] + s
         state[SLIP_CNT] = lam * state[SLIP_CNT] + 1.0
-    scale = state[SCALE_SUM] / state[SCALE_COUNT]
     lo, hi = state[LO_THETA], state[HI_THETA]
-    if lo > 0.0 and hi > 0.0 and min(state[LO_N], state[HI_N]) >= par[BAND_MIN]:
+    # Forgetting alone leaves Q P^2 (the sandwich variance) and theta as they were, so
+    # the gap moves only when a band takes a sample (and with the innovation scale).
+    if band >= 0 and lo > 0.0 and hi > 0.0 and min(state[LO_N], state[HI_N]) >= par[BAND_MIN]:
+        scale = state[SCALE_SUM] / state[SCALE_COUNT]
         power = par[POWER]
         v_lo = scale * state[LO_Q] * state[LO_P] ** 2 / (power * lo) ** 2
         v_hi = scale * state[HI_Q] * state[HI_P] ** 2 / (power * hi) ** 2
-        state[GAP] = (math.log(hi) - math.log(lo)) / power
+        state[GAP] = math.log(hi / lo) / power
         state[GAP_SD] = math.sqrt(v_lo + v_hi)
         # A zero-slip sinkage a biases a band's ln RCI by about (3/5) a / (beta u_b),
         # u = S^(1/3) (eq. 8: z = a + beta u), so the pooled estimate (mostly

@@ -277,6 +277,52 @@ def settling_time(
     return float(time_s[last + 1] - start_s)
 
 
+def tracking_lag_s(
+    time_s: FloatArray,
+    estimate: FloatArray,
+    truth: FloatArray,
+    *,
+    max_lag_s: float = 10.0,
+    step_s: float = 0.05,
+) -> float:
+    """Delay of an estimate behind a changing truth: the shift that best aligns them.
+
+    The lag tau minimises the mean squared difference of ``ln estimate(t)`` and
+    ``ln truth(t - tau)`` over the samples where both are finite (the truth
+    interpolated linearly in time), on a grid of ``step_s`` up to ``max_lag_s``.
+    For a truth that ramps at a constant rate, a filter that lags by tau is
+    biased by the rate times tau; this is that tau.
+
+    Parameters
+    ----------
+    time_s
+        Sample times [s], increasing.
+    estimate, truth
+        Estimated and true values (positive, e.g. RCI [kPa]).
+    max_lag_s, step_s
+        Largest lag tried and the grid step [s].
+
+    Returns
+    -------
+    float
+        The lag [s]; NaN when fewer than two samples are finite.
+    """
+    t = as_float(time_s)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        est = np.log(as_float(estimate))
+        true = np.log(as_float(truth))
+    ok = np.isfinite(est) & np.isfinite(true)
+    if ok.sum() < 2:
+        return math.nan
+    lags = np.arange(0.0, max_lag_s + 0.5 * step_s, step_s)
+    errors = np.empty(lags.size)
+    for i, lag in enumerate(lags):
+        shifted = np.interp(t[ok] - lag, t[ok], true[ok])
+        inside = t[ok] - lag >= t[ok][0]
+        errors[i] = np.mean((est[ok][inside] - shifted[inside]) ** 2) if inside.any() else math.inf
+    return float(lags[int(np.argmin(errors))])
+
+
 def interval_coverage(
     log: Mapping[str, FloatArray],
     table: EstimateTable,
