@@ -149,10 +149,9 @@ GAP_SD = 41
 OUT_SIGMA = 42  # the output's sigma of ln RCI: the held sigma with the discrepancy terms
 LO_S = 43  # forgotten sums of the slip in the low and the high band
 HI_S = 44
-GAP_GAIN = 45  # bias of the pooled estimate per unit gap under a zero-slip sinkage
-Z_SUM = 46  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
-Z_CNT = 47
-SPEEDS = 48  # window times [s], then as many body speeds [m/s]
+Z_SUM = 45  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
+Z_CNT = 46
+SPEEDS = 47  # window times [s], then as many body speeds [m/s]
 
 SCALE_PRIOR = 5.0
 """Pseudo-samples of unit normalised innovation the innovation scale starts from."""
@@ -277,7 +276,6 @@ def reset_bands(state: FloatArray) -> None:
     state[GAP_SD] = math.nan
     state[LO_S] = 0.0
     state[HI_S] = 0.0
-    state[GAP_GAIN] = math.nan
     state[Z_SUM] = 0.0
     state[Z_CNT] = 0.0
 
@@ -373,13 +371,6 @@ def fold_bands(
         v_hi = scale * state[HI_Q] * state[HI_P] ** 2 / (power * hi) ** 2
         state[GAP] = math.log(hi / lo) / power
         state[GAP_SD] = math.sqrt(v_lo + v_hi)
-        # A zero-slip sinkage a biases a band's ln RCI by about (3/5) a / (beta u_b),
-        # u = S^(1/3) (eq. 8: z = a + beta u), so the pooled estimate (mostly
-        # low-slip samples) is off by gap / (1 - u_lo / u_hi).
-        s_lo = state[LO_S] / state[LO_N]
-        s_hi = state[HI_S] / state[HI_N]
-        if s_lo > 0.0 and s_hi > s_lo:
-            state[GAP_GAIN] = 1.0 / (1.0 - (s_lo / s_hi) ** (1.0 / 3.0))
     gap = abs(state[GAP])
     return bool(gap > par[MISMATCH_T] * state[GAP_SD] and gap > par[MISMATCH_MIN])
 
@@ -405,8 +396,16 @@ def output_sigma(state: FloatArray, par: FloatArray) -> float:
         offset = 0.6 * par[OFFSET_SD] * state[Z_CNT] / state[Z_SUM]
         var += offset * offset
     if excess > 0.0:
-        gain = state[GAP_GAIN]
-        widen = par[WIDEN] * excess * (gain if gain > 1.0 else 1.0)
+        # A zero-slip sinkage a biases a band's ln RCI by about (3/5) a / (beta u_b),
+        # u = S^(1/3) (eq. 8: z = a + beta u), so the pooled estimate (mostly
+        # low-slip samples) is off by gap / (1 - u_lo / u_hi), u_lo / u_hi from the
+        # bands' mean slips (computed here, where it is used: only off the model).
+        gain = 1.0
+        s_lo = state[LO_S] / state[LO_N]
+        s_hi = state[HI_S] / state[HI_N]
+        if s_lo > 0.0 and s_hi > s_lo:
+            gain = 1.0 / (1.0 - (s_lo / s_hi) ** (1.0 / 3.0))
+        widen = par[WIDEN] * excess * gain
         var += widen * widen
     return math.sqrt(var)
 
