@@ -1,12 +1,16 @@
-"""The estimator against truths it does not contain: issue 10's mismatch suite (first cut).
+"""The estimator against truths it does not contain: issue 10's mismatch suite.
 
-Run with ``.venv/bin/python bench/mismatch_bench.py [SEEDS]`` (default 5 seeds);
+Run with ``.venv/bin/python bench/mismatch_bench.py [SEEDS]`` (default
+:data:`~terratrac.reproduce.mismatch.DEFAULT_SEEDS` = 30 seeds per row);
 ``make bench`` runs it too. Prints, per condition of
 :data:`terratrac.reproduce.mismatch.CONDITIONS` and terrain, the error of mu_p
-and S_p, the share of scored samples whose 95 % interval of mu_p holds the
-truth, the exact 95 % interval of the final-sample coverage over seeds, and
-the valid fraction. Issue 10's targets: mu_p error <= 3 % and coverage >= 90 %
-where the soil is identifiable.
+and S_p, the pooled coverage of the 95 % interval of mu_p (with its
+run-as-unit 95 % interval), the final-sample coverage (k of n runs, exact
+binomial interval), the share of scored samples flagged ``model_mismatch``,
+the confidently wrong go/no-go answers of ``traverse --from-log`` with the
+one-sided 95 % upper bound of their rate, and the valid fraction. Then it checks
+issue 10's targets row by row (:func:`~terratrac.reproduce.mismatch.target_checks`)
+and prints PASS or MISS with the measured number; a miss does not fail the bench.
 """
 
 from __future__ import annotations
@@ -15,25 +19,64 @@ import os
 import sys
 import time
 
-from terratrac.reproduce.mismatch import mismatch_rows
+from terratrac.reproduce.mismatch import (
+    CONDITIONS,
+    DEFAULT_SEEDS,
+    ESTIMATOR_TAKES_PASSES,
+    SLOPE_MARGIN,
+    TERRAINS,
+    mismatch_rows,
+    pooled_confidently_wrong,
+    target_checks,
+    upper_bound,
+)
 
 
-def main(seeds: int = 5) -> None:
-    """Print the suite's table."""
+def main(seeds: int = DEFAULT_SEEDS) -> None:
+    """Print the suite's table, the bounds and the targets."""
     t0 = time.perf_counter()
     rows = mismatch_rows(seeds=seeds, workers=min(2, os.cpu_count() or 1))
+    elapsed = time.perf_counter() - t0
     print(
-        f"{'condition':<16}{'terrain':<8}{'mu_p err':>9}{'S_p err':>9}{'coverage':>10}"
-        f"{'final, 95 % CI':>17}{'valid':>7}"
+        f"{'condition':<15}{'id':>3} {'terrain':<7}{'mu_p err':>9}{'S_p err':>8}"
+        f"{'coverage':>9}{'(95 % CI)':>14}{'final':>7}{'(95 % CI)':>11}"
+        f"{'flagged':>8}{'wrong':>7}{'rate <=':>8}{'valid':>6}"
     )
     for r in rows:
         print(
-            f"{r.condition:<16}{r.terrain:<8}{r.mu_peak_error_pct:>8.2f}%{r.slip_peak_error_pct:>8.2f}%"
-            f"{r.coverage_pct:>9.1f}%   [{r.coverage_lo_pct:5.1f}, {r.coverage_hi_pct:5.1f}] %"
-            f"{r.valid_fraction:>7.2f}"
+            f"{r.condition:<15}{'y' if r.identifiable else 'n':>3} {r.terrain:<7}"
+            f"{r.mu_peak_error_pct:>8.2f}%{r.slip_peak_error_pct:>7.2f}%"
+            f"{r.coverage_pct:>8.1f}% [{r.coverage_lo_pct:5.1f},{r.coverage_hi_pct:5.1f}]"
+            f"{r.final_covered:>4}/{r.final_runs:<2} [{r.final_coverage_lo_pct:3.0f},"
+            f"{r.final_coverage_hi_pct:4.0f}]"
+            f"{r.flagged_pct:>7.1f}%{r.confidently_wrong:>4}/{r.go_runs:<2}"
+            f"{r.confidently_wrong_hi_pct:>7.1f}%{r.valid_fraction:>6.2f}"
         )
-    print(f"({seeds} seeds per row, {time.perf_counter() - t0:.1f} s)")
+    runs = len(CONDITIONS) * len(TERRAINS) * seeds
+    print(f"({seeds} seeds per row, {runs} runs, {elapsed:.1f} s)")
+    if not ESTIMATOR_TAKES_PASSES:
+        print("note: EstimatorConfig has no 'passes' field yet: the ruts row assumes N = 1")
+
+    k, n, bound = pooled_confidently_wrong(rows)
+    ident = [r for r in rows if r.identifiable]
+    k_id, n_id, b_id = pooled_confidently_wrong(ident)
+    print(
+        f"\nconfidently wrong go/no-go (P(go) >= 0.95 at {100 * (1 + SLOPE_MARGIN):g} % of the "
+        f"true steepest climb, or <= 0.05 at {100 * (1 - SLOPE_MARGIN):g} %):"
+    )
+    print(
+        f"  suite {k} of {n} runs (rate <= {100 * bound:.2f} %, one-sided 95 %); identifiable "
+        f"{k_id} of {n_id} (<= {100 * b_id:.2f} %); a row of {seeds} with none: "
+        f"<= {100 * upper_bound(0, seeds):.1f} %"
+    )
+
+    checks = target_checks(rows)
+    misses = [c for c in checks if not c.passed]
+    print(f"\nissue 10 targets: {len(checks) - len(misses)} of {len(checks)} met")
+    for c in checks:
+        verdict = "PASS" if c.passed else "MISS"
+        print(f"  {verdict}  {c.condition:<15}{c.terrain:<7}{c.target:<34}{c.measured}")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 5)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT_SEEDS)

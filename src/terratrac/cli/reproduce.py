@@ -58,6 +58,12 @@ def register(subparsers: Subparsers[Parser]) -> None:
         help="random cases of the traversability check against the simulator",
     )
     parser.add_argument(
+        "--mismatch-seeds",
+        type=count,
+        default=parameter_default(reproduce, "mismatch_seeds", int),
+        help="seeds per condition and terrain of the mismatch suite (bench/mismatch_bench.py: 30)",
+    )
+    parser.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=parameter_default(reproduce, "progress", bool),
@@ -73,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         progress=args.progress,
         coverage_runs=args.coverage_runs,
         validation_cases=args.validation_cases,
+        mismatch_seeds=args.mismatch_seeds,
     )
     if args.json:
         print_result(result.to_dict(), True)

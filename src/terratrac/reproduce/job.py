@@ -1,8 +1,9 @@
 """The reproduction job (``terratrac reproduce``) and the coverage measurement.
 
 :func:`reproduce` runs every task of :func:`~terratrac.reproduce.tasks.reproduction_tasks`
-(Table II, the noise sweep, the coverage, the transition), the controller
-comparison and the traversability validation, then writes the tables, the
+(Table II, the noise sweep, the coverage, the transition), the mismatch suite
+(:mod:`terratrac.reproduce.mismatch`), the controller comparison and the
+traversability validation, then writes the tables, the
 figures and the report, each file atomically.
 """
 
@@ -26,6 +27,7 @@ from terratrac.plotting.noise_sweep import plot_noise_sweep
 from terratrac.plotting.peak_models import plot_peak_models
 from terratrac.plotting.traction_vs_weight import plot_traction_vs_weight
 from terratrac.plotting.transition import plot_transition
+from terratrac.reproduce.mismatch import REPORT_SEEDS, mismatch_rows
 from terratrac.reproduce.report import (
     ESTIMATION_FIGURES,
     REPORT_FILE,
@@ -59,6 +61,7 @@ from terratrac.reproduce.single_wheel import (
 )
 from terratrac.reproduce.tables import (
     COVERAGE_COLUMNS,
+    MISMATCH_COLUMNS,
     NOISE_SWEEP_COLUMNS,
     TABLE2_COLUMNS,
     controller_table,
@@ -204,6 +207,7 @@ def reproduce(
     coverage_runs: int = COVERAGE_RUNS,
     validation_cases: int = VALIDATION_CASES,
     climb_tol_deg: float = CLIMB_TOL_DEG,
+    mismatch_seeds: int = REPORT_SEEDS,
 ) -> ReproductionResult:
     """Reproduce the paper's Table II and figures, plus a noise sweep and a transition study.
 
@@ -211,9 +215,11 @@ def reproduce(
     simulator's default physical form), ``table2_paper.csv`` and
     ``table2_paper.md`` (the same runs' seeds simulated with the paper's form:
     eq. 16 with mu W and the mirrored braking of eq. 5), ``noise_sweep.csv``,
-    ``coverage.csv``, ``controllers.csv``, ``validation.csv``, ``single_wheel.csv``
-    (the measured single-wheel tests against the estimator's route, when the shared
-    data folder exists; a header only otherwise), the figures of
+    ``coverage.csv``, ``mismatch.csv`` (the estimator against truths it does not
+    contain, :func:`~terratrac.reproduce.mismatch.mismatch_rows`), ``controllers.csv``,
+    ``validation.csv``, ``single_wheel.csv`` (the measured single-wheel tests
+    against the estimator's route, when the shared data folder exists; a header
+    only otherwise), the figures of
     :data:`~terratrac.reproduce.report.FIGURE_NAMES` and ``report.md`` (each
     file atomically).
 
@@ -247,6 +253,10 @@ def reproduce(
         Random cases of the traversability validation, >= 1.
     climb_tol_deg
         Bisection tolerance of the steepest sandy slope [deg], > 0.
+    mismatch_seeds
+        Seeds per condition and terrain of the mismatch suite, >= 1 (the default
+        :data:`~terratrac.reproduce.mismatch.REPORT_SEEDS` keeps ``make demo``
+        short; ``bench/mismatch_bench.py`` runs 30).
 
     Returns
     -------
@@ -258,7 +268,8 @@ def reproduce(
     ------
     InputError
         Bad ``seeds``, ``duration_s``, ``workers``, ``coverage_runs``,
-        ``validation_cases`` or ``climb_tol_deg``; ``out_dir`` not creatable.
+        ``validation_cases``, ``climb_tol_deg`` or ``mismatch_seeds``; ``out_dir``
+        not creatable.
     """
     start = time.perf_counter()
     _check_count("seeds", seeds)
@@ -267,6 +278,7 @@ def reproduce(
         raise InputError(f"duration_s must be above {SCORE_START_S} s, got {duration_s}")
     _check_count("coverage_runs", coverage_runs)
     _check_count("validation_cases", validation_cases)
+    _check_count("mismatch_seeds", mismatch_seeds)
     if not (isinstance(climb_tol_deg, int | float) and 0 < climb_tol_deg < 10):
         raise InputError(f"climb_tol_deg must be in (0, 10) deg, got {climb_tol_deg!r}")
     out_dir = Path(out_dir)
@@ -304,6 +316,13 @@ def reproduce(
     )
     t_runs = time.perf_counter() - start
 
+    # the estimator against truths it does not contain
+    t0 = time.perf_counter()
+    mismatch = mismatch_rows(
+        seeds=mismatch_seeds, duration_s=duration_s, workers=workers, progress=progress
+    )
+    t_mismatch = time.perf_counter() - t0
+
     # maneuverability: controllers on the presets, steepest climb, validation of traverse
     t0 = time.perf_counter()
     maneuvers = controller_runs(COMPARISON_PRESETS)
@@ -333,6 +352,7 @@ def reproduce(
     write_text(path("table2_paper.md"), table2_markdown(table2_paper))
     write_rows(path("noise_sweep.csv"), NOISE_SWEEP_COLUMNS, sweep)
     write_rows(path("coverage.csv"), COVERAGE_COLUMNS, coverage)
+    write_rows(path("mismatch.csv"), MISMATCH_COLUMNS, mismatch)
     write_table(path("controllers.csv"), controller_table(comparison))
     write_table(path("validation.csv"), validation.columns())
     single_wheel, single_wheel_skipped = single_wheel_for_report()
@@ -393,6 +413,8 @@ def reproduce(
             table2_paper=table2_paper,
             sweep=sweep,
             coverage=coverage,
+            mismatch=mismatch,
+            mismatch_seeds=mismatch_seeds,
             seeds=seeds,
             noise_seeds=n_noise,
             workers=workers,
@@ -411,7 +433,7 @@ def reproduce(
             go_no_go=go_no_go,
             validation=validation,
             runtime_s=runtime,
-            timings=Timings(t_runs, t_cmp, t_val),
+            timings=Timings(t_runs, t_cmp, t_val, t_mismatch),
             single_wheel=single_wheel,
             single_wheel_skipped=single_wheel_skipped,
         )
@@ -429,6 +451,8 @@ def reproduce(
         table2_paper=table2_paper,
         noise_sweep=tuple(sweep),
         coverage=coverage,
+        mismatch=mismatch,
+        mismatch_seeds=mismatch_seeds,
         controllers=comparison,
         validation=validation,
         files=tuple(files),

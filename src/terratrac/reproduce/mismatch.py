@@ -1,4 +1,4 @@
-"""The estimator scored against truths it does not contain (issue 10's mismatch suite, first cut).
+"""The estimator scored against truths it does not contain (issue 10's mismatch suite).
 
 Table II and the coverage figures score the estimator on logs that the
 simulator makes with exactly the Willoughby and Brixius models the estimator
@@ -12,44 +12,150 @@ its defaults and the robot it is told about):
 * ``static_sinkage``: a sinkage at zero slip of 30 % of eq. 8's at S = 0.1 (at
   the static load and the preset's RCI);
 * ``laser_offset``: the laser reads 1 mm too deep;
+* ``laser_scale``: the laser reads 5 % too deep (``NoiseModel.sinkage_scale``);
 * ``exponent_0.5``: the slip sinkage grows as S^0.5 instead of S^(1/3);
 * ``width_10pct``: the estimator believes a tire 10 % wider than the real one;
+* ``load_10pct``: the estimator believes the robot 10 % heavier than it is
+  (``Robot.with_overrides(mass_kg=...)``: its static wheel load m g / n and the
+  log's ``wheel_load_kn`` column, which a user computes from that mass, are
+  both 10 % high);
 * ``rci_drift``: the RCI drifts up by half along the first 30 m;
 * ``rci_field``: the RCI is a log-normal random field, 15 % CV, 6 m correlation;
-* ``ruts``: the log is a rear wheel running in the front wheels' ruts (N = 2).
+* ``ruts``: the log is a rear wheel running in the front wheels' ruts (eq. 8
+  with N = 2). The user knows which wheel is logged, so the estimator is told
+  N = 2 through ``EstimatorConfig.passes`` where that field exists
+  (:data:`ESTIMATOR_TAKES_PASSES`); without it the row measures an estimator
+  that assumes N = 1.
 
-:func:`mismatch_rows` runs every condition on the sandy, firm and grass presets
-over seeds and reports the error of mu_p and S_p, the coverage of the 95 %
-interval of mu_p (with its exact binomial interval) and the valid fraction.
-This measures the estimator as it is; issue 10 asks for an estimator that
-stays honest here.
+**Identifiable or not.** A condition is *identifiable* when slip and sinkage
+determine the soil: a constant added to z (static sinkage, laser offset) is
+separable from ``k S^(1/3)`` because the slip varies, and so are another
+exponent, a changing RCI and the noise levels. A wrong tire width or load is
+not: eq. 9's RCI is proportional to ``W / (b d^(2/5))``, so a wrong b or W
+scales every sample's RCI alike and no data can tell. Nor is a laser *scale*
+error: eq. 8 gives ``z ∝ (W / RCI)^(5/3) S^(1/3)``, so a reading ``a z`` is
+exactly the sinkage of a soil of RCI ``a^(-3/5) RCI`` (-2.9 % for a = 1.05).
+Issue 10's targets differ by class (:func:`target_checks`).
+
+**Confidently wrong go/no-go.** For each run the final estimate (the last
+valid row, as ``traverse --from-log`` reads it) goes through
+:func:`~terratrac.traversability.probability_go` with the robot the estimator
+was told about, on two slopes chosen from the truth: the true robot's steepest
+steady climb on the true soil under the measured wheel at that sample
+(:func:`~terratrac.traversability.steepest_climb`, paper eq. 2, 5, 10-13, 17,
+at ``traverse``'s default 1 m/s), times ``1 - SLOPE_MARGIN`` (a slope it can
+climb) and ``1 + SLOPE_MARGIN`` (one it cannot). P(go) >= 0.95 on the latter or
+<= 0.05 on the former is confidently wrong (:class:`~terratrac.reproduce.results.GoNoGoCheck`).
+A 10 % slope margin is about ±2 deg on sand (the climb needs an RCI 8 % lower
+or 10 % higher to move the limit there), ±3.6 deg on firm soil and ±3.9 deg
+on grass, where the drive, not the soil, binds near the limit.
+
+**Seeds.** With ``n`` runs and none confidently wrong, the one-sided exact
+(Clopper-Pearson) 95 % upper bound of the rate is ``1 - 0.05^(1/n)``
+(:func:`upper_bound`): 9.5 % per row for :data:`DEFAULT_SEEDS` = 30, 0.30 %
+over the 33 rows pooled (990 runs); the report's :data:`REPORT_SEEDS` = 8
+give 31 % per row and 1.1 % pooled (264 runs).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
+from numpy.typing import NDArray
 
-from terratrac.estimation.estimator import EstimatorConfig
+from terratrac.estimation.estimator import ESTIMATE_COLUMNS, EstimateTable, EstimatorConfig
+from terratrac.models._array import FloatArray, as_float
 from terratrac.parallel import parallel_map
-from terratrac.reproduce.scoring import clopper_pearson, interval_coverage, score_run
+from terratrac.reproduce.results import (
+    GoNoGoCheck,
+    MismatchRow,
+    MismatchRun,
+)
+from terratrac.reproduce.scoring import (
+    SCORE_START_S,
+    clopper_pearson,
+    interval_coverage,
+    mean_ci95,
+    pooled_ci95,
+    score_run,
+)
 from terratrac.reproduce.tasks import estimate_log
 from terratrac.results import Result
 from terratrac.robot import Robot
 from terratrac.simulation.ground import REFERENCE_SLIP, GroundModel
 from terratrac.simulation.scenario import Scenario, load_scenario, simulate
-from terratrac.terrain import TerrainProfile, TerrainSegment, random_field
+from terratrac.terrain import MAX_SLOPE_DEG, TerrainProfile, TerrainSegment, random_field
+from terratrac.traversability import probability_go, steepest_climb
 
-__all__ = ["CONDITIONS", "Condition", "MismatchRow", "mismatch_rows", "run_condition"]
+__all__ = [
+    "CONDITIONS",
+    "DEFAULT_SEEDS",
+    "ESTIMATOR_FLAGS_MISMATCH",
+    "ESTIMATOR_TAKES_PASSES",
+    "REPORT_SEEDS",
+    "SLOPE_MARGIN",
+    "TERRAINS",
+    "Condition",
+    "TargetCheck",
+    "condition_scenario",
+    "estimator_config",
+    "flagged_samples",
+    "go_no_go_check",
+    "mismatch_row",
+    "mismatch_rows",
+    "pooled_confidently_wrong",
+    "run_condition",
+    "seeds_for_bound",
+    "target_checks",
+    "upper_bound",
+]
 
 TERRAINS: tuple[str, ...] = ("sandy", "firm", "grass")
 """Presets every condition runs on."""
 
 CELL_M = 0.5
 """Cell length of the drifting and random RCI profiles [m]."""
+
+SLOPE_MARGIN = 0.10
+"""Relative margin of the two go/no-go slopes below and above the true steepest climb [-]."""
+
+BOUND_LEVEL = 0.95
+"""Confidence level of the one-sided upper bounds on the rate of confidently wrong runs."""
+
+DEFAULT_SEEDS = 30
+"""Seeds per row of the full suite (``bench/mismatch_bench.py``): 0 of 30 bounds the rate
+of confidently wrong runs by 9.5 % per row (one-sided 95 %)."""
+
+REPORT_SEEDS = 8
+"""Seeds per row in ``terratrac reproduce`` (kept short for ``make demo``): 0 of 8 bounds
+the rate by 31 % per row, 0 of 264 by 1.1 % over the suite."""
+
+COVERAGE_TARGET_PCT = 90.0
+"""Issue 10: coverage of the 95 % interval of mu_p on every condition [%] (or, where the
+soil is not identifiable, the share of samples flagged ``model_mismatch``)."""
+
+MU_ERROR_TARGET_PCT = 3.0
+"""Issue 10: mu_p error on the identifiable conditions, on sand and firm soil [%]."""
+
+MU_ERROR_TARGET_TERRAINS: tuple[str, ...] = ("sandy", "firm")
+"""Terrains the mu_p error target applies to."""
+
+PAPER_MU_ERROR_TARGET_PCT = 0.5
+"""Issue 10: the paper-mode Table II error of mu_p stays within this [%]."""
+
+PAPER_COVERAGE_TARGET_PCT: tuple[float, float] = (93.0, 97.0)
+"""Issue 10: the coverage in the paper's own world stays in this range [%]."""
+
+ESTIMATOR_TAKES_PASSES: bool = "passes" in {f.name for f in fields(EstimatorConfig)}
+"""Whether :class:`~terratrac.estimation.estimator.EstimatorConfig` has a ``passes`` field
+(eq. 8's N, issue 10): the ``ruts`` condition tells the estimator N = 2 through it."""
+
+ESTIMATOR_FLAGS_MISMATCH: bool = "model_mismatch" in ESTIMATE_COLUMNS
+"""Whether the estimate table has a ``model_mismatch`` column (issue 10); without one the
+flagged share is 0 (:func:`flagged_samples`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,6 +168,8 @@ class Condition:
         Identifier.
     description
         One line for tables.
+    identifiable
+        The soil is identifiable from slip and sinkage under this condition.
     noise_mode
         Noise mode of the simulated sensors (None: the preset's).
     static_fraction
@@ -70,23 +178,32 @@ class Condition:
         Slip exponent of the true sinkage [-].
     laser_offset_m
         Laser offset [m].
+    laser_scale
+        Laser scale factor on the true sinkage [-].
     believed_width_factor
         The tire width the estimator is told, over the real one [-].
+    believed_load_factor
+        The robot mass (so the static wheel load and the log's load column) the
+        estimator is told, over the real one [-].
     rci_drift_fraction
         RCI rise over the first 30 m, as a fraction of the preset's RCI [-].
     rci_field_cv
         Coefficient of variation of a log-normal RCI field [-] (0: none).
     rear_passes
-        Passes of eq. 8 under the logged wheel (> 1: a rear wheel in the ruts).
+        Passes of eq. 8 under the logged wheel (> 1: a rear wheel in the ruts;
+        the estimator is told, :func:`estimator_config`).
     """
 
     name: str
     description: str
+    identifiable: bool = True
     noise_mode: str | None = None
     static_fraction: float = 0.0
     sinkage_exponent: float = 1.0 / 3.0
     laser_offset_m: float = 0.0
+    laser_scale: float = 1.0
     believed_width_factor: float = 1.0
+    believed_load_factor: float = 1.0
     rci_drift_fraction: float = 0.0
     rci_field_cv: float = 0.0
     rear_passes: float = 1.0
@@ -94,51 +211,85 @@ class Condition:
 
 CONDITIONS: tuple[Condition, ...] = (
     Condition("paper", "the presets as they are (the estimator's own model)"),
-    Condition("sensor_noise", "the presets' sensor noise mode (0.5 mm on sinkage)", "sensor"),
+    Condition(
+        "sensor_noise", "the presets' sensor noise mode (0.5 mm on sinkage)", noise_mode="sensor"
+    ),
     Condition("static_sinkage", "static sinkage of 30 % of z(S = 0.1)", static_fraction=0.3),
     Condition("laser_offset", "laser offset +1 mm", laser_offset_m=0.001),
+    Condition("laser_scale", "laser scale +5 %", identifiable=False, laser_scale=1.05),
     Condition("exponent_0.5", "sinkage grows as S^0.5", sinkage_exponent=0.5),
-    Condition("width_10pct", "tire width believed 10 % wide", believed_width_factor=1.1),
+    Condition(
+        "width_10pct",
+        "tire width believed 10 % wide",
+        identifiable=False,
+        believed_width_factor=1.1,
+    ),
+    Condition(
+        "load_10pct",
+        "robot mass (wheel load) believed 10 % high",
+        identifiable=False,
+        believed_load_factor=1.1,
+    ),
     Condition("rci_drift", "RCI drifting up by 50 % over 30 m", rci_drift_fraction=0.5),
     Condition("rci_field", "RCI random field, CV 15 %, 6 m correlation", rci_field_cv=0.15),
-    Condition("ruts", "rear wheel in the front wheels' ruts (N = 2)", rear_passes=2.0),
+    Condition("ruts", "rear wheel in the front wheels' ruts (N = 2, told)", rear_passes=2.0),
 )
 """The conditions of the suite."""
 
 
-@dataclass(frozen=True, slots=True)
-class MismatchRow(Result):
-    """One condition on one terrain, over seeds.
+# ---------------------------------------------------------------- bounds
 
-    Attributes
+
+def upper_bound(failures: int, trials: int, level: float = BOUND_LEVEL) -> float:
+    """One-sided exact (Clopper-Pearson) upper confidence bound of a failure rate.
+
+    The ``level`` quantile of Beta(k + 1, n - k), i.e. the upper end of the
+    two-sided interval at level ``2 level - 1``
+    (:func:`~terratrac.reproduce.scoring.clopper_pearson`); ``1 - (1 - level)^(1/n)``
+    for k = 0.
+
+    Parameters
     ----------
-    condition, terrain
-        Names.
-    seeds
-        Runs pooled.
-    mu_peak_error_pct, slip_peak_error_pct
-        Mean over runs of the mean absolute percentage error [%].
-    coverage_pct
-        Share of scored samples whose 95 % mu_p interval holds the truth [%].
-    coverage_lo_pct, coverage_hi_pct
-        Exact (Clopper-Pearson) 95 % interval of that share over runs, counting
-        a run as covered when its final sample is [%].
-    valid_fraction
-        Mean valid fraction after the warm-up [-].
+    failures
+        Failures k.
+    trials
+        Trials n.
+    level
+        Confidence level of the bound.
+
+    Returns
+    -------
+    float
+        The bound [-] (NaN without trials).
     """
-
-    condition: str
-    terrain: str
-    seeds: int
-    mu_peak_error_pct: float
-    slip_peak_error_pct: float
-    coverage_pct: float
-    coverage_lo_pct: float
-    coverage_hi_pct: float
-    valid_fraction: float
+    return clopper_pearson(failures, trials, level=2.0 * level - 1.0)[1]
 
 
-def _modulated(terrain: TerrainProfile, factor: np.ndarray, name: str) -> TerrainProfile:
+def seeds_for_bound(bound: float, level: float = BOUND_LEVEL) -> int:
+    """Fewest trials whose zero failures bound the failure rate by ``bound`` (one-sided).
+
+    Solves ``1 - (1 - level)^(1/n) <= bound`` for n:
+    ``n = ceil(ln(1 - level) / ln(1 - bound))``.
+
+    Parameters
+    ----------
+    bound
+        Upper bound wanted, in (0, 1).
+    level
+        Confidence level.
+
+    Returns
+    -------
+    int
+        Trials n (29 for a 10 % bound at 95 %).
+    """
+    return math.ceil(math.log(1.0 - level) / math.log1p(-bound) - 1e-12)
+
+
+# ---------------------------------------------------------------- one run
+
+
+def _modulated(terrain: TerrainProfile, factor: FloatArray, name: str) -> TerrainProfile:
     """Cut the preset's terrain into cells, each RCI times ``factor[i]``, slopes kept."""
     segments = []
     for i, f in enumerate(factor):
@@ -149,9 +300,29 @@ def _modulated(terrain: TerrainProfile, factor: np.ndarray, name: str) -> Terrai
     return TerrainProfile(tuple(segments), name=name)
 
 
-def condition_scenario(condition: Condition, terrain: str, seed: int) -> tuple[Scenario, Robot]:
-    """Return the true scenario of a condition and the robot the estimator is told about."""
-    sc = load_scenario(terrain, seed=seed)
+def condition_scenario(
+    condition: Condition, terrain: str, seed: int, *, duration_s: float | None = None
+) -> tuple[Scenario, Robot]:
+    """Return the true scenario of a condition and the robot the estimator is told about.
+
+    Parameters
+    ----------
+    condition
+        The condition.
+    terrain
+        Scenario preset.
+    seed
+        Noise seed (and the seed of the RCI field).
+    duration_s
+        Run length [s] (None: the preset's).
+
+    Returns
+    -------
+    tuple of (Scenario, Robot)
+        The simulated world and the believed robot (the true one unless the
+        condition changes the width or the mass).
+    """
+    sc = load_scenario(terrain, duration_s=duration_s, seed=seed)
     if condition.noise_mode is not None:
         sc = sc.with_overrides(noise_mode="sensor" if condition.noise_mode == "sensor" else "paper")
     tire = sc.robot.tire
@@ -166,8 +337,13 @@ def condition_scenario(condition: Condition, terrain: str, seed: int) -> tuple[S
         rear_passes=condition.rear_passes,
     )
     sc = replace(sc, ground=ground, measured_axle="rear" if condition.rear_passes > 1 else "front")
-    if condition.laser_offset_m:
-        sc = replace(sc, noise=replace(sc.noise, sinkage_offset_m=condition.laser_offset_m))
+    if condition.laser_offset_m or condition.laser_scale != 1.0:
+        noise = replace(
+            sc.noise,
+            sinkage_offset_m=condition.laser_offset_m,
+            sinkage_scale=condition.laser_scale,
+        )
+        sc = replace(sc, noise=noise)
     length = 60.0
     cells = math.ceil(length / CELL_M)
     if condition.rci_drift_fraction:
@@ -181,7 +357,261 @@ def condition_scenario(condition: Condition, terrain: str, seed: int) -> tuple[S
     believed = sc.robot
     if condition.believed_width_factor != 1.0:
         believed = believed.with_overrides(width_m=tire.width_m * condition.believed_width_factor)
+    if condition.believed_load_factor != 1.0:
+        # the presets set the mass, not load_kn: the static load m g / n follows it
+        believed = believed.with_overrides(
+            mass_kg=believed.mass_kg * condition.believed_load_factor
+        )
     return sc, believed
+
+
+def estimator_config(condition: Condition) -> EstimatorConfig:
+    """Return the estimator settings of a condition: the defaults, told eq. 8's N if it can be.
+
+    The ``ruts`` condition logs a rear wheel; the user knows that, so the
+    estimator is given ``passes = rear_passes`` when
+    :class:`~terratrac.estimation.estimator.EstimatorConfig` has the field
+    (:data:`ESTIMATOR_TAKES_PASSES`), and the defaults otherwise.
+
+    Parameters
+    ----------
+    condition
+        The condition.
+
+    Returns
+    -------
+    EstimatorConfig
+        The settings.
+    """
+    config = EstimatorConfig()
+    if condition.rear_passes != 1.0 and ESTIMATOR_TAKES_PASSES:
+        # the field is new in issue 10: no static check of its name until it exists
+        rebuild: Callable[..., EstimatorConfig] = replace
+        config = rebuild(config, passes=condition.rear_passes)
+    return config
+
+
+def believed_log(condition: Condition, log: Mapping[str, FloatArray]) -> dict[str, FloatArray]:
+    """Return the log the estimator reads: the wheel load column as the user believes it.
+
+    Parameters
+    ----------
+    condition
+        The condition.
+    log
+        The simulated log columns.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The same columns, ``wheel_load_kn`` times ``believed_load_factor``.
+    """
+    out = dict(log)
+    if condition.believed_load_factor != 1.0 and "wheel_load_kn" in out:
+        out["wheel_load_kn"] = as_float(out["wheel_load_kn"]) * condition.believed_load_factor
+    return out
+
+
+def scored_mask(log: Mapping[str, FloatArray], table: EstimateTable) -> NDArray[np.bool_]:
+    """Return the samples the suite scores: after the start time and valid (Table II's)."""
+    after = as_float(log["time_s"]) >= SCORE_START_S
+    return np.asarray(after & np.asarray(table["valid"], dtype=bool), dtype=np.bool_)
+
+
+def flagged_samples(table: EstimateTable, mask: NDArray[np.bool_]) -> int:
+    """Count the samples of ``mask`` that the estimator flags ``model_mismatch``.
+
+    Parameters
+    ----------
+    table
+        The estimates (a bool column ``model_mismatch`` if the estimator writes one).
+    mask
+        The samples counted (bool per row).
+
+    Returns
+    -------
+    int
+        Flagged samples among them; 0 when the table has no ``model_mismatch`` column.
+    """
+    flag = table.columns.get("model_mismatch")
+    if flag is None:
+        return 0
+    return int(np.count_nonzero(np.asarray(flag, dtype=bool) & mask))
+
+
+def go_no_go_check(
+    believed: Robot,
+    truth: Robot,
+    true_rci_kpa: float,
+    interval_kpa: tuple[float, float],
+    *,
+    margin: float = SLOPE_MARGIN,
+) -> GoNoGoCheck:
+    """Ask P(go) of one final estimate on a slope the robot can climb and one it cannot.
+
+    The slopes are the true robot's steepest steady climb on the true soil
+    (:func:`~terratrac.traversability.steepest_climb`) times ``1 - margin`` and
+    ``1 + margin``; each is asked of
+    :func:`~terratrac.traversability.probability_go` (what ``traverse --from-log``
+    reports) with the believed robot and the estimate's RCI interval. A slope
+    beyond the traversability model's range (:data:`~terratrac.terrain.MAX_SLOPE_DEG`)
+    is not asked (NaN), nor is either when the true robot is immobile.
+
+    Parameters
+    ----------
+    believed
+        The robot the estimator (and so the user of ``traverse``) is told about.
+    truth
+        The simulated robot.
+    true_rci_kpa
+        True RCI under the measured wheel at the final estimate [kPa].
+    interval_kpa
+        The final estimate's ``(rci_kpa_lo, rci_kpa_hi)`` [kPa].
+    margin
+        Relative slope margin [-].
+
+    Returns
+    -------
+    GoNoGoCheck
+        Slopes and probabilities.
+    """
+    limit = steepest_climb(truth, true_rci_kpa).max_slope_deg
+    lo, hi = interval_kpa
+    if limit is None or not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+        nan = math.nan
+        return GoNoGoCheck(true_rci_kpa, math.nan if limit is None else limit, nan, nan, nan, nan)
+
+    def p_go(slope_deg: float) -> float:
+        if not abs(slope_deg) <= MAX_SLOPE_DEG:
+            return math.nan
+        return probability_go(believed, lo, hi, slope_deg)
+
+    can, cannot = limit * (1.0 - margin), limit * (1.0 + margin)
+    return GoNoGoCheck(
+        true_rci_kpa=float(true_rci_kpa),
+        limit_deg=float(limit),
+        can_slope_deg=can,
+        cannot_slope_deg=cannot if cannot <= MAX_SLOPE_DEG else math.nan,
+        p_go_can=p_go(can),
+        p_go_cannot=p_go(cannot),
+    )
+
+
+def run_condition(
+    condition: Condition, terrain: str, seed: int, *, duration_s: float | None = None
+) -> MismatchRun:
+    """Simulate one condition on one preset and score the estimator on it.
+
+    The estimator runs as ``terratrac estimate`` would
+    (:func:`~terratrac.reproduce.tasks.estimate_log`), told about the believed
+    robot and load, with :func:`estimator_config`; the run is scored like
+    Table II (:func:`~terratrac.reproduce.scoring.score_run`,
+    :func:`~terratrac.reproduce.scoring.interval_coverage`), its flagged samples
+    counted and its final estimate asked the go/no-go question (:func:`go_no_go_check`).
+
+    Parameters
+    ----------
+    condition
+        The condition.
+    terrain
+        Scenario preset.
+    seed
+        Noise seed.
+    duration_s
+        Run length [s] (None: the preset's).
+
+    Returns
+    -------
+    MismatchRun
+        The run's scores.
+    """
+    sc, believed = condition_scenario(condition, terrain, seed, duration_s=duration_s)
+    log = simulate(sc).log_columns()
+    table = estimate_log(
+        replace(sc, robot=believed), believed_log(condition, log), estimator_config(condition)
+    )
+    score = score_run(log, table)
+    valid = np.flatnonzero(np.asarray(table["valid"], dtype=bool))
+    check = None
+    if valid.size:
+        i = int(valid[-1])  # the row traverse --from-log reads
+        interval = (float(table["rci_kpa_lo"][i]), float(table["rci_kpa_hi"][i]))
+        check = go_no_go_check(believed, sc.robot, float(log["true_rci_kpa"][i]), interval)
+    return MismatchRun(
+        mu_peak_error_pct=score.exact.mu_peak_error_pct,
+        slip_peak_error_pct=score.exact.slip_peak_error_pct,
+        coverage=interval_coverage(log, table),
+        flagged=flagged_samples(table, scored_mask(log, table)),
+        valid_fraction=score.valid_fraction,
+        go_no_go=check,
+    )
+
+
+# ---------------------------------------------------------------- rows
+
+
+def _pct_interval(numerators: Sequence[int], denominators: Sequence[int]) -> tuple[float, float]:
+    lo, hi = pooled_ci95(
+        np.asarray(numerators, dtype=np.float64), np.asarray(denominators, dtype=np.float64)
+    )
+    return 100.0 * lo, 100.0 * hi
+
+
+def mismatch_row(condition: Condition, terrain: str, runs: Sequence[MismatchRun]) -> MismatchRow:
+    """Pool the runs of one condition and terrain into a row.
+
+    Parameters
+    ----------
+    condition
+        The condition.
+    terrain
+        Scenario preset.
+    runs
+        Its runs, one per seed.
+
+    Returns
+    -------
+    MismatchRow
+        Errors, coverage and its intervals, flagged share, go/no-go counts.
+    """
+    scored = [r.coverage.scored for r in runs]
+    covered = [r.coverage.covered for r in runs]
+    flagged = [r.flagged for r in runs]
+    total = sum(scored)
+    finals = [r.coverage for r in runs if r.coverage.final_scored]
+    final_k = sum(c.final_covered for c in finals)
+    final_lo, final_hi = clopper_pearson(final_k, len(finals))
+    checks = [r.go_no_go for r in runs if r.go_no_go is not None]
+    wrong = sum(c.confidently_wrong for c in checks)
+    mu, mu_ci, _ = mean_ci95(r.mu_peak_error_pct for r in runs)
+    sp, _, _ = mean_ci95(r.slip_peak_error_pct for r in runs)
+    cov_lo, cov_hi = _pct_interval(covered, scored)
+    flag_lo, flag_hi = _pct_interval(flagged, scored)
+    return MismatchRow(
+        condition=condition.name,
+        terrain=terrain,
+        identifiable=condition.identifiable,
+        seeds=len(runs),
+        mu_peak_error_pct=mu,
+        mu_peak_ci95_pct=mu_ci,
+        slip_peak_error_pct=sp,
+        coverage_pct=100.0 * sum(covered) / total if total else math.nan,
+        coverage_lo_pct=cov_lo,
+        coverage_hi_pct=cov_hi,
+        final_runs=len(finals),
+        final_covered=final_k,
+        final_coverage_lo_pct=100.0 * final_lo,
+        final_coverage_hi_pct=100.0 * final_hi,
+        flagged_pct=100.0 * sum(flagged) / total if total else math.nan,
+        flagged_lo_pct=flag_lo,
+        flagged_hi_pct=flag_hi,
+        go_runs=len(checks),
+        wrong_go=sum(c.wrong_go for c in checks),
+        wrong_no_go=sum(c.wrong_no_go for c in checks),
+        confidently_wrong=wrong,
+        confidently_wrong_hi_pct=100.0 * upper_bound(wrong, len(checks)),
+        valid_fraction=float(np.mean([r.valid_fraction for r in runs])) if runs else math.nan,
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,48 +619,21 @@ class _Task:
     condition: Condition
     terrain: str
     seed: int
+    duration_s: float | None
 
 
-@dataclass(frozen=True, slots=True)
-class _Score:
-    mu_error_pct: float
-    slip_error_pct: float
-    scored: int
-    covered: int
-    final_scored: bool
-    final_covered: bool
-    valid_fraction: float
-
-
-def run_condition(condition: Condition, terrain: str, seed: int) -> _Score:
-    """Simulate one condition on one preset and score the default estimator on it."""
-    sc, believed = condition_scenario(condition, terrain, seed)
-    log = simulate(sc).log_columns()
-    # the estimator runs as `terratrac estimate` would, told about the believed robot
-    table = estimate_log(replace(sc, robot=believed), log, EstimatorConfig())
-    score = score_run(log, table)
-    cover = interval_coverage(log, table)
-    return _Score(
-        score.exact.mu_peak_error_pct,
-        score.exact.slip_peak_error_pct,
-        cover.scored,
-        cover.covered,
-        cover.final_scored,
-        cover.final_covered,
-        score.valid_fraction,
-    )
-
-
-def _run(task: _Task) -> _Score:
-    return run_condition(task.condition, task.terrain, task.seed)
+def _run(task: _Task) -> MismatchRun:
+    return run_condition(task.condition, task.terrain, task.seed, duration_s=task.duration_s)
 
 
 def mismatch_rows(
     conditions: Sequence[Condition] = CONDITIONS,
     terrains: Sequence[str] = TERRAINS,
-    seeds: int = 5,
+    seeds: int = DEFAULT_SEEDS,
     *,
+    duration_s: float | None = None,
     workers: int = 1,
+    progress: bool = False,
 ) -> tuple[MismatchRow, ...]:
     """Run the suite and pool each (condition, terrain) over ``seeds`` noise seeds.
 
@@ -242,39 +645,130 @@ def mismatch_rows(
         The presets (default sandy, firm, grass).
     seeds
         Seeds 0 .. seeds - 1.
+    duration_s
+        Run length [s] (None: the presets').
     workers
-        Worker processes.
+        Worker processes; the rows do not depend on it.
+    progress
+        Show a progress bar on stderr (only if it is a terminal).
 
     Returns
     -------
     tuple of MismatchRow
         One row per condition and terrain, in that order.
     """
-    tasks = [_Task(c, t, s) for c in conditions for t in terrains for s in range(seeds)]
-    scores = parallel_map(_run, tasks, workers=workers)
-    rows = []
-    for c in conditions:
-        for t in terrains:
-            mine = [
-                s
-                for task, s in zip(tasks, scores, strict=True)
-                if task.condition == c and task.terrain == t
-            ]
-            scored = sum(s.scored for s in mine)
-            covered = sum(s.covered for s in mine)
-            finals = [s for s in mine if s.final_scored]
-            lo, hi = clopper_pearson(sum(s.final_covered for s in finals), len(finals))
-            rows.append(
-                MismatchRow(
-                    condition=c.name,
-                    terrain=t,
-                    seeds=len(mine),
-                    mu_peak_error_pct=float(np.nanmean([s.mu_error_pct for s in mine])),
-                    slip_peak_error_pct=float(np.nanmean([s.slip_error_pct for s in mine])),
-                    coverage_pct=100.0 * covered / scored if scored else math.nan,
-                    coverage_lo_pct=100.0 * lo,
-                    coverage_hi_pct=100.0 * hi,
-                    valid_fraction=float(np.mean([s.valid_fraction for s in mine])),
-                )
+    tasks = [_Task(c, t, s, duration_s) for c in conditions for t in terrains for s in range(seeds)]
+    runs = parallel_map(
+        _run, tasks, workers=workers, chunksize=4, progress=progress, desc="mismatch", unit="run"
+    )
+    return tuple(
+        mismatch_row(
+            c, t, runs[(i * len(terrains) + j) * seeds : (i * len(terrains) + j + 1) * seeds]
+        )
+        for i, c in enumerate(conditions)
+        for j, t in enumerate(terrains)
+    )
+
+
+def pooled_confidently_wrong(rows: Sequence[MismatchRow]) -> tuple[int, int, float]:
+    """Confidently wrong runs over rows, the runs asked, and the rate's upper bound.
+
+    Parameters
+    ----------
+    rows
+        Suite rows.
+
+    Returns
+    -------
+    tuple of (int, int, float)
+        ``(k, n, bound)``: confidently wrong runs, runs with a final estimate,
+        and the one-sided 95 % upper bound of the rate [-] (:func:`upper_bound`).
+    """
+    k = sum(r.confidently_wrong for r in rows)
+    n = sum(r.go_runs for r in rows)
+    return k, n, upper_bound(k, n)
+
+
+# ---------------------------------------------------------------- targets
+
+
+@dataclass(frozen=True, slots=True)
+class TargetCheck(Result):
+    """One of issue 10's targets on one row of the suite, measured.
+
+    Attributes
+    ----------
+    condition, terrain
+        The row.
+    target
+        The target, in words.
+    measured
+        The measured number(s), in words.
+    passed
+        Whether the point estimate meets it.
+    """
+
+    condition: str
+    terrain: str
+    target: str
+    measured: str
+    passed: bool
+
+
+def target_checks(rows: Sequence[MismatchRow]) -> tuple[TargetCheck, ...]:
+    """Check issue 10's targets on each row (point estimates; the intervals are in the rows).
+
+    * ``paper``: mu_p error <= 0.5 % and coverage in 93-97 % (Table II's world);
+    * identifiable conditions: mu_p error <= 3 % on sand and firm soil, coverage
+      >= 90 % on every terrain;
+    * not identifiable: coverage >= 90 % or >= 90 % of the scored samples
+      flagged ``model_mismatch``;
+    * every row: no confidently wrong go/no-go answer.
+
+    Parameters
+    ----------
+    rows
+        Suite rows.
+
+    Returns
+    -------
+    tuple of TargetCheck
+        Row by row, in the order above.
+    """
+    out: list[TargetCheck] = []
+    for r in rows:
+
+        def check(target: str, measured: str, passed: bool, row: MismatchRow = r) -> None:
+            out.append(TargetCheck(row.condition, row.terrain, target, measured, passed))
+
+        cov = f"coverage {r.coverage_pct:.1f} %"
+        if r.condition == "paper":
+            lo, hi = PAPER_COVERAGE_TARGET_PCT
+            check(
+                f"mu_p error <= {PAPER_MU_ERROR_TARGET_PCT:g} %",
+                f"{r.mu_peak_error_pct:.2f} %",
+                r.mu_peak_error_pct <= PAPER_MU_ERROR_TARGET_PCT,
             )
-    return tuple(rows)
+            check(f"coverage in {lo:g}-{hi:g} %", cov, lo <= r.coverage_pct <= hi)
+        elif r.identifiable:
+            if r.terrain in MU_ERROR_TARGET_TERRAINS:
+                check(
+                    f"mu_p error <= {MU_ERROR_TARGET_PCT:g} %",
+                    f"{r.mu_peak_error_pct:.2f} %",
+                    r.mu_peak_error_pct <= MU_ERROR_TARGET_PCT,
+                )
+            check(
+                f"coverage >= {COVERAGE_TARGET_PCT:g} %", cov, r.coverage_pct >= COVERAGE_TARGET_PCT
+            )
+        else:
+            check(
+                f"coverage or flagged >= {COVERAGE_TARGET_PCT:g} %",
+                f"{cov}, flagged {r.flagged_pct:.1f} %",
+                r.coverage_pct >= COVERAGE_TARGET_PCT or r.flagged_pct >= COVERAGE_TARGET_PCT,
+            )
+        check(
+            "confidently wrong = 0",
+            f"{r.confidently_wrong} of {r.go_runs}",
+            r.confidently_wrong == 0,
+        )
+    return tuple(out)

@@ -33,11 +33,22 @@ from terratrac.models.brixius import (
 )
 from terratrac.plotting.go_no_go import GoNoGoMarks
 from terratrac.plotting.traction_vs_weight import BestWeight
+from terratrac.reproduce.mismatch import (
+    CONDITIONS,
+    DEFAULT_SEEDS,
+    ESTIMATOR_FLAGS_MISMATCH,
+    ESTIMATOR_TAKES_PASSES,
+    SLOPE_MARGIN,
+    pooled_confidently_wrong,
+    target_checks,
+    upper_bound,
+)
 from terratrac.reproduce.results import (
     METHODS,
     PAPER_TABLE2,
     CoverageRow,
     EstimationSummary,
+    MismatchRow,
     NoiseSweepRow,
     Table2Row,
     TransitionScore,
@@ -53,6 +64,7 @@ from terratrac.reproduce.tables import (
     coverage_verdict,
     fmt,
     markdown_table,
+    mismatch_markdown,
     pct,
     table2_markdown,
 )
@@ -89,6 +101,7 @@ TABLE_FILES: tuple[str, ...] = (
     "table2_paper.md",
     "noise_sweep.csv",
     "coverage.csv",
+    "mismatch.csv",
     "controllers.csv",
     "validation.csv",
     SINGLE_WHEEL_FILE,
@@ -160,6 +173,7 @@ class Timings:
     runs_s: float
     comparison_s: float
     validation_s: float
+    mismatch_s: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
@@ -170,6 +184,8 @@ class ReportInputs:
     ----------
     table2, sweep, coverage
         The rows of Table II (physical form), the noise sweep and the coverage.
+    mismatch, mismatch_seeds
+        The rows of the mismatch suite and its seeds per row.
     table2_paper
         The rows of Table II simulated under the paper's form.
     seeds, noise_seeds, workers
@@ -212,6 +228,8 @@ class ReportInputs:
     table2_paper: Sequence[Table2Row]
     sweep: Sequence[NoiseSweepRow]
     coverage: Sequence[CoverageRow]
+    mismatch: Sequence[MismatchRow]
+    mismatch_seeds: int
     seeds: int
     noise_seeds: int
     workers: int
@@ -527,6 +545,130 @@ def _coverage_values(inp: ReportInputs) -> dict[str, object]:
     }
 
 
+def _target_misses(rows: Sequence[MismatchRow]) -> str:
+    """Name every missed target of issue 10, grouped by condition, with its measured number."""
+    misses: dict[str, dict[str, list[str]]] = {}
+    for c in target_checks(rows):
+        if not c.passed:
+            misses.setdefault(c.condition, {}).setdefault(c.terrain, []).append(c.measured)
+    if not misses:
+        return "None is missed."
+    parts = [
+        f"{name} on "
+        + _and_list([f"{terrain} ({'; '.join(found)})" for terrain, found in by_terrain.items()])
+        for name, by_terrain in misses.items()
+    ]
+    return "Missed: " + "; ".join(parts) + "."
+
+
+def _side_by_side(
+    rows: Sequence[MismatchRow], table2: Sequence[Table2Row], coverage: Sequence[CoverageRow]
+) -> str:
+    """Table II's error and the coverage (the paper's world) next to the suite's, per terrain."""
+    body = []
+    for terrain in TERRAINS:
+        ex = _row(table2, terrain, "exact")
+        cov = next((c for c in coverage if c.terrain == terrain), None)
+        mine = [r for r in rows if r.terrain == terrain and r.condition != "paper"]
+        errors = [r for r in mine if math.isfinite(r.mu_peak_error_pct)]
+        covs = [r for r in mine if math.isfinite(r.coverage_pct)]
+        worst = max(errors, key=lambda r: r.mu_peak_error_pct) if errors else None
+        lowest = min(covs, key=lambda r: r.coverage_pct) if covs else None
+        wrong, asked, _ = pooled_confidently_wrong(mine)
+        body.append(
+            (
+                terrain,
+                _error_ci(ex, "mu_peak"),
+                pct(cov.pooled_coverage, 1) if cov is not None else "n/a",
+                fmt(float(np.median([r.mu_peak_error_pct for r in errors])) if errors else math.nan)
+                + " %",
+                f"{fmt(worst.mu_peak_error_pct)} % ({worst.condition})" if worst else "n/a",
+                f"{fmt(lowest.coverage_pct, 1)} % ({lowest.condition})" if lowest else "n/a",
+                f"{wrong} of {asked}",
+            )
+        )
+    header = (
+        "terrain",
+        "Table II mu_p error",
+        "coverage (paper's world)",
+        "suite: median mu_p error",
+        "suite: largest mu_p error",
+        "suite: lowest coverage",
+        "suite: confidently wrong",
+    )
+    return markdown_table(header, body)
+
+
+def mismatch_section(
+    rows: Sequence[MismatchRow],
+    seeds: int,
+    table2: Sequence[Table2Row],
+    coverage: Sequence[CoverageRow],
+) -> str:
+    """Return the report's section on the estimator against truths it does not contain.
+
+    Parameters
+    ----------
+    rows
+        The mismatch suite's rows (:func:`~terratrac.reproduce.mismatch.mismatch_rows`).
+    seeds
+        Seeds per row.
+    table2
+        This run's Table II rows (physical form), put next to the suite.
+    coverage
+        This run's coverage rows (the paper's world).
+
+    Returns
+    -------
+    str
+        Markdown text: the plain statement that the paper-mode figures are a best
+        case, the suite's table, the two side by side, the confidently wrong count
+        with its binomial bounds and every missed target of issue 10.
+    """
+    wrong, asked, bound = pooled_confidently_wrong(rows)
+    w_id, a_id, _ = pooled_confidently_wrong([r for r in rows if r.identifiable])
+    checks = target_checks(rows)
+    names = {r.condition for r in rows}
+    conditions = [f"`{c.name}` ({c.description})" for c in CONDITIONS if c.name in names]
+    if ESTIMATOR_TAKES_PASSES:
+        passes = (
+            "In the ruts the estimator is told N = 2 (`EstimatorConfig.passes`): the user "
+            "knows which wheel is logged."
+        )
+    else:
+        passes = (
+            "The estimator of this version cannot be told eq. 8's N, so in the ruts it "
+            "assumes N = 1 (the `ruts` row measures that)."
+        )
+    bench_runs = len(CONDITIONS) * len(TERRAINS) * DEFAULT_SEEDS
+    return _fill(
+        "mismatch",
+        {
+            "condition_list": "; ".join(conditions),
+            "seeds": seeds,
+            "passes_note": passes,
+            "flag_note": ""
+            if ESTIMATOR_FLAGS_MISMATCH
+            else " (this estimator writes no such flag: 0)",
+            "margin_pct": f"{100 * SLOPE_MARGIN:g}",
+            "mismatch_table": mismatch_markdown(rows),
+            "side_by_side": _side_by_side(rows, table2, coverage),
+            "wrong": wrong,
+            "asked": asked,
+            "suite_bound": pct(bound, 2),
+            "wrong_identifiable": w_id,
+            "asked_identifiable": a_id,
+            "row_bound": pct(upper_bound(0, seeds), 1),
+            "bench_seeds": DEFAULT_SEEDS,
+            "bench_row_bound": pct(upper_bound(0, DEFAULT_SEEDS), 1),
+            "bench_suite_bound": pct(upper_bound(0, bench_runs), 2),
+            "targets_met": sum(c.passed for c in checks),
+            "targets_total": len(checks),
+            "target_misses": _target_misses(rows),
+        },
+    )
+
+
 def _maneuver_section(
     name: str, runs: Mapping[ControllerKind, SimulationResult], cmp: ControllerComparison
 ) -> str:
@@ -793,6 +935,10 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
         "time_runs_s": f"{inp.timings.runs_s:.1f}",
         "time_comparison_s": f"{inp.timings.comparison_s:.1f}",
         "time_validation_s": f"{inp.timings.validation_s:.1f}",
+        "time_mismatch_s": f"{inp.timings.mismatch_s:.1f}",
+        "mismatch_section": mismatch_section(
+            inp.mismatch, inp.mismatch_seeds, inp.table2, inp.coverage
+        ),
         "single_wheel_section": single_wheel_markdown(inp.single_wheel, inp.single_wheel_skipped),
         "file_list": ", ".join(f"`{f}`" for f in (*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE)),
     }

@@ -2,9 +2,10 @@
 
 Every type is a frozen dataclass with the :class:`~terratrac.results.Result`
 mixin (``to_dict()`` JSON-ready, ``to_pandas()``). Per-run scores
-(:class:`RunScore`, :class:`CoverageCounts`, :class:`TransitionScore`) come
-out of the worker processes; the rows (:class:`Table2Row`,
-:class:`NoiseSweepRow`, :class:`CoverageRow`) aggregate them over seeds;
+(:class:`RunScore`, :class:`CoverageCounts`, :class:`TransitionScore`,
+:class:`MismatchRun` with its :class:`GoNoGoCheck`) come out of the worker
+processes; the rows (:class:`Table2Row`, :class:`NoiseSweepRow`,
+:class:`CoverageRow`, :class:`MismatchRow`) aggregate them over seeds;
 :class:`ReproductionResult` is what :func:`terratrac.reproduce.reproduce`
 returns.
 """
@@ -125,6 +126,87 @@ class TransitionScore(Result):
 
     change_s: float
     settle_s: float
+
+
+CONFIDENT_GO = 0.95
+"""P(go) at or above which ``traverse`` says go with confidence."""
+
+CONFIDENT_NO_GO = 0.05
+"""P(go) at or below which ``traverse`` says no-go with confidence."""
+
+
+@dataclass(frozen=True, slots=True)
+class GoNoGoCheck(Result):
+    """P(go) of ``traverse --from-log`` from one run's final estimate, on two slopes from the truth.
+
+    The slopes bracket the true robot's steepest steady climb on the true soil
+    under the measured wheel at the final estimate (:mod:`terratrac.reproduce.mismatch`):
+    ``can_slope_deg`` lies a margin below it, ``cannot_slope_deg`` a margin above.
+
+    Attributes
+    ----------
+    true_rci_kpa
+        True RCI under the measured wheel at the final valid sample [kPa].
+    limit_deg
+        The true robot's steepest steady climb on that soil [deg] (NaN: immobile).
+    can_slope_deg, cannot_slope_deg
+        The slope it can climb and the one it cannot [deg] (NaN: no such slope
+        in the traversability model's range).
+    p_go_can, p_go_cannot
+        P(go) of :func:`~terratrac.traversability.probability_go` on each slope,
+        with the robot the estimator was told about and the final estimate's RCI
+        interval (NaN: not asked).
+    """
+
+    true_rci_kpa: float
+    limit_deg: float
+    can_slope_deg: float
+    cannot_slope_deg: float
+    p_go_can: float
+    p_go_cannot: float
+
+    @property
+    def wrong_no_go(self) -> bool:
+        """P(go) <= 0.05 on the slope the robot can climb: a confident no-go that is wrong."""
+        return self.p_go_can <= CONFIDENT_NO_GO
+
+    @property
+    def wrong_go(self) -> bool:
+        """P(go) >= 0.95 on the slope the robot cannot climb: a confident go that is wrong."""
+        return self.p_go_cannot >= CONFIDENT_GO
+
+    @property
+    def confidently_wrong(self) -> bool:
+        """Either answer is confidently wrong (NaN probabilities are not answers)."""
+        return self.wrong_no_go or self.wrong_go
+
+
+@dataclass(frozen=True, slots=True)
+class MismatchRun(Result):
+    """One run of the mismatch suite: one condition on one preset at one seed.
+
+    Attributes
+    ----------
+    mu_peak_error_pct, slip_peak_error_pct
+        Mean absolute percentage error of mu_p and S_p over the scored samples [%].
+    coverage
+        Coverage counts of the 95 % interval of mu_p
+        (:func:`~terratrac.reproduce.scoring.interval_coverage`).
+    flagged
+        Scored samples (after the start time, valid) flagged ``model_mismatch``
+        (0 while the estimate table has no such column).
+    valid_fraction
+        Valid samples over the samples after the start time [-].
+    go_no_go
+        P(go) on the two slopes from the final estimate (None: no valid sample).
+    """
+
+    mu_peak_error_pct: float
+    slip_peak_error_pct: float
+    coverage: CoverageCounts
+    flagged: int
+    valid_fraction: float
+    go_no_go: GoNoGoCheck | None
 
 
 @dataclass(frozen=True, slots=True)
@@ -287,6 +369,75 @@ class CoverageRow(Result):
     final_half_width_median_pct: float
 
 
+@dataclass(frozen=True, slots=True)
+class MismatchRow(Result):
+    """One condition of the mismatch suite on one terrain, over seeds.
+
+    Attributes
+    ----------
+    condition, terrain
+        Names (:data:`~terratrac.reproduce.mismatch.CONDITIONS`, a preset).
+    identifiable
+        Whether the soil is identifiable from slip and sinkage under this
+        condition (which of issue 10's targets applies).
+    seeds
+        Runs pooled.
+    mu_peak_error_pct, slip_peak_error_pct
+        Mean over runs of the per-run mean absolute percentage error [%].
+    mu_peak_ci95_pct
+        Half-width of the 95 % Student t interval of that mean of mu_p over runs [%].
+    coverage_pct
+        Scored samples whose 95 % mu_p interval holds the truth, pooled over runs [%].
+    coverage_lo_pct, coverage_hi_pct
+        95 % interval of that share with the run as the unit
+        (:func:`~terratrac.reproduce.scoring.pooled_ci95`) [%].
+    final_runs, final_covered
+        Runs whose final sample is scored, and those whose final sample is covered.
+    final_coverage_lo_pct, final_coverage_hi_pct
+        Exact (Clopper-Pearson) 95 % interval of the final-sample coverage [%].
+    flagged_pct
+        Scored samples flagged ``model_mismatch``, pooled over runs [%].
+    flagged_lo_pct, flagged_hi_pct
+        95 % interval of that share with the run as the unit [%].
+    go_runs
+        Runs with a final estimate, each asked P(go) on two slopes.
+    wrong_go, wrong_no_go
+        Runs with P(go) >= 0.95 on the slope the robot cannot climb, and runs
+        with P(go) <= 0.05 on the slope it can.
+    confidently_wrong
+        Runs with either (a run counts once).
+    confidently_wrong_hi_pct
+        One-sided 95 % (Clopper-Pearson) upper bound of the rate of confidently
+        wrong runs [%] (9.5 % for 0 of 30).
+    valid_fraction
+        Mean valid fraction after the start time [-].
+    """
+
+    condition: str
+    terrain: str
+    identifiable: bool
+    seeds: int
+    mu_peak_error_pct: float
+    mu_peak_ci95_pct: float
+    slip_peak_error_pct: float
+    coverage_pct: float
+    coverage_lo_pct: float
+    coverage_hi_pct: float
+    final_runs: int
+    final_covered: int
+    final_coverage_lo_pct: float
+    final_coverage_hi_pct: float
+    flagged_pct: float
+    flagged_lo_pct: float
+    flagged_hi_pct: float
+    go_runs: int
+    wrong_go: int
+    wrong_no_go: int
+    confidently_wrong: int
+    confidently_wrong_hi_pct: float
+    valid_fraction: float
+
+
 # ---------------------------------------------------------------- the job
 
 
@@ -322,6 +473,11 @@ class ReproductionResult(Result):
         The noise-sweep rows.
     coverage
         Interval coverage of mu_p per terrain.
+    mismatch
+        The mismatch suite: one row per condition and terrain
+        (:func:`~terratrac.reproduce.mismatch.mismatch_rows`, ``mismatch.csv``).
+    mismatch_seeds
+        Seeds per row of the mismatch suite.
     controllers
         Velocity against traction control on the maneuver presets, with the
         steepest sandy slope of each next to the physical limit.
@@ -343,6 +499,8 @@ class ReproductionResult(Result):
     table2_paper: tuple[Table2Row, ...]
     noise_sweep: tuple[NoiseSweepRow, ...]
     coverage: tuple[CoverageRow, ...]
+    mismatch: tuple[MismatchRow, ...]
+    mismatch_seeds: int
     controllers: ControllerComparison
     validation: TraversabilityValidation
     files: tuple[Path, ...]

@@ -8,7 +8,7 @@ from dataclasses import fields
 from pathlib import Path
 
 from terratrac.io import open_writer
-from terratrac.reproduce.results import CoverageRow, NoiseSweepRow, Table2Row
+from terratrac.reproduce.results import CoverageRow, MismatchRow, NoiseSweepRow, Table2Row
 from terratrac.results import Result
 from terratrac.simulation.comparison import ControllerComparison
 
@@ -38,6 +38,9 @@ COVERAGE_COLUMNS: tuple[str, ...] = (
     "final_sample_ci95_hi",
 )
 """Columns of ``coverage.csv``, in order."""
+
+MISMATCH_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(MismatchRow))
+"""Columns of ``mismatch.csv``, in order (every :class:`MismatchRow` field)."""
 
 CONTROLLER_COLUMNS: tuple[str, ...] = (
     "scenario",
@@ -232,4 +235,51 @@ def coverage_markdown(rows: Sequence[CoverageRow], target: tuple[float, float]) 
         )
         for r in rows
     ]
+    return markdown_table(header, body)
+
+
+def mismatch_markdown(rows: Sequence[MismatchRow]) -> str:
+    """Return the mismatch suite's table of the report (``mismatch.csv``, readable).
+
+    Parameters
+    ----------
+    rows
+        Suite rows.
+
+    Returns
+    -------
+    str
+        Markdown text: per row the errors (± the 95 % Student t half-width over
+        seeds), the pooled coverage with its run-as-unit 95 % interval, the
+        final-sample coverage with its exact binomial interval, the flagged
+        share and the confidently wrong runs with the one-sided 95 % bound of
+        their rate.
+    """
+    header = (
+        "condition",
+        "identifiable",
+        "terrain",
+        "mu_p error [%]",
+        "S_p error [%]",
+        "coverage (95 % CI)",
+        "final sample covered (95 % CI)",
+        "flagged model_mismatch",
+        "confidently wrong (rate <=, 95 %)",
+    )
+    body = (
+        (
+            r.condition,
+            "yes" if r.identifiable else "no",
+            r.terrain,
+            f"{fmt(r.mu_peak_error_pct)} ± {fmt(r.mu_peak_ci95_pct)}",
+            fmt(r.slip_peak_error_pct),
+            f"{fmt(r.coverage_pct, 1)} % ({fmt(r.coverage_lo_pct, 1)}-{fmt(r.coverage_hi_pct, 1)})",
+            f"{r.final_covered}/{r.final_runs} "
+            f"({fmt(r.final_coverage_lo_pct, 0)}-{fmt(r.final_coverage_hi_pct, 0)} %)",
+            f"{fmt(r.flagged_pct, 1)} %",
+            f"{'**' if r.confidently_wrong else ''}{r.confidently_wrong}/{r.go_runs}"
+            f"{'**' if r.confidently_wrong else ''} ({fmt(r.confidently_wrong_hi_pct, 1)} %)",
+        )
+        for r in rows
+    )
     return markdown_table(header, body)
