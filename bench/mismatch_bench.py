@@ -75,7 +75,7 @@ def main(seeds: int = DEFAULT_SEEDS) -> None:
     print(f"\nissue 10 targets: {len(checks) - len(misses)} of {len(checks)} met")
     for c in checks:
         verdict = "PASS" if c.passed else "MISS"
-        print(f"  {verdict}  {c.condition:<15}{c.terrain:<7}{c.target:<34}{c.measured}")
+        print(f"  {verdict}  {c.condition:<15}{c.terrain:<7}{c.target:<32}{c.measured}")
 
 
 if __name__ == "__main__":

@@ -46,6 +46,8 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
         "3",
         "--validation-cases",
         "4",
+        "--mismatch-seeds",
+        "1",
         "--json",
         "--no-progress",
     )
@@ -62,7 +64,9 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
     assert (out / "report.md").is_file()
     assert (out / "table2.csv").is_file()
     assert res.err == ""  # no progress bar when asked not to
-    res = run_cli(capsys, "reproduce", "--out", out, "--seeds", "2", "--no-progress")
+    res = run_cli(
+        capsys, "reproduce", "--out", out, "--seeds", "2", "--mismatch-seeds", "1", "--no-progress"
+    )
     assert res.code == 0, res  # an existing directory is reused
     assert "transition_time_s" in res.out
     assert "table2_paper_form" in res.out

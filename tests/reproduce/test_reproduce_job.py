@@ -12,11 +12,13 @@ import pytest
 from cli_helpers import PNG_SIGNATURE, read_table
 from terratrac.errors import InputError
 from terratrac.reproduce import ReproductionResult, measure_coverage, reproduce
+from terratrac.reproduce.mismatch import CONDITIONS
 from terratrac.reproduce.report import FIGURE_NAMES, REPORT_FILE, TABLE_FILES
 from terratrac.reproduce.results import METHODS, CoverageRow
 from terratrac.reproduce.tables import (
     CONTROLLER_COLUMNS,
     COVERAGE_COLUMNS,
+    MISMATCH_COLUMNS,
     NOISE_SWEEP_COLUMNS,
     TABLE2_COLUMNS,
 )
@@ -28,6 +30,7 @@ DURATION_S = 12.0  # long enough to include the start and the climb of every pre
 COVERAGE_RUNS = 4
 VALIDATION_CASES = 4
 CLIMB_TOL_DEG = 1.0  # coarse: 6 bisection steps per controller keep the fixture fast
+MISMATCH_SEEDS = 1
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +45,7 @@ def reproduced(tmp_path_factory: pytest.TempPathFactory) -> tuple[ReproductionRe
         coverage_runs=COVERAGE_RUNS,
         validation_cases=VALIDATION_CASES,
         climb_tol_deg=CLIMB_TOL_DEG,
+        mismatch_seeds=MISMATCH_SEEDS,
     )
     return result, out
 
@@ -98,6 +102,25 @@ def test_tables_have_their_columns_and_rows(reproduced: tuple[ReproductionResult
 
 
 @pytest.mark.slow
+def test_mismatch_csv_is_the_suite_and_the_report_has_its_section(
+    reproduced: tuple[ReproductionResult, Path],
+) -> None:
+    result, out = reproduced
+    table = read_table(out / "mismatch.csv")
+    assert tuple(table) == MISMATCH_COLUMNS
+    assert list(zip(table["condition"], table["terrain"], strict=True)) == [
+        (c.name, t) for c in CONDITIONS for t in TERRAINS
+    ]
+    assert set(table["seeds"]) == {MISMATCH_SEEDS} == {result.mismatch_seeds}
+    np.testing.assert_array_equal(
+        table["mu_peak_error_pct"], [r.mu_peak_error_pct for r in result.mismatch]
+    )
+    report = (out / REPORT_FILE).read_text(encoding="utf-8")
+    assert "## Estimator against truths it does not contain" in report
+    assert "best case without model mismatch" in report
+
+
+@pytest.mark.slow
 def test_report_embeds_every_figure_and_has_no_placeholder(
     reproduced: tuple[ReproductionResult, Path],
 ) -> None:
@@ -146,6 +169,8 @@ def test_summary_is_json_ready(reproduced: tuple[ReproductionResult, Path]) -> N
         "table2_paper",
         "noise_sweep",
         "coverage",
+        "mismatch",
+        "mismatch_seeds",
         "controllers",
         "validation",
         "files",
@@ -170,6 +195,7 @@ def test_results_do_not_depend_on_workers(tmp_path: Path) -> None:
         "coverage_runs": 3,
         "validation_cases": 2,
         "climb_tol_deg": 4.0,
+        "mismatch_seeds": 1,
     }
     reproduce(tmp_path / "a", workers=1, **kwargs)  # type: ignore[arg-type]
     reproduce(tmp_path / "b", workers=2, **kwargs)  # type: ignore[arg-type]
@@ -200,6 +226,7 @@ def test_refuses_a_file(tmp_path: Path) -> None:
         {"coverage_runs": 0},
         {"coverage_runs": True},
         {"validation_cases": 0},
+        {"mismatch_seeds": 0},
         {"climb_tol_deg": 0.0},
         {"climb_tol_deg": math.nan},
     ],

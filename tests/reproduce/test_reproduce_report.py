@@ -25,6 +25,7 @@ TEMPLATES = (
     "maneuver_controller",
     "coverage_verdict",
     "validation",
+    "mismatch",
 )
 
 

@@ -746,7 +746,7 @@ def target_checks(rows: Sequence[MismatchRow]) -> tuple[TargetCheck, ...]:
             lo, hi = PAPER_COVERAGE_TARGET_PCT
             check(
                 f"mu_p error <= {PAPER_MU_ERROR_TARGET_PCT:g} %",
-                f"{r.mu_peak_error_pct:.2f} %",
+                f"mu_p error {r.mu_peak_error_pct:.2f} %",
                 r.mu_peak_error_pct <= PAPER_MU_ERROR_TARGET_PCT,
             )
             check(f"coverage in {lo:g}-{hi:g} %", cov, lo <= r.coverage_pct <= hi)
@@ -754,7 +754,7 @@ def target_checks(rows: Sequence[MismatchRow]) -> tuple[TargetCheck, ...]:
             if r.terrain in MU_ERROR_TARGET_TERRAINS:
                 check(
                     f"mu_p error <= {MU_ERROR_TARGET_PCT:g} %",
-                    f"{r.mu_peak_error_pct:.2f} %",
+                    f"mu_p error {r.mu_peak_error_pct:.2f} %",
                     r.mu_peak_error_pct <= MU_ERROR_TARGET_PCT,
                 )
             check(
@@ -768,7 +768,7 @@ def target_checks(rows: Sequence[MismatchRow]) -> tuple[TargetCheck, ...]:
             )
         check(
             "confidently wrong = 0",
-            f"{r.confidently_wrong} of {r.go_runs}",
+            f"confidently wrong {r.confidently_wrong} of {r.go_runs}",
             r.confidently_wrong == 0,
         )
     return tuple(out)

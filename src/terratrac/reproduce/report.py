@@ -629,7 +629,7 @@ def mismatch_section(
     w_id, a_id, _ = pooled_confidently_wrong([r for r in rows if r.identifiable])
     checks = target_checks(rows)
     names = {r.condition for r in rows}
-    conditions = [f"`{c.name}` ({c.description})" for c in CONDITIONS if c.name in names]
+    conditions = [f"`{c.name}`: {c.description}" for c in CONDITIONS if c.name in names]
     if ESTIMATOR_TAKES_PASSES:
         passes = (
             "In the ruts the estimator is told N = 2 (`EstimatorConfig.passes`): the user "
