@@ -24,6 +24,7 @@ from terratrac.reproduce.mismatch import (
     estimator_config,
     flagged_samples,
     go_no_go_check,
+    go_no_go_slopes,
     mismatch_row,
     mismatch_rows,
     pooled_confidently_wrong,
@@ -299,6 +300,23 @@ def test_a_wrong_but_honest_interval_is_not_confidently_wrong(sand):
     check = go_no_go_check(sand.robot, sand.robot, 200.0, (c / 1.5, c * 1.5))
     assert check.p_go_cannot == pytest.approx(0.5, abs=1e-9)
     assert not check.confidently_wrong
+
+
+def test_no_question_where_the_true_robot_is_immobile(sand):
+    # RCI 20 kPa: Bn 1, below the Bn where mu_p of eq. 5 turns negative (4.6)
+    assert all(math.isnan(x) for x in go_no_go_slopes(sand.robot, 20.0))
+    check = go_no_go_check(sand.robot, sand.robot, 20.0, (10.0, 30.0))
+    assert math.isnan(check.p_go_can)
+    assert math.isnan(check.p_go_cannot)
+    assert not check.confidently_wrong
+
+
+def test_the_documented_margins_on_sand(sand):
+    # mismatch.py's docstring: on sand the limit moves to the two slopes on a soil of
+    # 0.92 and 1.10 times the RCI, the slopes 2.1 deg either side
+    assert sand.crit_can / 200.0 == pytest.approx(0.92, abs=0.005)
+    assert sand.crit_cannot / 200.0 == pytest.approx(1.10, abs=0.005)
+    assert sand.limit * SLOPE_MARGIN == pytest.approx(2.1, abs=0.05)
 
 
 def test_no_question_without_a_usable_interval(sand):

@@ -46,15 +46,17 @@ steady climb on the true soil under the measured wheel at that sample
 at ``traverse``'s default 1 m/s), times ``1 - SLOPE_MARGIN`` (a slope it can
 climb) and ``1 + SLOPE_MARGIN`` (one it cannot). P(go) >= 0.95 on the latter or
 <= 0.05 on the former is confidently wrong (:class:`~terratrac.reproduce.results.GoNoGoCheck`).
-A 10 % slope margin is about ±2 deg on sand (the climb needs an RCI 8 % lower
-or 10 % higher to move the limit there), ±3.6 deg on firm soil and ±3.9 deg
-on grass, where the drive, not the soil, binds near the limit.
+On the presets' soils a 10 % margin is ±2.1 deg on sand (the limit moves
+there on a soil of 0.92 or 1.10 times the RCI, so a confident answer is wrong
+only when its whole interval lies beyond those), ±3.6 deg on firm soil (0.67
+times the RCI, or 12 times: mu_p saturates) and ±3.9 deg on grass (0.27 times;
+no RCI carries the steeper slope, the drive binds).
 
 **Seeds.** With ``n`` runs and none confidently wrong, the one-sided exact
 (Clopper-Pearson) 95 % upper bound of the rate is ``1 - 0.05^(1/n)``
 (:func:`upper_bound`): 9.5 % per row for :data:`DEFAULT_SEEDS` = 30, 0.30 %
-over the 33 rows pooled (990 runs); the report's :data:`REPORT_SEEDS` = 8
-give 31 % per row and 1.1 % pooled (264 runs).
+over the 33 rows pooled (990 runs); the report's :data:`REPORT_SEEDS` = 10
+give 25.9 % per row and 0.90 % pooled (330 runs).
 """
 
 from __future__ import annotations
@@ -104,6 +106,7 @@ __all__ = [
     "estimator_config",
     "flagged_samples",
     "go_no_go_check",
+    "go_no_go_slopes",
     "mismatch_row",
     "mismatch_rows",
     "pooled_confidently_wrong",
@@ -129,9 +132,9 @@ DEFAULT_SEEDS = 30
 """Seeds per row of the full suite (``bench/mismatch_bench.py``): 0 of 30 bounds the rate
 of confidently wrong runs by 9.5 % per row (one-sided 95 %)."""
 
-REPORT_SEEDS = 8
-"""Seeds per row in ``terratrac reproduce`` (kept short for ``make demo``): 0 of 8 bounds
-the rate by 31 % per row, 0 of 264 by 1.1 % over the suite."""
+REPORT_SEEDS = 10
+"""Seeds per row in ``terratrac reproduce`` (kept short for ``make demo``): 0 of 10 bounds
+the rate by 25.9 % per row, 0 of 330 by 0.90 % over the suite."""
 
 COVERAGE_TARGET_PCT = 90.0
 """Issue 10: coverage of the 95 % interval of mu_p on every condition [%] (or, where the
@@ -439,6 +442,36 @@ def flagged_samples(table: EstimateTable, mask: NDArray[np.bool_]) -> int:
     return int(np.count_nonzero(np.asarray(flag, dtype=bool) & mask))
 
 
+def go_no_go_slopes(
+    truth: Robot, true_rci_kpa: float, *, margin: float = SLOPE_MARGIN
+) -> tuple[float, float, float]:
+    """Return the true steepest climb and the two slopes of the go/no-go question around it.
+
+    Parameters
+    ----------
+    truth
+        The simulated robot.
+    true_rci_kpa
+        True RCI [kPa].
+    margin
+        Relative slope margin [-].
+
+    Returns
+    -------
+    tuple of float
+        ``(limit, can, cannot)`` [deg]: :func:`~terratrac.traversability.steepest_climb`
+        (paper eq. 2, 5, 10-13, 17, at ``traverse``'s default speed) and it times
+        ``1 - margin`` and ``1 + margin``; NaN where the robot is immobile, and
+        ``cannot`` NaN beyond the traversability model's range
+        (:data:`~terratrac.terrain.MAX_SLOPE_DEG`).
+    """
+    limit = steepest_climb(truth, true_rci_kpa).max_slope_deg
+    if limit is None:
+        return math.nan, math.nan, math.nan
+    cannot = limit * (1.0 + margin)
+    return float(limit), limit * (1.0 - margin), cannot if cannot <= MAX_SLOPE_DEG else math.nan
+
+
 def go_no_go_check(
     believed: Robot,
     truth: Robot,
@@ -449,13 +482,11 @@ def go_no_go_check(
 ) -> GoNoGoCheck:
     """Ask P(go) of one final estimate on a slope the robot can climb and one it cannot.
 
-    The slopes are the true robot's steepest steady climb on the true soil
-    (:func:`~terratrac.traversability.steepest_climb`) times ``1 - margin`` and
-    ``1 + margin``; each is asked of
-    :func:`~terratrac.traversability.probability_go` (what ``traverse --from-log``
-    reports) with the believed robot and the estimate's RCI interval. A slope
-    beyond the traversability model's range (:data:`~terratrac.terrain.MAX_SLOPE_DEG`)
-    is not asked (NaN), nor is either when the true robot is immobile.
+    The slopes are those of :func:`go_no_go_slopes` (the true robot on the true
+    soil); each is asked of :func:`~terratrac.traversability.probability_go`
+    (what ``traverse --from-log`` reports) with the believed robot and the
+    estimate's RCI interval. A NaN slope, or an interval that is not
+    ``0 < lo <= hi``, is not asked (NaN probability).
 
     Parameters
     ----------
@@ -475,26 +506,16 @@ def go_no_go_check(
     GoNoGoCheck
         Slopes and probabilities.
     """
-    limit = steepest_climb(truth, true_rci_kpa).max_slope_deg
+    limit, can, cannot = go_no_go_slopes(truth, true_rci_kpa, margin=margin)
     lo, hi = interval_kpa
-    if limit is None or not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
-        nan = math.nan
-        return GoNoGoCheck(true_rci_kpa, math.nan if limit is None else limit, nan, nan, nan, nan)
+    usable = math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi
 
     def p_go(slope_deg: float) -> float:
-        if not abs(slope_deg) <= MAX_SLOPE_DEG:
+        if not (usable and math.isfinite(slope_deg)):
             return math.nan
         return probability_go(believed, lo, hi, slope_deg)
 
-    can, cannot = limit * (1.0 - margin), limit * (1.0 + margin)
-    return GoNoGoCheck(
-        true_rci_kpa=float(true_rci_kpa),
-        limit_deg=float(limit),
-        can_slope_deg=can,
-        cannot_slope_deg=cannot if cannot <= MAX_SLOPE_DEG else math.nan,
-        p_go_can=p_go(can),
-        p_go_cannot=p_go(cannot),
-    )
+    return GoNoGoCheck(float(true_rci_kpa), limit, can, cannot, p_go(can), p_go(cannot))
 
 
 def run_condition(

@@ -39,6 +39,7 @@ from terratrac.reproduce.mismatch import (
     ESTIMATOR_FLAGS_MISMATCH,
     ESTIMATOR_TAKES_PASSES,
     SLOPE_MARGIN,
+    go_no_go_slopes,
     pooled_confidently_wrong,
     target_checks,
     upper_bound,
@@ -599,6 +600,31 @@ def _side_by_side(
     return markdown_table(header, body)
 
 
+def _margin_slopes() -> str:
+    """Describe the go/no-go slopes on each preset's soil and the soils whose limit they are."""
+    from terratrac.traversability import critical_rci_kpa
+
+    parts = []
+    for terrain in TERRAINS:
+        sc = load_scenario(terrain)
+        rci = float(sc.terrain.rci_kpa(0.0))
+        limit, can, cannot = go_no_go_slopes(sc.robot, rci)
+        ratios = [
+            critical_rci_kpa(sc.robot, slope) / rci if math.isfinite(slope) else math.nan
+            for slope in (can, cannot)
+        ]
+        where = f"the limit on a soil of {fmt(ratios[0])}"
+        if math.isinf(ratios[1]):
+            where += " times that RCI and on no soil (the drive binds)"
+        else:
+            where += f" and {fmt(ratios[1])} times that RCI"
+        parts.append(
+            f"on {terrain} (RCI {rci:g} kPa) {fmt(can, 1)} and {fmt(cannot, 1)} deg around "
+            f"{fmt(limit, 1)} deg, {where}"
+        )
+    return "; ".join(parts)
+
+
 def mismatch_section(
     rows: Sequence[MismatchRow],
     seeds: int,
@@ -651,6 +677,7 @@ def mismatch_section(
             if ESTIMATOR_FLAGS_MISMATCH
             else " (this estimator writes no such flag: 0)",
             "margin_pct": f"{100 * SLOPE_MARGIN:g}",
+            "margin_slopes": _margin_slopes(),
             "mismatch_table": mismatch_markdown(rows),
             "side_by_side": _side_by_side(rows, table2, coverage),
             "wrong": wrong,
