@@ -225,7 +225,9 @@ def reproduce(
 
     Besides the paper's results the report has the coverage of the estimator's
     95 % interval of mu_p (on ``coverage_runs`` runs per terrain, the first
-    ``seeds`` of them shared with Table II) and a maneuverability section:
+    ``seeds`` of them shared with Table II), the mismatch suite (the estimator
+    against truths it does not contain, ``mismatch_seeds`` seeds per condition
+    and terrain, next to Table II's best case) and a maneuverability section:
     velocity against traction control on the maneuver presets
     (:func:`~terratrac.simulation.comparison.compare_controllers`), the
     go/no-go chart and the traversability validation
