@@ -477,6 +477,7 @@ def reduced() -> dict[str, MismatchRow]:
     rows = mismatch_rows(
         [BY_NAME[n] for n in REDUCED], (REDUCED_TERRAIN,), REDUCED_SEEDS, workers=1
     )
+    assert [(r.condition, r.terrain) for r in rows] == [(n, REDUCED_TERRAIN) for n in REDUCED]
     return {r.condition: r for r in rows}
 
 

@@ -682,12 +682,10 @@ def mismatch_rows(
     runs = parallel_map(
         _run, tasks, workers=workers, chunksize=4, progress=progress, desc="mismatch", unit="run"
     )
+    # the tasks run seed by seed within each (condition, terrain), in the rows' order
+    cells = [(c, t) for c in conditions for t in terrains]
     return tuple(
-        mismatch_row(
-            c, t, runs[(i * len(terrains) + j) * seeds : (i * len(terrains) + j + 1) * seeds]
-        )
-        for i, c in enumerate(conditions)
-        for j, t in enumerate(terrains)
+        mismatch_row(c, t, runs[k * seeds : (k + 1) * seeds]) for k, (c, t) in enumerate(cells)
     )
 
 
