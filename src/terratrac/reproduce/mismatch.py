@@ -235,7 +235,7 @@ CONDITIONS: tuple[Condition, ...] = (
     ),
     Condition("rci_drift", "RCI drifting up by 50 % over 30 m", rci_drift_fraction=0.5),
     Condition("rci_field", "RCI random field, CV 15 %, 6 m correlation", rci_field_cv=0.15),
-    Condition("ruts", "rear wheel in the front wheels' ruts (N = 2, told)", rear_passes=2.0),
+    Condition("ruts", "rear wheel in the front wheels' ruts (N = 2)", rear_passes=2.0),
 )
 """The conditions of the suite."""
 
