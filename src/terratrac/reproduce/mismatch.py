@@ -48,9 +48,10 @@ climb) and ``1 + SLOPE_MARGIN`` (one it cannot). P(go) >= 0.95 on the latter or
 <= 0.05 on the former is confidently wrong (:class:`~terratrac.reproduce.results.GoNoGoCheck`).
 On the presets' soils a 10 % margin is ±2.1 deg on sand (the limit moves
 there on a soil of 0.92 or 1.10 times the RCI, so an answer is confidently
-wrong only when 95 % of the estimate's log-normal RCI lies beyond those), ±3.6 deg on firm soil (0.67
-times the RCI, or 12 times: mu_p saturates) and ±3.9 deg on grass (0.27 times;
-no RCI carries the steeper slope, the drive binds).
+wrong only when 95 % of the estimate's log-normal RCI lies beyond those),
+±3.6 deg on firm soil (0.67 times the RCI, or 12 times: mu_p saturates) and
+±3.9 deg on grass (0.27 times; no RCI carries the steeper slope, the drive
+binds).
 
 **Seeds.** With ``n`` runs and none confidently wrong, the one-sided exact
 (Clopper-Pearson) 95 % upper bound of the rate is ``1 - 0.05^(1/n)``
