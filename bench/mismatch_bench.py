@@ -22,7 +22,6 @@ import time
 from terratrac.reproduce.mismatch import (
     CONDITIONS,
     DEFAULT_SEEDS,
-    ESTIMATOR_TAKES_PASSES,
     SLOPE_MARGIN,
     TERRAINS,
     mismatch_rows,
@@ -54,8 +53,6 @@ def main(seeds: int = DEFAULT_SEEDS) -> None:
         )
     runs = len(CONDITIONS) * len(TERRAINS) * seeds
     print(f"({seeds} seeds per row, {runs} runs, {elapsed:.1f} s)")
-    if not ESTIMATOR_TAKES_PASSES:
-        print("note: EstimatorConfig has no 'passes' field yet: the ruts row assumes N = 1")
 
     k, n, bound = pooled_confidently_wrong(rows)
     ident = [r for r in rows if r.identifiable]

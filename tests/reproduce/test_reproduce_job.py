@@ -112,9 +112,9 @@ def test_mismatch_csv_is_the_suite_and_the_report_has_its_section(
         (c.name, t) for c in CONDITIONS for t in TERRAINS
     ]
     assert set(table["seeds"]) == {MISMATCH_SEEDS} == {result.mismatch_seeds}
-    np.testing.assert_array_equal(
-        table["mu_peak_error_pct"], [r.mu_peak_error_pct for r in result.mismatch]
-    )
+    # an empty cell (no valid estimate in any run of a row) reads back as None
+    errors = [np.nan if v is None else v for v in table["mu_peak_error_pct"]]
+    np.testing.assert_array_equal(errors, [r.mu_peak_error_pct for r in result.mismatch])
     report = (out / REPORT_FILE).read_text(encoding="utf-8")
     assert "## Estimator against truths it does not contain" in report
     assert "best case without model mismatch" in report

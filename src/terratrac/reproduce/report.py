@@ -36,8 +36,6 @@ from terratrac.plotting.traction_vs_weight import BestWeight
 from terratrac.reproduce.mismatch import (
     CONDITIONS,
     DEFAULT_SEEDS,
-    ESTIMATOR_FLAGS_MISMATCH,
-    ESTIMATOR_TAKES_PASSES,
     SLOPE_MARGIN,
     go_no_go_slopes,
     pooled_confidently_wrong,
@@ -656,16 +654,10 @@ def mismatch_section(
     checks = target_checks(rows)
     names = {r.condition for r in rows}
     conditions = [f"`{c.name}`: {c.description}" for c in CONDITIONS if c.name in names]
-    if ESTIMATOR_TAKES_PASSES:
-        passes = (
-            "In the ruts the estimator is told N = 2 (`EstimatorConfig.passes`): the user "
-            "knows which wheel is logged."
-        )
-    else:
-        passes = (
-            "The estimator of this version cannot be told eq. 8's N, so in the ruts it "
-            "assumes N = 1 (the `ruts` row measures that)."
-        )
+    passes = (
+        "In the ruts the estimator is told N = 2 (`EstimatorConfig.passes`): the user "
+        "knows which wheel is logged."
+    )
     bench_runs = len(CONDITIONS) * len(TERRAINS) * DEFAULT_SEEDS
     return _fill(
         "mismatch",
@@ -673,9 +665,6 @@ def mismatch_section(
             "condition_list": "; ".join(conditions),
             "seeds": seeds,
             "passes_note": passes,
-            "flag_note": ""
-            if ESTIMATOR_FLAGS_MISMATCH
-            else " (this estimator writes no such flag: 0)",
             "margin_pct": f"{100 * SLOPE_MARGIN:g}",
             "margin_slopes": _margin_slopes(),
             "mismatch_table": mismatch_markdown(rows),
