@@ -24,6 +24,7 @@ from terratrac.reproduce.mismatch import (
     DEFAULT_SEEDS,
     SLOPE_MARGIN,
     TERRAINS,
+    bekker_rows,
     mismatch_rows,
     pooled_confidently_wrong,
     target_checks,
@@ -34,7 +35,13 @@ from terratrac.reproduce.mismatch import (
 def main(seeds: int = DEFAULT_SEEDS) -> None:
     """Print the suite's table, the bounds and the targets."""
     t0 = time.perf_counter()
-    rows = mismatch_rows(seeds=seeds, workers=min(2, os.cpu_count() or 1))
+    workers = min(2, os.cpu_count() or 1)
+    rows = mismatch_rows(seeds=seeds, workers=workers)
+    # the Bekker-Wong truth on two published soils (none without ../shared's soil table)
+    bekker = bekker_rows(seeds=seeds, workers=workers)
+    if not bekker:
+        print("(Bekker-Wong rows skipped: no soil_simulants.csv in the shared data)")
+    rows = (*rows, *bekker)
     elapsed = time.perf_counter() - t0
     print(
         f"{'condition':<15}{'id':>3} {'terrain':<7}{'mu_p err':>9}{'S_p err':>8}"
@@ -43,7 +50,7 @@ def main(seeds: int = DEFAULT_SEEDS) -> None:
     )
     for r in rows:
         print(
-            f"{r.condition:<15}{'y' if r.identifiable else 'n':>3} {r.terrain:<7}"
+            f"{r.condition:<15}{'y' if r.identifiable else 'n':>3} {r.terrain[:7]:<7}"
             f"{r.mu_peak_error_pct:>8.2f}%{r.slip_peak_error_pct:>7.2f}%"
             f"{r.coverage_pct:>8.1f}% [{r.coverage_lo_pct:5.1f},{r.coverage_hi_pct:5.1f}]"
             f"{r.final_covered:>4}/{r.final_runs:<2} [{r.final_coverage_lo_pct:3.0f},"

@@ -12,21 +12,27 @@ import pytest
 from scipy.stats import binom, binomtest
 
 from cli_helpers import read_table
+from terratrac.errors import InputError
 from terratrac.estimation.estimator import EstimateTable, EstimatorConfig
+from terratrac.io.single_wheel import SHARED_DATA_ENV, default_single_wheel_dir
 from terratrac.reproduce.mismatch import (
     CONDITIONS,
     DEFAULT_SEEDS,
     SLOPE_MARGIN,
+    SOIL_FILE,
     TERRAINS,
+    bekker_rows,
     believed_log,
     condition_scenario,
     estimator_config,
     flagged_samples,
     go_no_go_check,
     go_no_go_slopes,
+    load_bekker_soils,
     mismatch_row,
     mismatch_rows,
     pooled_confidently_wrong,
+    run_bekker,
     seeds_for_bound,
     target_checks,
     upper_bound,
@@ -506,3 +512,32 @@ def _assert_targets(row: MismatchRow) -> None:
 )
 def test_targets_on_a_reduced_suite(reduced, name):
     _assert_targets(reduced[name])
+
+
+# ---------------------------------------------------------------- the Bekker-Wong truth
+
+SOILS_PRESENT = (default_single_wheel_dir() / SOIL_FILE).is_file()
+needs_soils = pytest.mark.skipif(
+    not SOILS_PRESENT,
+    reason=f"no {SOIL_FILE} at {default_single_wheel_dir()} (set {SHARED_DATA_ENV})",
+)
+
+
+def test_the_bekker_rows_are_empty_without_the_soil_table(tmp_path: Path):
+    with pytest.raises(InputError):
+        load_bekker_soils(tmp_path)
+    assert bekker_rows(soils=(), seeds=1) == ()
+
+
+@needs_soils
+def test_bekker_truth_is_flagged_and_never_confidently_wrong():
+    # A Bekker-Wong wheel sinks mostly at zero slip (the rig's sweep from 0.02 to 0.5 adds
+    # ~15 %): eq. 8 reads a soft soil and the slip bands disagree. One seed per soil: the
+    # flag is raised on most scored samples once both bands hold 20 samples, and the
+    # estimate's interval is wide enough that neither go/no-go answer is confident.
+    for soil in load_bekker_soils():
+        run = run_bekker(soil, 0)
+        assert run.flagged > 0.5 * run.coverage.scored, soil.name
+        assert run.go_no_go is not None
+        assert not run.go_no_go.wrong_go, soil.name
+        assert not run.go_no_go.wrong_no_go, soil.name

@@ -108,9 +108,11 @@ def test_mismatch_csv_is_the_suite_and_the_report_has_its_section(
     result, out = reproduced
     table = read_table(out / "mismatch.csv")
     assert tuple(table) == MISMATCH_COLUMNS
-    assert list(zip(table["condition"], table["terrain"], strict=True)) == [
-        (c.name, t) for c in CONDITIONS for t in TERRAINS
-    ]
+    # the conditions on the presets, then the Bekker-Wong rows where the soil table is there
+    cells = list(zip(table["condition"], table["terrain"], strict=True))
+    grid = [(c.name, t) for c in CONDITIONS for t in TERRAINS]
+    assert cells[: len(grid)] == grid
+    assert all(c == "bekker_wong" for c, _ in cells[len(grid) :])
     assert set(table["seeds"]) == {MISMATCH_SEEDS} == {result.mismatch_seeds}
     # an empty cell (no valid estimate in any run of a row) reads back as None
     errors = [np.nan if v is None else v for v in table["mu_peak_error_pct"]]

@@ -27,7 +27,7 @@ from terratrac.plotting.noise_sweep import plot_noise_sweep
 from terratrac.plotting.peak_models import plot_peak_models
 from terratrac.plotting.traction_vs_weight import plot_traction_vs_weight
 from terratrac.plotting.transition import plot_transition
-from terratrac.reproduce.mismatch import REPORT_SEEDS, mismatch_rows
+from terratrac.reproduce.mismatch import REPORT_SEEDS, bekker_rows, mismatch_rows
 from terratrac.reproduce.report import (
     ESTIMATION_FIGURES,
     REPORT_FILE,
@@ -322,6 +322,11 @@ def reproduce(
     t0 = time.perf_counter()
     mismatch = mismatch_rows(
         seeds=mismatch_seeds, duration_s=duration_s, workers=workers, progress=progress
+    )
+    # the Bekker-Wong truth on two published soils, when the shared data are there
+    mismatch = (
+        *mismatch,
+        *bekker_rows(seeds=mismatch_seeds, workers=workers, progress=progress),
     )
     t_mismatch = time.perf_counter() - t0
 

@@ -63,12 +63,17 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from terratrac.errors import InputError
 from terratrac.estimation.estimator import EstimateTable, EstimatorConfig
+from terratrac.io.single_wheel import default_single_wheel_dir
+from terratrac.io.soils import load_bekker_soil
 from terratrac.models._array import FloatArray, as_float
+from terratrac.models.bekker import BekkerSoil
 from terratrac.parallel import parallel_map
 from terratrac.reproduce.results import (
     GoNoGoCheck,
@@ -85,13 +90,15 @@ from terratrac.reproduce.scoring import (
 )
 from terratrac.reproduce.tasks import estimate_log
 from terratrac.results import Result
-from terratrac.robot import Robot
+from terratrac.robot import Robot, load_robot
 from terratrac.simulation.ground import REFERENCE_SLIP, GroundModel
+from terratrac.simulation.rig import BEKKER_SOILS, RigConfig, simulate_rig
 from terratrac.simulation.scenario import Scenario, load_scenario, simulate
 from terratrac.terrain import MAX_SLOPE_DEG, TerrainProfile, TerrainSegment, random_field
 from terratrac.traversability import probability_go, steepest_climb
 
 __all__ = [
+    "BEKKER",
     "CONDITIONS",
     "DEFAULT_SEEDS",
     "REPORT_SEEDS",
@@ -99,14 +106,17 @@ __all__ = [
     "TERRAINS",
     "Condition",
     "TargetCheck",
+    "bekker_rows",
     "condition_scenario",
     "estimator_config",
     "flagged_samples",
     "go_no_go_check",
     "go_no_go_slopes",
+    "load_bekker_soils",
     "mismatch_row",
     "mismatch_rows",
     "pooled_confidently_wrong",
+    "run_bekker",
     "run_condition",
     "seeds_for_bound",
     "target_checks",
@@ -663,6 +673,149 @@ def mismatch_rows(
     cells = [(c, t) for c in conditions for t in terrains]
     return tuple(
         mismatch_row(c, t, runs[k * seeds : (k + 1) * seeds]) for k, (c, t) in enumerate(cells)
+    )
+
+
+# ---------------------------------------------------------------- Bekker-Wong truth
+
+BEKKER = Condition(
+    "bekker_wong",
+    "Bekker-Wong rigid wheel on a single-wheel rig (physics outside eq. 5 and 8)",
+    identifiable=False,
+)
+"""The truth from outside the paper's empirical family: a rig log of
+:func:`terratrac.simulation.rig.simulate_rig` on each of
+:data:`~terratrac.simulation.rig.BEKKER_SOILS` (the row's terrain is the soil's name).
+Not identifiable: nothing maps a Bekker soil onto one RCI."""
+
+SOIL_FILE = "soil_simulants.csv"
+"""The published soil parameters, in the shared single-wheel data folder."""
+
+
+def load_bekker_soils(folder: str | Path | None = None) -> tuple[BekkerSoil, ...]:
+    """Read the soils of :data:`~terratrac.simulation.rig.BEKKER_SOILS` from the shared data.
+
+    Parameters
+    ----------
+    folder
+        The data folder (default :func:`~terratrac.io.single_wheel.default_single_wheel_dir`).
+
+    Returns
+    -------
+    tuple of BekkerSoil
+        The soils, in the order of ``BEKKER_SOILS``.
+
+    Raises
+    ------
+    InputError
+        If the file is absent or a soil is not in it (the caller skips the rows).
+    """
+    root = Path(folder) if folder is not None else default_single_wheel_dir()
+    return tuple(
+        load_bekker_soil(root / SOIL_FILE, s.simulant, shear_modulus_m=s.shear_modulus_m)
+        for s in BEKKER_SOILS
+    )
+
+
+def run_bekker(soil: BekkerSoil, seed: int) -> MismatchRun:
+    """Run the default estimator on one Bekker-Wong rig log and score it.
+
+    The robot is the default one, its tire taken for a rigid wheel by the rig;
+    the truth is the rig wheel's maximum drawbar-pull ratio and its slip. The
+    go/no-go slopes bracket ``atan(DP/W max)``, the steepest slope on which the
+    wheel's drawbar pull carries its share of the weight (``mu cos(theta) >=
+    sin(theta)``), by :data:`SLOPE_MARGIN`; P(go) is asked with the estimate's
+    RCI interval as for the other conditions.
+
+    Parameters
+    ----------
+    soil
+        The soil.
+    seed
+        Noise seed of the rig.
+
+    Returns
+    -------
+    MismatchRun
+        The run's scores.
+    """
+    robot = load_robot("default")
+    log = simulate_rig(robot, soil, RigConfig(seed=seed)).log_columns()
+    table = estimate_log(replace(load_scenario("sandy"), robot=robot), log, EstimatorConfig())
+    score = score_run(log, table)
+    valid = np.flatnonzero(np.asarray(table["valid"], dtype=bool))
+    check = None
+    if valid.size:
+        i = int(valid[-1])
+        limit = math.degrees(math.atan(float(log["true_mu_peak"][i])))
+        can, cannot = limit * (1.0 - SLOPE_MARGIN), limit * (1.0 + SLOPE_MARGIN)
+        lo, hi = float(table["rci_kpa_lo"][i]), float(table["rci_kpa_hi"][i])
+        usable = math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi
+
+        def p_go(slope_deg: float) -> float:
+            if not usable or slope_deg > MAX_SLOPE_DEG:
+                return math.nan
+            return probability_go(robot, lo, hi, slope_deg)
+
+        check = GoNoGoCheck(math.nan, limit, can, cannot, p_go(can), p_go(cannot))
+    return MismatchRun(
+        mu_peak_error_pct=score.exact.mu_peak_error_pct,
+        slip_peak_error_pct=score.exact.slip_peak_error_pct,
+        coverage=interval_coverage(log, table),
+        flagged=flagged_samples(table, scored_mask(log, table)),
+        valid_fraction=score.valid_fraction,
+        go_no_go=check,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class _BekkerTask:
+    soil: BekkerSoil
+    seed: int
+
+
+def _run_bekker(task: _BekkerTask) -> MismatchRun:
+    return run_bekker(task.soil, task.seed)
+
+
+def bekker_rows(
+    soils: Sequence[BekkerSoil] | None = None,
+    seeds: int = DEFAULT_SEEDS,
+    *,
+    workers: int = 1,
+    progress: bool = False,
+) -> tuple[MismatchRow, ...]:
+    """Run :data:`BEKKER` on each soil over ``seeds`` seeds; one row per soil.
+
+    Parameters
+    ----------
+    soils
+        The soils (default :func:`load_bekker_soils`; no rows when the shared
+        data are absent).
+    seeds
+        Seeds 0 .. seeds - 1.
+    workers
+        Worker processes.
+    progress
+        Show a progress bar on stderr (only if it is a terminal).
+
+    Returns
+    -------
+    tuple of MismatchRow
+        Rows with the soil's name as the terrain; empty when no soil can be read.
+    """
+    if soils is None:
+        try:
+            soils = load_bekker_soils()
+        except InputError:
+            return ()
+    tasks = [_BekkerTask(soil, s) for soil in soils for s in range(seeds)]
+    runs = parallel_map(
+        _run_bekker, tasks, workers=workers, progress=progress, desc="bekker", unit="run"
+    )
+    return tuple(
+        mismatch_row(BEKKER, soil.name, runs[k * seeds : (k + 1) * seeds])
+        for k, soil in enumerate(soils)
     )
 
 

@@ -34,6 +34,7 @@ from terratrac.models.brixius import (
 from terratrac.plotting.go_no_go import GoNoGoMarks
 from terratrac.plotting.traction_vs_weight import BestWeight
 from terratrac.reproduce.mismatch import (
+    BEKKER,
     CONDITIONS,
     DEFAULT_SEEDS,
     SLOPE_MARGIN,
@@ -653,7 +654,7 @@ def mismatch_section(
     w_id, a_id, _ = pooled_confidently_wrong([r for r in rows if r.identifiable])
     checks = target_checks(rows)
     names = {r.condition for r in rows}
-    conditions = [f"`{c.name}`: {c.description}" for c in CONDITIONS if c.name in names]
+    conditions = [f"`{c.name}`: {c.description}" for c in (*CONDITIONS, BEKKER) if c.name in names]
     passes = (
         "In the ruts the estimator is told N = 2 (`EstimatorConfig.passes`): the user "
         "knows which wheel is logged."
