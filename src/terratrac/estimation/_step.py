@@ -153,6 +153,15 @@ Z_SUM = 45  # forgotten sum and count of the accepted sinkages (their level, for
 Z_CNT = 46
 SPEEDS = 47  # window times [s], then as many body speeds [m/s]
 
+NOISE_CLIP = 9.0
+"""A half squared difference of readings counts at most this many times the current
+noise variance (3 sigma of the difference): a spike moves the learned noise little."""
+
+NOISE_CLIP_MEAN = 0.9950073
+"""E[min(X, 9)] for X ~ chi^2 with 1 degree of freedom (1 - integral over x > 9 of
+(x - 9) f(x) dx, by scipy.integrate.quad): the mean of a clipped half squared
+difference of Gaussian noise of unit variance."""
+
 SCALE_PRIOR = 5.0
 """Pseudo-samples of unit normalised innovation the innovation scale starts from."""
 
@@ -202,8 +211,9 @@ SCALE_PRIOR = 5.0
     BAND_SMOOTH,  # smoothing factor of the slip that picks a sample's band
     BAND_MIN,  # samples each band needs before the gap is tested
     OFFSET_SD,  # standard deviation of an unknown zero-slip sinkage [m]
-) = range(44)
-N_SETTINGS = 44
+    BAND_FORGETTING,  # forgetting factor of the two slip-band filters
+) = range(45)
+N_SETTINGS = 45
 
 # -- the output record: the float fields of Estimate, in order ------------------------
 (
@@ -290,7 +300,9 @@ def learned_variance(
     (Rice, 1984): ``v = E[(x_k - x_(k-1))^2] / 2``. The sums are forgotten with
     ``noise_forgetting`` and start from ``noise_prior`` pseudo-samples of the
     configured variance ``prior_var``; a half squared difference above
-    ``outlier_sigma^2`` times the current variance (a spike) counts at that bound.
+    :data:`NOISE_CLIP` times the current variance (a spike) counts at that
+    bound, and every one is divided by :data:`NOISE_CLIP_MEAN`, the mean of the
+    clipped value for Gaussian noise, so the estimate stays unbiased.
     ``total`` is the state slot of the sum (the count follows it, the previous
     reading is at ``Z_PREV`` or ``D_PREV``). Non-finite readings are skipped.
     """
@@ -303,7 +315,7 @@ def learned_variance(
     diff = value - state[prev_slot]
     state[prev_slot] = value
     if math.isfinite(diff):
-        half_sq = min(0.5 * diff * diff, par[OUTLIER2] * var)
+        half_sq = min(0.5 * diff * diff, NOISE_CLIP * var) / NOISE_CLIP_MEAN
         lam = par[NOISE_FORGETTING]
         state[total] = lam * state[total] + half_sq
         state[total + 1] = lam * state[total + 1] + 1.0
@@ -327,19 +339,17 @@ def fold_bands(
     one (so the split does not depend on the sample's own noise) against the
     forgotten mean slip: low-slip samples (cruise) feed one filter, high-slip
     samples (acceleration, climbing) the other, each the RLS of eq. 8 cubed
-    with the slow forgetting. Eq. 8 predicts the same RCI from both; a zero-
-    slip sinkage (static sinkage, laser offset), another slip exponent or a
-    soil that changed between them does not. The gap ``ln RCI_high - ln RCI_low``
-    and its standard deviation (from the two sandwich variances) are kept in
-    the state; a gap beyond ``mismatch_t`` standard deviations and beyond
-    ``mismatch_min`` is a model mismatch.
+    with ``band_forgetting`` (a memory that spans a cruise and a climb). Eq. 8
+    predicts the same RCI from both; a zero-slip sinkage (static sinkage, laser
+    offset), another slip exponent or a soil that changed between them does not.
+    The gap ``ln RCI_high - ln RCI_low`` and its standard deviation (from the
+    two sandwich variances) are kept in the state; a gap beyond ``mismatch_t``
+    standard deviations and beyond ``mismatch_min`` is a model mismatch.
     ``z`` is the sample's sinkage [m] (its forgotten mean is the sinkage level of
     :func:`output_sigma`), ``n`` and ``d`` the sample's ``a phi y`` and
     ``a phi^2`` (0: the sample is not used, only forgets).
     """
-    lam = par[SLOW_FORGETTING]
-    if math.isnan(lam):
-        lam = par[FORGETTING]
+    lam = par[BAND_FORGETTING]
     ema = state[SLIP_EMA]
     band = -1
     if d > 0.0 and not math.isnan(ema) and state[SLIP_CNT] > 0.0:

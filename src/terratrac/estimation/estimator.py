@@ -111,8 +111,11 @@ class EstimatorConfig:
     forgetting
         Forgetting factor of the fast filters (paper: 0.93).
     slow_forgetting
-        Forgetting factor of the slow filter used while the terrain is steady;
-        ``None`` gives the paper's single filter.
+        Forgetting factor of the slow filter that gives the estimate; ``None``
+        gives the paper's single filter. 0.99 (a memory of 100 samples, 1 s at
+        100 Hz) follows the mismatch suite's drift (RCI up 50 % over 30 m) with
+        a lag of about 2 s; 0.995 (paper mode) lags it by 4.5 s, which is 5 % of
+        mu_p on sand, for 1/sqrt(2) of the noise.
     slip_noise
         Standard deviation of a measured slip [-] (used with a ``slip`` input).
     body_speed_noise_mps, wheel_speed_noise_radps
@@ -195,6 +198,9 @@ class EstimatorConfig:
         high-slip band.
     band_min_samples
         Samples each band needs before the gap is tested.
+    band_forgetting
+        Forgetting factor of the two slip-band filters: their memory must span
+        a stretch of low slip and one of high slip.
     zero_slip_sinkage_sd_m
         Standard deviation of a sinkage at zero slip that the data may hold and
         eq. 8 does not (a laser offset, a static sinkage) [m]. It widens the
@@ -204,7 +210,7 @@ class EstimatorConfig:
     """
 
     forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = PAPER_FORGETTING
-    slow_forgetting: Annotated[float | None, FORGETTING_RANGE, Unit("-")] = 0.995
+    slow_forgetting: Annotated[float | None, FORGETTING_RANGE, Unit("-")] = 0.99
     slip_noise: Annotated[float, Positive, Unit("-")] = 0.005
     body_speed_noise_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.01
     wheel_speed_noise_radps: Annotated[float, NonNegative, Unit("rad/s")] = 0.01
@@ -234,12 +240,14 @@ class EstimatorConfig:
     band_smoothing: Annotated[float, Interval(0, 1, closed="right"), Unit("-")] = 0.1
     band_min_samples: Annotated[float, NonNegative, Unit("-")] = 20.0
     zero_slip_sinkage_sd_m: Annotated[float, NonNegative, Unit("m")] = 0.0005
+    band_forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = 0.995
 
     @classmethod
     def paper_mode(cls) -> EstimatorConfig:
         """Return the settings of the estimator's own world (the paper's best case).
 
-        The noise as configured (not learned), no model discrepancy, no unknown
+        The slow filter of the reproduction's Table II (0.995), the noise as
+        configured (not learned), no model discrepancy, no unknown
         zero-slip sinkage and no widening by the slip bands: the intervals of a log
         made by exactly the
         models the estimator inverts, with the noise it assumes. Table II and the
@@ -247,6 +255,7 @@ class EstimatorConfig:
         defaults.
         """
         return cls(
+            slow_forgetting=0.995,
             learn_noise=False,
             model_discrepancy=0.0,
             mismatch_widening=0.0,
@@ -741,6 +750,7 @@ def _settings(
     par[_step.BAND_SMOOTH] = cfg.band_smoothing
     par[_step.BAND_MIN] = cfg.band_min_samples
     par[_step.OFFSET_SD] = cfg.zero_slip_sinkage_sd_m
+    par[_step.BAND_FORGETTING] = cfg.band_forgetting
     return par
 
 
