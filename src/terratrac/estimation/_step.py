@@ -127,31 +127,33 @@ DECEL_HEAD = 19  # oldest slot of the deceleration window
 LOAD_LAST = 20  # the load [kN] of the last informative sample, and its terms of eq. 8-9
 LOG_CW = 21
 GW = 22
-NZ_SUM = 23  # forgotten sum of half squared differences of the sinkage [m^2] and its count
-NZ_CNT = 24
-NS_SUM = 25  # the same of the slip (or of r omega - V with speeds) and its count
-NS_CNT = 26
-Z_PREV = 27  # the previous sinkage reading and slip (or r omega - V) reading
-D_PREV = 28
-LO_THETA = 29  # band filters: theta, P, Q and count of the low-slip band, then the high-slip band
-LO_P = 30
-LO_Q = 31
-LO_N = 32
-HI_THETA = 33
-HI_P = 34
-HI_Q = 35
-HI_N = 36
-SLIP_EMA = 37  # smoothed slip of the samples before this one (the band of the next sample)
-SLIP_SUM = 38  # forgotten sum and count of the used slips (the band boundary)
-SLIP_CNT = 39
-GAP = 40  # ln RCI of the high-slip band minus the low-slip band's, and its standard deviation
-GAP_SD = 41
-OUT_SIGMA = 42  # the output's sigma of ln RCI: the held sigma with the discrepancy terms
-LO_S = 43  # forgotten sums of the slip in the low and the high band
-HI_S = 44
-Z_SUM = 45  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
-Z_CNT = 46
-SPEEDS = 47  # window times [s], then as many body speeds [m/s]
+NZ_SUM = 23  # forgotten sum of half squared differences of the sinkage [m^2], its count
+NZ_CNT = 24  # and the variance they give
+NZ_VAR = 25
+NS_SUM = 26  # the same of the slip (or of r omega - V with speeds)
+NS_CNT = 27
+NS_VAR = 28
+Z_PREV = 29  # the previous sinkage reading and slip (or r omega - V) reading
+D_PREV = 30
+LO_THETA = 31  # band filters: theta, P, Q and count of the low-slip band, then the high-slip band
+LO_P = 32
+LO_Q = 33
+LO_N = 34
+HI_THETA = 35
+HI_P = 36
+HI_Q = 37
+HI_N = 38
+SLIP_EMA = 39  # smoothed slip of the samples before this one (the band of the next sample)
+SLIP_SUM = 40  # forgotten sum and count of the used slips (the band boundary)
+SLIP_CNT = 41
+GAP = 42  # ln RCI of the high-slip band minus the low-slip band's, and its standard deviation
+GAP_SD = 43
+OUT_SIGMA = 44  # the output's sigma of ln RCI: the held sigma with the discrepancy terms
+LO_S = 45  # forgotten sums of the slip in the low and the high band
+HI_S = 46
+Z_SUM = 47  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
+Z_CNT = 48
+SPEEDS = 49  # window times [s], then as many body speeds [m/s]
 
 NOISE_CLIP = 9.0
 """A half squared difference of readings counts at most this many times the current
@@ -250,6 +252,7 @@ def new_state(decel_window: int) -> FloatArray:
     state[STUCK_RUN : STUCK_RUN + 3] = 0.0
     state[DECEL_HEAD] = 0.0
     state[NZ_SUM] = state[NZ_CNT] = state[NS_SUM] = state[NS_CNT] = 0.0
+    state[NZ_VAR] = state[NS_VAR] = math.nan
     reset_filters(state)
     return state
 
@@ -303,23 +306,27 @@ def learned_variance(
     :data:`NOISE_CLIP` times the current variance (a spike) counts at that
     bound, and every one is divided by :data:`NOISE_CLIP_MEAN`, the mean of the
     clipped value for Gaussian noise, so the estimate stays unbiased.
-    ``total`` is the state slot of the sum (the count follows it, the previous
-    reading is at ``Z_PREV`` or ``D_PREV``). Non-finite readings are skipped.
+    ``total`` is the state slot of the sum (the count and the variance follow
+    it, the previous reading is at ``Z_PREV`` or ``D_PREV``). Non-finite
+    readings are skipped.
     """
     prev_slot = Z_PREV if total == NZ_SUM else D_PREV
     prior = par[NOISE_PRIOR]
-    weight = prior + state[total + 1]
-    var = float((prior * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
-    if not math.isfinite(value):
-        return var
     diff = value - state[prev_slot]
-    state[prev_slot] = value
+    if math.isfinite(value):
+        state[prev_slot] = value
     if math.isfinite(diff):
+        # clipped against the variance before this sample (1 division a sample)
+        var = state[total + 2]
+        if not var >= 0.0:  # the first difference: the prior alone
+            var = prior_var
         half_sq = min(0.5 * diff * diff, NOISE_CLIP * var) / NOISE_CLIP_MEAN
         lam = par[NOISE_FORGETTING]
         state[total] = lam * state[total] + half_sq
         state[total + 1] = lam * state[total + 1] + 1.0
-        var = float((prior * prior_var + state[total]) / (prior + state[total + 1]))
+    weight = prior + state[total + 1]
+    var = float((prior * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
+    state[total + 2] = var
     return var
 
 
