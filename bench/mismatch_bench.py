@@ -20,10 +20,8 @@ import sys
 import time
 
 from terratrac.reproduce.mismatch import (
-    CONDITIONS,
     DEFAULT_SEEDS,
     SLOPE_MARGIN,
-    TERRAINS,
     bekker_rows,
     mismatch_rows,
     pooled_confidently_wrong,
@@ -58,7 +56,7 @@ def main(seeds: int = DEFAULT_SEEDS) -> None:
             f"{r.flagged_pct:>7.1f}%{r.confidently_wrong:>4}/{r.go_runs:<2}"
             f"{r.confidently_wrong_hi_pct:>7.1f}%{r.valid_fraction:>6.2f}"
         )
-    runs = len(CONDITIONS) * len(TERRAINS) * seeds
+    runs = len(rows) * seeds
     print(f"({seeds} seeds per row, {runs} runs, {elapsed:.1f} s)")
 
     k, n, bound = pooled_confidently_wrong(rows)
