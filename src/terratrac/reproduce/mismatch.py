@@ -61,7 +61,7 @@ give 25.9 % per row and 0.90 % pooled (330 runs).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -494,15 +494,83 @@ def go_no_go_check(
         Slopes and probabilities.
     """
     limit, can, cannot = go_no_go_slopes(truth, true_rci_kpa, margin=margin)
+    return ask_go_no_go(believed, true_rci_kpa, (limit, can, cannot), interval_kpa)
+
+
+def ask_go_no_go(
+    believed: Robot,
+    true_rci_kpa: float,
+    slopes: tuple[float, float, float],
+    interval_kpa: tuple[float, float],
+) -> GoNoGoCheck:
+    """Ask :func:`~terratrac.traversability.probability_go` on the two slopes of ``slopes``.
+
+    Parameters
+    ----------
+    believed
+        The robot the estimator (and so the user of ``traverse``) is told about.
+    true_rci_kpa
+        True RCI at the final estimate [kPa] (NaN where the truth has none).
+    slopes
+        ``(limit, can, cannot)`` [deg]; a NaN slope or one beyond the
+        traversability model's range is not asked.
+    interval_kpa
+        The final estimate's ``(rci_kpa_lo, rci_kpa_hi)`` [kPa]; one that is not
+        ``0 < lo <= hi`` is not asked (NaN probability).
+
+    Returns
+    -------
+    GoNoGoCheck
+        Slopes and probabilities.
+    """
+    limit, can, cannot = slopes
     lo, hi = interval_kpa
     usable = math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi
 
     def p_go(slope_deg: float) -> float:
-        if not (usable and math.isfinite(slope_deg)):
+        if not (usable and math.isfinite(slope_deg) and slope_deg <= MAX_SLOPE_DEG):
             return math.nan
         return probability_go(believed, lo, hi, slope_deg)
 
     return GoNoGoCheck(float(true_rci_kpa), limit, can, cannot, p_go(can), p_go(cannot))
+
+
+def scored_run(
+    log: Mapping[str, FloatArray],
+    table: EstimateTable,
+    ask: Callable[[int, tuple[float, float]], GoNoGoCheck],
+) -> MismatchRun:
+    """Score one run like Table II, count its flags and ask its final estimate go/no-go.
+
+    Parameters
+    ----------
+    log
+        The log with its truth columns.
+    table
+        The estimator's output on it.
+    ask
+        ``ask(i, (rci_kpa_lo, rci_kpa_hi))`` for the last valid row ``i`` (the
+        row ``traverse --from-log`` reads); not called when no row is valid.
+
+    Returns
+    -------
+    MismatchRun
+        The run's scores.
+    """
+    score = score_run(log, table)
+    valid = np.flatnonzero(np.asarray(table["valid"], dtype=bool))
+    check = None
+    if valid.size:
+        i = int(valid[-1])
+        check = ask(i, (float(table["rci_kpa_lo"][i]), float(table["rci_kpa_hi"][i])))
+    return MismatchRun(
+        mu_peak_error_pct=score.exact.mu_peak_error_pct,
+        slip_peak_error_pct=score.exact.slip_peak_error_pct,
+        coverage=interval_coverage(log, table),
+        flagged=flagged_samples(table, scored_mask(log, table)),
+        valid_fraction=score.valid_fraction,
+        go_no_go=check,
+    )
 
 
 def run_condition(
@@ -538,21 +606,12 @@ def run_condition(
     table = estimate_log(
         replace(sc, robot=believed), believed_log(condition, log), estimator_config(condition)
     )
-    score = score_run(log, table)
-    valid = np.flatnonzero(np.asarray(table["valid"], dtype=bool))
-    check = None
-    if valid.size:
-        i = int(valid[-1])  # the row traverse --from-log reads
-        interval = (float(table["rci_kpa_lo"][i]), float(table["rci_kpa_hi"][i]))
-        check = go_no_go_check(believed, sc.robot, float(log["true_rci_kpa"][i]), interval)
-    return MismatchRun(
-        mu_peak_error_pct=score.exact.mu_peak_error_pct,
-        slip_peak_error_pct=score.exact.slip_peak_error_pct,
-        coverage=interval_coverage(log, table),
-        flagged=flagged_samples(table, scored_mask(log, table)),
-        valid_fraction=score.valid_fraction,
-        go_no_go=check,
-    )
+    true_rci = log["true_rci_kpa"]
+
+    def ask(i: int, interval: tuple[float, float]) -> GoNoGoCheck:
+        return go_no_go_check(believed, sc.robot, float(true_rci[i]), interval)
+
+    return scored_run(log, table, ask)
 
 
 # ---------------------------------------------------------------- rows
@@ -742,30 +801,14 @@ def run_bekker(soil: BekkerSoil, seed: int) -> MismatchRun:
     robot = load_robot("default")
     log = simulate_rig(robot, soil, RigConfig(seed=seed)).log_columns()
     table = estimate_log(replace(load_scenario("sandy"), robot=robot), log, EstimatorConfig())
-    score = score_run(log, table)
-    valid = np.flatnonzero(np.asarray(table["valid"], dtype=bool))
-    check = None
-    if valid.size:
-        i = int(valid[-1])
-        limit = math.degrees(math.atan(float(log["true_mu_peak"][i])))
-        can, cannot = limit * (1.0 - SLOPE_MARGIN), limit * (1.0 + SLOPE_MARGIN)
-        lo, hi = float(table["rci_kpa_lo"][i]), float(table["rci_kpa_hi"][i])
-        usable = math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi
+    true_mu = log["true_mu_peak"]
 
-        def p_go(slope_deg: float) -> float:
-            if not usable or slope_deg > MAX_SLOPE_DEG:
-                return math.nan
-            return probability_go(robot, lo, hi, slope_deg)
+    def ask(i: int, interval: tuple[float, float]) -> GoNoGoCheck:
+        limit = math.degrees(math.atan(float(true_mu[i])))
+        slopes = (limit, limit * (1.0 - SLOPE_MARGIN), limit * (1.0 + SLOPE_MARGIN))
+        return ask_go_no_go(robot, math.nan, slopes, interval)
 
-        check = GoNoGoCheck(math.nan, limit, can, cannot, p_go(can), p_go(cannot))
-    return MismatchRun(
-        mu_peak_error_pct=score.exact.mu_peak_error_pct,
-        slip_peak_error_pct=score.exact.slip_peak_error_pct,
-        coverage=interval_coverage(log, table),
-        flagged=flagged_samples(table, scored_mask(log, table)),
-        valid_fraction=score.valid_fraction,
-        go_no_go=check,
-    )
+    return scored_run(log, table, ask)
 
 
 @dataclass(frozen=True, slots=True)
