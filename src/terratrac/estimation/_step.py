@@ -790,14 +790,9 @@ def advance(
         reading = om * radius - v  # the slip velocity, whose noise is the speeds'
     if par[LEARN_NOISE] > 0.0 and code == OK:
         # the configured noise is the prior; the readings' differences update it
-        var_s = learned_variance(
-            state, par, NS_SUM, reading, par[SLIP_NOISE if mode & SLIP_GIVEN else SPEED_NOISE] ** 2
-        )
-        sig_s = (
-            math.sqrt(var_s)
-            if mode & SLIP_GIVEN
-            else (math.sqrt(var_s) / denom if denom > 0.0 else math.inf)
-        )
+        prior_sd = par[SLIP_NOISE] if mode & SLIP_GIVEN else par[SPEED_NOISE]
+        sd = math.sqrt(learned_variance(state, par, NS_SUM, reading, prior_sd * prior_sd))
+        sig_s = sd if mode & SLIP_GIVEN else (sd / denom if denom > 0.0 else math.inf)
     decel = decelerating(state, par, t, v)
     load = par[STATIC_LOAD]
     load_ok = True
@@ -819,8 +814,10 @@ def advance(
             code = SLIP_OUT_OF_RANGE
         elif s < -par[GATE_SIGMA] * sig_s or decel:
             code = BRAKING
-        elif not z > (
-            par[Z_FLOOR] if par[LEARN_NOISE] == 0.0 else -par[GATE_SIGMA] * math.sqrt(var_z)
+        elif not (
+            z > par[Z_FLOOR]
+            if par[LEARN_NOISE] == 0.0
+            else z > 0.0 or z * z < par[GATE2] * var_z  # z > -gate sigma_z (z is finite here)
         ):
             code = SINKAGE_BELOW_NOISE
         elif not load_ok:
