@@ -156,7 +156,8 @@ def measure_coverage(
     """Measure the coverage of the estimator's 95 % interval of mu_p over simulated runs.
 
     Each terrain preset is simulated ``runs`` times in the ``paper`` noise mode
-    (noise seeds 0 .. runs-1), the estimator runs with its default settings, and
+    (noise seeds 0 .. runs-1), the estimator runs in paper mode
+    (:meth:`~terratrac.estimation.estimator.EstimatorConfig.paper_mode`), and
     :func:`~terratrac.reproduce.scoring.interval_coverage` counts the covered
     samples (:func:`~terratrac.reproduce.scoring.coverage_rows`).
     :func:`reproduce` does the same on the runs it shares with Table II.

@@ -12,7 +12,7 @@ estimator's route:
   eq. 5, as ``terratrac predict`` computes them;
 * the points in slip order as a drive log through
   :func:`~terratrac.estimation.estimator.estimate_batch` (the ``OnlineEstimator``
-  with its default settings and the measured slip), whose last valid output gives
+  with its default settings, the noise as configured, and the measured slip), whose last valid output gives
   RCI, Bn, mu_p and S_p with their 95 % intervals.
 
 The predicted mu_p and S_p are compared with the measured maximum drawbar-pull ratio
@@ -462,7 +462,7 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
         f"The 95 % interval (with the model discrepancy) covers the measured maximum on "
         f"{len(covered)} of {len(comparison.wheels)} wheels, and `model_mismatch` is raised "
         f"on {len(flagged)}: a test of a dozen points is too short for the slip-band test "
-        "(it needs 20 points in each band), so nothing in the output says that the other "
+        "(it needs 20 points in each band), so nothing in the output says that the "
         "wheels are outside the models' domain. "
         f"Domain per wheel, and every number: `{SINGLE_WHEEL_FILE}`."
     )
