@@ -12,8 +12,8 @@ estimator's route:
   eq. 5, as ``terratrac predict`` computes them;
 * the points in slip order as a drive log through
   :func:`~terratrac.estimation.estimator.estimate_batch` (the ``OnlineEstimator``
-  with its default settings, the noise as configured, and the measured slip), whose last valid output gives
-  RCI, Bn, mu_p and S_p with their 95 % intervals.
+  with its default settings, the noise as configured, and the measured slip),
+  whose last valid output gives RCI, Bn, mu_p and S_p with their 95 % intervals.
 
 The predicted mu_p and S_p are compared with the measured maximum drawbar-pull ratio
 DP/W and the slip where it is reached. This is a record of how far the models carry,
