@@ -186,7 +186,7 @@ def test_the_per_point_route_is_off_by_what_was_measured(comparison):
 @needs_shared_data
 def test_the_intervals_do_not_cover_and_no_flag_says_so(comparison):
     # No interval holds the measured peak, even with the model discrepancy, and the
-    # model_mismatch flag is never raised (a dozen points are too few for the slip-band
+    # model_mismatch flag is never raised (5 or 6 points are far too few for the slip-band
     # test): on KLS-1 the estimator rejects every point after warm-up as an outlier (fewer
     # than the 8 rejections in a row that restart it), elsewhere it reports "ok".
     for w in comparison.wheels:

@@ -116,7 +116,7 @@ class WheelComparison(Result):
     model_mismatch
         Whether the estimator flags any valid point ``model_mismatch`` (its
         slip-band test needs ``band_min_samples`` points in each band: a test of a
-        dozen points can never raise it).
+        handful of points (5 or 6 here) can never raise it).
     reasons
         The estimator's per-sample reasons with their counts (``ok:4 warming_up:2``).
     outside_domain
@@ -461,7 +461,7 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
     parts.append(
         f"The 95 % interval (with the model discrepancy) covers the measured maximum on "
         f"{len(covered)} of {len(comparison.wheels)} wheels, and `model_mismatch` is raised "
-        f"on {len(flagged)}: a test of a dozen points is too short for the slip-band test "
+        f"on {len(flagged)}: a test of 5 or 6 points is far too short for the slip-band test "
         "(it needs 20 points in each band), so nothing in the output says that the "
         "wheels are outside the models' domain. "
         f"Domain per wheel, and every number: `{SINGLE_WHEEL_FILE}`."
