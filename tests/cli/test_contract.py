@@ -166,6 +166,14 @@ def test_estimator_defaults_are_the_estimator_config_defaults():
     assert {flag.field for flag in ESTIMATOR_FLAGS.flags} <= names
 
 
+def test_paper_mode_flag_is_the_paper_mode_config():
+    assert estimator_config_from_args(_parse("estimate", "run.csv", "--paper-mode")) == (
+        EstimatorConfig.paper_mode()
+    )
+    fixed = estimator_config_from_args(_parse("estimate", "run.csv", "--fixed-noise"))
+    assert fixed == dataclasses.replace(EstimatorConfig(), learn_noise=False)
+
+
 def test_robot_defaults_are_the_default_preset_unchanged():
     assert robot_from_args(_parse("predict", "--slip", "0.1", "--sinkage-m", "0.01")) == (
         load_robot("default")

@@ -14,6 +14,7 @@ from test_estimator import ROBOT, T, sinkage
 from terratrac.estimation import _step
 from terratrac.estimation.estimator import (
     EstimatorConfig,
+    OnlineEstimator,
     estimate_batch,
     mismatch_reason,
     summarize,
@@ -87,12 +88,13 @@ def test_absolute_sinkage_noise_is_learned_and_the_interval_covers():
     # Firm soil (RCI 600, sinkage ~1-2 mm) read by a laser with 0.5 mm absolute noise
     # while the estimator is configured for 5 % relative noise: with the configured noise
     # the bias compensation is far too small and the interval misses the truth; with the
-    # noise learned it holds it.
+    # noise learned (and nothing else changed) it holds it.
     log = two_level_log(600.0, abs_noise_m=0.5e-3, rel_noise=0.0, seed=1)
     truth = math.log(600.0)
-    fixed = run(log, dataclasses.replace(EstimatorConfig.paper_mode()))
-    learned = run(log, EstimatorConfig())
-    for table, covers in ((fixed, False), (learned, True)):
+    fixed = EstimatorConfig.paper_mode()
+    learned = dataclasses.replace(fixed, learn_noise=True)
+    for config, covers in ((fixed, False), (learned, True)):
+        table = run(log, config)
         lo, hi = np.log(table["rci_kpa_lo"][-1]), np.log(table["rci_kpa_hi"][-1])
         assert bool(lo <= truth <= hi) == covers
 
@@ -140,21 +142,24 @@ def test_discrepancy_and_offset_terms_add_in_quadrature():
     a, b = run(log, base), run(log, wide)
     sigma_a = np.log(a["rci_kpa_hi"][-1] / a["rci_kpa"][-1]) / Z95
     sigma_b = np.log(b["rci_kpa_hi"][-1] / b["rci_kpa"][-1]) / Z95
-    z_level = float(np.mean(z[-400:]))  # the slow filter's forgotten mean, ~200 samples
+    z_level = float(np.mean(z[-400:]))  # the bands' forgotten mean (0.995), ~200 samples
     want = math.sqrt(sigma_a**2 + 0.05**2 + (0.6 * 0.5e-3 / z_level) ** 2)
     # the level is a forgotten mean over ~200 samples of 5 % noise: 0.35 % on z, ~0.1 % here
     assert sigma_b == pytest.approx(want, rel=0.01)
     assert b["rci_kpa"][-1] == a["rci_kpa"][-1]  # the terms widen, they do not move
 
 
-def test_paper_mode_is_the_estimator_of_its_own_world():
+def test_paper_mode_reproduces_the_configured_noise_filter_exactly():
+    # Paper mode is the estimator of issue 9 (the reproduction's Table II): the held
+    # sigma of its slow filter is the interval's, with no term added, at the forgetting
+    # Table II was measured with.
     cfg = EstimatorConfig.paper_mode()
-    assert (cfg.learn_noise, cfg.model_discrepancy, cfg.zero_slip_sinkage_sd_m) == (
-        False,
-        0.0,
-        0.0,
-    )
-    assert cfg.mismatch_widening == 0.0
+    assert cfg.slow_forgetting == 0.995
+    log = two_level_log(200.0, offset_m=1e-3, seed=6)  # a gap that would widen the default
+    est = OnlineEstimator(ROBOT, cfg)
+    est.update_many(log["time_s"], log["sinkage_m"], slip=log["slip"])
+    state = est._state
+    assert state[_step.OUT_SIGMA] == state[_step.HOLD_SIGMA]
 
 
 def test_a_rear_wheel_in_the_rut_is_inverted_with_its_passes():

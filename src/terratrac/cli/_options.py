@@ -470,9 +470,21 @@ def add_estimator_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--paper-mode",
         action="store_true",
-        help="the estimator's own world: --fixed-noise, no model discrepancy, no unknown "
-        "zero-slip sinkage, no widening by the slip bands (overrides those flags)",
+        help="the estimator's own world, as the reproduction's Table II: --slow-forgetting "
+        "0.995, --fixed-noise, no model discrepancy, no unknown zero-slip sinkage, no "
+        "widening by the slip bands (overrides those flags; model_mismatch is still "
+        "computed)",
     )
+
+
+PAPER_MODE_FIELDS: tuple[str, ...] = (
+    "slow_forgetting",
+    "learn_noise",
+    "model_discrepancy",
+    "mismatch_widening",
+    "zero_slip_sinkage_sd_m",
+)
+"""The fields that ``--paper-mode`` takes from :meth:`EstimatorConfig.paper_mode`."""
 
 
 def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
@@ -492,9 +504,8 @@ def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
         values["learn_noise"] = False
     if getattr(args, "paper_mode", False):
         paper = EstimatorConfig.paper_mode()
-        for name in ("learn_noise", "model_discrepancy", "mismatch_widening"):
+        for name in PAPER_MODE_FIELDS:
             values[name] = getattr(paper, name)
-        values["zero_slip_sinkage_sd_m"] = paper.zero_slip_sinkage_sd_m
     try:
         return EstimatorConfig(**values)  # type: ignore[arg-type]
     except ValueError as exc:

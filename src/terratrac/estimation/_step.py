@@ -402,7 +402,7 @@ def output_sigma(state: FloatArray, par: FloatArray) -> float:
     ``sigma_a`` (``zero_slip_sinkage_sd_m``: a laser offset, a static sinkage)
     at the sinkage level z, through eq. 9 (ln RCI = ... - 3/5 ln z); and the
     part of the gap between the slip bands that their noise does not explain,
-    times its gain g onto the pooled estimate (:func:`fold_bands`) and
+    times its gain g onto the pooled estimate (from the bands' mean slips) and
     ``mismatch_widening`` (what the data say the model misses widens the
     interval instead of biasing it silently).
     """
@@ -679,7 +679,7 @@ def emit_many(
     """Write the estimates of a chunk over whole arrays: :func:`emit`, vectorised.
 
     The output stage is not a recursion: each sample's estimate depends only on
-    what :func:`run` left for it in ``out`` (shape ``(21, n)``), so it is
+    what :func:`run` left for it in ``out`` (shape ``(22, n)``), so it is
     computed block by block with NumPy's ufuncs and the traction model's
     vectorised face ``peak`` (eq. 5), one call for the estimate and both interval
     bounds (rows side by side in the output record), in the
@@ -923,7 +923,7 @@ def run(
 
     ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
     one per sample or a single value for all (a column that is not given).
-    ``out`` has shape ``(21, len(t))`` (21 rows of estimates, any strides: a
+    ``out`` has shape ``(22, len(t))`` (22 rows of estimates, any strides: a
     block of columns of a larger table); ``valid``, ``used`` and ``code``
     receive the flags and the reason codes. ``out`` receives, per sample, what
     the output stage reads: the time and the slip in

@@ -113,9 +113,11 @@ class EstimatorConfig:
     slow_forgetting
         Forgetting factor of the slow filter that gives the estimate; ``None``
         gives the paper's single filter. 0.99 (a memory of 100 samples, 1 s at
-        100 Hz) follows the mismatch suite's drift (RCI up 50 % over 30 m) with
-        a lag of about 2 s; 0.995 (paper mode) lags it by 4.5 s, which is 5 % of
-        mu_p on sand, for 1/sqrt(2) of the noise.
+        100 Hz, longer where the held output waits for enough signal) follows
+        the mismatch suite's drift (RCI up 50 % over 30 m) with a lag of about
+        3 s (2 s on sand to 4 s on grass, ``bench/tracking_bench.py``); 0.995
+        (paper mode) lags it by 4.5 s, which is 5 % of mu_p on sand, for
+        1/sqrt(2) of the noise.
     slip_noise
         Standard deviation of a measured slip [-] (used with a ``slip`` input).
     body_speed_noise_mps, wheel_speed_noise_radps
@@ -183,7 +185,8 @@ class EstimatorConfig:
         wrongly told, the scatter of the empirical models). It does not shrink
         with the number of samples. Calibrated on the mismatch suite
         (``terratrac.reproduce.mismatch``) as the smallest value whose intervals
-        cover a tire width or wheel load 10 % wrong (docs/estimator.md).
+        cover a tire width 10 % wrong (README, "When the soil and the sensors
+        are not the model"; a wrong wheel load cancels in Bn).
     mismatch_widening
         kappa: the gap between the low-slip and the high-slip estimate beyond
         twice its standard deviation, times this, is added to the interval's
@@ -871,7 +874,8 @@ def mismatch_reason(gap: float) -> str:
         f"the low-slip samples give an RCI {100 * abs(math.expm1(-gap)):.0f} % {side} than "
         "the high-slip samples: the sinkage does not grow with slip as eq. 8 says (a "
         "zero-slip sinkage such as a laser offset or a static sinkage, another slip "
-        "exponent, or a soil that changed between them); the interval is widened by the gap"
+        "exponent, or a soil that changed between them); the interval is widened by the "
+        "part of the gap beyond its noise (unless mismatch_widening is 0)"
     )
 
 

@@ -54,8 +54,9 @@ binds).
 **Seeds.** With ``n`` runs and none confidently wrong, the one-sided exact
 (Clopper-Pearson) 95 % upper bound of the rate is ``1 - 0.05^(1/n)``
 (:func:`upper_bound`): 9.5 % per row for :data:`DEFAULT_SEEDS` = 30, 0.30 %
-over the 33 rows pooled (990 runs); the report's :data:`REPORT_SEEDS` = 10
-give 25.9 % per row and 0.90 % pooled (330 runs).
+over the 33 rows on the presets pooled (990 runs; 0.29 % with the two
+Bekker-Wong rows, 1,050 runs, 1,026 asked); the report's :data:`REPORT_SEEDS`
+= 10 give 25.9 % per row and 0.90 % over the presets' 330 runs.
 """
 
 from __future__ import annotations
@@ -154,7 +155,8 @@ MU_ERROR_TARGET_TERRAINS: tuple[str, ...] = ("sandy", "firm")
 """Terrains the mu_p error target applies to."""
 
 PAPER_MU_ERROR_TARGET_PCT = 0.5
-"""Issue 10: the paper-mode Table II error of mu_p stays within this [%]."""
+"""Issue 10: the error of mu_p in the estimator's own world stays within this [%]
+(checked here on the ``paper`` row, which runs the defaults)."""
 
 
 @dataclass(frozen=True, slots=True)
