@@ -185,3 +185,83 @@ def test_a_rear_wheel_in_the_rut_is_inverted_with_its_passes():
     untold = run(log, cfg)
     assert told["rci_kpa"][-1] == pytest.approx(300.0, rel=0.01)
     assert untold["rci_kpa"][-1] == pytest.approx(300.0 * 2**-0.3, rel=0.01)
+
+
+def rest_then_drive_log(
+    offset_m: float, *, dropout: slice | None = None, seed: int = 7
+) -> dict[str, np.ndarray]:
+    """Stand 0.5 s, accelerate at 1 m/s^2 to 1.2 m/s, drive; slip 0.03 / 0.14 in turns.
+
+    The speeds are read (slip by eq. 1, body speed noise 0.01 m/s while moving, both
+    exactly 0 at rest as encoders read there); the laser reads ``offset_m`` too deep
+    throughout (at rest it reads just that). ``dropout`` zeroes both speeds over those
+    samples (an odometry that drops out while the robot drives).
+    """
+    rng = np.random.default_rng(seed)
+    n = 3000
+    t = np.arange(n) / 100.0
+    v = np.clip(t - 0.5, 0.0, 1.2)
+    s_true = np.where(v > 0.0, np.where((t // 5.0) % 2 == 0, 0.03, 0.14), 0.0)
+    z = offset_m + sinkage(200.0, s_true) * (1 + 0.05 * rng.standard_normal(n))
+    moving = v > 0.0
+    body = v + np.where(moving, 0.01 * rng.standard_normal(n), 0.0)
+    wheel = v / (ROBOT.radius_m * (1.0 - s_true))
+    if dropout is not None:
+        body[dropout] = 0.0
+        wheel[dropout] = 0.0
+    return {"time_s": t, "sinkage_m": z, "body_speed_mps": body, "wheel_speed_radps": wheel}
+
+
+def run_with_speed(log: dict[str, np.ndarray], config: EstimatorConfig | None = None):
+    est = OnlineEstimator(ROBOT, config)
+    table = est.update_many(
+        log["time_s"],
+        log["sinkage_m"],
+        body_speed_mps=log["body_speed_mps"],
+        wheel_speed_radps=log["wheel_speed_radps"],
+    )
+    return table, est._state
+
+
+NO_GUARD = EstimatorConfig(rest_max_accel_mps2=1e9)
+"""A rest detector without the jump test (what the guarded one is compared with)."""
+
+
+def test_the_sinkage_at_rest_is_learned_and_subtracted():
+    # A laser 1 mm too deep on 10-13 mm of sand sinkage: eq. 9 reads the soil
+    # (1 + 1/11)^(3/5) - 1 ~ 5 % soft (3.6 % here, over both slip levels); the reading
+    # at rest is the offset, and subtracted it gives the estimate of the same log
+    # without the offset back, to the filter's noise (~0.1 % between two logs that
+    # share their noise draws).
+    log = rest_then_drive_log(1e-3)
+    without, _ = run_with_speed(rest_then_drive_log(0.0))
+    learned, state = run_with_speed(log)
+    fixed, _ = run_with_speed(log, EstimatorConfig(learn_zero_slip_sinkage=False))
+    assert set(learned["reason"][:50]) == {"standstill"}
+    assert state[_step.ZS_SUM] / state[_step.ZS_CNT] == pytest.approx(1e-3, rel=1e-9)
+    assert learned["rci_kpa"][-1] == pytest.approx(without["rci_kpa"][-1], rel=0.005)
+    assert fixed["rci_kpa"][-1] < 0.98 * without["rci_kpa"][-1]
+
+
+def test_an_odometry_that_drops_out_is_not_a_rest():
+    # Both speeds read 0 for 1 s while the robot drives at 1.2 m/s: they fall at
+    # 120 m/s^2 and rise as fast, far beyond rest_max_accel_mps2, so the moving wheel's
+    # ~11 mm of sinkage there is not taken for the zero-slip sinkage (without the jump
+    # test it would be, and the soil would read far too soft).
+    clean, _ = run_with_speed(rest_then_drive_log(0.0))
+    log = rest_then_drive_log(0.0, dropout=slice(1500, 1600))
+    guarded, state = run_with_speed(log)
+    unguarded, _ = run_with_speed(log, NO_GUARD)
+    assert state[_step.ZS_SUM] == 0.0  # only the true rest at the start: a reading of 0
+    assert guarded["rci_kpa"][-1] == pytest.approx(clean["rci_kpa"][-1], rel=0.01)
+    assert unguarded["rci_kpa"][-1] != pytest.approx(clean["rci_kpa"][-1], rel=0.1)
+
+
+def test_a_log_that_starts_with_a_dead_odometry_learns_no_rest():
+    # Speeds 0 from the first sample while the wheel already sinks ~10 mm, then 1.2 m/s at
+    # once: the rest is left by a jump, so its readings are discarded.
+    log = rest_then_drive_log(0.0, dropout=slice(0, 200))
+    _, state = run_with_speed(log)
+    _, unguarded = run_with_speed(log, NO_GUARD)
+    assert state[_step.ZS_CNT] == 0.0
+    assert unguarded[_step.ZS_CNT] > 0.0

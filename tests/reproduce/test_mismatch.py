@@ -463,12 +463,9 @@ def test_mismatch_csv_round_trips(tmp_path: Path):
 # * confidently wrong: none (issue 10: 0 over the suite).
 REDUCED_SEEDS = 10
 REDUCED_TERRAIN = "firm"
-MISSED = {
-    # Issue 10 targets this estimator misses on firm soil (bench/mismatch_bench.py, 10
-    # seeds): it does not learn the zero-slip sinkage; it widens the interval and flags.
-    "static_sinkage": "mu_p error 7.7 % (target 3 %)",
-    "laser_offset": "mu_p error 10.4 % (target 3 %), coverage 70 % (target 90 %)",
-}
+MISSED: dict[str, str] = {}
+"""Issue 10 targets this estimator misses on firm soil (none at 10 seeds; on sand, see
+bench/mismatch_bench.py), each with its measured number: a strict xfail."""
 REDUCED = tuple(c.name for c in CONDITIONS)
 
 

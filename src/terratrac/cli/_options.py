@@ -471,15 +471,16 @@ def add_estimator_options(parser: argparse.ArgumentParser) -> None:
         "--paper-mode",
         action="store_true",
         help="the estimator's own world, as the reproduction's Table II: --slow-forgetting "
-        "0.995, --fixed-noise, no model discrepancy, no unknown zero-slip sinkage, no "
-        "widening by the slip bands (overrides those flags; model_mismatch is still "
-        "computed)",
+        "0.995, --fixed-noise, no zero-slip sinkage learned at rest, no model discrepancy, "
+        "no unknown zero-slip sinkage, no widening by the slip bands (overrides those "
+        "flags; model_mismatch is still computed)",
     )
 
 
 PAPER_MODE_FIELDS: tuple[str, ...] = (
     "slow_forgetting",
     "learn_noise",
+    "learn_zero_slip_sinkage",
     "model_discrepancy",
     "mismatch_widening",
     "zero_slip_sinkage_sd_m",

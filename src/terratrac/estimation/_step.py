@@ -153,7 +153,14 @@ LO_S = 45  # forgotten sums of the slip in the low and the high band
 HI_S = 46
 Z_SUM = 47  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
 Z_CNT = 48
-SPEEDS = 49  # window times [s], then as many body speeds [m/s]
+ZS_SUM = 49  # sum and count of the sinkage readings of the last confirmed rest (zero slip
+ZS_CNT = 50  # by definition)
+ZC_SUM = 51  # the same of the rest in progress (a candidate until it ends plausibly)
+ZC_CNT = 52
+REST_STATE = 53  # 0 moving; 1 at rest, entered plausibly; -1 at rest, entered by a jump
+REST_SPEED = 54  # the speed [m/s] and time [s] of the previous sample, for the jump test
+REST_T = 55
+SPEEDS = 56  # window times [s], then as many body speeds [m/s]
 
 NOISE_CLIP = 9.0
 """A half squared difference of readings counts at most this many times the current
@@ -214,8 +221,10 @@ SCALE_PRIOR = 5.0
     BAND_MIN,  # samples each band needs before the gap is tested
     OFFSET_SD,  # standard deviation of an unknown zero-slip sinkage [m]
     BAND_FORGETTING,  # forgetting factor of the two slip-band filters
-) = range(45)
-N_SETTINGS = 45
+    LEARN_REST,  # 1: the sinkage at rest is the zero-slip sinkage, subtracted from the readings
+    REST_ACCEL,  # [m/s^2] a speed that changes faster than this into or out of rest is a fault
+) = range(47)
+N_SETTINGS = 47
 
 # -- the output record: the float fields of Estimate, in order ------------------------
 (
@@ -253,6 +262,10 @@ def new_state(decel_window: int) -> FloatArray:
     state[DECEL_HEAD] = 0.0
     state[NZ_SUM] = state[NZ_CNT] = state[NS_SUM] = state[NS_CNT] = 0.0
     state[NZ_VAR] = state[NS_VAR] = math.nan
+    state[ZS_SUM] = state[ZS_CNT] = 0.0
+    state[ZC_SUM] = state[ZC_CNT] = 0.0
+    state[REST_STATE] = 0.0
+    state[REST_SPEED] = state[REST_T] = math.nan
     reset_filters(state)
     return state
 
@@ -392,6 +405,54 @@ def fold_bands(
     return bool(gap > par[MISMATCH_T] * state[GAP_SD] and gap > par[MISMATCH_MIN])
 
 
+def at_rest(par: FloatArray, mode: int, v: float, s: float, sig_s: float, denom: float) -> bool:
+    """Return True for a sample taken at rest, where the slip is zero by definition.
+
+    From the speeds: both below ``standstill_mps`` (eq. 1 is 0/0 there). With a
+    measured slip: the body speed is given and below ``standstill_mps`` and the
+    slip within ``gate_sigma`` of its noise of zero (a wheel spinning in place is
+    not at rest).
+    """
+    if mode & SLIP_GIVEN:
+        return bool(abs(v) < par[STANDSTILL_SPEED] and abs(s) <= par[GATE_SIGMA] * sig_s)
+    return bool(denom < par[STANDSTILL_SPEED])
+
+
+def fold_rest(
+    state: FloatArray, par: FloatArray, rest: bool, t: float, speed: float, z: float
+) -> bool:
+    """Collect the sinkage readings of a rest; commit them as the zero-slip sinkage when it ends.
+
+    A rest counts only if the speed entered it and leaves it as a robot can:
+    changing by at most ``rest_max_accel_mps2`` times the time step (plus
+    ``gate_sigma`` of the speed noise) from the sample before. A speed reading
+    that drops to zero while the robot drives, or rises from zero to cruise in
+    one sample (a sensor that drops out), is a fault whose "rest" readings are
+    the sinkage of a moving wheel: they are discarded. The readings of the last
+    plausible rest replace those of the one before (``ZS_*``); the first sample
+    of a log may start a rest. Returns True when this sample is at rest.
+    """
+    prev = state[REST_SPEED]
+    dt = t - state[REST_T]
+    # a log's first sample has no speed before it: its jump is plausible
+    plausible = not (abs(speed - prev) > par[REST_ACCEL] * dt + par[GATE_SIGMA] * par[SPEED_NOISE])
+    state[REST_SPEED] = speed
+    state[REST_T] = t
+    if rest:
+        if state[REST_STATE] == 0.0:  # entering: a new candidate
+            state[REST_STATE] = 1.0 if plausible else -1.0
+            state[ZC_SUM] = state[ZC_CNT] = 0.0
+        state[ZC_SUM] += z
+        state[ZC_CNT] += 1.0
+        return True
+    if state[REST_STATE] != 0.0:  # leaving: commit a rest entered and left plausibly
+        if state[REST_STATE] > 0.0 and plausible and state[ZC_CNT] > 0.0:
+            state[ZS_SUM] = state[ZC_SUM]
+            state[ZS_CNT] = state[ZC_CNT]
+        state[REST_STATE] = 0.0
+    return False
+
+
 def output_sigma(state: FloatArray, par: FloatArray) -> float:
     """Return the output's sigma of ln RCI: the filter's, the discrepancies and the band gap.
 
@@ -399,8 +460,10 @@ def output_sigma(state: FloatArray, par: FloatArray) -> float:
     + (kappa g max(|gap| - 2 sd(gap), 0))^2``: the sandwich sigma of the held
     estimate; the model discrepancy that no number of samples removes
     (``model_discrepancy``); an unknown zero-slip sinkage of standard deviation
-    ``sigma_a`` (``zero_slip_sinkage_sd_m``: a laser offset, a static sinkage)
-    at the sinkage level z, through eq. 9 (ln RCI = ... - 3/5 ln z); and the
+    ``sigma_a`` (``zero_slip_sinkage_sd_m``: a laser offset, a static sinkage;
+    it stays when the readings at rest have been subtracted, since a wheel's
+    sinkage at rest need not be its sinkage rolling at zero slip) at the
+    sinkage level z, through eq. 9 (ln RCI = ... - 3/5 ln z); and the
     part of the gap between the slip bands that their noise does not explain,
     times its gain g onto the pooled estimate (from the bands' mean slips) and
     ``mismatch_widening`` (what the data say the model misses widens the
@@ -805,6 +868,15 @@ def advance(
     var_z = par[VAR_ABS] + par[VAR_REL] * (z * z)
     if par[LEARN_NOISE] > 0.0 and code == OK:
         var_z = learned_variance(state, par, NZ_SUM, z, var_z)
+    if par[LEARN_REST] > 0.0:
+        # At rest the slip is zero by definition, so the reading is the zero-slip sinkage
+        # (static sinkage plus laser offset): learned there, subtracted from every reading.
+        if code == OK and finite:
+            speed = abs(v) if mode & SLIP_GIVEN else denom
+            if fold_rest(state, par, at_rest(par, mode, v, s, sig_s, denom), t, speed, z):
+                code = STANDSTILL
+        if state[ZS_CNT] > 0.0:
+            z = z - state[ZS_SUM] / state[ZS_CNT]
     if code == OK:
         if not finite:
             code = INPUT_NONFINITE
@@ -993,6 +1065,8 @@ _HELPERS = (
     slip_ratio_scalar,
     reset_bands,
     reset_filters,
+    at_rest,
+    fold_rest,
     learned_variance,
     fold_bands,
     output_sigma,

@@ -204,6 +204,21 @@ class EstimatorConfig:
     band_forgetting
         Forgetting factor of the two slip-band filters: their memory must span
         a stretch of low slip and one of high slip.
+    learn_zero_slip_sinkage
+        Learn the sinkage at zero slip (static sinkage plus laser offset) where
+        the slip is zero by definition, at rest: both speeds below
+        ``standstill_mps`` (or, with a measured slip, the body speed below it and
+        the slip within ``gate_sigma`` of its noise of zero). Those samples are
+        ``standstill``. When a rest ends, entered and left as a robot can (see
+        ``rest_max_accel_mps2``), the mean of its readings becomes the zero-slip
+        sinkage: it is subtracted from every reading after it (the last such
+        rest wins). ``zero_slip_sinkage_sd_m`` still widens the interval: a
+        wheel's sinkage at rest need not be its sinkage rolling at zero slip.
+    rest_max_accel_mps2
+        A speed that changes faster than this into or out of a rest (plus three
+        standard deviations of its noise) is a sensor fault, not a stop: that
+        rest's readings are discarded (a speed that drops out while the robot
+        drives reads zero over a moving wheel's sinkage).
     zero_slip_sinkage_sd_m
         Standard deviation of a sinkage at zero slip that the data may hold and
         eq. 8 does not (a laser offset, a static sinkage) [m]. It widens the
@@ -244,15 +259,17 @@ class EstimatorConfig:
     band_min_samples: Annotated[float, NonNegative, Unit("-")] = 20.0
     zero_slip_sinkage_sd_m: Annotated[float, NonNegative, Unit("m")] = 0.0005
     band_forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = 0.995
+    learn_zero_slip_sinkage: bool = True
+    rest_max_accel_mps2: Annotated[float, Positive, Unit("m/s^2")] = 5.0
 
     @classmethod
     def paper_mode(cls) -> EstimatorConfig:
         """Return the settings of the estimator's own world (the paper's best case).
 
         The slow filter of the reproduction's Table II (0.995), the noise as
-        configured (not learned), no model discrepancy, no unknown
-        zero-slip sinkage and no widening by the slip bands: the intervals of a log
-        made by exactly the
+        configured (not learned), the zero-slip sinkage neither learned at rest
+        nor unknown, no model discrepancy and no widening by the slip bands: the
+        intervals of a log made by exactly the
         models the estimator inverts, with the noise it assumes. Table II and the
         coverage study of the reproduction use it; the mismatch suite uses the
         defaults.
@@ -260,6 +277,7 @@ class EstimatorConfig:
         return cls(
             slow_forgetting=0.995,
             learn_noise=False,
+            learn_zero_slip_sinkage=False,
             model_discrepancy=0.0,
             mismatch_widening=0.0,
             zero_slip_sinkage_sd_m=0.0,
@@ -754,6 +772,8 @@ def _settings(
     par[_step.BAND_MIN] = cfg.band_min_samples
     par[_step.OFFSET_SD] = cfg.zero_slip_sinkage_sd_m
     par[_step.BAND_FORGETTING] = cfg.band_forgetting
+    par[_step.LEARN_REST] = 1.0 if cfg.learn_zero_slip_sinkage else 0.0
+    par[_step.REST_ACCEL] = cfg.rest_max_accel_mps2
     return par
 
 

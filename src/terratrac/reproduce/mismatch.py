@@ -27,8 +27,9 @@ its defaults and the robot it is told about):
 
 **Identifiable or not.** A condition is *identifiable* when slip and sinkage
 determine the soil: a constant added to z (static sinkage, laser offset) is
-separable from ``k S^(1/3)`` because the slip varies, and so are another
-exponent, a changing RCI and the noise levels. A wrong tire width or load is
+measured at rest, where the slip is zero (the presets start from rest), and
+the slip varies, which shows another exponent, a changing RCI and the noise
+levels. A wrong tire width or load is
 not: eq. 9's RCI is proportional to ``W / (b d^(2/5))``, so a wrong b or W
 scales every sample's RCI alike and no data can tell. Nor is a laser *scale*
 error: eq. 8 gives ``z ∝ (W / RCI)^(5/3) S^(1/3)``, so a reading ``a z`` is
