@@ -153,8 +153,8 @@ LO_S = 45  # forgotten sums of the slip in the low and the high band
 HI_S = 46
 Z_SUM = 47  # forgotten sum and count of the accepted sinkages (their level, for the offset term)
 Z_CNT = 48
-ZS_SUM = 49  # sum and count of the sinkage readings of the last confirmed rest (zero slip
-ZS_CNT = 50  # by definition)
+ZS_SUM = 49  # the zero-slip sinkage: the mean reading of the last confirmed rest (zero
+ZS_CNT = 50  # slip by definition) [m], and its count of readings
 ZC_SUM = 51  # the same of the rest in progress (a candidate until it ends plausibly)
 ZC_CNT = 52
 REST_STATE = 53  # 0 moving; 1 at rest, entered plausibly; -1 at rest, entered by a jump
@@ -447,7 +447,7 @@ def fold_rest(
         return True
     if state[REST_STATE] != 0.0:  # leaving: commit a rest entered and left plausibly
         if state[REST_STATE] > 0.0 and plausible and state[ZC_CNT] > 0.0:
-            state[ZS_SUM] = state[ZC_SUM]
+            state[ZS_SUM] = state[ZC_SUM] / state[ZC_CNT]
             state[ZS_CNT] = state[ZC_CNT]
         state[REST_STATE] = 0.0
     return False
@@ -875,8 +875,7 @@ def advance(
             speed = abs(v) if mode & SLIP_GIVEN else denom
             if fold_rest(state, par, at_rest(par, mode, v, s, sig_s, denom), t, speed, z):
                 code = STANDSTILL
-        if state[ZS_CNT] > 0.0:
-            z = z - state[ZS_SUM] / state[ZS_CNT]
+        z = z - state[ZS_SUM]  # 0 until a rest is confirmed
     if code == OK:
         if not finite:
             code = INPUT_NONFINITE
