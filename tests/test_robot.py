@@ -375,3 +375,21 @@ def test_toml_error_message_names_file_and_key_path(tmp_path):
 def test_with_overrides_whole_tire():
     new_tire = Tire(width_m=0.3)
     assert load_robot("default").with_overrides(tire=new_tire).tire == new_tire
+
+
+def test_soil_from_sinkage_inverts_eq_8_and_applies_eq_2():
+    # A round trip: the sinkage eq. 8 gives at RCI 300 kPa and 10 % slip reads back as
+    # RCI 300, and Bn is eq. 2's at that RCI and load (both to rounding).
+    tire = load_robot("default").tire
+    w = 2.5
+    z = willoughby_sinkage(
+        300.0, 0.1, w, tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
+    )
+    soil = tire.soil_from_sinkage(0.1, z, w)
+    assert soil.rci_kpa == pytest.approx(300.0, rel=1e-12)
+    assert soil.mobility_number == pytest.approx(
+        mobility_number(
+            300.0, tire.width_m, tire.diameter_m, w, tire.section_height_m, tire.deflection_m
+        ),
+        rel=1e-12,
+    )

@@ -18,7 +18,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Annotated, ClassVar
+from typing import Annotated, ClassVar, NamedTuple
+
+from numpy.typing import ArrayLike
 
 from terratrac.config import (
     ByName,
@@ -33,7 +35,10 @@ from terratrac.config import (
     validate,
 )
 from terratrac.errors import ConfigError, RobotError
+from terratrac.models._array import FloatOrArray
+from terratrac.models.brixius import mobility_number
 from terratrac.models.coefficients import BIAS_PLY, COEFFICIENT_SETS, BrixiusCoefficients
+from terratrac.models.willoughby import rci_from_sinkage
 from terratrac.presets import preset_names_in, read_preset_or_file
 
 GRAVITY_MPS2 = 9.81
@@ -113,6 +118,47 @@ class Tire:
 
     def __post_init__(self) -> None:
         validate(self)
+
+    def soil_from_sinkage(
+        self, slip: ArrayLike, sinkage_m: ArrayLike, load_kn: ArrayLike
+    ) -> SoilFromSinkage:
+        """Return the soil one (slip, sinkage) reading gives on this tire: eq. 9, then eq. 2.
+
+        Parameters
+        ----------
+        slip
+            Slip S [-].
+        sinkage_m
+            Sinkage z [m].
+        load_kn
+            Wheel load W [kN].
+
+        Returns
+        -------
+        SoilFromSinkage
+            RCI [kPa] (Willoughby eq. 9) and the mobility number Bn [-] (eq. 2) at
+            that load, broadcast over the inputs.
+        """
+        rci = rci_from_sinkage(
+            sinkage_m,
+            slip,
+            load_kn,
+            self.width_m,
+            self.diameter_m,
+            self.section_height_m,
+            self.deflection_m,
+        )
+        bn = mobility_number(
+            rci, self.width_m, self.diameter_m, load_kn, self.section_height_m, self.deflection_m
+        )
+        return SoilFromSinkage(rci, bn)
+
+
+class SoilFromSinkage(NamedTuple):
+    """The soil of single (slip, sinkage) readings (:meth:`Tire.soil_from_sinkage`)."""
+
+    rci_kpa: FloatOrArray
+    mobility_number: FloatOrArray
 
 
 @dataclass(frozen=True, slots=True)

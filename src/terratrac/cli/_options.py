@@ -18,6 +18,7 @@ from the library names what the user typed (``--deflection-m: ...``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import re
 import typing
 from collections.abc import Callable, Mapping
@@ -477,17 +478,6 @@ def add_estimator_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-PAPER_MODE_FIELDS: tuple[str, ...] = (
-    "slow_forgetting",
-    "learn_noise",
-    "learn_zero_slip_sinkage",
-    "model_discrepancy",
-    "mismatch_widening",
-    "zero_slip_sinkage_sd_m",
-)
-"""The fields that ``--paper-mode`` takes from :meth:`EstimatorConfig.paper_mode`."""
-
-
 def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
     """Return the :class:`EstimatorConfig` of the estimator flags (other fields: defaults).
 
@@ -504,9 +494,11 @@ def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
     if getattr(args, "fixed_noise", False):
         values["learn_noise"] = False
     if getattr(args, "paper_mode", False):
-        paper = EstimatorConfig.paper_mode()
-        for name in PAPER_MODE_FIELDS:
-            values[name] = getattr(paper, name)
+        # the fields in which paper mode differs from the defaults, whatever the flags say
+        paper, default = EstimatorConfig.paper_mode(), EstimatorConfig()
+        for spec in dataclasses.fields(EstimatorConfig):
+            if getattr(paper, spec.name) != getattr(default, spec.name):
+                values[spec.name] = getattr(paper, spec.name)
     try:
         return EstimatorConfig(**values)  # type: ignore[arg-type]
     except ValueError as exc:

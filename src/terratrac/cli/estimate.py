@@ -31,7 +31,9 @@ EXAMPLE = (
     "terratrac estimate run.csv --out est.csv --json\n"
     "  terratrac estimate run_bag/ --map body_speed=/odom "
     "--map wheel_speed=/joint_states:front_left_wheel --map sinkage=/laser "
-    "--sinkage-offset-m 0.35 --out est.parquet"
+    "--sinkage-offset-m 0.35 --out est.parquet\n"
+    "  terratrac estimate rear_wheel.csv --passes 2 --zero-slip-sinkage-sd-m 0.0001 --json\n"
+    "  terratrac estimate run.csv --paper-mode --json"
 )
 
 _OFFSET_M = number("a finite number", lambda _value: True)

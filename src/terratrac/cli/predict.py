@@ -33,25 +33,13 @@ def register(subparsers: Subparsers[Parser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print RCI (Willoughby eq. 9), Bn (eq. 2), the peak of eq. 5 and the envelope of eq. 17."""
-    from terratrac.models.brixius import mobility_number, traction_peak
+    from terratrac.models.brixius import traction_peak
     from terratrac.models.envelope import traction_envelope
-    from terratrac.models.willoughby import rci_from_sinkage
 
     robot = robot_from_args(args)
     tire = robot.tire
     load_kn = robot.wheel_load_kn
-    rci_kpa = rci_from_sinkage(
-        args.sinkage_m,
-        args.slip,
-        load_kn,
-        tire.width_m,
-        tire.diameter_m,
-        tire.section_height_m,
-        tire.deflection_m,
-    )
-    bn = mobility_number(
-        rci_kpa, tire.width_m, tire.diameter_m, load_kn, tire.section_height_m, tire.deflection_m
-    )
+    rci_kpa, bn = tire.soil_from_sinkage(args.slip, args.sinkage_m, load_kn)
     form = args.traction_form
     peak = traction_peak(bn, tire.coefficients, form=form)
     envelope = traction_envelope(bn, load_kn, tire.coefficients, form=form)

@@ -44,8 +44,7 @@ from terratrac.io.single_wheel import (
     read_single_wheel_tests,
 )
 from terratrac.io.soils import load_bekker_soil
-from terratrac.models.brixius import mobility_number, traction_peak
-from terratrac.models.willoughby import rci_from_sinkage
+from terratrac.models.brixius import traction_peak
 from terratrac.reproduce.tables import fmt, markdown_table
 from terratrac.results import Result
 from terratrac.robot import GRAVITY_MPS2, Robot, Tire
@@ -246,18 +245,7 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
     robot = wheel_robot(test)
     tire = robot.tire
     load_kn = robot.wheel_load_kn
-    rci = rci_from_sinkage(
-        test.sinkage_m,
-        test.slip,
-        load_kn,
-        tire.width_m,
-        tire.diameter_m,
-        tire.section_height_m,
-        tire.deflection_m,
-    )
-    bn = mobility_number(
-        rci, tire.width_m, tire.diameter_m, load_kn, tire.section_height_m, tire.deflection_m
-    )
+    bn = tire.soil_from_sinkage(test.slip, test.sinkage_m, load_kn).mobility_number
     point_mu = np.asarray(traction_peak(bn, tire.coefficients).mu_peak, dtype=np.float64)
     point_mu = point_mu[np.isfinite(point_mu)]
 
