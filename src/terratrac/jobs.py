@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from terratrac.errors import InputError
+from terratrac.estimation.drive import ROUTE_LABELS, DriveEstimator, Route, WheelSignals
 from terratrac.estimation.estimator import (
     EMPTY_SUMMARY,
     ESTIMATE_COLUMNS,
@@ -26,6 +27,7 @@ from terratrac.estimation.estimator import (
 from terratrac.io import Categorical, open_log, open_writer
 from terratrac.io.bag import BagLogReader, SinkageOffset
 from terratrac.io.plausibility import PlausibilityCheck
+from terratrac.models.axle import split_wheel_column
 from terratrac.parallel import progress_bar
 from terratrac.robot import Robot
 
@@ -101,6 +103,103 @@ def no_estimate_message(summary: EstimateSummary, source: str) -> str:
     return f"{source}: no valid estimate: of {summary.samples} samples, " + "; ".join(parts)
 
 
+WheelLayout = dict[str | None, tuple[tuple[Route, ...], frozenset[str]]]
+"""Wheel position (None: the one wheel of a one-wheel log) -> (its routes, its quantities)."""
+
+
+def wheel_layout(names: list[str] | tuple[str, ...]) -> WheelLayout:
+    """Return the wheels of a log's columns, the quantities each has and the routes they feed.
+
+    Parameters
+    ----------
+    names
+        The log's numeric column names.
+
+    Returns
+    -------
+    dict
+        Position (``"fl"``, ...; None for unsuffixed columns) -> ``(routes, quantities)``
+        (:data:`~terratrac.models.axle.WHEEL_COLUMNS` names). A route needs its
+        sensor (a sinkage; a torque or a motor current) and a slip (a slip, or a
+        wheel speed with the body speed).
+    """
+    found: dict[str | None, set[str]] = {}
+    for name in names:
+        split = split_wheel_column(name)
+        if split is not None:
+            found.setdefault(split[1], set()).add(split[0])
+    body = "body_speed_mps" in names
+    layout: WheelLayout = {}
+    for position, quantities in found.items():
+        has_slip = "slip" in quantities or ("wheel_speed_radps" in quantities and body)
+        routes: list[Route] = []
+        if has_slip and "sinkage_m" in quantities:
+            routes.append("sinkage")
+        if has_slip and quantities & {"wheel_torque_nm", "motor_current_a"}:
+            routes.append("torque")
+        layout[position] = (tuple(routes), frozenset(quantities))
+    return layout
+
+
+def needs_drive_estimator(layout: WheelLayout) -> bool:
+    """True unless the log is the one-wheel sinkage log of the paper (the classic estimate)."""
+    return set(layout) != {None} or "torque" in layout[None][0]
+
+
+def wheel_signals(
+    columns: Mapping[str, np.ndarray], layout: WheelLayout, robot: Robot
+) -> dict[str | None, WheelSignals]:
+    """Return each wheel's signals from a chunk's columns (a motor current as wheel torque).
+
+    Parameters
+    ----------
+    columns
+        The chunk's numeric columns.
+    layout
+        From :func:`wheel_layout`.
+    robot
+        The robot (its motor's torque constant and gear ratio, for a current).
+
+    Returns
+    -------
+    dict
+        Position -> :class:`~terratrac.estimation.drive.WheelSignals`; the slip
+        is passed only when the wheel has a slip column (else eq. 1 from the speeds).
+    """
+    signals: dict[str | None, WheelSignals] = {}
+    for position, (_routes, quantities) in layout.items():
+
+        def col(name: str, position: str | None = position) -> np.ndarray | None:
+            key = name if position is None else f"{name}_{position}"
+            return columns.get(key)
+
+        torque = col("wheel_torque_nm")
+        if torque is None and "motor_current_a" in quantities:
+            torque = wheel_torque_from_current(robot, col("motor_current_a"))
+        signals[position] = WheelSignals(
+            wheel_speed_radps=col("wheel_speed_radps"),
+            wheel_torque_nm=torque,
+            sinkage_m=col("sinkage_m"),
+            slip=col("slip"),
+            wheel_load_kn=col("wheel_load_kn"),
+        )
+    return signals
+
+
+def wheel_torque_from_current(robot: Robot, current_a: np.ndarray | None) -> np.ndarray | None:
+    """The wheel torque [N m] of a motor current [A]: its torque constant times the gear ratio.
+
+    Raises
+    ------
+    InputError
+        If the robot description has no motor torque constant.
+    """
+    raise InputError(
+        "the log has motor_current_a but the robot has no motor_torque_constant_nm_per_a "
+        "(give it in the robot file, or log wheel_torque_nm)"
+    )
+
+
 def estimate_log(
     log_path: str | Path,
     out_path: str | Path | None,
@@ -167,13 +266,21 @@ def estimate_log(
     plausible = PlausibilityCheck(
         str(log_path), robot.tire.section_height_m, robot.radius_m, uses_speeds=not use_slip
     )
-    passthrough = [c for c in names if c not in ESTIMATE_COLUMNS]
-    text_passthrough = [c for c in reader.text_columns if c not in ESTIMATE_COLUMNS]
+    layout = wheel_layout(names)
+    drive = None
+    out_columns: tuple[str, ...] = ESTIMATE_COLUMNS
+    if needs_drive_estimator(layout):
+        drive = DriveEstimator(
+            robot, config, wheels={p: routes for p, (routes, _) in layout.items() if routes}
+        )
+        out_columns = drive.columns()
+    passthrough = [c for c in names if c not in out_columns]
+    text_passthrough = [c for c in reader.text_columns if c not in out_columns]
     estimator = OnlineEstimator(robot, config)
     total = EMPTY_SUMMARY
     with contextlib.ExitStack() as stack:
         stack.enter_context(reader)
-        columns = [*ESTIMATE_COLUMNS, *passthrough, *text_passthrough]
+        columns = [*out_columns, *passthrough, *text_passthrough]
         writer = stack.enter_context(open_writer(out_path, columns)) if out_path else None
         bar = stack.enter_context(
             progress_bar(
@@ -183,19 +290,33 @@ def estimate_log(
         for chunk in reader:
             plausible.check(chunk)
             cols = chunk.columns
-            table = estimator.update_many(
-                cols["time_s"],
-                cols["sinkage_m"],
-                body_speed_mps=cols.get("body_speed_mps"),
-                wheel_speed_radps=None if use_slip else cols.get("wheel_speed_radps"),
-                slip=cols["slip"] if use_slip else None,
-                wheel_load_kn=cols.get("wheel_load_kn"),
-            )
+            if drive is not None:
+                table = drive.update_many(
+                    cols["time_s"],
+                    wheel_signals(cols, layout, robot),
+                    body_speed_mps=cols.get("body_speed_mps"),
+                    body_accel_mps2=cols.get("body_accel_mps2"),
+                    pitch_deg=cols.get("pitch_deg"),
+                )
+            else:
+                table = estimator.update_many(
+                    cols["time_s"],
+                    cols["sinkage_m"],
+                    body_speed_mps=cols.get("body_speed_mps"),
+                    wheel_speed_radps=None if use_slip else cols.get("wheel_speed_radps"),
+                    slip=cols["slip"] if use_slip else None,
+                    wheel_load_kn=cols.get("wheel_load_kn"),
+                )
             total = total.merged(summarize(table))
             if writer is not None:
                 out: dict[str, Any] = dict(table.columns)
                 if table.reason_code is not None:  # no per-row Python strings
                     out["reason"] = Categorical(table.reason_code, REASONS)
+                if "route" in out:
+                    out["route"] = Categorical(
+                        np.asarray(table.columns["route_code"], dtype=np.int8), ROUTE_LABELS
+                    )
+                    del out["route_code"]
                 carried = {c: cols[c] for c in passthrough} | {
                     c: chunk.text[c] for c in text_passthrough
                 }

@@ -1054,7 +1054,7 @@ RunFunction = Callable[
 _COMPILED: dict[str, Callable[..., object]] = {}
 """The compiled :func:`step` and :func:`run`, each compiled on its first use."""
 
-_HELPERS = (
+HELPERS = (
     rls_step,
     traction_peak_of,
     locked_wheel_of,
@@ -1080,16 +1080,30 @@ _HELPERS = (
 """The plain functions :func:`step` and :func:`run` call, registered with numba as jitable."""
 
 
+_REGISTERED: set[Callable[..., object]] = set()
+"""The plain functions already registered with numba as jitable (each once per process)."""
+
+
+def register_jitable_once(helpers: tuple[Callable[..., object], ...]) -> None:
+    """Register plain functions with numba as callable from compiled code (each only once).
+
+    The kernels of both routes (:mod:`terratrac.estimation._torque_step` calls
+    :func:`emit`) share helpers; a function registered twice would have two overloads.
+    """
+    extending = importlib.import_module("numba.extending")
+    for helper in helpers:
+        if helper not in _REGISTERED:
+            extending.register_jitable(helper)
+            _REGISTERED.add(helper)
+
+
 def _compile(name: str) -> Callable[..., object]:
     """Compile :func:`step` or :func:`run` for its one signature (see :func:`step_kernel`)."""
     compiled = _COMPILED.get(name)
     if compiled is not None:
         return compiled
-    extending = importlib.import_module("numba.extending")
     nb = importlib.import_module("numba.core.types")
-    if not _COMPILED:  # the first kernel: make the helpers callable from compiled code
-        for helper in _HELPERS:
-            extending.register_jitable(helper)
+    register_jitable_once(HELPERS)
     f8, i8, b1 = nb.float64, nb.int64, nb.boolean
     vec = nb.Array(f8, 1, "C")
     vec_ro = nb.Array(f8, 1, "C", readonly=True)  # accepts writable arrays too
@@ -1114,7 +1128,7 @@ def _compile(name: str) -> Callable[..., object]:
             nb.Array(b1, 1, "C"),
         )
         fn = run
-    _COMPILED[name] = compile_cached(fn, signature, _HELPERS)
+    _COMPILED[name] = compile_cached(fn, signature, HELPERS)
     return _COMPILED[name]
 
 

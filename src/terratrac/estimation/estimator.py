@@ -219,6 +219,36 @@ class EstimatorConfig:
         standard deviations of its noise) is a sensor fault, not a stop: that
         rest's readings are discarded (a speed that drops out while the robot
         drives reads zero over a moving wheel's sinkage).
+    torque_noise_nm
+        Standard deviation of a wheel-torque reading [N m] (the torque route's
+        prior when ``learn_noise``; a torque from a motor current carries the
+        current's noise times the torque constant).
+    torque_walk_per_sqrt_s
+        How fast the torque route lets the gross-traction amplitude A change: a
+        random walk of ``walk A`` per square root of a second [1/sqrt(s)] (a
+        Kalman filter of A; its forgetting is what the data do not replace, so a
+        cruise that says little keeps what an acceleration said).
+    torque_slip_snr
+        The torque route uses a sample where the slip noise in the slip shape
+        g(S) of eq. 3 is at most 1/k of g (k this; g as the torque predicts it):
+        where the slip is within its noise (a cruise on firm soil) the
+        errors-in-variables correction depends on a noise level known only
+        roughly, and a 50 % error in it biases A by about ``(1/k)^2 / 2``.
+    torque_max_mobility_number
+        The torque route's Bn cap [-]: where the gross traction has saturated
+        (``A = C1 (1 - e^{-C2 Bn})`` within ``C1 e^{-20}`` of C1 with the bias-ply
+        set), the amplitude says only "firmer than this".
+    torque_mismatch_scale
+        The torque route raises ``model_mismatch`` when its innovation scale (the
+        mean normalised squared residual, 1 when the points scatter as their noise
+        says) exceeds this: the points do not lie on the gross-traction curve of
+        eq. 3.
+    route_mismatch_sigma
+        Two routes (sinkage and torque) whose ln RCI differ by more than this
+        many standard deviations of their difference (and by more than
+        ``mismatch_min``) disagree: ``model_mismatch`` is raised and the fused
+        answer rests on the torque route, which measures the traction force
+        itself.
     zero_slip_sinkage_sd_m
         Standard deviation of a sinkage at zero slip that the data may hold and
         eq. 8 does not (a laser offset, a static sinkage) [m]. It widens the
@@ -261,6 +291,12 @@ class EstimatorConfig:
     band_forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = 0.995
     learn_zero_slip_sinkage: bool = True
     rest_max_accel_mps2: Annotated[float, Positive, Unit("m/s^2")] = 5.0
+    torque_noise_nm: Annotated[float, Positive, Unit("N m")] = 2.0
+    torque_walk_per_sqrt_s: Annotated[float, Positive, Unit("1/sqrt(s)")] = 0.02
+    torque_slip_snr: Annotated[float, Positive, Unit("-")] = 4.0
+    torque_max_mobility_number: Annotated[float, Positive, Unit("-")] = 200.0
+    torque_mismatch_scale: Annotated[float, Positive, Unit("-")] = 4.0
+    route_mismatch_sigma: Annotated[float, Positive, Unit("-")] = 4.0
 
     @classmethod
     def paper_mode(cls) -> EstimatorConfig:
@@ -689,6 +725,135 @@ class OnlineEstimator:
         cols["reason"] = _REASON_OBJECTS[code]
         return EstimateTable(cols, reason_code=code)
 
+    def advance_many(
+        self,
+        time_s: ArrayLike,
+        sinkage_m: ArrayLike,
+        *,
+        body_speed_mps: ArrayLike | None = None,
+        wheel_speed_radps: ArrayLike | None = None,
+        slip: ArrayLike | None = None,
+        wheel_load_kn: ArrayLike | None = None,
+    ) -> RouteRecursion:
+        """Run the recursion of :meth:`update_many` over a chunk, without its output stage.
+
+        What fusing several wheels and routes needs (:mod:`terratrac.estimation.drive`):
+        the held ln RCI and its sigma per sample, and the flags.
+
+        Parameters
+        ----------
+        time_s, sinkage_m, body_speed_mps, wheel_speed_radps, slip, wheel_load_kn
+            As :meth:`update_many`.
+
+        Returns
+        -------
+        RouteRecursion
+            The raw output record and the flags; ``.table(...)`` would give
+            :meth:`update_many`'s table.
+        """
+        t = _column(time_s, None, "time_s")
+        n = t.size
+        z = _column(sinkage_m, n, "sinkage_m")
+        v = _column(body_speed_mps, n, "body_speed_mps")
+        mode = 0
+        om = s = w = _NOT_GIVEN
+        if slip is None:
+            om = _column(wheel_speed_radps, n, "wheel_speed_radps")
+        else:
+            s = _column(slip, n, "slip")
+            mode = _step.SLIP_GIVEN
+        if wheel_load_kn is not None:
+            w = _column(wheel_load_kn, n, "wheel_load_kn")
+            mode |= _step.LOAD_GIVEN
+        rec = RouteRecursion.empty(n)
+        _step.run_kernel()(
+            t,
+            z,
+            v,
+            om,
+            s,
+            w,
+            mode,
+            self._state,
+            self._settings,
+            rec.out,
+            rec.valid,
+            rec.used,
+            rec.code,
+            rec.mismatch,
+        )
+        return rec
+
+    @property
+    def output_stage(self) -> tuple[FloatArray, _step.PeakFunction, _step.PeakFunction]:
+        """The settings record and the peak and braking faces :func:`_step.emit_many` takes."""
+        return self._settings, self._peak, self._braking
+
+
+class RouteRecursion:
+    """The recursion half of a route over a chunk: the raw output record and the flags.
+
+    Attributes
+    ----------
+    out
+        Shape ``(22, n)``: the output record as :func:`terratrac.estimation._step.run`
+        leaves it (held ln RCI in the ``rci_kpa`` row, its sigma in ``rci_kpa_lo``'s,
+        the sample's load in ``mobility_number``'s).
+    valid, used, mismatch
+        Flags per sample.
+    code
+        Reason codes (int8, indices into :data:`REASONS`).
+    """
+
+    __slots__ = ("code", "mismatch", "out", "used", "valid")
+
+    def __init__(
+        self,
+        out: FloatArray,
+        valid: np.ndarray,
+        used: np.ndarray,
+        code: np.ndarray,
+        mismatch: np.ndarray,
+    ) -> None:
+        self.out = out
+        self.valid = valid
+        self.used = used
+        self.code = code
+        self.mismatch = mismatch
+
+    @classmethod
+    def empty(cls, n: int) -> RouteRecursion:
+        """Return buffers for ``n`` samples."""
+        return cls(
+            np.empty((_step.N_OUTPUTS, n)),
+            np.empty(n, dtype=bool),
+            np.empty(n, dtype=bool),
+            np.empty(n, dtype=np.int8),
+            np.empty(n, dtype=bool),
+        )
+
+    @property
+    def ln_rci(self) -> FloatArray:
+        """The held ln RCI per sample (NaN before the first estimate)."""
+        return self.out[_step.O_RCI]
+
+    @property
+    def sigma(self) -> FloatArray:
+        """The output's sigma of ln RCI per sample."""
+        return self.out[_step.O_RCI_LO]
+
+    def table(
+        self, out_settings: FloatArray, peak: _step.PeakFunction, braking: _step.PeakFunction
+    ) -> EstimateTable:
+        """Run the output stage over the record and return the estimate table (consumes it)."""
+        _step.emit_many(out_settings, peak, braking, self.out, self.valid)
+        cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, self.out, strict=True))
+        cols["valid"] = self.valid
+        cols["used"] = self.used
+        cols["model_mismatch"] = self.mismatch
+        cols["reason"] = _REASON_OBJECTS[self.code]
+        return EstimateTable(cols, reason_code=self.code)
+
 
 PIPELINE_BLOCK = 65536
 """Samples per block of a chunk longer than this, whose output is computed in a
@@ -908,6 +1073,7 @@ __all__ = [
     "EstimateTable",
     "EstimatorConfig",
     "OnlineEstimator",
+    "RouteRecursion",
     "estimate_batch",
     "mismatch_reason",
     "summarize",

@@ -78,7 +78,7 @@ def wheel_loads(
     Examples
     --------
     A 1000 kg robot on flat ground, L_f = L_r = 0.6 m, L_h = 0.4 m, two wheels
-    per axle, pushing with 1200 N: 400 N move from each front wheel to each rear wheel.
+    per axle, pushing with 1200 N: 200 N move from each front wheel to each rear wheel.
 
     >>> wheel_loads(9810.0, 1200.0, 0.6, 0.6, 0.4, 2).round(6).tolist()
     [2252.5, 2652.5]

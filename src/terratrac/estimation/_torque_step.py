@@ -1,0 +1,619 @@
+"""The torque route's one step: wheel torque and slip in, the soil's ln RCI out.
+
+The recursion of :class:`~terratrac.estimation.torque.TorqueEstimator`, written
+once and compiled with numba like the sinkage route's
+(:mod:`terratrac.estimation._step`), over one flat state record. Its output
+half is the sinkage route's: the step leaves the held ln RCI, its sigma, the
+sample's own ln RCI and its load in the same output record, and
+:func:`terratrac.estimation._step.emit` (streaming) or
+:func:`~terratrac.estimation._step.emit_many` (batch) turn them into RCI, Bn
+(eq. 2), the peak (eq. 5) and the envelope (eq. 17), so both routes report the
+same columns by construction.
+
+One step:
+
+1. checks the time (finite, increasing; a gap longer than ``gap_reset_s``
+   restarts the filter);
+2. gets the slip (measured, or eq. 1 from the speeds) and its noise (learned
+   from the differences of ``r omega - V``, :func:`diff_variance`), the wheel's
+   angular acceleration (backward difference of omega) and the torque noise
+   (learned from the torque's differences);
+3. gates the sample: non-finite input, standstill, slip out of range, braking
+   (a torque that is not positive, or a slip below ``-gate_sigma`` of its
+   noise), an invalid load, a stuck sensor;
+4. folds it (:func:`fold_torque`): the gross traction ratio
+   ``y = (T - J domega/dt) / (r W)`` (eq. 16) against the regressor ``(g(S), 1)``
+   of eq. 3, ``y = A g(S) + b`` (b: C4 plus any torque offset, with a prior of
+   mean C4), by a forgotten weighted least squares in information form with
+   the bias-compensated moments of :func:`~terratrac.models.torque.slip_shape_moments`;
+   the outlier test of the innovation against the running innovation scale,
+   change detection, and the sandwich covariance;
+5. maps the amplitude A to Bn (:func:`~terratrac.models.torque.mobility_number_of_amplitude`,
+   capped at ``bn_max``) and Bn to ln RCI at the samples' forgotten mean load
+   (eq. 2); the interval of A maps through the same monotone inversion, and the
+   larger of its two half-widths in ln RCI is the sigma the output stage uses.
+   The estimate is held while A's signal-to-noise ratio is below ``min_snr``.
+
+``model_mismatch`` is raised when the innovation scale (the mean normalised
+squared innovation, 1 when the residuals are the noise the step expects) exceeds
+``torque_mismatch_scale``: the points do not lie on the gross-traction curve of
+eq. 3, whatever the soil.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Callable
+from typing import cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from terratrac.estimation import _step
+from terratrac.estimation._step import (
+    BRAKING,
+    GAP_RESET,
+    INPUT_NONFINITE,
+    LOAD_GIVEN,
+    LOAD_INVALID,
+    NOISE_CLIP,
+    NOISE_CLIP_MEAN,
+    OK,
+    OUTLIER,
+    SCALE_PRIOR,
+    SINKAGE_BELOW_NOISE,
+    SLIP_GIVEN,
+    SLIP_OUT_OF_RANGE,
+    STANDSTILL,
+    STUCK_SENSOR,
+    TIME_INVALID,
+    TIME_NOT_INCREASING,
+    WARMING_UP,
+    compile_cached,
+)
+from terratrac.models._array import FloatArray
+from terratrac.models.slip import slip_ratio_scalar
+
+SPEED_GIVEN = 4
+"""Mode bit: the wheel speed is given (its derivative gives the inertia term J domega/dt)."""
+
+# -- the state record ----------------------------------------------------------------
+(
+    T_LAST,  # time of the last sample in time order [s]
+    STUCK_LAST,  # 3 slots: last torque, wheel speed, body speed (slip)
+    _S2,
+    _S3,
+    STUCK_RUN,  # 3 slots: their runs of bit-for-bit repeats
+    _R2,
+    _R3,
+    THETA,  # the amplitude A of eq. 3
+    INFO,  # its information (bias-compensated: sum of w g2_hat, discounted by the walk)
+    INFO_RAW,  # the same with w g_hat^2: INFO_RAW / INFO^2 is the sandwich variance of A
+    _U1,
+    _U2,
+    _U3,
+    _U4,
+    _U5,
+    SCALE_SUM,  # forgotten sum and count of accepted normalised squared innovations
+    SCALE_COUNT,
+    ACCEPTED,
+    REJECTS,
+    HOLD_LN_RCI,
+    HOLD_SIGMA,
+    OM_PREV,  # previous wheel speed [rad/s] and its time [s]
+    OM_T,
+    NT_SUM,  # learned torque noise: sum, count, variance, previous reading
+    NT_CNT,
+    NT_VAR,
+    NT_PREV,
+    NS_SUM,  # learned slip (or r omega - V) noise: sum, count, variance, previous reading
+    NS_CNT,
+    NS_VAR,
+    NS_PREV,
+    _U6,
+    _U7,
+    _U8,
+    _U9,
+    AMP_SD,  # sandwich standard deviation of A
+) = range(36)
+N_STATE = 36
+
+# -- the settings record ---------------------------------------------------------------
+(
+    WALK,  # relative random walk of A [1/sqrt(s)]
+    SCALE_FORGETTING,
+    OUTLIER2,
+    WARMUP,
+    MIN_SNR,
+    CHANGE_RUN,
+    GATE_SIGMA,
+    Z_CONF,
+    GAP_RESET_S,
+    STUCK_SAMPLES,
+    SLIP_NOISE,
+    SPEED_NOISE,  # hypot(body, r * wheel) speed noise [m/s]
+    WHEEL_SPEED_NOISE,  # [rad/s]
+    RADIUS,
+    STANDSTILL_SPEED,
+    STATIC_LOAD,  # [kN]
+    INERTIA,  # J [kg m^2]
+    TORQUE_NOISE,  # [N m]
+    LEARN_NOISE,
+    NOISE_FORGETTING,
+    NOISE_PRIOR,
+    C4,  # the constant of eq. 3 (rolling resistance): GT/W = A g(S) + C4
+    C1,
+    C2,
+    C3,
+    BN_PER_RCI,
+    BN_MAX,
+    DISCREPANCY2,
+    MISMATCH_SCALE,
+    SLIP_SNR,  # k: a sample is used where the slip noise in g(S) is at most 1/k of g
+) = range(30)
+N_SETTINGS = 30
+
+AMPLITUDE_GUESS = 0.5
+"""The amplitude A used in the weights before the first estimate (mid-range of eq. 3)."""
+
+
+def new_state() -> FloatArray:
+    """Return the state record of a fresh torque route (empty filter, no input history)."""
+    state = np.full(N_STATE, math.nan)
+    state[T_LAST] = -math.inf
+    state[STUCK_RUN : STUCK_RUN + 3] = 0.0
+    for k in (NT_SUM, NS_SUM):
+        state[k] = state[k + 1] = 0.0
+    reset_filter(state)
+    return state
+
+
+def reset_filter(state: FloatArray) -> None:
+    """Forget the terrain: empty information, prior innovation scale, no held output."""
+    state[THETA] = math.nan
+    for k in (INFO, INFO_RAW, ACCEPTED, REJECTS):
+        state[k] = 0.0
+    state[SCALE_SUM] = SCALE_PRIOR
+    state[SCALE_COUNT] = SCALE_PRIOR
+    state[HOLD_LN_RCI] = math.nan
+    state[HOLD_SIGMA] = math.nan
+    state[AMP_SD] = math.nan
+
+
+def diff_variance(
+    state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
+) -> float:
+    """Fold a reading into its difference-based noise variance; return the variance.
+
+    Half the forgotten mean squared difference of consecutive readings (Rice,
+    1984), clipped at :data:`~terratrac.estimation._step.NOISE_CLIP` times the
+    current variance and divided by the clipped mean, starting from
+    ``noise_prior`` pseudo-samples of ``prior_var``: the rule of the sinkage
+    route's :func:`~terratrac.estimation._step.learned_variance`, on the slots
+    ``total`` (sum), ``total + 1`` (count), ``total + 2`` (variance) and
+    ``total + 3`` (previous reading).
+    """
+    prior = par[NOISE_PRIOR]
+    diff = value - state[total + 3]
+    if math.isfinite(value):
+        state[total + 3] = value
+    if math.isfinite(diff):
+        var = state[total + 2]
+        if not var >= 0.0:
+            var = prior_var
+        half_sq = min(0.5 * diff * diff, NOISE_CLIP * var) / NOISE_CLIP_MEAN
+        lam = par[NOISE_FORGETTING]
+        state[total] = lam * state[total] + half_sq
+        state[total + 1] = lam * state[total + 1] + 1.0
+    weight = prior + state[total + 1]
+    var = float((prior * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
+    state[total + 2] = var
+    return var
+
+
+def stuck_torque(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
+    """Advance the repeat runs of the torque, wheel-speed and body-speed channels; True if stuck."""
+    stuck = False
+    n = par[STUCK_SAMPLES]
+    for i, v in enumerate((v0, v1, v2)):
+        run = state[STUCK_RUN + i] + 1.0 if v == state[STUCK_LAST + i] else 0.0
+        state[STUCK_RUN + i] = run
+        state[STUCK_LAST + i] = v
+        if n > 0.0 and run >= n:
+            stuck = True
+    return stuck
+
+
+def load_factor(par: FloatArray, amp_static: float, load: float) -> float:
+    """Return ``A(W) / A(W_0)`` at the soil of the static-load amplitude ``amp_static``.
+
+    Eq. 2 and 3: ``A(W) = C1 (1 - exp(-C2 Bn_0 W_0 / W))``; a heavier wheel has a
+    smaller Bn and amplitude. Before the first estimate, at
+    :data:`AMPLITUDE_GUESS`.
+    """
+    c1 = par[C1]
+    c2 = par[C2]
+    amp = amp_static if 0.0 < amp_static < c1 else AMPLITUDE_GUESS
+    bn0 = -math.log1p(-amp / c1) / c2
+    bn0 = min(bn0, par[BN_MAX])
+    return -math.expm1(-c2 * bn0 * par[STATIC_LOAD] / load) / -math.expm1(-c2 * bn0)
+
+
+def ln_rci_of_amplitude(par: FloatArray, amp: float, load: float) -> float:
+    """Ln RCI of an amplitude A at the load W [kN]: eq. 3 inverted, capped at ``bn_max``, eq. 2."""
+    c1 = par[C1]
+    bn = par[BN_MAX] if amp >= c1 else -math.log1p(-amp / c1) / par[C2]
+    bn = min(bn, par[BN_MAX])
+    if not bn > 0.0:
+        return math.nan
+    return math.log(bn * load / par[BN_PER_RCI])
+
+
+def fold_torque(
+    state: FloatArray,
+    par: FloatArray,
+    y: float,
+    g: float,
+    g2: float,
+    var_e: float,
+    dt: float,
+) -> bool:
+    """Fold one sample of ``y - C4 = A g`` into the filter; return True when it was accepted.
+
+    A scalar Kalman filter of A on a random walk: between samples the variance
+    of A grows by ``(walk A)^2 dt`` (``torque_walk_per_sqrt_s``: how fast the
+    soil may change), which discounts the information by ``1 / (1 + q I)``, a
+    forgetting factor that forgets little when little is known; then the sample
+    adds ``g2 / var_e`` to the information with the bias-compensated regressor
+    (``g``, ``g2``: unbiased g(S) and g(S)^2 of the slip reading; ``var_e`` the
+    variance of its residual from the torque, inertia and slip noise, 0 for a
+    sample that only waits). So a cruise on firm soil, whose slip is within its
+    noise and says little, does not wipe out what an acceleration said. The
+    variance of A is the sandwich ``scale INFO_RAW / INFO^2`` (``INFO_RAW`` sums
+    the uncompensated ``g^2``), with the running innovation scale. The innovation
+    against the current A, normalised by its variance, is tested against
+    ``outlier_sigma^2`` times the scale once the filter has warmed up;
+    ``change_samples`` rejections in a row restart it.
+    """
+    lam_s = par[SCALE_FORGETTING]
+    theta = state[THETA]
+    info = state[INFO]
+    raw = state[INFO_RAW]
+    if info > 0.0 and theta > 0.0 and dt > 0.0:
+        walk = par[WALK] * theta
+        f = 1.0 / (1.0 + walk * walk * dt * info)
+        info *= f
+        raw *= f
+    scale = state[SCALE_SUM] / state[SCALE_COUNT]
+    accept = var_e > 0.0
+    tested = False
+    q = 0.0
+    if accept and state[ACCEPTED] >= par[WARMUP] and theta > 0.0 and info > 0.0:
+        e = y - theta * g
+        q = e * e / (var_e + g * g * scale * raw / (info * info))
+        tested = True
+        accept = q <= par[OUTLIER2] * scale
+        if accept:
+            state[REJECTS] = 0.0
+        else:
+            state[REJECTS] += 1.0
+            if state[REJECTS] >= par[CHANGE_RUN]:  # the terrain changed: start afresh
+                reset_filter(state)
+                theta = math.nan
+                info = raw = 0.0
+                accept = True
+                tested = False
+    if tested and accept:
+        state[SCALE_SUM] = lam_s * state[SCALE_SUM] + q
+        state[SCALE_COUNT] = lam_s * state[SCALE_COUNT] + 1.0
+    else:
+        state[SCALE_SUM] = lam_s * state[SCALE_SUM]
+        state[SCALE_COUNT] = lam_s * state[SCALE_COUNT]
+    if accept:
+        d = g2 / var_e
+        new_info = info + d
+        if new_info > 0.0:
+            prior = info * theta if info > 0.0 else 0.0
+            theta = (prior + g * y / var_e) / new_info
+            info = new_info
+            raw += g * g / var_e
+        state[ACCEPTED] += 1.0
+    state[THETA] = theta
+    state[INFO] = info
+    state[INFO_RAW] = raw
+    scale = state[SCALE_SUM] / state[SCALE_COUNT]
+    sd = math.sqrt(scale * raw) / info if info > 0.0 else math.nan
+    state[AMP_SD] = sd
+    if theta > 0.0 and theta >= par[MIN_SNR] * sd:
+        half = par[Z_CONF] * sd
+        load0 = par[STATIC_LOAD]
+        mid = ln_rci_of_amplitude(par, theta, load0)
+        lo = ln_rci_of_amplitude(par, theta - half, load0)
+        hi = ln_rci_of_amplitude(par, theta + half, load0)
+        # the larger half-width of the (asymmetric) interval, in standard deviations
+        state[HOLD_LN_RCI] = mid
+        state[HOLD_SIGMA] = max(mid - lo, hi - mid) / par[Z_CONF]
+    return accept
+
+
+def advance_torque(
+    t: float,
+    torque: float,
+    v: float,
+    om: float,
+    s_in: float,
+    w_in: float,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+) -> tuple[int, bool, bool, bool, float, float, float]:
+    """Fold in one sample (steps 1-5 of the module docstring).
+
+    Returns
+    -------
+    tuple
+        ``(reason code, valid, used, mismatch, slip, x, load)`` as
+        :func:`terratrac.estimation._step.advance`: ``x`` is the sample's own
+        ln RCI (its y alone against the current offset), NaN where it has none.
+    """
+    code = OK
+    reset = False
+    t_last = state[T_LAST]
+    dt_step = 0.0
+    if not math.isfinite(t):
+        code = TIME_INVALID
+    elif t <= t_last:
+        code = TIME_NOT_INCREASING
+    else:
+        reset = t - t_last > par[GAP_RESET_S] and t_last > -math.inf
+        if t_last > -math.inf:
+            dt_step = t - t_last
+        state[T_LAST] = t
+    if reset:
+        reset_filter(state)
+    radius = par[RADIUS]
+    denom = math.nan
+    if mode & SLIP_GIVEN:
+        s = s_in
+        finite = math.isfinite(s) and math.isfinite(torque)
+        sig_s = par[SLIP_NOISE]
+        reading = s
+    else:
+        s = slip_ratio_scalar(v, om, radius, par[STANDSTILL_SPEED])  # eq. 1
+        finite = math.isfinite(v) and math.isfinite(om) and math.isfinite(torque)
+        denom = max(abs(v), abs(om * radius))
+        sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
+        reading = om * radius - v
+    stuck = stuck_torque(state, par, torque, om, v if not mode & SLIP_GIVEN else s)
+    # wheel angular acceleration: backward difference of the wheel speed
+    acc = 0.0
+    var_acc = 0.0
+    if mode & SPEED_GIVEN:
+        dt = t - state[OM_T]
+        acc = (om - state[OM_PREV]) / dt if dt > 0.0 else math.nan
+        if code == OK and math.isfinite(om):
+            state[OM_PREV] = om
+            state[OM_T] = t
+        sw = par[WHEEL_SPEED_NOISE]
+        var_acc = 2.0 * sw * sw / (dt * dt) if dt > 0.0 else math.inf
+        if not math.isfinite(acc):  # the first sample, or after a fault: no inertia term
+            acc = 0.0
+            var_acc = math.inf
+    var_t = par[TORQUE_NOISE] * par[TORQUE_NOISE]
+    if par[LEARN_NOISE] > 0.0 and code == OK:
+        prior_sd = par[SLIP_NOISE] if mode & SLIP_GIVEN else par[SPEED_NOISE]
+        sd = math.sqrt(diff_variance(state, par, NS_SUM, reading, prior_sd * prior_sd))
+        sig_s = sd if mode & SLIP_GIVEN else (sd / denom if denom > 0.0 else math.inf)
+        var_t = diff_variance(state, par, NT_SUM, torque, var_t)
+    load = par[STATIC_LOAD]
+    load_ok = True
+    if mode & LOAD_GIVEN:
+        load_ok = math.isfinite(w_in) and w_in > 0.0
+        if load_ok:
+            load = w_in
+    if code == OK:
+        if not finite:
+            code = INPUT_NONFINITE
+        elif math.isnan(s):
+            code = SLIP_OUT_OF_RANGE if denom >= par[STANDSTILL_SPEED] else STANDSTILL
+        elif s > 1.0 or s < -1.0:
+            code = SLIP_OUT_OF_RANGE
+        elif s < -par[GATE_SIGMA] * sig_s or torque <= 0.0:
+            code = BRAKING
+        elif not load_ok:
+            code = LOAD_INVALID
+        elif stuck:
+            code = STUCK_SENSOR
+    x = math.nan
+    y = g = g2 = var_e = 0.0
+    if code == OK:
+        inertia = par[INERTIA]
+        force = radius * 1000.0 * load  # r W [N m]
+        if not math.isfinite(var_acc):  # no usable derivative: its term is the unknown
+            var_acc = 0.0
+        y = (torque - inertia * acc) / force - par[C4]  # eq. 16 and 3: GT/W - C4
+        var_y = (var_t + inertia * inertia * var_acc) / (force * force)
+        c3 = par[C3]
+        cs = c3 * sig_s
+        e1 = math.exp(-c3 * s - 0.5 * cs * cs)
+        g = 1.0 - e1
+        g2 = 1.0 - 2.0 * e1 + math.exp(-2.0 * c3 * s - 2.0 * cs * cs)
+        # A at this wheel's load relative to A at the static load, at the current estimate
+        # (eq. 2: Bn = k RCI / W), so that the filter estimates one soil, A at the static load
+        rho = load_factor(par, state[THETA], load)
+        amp = state[THETA] * rho
+        if not amp > 0.0:
+            amp = AMPLITUDE_GUESS
+        slope = amp * c3 * math.exp(-c3 * s)  # d(A g)/dS
+        var_e = var_y + slope * slope * sig_s * sig_s
+        if g > 0.0:
+            x = ln_rci_of_amplitude(par, y / g, load)
+        g2 = g2 * rho * rho
+        g = g * rho
+        # The slip's noise makes g(S) a noisy regressor; its correction is exact only for
+        # the noise the step assumes, and where g(S) is within its noise a small error in
+        # that noise biases A without bound. Such samples are left out, chosen on the g
+        # that the *torque* predicts (not on the noisy slip): g_t / (1 - g_t) >= k C3 sigma_S,
+        # the slip noise in g at most 1/k of g.
+        g_t = y / amp
+        if not (g_t < 1.0 and g_t >= par[SLIP_SNR] * c3 * (1.0 - g_t) * sig_s):
+            code = SINKAGE_BELOW_NOISE
+    if code != OK:
+        var_e = 0.0  # the sample only waits
+    accept = fold_torque(state, par, y, g, g2, var_e, dt_step)
+    used = code == OK
+    if used and not accept:
+        code = OUTLIER
+    if code == OK and reset:
+        code = GAP_RESET
+    valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
+    if code == OK and not valid:
+        code = WARMING_UP
+    mismatch = valid and state[SCALE_SUM] > par[MISMATCH_SCALE] * state[SCALE_COUNT]
+    return code, valid, used, mismatch, s, x, load
+
+
+def output_sigma_torque(state: FloatArray, par: FloatArray) -> float:
+    """The output's sigma of ln RCI: the held sigma and the model discrepancy in quadrature."""
+    sigma = state[HOLD_SIGMA]
+    return math.sqrt(sigma * sigma + par[DISCREPANCY2])
+
+
+def step_torque(
+    t: float,
+    torque: float,
+    v: float,
+    om: float,
+    s_in: float,
+    w_in: float,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+    out_par: FloatArray,
+    out: FloatArray,
+) -> tuple[int, bool, bool, bool]:
+    """Fold in one sample and write the estimate after it (the streaming face).
+
+    ``out_par`` is the sinkage route's settings record
+    (:func:`terratrac.estimation.estimator._settings`) whose output stage
+    :func:`terratrac.estimation._step.emit` writes ``out``.
+    """
+    code, valid, used, mismatch, s, x, load = advance_torque(
+        t, torque, v, om, s_in, w_in, mode, state, par
+    )
+    _step.emit(
+        out_par, t, s, x, load, valid, state[HOLD_LN_RCI], output_sigma_torque(state, par), out
+    )
+    out[_step.O_GAP] = math.nan
+    return code, valid, used, mismatch
+
+
+def run_torque(
+    t: FloatArray,
+    torque: FloatArray,
+    v: FloatArray,
+    om: FloatArray,
+    s: FloatArray,
+    w: FloatArray,
+    mode: int,
+    state: FloatArray,
+    par: FloatArray,
+    out: FloatArray,
+    valid: NDArray[np.bool_],
+    used: NDArray[np.bool_],
+    code: NDArray[np.int8],
+    mismatch: NDArray[np.bool_],
+) -> None:
+    """Run :func:`advance_torque` over a chunk, leaving what ``emit_many`` needs in ``out``.
+
+    The layout of :func:`terratrac.estimation._step.run`: ``v``, ``om``, ``s``
+    and ``w`` have one value per sample or one for all (not given).
+    """
+    n = t.size
+    dv = 1 if v.size == n else 0
+    dom = 1 if om.size == n else 0
+    ds = 1 if s.size == n else 0
+    dw = 1 if w.size == n else 0
+    for i in range(n):
+        c, ok, u, mm, s_i, x_i, load = advance_torque(
+            t[i], torque[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
+        )
+        code[i] = c
+        valid[i] = ok
+        used[i] = u
+        mismatch[i] = mm
+        out[_step.O_GAP, i] = math.nan
+        out[_step.O_TIME, i] = t[i]
+        out[_step.O_SLIP, i] = s_i
+        out[_step.O_RCI_RAW, i] = x_i
+        out[_step.O_BN, i] = load
+        out[_step.O_RCI, i] = state[HOLD_LN_RCI]
+        out[_step.O_RCI_LO, i] = output_sigma_torque(state, par)
+
+
+TorqueStepFunction = Callable[
+    [float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray, FloatArray],
+    tuple[int, bool, bool, bool],
+]
+TorqueRunFunction = Callable[..., None]
+
+_COMPILED: dict[str, Callable[..., object]] = {}
+
+_HELPERS = (
+    slip_ratio_scalar,
+    reset_filter,
+    diff_variance,
+    stuck_torque,
+    load_factor,
+    ln_rci_of_amplitude,
+    fold_torque,
+    advance_torque,
+    output_sigma_torque,
+)
+"""The plain functions the torque kernels call (the output stage's come from ``_step``)."""
+
+
+def _compile(name: str) -> Callable[..., object]:
+    compiled = _COMPILED.get(name)
+    if compiled is not None:
+        return compiled
+    nb = importlib.import_module("numba.core.types")
+    _step.register_jitable_once((*_step.HELPERS, *_HELPERS))
+    f8, i8, b1 = nb.float64, nb.int64, nb.boolean
+    vec = nb.Array(f8, 1, "C")
+    vec_ro = nb.Array(f8, 1, "C", readonly=True)
+    if name == "step":
+        signature = nb.Tuple((i8, b1, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec, vec)
+        fn: Callable[..., object] = step_torque
+    else:
+        signature = nb.void(
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            vec_ro,
+            i8,
+            vec,
+            vec,
+            nb.Array(f8, 2, "A"),
+            nb.Array(b1, 1, "C"),
+            nb.Array(b1, 1, "C"),
+            nb.Array(nb.int8, 1, "C"),
+            nb.Array(b1, 1, "C"),
+        )
+        fn = run_torque
+    helpers = (*_step.HELPERS, *_HELPERS)
+    _COMPILED[name] = compile_cached(fn, signature, helpers)
+    return _COMPILED[name]
+
+
+def step_kernel() -> TorqueStepFunction:
+    """Return :func:`step_torque`, compiled on the first call."""
+    return cast(TorqueStepFunction, _compile("step"))
+
+
+def run_kernel() -> TorqueRunFunction:
+    """Return :func:`run_torque`, compiled on the first call."""
+    return cast(TorqueRunFunction, _compile("run"))
