@@ -142,7 +142,7 @@ def wheel_layout(names: list[str] | tuple[str, ...]) -> WheelLayout:
 
 
 def needs_drive_estimator(layout: WheelLayout) -> bool:
-    """True unless the log is the one-wheel sinkage log of the paper (the classic estimate)."""
+    """Return True unless the log is the paper's one-wheel sinkage log (the classic estimate)."""
     return set(layout) != {None} or "torque" in layout[None][0]
 
 

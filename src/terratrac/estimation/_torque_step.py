@@ -441,10 +441,16 @@ def advance_torque(
         g2 = 1.0 - 2.0 * e1 + math.exp(-2.0 * c3 * s - 2.0 * cs * cs)
         # A at this wheel's load relative to A at the static load, at the current estimate
         # (eq. 2: Bn = k RCI / W), so that the filter estimates one soil, A at the static load
-        rho = load_factor(par, state[THETA], load)
-        amp = state[THETA] * rho
-        if not amp > 0.0:
+        # the amplitude the weights and the sample choice use: the estimate once it is
+        # clear of its noise (min_snr), else the guess (a first sample alone can be wild)
+        # (and never above C1, the amplitude's bound: a wild estimate must not starve
+        # the filter of the samples that would correct it)
+        amp = state[THETA]
+        if not (amp > 0.0 and amp >= par[MIN_SNR] * state[AMP_SD]):
             amp = AMPLITUDE_GUESS
+        amp = min(amp, par[C1])
+        rho = load_factor(par, amp, load)
+        amp *= rho
         slope = amp * c3 * math.exp(-c3 * s)  # d(A g)/dS
         var_e = var_y + slope * slope * sig_s * sig_s
         if g > 0.0:
@@ -475,7 +481,7 @@ def advance_torque(
 
 
 def output_sigma_torque(state: FloatArray, par: FloatArray) -> float:
-    """The output's sigma of ln RCI: the held sigma and the model discrepancy in quadrature."""
+    """Return the output's sigma of ln RCI: the held sigma and the model discrepancy."""
     sigma = state[HOLD_SIGMA]
     return math.sqrt(sigma * sigma + par[DISCREPANCY2])
 

@@ -1,6 +1,7 @@
 """One soil estimate from every wheel and both routes, and the envelope of every wheel.
 
-A robot may log every wheel (``wheel_speed_radps_fl``, ...; :data:`~terratrac.models.axle.WHEEL_POSITIONS`)
+A robot may log every wheel (``wheel_speed_radps_fl``, ...;
+:data:`~terratrac.models.axle.WHEEL_POSITIONS`)
 and read the soil two ways at each: the **sinkage route** (a laser's sinkage,
 eq. 8-9, :class:`~terratrac.estimation.estimator.OnlineEstimator`) and the
 **torque route** (the wheel's torque balance, eq. 16 and 3,
@@ -69,7 +70,7 @@ ROUTES: tuple[Route, Route] = ("sinkage", "torque")
 """The two routes to the soil."""
 
 ROUTE_LABELS: tuple[str, ...] = ("none", "sinkage", "torque", "both")
-"""The categories of the ``route`` column, by code: bit 1 the sinkage route, bit 2 the torque route."""
+"""The categories of the ``route`` column, by code (bit 1: sinkage route, bit 2: torque route)."""
 
 MIN_LOAD_FRACTION = 0.05
 """A load from the load transfer is clamped below at this fraction of the static load
@@ -146,7 +147,7 @@ class WheelSignals:
     wheel_load_kn: ArrayLike | None = None
 
     def routes(self) -> tuple[Route, ...]:
-        """The routes these signals feed (a route needs its sensor and a slip)."""
+        """Return the routes these signals feed (a route needs its sensor and a slip)."""
         has_slip = self.slip is not None or self.wheel_speed_radps is not None
         found: list[Route] = []
         if has_slip and self.sinkage_m is not None:
@@ -232,7 +233,7 @@ class DriveEstimator:
         return tuple((c.position, c.route) for c in self._components)
 
     def columns(self) -> tuple[str, ...]:
-        """The column names of the tables :meth:`update_many` returns, in order."""
+        """Return the column names of the tables :meth:`update_many` returns, in order."""
         names = [*_ESTIMATE_NAMES, *FUSION_COLUMNS]
         if not self.one_wheel:
             for position in WHEEL_POSITIONS:
@@ -269,7 +270,7 @@ class DriveEstimator:
         pitch_deg: FloatArray,
         body_speed_mps: FloatArray,
     ) -> FloatArray:
-        """Loads of one front and one rear wheel [kN] (eq. 12-13), shape ``(n, 2)``.
+        """Return the loads of one front and one rear wheel [kN] (eq. 12-13), shape ``(n, 2)``.
 
         Parameters
         ----------
@@ -381,7 +382,7 @@ class DriveEstimator:
             assert isinstance(c.estimator, OnlineEstimator)
             rec = c.estimator.advance_many(
                 t,
-                as_float(sig.sinkage_m),
+                _given(sig.sinkage_m),
                 body_speed_mps=v,
                 wheel_speed_radps=sig.wheel_speed_radps,
                 slip=sig.slip,
@@ -391,7 +392,7 @@ class DriveEstimator:
             assert isinstance(c.estimator, TorqueEstimator)
             rec = c.estimator.advance_many(
                 t,
-                as_float(sig.wheel_torque_nm),
+                _given(sig.wheel_torque_nm),
                 body_speed_mps=v,
                 wheel_speed_radps=sig.wheel_speed_radps,
                 slip=sig.slip,
@@ -400,7 +401,7 @@ class DriveEstimator:
         return rec
 
     def _fresh(self, c: _Component, t: FloatArray, rec: RouteRecursion) -> NDArray[np.bool_]:
-        """Samples at which a component's estimate may enter the fusion (valid, recently read)."""
+        """Return where a component's estimate may enter the fusion (valid, recently read)."""
         used_t = np.where(rec.used, t, -np.inf)
         last = np.maximum.accumulate(np.concatenate([[c.last_used_s], used_t]))[1:]
         if last.size:
@@ -482,7 +483,7 @@ class DriveEstimator:
         route_var: Mapping[Route, FloatArray],
         route_ok: Mapping[Route, NDArray[np.bool_]],
     ) -> tuple[FloatArray, FloatArray, NDArray[np.intp], FloatArray, FloatArray, NDArray[np.bool_]]:
-        """Combine the two routes: ``(ln RCI, variance, route code, torque weight, gap, disagree)``."""
+        """Combine the two routes: ``(ln RCI, variance, route, torque weight, gap, disagree)``."""
         cfg = self.config
         none = np.zeros(n, dtype=bool)
         s_ok = route_ok.get("sinkage", none)
@@ -512,7 +513,7 @@ class DriveEstimator:
     def _reasons(
         self, recs: list[RouteRecursion], valid: NDArray[np.bool_], used: NDArray[np.bool_]
     ) -> NDArray[np.int8]:
-        """``ok`` where a component used the sample and the answer is valid; else the first's reason."""
+        """Return ``ok`` where a component used the sample and the answer is valid, else a reason."""
         reason = recs[0].code.copy()
         for r in recs[1:]:
             # a component that is warming up or used the sample says more than a fault of another
@@ -532,7 +533,7 @@ class DriveEstimator:
         load: FloatArray | None,
         first: FloatArray,
     ) -> dict[str, np.ndarray]:
-        """The one-wheel columns at ``load`` (None: the static load) from ln RCI and its variance."""
+        """Return the one-wheel columns at ``load`` (None: static) from ln RCI and its variance."""
         n = t.size
         out = np.empty((_step.N_OUTPUTS, n))
         out[_step.O_TIME] = t
@@ -579,6 +580,14 @@ class DriveEstimator:
             for q in AXLE_OUTPUTS:
                 mean = np.mean([cols[wheel_output_column(q, p)] for p in positions], axis=0)
                 cols[axle_output_column(q, axle)] = per_axle * mean
+
+
+def _given(values: ArrayLike | None) -> FloatArray:
+    """Return a column a component needs (it exists by construction) as float64."""
+    if values is None:  # pragma: no cover - a component exists only for given signals
+        msg = "a route's sensor column is missing"
+        raise ValueError(msg)
+    return as_float(values)
 
 
 _ESTIMATE_NAMES: tuple[str, ...] = (*_FLOAT_COLUMNS, "valid", "used", "model_mismatch", "reason")

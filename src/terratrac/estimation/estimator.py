@@ -835,12 +835,14 @@ class RouteRecursion:
     @property
     def ln_rci(self) -> FloatArray:
         """The held ln RCI per sample (NaN before the first estimate)."""
-        return self.out[_step.O_RCI]
+        row: FloatArray = self.out[_step.O_RCI]
+        return row
 
     @property
     def sigma(self) -> FloatArray:
         """The output's sigma of ln RCI per sample."""
-        return self.out[_step.O_RCI_LO]
+        row: FloatArray = self.out[_step.O_RCI_LO]
+        return row
 
     def table(
         self, out_settings: FloatArray, peak: _step.PeakFunction, braking: _step.PeakFunction

@@ -3,10 +3,11 @@
 Every field robot knows its wheel speeds and its motor torques (or currents).
 The wheel's torque balance (eq. 16, physical form), ``J domega/dt = T - r GT W``,
 turns each sample into a measured gross traction ratio
-``GT/W = (T - J domega/dt) / (r W)`` (:func:`~terratrac.models.torque.gross_traction_ratio_from_torque`),
-a point on the curve of eq. 3, ``GT/W = A g(S) + C4``; a forgotten weighted
-least-squares fit of the amplitude A (and of the offset b around C4, which
-absorbs a torque or current-sensor offset) gives Bn through
+``GT/W = (T - J domega/dt) / (r W)``
+(:func:`~terratrac.models.torque.gross_traction_ratio_from_torque`), a point on
+the curve of eq. 3, ``GT/W = A g(S) + C4``. A scalar Kalman filter of the
+amplitude A (at the robot's static load; a sample at another load is scaled by
+eq. 2 and 3) gives Bn through
 :func:`~terratrac.models.torque.mobility_number_of_amplitude`, and the soil's
 RCI through eq. 2. The recursion is :mod:`terratrac.estimation._torque_step`;
 its output half (RCI, Bn, the peak of eq. 5 and the envelope of eq. 17, with
@@ -17,12 +18,12 @@ same :class:`~terratrac.estimation.estimator.Estimate` and
 
 What the torque route needs that the sinkage route does not: the wheel's inertia
 J (``Robot.wheel_inertia_kgm2``) and a torque that is the wheel's (a motor
-current times the torque constant and the gear ratio: the caller converts it
-with :func:`terratrac.models.motor.wheel_torque_from_current_nm`). What it does
-not need: any sinkage. The route's weak spot is firm soil: the amplitude
-saturates (A within 0.5 % of C1 beyond Bn = 50 with the bias-ply set), so its
-interval of Bn is wide there, while the peak of eq. 5, for the same reason,
-depends little on Bn.
+current times the torque constant and the gear ratio). What it does not need:
+any sinkage. Its weak spots: firm soil, where the amplitude saturates (A within
+0.5 % of C1 beyond Bn = 50 with the bias-ply set) so that its interval of Bn is
+wide, while the peak of eq. 5, for the same reason, depends little on Bn; and a
+slip within its noise (a cruise on firm soil), whose samples it leaves out
+(``torque_slip_snr``) and holds what the last acceleration said.
 """
 
 from __future__ import annotations

@@ -80,7 +80,7 @@ def gross_traction_ratio_from_torque(
 
 
 def slip_shape(slip: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> FloatOrArray:
-    r"""The slip shape of the gross traction, ``g(S) = sgn(S)(1 - e^{-C3 |S|})`` (eq. 3).
+    r"""Return the slip shape of the gross traction, ``g(S) = sgn(S)(1 - e^{-C3 |S|})`` (eq. 3).
 
     Parameters
     ----------
@@ -139,7 +139,7 @@ def slip_shape_moments(
 
 
 def traction_amplitude(bn: ArrayLike, coefficients: BrixiusCoefficients = BIAS_PLY) -> FloatOrArray:
-    r"""The amplitude of the gross traction of eq. 3, ``A = C1 (1 - e^{-C2 Bn})``.
+    r"""Return the amplitude of the gross traction of eq. 3, ``A = C1 (1 - e^{-C2 Bn})``.
 
     Parameters
     ----------
