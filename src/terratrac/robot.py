@@ -201,10 +201,21 @@ class Robot:
     max_wheel_speed_radps
         Top speed of one wheel's drive [rad/s]; the motoring torque fades to 0
         over the last 5 % below it.
+    motor_torque_constant_nm_per_a
+        Torque constant k_t of one wheel's motor at its shaft [N m/A]; None:
+        unknown, and then a log's ``motor_current_a`` cannot be used (nor
+        simulated). The wheel torque is k_t G I
+        (:func:`terratrac.models.motor.wheel_torque_from_current_nm`).
+    gear_ratio
+        Gear ratio G of one wheel's drive [-]: motor turns per wheel turn
+        (1: a direct drive).
 
     The default drive (900 N m, 6 kW, 30 rad/s per wheel: 24 kW, 3.6 kN of
     tractive force and 10.5 m/s top speed for the 1-ton robot) is that of a
-    plausible electric UGV of this size: base speed 6.7 rad/s (2.3 m/s).
+    plausible electric UGV of this size: base speed 6.7 rad/s (2.3 m/s). The
+    ``default`` preset gives it a motor of k_t = 0.5 N m/A behind a 12:1 gearbox
+    (6 N m/A at the wheel: the peak torque of 900 N m takes 150 A); the class's
+    own defaults know no torque constant (None) and a direct drive (G = 1).
     """
 
     config_error: ClassVar[type[ConfigError]] = RobotError
@@ -225,6 +236,8 @@ class Robot:
     max_wheel_torque_nm: Annotated[float, Positive, Unit("N m")] = 900.0
     max_wheel_power_w: Annotated[float, Positive, Unit("W")] = 6000.0
     max_wheel_speed_radps: Annotated[float, Positive, Unit("rad/s")] = 30.0
+    motor_torque_constant_nm_per_a: Annotated[float | None, Positive, Unit("N m/A")] = None
+    gear_ratio: Annotated[float, Positive, Unit("-")] = 1.0
 
     def __post_init__(self) -> None:
         validate(self)

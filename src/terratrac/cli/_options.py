@@ -289,6 +289,7 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
 # -- scenario ------------------------------------------------------------------
 def scenario_flags() -> FlagTable:
     """Return the scenario overrides: flag, key path in a scenario TOML file, type, help."""
+    from terratrac.simulation.scenario import LogWheels
     from terratrac.simulation.sensors import NoiseMode
 
     return FlagTable(
@@ -303,6 +304,21 @@ def scenario_flags() -> FlagTable:
                 str,
                 "noise on slip and sinkage (paper) or on speeds and sinkage (sensor)",
                 choices=typing.get_args(NoiseMode),
+            ),
+            Flag(
+                "--log-torque",
+                "log_torque",
+                bool,
+                "log each wheel's measured torque and, when the robot has a motor torque "
+                "constant, its motor current",
+            ),
+            Flag(
+                "--log-wheels",
+                "log_wheels",
+                str,
+                "log the measured wheel (one, unsuffixed columns) or the four wheels "
+                "(all: <quantity>_fl, _fr, _rl, _rr)",
+                choices=typing.get_args(LogWheels),
             ),
         )
     )
@@ -322,12 +338,11 @@ def add_scenario_options(parser: argparse.ArgumentParser) -> None:
         help=f"scenario preset ({', '.join(names)}) or a scenario .toml file",
     )
     for flag in scenario_flags().flags:
-        group.add_argument(
-            flag.flag,
-            type=flag.parse,
-            choices=flag.choices,
-            help=f"{flag.help} (default: the scenario's)",
-        )
+        helptext = f"{flag.help} (default: the scenario's)"
+        if flag.parse is bool:  # a switch: given sets the field to true, absent keeps it
+            group.add_argument(flag.flag, action="store_const", const=True, help=helptext)
+            continue
+        group.add_argument(flag.flag, type=flag.parse, choices=flag.choices, help=helptext)
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -345,7 +360,11 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     scenario = load_scenario(args.terrain)
     try:
         return scenario.with_overrides(
-            duration_s=args.duration_s, seed=args.seed, noise_mode=args.noise
+            duration_s=args.duration_s,
+            seed=args.seed,
+            noise_mode=args.noise,
+            log_torque=args.log_torque,
+            log_wheels=args.log_wheels,
         )
     except ValueError as exc:  # InputError, ConfigError
         raise scenario_flags().error(exc, args) from None

@@ -24,7 +24,9 @@ EXAMPLE = (
     "terratrac simulate --terrain sandy --duration-s 20 --seed 1 --out run.csv --plot run.png\n"
     "  terratrac estimate run.csv --out est.csv\n"
     "  terratrac simulate --terrain coast.toml --out coast.csv --json"
-    "   # open loop: initial_speed_mps + [torque_profile]"
+    "   # open loop: initial_speed_mps + [torque_profile]\n"
+    "  terratrac simulate --terrain sandy --noise sensor --log-torque --log-wheels all "
+    "--out four.csv   # fl, fr, rl, rr with torque and current"
 )
 
 DEFAULT_CONTROLLER: ControllerKind = "velocity"

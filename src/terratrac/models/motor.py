@@ -1,4 +1,4 @@
-"""Torque-speed envelope of a wheel's electric drive (not in the paper).
+"""Torque-speed envelope and torque constant of a wheel's electric drive (not in the paper).
 
 A traction motor delivers its peak torque up to the base speed
 ``omega_b = P / T_peak``, then constant power ``P`` (torque ``P / |omega|``), and
@@ -11,6 +11,14 @@ speed can still be held back.
 
 All values are per wheel: torque [N m] at the wheel (after any gearbox), wheel
 speed [rad/s], power [W].
+
+The motor's current I [A] gives the wheel torque through the torque constant
+k_t of the motor [N m/A] (at the motor shaft) and the gear ratio G (motor turns
+per wheel turn): T = k_t G I (:func:`wheel_torque_from_current_nm`; friction and
+gearbox losses are not modelled, so this is the ideal drive), and back
+(:func:`motor_current_a`). A robot logs the current where it has no torque
+sensor; ``Robot.motor_torque_constant_nm_per_a`` and ``Robot.gear_ratio`` hold
+k_t and G.
 """
 
 from __future__ import annotations
@@ -29,7 +37,9 @@ __all__ = [
     "FADE_FRACTION",
     "limited_torque_nm",
     "limited_torque_scalar",
+    "motor_current_a",
     "torque_limit_nm",
+    "wheel_torque_from_current_nm",
 ]
 
 
@@ -171,3 +181,71 @@ def limited_torque_scalar(
     if command_nm < -cap:
         return -cap, -dcap * sign_w
     return command_nm, 0.0
+
+
+def wheel_torque_from_current_nm(
+    current_a: ArrayLike, torque_constant_nm_per_a: float, gear_ratio: float
+) -> FloatOrArray:
+    r"""Wheel torque of a motor current through an ideal drive [N m].
+
+    .. math:: T = k_t \, G \, I
+
+    Parameters
+    ----------
+    current_a
+        Motor current I [A] (signed: negative brakes).
+    torque_constant_nm_per_a
+        Torque constant k_t of the motor at its shaft [N m/A], > 0.
+    gear_ratio
+        Gear ratio G [-]: motor turns per wheel turn, > 0.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Torque at the wheel T [N m]; NaN where the current is NaN, and
+        everywhere if k_t or G is not positive.
+
+    Examples
+    --------
+    >>> float(wheel_torque_from_current_nm(150.0, 0.5, 12.0))  # the default robot's peak
+    900.0
+    """
+    current = as_float(current_a)
+    if not (torque_constant_nm_per_a > 0.0 and gear_ratio > 0.0):
+        return unwrap(np.full_like(current, np.nan))
+    return unwrap(torque_constant_nm_per_a * gear_ratio * current)
+
+
+def motor_current_a(
+    torque_nm: ArrayLike, torque_constant_nm_per_a: float, gear_ratio: float
+) -> FloatOrArray:
+    r"""Motor current that gives a wheel torque through an ideal drive [A].
+
+    .. math:: I = \frac{T}{k_t \, G}
+
+    The inverse of :func:`wheel_torque_from_current_nm`.
+
+    Parameters
+    ----------
+    torque_nm
+        Torque at the wheel T [N m].
+    torque_constant_nm_per_a
+        Torque constant k_t of the motor at its shaft [N m/A], > 0.
+    gear_ratio
+        Gear ratio G [-]: motor turns per wheel turn, > 0.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Motor current I [A]; NaN where the torque is NaN, and everywhere if
+        k_t or G is not positive.
+
+    Examples
+    --------
+    >>> float(motor_current_a(900.0, 0.5, 12.0))
+    150.0
+    """
+    torque = as_float(torque_nm)
+    if not (torque_constant_nm_per_a > 0.0 and gear_ratio > 0.0):
+        return unwrap(np.full_like(torque, np.nan))
+    return unwrap(torque / (torque_constant_nm_per_a * gear_ratio))

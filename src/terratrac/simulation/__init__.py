@@ -19,6 +19,7 @@ from terratrac.simulation.dynamics import (
 )
 from terratrac.simulation.scenario import (
     ControllerGains,
+    LogWheels,
     Scenario,
     SimulationResult,
     load_scenario,
@@ -33,6 +34,7 @@ __all__ = [
     "Controller",
     "ControllerGains",
     "Evaluation",
+    "LogWheels",
     "LongitudinalModel",
     "Measurements",
     "NoiseModel",

@@ -32,7 +32,19 @@ speed is set so that its slip follows a programme. Here:
   drawbar pull DP and the torque T of B6;
 * **the sensors** are those of the simulator
   (:func:`terratrac.simulation.sensors.measure`, paper section IV-B), the
-  paper's noise mode by default.
+  paper's noise mode by default;
+* **the drive torque** (issue 11) is what the wheel's drive delivers to hold
+  the programme: the soil's torque of B6 plus the wheel's inertia,
+  :math:`T = T_{B6} + J\,d\omega/dt` (J the robot's ``wheel_inertia_kgm2``,
+  dω/dt by central differences of the true ω, :func:`numpy.gradient`): the
+  same balance :math:`J\,d\omega/dt = T - r\,GT\,W` as the simulator's
+  wheels, with the rigid wheel's GT W = T_B6 / r. The inertia adds at most
+  1.4 % (6.5 N m) to T_B6 on the default programme (Ding simulant). Its measured channel has the
+  sensors' torque noise, and, when the robot has a torque constant, a motor
+  current (:class:`~terratrac.simulation.sensors.NoiseModel`); they are drawn
+  after the other readings, so the other columns do not change. The log
+  carries them (``wheel_torque_nm``, ``motor_current_a`` and the truth
+  ``true_torque_nm``) with ``RigConfig.log_torque``; :class:`RigLog` always does.
 
 The truth columns follow :meth:`terratrac.simulation.SimulationResult.log_columns`:
 ``true_mu_peak`` is the Bekker wheel's largest drawbar-pull ratio DP/W over the
@@ -275,6 +287,10 @@ class RigConfig:
     seed
         Seed of the sensor noise (``default_rng(seed)``) and of the jitter
         (``default_rng([seed, JITTER_STREAM])``).
+    log_torque
+        Add the measured drive torque ``wheel_torque_nm``, the motor current
+        ``motor_current_a`` (when the robot has a torque constant) and the true
+        drive torque ``true_torque_nm`` to the log.
     """
 
     carriage_speed_mps: Annotated[float, Positive, Unit("m/s")] = CARRIAGE_SPEED_MPS
@@ -284,6 +300,7 @@ class RigConfig:
     programme: SlipProgramme = field(default_factory=SlipProgramme)
     noise: NoiseModel = field(default_factory=NoiseModel)
     seed: Annotated[int, Interval(0, None, closed="left")] = 0
+    log_torque: bool = False
 
     def __post_init__(self) -> None:
         validate(self)
@@ -301,7 +318,10 @@ class RigLog(Result):
         body_speed_mps, wheel_speed_radps, [slip], sinkage_m, wheel_load_kn,
         true_rci_kpa, true_mobility_number, true_mu_peak, true_slip_peak,
         true_slip, true_body_speed_mps`` (``slip``, the measured slip, in the
-        paper's noise mode only; the two RCI columns NaN).
+        paper's noise mode only; the two RCI columns NaN), with
+        ``RigConfig.log_torque`` also ``wheel_torque_nm`` and
+        ``motor_current_a`` after ``wheel_load_kn`` and ``true_torque_nm`` at
+        the end.
     soil
         The soil.
     load_kn
@@ -317,7 +337,14 @@ class RigLog(Result):
     drawbar_pull_n
         Drawbar pull DP [N] (B6).
     torque_nm
-        Driving torque T [N m] (B6).
+        Driving torque T [N m] (B6): the soil's torque on the wheel.
+    drive_torque_nm
+        Torque the drive delivers, T_B6 + J dω/dt [N m].
+    measured_torque_nm
+        The drive torque as its sensor reads it [N m] (``noise.torque_noise_nm``).
+    motor_current_a
+        The motor current as its sensor reads it [A] (noise, bias, quantum);
+        None when the robot has no torque constant.
     """
 
     columns: dict[str, FloatArray]
@@ -330,6 +357,9 @@ class RigLog(Result):
     entry_angle_rad: FloatArray
     drawbar_pull_n: FloatArray
     torque_nm: FloatArray
+    drive_torque_nm: FloatArray
+    measured_torque_nm: FloatArray
+    motor_current_a: FloatArray | None
 
     def log_columns(self) -> dict[str, FloatArray]:
         """Return the log columns, as ``SimulationResult.log_columns()`` does."""
@@ -427,6 +457,13 @@ def simulate_rig(
 
     body_speed_mps = np.full(count, rig.carriage_speed_mps)
     wheel_speed_radps = rig.carriage_speed_mps / (robot.radius_m * (1.0 - slip))  # eq. 1
+    soil_torque_nm = as_float(rim.torque_nm)
+    wheel_accel = (
+        np.gradient(wheel_speed_radps, time_s) if count > 1 else np.zeros(count)
+    )  # domega/dt [rad/s^2]
+    drive_torque_nm = (
+        soil_torque_nm + robot.wheel_inertia_kgm2 * wheel_accel
+    )  # J domega/dt = T - T_B6
     meas = measure(
         rig.noise,
         body_speed_mps=body_speed_mps,
@@ -434,7 +471,12 @@ def simulate_rig(
         slip=slip,
         sinkage_m=sinkage_m,
         seed=rig.seed,
+        torque_nm=drive_torque_nm,
+        torque_constant_nm_per_a=robot.motor_torque_constant_nm_per_a,
+        gear_ratio=robot.gear_ratio,
     )
+    measured_torque_nm = meas.wheel_torque_nm
+    assert measured_torque_nm is not None  # a torque was given
     columns: dict[str, FloatArray] = {
         "time_s": time_s,
         "body_speed_mps": meas.body_speed_mps,
@@ -444,12 +486,18 @@ def simulate_rig(
         columns["slip"] = meas.slip
     columns["sinkage_m"] = meas.sinkage_m
     columns["wheel_load_kn"] = np.full(count, load_kn)
+    if rig.log_torque:
+        columns["wheel_torque_nm"] = measured_torque_nm
+        if meas.motor_current_a is not None:
+            columns["motor_current_a"] = meas.motor_current_a
     columns["true_rci_kpa"] = np.full(count, math.nan)
     columns["true_mobility_number"] = np.full(count, math.nan)
     columns["true_mu_peak"] = np.full(count, peak.drawbar_pull_ratio_peak)
     columns["true_slip_peak"] = np.full(count, peak.slip_peak)
     columns["true_slip"] = slip
     columns["true_body_speed_mps"] = body_speed_mps.copy()
+    if rig.log_torque:
+        columns["true_torque_nm"] = drive_torque_nm
     return RigLog(
         columns=columns,
         soil=soil,
@@ -460,5 +508,8 @@ def simulate_rig(
         true_sinkage_m=sinkage_m,
         entry_angle_rad=theta1,
         drawbar_pull_n=as_float(rim.drawbar_pull_n),
-        torque_nm=as_float(rim.torque_nm),
+        torque_nm=soil_torque_nm,
+        drive_torque_nm=drive_torque_nm,
+        measured_torque_nm=measured_torque_nm,
+        motor_current_a=meas.motor_current_a,
     )

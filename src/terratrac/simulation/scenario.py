@@ -53,6 +53,15 @@ scale error (``sinkage_offset_m``, ``sinkage_scale``) beside its noise; ``measur
 "rear"`` logs a rear wheel, which runs in the front wheels' ruts
 (``[ground] rear_passes``).
 
+What the log holds (issue 11): ``log_torque = true`` adds each logged wheel's
+measured torque ``wheel_torque_nm`` and, when the robot has a torque constant
+(``Robot.motor_torque_constant_nm_per_a``), its motor current ``motor_current_a``
+(noise, bias and quantisation of :mod:`terratrac.simulation.sensors`), with the
+truth ``true_torque_nm``; ``log_wheels = "all"`` logs the four wheels ``fl, fr,
+rl, rr`` with the column names of :mod:`terratrac.models.axle`
+(:meth:`SimulationResult.four_wheel_columns`). The defaults (``false``,
+``"one"``) give the one-wheel log of the paper, bit for bit as before.
+
 The file is read, checked and written by the schema engine of
 :mod:`terratrac.config` from the declarations on :class:`Scenario`,
 :class:`ControllerGains`, :class:`~terratrac.simulation.sensors.NoiseModel`,
@@ -68,6 +77,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
+import numpy as np
+
 from terratrac.config import (
     ByName,
     Interval,
@@ -82,8 +93,8 @@ from terratrac.config import (
 )
 from terratrac.errors import ConfigError
 from terratrac.models._array import FloatArray, as_float
-from terratrac.models.axle import FRONT, REAR
-from terratrac.models.brixius import TractionForm, traction_peak
+from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS, wheel_column
+from terratrac.models.brixius import TractionForm, TractionPeak, mobility_number, traction_peak
 from terratrac.presets import preset_names_in, read_preset_or_file
 from terratrac.results import DataFrame, import_pandas
 from terratrac.robot import Robot, load_robot, robot_preset_name
@@ -104,8 +115,11 @@ from terratrac.simulation.dynamics import (
     rest_state,
 )
 from terratrac.simulation.ground import GroundModel
-from terratrac.simulation.sensors import NoiseMode, NoiseModel, measure
+from terratrac.simulation.sensors import Measurements, NoiseMode, NoiseModel, measure
 from terratrac.terrain import TerrainProfile, terrain_preset
+
+LogWheels = Literal["one", "all"]
+"""Which wheels a simulated log holds: the measured one, or all four (``fl, fr, rl, rr``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -176,6 +190,12 @@ class Scenario:
     measured_axle
         The axle whose left wheel the log describes: ``"front"`` (default, the
         paper's) or ``"rear"`` (running in the front wheels' ruts).
+    log_torque
+        Log the measured wheel torque (and the motor current, when the robot
+        has a torque constant) of each logged wheel.
+    log_wheels
+        ``"one"`` (default): the measured wheel, unsuffixed columns; ``"all"``:
+        the four wheels, ``<quantity>_<position>`` columns.
     description
         Free text.
     """
@@ -200,6 +220,8 @@ class Scenario:
     stall_time_s: Annotated[float, NonNegative, Unit("s")] = STALL_TIME_S
     ground: GroundModel = field(default_factory=GroundModel)
     measured_axle: Literal["front", "rear"] = "front"
+    log_torque: bool = False
+    log_wheels: LogWheels = "one"
 
     def __post_init__(self) -> None:
         validate(self)
@@ -214,8 +236,10 @@ class Scenario:
         duration_s: float | None = None,
         seed: int | None = None,
         noise_mode: NoiseMode | None = None,
+        log_torque: bool | None = None,
+        log_wheels: LogWheels | None = None,
     ) -> Scenario:
-        """Return a copy with the run length, seed or noise mode replaced (None: keep).
+        """Return a copy with the run length, seed, noise mode or log layout replaced (None: keep).
 
         Parameters
         ----------
@@ -225,6 +249,10 @@ class Scenario:
             New noise seed.
         noise_mode
             New noise mode (the standard deviations are kept).
+        log_torque
+            Log the wheel torque and motor current.
+        log_wheels
+            ``"one"`` or ``"all"`` wheels in the log.
 
         Returns
         -------
@@ -236,7 +264,13 @@ class Scenario:
         ConfigError
             On an invalid value, naming its key path (:data:`SCENARIO_OVERRIDES`).
         """
-        overrides = {"duration_s": duration_s, "seed": seed, "noise_mode": noise_mode}
+        overrides = {
+            "duration_s": duration_s,
+            "seed": seed,
+            "noise_mode": noise_mode,
+            "log_torque": log_torque,
+            "log_wheels": log_wheels,
+        }
         changes = {SCENARIO_OVERRIDES[k]: v for k, v in overrides.items() if v is not None}
         return replace_keys(self, changes)
 
@@ -245,6 +279,8 @@ SCENARIO_OVERRIDES: dict[str, str] = {
     "duration_s": "duration_s",
     "seed": "seed",
     "noise_mode": "noise.mode",
+    "log_torque": "log_torque",
+    "log_wheels": "log_wheels",
 }
 """Key path of each argument of :meth:`Scenario.with_overrides` (``noise_mode`` -> ``noise.mode``).
 
@@ -296,6 +332,15 @@ class SimulationResult:
     trajectory
         Every recorded internal quantity of both axles (positions, speeds,
         torques, forces, loads, slips, Bn, RCI, slope, drag, acceleration).
+    wheel_torque_nm
+        Measured (noisy) torque of the logged wheel [N m]; ``None`` unless the
+        scenario's ``log_torque``.
+    motor_current_a
+        Measured motor current of the logged wheel [A] (noise, bias, quantum);
+        ``None`` unless ``log_torque`` and the robot has a torque constant.
+    wheels
+        With ``log_wheels = "all"``: the readings of each wheel position
+        (``fl, fr, rl, rr``), else ``None``; see :meth:`four_wheel_columns`.
     """
 
     scenario: Scenario
@@ -313,6 +358,19 @@ class SimulationResult:
     true_body_speed_mps: FloatArray
     true_sinkage_m: FloatArray
     trajectory: Trajectory
+    wheel_torque_nm: FloatArray | None = None
+    motor_current_a: FloatArray | None = None
+    wheels: Mapping[str, Measurements] | None = None
+
+    @property
+    def axle(self) -> int:
+        """Axle index of the logged wheel of the one-wheel log (``FRONT`` or ``REAR``)."""
+        return REAR if self.scenario.measured_axle == "rear" else FRONT
+
+    @property
+    def true_torque_nm(self) -> FloatArray:
+        """True torque the drive delivers to the logged wheel [N m] (the trajectory's)."""
+        return self.trajectory.torque_nm[:, self.axle]
 
     def log_columns(self) -> dict[str, FloatArray]:
         """Return the run as log columns, in the order the log format and the estimator expect.
@@ -320,11 +378,17 @@ class SimulationResult:
         Returns
         -------
         dict of str to numpy.ndarray
-            ``time_s, body_speed_mps, wheel_speed_radps, [slip], sinkage_m,
-            wheel_load_kn, true_rci_kpa, true_mobility_number, true_mu_peak,
-            true_slip_peak, true_slip, true_body_speed_mps``; ``slip`` (the noisy
-            slip) only in paper mode.
+            With ``log_wheels = "one"``: ``time_s, body_speed_mps,
+            wheel_speed_radps, [slip], sinkage_m, wheel_load_kn,
+            [wheel_torque_nm, [motor_current_a]], true_rci_kpa,
+            true_mobility_number, true_mu_peak, true_slip_peak, true_slip,
+            true_body_speed_mps, [true_torque_nm]``: ``slip`` (the noisy slip)
+            only in paper mode, the torque columns only with ``log_torque``, the
+            current only when the robot has a torque constant. With
+            ``log_wheels = "all"``: :meth:`four_wheel_columns`.
         """
+        if self.wheels is not None:
+            return self.four_wheel_columns()
         cols: dict[str, FloatArray] = {
             "time_s": self.time_s,
             "body_speed_mps": self.body_speed_mps,
@@ -334,17 +398,117 @@ class SimulationResult:
             cols["slip"] = self.slip
         cols["sinkage_m"] = self.sinkage_m
         cols["wheel_load_kn"] = self.wheel_load_kn
+        if self.wheel_torque_nm is not None:
+            cols["wheel_torque_nm"] = self.wheel_torque_nm
+        if self.motor_current_a is not None:
+            cols["motor_current_a"] = self.motor_current_a
         cols["true_rci_kpa"] = self.true_rci_kpa
         cols["true_mobility_number"] = self.true_mobility_number
         cols["true_mu_peak"] = self.true_mu_peak
         cols["true_slip_peak"] = self.true_slip_peak
         cols["true_slip"] = self.true_slip
         cols["true_body_speed_mps"] = self.true_body_speed_mps
+        if self.scenario.log_torque:
+            cols["true_torque_nm"] = self.true_torque_nm.copy()
+        return cols
+
+    def four_wheel_columns(self) -> dict[str, FloatArray]:
+        """Return the run as a four-wheel log: body columns, then per-wheel columns, then truth.
+
+        Left and right wheels of an axle have the same true signals (the
+        longitudinal model has no yaw or roll) and independent noise (see
+        :func:`simulate`).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            * body: ``time_s``, ``body_speed_mps`` (measured), ``body_accel_mps2``
+              (the true dV/dt of eq. 10, clean) and ``pitch_deg`` (the body's
+              true pitch from the heights under its axles, clean);
+            * for each quantity, the wheels ``fl, fr, rl, rr`` in turn:
+              ``wheel_speed_radps_<pos>``, ``slip_<pos>`` (paper mode),
+              ``sinkage_m_<pos>`` (the rear wheels in the front wheels' ruts, the
+              scenario's ``[ground]`` law), ``wheel_load_kn_<pos>`` (eq. 12-13,
+              clean) and with ``log_torque`` ``wheel_torque_nm_<pos>`` and, when
+              the robot has a torque constant, ``motor_current_a_<pos>``;
+            * truth: ``true_rci_kpa`` (under the front axle),
+              ``true_mobility_number_<pos>``, ``true_mu_peak_<pos>``,
+              ``true_slip_peak_<pos>`` (eq. 2 and the exact peak of eq. 5 at
+              each wheel's dynamic load), ``true_slip_<pos>``,
+              ``true_torque_nm_<pos>``, then ``true_mu_peak`` and
+              ``true_slip_peak`` at the robot's static wheel load (the soil's
+              peak, for scoring one fused soil estimate) and
+              ``true_body_speed_mps``.
+
+        Raises
+        ------
+        ValueError
+            If the run was not simulated with ``log_wheels = "all"``.
+        """
+        if self.wheels is None:
+            msg = "log_wheels must be 'all' for a four-wheel log"
+            raise ValueError(msg)
+        traj = self.trajectory
+        wheels = self.wheels
+        cols: dict[str, FloatArray] = {
+            "time_s": self.time_s,
+            "body_speed_mps": self.body_speed_mps,
+            "body_accel_mps2": traj.acceleration_mps2.copy(),
+            "pitch_deg": traj.slope_deg.copy(),
+        }
+
+        def per_wheel(name: str, values: Mapping[str, FloatArray | None]) -> None:
+            for pos in WHEEL_POSITIONS:
+                value = values[pos]
+                if value is not None:
+                    cols[wheel_column(name, pos)] = value
+
+        per_wheel("wheel_speed_radps", {p: r.wheel_speed_radps for p, r in wheels.items()})
+        per_wheel("slip", {p: r.slip for p, r in wheels.items()})
+        per_wheel("sinkage_m", {p: r.sinkage_m for p, r in wheels.items()})
+        per_wheel("wheel_load_kn", {p: traj.load_kn[:, WHEEL_AXLE[p]].copy() for p in wheels})
+        per_wheel("wheel_torque_nm", {p: r.wheel_torque_nm for p, r in wheels.items()})
+        per_wheel("motor_current_a", {p: r.motor_current_a for p, r in wheels.items()})
+        cols["true_rci_kpa"] = traj.rci_kpa[:, FRONT].copy()
+        peaks = {
+            a: traction_peak(traj.mobility_number[:, a], self.scenario.robot.tire.coefficients)
+            for a in (FRONT, REAR)
+        }
+        per_wheel(
+            "true_mobility_number",
+            {p: traj.mobility_number[:, WHEEL_AXLE[p]].copy() for p in wheels},
+        )
+        per_wheel(
+            "true_mu_peak", {p: as_float(peaks[WHEEL_AXLE[p]].mu_peak).copy() for p in wheels}
+        )
+        per_wheel(
+            "true_slip_peak", {p: as_float(peaks[WHEEL_AXLE[p]].slip_peak).copy() for p in wheels}
+        )
+        per_wheel("true_slip", {p: traj.slip[:, WHEEL_AXLE[p]].copy() for p in wheels})
+        per_wheel("true_torque_nm", {p: traj.torque_nm[:, WHEEL_AXLE[p]].copy() for p in wheels})
+        static = _static_load_peak(self.scenario.robot, traj.rci_kpa[:, FRONT])
+        cols["true_mu_peak"] = as_float(static.mu_peak).copy()
+        cols["true_slip_peak"] = as_float(static.slip_peak).copy()
+        cols["true_body_speed_mps"] = self.true_body_speed_mps
         return cols
 
     def to_pandas(self) -> DataFrame:
         """Return the log columns as a :class:`pandas.DataFrame` (pandas imported lazily)."""
         return import_pandas().DataFrame(self.log_columns())
+
+
+def _static_load_peak(robot: Robot, rci_kpa: FloatArray) -> TractionPeak:
+    """Return the exact peak of eq. 5 at the Bn (eq. 2) of the static wheel load on ``rci_kpa``."""
+    tire = robot.tire
+    bn = mobility_number(
+        rci_kpa,
+        tire.width_m,
+        tire.diameter_m,
+        robot.wheel_load_kn,
+        tire.section_height_m,
+        tire.deflection_m,
+    )
+    return traction_peak(bn, tire.coefficients)
 
 
 def simulate(
@@ -375,6 +539,18 @@ def simulate(
     -------
     SimulationResult
         Sensor log, truth and internal state at ``scenario.sample_hz``.
+
+    Notes
+    -----
+    The noise of the logged wheel of the one-wheel log (front-left, or
+    rear-left with ``measured_axle = "rear"``) and of the body speed is drawn
+    from ``default_rng(seed)`` (:func:`~terratrac.simulation.sensors.measure`),
+    the torque and current after the speeds and sinkage. With ``log_wheels =
+    "all"`` that wheel keeps exactly these readings, and the wheel at position
+    i of :data:`~terratrac.models.axle.WHEEL_POSITIONS` of the other three
+    draws from child i of ``numpy.random.SeedSequence(seed).spawn(4)``: an
+    independent stream per wheel, so left and right wheels, which share their
+    true signals, have independent noise.
     """
     robot = scenario.robot
     tire = robot.tire
@@ -416,14 +592,17 @@ def simulate(
     slip = traj.slip[:, axle]
     peak = traction_peak(bn, tire.coefficients)
     sinkage = scenario.ground.sinkage_m(rci, slip, load, tire, rear=axle == REAR)
-    meas = measure(
-        scenario.noise,
-        body_speed_mps=traj.body_speed_mps,
-        wheel_speed_radps=traj.wheel_speed_radps[:, axle],
-        slip=slip,
-        sinkage_m=sinkage,
-        seed=scenario.seed,
-    )
+    meas = _measure_axle(scenario, traj, axle, scenario.seed, sinkage)
+    wheels: dict[str, Measurements] | None = None
+    if scenario.log_wheels == "all":
+        logged = "rl" if axle == REAR else "fl"
+        streams = np.random.SeedSequence(scenario.seed).spawn(len(WHEEL_POSITIONS))
+        wheels = {
+            pos: meas
+            if pos == logged
+            else _measure_axle(scenario, traj, WHEEL_AXLE[pos], streams[i])
+            for i, pos in enumerate(WHEEL_POSITIONS)
+        }
     return SimulationResult(
         scenario=scenario,
         time_s=traj.time_s,
@@ -440,6 +619,36 @@ def simulate(
         true_body_speed_mps=traj.body_speed_mps.copy(),
         true_sinkage_m=sinkage,
         trajectory=traj,
+        wheel_torque_nm=meas.wheel_torque_nm,
+        motor_current_a=meas.motor_current_a,
+        wheels=wheels,
+    )
+
+
+def _measure_axle(
+    scenario: Scenario,
+    traj: Trajectory,
+    axle: int,
+    seed: int | np.random.SeedSequence,
+    sinkage_m: FloatArray | None = None,
+) -> Measurements:
+    """Return the readings of one wheel of an axle (``sinkage_m``: its true sinkage, if known)."""
+    robot = scenario.robot
+    slip = traj.slip[:, axle]
+    if sinkage_m is None:
+        sinkage_m = scenario.ground.sinkage_m(
+            traj.rci_kpa[:, axle], slip, traj.load_kn[:, axle], robot.tire, rear=axle == REAR
+        )
+    return measure(
+        scenario.noise,
+        body_speed_mps=traj.body_speed_mps,
+        wheel_speed_radps=traj.wheel_speed_radps[:, axle],
+        slip=slip,
+        sinkage_m=sinkage_m,
+        seed=seed,
+        torque_nm=traj.torque_nm[:, axle] if scenario.log_torque else None,
+        torque_constant_nm_per_a=robot.motor_torque_constant_nm_per_a,
+        gear_ratio=robot.gear_ratio,
     )
 
 

@@ -1,4 +1,4 @@
-"""Simulated sensors: Gaussian noise on the measured wheel's signals (section IV-B).
+r"""Simulated sensors: Gaussian noise on the measured wheel's signals (section IV-B).
 
 The paper (section IV-B) puts Gaussian noise on "the most important variables
 such as slip ratio S and sinkage z". Two noise modes are offered, both drawn
@@ -20,6 +20,21 @@ In both modes the laser may be miscalibrated: it reads ``sinkage_scale * z +
 sinkage_offset_m`` (plus its noise) for a true sinkage z; the defaults (1, 0)
 are a perfect laser.
 
+The drive's channels, in both modes and only where the log asks for them
+(``Scenario.log_torque``): the wheel torque T [N m] with white Gaussian noise
+(``torque_noise_nm``, default 2 N m), and the motor current of a drive with a
+known torque constant (:mod:`terratrac.models.motor`),
+
+.. math:: I_{meas} = q \operatorname{round}\left(\frac{T / (k_t G) + b + n}{q}\right),
+          \quad n \sim N(0, \sigma_I^2)
+
+with the bias b (``current_bias_a``, 0.1 A), the noise sigma_I
+(``current_noise_a``, 0.3 A) and the quantum q (``current_quantum_a``, 0.1 A:
+an ADC step; 0 for none, :func:`round_to_quantum`). Their draws come from the
+same generator after the draws above (torque, then current), so a log without
+them, and the speed and sinkage columns of a log with them, are bit-identical
+for a seed.
+
 The measured wheel is the front-left wheel. Sinkage readings are not clipped: a
 laser reading under noise can be negative, and the estimator must handle it.
 """
@@ -32,7 +47,8 @@ from typing import Annotated, Literal, TypeVar
 import numpy as np
 
 from terratrac.config import Finite, FormerKey, NonNegative, Positive, Unit, validate
-from terratrac.models._array import FloatArray
+from terratrac.models._array import FloatArray, as_float
+from terratrac.models.motor import motor_current_a
 
 NoiseMode = Literal["paper", "sensor"]
 
@@ -64,6 +80,15 @@ class NoiseModel:
         Both modes: the laser's offset, added to every sinkage reading [m].
     sinkage_scale
         Both modes: the laser's scale factor on the true sinkage [-].
+    torque_noise_nm
+        Both modes: white Gaussian noise on the measured wheel torque [N m].
+    current_noise_a
+        Both modes: white Gaussian noise on the motor current [A].
+    current_quantum_a
+        Both modes: the step the current is rounded to after its noise [A]
+        (0: not rounded).
+    current_bias_a
+        Both modes: a constant offset of the current sensor [A].
     """
 
     mode: NoiseMode = "paper"
@@ -80,6 +105,10 @@ class NoiseModel:
     sinkage_noise_m: Annotated[float, NonNegative, FormerKey("sinkage_sigma_m"), Unit("m")] = 0.0005
     sinkage_offset_m: Annotated[float, Finite, Unit("m")] = 0.0
     sinkage_scale: Annotated[float, Positive, Unit("-")] = 1.0
+    torque_noise_nm: Annotated[float, NonNegative, Unit("N m")] = 2.0
+    current_noise_a: Annotated[float, NonNegative, Unit("A")] = 0.3
+    current_quantum_a: Annotated[float, NonNegative, Unit("A")] = 0.1
+    current_bias_a: Annotated[float, Finite, Unit("A")] = 0.1
 
     def __post_init__(self) -> None:
         validate(self)
@@ -99,12 +128,19 @@ class Measurements:
         Measured slip [-] (paper mode) or ``None`` (sensor mode).
     sinkage_m
         Measured sinkage of the front-left wheel [m].
+    wheel_torque_nm
+        Measured wheel torque [N m], or ``None`` when no torque was given.
+    motor_current_a
+        Measured motor current [A], or ``None`` when no torque or no torque
+        constant was given.
     """
 
     body_speed_mps: FloatArray
     wheel_speed_radps: FloatArray
     slip: FloatArray | None
     sinkage_m: FloatArray
+    wheel_torque_nm: FloatArray | None = None
+    motor_current_a: FloatArray | None = None
 
 
 def measure(
@@ -114,7 +150,10 @@ def measure(
     wheel_speed_radps: FloatArray,
     slip: FloatArray,
     sinkage_m: FloatArray,
-    seed: int,
+    seed: int | np.random.SeedSequence,
+    torque_nm: FloatArray | None = None,
+    torque_constant_nm_per_a: float | None = None,
+    gear_ratio: float = 1.0,
 ) -> Measurements:
     """Add sensor noise to the true signals of the measured wheel.
 
@@ -131,24 +170,70 @@ def measure(
     sinkage_m
         True sinkage of the front-left wheel [m].
     seed
-        Seed of ``numpy.random.default_rng``.
+        Seed of ``numpy.random.default_rng`` (an int, or a spawned
+        :class:`numpy.random.SeedSequence` for one wheel of several).
+    torque_nm
+        True wheel torque [N m]; None: no torque or current channel.
+    torque_constant_nm_per_a
+        Torque constant k_t of the wheel's motor [N m/A]; None: no current channel.
+    gear_ratio
+        Gear ratio G of the wheel's drive [-].
 
     Returns
     -------
     Measurements
-        The readings; equal seeds give equal readings.
+        The readings; equal seeds give equal readings, and the speed, slip and
+        sinkage readings do not depend on whether torque is given.
     """
     rng = np.random.default_rng(seed)
     count = body_speed_mps.shape[0]
     if noise.mode == "paper":
-        noisy_slip = slip + noise.slip_noise * rng.standard_normal(count)
+        v = body_speed_mps.copy()
+        w = wheel_speed_radps.copy()
+        noisy_slip: FloatArray | None = slip + noise.slip_noise * rng.standard_normal(count)
         noisy_z = sinkage_m * (1.0 + noise.sinkage_noise_rel * rng.standard_normal(count))
-        noisy_z = laser_reading(noise, noisy_z)
-        return Measurements(body_speed_mps.copy(), wheel_speed_radps.copy(), noisy_slip, noisy_z)
-    v = body_speed_mps + noise.body_speed_noise_mps * rng.standard_normal(count)
-    w = wheel_speed_radps + noise.wheel_speed_noise_radps * rng.standard_normal(count)
-    z = laser_reading(noise, sinkage_m) + noise.sinkage_noise_m * rng.standard_normal(count)
-    return Measurements(v, w, None, z)
+        z = laser_reading(noise, noisy_z)
+    else:
+        v = body_speed_mps + noise.body_speed_noise_mps * rng.standard_normal(count)
+        w = wheel_speed_radps + noise.wheel_speed_noise_radps * rng.standard_normal(count)
+        z = laser_reading(noise, sinkage_m) + noise.sinkage_noise_m * rng.standard_normal(count)
+        noisy_slip = None
+    if torque_nm is None:
+        return Measurements(v, w, noisy_slip, z)
+    torque = torque_nm + noise.torque_noise_nm * rng.standard_normal(count)
+    current = None
+    if torque_constant_nm_per_a is not None:
+        true_current = as_float(motor_current_a(torque_nm, torque_constant_nm_per_a, gear_ratio))
+        raw = (
+            true_current + noise.current_bias_a + noise.current_noise_a * rng.standard_normal(count)
+        )
+        current = round_to_quantum(raw, noise.current_quantum_a)
+    return Measurements(v, w, noisy_slip, z, torque, current)
+
+
+def round_to_quantum(value: FloatArray, quantum: float) -> FloatArray:
+    """Round readings to the nearest multiple of a quantum (an ADC's step; NaN kept).
+
+    Parameters
+    ----------
+    value
+        The readings.
+    quantum
+        The step, >= 0; 0 leaves the readings as they are.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``quantum * round(value / quantum)``: within ``quantum / 2`` of ``value``.
+
+    Examples
+    --------
+    >>> round_to_quantum(np.array([0.26, -0.04, np.nan]), 0.1).round(12).tolist()
+    [0.3, -0.0, nan]
+    """
+    if quantum == 0.0:
+        return value
+    return quantum * np.round(value / quantum)
 
 
 def laser_reading(noise: NoiseModel, sinkage_m: Sinkage) -> Sinkage:
