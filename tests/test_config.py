@@ -330,7 +330,12 @@ def test_describe_lists_every_key_with_its_type_unit_and_range():
     assert describe(Scenario)["speed_profile.time_s"] == "a list of numbers"
     # the keys are those a written file has (a robot with every optional key set)
     custom = BrixiusCoefficients(1.0, 0.1, 7.0, 0.04, 1.0, 0.5)
-    full = Robot(tire=Tire(coefficients=custom), wheel_radius_m=0.3, load_kn=2.0)
+    full = Robot(
+        tire=Tire(coefficients=custom),
+        wheel_radius_m=0.3,
+        load_kn=2.0,
+        motor_torque_constant_nm_per_a=0.5,
+    )
     assert set(described) - {"tire.type"} == set(_flat_keys(to_document(full)))
 
 

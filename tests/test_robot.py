@@ -34,6 +34,8 @@ frontal_area_m2 = 1.0
 air_density_kgpm3 = 1.225
 wheel_inertia_kgm2 = 1.2
 max_wheel_torque_nm = 900.0
+motor_torque_constant_nm_per_a = 0.5
+gear_ratio = 12.0
 
 [tire]
 type = "bias-ply"
@@ -110,8 +112,13 @@ def test_default_robot_sinkage_matches_design(rci, z_m, half_unit):
 
 
 def test_preset_equals_dataclass_defaults():
-    # The TOML preset and the Python defaults describe the same robot.
-    assert load_robot("default") == Robot(wheel_radius_m=0.35)
+    # The TOML preset and the Python defaults describe the same robot, but for the
+    # motor: a robot file without a torque constant must not borrow the default
+    # robot's (its currents would give wrong torques), so the class knows none.
+    preset = load_robot("default")
+    assert preset == Robot(wheel_radius_m=0.35, motor_torque_constant_nm_per_a=0.5, gear_ratio=12.0)
+    assert Robot().motor_torque_constant_nm_per_a is None
+    assert Robot().gear_ratio == 1.0
 
 
 def test_robot_is_frozen():
@@ -343,6 +350,13 @@ def test_with_overrides_validates(field, value):
         ("load_kn", 0.0, "load_kn", "must be > 0, got 0.0"),
         ("wheels", 5, "wheels", "must be a multiple of 2, got 5"),
         ("mass_kg", "heavy", "mass_kg", "must be a number, got 'heavy'"),
+        (
+            "motor_torque_constant_nm_per_a",
+            0.0,
+            "motor_torque_constant_nm_per_a",
+            "must be > 0, got 0.0",
+        ),
+        ("gear_ratio", -12.0, "gear_ratio", "must be > 0, got -12.0"),
     ],
 )
 def test_with_overrides_error_names_the_key_path(name, value, key, message):
@@ -393,3 +407,21 @@ def test_soil_from_sinkage_inverts_eq_8_and_applies_eq_2():
         ),
         rel=1e-12,
     )
+
+
+def test_a_robot_file_without_a_torque_constant_has_none(tmp_path):
+    # a robot file that does not give k_t must not borrow the default robot's motor
+    text = "\n".join(
+        ln for ln in DEFAULT_TOML.splitlines() if not ln.startswith(("motor_torque", "gear_ratio"))
+    )
+    robot = load_robot(_write(tmp_path, text))
+    assert robot.motor_torque_constant_nm_per_a is None
+    assert robot.gear_ratio == 1.0
+
+
+def test_default_motor_reaches_the_peak_torque_at_a_plausible_current():
+    # 900 N m at the wheel through k_t G = 6 N m/A: 150 A (the brief of issue 11)
+    robot = load_robot("default")
+    assert robot.motor_torque_constant_nm_per_a is not None
+    per_amp = robot.motor_torque_constant_nm_per_a * robot.gear_ratio
+    assert robot.max_wheel_torque_nm / per_amp == pytest.approx(150.0)

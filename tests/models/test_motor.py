@@ -1,4 +1,4 @@
-"""Tests of the drive's torque-speed envelope (models/motor.py)."""
+"""Tests of the drive's torque-speed envelope and torque constant (models/motor.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,9 @@ from terratrac.models.motor import (
     FADE_FRACTION,
     limited_torque_nm,
     limited_torque_scalar,
+    motor_current_a,
     torque_limit_nm,
+    wheel_torque_from_current_nm,
 )
 
 PEAK, POWER, TOP = 900.0, 6000.0, 30.0
@@ -70,3 +72,40 @@ def test_slope_matches_a_central_difference(w: float, t: float) -> None:
 
 def test_nan_speed_gives_nan() -> None:
     assert math.isnan(float(torque_limit_nm(math.nan, PEAK, POWER, TOP)))
+
+
+# ------------------------------------------------------------- torque constant
+
+KT, GEAR = 0.5, 12.0  # the default robot's motor: 6 N m/A at the wheel
+
+
+def test_default_motor_gives_the_peak_torque_at_150_a() -> None:
+    # 900 N m / (0.5 N m/A * 12) = 150 A, by hand
+    assert motor_current_a(900.0, KT, GEAR) == pytest.approx(150.0, rel=1e-15)
+    assert wheel_torque_from_current_nm(150.0, KT, GEAR) == pytest.approx(900.0, rel=1e-15)
+
+
+@given(st.floats(-5000.0, 5000.0, allow_nan=False), st.floats(0.01, 5.0), st.floats(1.0, 100.0))
+def test_current_and_torque_round_trip(torque: float, kt: float, gear: float) -> None:
+    # the same k_t G both ways, then two roundings (the quotient, the product) of at
+    # most 2^-53 relative each: 2.2e-16 < 1e-15
+    back = wheel_torque_from_current_nm(motor_current_a(torque, kt, gear), kt, gear)
+    assert back == pytest.approx(torque, rel=1e-15, abs=0.0)
+
+
+def test_torque_scales_with_the_gear_ratio() -> None:
+    # a gearbox of G multiplies the motor's torque k_t I by G at the wheel
+    currents = np.array([-20.0, 0.0, 7.5, 150.0])
+    np.testing.assert_allclose(
+        wheel_torque_from_current_nm(currents, KT, GEAR),
+        GEAR * wheel_torque_from_current_nm(currents, KT, 1.0),
+        rtol=1e-15,
+    )
+
+
+def test_nan_is_kept_and_a_bad_constant_gives_nan() -> None:
+    out = motor_current_a(np.array([np.nan, 60.0]), KT, GEAR)
+    assert np.isnan(out[0])
+    assert out[1] == pytest.approx(10.0)
+    assert math.isnan(wheel_torque_from_current_nm(1.0, 0.0, GEAR))
+    assert math.isnan(motor_current_a(1.0, KT, -1.0))

@@ -42,6 +42,7 @@ def sandy():
 def test_presets_include_the_four_terrains_and_the_controller_presets():
     assert scenario_names() == [
         "firm",
+        "four_wheel_sandy",
         "grass",
         "grass_to_sand",
         "sandy",
