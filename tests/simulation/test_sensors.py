@@ -1,4 +1,4 @@
-"""Simulated sensors: the drive's torque and current channels (issue 11) beside the paper's noise."""
+"""Simulated sensors: the drive's torque and current channels (issue 11), the former draws kept."""
 
 from __future__ import annotations
 
@@ -133,9 +133,7 @@ def test_no_torque_constant_no_current_and_nan_kept():
     assert np.isfinite(np.delete(with_kt.motor_current_a, 2)).all()
 
 
-@pytest.mark.parametrize(
-    "field", ["torque_noise_nm", "current_noise_a", "current_quantum_a"]
-)
+@pytest.mark.parametrize("field", ["torque_noise_nm", "current_noise_a", "current_quantum_a"])
 def test_negative_noise_levels_are_rejected(field):
     with pytest.raises(ValueError, match=field):
         NoiseModel(**{field: -0.1})
