@@ -111,6 +111,7 @@ def test_simulate_scenario_file(capsys: pytest.CaptureFixture[str], tmp_path: Pa
         (["--terrain", "sandy", "--duration-s", "abc"], ["--duration-s"]),
         (["--terrain", "sandy", "--seed", "-2"], ["--seed"]),
         (["--terrain", "sandy", "--noise", "loud"], ["--noise"]),
+        (["--terrain", "sandy", "--log-wheels", "three"], ["--log-wheels"]),
     ],
 )
 def test_simulate_bad_input(
@@ -234,3 +235,39 @@ def test_traction_control_of_an_open_loop_scenario_is_bad_input(
         directory=tmp_path,
         before=before,
     )
+
+
+def test_simulate_four_wheels_with_torque(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    run = tmp_path / "four.csv"
+    args = ["--terrain", "sandy", "--duration-s", "3", "--seed", "2", "--noise", "sensor"]
+    res = run_cli(capsys, "simulate", *args, "--log-torque", "--log-wheels", "all", "--out", run)
+    assert res.code == 0, res
+    log = read_table(run)
+    scenario = load_scenario("sandy", duration_s=3.0, seed=2, noise_mode="sensor")
+    direct = simulate(scenario.with_overrides(log_torque=True, log_wheels="all")).log_columns()
+    assert list(log) == list(direct)
+    for pos in ("fl", "fr", "rl", "rr"):
+        for name in ("wheel_speed_radps", "wheel_torque_nm", "motor_current_a", "sinkage_m"):
+            key = f"{name}_{pos}"
+            # the CSV writes floats with repr's round trip: the same floats back
+            assert np.array_equal(np.asarray(log[key], dtype=float), direct[key]), key
+
+
+def test_simulate_log_torque_on_one_wheel(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    run = tmp_path / "one.csv"
+    res = run_cli(
+        capsys, "simulate", "--terrain", "firm", "--duration-s", "2", "--log-torque", "--out", run
+    )
+    assert res.code == 0, res
+    log = read_table(run)
+    assert {"wheel_torque_nm", "motor_current_a", "true_torque_nm"} <= set(log)
+    assert not any(c.endswith("_fl") for c in log)
+    # without the switch the preset's layout: no torque
+    plain = tmp_path / "plain.csv"
+    res = run_cli(capsys, "simulate", "--terrain", "firm", "--duration-s", "2", "--out", plain)
+    assert res.code == 0, res
+    assert "wheel_torque_nm" not in read_table(plain)

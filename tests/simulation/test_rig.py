@@ -368,3 +368,71 @@ def test_the_soils_of_the_rig_are_the_rows_of_the_shared_file():
     for choice in BEKKER_SOILS:
         soil = load_bekker_soil(SIMULANTS, choice.simulant, shear_modulus_m=choice.shear_modulus_m)
         assert soil == SOILS[choice.simulant]
+
+
+# -------------------------------------------------------------- the drive torque
+
+
+def test_the_torque_columns_are_those_of_the_simulator():
+    for mode in ("paper", "sensor"):
+        noise = NoiseModel(mode=mode)
+        log = simulate_rig(ROBOT, DING, RigConfig(duration_s=1.0, noise=noise, log_torque=True))
+        scenario = load_scenario("sandy", duration_s=1.0, noise_mode=mode)
+        sim = simulate(scenario.with_overrides(log_torque=True)).log_columns()
+        assert list(log.columns) == list(sim), mode
+
+
+def test_logging_the_torque_leaves_the_other_columns_bit_identical():
+    # the torque and current are drawn after the other readings from the same generator
+    base = simulate_rig(ROBOT, KLS1, RigConfig(duration_s=5.0, seed=3))
+    torque = simulate_rig(ROBOT, KLS1, RigConfig(duration_s=5.0, seed=3, log_torque=True))
+    for name, column in base.columns.items():
+        np.testing.assert_array_equal(torque.columns[name], column, err_msg=name)
+    np.testing.assert_array_equal(torque.columns["wheel_torque_nm"], base.measured_torque_nm)
+    np.testing.assert_array_equal(torque.columns["true_torque_nm"], base.drive_torque_nm)
+
+
+def test_the_drive_torque_adds_the_wheels_inertia_to_the_soils_torque():
+    # Without jitter the programme is a triangle: dS/dt = +-2 (high - low) / period, and
+    # omega = V / (r (1 - S)) gives domega/dt = V / (r (1 - S)^2) dS/dt by hand. np.gradient's
+    # central differences err by dt^2 / 6 |omega'''| <= 1.7e-5 * 0.25 rad/s^3 (at S = 0.5)
+    # = 4e-6 rad/s^2, i.e. 5e-6 N m with J = 1.2 kg m^2; the corners of the triangle (where
+    # dS/dt jumps) and the ends (one-sided differences) are left out.
+    programme = SlipProgramme(jitter=0.0)
+    log = simulate_rig(ROBOT, DING, RigConfig(duration_s=20.0, programme=programme, noise=QUIET))
+    t = log.columns["time_s"]
+    slip = log.columns["true_slip"]
+    phase = np.mod(t / programme.sweep_period_s, 1.0)
+    rate = np.where(phase < 0.5, 1.0, -1.0) * 2.0 * (programme.high - programme.low)
+    rate /= programme.sweep_period_s
+    domega = 1.0 / (ROBOT.radius_m * (1.0 - slip) ** 2) * rate  # V = 1 m/s
+    dt = t[1] - t[0]
+    corner = np.abs(phase - 0.5) * programme.sweep_period_s < 1.5 * dt
+    corner |= np.minimum(phase, 1.0 - phase) * programme.sweep_period_s < 1.5 * dt
+    corner[[0, -1]] = True
+    inertia = log.drive_torque_nm - log.torque_nm
+    np.testing.assert_allclose(
+        inertia[~corner], ROBOT.wheel_inertia_kgm2 * domega[~corner], rtol=0.0, atol=1e-5
+    )
+
+
+def test_the_soils_torque_pays_for_the_drawbar_pull(rig_log):
+    # power balance of the driven wheel: the power into the soil, T_B6 omega, is the drawbar
+    # power DP V plus the losses of slip and compaction (>= 0), so T omega >= DP V
+    omega = rig_log.columns["true_body_speed_mps"] / (
+        ROBOT.radius_m * (1.0 - rig_log.columns["true_slip"])
+    )
+    assert np.all(rig_log.torque_nm * omega >= rig_log.drawbar_pull_n * 1.0)
+
+
+def test_the_measured_torque_and_current_have_the_sensors_noise():
+    log = simulate_rig(ROBOT, DING, RigConfig(duration_s=30.0, seed=5))
+    n = log.drive_torque_nm.size
+    error = log.measured_torque_nm - log.drive_torque_nm
+    # the std of N ~ N(0, 2^2) draws within 4 / sqrt(2 N) relative
+    assert np.std(error) == pytest.approx(2.0, rel=4 / np.sqrt(2 * n))
+    assert log.motor_current_a is not None
+    # the current carries the 0.1 A bias: its mean error within 4 standard errors
+    current_error = log.motor_current_a - log.drive_torque_nm / 6.0
+    sd = math.hypot(0.3, 0.1 / math.sqrt(12))
+    assert np.mean(current_error) == pytest.approx(0.1, abs=4 * sd / math.sqrt(n))
