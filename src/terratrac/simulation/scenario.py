@@ -72,7 +72,7 @@ key path (``sandy.toml: terrain.segments[0].rci_kpa: must be > 0, got 0.0``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
@@ -296,7 +296,9 @@ class SimulationResult:
     The sensor columns describe the **front-left wheel** (or the rear-left one with
     ``measured_axle = "rear"``; left and right are
     identical in this longitudinal model, so it stands for either front wheel).
-    The full state of both axles is in :attr:`trajectory`.
+    The full state of both axles is in :attr:`trajectory`. With ``log_wheels =
+    "all"`` :attr:`wheels` holds the readings of all four wheels and
+    :meth:`log_columns` is the four-wheel log (:meth:`four_wheel_columns`).
 
     Attributes
     ----------
@@ -457,35 +459,29 @@ class SimulationResult:
             "pitch_deg": traj.slope_deg.copy(),
         }
 
-        def per_wheel(name: str, values: Mapping[str, FloatArray | None]) -> None:
+        def measured(name: str, reading: Callable[[Measurements], FloatArray | None]) -> None:
             for pos in WHEEL_POSITIONS:
-                value = values[pos]
+                value = reading(wheels[pos])
                 if value is not None:
                     cols[wheel_column(name, pos)] = value
 
-        per_wheel("wheel_speed_radps", {p: r.wheel_speed_radps for p, r in wheels.items()})
-        per_wheel("slip", {p: r.slip for p, r in wheels.items()})
-        per_wheel("sinkage_m", {p: r.sinkage_m for p, r in wheels.items()})
-        per_wheel("wheel_load_kn", {p: traj.load_kn[:, WHEEL_AXLE[p]].copy() for p in wheels})
-        per_wheel("wheel_torque_nm", {p: r.wheel_torque_nm for p, r in wheels.items()})
-        per_wheel("motor_current_a", {p: r.motor_current_a for p, r in wheels.items()})
+        def per_axle(name: str, by_axle: FloatArray) -> None:
+            for pos in WHEEL_POSITIONS:
+                cols[wheel_column(name, pos)] = by_axle[:, WHEEL_AXLE[pos]].copy()
+
+        measured("wheel_speed_radps", lambda m: m.wheel_speed_radps)
+        measured("slip", lambda m: m.slip)
+        measured("sinkage_m", lambda m: m.sinkage_m)
+        per_axle("wheel_load_kn", traj.load_kn)
+        measured("wheel_torque_nm", lambda m: m.wheel_torque_nm)
+        measured("motor_current_a", lambda m: m.motor_current_a)
         cols["true_rci_kpa"] = traj.rci_kpa[:, FRONT].copy()
-        peaks = {
-            a: traction_peak(traj.mobility_number[:, a], self.scenario.robot.tire.coefficients)
-            for a in (FRONT, REAR)
-        }
-        per_wheel(
-            "true_mobility_number",
-            {p: traj.mobility_number[:, WHEEL_AXLE[p]].copy() for p in wheels},
-        )
-        per_wheel(
-            "true_mu_peak", {p: as_float(peaks[WHEEL_AXLE[p]].mu_peak).copy() for p in wheels}
-        )
-        per_wheel(
-            "true_slip_peak", {p: as_float(peaks[WHEEL_AXLE[p]].slip_peak).copy() for p in wheels}
-        )
-        per_wheel("true_slip", {p: traj.slip[:, WHEEL_AXLE[p]].copy() for p in wheels})
-        per_wheel("true_torque_nm", {p: traj.torque_nm[:, WHEEL_AXLE[p]].copy() for p in wheels})
+        peak = traction_peak(traj.mobility_number, self.scenario.robot.tire.coefficients)
+        per_axle("true_mobility_number", traj.mobility_number)
+        per_axle("true_mu_peak", as_float(peak.mu_peak))
+        per_axle("true_slip_peak", as_float(peak.slip_peak))
+        per_axle("true_slip", traj.slip)
+        per_axle("true_torque_nm", traj.torque_nm)
         static = _static_load_peak(self.scenario.robot, traj.rci_kpa[:, FRONT])
         cols["true_mu_peak"] = as_float(static.mu_peak).copy()
         cols["true_slip_peak"] = as_float(static.slip_peak).copy()
