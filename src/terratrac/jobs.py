@@ -28,6 +28,7 @@ from terratrac.io import Categorical, open_log, open_writer
 from terratrac.io.bag import BagLogReader, SinkageOffset
 from terratrac.io.plausibility import PlausibilityCheck
 from terratrac.models.axle import split_wheel_column
+from terratrac.models.motor import wheel_torque_from_current_nm
 from terratrac.parallel import progress_bar
 from terratrac.robot import Robot
 
@@ -187,17 +188,22 @@ def wheel_signals(
 
 
 def wheel_torque_from_current(robot: Robot, current_a: np.ndarray | None) -> np.ndarray | None:
-    """The wheel torque [N m] of a motor current [A]: its torque constant times the gear ratio.
+    """Return the wheel torque [N m] of a motor current [A] (torque constant times gear ratio).
 
     Raises
     ------
     InputError
         If the robot description has no motor torque constant.
     """
-    raise InputError(
-        "the log has motor_current_a but the robot has no motor_torque_constant_nm_per_a "
-        "(give it in the robot file, or log wheel_torque_nm)"
-    )
+    if current_a is None:
+        return None
+    k_t = robot.motor_torque_constant_nm_per_a
+    if k_t is None:
+        raise InputError(
+            "the log has motor_current_a but the robot has no motor_torque_constant_nm_per_a "
+            "(give it in the robot file, or log wheel_torque_nm)"
+        )
+    return np.asarray(wheel_torque_from_current_nm(current_a, k_t, robot.gear_ratio))
 
 
 def estimate_log(

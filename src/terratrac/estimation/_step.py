@@ -1000,8 +1000,10 @@ def run(
     the output stage reads: the time and the slip in
     their own rows, and in rows that :func:`emit_many` then overwrites with
     the estimates, the sample's own ln RCI (eq. 9) in ``rci_raw_kpa``'s, the
-    wheel load [kN] in ``mobility_number``'s and the held ln RCI and its sigma
-    in ``rci_kpa``'s and ``rci_kpa_lo``'s. Only the recursion runs here, sample
+    wheel load [kN] in ``mobility_number``'s and the held ln RCI, its sigma and
+    the sigma's statistical part (the filter's alone, without the discrepancy
+    terms of :func:`output_sigma`) in ``rci_kpa``'s, ``rci_kpa_lo``'s and
+    ``rci_kpa_hi``'s. Only the recursion runs here, sample
     by sample; the output stage is not a recursion and runs over whole arrays.
     """
     n = t.size
@@ -1024,6 +1026,7 @@ def run(
         out[O_BN, i] = load
         out[O_RCI, i] = state[HOLD_LN_RCI]
         out[O_RCI_LO, i] = state[OUT_SIGMA]
+        out[O_RCI_HI, i] = state[HOLD_SIGMA]  # its statistical part (for fusing wheels)
 
 
 StepFunction = Callable[

@@ -116,8 +116,22 @@ SPEED_GIVEN = 4
     _U8,
     _U9,
     AMP_SD,  # sandwich standard deviation of A
-) = range(36)
-N_STATE = 36
+    B_N,  # samples in the block being averaged
+    B_T0,  # time [s] and wheel speed [rad/s] of the sample before the block (its reference)
+    B_OM0,
+    B_TORQUE,  # sums over the block: torque [N m], e^(-C3 S) (unbiased) and its variance,
+    B_V,  # slip, load [kN], torque variance [N^2 m^2] and slip variance
+    B_OM,
+    B_S,
+    B_LOAD,
+    B_VAR_T,
+    B_VAR_S,
+    T_FOLD,  # time of the last fold [s] (the random walk's dt)
+    OUT_SIGMA_T,  # the output's sigma of ln RCI, with the amplitude discrepancy
+    AMP_MAX,  # the largest amplitude eq. 3 allows: C1 (1 - exp(-C2 Bn_max))
+    B_SPREV,  # the mean slip of the previous block (the steady-slip test)
+) = range(50)
+N_STATE = 50
 
 # -- the settings record ---------------------------------------------------------------
 (
@@ -148,11 +162,13 @@ N_STATE = 36
     C3,
     BN_PER_RCI,
     BN_MAX,
-    DISCREPANCY2,
     MISMATCH_SCALE,
     SLIP_SNR,  # k: a sample is used where the slip noise in g(S) is at most 1/k of g
-) = range(30)
-N_SETTINGS = 30
+    BLOCK_S,  # [s] the samples are averaged over blocks this long before they are fitted
+    AMP_DISCREPANCY,  # relative sd of the gross-traction amplitude the model cannot tell
+    STEADY_SLIP,  # a block's slip within this fraction of the last block's is steady
+) = range(32)
+N_SETTINGS = 32
 
 AMPLITUDE_GUESS = 0.5
 """The amplitude A used in the weights before the first estimate (mid-range of eq. 3)."""
@@ -163,6 +179,10 @@ def new_state() -> FloatArray:
     state = np.full(N_STATE, math.nan)
     state[T_LAST] = -math.inf
     state[STUCK_RUN : STUCK_RUN + 3] = 0.0
+    state[B_N] = 0.0
+    state[T_FOLD] = math.nan
+    state[AMP_MAX] = math.nan  # set by the first fold (from the settings)
+    state[B_SPREV] = math.nan
     for k in (NT_SUM, NS_SUM):
         state[k] = state[k + 1] = 0.0
     reset_filter(state)
@@ -178,7 +198,11 @@ def reset_filter(state: FloatArray) -> None:
     state[SCALE_COUNT] = SCALE_PRIOR
     state[HOLD_LN_RCI] = math.nan
     state[HOLD_SIGMA] = math.nan
+    state[OUT_SIGMA_T] = math.nan
     state[AMP_SD] = math.nan
+    state[B_N] = 0.0
+    state[B_T0] = math.nan
+    state[B_SPREV] = math.nan
 
 
 def diff_variance(
@@ -250,6 +274,25 @@ def ln_rci_of_amplitude(par: FloatArray, amp: float, load: float) -> float:
     return math.log(bn * load / par[BN_PER_RCI])
 
 
+def amplitude_sigma(par: FloatArray, amp: float, sd: float, mid: float) -> float:
+    """Return the sigma of ln RCI of an amplitude ``amp +/- sd``: eq. 3 inverted, capped.
+
+    The interval ``amp +/- z sd`` maps through the monotone inversion to an
+    asymmetric interval of ln RCI around ``mid``, wider above (the amplitude
+    saturates on firm soil); its lower half-width, in standard deviations, is the
+    sigma: the side a traction limit is taken from, and the upper side's width
+    matters little there, since the peak of eq. 5 flattens with the amplitude
+    (the upper half-width where the lower one is unbounded).
+    """
+    half = par[Z_CONF] * sd
+    load0 = par[STATIC_LOAD]
+    lo = ln_rci_of_amplitude(par, amp - half, load0)
+    if math.isfinite(lo):
+        return (mid - lo) / par[Z_CONF]
+    hi = ln_rci_of_amplitude(par, amp + half, load0)
+    return (hi - mid) / par[Z_CONF]
+
+
 def fold_torque(
     state: FloatArray,
     par: FloatArray,
@@ -277,6 +320,8 @@ def fold_torque(
     ``change_samples`` rejections in a row restart it.
     """
     lam_s = par[SCALE_FORGETTING]
+    if math.isnan(state[AMP_MAX]):
+        state[AMP_MAX] = -par[C1] * math.expm1(-par[C2] * par[BN_MAX])
     theta = state[THETA]
     info = state[INFO]
     raw = state[INFO_RAW]
@@ -326,14 +371,18 @@ def fold_torque(
     sd = math.sqrt(scale * raw) / info if info > 0.0 else math.nan
     state[AMP_SD] = sd
     if theta > 0.0 and theta >= par[MIN_SNR] * sd:
-        half = par[Z_CONF] * sd
+        # A cannot exceed C1 (the saturated amplitude, at Bn_max): an estimate beyond it
+        # is projected onto the bound, keeping its spread, so that the interval reaches
+        # down to what the data allow instead of collapsing at the cap
+        amp = min(theta, state[AMP_MAX])
         load0 = par[STATIC_LOAD]
-        mid = ln_rci_of_amplitude(par, theta, load0)
-        lo = ln_rci_of_amplitude(par, theta - half, load0)
-        hi = ln_rci_of_amplitude(par, theta + half, load0)
-        # the larger half-width of the (asymmetric) interval, in standard deviations
+        mid = ln_rci_of_amplitude(par, amp, load0)
         state[HOLD_LN_RCI] = mid
-        state[HOLD_SIGMA] = max(mid - lo, hi - mid) / par[Z_CONF]
+        state[HOLD_SIGMA] = amplitude_sigma(par, amp, sd, mid)
+        # with the discrepancy of the gross-traction curve itself (a few per cent of A
+        # that no number of samples removes), mapped through the same inversion
+        disc = par[AMP_DISCREPANCY] * amp
+        state[OUT_SIGMA_T] = amplitude_sigma(par, amp, math.sqrt(sd * sd + disc * disc), mid)
     return accept
 
 
@@ -386,20 +435,6 @@ def advance_torque(
         sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
         reading = om * radius - v
     stuck = stuck_torque(state, par, torque, om, v if not mode & SLIP_GIVEN else s)
-    # wheel angular acceleration: backward difference of the wheel speed
-    acc = 0.0
-    var_acc = 0.0
-    if mode & SPEED_GIVEN:
-        dt = t - state[OM_T]
-        acc = (om - state[OM_PREV]) / dt if dt > 0.0 else math.nan
-        if code == OK and math.isfinite(om):
-            state[OM_PREV] = om
-            state[OM_T] = t
-        sw = par[WHEEL_SPEED_NOISE]
-        var_acc = 2.0 * sw * sw / (dt * dt) if dt > 0.0 else math.inf
-        if not math.isfinite(acc):  # the first sample, or after a fault: no inertia term
-            acc = 0.0
-            var_acc = math.inf
     var_t = par[TORQUE_NOISE] * par[TORQUE_NOISE]
     if par[LEARN_NOISE] > 0.0 and code == OK:
         prior_sd = par[SLIP_NOISE] if mode & SLIP_GIVEN else par[SPEED_NOISE]
@@ -426,64 +461,128 @@ def advance_torque(
         elif stuck:
             code = STUCK_SENSOR
     x = math.nan
-    y = g = g2 = var_e = 0.0
-    if code == OK:
-        inertia = par[INERTIA]
-        force = radius * 1000.0 * load  # r W [N m]
-        if not math.isfinite(var_acc):  # no usable derivative: its term is the unknown
-            var_acc = 0.0
-        y = (torque - inertia * acc) / force - par[C4]  # eq. 16 and 3: GT/W - C4
-        var_y = (var_t + inertia * inertia * var_acc) / (force * force)
+    folded = False
+    if code != OK or (mode & SPEED_GIVEN and not math.isfinite(om)):
+        state[B_N] = 0.0  # a fault ends the block; the next good sample starts one
+        state[B_T0] = math.nan
+    elif math.isnan(state[B_T0]):
+        # the first good sample is the block's reference: its wheel speed starts the
+        # difference whose mean over the block is the wheel's acceleration
+        state[B_T0] = t
+        state[B_OM0] = om
+    else:
+        state[B_N] += 1.0
+        state[B_TORQUE] = (state[B_TORQUE] if state[B_N] > 1.0 else 0.0) + torque
+        # e^(-C3 S) per sample, unbiased under the slip noise (E e^(-cX) = e^(-cS + c^2 s^2/2)),
+        # and its variance: averaged over the block they give g of the block, whatever the
+        # slip did inside it (g is concave: g of the mean slip would not be the mean g)
         c3 = par[C3]
         cs = c3 * sig_s
         e1 = math.exp(-c3 * s - 0.5 * cs * cs)
-        g = 1.0 - e1
-        g2 = 1.0 - 2.0 * e1 + math.exp(-2.0 * c3 * s - 2.0 * cs * cs)
-        # A at this wheel's load relative to A at the static load, at the current estimate
-        # (eq. 2: Bn = k RCI / W), so that the filter estimates one soil, A at the static load
-        # the amplitude the weights and the sample choice use: the estimate once it is
-        # clear of its noise (min_snr), else the guess (a first sample alone can be wild)
-        # (and never above C1, the amplitude's bound: a wild estimate must not starve
-        # the filter of the samples that would correct it)
-        amp = state[THETA]
-        if not (amp > 0.0 and amp >= par[MIN_SNR] * state[AMP_SD]):
-            amp = AMPLITUDE_GUESS
-        amp = min(amp, par[C1])
-        rho = load_factor(par, amp, load)
-        amp *= rho
-        slope = amp * c3 * math.exp(-c3 * s)  # d(A g)/dS
-        var_e = var_y + slope * slope * sig_s * sig_s
-        if g > 0.0:
-            x = ln_rci_of_amplitude(par, y / g, load)
-        g2 = g2 * rho * rho
-        g = g * rho
-        # The slip's noise makes g(S) a noisy regressor; its correction is exact only for
-        # the noise the step assumes, and where g(S) is within its noise a small error in
-        # that noise biases A without bound. Such samples are left out, chosen on the g
-        # that the *torque* predicts (not on the noisy slip): g_t / (1 - g_t) >= k C3 sigma_S,
-        # the slip noise in g at most 1/k of g.
-        g_t = y / amp
-        if not (g_t < 1.0 and g_t >= par[SLIP_SNR] * c3 * (1.0 - g_t) * sig_s):
-            code = SINKAGE_BELOW_NOISE
-    if code != OK:
-        var_e = 0.0  # the sample only waits
-    accept = fold_torque(state, par, y, g, g2, var_e, dt_step)
-    used = code == OK
-    if used and not accept:
-        code = OUTLIER
+        state[B_V] = (state[B_V] if state[B_N] > 1.0 else 0.0) + e1
+        state[B_OM] = (state[B_OM] if state[B_N] > 1.0 else 0.0) + (cs * e1) ** 2
+        state[B_S] = (state[B_S] if state[B_N] > 1.0 else 0.0) + s
+        state[B_LOAD] = (state[B_LOAD] if state[B_N] > 1.0 else 0.0) + load
+        state[B_VAR_T] = (state[B_VAR_T] if state[B_N] > 1.0 else 0.0) + var_t
+        state[B_VAR_S] = (state[B_VAR_S] if state[B_N] > 1.0 else 0.0) + sig_s * sig_s
+        if t - state[B_T0] >= par[BLOCK_S] * (1.0 - 1e-9):
+            x, code = fold_block(state, par, mode, t, om)
+            folded = True
+    used = code == OK or code == OUTLIER
+    if not folded:
+        x = math.nan
     if code == OK and reset:
         code = GAP_RESET
     valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
     if code == OK and not valid:
         code = WARMING_UP
-    mismatch = valid and state[SCALE_SUM] > par[MISMATCH_SCALE] * state[SCALE_COUNT]
+    # the data contradict eq. 3: residuals beyond their noise, or an amplitude beyond C1
+    mismatch = valid and (
+        state[SCALE_SUM] > par[MISMATCH_SCALE] * state[SCALE_COUNT]
+        or state[THETA] - par[Z_CONF] * state[AMP_SD] > par[C1]
+    )
     return code, valid, used, mismatch, s, x, load
 
 
-def output_sigma_torque(state: FloatArray, par: FloatArray) -> float:
-    """Return the output's sigma of ln RCI: the held sigma and the model discrepancy."""
-    sigma = state[HOLD_SIGMA]
-    return math.sqrt(sigma * sigma + par[DISCREPANCY2])
+def fold_block(
+    state: FloatArray, par: FloatArray, mode: int, t: float, om: float
+) -> tuple[float, int]:
+    """Fit the block that ends at this sample: its means through eq. 16 and 3 into the filter.
+
+    Over a block of n samples (``block_s`` long, after the reference sample before it)
+    the means of the torque, the speeds (or the slip) and the load are taken, the
+    wheel's mean acceleration is the difference of its speed across the block over
+    its duration (exactly the mean of d omega / dt), the slip is eq. 1 of the mean
+    speeds, and every noise variance is the sample's over n: averaging first is
+    what makes the slip noise small against g(S) at a cruise, where the
+    errors-in-variables correction of a single sample would be as large as its
+    signal. Returns ``(the block's own ln RCI, reason code)``; the next
+    block's reference is this sample.
+    """
+    n = state[B_N]
+    radius = par[RADIUS]
+    torque = state[B_TORQUE] / n
+    load = state[B_LOAD] / n
+    var_t = state[B_VAR_T] / (n * n)
+    sig_s = math.sqrt(state[B_VAR_S] / n / n)
+    s = state[B_S] / n
+    e1 = state[B_V] / n
+    acc = 0.0
+    var_acc = 0.0
+    span = t - state[B_T0]
+    if mode & SPEED_GIVEN:
+        acc = (om - state[B_OM0]) / span
+        sw = par[WHEEL_SPEED_NOISE]
+        var_acc = 2.0 * sw * sw / (span * span)
+    state[B_N] = 0.0
+    state[B_T0] = t
+    state[B_OM0] = om
+    dt = t - state[T_FOLD] if not math.isnan(state[T_FOLD]) else 0.0
+    state[T_FOLD] = t
+    code = OK
+    x = math.nan
+    inertia = par[INERTIA]
+    force = radius * 1000.0 * load  # r W [N m]
+    y = (torque - inertia * acc) / force - par[C4]  # eq. 16 and 3: GT/W - C4
+    var_y = (var_t + inertia * inertia * var_acc) / (force * force)
+    c3 = par[C3]
+    g = 1.0 - e1
+    g2 = g * g - state[B_OM] / (n * n)  # unbiased for g^2: less the variance of the mean
+    # The amplitude the weights and the block choice use: the estimate once it is clear
+    # of its noise (min_snr), else the guess (a first block alone can be wild), and never
+    # above C1, the amplitude's bound (a wild estimate must not starve the filter of the
+    # blocks that would correct it). rho: A at this load over A at the static load
+    # (eq. 2: Bn = k RCI / W), so that the filter estimates one soil.
+    amp = state[THETA]
+    if not (amp > 0.0 and amp >= par[MIN_SNR] * state[AMP_SD]):
+        amp = AMPLITUDE_GUESS
+    amp = min(amp, par[C1])
+    rho = load_factor(par, amp, load)
+    amp *= rho
+    slope = amp * c3 * math.exp(-c3 * s)  # d(A g)/dS
+    var_e = var_y + slope * slope * sig_s * sig_s
+    if g > 0.0:
+        x = ln_rci_of_amplitude(par, y / g, load)
+    # The slip noise makes g(S) a noisy regressor; its correction is exact only for the
+    # noise assumed, and where g(S) is within its noise a small error in that noise biases
+    # A without bound. Such blocks wait, chosen on the g that the *torque* predicts (not on
+    # the noisy slip): g_t / (1 - g_t) >= k C3 sigma_S, the slip noise at most 1/k of g.
+    g_t = y / amp
+    if not (g_t < 1.0 and g_t >= par[SLIP_SNR] * c3 * (1.0 - g_t) * sig_s):
+        code = SINKAGE_BELOW_NOISE
+        var_e = 0.0
+    # While the slip changes the contact force lags the speeds (the tire's relaxation
+    # length over the speed): a block whose slip moved from the last one's by more than
+    # a tenth (and beyond the noise of both) is left out; the steady stretches decide.
+    prev = state[B_SPREV]
+    state[B_SPREV] = s
+    if not abs(s - prev) <= max(par[STEADY_SLIP] * abs(s), 4.0 * sig_s):
+        code = SINKAGE_BELOW_NOISE if code == OK else code
+        var_e = 0.0
+    accept = fold_torque(state, par, y, g * rho, g2 * rho * rho, var_e, dt)
+    if code == OK and not accept:
+        code = OUTLIER
+    return x, code
 
 
 def step_torque(
@@ -509,7 +608,7 @@ def step_torque(
         t, torque, v, om, s_in, w_in, mode, state, par
     )
     _step.emit(
-        out_par, t, s, x, load, valid, state[HOLD_LN_RCI], output_sigma_torque(state, par), out
+        out_par, t, s, x, load, valid, state[HOLD_LN_RCI], state[OUT_SIGMA_T], out
     )
     out[_step.O_GAP] = math.nan
     return code, valid, used, mismatch
@@ -555,7 +654,8 @@ def run_torque(
         out[_step.O_RCI_RAW, i] = x_i
         out[_step.O_BN, i] = load
         out[_step.O_RCI, i] = state[HOLD_LN_RCI]
-        out[_step.O_RCI_LO, i] = output_sigma_torque(state, par)
+        out[_step.O_RCI_LO, i] = state[OUT_SIGMA_T]
+        out[_step.O_RCI_HI, i] = state[HOLD_SIGMA]  # the statistical part alone
 
 
 TorqueStepFunction = Callable[
@@ -574,8 +674,9 @@ _HELPERS = (
     load_factor,
     ln_rci_of_amplitude,
     fold_torque,
+    fold_block,
     advance_torque,
-    output_sigma_torque,
+    amplitude_sigma,
 )
 """The plain functions the torque kernels call (the output stage's come from ``_step``)."""
 

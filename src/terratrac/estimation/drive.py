@@ -14,13 +14,16 @@ into one soil estimate (ln RCI and its interval) per sample:
    force ``F_x = m (dV/dt + g sin beta) - F_d`` (eq. 10-11), from the logged
    acceleration ``body_accel_mps2`` (else the backward difference of the body
    speed over ``decel_window_samples`` samples) and pitch ``pitch_deg`` (else
-   level ground). The rear wheels' sinkage route uses eq. 8 with ``rear_passes``
-   passes (the rear wheels run in the front wheels' ruts).
+   level ground). The rear wheels' sinkage route uses eq. 8 with
+   ``EstimatorConfig.rear_passes`` passes (2 where the rear wheels run in the
+   front wheels' ruts and their laser reads from the undisturbed surface).
 2. **Within a route**, the wheels' ln RCI are averaged with inverse-variance
-   weights of their *statistical* variance (each filter's variance less the
-   model discrepancy, which all wheels share and which no number of wheels
-   removes), and the discrepancy is added back: ``sigma_r^2 = 1 / sum(1 /
-   (sigma_i^2 - sigma_d^2)) + sigma_d^2``. A wheel contributes while its estimate
+   weights of their *statistical* variance (each filter's own, without the
+   discrepancy terms: the model discrepancy, an unknown zero-slip sinkage, the
+   scatter of the traction curve, which all wheels share and no number of wheels
+   removes), and the discrepancy is added back as the weighted mean of the
+   wheels' (fully correlated): ``sigma_r^2 = 1 / sum(w_i) + (sum(w_i d_i) /
+   sum(w_i))^2``, ``w_i = 1 / s_i^2``. A wheel contributes while its estimate
    is valid and its sensors were used within ``gap_reset_s``: a wheel whose
    encoder fails drops out, and comes back when it is read again.
 3. **Across routes**, the two route estimates are combined with inverse-variance
@@ -179,8 +182,6 @@ class DriveEstimator:
     wheels
         Wheel position (``"fl"``, ...; None for the one wheel of a one-wheel log)
         -> the routes it feeds (``"sinkage"``, ``"torque"``).
-    rear_passes
-        Passes N of eq. 8 under a rear wheel's sinkage (the front wheel's rut).
 
     Raises
     ------
@@ -195,7 +196,6 @@ class DriveEstimator:
         config: EstimatorConfig | None = None,
         *,
         wheels: Mapping[str | None, Collection[Route]],
-        rear_passes: float = 2.0,
     ) -> None:
         self.robot = robot
         self.config = cfg = config or EstimatorConfig()
@@ -207,7 +207,7 @@ class DriveEstimator:
             msg = f"unknown wheel positions {unknown}; expected {', '.join(WHEEL_POSITIONS)}"
             raise ValueError(msg)
         self.one_wheel = None in wheels
-        rear_cfg = replace(cfg, passes=max(cfg.passes, rear_passes))
+        rear_cfg = replace(cfg, passes=cfg.rear_passes)
         self._components: list[_Component] = []
         for position in sorted(wheels, key=lambda p: -1 if p is None else WHEEL_POSITIONS.index(p)):
             for route in ROUTES:
@@ -416,8 +416,6 @@ class DriveEstimator:
     ) -> EstimateTable:
         """Fuse the components' held estimates per sample and write the output table."""
         n = t.size
-        cfg = self.config
-        d2 = cfg.model_discrepancy**2
         fresh = [self._fresh(c, t, r) for c, r in zip(self._components, recs, strict=True)]
         valid_any = [r.valid for r in recs]
         route_x: dict[Route, FloatArray] = {}
@@ -433,19 +431,23 @@ class DriveEstimator:
                 any_fresh = np.logical_or.reduce([fresh[i] for i in idx])
                 info = np.zeros(n)
                 total = np.zeros(n)
+                shared = np.zeros(n)
                 flag = np.zeros(n, dtype=bool)
                 for i in idx:
                     take = np.where(any_fresh, fresh[i], valid_any[i])
                     sigma = recs[i].sigma
-                    var = np.maximum(sigma * sigma - d2, 1e-12)
+                    stat = np.minimum(recs[i].sigma_statistical, sigma)
+                    var = np.maximum(stat * stat, 1e-12)
                     wgt = np.where(take, 1.0 / var, 0.0)
                     info += wgt
                     total += np.where(take, wgt * recs[i].ln_rci, 0.0)
+                    # the discrepancy terms, shared by the wheels: weighted, not averaged out
+                    shared += np.where(take, wgt * np.sqrt(sigma * sigma - stat * stat), 0.0)
                     flag |= take & recs[i].mismatch
                 ok = info > 0.0
                 route_ok[route] = ok
                 route_x[route] = np.where(ok, total / info, np.nan)
-                route_var[route] = np.where(ok, 1.0 / info + d2, np.nan)
+                route_var[route] = np.where(ok, 1.0 / info + (shared / info) ** 2, np.nan)
                 route_flag[route] = flag
             x, var, code, torque_weight, gap, disagree = self._combine(
                 n, route_x, route_var, route_ok

@@ -171,6 +171,12 @@ class EstimatorConfig:
     passes
         Passes N of eq. 8 under the logged wheel: 1 for a front wheel on fresh
         soil, 2 for a rear wheel running in the front wheel's rut.
+    rear_passes
+        Passes N of eq. 8 under the rear wheels of a multi-wheel log
+        (:class:`~terratrac.estimation.drive.DriveEstimator`): 1 (the paper's
+        world) for a laser that reads the sinkage of a fresh pass, 2 where the
+        rear wheels run in the front wheels' ruts and their laser reads from the
+        undisturbed surface.
     learn_noise
         Learn the sinkage and slip (or speed) noise from the differences of
         consecutive readings (the configured noise levels are then the prior,
@@ -234,6 +240,23 @@ class EstimatorConfig:
         where the slip is within its noise (a cruise on firm soil) the
         errors-in-variables correction depends on a noise level known only
         roughly, and a 50 % error in it biases A by about ``(1/k)^2 / 2``.
+    torque_block_s
+        The torque route averages its samples over blocks this long [s] before it
+        fits them (the torque, the speeds, the load; the wheel's acceleration is
+        its speed's difference across the block): the noise of a slip computed
+        from the speeds falls as one over the square root of the samples, and with
+        it the errors-in-variables correction, while a soil does not change in a
+        tenth of a second. The estimate moves once a block.
+    torque_amplitude_discrepancy
+        Relative standard deviation of the gross-traction amplitude A that the
+        torque route's data cannot tell [-] (the scatter of eq. 3 about a real
+        tire; it does not shrink with the samples). Mapped through the inverse
+        of eq. 3, it widens ln RCI by ``d ln Bn / d ln A`` times itself (1.7 at
+        Bn = 10, 6 at Bn = 30, thousands at Bn = 100, where the amplitude has
+        saturated and the route knows little of the soil: the fusion then rests
+        on the sinkage route). 0.02: the scatter of eq. 3 about one tire is surely
+        not smaller; the torque suite's coverage on sand and firm soil says it
+        is not much larger.
     torque_max_mobility_number
         The torque route's Bn cap [-]: where the gross traction has saturated
         (``A = C1 (1 - e^{-C2 Bn})`` within ``C1 e^{-20}`` of C1 with the bias-ply
@@ -278,6 +301,7 @@ class EstimatorConfig:
     standstill_mps: Annotated[float, NonNegative, Unit("m/s")] = STANDSTILL_MPS
     traction_form: TractionForm = "physical"
     passes: Annotated[float, Interval(1, None), Unit("-")] = 1.0
+    rear_passes: Annotated[float, Interval(1, None), Unit("-")] = 1.0
     learn_noise: bool = True
     noise_forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = 0.99
     noise_prior_samples: Annotated[float, NonNegative, Unit("-")] = 20.0
@@ -294,6 +318,8 @@ class EstimatorConfig:
     torque_noise_nm: Annotated[float, Positive, Unit("N m")] = 2.0
     torque_walk_per_sqrt_s: Annotated[float, Positive, Unit("1/sqrt(s)")] = 0.02
     torque_slip_snr: Annotated[float, Positive, Unit("-")] = 4.0
+    torque_block_s: Annotated[float, NonNegative, Unit("s")] = 0.1
+    torque_amplitude_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.02
     torque_max_mobility_number: Annotated[float, Positive, Unit("-")] = 200.0
     torque_mismatch_scale: Annotated[float, Positive, Unit("-")] = 4.0
     route_mismatch_sigma: Annotated[float, Positive, Unit("-")] = 4.0
@@ -842,6 +868,12 @@ class RouteRecursion:
     def sigma(self) -> FloatArray:
         """The output's sigma of ln RCI per sample."""
         row: FloatArray = self.out[_step.O_RCI_LO]
+        return row
+
+    @property
+    def sigma_statistical(self) -> FloatArray:
+        """The filter's own part of the sigma (without the discrepancies the data cannot remove)."""
+        row: FloatArray = self.out[_step.O_RCI_HI]
         return row
 
     def table(

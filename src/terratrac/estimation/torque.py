@@ -305,9 +305,11 @@ def torque_settings(robot: Robot, cfg: EstimatorConfig) -> FloatArray:
         tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
     )
     par[ts.BN_MAX] = cfg.torque_max_mobility_number
-    par[ts.DISCREPANCY2] = cfg.model_discrepancy**2
+    par[ts.AMP_DISCREPANCY] = cfg.torque_amplitude_discrepancy
     par[ts.MISMATCH_SCALE] = cfg.torque_mismatch_scale
     par[ts.SLIP_SNR] = cfg.torque_slip_snr
+    par[ts.BLOCK_S] = cfg.torque_block_s
+    par[ts.STEADY_SLIP] = 0.1
     return par
 
 
