@@ -12,7 +12,8 @@ Writing (atomic: nothing appears unless the block ends cleanly)::
     with open_writer("out.parquet", ["time_s", "mu_p"]) as out:
         out.write({"time_s": t, "mu_p": mu})
 
-The log contract (column names and units) is described in
+The log contract (column names and units, one wheel or any of the four
+wheels ``fl, fr, rl, rr``, :func:`log_layout`) is described in
 :mod:`terratrac.io._common`; ROS 2 topic maps, time ordering and alignment in
 :mod:`terratrac.io.bag`.
 """
@@ -20,13 +21,17 @@ The log contract (column names and units) is described in
 from __future__ import annotations
 
 from terratrac.io._common import (
+    BODY_COLUMNS,
     DEFAULT_CHUNK_ROWS,
     KNOWN_COLUMNS,
     OPTIONAL_COLUMNS,
     REQUIRED_COLUMNS,
     SPEED_COLUMNS,
     LogChunk,
+    LogLayout,
     LogReader,
+    WheelLayout,
+    log_layout,
 )
 from terratrac.io.bag import (
     DEFAULT_MAX_GAP_S,
@@ -45,6 +50,7 @@ from terratrac.io.reader import LOG_SUFFIXES, open_log, read_log
 from terratrac.io.writer import WRITER_SUFFIXES, Categorical, LogWriter, open_writer
 
 __all__ = [
+    "BODY_COLUMNS",
     "DEFAULT_CHUNK_ROWS",
     "DEFAULT_MAX_GAP_S",
     "KNOWN_COLUMNS",
@@ -59,13 +65,16 @@ __all__ = [
     "Categorical",
     "CsvLogReader",
     "LogChunk",
+    "LogLayout",
     "LogReader",
     "LogWriter",
     "ParquetLogReader",
     "TopicSummary",
+    "WheelLayout",
     "align_stream",
     "inspect_bag",
     "load_topic_map",
+    "log_layout",
     "open_log",
     "open_writer",
     "parse_topic_map",

@@ -21,7 +21,15 @@ wheel speed in rpm          median of ``r |omega| / |v|`` over the first     err
                             ``60 / (2 pi) = 9.55`` times rad/s; rad/s
                             gives ``1 / (1 - S)``, 1.0-1.5 at driving
                             slips up to 0.33)
+torque in kN m              median finite ``|wheel_torque_nm|`` of the       warning
+                            first chunk with values below 1 N m, or below
+                            ``0.005 r W`` when the wheel load W is known
+                            (a driven wheel has ``T >= r C4 W``, eq. 3)
 ==========================  ===============================================  ==========
+
+Each check applies to every wheel's column of a multi-wheel log
+(``sinkage_m_fl``, ``wheel_speed_radps_rr``, ``wheel_torque_nm_fr``) as to the
+unsuffixed column of a one-wheel log, and names the column.
 
 An error is an :class:`~terratrac.errors.InputError` naming the file, the
 line, the column and the value (exit 2; the output file is not written, it is
@@ -40,8 +48,16 @@ import numpy as np
 
 from terratrac.errors import InputError
 from terratrac.io._common import FloatArray, LogChunk
+from terratrac.models.axle import split_wheel_column, wheel_column
 
-__all__ = ["MOVING_SPEED_MPS", "RPM_RATIO_RANGE", "RPM_SAMPLES", "PlausibilityCheck"]
+__all__ = [
+    "KNM_TORQUE_NM",
+    "KNM_TORQUE_RATIO",
+    "MOVING_SPEED_MPS",
+    "RPM_RATIO_RANGE",
+    "RPM_SAMPLES",
+    "PlausibilityCheck",
+]
 
 #: Median sample spacing [in the log's time unit] from which time is taken as ms.
 MS_SPACING = 5.0
@@ -55,15 +71,50 @@ RPM_SAMPLES = 200
 RPM_MIN_SAMPLES = 20
 #: Range of the median ``r |omega| / |v|`` that means rpm (9.55 within -15 %, +15 %).
 RPM_RATIO_RANGE = (8.1, 11.0)
+#: Median |wheel torque| [N m] below which a torque column looks like kN m (no load known).
+KNM_TORQUE_NM = 1.0
+#: Median |T| / (r W) below which a torque column looks like kN m: an eighth of C4 = 0.04
+#: (eq. 3, the least GT/W of a wheel driving forwards); in kN m the ratio is 1000 times
+#: smaller than in N m, at most 0.0009 for GT/W up to 0.9.
+KNM_TORQUE_RATIO = 0.005
 
 
 def _first_line(mask: FloatArray | np.ndarray, chunk: LogChunk) -> int:
     return chunk.first_line + int(np.flatnonzero(mask)[0])
 
 
+def _wheel_columns(chunk: LogChunk, quantity: str) -> list[tuple[str, str | None]]:
+    """Return the chunk's columns of one per-wheel quantity as ``(column, position)`` pairs."""
+    out: list[tuple[str, str | None]] = []
+    for name in chunk.columns:
+        split = split_wheel_column(name)
+        if split is not None and split[0] == quantity:
+            out.append((name, split[1]))
+    return out
+
+
+@dataclass
+class _SinkageState:
+    checked: bool = False
+    above_h: int = 0
+    above_h_first: tuple[int, float] | None = None
+
+
+@dataclass
+class _RpmState:
+    ratios: list[FloatArray] = field(default_factory=list)
+    lines: list[int] = field(default_factory=list)
+    wheels: list[float] = field(default_factory=list)
+    n: int = 0
+    done: bool = False
+
+
 @dataclass
 class PlausibilityCheck:
     """Checks of a log's units, fed chunk by chunk (see the module docstring).
+
+    Every check applies to each wheel's columns of a multi-wheel log
+    (``sinkage_m_fl``, ``wheel_speed_radps_rr``, ...) as to the one wheel's.
 
     Parameters
     ----------
@@ -74,7 +125,11 @@ class PlausibilityCheck:
     radius_m
         Rolling radius r [m] of the wheel (eq. 1).
     uses_speeds
-        The slip comes from the speeds (no ``slip`` column): check rpm.
+        The slip comes from the speeds: check rpm (for each wheel without a
+        ``slip`` column of its own).
+    wheel_load_kn
+        Static load W [kN] of a wheel, for the torque test (None: the test
+        compares the median torque with :data:`KNM_TORQUE_NM`).
 
     Attributes
     ----------
@@ -86,16 +141,12 @@ class PlausibilityCheck:
     section_height_m: float
     radius_m: float
     uses_speeds: bool = True
+    wheel_load_kn: float | None = None
     warnings: list[str] = field(default_factory=list)
     _time_checked: bool = False
-    _sinkage_checked: bool = False
-    _above_h: int = 0
-    _above_h_first: tuple[int, float] | None = None
-    _ratios: list[FloatArray] = field(default_factory=list)
-    _ratio_lines: list[int] = field(default_factory=list)
-    _ratio_wheels: list[float] = field(default_factory=list)
-    _n_ratios: int = 0
-    _rpm_done: bool = False
+    _sinkage: dict[str, _SinkageState] = field(default_factory=dict)
+    _rpm: dict[str, _RpmState] = field(default_factory=dict)
+    _torque_checked: set[str] = field(default_factory=set)
 
     def check(self, chunk: LogChunk) -> None:
         """Look at one chunk.
@@ -108,14 +159,21 @@ class PlausibilityCheck:
         cols = chunk.columns
         if not self._time_checked:
             self._check_time(cols["time_s"], chunk)
-        self._check_sinkage(cols["sinkage_m"], chunk)
-        if self.uses_speeds and not self._rpm_done:
-            body = cols.get("body_speed_mps")
-            wheel = cols.get("wheel_speed_radps")
-            if body is not None and wheel is not None:
-                self._collect_ratios(body, wheel, chunk)
-                if self._n_ratios >= RPM_SAMPLES:
-                    self._decide_rpm()
+        for column, _ in _wheel_columns(chunk, "sinkage_m"):
+            self._check_sinkage(column, cols[column], chunk)
+        for column, _ in _wheel_columns(chunk, "wheel_torque_nm"):
+            if column not in self._torque_checked:
+                self._check_torque(column, cols[column])
+        body = cols.get("body_speed_mps")
+        if not self.uses_speeds or body is None:
+            return
+        for column, position in _wheel_columns(chunk, "wheel_speed_radps"):
+            state = self._rpm.setdefault(column, _RpmState())
+            if state.done or wheel_column("slip", position) in cols:
+                continue
+            self._collect_ratios(state, body, cols[column], chunk)
+            if state.n >= RPM_SAMPLES:
+                self._decide_rpm(column, state)
 
     def finish(self) -> None:
         """Decide what needs the whole log; add the warnings that count over it.
@@ -125,15 +183,18 @@ class PlausibilityCheck:
         InputError
             Wheel speed in rpm (decided on fewer than :data:`RPM_SAMPLES` samples).
         """
-        if self.uses_speeds and not self._rpm_done:
-            self._decide_rpm()
-        if self._above_h and self._above_h_first is not None:
-            line, value = self._above_h_first
-            self.warnings.append(
-                f"{self.source}: {self._above_h} samples of sinkage_m above the tire's section "
-                f"height {self.section_height_m:g} m (first at line {line}: {value:g}); "
-                "eq. 8 has no sinkage beyond it, the estimator gates or rejects them"
-            )
+        for column, rpm in self._rpm.items():
+            if not rpm.done:
+                self._decide_rpm(column, rpm)
+        for column, state in self._sinkage.items():
+            if state.above_h and state.above_h_first is not None:
+                line, value = state.above_h_first
+                self.warnings.append(
+                    f"{self.source}: {state.above_h} samples of {column} above the tire's "
+                    f"section height {self.section_height_m:g} m (first at line {line}: "
+                    f"{value:g}); eq. 8 has no sinkage beyond it, the estimator gates or "
+                    "rejects them"
+                )
 
     def _check_time(self, time_s: FloatArray, chunk: LogChunk) -> None:
         finite = np.flatnonzero(np.isfinite(time_s))
@@ -157,59 +218,80 @@ class PlausibilityCheck:
             column="time_s",
         )
 
-    def _check_sinkage(self, sinkage_m: FloatArray, chunk: LogChunk) -> None:
+    def _check_sinkage(self, column: str, sinkage_m: FloatArray, chunk: LogChunk) -> None:
         h = self.section_height_m
+        state = self._sinkage.setdefault(column, _SinkageState())
         with np.errstate(invalid="ignore"):
             above = sinkage_m > h
-        if not self._sinkage_checked:
+        if not state.checked:
             finite = sinkage_m[np.isfinite(sinkage_m)]
             if finite.size:
-                self._sinkage_checked = True
+                state.checked = True
                 median = float(np.median(finite))
                 if median > h:
                     line = _first_line(above, chunk)
                     raise InputError(
                         f"sinkage is above the tire's section height {h:g} m (median {median:g}): "
                         f"looks like millimetres or centimetres (value "
-                        f"{sinkage_m[line - chunk.first_line]:g}); give sinkage_m in metres",
+                        f"{sinkage_m[line - chunk.first_line]:g}); give {column} in metres",
                         source=self.source,
                         line=line,
-                        column="sinkage_m",
+                        column=column,
                     )
         n_above = int(np.count_nonzero(above))
         if n_above:
-            if self._above_h_first is None:
+            if state.above_h_first is None:
                 line = _first_line(above, chunk)
-                self._above_h_first = (line, float(sinkage_m[line - chunk.first_line]))
-            self._above_h += n_above
+                state.above_h_first = (line, float(sinkage_m[line - chunk.first_line]))
+            state.above_h += n_above
 
-    def _collect_ratios(self, body: FloatArray, wheel: FloatArray, chunk: LogChunk) -> None:
+    def _check_torque(self, column: str, torque_nm: FloatArray) -> None:
+        finite = np.abs(torque_nm[np.isfinite(torque_nm)])
+        if finite.size == 0:
+            return
+        self._torque_checked.add(column)
+        median = float(np.median(finite))
+        if self.wheel_load_kn is None:
+            threshold, basis = KNM_TORQUE_NM, f"{KNM_TORQUE_NM:g} N m"
+        else:
+            # r W in N m: a driven wheel's torque is r GT, GT/W >= C4 = 0.04 (eq. 3)
+            r_w = self.radius_m * self.wheel_load_kn * 1e3
+            threshold = KNM_TORQUE_RATIO * r_w
+            basis = f"{KNM_TORQUE_RATIO:g} r W = {threshold:.3g} N m"
+        if median < threshold:
+            self.warnings.append(
+                f"{self.source}: {column} has a median |torque| of {median:g}, below {basis}: "
+                "looks like kN m, not N m; give the wheel torque in N m"
+            )
+
+    def _collect_ratios(
+        self, state: _RpmState, body: FloatArray, wheel: FloatArray, chunk: LogChunk
+    ) -> None:
         with np.errstate(invalid="ignore"):
             moving = (np.abs(body) > MOVING_SPEED_MPS) & np.isfinite(wheel)
-        index = np.flatnonzero(moving)[: RPM_SAMPLES - self._n_ratios]
+        index = np.flatnonzero(moving)[: RPM_SAMPLES - state.n]
         if index.size == 0:
             return
-        self._ratios.append(self.radius_m * np.abs(wheel[index]) / np.abs(body[index]))
-        self._ratio_lines.extend((chunk.first_line + index).tolist())
-        self._ratio_wheels.extend(wheel[index].tolist())
-        self._n_ratios += int(index.size)
+        state.ratios.append(self.radius_m * np.abs(wheel[index]) / np.abs(body[index]))
+        state.lines.extend((chunk.first_line + index).tolist())
+        state.wheels.extend(wheel[index].tolist())
+        state.n += int(index.size)
 
-    def _decide_rpm(self) -> None:
-        self._rpm_done = True
-        if self._n_ratios < RPM_MIN_SAMPLES:
+    def _decide_rpm(self, column: str, state: _RpmState) -> None:
+        state.done = True
+        if state.n < RPM_MIN_SAMPLES:
             return
-        ratios = np.concatenate(self._ratios)
+        ratios = np.concatenate(state.ratios)
         median = float(np.median(ratios))
         lo, hi = RPM_RATIO_RANGE
         if lo <= median <= hi:
             at = int(np.argmin(np.abs(ratios - median)))
-            line = self._ratio_lines[at]
             raise InputError(
                 f"wheel speed looks like rpm, not rad/s: r*|omega|/|v| has a median of "
                 f"{median:.2f} over {ratios.size} moving samples (rad/s gives 1/(1 - slip), "
-                f"about 1; rpm 9.55; value {self._ratio_wheels[at]:g} here); "
-                "give wheel_speed_radps in rad/s (rpm * 2 pi / 60)",
+                f"about 1; rpm 9.55; value {state.wheels[at]:g} here); "
+                f"give {column} in rad/s (rpm * 2 pi / 60)",
                 source=self.source,
-                line=line,
-                column="wheel_speed_radps",
+                line=state.lines[at],
+                column=column,
             )
