@@ -127,7 +127,7 @@ def test_bad_topic_map_entry_names_the_file_and_key(
 @pytest.mark.parametrize(
     ("mapping", "missing"),
     [
-        ({"slip": "/slip"}, "sinkage"),
+        ({"slip": "/slip"}, "sinkage, torque or current"),
         ({"sinkage": "/s", "body_speed": "/odom"}, "wheel_speed"),
         ({"sinkage": "/s"}, "body_speed, wheel_speed"),
     ],
@@ -135,7 +135,7 @@ def test_bad_topic_map_entry_names_the_file_and_key(
 def test_topic_map_lacking_inputs_names_them(mapping: dict[str, str], missing: str) -> None:
     with pytest.raises(ConfigError) as info:
         parse_topic_map(mapping, "map.toml")
-    assert str(info.value).startswith(f"map.toml: map: lacks {missing} (needs sinkage")
+    assert str(info.value).startswith(f"map.toml: map: lacks {missing} (each wheel needs sinkage")
 
 
 def test_parsed_topic_map_keeps_the_order_and_splits_the_joint() -> None:

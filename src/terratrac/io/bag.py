@@ -10,7 +10,30 @@ or, in a TOML file, ``[map]`` with the same keys. ``wheel_speed`` takes
 ``topic:joint``; the joint may be left out when the JointState carries a single
 joint.
 
-Supported message types (see :data:`SUPPORTED_TYPES`):
+Four wheels
+-----------
+The keys above describe one wheel (the unsuffixed columns of a one-wheel
+log). For several wheels, one JointState topic gives every wheel's speed and
+torque::
+
+    {"body_speed": "/odom", "wheels": "/joint_states:J_fl,J_fr,J_rl,J_rr"}
+
+with the joint names of the wheels fl, fr, rl, rr in that order (fewer names:
+the first positions; or ``fl=J1,rr=J2``, see :func:`wheel_joints`):
+``velocity[i]`` becomes ``wheel_speed_radps_<pos>`` and ``effort[i]``
+``wheel_torque_nm_<pos>`` (a JointState without efforts gives no torque
+column, with a warning; a message whose effort array is shorter gives NaN).
+Each wheel also has its own keys ``wheel_speed_<pos>``, ``torque_<pos>``,
+``current_<pos>``, ``sinkage_<pos>``, ``load_<pos>`` and ``slip_<pos>``; one
+of them replaces what ``wheels`` gives for that wheel. On the command line
+``--map wheels=/joint_states:J_fl,J_fr,J_rl,J_rr``; in TOML ``[map] wheels =
+"..."``. A map is one-wheel or per-wheel, never both, and every wheel needs a
+route to the soil (sinkage, torque or current) and a slip (slip, or its wheel
+speed with ``body_speed``), the rule of the log contract
+(:mod:`terratrac.io._common`); :class:`TopicMap` names the key that breaks it.
+
+Supported message types (see :data:`SUPPORTED_TYPES`; ``_<pos>`` keys as the
+unsuffixed ones):
 
 ============  ======================================  ==========================
 input         message type                            field
@@ -18,10 +41,14 @@ input         message type                            field
 body_speed    nav_msgs/msg/Odometry                   twist.twist.linear.x [m/s]
 body_speed    geometry_msgs/msg/TwistStamped          twist.linear.x [m/s]
 wheel_speed   sensor_msgs/msg/JointState              velocity[joint] [rad/s]
+torque        sensor_msgs/msg/JointState              effort[joint] [N m]
+torque        std_msgs/msg/Float64                    data [N m]
+current       std_msgs/msg/Float64                    data [A]
 sinkage       sensor_msgs/msg/Range                   range [m], float32
 sinkage       std_msgs/msg/Float64                    data [m]
 load          std_msgs/msg/Float64                    data [kN]
 slip          std_msgs/msg/Float64                    data [-]
+wheels        sensor_msgs/msg/JointState              velocity[i], effort[i]
 ============  ======================================  ==========================
 
 Range sinkage: a distance to the ground
@@ -51,8 +78,12 @@ ground (``sinkage_offset_m``):
   that publish a sinkage in a Range message, with a warning in
   :attr:`BagLogReader.warnings`.
 
-A ``std_msgs/msg/Float64`` sinkage topic is a sinkage already; an offset for
-it is refused.
+With several sinkage topics (``sinkage_fl``, ``sinkage_rr``, ...) the offset
+applies to each Range topic, and a learned one is learned per wheel, from its
+own ranges at the standstill of the body and of that wheel
+(``wheel_speed_radps_<pos>``); :attr:`BagLogReader.sinkage_offsets_m` has
+every one. A ``std_msgs/msg/Float64`` sinkage topic is a sinkage already; an
+offset for a map without a Range sinkage topic is refused.
 
 Time and alignment
 ------------------
@@ -62,24 +93,29 @@ sorted by that time (stable sort), so messages recorded out of order are put
 back in order; among messages with the same stamp on a resampled stream the
 last one recorded is kept.
 
-The output has one row per message of the ``sinkage`` topic, the estimator's
-driving measurement. Every other stream is linearly interpolated onto those
-times (:func:`align_stream`). A row gets NaN (a flagged sample, never an
+The output has one row per message of the *timeline* topic: the ``sinkage``
+topic, the estimator's driving measurement (for several wheels the first of
+``sinkage_fl``, ``sinkage_fr``, ``sinkage_rl``, ``sinkage_rr``); without
+sinkage the topic of the first wheel's torque (``torque``, or that of fl,
+fr, rl, rr in this order, from ``wheels`` or ``torque_<pos>``), else of its
+current. The other inputs of the timeline topic are
+taken as sent; every other stream is linearly interpolated onto those times
+(:func:`align_stream`). A row gets NaN (a flagged sample, never an
 extrapolated one) for a stream when its time is before the stream's first or
 after its last message, or when the two messages that bracket it are more than
 ``max_gap_s`` (default 0.2 s) apart, unless the time coincides with a message.
 A mapped stream whose time range lies entirely more than ``max_gap_s`` away
-from the sinkage stream's is refused (:class:`~terratrac.errors.InputError`):
+from the timeline's is refused (:class:`~terratrac.errors.InputError`):
 that is nearly always header stamps on one clock (e.g. simulation time) and
 receive times on another; ``use_receive_time=True`` stamps every message with
-its receive time instead. ``time_s`` is in seconds since the first sinkage message;
+its receive time instead. ``time_s`` is in seconds since the first timeline message;
 :attr:`BagLogReader.time_origin_ns` holds that origin as bag time in ns.
 
 Memory
 ------
 Messages are streamed one at a time; each stream keeps 16 bytes per message
-(int64 stamp and float64 value) and the aligned output is
-``8 * n_columns * n_sinkage`` bytes (6 columns at 100 Hz: 17 MB per hour of
+(int64 stamp and float64 value) per mapped column and the aligned output is
+``8 * n_columns * n_rows`` bytes (6 columns at 100 Hz: 17 MB per hour of
 driving), all held by the reader after opening.
 """
 
@@ -94,9 +130,10 @@ from typing import Annotated, Any, Literal, cast
 
 import numpy as np
 
-from terratrac.config import Pattern, parse, validate
+from terratrac.config import Pattern, did_you_mean, parse, validate
 from terratrac.errors import ConfigError, InputError
-from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogChunk, LogReader
+from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogChunk, LogReader, log_layout
+from terratrac.models.axle import WHEEL_POSITIONS, wheel_column
 from terratrac.presets import read_toml
 from terratrac.results import JsonValue, json_value
 
@@ -118,6 +155,7 @@ __all__ = [
     "inspect_bag",
     "load_topic_map",
     "parse_topic_map",
+    "wheel_joints",
 ]
 
 #: File suffixes of single-file bags (a bag directory has ``metadata.yaml``).
@@ -142,6 +180,25 @@ _JOINT_STATE = "sensor_msgs/msg/JointState"
 _RANGE = "sensor_msgs/msg/Range"
 _FLOAT64 = "std_msgs/msg/Float64"
 
+#: Message types of each per-wheel input (``wheel_speed``, or ``wheel_speed_fl``, ...).
+_WHEEL_INPUT_TYPES: dict[str, tuple[str, ...]] = {
+    "wheel_speed": (_JOINT_STATE,),
+    "torque": (_JOINT_STATE, _FLOAT64),
+    "current": (_FLOAT64,),
+    "sinkage": (_RANGE, _FLOAT64),
+    "load": (_FLOAT64,),
+    "slip": (_FLOAT64,),
+}
+#: The log quantity of each per-wheel input (:data:`~terratrac.models.axle.WHEEL_COLUMNS`).
+_WHEEL_INPUT_QUANTITY: dict[str, str] = {
+    "wheel_speed": "wheel_speed_radps",
+    "torque": "wheel_torque_nm",
+    "current": "motor_current_a",
+    "sinkage": "sinkage_m",
+    "load": "wheel_load_kn",
+    "slip": "slip",
+}
+
 #: Message types accepted for each input of the topic map.
 SUPPORTED_TYPES: dict[str, tuple[str, ...]] = {
     "body_speed": (_ODOMETRY, _TWIST_STAMPED),
@@ -149,23 +206,45 @@ SUPPORTED_TYPES: dict[str, tuple[str, ...]] = {
     "sinkage": (_RANGE, _FLOAT64),
     "load": (_FLOAT64,),
     "slip": (_FLOAT64,),
+    "torque": (_JOINT_STATE, _FLOAT64),
+    "current": (_FLOAT64,),
+    "wheels": (_JOINT_STATE,),
+    **{
+        f"{name}_{position}": types
+        for position in WHEEL_POSITIONS
+        for name, types in _WHEEL_INPUT_TYPES.items()
+    },
 }
 
 SPEED_NAMES = ("body_speed_mps", "wheel_speed_radps")
 
-#: Log column produced by each input, in output order.
+#: Log column produced by each input (all but ``wheels``, which gives several).
 INPUT_COLUMNS: dict[str, str] = {
     "body_speed": "body_speed_mps",
-    "wheel_speed": "wheel_speed_radps",
-    "sinkage": "sinkage_m",
-    "load": "wheel_load_kn",
-    "slip": "slip",
+    **_WHEEL_INPUT_QUANTITY,
+    **{
+        f"{name}_{position}": wheel_column(quantity, position)
+        for position in WHEEL_POSITIONS
+        for name, quantity in _WHEEL_INPUT_QUANTITY.items()
+    },
 }
+
+
+def _split_input(name: str) -> tuple[str, str | None]:
+    """Return ``(input, position)`` of a per-wheel input name (``("sinkage", "fl")``)."""
+    base, sep, position = name.rpartition("_")
+    if sep and base in _WHEEL_INPUT_TYPES and position in WHEEL_POSITIONS:
+        return base, position
+    return name, None
 
 
 @dataclass(frozen=True)
 class TopicSpec:
-    """One entry of a topic map: a topic and, for JointState, a joint name."""
+    """One entry of a topic map: a topic and, for JointState, a joint name.
+
+    For the ``wheels`` input the joint part lists the wheels' joints
+    (:func:`wheel_joints`).
+    """
 
     topic: str
     joint: str | None = None
@@ -180,7 +259,85 @@ class TopicSpec:
         return f"{self.topic}:{self.joint}" if self.joint else self.topic
 
 
+_WHEELS_EXAMPLE = (
+    "'/joint_states:fl_joint,fr_joint,rl_joint,rr_joint' or '/joint_states:fl=J1,rr=J2'"
+)
+
+
+def wheel_joints(joints: str | None) -> dict[str, str]:
+    """Parse the joint part of a ``wheels`` entry into ``{position: joint}``.
+
+    Parameters
+    ----------
+    joints
+        ``"J_fl,J_fr,J_rl,J_rr"``: joint names of the wheels fl, fr, rl, rr in
+        that order (fewer names: the first positions), or ``"fl=J1,rr=J2"``:
+        named positions.
+
+    Returns
+    -------
+    dict[str, str]
+        Position -> joint name, in the order of
+        :data:`~terratrac.models.axle.WHEEL_POSITIONS`.
+
+    Raises
+    ------
+    ConfigError
+        Keyed ``wheels``: no joint names, an empty name, more than four names,
+        an unknown or repeated position, a repeated joint, or both forms mixed.
+
+    Examples
+    --------
+    >>> wheel_joints("a,b,c")
+    {'fl': 'a', 'fr': 'b', 'rl': 'c'}
+    >>> wheel_joints("rr=right_rear, fl=left_front")
+    {'fl': 'left_front', 'rr': 'right_rear'}
+    """
+    if not joints:
+        raise ConfigError(
+            f"needs the wheels' joint names, e.g. {_WHEELS_EXAMPLE} (fl, fr, rl, rr in that order)",
+            key="wheels",
+        )
+    items = [item.strip() for item in joints.split(",")]
+    named = ["=" in item for item in items]
+    if any(named) and not all(named):
+        raise ConfigError(
+            f"give every joint as position=joint or none (got '{joints}'), e.g. {_WHEELS_EXAMPLE}",
+            key="wheels",
+        )
+    if not any(named):
+        if len(items) > len(WHEEL_POSITIONS):
+            raise ConfigError(
+                f"has {len(items)} joints; a robot has at most four wheels (fl, fr, rl, rr)",
+                key="wheels",
+            )
+        pairs = list(zip(WHEEL_POSITIONS, items, strict=False))
+    else:
+        pairs = []
+        for item in items:
+            position, _, joint = item.partition("=")
+            position = position.strip()
+            if position not in WHEEL_POSITIONS:
+                hint = did_you_mean(position, WHEEL_POSITIONS)
+                raise ConfigError(
+                    f"unknown wheel position '{position}'{hint}; positions are fl, fr, rl, rr",
+                    key="wheels",
+                )
+            if any(position == p for p, _ in pairs):
+                raise ConfigError(f"gives wheel {position} twice", key="wheels")
+            pairs.append((position, joint.strip()))
+    if any(not joint for _, joint in pairs):
+        raise ConfigError(f"has an empty joint name in '{joints}'", key="wheels")
+    names = [joint for _, joint in pairs]
+    if len(set(names)) < len(names):
+        twice = next(n for n in names if names.count(n) > 1)
+        raise ConfigError(f"names joint '{twice}' for two wheels", key="wheels")
+    by_position = dict(pairs)
+    return {p: by_position[p] for p in WHEEL_POSITIONS if p in by_position}
+
+
 _TOPIC = Pattern(r"\s*/", "a topic name starting with '/'")
+_NEEDS = "each wheel needs sinkage, torque or current, and slip or wheel_speed with body_speed"
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,13 +345,18 @@ class TopicMap:
     """The ``[map]`` table of a topic map: which topic feeds which estimator input.
 
     Each value is ``"topic"`` or, for a JointState, ``"topic:joint"``. The
-    fields are the keys of :data:`SUPPORTED_TYPES`; it needs ``sinkage`` and
-    either ``slip`` or both ``body_speed`` and ``wheel_speed``.
+    fields are the keys of :data:`SUPPORTED_TYPES`. A map describes one wheel
+    (the unsuffixed keys ``wheel_speed``, ``torque``, ``current``, ``sinkage``,
+    ``load``, ``slip``) or any of the four wheels (``wheels`` and the keys
+    ending in ``_fl``, ``_fr``, ``_rl``, ``_rr``), not both; each wheel needs
+    a route to the soil (``sinkage``, ``torque`` or ``current``) and a slip
+    (``slip``, or ``wheel_speed`` with ``body_speed``), as the log contract of
+    :mod:`terratrac.io._common` asks.
 
     Attributes
     ----------
     body_speed
-        Odometry or TwistStamped topic of the body speed [m/s].
+        Odometry or TwistStamped topic of the body speed [m/s], shared by every wheel.
     wheel_speed
         JointState topic (and joint) of the wheel speed [rad/s].
     sinkage
@@ -203,6 +365,17 @@ class TopicMap:
         Float64 topic of the wheel load [kN].
     slip
         Float64 topic of a measured slip [-].
+    torque
+        JointState topic and joint (its effort) or Float64 topic of the wheel torque [N m].
+    current
+        Float64 topic of the motor current [A].
+    wheels
+        One JointState topic for several wheels: ``"topic:J_fl,J_fr,J_rl,J_rr"``
+        (:func:`wheel_joints`); velocity -> ``wheel_speed_radps_<pos>``, effort
+        -> ``wheel_torque_nm_<pos>``.
+    wheel_speed_fl, torque_fl, current_fl, sinkage_fl, load_fl, slip_fl, ...
+        The inputs above for one wheel (``_fl``, ``_fr``, ``_rl``, ``_rr``); a
+        per-wheel key replaces what ``wheels`` gives for that wheel.
     """
 
     body_speed: Annotated[str | None, _TOPIC] = None
@@ -210,15 +383,80 @@ class TopicMap:
     sinkage: Annotated[str | None, _TOPIC] = None
     load: Annotated[str | None, _TOPIC] = None
     slip: Annotated[str | None, _TOPIC] = None
+    torque: Annotated[str | None, _TOPIC] = None
+    current: Annotated[str | None, _TOPIC] = None
+    wheels: Annotated[str | None, _TOPIC] = None
+    wheel_speed_fl: Annotated[str | None, _TOPIC] = None
+    torque_fl: Annotated[str | None, _TOPIC] = None
+    current_fl: Annotated[str | None, _TOPIC] = None
+    sinkage_fl: Annotated[str | None, _TOPIC] = None
+    load_fl: Annotated[str | None, _TOPIC] = None
+    slip_fl: Annotated[str | None, _TOPIC] = None
+    wheel_speed_fr: Annotated[str | None, _TOPIC] = None
+    torque_fr: Annotated[str | None, _TOPIC] = None
+    current_fr: Annotated[str | None, _TOPIC] = None
+    sinkage_fr: Annotated[str | None, _TOPIC] = None
+    load_fr: Annotated[str | None, _TOPIC] = None
+    slip_fr: Annotated[str | None, _TOPIC] = None
+    wheel_speed_rl: Annotated[str | None, _TOPIC] = None
+    torque_rl: Annotated[str | None, _TOPIC] = None
+    current_rl: Annotated[str | None, _TOPIC] = None
+    sinkage_rl: Annotated[str | None, _TOPIC] = None
+    load_rl: Annotated[str | None, _TOPIC] = None
+    slip_rl: Annotated[str | None, _TOPIC] = None
+    wheel_speed_rr: Annotated[str | None, _TOPIC] = None
+    torque_rr: Annotated[str | None, _TOPIC] = None
+    current_rr: Annotated[str | None, _TOPIC] = None
+    sinkage_rr: Annotated[str | None, _TOPIC] = None
+    load_rr: Annotated[str | None, _TOPIC] = None
+    slip_rr: Annotated[str | None, _TOPIC] = None
 
     def __post_init__(self) -> None:
         validate(self)
-        missing = [] if self.sinkage is not None else ["sinkage"]
-        if self.slip is None:
-            missing += [k for k in ("body_speed", "wheel_speed") if getattr(self, k) is None]
+        given = {name for name in SUPPORTED_TYPES if getattr(self, name) is not None}
+        from_wheels: set[str] = set()
+        if self.wheels is not None:
+            from_wheels = set(wheel_joints(TopicSpec.parse(self.wheels).joint))
+        one = sorted(n for n in given if n in _WHEEL_INPUT_TYPES)
+        per = sorted(n for n in given if _split_input(n)[1] is not None)
+        if one and (per or from_wheels):
+            several = "wheels" if from_wheels else per[0]
+            raise ConfigError(
+                f"mixes one-wheel keys ({one[0]}) with per-wheel keys ({several}): map one "
+                "wheel without a suffix, or every wheel with wheels or _fl, _fr, _rl, _rr keys"
+            )
+        positions: tuple[str | None, ...] = tuple(
+            p for p in WHEEL_POSITIONS if p in from_wheels or any(n.endswith(f"_{p}") for n in per)
+        ) or (None,)
+        for position in positions:
+            self._check_wheel(position, given, position in from_wheels)
+
+    def _check_wheel(self, position: str | None, given: set[str], in_wheels: bool) -> None:
+        """Raise unless the wheel at ``position`` has a route and a slip (class docstring)."""
+
+        def key(name: str) -> str:
+            return name if position is None else f"{name}_{position}"
+
+        has_torque = in_wheels or key("torque") in given or key("current") in given
+        has_speed = in_wheels or key("wheel_speed") in given
+        missing: list[str] = []
+        if key("sinkage") not in given and not has_torque:
+            missing.append(f"{key('sinkage')}, {key('torque')} or {key('current')}")
+        if key("slip") not in given:
+            missing += [
+                name
+                for name, there in (
+                    ("body_speed", "body_speed" in given),
+                    (key("wheel_speed"), has_speed),
+                )
+                if not there
+            ]
         if missing:
-            needs = "needs sinkage, and body_speed with wheel_speed or slip"
-            raise ConfigError(f"lacks {', '.join(missing)} ({needs})")
+            wheel = "" if position is None else f"wheel {position} "
+            raise ConfigError(
+                f"{wheel}lacks {', '.join(missing)} ({_NEEDS})",
+                key="wheels" if in_wheels else "",
+            )
 
 
 def parse_topic_map(mapping: Mapping[str, str], source: str = "topic map") -> dict[str, TopicSpec]:
@@ -363,14 +601,107 @@ def _stamp_ns(msg: Any, receive_ns: int) -> int:
     return stamp_ns if stamp_ns != 0 else int(receive_ns)
 
 
-def _extractor(
-    input_name: str, spec: TopicSpec, msgtype: str, source: str
-) -> Callable[[Any], float]:
-    """Return a function message -> value for one input."""
-    if msgtype not in SUPPORTED_TYPES[input_name]:
+@dataclass(frozen=True)
+class _Channel:
+    """One output column of a bag: from which map key, topic (and joint) and field."""
+
+    key: str
+    column: str
+    spec: TopicSpec
+    effort: bool = False
+
+
+#: Output columns in the order of the log: the body, then each wheel's quantities.
+_COLUMN_ORDER: tuple[str, ...] = (
+    "body_speed_mps",
+    *(
+        wheel_column(quantity, position)
+        for position in (None, *WHEEL_POSITIONS)
+        for quantity in (
+            "wheel_speed_radps",
+            "wheel_torque_nm",
+            "motor_current_a",
+            "sinkage_m",
+            "wheel_load_kn",
+            "slip",
+        )
+    ),
+)
+#: Which column's topic sets the rows: the first sinkage, else torque, else current.
+_TIMELINE_ORDER: tuple[str, ...] = tuple(
+    wheel_column(quantity, position)
+    for quantity in ("sinkage_m", "wheel_torque_nm", "motor_current_a")
+    for position in (None, *WHEEL_POSITIONS)
+)
+
+
+def _channels(specs: Mapping[str, TopicSpec]) -> list[_Channel]:
+    """Expand a parsed topic map into output columns (a per-wheel key replaces ``wheels``)."""
+    by_column: dict[str, _Channel] = {}
+    wheels = specs.get("wheels")
+    if wheels is not None:
+        for position, joint in wheel_joints(wheels.joint).items():
+            spec = TopicSpec(wheels.topic, joint)
+            speed = wheel_column("wheel_speed_radps", position)
+            torque = wheel_column("wheel_torque_nm", position)
+            by_column[speed] = _Channel("wheels", speed, spec)
+            by_column[torque] = _Channel("wheels", torque, spec, effort=True)
+    for key, spec in specs.items():
+        if key != "wheels":
+            column = INPUT_COLUMNS[key]
+            by_column[column] = _Channel(key, column, spec, _split_input(key)[0] == "torque")
+    return [by_column[column] for column in _COLUMN_ORDER if column in by_column]
+
+
+class _JointValue:
+    """``velocity[joint]`` or ``effort[joint]`` of a JointState; NaN where the array is shorter."""
+
+    def __init__(self, spec: TopicSpec, effort: bool, source: str) -> None:
+        self.spec = spec
+        self.field = "effort" if effort else "velocity"
+        self.source = source
+        #: Some message carried this joint's value (False: the array was always shorter).
+        self.seen = False
+        self._names: list[str] | None = None
+        self._index = 0
+
+    def _find(self, names: list[str]) -> int:
+        joint, topic = self.spec.joint, self.spec.topic
+        if joint is None:
+            if len(names) != 1:
+                raise InputError(
+                    f"JointState topic '{topic}' has joints {names}; name one as '{topic}:<joint>'",
+                    source=self.source,
+                )
+            return 0
+        try:
+            return names.index(joint)
+        except ValueError:
+            raise InputError(
+                f"JointState topic '{topic}' has no joint '{joint}'; "
+                f"its joints are {', '.join(names) or '(none)'}",
+                source=self.source,
+            ) from None
+
+    def __call__(self, msg: Any) -> float:
+        names = list(msg.name)
+        if names != self._names:
+            self._index = self._find(names)
+            self._names = names
+        values = getattr(msg, self.field)
+        if len(values) > self._index:
+            self.seen = True
+            return float(values[self._index])
+        return float("nan")
+
+
+def _extractor(channel: _Channel, msgtype: str, source: str) -> Callable[[Any], float]:
+    """Return a function message -> value for one output column."""
+    supported = SUPPORTED_TYPES[channel.key]
+    if msgtype not in supported:
         raise InputError(
-            f"topic '{spec.topic}' has type {msgtype}, not supported for {input_name} "
-            f"(supported: {', '.join(SUPPORTED_TYPES[input_name])})",
+            f"topic '{channel.spec.topic}' has type {msgtype}, not supported for "
+            f"{channel.key} (supported: {', '.join(supported)})",
             source=source,
         )
     if msgtype == _ODOMETRY:
@@ -381,31 +712,7 @@ def _extractor(
         return lambda msg: float(msg.range)
     if msgtype == _FLOAT64:
         return lambda msg: float(msg.data)
-    joint = spec.joint
-
-    def wheel_velocity(msg: Any) -> float:
-        names = list(msg.name)
-        if joint is None:
-            if len(names) != 1:
-                raise InputError(
-                    f"JointState topic '{spec.topic}' has joints {names}; "
-                    f"name one as '{spec.topic}:<joint>'",
-                    source=source,
-                )
-            index = 0
-        else:
-            try:
-                index = names.index(joint)
-            except ValueError:
-                raise InputError(
-                    f"JointState topic '{spec.topic}' has no joint '{joint}'; "
-                    f"its joints are {', '.join(names) or '(none)'}",
-                    source=source,
-                ) from None
-        velocity = msg.velocity
-        return float(velocity[index]) if len(velocity) > index else float("nan")
-
-    return wheel_velocity
+    return _JointValue(channel.spec, channel.effort, source)
 
 
 def _topic_list(topics: Mapping[str, Any]) -> str:
@@ -414,6 +721,8 @@ def _topic_list(topics: Mapping[str, Any]) -> str:
 
 @dataclass
 class _Stream:
+    channel: _Channel
+    msgtype: str
     extract: Callable[[Any], float]
     stamps: array[int] = field(default_factory=lambda: array("q"))
     values: array[float] = field(default_factory=lambda: array("d"))
@@ -424,9 +733,11 @@ class BagLogReader(LogReader):
 
     The bag is read and aligned when the reader is created (see the module
     docstring for time ordering, alignment and memory); iteration then yields
-    chunks of the aligned table with columns ``time_s, body_speed_mps,
-    wheel_speed_radps, sinkage_m[, wheel_load_kn][, slip]`` (speed columns only
-    for mapped inputs). ``first_line`` is the 1-based row number.
+    chunks of the aligned table with columns ``time_s``, ``body_speed_mps``
+    and each wheel's ``wheel_speed_radps, wheel_torque_nm, motor_current_a,
+    sinkage_m, wheel_load_kn, slip`` (suffixed ``_fl`` ... for a multi-wheel
+    map), each only for a mapped input. ``first_line`` is the 1-based row
+    number. The columns meet the log contract (:func:`~terratrac.io.log_layout`).
 
     Parameters
     ----------
@@ -444,7 +755,8 @@ class BagLogReader(LogReader):
         (for bags whose header stamps come from another clock).
     sinkage_offset_m
         Range sinkage topics: the range [m] over undisturbed ground, ``"learn"``
-        to learn it, or None to read the range as the sinkage (module docstring).
+        to learn it (for each wheel from its own ranges), or None to read the
+        range as the sinkage (module docstring).
     sinkage_offset_window_s
         ``(t0, t1)`` [s]: learn the offset from the samples in this time window
         instead of those at standstill.
@@ -454,25 +766,32 @@ class BagLogReader(LogReader):
     topic_map
         The map used.
     time_origin_ns
-        Bag time [ns] of ``time_s == 0`` (the first sinkage message).
+        Bag time [ns] of ``time_s == 0`` (the first message of the timeline topic).
     n_rows
         Number of rows.
     sinkage_offset_m
-        The offset [m] used (``sinkage = offset - range``), None when the
-        sinkage was used as read.
+        The offset [m] used for the first Range sinkage column
+        (``sinkage = offset - range``), None when the sinkage was used as read.
     sinkage_offset_samples
-        Number of samples the offset was learned from (None unless learned).
+        Number of samples that offset was learned from (None unless learned).
+    sinkage_offsets_m
+        Every Range sinkage column's offset [m] (``{"sinkage_m_fl": 0.35}``).
+    sinkage_offsets_samples
+        Every learned offset's number of samples, by column.
     warnings
-        One line per thing the user should know (a Range read as a sinkage).
+        One line per thing the user should know (a Range read as a sinkage,
+        a JointState of ``wheels`` without efforts).
 
     Raises
     ------
     InputError
         Missing or unreadable bag, mapped topic not in the bag (the message
         lists the bag's topics), unsupported message type, missing joint (the
-        message lists the joints), no sinkage messages; an offset for a
-        Float64 sinkage, or one that cannot be learned (too few reference
-        samples, speeds not mapped).
+        message lists the joints), no messages on the timeline topic, a
+        JointState mapped to a torque without efforts; an offset without a
+        Range sinkage, or one that cannot be learned (too few reference
+        samples, speeds not mapped); columns that break the log contract (a
+        ``wheels`` JointState without efforts and no sinkage).
     """
 
     def __init__(
@@ -492,6 +811,8 @@ class BagLogReader(LogReader):
         self.use_receive_time = use_receive_time
         self.sinkage_offset_m: float | None = None
         self.sinkage_offset_samples: int | None = None
+        self.sinkage_offsets_m: dict[str, float] = {}
+        self.sinkage_offsets_samples: dict[str, int] = {}
         self.warnings: tuple[str, ...] = ()
         src = str(self.source)
         if isinstance(topics, str | Path):
@@ -519,95 +840,161 @@ class BagLogReader(LogReader):
             else:
                 specs = parse_topic_map(mapping, map_source)
             self.topic_map = {name: str(spec) for name, spec in specs.items()}
-            streams = self._read_streams(reader, bag_topics, specs)
+            streams = self._read_streams(reader, bag_topics, _channels(specs))
         finally:
             reader.close()
-        self._table = self._align(specs, streams)
-        if self._sinkage_type == _RANGE:
-            self._range_to_sinkage(
-                specs["sinkage"].topic, sinkage_offset_m, sinkage_offset_window_s
-            )
-        elif sinkage_offset_m is not None or sinkage_offset_window_s is not None:
-            raise InputError(
-                f"a sinkage offset applies to a {_RANGE} sinkage topic; "
-                f"'{specs['sinkage'].topic}' is {self._sinkage_type}, a sinkage already",
-                source=src,
-            )
+        no_effort = self._drop_missing_efforts(streams)
+        self._table = self._align(streams)
+        self._ranges_to_sinkage(streams, sinkage_offset_m, sinkage_offset_window_s)
         self.columns = list(self._table)
         self.n_rows = int(self._table["time_s"].shape[0])
+        try:
+            log_layout(self.columns, src)
+        except InputError as err:
+            hint = f"; JointState topic '{no_effort}' carries no efforts" if no_effort else ""
+            raise InputError(f"{err.message}{hint}", source=src) from None
 
     def _read_streams(
-        self, reader: Any, bag_topics: Mapping[str, Any], specs: Mapping[str, TopicSpec]
+        self, reader: Any, bag_topics: Mapping[str, Any], channels: list[_Channel]
     ) -> dict[str, _Stream]:
         src = str(self.source)
-        by_topic: dict[str, list[tuple[str, _Stream]]] = {}
+        by_topic: dict[str, list[_Stream]] = {}
         streams: dict[str, _Stream] = {}
-        for input_name, spec in specs.items():
-            info = bag_topics.get(spec.topic)
+        for channel in channels:
+            topic = channel.spec.topic
+            info = bag_topics.get(topic)
             if info is None:
                 raise InputError(
-                    f"bag has no topic '{spec.topic}' (mapped to {input_name}); "
+                    f"bag has no topic '{topic}' (mapped to {channel.key}); "
                     f"its topics are: {_topic_list(bag_topics)}",
                     source=src,
                 )
-            stream = _Stream(_extractor(input_name, spec, str(info.msgtype), src))
-            if input_name == "sinkage":
-                self._sinkage_type = str(info.msgtype)
-            streams[input_name] = stream
-            by_topic.setdefault(spec.topic, []).append((input_name, stream))
+            msgtype = str(info.msgtype)
+            stream = _Stream(channel, msgtype, _extractor(channel, msgtype, src))
+            streams[channel.column] = stream
+            by_topic.setdefault(topic, []).append(stream)
         connections = [c for c in reader.connections if c.topic in by_topic]
         try:
             for connection, receive_ns, raw in reader.messages(connections=connections):
                 msg = reader.deserialize(raw, connection.msgtype)
                 stamp = int(receive_ns) if self.use_receive_time else _stamp_ns(msg, receive_ns)
-                for _, stream in by_topic[connection.topic]:
+                for stream in by_topic[connection.topic]:
                     stream.stamps.append(stamp)
                     stream.values.append(stream.extract(msg))
         except InputError:
             raise
         except Exception as err:  # corrupt data inside the bag
             raise InputError(f"cannot read bag messages: {err}", source=src) from None
-        if not streams["sinkage"].stamps:
+        timeline = self._timeline(streams)
+        if not timeline.stamps:
             raise InputError(
-                f"sinkage topic '{specs['sinkage'].topic}' has no messages", source=src
+                f"{timeline.channel.key} topic '{timeline.channel.spec.topic}' has no messages",
+                source=src,
             )
         return streams
 
-    def _align(
-        self, specs: Mapping[str, TopicSpec], streams: Mapping[str, _Stream]
-    ) -> dict[str, FloatArray]:
-        sink = streams["sinkage"]
-        sink_ns = np.frombuffer(sink.stamps, dtype=np.int64)
-        order = np.argsort(sink_ns, kind="stable")
-        sink_ns = sink_ns[order]
-        self.time_origin_ns = int(sink_ns[0])
-        t_s = (sink_ns - self.time_origin_ns) / 1e9
-        table: dict[str, FloatArray] = {"time_s": t_s}
-        for input_name, column in INPUT_COLUMNS.items():
-            if input_name not in specs:
+    @staticmethod
+    def _timeline(streams: Mapping[str, _Stream]) -> _Stream:
+        """Return the stream whose messages are the rows (the map's routes make one exist)."""
+        return streams[next(c for c in _TIMELINE_ORDER if c in streams)]
+
+    def _drop_missing_efforts(self, streams: dict[str, _Stream]) -> str | None:
+        """Drop the torques of ``wheels`` whose JointState has no efforts; refuse explicit ones.
+
+        Returns the topic of ``wheels`` when its torques were dropped, else None.
+        """
+        dropped: str | None = None
+        for column, stream in list(streams.items()):
+            extract = stream.extract
+            if not (isinstance(extract, _JointValue) and stream.channel.effort):
                 continue
-            stream = streams[input_name]
+            if extract.seen or not stream.stamps:
+                continue
+            topic = stream.channel.spec.topic
+            if stream.channel.key != "wheels":
+                raise InputError(
+                    f"JointState topic '{topic}' carries no effort for joint "
+                    f"'{extract.spec.joint}' (mapped to {stream.channel.key}); "
+                    "map a std_msgs/Float64 torque topic instead",
+                    source=str(self.source),
+                )
+            if stream is self._timeline(streams):
+                continue  # its messages still set the rows; the column goes after alignment
+            del streams[column]
+            dropped = topic
+        if dropped is not None:
+            self.warnings = (
+                *self.warnings,
+                f"{self.source}: JointState topic '{dropped}' (map.wheels) carries no efforts: "
+                "wheel speeds only, no wheel_torque_nm columns",
+            )
+        return dropped
+
+    def _align(self, streams: Mapping[str, _Stream]) -> dict[str, FloatArray]:
+        timeline = self._timeline(streams)
+        line_ns = np.frombuffer(timeline.stamps, dtype=np.int64)
+        order = np.argsort(line_ns, kind="stable")
+        line_ns = line_ns[order]
+        self.time_origin_ns = int(line_ns[0])
+        t_s = (line_ns - self.time_origin_ns) / 1e9
+        table: dict[str, FloatArray] = {"time_s": t_s}
+        for column, stream in streams.items():
             values = np.frombuffer(stream.values, dtype=np.float64)
-            if input_name == "sinkage":
-                table[column] = values[order].copy()
+            topic = stream.channel.spec.topic
+            if topic == timeline.channel.spec.topic:
+                # the same messages as the rows: every value as it was sent
+                extract = stream.extract
+                if (
+                    not isinstance(extract, _JointValue)
+                    or extract.seen
+                    or not stream.channel.effort
+                ):
+                    table[column] = values[order].copy()
                 continue
             stamps = (np.frombuffer(stream.stamps, dtype=np.int64) - self.time_origin_ns) / 1e9
-            self._check_overlap(specs[input_name].topic, stamps, t_s)
+            self._check_overlap(topic, stamps, t_s, timeline.channel)
             table[column] = align_stream(t_s, stamps, values, max_gap_s=self.max_gap_s)
         return table
 
-    def _range_to_sinkage(
-        self, topic: str, offset: SinkageOffset, window_s: tuple[float, float] | None
+    def _ranges_to_sinkage(
+        self,
+        streams: Mapping[str, _Stream],
+        offset: SinkageOffset,
+        window_s: tuple[float, float] | None,
     ) -> None:
-        """Turn the ranges of a Range sinkage topic into sinkage = offset - range."""
+        """Turn every Range sinkage column into sinkage = offset - range."""
+        sinkage = [s for s in streams.values() if _split_input(s.channel.key)[0] == "sinkage"]
+        ranges = [s for s in sinkage if s.msgtype == _RANGE]
+        if ranges:
+            for stream in ranges:
+                self._range_to_sinkage(stream.channel, offset, window_s)
+            return
+        if offset is None and window_s is None:
+            return
+        what = (
+            f"'{sinkage[0].channel.spec.topic}' is {sinkage[0].msgtype}, a sinkage already"
+            if sinkage
+            else "the topic map has no sinkage topic"
+        )
+        raise InputError(
+            f"a sinkage offset applies to a {_RANGE} sinkage topic; {what}",
+            source=str(self.source),
+        )
+
+    def _range_to_sinkage(
+        self, channel: _Channel, offset: SinkageOffset, window_s: tuple[float, float] | None
+    ) -> None:
+        """Turn the ranges of one Range sinkage column into sinkage = offset - range."""
         src = str(self.source)
-        ranges = self._table["sinkage_m"]
+        column, topic = channel.column, channel.spec.topic
+        ranges = self._table[column]
         if isinstance(offset, float | int) and window_s is not None:
             raise InputError(
                 "give a sinkage offset or a window to learn it from, not both", source=src
             )
         if offset is None and window_s is None:
             self.warnings = (
+                *self.warnings,
                 f"{src}: sinkage topic '{topic}' is a {_RANGE}, read as the sinkage itself; "
                 "if it is the distance to the ground give --sinkage-offset-m M (or learn)",
             )
@@ -619,7 +1006,9 @@ class BagLogReader(LogReader):
                 reference = (t_s >= t0) & (t_s <= t1)
                 where = f"in the window {t0:g}..{t1:g} s"
             else:
-                missing = [c for c in SPEED_NAMES if c not in self._table]
+                wheel = wheel_column("wheel_speed_radps", _split_input(channel.key)[1])
+                speeds = ("body_speed_mps", wheel)
+                missing = [c for c in speeds if c not in self._table]
                 if missing:
                     raise InputError(
                         "cannot learn the sinkage offset at standstill without "
@@ -629,7 +1018,7 @@ class BagLogReader(LogReader):
                     )
                 with np.errstate(invalid="ignore"):
                     reference = (np.abs(self._table["body_speed_mps"]) < LEARN_BODY_SPEED_MPS) & (
-                        np.abs(self._table["wheel_speed_radps"]) < LEARN_WHEEL_SPEED_RADPS
+                        np.abs(self._table[wheel]) < LEARN_WHEEL_SPEED_RADPS
                     )
                 where = "at standstill"
             values = ranges[reference & np.isfinite(ranges)]
@@ -642,14 +1031,19 @@ class BagLogReader(LogReader):
                     source=src,
                 )
             offset_m = float(np.median(values))
-            self.sinkage_offset_samples = int(values.size)
+            self.sinkage_offsets_samples[column] = int(values.size)
         else:
             offset_m = float(offset)
-        self.sinkage_offset_m = offset_m
-        self._table["sinkage_m"] = offset_m - ranges
+        if not self.sinkage_offsets_m:
+            self.sinkage_offset_m = offset_m
+            self.sinkage_offset_samples = self.sinkage_offsets_samples.get(column)
+        self.sinkage_offsets_m[column] = offset_m
+        self._table[column] = offset_m - ranges
 
-    def _check_overlap(self, topic: str, stamps_s: FloatArray, t_s: FloatArray) -> None:
-        """Refuse a stream whose time range is far from the sinkage stream's (clock mismatch)."""
+    def _check_overlap(
+        self, topic: str, stamps_s: FloatArray, t_s: FloatArray, timeline: _Channel
+    ) -> None:
+        """Refuse a stream whose time range is far from the timeline's (clock mismatch)."""
         if stamps_s.size == 0:
             raise InputError(f"topic '{topic}' has no messages", source=str(self.source))
         lo, hi = float(stamps_s.min()), float(stamps_s.max())
@@ -662,7 +1056,7 @@ class BagLogReader(LogReader):
             )
             raise InputError(
                 f"topic '{topic}' covers {lo:.3f}..{hi:.3f} s, which does not overlap the "
-                f"sinkage topic's 0..{float(t_s[-1]):.3f} s{hint}",
+                f"{timeline.key} topic's 0..{float(t_s[-1]):.3f} s{hint}",
                 source=str(self.source),
             )
 
