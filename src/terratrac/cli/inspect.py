@@ -20,7 +20,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the bag's topics (name, type, count, rate) and the suggested ``--map`` flags."""
+    """Print the topics (name, type, count, rate), the wheels and the suggested ``--map`` flags."""
     from terratrac.io import inspect_bag
 
     summary = inspect_bag(args.bag)
@@ -31,6 +31,15 @@ def run(args: argparse.Namespace) -> int:
     for topic in summary.topics:
         rate = f"{topic.rate_hz:.1f} Hz" if math.isfinite(topic.rate_hz) else "-"
         print(f"  {topic.name:<30} {topic.msgtype:<32} {topic.count:>8} msgs  {rate}")
+    for topic in summary.topics:
+        if topic.wheels is None:
+            continue
+        n = len(topic.wheels.partition(":")[2].split(","))
+        if topic.efforts:
+            says = "with efforts: speed and torque of each wheel"
+        else:
+            says = "no efforts: wheel speeds only, each wheel then needs a sinkage topic"
+        print(f"wheels: {topic.name} carries {n} wheels ({says}): --map wheels={topic.wheels}")
     if summary.suggested_mapping:
         flags = " ".join(f"--map {k}={v}" for k, v in summary.suggested_mapping.items())
         print(f"suggested: terratrac estimate {args.bag} {flags} --out est.csv")

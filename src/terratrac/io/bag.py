@@ -122,6 +122,7 @@ driving), all held by the reader after opening.
 from __future__ import annotations
 
 import contextlib
+import re
 from array import array
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
@@ -1085,6 +1086,12 @@ class TopicSummary:
         fewer than two messages).
     joints
         Joint names of a JointState topic (from its first message), else None.
+    efforts
+        JointState: whether its first message carries efforts (torques), else None.
+    wheels
+        JointState whose joints look like two or four wheels: the ``wheels``
+        entry of a topic map for them (``"/joint_states:J_fl,J_fr,J_rl,J_rr"``,
+        fl, fr, rl, rr order), else None.
     """
 
     name: str
@@ -1092,6 +1099,8 @@ class TopicSummary:
     count: int
     rate_hz: float
     joints: list[str] | None = None
+    efforts: bool | None = None
+    wheels: str | None = None
 
 
 @dataclass(frozen=True)
@@ -1107,7 +1116,9 @@ class BagSummary:
     topics
         One :class:`TopicSummary` per topic, sorted by name.
     suggested_mapping
-        A topic map guessed from the types and names (may be incomplete).
+        A topic map guessed from the types and names (may be incomplete): a
+        ``wheels`` map when a JointState carries two or four wheels with
+        efforts, else a one-wheel map.
     """
 
     source: str
@@ -1122,8 +1133,8 @@ class BagSummary:
         -------
         dict
             ``source``, ``duration_s``, ``suggested_mapping`` and ``topics``, a
-            list of ``{name, type, count, rate_hz, joints}`` (``rate_hz`` is None
-            when it cannot be measured).
+            list of ``{name, type, count, rate_hz, joints, efforts, wheels}``
+            (``rate_hz`` is None when it cannot be measured).
         """
         data = asdict(self)
         for topic in data["topics"]:
@@ -1142,10 +1153,105 @@ def _pick(candidates: list[str], preferred: tuple[str, ...], avoid: tuple[str, .
     return min(candidates, key=score)
 
 
-def _suggest_from(topics: Mapping[str, str], joints: Mapping[str, list[str]]) -> dict[str, str]:
-    """Guess a topic map from ``{topic: msgtype}`` and JointState joint names."""
+#: Words of a joint or topic name and the wheel position, axle or side they name.
+_POSITION_WORDS: dict[str, str] = {
+    **{code: code for code in WHEEL_POSITIONS},
+    "lf": "fl",
+    "rf": "fr",
+    "lr": "rl",
+    "bl": "rl",
+    "lb": "rl",
+    "br": "rr",
+    "rb": "rr",
+}
+_AXLE_WORDS: dict[str, str] = {
+    "front": "f",
+    "fore": "f",
+    "f": "f",
+    "rear": "r",
+    "back": "r",
+    "hind": "r",
+    "b": "r",
+}
+_SIDE_WORDS: dict[str, str] = {"left": "l", "l": "l", "right": "r", "r": "r"}
+_WHEEL_WORDS = ("wheel", "whl", "tire", "tyre")
+
+
+def _name_words(name: str) -> list[str]:
+    """Split ``front_left_wheel``, ``FrontLeftWheel`` or ``/base/wheel_fl`` into lowercase words."""
+    spaced = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", " ", name)
+    return [w for w in re.split(r"[^a-z0-9]+", spaced.lower()) if w]
+
+
+def _wheel_position(name: str) -> tuple[str | None, str | None, bool]:
+    """Return ``(axle, side, wheel)`` a name spells: ``("f", "l", True)`` for ``front_left_wheel``.
+
+    ``axle`` is ``"f"``/``"r"`` or None, ``side`` ``"l"``/``"r"`` or None, and
+    ``wheel`` whether a word says wheel (or tire); contradictory words give None.
+    """
+    axles: set[str] = set()
+    sides: set[str] = set()
+    wheel = False
+    for word in _name_words(name):
+        stripped = word.rstrip("0123456789")
+        if any(stripped.startswith(w) or stripped.endswith(w) for w in _WHEEL_WORDS):
+            wheel = True
+        if stripped in _POSITION_WORDS:
+            code = _POSITION_WORDS[stripped]
+            axles.add(code[0])
+            sides.add(code[1])
+        elif stripped in _AXLE_WORDS:
+            axles.add(_AXLE_WORDS[stripped])
+        elif stripped in _SIDE_WORDS:
+            sides.add(_SIDE_WORDS[stripped])
+    axle = axles.pop() if len(axles) == 1 else None
+    side = sides.pop() if len(sides) == 1 else None
+    return axle, side, wheel
+
+
+def _wheels_of(joints: list[str]) -> dict[str, str] | None:
+    """Return ``{position: joint}`` when two or four joints look like wheels, else None."""
+    full: dict[str, str] = {}
+    sides: dict[str, str] = {}
+    n_wheels = 0
+    for joint in joints:
+        axle, side, wheel = _wheel_position(joint)
+        if axle is not None and side is not None:
+            position = f"{axle}{side}"
+            if position in full:
+                return None
+            full[position] = joint
+            n_wheels += 1
+        elif side is not None and wheel:
+            if side in sides:
+                return None
+            sides[side] = joint
+            n_wheels += 1
+    if n_wheels not in (2, 4):
+        return None
+    if len(full) == n_wheels:
+        return {p: full[p] for p in WHEEL_POSITIONS if p in full}
+    if not full and len(sides) == 2:  # a left and a right wheel: the first axle
+        return {"fl": sides["l"], "fr": sides["r"]}
+    return None
+
+
+def _wheels_value(topic: str, wheels: Mapping[str, str]) -> str:
+    """Write a ``wheels`` entry: positional when the wheels are the first positions."""
+    if tuple(wheels) == WHEEL_POSITIONS[: len(wheels)]:
+        return f"{topic}:{','.join(wheels.values())}"
+    return f"{topic}:{','.join(f'{p}={j}' for p, j in wheels.items())}"
+
+
+def _suggest_from(
+    topics: Mapping[str, str],
+    joints: Mapping[str, list[str]],
+    efforts: Mapping[str, bool] | None = None,
+) -> dict[str, str]:
+    """Guess a topic map from ``{topic: msgtype}``, JointState joint names and efforts."""
     used: set[str] = set()
     suggestion: dict[str, str] = {}
+    efforts = efforts or {}
 
     def of_type(*types: str) -> list[str]:
         return [t for t, m in topics.items() if m in types and t not in used]
@@ -1156,19 +1262,22 @@ def _suggest_from(topics: Mapping[str, str], joints: Mapping[str, list[str]]) ->
             used.add(topic)
             suggestion[input_name] = value or topic
 
+    states = of_type(_JOINT_STATE)
+    four = [
+        (t, w)
+        for t in states
+        if efforts.get(t) and (w := _wheels_of(joints.get(t, []))) is not None
+    ]
+    if four:
+        return _suggest_wheels(topics, *max(four, key=lambda tw: len(tw[1])))
     floats = of_type(_FLOAT64)
     choose("sinkage", [t for t in floats if "sink" in t.lower()])
     if "sinkage" not in suggestion and (ranges := of_type(_RANGE)):
         choose("sinkage", [_pick(ranges, ("sink", "laser", "range", "height"))])
     for name in ("load", "slip"):
         choose(name, [t for t in of_type(_FLOAT64) if name in t.lower()])
-    if odoms := of_type(_ODOMETRY, _TWIST_STAMPED):
-        # Wheel odometry is derived from wheel speed and would hide the slip.
-        choose(
-            "body_speed",
-            [_pick(odoms, ("gps", "ground", "visual", "filtered", "odom"), ("wheel", "cmd"))],
-        )
-    if states := of_type(_JOINT_STATE):
+    _suggest_body_speed(of_type(_ODOMETRY, _TWIST_STAMPED), suggestion)
+    if states:
         topic = _pick(states, ("joint", "wheel"))
         names = joints.get(topic, [])
         wheels = [j for j in names if "wheel" in j.lower()] or names
@@ -1177,22 +1286,68 @@ def _suggest_from(topics: Mapping[str, str], joints: Mapping[str, list[str]]) ->
     return suggestion
 
 
+def _suggest_body_speed(odoms: list[str], suggestion: dict[str, str]) -> None:
+    if odoms:
+        # Wheel odometry is derived from wheel speed and would hide the slip.
+        suggestion["body_speed"] = _pick(
+            odoms, ("gps", "ground", "visual", "filtered", "odom"), ("wheel", "cmd")
+        )
+
+
+def _suggest_wheels(
+    topics: Mapping[str, str], state: str, wheels: Mapping[str, str]
+) -> dict[str, str]:
+    """Return a per-wheel map: ``wheels`` from one JointState; per-wheel sinkage, load, slip."""
+    suggestion = {"wheels": _wheels_value(state, wheels)}
+    _suggest_body_speed(
+        [t for t, m in topics.items() if m in (_ODOMETRY, _TWIST_STAMPED)], suggestion
+    )
+    floats = [t for t, m in topics.items() if m == _FLOAT64]
+    sinkage = [t for t in floats if "sink" in t.lower()] + [
+        t for t, m in topics.items() if m == _RANGE
+    ]
+    for name, candidates in (
+        ("sinkage", sinkage),
+        ("load", [t for t in floats if "load" in t.lower()]),
+        ("slip", [t for t in floats if "slip" in t.lower()]),
+    ):
+        unplaced: list[str] = []
+        for topic in candidates:
+            axle, side, _ = _wheel_position(topic)
+            position = f"{axle}{side}" if axle and side else None
+            if position is None:
+                unplaced.append(topic)
+            elif position in wheels:
+                suggestion.setdefault(f"{name}_{position}", topic)
+        if name == "sinkage" and unplaced and "fl" in wheels:
+            # one sinkage laser of unnamed wheel: the measured wheel is the front-left one
+            suggestion.setdefault("sinkage_fl", unplaced[0])
+    return suggestion
+
+
 def _suggest_mapping(reader: Any, bag_topics: Mapping[str, Any]) -> dict[str, str]:
     types = {name: str(info.msgtype) for name, info in bag_topics.items()}
-    return _suggest_from(types, _joint_names(reader, types))
+    joints, efforts = _joint_names(reader, types)
+    return _suggest_from(types, joints, efforts)
 
 
-def _joint_names(reader: Any, types: Mapping[str, str]) -> dict[str, list[str]]:
+def _joint_names(
+    reader: Any, types: Mapping[str, str]
+) -> tuple[dict[str, list[str]], dict[str, bool]]:
+    """Joint names of every JointState topic and whether it carries efforts (first message)."""
     joints: dict[str, list[str]] = {}
+    efforts: dict[str, bool] = {}
     for topic, msgtype in types.items():
         if msgtype != _JOINT_STATE:
             continue
         connections = [c for c in reader.connections if c.topic == topic]
         for connection, _, raw in reader.messages(connections=connections):
             with contextlib.suppress(Exception):
-                joints[topic] = list(reader.deserialize(raw, connection.msgtype).name)
+                msg = reader.deserialize(raw, connection.msgtype)
+                joints[topic] = list(msg.name)
+                efforts[topic] = len(msg.effort) > 0
             break
-    return joints
+    return joints, efforts
 
 
 def inspect_bag(path: str | Path) -> BagSummary:
@@ -1234,7 +1389,7 @@ def inspect_bag(path: str | Path) -> BagSummary:
                 counts[topic] = counts.get(topic, 0) + 1
         except Exception as err:  # corrupt data inside the bag
             raise InputError(f"cannot read bag messages: {err}", source=src) from None
-        joints = _joint_names(reader, types)
+        joints, efforts = _joint_names(reader, types)
         duration_s = (max(last.values()) - min(first.values())) / 1e9 if first else 0.0
     finally:
         reader.close()
@@ -1243,5 +1398,16 @@ def inspect_bag(path: str | Path) -> BagSummary:
         count = counts.get(name, 0)
         span_s = (last[name] - first[name]) / 1e9 if count > 1 else 0.0
         rate = (count - 1) / span_s if span_s > 0 else float("nan")
-        summaries.append(TopicSummary(name, types[name], count, rate, joints.get(name)))
-    return BagSummary(src, duration_s, summaries, _suggest_from(types, joints))
+        wheels = _wheels_of(joints.get(name, []))
+        summaries.append(
+            TopicSummary(
+                name,
+                types[name],
+                count,
+                rate,
+                joints.get(name),
+                efforts.get(name),
+                None if wheels is None else _wheels_value(name, wheels),
+            )
+        )
+    return BagSummary(src, duration_s, summaries, _suggest_from(types, joints, efforts))
