@@ -63,6 +63,19 @@ def joint_state(stamp_ns: int, velocities: dict[str, float]) -> Any:
     )
 
 
+def joint_state_efforts(
+    stamp_ns: int, names: Sequence[str], velocity: Sequence[float], effort: Sequence[float]
+) -> Any:
+    """A JointState with velocities and efforts (either may be shorter than the names)."""
+    return T["sensor_msgs/msg/JointState"](
+        header=header(stamp_ns),
+        name=list(names),
+        position=np.zeros(0),
+        velocity=np.asarray(velocity, dtype=np.float64),
+        effort=np.asarray(effort, dtype=np.float64),
+    )
+
+
 def range_msg(stamp_ns: int, value: float) -> Any:
     return T["sensor_msgs/msg/Range"](
         header=header(stamp_ns),

@@ -148,3 +148,92 @@ def test_rpm_is_decided_over_chunks_and_at_the_end() -> None:
         check.finish()
     assert info.value.line is not None
     assert info.value.line >= 102
+
+
+# -- every wheel's columns -------------------------------------------------------
+
+
+def _four_wheels(n: int = 300, **override: np.ndarray) -> LogChunk:
+    v = np.full(n, 1.0)
+    cols: dict[str, np.ndarray] = {"time_s": np.arange(n) * 0.01, "body_speed_mps": v}
+    for position in ("fl", "fr", "rl", "rr"):
+        cols[f"wheel_speed_radps_{position}"] = v / ROBOT.radius_m / 0.9  # slip 0.1, rad/s
+        cols[f"sinkage_m_{position}"] = np.full(n, 0.01)
+        cols[f"wheel_torque_nm_{position}"] = np.full(n, 150.0)
+    cols.update(override)
+    return _chunk(**cols)
+
+
+def test_a_four_wheel_log_in_the_right_units_passes() -> None:
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m, wheel_load_kn=2.45)
+    check.check(_four_wheels())
+    check.finish()
+    assert check.warnings == []
+
+
+def test_one_wheels_sinkage_in_millimetres_names_its_column() -> None:
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m)
+    with pytest.raises(InputError, match="looks like millimetres") as info:
+        check.check(_four_wheels(sinkage_m_rl=np.full(300, 15.0)))
+    assert info.value.column == "sinkage_m_rl"
+    assert "give sinkage_m_rl in metres" in str(info.value)
+
+
+def test_one_wheels_speed_in_rpm_names_its_column() -> None:
+    rpm = np.full(300, 1.0 / ROBOT.radius_m / 0.9 * RPM_PER_RADPS)
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m)
+    with pytest.raises(InputError, match=r"median of 10\.61") as info:  # 9.55 / 0.9
+        check.check(_four_wheels(wheel_speed_radps_fr=rpm))
+    assert info.value.column == "wheel_speed_radps_fr"
+
+
+def test_a_wheel_with_its_own_slip_is_not_checked_for_rpm() -> None:
+    rpm = np.full(300, 1.0 / ROBOT.radius_m * RPM_PER_RADPS)
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m)
+    check.check(_four_wheels(wheel_speed_radps_fr=rpm, slip_fr=np.full(300, 0.1)))
+    check.finish()
+
+
+def test_spikes_above_h_are_counted_per_wheel() -> None:
+    spiky = np.full(300, 0.01)
+    spiky[[10, 20]] = 0.9
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m)
+    check.check(_four_wheels(sinkage_m_rr=spiky))
+    check.finish()
+    (line,) = check.warnings
+    assert line.startswith("x.csv: 2 samples of sinkage_m_rr above the tire's section height")
+    assert "first at line 12: 0.9" in line  # row 10 of a chunk starting at line 2
+
+
+@pytest.mark.parametrize(
+    ("load_kn", "torque_nm", "warned"),
+    [
+        # no load known: the median |T| against 1 N m
+        (None, 0.15, True),  # 150 N m written in kN m
+        (None, 150.0, False),
+        # load known: against 0.005 r W; default robot r W = 0.35 m * 2450 N = 858 N m,
+        # so the bound is 4.3 N m: a driving torque is >= r C4 W = 34.3 N m in N m and
+        # <= 0.9 r W / 1000 = 0.77 in kN m
+        (2.45, 0.77, True),
+        (2.45, 35.0, False),
+        (2.45, 2.0, True),  # a small torque that still cannot be a driving one in N m
+    ],
+)
+def test_torque_in_kilonewton_metres_is_a_warning(
+    load_kn: float | None, torque_nm: float, warned: bool
+) -> None:
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m, wheel_load_kn=load_kn)
+    check.check(_four_wheels(wheel_torque_nm_fl=np.full(300, torque_nm)))
+    check.finish()
+    assert len(check.warnings) == int(warned)
+    if warned:
+        assert check.warnings[0].startswith("x.csv: wheel_torque_nm_fl has a median |torque|")
+        assert "looks like kN m" in check.warnings[0]
+
+
+def test_a_torque_only_log_needs_no_sinkage_column() -> None:
+    n = 50
+    check = PlausibilityCheck("x.csv", 0.2, ROBOT.radius_m)
+    check.check(_chunk(time_s=np.arange(n) * 0.01, wheel_torque_nm=np.full(n, 80.0)))
+    check.finish()
+    assert check.warnings == []

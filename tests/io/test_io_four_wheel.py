@@ -1,0 +1,199 @@
+"""Four-wheel and torque logs in CSV and Parquet: the log contract and :func:`log_layout`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cli_helpers import write_table
+from terratrac.errors import InputError
+from terratrac.io import KNOWN_COLUMNS, LogLayout, log_layout, open_log, read_log
+from terratrac.models.axle import WHEEL_COLUMNS, WHEEL_POSITIONS, wheel_column
+
+
+def _four_wheel_table(
+    positions: tuple[str, ...], n: int = 300, seed: int = 4
+) -> dict[str, np.ndarray]:
+    """Torque-only wheels (no sinkage): speeds, torque, a current on one wheel, loads."""
+    rng = np.random.default_rng(seed)
+    table = {
+        "time_s": np.arange(n) * 0.01,
+        "body_speed_mps": rng.uniform(0.5, 1.5, n),
+        "body_accel_mps2": rng.normal(0.0, 0.3, n),
+        "pitch_deg": rng.normal(2.0, 1.0, n),
+    }
+    for k, position in enumerate(positions):
+        table[wheel_column("wheel_speed_radps", position)] = rng.uniform(1.5, 5.0, n)
+        table[wheel_column("wheel_torque_nm", position)] = rng.normal(80.0 + 10 * k, 15.0, n)
+        table[wheel_column("wheel_load_kn", position)] = rng.uniform(2.0, 3.0, n)
+    table[wheel_column("motor_current_a", positions[0])] = rng.uniform(5.0, 20.0, n)
+    table["true_mu_peak"] = rng.uniform(0.3, 0.6, n)  # an extra column, carried through
+    # sensor faults pass through as they are
+    table[wheel_column("wheel_torque_nm", positions[-1])][[5, 6]] = [np.nan, np.inf]
+    return table
+
+
+SUBSETS = [WHEEL_POSITIONS, ("fl",), ("fr", "rr"), ("rl", "fr", "fl")]
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize("positions", SUBSETS, ids="-".join)
+def test_four_wheel_torque_log_reads_back_exactly(
+    tmp_path: Path, suffix: str, positions: tuple[str, ...]
+) -> None:
+    table = _four_wheel_table(positions)
+    path = tmp_path / f"run{suffix}"
+    write_table(path, table)  # CSV with repr floats: exact
+    back = read_log(path)
+    assert list(back) == list(table)
+    for name, values in table.items():
+        np.testing.assert_array_equal(back[name], values, err_msg=name)
+    layout = log_layout(open_log(path).columns)
+    assert layout.wheels == tuple(p for p in WHEEL_POSITIONS if p in positions)
+    assert all(w.routes == ("torque",) for w in layout.per_wheel)
+    assert all(w.slip_from_speeds for w in layout.per_wheel)
+    assert layout.body == ("body_speed_mps", "body_accel_mps2", "pitch_deg")
+
+
+def test_chunks_of_a_four_wheel_log_match_one_read(tmp_path: Path) -> None:
+    table = _four_wheel_table(WHEEL_POSITIONS, n=1003)
+    path = tmp_path / "run.csv"
+    write_table(path, table)
+    chunks = list(open_log(path, chunk_rows=100))
+    assert [len(c) for c in chunks] == [100] * 10 + [3]
+    for name, values in table.items():
+        np.testing.assert_array_equal(np.concatenate([c.columns[name] for c in chunks]), values)
+
+
+def test_layout_of_a_one_wheel_log_is_the_unsuffixed_wheel() -> None:
+    layout = log_layout(["time_s", "slip", "sinkage_m", "wheel_load_kn", "frame_id"])
+    assert layout.one_wheel
+    assert layout.wheels == (None,)
+    (wheel,) = layout.per_wheel
+    assert wheel.quantities == ("sinkage_m", "slip", "wheel_load_kn")  # WHEEL_COLUMNS order
+    assert wheel.routes == ("sinkage",)
+    assert not wheel.slip_from_speeds
+    assert layout.column("sinkage_m", None) == "sinkage_m"
+    assert layout.column("wheel_torque_nm", None) is None
+
+
+def test_layout_names_each_wheels_columns_and_routes() -> None:
+    names = [
+        "time_s",
+        "body_speed_mps",
+        "sinkage_m_rr",
+        "slip_rr",
+        "wheel_speed_radps_fl",
+        "motor_current_a_fl",
+        "sinkage_m_fl",
+    ]
+    layout = log_layout(names)
+    assert layout.wheels == ("fl", "rr")  # WHEEL_POSITIONS order, not the file's
+    assert layout.wheel("fl").routes == ("sinkage", "torque")
+    assert layout.wheel("fl").slip_from_speeds
+    assert layout.wheel("rr").routes == ("sinkage",)
+    assert not layout.wheel("rr").slip_from_speeds
+    assert layout.column("motor_current_a", "fl") == "motor_current_a_fl"
+    assert layout.column("sinkage_m", "fr") is None
+    with pytest.raises(KeyError):
+        layout.wheel("fr")
+
+
+def test_layout_to_dict_is_json() -> None:
+    layout = log_layout(["time_s", "slip_fr", "wheel_torque_nm_fr"])
+    data = json.loads(json.dumps(layout.to_dict()))
+    assert data == {
+        "wheels": ["fr"],
+        "per_wheel": [{"position": "fr", "quantities": ["wheel_torque_nm", "slip"]}],
+        "body": [],
+    }
+    assert isinstance(layout, LogLayout)
+
+
+def test_every_per_wheel_name_is_a_known_numeric_column() -> None:
+    expected = {wheel_column(q, p) for q in WHEEL_COLUMNS for p in (None, *WHEEL_POSITIONS)}
+    assert expected <= set(KNOWN_COLUMNS)
+    assert {"time_s", "body_speed_mps", "body_accel_mps2", "pitch_deg"} <= set(KNOWN_COLUMNS)
+
+
+def test_text_in_a_per_wheel_column_is_bad_input(write_csv) -> None:
+    # a known column must be numeric; an unknown one with text would be carried through
+    path = write_csv("time_s,slip_fl,wheel_torque_nm_fl\n0,0.1,12\n0.01,0.1,abc\n")
+    with pytest.raises(InputError) as info:
+        read_log(path)
+    assert "line 3" in str(info.value)
+    assert "wheel_torque_nm_fl" in str(info.value)
+
+
+# -- the contract's one-line errors ----------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("header", "expected"),
+    [
+        pytest.param(
+            "time_s,body_speed_mps,wheel_speed_radps_fl,wheel_torque_nm_fl,wheel_speed_radps_fr",
+            "wheel fr: missing column 'sinkage_m_fr': a wheel needs its sinkage (sinkage_m_fr) "
+            "or its torque (wheel_torque_nm_fr or motor_current_a_fr)",
+            id="wheel-without-route",
+        ),
+        pytest.param(
+            "time_s,body_speed_mps,wheel_speed_radps_fl,wheel_torqe_nm_fl",
+            "wheel fl: missing column 'wheel_torque_nm_fl' (did you mean 'wheel_torqe_nm_fl'?)",
+            id="misspelt-torque",
+        ),
+        pytest.param(
+            "time_s,slip,sinkage_m,sinkage_m_fl",
+            "mixes one-wheel columns ('slip') with per-wheel columns ('sinkage_m_fl')",
+            id="mixed-one-quantity",
+        ),
+        pytest.param(
+            "time_s,wheel_torque_nm,body_speed_mps,wheel_speed_radps,slip_rr,sinkage_m_rr",
+            "mixes one-wheel columns ('wheel_torque_nm') with per-wheel columns ('slip_rr')",
+            id="mixed-kinds",
+        ),
+        pytest.param(
+            "time_s,wheel_torque_nm_rl,body_speed_mps",
+            "wheel rl: missing column 'wheel_speed_radps_rl' "
+            "(give wheel_speed_radps_rl and body_speed_mps, or slip_rl)",
+            id="wheel-without-slip",
+        ),
+        pytest.param(
+            "time_s,wheel_torque_nm_rl,wheel_speed_radps_rl,body_sped_mps",
+            "wheel rl: missing column 'body_speed_mps' (did you mean 'body_sped_mps'?)",
+            id="misspelt-body-speed",
+        ),
+        pytest.param(
+            "t,wheel_torque_nm_fl,slip_fl",
+            "missing column 'time_s'",
+            id="no-time",
+        ),
+    ],
+)
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_bad_layout_is_one_line_naming_the_wheel(
+    tmp_path: Path, header: str, expected: str, suffix: str
+) -> None:
+    names = header.split(",")
+    path = tmp_path / f"run{suffix}"
+    write_table(path, {name: np.arange(3.0) for name in names})
+    with pytest.raises(InputError) as info:
+        open_log(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ")
+    assert expected in message
+    assert "\n" not in message
+
+
+def test_a_wheel_with_only_a_load_needs_a_route() -> None:
+    with pytest.raises(InputError, match=r"wheel rr: missing column 'sinkage_m_rr'"):
+        log_layout(["time_s", "slip_fl", "sinkage_m_fl", "wheel_load_kn_rr"], "run.csv")
+
+
+def test_unvalidated_open_takes_any_numeric_table(tmp_path: Path) -> None:
+    path = tmp_path / "run.csv"
+    write_table(path, {"time_s": np.arange(3.0), "wheel_speed_radps_fl": np.arange(3.0)})
+    assert read_log(path, validate=False)["wheel_speed_radps_fl"].tolist() == [0.0, 1.0, 2.0]
