@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+import terratrac
 from cli_helpers import PNG_SIGNATURE, assert_bad_input, run_cli, run_subprocess, snapshot
 from terratrac.models.brixius import traction_peak
 
@@ -79,6 +80,44 @@ def _misspelled_speed_column(tmp):
     text = "time_s,body_speed_mps,wheel_speed_rads,sinkage_m\n0,1,3.2,0.015\n0.01,1,3.2,0.015\n"
     log = _log(tmp, text)
     return _estimate(log), [str(log), "'wheel_speed_radps'", "did you mean 'wheel_speed_rads'"]
+
+
+def _four_wheel_log_wheel_without_route(tmp):
+    header = "time_s,body_speed_mps,wheel_speed_radps_fl,wheel_torque_nm_fl,wheel_speed_radps_fr\n"
+    log = _log(tmp, header + "0,1,3,80,3\n0.01,1,3,80,3\n")
+    return _estimate(log), [
+        str(log),
+        "wheel fr: missing column 'sinkage_m_fr'",
+        "wheel_torque_nm_fr",
+    ]
+
+
+def _four_wheel_log_misspelled_torque(tmp):
+    header = "time_s,body_speed_mps,wheel_speed_radps_fl,wheel_torqe_nm_fl\n"
+    log = _log(tmp, header + "0,1,3,80\n0.01,1,3,80\n")
+    return _estimate(log), [str(log), "'wheel_torque_nm_fl'", "did you mean 'wheel_torqe_nm_fl'"]
+
+
+def _one_and_four_wheel_names_mixed(tmp):
+    log = _log(tmp, "time_s,slip,sinkage_m,sinkage_m_fl\n0,0.1,0.01,0.01\n")
+    return _estimate(log), [str(log), "mixes one-wheel columns ('slip')", "'sinkage_m_fl'"]
+
+
+def _bag_map_wheels_without_joints(tmp):
+    bag = Path(terratrac.__file__).parent / "data" / "example_bag"
+    args = ["estimate", bag, "--out", tmp / "est.csv", "--map", "wheels=/joint_states"]
+    return [*args, "--map", "body_speed=/ground_speed"], ["map.wheels", "joint names"]
+
+
+def _bag_map_wheels_without_efforts_or_sinkage(tmp):
+    bag = Path(terratrac.__file__).parent / "data" / "example_bag"
+    wheels = "wheels=/joint_states:front_left_wheel,front_right_wheel"
+    args = ["estimate", bag, "--out", tmp / "est.csv", "--map", wheels]
+    return [*args, "--map", "body_speed=/ground_speed"], [
+        str(bag),
+        "wheel fl: missing column 'sinkage_m_fl'",
+        "carries no efforts",
+    ]
 
 
 def _non_numeric_cell(tmp):
@@ -208,6 +247,11 @@ BAD_INPUT_CASES: dict[str, Case] = {
     "missing_column": _missing_column,
     "misspelled_column": _misspelled_column,
     "misspelled_speed_column": _misspelled_speed_column,
+    "four_wheel_log_wheel_without_route": _four_wheel_log_wheel_without_route,
+    "four_wheel_log_misspelled_torque": _four_wheel_log_misspelled_torque,
+    "one_and_four_wheel_names_mixed": _one_and_four_wheel_names_mixed,
+    "bag_map_wheels_without_joints": _bag_map_wheels_without_joints,
+    "bag_map_wheels_without_efforts_or_sinkage": _bag_map_wheels_without_efforts_or_sinkage,
     "non_numeric_cell": _non_numeric_cell,
     "non_numeric_cell_after_first_block": _non_numeric_cell_after_first_block,
     "ragged_row": _ragged_row,
