@@ -197,3 +197,34 @@ def test_unvalidated_open_takes_any_numeric_table(tmp_path: Path) -> None:
     path = tmp_path / "run.csv"
     write_table(path, {"time_s": np.arange(3.0), "wheel_speed_radps_fl": np.arange(3.0)})
     assert read_log(path, validate=False)["wheel_speed_radps_fl"].tolist() == [0.0, 1.0, 2.0]
+
+
+# -- near misses that still make a valid log --------------------------------------
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_misspelt_column_beside_a_working_route_is_a_warning(tmp_path: Path, suffix: str) -> None:
+    # sinkage_m_fl is a route, so the log is valid; the torque route is silently lost
+    names = ["time_s", "slip_fl", "sinkage_m_fl", "wheel_torqe_nm_fl", "motor_current_ma_fl"]
+    path = tmp_path / f"run{suffix}"
+    write_table(path, {name: np.arange(3.0) for name in names})
+    reader = open_log(path)
+    assert reader.warnings == (
+        f"{path}: column 'wheel_torqe_nm_fl' is not one terratrac reads (did you mean "
+        "'wheel_torque_nm_fl'?); it is carried through unchanged",
+        f"{path}: column 'motor_current_ma_fl' is not one terratrac reads (did you mean "
+        "'motor_current_a_fl'?); it is carried through unchanged",
+    )
+    assert "wheel_torqe_nm_fl" in read_log(path)
+
+
+@pytest.mark.parametrize(
+    "extra",
+    ["true_slip", "true_wheel_torque_nm_fl", "true_body_speed_mps", "wheel_torque_nm_fl_raw"],
+)
+def test_truth_and_raw_columns_are_not_taken_for_misspellings(tmp_path: Path, extra: str) -> None:
+    path = tmp_path / "run.csv"
+    write_table(
+        path, {name: np.arange(3.0) for name in ["time_s", "slip_fl", "sinkage_m_fl", extra]}
+    )
+    assert open_log(path).warnings == ()

@@ -29,7 +29,9 @@ with the estimator (:func:`check_column_names`, :func:`log_layout`):
 
 A log that breaks the contract is refused with one line naming what is
 missing for which wheel, with a spelling suggestion when a present column is
-close to a missing one (``wheel_torqe_nm_fl``).
+close to a missing one (``wheel_torqe_nm_fl``). A valid log with an unknown
+column spelt like a known one (:func:`spelling_warnings`) is read, with a
+warning in :attr:`LogReader.warnings`.
 
 NaN and ±inf cells are sensor faults and are passed on as such.
 """
@@ -59,6 +61,7 @@ __all__ = [
     "REQUIRED_COLUMNS",
     "SINKAGE_ROUTE",
     "SPEED_COLUMNS",
+    "SPELLING_RATIO",
     "TORQUE_ROUTE",
     "FloatArray",
     "LogChunk",
@@ -70,6 +73,7 @@ __all__ = [
     "check_column_names",
     "log_layout",
     "rechunk",
+    "spelling_warnings",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -448,6 +452,49 @@ def _check_wheel(
             f"(give {col('wheel_speed_radps')} and body_speed_mps, or {col('slip')})",
             source=source,
         )
+
+
+#: Spelling ratio (:class:`difflib.SequenceMatcher`) from which an unknown column of about
+#: the same length (one character more or less) is taken for a misspelt known one:
+#: ``wheel_torqe_nm_fl`` is 0.97, ``sinkage_mm`` 0.95, ``motor_current_ma`` 0.97, while
+#: truth columns such as ``true_wheel_torque_nm_fl`` (0.88) or ``true_slip`` (0.62) stay below.
+SPELLING_RATIO = 0.9
+
+
+def spelling_warnings(names: Sequence[str], source: str) -> tuple[str, ...]:
+    """Return a warning for each unknown column spelt almost like an absent known one.
+
+    Such a column is carried through as an extra column, so a misspelt
+    ``wheel_torqe_nm_fl`` beside a working sinkage route would silently leave
+    the torque route unused.
+
+    Parameters
+    ----------
+    names
+        Column names of the log.
+    source
+        File name that starts each warning.
+
+    Returns
+    -------
+    tuple of str
+        One line per such column (empty for most logs).
+    """
+    present = set(names)
+    absent = [k for k in KNOWN_COLUMNS if k not in present]
+    out = []
+    for name in names:
+        if name in KNOWN_COLUMNS:
+            continue
+        # a typo changes, drops or adds a character; a longer name (``..._raw``) is another column
+        same_length = [k for k in absent if abs(len(k) - len(name)) <= 1]
+        close = difflib.get_close_matches(name, same_length, n=1, cutoff=SPELLING_RATIO)
+        if close:
+            out.append(
+                f"{source}: column '{name}' is not one terratrac reads (did you mean "
+                f"'{close[0]}'?); it is carried through unchanged"
+            )
+    return tuple(out)
 
 
 def rechunk(

@@ -59,6 +59,7 @@ from terratrac.io._common import (
     check_column_names,
     float_column,
     rechunk,
+    spelling_warnings,
     text_column,
 )
 
@@ -172,6 +173,8 @@ class CsvLogReader(LogReader):
                         line=1,
                     )
         check_column_names(names, src, validate=validate)
+        if validate:
+            self.warnings = spelling_warnings(names, src)
         complete = len(head) < _SNIFF_BYTES
         rest = lines[1:] if complete else lines[1:-1]
         if complete and not any(line.strip() for line in rest):

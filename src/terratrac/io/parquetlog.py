@@ -28,6 +28,7 @@ from terratrac.io._common import (
     check_column_names,
     float_column,
     rechunk,
+    spelling_warnings,
     text_column,
 )
 
@@ -97,6 +98,8 @@ class ParquetLogReader(LogReader):
         schema = parquet.schema_arrow
         names = list(schema.names)
         check_column_names(names, src, validate=validate)
+        if validate:
+            self.warnings = spelling_warnings(names, src)
         text = []
         for field in schema:
             if _is_text(field.type) and field.name not in KNOWN_COLUMNS:
