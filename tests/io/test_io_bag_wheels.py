@@ -136,15 +136,38 @@ def test_a_joint_state_without_efforts_gives_no_torque_column(tmp_path: Path) ->
         topics={"body_speed": "/odom", "wheels": "/joint_states:J_fl", "sinkage_fl": "/sinkage"},
     )
     assert reader.columns == ["time_s", "body_speed_mps", "wheel_speed_radps_fl", "sinkage_m_fl"]
-    (warning,) = reader.warnings
-    assert "'/joint_states' (map.wheels) carries no efforts" in warning
+    assert reader.warnings == (
+        f"{bag}: JointState topic '/joint_states' carries no efforts for joints J_fl "
+        "(map.wheels): no wheel_torque_nm_fl",
+    )
     # four wheels and no other route: refused in one line that says why
     with pytest.raises(InputError) as info:
         open_log(bag, topics=WHEELS_MAP)
     message = str(info.value)
     assert "wheel fl: missing column 'sinkage_m_fl'" in message
-    assert "JointState topic '/joint_states' carries no efforts" in message
+    assert "JointState topic '/joint_states' carries no efforts for joints J_fl, J_fr" in message
     assert "\n" not in message
+
+
+def test_efforts_of_some_joints_only_drop_the_other_torques(tmp_path: Path) -> None:
+    source = _source(5)
+    messages: list[BagMessage] = []
+    for i in range(5):  # efforts of fl and fr only, in every message
+        t = T0 + i * 10 * MS
+        velocity = [source[f"wheel_speed_radps_{p}"][i] for p in ("fl", "fr", "rl", "rr")]
+        effort = [source[f"wheel_torque_nm_{p}"][i] for p in ("fl", "fr")]
+        msg = joint_state_efforts(t, JOINTS, velocity, effort)
+        messages.append(("/joint_states", "sensor_msgs/msg/JointState", t, msg))
+        messages.append(("/odom", "nav_msgs/msg/Odometry", t, odometry(t, 1.0)))
+        messages.append(("/z_rl", "std_msgs/msg/Float64", t, float64(0.01)))
+        messages.append(("/z_rr", "std_msgs/msg/Float64", t, float64(0.02)))
+    topics = {**WHEELS_MAP, "sinkage_rl": "/z_rl", "sinkage_rr": "/z_rr"}
+    reader = open_log(write_bag(tmp_path / "bag", messages), topics=topics)
+    assert "wheel_torque_nm_fr" in reader.columns
+    assert "wheel_torque_nm_rl" not in reader.columns
+    (warning,) = reader.warnings
+    assert "carries no efforts for joints J_rl, J_rr (map.wheels)" in warning
+    assert warning.endswith("no wheel_torque_nm_rl, wheel_torque_nm_rr")
 
 
 def test_a_message_with_a_shorter_effort_gives_nan(tmp_path: Path) -> None:

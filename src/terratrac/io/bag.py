@@ -852,7 +852,7 @@ class BagLogReader(LogReader):
         try:
             log_layout(self.columns, src)
         except InputError as err:
-            hint = f"; JointState topic '{no_effort}' carries no efforts" if no_effort else ""
+            hint = f"; {no_effort}" if no_effort else ""
             raise InputError(f"{err.message}{hint}", source=src) from None
 
     def _read_streams(
@@ -900,36 +900,41 @@ class BagLogReader(LogReader):
         return streams[next(c for c in _TIMELINE_ORDER if c in streams)]
 
     def _drop_missing_efforts(self, streams: dict[str, _Stream]) -> str | None:
-        """Drop the torques of ``wheels`` whose JointState has no efforts; refuse explicit ones.
+        """Drop the torques of ``wheels`` whose joints carry no efforts; refuse explicit ones.
 
-        Returns the topic of ``wheels`` when its torques were dropped, else None.
+        Returns what was dropped (``"JointState topic '/js' carries no efforts for
+        joints J_rl, J_rr"``, also in :attr:`warnings`), else None.
         """
-        dropped: str | None = None
+        topic: str | None = None
+        joints: list[str] = []
+        columns: list[str] = []
+        timeline = self._timeline(streams)
         for column, stream in list(streams.items()):
             extract = stream.extract
             if not (isinstance(extract, _JointValue) and stream.channel.effort):
                 continue
             if extract.seen or not stream.stamps:
                 continue
-            topic = stream.channel.spec.topic
             if stream.channel.key != "wheels":
                 raise InputError(
-                    f"JointState topic '{topic}' carries no effort for joint "
+                    f"JointState topic '{stream.channel.spec.topic}' carries no effort for joint "
                     f"'{extract.spec.joint}' (mapped to {stream.channel.key}); "
                     "map a std_msgs/Float64 torque topic instead",
                     source=str(self.source),
                 )
-            if stream is self._timeline(streams):
-                continue  # its messages still set the rows; the column goes after alignment
-            del streams[column]
-            dropped = topic
-        if dropped is not None:
-            self.warnings = (
-                *self.warnings,
-                f"{self.source}: JointState topic '{dropped}' (map.wheels) carries no efforts: "
-                "wheel speeds only, no wheel_torque_nm columns",
-            )
-        return dropped
+            topic = stream.channel.spec.topic
+            joints.append(str(extract.spec.joint))
+            columns.append(column)
+            if stream is not timeline:  # the timeline's messages still set the rows
+                del streams[column]
+        if topic is None:
+            return None
+        what = f"JointState topic '{topic}' carries no efforts for joints {', '.join(joints)}"
+        self.warnings = (
+            *self.warnings,
+            f"{self.source}: {what} (map.wheels): no {', '.join(columns)}",
+        )
+        return what
 
     def _align(self, streams: Mapping[str, _Stream]) -> dict[str, FloatArray]:
         timeline = self._timeline(streams)
