@@ -514,7 +514,8 @@ def add_topic_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="INPUT=TOPIC[:JOINT]",
-        help="ROS 2 bag topic for an input (repeatable)",
+        help="ROS 2 bag topic for an input (repeatable); every wheel from one JointState: "
+        "wheels=TOPIC:J_fl,J_fr,J_rl,J_rr (or wheels=TOPIC:fl=J1,rr=J2)",
     )
     group.add_argument(
         "--topics",
