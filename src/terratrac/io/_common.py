@@ -237,7 +237,7 @@ class LogReader(ABC):
     """A drive log opened for reading in chunks.
 
     The header (or bag topology) is validated when the reader is created, so a
-    reader that exists has the required columns. Iterating yields
+    reader that exists meets the log contract (:func:`log_layout`). Iterating yields
     :class:`LogChunk` objects in file order; a reader may be iterated more than
     once (each iteration reads the source again). Errors found while reading
     (a cell that is not a number) raise :class:`~terratrac.errors.InputError`.

@@ -102,7 +102,7 @@ class CsvLogReader(LogReader):
     chunk_rows
         Rows per chunk.
     validate
-        Check the drive-log contract (required columns) at open. With
+        Check the drive-log contract (:func:`~terratrac.io.log_layout`) at open. With
         ``False`` any numeric CSV table is accepted (e.g. estimator output).
 
     Attributes

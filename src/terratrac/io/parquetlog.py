@@ -65,7 +65,7 @@ class ParquetLogReader(LogReader):
     chunk_rows
         Rows per chunk.
     validate
-        Check the drive-log contract (required columns) at open.
+        Check the drive-log contract (:func:`~terratrac.io.log_layout`) at open.
 
     Raises
     ------

@@ -68,7 +68,7 @@ def open_log(
     use_receive_time
         Bags only: stamp messages with the bag receive time, not ``header.stamp``.
     validate
-        CSV and Parquet: check the drive-log contract (required columns).
+        CSV and Parquet: check the drive-log contract (:func:`~terratrac.io.log_layout`).
         ``False`` opens any numeric table.
     sinkage_offset_m, sinkage_offset_window_s
         Bags with a ``sensor_msgs/Range`` sinkage topic: ``sinkage = offset -
