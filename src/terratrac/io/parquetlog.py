@@ -28,6 +28,7 @@ from terratrac.io._common import (
     check_column_names,
     float_column,
     rechunk,
+    spelling_warnings,
     text_column,
 )
 
@@ -64,7 +65,7 @@ class ParquetLogReader(LogReader):
     chunk_rows
         Rows per chunk.
     validate
-        Check the drive-log contract (required columns) at open.
+        Check the drive-log contract (:func:`~terratrac.io.log_layout`) at open.
 
     Raises
     ------
@@ -97,6 +98,8 @@ class ParquetLogReader(LogReader):
         schema = parquet.schema_arrow
         names = list(schema.names)
         check_column_names(names, src, validate=validate)
+        if validate:
+            self.warnings = spelling_warnings(names, src)
         text = []
         for field in schema:
             if _is_text(field.type) and field.name not in KNOWN_COLUMNS:
