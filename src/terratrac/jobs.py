@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.estimation.drive import ROUTE_LABELS, DriveEstimator, Route, WheelSignals
+from terratrac.estimation.drive import ROUTE_LABELS, DriveEstimator, WheelSignals
 from terratrac.estimation.estimator import (
     EMPTY_SUMMARY,
     ESTIMATE_COLUMNS,
@@ -24,10 +24,9 @@ from terratrac.estimation.estimator import (
     OnlineEstimator,
     summarize,
 )
-from terratrac.io import Categorical, open_log, open_writer
+from terratrac.io import Categorical, LogLayout, WheelLayout, log_layout, open_log, open_writer
 from terratrac.io.bag import BagLogReader, SinkageOffset
 from terratrac.io.plausibility import PlausibilityCheck
-from terratrac.models.axle import split_wheel_column
 from terratrac.models.motor import wheel_torque_from_current_nm
 from terratrac.parallel import progress_bar
 from terratrac.robot import Robot
@@ -104,51 +103,13 @@ def no_estimate_message(summary: EstimateSummary, source: str) -> str:
     return f"{source}: no valid estimate: of {summary.samples} samples, " + "; ".join(parts)
 
 
-WheelLayout = dict[str | None, tuple[tuple[Route, ...], frozenset[str]]]
-"""Wheel position (None: the one wheel of a one-wheel log) -> (its routes, its quantities)."""
-
-
-def wheel_layout(names: list[str] | tuple[str, ...]) -> WheelLayout:
-    """Return the wheels of a log's columns, the quantities each has and the routes they feed.
-
-    Parameters
-    ----------
-    names
-        The log's numeric column names.
-
-    Returns
-    -------
-    dict
-        Position (``"fl"``, ...; None for unsuffixed columns) -> ``(routes, quantities)``
-        (:data:`~terratrac.models.axle.WHEEL_COLUMNS` names). A route needs its
-        sensor (a sinkage; a torque or a motor current) and a slip (a slip, or a
-        wheel speed with the body speed).
-    """
-    found: dict[str | None, set[str]] = {}
-    for name in names:
-        split = split_wheel_column(name)
-        if split is not None:
-            found.setdefault(split[1], set()).add(split[0])
-    body = "body_speed_mps" in names
-    layout: WheelLayout = {}
-    for position, quantities in found.items():
-        has_slip = "slip" in quantities or ("wheel_speed_radps" in quantities and body)
-        routes: list[Route] = []
-        if has_slip and "sinkage_m" in quantities:
-            routes.append("sinkage")
-        if has_slip and quantities & {"wheel_torque_nm", "motor_current_a"}:
-            routes.append("torque")
-        layout[position] = (tuple(routes), frozenset(quantities))
-    return layout
-
-
-def needs_drive_estimator(layout: WheelLayout) -> bool:
+def needs_drive_estimator(layout: LogLayout) -> bool:
     """Return True unless the log is the paper's one-wheel sinkage log (the classic estimate)."""
-    return set(layout) != {None} or "torque" in layout[None][0]
+    return not layout.one_wheel or "torque" in layout.per_wheel[0].routes
 
 
 def wheel_signals(
-    columns: Mapping[str, np.ndarray], layout: WheelLayout, robot: Robot
+    columns: Mapping[str, np.ndarray], layout: LogLayout, robot: Robot
 ) -> dict[str | None, WheelSignals]:
     """Return each wheel's signals from a chunk's columns (a motor current as wheel torque).
 
@@ -157,7 +118,7 @@ def wheel_signals(
     columns
         The chunk's numeric columns.
     layout
-        From :func:`wheel_layout`.
+        The log's wheels (:func:`terratrac.io.log_layout`).
     robot
         The robot (its motor's torque constant and gear ratio, for a current).
 
@@ -168,16 +129,16 @@ def wheel_signals(
         is passed only when the wheel has a slip column (else eq. 1 from the speeds).
     """
     signals: dict[str | None, WheelSignals] = {}
-    for position, (_routes, quantities) in layout.items():
+    for wheel in layout.per_wheel:
 
-        def col(name: str, position: str | None = position) -> np.ndarray | None:
-            key = name if position is None else f"{name}_{position}"
-            return columns.get(key)
+        def col(quantity: str, wheel: WheelLayout = wheel) -> np.ndarray | None:
+            name = wheel.column(quantity)
+            return None if name is None else columns.get(name)
 
         torque = col("wheel_torque_nm")
-        if torque is None and "motor_current_a" in quantities:
+        if torque is None:
             torque = wheel_torque_from_current(robot, col("motor_current_a"))
-        signals[position] = WheelSignals(
+        signals[wheel.position] = WheelSignals(
             wheel_speed_radps=col("wheel_speed_radps"),
             wheel_torque_nm=torque,
             sinkage_m=col("sinkage_m"),
@@ -272,12 +233,12 @@ def estimate_log(
     plausible = PlausibilityCheck(
         str(log_path), robot.tire.section_height_m, robot.radius_m, uses_speeds=not use_slip
     )
-    layout = wheel_layout(names)
+    layout = log_layout(names, str(log_path))
     drive = None
     out_columns: tuple[str, ...] = ESTIMATE_COLUMNS
     if needs_drive_estimator(layout):
         drive = DriveEstimator(
-            robot, config, wheels={p: routes for p, (routes, _) in layout.items() if routes}
+            robot, config, wheels={w.position: w.routes for w in layout.per_wheel}
         )
         out_columns = drive.columns()
     passthrough = [c for c in names if c not in out_columns]
@@ -341,6 +302,7 @@ def estimate_log(
         mismatch_samples=total.mismatch_samples,
         model_mismatch=total.model_mismatch,
         mismatch_reason=total.mismatch_reason,
+        route=total.route,
         input=str(log_path),
         output=None if out_path is None else str(out_path),
         sinkage_offset_m=None if bag is None else bag.sinkage_offset_m,

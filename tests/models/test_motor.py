@@ -88,9 +88,10 @@ def test_default_motor_gives_the_peak_torque_at_150_a() -> None:
 @given(st.floats(-5000.0, 5000.0, allow_nan=False), st.floats(0.01, 5.0), st.floats(1.0, 100.0))
 def test_current_and_torque_round_trip(torque: float, kt: float, gear: float) -> None:
     # the same k_t G both ways, then two roundings (the quotient, the product) of at
-    # most 2^-53 relative each: 2.2e-16 < 1e-15
+    # most 2^-53 relative each: 2.2e-16 < 1e-15; where the quotient falls below the
+    # normal range (|T| / (k_t G) < 2.2e-308) it is subnormal and keeps fewer digits
     back = wheel_torque_from_current_nm(motor_current_a(torque, kt, gear), kt, gear)
-    assert back == pytest.approx(torque, rel=1e-15, abs=0.0)
+    assert back == pytest.approx(torque, rel=1e-15, abs=1e-290)
 
 
 def test_torque_scales_with_the_gear_ratio() -> None:

@@ -607,9 +607,7 @@ def step_torque(
     code, valid, used, mismatch, s, x, load = advance_torque(
         t, torque, v, om, s_in, w_in, mode, state, par
     )
-    _step.emit(
-        out_par, t, s, x, load, valid, state[HOLD_LN_RCI], state[OUT_SIGMA_T], out
-    )
+    _step.emit(out_par, t, s, x, load, valid, state[HOLD_LN_RCI], state[OUT_SIGMA_T], out)
     out[_step.O_GAP] = math.nan
     return code, valid, used, mismatch
 

@@ -464,6 +464,9 @@ class EstimateSummary(Result):
         Whether the last valid row is flagged.
     mismatch_reason
         Why, in words, when it is ("" otherwise).
+    route
+        The route the last valid estimate rests on (``sinkage``, ``torque``,
+        ``both``; a one-wheel sinkage estimate: ``sinkage``).
     """
 
     samples: int
@@ -474,6 +477,7 @@ class EstimateSummary(Result):
     mismatch_samples: int = 0
     model_mismatch: bool = False
     mismatch_reason: str = ""
+    route: str = ""
 
     def merged(self, later: EstimateSummary) -> EstimateSummary:
         """Return the summary of this table followed by ``later`` (chunks of one log).
@@ -502,6 +506,7 @@ class EstimateSummary(Result):
             mismatch_samples=self.mismatch_samples + later.mismatch_samples,
             model_mismatch=last.model_mismatch,
             mismatch_reason=last.mismatch_reason,
+            route=last.route,
         )
 
 
@@ -1057,11 +1062,17 @@ def summarize(table: EstimateTable) -> EstimateSummary:
     flagged = np.asarray(table.columns.get("model_mismatch", np.zeros(valid.size)), dtype=bool)
     mismatch = False
     reason = ""
+    route = ""
     if valid.any():
         i = int(np.flatnonzero(valid)[-1])
         final = {c: float(table[c][i]) for c in _FLOAT_COLUMNS}
         mismatch = bool(flagged[i])
-        if mismatch:
+        routes = table.columns.get("route")
+        route = "sinkage" if routes is None else str(routes[i])
+        gap = float(table.columns["route_gap"][i]) if "route_gap" in table.columns else math.nan
+        if mismatch and route == "torque" and math.isfinite(gap):
+            reason = route_mismatch_reason(gap)
+        elif mismatch:
             reason = mismatch_reason(final["slip_band_gap"])
     return EstimateSummary(
         samples=len(table),
@@ -1072,6 +1083,30 @@ def summarize(table: EstimateTable) -> EstimateSummary:
         mismatch_samples=int((flagged & valid).sum()),
         model_mismatch=mismatch,
         mismatch_reason=reason,
+        route=route,
+    )
+
+
+def route_mismatch_reason(gap: float) -> str:
+    """Say in words that the two routes to the soil disagree, from their gap of ln RCI.
+
+    Parameters
+    ----------
+    gap
+        ``route_gap``: ln RCI of the torque route minus the sinkage route's.
+
+    Returns
+    -------
+    str
+        One sentence.
+    """
+    side = "higher" if gap > 0 else "lower"
+    return (
+        f"the torque route gives an RCI {100 * abs(math.expm1(gap)):.0f} % {side} than the "
+        "sinkage route, beyond both intervals: the wheel's traction does not follow the "
+        "sinkage as eq. 8 and 3-5 say together (another sinkage law, a laser offset, a tire "
+        "or soil the empirical models do not describe); the answer rests on the torque "
+        "route, which measures the traction force itself"
     )
 
 
@@ -1110,5 +1145,6 @@ __all__ = [
     "RouteRecursion",
     "estimate_batch",
     "mismatch_reason",
+    "route_mismatch_reason",
     "summarize",
 ]

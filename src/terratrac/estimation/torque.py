@@ -67,19 +67,20 @@ class TorqueEstimator:
 
     Examples
     --------
-    Noise-free torque of the default robot's wheel on a soil of Bn = 10 (RCI
-    200 kPa) at slips 0.05 to 0.2, in a steady state (``GT/W = A g(S) + C4``):
+    Noise-free torque of the default robot's wheel on a soil of Bn = 10 at its
+    static load (RCI 200.204 kPa, eq. 2) at slips rising from 0.05 to 0.2 over 5 s, each in a steady state
+    (``GT/W = A g(S) + C4``), with the noise of a clean log:
 
     >>> import numpy as np
     >>> from terratrac.models.brixius import gross_traction_ratio
     >>> from terratrac.robot import load_robot
     >>> robot = load_robot("default")
-    >>> slip = np.linspace(0.05, 0.2, 50)
+    >>> slip = np.linspace(0.05, 0.2, 500)
     >>> torque = gross_traction_ratio(slip, 10.0) * robot.radius_m * robot.wheel_load_kn * 1e3
-    >>> est = TorqueEstimator(robot, EstimatorConfig(learn_noise=False, model_discrepancy=0.0))
-    >>> table = est.update_many(np.arange(50) * 0.01, torque, slip=slip)
+    >>> est = TorqueEstimator(robot, EstimatorConfig(learn_noise=False, slip_noise=1e-6))
+    >>> table = est.update_many(np.arange(500) * 0.01, torque, slip=slip)
     >>> round(float(table["rci_kpa"][-1]), 3)
-    200.0
+    200.204
     """
 
     def __init__(self, robot: Robot, config: EstimatorConfig | None = None) -> None:

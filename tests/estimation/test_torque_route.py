@@ -39,13 +39,15 @@ def driven_log(
     speed_noise: float = 0.0,
     torque_noise: float = 0.0,
     load_kn: float | None = None,
-    speed_mps: float = 1.2,
+    speed_mps: float = 1.5,
 ) -> dict[str, np.ndarray]:
     """Cruise (S 0.03) and climb (S 0.15, t mod 10 s in [3, 7]) with smooth 0.5 s ramps.
 
+    The body speed swings about ``speed_mps`` by +-1 m/s over 6 s.
+
     The wheel speed follows the slip at a constant body speed, so the wheel
-    accelerates at each ramp and the torque carries J domega/dt on top of r GT W
-    (eq. 16, physical form). Sensor noise: Gaussian on both speeds [m/s, rad/s]
+    accelerates at each ramp and with the body, and the torque carries J domega/dt
+    on top of r GT W (eq. 16, physical form). Sensor noise: Gaussian on both speeds [m/s, rad/s]
     and on the torque [N m].
     """
     rng = np.random.default_rng(seed)
@@ -57,13 +59,16 @@ def driven_log(
     load = ROBOT.wheel_load_kn if load_kn is None else load_kn
     bn = K * rci / load
     r = ROBOT.radius_m
-    om = speed_mps / (r * (1.0 - slip))
+    # the body speeds up and slows down (+-1 m/s over 6 s, up to 1 m/s^2), so that the
+    # wheel's inertia carries J domega/dt ~ 4 N m, 2 % of the cruise torque
+    speed = speed_mps + 1.0 * np.sin(2.0 * np.pi * t / 6.0)
+    om = speed / (r * (1.0 - slip))
     acc = np.gradient(om, t)
     gt = np.array([ref.gt(s, bn) for s in slip])
     torque = r * load * 1000.0 * gt + ROBOT.wheel_inertia_kgm2 * acc
     return {
         "time_s": t,
-        "body_speed_mps": speed_mps + speed_noise * rng.standard_normal(n),
+        "body_speed_mps": speed + speed_noise * rng.standard_normal(n),
         "wheel_speed_radps": om + speed_noise * rng.standard_normal(n),
         "wheel_torque_nm": torque + torque_noise * rng.standard_normal(n),
         "slip": slip,
@@ -98,7 +103,7 @@ def test_noise_free_torque_gives_the_soil_back(ref):
 
 
 def test_the_inertia_term_matters_and_is_taken_out(ref):
-    """Without J domega/dt the ramps' torque would read as traction: with it the soil is exact."""
+    """Without J domega/dt the speed swings' torque reads as traction: with it the soil is exact."""
     # speeds with 1e-6 of noise (a constant reading is a stuck sensor), and so configured
     log = driven_log(ref, 200.0, speed_noise=1e-6)
     quiet = dataclasses.replace(QUIET, body_speed_noise_mps=1e-6, wheel_speed_noise_radps=1e-6)
@@ -109,22 +114,24 @@ def test_the_inertia_term_matters_and_is_taken_out(ref):
         body_speed_mps=log["body_speed_mps"],
         wheel_speed_radps=log["wheel_speed_radps"],
     )
-    ramps = (log["slip"] > 0.031) & (log["slip"] < 0.149) & exact["valid"]
-    assert ramps.sum() > 200
-    # the backward difference of omega lags the central one by dt/2: 1e-3 of RCI
-    assert np.max(np.abs(exact["rci_kpa"][ramps] / 200.0 - 1)) < 1e-3  # as above
-    # without the inertia term the ramps' torques are rejected or misread
-    off = ~massless["valid"][ramps] | (np.abs(massless["rci_kpa"][ramps] / 200.0 - 1) > 5e-3)
-    assert off.mean() > 0.5
+    late = exact["valid"] & (log["time_s"] > 10.0)
+    # 1e-3: the backward difference's lag, as in test_noise_free_torque_gives_the_soil_back
+    assert np.max(np.abs(exact["rci_kpa"][late] / 200.0 - 1)) < 1e-3
+    # J a / (r (1 - S)) of 4 N m misread as traction moves A by ~2 % at a cruise and the
+    # RCI (d ln Bn / d ln A = 1.7) by more than 1 % somewhere
+    assert np.nanmax(np.abs(massless["rci_kpa"][late] / 200.0 - 1)) > 1e-2
 
 
 def test_a_wheel_at_another_load_reads_the_same_soil(ref):
     """A log at 1.3 times the static load: Bn is lower (eq. 2) but the RCI is the soil's."""
     log = driven_log(ref, 300.0, load_kn=1.3 * ROBOT.wheel_load_kn)
     table = run(log, with_slip=True, load=True)
-    assert table["rci_kpa"][-1] == pytest.approx(300.0, rel=1e-3)  # as above
+    # 1e-2: the first blocks are scaled to the static load at the guessed amplitude
+    # (0.5 against the soil's 0.57) until the estimate is clear of its noise; the filter
+    # keeps some of them
+    assert table["rci_kpa"][-1] == pytest.approx(300.0, rel=1e-2)
     bn = K * 300.0 / (1.3 * ROBOT.wheel_load_kn)
-    assert table["mobility_number"][-1] == pytest.approx(bn, rel=1e-3)
+    assert table["mobility_number"][-1] == pytest.approx(bn, rel=1e-2)
 
 
 def test_streaming_and_batch_take_the_same_steps(ref):
@@ -173,7 +180,9 @@ def test_intervals_cover_the_soil_under_sensor_noise(ref):
     covered = 0
     errors = []
     for seed in range(40):
-        table = run(driven_log(ref, 200.0, seed=seed, speed_noise=0.01, torque_noise=2.0), EstimatorConfig())
+        table = run(
+            driven_log(ref, 200.0, seed=seed, speed_noise=0.01, torque_noise=2.0), EstimatorConfig()
+        )
         lo, hi = table["mu_peak_lo"][-1], table["mu_peak_hi"][-1]
         covered += int(lo <= truth <= hi)
         errors.append(table["mu_peak"][-1] / truth - 1.0)
@@ -205,7 +214,9 @@ def test_faults_are_flagged_and_the_estimate_recovers(ref, field, value, reason)
 
 def test_a_torque_spike_is_an_outlier(ref):
     log = driven_log(ref, 200.0, speed_noise=0.01, torque_noise=2.0)
-    # at t = 25 s the wheel climbs (S 0.15), where the residual's sd is ~12 N m: 100 N m is 8 sd
-    log["wheel_torque_nm"][2500] += 100.0
+    # at t = 25 s the wheel climbs (S 0.15); a block of 10 samples averages the spike to
+    # 50 N m, against a residual sd of ~4 N m for the block's mean: the block ending within
+    # the next 10 samples is rejected
+    log["wheel_torque_nm"][2500] += 500.0
     table = run(log, EstimatorConfig())
-    assert table["reason"][2500] == "outlier"
+    assert "outlier" in set(table["reason"][2500:2512])
