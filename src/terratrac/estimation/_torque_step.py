@@ -288,9 +288,9 @@ def amplitude_sigma(par: FloatArray, amp: float, sd: float, mid: float) -> float
     load0 = par[STATIC_LOAD]
     lo = ln_rci_of_amplitude(par, amp - half, load0)
     if math.isfinite(lo):
-        return (mid - lo) / par[Z_CONF]
+        return float((mid - lo) / par[Z_CONF])
     hi = ln_rci_of_amplitude(par, amp + half, load0)
-    return (hi - mid) / par[Z_CONF]
+    return float((hi - mid) / par[Z_CONF])
 
 
 def fold_torque(
@@ -409,15 +409,12 @@ def advance_torque(
     code = OK
     reset = False
     t_last = state[T_LAST]
-    dt_step = 0.0
     if not math.isfinite(t):
         code = TIME_INVALID
     elif t <= t_last:
         code = TIME_NOT_INCREASING
     else:
         reset = t - t_last > par[GAP_RESET_S] and t_last > -math.inf
-        if t_last > -math.inf:
-            dt_step = t - t_last
         state[T_LAST] = t
     if reset:
         reset_filter(state)
@@ -488,7 +485,7 @@ def advance_torque(
         if t - state[B_T0] >= par[BLOCK_S] * (1.0 - 1e-9):
             x, code = fold_block(state, par, mode, t, om)
             folded = True
-    used = code == OK or code == OUTLIER
+    used = code == OK or code == OUTLIER  # noqa: PLR1714 - numba compiles this form
     if not folded:
         x = math.nan
     if code == OK and reset:

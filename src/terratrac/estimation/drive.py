@@ -515,7 +515,7 @@ class DriveEstimator:
     def _reasons(
         self, recs: list[RouteRecursion], valid: NDArray[np.bool_], used: NDArray[np.bool_]
     ) -> NDArray[np.int8]:
-        """Return ``ok`` where a component used the sample and the answer is valid, else a reason."""
+        """Return ``ok`` where a component used the sample and the answer is valid, else why."""
         reason = recs[0].code.copy()
         for r in recs[1:]:
             # a component that is warming up or used the sample says more than a fault of another

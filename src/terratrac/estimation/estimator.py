@@ -247,6 +247,12 @@ class EstimatorConfig:
         from the speeds falls as one over the square root of the samples, and with
         it the errors-in-variables correction, while a soil does not change in a
         tenth of a second. The estimate moves once a block.
+    torque_steady_slip
+        The torque route leaves out a block whose mean slip moved from the last
+        block's by more than this fraction (and by more than four standard
+        deviations of its noise): while the slip changes, the contact force lags
+        the speeds by the tire's relaxation length over the speed, and the
+        points would fall off the curve of eq. 3.
     torque_amplitude_discrepancy
         Relative standard deviation of the gross-traction amplitude A that the
         torque route's data cannot tell [-] (the scatter of eq. 3 about a real
@@ -319,6 +325,7 @@ class EstimatorConfig:
     torque_walk_per_sqrt_s: Annotated[float, Positive, Unit("1/sqrt(s)")] = 0.02
     torque_slip_snr: Annotated[float, Positive, Unit("-")] = 4.0
     torque_block_s: Annotated[float, NonNegative, Unit("s")] = 0.1
+    torque_steady_slip: Annotated[float, Positive, Unit("-")] = 0.1
     torque_amplitude_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.02
     torque_max_mobility_number: Annotated[float, Positive, Unit("-")] = 200.0
     torque_mismatch_scale: Annotated[float, Positive, Unit("-")] = 4.0

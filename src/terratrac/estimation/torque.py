@@ -68,8 +68,9 @@ class TorqueEstimator:
     Examples
     --------
     Noise-free torque of the default robot's wheel on a soil of Bn = 10 at its
-    static load (RCI 200.204 kPa, eq. 2) at slips rising from 0.05 to 0.2 over 5 s, each in a steady state
-    (``GT/W = A g(S) + C4``), with the noise of a clean log:
+    static load (RCI 200.204 kPa, eq. 2) at slips rising from 0.05 to 0.2 over
+    5 s, each in a steady state (``GT/W = A g(S) + C4``), with the noise of a
+    clean log:
 
     >>> import numpy as np
     >>> from terratrac.models.brixius import gross_traction_ratio
@@ -310,7 +311,7 @@ def torque_settings(robot: Robot, cfg: EstimatorConfig) -> FloatArray:
     par[ts.MISMATCH_SCALE] = cfg.torque_mismatch_scale
     par[ts.SLIP_SNR] = cfg.torque_slip_snr
     par[ts.BLOCK_S] = cfg.torque_block_s
-    par[ts.STEADY_SLIP] = 0.1
+    par[ts.STEADY_SLIP] = cfg.torque_steady_slip
     return par
 
 
