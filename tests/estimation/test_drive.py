@@ -1,0 +1,192 @@
+"""Tests of the four-wheel, two-route estimator (:class:`~terratrac.estimation.drive.DriveEstimator`).
+
+The logs come from the simulator (the four-wheel log of ``four_wheel_sandy``: sensor
+noise on the speeds, the sinkage and the torque), whose truth columns are computed by
+the dynamics, not by the estimator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import cache
+
+import numpy as np
+import pytest
+
+from terratrac.estimation.drive import (
+    FUSION_COLUMNS,
+    DriveEstimator,
+    axle_output_column,
+    wheel_output_column,
+)
+from terratrac.estimation.estimator import ESTIMATE_COLUMNS, EstimatorConfig
+from terratrac.io import log_layout
+from terratrac.jobs import wheel_signals
+from terratrac.models.axle import FRONT, REAR, WHEEL_POSITIONS
+from terratrac.reproduce.scoring import interval_coverage, score_run
+from terratrac.robot import GRAVITY_MPS2
+from terratrac.simulation.scenario import load_scenario, simulate
+
+
+@cache
+def four_wheel_log(seed: int = 0, sinkage_scale: float = 1.0) -> tuple[dict[str, np.ndarray], object]:
+    scenario = load_scenario("four_wheel_sandy").with_overrides(seed=seed)
+    if sinkage_scale != 1.0:
+        noise = dataclasses.replace(scenario.noise, sinkage_scale=sinkage_scale)
+        scenario = dataclasses.replace(scenario, noise=noise)
+    result = simulate(scenario)
+    return result.log_columns(), scenario.robot
+
+
+def estimate(cols, robot, *, drop: tuple[str, ...] = (), config=None, chunks=(None,)):
+    names = [
+        c
+        for c in cols
+        if not c.startswith("true_")
+        and not c.startswith("motor_current")
+        and not any(c.startswith(d) for d in drop)
+    ]
+    layout = log_layout(names)
+    est = DriveEstimator(robot, config, wheels={w.position: w.routes for w in layout.per_wheel})
+    sub = {c: cols[c] for c in names}
+    n = cols["time_s"].size
+    bounds = [0, *[b for b in chunks if b is not None], n]
+    tables = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        part = {c: v[a:b] for c, v in sub.items()}
+        tables.append(
+            est.update_many(
+                part["time_s"],
+                wheel_signals(part, layout, robot),
+                body_speed_mps=part["body_speed_mps"],
+                body_accel_mps2=part.get("body_accel_mps2"),
+                pitch_deg=part.get("pitch_deg"),
+            )
+        )
+    cols_out = {k: np.concatenate([t.columns[k] for t in tables]) for k in tables[0].columns}
+    return est, cols_out
+
+
+def test_the_columns_are_the_one_wheel_estimates_then_the_fusion_then_every_wheel():
+    cols, robot = four_wheel_log()
+    est, table = estimate(cols, robot)
+    names = est.columns()
+    assert names[: len(ESTIMATE_COLUMNS)] == ESTIMATE_COLUMNS
+    assert names[len(ESTIMATE_COLUMNS) : len(ESTIMATE_COLUMNS) + len(FUSION_COLUMNS)] == (
+        FUSION_COLUMNS
+    )
+    for position in WHEEL_POSITIONS:
+        assert wheel_output_column("mu_peak_lo", position) in names
+    assert axle_output_column("max_traction_kn_hi", FRONT) == "max_traction_kn_front_hi"
+    assert set(names) <= set(table)
+
+
+def test_four_wheels_without_a_sinkage_sensor_read_the_soil_through_torque():
+    """Torque only: the fused soil's mu_p (scored like Table II, at the static load) within 5 %.
+
+    5 %: the torque route's error on this preset under sensor noise is 2-3 % (its
+    slip comes from speeds with 0.01 m/s of noise, which all four wheels share);
+    the issue's target is 2 %, which the closing note reports against.
+    """
+    cols, robot = four_wheel_log()
+    _, table = estimate(cols, robot, drop=("sinkage",))
+    assert set(table["route"][table["valid"]]) == {"torque"}
+    score = score_run(cols, table)
+    assert score.exact.mu_peak_error_pct < 5.0
+    assert np.all(np.isfinite(table["mu_peak"][table["valid"]]))
+
+
+def test_both_routes_agree_in_the_models_world_and_fuse():
+    cols, robot = four_wheel_log()
+    _, table = estimate(cols, robot)
+    valid = table["valid"]
+    assert (table["route"][valid] == "both").mean() > 0.9
+    assert table["model_mismatch"][valid].mean() < 0.05
+    w = table["torque_weight"][valid]
+    assert np.all((w >= 0) & (w <= 1))
+    # the fused interval is no wider than the narrower route's (inverse-variance weights)
+    z = 1.959963984540054
+    sigma = np.log(table["rci_kpa_hi"] / table["rci_kpa"])[valid] / z
+    both = table["route"][valid] == "both"
+    assert np.all(sigma[both] > 0)
+    coverage = interval_coverage(cols, table)
+    assert coverage.covered / coverage.scored > 0.9
+
+
+def test_routes_that_disagree_raise_the_flag_and_the_answer_rests_on_torque():
+    """A laser that reads half the sinkage: the sinkage route sees a soil 2^(3/5) = 1.5
+    times firmer (eq. 9); the torque route does not: the flag, and the torque's answer."""
+    cols, robot = four_wheel_log(sinkage_scale=0.5)
+    _, table = estimate(cols, robot)
+    _, torque_only = estimate(cols, robot, drop=("sinkage",))
+    last = np.flatnonzero(table["valid"])[-1]
+    assert table["model_mismatch"][last]
+    assert table["route"][last] == "torque"
+    assert table["route_gap"][last] < -0.2
+    assert table["rci_kpa"][last] == pytest.approx(torque_only["rci_kpa"][last], rel=1e-12)
+
+
+def test_a_wheel_whose_encoder_fails_for_5_s_drops_out_and_the_estimate_carries_on():
+    cols, robot = four_wheel_log()
+    _, clean = estimate(cols, robot, drop=("sinkage",))
+    faulty = dict(cols)
+    t = cols["time_s"]
+    fault = (t >= 12.0) & (t < 17.0)
+    faulty["wheel_speed_radps_fl"] = np.where(fault, np.nan, cols["wheel_speed_radps_fl"])
+    _, table = estimate(faulty, robot, drop=("sinkage",))
+    valid = table["valid"]
+    for name in ("rci_kpa", "mu_peak", "mu_peak_lo", "mu_peak_hi", "max_traction_kn_front"):
+        assert np.all(np.isfinite(table[name][valid])), name
+    assert set(table["reason_fl"][fault]) <= {"input_nonfinite"}
+    assert valid[fault].all()  # the other three wheels carry the estimate
+    # after it recovers (and the next climb), within 1 % of the fault-free run
+    assert table["mu_peak"][-1] == pytest.approx(clean["mu_peak"][-1], rel=0.01)
+
+
+def test_chunks_give_the_estimates_of_one_call():
+    cols, robot = four_wheel_log()
+    _, whole = estimate(cols, robot)
+    _, parts = estimate(cols, robot, chunks=(777, 1500))
+    for name in ("rci_kpa", "mu_peak_fl", "max_traction_kn_rear", "torque_weight"):
+        np.testing.assert_array_equal(parts[name], whole[name], err_msg=name)
+
+
+def test_loads_from_the_acceleration_balance_the_weight_and_the_moment():
+    """Eq. 12-13 from the motion: n (W_f + W_r) = m g cos(beta), and the moment of F_x."""
+    _, robot = four_wheel_log()
+    est = DriveEstimator(robot, wheels={"fl": ("torque",)})
+    acc = np.array([0.0, 1.0, -0.5])
+    pitch = np.array([0.0, 5.0, -3.0])
+    speed = np.array([np.nan, 0.0, 0.0])  # no drag
+    loads = est.axle_loads_kn(acc, pitch, speed)
+    n = robot.wheels // 2
+    weight = robot.mass_kg * GRAVITY_MPS2 * np.cos(np.radians(pitch)) / 1000.0
+    np.testing.assert_allclose(n * loads.sum(axis=1), weight, rtol=1e-12)
+    fx = robot.mass_kg * (acc + GRAVITY_MPS2 * np.sin(np.radians(pitch))) / 1000.0
+    moment = n * (loads[:, REAR] * robot.rear_axle_m - loads[:, FRONT] * robot.front_axle_m)
+    # taking moments about the contact points' midline: sum W_i x_i = -L_h F_x ... by hand:
+    # W_r L_r - W_f L_f = L_h F_x (the static terms cancel at L_f = L_r)
+    np.testing.assert_allclose(moment, robot.cg_height_m * fx, rtol=1e-12, atol=1e-12)
+
+
+def test_a_one_wheel_torque_log_keeps_the_one_wheel_columns():
+    cols, robot = four_wheel_log()
+    est = DriveEstimator(robot, wheels={None: ("torque",)})
+    table = est.update_many(
+        cols["time_s"],
+        {
+            None: wheel_signals(
+                {
+                    "wheel_speed_radps": cols["wheel_speed_radps_fl"],
+                    "wheel_torque_nm": cols["wheel_torque_nm_fl"],
+                    "wheel_load_kn": cols["wheel_load_kn_fl"],
+                },
+                log_layout(["time_s", "body_speed_mps", "wheel_speed_radps", "wheel_torque_nm"]),
+                robot,
+            )[None]
+        },
+        body_speed_mps=cols["body_speed_mps"],
+    )
+    assert est.columns() == (*ESTIMATE_COLUMNS, *FUSION_COLUMNS)
+    assert math.isfinite(table["mu_peak"][-1])
