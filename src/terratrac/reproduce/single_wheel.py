@@ -15,13 +15,27 @@ estimator's route:
   with its default settings, the noise as configured, and the measured slip),
   whose last valid output gives RCI, Bn, mu_p and S_p with their 95 % intervals.
 
-The predicted mu_p and S_p are compared with the measured maximum drawbar-pull ratio
-DP/W and the slip where it is reached. This is a record of how far the models carry,
+Three of the tests (here four: KLS-1's two wheels as well as Ding's) also report the
+wheel's driving torque T. Those take the second route of issue 11, the *torque route*
+(:class:`~terratrac.estimation.torque.TorqueEstimator`): the points at slip <= 0.3
+(:data:`TORQUE_SLIP_MAX`), in slip order as a log at the test's load, with the measured
+slip and no wheel speed (a steady state: ``GT/W = T / (r W)``, eq. 16 without its
+inertia term), fit the amplitude of eq. 3 and give Bn, then the peak of eq. 5 with its
+interval and the route's ``model_mismatch`` flag. A rig measures the gross traction
+(the torque, Brixius' ``GT = T / r``) and the net traction (the drawbar pull) of the
+same wheel, so ``T / (r W) - DP/W`` is the motion resistance MR/W it saw: at the
+measured peak it is set against eq. 4 at the torque route's Bn, a check of the model
+itself.
+
+The predicted mu_p and S_p of both routes are compared with the measured maximum
+drawbar-pull ratio DP/W and the slip where it is reached, and issue 11's target is
+decided per wheel (:func:`meets_target`). This is a record of how far the models carry,
 not a fit: every wheel here is rigid and small, several carry grousers and all run in
 granular planetary simulants, while Brixius (eq. 3-5) and Willoughby (eq. 8) were
-fitted on pneumatic tires in fine-grained soil. The estimator's ``model_mismatch``
+fitted on pneumatic tires in fine-grained soil. The sinkage route's ``model_mismatch``
 flag needs more points than a published test has, so its per-sample reasons
-(``warming_up``, ``outlier``...) and its interval are all it says.
+(``warming_up``, ``outlier``...) and its interval are all it says; the torque route's
+flag (its innovation scale) can be raised after a few points.
 """
 
 from __future__ import annotations
@@ -33,9 +47,17 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from terratrac.errors import InputError
-from terratrac.estimation.estimator import EstimatorConfig, estimate_batch, summarize
+from terratrac.estimation.estimator import (
+    EstimateSummary,
+    EstimateTable,
+    EstimatorConfig,
+    estimate_batch,
+    summarize,
+)
+from terratrac.estimation.torque import TorqueEstimator
 from terratrac.io.single_wheel import (
     EXPERIMENTS_FILE,
     SHARED_DATA_ENV,
@@ -44,22 +66,29 @@ from terratrac.io.single_wheel import (
     read_single_wheel_tests,
 )
 from terratrac.io.soils import load_bekker_soil
-from terratrac.models.brixius import traction_peak
+from terratrac.models.brixius import motion_resistance_ratio, traction_peak
+from terratrac.models.torque import gross_traction_ratio_from_torque, slip_shape
 from terratrac.reproduce.tables import fmt, markdown_table
 from terratrac.results import Result
 from terratrac.robot import GRAVITY_MPS2, Robot, Tire
 
 __all__ = [
+    "DIGITISED_TORQUE_REL",
     "SAMPLE_PERIOD_S",
     "SIMULANTS_FILE",
     "SINGLE_WHEEL_COLUMNS",
     "SINGLE_WHEEL_FILE",
+    "TARGET_RELATIVE_ERROR",
+    "TORQUE_SLIP_MAX",
     "SingleWheelComparison",
     "WheelComparison",
     "compare_single_wheel_tests",
     "compare_wheel_test",
+    "meets_target",
     "single_wheel_for_report",
     "single_wheel_markdown",
+    "torque_route_config",
+    "torque_route_table",
     "wheel_robot",
 ]
 
@@ -69,6 +98,17 @@ SAMPLE_PERIOD_S = 0.1
 """Time between the points fed to the estimator [s]: below its ``gap_reset_s`` (0.5 s)."""
 _WHEELS = 4
 """Wheels of the stand-in robot (only ``load_kn`` matters: it is set explicitly)."""
+TORQUE_SLIP_MAX = 0.3
+"""The torque route takes the points at slip <= this [-] (issue 11, item 5): the rising
+part of the traction-slip curve, from which the peak is a prediction, not a reading."""
+TARGET_RELATIVE_ERROR = 0.20
+"""Issue 11's target: the predicted maximum DP/W within this relative error of the
+measured one [-] (or the mismatch flag raised and the interval covering it)."""
+DIGITISED_TORQUE_REL = 0.02
+"""Standard deviation of a digitised torque, relative to the test's largest torque [-]:
+the points are read off published curves, to about 2 % of the axis (the torque
+route's ``torque_noise_nm`` is this times the largest torque; the default, 2 N m, is a
+full-size robot's and would swamp torques of 1 to 7 N m)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,6 +148,8 @@ class WheelComparison(Result):
         Its S_p [-] and interval.
     ratio
         ``mu_peak / measured_dp_ratio_max`` (NaN without a valid estimate).
+    relative_error
+        ``ratio - 1`` [-].
     covers_mu
         Whether the mu_p interval contains the measured DP/W maximum.
     covers_slip
@@ -118,6 +160,44 @@ class WheelComparison(Result):
         handful of points (5 or 6 here) can never raise it).
     reasons
         The estimator's per-sample reasons with their counts (``ok:4 warming_up:2``).
+    target_met
+        Issue 11's target (:func:`meets_target`) applied to this (sinkage) route.
+    has_torque
+        Whether the test reports a torque at some point with 0 < S <= 0.3.
+    torque_points
+        Points fed to the torque route (slip <= :data:`TORQUE_SLIP_MAX`, torque given).
+    torque_noise_nm
+        The torque noise the route is told [N m] (:func:`torque_route_config`).
+    torque_points_above_eq3
+        Of the fed points with S > 0, those whose measured GT/W = T / (r W) exceeds the
+        largest gross traction eq. 3 allows at their slip, ``C1 g(S) + C4`` (Bn -> inf):
+        no soil of the model gives them.
+    torque_valid
+        Whether the torque route gave a valid estimate (its last valid sample is used).
+    torque_rci_kpa, torque_rci_kpa_lo, torque_rci_kpa_hi
+        The torque route's RCI [kPa] and 95 % interval.
+    torque_mobility_number
+        Its Bn [-] (from the amplitude of eq. 3).
+    torque_mu_peak, torque_mu_peak_lo, torque_mu_peak_hi
+        Its mu_p (eq. 5) [-] and interval.
+    torque_slip_peak, torque_slip_peak_lo, torque_slip_peak_hi
+        Its S_p [-] and interval.
+    torque_ratio, torque_relative_error
+        ``torque_mu_peak / measured_dp_ratio_max`` and that minus 1 [-].
+    torque_covers_mu, torque_covers_slip
+        Whether its intervals contain the measured DP/W maximum and its slip.
+    torque_model_mismatch
+        The ``model_mismatch`` flag of its last valid output.
+    torque_reasons
+        Its per-sample reasons with their counts.
+    measured_mr_ratio_at_max
+        Motion resistance the rig saw at the measured maximum, ``T/(r W) - DP/W`` [-]
+        (NaN without a torque there).
+    predicted_mr_ratio_at_max
+        Eq. 4's MR/W at that slip and the torque route's Bn [-].
+    torque_target_met
+        Issue 11's target (:func:`meets_target`) for the torque route; False without
+        a torque.
     outside_domain
         Why the test lies outside the domain of eq. 3-5 and eq. 8 (``;``-separated).
     """
@@ -149,10 +229,36 @@ class WheelComparison(Result):
     slip_peak_lo: float
     slip_peak_hi: float
     ratio: float
+    relative_error: float
     covers_mu: bool
     covers_slip: bool
     model_mismatch: bool
     reasons: str
+    target_met: bool
+    has_torque: bool
+    torque_points: int
+    torque_noise_nm: float
+    torque_points_above_eq3: int
+    torque_valid: bool
+    torque_rci_kpa: float
+    torque_rci_kpa_lo: float
+    torque_rci_kpa_hi: float
+    torque_mobility_number: float
+    torque_mu_peak: float
+    torque_mu_peak_lo: float
+    torque_mu_peak_hi: float
+    torque_slip_peak: float
+    torque_slip_peak_lo: float
+    torque_slip_peak_hi: float
+    torque_ratio: float
+    torque_relative_error: float
+    torque_covers_mu: bool
+    torque_covers_slip: bool
+    torque_model_mismatch: bool
+    torque_reasons: str
+    measured_mr_ratio_at_max: float
+    predicted_mr_ratio_at_max: float
+    torque_target_met: bool
     outside_domain: str
 
 
@@ -166,12 +272,48 @@ class SingleWheelComparison(Result):
         The experiments file read.
     wheels
         One comparison per wheel test, in the file's order.
+    torque_wheels
+        The wheel tests the torque route ran on (those with a torque), in order.
+    target_met_wheels
+        Those of them that meet issue 11's target (``torque_target_met``).
+    target_met
+        Whether every torque wheel meets it (and there is at least one).
     """
 
     _rows_field: ClassVar[str | None] = "wheels"
 
     source: str
     wheels: tuple[WheelComparison, ...]
+    torque_wheels: tuple[str, ...]
+    target_met_wheels: tuple[str, ...]
+    target_met: bool
+
+    @classmethod
+    def of(cls, source: str, wheels: Sequence[WheelComparison]) -> SingleWheelComparison:
+        """Gather the wheels' comparisons and the target's verdict over them.
+
+        Parameters
+        ----------
+        source
+            The experiments file read.
+        wheels
+            One comparison per wheel test.
+
+        Returns
+        -------
+        SingleWheelComparison
+            The comparisons with ``torque_wheels``, ``target_met_wheels`` and
+            ``target_met`` computed from them.
+        """
+        torque = tuple(w.case for w in wheels if w.has_torque)
+        met = tuple(w.case for w in wheels if w.torque_target_met)
+        return cls(
+            source=source,
+            wheels=tuple(wheels),
+            torque_wheels=torque,
+            target_met_wheels=met,
+            target_met=bool(torque) and met == torque,
+        )
 
 
 def wheel_robot(test: WheelTest) -> Robot:
@@ -227,8 +369,97 @@ def _soil_note(test: WheelTest, simulants: Path | None) -> str:
     return f"{base} (c = {soil.cohesion_kpa:g} kPa, phi = {soil.friction_angle_deg:g} deg)"
 
 
+def meets_target(relative_error: float, covers: bool, mismatch: bool) -> bool:
+    """Issue 11's target for one wheel and one route.
+
+    "Predicted maximum drawbar-pull ratio within 20 % of the measured one, or the
+    mismatch flag raised and the interval covering it."
+
+    Parameters
+    ----------
+    relative_error
+        ``mu_p / (DP/W)_max - 1`` [-] (NaN without an estimate).
+    covers
+        Whether the route's 95 % interval of mu_p contains the measured maximum.
+    mismatch
+        Whether the route raised ``model_mismatch``.
+
+    Returns
+    -------
+    bool
+        ``|relative_error| <= TARGET_RELATIVE_ERROR or (mismatch and covers)``.
+    """
+    return bool(abs(relative_error) <= TARGET_RELATIVE_ERROR or (mismatch and covers))
+
+
+def _torque_points(test: WheelTest) -> NDArray[np.bool_]:
+    """Select the points the torque route takes: slip <= TORQUE_SLIP_MAX with a torque."""
+    return (test.slip <= TORQUE_SLIP_MAX) & np.isfinite(test.torque_nm)
+
+
+def torque_route_config(test: WheelTest) -> EstimatorConfig:
+    """Return the settings of the torque route on one wheel test.
+
+    Parameters
+    ----------
+    test
+        The wheel test.
+
+    Returns
+    -------
+    EstimatorConfig
+        The defaults, with the noise taken as configured (``learn_noise=False``: the
+        points are steady runs, not a time series, so their differences say nothing
+        about the noise) and ``torque_noise_nm`` :data:`DIGITISED_TORQUE_REL` times the
+        test's largest torque (the default where the test reports none).
+    """
+    torque = test.torque_nm[np.isfinite(test.torque_nm)]
+    largest = float(np.max(np.abs(torque))) if torque.size else 0.0
+    if largest > 0.0:
+        return EstimatorConfig(learn_noise=False, torque_noise_nm=DIGITISED_TORQUE_REL * largest)
+    return EstimatorConfig(learn_noise=False)
+
+
+def torque_route_table(test: WheelTest) -> EstimateTable:
+    """Run the torque route on a wheel test's points at slip <= :data:`TORQUE_SLIP_MAX`.
+
+    The points, in slip order, are a log sampled every :data:`SAMPLE_PERIOD_S`, with the
+    measured slip, the test's vertical load as the wheel load and no wheel speed: each
+    is a steady run, so ``GT/W = T / (r W)`` (eq. 16 without its inertia term) is fitted
+    to ``A g(S) + C4`` (eq. 3) by :class:`~terratrac.estimation.torque.TorqueEstimator`.
+
+    Parameters
+    ----------
+    test
+        The wheel test (points without a torque are left out).
+
+    Returns
+    -------
+    EstimateTable
+        One row per point fed (no row when none has a torque).
+    """
+    chosen = _torque_points(test)
+    n = int(chosen.sum())
+    estimator = TorqueEstimator(wheel_robot(test), torque_route_config(test))
+    return estimator.update_many(
+        SAMPLE_PERIOD_S * np.arange(n, dtype=np.float64),
+        test.torque_nm[chosen],
+        slip=test.slip[chosen],
+        wheel_load_kn=np.full(n, test.load_kn),
+    )
+
+
+def _final(summary: EstimateSummary) -> dict[str, float]:
+    """Return the last valid estimate by column name (empty without one)."""
+    return dict(summary.final) if summary.final is not None else {}
+
+
+def _value(final: dict[str, float], name: str) -> float:
+    return float(final.get(name, math.nan))
+
+
 def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> WheelComparison:
-    """Run the estimator's route on one wheel test's points and compare with its DP/W peak.
+    """Run both routes on one wheel test's points and compare with its DP/W peak.
 
     Parameters
     ----------
@@ -240,13 +471,15 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
     Returns
     -------
     WheelComparison
-        The comparison; NaN where the estimator gave no valid estimate.
+        The comparison; NaN where a route gave no valid estimate (the torque route's
+        fields are NaN, its flags False, when the test reports no torque).
     """
     robot = wheel_robot(test)
     tire = robot.tire
+    coefficients = tire.coefficients
     load_kn = robot.wheel_load_kn
     bn = tire.soil_from_sinkage(test.slip, test.sinkage_m, load_kn).mobility_number
-    point_mu = np.asarray(traction_peak(bn, tire.coefficients).mu_peak, dtype=np.float64)
+    point_mu = np.asarray(traction_peak(bn, coefficients).mu_peak, dtype=np.float64)
     point_mu = point_mu[np.isfinite(point_mu)]
 
     time_s = SAMPLE_PERIOD_S * np.arange(test.slip.size, dtype=np.float64)
@@ -257,17 +490,40 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
         robot, time_s, test.sinkage_m, slip=test.slip, config=EstimatorConfig(learn_noise=False)
     )
     summary = summarize(table)
-    final = summary.final or {}
-
-    def out(name: str) -> float:
-        return float(final.get(name, math.nan))
+    final = _final(summary)
 
     ratio = test.drawbar_pull_ratio
     best = int(np.argmax(ratio))
     measured, measured_slip = float(ratio[best]), float(test.slip[best])
-    mu, mu_lo, mu_hi = out("mu_peak"), out("mu_peak_lo"), out("mu_peak_hi")
-    sp_lo, sp_hi = out("slip_peak_lo"), out("slip_peak_hi")
+    mu, mu_lo, mu_hi = (_value(final, c) for c in ("mu_peak", "mu_peak_lo", "mu_peak_hi"))
+    sp_lo, sp_hi = _value(final, "slip_peak_lo"), _value(final, "slip_peak_hi")
+    covers_mu = bool(mu_lo <= measured <= mu_hi)
+    mismatch = bool(np.any(table["model_mismatch"] & table["valid"]))
     nan_stat = point_mu.size == 0
+
+    # the torque route
+    chosen = _torque_points(test)
+    torque_table = torque_route_table(test)
+    torque_summary = summarize(torque_table)
+    tq = _final(torque_summary)
+    t_mu, t_lo, t_hi = (_value(tq, c) for c in ("mu_peak", "mu_peak_lo", "mu_peak_hi"))
+    ts_lo, ts_hi = _value(tq, "slip_peak_lo"), _value(tq, "slip_peak_hi")
+    t_bn = _value(tq, "mobility_number")
+    t_covers = bool(t_lo <= measured <= t_hi)
+    t_mismatch = torque_summary.model_mismatch
+    radius_m = robot.radius_m
+    inertia = robot.wheel_inertia_kgm2
+    gt_ratio = np.asarray(
+        gross_traction_ratio_from_torque(test.torque_nm, 0.0, load_kn, radius_m, inertia),
+        dtype=np.float64,
+    )
+    # eq. 3 at Bn -> inf: A = C1, the largest gross traction the model allows at S
+    gt_limit = coefficients.c1 * np.asarray(slip_shape(test.slip, coefficients)) + coefficients.c4
+    driving = chosen & (test.slip > 0.0)
+    above = int(np.count_nonzero(gt_ratio[driving] > gt_limit[driving]))
+    measured_mr = float(gt_ratio[best] - measured)
+    predicted_mr = float(motion_resistance_ratio(measured_slip, t_bn, coefficients))
+    has_torque = bool(np.any(driving))
     return WheelComparison(
         case=test.case,
         source=test.source,
@@ -285,23 +541,54 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
         point_mu_peak_max=math.nan if nan_stat else float(point_mu.max()),
         point_ratio=(math.nan if nan_stat else float(np.median(point_mu))) / measured,
         valid=summary.final is not None,
-        rci_kpa=out("rci_kpa"),
-        rci_kpa_lo=out("rci_kpa_lo"),
-        rci_kpa_hi=out("rci_kpa_hi"),
-        mobility_number=out("mobility_number"),
+        rci_kpa=_value(final, "rci_kpa"),
+        rci_kpa_lo=_value(final, "rci_kpa_lo"),
+        rci_kpa_hi=_value(final, "rci_kpa_hi"),
+        mobility_number=_value(final, "mobility_number"),
         mu_peak=mu,
         mu_peak_lo=mu_lo,
         mu_peak_hi=mu_hi,
-        slip_peak=out("slip_peak"),
+        slip_peak=_value(final, "slip_peak"),
         slip_peak_lo=sp_lo,
         slip_peak_hi=sp_hi,
         ratio=mu / measured,
-        covers_mu=bool(mu_lo <= measured <= mu_hi),
+        relative_error=mu / measured - 1.0,
+        covers_mu=covers_mu,
         covers_slip=bool(sp_lo <= measured_slip <= sp_hi),
-        model_mismatch=bool(np.any(table["model_mismatch"] & table["valid"])),
-        reasons=" ".join(f"{name}:{count}" for name, count in summary.reasons.items()),
+        model_mismatch=mismatch,
+        reasons=_reasons(summary),
+        target_met=meets_target(mu / measured - 1.0, covers_mu, mismatch),
+        has_torque=has_torque,
+        torque_points=int(chosen.sum()),
+        torque_noise_nm=torque_route_config(test).torque_noise_nm if has_torque else math.nan,
+        torque_points_above_eq3=above,
+        torque_valid=torque_summary.final is not None,
+        torque_rci_kpa=_value(tq, "rci_kpa"),
+        torque_rci_kpa_lo=_value(tq, "rci_kpa_lo"),
+        torque_rci_kpa_hi=_value(tq, "rci_kpa_hi"),
+        torque_mobility_number=t_bn,
+        torque_mu_peak=t_mu,
+        torque_mu_peak_lo=t_lo,
+        torque_mu_peak_hi=t_hi,
+        torque_slip_peak=_value(tq, "slip_peak"),
+        torque_slip_peak_lo=ts_lo,
+        torque_slip_peak_hi=ts_hi,
+        torque_ratio=t_mu / measured,
+        torque_relative_error=t_mu / measured - 1.0,
+        torque_covers_mu=t_covers,
+        torque_covers_slip=bool(ts_lo <= measured_slip <= ts_hi),
+        torque_model_mismatch=t_mismatch,
+        torque_reasons=_reasons(torque_summary),
+        measured_mr_ratio_at_max=measured_mr,
+        predicted_mr_ratio_at_max=predicted_mr,
+        torque_target_met=has_torque and meets_target(t_mu / measured - 1.0, t_covers, t_mismatch),
         outside_domain=_outside_domain(test, _soil_note(test, simulants)),
     )
+
+
+def _reasons(summary: EstimateSummary) -> str:
+    """Return a summary's per-sample reasons with their counts (``ok:4 warming_up:2``)."""
+    return " ".join(f"{name}:{count}" for name, count in summary.reasons.items())
 
 
 def compare_single_wheel_tests(
@@ -330,9 +617,8 @@ def compare_single_wheel_tests(
     path = root / EXPERIMENTS_FILE
     chosen = list(tests) if tests is not None else read_single_wheel_tests(path)
     simulants = root / SIMULANTS_FILE
-    return SingleWheelComparison(
-        source=str(path),
-        wheels=tuple(compare_wheel_test(t, simulants=simulants) for t in chosen),
+    return SingleWheelComparison.of(
+        str(path), [compare_wheel_test(t, simulants=simulants) for t in chosen]
     )
 
 
@@ -376,6 +662,167 @@ def _interval(mid: float, lo: float, hi: float, digits: int) -> str:
     return f"{fmt(mid, digits)} [{fmt(lo, digits)}, {fmt(hi, digits)}]"
 
 
+def _signed_pct(fraction: float) -> str:
+    """``-0.458`` -> ``-46 %`` (``n/a`` if not finite)."""
+    return "n/a" if not math.isfinite(fraction) else f"{100.0 * fraction:+.0f} %"
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def _wheel_row(w: WheelComparison) -> tuple[str, ...]:
+    """One row of the report's table (the torque route's cells ``no torque`` without one)."""
+    if w.has_torque:
+        torque = (
+            _interval(w.torque_mu_peak, w.torque_mu_peak_lo, w.torque_mu_peak_hi, 3),
+            _interval(w.torque_slip_peak, w.torque_slip_peak_lo, w.torque_slip_peak_hi, 2),
+            _signed_pct(w.torque_relative_error),
+            f"{_yes(w.covers_mu)} / {_yes(w.torque_covers_mu)}",
+            f"{_yes(w.model_mismatch)} / {_yes(w.torque_model_mismatch)}",
+            f"{fmt(w.measured_mr_ratio_at_max, 3)} / {fmt(w.predicted_mr_ratio_at_max, 3)}",
+            _yes(w.torque_target_met),
+            f"{w.reasons}; {w.torque_reasons}",
+        )
+    else:
+        torque = (
+            "no torque",
+            "",
+            "",
+            f"{_yes(w.covers_mu)} / -",
+            f"{_yes(w.model_mismatch)} / -",
+            "",
+            "-",
+            w.reasons,
+        )
+    return (
+        w.case,
+        f"{w.measured_dp_ratio_max:.3f} at S {w.measured_slip_at_max:g}",
+        _interval(w.mu_peak, w.mu_peak_lo, w.mu_peak_hi, 3),
+        _interval(w.slip_peak, w.slip_peak_lo, w.slip_peak_hi, 2),
+        _signed_pct(w.relative_error),
+        f"{fmt(w.point_mu_peak_median, 3)} ({fmt(w.point_mu_peak_min, 3)} .. "
+        f"{fmt(w.point_mu_peak_max, 3)})",
+        *torque,
+    )
+
+
+_HEADER = (
+    "wheel test",
+    "measured DP/W max",
+    "sinkage route mu_p [95 %]",
+    "sinkage route S_p [95 %]",
+    "sinkage route error",
+    "mu_p per point: median (range)",
+    "torque route mu_p [95 %]",
+    "torque route S_p [95 %]",
+    "torque route error",
+    "interval covers (sinkage / torque)",
+    "model_mismatch (sinkage / torque)",
+    "MR/W at the max: measured / eq. 4",
+    "target met",
+    "reasons (sinkage; torque)",
+)
+
+
+def _sinkage_sentences(comparison: SingleWheelComparison) -> list[str]:
+    """Say what the sinkage route's columns show."""
+    wheels = comparison.wheels
+    valid = [w for w in wheels if w.valid]
+    none = [w.case for w in wheels if not w.valid]
+    covered = [w.case for w in wheels if w.covers_mu]
+    flagged = [w.case for w in wheels if w.model_mismatch]
+    ratios = [w.ratio for w in valid]
+    parts = []
+    if ratios:
+        parts.append(
+            f"Where the sinkage route gives an estimate ({len(valid)} of {len(wheels)} "
+            f"wheels) its mu_p is {min(ratios):.2f} to {max(ratios):.2f} times the measured "
+            "maximum drawbar-pull ratio."
+        )
+    point = [w.point_ratio for w in wheels if math.isfinite(w.point_ratio)]
+    if point:
+        parts.append(
+            "Point by point (`terratrac predict`), the median mu_p is "
+            f"{min(point):.2f} to {max(point):.2f} times it."
+        )
+    if none:
+        parts.append(
+            f"On {', '.join(none)} it gives none: after the warm-up it rejects every point "
+            "as an outlier, too few in a row to restart."
+        )
+    parts.append(
+        f"Its 95 % interval (with the model discrepancy) covers the measured maximum on "
+        f"{len(covered)} of {len(wheels)} wheels, and `model_mismatch` is raised "
+        f"on {len(flagged)}: a test of 5 or 6 points is far too short for the slip-band test "
+        "(it needs 20 points in each band), so nothing in its output says that the "
+        "wheels are outside the models' domain."
+    )
+    return parts
+
+
+def _torque_sentences(comparison: SingleWheelComparison) -> list[str]:
+    """Say what the torque route's columns show, and issue 11's verdict."""
+    wheels = [w for w in comparison.wheels if w.has_torque]
+    if not wheels:
+        return ["No wheel test reports a torque: the torque route did not run."]
+    valid = [w for w in wheels if w.torque_valid]
+    parts = [
+        f"The torque route ran on the {len(wheels)} wheels that report a torque "
+        f"({', '.join(w.case for w in wheels)}), on their points at S <= {TORQUE_SLIP_MAX:g} "
+        f"with a torque noise of {100 * DIGITISED_TORQUE_REL:g} % of each test's largest torque "
+        "(digitised curves)."
+    ]
+    if valid:
+        errors = ", ".join(f"{w.case} {_signed_pct(w.torque_relative_error)}" for w in valid)
+        parts.append(f"Its mu_p against the measured maximum: {errors}.")
+    for w in wheels:
+        if w.torque_valid:
+            continue
+        above = (
+            f"; {w.torque_points_above_eq3} of its {w.torque_points} points lie above the "
+            "largest gross traction eq. 3 allows at their slip (C1 g(S) + C4, Bn -> inf)"
+            if w.torque_points_above_eq3
+            else ""
+        )
+        gate = (
+            ", the name under which the torque route reports its gate on the slip noise in g(S)"
+            if "sinkage_below_noise" in w.torque_reasons
+            else ""
+        )
+        parts.append(f"On {w.case} it gives no estimate (reasons {w.torque_reasons}{gate}){above}.")
+    covered = [w.case for w in wheels if w.torque_covers_mu]
+    flagged = [w.case for w in wheels if w.torque_model_mismatch]
+    parts.append(
+        f"Its interval covers the measured maximum on {len(covered)} of {len(wheels)} "
+        f"({', '.join(covered) or 'none'}) and its `model_mismatch` is raised on "
+        f"{len(flagged)} ({', '.join(flagged) or 'none'})."
+    )
+    mr = [w for w in valid if math.isfinite(w.measured_mr_ratio_at_max)]
+    if mr:
+        pairs = ", ".join(
+            f"{w.case} {w.measured_mr_ratio_at_max:.3f} against {w.predicted_mr_ratio_at_max:.3f}"
+            for w in mr
+        )
+        parts.append(
+            "The rig measures the gross traction (the torque) and the net traction (the "
+            "drawbar pull) of the same wheel, so T/(r W) - DP/W is the motion resistance it "
+            f"saw; at the measured maximum, against eq. 4 at the torque route's Bn: {pairs}."
+        )
+    met = comparison.target_met_wheels
+    parts.append(
+        f"Issue 11's target (mu_p within {100 * TARGET_RELATIVE_ERROR:g} % of the measured "
+        "maximum, or the mismatch flag raised and the interval covering it) is met by the "
+        f"torque route on {len(met)} of {len(wheels)} wheels ({', '.join(met) or 'none'})"
+        + (
+            "."
+            if comparison.target_met
+            else f"; it is not met. Domain per wheel, and every number: `{SINGLE_WHEEL_FILE}`."
+        )
+    )
+    return parts
+
+
 def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str) -> str:
     """Return the variable part of the report's section on the measured single-wheel tests.
 
@@ -389,69 +836,15 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
     Returns
     -------
     str
-        Markdown: the table (wheel, measured DP/W maximum and its slip, predicted mu_p
-        with its 95 % interval, S_p, ratio, the estimator's reasons) and what it says,
-        or one sentence saying that the section was skipped and why.
+        Markdown: the table (wheel, measured DP/W maximum and its slip, both routes'
+        mu_p and S_p with their 95 % intervals and errors, coverage and flags of both,
+        the motion resistance at the maximum against eq. 4, issue 11's verdict, the
+        routes' reasons) and what it says, or one sentence saying that the section was
+        skipped and why.
     """
     if comparison is None:
         return f"Skipped: {skipped}. `{SINGLE_WHEEL_FILE}` holds its header only."
-    rows = [
-        (
-            w.case,
-            f"{w.measured_dp_ratio_max:.3f} at S {w.measured_slip_at_max:g}",
-            _interval(w.mu_peak, w.mu_peak_lo, w.mu_peak_hi, 3),
-            _interval(w.slip_peak, w.slip_peak_lo, w.slip_peak_hi, 3),
-            f"{fmt(w.point_mu_peak_median, 3)} ({fmt(w.point_mu_peak_min, 3)} .. "
-            f"{fmt(w.point_mu_peak_max, 3)})",
-            fmt(w.ratio, 2),
-            fmt(w.point_ratio, 2),
-            "yes" if w.covers_mu else "no",
-            "yes" if w.model_mismatch else "no",
-            w.reasons,
-        )
-        for w in comparison.wheels
-    ]
-    header = (
-        "wheel test",
-        "measured DP/W max",
-        "estimator mu_p [95 %]",
-        "estimator S_p [95 %]",
-        "mu_p per point: median (range)",
-        "estimator mu_p / DP/W max",
-        "median per point / DP/W max",
-        "interval covers",
-        "model_mismatch",
-        "estimator's reasons",
-    )
-    valid = [w for w in comparison.wheels if w.valid]
-    none = [w.case for w in comparison.wheels if not w.valid]
-    covered = [w.case for w in comparison.wheels if w.covers_mu]
-    ratios = [w.ratio for w in valid]
-    parts = [markdown_table(header, rows)]
-    if ratios:
-        parts.append(
-            f"Where the estimator gives an estimate ({len(valid)} of {len(comparison.wheels)} "
-            f"wheels) its mu_p is {min(ratios):.2f} to {max(ratios):.2f} times the measured "
-            "maximum drawbar-pull ratio."
-        )
-    point = [w.point_ratio for w in comparison.wheels if math.isfinite(w.point_ratio)]
-    if point:
-        parts.append(
-            "Point by point (`terratrac predict`), the median mu_p is "
-            f"{min(point):.2f} to {max(point):.2f} times it."
-        )
-    if none:
-        parts.append(
-            f"On {', '.join(none)} it gives none: after the warm-up it rejects every point "
-            "as an outlier, too few in a row to restart."
-        )
-    flagged = [w.case for w in comparison.wheels if w.model_mismatch]
-    parts.append(
-        f"The 95 % interval (with the model discrepancy) covers the measured maximum on "
-        f"{len(covered)} of {len(comparison.wheels)} wheels, and `model_mismatch` is raised "
-        f"on {len(flagged)}: a test of 5 or 6 points is far too short for the slip-band test "
-        "(it needs 20 points in each band), so nothing in the output says that the "
-        "wheels are outside the models' domain. "
-        f"Domain per wheel, and every number: `{SINGLE_WHEEL_FILE}`."
-    )
+    parts = [markdown_table(_HEADER, [_wheel_row(w) for w in comparison.wheels])]
+    parts += _sinkage_sentences(comparison)
+    parts += _torque_sentences(comparison)
     return "\n\n".join(parts)
