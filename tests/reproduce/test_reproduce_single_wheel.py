@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import dataclasses
 import json
 import math
 
@@ -15,15 +17,26 @@ from terratrac.io.single_wheel import (
     WheelTest,
     default_single_wheel_dir,
 )
-from terratrac.models.brixius import traction_terms_scalar
+from terratrac.models.brixius import (
+    friction_coefficient,
+    gross_traction_ratio,
+    motion_resistance_ratio,
+    traction_peak,
+    traction_terms_scalar,
+)
+from terratrac.models.coefficients import BIAS_PLY
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.reproduce.single_wheel import (
+    DIGITISED_TORQUE_REL,
     SINGLE_WHEEL_COLUMNS,
     SINGLE_WHEEL_FILE,
+    TORQUE_SLIP_MAX,
     compare_single_wheel_tests,
     compare_wheel_test,
+    meets_target,
     single_wheel_for_report,
     single_wheel_markdown,
+    torque_route_table,
     wheel_robot,
 )
 from terratrac.reproduce.tables import write_rows
@@ -88,6 +101,107 @@ def test_the_section_height_cancels_for_a_rigid_wheel():
     np.testing.assert_allclose(other, test.sinkage_m, rtol=1e-15)
     assert robot.tire.section_height_m == test.radius_m
     assert a.measured_dp_ratio_max == pytest.approx(12.0 / 80.0, rel=1e-15)
+
+
+# ---------------------------------------------------------------- the torque route
+
+TORQUE_SLIPS = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.6])
+RADIUS_M, LOAD_N = 0.15735, 80.0
+
+
+def _rig(bn):
+    """Ding's smooth wheel on a rig whose soil follows eq. 3-5 exactly at mobility number bn.
+
+    The torque is ``r W GT/W`` with GT/W of eq. 3 (``r W (A g(S) + C4)``), the drawbar
+    pull ``W NT/W`` with NT/W of eq. 5; the sinkage is a placeholder (this is the torque
+    route's test).
+    """
+    torque = np.asarray(gross_traction_ratio(TORQUE_SLIPS, bn)) * RADIUS_M * LOAD_N
+    pull = np.asarray(friction_coefficient(TORQUE_SLIPS, bn)) * LOAD_N
+    return WheelTest(
+        "rig", "none", "none", RADIUS_M, 0.165, 0.0, 0, "soil", 0.011, LOAD_N,
+        TORQUE_SLIPS, pull, np.full(6, 0.01), torque,
+    )  # fmt: skip
+
+
+# Tolerance of the torque route on noise-free torques: the route corrects g(S) for a slip
+# noise of sigma = 0.005 (the configured slip_noise) that these exact slips do not have,
+# which moves g by at most (C3 sigma)^2 / 2 = 7e-4 of exp(-C3 S) <= 7e-4 of g at S >= 0.1,
+# so A by < 7e-4 relative; Bn = -ln(1 - A/C1)/C2 amplifies that by
+# d ln Bn / d ln A = A / (C2 Bn (C1 - A)) <= 1.4 for Bn in [3, 20]: 1e-3 on Bn. mu_p moves
+# by d mu_p / d Bn * dBn <= 0.03 * 1e-3 * 20 < 1e-3 absolute (measured: 5e-5 on Bn, 3e-5
+# on mu_p), S_p likewise by < 1e-3.
+BN_RTOL, PEAK_ATOL = 1e-3, 1e-3
+
+
+@pytest.mark.parametrize("bn", [3.0, 5.6, 10.0, 20.0])
+def test_the_torque_route_gives_the_rigs_mobility_number_and_exact_peak_back(bn):
+    c = compare_wheel_test(_rig(bn))
+    assert c.has_torque
+    assert c.torque_points == 4  # S = 0, 0.1, 0.2, 0.3: slip <= TORQUE_SLIP_MAX
+    assert c.torque_valid
+    assert c.torque_mobility_number == pytest.approx(bn, rel=BN_RTOL)
+    # the closed-form peak of eq. 5 at the true Bn, and a numerical optimizer's
+    exact = traction_peak(bn, BIAS_PLY)
+    mu, sp = _eq5_peak(bn, BIAS_PLY)
+    for peak, slip in ((float(exact.mu_peak), float(exact.slip_peak)), (mu, sp)):
+        assert c.torque_mu_peak == pytest.approx(peak, abs=PEAK_ATOL)
+        assert c.torque_slip_peak == pytest.approx(slip, abs=PEAK_ATOL)
+    assert c.torque_mu_peak_lo <= mu <= c.torque_mu_peak_hi
+    assert c.torque_slip_peak_lo <= sp <= c.torque_slip_peak_hi
+    assert not c.torque_model_mismatch  # the points lie on eq. 3 exactly
+
+
+@pytest.mark.parametrize("bn", [5.6, 10.0])
+def test_the_rigs_motion_resistance_is_eq4_and_the_target_is_met(bn):
+    c = compare_wheel_test(_rig(bn))
+    # measured MR/W = T/(r W) - DP/W = GT/W - NT/W, which eq. 4 is at the true Bn
+    best = int(np.argmax(friction_coefficient(TORQUE_SLIPS, bn)))
+    truth = float(motion_resistance_ratio(TORQUE_SLIPS[best], bn))
+    assert c.measured_mr_ratio_at_max == pytest.approx(truth, rel=1e-12)
+    # eq. 4 at the route's Bn: dMR/dBn = -C5/Bn^2 - C6 S / (2 Bn^1.5), times 1e-3 Bn
+    assert c.predicted_mr_ratio_at_max == pytest.approx(truth, abs=1e-3 * (1.0 / bn + 0.2))
+    # the measured maximum is the largest of six points on the curve, at or below mu_p;
+    # the route's mu_p is the curve's peak: within 20 % of it, so the target holds
+    assert c.torque_mu_peak >= c.measured_dp_ratio_max - PEAK_ATOL
+    assert abs(c.torque_relative_error) <= 0.2
+    assert c.torque_target_met
+
+
+def test_the_torque_route_takes_only_the_points_with_slip_and_torque():
+    test = _rig(10.0)
+    torque = test.torque_nm.copy()
+    torque[2] = math.nan  # S = 0.2: not reported
+    table = torque_route_table(dataclasses.replace(test, torque_nm=torque))
+    assert len(table["valid"]) == 3  # S = 0, 0.1, 0.3
+    assert len(torque_route_table(test)["valid"]) == int(np.sum(TORQUE_SLIPS <= TORQUE_SLIP_MAX))
+
+
+def test_a_test_without_torque_leaves_the_torque_route_empty():
+    c = compare_wheel_test(_synthetic(50.0))  # torque all NaN
+    assert not c.has_torque
+    assert not c.torque_valid
+    assert c.torque_points == 0
+    assert math.isnan(c.torque_mu_peak)
+    assert math.isnan(c.torque_noise_nm)
+    assert not c.torque_target_met
+    assert c.torque_reasons == ""
+
+
+@pytest.mark.parametrize(
+    ("error", "covers", "mismatch", "met"),
+    [
+        (0.19, False, False, True),
+        (-0.2, False, False, True),
+        (-0.21, False, False, False),
+        (-0.5, True, False, False),  # covered but not flagged
+        (-0.5, False, True, False),  # flagged but not covered
+        (-0.5, True, True, True),
+        (math.nan, False, False, False),
+    ],
+)
+def test_the_target_is_within_20_percent_or_flagged_and_covered(error, covers, mismatch, met):
+    assert meets_target(error, covers, mismatch) is met
 
 
 # ---------------------------------------------------------------- the measured wheels
@@ -199,6 +313,130 @@ def test_the_intervals_do_not_cover_and_no_flag_says_so(comparison):
             assert w.reasons == "outlier:4 warming_up:1"
 
 
+def _torque_cases_in_file():
+    """Cases (``case_id`` without ``_s<slip>``) with a torque at 0 < S <= 0.3, by csv alone."""
+    cases = []
+    with (SHARED / EXPERIMENTS_FILE).open(newline="", encoding="utf-8") as stream:
+        for row in csv.DictReader(stream):
+            case = row["case_id"].rsplit("_s", 1)[0]
+            with_torque = row["meas_torque_nm"].strip() != ""
+            if with_torque and 0.0 < float(row["slip"]) <= TORQUE_SLIP_MAX and case not in cases:
+                cases.append(case)
+    return cases
+
+
+# Torque route's mu_p over the measured DP/W maximum, as measured on the shared data (NaN:
+# no valid estimate). Band: a torque digitised to 2 % is 2 % on GT/W, ~3 % on the amplitude
+# A (GT/W - C4 = A g), 4 % on Bn (d ln Bn / d ln A = 1.4 at Bn 5.6), and at Bn 5.6
+# d ln mu_p / d ln Bn ~ 6: ~24 % on mu_p, so the sinkage route's band of 25 % fits too.
+TORQUE_RATIO = {
+    "ding2011_smooth_w80": 0.542,
+    "ding2011_lug10_w80": 0.767,
+    "kls1_smooth_w59": 2.065,
+    "kls1_lug10_w59": math.nan,
+}
+
+
+@needs_shared_data
+def test_the_torque_route_runs_on_every_wheel_with_a_torque(comparison):
+    expected = _torque_cases_in_file()
+    assert list(comparison.torque_wheels) == expected
+    assert set(expected) == set(TORQUE_RATIO)
+    frame = comparison.to_pandas()
+    assert list(frame.loc[frame["has_torque"], "case"]) == expected
+    json.dumps(comparison.to_dict())
+
+
+@needs_shared_data
+def test_the_torque_route_numbers_are_finite_and_what_was_measured(comparison):
+    for w in comparison.wheels:
+        if not w.has_torque:
+            assert math.isnan(w.torque_mu_peak)
+            continue
+        slips, torques = w_points(w)
+        assert w.torque_points == int(np.sum(slips <= TORQUE_SLIP_MAX))
+        # told the digitising noise: 2 % of the test's largest torque
+        assert w.torque_noise_nm == pytest.approx(DIGITISED_TORQUE_REL * torques.max(), rel=1e-15)
+        expected = TORQUE_RATIO[w.case]
+        if math.isnan(expected):
+            assert not w.torque_valid
+            continue
+        assert w.torque_valid, w.case
+        for name in ("rci_kpa", "mobility_number", "mu_peak", "slip_peak"):
+            mid = getattr(w, f"torque_{name}")
+            assert math.isfinite(mid), (w.case, name)
+            if name != "mobility_number":
+                lo, hi = getattr(w, f"torque_{name}_lo"), getattr(w, f"torque_{name}_hi")
+                assert lo <= mid <= hi, (w.case, name)
+        assert w.torque_ratio == pytest.approx(expected, rel=RATIO_BAND), w.case
+        assert w.torque_relative_error == pytest.approx(w.torque_ratio - 1.0, abs=1e-15)
+
+
+def w_points(w):
+    """The slips and torques of a wheel test's points with a torque, read with csv alone."""
+    with (SHARED / EXPERIMENTS_FILE).open(newline="", encoding="utf-8") as stream:
+        points = np.array(
+            [
+                (float(r["slip"]), float(r["meas_torque_nm"]))
+                for r in csv.DictReader(stream)
+                if r["case_id"].rsplit("_s", 1)[0] == w.case and r["meas_torque_nm"].strip()
+            ]
+        )
+    return points[:, 0], points[:, 1]
+
+
+@needs_shared_data
+def test_the_rigs_motion_resistance_is_read_from_the_file(comparison):
+    # T/(r W) - DP/W at the measured maximum, by hand from the file's columns
+    with (SHARED / EXPERIMENTS_FILE).open(newline="", encoding="utf-8") as stream:
+        rows = list(csv.DictReader(stream))
+    for w in comparison.wheels:
+        if not w.has_torque:
+            continue
+        (row,) = [
+            r
+            for r in rows
+            if r["case_id"].rsplit("_s", 1)[0] == w.case
+            and float(r["slip"]) == w.measured_slip_at_max
+        ]
+        load, radius = float(row["vertical_load_n"]), float(row["wheel_radius_m"])
+        by_hand = (float(row["meas_torque_nm"]) / radius - float(row["meas_drawbar_pull_n"])) / load
+        assert w.measured_mr_ratio_at_max == pytest.approx(by_hand, rel=1e-12), w.case
+        if w.torque_valid:
+            eq4 = motion_resistance_ratio(w.measured_slip_at_max, w.torque_mobility_number)
+            assert w.predicted_mr_ratio_at_max == pytest.approx(float(eq4), rel=1e-12)
+
+
+@needs_shared_data
+def test_the_points_above_eq3_are_counted(comparison):
+    # KLS-1's grousered wheel: GT/W = 2.85 N m / (0.085 m 58.86 N) = 0.570 at S = 0.1, above
+    # eq. 3's ceiling C1 (1 - e^{-C3 S}) + C4 = 0.88 * 0.528 + 0.04 = 0.505 (Bn -> inf); its
+    # points at 0.2 and 0.3 (0.590, 0.610) are below theirs (0.724, 0.826)
+    ceiling = BIAS_PLY.c1 * -math.expm1(-BIAS_PLY.c3 * 0.1) + BIAS_PLY.c4
+    assert ceiling < 2.85 / (0.085 * 58.86)
+    w = {w.case: w for w in comparison.wheels}["kls1_lug10_w59"]
+    assert w.torque_points_above_eq3 == 1
+    assert all(
+        x.torque_points_above_eq3 == 0 for x in comparison.wheels if x.case != "kls1_lug10_w59"
+    )
+
+
+@needs_shared_data
+def test_the_targets_verdict_is_computed_per_wheel(comparison):
+    for w in comparison.wheels:
+        if not w.has_torque:
+            assert not w.torque_target_met
+            continue
+        error = w.torque_mu_peak / w.measured_dp_ratio_max - 1.0
+        covers = w.torque_mu_peak_lo <= w.measured_dp_ratio_max <= w.torque_mu_peak_hi
+        expected = abs(error) <= 0.2 or (w.torque_model_mismatch and covers)
+        assert w.torque_target_met is bool(expected), w.case
+        assert w.torque_covers_mu is bool(covers), w.case
+    met = tuple(w.case for w in comparison.wheels if w.torque_target_met)
+    assert comparison.target_met_wheels == met
+    assert comparison.target_met is (met == comparison.torque_wheels)
+
+
 @needs_shared_data
 def test_every_wheel_is_outside_the_models_domain(comparison):
     for w in comparison.wheels:
@@ -236,3 +474,14 @@ def test_the_report_section_tabulates_the_five_wheels(comparison):
     assert "covers the measured maximum on 0 of 5 wheels" in text
     assert "`model_mismatch` is raised on 0" in text
     assert "kls1_smooth_w59, kls1_lug10_w59 it gives none" in text
+    # both routes side by side, and the target's verdict as computed
+    header = text.splitlines()[0]
+    assert "sinkage route mu_p [95 %]" in header
+    assert "torque route mu_p [95 %]" in header
+    met, torque = comparison.target_met_wheels, comparison.torque_wheels
+    assert f"met by the torque route on {len(met)} of {len(torque)} wheels" in text
+    for row in rows:
+        case = row.split(" | ")[0][2:]
+        w = {w.case: w for w in comparison.wheels}[case]
+        cells = row.split(" | ")
+        assert cells[-2] == ("yes" if w.torque_target_met else "no" if w.has_torque else "-")
