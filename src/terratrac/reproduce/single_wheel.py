@@ -1,4 +1,4 @@
-"""Measured single-wheel tests against the estimator's route: predicted mu_p, S_p and DP/W peak.
+"""Measured single-wheel tests against the estimator's two routes: mu_p, S_p and the DP/W peak.
 
 For each published wheel test (``single_wheel_experiments.csv``, read from the shared
 data folder, never copied) the wheel becomes the robot the estimator needs: a rigid
@@ -6,7 +6,7 @@ wheel (tire deflection delta = 0) of the test's radius and width under the test'
 load. The tire section height h only enters through (1 - delta/h) in eq. 2 and
 eq. 8-9, which is 1 for delta = 0, so it is set to the wheel radius (any positive
 value gives the same numbers). The test's (slip, sinkage) points then take the
-estimator's route:
+estimator's *sinkage route*:
 
 * per point, the Willoughby inversion (eq. 9), Bn (eq. 2) and the exact peak of
   eq. 5, as ``terratrac predict`` computes them;
@@ -15,9 +15,9 @@ estimator's route:
   with its default settings, the noise as configured, and the measured slip),
   whose last valid output gives RCI, Bn, mu_p and S_p with their 95 % intervals.
 
-Three of the tests (here four: KLS-1's two wheels as well as Ding's) also report the
-wheel's driving torque T. Those take the second route of issue 11, the *torque route*
-(:class:`~terratrac.estimation.torque.TorqueEstimator`): the points at slip <= 0.3
+The tests that also report the wheel's driving torque T (``meas_torque_nm``: four of
+the five, Ding's two wheels and KLS-1's two) take the second route of issue 11, the
+*torque route* (:class:`~terratrac.estimation.torque.TorqueEstimator`): the points at slip <= 0.3
 (:data:`TORQUE_SLIP_MAX`), in slip order as a log at the test's load, with the measured
 slip and no wheel speed (a steady state: ``GT/W = T / (r W)``, eq. 16 without its
 inertia term), fit the amplitude of eq. 3 and give Bn, then the peak of eq. 5 with its
@@ -113,7 +113,7 @@ full-size robot's and would swamp torques of 1 to 7 N m)."""
 
 @dataclass(frozen=True, slots=True)
 class WheelComparison(Result):
-    """One wheel test: measured DP/W peak against the estimator's route.
+    """One wheel test: measured DP/W peak against the sinkage and the torque route.
 
     Attributes
     ----------
@@ -264,7 +264,7 @@ class WheelComparison(Result):
 
 @dataclass(frozen=True, slots=True)
 class SingleWheelComparison(Result):
-    """All wheel tests of the experiments file against the estimator's route.
+    """All wheel tests of the experiments file against the estimator's two routes.
 
     Attributes
     ----------
