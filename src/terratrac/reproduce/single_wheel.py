@@ -780,7 +780,8 @@ def _torque_sentences(comparison: SingleWheelComparison) -> list[str]:
         if w.torque_valid:
             continue
         above = (
-            f"; {w.torque_points_above_eq3} of its {w.torque_points} points lie above the "
+            f"; {w.torque_points_above_eq3} of its {w.torque_points} points "
+            f"{'lies' if w.torque_points_above_eq3 == 1 else 'lie'} above the "
             "largest gross traction eq. 3 allows at their slip (C1 g(S) + C4, Bn -> inf)"
             if w.torque_points_above_eq3
             else ""
