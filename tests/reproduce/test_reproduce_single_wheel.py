@@ -402,9 +402,19 @@ def test_the_rigs_motion_resistance_is_read_from_the_file(comparison):
         load, radius = float(row["vertical_load_n"]), float(row["wheel_radius_m"])
         by_hand = (float(row["meas_torque_nm"]) / radius - float(row["meas_drawbar_pull_n"])) / load
         assert w.measured_mr_ratio_at_max == pytest.approx(by_hand, rel=1e-12), w.case
+        gt_by_hand = float(row["meas_torque_nm"]) / radius / load
+        assert w.measured_gt_ratio_at_max == pytest.approx(gt_by_hand, rel=1e-12), w.case
         if w.torque_valid:
-            eq4 = motion_resistance_ratio(w.measured_slip_at_max, w.torque_mobility_number)
+            s, bn = w.measured_slip_at_max, w.torque_mobility_number
+            eq4 = motion_resistance_ratio(s, bn)
             assert w.predicted_mr_ratio_at_max == pytest.approx(float(eq4), rel=1e-12)
+            # the balance NT = GT - MR: the two parts of the error add up to eq. 5's NT/W at
+            # that slip and Bn minus the measured DP/W (round-off of ratios near 0.3: 1e-12)
+            parts = (w.predicted_gt_ratio_at_max - w.measured_gt_ratio_at_max) - (
+                w.predicted_mr_ratio_at_max - w.measured_mr_ratio_at_max
+            )
+            net = float(friction_coefficient(s, bn)) - w.measured_dp_ratio_max
+            assert parts == pytest.approx(net, abs=1e-12), w.case
 
 
 @needs_shared_data

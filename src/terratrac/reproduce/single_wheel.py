@@ -66,7 +66,11 @@ from terratrac.io.single_wheel import (
     read_single_wheel_tests,
 )
 from terratrac.io.soils import load_bekker_soil
-from terratrac.models.brixius import motion_resistance_ratio, traction_peak
+from terratrac.models.brixius import (
+    gross_traction_ratio,
+    motion_resistance_ratio,
+    traction_peak,
+)
 from terratrac.models.torque import gross_traction_ratio_from_torque, slip_shape
 from terratrac.reproduce.tables import fmt, markdown_table
 from terratrac.results import Result
@@ -190,6 +194,11 @@ class WheelComparison(Result):
         The ``model_mismatch`` flag of its last valid output.
     torque_reasons
         Its per-sample reasons with their counts.
+    measured_gt_ratio_at_max, predicted_gt_ratio_at_max
+        Gross traction at the measured maximum: the rig's ``T/(r W)`` and eq. 3's at
+        that slip and the torque route's Bn [-]. With the two MR/W below they split
+        the route's error in DP/W at that slip into traction and resistance:
+        ``(GT_pred - GT_meas) - (MR_pred - MR_meas)``.
     measured_mr_ratio_at_max
         Motion resistance the rig saw at the measured maximum, ``T/(r W) - DP/W`` [-]
         (NaN without a torque there).
@@ -256,6 +265,8 @@ class WheelComparison(Result):
     torque_covers_slip: bool
     torque_model_mismatch: bool
     torque_reasons: str
+    measured_gt_ratio_at_max: float
+    predicted_gt_ratio_at_max: float
     measured_mr_ratio_at_max: float
     predicted_mr_ratio_at_max: float
     torque_target_met: bool
@@ -579,6 +590,8 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
         torque_covers_slip=bool(ts_lo <= measured_slip <= ts_hi),
         torque_model_mismatch=t_mismatch,
         torque_reasons=_reasons(torque_summary),
+        measured_gt_ratio_at_max=float(gt_ratio[best]),
+        predicted_gt_ratio_at_max=float(gross_traction_ratio(measured_slip, t_bn, coefficients)),
         measured_mr_ratio_at_max=measured_mr,
         predicted_mr_ratio_at_max=predicted_mr,
         torque_target_met=has_torque and meets_target(t_mu / measured - 1.0, t_covers, t_mismatch),
@@ -805,10 +818,18 @@ def _torque_sentences(comparison: SingleWheelComparison) -> list[str]:
             f"{w.case} {w.measured_mr_ratio_at_max:.3f} against {w.predicted_mr_ratio_at_max:.3f}"
             for w in mr
         )
+        split = ", ".join(
+            f"{w.case} {w.predicted_gt_ratio_at_max - w.measured_gt_ratio_at_max:+.3f} "
+            f"and {w.measured_mr_ratio_at_max - w.predicted_mr_ratio_at_max:+.3f}"
+            for w in mr
+        )
         parts.append(
             "The rig measures the gross traction (the torque) and the net traction (the "
             "drawbar pull) of the same wheel, so T/(r W) - DP/W is the motion resistance it "
-            f"saw; at the measured maximum, against eq. 4 at the torque route's Bn: {pairs}."
+            f"saw; at the measured maximum, against eq. 4 at the torque route's Bn: {pairs}. "
+            "The route's error in DP/W at that slip is the error of eq. 3's gross traction "
+            "plus that of eq. 4's resistance (eq. 3 predicted minus measured GT/W, measured "
+            f"minus eq. 4's MR/W): {split}."
         )
     met = comparison.target_met_wheels
     parts.append(
