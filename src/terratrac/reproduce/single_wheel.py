@@ -733,7 +733,7 @@ _HEADER = (
     "interval covers (sinkage / torque)",
     "model_mismatch (sinkage / torque)",
     "MR/W at the max: measured / eq. 4",
-    "target met",
+    "target met (torque route)",
     "reasons (sinkage; torque)",
 )
 
