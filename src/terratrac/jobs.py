@@ -75,6 +75,8 @@ REASON_TEXT: Mapping[str, str] = {
     "load_invalid": "had a wheel load that is not positive",
     "stuck_sensor": "repeated a stuck sensor's value",
     "outlier": "were rejected as outliers",
+    "slip_below_noise": "had a slip whose noise swamps the traction curve (torque route)",
+    "slip_changing": "came while the slip changed, the contact lagging (torque route)",
 }
 
 

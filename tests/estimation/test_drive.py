@@ -114,17 +114,21 @@ def test_both_routes_agree_in_the_models_world_and_fuse():
     assert coverage.covered / coverage.scored > 0.9
 
 
-def test_routes_that_disagree_raise_the_flag_and_the_answer_rests_on_torque():
+def test_routes_that_disagree_raise_the_flag_and_the_interval_spans_both():
     """A laser that reads half the sinkage: the sinkage route sees a soil 2^(3/5) = 1.5
-    times firmer (eq. 9); the torque route does not: the flag, and the torque's answer."""
+    times firmer (eq. 9); the torque route does not: the flag, and an interval that
+    holds both routes' intervals."""
     cols, robot = four_wheel_log(sinkage_scale=0.5)
     _, table = estimate(cols, robot)
     _, torque_only = estimate(cols, robot, drop=("sinkage",))
+    _, sinkage_only = estimate(cols, robot, drop=("wheel_torque",))
     last = np.flatnonzero(table["valid"])[-1]
     assert table["model_mismatch"][last]
-    assert table["route"][last] == "torque"
+    assert table["route"][last] == "both"
     assert table["route_gap"][last] < -0.2
-    assert table["rci_kpa"][last] == pytest.approx(torque_only["rci_kpa"][last], rel=1e-12)
+    for route in (torque_only, sinkage_only):
+        assert table["rci_kpa_lo"][last] <= route["rci_kpa_lo"][last] * (1 + 1e-12)
+        assert table["rci_kpa_hi"][last] >= route["rci_kpa_hi"][last] * (1 - 1e-12)
 
 
 def test_a_wheel_whose_encoder_fails_for_5_s_drops_out_and_the_estimate_carries_on():

@@ -330,10 +330,10 @@ def _torque_cases_in_file():
 # A (GT/W - C4 = A g), 4 % on Bn (d ln Bn / d ln A = 1.4 at Bn 5.6), and at Bn 5.6
 # d ln mu_p / d ln Bn ~ 6: ~24 % on mu_p, so the sinkage route's band of 25 % fits too.
 TORQUE_RATIO = {
-    "ding2011_smooth_w80": 0.542,
-    "ding2011_lug10_w80": 0.767,
-    "kls1_smooth_w59": 2.065,
-    "kls1_lug10_w59": math.nan,
+    "ding2011_smooth_w80": 0.543,
+    "ding2011_lug10_w80": 0.771,
+    "kls1_smooth_w59": 1.976,
+    "kls1_lug10_w59": 2.512,
 }
 
 

@@ -82,8 +82,11 @@ REASONS: tuple[str, ...] = (
     "load_invalid",
     "stuck_sensor",
     "outlier",
+    "slip_below_noise",
+    "slip_changing",
 )
-"""Why a sample was or was not used, by code (the ``reason`` output column)."""
+"""Why a sample was or was not used, by code (the ``reason`` output column); the last
+two are the torque route's (:mod:`terratrac.estimation._torque_step`)."""
 
 (
     OK,
@@ -99,6 +102,8 @@ REASONS: tuple[str, ...] = (
     LOAD_INVALID,
     STUCK_SENSOR,
     OUTLIER,
+    SLIP_BELOW_NOISE,
+    SLIP_CHANGING,
 ) = range(len(REASONS))
 
 # -- what a sample carries (the ``mode`` argument) -------------------------------

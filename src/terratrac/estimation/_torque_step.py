@@ -62,7 +62,8 @@ from terratrac.estimation._step import (
     OK,
     OUTLIER,
     SCALE_PRIOR,
-    SINKAGE_BELOW_NOISE,
+    SLIP_BELOW_NOISE,
+    SLIP_CHANGING,
     SLIP_GIVEN,
     SLIP_OUT_OF_RANGE,
     STANDSTILL,
@@ -462,12 +463,14 @@ def advance_torque(
     if code != OK or (mode & SPEED_GIVEN and not math.isfinite(om)):
         state[B_N] = 0.0  # a fault ends the block; the next good sample starts one
         state[B_T0] = math.nan
-    elif math.isnan(state[B_T0]):
+    elif math.isnan(state[B_T0]) and mode & SPEED_GIVEN:
         # the first good sample is the block's reference: its wheel speed starts the
         # difference whose mean over the block is the wheel's acceleration
         state[B_T0] = t
         state[B_OM0] = om
     else:
+        if math.isnan(state[B_T0]):  # no wheel speed: no reference needed
+            state[B_T0] = t
         state[B_N] += 1.0
         state[B_TORQUE] = (state[B_TORQUE] if state[B_N] > 1.0 else 0.0) + torque
         # e^(-C3 S) per sample, unbiased under the slip noise (E e^(-cX) = e^(-cS + c^2 s^2/2)),
@@ -546,13 +549,14 @@ def fold_block(
     g = 1.0 - e1
     g2 = g * g - state[B_OM] / (n * n)  # unbiased for g^2: less the variance of the mean
     # The amplitude the weights and the block choice use: the estimate once it is clear
-    # of its noise (min_snr), else the guess (a first block alone can be wild), and never
-    # above C1, the amplitude's bound (a wild estimate must not starve the filter of the
-    # blocks that would correct it). rho: A at this load over A at the static load
+    # of its noise (min_snr), else C1, the amplitude's bound (a first block alone can be
+    # wild; with C1 the g the torque predicts is a lower bound, never above 1), and never
+    # above C1 (a wild estimate must not starve the filter of the blocks that would
+    # correct it). rho: A at this load over A at the static load
     # (eq. 2: Bn = k RCI / W), so that the filter estimates one soil.
     amp = state[THETA]
     if not (amp > 0.0 and amp >= par[MIN_SNR] * state[AMP_SD]):
-        amp = AMPLITUDE_GUESS
+        amp = par[C1]  # the amplitude's bound: g from the torque is then never overstated
     amp = min(amp, par[C1])
     rho = load_factor(par, amp, load)
     amp *= rho
@@ -566,15 +570,16 @@ def fold_block(
     # the noisy slip): g_t / (1 - g_t) >= k C3 sigma_S, the slip noise at most 1/k of g.
     g_t = y / amp
     if not (g_t < 1.0 and g_t >= par[SLIP_SNR] * c3 * (1.0 - g_t) * sig_s):
-        code = SINKAGE_BELOW_NOISE
+        code = SLIP_BELOW_NOISE
         var_e = 0.0
     # While the slip changes the contact force lags the speeds (the tire's relaxation
     # length over the speed): a block whose slip moved from the last one's by more than
     # a tenth (and beyond the noise of both) is left out; the steady stretches decide.
     prev = state[B_SPREV]
     state[B_SPREV] = s
-    if not abs(s - prev) <= max(par[STEADY_SLIP] * abs(s), 4.0 * sig_s):
-        code = SINKAGE_BELOW_NOISE if code == OK else code
+    steady = par[STEADY_SLIP]
+    if steady > 0.0 and not abs(s - prev) <= max(steady * abs(s), 4.0 * sig_s):
+        code = SLIP_CHANGING if code == OK else code
         var_e = 0.0
     accept = fold_torque(state, par, y, g * rho, g2 * rho * rho, var_e, dt)
     if code == OK and not accept:

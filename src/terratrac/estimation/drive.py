@@ -27,12 +27,14 @@ into one soil estimate (ln RCI and its interval) per sample:
    is valid and its sensors were used within ``gap_reset_s``: a wheel whose
    encoder fails drops out, and comes back when it is read again.
 3. **Across routes**, the two route estimates are combined with inverse-variance
-   weights, unless they disagree: a gap ``ln RCI_torque - ln RCI_sinkage`` beyond
+   weights. Where they disagree, a gap ``ln RCI_torque - ln RCI_sinkage`` beyond
    ``route_mismatch_sigma`` standard deviations of the gap (and beyond
-   ``mismatch_min``) raises ``model_mismatch`` and the answer rests on the torque
-   route, which measures the traction force itself while the sinkage route
-   infers it through a second empirical model (eq. 8). The ``route`` column says
-   which route each answer rests on (``sinkage``, ``torque``, ``both``, ``none``).
+   ``mismatch_min``), the data contradict the models: ``model_mismatch`` is
+   raised and the interval is widened to span both routes' intervals (each
+   route's own model could be the one that holds; on a Bekker-Wong soil the
+   sinkage route reads a soil far softer and the torque route one far firmer than
+   the wheel's drawbar pull says). The ``route`` column says which routes the
+   answer rests on (``sinkage``, ``torque``, ``both``, ``none``).
 4. **Output**: the soil's RCI and its interval, and through eq. 2, 5 and 17 the
    peak and the envelope of every wheel at its own load (``mu_peak_fl``,
    ``max_traction_kn_fl``, ...), of each axle (``max_traction_kn_front``: the
@@ -225,6 +227,7 @@ class DriveEstimator:
             raise ValueError(msg)
         out = OnlineEstimator(robot, cfg)
         self._out_settings, self._peak, self._braking = out.output_stage
+        self._z = float(self._out_settings[_step.Z_CONF])
         self._speeds = np.empty((2, 0))  # (t, V) of the last samples, for the acceleration
 
     @property
@@ -502,13 +505,20 @@ class DriveEstimator:
             & (np.abs(gap) > cfg.route_mismatch_sigma * sd)
             & (np.abs(gap) > cfg.mismatch_min)
         )
-        both = s_ok & t_ok & ~disagree
+        both = s_ok & t_ok
         w_t = np.where(both, vs / (vs + vt), np.where(t_ok, 1.0, 0.0))
         w_t = np.where(s_ok | t_ok, w_t, np.nan)
         x = np.where(t_ok, xt, xs)
         x = np.where(both, w_t * xt + (1.0 - w_t) * xs, x)
         var = np.where(t_ok, vt, vs)
         var = np.where(both, vs * vt / (vs + vt), var)
+        # Routes that disagree: the interval spans both routes' intervals around the
+        # weighted estimate (what the data allow under either model), not one of them
+        z = self._z
+        half = np.maximum(
+            np.abs(xs - x) + z * np.sqrt(vs), np.abs(xt - x) + z * np.sqrt(vt)
+        )
+        var = np.where(disagree, (half / z) ** 2, var)
         code = np.where(both, 3, np.where(t_ok, 2, np.where(s_ok, 1, 0)))
         return x, var, code, w_t, gap, disagree
 

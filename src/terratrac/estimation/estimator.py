@@ -252,7 +252,8 @@ class EstimatorConfig:
         block's by more than this fraction (and by more than four standard
         deviations of its noise): while the slip changes, the contact force lags
         the speeds by the tire's relaxation length over the speed, and the
-        points would fall off the curve of eq. 3.
+        points would fall off the curve of eq. 3. 0: no such test (points that
+        are steady runs each, as on a single-wheel rig).
     torque_amplitude_discrepancy
         Relative standard deviation of the gross-traction amplitude A that the
         torque route's data cannot tell [-] (the scatter of eq. 3 about a real
@@ -276,8 +277,7 @@ class EstimatorConfig:
         Two routes (sinkage and torque) whose ln RCI differ by more than this
         many standard deviations of their difference (and by more than
         ``mismatch_min``) disagree: ``model_mismatch`` is raised and the fused
-        answer rests on the torque route, which measures the traction force
-        itself.
+        interval spans both routes' intervals.
     zero_slip_sinkage_sd_m
         Standard deviation of a sinkage at zero slip that the data may hold and
         eq. 8 does not (a laser offset, a static sinkage) [m]. It widens the
@@ -325,7 +325,7 @@ class EstimatorConfig:
     torque_walk_per_sqrt_s: Annotated[float, Positive, Unit("1/sqrt(s)")] = 0.02
     torque_slip_snr: Annotated[float, Positive, Unit("-")] = 4.0
     torque_block_s: Annotated[float, NonNegative, Unit("s")] = 0.1
-    torque_steady_slip: Annotated[float, Positive, Unit("-")] = 0.1
+    torque_steady_slip: Annotated[float, NonNegative, Unit("-")] = 0.1
     torque_amplitude_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.02
     torque_max_mobility_number: Annotated[float, Positive, Unit("-")] = 200.0
     torque_mismatch_scale: Annotated[float, Positive, Unit("-")] = 4.0

@@ -421,14 +421,22 @@ def torque_route_config(test: WheelTest) -> EstimatorConfig:
     EstimatorConfig
         The defaults, with the noise taken as configured (``learn_noise=False``: the
         points are steady runs, not a time series, so their differences say nothing
-        about the noise) and ``torque_noise_nm`` :data:`DIGITISED_TORQUE_REL` times the
-        test's largest torque (the default where the test reports none).
+        about the noise), ``torque_noise_nm`` :data:`DIGITISED_TORQUE_REL` times the
+        test's largest torque (the default where the test reports none), and no
+        steady-slip test (``torque_steady_slip`` 0: every point is a steady
+        run at its slip, the jump between them is not a transient).
     """
     torque = test.torque_nm[np.isfinite(test.torque_nm)]
     largest = float(np.max(np.abs(torque))) if torque.size else 0.0
+    steady = 0.0
     if largest > 0.0:
-        return EstimatorConfig(learn_noise=False, torque_noise_nm=DIGITISED_TORQUE_REL * largest)
-    return EstimatorConfig(learn_noise=False)
+        return EstimatorConfig(
+            learn_noise=False,
+            torque_noise_nm=DIGITISED_TORQUE_REL * largest,
+            torque_steady_slip=steady,
+            torque_block_s=0.0,
+        )
+    return EstimatorConfig(learn_noise=False, torque_steady_slip=steady, torque_block_s=0.0)
 
 
 def torque_route_table(test: WheelTest) -> EstimateTable:
