@@ -11,7 +11,7 @@ import pytest
 from cli_helpers import read_table, run_cli
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "io"))
-from io_bag_helpers import float64, joint_state_efforts, odometry, write_bag  # noqa: E402
+from io_bag_helpers import float64, joint_state_efforts, odometry, write_bag
 
 POSITIONS = ("fl", "fr", "rl", "rr")
 JOINTS = {p: f"wheel_{p}_joint" for p in POSITIONS}

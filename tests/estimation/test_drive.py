@@ -1,4 +1,4 @@
-"""Tests of the four-wheel, two-route estimator (:class:`~terratrac.estimation.drive.DriveEstimator`).
+"""Tests of the four-wheel, two-route estimator (:mod:`terratrac.estimation.drive`).
 
 The logs come from the simulator (the four-wheel log of ``four_wheel_sandy``: sensor
 noise on the speeds, the sinkage and the torque), whose truth columns are computed by
@@ -8,6 +8,7 @@ the dynamics, not by the estimator.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from functools import cache
 
@@ -20,7 +21,7 @@ from terratrac.estimation.drive import (
     axle_output_column,
     wheel_output_column,
 )
-from terratrac.estimation.estimator import ESTIMATE_COLUMNS, EstimatorConfig
+from terratrac.estimation.estimator import ESTIMATE_COLUMNS
 from terratrac.io import log_layout
 from terratrac.jobs import wheel_signals
 from terratrac.models.axle import FRONT, REAR, WHEEL_POSITIONS
@@ -30,7 +31,9 @@ from terratrac.simulation.scenario import load_scenario, simulate
 
 
 @cache
-def four_wheel_log(seed: int = 0, sinkage_scale: float = 1.0) -> tuple[dict[str, np.ndarray], object]:
+def four_wheel_log(
+    seed: int = 0, sinkage_scale: float = 1.0
+) -> tuple[dict[str, np.ndarray], object]:
     scenario = load_scenario("four_wheel_sandy").with_overrides(seed=seed)
     if sinkage_scale != 1.0:
         noise = dataclasses.replace(scenario.noise, sinkage_scale=sinkage_scale)
@@ -53,7 +56,7 @@ def estimate(cols, robot, *, drop: tuple[str, ...] = (), config=None, chunks=(No
     n = cols["time_s"].size
     bounds = [0, *[b for b in chunks if b is not None], n]
     tables = []
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+    for a, b in itertools.pairwise(bounds):
         part = {c: v[a:b] for c, v in sub.items()}
         tables.append(
             est.update_many(

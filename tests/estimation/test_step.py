@@ -46,6 +46,7 @@ def test_vectorised_output_stage_is_the_scalar_one(form: str) -> None:
     out[_step.O_BN] = rng.uniform(1.0, 5.0, n)
     out[_step.O_RCI] = rng.uniform(math.log(20.0), math.log(3000.0), n)
     out[_step.O_RCI_LO] = rng.uniform(0.0, 0.3, n)
+    out[_step.O_MU] = rng.uniform(0.0, 0.6, n)  # the sigma above the estimate (torque route)
     valid = rng.random(n) > 0.05
     want = np.empty(_step.N_OUTPUTS)
     scalar = np.empty((_step.N_OUTPUTS, n))
@@ -57,6 +58,7 @@ def test_vectorised_output_stage_is_the_scalar_one(form: str) -> None:
             bool(valid[i]),
             float(out[_step.O_RCI, i]),
             float(out[_step.O_RCI_LO, i]),
+            float(out[_step.O_MU, i]),
             want,
         )
         scalar[:, i] = want

@@ -671,9 +671,14 @@ def emit(
     valid: bool,
     ln_rci: float,
     sigma: float,
+    sigma_hi: float,
     out: FloatArray,
 ) -> None:
     """Write the estimate after a sample into ``out`` (:data:`N_OUTPUTS` floats, by ``O_*``).
+
+    ``sigma`` is the standard deviation of ln RCI below the estimate, ``sigma_hi``
+    above it (the sinkage route's are equal; the torque route's interval is wider
+    above, where its amplitude saturates).
 
     The held ln RCI and its interval ``ln RCI +/- z sigma`` map through the
     monotone chain RCI -> Bn = k RCI / W (eq. 2) -> (mu_p, S_p) (eq. 5) to the
@@ -694,7 +699,7 @@ def emit(
     half = par[Z_CONF] * sigma
     rci = math.exp(theta)
     rci_lo = math.exp(theta - half)
-    rci_hi = math.exp(theta + half)
+    rci_hi = math.exp(theta + par[Z_CONF] * sigma_hi)
     k = par[BN_PER_RCI] / load
     bn = rci * k
     bn_lo = rci_lo * k
@@ -789,8 +794,9 @@ def emit_many(
             np.copyto(load, block[O_BN])
             theta = block[O_RCI]
             half = block[O_RCI_LO]
-            np.multiply(half, z_conf, out=half)  # z sigma
-            np.add(theta, half, out=block[O_RCI_HI])
+            np.multiply(half, z_conf, out=half)  # z sigma below the estimate
+            np.multiply(block[O_MU], z_conf, out=block[O_MU])  # and above it
+            np.add(theta, block[O_MU], out=block[O_RCI_HI])
             np.subtract(theta, half, out=block[O_RCI_LO])
             np.exp(block[rci], out=block[rci])
             np.divide(bn_per_rci, load, out=k)  # eq. 2: Bn = k RCI / W
@@ -974,7 +980,8 @@ def step(
         ``(reason code, valid, used, model mismatch)``.
     """
     code, valid, used, mismatch, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
-    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], state[OUT_SIGMA], out)
+    sigma = state[OUT_SIGMA]
+    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], sigma, sigma, out)
     out[O_GAP] = state[GAP]
     return code, valid, used, mismatch
 
@@ -1005,10 +1012,10 @@ def run(
     the output stage reads: the time and the slip in
     their own rows, and in rows that :func:`emit_many` then overwrites with
     the estimates, the sample's own ln RCI (eq. 9) in ``rci_raw_kpa``'s, the
-    wheel load [kN] in ``mobility_number``'s and the held ln RCI, its sigma and
-    the sigma's statistical part (the filter's alone, without the discrepancy
-    terms of :func:`output_sigma`) in ``rci_kpa``'s, ``rci_kpa_lo``'s and
-    ``rci_kpa_hi``'s. Only the recursion runs here, sample
+    wheel load [kN] in ``mobility_number``'s and the held ln RCI, its sigma (below,
+    and in ``mu_peak``'s above the estimate) and the sigma's statistical part (the
+    filter's alone, without the discrepancy terms of :func:`output_sigma`) in
+    ``rci_kpa``'s, ``rci_kpa_lo``'s and ``rci_kpa_hi``'s. Only the recursion runs here, sample
     by sample; the output stage is not a recursion and runs over whole arrays.
     """
     n = t.size
@@ -1031,6 +1038,7 @@ def run(
         out[O_BN, i] = load
         out[O_RCI, i] = state[HOLD_LN_RCI]
         out[O_RCI_LO, i] = state[OUT_SIGMA]
+        out[O_MU, i] = state[OUT_SIGMA]  # the sigma above the estimate: the same
         out[O_RCI_HI, i] = state[HOLD_SIGMA]  # its statistical part (for fusing wheels)
 
 

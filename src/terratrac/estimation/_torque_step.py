@@ -129,10 +129,11 @@ SPEED_GIVEN = 4
     B_VAR_S,
     T_FOLD,  # time of the last fold [s] (the random walk's dt)
     OUT_SIGMA_T,  # the output's sigma of ln RCI, with the amplitude discrepancy
+    OUT_SIGMA_HI,  # the same above the estimate (wider: the amplitude saturates)
     AMP_MAX,  # the largest amplitude eq. 3 allows: C1 (1 - exp(-C2 Bn_max))
     B_SPREV,  # the mean slip of the previous block (the steady-slip test)
-) = range(50)
-N_STATE = 50
+) = range(51)
+N_STATE = 51
 
 # -- the settings record ---------------------------------------------------------------
 (
@@ -168,8 +169,9 @@ N_STATE = 50
     BLOCK_S,  # [s] the samples are averaged over blocks this long before they are fitted
     AMP_DISCREPANCY,  # relative sd of the gross-traction amplitude the model cannot tell
     STEADY_SLIP,  # a block's slip within this fraction of the last block's is steady
-) = range(32)
-N_SETTINGS = 32
+    MIN_SPEED,  # [m/s] below this the speeds' slip is not used (the contact's relaxation)
+) = range(33)
+N_SETTINGS = 33
 
 AMPLITUDE_GUESS = 0.5
 """The amplitude A used in the weights before the first estimate (mid-range of eq. 3)."""
@@ -200,6 +202,7 @@ def reset_filter(state: FloatArray) -> None:
     state[HOLD_LN_RCI] = math.nan
     state[HOLD_SIGMA] = math.nan
     state[OUT_SIGMA_T] = math.nan
+    state[OUT_SIGMA_HI] = math.nan
     state[AMP_SD] = math.nan
     state[B_N] = 0.0
     state[B_T0] = math.nan
@@ -254,14 +257,16 @@ def load_factor(par: FloatArray, amp_static: float, load: float) -> float:
     """Return ``A(W) / A(W_0)`` at the soil of the static-load amplitude ``amp_static``.
 
     Eq. 2 and 3: ``A(W) = C1 (1 - exp(-C2 Bn_0 W_0 / W))``; a heavier wheel has a
-    smaller Bn and amplitude. Before the first estimate, at
-    :data:`AMPLITUDE_GUESS`.
+    smaller Bn and amplitude. An amplitude at or above C1 is saturated (Bn_max);
+    one that is not positive is taken at :data:`AMPLITUDE_GUESS`.
     """
     c1 = par[C1]
     c2 = par[C2]
-    amp = amp_static if 0.0 < amp_static < c1 else AMPLITUDE_GUESS
-    bn0 = -math.log1p(-amp / c1) / c2
-    bn0 = min(bn0, par[BN_MAX])
+    if amp_static >= c1:  # saturated: the amplitude does not move with the load
+        bn0 = par[BN_MAX]
+    else:
+        amp = amp_static if amp_static > 0.0 else AMPLITUDE_GUESS
+        bn0 = min(-math.log1p(-amp / c1) / c2, par[BN_MAX])
     return -math.expm1(-c2 * bn0 * par[STATIC_LOAD] / load) / -math.expm1(-c2 * bn0)
 
 
@@ -275,23 +280,20 @@ def ln_rci_of_amplitude(par: FloatArray, amp: float, load: float) -> float:
     return math.log(bn * load / par[BN_PER_RCI])
 
 
-def amplitude_sigma(par: FloatArray, amp: float, sd: float, mid: float) -> float:
-    """Return the sigma of ln RCI of an amplitude ``amp +/- sd``: eq. 3 inverted, capped.
+def amplitude_interval(par: FloatArray, amp: float, sd: float) -> tuple[float, float, float]:
+    """Return ln RCI of an amplitude and its sigmas below and above (eq. 3 inverted).
 
-    The interval ``amp +/- z sd`` maps through the monotone inversion to an
-    asymmetric interval of ln RCI around ``mid``, wider above (the amplitude
-    saturates on firm soil); its lower half-width, in standard deviations, is the
-    sigma: the side a traction limit is taken from, and the upper side's width
-    matters little there, since the peak of eq. 5 flattens with the amplitude
-    (the upper half-width where the lower one is unbounded).
+    The interval ``amp +/- z sd`` maps through the monotone inversion (capped at
+    ``bn_max``) to an interval of ln RCI that is wider above than below (the
+    amplitude saturates on firm soil): ``(ln RCI(amp), (ln RCI(amp) - lo) / z,
+    (hi - ln RCI(amp)) / z)``, so that the reported interval is the amplitude's.
     """
-    half = par[Z_CONF] * sd
+    z = par[Z_CONF]
     load0 = par[STATIC_LOAD]
-    lo = ln_rci_of_amplitude(par, amp - half, load0)
-    if math.isfinite(lo):
-        return float((mid - lo) / par[Z_CONF])
-    hi = ln_rci_of_amplitude(par, amp + half, load0)
-    return float((hi - mid) / par[Z_CONF])
+    mid = ln_rci_of_amplitude(par, amp, load0)
+    lo = ln_rci_of_amplitude(par, amp - z * sd, load0)
+    hi = ln_rci_of_amplitude(par, amp + z * sd, load0)
+    return mid, (mid - lo) / z, (hi - mid) / z
 
 
 def fold_torque(
@@ -376,14 +378,16 @@ def fold_torque(
         # is projected onto the bound, keeping its spread, so that the interval reaches
         # down to what the data allow instead of collapsing at the cap
         amp = min(theta, state[AMP_MAX])
-        load0 = par[STATIC_LOAD]
-        mid = ln_rci_of_amplitude(par, amp, load0)
-        state[HOLD_LN_RCI] = mid
-        state[HOLD_SIGMA] = amplitude_sigma(par, amp, sd, mid)
         # with the discrepancy of the gross-traction curve itself (a few per cent of A
-        # that no number of samples removes), mapped through the same inversion
+        # that no number of samples removes), mapped through the same inversion; the
+        # statistical sigma alone (for fusing wheels) at the same centre
         disc = par[AMP_DISCREPANCY] * amp
-        state[OUT_SIGMA_T] = amplitude_sigma(par, amp, math.sqrt(sd * sd + disc * disc), mid)
+        mid, below, above = amplitude_interval(par, amp, math.sqrt(sd * sd + disc * disc))
+        _, stat, _ = amplitude_interval(par, amp, sd)
+        state[HOLD_LN_RCI] = mid
+        state[OUT_SIGMA_T] = below
+        state[OUT_SIGMA_HI] = above
+        state[HOLD_SIGMA] = min(stat, below)
     return accept
 
 
@@ -454,6 +458,8 @@ def advance_torque(
             code = SLIP_OUT_OF_RANGE
         elif s < -par[GATE_SIGMA] * sig_s or torque <= 0.0:
             code = BRAKING
+        elif not mode & SLIP_GIVEN and denom < par[MIN_SPEED]:
+            code = STANDSTILL  # too slow: the contact lags the speeds by sigma / V
         elif not load_ok:
             code = LOAD_INVALID
         elif stuck:
@@ -499,7 +505,8 @@ def advance_torque(
     # the data contradict eq. 3: residuals beyond their noise, or an amplitude beyond C1
     mismatch = valid and (
         state[SCALE_SUM] > par[MISMATCH_SCALE] * state[SCALE_COUNT]
-        or state[THETA] - par[Z_CONF] * state[AMP_SD] > par[C1]
+        or state[THETA] - par[Z_CONF] * math.hypot(state[AMP_SD], par[AMP_DISCREPANCY] * par[C1])
+        > par[C1]
     )
     return code, valid, used, mismatch, s, x, load
 
@@ -609,7 +616,18 @@ def step_torque(
     code, valid, used, mismatch, s, x, load = advance_torque(
         t, torque, v, om, s_in, w_in, mode, state, par
     )
-    _step.emit(out_par, t, s, x, load, valid, state[HOLD_LN_RCI], state[OUT_SIGMA_T], out)
+    _step.emit(
+        out_par,
+        t,
+        s,
+        x,
+        load,
+        valid,
+        state[HOLD_LN_RCI],
+        state[OUT_SIGMA_T],
+        state[OUT_SIGMA_HI],
+        out,
+    )
     out[_step.O_GAP] = math.nan
     return code, valid, used, mismatch
 
@@ -655,6 +673,7 @@ def run_torque(
         out[_step.O_BN, i] = load
         out[_step.O_RCI, i] = state[HOLD_LN_RCI]
         out[_step.O_RCI_LO, i] = state[OUT_SIGMA_T]
+        out[_step.O_MU, i] = state[OUT_SIGMA_HI]
         out[_step.O_RCI_HI, i] = state[HOLD_SIGMA]  # the statistical part alone
 
 
@@ -676,7 +695,7 @@ _HELPERS = (
     fold_torque,
     fold_block,
     advance_torque,
-    amplitude_sigma,
+    amplitude_interval,
 )
 """The plain functions the torque kernels call (the output stage's come from ``_step``)."""
 

@@ -422,7 +422,7 @@ class DriveEstimator:
         fresh = [self._fresh(c, t, r) for c, r in zip(self._components, recs, strict=True)]
         valid_any = [r.valid for r in recs]
         route_x: dict[Route, FloatArray] = {}
-        route_var: dict[Route, FloatArray] = {}
+        route_var: dict[Route, tuple[FloatArray, FloatArray]] = {}
         route_ok: dict[Route, NDArray[np.bool_]] = {}
         route_flag: dict[Route, NDArray[np.bool_]] = {}
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -434,23 +434,29 @@ class DriveEstimator:
                 any_fresh = np.logical_or.reduce([fresh[i] for i in idx])
                 info = np.zeros(n)
                 total = np.zeros(n)
-                shared = np.zeros(n)
+                shared_lo = np.zeros(n)
+                shared_hi = np.zeros(n)
                 flag = np.zeros(n, dtype=bool)
                 for i in idx:
                     take = np.where(any_fresh, fresh[i], valid_any[i])
-                    sigma = recs[i].sigma
-                    stat = np.minimum(recs[i].sigma_statistical, sigma)
+                    lo, hi = recs[i].sigma, recs[i].sigma_upper
+                    stat = np.minimum(recs[i].sigma_statistical, lo)
                     var = np.maximum(stat * stat, 1e-12)
                     wgt = np.where(take, 1.0 / var, 0.0)
                     info += wgt
                     total += np.where(take, wgt * recs[i].ln_rci, 0.0)
                     # the discrepancy terms, shared by the wheels: weighted, not averaged out
-                    shared += np.where(take, wgt * np.sqrt(sigma * sigma - stat * stat), 0.0)
+                    shared_lo += np.where(take, wgt * np.sqrt(lo * lo - stat * stat), 0.0)
+                    above = np.sqrt(np.maximum(hi * hi - stat * stat, 0.0))
+                    shared_hi += np.where(take, wgt * above, 0.0)
                     flag |= take & recs[i].mismatch
                 ok = info > 0.0
                 route_ok[route] = ok
                 route_x[route] = np.where(ok, total / info, np.nan)
-                route_var[route] = np.where(ok, 1.0 / info + (shared / info) ** 2, np.nan)
+                route_var[route] = (
+                    np.where(ok, 1.0 / info + (shared_lo / info) ** 2, np.nan),
+                    np.where(ok, 1.0 / info + (shared_hi / info) ** 2, np.nan),
+                )
                 route_flag[route] = flag
             x, var, code, torque_weight, gap, disagree = self._combine(
                 n, route_x, route_var, route_ok
@@ -485,20 +491,35 @@ class DriveEstimator:
         self,
         n: int,
         route_x: Mapping[Route, FloatArray],
-        route_var: Mapping[Route, FloatArray],
+        route_var: Mapping[Route, tuple[FloatArray, FloatArray]],
         route_ok: Mapping[Route, NDArray[np.bool_]],
-    ) -> tuple[FloatArray, FloatArray, NDArray[np.intp], FloatArray, FloatArray, NDArray[np.bool_]]:
-        """Combine the two routes: ``(ln RCI, variance, route, torque weight, gap, disagree)``."""
+    ) -> tuple[
+        FloatArray,
+        tuple[FloatArray, FloatArray],
+        NDArray[np.intp],
+        FloatArray,
+        FloatArray,
+        NDArray[np.bool_],
+    ]:
+        """Combine the two routes' estimates into one.
+
+        Returns ``(ln RCI, (var below, var above), route, torque weight, gap,
+        disagree)``; the weights come from the mean of each route's two variances.
+        """
         cfg = self.config
         none = np.zeros(n, dtype=bool)
+        nan = np.full(n, np.nan)
         s_ok = route_ok.get("sinkage", none)
         t_ok = route_ok.get("torque", none)
-        xs = route_x.get("sinkage", np.full(n, np.nan))
-        xt = route_x.get("torque", np.full(n, np.nan))
-        vs = route_var.get("sinkage", np.full(n, np.nan))
-        vt = route_var.get("torque", np.full(n, np.nan))
+        xs = route_x.get("sinkage", nan)
+        xt = route_x.get("torque", nan)
+        vs_lo, vs_hi = route_var.get("sinkage", (nan, nan))
+        vt_lo, vt_hi = route_var.get("torque", (nan, nan))
+        vs = 0.5 * (vs_lo + vs_hi)
+        vt = 0.5 * (vt_lo + vt_hi)
         gap = np.where(s_ok & t_ok, xt - xs, np.nan)
-        sd = np.sqrt(vs + vt)
+        # the gap's sd from the sides that face each other
+        sd = np.sqrt(np.where(gap > 0, vs_hi + vt_lo, vs_lo + vt_hi))
         disagree = (
             s_ok
             & t_ok
@@ -510,17 +531,19 @@ class DriveEstimator:
         w_t = np.where(s_ok | t_ok, w_t, np.nan)
         x = np.where(t_ok, xt, xs)
         x = np.where(both, w_t * xt + (1.0 - w_t) * xs, x)
-        var = np.where(t_ok, vt, vs)
-        var = np.where(both, vs * vt / (vs + vt), var)
-        # Routes that disagree: the interval spans both routes' intervals around the
-        # weighted estimate (what the data allow under either model), not one of them
+        out: list[FloatArray] = []
         z = self._z
-        half = np.maximum(
-            np.abs(xs - x) + z * np.sqrt(vs), np.abs(xt - x) + z * np.sqrt(vt)
-        )
-        var = np.where(disagree, (half / z) ** 2, var)
+        for v_s, v_t, sign in ((vs_lo, vt_lo, -1.0), (vs_hi, vt_hi, 1.0)):
+            side = np.asarray(np.where(t_ok, v_t, v_s), dtype=np.float64)
+            side = np.where(both, v_s * v_t / (v_s + v_t), side)
+            # Routes that disagree: the interval spans both routes' intervals around the
+            # weighted estimate (what the data allow under either model), not one of them
+            reach = np.maximum(
+                sign * (xs - x) + z * np.sqrt(v_s), sign * (xt - x) + z * np.sqrt(v_t)
+            )
+            out.append(np.where(disagree, (np.maximum(reach, 0.0) / z) ** 2, side))
         code = np.where(both, 3, np.where(t_ok, 2, np.where(s_ok, 1, 0)))
-        return x, var, code, w_t, gap, disagree
+        return x, (out[0], out[1]), code, w_t, gap, disagree
 
     def _reasons(
         self, recs: list[RouteRecursion], valid: NDArray[np.bool_], used: NDArray[np.bool_]
@@ -540,7 +563,7 @@ class DriveEstimator:
         self,
         t: FloatArray,
         x: FloatArray,
-        var: FloatArray,
+        var: tuple[FloatArray, FloatArray],
         valid: NDArray[np.bool_],
         load: FloatArray | None,
         first: FloatArray,
@@ -554,7 +577,8 @@ class DriveEstimator:
         out[_step.O_RCI_RAW] = first[_step.O_RCI_RAW]
         out[_step.O_BN] = self.robot.wheel_load_kn if load is None else load
         out[_step.O_RCI] = x
-        out[_step.O_RCI_LO] = np.sqrt(var)
+        out[_step.O_RCI_LO] = np.sqrt(var[0])
+        out[_step.O_MU] = np.sqrt(var[1])
         _step.emit_many(self._out_settings, self._peak, self._braking, out, valid)
         return dict(zip(_FLOAT_COLUMNS, out, strict=True))
 
@@ -563,7 +587,7 @@ class DriveEstimator:
         cols: dict[str, np.ndarray],
         t: FloatArray,
         x: FloatArray,
-        var: FloatArray,
+        var: tuple[FloatArray, FloatArray],
         valid: NDArray[np.bool_],
         loads: Mapping[str | None, FloatArray | None],
         recs: list[RouteRecursion],

@@ -254,6 +254,11 @@ class EstimatorConfig:
         the speeds by the tire's relaxation length over the speed, and the
         points would fall off the curve of eq. 3. 0: no such test (points that
         are steady runs each, as on a single-wheel rig).
+    torque_min_speed_mps
+        The torque route leaves out samples slower than this [m/s] when the slip
+        comes from the speeds: the contact's slip lags the speeds' by the
+        relaxation length over the speed (0.1 s at 0.5 m/s for 5 cm), and the
+        speeds' noise in eq. 1 grows as one over the speed.
     torque_amplitude_discrepancy
         Relative standard deviation of the gross-traction amplitude A that the
         torque route's data cannot tell [-] (the scatter of eq. 3 about a real
@@ -326,6 +331,7 @@ class EstimatorConfig:
     torque_slip_snr: Annotated[float, Positive, Unit("-")] = 4.0
     torque_block_s: Annotated[float, NonNegative, Unit("s")] = 0.1
     torque_steady_slip: Annotated[float, NonNegative, Unit("-")] = 0.1
+    torque_min_speed_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.5
     torque_amplitude_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.02
     torque_max_mobility_number: Annotated[float, Positive, Unit("-")] = 200.0
     torque_mismatch_scale: Annotated[float, Positive, Unit("-")] = 4.0
@@ -880,6 +886,12 @@ class RouteRecursion:
     def sigma(self) -> FloatArray:
         """The output's sigma of ln RCI per sample."""
         row: FloatArray = self.out[_step.O_RCI_LO]
+        return row
+
+    @property
+    def sigma_upper(self) -> FloatArray:
+        """The output's sigma of ln RCI above the estimate (the torque route's is wider)."""
+        row: FloatArray = self.out[_step.O_MU]
         return row
 
     @property

@@ -312,6 +312,7 @@ def torque_settings(robot: Robot, cfg: EstimatorConfig) -> FloatArray:
     par[ts.SLIP_SNR] = cfg.torque_slip_snr
     par[ts.BLOCK_S] = cfg.torque_block_s
     par[ts.STEADY_SLIP] = cfg.torque_steady_slip
+    par[ts.MIN_SPEED] = cfg.torque_min_speed_mps
     return par
 
 
