@@ -33,7 +33,9 @@ into one soil estimate (ln RCI and its interval) per sample:
    raised and the interval is widened to span both routes' intervals (each
    route's own model could be the one that holds; on a Bekker-Wong soil the
    sinkage route reads a soil far softer and the torque route one far firmer than
-   the wheel's drawbar pull says). The ``route`` column says which routes the
+   the wheel's drawbar pull says). So it is where one route's own data contradict
+   its model (its ``model_mismatch``): its widened interval must not be narrowed
+   by the other's as if both models held. The ``route`` column says which routes the
    answer rests on (``sinkage``, ``torque``, ``both``, ``none``).
 4. **Output**: the soil's RCI and its interval, and through eq. 2, 5 and 17 the
    peak and the envelope of every wheel at its own load (``mu_peak_fl``,
@@ -459,7 +461,7 @@ class DriveEstimator:
                 )
                 route_flag[route] = flag
             x, var, code, torque_weight, gap, disagree = self._combine(
-                n, route_x, route_var, route_ok
+                n, route_x, route_var, route_ok, route_flag
             )
         valid = code > 0
         mismatch = valid & (
@@ -493,6 +495,7 @@ class DriveEstimator:
         route_x: Mapping[Route, FloatArray],
         route_var: Mapping[Route, tuple[FloatArray, FloatArray]],
         route_ok: Mapping[Route, NDArray[np.bool_]],
+        route_flag: Mapping[Route, NDArray[np.bool_]],
     ) -> tuple[
         FloatArray,
         tuple[FloatArray, FloatArray],
@@ -527,6 +530,10 @@ class DriveEstimator:
             & (np.abs(gap) > cfg.mismatch_min)
         )
         both = s_ok & t_ok
+        # a route whose own data contradict its model (its flag) cannot narrow the other's
+        # interval: the product of the two is then no answer, their union is
+        flagged = route_flag.get("sinkage", none) | route_flag.get("torque", none)
+        union = disagree | (both & flagged)
         w_t = np.where(both, vs / (vs + vt), np.where(t_ok, 1.0, 0.0))
         w_t = np.where(s_ok | t_ok, w_t, np.nan)
         x = np.where(t_ok, xt, xs)
@@ -541,7 +548,7 @@ class DriveEstimator:
             reach = np.maximum(
                 sign * (xs - x) + z * np.sqrt(v_s), sign * (xt - x) + z * np.sqrt(v_t)
             )
-            out.append(np.where(disagree, (np.maximum(reach, 0.0) / z) ** 2, side))
+            out.append(np.where(union, (np.maximum(reach, 0.0) / z) ** 2, side))
         code = np.where(both, 3, np.where(t_ok, 2, np.where(s_ok, 1, 0)))
         return x, (out[0], out[1]), code, w_t, gap, disagree
 

@@ -45,6 +45,7 @@ from terratrac.reproduce.results import (
     RunScore,
     TransitionScore,
 )
+from terratrac.reproduce.routes import failing_wheel, route_rows
 from terratrac.reproduce.scoring import (
     SCORE_START_S,
     SETTLE_TOLERANCE,
@@ -329,6 +330,9 @@ def reproduce(
         *mismatch,
         *bekker_rows(seeds=mismatch_seeds, workers=workers, progress=progress),
     )
+    # issue 11: the torque route and the four-wheel fusion, and a failing wheel
+    routes = route_rows(seeds=mismatch_seeds, workers=workers, progress=progress)
+    failing = failing_wheel()
     t_mismatch = time.perf_counter() - t0
 
     # maneuverability: controllers on the presets, steepest climb, validation of traverse
@@ -361,6 +365,7 @@ def reproduce(
     write_rows(path("noise_sweep.csv"), NOISE_SWEEP_COLUMNS, sweep)
     write_rows(path("coverage.csv"), COVERAGE_COLUMNS, coverage)
     write_rows(path("mismatch.csv"), MISMATCH_COLUMNS, mismatch)
+    write_rows(path("routes.csv"), MISMATCH_COLUMNS, routes)
     write_table(path("controllers.csv"), controller_table(comparison))
     write_table(path("validation.csv"), validation.columns())
     single_wheel, single_wheel_skipped = single_wheel_for_report()
@@ -444,6 +449,8 @@ def reproduce(
             timings=Timings(t_runs, t_cmp, t_val, t_mismatch),
             single_wheel=single_wheel,
             single_wheel_skipped=single_wheel_skipped,
+            routes=routes,
+            failing_wheel=failing,
         )
     )
     write_text(path(REPORT_FILE), report)

@@ -53,6 +53,13 @@ from terratrac.reproduce.results import (
     Table2Row,
     TransitionScore,
 )
+from terratrac.reproduce.routes import (
+    BEKKER_FUSED,
+    BEKKER_TORQUE,
+    ROUTE_CONDITIONS,
+    FailingWheel,
+    route_target_checks,
+)
 from terratrac.reproduce.scoring import SCORE_START_S, SETTLE_TOLERANCE, clopper_pearson
 from terratrac.reproduce.single_wheel import (
     SINGLE_WHEEL_FILE,
@@ -102,6 +109,7 @@ TABLE_FILES: tuple[str, ...] = (
     "noise_sweep.csv",
     "coverage.csv",
     "mismatch.csv",
+    "routes.csv",
     "controllers.csv",
     "validation.csv",
     SINGLE_WHEEL_FILE,
@@ -251,6 +259,8 @@ class ReportInputs:
     timings: Timings
     single_wheel: SingleWheelComparison | None = None
     single_wheel_skipped: str = "not run"
+    routes: Sequence[MismatchRow] = ()
+    failing_wheel: FailingWheel | None = None
 
 
 @cache
@@ -624,6 +634,64 @@ def _margin_slopes() -> str:
     return "; ".join(parts)
 
 
+def routes_section(rows: Sequence[MismatchRow], seeds: int, failing: FailingWheel | None) -> str:
+    """Return the report's section on the torque route and the four-wheel fusion (issue 11).
+
+    Parameters
+    ----------
+    rows
+        Rows of :func:`~terratrac.reproduce.routes.route_rows`.
+    seeds
+        Seeds per row.
+    failing
+        The failing-wheel run (:func:`~terratrac.reproduce.routes.failing_wheel`).
+
+    Returns
+    -------
+    str
+        Markdown text (empty when the suite was not run).
+    """
+    if not rows:
+        return ""
+    names = {r.condition for r in rows}
+    conditions = [
+        f"`{c.name}`: {c.description}"
+        for c in (*ROUTE_CONDITIONS, BEKKER_TORQUE, BEKKER_FUSED)
+        if c.name in names
+    ]
+    checks = route_target_checks(rows, failing)
+    misses = [c for c in checks if not c.passed]
+    miss_text = (
+        "Missed: " + "; ".join(f"{c.condition} on {c.terrain}: {c.measured}" for c in misses) + "."
+        if misses
+        else "All are met."
+    )
+    if failing is None:
+        failing_text = "not run."
+    else:
+        failing_text = (
+            f"on {failing.terrain} (seed {failing.seed}) the {failing.wheel} wheel's speed is "
+            f"NaN from {failing.fault_s[0]:g} s to {failing.fault_s[1]:g} s; "
+            f"{failing.invalid_outputs} valid rows have a non-finite output, "
+            f"{100 * failing.valid_during_fault:.0f} % of the rows during the fault are valid "
+            "(the other wheels carry the estimate), and after it mu_p is "
+            f"{failing.mu_after[0]:.4f} against {failing.mu_after[1]:.4f} without the fault "
+            f"({100 * failing.relative_difference:.2f} %)."
+        )
+    return _fill(
+        "routes",
+        {
+            "seeds": seeds,
+            "condition_list": "; ".join(conditions),
+            "routes_table": mismatch_markdown(rows),
+            "failing": failing_text,
+            "targets_met": sum(c.passed for c in checks),
+            "targets_total": len(checks),
+            "target_misses": miss_text,
+        },
+    )
+
+
 def mismatch_section(
     rows: Sequence[MismatchRow],
     seeds: int,
@@ -957,6 +1025,7 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
             inp.mismatch, inp.mismatch_seeds, inp.table2, inp.coverage
         ),
         "single_wheel_section": single_wheel_markdown(inp.single_wheel, inp.single_wheel_skipped),
+        "routes_section": routes_section(inp.routes, inp.mismatch_seeds, inp.failing_wheel),
         "file_list": ", ".join(f"`{f}`" for f in (*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE)),
     }
     values |= _table2_values(inp)
