@@ -685,7 +685,7 @@ TorqueRunFunction = Callable[..., None]
 
 _COMPILED: dict[str, Callable[..., object]] = {}
 
-_HELPERS = (
+HELPERS = (
     slip_ratio_scalar,
     reset_filter,
     diff_variance,
@@ -705,7 +705,7 @@ def _compile(name: str) -> Callable[..., object]:
     if compiled is not None:
         return compiled
     nb = importlib.import_module("numba.core.types")
-    _step.register_jitable_once((*_step.HELPERS, *_HELPERS))
+    _step.register_jitable_once((*_step.HELPERS, *HELPERS))
     f8, i8, b1 = nb.float64, nb.int64, nb.boolean
     vec = nb.Array(f8, 1, "C")
     vec_ro = nb.Array(f8, 1, "C", readonly=True)
@@ -730,7 +730,7 @@ def _compile(name: str) -> Callable[..., object]:
             nb.Array(b1, 1, "C"),
         )
         fn = run_torque
-    helpers = (*_step.HELPERS, *_HELPERS)
+    helpers = (*_step.HELPERS, *HELPERS)
     _COMPILED[name] = compile_cached(fn, signature, helpers)
     return _COMPILED[name]
 

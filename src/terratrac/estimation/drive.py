@@ -55,20 +55,21 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from terratrac.estimation import _drive_step as _ds
 from terratrac.estimation import _step
-from terratrac.estimation._step import OK, REASONS
+from terratrac.estimation import _torque_step as _ts
+from terratrac.estimation._step import REASONS
 from terratrac.estimation.estimator import (
     _FLOAT_COLUMNS,
     _REASON_OBJECTS,
     EstimateTable,
     EstimatorConfig,
     OnlineEstimator,
-    RouteRecursion,
 )
-from terratrac.estimation.torque import TorqueEstimator
+from terratrac.estimation.torque import torque_settings
 from terratrac.models._array import FloatArray, as_float
 from terratrac.models.axle import AXLE_NAMES, FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS
-from terratrac.models.drag import aerodynamic_drag_n
+from terratrac.models.drag import aerodynamic_drag_n, drag_factor_kg_per_m
 from terratrac.models.load_transfer import wheel_loads
 from terratrac.robot import GRAVITY_MPS2, Robot
 
@@ -164,25 +165,22 @@ class WheelSignals:
         return tuple(found)
 
 
-@dataclass
-class _Component:
-    """One wheel's filter of one route, and when its sensors were last used."""
-
-    position: str | None
-    route: Route
-    estimator: OnlineEstimator | TorqueEstimator
-    last_used_s: float = -math.inf
-
-
 class DriveEstimator:
     """Fuse the sinkage and torque routes of every logged wheel into one soil estimate.
+
+    The per-sample work (loads, every route of every wheel, the fusion) is one
+    compiled step (:mod:`terratrac.estimation._drive_step`): :meth:`update_many`
+    runs it over a chunk and then the output stage over whole arrays,
+    :meth:`update` runs it once and the output stage's scalar face, so the two
+    take the same steps (the outputs agree to a few ulps of ``exp``).
 
     Parameters
     ----------
     robot
         The robot (mass, axles, CG height and drag for the loads; the tire).
     config
-        Estimator settings (shared by every filter).
+        Estimator settings (shared by every filter; the rear wheels' sinkage
+        route uses ``rear_passes``).
     wheels
         Wheel position (``"fl"``, ...; None for the one wheel of a one-wheel log)
         -> the routes it feeds (``"sinkage"``, ``"torque"``).
@@ -211,31 +209,76 @@ class DriveEstimator:
             msg = f"unknown wheel positions {unknown}; expected {', '.join(WHEEL_POSITIONS)}"
             raise ValueError(msg)
         self.one_wheel = None in wheels
-        rear_cfg = replace(cfg, passes=cfg.rear_passes)
-        self._components: list[_Component] = []
-        for position in sorted(wheels, key=lambda p: -1 if p is None else WHEEL_POSITIONS.index(p)):
-            for route in ROUTES:
-                if route not in wheels[position]:
-                    continue
-                rear = position is not None and WHEEL_AXLE[position] == REAR
-                est: OnlineEstimator | TorqueEstimator
-                if route == "sinkage":
-                    est = OnlineEstimator(robot, rear_cfg if rear else cfg)
-                else:
-                    est = TorqueEstimator(robot, cfg)
-                self._components.append(_Component(position, route, est))
-        if not self._components:
+        components: list[tuple[str | None, Route]] = [
+            (position, route)
+            for position in sorted(
+                wheels, key=lambda p: -1 if p is None else WHEEL_POSITIONS.index(p)
+            )
+            for route in ROUTES
+            if route in wheels[position]
+        ]
+        if not components:
             msg = "no wheel feeds a route (a sinkage or a torque, with a slip or wheel speed)"
             raise ValueError(msg)
-        out = OnlineEstimator(robot, cfg)
-        self._out_settings, self._peak, self._braking = out.output_stage
+        self._components = tuple(components)
+        front = OnlineEstimator(robot, cfg)
+        rear = OnlineEstimator(robot, replace(cfg, passes=cfg.rear_passes))
+        self._out_settings, self._peak, self._braking = front.output_stage
         self._z = float(self._out_settings[_step.Z_CONF])
-        self._speeds = np.empty((2, 0))  # (t, V) of the last samples, for the acceleration
+        sink_par: list[FloatArray] = []
+        n_torque = 0
+        wheel_of, route_of, slot_of = [], [], []
+        for position, route in components:
+            wheel_of.append(0 if position is None else WHEEL_POSITIONS.index(position))
+            if route == "sinkage":
+                is_rear = position is not None and WHEEL_AXLE[position] == REAR
+                sink_par.append((rear if is_rear else front).output_stage[0])
+                route_of.append(_ds.SINKAGE)
+                slot_of.append(len(sink_par) - 1)
+            else:
+                route_of.append(_ds.TORQUE)
+                slot_of.append(n_torque)
+                n_torque += 1
+        self._comp_wheel = np.array(wheel_of, dtype=np.int64)
+        self._comp_route = np.array(route_of, dtype=np.int64)
+        self._comp_slot = np.array(slot_of, dtype=np.int64)
+        window = cfg.decel_window_samples
+        self._sink_par = np.array(sink_par or [front.output_stage[0]], dtype=np.float64)
+        self._sink_states = np.stack(
+            [_step.new_state(window) for _ in range(max(len(sink_par), 1))]
+        )
+        self._torque_par = torque_settings(robot, cfg)
+        self._torque_states = np.stack([_ts.new_state() for _ in range(max(n_torque, 1))])
+        self._dpar = self._drive_settings()
+        self._dstate = _ds.new_drive_state(window, len(components))
+
+    def _drive_settings(self) -> FloatArray:
+        """Return the drive step's settings record (:mod:`terratrac.estimation._drive_step`)."""
+        r = self.robot
+        cfg = self.config
+        par = np.empty(_ds.N_DRIVE_SETTINGS)
+        par[_ds.MASS] = r.mass_kg
+        par[_ds.GRAVITY] = GRAVITY_MPS2
+        par[_ds.FRONT_AXLE] = r.front_axle_m
+        par[_ds.REAR_AXLE] = r.rear_axle_m
+        par[_ds.CG_HEIGHT] = r.cg_height_m
+        par[_ds.PER_AXLE] = r.wheels // 2
+        par[_ds.DRAG_K] = drag_factor_kg_per_m(
+            r.drag_coefficient, r.frontal_area_m2, r.air_density_kgpm3
+        )
+        par[_ds.MIN_LOAD_N] = MIN_LOAD_FRACTION * r.wheel_load_kn * 1000.0
+        par[_ds.GAP_RESET_S] = cfg.gap_reset_s
+        par[_ds.WINDOW] = cfg.decel_window_samples
+        par[_ds.ROUTE_T] = cfg.route_mismatch_sigma
+        par[_ds.MISMATCH_MIN] = cfg.mismatch_min
+        par[_ds.Z_CONF] = self._z
+        par[_ds.ONE_WHEEL] = 1.0 if self.one_wheel else 0.0
+        return par
 
     @property
     def components(self) -> tuple[tuple[str | None, Route], ...]:
         """The filters, as (wheel position, route) pairs in wheel order."""
-        return tuple((c.position, c.route) for c in self._components)
+        return self._components
 
     def columns(self) -> tuple[str, ...]:
         """Return the column names of the tables :meth:`update_many` returns, in order."""
@@ -248,27 +291,6 @@ class DriveEstimator:
                 names += [axle_output_column(q, axle) for q in AXLE_OUTPUTS]
         return tuple(names)
 
-    # -- loads -------------------------------------------------------------------
-    def _acceleration(self, t: FloatArray, v: FloatArray | None) -> FloatArray:
-        """Backward difference of the body speed over ``decel_window_samples`` samples."""
-        n = t.size
-        if v is None:
-            return np.zeros(n)
-        m = self.config.decel_window_samples
-        hist = self._speeds
-        tt = np.concatenate([hist[0], t])
-        vv = np.concatenate([hist[1], v])
-        k = hist.shape[1]
-        acc = np.zeros(n)
-        idx = np.arange(k, k + n)
-        old = idx - m
-        ok = old >= 0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            a = (vv[idx[ok]] - vv[old[ok]]) / (tt[idx[ok]] - tt[old[ok]])
-        acc[ok] = np.where(np.isfinite(a), a, 0.0)
-        self._speeds = np.stack([tt[-m:], vv[-m:]])
-        return acc
-
     def axle_loads_kn(
         self,
         acceleration_mps2: FloatArray,
@@ -276,6 +298,9 @@ class DriveEstimator:
         body_speed_mps: FloatArray,
     ) -> FloatArray:
         """Return the loads of one front and one rear wheel [kN] (eq. 12-13), shape ``(n, 2)``.
+
+        The vectorised face of the step's loads (the same equations,
+        :func:`~terratrac.models.load_transfer.wheel_loads`), for users and tests.
 
         Parameters
         ----------
@@ -308,11 +333,47 @@ class DriveEstimator:
             r.rear_axle_m,
             r.cg_height_m,
             r.wheels // 2,
-            min_load_n=MIN_LOAD_FRACTION * r.wheel_load_kn * 1000.0,
+            min_load_n=float(self._dpar[_ds.MIN_LOAD_N]),
         )
         return np.asarray(loads / 1000.0, dtype=np.float64)
 
-    # -- the chunk ----------------------------------------------------------------
+    # -- inputs ----------------------------------------------------------------------
+    def _inputs(
+        self, n: int, wheels: Mapping[str | None, WheelSignals]
+    ) -> tuple[list[FloatArray], NDArray[np.int64]]:
+        """Return the ``(n, 4)`` inputs (om, torque, z, s, w) and each wheel's mode bits."""
+        arrays = [np.full((n, _ds.WHEEL_MODES), np.nan) for _ in range(5)]
+        modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
+        fields = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "slip", "wheel_load_kn")
+        for position, sig in wheels.items():
+            k = 0 if position is None else WHEEL_POSITIONS.index(position)
+            for array, name in zip(arrays, fields, strict=True):
+                values = getattr(sig, name)
+                if values is not None:
+                    array[:, k] = as_float(values).ravel()
+            if sig.slip is not None:
+                modes[k] |= _step.SLIP_GIVEN
+            if sig.wheel_load_kn is not None:
+                modes[k] |= _step.LOAD_GIVEN
+            if sig.wheel_speed_radps is not None:
+                modes[k] |= _ts.SPEED_GIVEN
+        return arrays, modes
+
+    def _tables(self) -> tuple[np.ndarray, ...]:
+        """Return the component tables, states and settings the drive kernels take, in order."""
+        return (
+            self._comp_wheel,
+            self._comp_route,
+            self._comp_slot,
+            self._sink_states,
+            self._sink_par,
+            self._torque_states,
+            self._torque_par,
+            self._dstate,
+            self._dpar,
+        )
+
+    # -- the chunk ---------------------------------------------------------------
     def update_many(
         self,
         time_s: ArrayLike,
@@ -340,283 +401,144 @@ class DriveEstimator:
         Returns
         -------
         EstimateTable
-            One row per sample, the columns of :meth:`columns`; ``route`` as
-            text (``route_code`` in :data:`ROUTE_LABELS` order is in the
-            columns as well, for writers).
+            One row per sample, the columns of :meth:`columns` (``route`` as text;
+            its codes in :data:`ROUTE_LABELS` order under ``route_code``, for writers).
         """
-        t = as_float(time_s).ravel()
+        t = np.ascontiguousarray(as_float(time_s).ravel())
         n = t.size
-        v = None if body_speed_mps is None else as_float(body_speed_mps).ravel()
-        if body_accel_mps2 is not None:
-            acc = np.nan_to_num(as_float(body_accel_mps2).ravel())
-            self._acceleration(t, v)  # keeps the speed history continuous
-        else:
-            acc = self._acceleration(t, v)
-        pitch = np.zeros(n) if pitch_deg is None else np.nan_to_num(as_float(pitch_deg).ravel())
-        axle_loads = (
-            None
-            if self.one_wheel
-            else self.axle_loads_kn(acc, pitch, np.full(n, np.nan) if v is None else v)
-        )
-        loads: dict[str | None, FloatArray | None] = {}
-        for position in {c.position for c in self._components} | (
-            set() if self.one_wheel else set(WHEEL_POSITIONS)
-        ):
-            given = wheels.get(position, WheelSignals()).wheel_load_kn
-            if given is not None:
-                loads[position] = as_float(given).ravel()
-            elif axle_loads is not None and position is not None:
-                loads[position] = axle_loads[:, WHEEL_AXLE[position]]
-            else:
-                loads[position] = None
-        recs = [
-            self._advance(c, t, wheels[c.position], v, loads[c.position]) for c in self._components
-        ]
-        return self._fuse(t, recs, loads)
-
-    def _advance(
-        self,
-        c: _Component,
-        t: FloatArray,
-        sig: WheelSignals,
-        v: FloatArray | None,
-        load: FloatArray | None,
-    ) -> RouteRecursion:
-        """Run one component's recursion over the chunk; update when it was last used."""
-        if c.route == "sinkage":
-            assert isinstance(c.estimator, OnlineEstimator)
-            rec = c.estimator.advance_many(
-                t,
-                _given(sig.sinkage_m),
-                body_speed_mps=v,
-                wheel_speed_radps=sig.wheel_speed_radps,
-                slip=sig.slip,
-                wheel_load_kn=load,
-            )
-        else:
-            assert isinstance(c.estimator, TorqueEstimator)
-            rec = c.estimator.advance_many(
-                t,
-                _given(sig.wheel_torque_nm),
-                body_speed_mps=v,
-                wheel_speed_radps=sig.wheel_speed_radps,
-                slip=sig.slip,
-                wheel_load_kn=load,
-            )
-        return rec
-
-    def _fresh(self, c: _Component, t: FloatArray, rec: RouteRecursion) -> NDArray[np.bool_]:
-        """Return where a component's estimate may enter the fusion (valid, recently read)."""
-        used_t = np.where(rec.used, t, -np.inf)
-        last = np.maximum.accumulate(np.concatenate([[c.last_used_s], used_t]))[1:]
-        if last.size:
-            c.last_used_s = float(last[-1])
-        return rec.valid & (t - last <= self.config.gap_reset_s)
-
-    def _fuse(
-        self,
-        t: FloatArray,
-        recs: list[RouteRecursion],
-        loads: Mapping[str | None, FloatArray | None],
-    ) -> EstimateTable:
-        """Fuse the components' held estimates per sample and write the output table."""
-        n = t.size
-        fresh = [self._fresh(c, t, r) for c, r in zip(self._components, recs, strict=True)]
-        valid_any = [r.valid for r in recs]
-        route_x: dict[Route, FloatArray] = {}
-        route_var: dict[Route, tuple[FloatArray, FloatArray]] = {}
-        route_ok: dict[Route, NDArray[np.bool_]] = {}
-        route_flag: dict[Route, NDArray[np.bool_]] = {}
-        with np.errstate(invalid="ignore", divide="ignore"):
-            for route in ROUTES:
-                idx = [i for i, c in enumerate(self._components) if c.route == route]
-                if not idx:
-                    continue
-                # fresh components where any is fresh, else every valid one (the hold)
-                any_fresh = np.logical_or.reduce([fresh[i] for i in idx])
-                info = np.zeros(n)
-                total = np.zeros(n)
-                shared_lo = np.zeros(n)
-                shared_hi = np.zeros(n)
-                flag = np.zeros(n, dtype=bool)
-                for i in idx:
-                    take = np.where(any_fresh, fresh[i], valid_any[i])
-                    lo, hi = recs[i].sigma, recs[i].sigma_upper
-                    stat = np.minimum(recs[i].sigma_statistical, lo)
-                    var = np.maximum(stat * stat, 1e-12)
-                    wgt = np.where(take, 1.0 / var, 0.0)
-                    info += wgt
-                    total += np.where(take, wgt * recs[i].ln_rci, 0.0)
-                    # the discrepancy terms, shared by the wheels: weighted, not averaged out
-                    shared_lo += np.where(take, wgt * np.sqrt(lo * lo - stat * stat), 0.0)
-                    above = np.sqrt(np.maximum(hi * hi - stat * stat, 0.0))
-                    shared_hi += np.where(take, wgt * above, 0.0)
-                    flag |= take & recs[i].mismatch
-                ok = info > 0.0
-                route_ok[route] = ok
-                route_x[route] = np.where(ok, total / info, np.nan)
-                route_var[route] = (
-                    np.where(ok, 1.0 / info + (shared_lo / info) ** 2, np.nan),
-                    np.where(ok, 1.0 / info + (shared_hi / info) ** 2, np.nan),
-                )
-                route_flag[route] = flag
-            x, var, code, torque_weight, gap, disagree = self._combine(
-                n, route_x, route_var, route_ok, route_flag
-            )
-        valid = code > 0
-        mismatch = valid & (
-            disagree
-            | np.logical_or.reduce([route_flag[r] for r in route_flag] or [np.zeros(n, dtype=bool)])
-        )
-        used = np.logical_or.reduce([r.used for r in recs])
-        reason = self._reasons(recs, valid, used)
-        first = recs[0].out
-        # the one-wheel columns: at the logged wheel's load (one-wheel log) or the static load
-        main_load = loads.get(None) if self.one_wheel else None
-        cols = self._emit(t, x, var, valid, main_load, first)
-        cols["valid"] = valid
-        cols["used"] = used
-        cols["model_mismatch"] = mismatch
-        cols["reason"] = _REASON_OBJECTS[reason]
-        cols["route"] = np.asarray(ROUTE_LABELS, dtype=object)[code]
-        cols["torque_weight"] = torque_weight
-        cols["rci_sinkage_kpa"] = np.exp(route_x.get("sinkage", np.full(n, np.nan)))
-        cols["rci_torque_kpa"] = np.exp(route_x.get("torque", np.full(n, np.nan)))
-        cols["route_gap"] = gap
-        if not self.one_wheel:
-            self._wheel_columns(cols, t, x, var, valid, loads, recs)
-        table = {name: cols[name] for name in self.columns()}
-        table["route_code"] = code.astype(np.int8)  # the route as codes, for writers
-        return EstimateTable(table, reason_code=reason)
-
-    def _combine(
-        self,
-        n: int,
-        route_x: Mapping[Route, FloatArray],
-        route_var: Mapping[Route, tuple[FloatArray, FloatArray]],
-        route_ok: Mapping[Route, NDArray[np.bool_]],
-        route_flag: Mapping[Route, NDArray[np.bool_]],
-    ) -> tuple[
-        FloatArray,
-        tuple[FloatArray, FloatArray],
-        NDArray[np.intp],
-        FloatArray,
-        FloatArray,
-        NDArray[np.bool_],
-    ]:
-        """Combine the two routes' estimates into one.
-
-        Returns ``(ln RCI, (var below, var above), route, torque weight, gap,
-        disagree)``; the weights come from the mean of each route's two variances.
-        """
-        cfg = self.config
-        none = np.zeros(n, dtype=bool)
         nan = np.full(n, np.nan)
-        s_ok = route_ok.get("sinkage", none)
-        t_ok = route_ok.get("torque", none)
-        xs = route_x.get("sinkage", nan)
-        xt = route_x.get("torque", nan)
-        vs_lo, vs_hi = route_var.get("sinkage", (nan, nan))
-        vt_lo, vt_hi = route_var.get("torque", (nan, nan))
-        vs = 0.5 * (vs_lo + vs_hi)
-        vt = 0.5 * (vt_lo + vt_hi)
-        gap = np.where(s_ok & t_ok, xt - xs, np.nan)
-        # the gap's sd from the sides that face each other
-        sd = np.sqrt(np.where(gap > 0, vs_hi + vt_lo, vs_lo + vt_hi))
-        disagree = (
-            s_ok
-            & t_ok
-            & (np.abs(gap) > cfg.route_mismatch_sigma * sd)
-            & (np.abs(gap) > cfg.mismatch_min)
-        )
-        both = s_ok & t_ok
-        # a route whose own data contradict its model (its flag) cannot narrow the other's
-        # interval: the product of the two is then no answer, their union is
-        flagged = route_flag.get("sinkage", none) | route_flag.get("torque", none)
-        union = disagree | (both & flagged)
-        w_t = np.where(both, vs / (vs + vt), np.where(t_ok, 1.0, 0.0))
-        w_t = np.where(s_ok | t_ok, w_t, np.nan)
-        x = np.where(t_ok, xt, xs)
-        x = np.where(both, w_t * xt + (1.0 - w_t) * xs, x)
-        out: list[FloatArray] = []
-        z = self._z
-        for v_s, v_t, sign in ((vs_lo, vt_lo, -1.0), (vs_hi, vt_hi, 1.0)):
-            side = np.asarray(np.where(t_ok, v_t, v_s), dtype=np.float64)
-            side = np.where(both, v_s * v_t / (v_s + v_t), side)
-            # Routes that disagree: the interval spans both routes' intervals around the
-            # weighted estimate (what the data allow under either model), not one of them
-            reach = np.maximum(
-                sign * (xs - x) + z * np.sqrt(v_s), sign * (xt - x) + z * np.sqrt(v_t)
-            )
-            out.append(np.where(union, (np.maximum(reach, 0.0) / z) ** 2, side))
-        code = np.where(both, 3, np.where(t_ok, 2, np.where(s_ok, 1, 0)))
-        return x, (out[0], out[1]), code, w_t, gap, disagree
 
-    def _reasons(
-        self, recs: list[RouteRecursion], valid: NDArray[np.bool_], used: NDArray[np.bool_]
-    ) -> NDArray[np.int8]:
-        """Return ``ok`` where a component used the sample and the answer is valid, else why."""
-        reason = recs[0].code.copy()
-        for r in recs[1:]:
-            # a component that is warming up or used the sample says more than a fault of another
-            better = (reason != OK) & (r.code == OK)
-            reason = np.where(better, r.code, reason)
-        warming = ~valid & (reason == OK)
-        reason = np.where(valid & used, np.int8(OK), reason)
-        reason = np.where(warming, np.int8(REASONS.index("warming_up")), reason)
-        return reason.astype(np.int8)
+        def body(values: ArrayLike | None) -> FloatArray:
+            return nan if values is None else np.ascontiguousarray(as_float(values).ravel())
+
+        inputs, modes = self._inputs(n, wheels)
+        rec = np.empty((n, _ds.N_RECORD))
+        _ds.run_kernel()(
+            t,
+            body(body_speed_mps),
+            body(body_accel_mps2),
+            body(pitch_deg),
+            *inputs,
+            modes,
+            *self._tables(),
+            rec,
+        )
+        return self._table(t, rec.T)
+
+    def update(
+        self,
+        time_s: float,
+        wheels: Mapping[str | None, Mapping[str, float]],
+        *,
+        body_speed_mps: float | None = None,
+        body_accel_mps2: float | None = None,
+        pitch_deg: float | None = None,
+    ) -> dict[str, float | bool | str]:
+        """Fold in one sample of every wheel and return the estimate after it (streaming).
+
+        Parameters
+        ----------
+        time_s
+            Sample time [s].
+        wheels
+            Position -> that wheel's readings by :class:`WheelSignals` field name
+            (``{"fl": {"wheel_speed_radps": 3.1, "wheel_torque_nm": 250.0}}``).
+        body_speed_mps, body_accel_mps2, pitch_deg
+            Body speed [m/s], acceleration [m/s^2] and pitch [deg] (None: not given).
+
+        Returns
+        -------
+        dict
+            Column name (:meth:`columns`) -> value.
+        """
+        signals = {
+            p: WheelSignals(**{k: np.array([v], dtype=np.float64) for k, v in r.items()})
+            for p, r in wheels.items()
+        }
+        inputs, modes = self._inputs(1, signals)
+        rec = np.empty(_ds.N_RECORD)
+        out = np.empty((1 + _ds.WHEEL_MODES, _step.N_OUTPUTS))
+
+        def scalar(value: float | None) -> float:
+            return math.nan if value is None else float(value)
+
+        _ds.step_kernel()(
+            float(time_s),
+            scalar(body_speed_mps),
+            scalar(body_accel_mps2),
+            scalar(pitch_deg),
+            *(a[0] for a in inputs),
+            modes,
+            *self._tables(),
+            self._out_settings,
+            self.robot.wheel_load_kn,
+            rec,
+            out,
+        )
+        return self._row(rec, out)
+
+    # -- outputs -------------------------------------------------------------------
+    def _table(self, t: FloatArray, rec: FloatArray) -> EstimateTable:
+        """Write the output table of a chunk from the step's record (``(27, n)``)."""
+        valid = rec[_ds.R_VALID] > 0.0
+        reason = rec[_ds.R_REASON].astype(np.int8)
+        code = rec[_ds.R_ROUTE].astype(np.int8)
+        main = None
+        if self.one_wheel:
+            main = np.where(np.isfinite(rec[_ds.R_LOAD]), rec[_ds.R_LOAD], self.robot.wheel_load_kn)
+        cols = self._emit(t, rec, valid, main, first=True)
+        cols["valid"] = valid
+        cols["used"] = rec[_ds.R_USED] > 0.0
+        cols["model_mismatch"] = rec[_ds.R_MISMATCH] > 0.0
+        cols["reason"] = _REASON_OBJECTS[reason]
+        cols["route"] = _ROUTE_OBJECTS[code]
+        cols["torque_weight"] = rec[_ds.R_WT].copy()
+        with np.errstate(over="ignore"):
+            cols["rci_sinkage_kpa"] = np.exp(rec[_ds.R_XS])
+            cols["rci_torque_kpa"] = np.exp(rec[_ds.R_XT])
+        cols["route_gap"] = rec[_ds.R_GAP].copy()
+        if not self.one_wheel:
+            labels = np.asarray([*REASONS, "not_logged"], dtype=object)
+            for k, position in enumerate(WHEEL_POSITIONS):
+                load = rec[_ds.R_LOAD + k]
+                wheel = self._emit(t, rec, valid, load, first=False)
+                wheel["load_kn"] = load.copy()
+                for q in WHEEL_OUTPUTS:
+                    cols[wheel_output_column(q, position)] = wheel[q]
+                cols[f"valid_{position}"] = rec[_ds.R_WVALID + k] > 0.0
+                cols[f"reason_{position}"] = labels[rec[_ds.R_WREASON + k].astype(np.int64)]
+            self._axle_columns(cols)
+        table = {name: cols[name] for name in self.columns()}
+        table["route_code"] = code  # the route as codes, for writers
+        return EstimateTable(table, reason_code=reason)
 
     def _emit(
         self,
         t: FloatArray,
-        x: FloatArray,
-        var: tuple[FloatArray, FloatArray],
+        rec: FloatArray,
         valid: NDArray[np.bool_],
         load: FloatArray | None,
-        first: FloatArray,
+        *,
+        first: bool,
     ) -> dict[str, np.ndarray]:
-        """Return the one-wheel columns at ``load`` (None: static) from ln RCI and its variance."""
-        n = t.size
-        out = np.empty((_step.N_OUTPUTS, n))
+        """Return the one-wheel columns at ``load`` (None: static) from the fused ln RCI."""
+        out = np.empty((_step.N_OUTPUTS, t.size))
         out[_step.O_TIME] = t
-        out[_step.O_SLIP] = first[_step.O_SLIP]
-        out[_step.O_GAP] = first[_step.O_GAP]
-        out[_step.O_RCI_RAW] = first[_step.O_RCI_RAW]
+        if first:
+            out[_step.O_SLIP] = rec[_ds.R_SLIP]
+            out[_step.O_GAP] = rec[_ds.R_BAND]
+            out[_step.O_RCI_RAW] = rec[_ds.R_RAW]
+        else:
+            out[_step.O_SLIP : _step.O_RCI_RAW + 1] = np.nan
         out[_step.O_BN] = self.robot.wheel_load_kn if load is None else load
-        out[_step.O_RCI] = x
-        out[_step.O_RCI_LO] = np.sqrt(var[0])
-        out[_step.O_MU] = np.sqrt(var[1])
+        out[_step.O_RCI] = rec[_ds.R_X]
+        out[_step.O_RCI_LO] = rec[_ds.R_SLO]
+        out[_step.O_MU] = rec[_ds.R_SHI]
         _step.emit_many(self._out_settings, self._peak, self._braking, out, valid)
         return dict(zip(_FLOAT_COLUMNS, out, strict=True))
 
-    def _wheel_columns(
-        self,
-        cols: dict[str, np.ndarray],
-        t: FloatArray,
-        x: FloatArray,
-        var: tuple[FloatArray, FloatArray],
-        valid: NDArray[np.bool_],
-        loads: Mapping[str | None, FloatArray | None],
-        recs: list[RouteRecursion],
-    ) -> None:
-        """Add every wheel's envelope at its load, its validity and reason, and the axles' sums."""
-        n = t.size
-        nan = np.full(n, np.nan)
-        for position in WHEEL_POSITIONS:
-            load = loads.get(position)
-            wheel = self._emit(t, x, var, valid, load, np.full((_step.N_OUTPUTS, n), np.nan))
-            wheel["load_kn"] = self.robot.wheel_load_kn * np.ones(n) if load is None else load
-            for q in WHEEL_OUTPUTS:
-                cols[wheel_output_column(q, position)] = wheel.get(q, nan)
-            mine = [
-                r for c, r in zip(self._components, recs, strict=True) if c.position == position
-            ]
-            cols[f"valid_{position}"] = (
-                np.logical_or.reduce([r.valid for r in mine]) if mine else np.zeros(n, dtype=bool)
-            )
-            code = mine[0].code if mine else np.full(n, -1, dtype=np.int8)
-            labels = np.asarray([*REASONS, "not_logged"], dtype=object)
-            cols[f"reason_{position}"] = labels[code]
+    def _axle_columns(self, cols: dict[str, np.ndarray]) -> None:
+        """Add each axle's envelope: its wheels' summed (the robot's wheels per axle)."""
         per_axle = self.robot.wheels // 2
         for axle in (FRONT, REAR):
             positions = [p for p in WHEEL_POSITIONS if WHEEL_AXLE[p] == axle]
@@ -624,13 +546,44 @@ class DriveEstimator:
                 mean = np.mean([cols[wheel_output_column(q, p)] for p in positions], axis=0)
                 cols[axle_output_column(q, axle)] = per_axle * mean
 
+    def _row(self, rec: FloatArray, out: FloatArray) -> dict[str, float | bool | str]:
+        """Return the stream's row from the step's record and its output stage."""
+        row: dict[str, float | bool | str] = {
+            name: float(out[0, i]) for i, name in enumerate(_FLOAT_COLUMNS)
+        }
+        row.update(
+            valid=bool(rec[_ds.R_VALID] > 0.0),
+            used=bool(rec[_ds.R_USED] > 0.0),
+            model_mismatch=bool(rec[_ds.R_MISMATCH] > 0.0),
+            reason=REASONS[int(rec[_ds.R_REASON])],
+            route=ROUTE_LABELS[int(rec[_ds.R_ROUTE])],
+            torque_weight=float(rec[_ds.R_WT]),
+            rci_sinkage_kpa=math.exp(rec[_ds.R_XS]),
+            rci_torque_kpa=math.exp(rec[_ds.R_XT]),
+            route_gap=float(rec[_ds.R_GAP]),
+        )
+        if not self.one_wheel:
+            wheel_cols: dict[str, np.ndarray] = {}
+            labels = (*REASONS, "not_logged")
+            for k, position in enumerate(WHEEL_POSITIONS):
+                values = dict(zip(_FLOAT_COLUMNS, out[1 + k], strict=True))
+                values["load_kn"] = rec[_ds.R_LOAD + k]
+                for q in WHEEL_OUTPUTS:
+                    name = wheel_output_column(q, position)
+                    row[name] = float(values[q])
+                    wheel_cols[name] = np.array([values[q]])
+                row[f"valid_{position}"] = bool(rec[_ds.R_WVALID + k] > 0.0)
+                row[f"reason_{position}"] = labels[int(rec[_ds.R_WREASON + k])]
+            self._axle_columns(wheel_cols)
+            for axle in (FRONT, REAR):
+                for q in AXLE_OUTPUTS:
+                    name = axle_output_column(q, axle)
+                    row[name] = float(wheel_cols[name][0])
+        return {name: row[name] for name in self.columns()}
 
-def _given(values: ArrayLike | None) -> FloatArray:
-    """Return a column a component needs (it exists by construction) as float64."""
-    if values is None:  # pragma: no cover - a component exists only for given signals
-        msg = "a route's sensor column is missing"
-        raise ValueError(msg)
-    return as_float(values)
+
+_ROUTE_OBJECTS = np.asarray(ROUTE_LABELS, dtype=object)
+"""The route labels as an object array (``_ROUTE_OBJECTS[code]``)."""
 
 
 _ESTIMATE_NAMES: tuple[str, ...] = (*_FLOAT_COLUMNS, "valid", "used", "model_mismatch", "reason")
