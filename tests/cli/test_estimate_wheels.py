@@ -114,3 +114,15 @@ def _write_csv(path: Path, cols: dict[str, object]) -> None:
     import pyarrow.csv as pacsv
 
     pacsv.write_csv(pa.table({k: np.asarray(v, dtype=float) for k, v in cols.items()}), path)
+
+
+def test_traverse_from_a_four_wheel_estimate_reads_the_fused_soil(capsys, tmp_path, four_wheel_csv):
+    out = tmp_path / "est.csv"
+    assert run_cli(capsys, "estimate", four_wheel_csv, "--out", out).code == 0
+    table = read_table(out)
+    valid = [i for i, v in enumerate(table["valid"]) if v]
+    rci = float(table["rci_kpa"][valid[-1]])
+    result = run_cli(capsys, "traverse", "--from-log", out, "--slope-deg", "5", "--json")
+    assert result.code in (0, 1), result.err
+    summary = result.json()
+    assert summary["rci_kpa"] == pytest.approx(rci, rel=1e-12)

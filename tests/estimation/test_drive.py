@@ -197,3 +197,29 @@ def test_a_one_wheel_torque_log_keeps_the_one_wheel_columns():
     )
     assert est.columns() == (*ESTIMATE_COLUMNS, *FUSION_COLUMNS)
     assert math.isfinite(table["mu_peak"][-1])
+
+
+def test_streaming_takes_the_steps_of_the_batch():
+    """update() per sample gives the batch's rows: flags and reasons equal, numbers to 1e-12
+    (the output stage runs libm's exp in the stream and NumPy's SIMD exp in the batch)."""
+    cols, robot = four_wheel_log()
+    n = 1200
+    _, batch = estimate({k: v[:n] for k, v in cols.items()}, robot)
+    est = DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, ("sinkage", "torque")))
+    fields = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "wheel_load_kn")
+    rows = [
+        est.update(
+            float(cols["time_s"][i]),
+            {p: {f: float(cols[f"{f}_{p}"][i]) for f in fields} for p in WHEEL_POSITIONS},
+            body_speed_mps=float(cols["body_speed_mps"][i]),
+            body_accel_mps2=float(cols["body_accel_mps2"][i]),
+            pitch_deg=float(cols["pitch_deg"][i]),
+        )
+        for i in range(n)
+    ]
+    for name in ("valid", "reason", "route", "model_mismatch", "reason_rl"):
+        assert [r[name] for r in rows] == list(batch[name]), name
+    for name in ("rci_kpa", "rci_kpa_hi", "mu_peak_fr_lo", "max_traction_kn_rear", "route_gap"):
+        got = np.array([r[name] for r in rows], dtype=float)
+        np.testing.assert_allclose(got, batch[name], rtol=1e-12, equal_nan=True, err_msg=name)
+    assert set(rows[-1].to_dict()) == set(est.columns())

@@ -565,7 +565,10 @@ def fold_block(
     if not (amp > 0.0 and amp >= par[MIN_SNR] * state[AMP_SD]):
         amp = par[C1]  # the amplitude's bound: g from the torque is then never overstated
     amp = min(amp, par[C1])
-    rho = load_factor(par, amp, load)
+    # rho at the estimate as it stands, however rough (the guess before any): scaling at
+    # the bound C1 would take every early block at rho = 1
+    rough = state[THETA]
+    rho = load_factor(par, rough if rough > 0.0 else AMPLITUDE_GUESS, load)
     amp *= rho
     slope = amp * c3 * math.exp(-c3 * s)  # d(A g)/dS
     var_e = var_y + slope * slope * sig_s * sig_s

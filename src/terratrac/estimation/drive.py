@@ -48,7 +48,7 @@ into one soil estimate (ln RCI and its interval) per sample:
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -251,6 +251,8 @@ class DriveEstimator:
         self._torque_states = np.stack([_ts.new_state() for _ in range(max(n_torque, 1))])
         self._dpar = self._drive_settings()
         self._dstate = _ds.new_drive_state(window, len(components))
+        self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
+        self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
 
     def _drive_settings(self) -> FloatArray:
         """Return the drive step's settings record (:mod:`terratrac.estimation._drive_step`)."""
@@ -433,7 +435,7 @@ class DriveEstimator:
         body_speed_mps: float | None = None,
         body_accel_mps2: float | None = None,
         pitch_deg: float | None = None,
-    ) -> dict[str, float | bool | str]:
+    ) -> DriveEstimate:
         """Fold in one sample of every wheel and return the estimate after it (streaming).
 
         Parameters
@@ -442,32 +444,38 @@ class DriveEstimator:
             Sample time [s].
         wheels
             Position -> that wheel's readings by :class:`WheelSignals` field name
-            (``{"fl": {"wheel_speed_radps": 3.1, "wheel_torque_nm": 250.0}}``).
+            (``{"fl": {"wheel_speed_radps": 3.1, "wheel_torque_nm": 250.0}}``); a
+            wheel or a field left out is not given at this sample.
         body_speed_mps, body_accel_mps2, pitch_deg
             Body speed [m/s], acceleration [m/s^2] and pitch [deg] (None: not given).
 
         Returns
         -------
-        dict
-            Column name (:meth:`columns`) -> value.
+        DriveEstimate
+            The row: ``estimate["mu_peak_fl"]``, ``estimate.to_dict()``.
         """
-        signals = {
-            p: WheelSignals(**{k: np.array([v], dtype=np.float64) for k, v in r.items()})
-            for p, r in wheels.items()
-        }
-        inputs, modes = self._inputs(1, signals)
+        inputs = self._stream_inputs
+        inputs.fill(math.nan)
+        modes = self._stream_modes
+        modes.fill(0)
+        for position, readings in wheels.items():
+            k = 0 if position is None else _WHEEL_INDEX[position]
+            for name, value in readings.items():
+                row = _FIELD_ROW[name]
+                inputs[row, k] = value
+                modes[k] |= _FIELD_MODE[row]
         rec = np.empty(_ds.N_RECORD)
         out = np.empty((1 + _ds.WHEEL_MODES, _step.N_OUTPUTS))
-
-        def scalar(value: float | None) -> float:
-            return math.nan if value is None else float(value)
-
         _ds.step_kernel()(
             float(time_s),
-            scalar(body_speed_mps),
-            scalar(body_accel_mps2),
-            scalar(pitch_deg),
-            *(a[0] for a in inputs),
+            math.nan if body_speed_mps is None else float(body_speed_mps),
+            math.nan if body_accel_mps2 is None else float(body_accel_mps2),
+            math.nan if pitch_deg is None else float(pitch_deg),
+            inputs[0],
+            inputs[1],
+            inputs[2],
+            inputs[3],
+            inputs[4],
             modes,
             *self._tables(),
             self._out_settings,
@@ -475,7 +483,7 @@ class DriveEstimator:
             rec,
             out,
         )
-        return self._row(rec, out)
+        return DriveEstimate(self, rec, out)
 
     # -- outputs -------------------------------------------------------------------
     def _table(self, t: FloatArray, rec: FloatArray) -> EstimateTable:
@@ -546,44 +554,82 @@ class DriveEstimator:
                 mean = np.mean([cols[wheel_output_column(q, p)] for p in positions], axis=0)
                 cols[axle_output_column(q, axle)] = per_axle * mean
 
-    def _row(self, rec: FloatArray, out: FloatArray) -> dict[str, float | bool | str]:
-        """Return the stream's row from the step's record and its output stage."""
-        row: dict[str, float | bool | str] = {
-            name: float(out[0, i]) for i, name in enumerate(_FLOAT_COLUMNS)
-        }
-        row.update(
-            valid=bool(rec[_ds.R_VALID] > 0.0),
-            used=bool(rec[_ds.R_USED] > 0.0),
-            model_mismatch=bool(rec[_ds.R_MISMATCH] > 0.0),
-            reason=REASONS[int(rec[_ds.R_REASON])],
-            route=ROUTE_LABELS[int(rec[_ds.R_ROUTE])],
-            torque_weight=float(rec[_ds.R_WT]),
-            rci_sinkage_kpa=math.exp(rec[_ds.R_XS]),
-            rci_torque_kpa=math.exp(rec[_ds.R_XT]),
-            route_gap=float(rec[_ds.R_GAP]),
-        )
-        if not self.one_wheel:
-            wheel_cols: dict[str, np.ndarray] = {}
-            labels = (*REASONS, "not_logged")
-            for k, position in enumerate(WHEEL_POSITIONS):
-                values = dict(zip(_FLOAT_COLUMNS, out[1 + k], strict=True))
-                values["load_kn"] = rec[_ds.R_LOAD + k]
-                for q in WHEEL_OUTPUTS:
-                    name = wheel_output_column(q, position)
-                    row[name] = float(values[q])
-                    wheel_cols[name] = np.array([values[q]])
-                row[f"valid_{position}"] = bool(rec[_ds.R_WVALID + k] > 0.0)
-                row[f"reason_{position}"] = labels[int(rec[_ds.R_WREASON + k])]
-            self._axle_columns(wheel_cols)
-            for axle in (FRONT, REAR):
-                for q in AXLE_OUTPUTS:
-                    name = axle_output_column(q, axle)
-                    row[name] = float(wheel_cols[name][0])
-        return {name: row[name] for name in self.columns()}
-
 
 _ROUTE_OBJECTS = np.asarray(ROUTE_LABELS, dtype=object)
 """The route labels as an object array (``_ROUTE_OBJECTS[code]``)."""
+
+_WHEEL_INDEX = {p: k for k, p in enumerate(WHEEL_POSITIONS)}
+_FIELDS = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "slip", "wheel_load_kn")
+_FIELD_ROW = {name: k for k, name in enumerate(_FIELDS)}
+_FIELD_MODE = np.array([_ts.SPEED_GIVEN, 0, 0, _step.SLIP_GIVEN, _step.LOAD_GIVEN], dtype=np.int64)
+"""The mode bit each input field sets (a torque or a sinkage only makes its route run)."""
+_FLOAT_INDEX = {name: i for i, name in enumerate(_FLOAT_COLUMNS)}
+
+
+class DriveEstimate(Mapping[str, float | bool | str]):
+    """One row of a drive estimate, read lazily by column name (:meth:`DriveEstimator.update`).
+
+    A read-only mapping over :meth:`DriveEstimator.columns`: ``row["rci_kpa"]``,
+    ``row["max_traction_kn_front"]``; :meth:`to_dict` copies it.
+    """
+
+    __slots__ = ("_est", "_out", "_rec")
+
+    def __init__(self, estimator: DriveEstimator, rec: FloatArray, out: FloatArray) -> None:
+        self._est = estimator
+        self._rec = rec
+        self._out = out
+
+    def __getitem__(self, name: str) -> float | bool | str:  # noqa: PLR0911 - one per kind
+        rec, out = self._rec, self._out
+        i = _FLOAT_INDEX.get(name)
+        if i is not None:
+            return float(out[0, i])
+        simple = _ROW_READERS.get(name)
+        if simple is not None:
+            return simple(rec)
+        for k, position in enumerate(WHEEL_POSITIONS):
+            for q in WHEEL_OUTPUTS:
+                if name == wheel_output_column(q, position):
+                    if q == "load_kn":
+                        return float(rec[_ds.R_LOAD + k])
+                    return float(out[1 + k, _FLOAT_INDEX[q]])
+            if name == f"valid_{position}":
+                return bool(rec[_ds.R_WVALID + k] > 0.0)
+            if name == f"reason_{position}":
+                code = int(rec[_ds.R_WREASON + k])
+                return REASONS[code] if code >= 0 else "not_logged"
+        for axle in (FRONT, REAR):
+            for q in AXLE_OUTPUTS:
+                if name == axle_output_column(q, axle):
+                    ks = [k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
+                    mean = sum(float(out[1 + k, _FLOAT_INDEX[q]]) for k in ks) / len(ks)
+                    return self._est.robot.wheels // 2 * mean
+        raise KeyError(name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._est.columns())
+
+    def __len__(self) -> int:
+        return len(self._est.columns())
+
+    def to_dict(self) -> dict[str, float | bool | str]:
+        """Return the row as a plain dict, in column order."""
+        return {name: self[name] for name in self._est.columns()}
+
+
+_ROW_READERS: dict[str, Callable[[FloatArray], float | bool | str]] = {
+    "valid": lambda r: bool(r[_ds.R_VALID] > 0.0),
+    "used": lambda r: bool(r[_ds.R_USED] > 0.0),
+    "model_mismatch": lambda r: bool(r[_ds.R_MISMATCH] > 0.0),
+    "reason": lambda r: REASONS[int(r[_ds.R_REASON])],
+    "route": lambda r: ROUTE_LABELS[int(r[_ds.R_ROUTE])],
+    "torque_weight": lambda r: float(r[_ds.R_WT]),
+    "rci_sinkage_kpa": lambda r: math.exp(r[_ds.R_XS]),
+    "rci_torque_kpa": lambda r: math.exp(r[_ds.R_XT]),
+    "route_gap": lambda r: float(r[_ds.R_GAP]),
+}
+"""The fusion's and the flags' columns of a row, from the step's record."""
 
 
 _ESTIMATE_NAMES: tuple[str, ...] = (*_FLOAT_COLUMNS, "valid", "used", "model_mismatch", "reason")
@@ -596,6 +642,7 @@ __all__ = [
     "ROUTES",
     "ROUTE_LABELS",
     "WHEEL_OUTPUTS",
+    "DriveEstimate",
     "DriveEstimator",
     "Route",
     "WheelSignals",

@@ -13,8 +13,10 @@ traction, and the extra power goes into shearing and digging the soil; beyond
 :class:`TractionController` wraps the velocity controller's law and caps each
 axle's torque with a slip-feedback loop that holds the axle's slip just below
 the *estimated* optimal slip S_p, the estimate coming from one
-:class:`~terratrac.estimation.estimator.OnlineEstimator` per axle fed with that
-axle's measured slip, sinkage and load as the robot drives.
+:class:`~terratrac.estimation.drive.DriveEstimator` per axle fed with that
+axle's measured slip, sinkage, load and the drive torque it applies as the robot
+drives (both routes to the soil, fused; the reference is taken from the lower end
+of the fused interval of S_p).
 
 What the controller sees
 ------------------------
@@ -127,7 +129,8 @@ from typing import Protocol
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
+from terratrac.estimation.drive import DriveEstimator
+from terratrac.estimation.estimator import EstimatorConfig
 from terratrac.models._array import FloatArray
 from terratrac.models.axle import AXLES, FRONT, REAR
 from terratrac.models.brixius import (
@@ -465,12 +468,16 @@ class TractionControlConfig:
             raise InputError(f"fallback_slip must be in (0, 1), got {self.fallback_slip}")
 
 
+_AXLE_ROUTES = {None: ("sinkage", "torque")}
+"""Each axle's estimator: one wheel, both routes (its sinkage and its drive torque)."""
+
+
 @dataclass(slots=True)
 class _Axle:
     """State of one axle's estimator and slip limiter."""
 
-    estimator: OnlineEstimator
-    slip_peak: float = math.nan  # last valid estimate of S_p
+    estimator: DriveEstimator
+    slip_peak: float = math.nan  # last valid estimate of S_p (its interval's lower end)
     mobility_number: float = math.nan  # last valid estimate of Bn at the axle's load
     model_mode: bool = False  # True once a valid estimate gives the feedforward
     feedforward_nm: float = 0.0
@@ -624,8 +631,8 @@ class TractionController:
         """Restart the speed integrator, both estimators, the limiters and the sensors."""
         robot = self.robot
         self._axles = (
-            _Axle(OnlineEstimator(robot, self.estimator_config)),
-            _Axle(OnlineEstimator(robot, self.estimator_config)),
+            _Axle(DriveEstimator(robot, self.estimator_config, wheels=_AXLE_ROUTES)),
+            _Axle(DriveEstimator(robot, self.estimator_config, wheels=_AXLE_ROUTES)),
         )
         self._integral_mps_s = 0.0
         self._last_t_s = None
@@ -680,20 +687,26 @@ class TractionController:
         sinkage_m: float,
         load_kn: float,
     ) -> float:
-        """Feed the axle's estimator; return the slip reference (1 - margin) S_p."""
+        """Feed the axle's estimator; return the slip reference (1 - margin) S_p.
+
+        Both routes run (:class:`~terratrac.estimation.drive.DriveEstimator`): the
+        sinkage and the torque the controller applied over the last sample (the
+        drive's torque, which the controller knows), fused. The slip peak held is
+        the lower end of the fused interval of S_p, so that the reference stays on
+        the rising side of the peak where the estimate is uncertain.
+        """
+        readings = {"sinkage_m": sinkage_m, "wheel_load_kn": load_kn}
+        readings["wheel_torque_nm"] = axle.last_torque_nm
         if meas.slip_measured:
-            est = axle.estimator.update(t_s, sinkage_m, slip=slip, wheel_load_kn=load_kn)
-        else:
-            est = axle.estimator.update(
-                t_s,
-                sinkage_m,
-                body_speed_mps=meas.body_speed_mps,
-                wheel_speed_radps=omega,
-                wheel_load_kn=load_kn,
-            )
-        if est.valid and math.isfinite(est.slip_peak) and math.isfinite(est.mobility_number):
-            axle.slip_peak = float(est.slip_peak)
-            axle.mobility_number = float(est.mobility_number)
+            readings["slip"] = slip
+        if math.isfinite(omega):
+            readings["wheel_speed_radps"] = omega
+        est = axle.estimator.update(t_s, {None: readings}, body_speed_mps=meas.body_speed_mps)
+        s_lo = float(est["slip_peak_lo"])
+        bn = float(est["mobility_number"])
+        if est["valid"] and math.isfinite(s_lo) and math.isfinite(bn):
+            axle.slip_peak = min(s_lo, float(est["slip_peak"]))
+            axle.mobility_number = bn
         s_p = axle.slip_peak if math.isfinite(axle.slip_peak) else self._fallback
         s_p = min(max(s_p, MIN_SLIP_REFERENCE), MAX_SLIP_REFERENCE)
         return (1.0 - self.config.margin) * s_p
