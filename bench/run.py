@@ -10,8 +10,9 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 3. Fault recovery: samples until the estimate is back after each kind of fault.
 4. The estimator against truths it does not contain (``mismatch_bench``, issue 10),
    and how fast it follows a drift and a step of the soil (``tracking_bench``).
-5. Traction control against velocity control, steepest slope, traversability.
-6. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
+5. Four wheels and two routes (``drive_bench``, issue 11): batch and streaming.
+6. Traction control against velocity control, steepest slope, traversability.
+7. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
    each in a subprocess under ``/usr/bin/time -v``, next to a read-only pass over
    the same file (``python bench/run.py memory [ROWS]`` runs this one alone).
 """
@@ -30,6 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import control_bench
+import drive_bench
 import estimator_bench
 import fault_bench
 import io_bench
@@ -105,6 +107,8 @@ def main() -> None:
     mismatch_bench.main()
     print("\n== the estimate following a changing soil: lag to a drift and a step (issue 10) ==")
     tracking_bench.main()
+    print("\n== four wheels, two routes: torque and sinkage fused (issue 11) ==")
+    drive_bench.main()
     print("\n== traction control and traversability ==")
     control_bench.main()
     print("\n== memory on a 10-million-row log ==")

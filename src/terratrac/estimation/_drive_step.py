@@ -118,6 +118,15 @@ N_DRIVE_HEAD = 1
 ) = range(27)
 N_RECORD = 27
 
+SENSOR_FAULTS = (
+    (1 << INPUT_NONFINITE)
+    | (1 << STUCK_SENSOR)
+    | (1 << TIME_INVALID)
+    | (1 << TIME_NOT_INCREASING)
+    | (1 << LOAD_INVALID)
+)
+"""The reasons (as bits) that mean a component's sensors were not read: it goes stale."""
+
 WHEEL_MODES = 4
 """Wheels per sample in the inputs (one-wheel logs use the first)."""
 
@@ -325,13 +334,7 @@ def advance_drive(
             rec[R_SLIP] = sl
             rec[R_BAND] = band
             rec[R_RAW] = xi
-        read = not (
-            code == INPUT_NONFINITE
-            or code == STUCK_SENSOR
-            or code == TIME_INVALID
-            or code == TIME_NOT_INCREASING
-            or code == LOAD_INVALID
-        )
+        read = not (1 << code) & SENSOR_FAULTS
         if read:
             dstate[last + c] = t
         fresh = ok and t - dstate[last + c] <= dpar[GAP_RESET_S]

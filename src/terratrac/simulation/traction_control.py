@@ -129,7 +129,7 @@ from typing import Protocol
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.estimation.drive import DriveEstimator
+from terratrac.estimation.drive import DriveEstimator, Route
 from terratrac.estimation.estimator import EstimatorConfig
 from terratrac.models._array import FloatArray
 from terratrac.models.axle import AXLES, FRONT, REAR
@@ -468,7 +468,7 @@ class TractionControlConfig:
             raise InputError(f"fallback_slip must be in (0, 1), got {self.fallback_slip}")
 
 
-_AXLE_ROUTES = {None: ("sinkage", "torque")}
+_AXLE_ROUTES: dict[str | None, tuple[Route, ...]] = {None: ("sinkage", "torque")}
 """Each axle's estimator: one wheel, both routes (its sinkage and its drive torque)."""
 
 

@@ -1,0 +1,156 @@
+"""The four-wheel estimator's speed (issue 11): batch throughput and streaming cost.
+
+Run with ``.venv/bin/python bench/drive_bench.py``; ``make bench`` runs it too. A
+four-wheel drive of ``four_wheel_sandy`` (sensor noise, torque logged) is tiled to
+400,000 time steps and estimated:
+
+* batch (:meth:`~terratrac.estimation.drive.DriveEstimator.update_many`, one chunk of
+  65,536 steps at a time, as ``terratrac estimate`` reads) with the torque route alone
+  on four wheels and with both routes on four wheels, against the baseline measured in
+  the same run: the one-wheel sinkage estimator (``OnlineEstimator.update_many``) on
+  the front-left wheel's columns;
+* streaming (:meth:`~terratrac.estimation.drive.DriveEstimator.update`, one time step
+  of four wheels and both routes per call), median of 5 repeats of 3,000 steps,
+  against the one-wheel ``OnlineEstimator.update``.
+
+Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from terratrac.estimation.drive import DriveEstimator, WheelSignals
+from terratrac.estimation.estimator import OnlineEstimator
+from terratrac.models.axle import WHEEL_POSITIONS
+from terratrac.simulation.scenario import load_scenario, simulate
+
+STEPS = 400_000
+CHUNK = 65_536
+BATCH_TARGET = 2.0e6
+STREAM_TARGET_US = 20.0
+
+
+def _log() -> tuple[object, dict[str, np.ndarray]]:
+    scenario = load_scenario("four_wheel_sandy")
+    cols = simulate(scenario).log_columns()
+    n = cols["time_s"].size
+    reps = -(-STEPS // n)
+    big = {k: np.tile(v, reps)[:STEPS] for k, v in cols.items()}
+    big["time_s"] = np.arange(STEPS) * 0.01
+    return scenario.robot, big
+
+
+def _signals(cols: dict[str, np.ndarray], a: int, b: int, routes: tuple[str, ...]):
+    out = {}
+    for p in WHEEL_POSITIONS:
+        out[p] = WheelSignals(
+            wheel_speed_radps=cols[f"wheel_speed_radps_{p}"][a:b],
+            wheel_torque_nm=cols[f"wheel_torque_nm_{p}"][a:b] if "torque" in routes else None,
+            sinkage_m=cols[f"sinkage_m_{p}"][a:b] if "sinkage" in routes else None,
+            wheel_load_kn=cols[f"wheel_load_kn_{p}"][a:b],
+        )
+    return out
+
+
+def batch_rate(robot, cols, routes: tuple[str, ...]) -> float:
+    est = DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, routes))
+    est.update_many(
+        cols["time_s"][:100],
+        _signals(cols, 0, 100, routes),
+        body_speed_mps=cols["body_speed_mps"][:100],
+    )  # compile
+    est = DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, routes))
+    t0 = time.perf_counter()
+    for a in range(0, STEPS, CHUNK):
+        b = min(a + CHUNK, STEPS)
+        est.update_many(
+            cols["time_s"][a:b],
+            _signals(cols, a, b, routes),
+            body_speed_mps=cols["body_speed_mps"][a:b],
+            body_accel_mps2=cols["body_accel_mps2"][a:b],
+            pitch_deg=cols["pitch_deg"][a:b],
+        )
+    return STEPS / (time.perf_counter() - t0)
+
+
+def baseline_rate(robot, cols) -> float:
+    est = OnlineEstimator(robot)
+    est.update_many(
+        cols["time_s"][:100],
+        cols["sinkage_m_fl"][:100],
+        body_speed_mps=cols["body_speed_mps"][:100],
+        wheel_speed_radps=cols["wheel_speed_radps_fl"][:100],
+    )
+    est = OnlineEstimator(robot)
+    t0 = time.perf_counter()
+    for a in range(0, STEPS, CHUNK):
+        b = min(a + CHUNK, STEPS)
+        est.update_many(
+            cols["time_s"][a:b],
+            cols["sinkage_m_fl"][a:b],
+            body_speed_mps=cols["body_speed_mps"][a:b],
+            wheel_speed_radps=cols["wheel_speed_radps_fl"][a:b],
+            wheel_load_kn=cols["wheel_load_kn_fl"][a:b],
+        )
+    return STEPS / (time.perf_counter() - t0)
+
+
+def stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> tuple[float, float]:
+    fields = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "wheel_load_kn")
+    rows = [
+        {p: {f: float(cols[f"{f}_{p}"][i]) for f in fields} for p in WHEEL_POSITIONS}
+        for i in range(n)
+    ]
+    t = cols["time_s"]
+    v = cols["body_speed_mps"]
+    drive, single = [], []
+    for _ in range(repeats):
+        est = DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, ("sinkage", "torque")))
+        est.update(0.0, rows[0], body_speed_mps=float(v[0]))  # compile
+        est = DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, ("sinkage", "torque")))
+        t0 = time.perf_counter()
+        for i in range(n):
+            est.update(float(t[i]), rows[i], body_speed_mps=float(v[i]))
+        drive.append((time.perf_counter() - t0) / n * 1e6)
+        one = OnlineEstimator(robot)
+        one.update(0.0, 0.01, body_speed_mps=1.0, wheel_speed_radps=3.0)
+        one = OnlineEstimator(robot)
+        z = cols["sinkage_m_fl"]
+        om = cols["wheel_speed_radps_fl"]
+        t0 = time.perf_counter()
+        for i in range(n):
+            one.update(
+                float(t[i]), float(z[i]), body_speed_mps=float(v[i]), wheel_speed_radps=float(om[i])
+            )
+        single.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(drive), statistics.median(single)
+
+
+def main() -> None:
+    robot, cols = _log()
+    base = baseline_rate(robot, cols)
+    torque = batch_rate(robot, cols, ("torque",))
+    both = batch_rate(robot, cols, ("sinkage", "torque"))
+    print(f"baseline: one-wheel sinkage estimator, batch {base / 1e6:.2f} M samples/s")
+    for label, rate in (("torque route", torque), ("both routes", both)):
+        verdict = "met" if rate >= BATCH_TARGET else "MISSED"
+        print(
+            f"four wheels, {label}: batch {rate / 1e6:.2f} M time steps/s "
+            f"({rate / base:.2f} x the one-wheel baseline; target >= "
+            f"{BATCH_TARGET / 1e6:g} M: {verdict})"
+        )
+    drive, single = stream_us(robot, cols)
+    verdict = "met" if drive <= STREAM_TARGET_US else "MISSED"
+    print(
+        f"four wheels, both routes: streaming {drive:.1f} us a time step "
+        f"({drive / single:.1f} x the one-wheel update's {single:.2f} us; target <= "
+        f"{STREAM_TARGET_US:g} us: {verdict})"
+    )
+
+
+if __name__ == "__main__":
+    main()
