@@ -26,6 +26,7 @@ TEMPLATES = (
     "coverage_verdict",
     "validation",
     "mismatch",
+    "routes",
 )
 
 
