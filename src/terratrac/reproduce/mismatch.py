@@ -118,6 +118,7 @@ __all__ = [
     "mismatch_row",
     "mismatch_rows",
     "pooled_confidently_wrong",
+    "rig_go_no_go",
     "run_bekker",
     "run_condition",
     "seeds_for_bound",
@@ -804,14 +805,36 @@ def run_bekker(soil: BekkerSoil, seed: int) -> MismatchRun:
     robot = load_robot("default")
     log = simulate_rig(robot, soil, RigConfig(seed=seed)).log_columns()
     table = estimate_log(replace(load_scenario("sandy"), robot=robot), log, EstimatorConfig())
-    true_mu = log["true_mu_peak"]
+    return scored_run(log, table, rig_go_no_go(robot, log["true_mu_peak"]))
+
+
+def rig_go_no_go(
+    robot: Robot, true_mu_peak: FloatArray
+) -> Callable[[int, tuple[float, float]], GoNoGoCheck]:
+    """Return the go/no-go question of a rig run's final estimate (:func:`run_bekker`).
+
+    The slopes bracket ``atan(DP/W max)`` at the asked row by :data:`SLOPE_MARGIN`;
+    P(go) is asked with the estimate's RCI interval.
+
+    Parameters
+    ----------
+    robot
+        The robot the estimator was told about.
+    true_mu_peak
+        The rig's truth column (its maximum drawbar-pull ratio).
+
+    Returns
+    -------
+    callable
+        ``ask(i, (rci_lo, rci_hi))`` for :func:`scored_run`.
+    """
 
     def ask(i: int, interval: tuple[float, float]) -> GoNoGoCheck:
-        limit = math.degrees(math.atan(float(true_mu[i])))
+        limit = math.degrees(math.atan(float(true_mu_peak[i])))
         slopes = (limit, limit * (1.0 - SLOPE_MARGIN), limit * (1.0 + SLOPE_MARGIN))
         return ask_go_no_go(robot, math.nan, slopes, interval)
 
-    return scored_run(log, table, ask)
+    return ask
 
 
 @dataclass(frozen=True, slots=True)

@@ -45,10 +45,10 @@ from terratrac.parallel import parallel_map
 from terratrac.reproduce.mismatch import (
     Condition,
     TargetCheck,
-    ask_go_no_go,
     go_no_go_check,
     load_bekker_soils,
     mismatch_row,
+    rig_go_no_go,
     scored_run,
 )
 from terratrac.reproduce.results import GoNoGoCheck, MismatchRow, MismatchRun
@@ -198,19 +198,10 @@ def run_bekker_route(condition: Condition, soil: BekkerSoil, seed: int) -> Misma
         The run's scores (go/no-go on the slopes around ``atan(DP/W max)``, as
         :func:`~terratrac.reproduce.mismatch.run_bekker`).
     """
-    from terratrac.reproduce.mismatch import SLOPE_MARGIN
-
     robot = load_robot("default")
     log = simulate_rig(robot, soil, RigConfig(seed=seed, log_torque=True)).log_columns()
     table = drive_table(robot, log, drop=_DROPS[condition.name])
-    true_mu = log["true_mu_peak"]
-
-    def ask(i: int, interval: tuple[float, float]) -> GoNoGoCheck:
-        limit = math.degrees(math.atan(float(true_mu[i])))
-        slopes = (limit, limit * (1.0 - SLOPE_MARGIN), limit * (1.0 + SLOPE_MARGIN))
-        return ask_go_no_go(robot, math.nan, slopes, interval)
-
-    return scored_run(log, table, ask)
+    return scored_run(log, table, rig_go_no_go(robot, log["true_mu_peak"]))
 
 
 @dataclass(frozen=True, slots=True)
