@@ -220,3 +220,15 @@ def test_a_torque_spike_is_an_outlier(ref):
     log["wheel_torque_nm"][2500] += 500.0
     table = run(log, EstimatorConfig())
     assert "outlier" in set(table["reason"][2500:2512])
+
+
+def test_the_interval_is_the_amplitudes_and_wider_above_on_firm_soil(ref):
+    """On firm soil (Bn ~ 60) A is within 1 % of C1: its interval maps through eq. 3 inverted
+    to one much wider above than below (the route knows 'firmer than' better than 'how firm')."""
+    table = run(driven_log(ref, 1200.0, speed_noise=0.01, torque_noise=2.0), EstimatorConfig())
+    i = np.flatnonzero(table["valid"])[-1]
+    rci, lo, hi = (float(table[c][i]) for c in ("rci_kpa", "rci_kpa_lo", "rci_kpa_hi"))
+    assert lo < rci < hi
+    assert math.log(hi / rci) > 2.0 * math.log(rci / lo)
+    # and it covers the soil
+    assert lo <= 1200.0 <= hi

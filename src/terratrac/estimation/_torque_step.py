@@ -15,29 +15,31 @@ One step:
 1. checks the time (finite, increasing; a gap longer than ``gap_reset_s``
    restarts the filter);
 2. gets the slip (measured, or eq. 1 from the speeds) and its noise (learned
-   from the differences of ``r omega - V``, :func:`diff_variance`), the wheel's
-   angular acceleration (backward difference of omega) and the torque noise
-   (learned from the torque's differences);
-3. gates the sample: non-finite input, standstill, slip out of range, braking
-   (a torque that is not positive, or a slip below ``-gate_sigma`` of its
-   noise), an invalid load, a stuck sensor;
-4. folds it (:func:`fold_torque`): the gross traction ratio
-   ``y = (T - J domega/dt) / (r W)`` (eq. 16) against the regressor ``(g(S), 1)``
-   of eq. 3, ``y = A g(S) + b`` (b: C4 plus any torque offset, with a prior of
-   mean C4), by a forgotten weighted least squares in information form with
-   the bias-compensated moments of :func:`~terratrac.models.torque.slip_shape_moments`;
-   the outlier test of the innovation against the running innovation scale,
-   change detection, and the sandwich covariance;
-5. maps the amplitude A to Bn (:func:`~terratrac.models.torque.mobility_number_of_amplitude`,
-   capped at ``bn_max``) and Bn to ln RCI at the samples' forgotten mean load
-   (eq. 2); the interval of A maps through the same monotone inversion, and the
-   larger of its two half-widths in ln RCI is the sigma the output stage uses.
-   The estimate is held while A's signal-to-noise ratio is below ``min_snr``.
+   from the differences of ``r omega - V``, :func:`diff_variance`) and the
+   torque noise (learned from the torque's differences);
+3. gates the sample: non-finite input, standstill (and, with the slip from the
+   speeds, a speed below ``torque_min_speed_mps``), slip out of range, braking (a
+   torque that is not positive, or a slip below ``-gate_sigma`` of its noise), an
+   invalid load, a stuck sensor;
+4. adds a good sample to the block being averaged (its torque, load, each
+   sample's unbiased ``e^(-C3 S)`` and its variance); a fault ends the block;
+5. when the block spans ``torque_block_s``, fits it (:func:`fold_block`): the
+   gross traction ratio ``y = (T - J domega/dt) / (r W) - C4`` (eq. 16 and 3, the
+   wheel's mean acceleration from its speed across the block) against the
+   regressor ``g(S)`` scaled to the static load, ``y = A rho g(S)``; a block whose
+   slip noise swamps g (``slip_below_noise``) or whose slip moved
+   (``slip_changing``) only waits; the others enter a scalar Kalman filter of A on
+   a random walk (:func:`fold_torque`) with the outlier test and change detection;
+6. maps A to ln RCI at the static load (eq. 3 inverted, capped at ``bn_max``,
+   eq. 2): the interval of A, widened by ``torque_amplitude_discrepancy``, maps
+   through the same monotone inversion to sigmas below and above the estimate
+   (:func:`amplitude_interval`). The estimate is held while A's signal-to-noise
+   ratio is below ``min_snr``.
 
 ``model_mismatch`` is raised when the innovation scale (the mean normalised
 squared innovation, 1 when the residuals are the noise the step expects) exceeds
-``torque_mismatch_scale``: the points do not lie on the gross-traction curve of
-eq. 3, whatever the soil.
+``torque_mismatch_scale``, or when the amplitude lies beyond C1 by more than its
+interval: the points do not lie on the gross-traction curve of eq. 3.
 """
 
 from __future__ import annotations
