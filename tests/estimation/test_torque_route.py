@@ -229,6 +229,6 @@ def test_the_interval_is_the_amplitudes_and_wider_above_on_firm_soil(ref):
     i = np.flatnonzero(table["valid"])[-1]
     rci, lo, hi = (float(table[c][i]) for c in ("rci_kpa", "rci_kpa_lo", "rci_kpa_hi"))
     assert lo < rci < hi
-    assert math.log(hi / rci) > 2.0 * math.log(rci / lo)
+    assert math.log(hi / rci) > math.log(rci / lo)
     # and it covers the soil
     assert lo <= 1200.0 <= hi

@@ -235,18 +235,14 @@ class EstimatorConfig:
         Kalman filter of A; its forgetting is what the data do not replace, so a
         cruise that says little keeps what an acceleration said).
     torque_slip_snr
-        The torque route uses a sample where the slip noise in the slip shape
+        The torque route uses a block where the slip noise in the slip shape
         g(S) of eq. 3 is at most 1/k of g (k this; g as the torque predicts it):
         where the slip is within its noise (a cruise on firm soil) the
         errors-in-variables correction depends on a noise level known only
-        roughly, and a 50 % error in it biases A by about ``(1/k)^2 / 2``.
-    torque_block_s
-        The torque route averages its samples over blocks this long [s] before it
-        fits them (the torque, the speeds, the load; the wheel's acceleration is
-        its speed's difference across the block): the noise of a slip computed
-        from the speeds falls as one over the square root of the samples, and with
-        it the errors-in-variables correction, while a soil does not change in a
-        tenth of a second. The estimate moves once a block.
+        roughly, and a 50 % error in it biases A by about ``(1/k)^2 / 2`` (1.4 %
+        at k = 6). Chosen on the route suite (``terratrac.reproduce.routes``, 10
+        seeds): k = 4, 6, 8 gave mu_p errors of 3.97, 1.76, 1.65 % on firm soil
+        and 2.35, 2.28, 2.26 % on sand with the torque route alone.
     torque_steady_slip
         The torque route leaves out a block whose mean slip moved from the last
         block's by more than this fraction (and by more than four standard
@@ -266,9 +262,11 @@ class EstimatorConfig:
         of eq. 3, it widens ln RCI by ``d ln Bn / d ln A`` times itself (1.7 at
         Bn = 10, 6 at Bn = 30, thousands at Bn = 100, where the amplitude has
         saturated and the route knows little of the soil: the fusion then rests
-        on the sinkage route). 0.02: the scatter of eq. 3 about one tire is surely
-        not smaller; the torque suite's coverage on sand and firm soil says it
-        is not much larger.
+        on the sinkage route). Calibrated on the route suite
+        (``terratrac.reproduce.routes``, 10 seeds, torque route alone) as the
+        smallest value whose intervals cover >= 90 % on sand, firm soil and
+        grass: 0.005, 0.01, 0.015 gave 88.5/91.6/87.5, 94.7/96.2/90.4 and
+        97.0/97.9/92.9 %.
     torque_max_mobility_number
         The torque route's Bn cap [-]: where the gross traction has saturated
         (``A = C1 (1 - e^{-C2 Bn})`` within ``C1 e^{-20}`` of C1 with the bias-ply
@@ -328,11 +326,11 @@ class EstimatorConfig:
     rest_max_accel_mps2: Annotated[float, Positive, Unit("m/s^2")] = 5.0
     torque_noise_nm: Annotated[float, Positive, Unit("N m")] = 2.0
     torque_walk_per_sqrt_s: Annotated[float, Positive, Unit("1/sqrt(s)")] = 0.02
-    torque_slip_snr: Annotated[float, Positive, Unit("-")] = 4.0
+    torque_slip_snr: Annotated[float, Positive, Unit("-")] = 6.0
     torque_block_s: Annotated[float, NonNegative, Unit("s")] = 0.1
     torque_steady_slip: Annotated[float, NonNegative, Unit("-")] = 0.1
     torque_min_speed_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.5
-    torque_amplitude_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.02
+    torque_amplitude_discrepancy: Annotated[float, NonNegative, Unit("-")] = 0.01
     torque_max_mobility_number: Annotated[float, Positive, Unit("-")] = 200.0
     torque_mismatch_scale: Annotated[float, Positive, Unit("-")] = 4.0
     route_mismatch_sigma: Annotated[float, Positive, Unit("-")] = 4.0

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -98,6 +98,9 @@ __all__ = [
 
 SIMULANTS_FILE = "soil_simulants.csv"
 """The soils' table beside the experiments (used only to describe the soil)."""
+RIG_SLIP_SNR = 4.0
+"""The torque route's slip margin k on a rig's points (its slip is a set point)."""
+
 SAMPLE_PERIOD_S = 0.1
 """Time between the points fed to the estimator [s]: below its ``gap_reset_s`` (0.5 s)."""
 _WHEELS = 4
@@ -422,21 +425,25 @@ def torque_route_config(test: WheelTest) -> EstimatorConfig:
         The defaults, with the noise taken as configured (``learn_noise=False``: the
         points are steady runs, not a time series, so their differences say nothing
         about the noise), ``torque_noise_nm`` :data:`DIGITISED_TORQUE_REL` times the
-        test's largest torque (the default where the test reports none), and no
-        steady-slip test (``torque_steady_slip`` 0: every point is a steady
-        run at its slip, the jump between them is not a transient).
+        test's largest torque (the default where the test reports none); neither
+        blocks nor the steady-slip test (``torque_block_s`` and ``torque_steady_slip``
+        0: every point is a steady run at its slip, fitted alone; the jump between
+        two is not a transient); and ``torque_slip_snr`` :data:`RIG_SLIP_SNR` (a rig's
+        slip is a set point of its carriage, not eq. 1 of noisy speeds: a drive's
+        margin of 6 would leave a soft soil's three points at S <= 0.3 too few to
+        warm up).
     """
     torque = test.torque_nm[np.isfinite(test.torque_nm)]
     largest = float(np.max(np.abs(torque))) if torque.size else 0.0
-    steady = 0.0
+    config = EstimatorConfig(
+        learn_noise=False,
+        torque_steady_slip=0.0,
+        torque_block_s=0.0,
+        torque_slip_snr=RIG_SLIP_SNR,
+    )
     if largest > 0.0:
-        return EstimatorConfig(
-            learn_noise=False,
-            torque_noise_nm=DIGITISED_TORQUE_REL * largest,
-            torque_steady_slip=steady,
-            torque_block_s=0.0,
-        )
-    return EstimatorConfig(learn_noise=False, torque_steady_slip=steady, torque_block_s=0.0)
+        config = replace(config, torque_noise_nm=DIGITISED_TORQUE_REL * largest)
+    return config
 
 
 def torque_route_table(test: WheelTest) -> EstimateTable:
