@@ -440,6 +440,25 @@ ESTIMATOR_FLAGS = FlagTable(
             "passes N of eq. 8 under the logged wheel (2: a rear wheel in the front's rut)",
         ),
         Flag(
+            "--rear-passes",
+            "rear_passes",
+            field_number(CONFIG, "rear_passes"),
+            "passes N of eq. 8 under the rear wheels of a four-wheel log "
+            "(2: their laser reads from the undisturbed surface in the front wheels' ruts)",
+        ),
+        Flag(
+            "--torque-noise-nm",
+            "torque_noise_nm",
+            field_number(CONFIG, "torque_noise_nm"),
+            "std of a wheel-torque reading [N m] (the torque route's prior)",
+        ),
+        Flag(
+            "--torque-amplitude-discrepancy",
+            "torque_amplitude_discrepancy",
+            field_number(CONFIG, "torque_amplitude_discrepancy"),
+            "relative std of eq. 3's traction amplitude that the torque route cannot tell [-]",
+        ),
+        Flag(
             "--gap-reset-s",
             "gap_reset_s",
             field_number(CONFIG, "gap_reset_s"),

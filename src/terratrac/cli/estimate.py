@@ -33,7 +33,10 @@ EXAMPLE = (
     "--map wheel_speed=/joint_states:front_left_wheel --map sinkage=/laser "
     "--sinkage-offset-m 0.35 --out est.parquet\n"
     "  terratrac estimate rear_wheel.csv --passes 2 --zero-slip-sinkage-sd-m 0.0001 --json\n"
-    "  terratrac estimate run.csv --paper-mode --json"
+    "  terratrac estimate run.csv --paper-mode --json\n"
+    "  terratrac estimate four_wheels.csv --out est.csv --json   # wheel_torque_nm_fl, ... \n"
+    "  terratrac estimate run_bag/ --map body_speed=/odom "
+    "--map wheels=/joint_states:fl_joint,fr_joint,rl_joint,rr_joint --out est.parquet"
 )
 
 _OFFSET_M = number("a finite number", lambda _value: True)
