@@ -767,148 +767,10 @@ class OnlineEstimator:
         cols["reason"] = _REASON_OBJECTS[code]
         return EstimateTable(cols, reason_code=code)
 
-    def advance_many(
-        self,
-        time_s: ArrayLike,
-        sinkage_m: ArrayLike,
-        *,
-        body_speed_mps: ArrayLike | None = None,
-        wheel_speed_radps: ArrayLike | None = None,
-        slip: ArrayLike | None = None,
-        wheel_load_kn: ArrayLike | None = None,
-    ) -> RouteRecursion:
-        """Run the recursion of :meth:`update_many` over a chunk, without its output stage.
-
-        What fusing several wheels and routes needs (:mod:`terratrac.estimation.drive`):
-        the held ln RCI and its sigma per sample, and the flags.
-
-        Parameters
-        ----------
-        time_s, sinkage_m, body_speed_mps, wheel_speed_radps, slip, wheel_load_kn
-            As :meth:`update_many`.
-
-        Returns
-        -------
-        RouteRecursion
-            The raw output record and the flags; ``.table(...)`` would give
-            :meth:`update_many`'s table.
-        """
-        t = _column(time_s, None, "time_s")
-        n = t.size
-        z = _column(sinkage_m, n, "sinkage_m")
-        v = _column(body_speed_mps, n, "body_speed_mps")
-        mode = 0
-        om = s = w = _NOT_GIVEN
-        if slip is None:
-            om = _column(wheel_speed_radps, n, "wheel_speed_radps")
-        else:
-            s = _column(slip, n, "slip")
-            mode = _step.SLIP_GIVEN
-        if wheel_load_kn is not None:
-            w = _column(wheel_load_kn, n, "wheel_load_kn")
-            mode |= _step.LOAD_GIVEN
-        rec = RouteRecursion.empty(n)
-        _step.run_kernel()(
-            t,
-            z,
-            v,
-            om,
-            s,
-            w,
-            mode,
-            self._state,
-            self._settings,
-            rec.out,
-            rec.valid,
-            rec.used,
-            rec.code,
-            rec.mismatch,
-        )
-        return rec
-
     @property
     def output_stage(self) -> tuple[FloatArray, _step.PeakFunction, _step.PeakFunction]:
         """The settings record and the peak and braking faces :func:`_step.emit_many` takes."""
         return self._settings, self._peak, self._braking
-
-
-class RouteRecursion:
-    """The recursion half of a route over a chunk: the raw output record and the flags.
-
-    Attributes
-    ----------
-    out
-        Shape ``(22, n)``: the output record as :func:`terratrac.estimation._step.run`
-        leaves it (held ln RCI in the ``rci_kpa`` row, its sigma in ``rci_kpa_lo``'s,
-        the sample's load in ``mobility_number``'s).
-    valid, used, mismatch
-        Flags per sample.
-    code
-        Reason codes (int8, indices into :data:`REASONS`).
-    """
-
-    __slots__ = ("code", "mismatch", "out", "used", "valid")
-
-    def __init__(
-        self,
-        out: FloatArray,
-        valid: np.ndarray,
-        used: np.ndarray,
-        code: np.ndarray,
-        mismatch: np.ndarray,
-    ) -> None:
-        self.out = out
-        self.valid = valid
-        self.used = used
-        self.code = code
-        self.mismatch = mismatch
-
-    @classmethod
-    def empty(cls, n: int) -> RouteRecursion:
-        """Return buffers for ``n`` samples."""
-        return cls(
-            np.empty((_step.N_OUTPUTS, n)),
-            np.empty(n, dtype=bool),
-            np.empty(n, dtype=bool),
-            np.empty(n, dtype=np.int8),
-            np.empty(n, dtype=bool),
-        )
-
-    @property
-    def ln_rci(self) -> FloatArray:
-        """The held ln RCI per sample (NaN before the first estimate)."""
-        row: FloatArray = self.out[_step.O_RCI]
-        return row
-
-    @property
-    def sigma(self) -> FloatArray:
-        """The output's sigma of ln RCI per sample."""
-        row: FloatArray = self.out[_step.O_RCI_LO]
-        return row
-
-    @property
-    def sigma_upper(self) -> FloatArray:
-        """The output's sigma of ln RCI above the estimate (the torque route's is wider)."""
-        row: FloatArray = self.out[_step.O_MU]
-        return row
-
-    @property
-    def sigma_statistical(self) -> FloatArray:
-        """The filter's own part of the sigma (without the discrepancies the data cannot remove)."""
-        row: FloatArray = self.out[_step.O_RCI_HI]
-        return row
-
-    def table(
-        self, out_settings: FloatArray, peak: _step.PeakFunction, braking: _step.PeakFunction
-    ) -> EstimateTable:
-        """Run the output stage over the record and return the estimate table (consumes it)."""
-        _step.emit_many(out_settings, peak, braking, self.out, self.valid)
-        cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, self.out, strict=True))
-        cols["valid"] = self.valid
-        cols["used"] = self.used
-        cols["model_mismatch"] = self.mismatch
-        cols["reason"] = _REASON_OBJECTS[self.code]
-        return EstimateTable(cols, reason_code=self.code)
 
 
 PIPELINE_BLOCK = 65536
@@ -1159,7 +1021,6 @@ __all__ = [
     "EstimateTable",
     "EstimatorConfig",
     "OnlineEstimator",
-    "RouteRecursion",
     "estimate_batch",
     "mismatch_reason",
     "route_mismatch_reason",

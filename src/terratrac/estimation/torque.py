@@ -39,11 +39,12 @@ from terratrac.estimation import _step
 from terratrac.estimation import _torque_step as ts
 from terratrac.estimation._step import REASONS
 from terratrac.estimation.estimator import (
+    _FLOAT_COLUMNS,
     _NOT_GIVEN,
+    _REASON_OBJECTS,
     Estimate,
     EstimateTable,
     EstimatorConfig,
-    RouteRecursion,
     _column,
     _new_estimate,
     _settings,
@@ -165,7 +166,7 @@ class TorqueEstimator:
         slip: ArrayLike | None = None,
         wheel_load_kn: ArrayLike | None = None,
     ) -> RouteRecursion:
-        """Run the recursion over a chunk without the output stage (what fusion needs).
+        """Run the recursion over a chunk without the output stage.
 
         Parameters
         ----------
@@ -251,6 +252,61 @@ class TorqueEstimator:
             wheel_load_kn=wheel_load_kn,
         )
         return rec.table(self._out_settings, self._peak, self._braking)
+
+
+class RouteRecursion:
+    """The recursion half of a route over a chunk: the raw output record and the flags.
+
+    Attributes
+    ----------
+    out
+        Shape ``(22, n)``: the output record as :func:`terratrac.estimation._step.run`
+        leaves it (held ln RCI in the ``rci_kpa`` row, its sigma in ``rci_kpa_lo``'s,
+        the sample's load in ``mobility_number``'s).
+    valid, used, mismatch
+        Flags per sample.
+    code
+        Reason codes (int8, indices into :data:`REASONS`).
+    """
+
+    __slots__ = ("code", "mismatch", "out", "used", "valid")
+
+    def __init__(
+        self,
+        out: FloatArray,
+        valid: np.ndarray,
+        used: np.ndarray,
+        code: np.ndarray,
+        mismatch: np.ndarray,
+    ) -> None:
+        self.out = out
+        self.valid = valid
+        self.used = used
+        self.code = code
+        self.mismatch = mismatch
+
+    @classmethod
+    def empty(cls, n: int) -> RouteRecursion:
+        """Return buffers for ``n`` samples."""
+        return cls(
+            np.empty((_step.N_OUTPUTS, n)),
+            np.empty(n, dtype=bool),
+            np.empty(n, dtype=bool),
+            np.empty(n, dtype=np.int8),
+            np.empty(n, dtype=bool),
+        )
+
+    def table(
+        self, out_settings: FloatArray, peak: _step.PeakFunction, braking: _step.PeakFunction
+    ) -> EstimateTable:
+        """Run the output stage over the record and return the estimate table (consumes it)."""
+        _step.emit_many(out_settings, peak, braking, self.out, self.valid)
+        cols: dict[str, np.ndarray] = dict(zip(_FLOAT_COLUMNS, self.out, strict=True))
+        cols["valid"] = self.valid
+        cols["used"] = self.used
+        cols["model_mismatch"] = self.mismatch
+        cols["reason"] = _REASON_OBJECTS[self.code]
+        return EstimateTable(cols, reason_code=self.code)
 
 
 def _mode(
