@@ -507,10 +507,18 @@ class DriveEstimator:
         cols["route_gap"] = rec[_ds.R_GAP].copy()
         if not self.one_wheel:
             labels = np.asarray([*REASONS, "not_logged"], dtype=object)
+            done: list[tuple[FloatArray, dict[str, np.ndarray]]] = []
             for k, position in enumerate(WHEEL_POSITIONS):
                 load = rec[_ds.R_LOAD + k]
-                wheel = self._emit(t, rec, valid, load, first=False)
-                wheel["load_kn"] = load.copy()
+                # the left and right wheels of an axle often share a load (eq. 12-13):
+                # their envelopes are the same arrays, computed once
+                same = next((w for seen, w in done if np.array_equal(seen, load)), None)
+                if same is None:
+                    wheel = self._emit(t, rec, valid, load, first=False)
+                    wheel["load_kn"] = load.copy()
+                    done.append((load, wheel))
+                else:  # copies, so that no two columns are one array
+                    wheel = {q: v.copy() for q, v in same.items()}
                 for q in WHEEL_OUTPUTS:
                     cols[wheel_output_column(q, position)] = wheel[q]
                 cols[f"valid_{position}"] = rec[_ds.R_WVALID + k] > 0.0
