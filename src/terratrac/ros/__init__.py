@@ -1,0 +1,9 @@
+"""ROS 2 faces of terratrac: ``terratrac replay`` and ``terratrac node`` (the ``ros`` extra).
+
+Layer 4 (a face, like :mod:`terratrac.io`). Importing this package imports no
+rclpy: every module loads it lazily through :func:`terratrac.ros._graph.require_rclpy`,
+so the core package and its other commands work without the extra
+(``pip install 'terratrac[ros]'``).
+"""
+
+from __future__ import annotations
