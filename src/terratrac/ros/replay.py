@@ -297,10 +297,10 @@ def replay_bag(
         mapping = inspect_bag(bag).suggested_mapping
     else:
         source, mapping = "topic map", topics
-    with ros_session(ros_args) as session:
-        reader = _open_any_reader(bag)
-        try:
-            replayed = _mapped_topics(reader, mapping, source, str(bag))
+    reader = _open_any_reader(bag)  # bad input is refused before ROS starts
+    try:
+        replayed = _mapped_topics(reader, mapping, source, str(bag))
+        with ros_session(ros_args) as session:
             node = session.node(NODE_NAME)
             publishers: dict[str, Publisher[Any]] = {
                 topic: node.create_publisher(message_class(msgtype), topic, replay_qos())
@@ -333,8 +333,8 @@ def replay_bag(
                 counts[connection.topic] += 1
             _wait_acked(session, publishers)
             duration_s = time.monotonic() - start
-        finally:
-            reader.close()
+    finally:
+        reader.close()
     return ReplayResult(
         bag=str(bag),
         rate=float(rate),

@@ -1,0 +1,88 @@
+"""Helpers of the ROS 2 graph tests: the recorder subprocess and the replay subprocess."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).parent
+RECORDER = HERE / "recorder.py"
+#: Longest wait [s] for a child's start-up (rclpy import, DDS discovery) on a loaded 2-core box.
+STARTUP_TIMEOUT_S = 30.0
+
+
+class Recorder:
+    """A running ``recorder.py`` subprocess: subscribes, then writes what it got to JSON."""
+
+    def __init__(
+        self,
+        env: dict[str, str],
+        out: Path,
+        topics: Sequence[str],
+        *,
+        expect: int,
+        timeout_s: float = 60.0,
+    ) -> None:
+        self.out = out
+        options = ["--expect", str(expect), "--timeout", str(timeout_s)]
+        self.proc = subprocess.Popen(
+            [sys.executable, str(RECORDER), str(out), *topics, *options],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+
+    def wait_ready(self) -> None:
+        """Block until the recorder's subscriptions exist (it prints ``ready``)."""
+        assert self.proc.stdout is not None
+        line = self.proc.stdout.readline()
+        assert line.strip() == "ready", (line, self.proc.stderr.read() if self.proc.stderr else "")
+
+    def result(self, timeout_s: float = 60.0) -> list[dict[str, object]]:
+        """Wait for the recorder to finish and return the messages it got."""
+        self.proc.wait(timeout=timeout_s)
+        err = self.proc.stderr.read() if self.proc.stderr else ""
+        assert self.proc.returncode == 0, err
+        rows: list[dict[str, object]] = json.loads(self.out.read_text())
+        return rows
+
+    def stop(self) -> None:
+        """End the recorder if it still runs (its own process id only)."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+def replay_process(env: dict[str, str], *args: object, cwd: Path) -> subprocess.Popen[str]:
+    """Start ``python -m terratrac replay ARGS`` as a subprocess of the test."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "terratrac", "replay", *(str(a) for a in args)],
+        env=env,
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def finish(proc: subprocess.Popen[str], timeout_s: float = 60.0) -> tuple[int, str, str, float]:
+    """Wait for a process; return its exit code, stdout, stderr and the wait [s]."""
+    start = time.monotonic()
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail(f"process did not end within {timeout_s} s: {err}")
+    return proc.returncode, out, err, time.monotonic() - start

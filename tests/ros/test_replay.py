@@ -1,0 +1,266 @@
+"""``terratrac replay`` in a real ROS 2 graph: every message, its stamp and values, its pace.
+
+A bag is written with rosbags (the io tests' writers), ``terratrac replay``
+runs as a subprocess, and ``recorder.py`` (another subprocess) writes what it
+received. The expected values come from the messages written to the bag, not
+from the replay's code.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from io_bag_helpers import (
+    TYPESTORE,
+    float64,
+    header,
+    joint_state_efforts,
+    odometry,
+    range_msg,
+)
+from ros_helpers import STARTUP_TIMEOUT_S, finish, replay_process
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from cli_helpers import run_cli
+
+HUMBLE = get_typestore(Stores.ROS2_HUMBLE)
+START_NS = 1_765_000_000_000_000_000
+JOINTS = ["fl_wheel", "fr_wheel", "rl_wheel", "rr_wheel"]
+MAP = [
+    "--map", "body_speed=/odom",
+    "--map", "wheels=/joint_states:" + ",".join(JOINTS),
+    "--map", "sinkage_fl=/sinkage",
+    "--map", "load_fl=/wheel_load",
+]  # fmt: skip
+RECORDED = [
+    "nav_msgs/msg/Odometry=/odom",
+    "sensor_msgs/msg/JointState=/joint_states",
+    "sensor_msgs/msg/Range=/sinkage",
+    "std_msgs/msg/Float64=/wheel_load",
+]
+
+
+def humble_range(stamp_ns: int, value: float) -> Any:
+    """A sensor_msgs/Range as Humble defines it: no ``variance`` field."""
+    return HUMBLE.types["sensor_msgs/msg/Range"](
+        header=HUMBLE.types["std_msgs/msg/Header"](
+            stamp=HUMBLE.types["builtin_interfaces/msg/Time"](
+                sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000
+            ),
+            frame_id="laser",
+        ),
+        radiation_type=1,
+        field_of_view=0.01,
+        min_range=0.0,
+        max_range=1.0,
+        range=value,
+    )
+
+
+def speed(i: int) -> float:
+    return 0.5 + 1e-3 * i
+
+
+def wheel_speeds(i: int) -> list[float]:
+    return [1.5 + 1e-4 * i + 0.1 * k for k in range(4)]
+
+
+def torques(i: int) -> list[float]:
+    return [20.0 + 1e-3 * i - k for k in range(4)]
+
+
+def sinkage(i: int) -> float:
+    return 0.01 + 1e-5 * i
+
+
+def load(i: int) -> float:
+    return 2.45 + 1e-4 * i
+
+
+def write_drive_bag(path: Path, n: int, period_ns: int, *, humble_range_msgs: bool) -> Path:
+    """Four topics, ``n`` samples each, every value distinct; the Range in Humble's type.
+
+    Also a topic that is not mapped (``/camera_info``-like Float64 ``/unmapped``),
+    which the replay must not publish.
+    """
+    range_store = HUMBLE if humble_range_msgs else TYPESTORE
+    with Writer(path, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
+        odom = writer.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=TYPESTORE)
+        joints = writer.add_connection(
+            "/joint_states", "sensor_msgs/msg/JointState", typestore=TYPESTORE
+        )
+        sink = writer.add_connection("/sinkage", "sensor_msgs/msg/Range", typestore=range_store)
+        wload = writer.add_connection("/wheel_load", "std_msgs/msg/Float64", typestore=TYPESTORE)
+        other = writer.add_connection("/unmapped", "std_msgs/msg/Float64", typestore=TYPESTORE)
+        for i in range(n):
+            t = START_NS + i * period_ns
+            rng = humble_range(t, sinkage(i)) if humble_range_msgs else range_msg(t, sinkage(i))
+            for connection, msgtype, msg, store in (
+                (odom, "nav_msgs/msg/Odometry", odometry(t, speed(i)), TYPESTORE),
+                (
+                    joints,
+                    "sensor_msgs/msg/JointState",
+                    joint_state_efforts(t, JOINTS, wheel_speeds(i), torques(i)),
+                    TYPESTORE,
+                ),
+                (sink, "sensor_msgs/msg/Range", rng, range_store),
+                (wload, "std_msgs/msg/Float64", float64(load(i)), TYPESTORE),
+                (other, "std_msgs/msg/Float64", float64(-1.0), TYPESTORE),
+            ):
+                writer.write(connection, t, store.serialize_cdr(msg, msgtype))
+    return path
+
+
+def by_topic(rows: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    out: dict[str, list[dict[str, Any]]] = {}
+    for row in rows:
+        out.setdefault(row["topic"], []).append(row)
+    return out
+
+
+def test_rate_0_delivers_every_message_with_its_stamp_and_values(
+    tmp_path: Path, recorder: Any, ros_env: dict[str, str]
+) -> None:
+    n = 300  # 4 mapped topics: 1,200 messages
+    bag = write_drive_bag(tmp_path / "bag", n, 10_000_000, humble_range_msgs=True)
+    rec = recorder(RECORDED, expect=4 * n)
+    rec.wait_ready()
+    proc = replay_process(ros_env, bag, *MAP, "--rate", "0", "--wait-for-subscribers", "1",
+                          "--json", cwd=tmp_path)  # fmt: skip
+    code, out, err, _ = finish(proc)
+    assert code == 0, err
+    rows = rec.result()
+    import json
+
+    summary = json.loads(out)
+    assert summary["published"] == 4 * n
+    assert "/unmapped" not in summary["messages"]
+    topics = by_topic(rows)
+    assert Counter({t: len(r) for t, r in topics.items()}) == Counter(
+        {"/odom": n, "/joint_states": n, "/sinkage": n, "/wheel_load": n}
+    )  # none lost, none twice, nothing unmapped
+    stamps = [START_NS + i * 10_000_000 for i in range(n)]
+    # a reliable writer delivers in order: message i of each topic is sample i
+    for topic in ("/odom", "/joint_states", "/sinkage"):
+        assert [r["stamp_ns"] for r in topics[topic]] == stamps, topic
+    # float64 fields exactly; Range.range is float32 in both releases
+    assert [r["speed"] for r in topics["/odom"]] == [speed(i) for i in range(n)]
+    assert [r["name"] for r in topics["/joint_states"]] == [JOINTS] * n
+    assert [r["velocity"] for r in topics["/joint_states"]] == [wheel_speeds(i) for i in range(n)]
+    assert [r["effort"] for r in topics["/joint_states"]] == [torques(i) for i in range(n)]
+    expected_range = np.float32([sinkage(i) for i in range(n)]).astype(float).tolist()
+    assert [r["range"] for r in topics["/sinkage"]] == expected_range
+    # Humble's Range has no variance: Kilted's "unknown", 0.0
+    assert {r["variance"] for r in topics["/sinkage"]} == {0.0}
+    assert {r["frame_id"] for r in topics["/sinkage"]} == {"laser"}
+    assert [r["data"] for r in topics["/wheel_load"]] == [load(i) for i in range(n)]
+
+
+@pytest.mark.parametrize("rate", [1.0, 2.0])
+def test_rate_keeps_the_recorded_pace(
+    tmp_path: Path, recorder: Any, ros_env: dict[str, str], rate: float
+) -> None:
+    n, period_ns = 41, 50_000_000  # 2.0 s of bag at 20 Hz
+    bag = write_drive_bag(tmp_path / "bag", n, period_ns, humble_range_msgs=False)
+    rec = recorder(RECORDED, expect=4 * n)  # the replay waits for readers of every topic
+    rec.wait_ready()
+    proc = replay_process(ros_env, bag, *MAP, "--rate", rate, "--wait-for-subscribers", "1",
+                          cwd=tmp_path)  # fmt: skip
+    code, _, err, _ = finish(proc)
+    assert code == 0, err
+    rows = by_topic(rec.result())["/wheel_load"]
+    assert [r["data"] for r in rows] == [load(i) for i in range(n)]
+    arrival_s = np.array([r["wall_s"] for r in rows]) - rows[0]["wall_s"]
+    due_s = np.arange(n) * period_ns / 1e9 / rate
+    # Tolerance: each message is published when its time is due (the wait ends within one
+    # scheduler tick, ~1 ms) and arrives after the middleware's one-way latency (measured
+    # for issue 12: p99 <= 2.4 ms for a round trip); on a 2-core machine shared by other
+    # processes a wake-up can be late by a time slice or two (~10-20 ms), and the first
+    # publication of each publisher has a one-time cost (~30 ms measured), so the offset is
+    # the median one and every message must arrive within 50 ms of its due time after it.
+    # A wrong pace fails by far more: at rate 2 instead of 1 the last message is 1 s early.
+    deviation_s = arrival_s - due_s - np.median(arrival_s - due_s)
+    assert np.abs(deviation_s).max() <= 0.050, deviation_s
+
+
+def test_sigterm_during_start_up_exits_promptly(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    bag = write_drive_bag(tmp_path / "bag", 20, 10_000_000, humble_range_msgs=False)
+    for delay_s in (0.3, 0.8, 1.5):  # Python start-up, rclpy import and init, DDS start
+        proc = replay_process(ros_env, bag, *MAP, "--wait-for-subscribers", "3", cwd=tmp_path)
+        time.sleep(delay_s)
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        code, _, err, _ = finish(proc, timeout_s=STARTUP_TIMEOUT_S)
+        took_s = time.monotonic() - sent
+        # 143 once our handler is installed; killed by the signal (-15) before that
+        assert code in (143, -signal.SIGTERM), (code, err)
+        assert "Traceback" not in err
+        # one spin period (50 ms) plus rclpy's shutdown and the interpreter's exit
+        assert took_s < 3.0, took_s
+
+
+def test_sigint_while_waiting_for_subscribers_exits_130(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    bag = write_drive_bag(tmp_path / "bag", 20, 10_000_000, humble_range_msgs=False)
+    proc = replay_process(ros_env, bag, *MAP, "--wait-for-subscribers", "3", cwd=tmp_path)
+    time.sleep(4.0)  # well into the wait: no test subscribes
+    proc.send_signal(signal.SIGINT)
+    code, _, err, took_s = finish(proc, timeout_s=STARTUP_TIMEOUT_S)
+    assert code == 130, err
+    assert err.strip() == "terratrac: interrupted"
+    assert took_s < 3.0
+
+
+def test_bad_input_is_one_line_exit_2(tmp_path: Path, capsys: Any) -> None:
+    bag = write_drive_bag(tmp_path / "bag", 5, 10_000_000, humble_range_msgs=False)
+    missing = run_cli(capsys, "replay", tmp_path / "nope", *MAP)
+    assert missing.code == 2
+    assert len(missing.err_lines) == 1
+    assert "bag not found" in missing.err
+    unknown = run_cli(capsys, "replay", bag, "--map", "sinkage=/laser", "--map", "slip=/slip")
+    assert unknown.code == 2
+    assert len(unknown.err_lines) == 1
+    assert "no topic '/laser'" in unknown.err
+    assert "/wheel_load [std_msgs/msg/Float64]" in unknown.err  # the bag's topics are listed
+    wrong = run_cli(capsys, "replay", bag, "--map", "sinkage=/odom", "--map", "slip=/wheel_load")
+    assert wrong.code == 2
+    assert "nav_msgs/msg/Odometry, not supported for sinkage" in wrong.err
+    rate = run_cli(capsys, "replay", bag, *MAP, "--rate", "-1")
+    assert rate.code == 2
+    assert "--rate" in rate.err
+
+
+def test_header_stamps_survive_conversion() -> None:
+    """The conversion keeps every nanosecond of a stamp (a round trip, no graph)."""
+    from terratrac.ros.replay import REPLAYED_TYPES
+
+    for stamp in (0, 1, 999_999_999, START_NS + 123_456_789):
+        converted = REPLAYED_TYPES["std_msgs/msg/Float64"]  # no header: data only
+        assert converted(float64(1.25)).data == 1.25
+        odom = REPLAYED_TYPES["nav_msgs/msg/Odometry"](odometry(stamp, 0.75))
+        assert odom.header.stamp.sec * 1_000_000_000 + odom.header.stamp.nanosec == stamp
+        assert odom.twist.twist.linear.x == 0.75
+        assert header(stamp).stamp.nanosec == odom.header.stamp.nanosec
+
+
+def test_without_the_extra_the_error_is_one_line_naming_it(
+    tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sys
+
+    bag = write_drive_bag(tmp_path / "bag", 5, 10_000_000, humble_range_msgs=False)
+    monkeypatch.setitem(sys.modules, "rclpy", None)  # import rclpy now raises ImportError
+    result = run_cli(capsys, "replay", bag, *MAP)
+    assert result.code == 2
+    assert result.err_lines == [
+        "terratrac: error: ROS 2 (rclpy) is not installed (rclpy missing): "
+        "pip install 'terratrac[ros]'"
+    ]
