@@ -211,12 +211,29 @@ def test_sigint_while_waiting_for_subscribers_exits_130(
 ) -> None:
     bag = write_drive_bag(tmp_path / "bag", 20, 10_000_000, humble_range_msgs=False)
     proc = replay_process(ros_env, bag, *MAP, "--wait-for-subscribers", "3", cwd=tmp_path)
-    time.sleep(4.0)  # well into the wait: no test subscribes
+    time.sleep(4.0)  # well into the wait (past its 3 s notice): no test subscribes
     proc.send_signal(signal.SIGINT)
     code, _, err, took_s = finish(proc, timeout_s=STARTUP_TIMEOUT_S)
     assert code == 130, err
-    assert err.strip() == "terratrac: interrupted"
+    notice, stop = err.strip().splitlines()
+    assert notice == (
+        "terratrac: waiting for 3 subscriber(s) of the replay's QoS on "
+        "/odom, /joint_states, /sinkage, /wheel_load"
+    )
+    assert stop == "terratrac: interrupted"
     assert took_s < 3.0
+
+
+def test_sigterm_while_publishing_exits_143(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    bag = write_drive_bag(tmp_path / "bag", 1000, 10_000_000, humble_range_msgs=False)  # 10 s
+    proc = replay_process(ros_env, bag, *MAP, "--rate", "1", "--json", cwd=tmp_path)
+    time.sleep(4.0)  # start-up takes 1-3 s: publishing by now, 6 s of the bag still to go
+    proc.send_signal(signal.SIGTERM)
+    code, out, err, took_s = finish(proc, timeout_s=STARTUP_TIMEOUT_S)
+    assert code == 143, err
+    assert err.strip() == "terratrac: terminated"
+    assert out == ""  # no summary of a replay that did not finish
+    assert took_s < 3.0  # one spin period (50 ms), rclpy's shutdown and the exit
 
 
 def test_bad_input_is_one_line_exit_2(tmp_path: Path, capsys: Any) -> None:

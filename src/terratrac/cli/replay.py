@@ -61,6 +61,12 @@ def run(args: argparse.Namespace) -> int:
             topic_map_from_args(args),
             rate=args.rate,
             wait_for_subscribers=args.wait_for_subscribers,
+            on_waiting=lambda topics: print(
+                f"terratrac: waiting for {args.wait_for_subscribers} subscriber(s) of the "
+                f"replay's QoS on {', '.join(topics)}",
+                file=sys.stderr,
+                flush=True,
+            ),
         )
     except Interrupted as stop:
         print(f"terratrac: {stop}", file=sys.stderr)

@@ -62,10 +62,13 @@ from terratrac.ros._graph import (
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from rclpy.publisher import Publisher
 
-__all__ = ["NODE_NAME", "REPLAYED_TYPES", "ReplayResult", "replay_bag"]
+__all__ = ["NODE_NAME", "REPLAYED_TYPES", "WAIT_NOTICE_S", "ReplayResult", "replay_bag"]
 
 NODE_NAME = "terratrac_replay"
 """Name of the replay's node."""
+
+WAIT_NOTICE_S = 3.0
+"""Wait [s] for readers after which ``on_waiting`` is told (DDS discovery takes 0.2-3 s)."""
 
 _ACK_POLL_S = 0.05  # one wait_for_all_acked call: the signals are checked this often
 
@@ -249,6 +252,7 @@ def replay_bag(
     rate: float = 1.0,
     wait_for_subscribers: int = 0,
     ros_args: list[str] | None = None,
+    on_waiting: Callable[[list[str]], None] | None = None,
 ) -> ReplayResult:
     """Publish a bag's mapped topics into the ROS 2 graph, with their stamps and pace.
 
@@ -268,6 +272,10 @@ def replay_bag(
         what was published before).
     ros_args
         rclpy arguments (``["--ros-args", "-r", "__ns:=/robot"]``).
+    on_waiting
+        Called once, with the topics still short of readers, when the wait for
+        readers lasts longer than :data:`WAIT_NOTICE_S` (a reader of another
+        type or QoS never matches: the user should know what is awaited).
 
     Returns
     -------
@@ -306,11 +314,18 @@ def replay_bag(
                 topic: node.create_publisher(message_class(msgtype), topic, replay_qos())
                 for topic, msgtype in replayed.items()
             }
-            session.spin_until(
-                lambda: all(
-                    p.get_subscription_count() >= wait_for_subscribers for p in publishers.values()
-                )
-            )
+
+            def short() -> list[str]:
+                return [
+                    topic
+                    for topic, p in publishers.items()
+                    if p.get_subscription_count() < wait_for_subscribers
+                ]
+
+            if not session.spin_until(lambda: not short(), timeout_s=WAIT_NOTICE_S):
+                if on_waiting is not None:
+                    on_waiting(short())
+                session.spin_until(lambda: not short())
             subscribers = min((p.get_subscription_count() for p in publishers.values()), default=0)
             counts = dict.fromkeys(replayed, 0)
             connections = [c for c in reader.connections if c.topic in replayed]
