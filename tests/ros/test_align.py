@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "io"))  # the bag-writing helpers
-from io_bag_helpers import (  # noqa: E402
+from io_bag_helpers import (
     TYPESTORE,
     BagMessage,
     float64,
@@ -29,8 +29,8 @@ from io_bag_helpers import (  # noqa: E402
     write_bag,
 )
 
-from terratrac.io.bag import BagLogReader, parse_topic_map  # noqa: E402
-from terratrac.ros.align import CLOCK_JUMP_S, MAX_BUFFERED, OnlineAligner  # noqa: E402
+from terratrac.io.bag import BagLogReader, parse_topic_map
+from terratrac.ros.align import CLOCK_JUMP_S, MAX_BUFFERED, OnlineAligner
 
 TOL = 1e-12
 START_NS = 1_700_000_000_000_000_000
@@ -212,6 +212,6 @@ def test_memory_is_bounded() -> None:
         aligner.add("/slip", float64(0.1), START_NS + i * MS)
         if i % 10 == 0 and i < 1000:
             aligner.add("/s", float64(0.01), START_NS + i * MS)
-    buffered = aligner._others[0].stamps_ns  # noqa: SLF001 - the size is the point
+    buffered = aligner._others[0].stamps_ns
     assert len(buffered) <= MAX_BUFFERED
     assert CLOCK_JUMP_S > 0.2  # a jump is longer than any gap that is interpolated

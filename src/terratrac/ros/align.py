@@ -80,15 +80,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from terratrac.io.bag import (
-    _COLUMN_ORDER,  # noqa: PLC2701 - the offline reader's column order, shared on purpose
-    _RANGE,  # noqa: PLC2701
-    _TIMELINE_ORDER,  # noqa: PLC2701
+    _COLUMN_ORDER,
+    _RANGE,
+    _TIMELINE_ORDER,
     DEFAULT_MAX_GAP_S,
     TopicSpec,
-    _channels,  # noqa: PLC2701
-    _extractor,  # noqa: PLC2701
-    _split_input,  # noqa: PLC2701
-    _stamp_ns,  # noqa: PLC2701
+    _channels,
+    _extractor,
+    _split_input,
+    _stamp_ns,
 )
 
 __all__ = ["CLOCK_JUMP_S", "MAX_BUFFERED", "AlignedSample", "OnlineAligner"]
@@ -421,4 +421,3 @@ class OnlineAligner:
             _interpolate(t_s, (t_lo, t_hi), a, b)
             for a, b in zip(entry.values[lo], entry.values[hi], strict=True)
         )
-

@@ -1,0 +1,230 @@
+"""``terratrac node``: the live estimator on ROS 2 (``~/estimate``, ``~/wheel_torque_limit``).
+
+Every flag is also a ROS parameter of the node, named as the flag's
+attribute (``--slip-noise`` -> ``slip_noise``, ``--robot`` -> ``robot``) and
+``map.<input>`` for ``--map <input>=...``, so that ``--ros-args -p
+slip_noise:=0.01`` and ``--ros-args --params-file node.yaml`` work and ``ros2
+param get /terratrac slip_noise`` reads the value in use. A ROS parameter
+overrides the flag of the same name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from terratrac.cli._common import (
+    EXIT_OK,
+    Parser,
+    Subparsers,
+    add_command,
+    integer,
+    number,
+    preset_or_file,
+    print_result,
+)
+from terratrac.cli._options import (
+    ESTIMATOR_FLAGS,
+    ROBOT_FLAGS,
+    add_estimator_options,
+    add_robot_options,
+    add_topic_options,
+    estimator_config_from_args,
+    robot_from_args,
+    topic_map_from_args,
+)
+from terratrac.errors import ConfigError, InputError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.ros.node import NodeSettings
+
+NAME = "node"
+SUMMARY = "live estimator on ROS 2: publishes ~/estimate and ~/wheel_torque_limit per sample"
+EXAMPLE = (
+    "terratrac node --map sinkage=/sinkage_laser --map load=/wheel_load "
+    "--map body_speed=/ground_speed --map wheel_speed=/joint_states:front_left_wheel "
+    "--sinkage-offset-m 0.35\n"
+    "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
+    "--robot default --ros-args --params-file node.yaml"
+)
+
+_SWITCHES = ("fixed_noise", "paper_mode", "use_receive_time")
+"""Flags without a value (``store_true``): boolean ROS parameters."""
+
+
+def _node_flags() -> dict[str, Callable[[str], object]]:
+    """Parameter name -> the flag's parser, for every flag with a value."""
+    from terratrac.robot import preset_names
+
+    flags: dict[str, Callable[[str], object]] = {
+        f.dest: f.parse for f in (*ESTIMATOR_FLAGS.flags, *ROBOT_FLAGS.flags)
+    }
+    flags["robot"] = preset_or_file("robot", preset_names())
+    flags["tire"] = str
+    flags["topics"] = Path
+    flags["max_gap_s"] = _GAP_S
+    flags["sinkage_offset_m"] = _OFFSET_M
+    return flags
+
+
+_GAP_S = number("a positive number", lambda value: value > 0)
+_OFFSET_M = number("a finite number", lambda _value: True)
+
+
+def register(subparsers: Subparsers[Parser]) -> None:
+    """Add the ``node`` command."""
+    from terratrac.io.bag import DEFAULT_MAX_GAP_S
+
+    parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run)
+    add_topic_options(parser)
+    group = parser.add_argument_group("live alignment (as terratrac estimate aligns a bag)")
+    group.add_argument(
+        "--max-gap-s",
+        type=_GAP_S,
+        default=DEFAULT_MAX_GAP_S,
+        help="longest gap [s] in a stream across which it is interpolated",
+    )
+    group.add_argument(
+        "--sinkage-offset-m",
+        type=_OFFSET_M,
+        metavar="M",
+        help="sensor_msgs/Range sinkage: range over undisturbed ground [m], sinkage = M - range "
+        "(default: the range is read as the sinkage)",
+    )
+    group.add_argument(
+        "--use-receive-time",
+        action="store_true",
+        help="stamp every message with its receive time, ignoring header stamps",
+    )
+    group.add_argument(
+        "--max-samples",
+        type=integer(1),
+        help="stop after this many samples (default: run until SIGINT or SIGTERM)",
+    )
+    group.add_argument(
+        "--stats",
+        type=Path,
+        help="write the per-sample processing times (median, p99) there as JSON on exit",
+    )
+    add_estimator_options(parser)
+    add_robot_options(parser)
+    parser.add_argument(
+        "--ros-args",
+        nargs=argparse.REMAINDER,
+        default=None,
+        help="the rest goes to ROS (-p name:=value, --params-file FILE.yaml, -r remaps)",
+    )
+
+
+def apply_parameters(args: argparse.Namespace, parameters: Mapping[str, object]) -> None:
+    """Set the flags' attributes of ``args`` from ROS parameters (a parameter wins).
+
+    Parameters
+    ----------
+    args
+        The parsed flags (changed in place).
+    parameters
+        ROS parameter name -> value (``{"slip_noise": 0.01, "map.sinkage": "/s"}``).
+
+    Raises
+    ------
+    ConfigError
+        Keyed by the parameter: an unknown name (with the nearest one) or a
+        value its flag refuses.
+    """
+    from terratrac.config import did_you_mean
+
+    flags = _node_flags()
+    known = [*flags, *_SWITCHES, "map.<input>"]
+    mapping: dict[str, str] = {}
+    for item in args.map:
+        key, _, topic = item.partition("=")
+        mapping[key.strip()] = topic.strip()
+    for name, value in parameters.items():
+        if name.startswith("map."):
+            mapping[name.removeprefix("map.")] = str(value)
+        elif name in _SWITCHES:
+            if not isinstance(value, bool):
+                raise ConfigError(f"must be true or false, got {value!r}", key=name)
+            setattr(args, name, value)
+        elif name in flags:
+            try:
+                setattr(args, name, flags[name](str(value)))
+            except (argparse.ArgumentTypeError, ValueError) as err:
+                raise ConfigError(str(err), key=name) from None
+        else:
+            raise ConfigError(
+                f"unknown parameter{did_you_mean(name, known)}; the parameters are the "
+                "flags' names (terratrac node --help) and map.<input>",
+                key=name,
+            )
+    args.map = [f"{key}={topic}" for key, topic in mapping.items()]
+
+
+def parameters_of(args: argparse.Namespace, topic_map: Mapping[str, str]) -> dict[str, object]:
+    """Return the effective settings as ROS parameters (declared on the node for ``ros2 param``)."""
+    out: dict[str, object] = {}
+    for name in (*_node_flags(), *_SWITCHES):
+        value = getattr(args, name, None)
+        if isinstance(value, Path):
+            value = str(value)
+        if value is not None:
+            out[name] = value
+    out.update({f"map.{key}": topic for key, topic in topic_map.items()})
+    return out
+
+
+def node_settings(args: argparse.Namespace) -> NodeSettings:
+    """Return the :class:`~terratrac.ros.node.NodeSettings` of the flags.
+
+    Raises
+    ------
+    InputError
+        No topic map; a bad map, robot or estimator setting (naming the flag).
+    """
+    from terratrac.io.bag import load_topic_map, parse_topic_map
+    from terratrac.ros.node import NodeSettings
+
+    topics = topic_map_from_args(args)
+    if topics is None:
+        raise InputError(
+            "a live node needs a topic map: --map INPUT=TOPIC[:JOINT] ... or --topics FILE.toml "
+            "(terratrac inspect BAG suggests one from a recording)"
+        )
+    mapping = load_topic_map(topics) if isinstance(topics, Path) else dict(topics)
+    parse_topic_map(mapping, "--map")
+    return NodeSettings(
+        robot=robot_from_args(args),
+        config=estimator_config_from_args(args),
+        topic_map=mapping,
+        max_gap_s=args.max_gap_s,
+        sinkage_offset_m=args.sinkage_offset_m,
+        use_receive_time=args.use_receive_time,
+        parameters=parameters_of(args, mapping),  # type: ignore[arg-type]  # ROS values
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the node until SIGINT or SIGTERM (exit 130, 143) or ``--max-samples`` (exit 0)."""
+    from terratrac.ros._graph import Interrupted, ros_session
+    from terratrac.ros.node import run_node
+
+    node_settings(args)  # bad flags: exit 2 before ROS starts
+
+    def settings_from(parameters: Mapping[str, object]) -> NodeSettings:
+        apply_parameters(args, parameters)
+        return node_settings(args)
+
+    try:
+        with ros_session(args.ros_args) as session:
+            stats = run_node(
+                session, settings_from, stats_path=args.stats, max_samples=args.max_samples
+            )
+    except Interrupted as stop:
+        print(f"terratrac: {stop}", file=sys.stderr)
+        return stop.exit_code
+    print_result(stats.to_dict(), args.json)
+    return EXIT_OK

@@ -1,0 +1,621 @@
+"""``terratrac node``: the live estimator on ROS 2, publishing the traction envelope as it drives.
+
+The node subscribes to the robot's topics with the topic map of ``terratrac
+estimate`` on bags (:mod:`terratrac.io.bag`), aligns them as the bag reader
+does (:class:`~terratrac.ros.align.OnlineAligner`), folds each aligned sample
+into the estimator that ``terratrac estimate`` would use for the same columns
+(the four-wheel :class:`~terratrac.estimation.drive.DriveEstimator`, or the
+paper's one-wheel :class:`~terratrac.estimation.estimator.OnlineEstimator` for
+a one-wheel sinkage map) and publishes, for every sample:
+
+``~/estimate`` (``diagnostic_msgs/DiagnosticArray``)
+    ``header.stamp`` the sample's stamp; one ``DiagnosticStatus`` named
+    ``terratrac/soil`` with every column of ``terratrac estimate`` that is not
+    a wheel's (``rci_kpa``, ``rci_kpa_lo``, ``rci_kpa_hi``, ``mobility_number``,
+    ``mu_peak``, ``slip_peak``, ``max_traction_kn``, ``min_traction_kn``,
+    ``valid``, ``reason``, ``model_mismatch``, ``route``, ...) and one per
+    wheel, ``terratrac/<joint>`` (or ``terratrac/<position>`` without a joint
+    name), with that wheel's columns (``mu_peak_fl``, ``max_traction_kn_fl_lo``,
+    ``valid_fl``, ...; a one-wheel map: the soil's peak and traction columns).
+    Numbers are ``repr(float)`` (they read back exactly with ``float()``),
+    flags ``True``/``False``. ``level`` is OK when the estimate is valid and
+    not flagged, WARN while warming up, flagged (``model_mismatch``) or
+    invalid with an estimate, ERROR when no estimate exists (NaN).
+``~/wheel_torque_limit`` (``sensor_msgs/JointState``)
+    The wheels' joint names and ``effort`` [N m] = r times each wheel's max
+    traction (``max_traction_kn_<pos>``, one wheel: ``max_traction_kn``, in N),
+    the largest driving torque that stays below the traction peak, capped by
+    what the drive delivers at the wheel's speed
+    (:func:`~terratrac.models.motor.limited_torque_scalar`: peak torque, power,
+    top speed); NaN while no estimate exists.
+
+Inputs are best effort with a small history (:func:`~terratrac.ros._graph.sensor_qos`),
+outputs reliable (:func:`~terratrac.ros._graph.output_qos`). A message without
+header stamp is stamped with the node clock's receive time, which is ROS time
+with ``use_sim_time``. A clock jump backwards restarts the estimator
+(:mod:`terratrac.ros.align`).
+
+The per-sample work is pure Python and NumPy in :class:`LiveEstimator` (no
+rclpy), which the tests compare with ``terratrac estimate`` on a bag of the
+same messages; :func:`run_node` is the rclpy shell around it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from terratrac.errors import InputError
+from terratrac.estimation.drive import WHEEL_OUTPUTS, DriveEstimator, wheel_output_column
+from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
+from terratrac.io import WheelLayout, log_layout
+from terratrac.io.bag import DEFAULT_MAX_GAP_S, TopicSpec, parse_topic_map, wheel_joints
+from terratrac.models.motor import limited_torque_scalar, wheel_torque_from_current_nm
+from terratrac.ros.align import AlignedSample, OnlineAligner
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.robot import Robot
+    from terratrac.ros._graph import RosSession
+
+__all__ = [
+    "IDLE_FLUSH_S",
+    "LEVEL_ERROR",
+    "LEVEL_OK",
+    "LEVEL_WARN",
+    "NODE_NAME",
+    "LiveEstimator",
+    "NodeSettings",
+    "NodeStats",
+    "WheelStatus",
+    "format_value",
+    "run_node",
+]
+
+NODE_NAME = "terratrac"
+"""The node's default name: its outputs are ``/terratrac/estimate`` and ``/terratrac/wheel_torque_limit``."""
+
+LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
+"""``diagnostic_msgs/DiagnosticStatus`` levels (OK, WARN, ERROR)."""
+
+_PER_WHEEL_FLAGS = ("valid", "reason")
+
+RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
+"""Parameters every rclpy node declares itself (``use_sim_time`` is honoured by its clock)."""
+
+IDLE_FLUSH_S = 0.5
+"""Wall time [s] without any message after which the held samples are emitted."""
+
+
+def format_value(value: float | bool | str) -> str:
+    """Write a column's value as a ``KeyValue`` string that reads back exactly.
+
+    Parameters
+    ----------
+    value
+        A float (``repr``: ``float(text) == value``, NaN as ``nan``), a flag
+        (``True``/``False``) or a text (as is).
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    if isinstance(value, bool | str):
+        return str(value)
+    return repr(float(value))
+
+
+@dataclass(frozen=True)
+class NodeSettings:
+    """What the node runs with (the flags and ROS parameters of ``terratrac node``).
+
+    Attributes
+    ----------
+    robot
+        The robot (tire, radius, drive limits, mass for the loads).
+    config
+        Estimator settings.
+    topic_map
+        ``{input: "topic[:joint]"}`` (:mod:`terratrac.io.bag`).
+    max_gap_s
+        Longest gap [s] in a stream across which it is interpolated.
+    sinkage_offset_m
+        Range sinkage: the range [m] over undisturbed ground, or None (the
+        range is the sinkage).
+    use_receive_time
+        Stamp every message with its receive time, ignoring header stamps.
+    parameters
+        The effective settings as ROS parameters (declared on the node, for
+        ``ros2 param``).
+    """
+
+    robot: Robot
+    config: EstimatorConfig
+    topic_map: Mapping[str, str]
+    max_gap_s: float = DEFAULT_MAX_GAP_S
+    sinkage_offset_m: float | None = None
+    use_receive_time: bool = False
+    parameters: Mapping[str, str | float | bool] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class WheelStatus:
+    """One ``DiagnosticStatus`` of ``~/estimate``, before it becomes a message.
+
+    Attributes
+    ----------
+    name
+        ``terratrac/soil`` or ``terratrac/<joint>``.
+    level
+        :data:`LEVEL_OK`, :data:`LEVEL_WARN` or :data:`LEVEL_ERROR`.
+    message
+        The estimate's reason (``ok``, ``warming_up``, ...).
+    values
+        ``(key, text)`` pairs (:func:`format_value`).
+    """
+
+    name: str
+    level: int
+    message: str
+    values: tuple[tuple[str, str], ...]
+
+
+def _level(valid: bool, mismatch: bool, reason: str, estimate: float) -> int:
+    """OK when valid and not flagged; WARN warming up, flagged or with an estimate; else ERROR."""
+    if valid and not mismatch:
+        return LEVEL_OK
+    if reason == "warming_up" or not math.isnan(estimate):
+        return LEVEL_WARN
+    return LEVEL_ERROR
+
+
+class LiveEstimator:
+    """The node's per-sample work: aligned samples in, estimate rows and torque limits out.
+
+    Builds the estimator ``terratrac estimate`` uses for the aligned columns
+    (:func:`~terratrac.io.log_layout`; a one-wheel sinkage map: the paper's
+    :class:`OnlineEstimator`, anything with a torque or several wheels: the
+    :class:`DriveEstimator`) and feeds it one sample at a time with the
+    streaming ``update``, the same steps as the batch that ``estimate`` runs
+    (they agree to a few ulps of ``exp``).
+
+    Parameters
+    ----------
+    settings
+        Robot, estimator settings, topic map and alignment settings.
+    msgtypes
+        Topic -> message type for every mapped topic.
+
+    Attributes
+    ----------
+    aligner
+        The online alignment.
+    columns
+        The estimate's columns (those of ``terratrac estimate``).
+    joints
+        The wheels' joint names in ``~/wheel_torque_limit``, one per wheel of the layout.
+
+    Raises
+    ------
+    InputError
+        A map whose columns break the log contract, an unsupported message
+        type, a motor current without the robot's torque constant.
+    """
+
+    def __init__(self, settings: NodeSettings, msgtypes: Mapping[str, str]) -> None:
+        self.settings = settings
+        specs = parse_topic_map(settings.topic_map, "topic map")
+        self.aligner = OnlineAligner(
+            specs,
+            msgtypes,
+            max_gap_s=settings.max_gap_s,
+            sinkage_offset_m=settings.sinkage_offset_m,
+            use_receive_time=settings.use_receive_time,
+        )
+        self.layout = log_layout(self.aligner.columns, "topic map")
+        self._wheels: tuple[WheelLayout, ...] = tuple(self.layout.per_wheel)
+        first = self._wheels[0]
+        self.one_wheel_sinkage = self.layout.one_wheel and "torque" not in first.routes
+        robot = settings.robot
+        if any(
+            w.column("motor_current_a") and not w.column("wheel_torque_nm") for w in self._wheels
+        ):
+            if robot.motor_torque_constant_nm_per_a is None:
+                raise InputError(
+                    "the map has a motor current but the robot has no "
+                    "motor_torque_constant_nm_per_a (give it in the robot file, or map a torque)"
+                )
+        self._drive: DriveEstimator | None = None
+        self._online: OnlineEstimator | None = None
+        self._new_estimator()
+        self.columns: tuple[str, ...] = (
+            tuple(self._drive.columns()) if self._drive is not None else _online_columns()
+        )
+        self.joints = tuple(_joint_name(specs, w.position) for w in self._wheels)
+        self._use_slip = first.column("slip") is not None
+        every_wheel = {k for p in ("fl", "fr", "rl", "rr") for k in self._wheel_keys(p)}
+        self._soil_keys = tuple(c for c in self.columns if c not in every_wheel)
+
+    def _new_estimator(self) -> None:
+        robot, config = self.settings.robot, self.settings.config
+        if self.one_wheel_sinkage:
+            self._online = OnlineEstimator(robot, config)
+        else:
+            self._drive = DriveEstimator(
+                robot, config, wheels={w.position: w.routes for w in self._wheels}
+            )
+
+    def restart(self) -> None:
+        """Start the estimator afresh (a clock jump backwards: a new run)."""
+        self._new_estimator()
+
+    def step(self, sample: AlignedSample) -> Mapping[str, float | bool | str]:
+        """Fold one aligned sample into the estimator and return its estimate row.
+
+        Parameters
+        ----------
+        sample
+            From :attr:`aligner`; a sample with ``restart`` set restarts first.
+
+        Returns
+        -------
+        Mapping
+            Column -> value, the row ``terratrac estimate`` writes for it.
+        """
+        if sample.restart:
+            self.restart()
+        v = sample.values
+        if self._online is not None:
+            first = self._wheels[0]
+            return self._online.update(
+                sample.time_s,
+                v["sinkage_m"],
+                body_speed_mps=v.get("body_speed_mps"),
+                wheel_speed_radps=None if self._use_slip else v.get("wheel_speed_radps"),
+                slip=v["slip"] if self._use_slip else None,
+                wheel_load_kn=v.get("wheel_load_kn") if first.column("wheel_load_kn") else None,
+            )._asdict()
+        assert self._drive is not None
+        return self._drive.update(
+            sample.time_s,
+            {w.position: self._readings(w, v) for w in self._wheels},
+            body_speed_mps=v.get("body_speed_mps"),
+        )
+
+    def _readings(self, wheel: WheelLayout, v: Mapping[str, float]) -> dict[str, float]:
+        """One wheel's readings, as :func:`terratrac.jobs.wheel_signals` gives them for a chunk."""
+        out: dict[str, float] = {}
+        for quantity in ("wheel_speed_radps", "sinkage_m", "slip", "wheel_load_kn"):
+            name = wheel.column(quantity)
+            if name is not None:
+                out[quantity] = v[name]
+        torque = wheel.column("wheel_torque_nm")
+        current = wheel.column("motor_current_a")
+        if torque is not None:
+            out["wheel_torque_nm"] = v[torque]
+        elif current is not None:
+            robot = self.settings.robot
+            k_t = robot.motor_torque_constant_nm_per_a
+            assert k_t is not None  # checked at construction
+            out["wheel_torque_nm"] = float(
+                wheel_torque_from_current_nm(v[current], k_t, robot.gear_ratio)
+            )
+        return out
+
+    def statuses(self, row: Mapping[str, float | bool | str]) -> list[WheelStatus]:
+        """The ``DiagnosticStatus`` entries of one row: the soil, then each wheel."""
+        reason = str(row["reason"])
+        mismatch = bool(row["model_mismatch"])
+        soil = WheelStatus(
+            "terratrac/soil",
+            _level(bool(row["valid"]), mismatch, reason, float(row["rci_kpa"])),
+            reason,
+            tuple((k, format_value(row[k])) for k in self._soil_keys),
+        )
+        out = [soil]
+        for wheel, joint in zip(self._wheels, self.joints, strict=True):
+            keys = self._wheel_keys(wheel.position)
+            position = wheel.position
+            if position is None:
+                valid, wreason, estimate = bool(row["valid"]), reason, float(row["mu_peak"])
+            else:
+                valid = bool(row[f"valid_{position}"])
+                wreason = str(row[f"reason_{position}"])
+                estimate = float(row[wheel_output_column("mu_peak", position)])
+            out.append(
+                WheelStatus(
+                    f"terratrac/{joint}",
+                    _level(valid, mismatch, wreason, estimate),
+                    wreason,
+                    tuple((k, format_value(row[k])) for k in keys),
+                )
+            )
+        return out
+
+    def _wheel_keys(self, position: str | None) -> tuple[str, ...]:
+        if position is None:
+            return tuple(q for q in WHEEL_OUTPUTS if q in self.columns)
+        return (
+            *(wheel_output_column(q, position) for q in WHEEL_OUTPUTS),
+            *(f"{flag}_{position}" for flag in _PER_WHEEL_FLAGS),
+        )
+
+    def torque_limits_nm(
+        self, row: Mapping[str, float | bool | str], sample: AlignedSample
+    ) -> list[float]:
+        """Each wheel's torque limit [N m]: r times its max traction, capped by the drive.
+
+        Parameters
+        ----------
+        row
+            The estimate row of the sample (:meth:`step`).
+        sample
+            The sample (its wheel speeds, for the drive's power and speed limits).
+
+        Returns
+        -------
+        list of float
+            In the order of :attr:`joints`; NaN where no estimate exists.
+        """
+        robot = self.settings.robot
+        out = []
+        for wheel in self._wheels:
+            name = (
+                "max_traction_kn"
+                if wheel.position is None
+                else wheel_output_column("max_traction_kn", wheel.position)
+            )
+            command_nm = robot.radius_m * float(row[name]) * 1000.0  # kN -> N, times r
+            speed_column = wheel.column("wheel_speed_radps")
+            speed = math.nan if speed_column is None else sample.values[speed_column]
+            if math.isnan(command_nm):
+                out.append(math.nan)
+                continue
+            out.append(
+                limited_torque_scalar(
+                    command_nm,
+                    speed,
+                    robot.max_wheel_torque_nm,
+                    robot.max_wheel_power_w,
+                    robot.max_wheel_speed_radps,
+                )[0]
+            )
+        return out
+
+
+def _online_columns() -> tuple[str, ...]:
+    from terratrac.estimation.estimator import ESTIMATE_COLUMNS
+
+    return ESTIMATE_COLUMNS
+
+
+def _joint_name(specs: Mapping[str, TopicSpec], position: str | None) -> str:
+    """The joint of a wheel (from ``wheels`` or its own JointState key), else its position."""
+    suffix = "" if position is None else f"_{position}"
+    wheels = specs.get("wheels")
+    if wheels is not None and position is not None:
+        joint = wheel_joints(wheels.joint).get(position)
+        if joint:
+            return joint
+    for key in (f"wheel_speed{suffix}", f"torque{suffix}"):
+        spec = specs.get(key)
+        if spec is not None and spec.joint:
+            return spec.joint
+    return position or "wheel"
+
+
+# -- the rclpy shell -----------------------------------------------------------------------
+
+
+@dataclass
+class NodeStats:
+    """What the node measured: per-sample processing time in the callback.
+
+    Attributes
+    ----------
+    samples
+        Samples published.
+    processing_s
+        Callback time [s] of each message that completed samples (alignment,
+        estimator, building and publishing both messages), divided by the
+        samples it completed (the newest :data:`KEEP` kept).
+    restarts, late_samples
+        From the aligner.
+    """
+
+    samples: int = 0
+    processing_s: list[float] = field(default_factory=list)
+    restarts: int = 0
+    late_samples: int = 0
+
+    KEEP = 100_000
+
+    def record(self, seconds: float, samples: int) -> None:
+        """Note one callback that published ``samples`` samples in ``seconds``."""
+        self.samples += samples
+        per = seconds / samples
+        self.processing_s.extend([per] * samples)
+        if len(self.processing_s) > 2 * self.KEEP:
+            del self.processing_s[: -self.KEEP]
+
+    def to_dict(self) -> dict[str, float | int | None]:
+        """Median and 99th percentile [ms] of the processing time, and the counts."""
+        times = sorted(self.processing_s)
+        if times:
+            median = statistics.median(times) * 1e3
+            p99 = times[min(len(times) - 1, math.ceil(0.99 * len(times)) - 1)] * 1e3
+        else:
+            median = p99 = None
+        return {
+            "samples": self.samples,
+            "processing_ms_median": median,
+            "processing_ms_p99": p99,
+            "restarts": self.restarts,
+            "late_samples": self.late_samples,
+        }
+
+
+def _discover_types(
+    session: RosSession, node: Any, topics: Sequence[str], log: Callable[[str], None]
+) -> dict[str, str]:
+    """Wait until every topic is advertised and return its message type (rosbags spelling)."""
+    found: dict[str, str] = {}
+    said = 0.0
+
+    def done() -> bool:
+        nonlocal said
+        for name, types in node.get_topic_names_and_types():
+            if name in topics and name not in found and types:
+                found[name] = str(types[0])
+        missing = [t for t in topics if t not in found]
+        if missing and time.monotonic() - said > 5.0:
+            log(f"waiting for {', '.join(missing)}")
+            said = time.monotonic()
+        return not missing
+
+    session.spin_until(done, period_s=0.1)
+    return found
+
+
+def run_node(
+    session: RosSession,
+    settings_from: Callable[[Mapping[str, object]], NodeSettings],
+    *,
+    name: str = NODE_NAME,
+    stats_path: Path | None = None,
+    max_samples: int | None = None,
+    idle_flush_s: float = IDLE_FLUSH_S,
+    log: Callable[[str], None] | None = None,
+) -> NodeStats:
+    """Run the node in a ROS session until a stop signal (or ``max_samples``).
+
+    Parameters
+    ----------
+    session
+        The running session (:func:`terratrac.ros._graph.ros_session`).
+    settings_from
+        ROS parameters given to the node (``--ros-args -p``, a params file)
+        -> its settings; raises :class:`~terratrac.errors.InputError` on a bad one.
+    name
+        Node name.
+    stats_path
+        Write :meth:`NodeStats.to_dict` there as JSON on exit (also on a signal).
+    max_samples
+        Stop after this many samples (None: run until a signal).
+    idle_flush_s
+        Emit the held samples once no message came for this long [s] of wall
+        time (the input stopped: a bag's end, a dead sensor bus).
+    log
+        Where progress lines go (default: the node's logger).
+
+    Returns
+    -------
+    NodeStats
+        The measurements.
+
+    Raises
+    ------
+    terratrac.ros._graph.Interrupted
+        On SIGINT or SIGTERM (after writing the stats).
+    InputError
+        Bad settings, or a topic whose type does not fit its input.
+    """
+    from terratrac.ros._graph import message_class, output_qos, sensor_qos
+
+    node = session.node(name, automatically_declare_parameters_from_overrides=True)
+    given = {
+        p.name: p.value
+        for p in node.get_parameters_by_prefix("").values()
+        if p.name not in RCLPY_PARAMETERS and not p.name.startswith("qos_overrides.")
+    }
+    settings = settings_from(given)
+    for key, value in settings.parameters.items():
+        if not node.has_parameter(key):
+            node.declare_parameter(key, value)
+    say = log or (lambda text: node.get_logger().info(text))
+    stats = NodeStats()
+    live: LiveEstimator | None = None
+    topics = list(dict.fromkeys(TopicSpec.parse(v).topic for v in settings.topic_map.values()))
+    try:
+        msgtypes = _discover_types(session, node, topics, say)
+        live = LiveEstimator(settings, msgtypes)
+        diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
+        status_cls = message_class("diagnostic_msgs/msg/DiagnosticStatus")
+        key_value = message_class("diagnostic_msgs/msg/KeyValue")
+        joint_state = message_class("sensor_msgs/msg/JointState")
+        time_cls = message_class("builtin_interfaces/msg/Time")
+        estimate_pub = node.create_publisher(diag, "~/estimate", output_qos())
+        limit_pub = node.create_publisher(joint_state, "~/wheel_torque_limit", output_qos())
+        clock = node.get_clock()
+        last_message = [time.perf_counter()]
+        joints = list(live.joints)
+
+        def publish(sample: AlignedSample) -> None:
+            row = live.step(sample)
+            stamp = time_cls(
+                sec=sample.stamp_ns // 1_000_000_000, nanosec=sample.stamp_ns % 1_000_000_000
+            )
+            out = diag()
+            out.header.stamp = stamp
+            out.status = [
+                status_cls(
+                    level=bytes([s.level]),
+                    name=s.name,
+                    message=s.message,
+                    hardware_id=name,
+                    values=[key_value(key=k, value=text) for k, text in s.values],
+                )
+                for s in live.statuses(row)
+            ]
+            estimate_pub.publish(out)
+            limit = joint_state()
+            limit.header.stamp = stamp
+            limit.name = joints
+            limit.effort = live.torque_limits_nm(row, sample)
+            limit_pub.publish(limit)
+
+        def callback_for(topic: str) -> Callable[[Any], None]:
+            aligner = live.aligner
+
+            def callback(msg: Any) -> None:
+                start = last_message[0] = time.perf_counter()
+                samples = aligner.add(topic, msg, clock.now().nanoseconds)
+                for sample in samples:
+                    publish(sample)
+                if samples:
+                    stats.record(time.perf_counter() - start, len(samples))
+
+            return callback
+
+        for topic in live.aligner.topics:
+            node.create_subscription(
+                message_class(msgtypes[topic]), topic, callback_for(topic), sensor_qos()
+            )
+
+        def flush_when_idle() -> None:
+            # the input stopped (end of a replay): what is held is what a bag's end gives
+            if live.aligner.held and time.perf_counter() - last_message[0] > idle_flush_s:
+                for sample in live.aligner.flush():
+                    publish(sample)
+                    stats.samples += 1
+
+        node.create_timer(min(0.1, idle_flush_s / 2), flush_when_idle)
+        say(
+            f"estimating from {', '.join(live.aligner.topics)} (timeline {live.aligner.timeline_topic})"
+        )
+        session.spin_until(
+            lambda: max_samples is not None and stats.samples >= max_samples, period_s=0.05
+        )
+    finally:
+        if live is not None:
+            stats.restarts = live.aligner.restarts
+            stats.late_samples = live.aligner.late_samples
+        if stats_path is not None:
+            stats_path.write_text(json.dumps(stats.to_dict(), indent=2) + "\n")
+    return stats

@@ -1,0 +1,337 @@
+"""``terratrac node`` in a real ROS 2 graph, against ``terratrac estimate`` on the same messages.
+
+Three processes per test, on an isolated graph (a random ``ROS_DOMAIN_ID`` per
+session, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``): the node; a publisher
+that sends a bag's messages with their original stamps (reliable, paced); a
+recorder of ``/terratrac/estimate`` and ``/terratrac/wheel_torque_limit``.
+The reference is :func:`terratrac.jobs.estimate_log` on the bag itself, which
+the node never sees. The node's streaming estimator and the batch agree to a
+few ulps of ``exp`` (:class:`~terratrac.estimation.drive.DriveEstimator`), the
+numbers travel as ``repr(float)`` (exact), and the alignment is the same
+arithmetic (``tests/ros/test_align.py``): every number agrees to 1e-9
+relative, the issue's target, with room for those ulps.
+
+Run as a script, this file is the publisher (``publish``) or the recorder
+(``record``) of the tests.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve()
+REPO = HERE.parents[2]
+EXAMPLE_BAG = REPO / "src" / "terratrac" / "data" / "example_bag"
+# the example bag's /wheel_load is a Float64, stamped with its receive time: live, that
+# is the node's clock, not the bag's (offline it is the bag's), so it is left out here
+EXAMPLE_MAP = {
+    "sinkage": "/sinkage_laser",
+    "body_speed": "/ground_speed",
+    "wheel_speed": "/joint_states:front_left_wheel",
+}
+JOINTS = ("J_fl", "J_fr", "J_rl", "J_rr")
+FOUR_MAP = {
+    "body_speed": "/odom",
+    "wheels": "/joint_states:" + ",".join(JOINTS),
+    "sinkage_fl": "/sinkage_fl",
+}
+RTOL = 1e-9
+NODE = "terratrac"
+
+
+# -- the child processes -----------------------------------------------------------------------
+def _to_rclpy(msg: Any) -> Any:
+    """A rosbags message as the rclpy message of the same type, field by field."""
+    from terratrac.ros._graph import message_class
+
+    out = message_class(msg.__msgtype__)()
+    for name in out.get_fields_and_field_types():
+        if not hasattr(msg, name):  # Kilted's Range.variance, absent from Humble bags
+            continue
+        value = getattr(msg, name)
+        if dataclasses.is_dataclass(value):
+            value = _to_rclpy(value)
+        elif isinstance(value, np.ndarray):
+            value = value.tolist()
+        setattr(out, name, value)
+    return out
+
+
+WARMUP_SHIFT_NS = 1000 * 1_000_000_000
+"""The warm-up's stamps are this far after the log's: the log then jumps back (a restart)."""
+
+
+def _publish(bag: str, speed: float, repeat: int, pause_s: float, warm: str) -> None:
+    """Publish a bag's messages in receive order at ``speed`` times their pace, ``repeat`` times.
+
+    A best-effort reader drops what arrives before it has matched the writer,
+    which on a loaded machine takes up to a discovery period (seen: 0.8-1.6 s
+    of a log lost). So the log's first messages are first sent stamped
+    :data:`WARMUP_SHIFT_NS` later, over and over, until the recorder has an
+    estimate (the file ``warm``); then, after a pause, the log itself: its
+    stamps jump back, and the node restarts as for a replay starting again.
+    """
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from terratrac.ros._graph import message_class
+
+    rclpy.init()
+    node = rclpy.create_node("tt_test_publisher")
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.LATEST)) as reader:
+        raw_messages = [
+            (c.topic, receive, reader.deserialize(raw, c.msgtype))
+            for c, receive, raw in reader.messages()
+        ]
+        types = {c.topic: c.msgtype for c in reader.connections}
+    messages = [(t, r, _to_rclpy(m)) for t, r, m in raw_messages]
+    warmup = []
+    for topic, receive, msg in raw_messages[:200]:
+        shifted = _to_rclpy(msg)
+        if hasattr(shifted, "header"):
+            stamp = receive + WARMUP_SHIFT_NS
+            shifted.header.stamp.sec, shifted.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        warmup.append((topic, receive, shifted))
+    pubs = {t: node.create_publisher(message_class(m), t, qos) for t, m in types.items()}
+
+    def send(batch: list[tuple[str, int, Any]]) -> None:
+        start, first = time.monotonic(), batch[0][1]
+        for topic, receive, msg in batch:
+            wait = start + (receive - first) / 1e9 / speed - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+            pubs[topic].publish(msg)
+
+    deadline = time.monotonic() + 60
+    while not Path(warm).exists():
+        if time.monotonic() > deadline:
+            sys.exit("the node never answered the warm-up")
+        send(warmup)
+    time.sleep(pause_s)
+    for _ in range(repeat):
+        send(messages)
+        time.sleep(pause_s)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def _record(out: str, expected: int, before_ns: int, timeout_s: float) -> None:
+    """Record the node's outputs until ``expected`` of each stamped before ``before_ns`` arrived.
+
+    Writes ``out.warm`` at its first estimate (the end of the publisher's warm-up).
+    """
+    import rclpy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from terratrac.ros._graph import message_class, stamp_ns
+
+    rclpy.init()
+    node = rclpy.create_node("tt_test_recorder")
+    qos = QoSProfile(
+        history=HistoryPolicy.KEEP_ALL, depth=0, reliability=ReliabilityPolicy.RELIABLE
+    )
+    estimates: list[dict[str, Any]] = []
+    limits: list[dict[str, Any]] = []
+
+    def on_estimate(msg: Any) -> None:
+        estimates.append(
+            {
+                "stamp_ns": stamp_ns(msg.header.stamp),
+                "status": [
+                    {
+                        "name": s.name,
+                        "level": int.from_bytes(s.level, "little"),
+                        "message": s.message,
+                        "values": {kv.key: kv.value for kv in s.values},
+                    }
+                    for s in msg.status
+                ],
+            }
+        )
+
+    def on_limit(msg: Any) -> None:
+        limits.append(
+            {"stamp_ns": stamp_ns(msg.header.stamp), "name": list(msg.name), "effort": list(msg.effort)}
+        )
+
+    diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
+    joint_state = message_class("sensor_msgs/msg/JointState")
+    subs = [
+        node.create_subscription(diag, f"/{NODE}/estimate", on_estimate, qos),
+        node.create_subscription(joint_state, f"/{NODE}/wheel_torque_limit", on_limit, qos),
+    ]
+    deadline = time.monotonic() + timeout_s
+    warm = Path(out + ".warm")
+
+    def count(items: list[dict[str, Any]]) -> int:
+        return sum(m["stamp_ns"] < before_ns for m in items)
+
+    while (count(estimates) < expected or count(limits) < expected) and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if estimates and not warm.exists():
+            warm.write_text("")
+    Path(out).write_text(json.dumps({"estimates": estimates, "limits": limits}))
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+if __name__ == "__main__":  # pragma: no cover - the tests' child processes
+    role, *rest = sys.argv[1:]
+    if role == "publish":
+        _publish(rest[0], float(rest[1]), int(rest[2]), float(rest[3]), rest[4])
+    else:
+        _record(rest[0], int(rest[1]), int(rest[2]), float(rest[3]))
+    sys.exit(0)
+
+
+# -- fixtures ------------------------------------------------------------------------------------
+rclpy = pytest.importorskip("rclpy", reason="the ros extra (pip install 'terratrac[ros]')")
+
+
+@pytest.fixture(scope="session")
+def ros_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    """The environment of every graph process: an own domain, localhost only, logs in tmp."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_LOG_DIR"] = str(tmp_path_factory.mktemp("ros_log"))
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO / "src"), env.get("PYTHONPATH", "")])
+    return env
+
+
+def _terratrac() -> list[str]:
+    return [sys.executable, "-m", "terratrac"]
+
+
+def _run_graph(
+    tmp_path: Path,
+    env: dict[str, str],
+    bag: Path,
+    mapping: dict[str, str],
+    expected: int,
+    *,
+    flags: tuple[str, ...] = (),
+    speed: float = 2.0,
+    repeat: int = 1,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Run recorder, node and publisher; stop the node with SIGINT; return recording and stats.
+
+    The recording keeps the messages of the log (not of the warm-up), in arrival order.
+    """
+    record = tmp_path / "record.json"
+    stats = tmp_path / "stats.json"
+    before_ns = 2**62  # any log stamp; the warm-up's are WARMUP_SHIFT_NS later
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        before_ns = max(int(r) for _, r, _ in reader.messages()) + WARMUP_SHIFT_NS // 2
+    recorder = subprocess.Popen(
+        [sys.executable, str(HERE), "record", str(record), str(expected), str(before_ns), "150"],
+        env=env,
+    )
+    node_cmd = [*_terratrac(), "node", "--stats", str(stats)]
+    for key, topic in mapping.items():
+        node_cmd += ["--map", f"{key}={topic}"]
+    node = subprocess.Popen([*node_cmd, *flags], env=env, stdout=subprocess.PIPE, text=True)
+    publisher = subprocess.Popen(
+        [sys.executable, str(HERE), "publish", str(bag), str(speed), str(repeat), "1.0",
+         f"{record}.warm"],
+        env=env,
+    )
+    try:
+        assert publisher.wait(timeout=180) == 0
+        assert recorder.wait(timeout=180) == 0
+        node.send_signal(signal.SIGINT)
+        node_out, _ = node.communicate(timeout=10)
+        assert node.returncode == 130, node_out  # a clean stop by SIGINT (128 + 2)
+    finally:
+        for proc in (publisher, recorder, node):
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    recorded = json.loads(record.read_text())
+    for kind in ("estimates", "limits"):
+        recorded[kind] = [m for m in recorded[kind] if m["stamp_ns"] < before_ns]
+    return recorded, json.loads(stats.read_text())
+
+
+def _offline(tmp_path: Path, bag: Path, mapping: dict[str, str], **kw: Any) -> dict[str, Any]:
+    """``terratrac estimate`` of the bag (the library call), as columns."""
+    import pyarrow.parquet as pq
+
+    from terratrac.jobs import estimate_log
+    from terratrac.robot import load_robot
+
+    out = tmp_path / "offline.parquet"
+    estimate_log(bag, out, load_robot("default"), topics=mapping, **kw)
+    return pq.read_table(out).to_pydict()
+
+
+def _assert_equal(recorded: list[dict[str, Any]], table: dict[str, Any]) -> int:
+    """Every key of every status equals the offline column (numbers to RTOL); return how many."""
+    n = len(table["time_s"])
+    assert len(recorded) == n
+    compared = 0
+    for k, message in enumerate(recorded):
+        for status in message["status"]:
+            for key, text in status["values"].items():
+                want = table[key][k]
+                if isinstance(want, float):
+                    got = float(text)
+                    assert (math.isnan(got) and math.isnan(want)) or math.isclose(
+                        got, want, rel_tol=RTOL, abs_tol=1e-300
+                    ), (k, key, got, want)
+                else:
+                    assert text == str(want), (k, key, text, want)
+                compared += 1
+    return compared
+
+
+# -- tests ---------------------------------------------------------------------------------------
+def test_example_bag_live_equals_estimate(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    """The paper's one-wheel estimator, live, against ``estimate`` on the example bag."""
+    table = _offline(tmp_path, EXAMPLE_BAG, EXAMPLE_MAP, sinkage_offset_m=0.35)
+    n = len(table["time_s"])
+    record, stats = _run_graph(
+        tmp_path, ros_env, EXAMPLE_BAG, EXAMPLE_MAP, n, flags=("--sinkage-offset-m", "0.35")
+    )
+    assert _assert_equal(record["estimates"], table) > 10 * n
+    assert stats["samples"] >= n  # and the warm-up's
+    assert stats["restarts"] == 1  # from the warm-up's stamps back to the log's
+    # the stamps are the timeline's: time_s since the first one
+    stamps = np.array([m["stamp_ns"] for m in record["estimates"]])
+    np.testing.assert_allclose((stamps - stamps[0]) / 1e9, table["time_s"], rtol=0, atol=1e-12)
+    # the levels: OK exactly when valid and not flagged, ERROR only without an estimate
+    for k, message in enumerate(record["estimates"]):
+        soil = message["status"][0]
+        assert soil["name"] == "terratrac/soil"
+        ok = table["valid"][k] and not table["model_mismatch"][k]
+        assert (soil["level"] == 0) == ok
+        assert soil["level"] != 2 or math.isnan(table["rci_kpa"][k])
+        assert soil["message"] == table["reason"][k]
+    assert {s["name"] for s in record["estimates"][-1]["status"]} == {
+        "terratrac/soil",
+        "terratrac/front_left_wheel",
+    }
+    # r times max traction, in N (the default robot's drive does not cap it here)
+    efforts = np.array([m["effort"][0] for m in record["limits"]])
+    np.testing.assert_allclose(
+        efforts, 0.35 * 1000 * np.asarray(table["max_traction_kn"]), rtol=RTOL
+    )
+    assert record["limits"][0]["name"] == ["front_left_wheel"]
