@@ -167,7 +167,11 @@ def _record(out: str, expected: int, before_ns: int, timeout_s: float) -> None:
 
     def on_limit(msg: Any) -> None:
         limits.append(
-            {"stamp_ns": stamp_ns(msg.header.stamp), "name": list(msg.name), "effort": list(msg.effort)}
+            {
+                "stamp_ns": stamp_ns(msg.header.stamp),
+                "name": list(msg.name),
+                "effort": list(msg.effort),
+            }
         )
 
     diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
@@ -250,8 +254,16 @@ def _run_graph(
         node_cmd += ["--map", f"{key}={topic}"]
     node = subprocess.Popen([*node_cmd, *flags], env=env, stdout=subprocess.PIPE, text=True)
     publisher = subprocess.Popen(
-        [sys.executable, str(HERE), "publish", str(bag), str(speed), str(repeat), "1.0",
-         f"{record}.warm"],
+        [
+            sys.executable,
+            str(HERE),
+            "publish",
+            str(bag),
+            str(speed),
+            str(repeat),
+            "1.0",
+            f"{record}.warm",
+        ],
         env=env,
     )
     try:
@@ -335,3 +347,193 @@ def test_example_bag_live_equals_estimate(tmp_path: Path, ros_env: dict[str, str
         efforts, 0.35 * 1000 * np.asarray(table["max_traction_kn"]), rtol=RTOL
     )
     assert record["limits"][0]["name"] == ["front_left_wheel"]
+
+
+def _four_wheel_bag(tmp_path: Path) -> Path:
+    """A simulated four-wheel drive as a bag, with faults: NaN readings and a 1 s odometry dropout.
+
+    ``/sinkage_fl`` (Range, range = 0.4 m - sinkage) is the timeline at
+    100 Hz; ``/joint_states`` carries every wheel's speed and torque 3 ms
+    later; ``/odom`` runs at 50 Hz, 5 ms later, and is silent from 4 to 5 s.
+    """
+    import pyarrow.csv as pacsv
+
+    sys.path.insert(0, str(HERE.parents[1] / "io"))  # the bag-writing helpers
+    from io_bag_helpers import joint_state_efforts, odometry, range_msg, write_bag
+
+    log = tmp_path / "run.csv"
+    subprocess.run(
+        [
+            *_terratrac(),
+            "simulate",
+            "--terrain",
+            "four_wheel_sandy",
+            "--duration-s",
+            "8",
+            "--log-torque",
+            "--log-wheels",
+            "all",
+            "--noise",
+            "sensor",
+            "--out",
+            str(log),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    cols = pacsv.read_csv(log).to_pydict()
+    start = 1_765_000_000_000_000_000
+    messages = []
+    for i, t_s in enumerate(cols["time_s"]):
+        t = start + round(t_s * 1e9)
+        sinkage = math.nan if i == 250 else cols["sinkage_m_fl"][i]
+        messages.append(
+            ("/sinkage_fl", "sensor_msgs/msg/Range", t + 1, range_msg(t, 0.4 - sinkage))
+        )
+        speeds = [cols[f"wheel_speed_radps_{p}"][i] for p in ("fl", "fr", "rl", "rr")]
+        torques = [cols[f"wheel_torque_nm_{p}"][i] for p in ("fl", "fr", "rl", "rr")]
+        if 300 <= i < 306:
+            torques[2] = math.nan
+        js = t + 3_000_000
+        messages.append(
+            (
+                "/joint_states",
+                "sensor_msgs/msg/JointState",
+                js,
+                joint_state_efforts(js, JOINTS, speeds, torques),
+            )
+        )
+        if i % 2 == 0 and not 400 <= i < 500:
+            od = t + 5_000_000
+            messages.append(
+                ("/odom", "nav_msgs/msg/Odometry", od, odometry(od, cols["body_speed_mps"][i]))
+            )
+    return write_bag(tmp_path / "four_wheel_bag", sorted(messages, key=lambda m: m[2]))
+
+
+def test_four_wheels_faults_and_restart_live_equal_estimate(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """Both routes on four wheels, through NaNs and a dropout, twice (a restart): as offline.
+
+    The map and the sinkage offset come from a ROS parameter file, not from flags.
+    """
+    bag = _four_wheel_bag(tmp_path)
+    table = _offline(tmp_path, bag, FOUR_MAP, sinkage_offset_m=0.4)
+    n = len(table["time_s"])
+    params = tmp_path / "node.yaml"
+    lines = [f"{NODE}:", "  ros__parameters:", "    sinkage_offset_m: 0.4", "    map:"]
+    lines += [f"      {key}: {topic}" for key, topic in FOUR_MAP.items()]
+    params.write_text("\n".join(lines) + "\n")
+    record, stats = _run_graph(
+        tmp_path,
+        ros_env,
+        bag,
+        {},
+        2 * n,
+        flags=("--ros-args", "--params-file", str(params)),
+        repeat=2,
+    )
+    assert stats["restarts"] == 2  # the warm-up to the log, the log's end to its start
+    estimates = record["estimates"]
+    assert len(estimates) == 2 * n
+    # the faults reach the estimate: NaN speed in the dropout, a NaN-torque wheel flagged
+    assert any(math.isnan(v) for v in table["rci_kpa"][:20])
+    for run in (estimates[:n], estimates[n:]):
+        assert _assert_equal(run, table) > 50 * n
+        names = [s["name"] for s in run[-1]["status"]]
+        assert names == ["terratrac/soil", *(f"terratrac/{j}" for j in JOINTS)]
+    # the torque limit: r times each wheel's max traction [kN -> N] (no drive limit reached)
+    limits = record["limits"]
+    assert limits[0]["name"] == list(JOINTS)
+    for run in (limits[:n], limits[n:]):
+        got = np.array([m["effort"] for m in run])
+        want = np.column_stack(
+            [
+                0.35 * 1000 * np.asarray(table[f"max_traction_kn_{p}"])
+                for p in ("fl", "fr", "rl", "rr")
+            ]
+        )
+        np.testing.assert_allclose(got, want, rtol=RTOL)
+        assert np.isfinite(got[-1]).all()
+
+
+def test_torque_limit_is_capped_by_the_drive() -> None:
+    """A weak drive: r times max traction is cut to the drive's torque at the wheel's speed."""
+    from terratrac.estimation.estimator import EstimatorConfig
+    from terratrac.models.motor import limited_torque_nm
+    from terratrac.robot import load_robot
+    from terratrac.ros.align import AlignedSample
+    from terratrac.ros.node import LiveEstimator, NodeSettings
+
+    robot = load_robot("default").with_overrides(max_wheel_torque_nm=100.0)
+    settings = NodeSettings(robot, EstimatorConfig(), FOUR_MAP)
+    types = {
+        "/odom": "nav_msgs/msg/Odometry",
+        "/joint_states": "sensor_msgs/msg/JointState",
+        "/sinkage_fl": "sensor_msgs/msg/Range",
+    }
+    live = LiveEstimator(settings, types)
+    speeds = {"fl": 1.0, "fr": 20.0, "rl": 29.5, "rr": -1.0}  # below, at the power limit, fading
+    values = {f"wheel_speed_radps_{p}": w for p, w in speeds.items()}
+    sample = AlignedSample(0, 0.0, values)
+    row = {f"max_traction_kn_{p}": 0.8 for p in speeds}  # 280 N m wanted by each wheel
+    got = live.torque_limits_nm(row, sample)
+    want = limited_torque_nm(
+        np.full(4, 280.0),
+        np.array(list(speeds.values())),
+        robot.max_wheel_torque_nm,
+        robot.max_wheel_power_w,
+        robot.max_wheel_speed_radps,
+    )
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert got[0] == 100.0  # the peak torque
+    assert got[2] < 100.0  # power and top speed
+
+
+def test_bad_parameter_is_one_line_and_exit_2(tmp_path: Path, ros_env: dict[str, str]) -> None:
+    """A misspelt ROS parameter: the nearest name, exit 2, no traceback."""
+    proc = subprocess.run(
+        [
+            *_terratrac(),
+            "node",
+            "--map",
+            "sinkage=/s",
+            "--map",
+            "slip=/slip",
+            "--ros-args",
+            "-p",
+            "slip_nosie:=0.01",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert "slip_noise" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("signum", "delay_s"), [(signal.SIGTERM, 0.3), (signal.SIGINT, 0.3), (signal.SIGTERM, 2.5)]
+)
+def test_stops_on_signals_also_during_start_up(
+    ros_env: dict[str, str], signum: int, delay_s: float
+) -> None:
+    """SIGTERM or SIGINT while importing rclpy, or while waiting for its topics: 128 + signal."""
+    proc = subprocess.Popen(
+        [*_terratrac(), "node", "--map", "sinkage=/nobody", "--map", "slip=/no_slip"],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay_s)
+    sent = time.monotonic()
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 128 + signum, err
+    assert time.monotonic() - sent < 3.0
+    assert "Traceback" not in err

@@ -212,14 +212,19 @@ def run(args: argparse.Namespace) -> int:
     from terratrac.ros._graph import Interrupted, ros_session
     from terratrac.ros.node import run_node
 
-    node_settings(args)  # bad flags: exit 2 before ROS starts
+    if args.ros_args is None:
+        node_settings(args)  # bad flags: exit 2 before ROS starts
+    else:  # the map may come from ROS parameters: check the rest now
+        robot_from_args(args)
+        estimator_config_from_args(args)
+    ros_args = None if args.ros_args is None else ["--ros-args", *args.ros_args]
 
     def settings_from(parameters: Mapping[str, object]) -> NodeSettings:
         apply_parameters(args, parameters)
         return node_settings(args)
 
     try:
-        with ros_session(args.ros_args) as session:
+        with ros_session(ros_args) as session:
             stats = run_node(
                 session, settings_from, stats_path=args.stats, max_samples=args.max_samples
             )

@@ -240,7 +240,16 @@ class LiveEstimator:
         self.joints = tuple(_joint_name(specs, w.position) for w in self._wheels)
         self._use_slip = first.column("slip") is not None
         every_wheel = {k for p in ("fl", "fr", "rl", "rr") for k in self._wheel_keys(p)}
-        self._soil_keys = tuple(c for c in self.columns if c not in every_wheel)
+        fast = {} if self._drive is None else _drive_row_readers(self._drive)
+        self._get: dict[str, RowReader] = {
+            c: fast.get(c) or (lambda row, c=c: row[c]) for c in self.columns
+        }
+        self._soil_getters = tuple(
+            (c, self._get[c]) for c in self.columns if c not in every_wheel
+        )
+        self._wheel_getters = tuple(
+            tuple((k, self._get[k]) for k in self._wheel_keys(w.position)) for w in self._wheels
+        )
 
     def _new_estimator(self) -> None:
         robot, config = self.settings.robot, self.settings.config
@@ -250,6 +259,14 @@ class LiveEstimator:
             self._drive = DriveEstimator(
                 robot, config, wheels={w.position: w.routes for w in self._wheels}
             )
+
+    def warm_up(self) -> None:
+        """Compile the estimator's step now (numba), not in the first sample's callback."""
+        nan = dict.fromkeys(self.aligner.columns[1:], math.nan)
+        row = self.step(AlignedSample(0, 0.0, nan))
+        self.torque_limits_nm(row, AlignedSample(0, 0.0, nan))
+        self.statuses(row)
+        self.restart()
 
     def restart(self) -> None:
         """Start the estimator afresh (a clock jump backwards: a new run)."""
@@ -316,24 +333,24 @@ class LiveEstimator:
             "terratrac/soil",
             _level(bool(row["valid"]), mismatch, reason, float(row["rci_kpa"])),
             reason,
-            tuple((k, format_value(row[k])) for k in self._soil_keys),
+            tuple((k, format_value(get(row))) for k, get in self._soil_getters),
         )
         out = [soil]
-        for wheel, joint in zip(self._wheels, self.joints, strict=True):
-            keys = self._wheel_keys(wheel.position)
+        get = self._get
+        for wheel, joint, getters in zip(self._wheels, self.joints, self._wheel_getters, strict=True):
             position = wheel.position
             if position is None:
                 valid, wreason, estimate = bool(row["valid"]), reason, float(row["mu_peak"])
             else:
-                valid = bool(row[f"valid_{position}"])
-                wreason = str(row[f"reason_{position}"])
-                estimate = float(row[wheel_output_column("mu_peak", position)])
+                valid = bool(get[f"valid_{position}"](row))
+                wreason = str(get[f"reason_{position}"](row))
+                estimate = float(get[wheel_output_column("mu_peak", position)](row))
             out.append(
                 WheelStatus(
                     f"terratrac/{joint}",
                     _level(valid, mismatch, wreason, estimate),
                     wreason,
-                    tuple((k, format_value(row[k])) for k in keys),
+                    tuple((k, format_value(g(row))) for k, g in getters),
                 )
             )
         return out
@@ -371,7 +388,7 @@ class LiveEstimator:
                 if wheel.position is None
                 else wheel_output_column("max_traction_kn", wheel.position)
             )
-            command_nm = robot.radius_m * float(row[name]) * 1000.0  # kN -> N, times r
+            command_nm = robot.radius_m * float(self._get[name](row)) * 1000.0  # kN -> N, times r
             speed_column = wheel.column("wheel_speed_radps")
             speed = math.nan if speed_column is None else sample.values[speed_column]
             if math.isnan(command_nm):
@@ -387,6 +404,55 @@ class LiveEstimator:
                 )[0]
             )
         return out
+
+
+RowReader = Callable[[Any], float | bool | str]
+"""Reads one column of a :class:`~terratrac.estimation.drive.DriveEstimate`."""
+
+
+def _drive_row_readers(estimator: DriveEstimator) -> dict[str, RowReader]:
+    """O(1) readers of a drive estimate's per-wheel and per-axle columns.
+
+    :meth:`DriveEstimate.__getitem__ <terratrac.estimation.drive.DriveEstimate.__getitem__>`
+    finds a wheel's column by building every wheel column name until one
+    matches (14 us a lookup, 0.5 ms for the 52 wheel and axle columns of a
+    four-wheel row, half the node's budget). These read the same cells of the
+    row's record and outputs directly; the equality tests against ``terratrac
+    estimate`` check them. To go once ``DriveEstimate`` looks names up in a
+    table built once (estimation is not this module's to change).
+    """
+    from terratrac.estimation import _drive_step as _ds
+    from terratrac.estimation._step import REASONS
+    from terratrac.estimation.drive import (
+        _FLOAT_INDEX,  # the output record's layout
+        AXLE_OUTPUTS,
+        axle_output_column,
+    )
+    from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS
+
+    readers: dict[str, RowReader] = {}
+    for k, position in enumerate(WHEEL_POSITIONS):
+        for q in WHEEL_OUTPUTS:
+            name = wheel_output_column(q, position)
+            if q == "load_kn":
+                readers[name] = lambda r, i=_ds.R_LOAD + k: float(r._rec[i])
+            else:
+                readers[name] = lambda r, i=1 + k, j=_FLOAT_INDEX[q]: float(r._out[i, j])
+        readers[f"valid_{position}"] = lambda r, i=_ds.R_WVALID + k: bool(r._rec[i] > 0.0)
+
+        def reason(r: Any, i: int = _ds.R_WREASON + k) -> str:
+            code = int(r._rec[i])
+            return REASONS[code] if code >= 0 else "not_logged"
+
+        readers[f"reason_{position}"] = reason
+    per_axle = estimator.robot.wheels // 2
+    for axle in (FRONT, REAR):
+        ks = [1 + k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
+        for q in AXLE_OUTPUTS:
+            readers[axle_output_column(q, axle)] = lambda r, ks=ks, j=_FLOAT_INDEX[q]: (
+                per_axle * (sum(float(r._out[i, j]) for i in ks) / len(ks))
+            )
+    return readers
 
 
 def _online_columns() -> tuple[str, ...]:
@@ -545,6 +611,7 @@ def run_node(
     try:
         msgtypes = _discover_types(session, node, topics, say)
         live = LiveEstimator(settings, msgtypes)
+        live.warm_up()
         diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
         status_cls = message_class("diagnostic_msgs/msg/DiagnosticStatus")
         key_value = message_class("diagnostic_msgs/msg/KeyValue")
