@@ -160,7 +160,7 @@ def test_samples_wait_for_one_message_of_each_stream() -> None:
 
 
 def test_timeline_carrying_several_columns(tmp_path: Path) -> None:
-    """A torque timeline from one JointState: its speed and effort as sent, the body interpolated."""
+    """A torque timeline from one JointState: speed and effort as sent, the body interpolated."""
     mapping = {"body_speed": "/odom", "torque": "/js:J", "wheel_speed": "/js:J"}
     types = {"/odom": TYPES["/odom"], "/js": TYPES["/joint_states"]}
     messages: list[BagMessage] = []

@@ -176,10 +176,8 @@ def _record(out: str, expected: int, before_ns: int, timeout_s: float) -> None:
 
     diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
     joint_state = message_class("sensor_msgs/msg/JointState")
-    subs = [
-        node.create_subscription(diag, f"/{NODE}/estimate", on_estimate, qos),
-        node.create_subscription(joint_state, f"/{NODE}/wheel_torque_limit", on_limit, qos),
-    ]
+    node.create_subscription(diag, f"/{NODE}/estimate", on_estimate, qos)
+    node.create_subscription(joint_state, f"/{NODE}/wheel_torque_limit", on_limit, qos)
     deadline = time.monotonic() + timeout_s
     warm = Path(out + ".warm")
 
@@ -477,8 +475,7 @@ def test_torque_limit_is_capped_by_the_drive() -> None:
     speeds = {"fl": 1.0, "fr": 20.0, "rl": 29.5, "rr": -1.0}  # below, at the power limit, fading
     values = {f"wheel_speed_radps_{p}": w for p, w in speeds.items()}
     sample = AlignedSample(0, 0.0, values)
-    row = {f"max_traction_kn_{p}": 0.8 for p in speeds}  # 280 N m wanted by each wheel
-    got = live.torque_limits_nm(row, sample)
+    got = live.torque_limits_nm([0.8] * 4, sample)  # 280 N m wanted by each wheel
     want = limited_torque_nm(
         np.full(4, 280.0),
         np.array(list(speeds.values())),
@@ -509,6 +506,7 @@ def test_bad_parameter_is_one_line_and_exit_2(tmp_path: Path, ros_env: dict[str,
         capture_output=True,
         text=True,
         timeout=60,
+        check=False,
     )
     assert proc.returncode == 2
     assert "slip_noise" in proc.stderr

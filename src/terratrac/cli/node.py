@@ -107,7 +107,8 @@ def register(subparsers: Subparsers[Parser]) -> None:
     group.add_argument(
         "--stats",
         type=Path,
-        help="write the per-sample processing times (median, p99) there as JSON on exit",
+        help="write the per-sample processing times (median, p99) there as JSON on exit "
+        "(default: none written)",
     )
     add_estimator_options(parser)
     add_robot_options(parser)
@@ -115,7 +116,8 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--ros-args",
         nargs=argparse.REMAINDER,
         default=None,
-        help="the rest goes to ROS (-p name:=value, --params-file FILE.yaml, -r remaps)",
+        help="the rest goes to ROS (-p name:=value, --params-file FILE.yaml, -r remaps; "
+        "default: none)",
     )
 
 

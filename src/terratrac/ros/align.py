@@ -279,7 +279,7 @@ class OnlineAligner:
         return len(self._pending)
 
     def stamp_of(self, msg: Any, receive_ns: int) -> int:
-        """The stamp [ns] of a message: its header stamp, else (or if zero) ``receive_ns``."""
+        """Return a message's stamp [ns]: its header stamp, else (or if zero) ``receive_ns``."""
         return int(receive_ns) if self.use_receive_time else _stamp_ns(msg, receive_ns)
 
     def add(self, topic: str, msg: Any, receive_ns: int) -> list[AlignedSample]:
@@ -396,7 +396,7 @@ class OnlineAligner:
         return AlignedSample(stamp, t_s, ordered, restart)
 
     def _at(self, entry: _Topic, stamp: int, t_s: float, origin: int) -> tuple[float, ...]:
-        """The topic's values at ``t_s``: :func:`~terratrac.io.bag.align_stream` for one time."""
+        """Return the topic's values at ``t_s`` (:func:`~terratrac.io.bag.align_stream`)."""
         nan = (math.nan,) * len(entry.columns)
         stamps = entry.stamps_ns
         if not stamps:

@@ -48,6 +48,7 @@ import statistics
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from operator import itemgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -78,7 +79,7 @@ __all__ = [
 ]
 
 NODE_NAME = "terratrac"
-"""The node's default name: its outputs are ``/terratrac/estimate`` and ``/terratrac/wheel_torque_limit``."""
+"""The node's default name (``/terratrac/estimate``, ``/terratrac/wheel_torque_limit``)."""
 
 LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
 """``diagnostic_msgs/DiagnosticStatus`` levels (OK, WARN, ERROR)."""
@@ -223,14 +224,14 @@ class LiveEstimator:
         first = self._wheels[0]
         self.one_wheel_sinkage = self.layout.one_wheel and "torque" not in first.routes
         robot = settings.robot
-        if any(
+        current = any(
             w.column("motor_current_a") and not w.column("wheel_torque_nm") for w in self._wheels
-        ):
-            if robot.motor_torque_constant_nm_per_a is None:
-                raise InputError(
-                    "the map has a motor current but the robot has no "
-                    "motor_torque_constant_nm_per_a (give it in the robot file, or map a torque)"
-                )
+        )
+        if current and robot.motor_torque_constant_nm_per_a is None:
+            raise InputError(
+                "the map has a motor current but the robot has no "
+                "motor_torque_constant_nm_per_a (give it in the robot file, or map a torque)"
+            )
         self._drive: DriveEstimator | None = None
         self._online: OnlineEstimator | None = None
         self._new_estimator()
@@ -240,12 +241,14 @@ class LiveEstimator:
         self.joints = tuple(_joint_name(specs, w.position) for w in self._wheels)
         self._use_slip = first.column("slip") is not None
         every_wheel = {k for p in ("fl", "fr", "rl", "rr") for k in self._wheel_keys(p)}
-        fast = {} if self._drive is None else _drive_row_readers(self._drive)
-        self._get: dict[str, RowReader] = {
-            c: fast.get(c) or (lambda row, c=c: row[c]) for c in self.columns
-        }
-        self._soil_getters = tuple(
-            (c, self._get[c]) for c in self.columns if c not in every_wheel
+        fast: dict[str, RowReader] = {}
+        if self._drive is not None:
+            fast = _drive_row_readers(self._drive)
+        self._get: dict[str, RowReader] = {c: fast.get(c) or itemgetter(c) for c in self.columns}
+        self._soil_getters = tuple((c, self._get[c]) for c in self.columns if c not in every_wheel)
+        self._max_traction_names = tuple(
+            wheel_output_column("max_traction_kn", w.position) if w.position else "max_traction_kn"
+            for w in self._wheels
         )
         self._wheel_getters = tuple(
             tuple((k, self._get[k]) for k in self._wheel_keys(w.position)) for w in self._wheels
@@ -264,7 +267,7 @@ class LiveEstimator:
         """Compile the estimator's step now (numba), not in the first sample's callback."""
         nan = dict.fromkeys(self.aligner.columns[1:], math.nan)
         row = self.step(AlignedSample(0, 0.0, nan))
-        self.torque_limits_nm(row, AlignedSample(0, 0.0, nan))
+        self.torque_limits_nm(self.max_tractions_kn(row), AlignedSample(0, 0.0, nan))
         self.statuses(row)
         self.restart()
 
@@ -326,7 +329,7 @@ class LiveEstimator:
         return out
 
     def statuses(self, row: Mapping[str, float | bool | str]) -> list[WheelStatus]:
-        """The ``DiagnosticStatus`` entries of one row: the soil, then each wheel."""
+        """Return the ``DiagnosticStatus`` entries of one row: the soil, then each wheel."""
         reason = str(row["reason"])
         mismatch = bool(row["model_mismatch"])
         soil = WheelStatus(
@@ -337,7 +340,9 @@ class LiveEstimator:
         )
         out = [soil]
         get = self._get
-        for wheel, joint, getters in zip(self._wheels, self.joints, self._wheel_getters, strict=True):
+        for wheel, joint, getters in zip(
+            self._wheels, self.joints, self._wheel_getters, strict=True
+        ):
             position = wheel.position
             if position is None:
                 valid, wreason, estimate = bool(row["valid"]), reason, float(row["mu_peak"])
@@ -363,15 +368,29 @@ class LiveEstimator:
             *(f"{flag}_{position}" for flag in _PER_WHEEL_FLAGS),
         )
 
+    def max_tractions_kn(self, row: Mapping[str, float | bool | str]) -> list[float]:
+        """Return each wheel's max traction [kN] in a row (``max_traction_kn_<pos>``)."""
+        return [float(self._get[name](row)) for name in self._max_traction_names]
+
     def torque_limits_nm(
-        self, row: Mapping[str, float | bool | str], sample: AlignedSample
+        self, max_traction_kn: Sequence[float], sample: AlignedSample
     ) -> list[float]:
         """Each wheel's torque limit [N m]: r times its max traction, capped by the drive.
 
+        ``T = r F_max`` with ``F_max`` the wheel's net traction peak (eq. 5
+        and 17). Brixius' gross traction is ``T / r`` and the net traction is
+        the gross minus the motion resistance, so the torque at the peak is
+        ``r (F_max + MR W)``: this limit sits below it by the motion
+        resistance's torque, on the safe side. It is capped by what the drive
+        delivers at the wheel's speed (peak torque, power limit, fading below
+        the top speed: :func:`~terratrac.models.motor.limited_torque_scalar`;
+        an unknown speed caps at the peak torque).
+
         Parameters
         ----------
-        row
-            The estimate row of the sample (:meth:`step`).
+        max_traction_kn
+            Each wheel's max traction [kN], in the order of :attr:`joints`
+            (:meth:`max_tractions_kn`).
         sample
             The sample (its wheel speeds, for the drive's power and speed limits).
 
@@ -382,13 +401,8 @@ class LiveEstimator:
         """
         robot = self.settings.robot
         out = []
-        for wheel in self._wheels:
-            name = (
-                "max_traction_kn"
-                if wheel.position is None
-                else wheel_output_column("max_traction_kn", wheel.position)
-            )
-            command_nm = robot.radius_m * float(self._get[name](row)) * 1000.0  # kN -> N, times r
+        for wheel, traction_kn in zip(self._wheels, max_traction_kn, strict=True):
+            command_nm = robot.radius_m * traction_kn * 1000.0  # r F [kN -> N]
             speed_column = wheel.column("wheel_speed_radps")
             speed = math.nan if speed_column is None else sample.values[speed_column]
             if math.isnan(command_nm):
@@ -430,28 +444,38 @@ def _drive_row_readers(estimator: DriveEstimator) -> dict[str, RowReader]:
     )
     from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS
 
+    def record(i: int) -> RowReader:
+        return lambda r: float(r._rec[i])
+
+    def output(i: int, j: int) -> RowReader:
+        return lambda r: float(r._out[i, j])
+
+    def valid(i: int) -> RowReader:
+        return lambda r: bool(r._rec[i] > 0.0)
+
+    def reason(i: int) -> RowReader:
+        def read(r: Any) -> str:
+            code = int(r._rec[i])
+            return REASONS[code] if code >= 0 else "not_logged"
+
+        return read
+
+    def axle_sum(rows: list[int], j: int, per_axle: int) -> RowReader:
+        return lambda r: per_axle * (sum(float(r._out[i, j]) for i in rows) / len(rows))
+
     readers: dict[str, RowReader] = {}
     for k, position in enumerate(WHEEL_POSITIONS):
         for q in WHEEL_OUTPUTS:
             name = wheel_output_column(q, position)
-            if q == "load_kn":
-                readers[name] = lambda r, i=_ds.R_LOAD + k: float(r._rec[i])
-            else:
-                readers[name] = lambda r, i=1 + k, j=_FLOAT_INDEX[q]: float(r._out[i, j])
-        readers[f"valid_{position}"] = lambda r, i=_ds.R_WVALID + k: bool(r._rec[i] > 0.0)
-
-        def reason(r: Any, i: int = _ds.R_WREASON + k) -> str:
-            code = int(r._rec[i])
-            return REASONS[code] if code >= 0 else "not_logged"
-
-        readers[f"reason_{position}"] = reason
-    per_axle = estimator.robot.wheels // 2
+            load = q == "load_kn"
+            readers[name] = record(_ds.R_LOAD + k) if load else output(1 + k, _FLOAT_INDEX[q])
+        readers[f"valid_{position}"] = valid(_ds.R_WVALID + k)
+        readers[f"reason_{position}"] = reason(_ds.R_WREASON + k)
     for axle in (FRONT, REAR):
-        ks = [1 + k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
+        rows = [1 + k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
         for q in AXLE_OUTPUTS:
-            readers[axle_output_column(q, axle)] = lambda r, ks=ks, j=_FLOAT_INDEX[q]: (
-                per_axle * (sum(float(r._out[i, j]) for i in ks) / len(ks))
-            )
+            name = axle_output_column(q, axle)
+            readers[name] = axle_sum(rows, _FLOAT_INDEX[q], estimator.robot.wheels // 2)
     return readers
 
 
@@ -462,7 +486,7 @@ def _online_columns() -> tuple[str, ...]:
 
 
 def _joint_name(specs: Mapping[str, TopicSpec], position: str | None) -> str:
-    """The joint of a wheel (from ``wheels`` or its own JointState key), else its position."""
+    """Return a wheel's joint (from ``wheels`` or its own JointState key), else its position."""
     suffix = "" if position is None else f"_{position}"
     wheels = specs.get("wheels")
     if wheels is not None and position is not None:
@@ -513,11 +537,11 @@ class NodeStats:
     def to_dict(self) -> dict[str, float | int | None]:
         """Median and 99th percentile [ms] of the processing time, and the counts."""
         times = sorted(self.processing_s)
+        median: float | None = None
+        p99: float | None = None
         if times:
             median = statistics.median(times) * 1e3
             p99 = times[min(len(times) - 1, math.ceil(0.99 * len(times)) - 1)] * 1e3
-        else:
-            median = p99 = None
         return {
             "samples": self.samples,
             "processing_ms_median": median,
@@ -604,7 +628,11 @@ def run_node(
     for key, value in settings.parameters.items():
         if not node.has_parameter(key):
             node.declare_parameter(key, value)
-    say = log or (lambda text: node.get_logger().info(text))
+
+    def info(text: str) -> None:
+        node.get_logger().info(text)
+
+    say = log or info
     stats = NodeStats()
     live: LiveEstimator | None = None
     topics = list(dict.fromkeys(TopicSpec.parse(v).topic for v in settings.topic_map.values()))
@@ -617,8 +645,8 @@ def run_node(
         key_value = message_class("diagnostic_msgs/msg/KeyValue")
         joint_state = message_class("sensor_msgs/msg/JointState")
         time_cls = message_class("builtin_interfaces/msg/Time")
-        estimate_pub = node.create_publisher(diag, "~/estimate", output_qos())
-        limit_pub = node.create_publisher(joint_state, "~/wheel_torque_limit", output_qos())
+        estimate_pub: Any = node.create_publisher(diag, "~/estimate", output_qos())
+        limit_pub: Any = node.create_publisher(joint_state, "~/wheel_torque_limit", output_qos())
         clock = node.get_clock()
         last_message = [time.perf_counter()]
         joints = list(live.joints)
@@ -644,7 +672,7 @@ def run_node(
             limit = joint_state()
             limit.header.stamp = stamp
             limit.name = joints
-            limit.effort = live.torque_limits_nm(row, sample)
+            limit.effort = live.torque_limits_nm(live.max_tractions_kn(row), sample)
             limit_pub.publish(limit)
 
         def callback_for(topic: str) -> Callable[[Any], None]:
@@ -673,9 +701,8 @@ def run_node(
                     stats.samples += 1
 
         node.create_timer(min(0.1, idle_flush_s / 2), flush_when_idle)
-        say(
-            f"estimating from {', '.join(live.aligner.topics)} (timeline {live.aligner.timeline_topic})"
-        )
+        topics_text = ", ".join(live.aligner.topics)
+        say(f"estimating from {topics_text} (timeline {live.aligner.timeline_topic})")
         session.spin_until(
             lambda: max_samples is not None and stats.samples >= max_samples, period_s=0.05
         )
