@@ -414,7 +414,8 @@ def test_four_wheels_faults_and_restart_live_equal_estimate(
 ) -> None:
     """Both routes on four wheels, through NaNs and a dropout, twice (a restart): as offline.
 
-    The map and the sinkage offset come from a ROS parameter file, not from flags.
+    The map and the sinkage offset come from a ROS parameter file, not from flags;
+    the inputs are reliable (``--input-qos replay``), as from ``terratrac replay``.
     """
     bag = _four_wheel_bag(tmp_path)
     table = _offline(tmp_path, bag, FOUR_MAP, sinkage_offset_m=0.4)
@@ -429,7 +430,7 @@ def test_four_wheels_faults_and_restart_live_equal_estimate(
         bag,
         {},
         2 * n,
-        flags=("--ros-args", "--params-file", str(params)),
+        flags=("--input-qos", "replay", "--ros-args", "--params-file", str(params)),
         repeat=2,
     )
     assert stats["restarts"] == 2  # the warm-up to the log, the log's end to its start
@@ -532,6 +533,8 @@ def test_stops_on_signals_also_during_start_up(
     sent = time.monotonic()
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=10)
-    assert proc.returncode == 128 + signum, err
+    # 128 + signal from the node's handlers; before Python has installed them (the
+    # interpreter still importing), the default action ends it by the signal itself
+    assert proc.returncode in (128 + signum, -signum), err
     assert time.monotonic() - sent < 3.0
     assert "Traceback" not in err

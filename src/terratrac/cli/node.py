@@ -51,6 +51,9 @@ EXAMPLE = (
     "--robot default --ros-args --params-file node.yaml"
 )
 
+INPUT_QOS = ("sensor", "replay")
+"""The inputs' QoS profiles (:func:`~terratrac.ros._graph.sensor_qos`, ``replay_qos``)."""
+
 _SWITCHES = ("fixed_noise", "paper_mode", "use_receive_time")
 """Flags without a value (``store_true``): boolean ROS parameters."""
 
@@ -67,7 +70,14 @@ def _node_flags() -> dict[str, Callable[[str], object]]:
     flags["topics"] = Path
     flags["max_gap_s"] = _GAP_S
     flags["sinkage_offset_m"] = _OFFSET_M
+    flags["input_qos"] = _input_qos
     return flags
+
+
+def _input_qos(text: str) -> str:
+    if text not in INPUT_QOS:
+        raise argparse.ArgumentTypeError(f"must be one of {', '.join(INPUT_QOS)}, got '{text}'")
+    return text
 
 
 _GAP_S = number("a positive number", lambda value: value > 0)
@@ -98,6 +108,13 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--use-receive-time",
         action="store_true",
         help="stamp every message with its receive time, ignoring header stamps",
+    )
+    group.add_argument(
+        "--input-qos",
+        choices=INPUT_QOS,
+        default="sensor",
+        help="inputs' QoS: sensor (best effort, depth 10: a live robot) or replay (reliable, "
+        "keep all: nothing lost from terratrac replay, even at --rate 0)",
     )
     group.add_argument(
         "--max-samples",
@@ -205,6 +222,7 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
         max_gap_s=args.max_gap_s,
         sinkage_offset_m=args.sinkage_offset_m,
         use_receive_time=args.use_receive_time,
+        reliable_inputs=args.input_qos == "replay",
         parameters=parameters_of(args, mapping),  # type: ignore[arg-type]  # ROS values
     )
 

@@ -131,6 +131,9 @@ class NodeSettings:
         range is the sinkage).
     use_receive_time
         Stamp every message with its receive time, ignoring header stamps.
+    reliable_inputs
+        Subscribe reliable and keep all (:func:`~terratrac.ros._graph.replay_qos`,
+        for a lossless ``terratrac replay``) instead of best effort.
     parameters
         The effective settings as ROS parameters (declared on the node, for
         ``ros2 param``).
@@ -142,6 +145,7 @@ class NodeSettings:
     max_gap_s: float = DEFAULT_MAX_GAP_S
     sinkage_offset_m: float | None = None
     use_receive_time: bool = False
+    reliable_inputs: bool = False
     parameters: Mapping[str, str | float | bool] = field(default_factory=dict)
 
 
@@ -232,6 +236,8 @@ class LiveEstimator:
                 "the map has a motor current but the robot has no "
                 "motor_torque_constant_nm_per_a (give it in the robot file, or map a torque)"
             )
+        #: the statuses of a sample of NaN (from :meth:`warm_up`): the outputs' skeleton
+        self.warm_statuses: list[WheelStatus] = []
         self._drive: DriveEstimator | None = None
         self._online: OnlineEstimator | None = None
         self._new_estimator()
@@ -268,7 +274,7 @@ class LiveEstimator:
         nan = dict.fromkeys(self.aligner.columns[1:], math.nan)
         row = self.step(AlignedSample(0, 0.0, nan))
         self.torque_limits_nm(self.max_tractions_kn(row), AlignedSample(0, 0.0, nan))
-        self.statuses(row)
+        self.warm_statuses = self.statuses(row)
         self.restart()
 
     def restart(self) -> None:
@@ -505,50 +511,60 @@ def _joint_name(specs: Mapping[str, TopicSpec], position: str | None) -> str:
 
 @dataclass
 class NodeStats:
-    """What the node measured: per-sample processing time in the callback.
+    """What the node measured: per-sample time in the callback, its own work and the middleware's.
 
     Attributes
     ----------
     samples
         Samples published.
     processing_s
-        Callback time [s] of each message that completed samples (alignment,
-        estimator, building and publishing both messages), divided by the
+        Per sample [s]: the callback's own work (alignment, estimator, filling
+        both messages) of each message that completed samples, divided by the
         samples it completed (the newest :data:`KEEP` kept).
+    publish_s
+        Per sample [s]: the two ``publish`` calls (serialisation and the DDS
+        write to every matched reader, the middleware's share).
     restarts, late_samples
         From the aligner.
     """
 
     samples: int = 0
     processing_s: list[float] = field(default_factory=list)
+    publish_s: list[float] = field(default_factory=list)
     restarts: int = 0
     late_samples: int = 0
 
     KEEP = 100_000
 
-    def record(self, seconds: float, samples: int) -> None:
-        """Note one callback that published ``samples`` samples in ``seconds``."""
+    def record(self, seconds: float, publish_seconds: float, samples: int) -> None:
+        """Note one callback: ``samples`` samples in ``seconds``, of which publishing took some."""
         self.samples += samples
-        per = seconds / samples
-        self.processing_s.extend([per] * samples)
-        if len(self.processing_s) > 2 * self.KEEP:
-            del self.processing_s[: -self.KEEP]
+        self.processing_s.extend([(seconds - publish_seconds) / samples] * samples)
+        self.publish_s.extend([publish_seconds / samples] * samples)
+        for times in (self.processing_s, self.publish_s):
+            if len(times) > 2 * self.KEEP:
+                del times[: -self.KEEP]
 
     def to_dict(self) -> dict[str, float | int | None]:
-        """Median and 99th percentile [ms] of the processing time, and the counts."""
-        times = sorted(self.processing_s)
-        median: float | None = None
-        p99: float | None = None
-        if times:
-            median = statistics.median(times) * 1e3
-            p99 = times[min(len(times) - 1, math.ceil(0.99 * len(times)) - 1)] * 1e3
-        return {
-            "samples": self.samples,
-            "processing_ms_median": median,
-            "processing_ms_p99": p99,
-            "restarts": self.restarts,
-            "late_samples": self.late_samples,
-        }
+        """Return the median and 99th percentile [ms] of each time, and the counts.
+
+        ``processing`` (the node's own work), ``publish`` (the middleware's) and
+        ``callback`` (both).
+        """
+        callback = [p + q for p, q in zip(self.processing_s, self.publish_s, strict=True)]
+        out: dict[str, float | int | None] = {"samples": self.samples}
+        for name, values in (
+            ("processing", self.processing_s),
+            ("publish", self.publish_s),
+            ("callback", callback),
+        ):
+            times = sorted(values)
+            p99 = times[max(0, math.ceil(0.99 * len(times)) - 1)] if times else None
+            out[f"{name}_ms_median"] = statistics.median(times) * 1e3 if times else None
+            out[f"{name}_ms_p99"] = None if p99 is None else p99 * 1e3
+        out["restarts"] = self.restarts
+        out["late_samples"] = self.late_samples
+        return out
 
 
 def _discover_types(
@@ -616,7 +632,7 @@ def run_node(
     InputError
         Bad settings, or a topic whose type does not fit its input.
     """
-    from terratrac.ros._graph import message_class, output_qos, sensor_qos
+    from terratrac.ros._graph import message_class, output_qos, replay_qos, sensor_qos
 
     node = session.node(name, automatically_declare_parameters_from_overrides=True)
     given = {
@@ -649,31 +665,39 @@ def run_node(
         limit_pub: Any = node.create_publisher(joint_state, "~/wheel_torque_limit", output_qos())
         clock = node.get_clock()
         last_message = [time.perf_counter()]
-        joints = list(live.joints)
 
-        def publish(sample: AlignedSample) -> None:
-            row = live.step(sample)
-            stamp = time_cls(
-                sec=sample.stamp_ns // 1_000_000_000, nanosec=sample.stamp_ns % 1_000_000_000
+        # one message of each kind, filled in place: the statuses and their keys are fixed
+        # by the layout, so a sample only sets its stamp, levels, reasons and value texts
+        out = diag()
+        out.status = [
+            status_cls(
+                name=s.name,
+                hardware_id=name,
+                values=[key_value(key=k, value="") for k, _ in s.values],
             )
-            out = diag()
+            for s in live.warm_statuses
+        ]
+        levels = {level: bytes([level]) for level in (LEVEL_OK, LEVEL_WARN, LEVEL_ERROR)}
+        limit = joint_state()
+        limit.name = list(live.joints)
+
+        def publish(sample: AlignedSample) -> float:
+            """Publish a sample's outputs; return the time [s] the publish calls took."""
+            row = live.step(sample)
+            sec, nanosec = divmod(sample.stamp_ns, 1_000_000_000)
+            stamp = time_cls(sec=sec, nanosec=nanosec)
             out.header.stamp = stamp
-            out.status = [
-                status_cls(
-                    level=bytes([s.level]),
-                    name=s.name,
-                    message=s.message,
-                    hardware_id=name,
-                    values=[key_value(key=k, value=text) for k, text in s.values],
-                )
-                for s in live.statuses(row)
-            ]
-            estimate_pub.publish(out)
-            limit = joint_state()
+            for status_msg, status in zip(out.status, live.statuses(row), strict=True):
+                status_msg.level = levels[status.level]
+                status_msg.message = status.message
+                for pair, (_, text) in zip(status_msg.values, status.values, strict=True):
+                    pair.value = text
             limit.header.stamp = stamp
-            limit.name = joints
             limit.effort = live.torque_limits_nm(live.max_tractions_kn(row), sample)
+            start = time.perf_counter()
+            estimate_pub.publish(out)
             limit_pub.publish(limit)
+            return time.perf_counter() - start
 
         def callback_for(topic: str) -> Callable[[Any], None]:
             aligner = live.aligner
@@ -681,16 +705,16 @@ def run_node(
             def callback(msg: Any) -> None:
                 start = last_message[0] = time.perf_counter()
                 samples = aligner.add(topic, msg, clock.now().nanoseconds)
-                for sample in samples:
-                    publish(sample)
                 if samples:
-                    stats.record(time.perf_counter() - start, len(samples))
+                    publishing = sum(publish(sample) for sample in samples)
+                    stats.record(time.perf_counter() - start, publishing, len(samples))
 
             return callback
 
+        input_qos = replay_qos() if settings.reliable_inputs else sensor_qos()
         for topic in live.aligner.topics:
             node.create_subscription(
-                message_class(msgtypes[topic]), topic, callback_for(topic), sensor_qos()
+                message_class(msgtypes[topic]), topic, callback_for(topic), input_qos
             )
 
         def flush_when_idle() -> None:
