@@ -538,3 +538,62 @@ def test_stops_on_signals_also_during_start_up(
     assert proc.returncode in (128 + signum, -signum), err
     assert time.monotonic() - sent < 3.0
     assert "Traceback" not in err
+
+
+_PARAM_CLIENT = """
+import sys, rclpy
+from rclpy.parameter_client import AsyncParameterClient
+rclpy.init()
+node = rclpy.create_node("tt_test_params")
+client = AsyncParameterClient(node, "/terratrac")
+assert client.wait_for_services(timeout_sec=30.0)
+future = client.get_parameters(sys.argv[1:])
+rclpy.spin_until_future_complete(node, future, timeout_sec=30.0)
+for value in future.result().values:
+    print(repr(value.double_value if value.type == 3 else value.string_value))
+"""
+
+
+def test_settings_are_ros_parameters(ros_env: dict[str, str]) -> None:
+    """``ros2 param get /terratrac slip_noise`` (here its service) reads the value in use."""
+    node = subprocess.Popen(
+        [
+            *_terratrac(),
+            "node",
+            "--map",
+            "sinkage=/nobody",
+            "--map",
+            "slip=/no_slip",
+            "--slip-noise",
+            "0.02",
+            "--ros-args",
+            "-p",
+            "model_discrepancy:=0.07",
+        ],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        got = subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                _PARAM_CLIENT,
+                "slip_noise",
+                "model_discrepancy",
+                "map.slip",
+                "robot",
+            ],
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=90,
+            check=True,
+        ).stdout.split()
+    finally:
+        node.send_signal(signal.SIGINT)
+        node.communicate(timeout=10)
+    # a flag and a parameter (which wins over the flag's default), the map, a default
+    assert got == ["0.02", "0.07", "'/no_slip'", "'default'"]
