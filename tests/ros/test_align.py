@@ -11,14 +11,13 @@ values are O(1), the stamps O(10) s; a single ulp of 10 s is 2e-15).
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "io"))  # the bag-writing helpers
+# conftest.py puts tests/io on the path: the bag-writing helpers
 from io_bag_helpers import (
     TYPESTORE,
     BagMessage,

@@ -20,8 +20,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import random
 import signal
 import subprocess
 import sys
@@ -203,20 +201,7 @@ if __name__ == "__main__":  # pragma: no cover - the tests' child processes
 
 
 # -- fixtures ------------------------------------------------------------------------------------
-rclpy = pytest.importorskip("rclpy", reason="the ros extra (pip install 'terratrac[ros]')")
-
-
-@pytest.fixture(scope="session")
-def ros_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    """The environment of every graph process: an own domain, localhost only, logs in tmp."""
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_LOG_DIR"] = str(tmp_path_factory.mktemp("ros_log"))
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO / "src"), env.get("PYTHONPATH", "")])
-    return env
-
-
+# ros_env (conftest.py): an own ROS_DOMAIN_ID per session, localhost discovery, logs in tmp
 def _terratrac() -> list[str]:
     return [sys.executable, "-m", "terratrac"]
 
@@ -355,8 +340,6 @@ def _four_wheel_bag(tmp_path: Path) -> Path:
     later; ``/odom`` runs at 50 Hz, 5 ms later, and is silent from 4 to 5 s.
     """
     import pyarrow.csv as pacsv
-
-    sys.path.insert(0, str(HERE.parents[1] / "io"))  # the bag-writing helpers
     from io_bag_helpers import joint_state_efforts, odometry, range_msg, write_bag
 
     log = tmp_path / "run.csv"
