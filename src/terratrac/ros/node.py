@@ -46,6 +46,7 @@ import json
 import math
 import statistics
 import time
+from array import array
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from operator import itemgetter
@@ -520,7 +521,7 @@ class NodeStats:
     processing_s
         Per sample [s]: the callback's own work (alignment, estimator, filling
         both messages) of each message that completed samples, divided by the
-        samples it completed (the newest :data:`KEEP` kept).
+        samples it completed (the newest :data:`KEEP` kept: at most 3.2 MB).
     publish_s
         Per sample [s]: the two ``publish`` calls (serialisation and the DDS
         write to every matched reader, the middleware's share).
@@ -529,8 +530,8 @@ class NodeStats:
     """
 
     samples: int = 0
-    processing_s: list[float] = field(default_factory=list)
-    publish_s: list[float] = field(default_factory=list)
+    processing_s: array[float] = field(default_factory=lambda: array("d"))
+    publish_s: array[float] = field(default_factory=lambda: array("d"))
     restarts: int = 0
     late_samples: int = 0
 
