@@ -1,0 +1,740 @@
+"""``terratrac node``: the live estimator on ROS 2, publishing the traction envelope as it drives.
+
+The node subscribes to the robot's topics with the topic map of ``terratrac
+estimate`` on bags (:mod:`terratrac.io.bag`), aligns them as the bag reader
+does (:class:`~terratrac.ros.align.OnlineAligner`), folds each aligned sample
+into the estimator that ``terratrac estimate`` would use for the same columns
+(the four-wheel :class:`~terratrac.estimation.drive.DriveEstimator`, or the
+paper's one-wheel :class:`~terratrac.estimation.estimator.OnlineEstimator` for
+a one-wheel sinkage map) and publishes, for every sample:
+
+``~/estimate`` (``diagnostic_msgs/DiagnosticArray``)
+    ``header.stamp`` the sample's stamp; one ``DiagnosticStatus`` named
+    ``terratrac/soil`` with every column of ``terratrac estimate`` that is not
+    a wheel's (``rci_kpa``, ``rci_kpa_lo``, ``rci_kpa_hi``, ``mobility_number``,
+    ``mu_peak``, ``slip_peak``, ``max_traction_kn``, ``min_traction_kn``,
+    ``valid``, ``reason``, ``model_mismatch``, ``route``, ...) and one per
+    wheel, ``terratrac/<joint>`` (or ``terratrac/<position>`` without a joint
+    name), with that wheel's columns (``mu_peak_fl``, ``max_traction_kn_fl_lo``,
+    ``valid_fl``, ...; a one-wheel map: the soil's peak and traction columns).
+    Numbers are ``repr(float)`` (they read back exactly with ``float()``),
+    flags ``True``/``False``. ``level`` is OK when the estimate is valid and
+    not flagged, WARN while warming up, flagged (``model_mismatch``) or
+    invalid with an estimate, ERROR when no estimate exists (NaN).
+``~/wheel_torque_limit`` (``sensor_msgs/JointState``)
+    The wheels' joint names and ``effort`` [N m] = r times each wheel's max
+    traction (``max_traction_kn_<pos>``, one wheel: ``max_traction_kn``, in N),
+    the largest driving torque that stays below the traction peak, capped by
+    what the drive delivers at the wheel's speed
+    (:func:`~terratrac.models.motor.limited_torque_scalar`: peak torque, power,
+    top speed); NaN while no estimate exists.
+
+Inputs are best effort with a small history (:func:`~terratrac.ros._graph.sensor_qos`),
+outputs reliable (:func:`~terratrac.ros._graph.output_qos`). A message without
+header stamp is stamped with the node clock's receive time, which is ROS time
+with ``use_sim_time``. A clock jump backwards restarts the estimator
+(:mod:`terratrac.ros.align`).
+
+The per-sample work is pure Python and NumPy in :class:`LiveEstimator` (no
+rclpy), which the tests compare with ``terratrac estimate`` on a bag of the
+same messages; :func:`run_node` is the rclpy shell around it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import time
+from array import array
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from operator import itemgetter
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from terratrac.errors import InputError
+from terratrac.estimation.drive import WHEEL_OUTPUTS, DriveEstimator, wheel_output_column
+from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
+from terratrac.io import WheelLayout, log_layout
+from terratrac.io.bag import DEFAULT_MAX_GAP_S, TopicSpec, parse_topic_map, wheel_joints
+from terratrac.models.motor import limited_torque_scalar, wheel_torque_from_current_nm
+from terratrac.ros.align import AlignedSample, OnlineAligner
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.robot import Robot
+    from terratrac.ros._graph import RosSession
+
+__all__ = [
+    "IDLE_FLUSH_S",
+    "LEVEL_ERROR",
+    "LEVEL_OK",
+    "LEVEL_WARN",
+    "NODE_NAME",
+    "LiveEstimator",
+    "NodeSettings",
+    "NodeStats",
+    "WheelStatus",
+    "format_value",
+    "run_node",
+]
+
+NODE_NAME = "terratrac"
+"""The node's default name (``/terratrac/estimate``, ``/terratrac/wheel_torque_limit``)."""
+
+LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
+"""``diagnostic_msgs/DiagnosticStatus`` levels (OK, WARN, ERROR)."""
+
+_PER_WHEEL_FLAGS = ("valid", "reason")
+
+RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
+"""Parameters every rclpy node declares itself (``use_sim_time`` is honoured by its clock)."""
+
+IDLE_FLUSH_S = 0.5
+"""Wall time [s] without any message after which the held samples are emitted."""
+
+
+def format_value(value: float | bool | str) -> str:
+    """Write a column's value as a ``KeyValue`` string that reads back exactly.
+
+    Parameters
+    ----------
+    value
+        A float (``repr``: ``float(text) == value``, NaN as ``nan``), a flag
+        (``True``/``False``) or a text (as is).
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    if isinstance(value, bool | str):
+        return str(value)
+    return repr(float(value))
+
+
+@dataclass(frozen=True)
+class NodeSettings:
+    """What the node runs with (the flags and ROS parameters of ``terratrac node``).
+
+    Attributes
+    ----------
+    robot
+        The robot (tire, radius, drive limits, mass for the loads).
+    config
+        Estimator settings.
+    topic_map
+        ``{input: "topic[:joint]"}`` (:mod:`terratrac.io.bag`).
+    max_gap_s
+        Longest gap [s] in a stream across which it is interpolated.
+    sinkage_offset_m
+        Range sinkage: the range [m] over undisturbed ground, or None (the
+        range is the sinkage).
+    use_receive_time
+        Stamp every message with its receive time, ignoring header stamps.
+    reliable_inputs
+        Subscribe reliable and keep all (:func:`~terratrac.ros._graph.replay_qos`,
+        for a lossless ``terratrac replay``) instead of best effort.
+    parameters
+        The effective settings as ROS parameters (declared on the node, for
+        ``ros2 param``).
+    """
+
+    robot: Robot
+    config: EstimatorConfig
+    topic_map: Mapping[str, str]
+    max_gap_s: float = DEFAULT_MAX_GAP_S
+    sinkage_offset_m: float | None = None
+    use_receive_time: bool = False
+    reliable_inputs: bool = False
+    parameters: Mapping[str, str | float | bool] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class WheelStatus:
+    """One ``DiagnosticStatus`` of ``~/estimate``, before it becomes a message.
+
+    Attributes
+    ----------
+    name
+        ``terratrac/soil`` or ``terratrac/<joint>``.
+    level
+        :data:`LEVEL_OK`, :data:`LEVEL_WARN` or :data:`LEVEL_ERROR`.
+    message
+        The estimate's reason (``ok``, ``warming_up``, ...).
+    values
+        ``(key, text)`` pairs (:func:`format_value`).
+    """
+
+    name: str
+    level: int
+    message: str
+    values: tuple[tuple[str, str], ...]
+
+
+def _level(valid: bool, mismatch: bool, reason: str, estimate: float) -> int:
+    """OK when valid and not flagged; WARN warming up, flagged or with an estimate; else ERROR."""
+    if valid and not mismatch:
+        return LEVEL_OK
+    if reason == "warming_up" or not math.isnan(estimate):
+        return LEVEL_WARN
+    return LEVEL_ERROR
+
+
+class LiveEstimator:
+    """The node's per-sample work: aligned samples in, estimate rows and torque limits out.
+
+    Builds the estimator ``terratrac estimate`` uses for the aligned columns
+    (:func:`~terratrac.io.log_layout`; a one-wheel sinkage map: the paper's
+    :class:`OnlineEstimator`, anything with a torque or several wheels: the
+    :class:`DriveEstimator`) and feeds it one sample at a time with the
+    streaming ``update``, the same steps as the batch that ``estimate`` runs
+    (they agree to a few ulps of ``exp``).
+
+    Parameters
+    ----------
+    settings
+        Robot, estimator settings, topic map and alignment settings.
+    msgtypes
+        Topic -> message type for every mapped topic.
+
+    Attributes
+    ----------
+    aligner
+        The online alignment.
+    columns
+        The estimate's columns (those of ``terratrac estimate``).
+    joints
+        The wheels' joint names in ``~/wheel_torque_limit``, one per wheel of the layout.
+
+    Raises
+    ------
+    InputError
+        A map whose columns break the log contract, an unsupported message
+        type, a motor current without the robot's torque constant.
+    """
+
+    def __init__(self, settings: NodeSettings, msgtypes: Mapping[str, str]) -> None:
+        self.settings = settings
+        specs = parse_topic_map(settings.topic_map, "topic map")
+        self.aligner = OnlineAligner(
+            specs,
+            msgtypes,
+            max_gap_s=settings.max_gap_s,
+            sinkage_offset_m=settings.sinkage_offset_m,
+            use_receive_time=settings.use_receive_time,
+        )
+        self.layout = log_layout(self.aligner.columns, "topic map")
+        self._wheels: tuple[WheelLayout, ...] = tuple(self.layout.per_wheel)
+        first = self._wheels[0]
+        self.one_wheel_sinkage = self.layout.one_wheel and "torque" not in first.routes
+        robot = settings.robot
+        current = any(
+            w.column("motor_current_a") and not w.column("wheel_torque_nm") for w in self._wheels
+        )
+        if current and robot.motor_torque_constant_nm_per_a is None:
+            raise InputError(
+                "the map has a motor current but the robot has no "
+                "motor_torque_constant_nm_per_a (give it in the robot file, or map a torque)"
+            )
+        #: the statuses of a sample of NaN (from :meth:`warm_up`): the outputs' skeleton
+        self.warm_statuses: list[WheelStatus] = []
+        self._drive: DriveEstimator | None = None
+        self._online: OnlineEstimator | None = None
+        self._new_estimator()
+        self.columns: tuple[str, ...] = (
+            tuple(self._drive.columns()) if self._drive is not None else _online_columns()
+        )
+        self.joints = tuple(_joint_name(specs, w.position) for w in self._wheels)
+        self._use_slip = first.column("slip") is not None
+        every_wheel = {k for p in ("fl", "fr", "rl", "rr") for k in self._wheel_keys(p)}
+        fast: dict[str, RowReader] = {}
+        if self._drive is not None:
+            fast = _drive_row_readers(self._drive)
+        self._get: dict[str, RowReader] = {c: fast.get(c) or itemgetter(c) for c in self.columns}
+        self._soil_getters = tuple((c, self._get[c]) for c in self.columns if c not in every_wheel)
+        self._max_traction_names = tuple(
+            wheel_output_column("max_traction_kn", w.position) if w.position else "max_traction_kn"
+            for w in self._wheels
+        )
+        self._wheel_getters = tuple(
+            tuple((k, self._get[k]) for k in self._wheel_keys(w.position)) for w in self._wheels
+        )
+
+    def _new_estimator(self) -> None:
+        robot, config = self.settings.robot, self.settings.config
+        if self.one_wheel_sinkage:
+            self._online = OnlineEstimator(robot, config)
+        else:
+            self._drive = DriveEstimator(
+                robot, config, wheels={w.position: w.routes for w in self._wheels}
+            )
+
+    def warm_up(self) -> None:
+        """Compile the estimator's step now (numba), not in the first sample's callback."""
+        nan = dict.fromkeys(self.aligner.columns[1:], math.nan)
+        row = self.step(AlignedSample(0, 0.0, nan))
+        self.torque_limits_nm(self.max_tractions_kn(row), AlignedSample(0, 0.0, nan))
+        self.warm_statuses = self.statuses(row)
+        self.restart()
+
+    def restart(self) -> None:
+        """Start the estimator afresh (a clock jump backwards: a new run)."""
+        self._new_estimator()
+
+    def step(self, sample: AlignedSample) -> Mapping[str, float | bool | str]:
+        """Fold one aligned sample into the estimator and return its estimate row.
+
+        Parameters
+        ----------
+        sample
+            From :attr:`aligner`; a sample with ``restart`` set restarts first.
+
+        Returns
+        -------
+        Mapping
+            Column -> value, the row ``terratrac estimate`` writes for it.
+        """
+        if sample.restart:
+            self.restart()
+        v = sample.values
+        if self._online is not None:
+            first = self._wheels[0]
+            return self._online.update(
+                sample.time_s,
+                v["sinkage_m"],
+                body_speed_mps=v.get("body_speed_mps"),
+                wheel_speed_radps=None if self._use_slip else v.get("wheel_speed_radps"),
+                slip=v["slip"] if self._use_slip else None,
+                wheel_load_kn=v.get("wheel_load_kn") if first.column("wheel_load_kn") else None,
+            )._asdict()
+        assert self._drive is not None
+        return self._drive.update(
+            sample.time_s,
+            {w.position: self._readings(w, v) for w in self._wheels},
+            body_speed_mps=v.get("body_speed_mps"),
+        )
+
+    def _readings(self, wheel: WheelLayout, v: Mapping[str, float]) -> dict[str, float]:
+        """One wheel's readings, as :func:`terratrac.jobs.wheel_signals` gives them for a chunk."""
+        out: dict[str, float] = {}
+        for quantity in ("wheel_speed_radps", "sinkage_m", "slip", "wheel_load_kn"):
+            name = wheel.column(quantity)
+            if name is not None:
+                out[quantity] = v[name]
+        torque = wheel.column("wheel_torque_nm")
+        current = wheel.column("motor_current_a")
+        if torque is not None:
+            out["wheel_torque_nm"] = v[torque]
+        elif current is not None:
+            robot = self.settings.robot
+            k_t = robot.motor_torque_constant_nm_per_a
+            assert k_t is not None  # checked at construction
+            out["wheel_torque_nm"] = float(
+                wheel_torque_from_current_nm(v[current], k_t, robot.gear_ratio)
+            )
+        return out
+
+    def statuses(self, row: Mapping[str, float | bool | str]) -> list[WheelStatus]:
+        """Return the ``DiagnosticStatus`` entries of one row: the soil, then each wheel."""
+        reason = str(row["reason"])
+        mismatch = bool(row["model_mismatch"])
+        soil = WheelStatus(
+            "terratrac/soil",
+            _level(bool(row["valid"]), mismatch, reason, float(row["rci_kpa"])),
+            reason,
+            tuple((k, format_value(get(row))) for k, get in self._soil_getters),
+        )
+        out = [soil]
+        get = self._get
+        for wheel, joint, getters in zip(
+            self._wheels, self.joints, self._wheel_getters, strict=True
+        ):
+            position = wheel.position
+            if position is None:
+                valid, wreason, estimate = bool(row["valid"]), reason, float(row["mu_peak"])
+            else:
+                valid = bool(get[f"valid_{position}"](row))
+                wreason = str(get[f"reason_{position}"](row))
+                estimate = float(get[wheel_output_column("mu_peak", position)](row))
+            out.append(
+                WheelStatus(
+                    f"terratrac/{joint}",
+                    _level(valid, mismatch, wreason, estimate),
+                    wreason,
+                    tuple((k, format_value(g(row))) for k, g in getters),
+                )
+            )
+        return out
+
+    def _wheel_keys(self, position: str | None) -> tuple[str, ...]:
+        if position is None:
+            return tuple(q for q in WHEEL_OUTPUTS if q in self.columns)
+        return (
+            *(wheel_output_column(q, position) for q in WHEEL_OUTPUTS),
+            *(f"{flag}_{position}" for flag in _PER_WHEEL_FLAGS),
+        )
+
+    def max_tractions_kn(self, row: Mapping[str, float | bool | str]) -> list[float]:
+        """Return each wheel's max traction [kN] in a row (``max_traction_kn_<pos>``)."""
+        return [float(self._get[name](row)) for name in self._max_traction_names]
+
+    def torque_limits_nm(
+        self, max_traction_kn: Sequence[float], sample: AlignedSample
+    ) -> list[float]:
+        """Each wheel's torque limit [N m]: r times its max traction, capped by the drive.
+
+        ``T = r F_max`` with ``F_max`` the wheel's net traction peak (eq. 5
+        and 17). Brixius' gross traction is ``T / r`` and the net traction is
+        the gross minus the motion resistance, so the torque at the peak is
+        ``r (F_max + MR W)``: this limit sits below it by the motion
+        resistance's torque, on the safe side. It is capped by what the drive
+        delivers at the wheel's speed (peak torque, power limit, fading below
+        the top speed: :func:`~terratrac.models.motor.limited_torque_scalar`;
+        an unknown speed caps at the peak torque).
+
+        Parameters
+        ----------
+        max_traction_kn
+            Each wheel's max traction [kN], in the order of :attr:`joints`
+            (:meth:`max_tractions_kn`).
+        sample
+            The sample (its wheel speeds, for the drive's power and speed limits).
+
+        Returns
+        -------
+        list of float
+            In the order of :attr:`joints`; NaN where no estimate exists.
+        """
+        robot = self.settings.robot
+        out = []
+        for wheel, traction_kn in zip(self._wheels, max_traction_kn, strict=True):
+            command_nm = robot.radius_m * traction_kn * 1000.0  # r F [kN -> N]
+            speed_column = wheel.column("wheel_speed_radps")
+            speed = math.nan if speed_column is None else sample.values[speed_column]
+            if math.isnan(command_nm):
+                out.append(math.nan)
+                continue
+            out.append(
+                limited_torque_scalar(
+                    command_nm,
+                    speed,
+                    robot.max_wheel_torque_nm,
+                    robot.max_wheel_power_w,
+                    robot.max_wheel_speed_radps,
+                )[0]
+            )
+        return out
+
+
+RowReader = Callable[[Any], float | bool | str]
+"""Reads one column of a :class:`~terratrac.estimation.drive.DriveEstimate`."""
+
+
+def _drive_row_readers(estimator: DriveEstimator) -> dict[str, RowReader]:
+    """O(1) readers of a drive estimate's per-wheel and per-axle columns.
+
+    :meth:`DriveEstimate.__getitem__ <terratrac.estimation.drive.DriveEstimate.__getitem__>`
+    finds a wheel's column by building every wheel column name until one
+    matches (14 us a lookup, 0.5 ms for the 52 wheel and axle columns of a
+    four-wheel row, half the node's budget). These read the same cells of the
+    row's record and outputs directly; the equality tests against ``terratrac
+    estimate`` check them. To go once ``DriveEstimate`` looks names up in a
+    table built once (estimation is not this module's to change).
+    """
+    from terratrac.estimation import _drive_step as _ds
+    from terratrac.estimation._step import REASONS
+    from terratrac.estimation.drive import (
+        _FLOAT_INDEX,  # the output record's layout
+        AXLE_OUTPUTS,
+        axle_output_column,
+    )
+    from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS
+
+    def record(i: int) -> RowReader:
+        return lambda r: float(r._rec[i])
+
+    def output(i: int, j: int) -> RowReader:
+        return lambda r: float(r._out[i, j])
+
+    def valid(i: int) -> RowReader:
+        return lambda r: bool(r._rec[i] > 0.0)
+
+    def reason(i: int) -> RowReader:
+        def read(r: Any) -> str:
+            code = int(r._rec[i])
+            return REASONS[code] if code >= 0 else "not_logged"
+
+        return read
+
+    def axle_sum(rows: list[int], j: int, per_axle: int) -> RowReader:
+        return lambda r: per_axle * (sum(float(r._out[i, j]) for i in rows) / len(rows))
+
+    readers: dict[str, RowReader] = {}
+    for k, position in enumerate(WHEEL_POSITIONS):
+        for q in WHEEL_OUTPUTS:
+            name = wheel_output_column(q, position)
+            load = q == "load_kn"
+            readers[name] = record(_ds.R_LOAD + k) if load else output(1 + k, _FLOAT_INDEX[q])
+        readers[f"valid_{position}"] = valid(_ds.R_WVALID + k)
+        readers[f"reason_{position}"] = reason(_ds.R_WREASON + k)
+    for axle in (FRONT, REAR):
+        rows = [1 + k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
+        for q in AXLE_OUTPUTS:
+            name = axle_output_column(q, axle)
+            readers[name] = axle_sum(rows, _FLOAT_INDEX[q], estimator.robot.wheels // 2)
+    return readers
+
+
+def _online_columns() -> tuple[str, ...]:
+    from terratrac.estimation.estimator import ESTIMATE_COLUMNS
+
+    return ESTIMATE_COLUMNS
+
+
+def _joint_name(specs: Mapping[str, TopicSpec], position: str | None) -> str:
+    """Return a wheel's joint (from ``wheels`` or its own JointState key), else its position."""
+    suffix = "" if position is None else f"_{position}"
+    wheels = specs.get("wheels")
+    if wheels is not None and position is not None:
+        joint = wheel_joints(wheels.joint).get(position)
+        if joint:
+            return joint
+    for key in (f"wheel_speed{suffix}", f"torque{suffix}"):
+        spec = specs.get(key)
+        if spec is not None and spec.joint:
+            return spec.joint
+    return position or "wheel"
+
+
+# -- the rclpy shell -----------------------------------------------------------------------
+
+
+@dataclass
+class NodeStats:
+    """What the node measured: per-sample time in the callback, its own work and the middleware's.
+
+    Attributes
+    ----------
+    samples
+        Samples published.
+    processing_s
+        Per sample [s]: the callback's own work (alignment, estimator, filling
+        both messages) of each message that completed samples, divided by the
+        samples it completed (the newest :data:`KEEP` kept: at most 3.2 MB).
+    publish_s
+        Per sample [s]: the two ``publish`` calls (serialisation and the DDS
+        write to every matched reader, the middleware's share).
+    restarts, late_samples
+        From the aligner.
+    """
+
+    samples: int = 0
+    processing_s: array[float] = field(default_factory=lambda: array("d"))
+    publish_s: array[float] = field(default_factory=lambda: array("d"))
+    restarts: int = 0
+    late_samples: int = 0
+
+    KEEP = 100_000
+
+    def record(self, seconds: float, publish_seconds: float, samples: int) -> None:
+        """Note one callback: ``samples`` samples in ``seconds``, of which publishing took some."""
+        self.samples += samples
+        self.processing_s.extend([(seconds - publish_seconds) / samples] * samples)
+        self.publish_s.extend([publish_seconds / samples] * samples)
+        for times in (self.processing_s, self.publish_s):
+            if len(times) > 2 * self.KEEP:
+                del times[: -self.KEEP]
+
+    def to_dict(self) -> dict[str, float | int | None]:
+        """Return the median and 99th percentile [ms] of each time, and the counts.
+
+        ``processing`` (the node's own work), ``publish`` (the middleware's) and
+        ``callback`` (both).
+        """
+        callback = [p + q for p, q in zip(self.processing_s, self.publish_s, strict=True)]
+        out: dict[str, float | int | None] = {"samples": self.samples}
+        for name, values in (
+            ("processing", self.processing_s),
+            ("publish", self.publish_s),
+            ("callback", callback),
+        ):
+            times = sorted(values)
+            p99 = times[max(0, math.ceil(0.99 * len(times)) - 1)] if times else None
+            out[f"{name}_ms_median"] = statistics.median(times) * 1e3 if times else None
+            out[f"{name}_ms_p99"] = None if p99 is None else p99 * 1e3
+        out["restarts"] = self.restarts
+        out["late_samples"] = self.late_samples
+        return out
+
+
+def _discover_types(
+    session: RosSession, node: Any, topics: Sequence[str], log: Callable[[str], None]
+) -> dict[str, str]:
+    """Wait until every topic is advertised and return its message type (rosbags spelling)."""
+    found: dict[str, str] = {}
+    said = 0.0
+
+    def done() -> bool:
+        nonlocal said
+        for name, types in node.get_topic_names_and_types():
+            if name in topics and name not in found and types:
+                found[name] = str(types[0])
+        missing = [t for t in topics if t not in found]
+        if missing and time.monotonic() - said > 5.0:
+            log(f"waiting for {', '.join(missing)}")
+            said = time.monotonic()
+        return not missing
+
+    session.spin_until(done, period_s=0.1)
+    return found
+
+
+def run_node(
+    session: RosSession,
+    settings_from: Callable[[Mapping[str, object]], NodeSettings],
+    *,
+    name: str = NODE_NAME,
+    stats_path: Path | None = None,
+    max_samples: int | None = None,
+    idle_flush_s: float = IDLE_FLUSH_S,
+    log: Callable[[str], None] | None = None,
+) -> NodeStats:
+    """Run the node in a ROS session until a stop signal (or ``max_samples``).
+
+    Parameters
+    ----------
+    session
+        The running session (:func:`terratrac.ros._graph.ros_session`).
+    settings_from
+        ROS parameters given to the node (``--ros-args -p``, a params file)
+        -> its settings; raises :class:`~terratrac.errors.InputError` on a bad one.
+    name
+        Node name.
+    stats_path
+        Write :meth:`NodeStats.to_dict` there as JSON on exit (also on a signal).
+    max_samples
+        Stop after this many samples (None: run until a signal).
+    idle_flush_s
+        Emit the held samples once no message came for this long [s] of wall
+        time (the input stopped: a bag's end, a dead sensor bus).
+    log
+        Where progress lines go (default: the node's logger).
+
+    Returns
+    -------
+    NodeStats
+        The measurements.
+
+    Raises
+    ------
+    terratrac.ros._graph.Interrupted
+        On SIGINT or SIGTERM (after writing the stats).
+    InputError
+        Bad settings, or a topic whose type does not fit its input.
+    """
+    from terratrac.ros._graph import message_class, output_qos, replay_qos, sensor_qos
+
+    node = session.node(name, automatically_declare_parameters_from_overrides=True)
+    given = {
+        p.name: p.value
+        for p in node.get_parameters_by_prefix("").values()
+        if p.name not in RCLPY_PARAMETERS and not p.name.startswith("qos_overrides.")
+    }
+    settings = settings_from(given)
+    for key, value in settings.parameters.items():
+        if not node.has_parameter(key):
+            node.declare_parameter(key, value)
+
+    def info(text: str) -> None:
+        node.get_logger().info(text)
+
+    say = log or info
+    stats = NodeStats()
+    live: LiveEstimator | None = None
+    topics = list(dict.fromkeys(TopicSpec.parse(v).topic for v in settings.topic_map.values()))
+    try:
+        msgtypes = _discover_types(session, node, topics, say)
+        live = LiveEstimator(settings, msgtypes)
+        live.warm_up()
+        diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
+        status_cls = message_class("diagnostic_msgs/msg/DiagnosticStatus")
+        key_value = message_class("diagnostic_msgs/msg/KeyValue")
+        joint_state = message_class("sensor_msgs/msg/JointState")
+        time_cls = message_class("builtin_interfaces/msg/Time")
+        estimate_pub: Any = node.create_publisher(diag, "~/estimate", output_qos())
+        limit_pub: Any = node.create_publisher(joint_state, "~/wheel_torque_limit", output_qos())
+        clock = node.get_clock()
+        last_message = [time.perf_counter()]
+
+        # one message of each kind, filled in place: the statuses and their keys are fixed
+        # by the layout, so a sample only sets its stamp, levels, reasons and value texts
+        out = diag()
+        out.status = [
+            status_cls(
+                name=s.name,
+                hardware_id=name,
+                values=[key_value(key=k, value="") for k, _ in s.values],
+            )
+            for s in live.warm_statuses
+        ]
+        levels = {level: bytes([level]) for level in (LEVEL_OK, LEVEL_WARN, LEVEL_ERROR)}
+        limit = joint_state()
+        limit.name = list(live.joints)
+
+        def publish(sample: AlignedSample) -> float:
+            """Publish a sample's outputs; return the time [s] the publish calls took."""
+            row = live.step(sample)
+            sec, nanosec = divmod(sample.stamp_ns, 1_000_000_000)
+            stamp = time_cls(sec=sec, nanosec=nanosec)
+            out.header.stamp = stamp
+            for status_msg, status in zip(out.status, live.statuses(row), strict=True):
+                status_msg.level = levels[status.level]
+                status_msg.message = status.message
+                for pair, (_, text) in zip(status_msg.values, status.values, strict=True):
+                    pair.value = text
+            limit.header.stamp = stamp
+            limit.effort = live.torque_limits_nm(live.max_tractions_kn(row), sample)
+            start = time.perf_counter()
+            estimate_pub.publish(out)
+            limit_pub.publish(limit)
+            return time.perf_counter() - start
+
+        def callback_for(topic: str) -> Callable[[Any], None]:
+            aligner = live.aligner
+
+            def callback(msg: Any) -> None:
+                start = last_message[0] = time.perf_counter()
+                samples = aligner.add(topic, msg, clock.now().nanoseconds)
+                if samples:
+                    publishing = sum(publish(sample) for sample in samples)
+                    stats.record(time.perf_counter() - start, publishing, len(samples))
+
+            return callback
+
+        input_qos = replay_qos() if settings.reliable_inputs else sensor_qos()
+        for topic in live.aligner.topics:
+            node.create_subscription(
+                message_class(msgtypes[topic]), topic, callback_for(topic), input_qos
+            )
+
+        def flush_when_idle() -> None:
+            # the input stopped (end of a replay): what is held is what a bag's end gives
+            if live.aligner.held and time.perf_counter() - last_message[0] > idle_flush_s:
+                for sample in live.aligner.flush():
+                    publish(sample)
+                    stats.samples += 1
+
+        node.create_timer(min(0.1, idle_flush_s / 2), flush_when_idle)
+        topics_text = ", ".join(live.aligner.topics)
+        say(f"estimating from {topics_text} (timeline {live.aligner.timeline_topic})")
+        session.spin_until(
+            lambda: max_samples is not None and stats.samples >= max_samples, period_s=0.05
+        )
+    finally:
+        if live is not None:
+            stats.restarts = live.aligner.restarts
+            stats.late_samples = live.aligner.late_samples
+        if stats_path is not None:
+            stats_path.write_text(json.dumps(stats.to_dict(), indent=2) + "\n")
+    return stats
