@@ -425,3 +425,12 @@ def test_default_motor_reaches_the_peak_torque_at_a_plausible_current():
     assert robot.motor_torque_constant_nm_per_a is not None
     per_amp = robot.motor_torque_constant_nm_per_a * robot.gear_ratio
     assert robot.max_wheel_torque_nm / per_amp == pytest.approx(150.0)
+
+
+def test_a_motor_current_is_the_wheel_torque_through_the_drive() -> None:
+    # the default robot: 0.5 N m/A at the motor, 12:1 to the wheel (default.toml)
+    robot = load_robot("default")
+    assert robot.wheel_torque_nm(150.0) == pytest.approx(900.0, rel=1e-15)
+    bare = dataclasses.replace(robot, motor_torque_constant_nm_per_a=None)
+    with pytest.raises(RobotError, match="motor_torque_constant_nm_per_a"):
+        bare.wheel_torque_nm(1.0)

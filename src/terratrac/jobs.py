@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from terratrac.errors import InputError
+from terratrac.errors import ConfigError, InputError
 from terratrac.estimation.drive import ROUTE_LABELS, DriveEstimator, WheelSignals
 from terratrac.estimation.estimator import (
     EMPTY_SUMMARY,
@@ -27,7 +27,6 @@ from terratrac.estimation.estimator import (
 from terratrac.io import Categorical, LogLayout, WheelLayout, log_layout, open_log, open_writer
 from terratrac.io.bag import BagLogReader, SinkageOffset
 from terratrac.io.plausibility import PlausibilityCheck
-from terratrac.models.motor import wheel_torque_from_current_nm
 from terratrac.parallel import progress_bar
 from terratrac.robot import Robot
 
@@ -151,7 +150,7 @@ def wheel_signals(
 
 
 def wheel_torque_from_current(robot: Robot, current_a: np.ndarray | None) -> np.ndarray | None:
-    """Return the wheel torque [N m] of a motor current [A] (torque constant times gear ratio).
+    """Return the wheel torque [N m] of a motor current [A] (:meth:`Robot.wheel_torque_nm`).
 
     Raises
     ------
@@ -160,13 +159,10 @@ def wheel_torque_from_current(robot: Robot, current_a: np.ndarray | None) -> np.
     """
     if current_a is None:
         return None
-    k_t = robot.motor_torque_constant_nm_per_a
-    if k_t is None:
-        raise InputError(
-            "the log has motor_current_a but the robot has no motor_torque_constant_nm_per_a "
-            "(give it in the robot file, or log wheel_torque_nm)"
-        )
-    return np.asarray(wheel_torque_from_current_nm(current_a, k_t, robot.gear_ratio))
+    try:
+        return np.asarray(robot.wheel_torque_nm(current_a))
+    except ConfigError as exc:
+        raise InputError(f"the log has motor_current_a but {exc.message}") from None
 
 
 def estimate_log(

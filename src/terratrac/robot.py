@@ -38,6 +38,7 @@ from terratrac.errors import ConfigError, RobotError
 from terratrac.models._array import FloatOrArray
 from terratrac.models.brixius import mobility_number
 from terratrac.models.coefficients import BIAS_PLY, COEFFICIENT_SETS, BrixiusCoefficients
+from terratrac.models.motor import wheel_torque_from_current_nm
 from terratrac.models.willoughby import rci_from_sinkage
 from terratrac.presets import preset_names_in, read_preset_or_file
 
@@ -258,6 +259,33 @@ class Robot:
     def wheelbase_m(self) -> float:
         """L_f + L_r [m]."""
         return self.front_axle_m + self.rear_axle_m
+
+    def wheel_torque_nm(self, current_a: ArrayLike) -> FloatOrArray:
+        """Return the wheel torque of a motor current [N m]: k_t G I (``models.motor``).
+
+        Parameters
+        ----------
+        current_a
+            Motor current I [A].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            Torque at the wheel [N m].
+
+        Raises
+        ------
+        RobotError
+            If the robot has no ``motor_torque_constant_nm_per_a``.
+        """
+        k_t = self.motor_torque_constant_nm_per_a
+        if k_t is None:
+            raise RobotError(
+                "the robot has no motor_torque_constant_nm_per_a, which a motor current needs "
+                "(give it in the robot file, or log wheel_torque_nm)",
+                key="motor_torque_constant_nm_per_a",
+            )
+        return wheel_torque_from_current_nm(current_a, k_t, self.gear_ratio)
 
     def with_overrides(self, **overrides: object) -> Robot:
         """Return a copy with robot fields and tire fields (by name) replaced.

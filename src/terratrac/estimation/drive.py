@@ -48,7 +48,7 @@ into one soil estimate (ln RCI and its interval) per sample:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Collection, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -251,6 +251,8 @@ class DriveEstimator:
         self._torque_states = np.stack([_ts.new_state() for _ in range(max(n_torque, 1))])
         self._dpar = self._drive_settings()
         self._dstate = _ds.new_drive_state(window, len(components))
+        #: an O(1) reader of every column of a streamed row
+        self.readers = row_readers(robot, self.columns())
         self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
 
@@ -588,32 +590,11 @@ class DriveEstimate(Mapping[str, float | bool | str]):
         self._rec = rec
         self._out = out
 
-    def __getitem__(self, name: str) -> float | bool | str:  # noqa: PLR0911 - one per kind
-        rec, out = self._rec, self._out
-        i = _FLOAT_INDEX.get(name)
-        if i is not None:
-            return float(out[0, i])
-        simple = _ROW_READERS.get(name)
-        if simple is not None:
-            return simple(rec)
-        for k, position in enumerate(WHEEL_POSITIONS):
-            for q in WHEEL_OUTPUTS:
-                if name == wheel_output_column(q, position):
-                    if q == "load_kn":
-                        return float(rec[_ds.R_LOAD + k])
-                    return float(out[1 + k, _FLOAT_INDEX[q]])
-            if name == f"valid_{position}":
-                return bool(rec[_ds.R_WVALID + k] > 0.0)
-            if name == f"reason_{position}":
-                code = int(rec[_ds.R_WREASON + k])
-                return REASONS[code] if code >= 0 else "not_logged"
-        for axle in (FRONT, REAR):
-            for q in AXLE_OUTPUTS:
-                if name == axle_output_column(q, axle):
-                    ks = [k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
-                    mean = sum(float(out[1 + k, _FLOAT_INDEX[q]]) for k in ks) / len(ks)
-                    return self._est.robot.wheels // 2 * mean
-        raise KeyError(name)
+    def __getitem__(self, name: str) -> float | bool | str:
+        reader = self._est.readers.get(name)
+        if reader is None:
+            raise KeyError(name)
+        return reader(self._rec, self._out)
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._est.columns())
@@ -626,18 +607,69 @@ class DriveEstimate(Mapping[str, float | bool | str]):
         return {name: self[name] for name in self._est.columns()}
 
 
-_ROW_READERS: dict[str, Callable[[FloatArray], float | bool | str]] = {
-    "valid": lambda r: bool(r[_ds.R_VALID] > 0.0),
-    "used": lambda r: bool(r[_ds.R_USED] > 0.0),
-    "model_mismatch": lambda r: bool(r[_ds.R_MISMATCH] > 0.0),
-    "reason": lambda r: REASONS[int(r[_ds.R_REASON])],
-    "route": lambda r: ROUTE_LABELS[int(r[_ds.R_ROUTE])],
-    "torque_weight": lambda r: float(r[_ds.R_WT]),
-    "rci_sinkage_kpa": lambda r: math.exp(r[_ds.R_XS]),
-    "rci_torque_kpa": lambda r: math.exp(r[_ds.R_XT]),
-    "route_gap": lambda r: float(r[_ds.R_GAP]),
-}
-"""The fusion's and the flags' columns of a row, from the step's record."""
+RowReader = Callable[[FloatArray, FloatArray], float | bool | str]
+"""Reads one column of a streamed row from the step's record and its output stage."""
+
+
+def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
+    """Return an O(1) reader of every column of a streamed row (:class:`DriveEstimate`).
+
+    Parameters
+    ----------
+    robot
+        The robot (its wheels per axle, for the axles' sums).
+    columns
+        The estimator's columns (:meth:`DriveEstimator.columns`).
+
+    Returns
+    -------
+    dict
+        Column -> ``reader(record, outputs)``.
+    """
+    readers: dict[str, RowReader] = {}
+
+    def output(row: int, j: int) -> RowReader:
+        return lambda _rec, out: float(out[row, j])
+
+    def record(i: int) -> RowReader:
+        return lambda rec, _out: float(rec[i])
+
+    def flag(i: int) -> RowReader:
+        return lambda rec, _out: bool(rec[i] > 0.0)
+
+    def wheel_reason(i: int) -> RowReader:
+        return lambda rec, _out: REASONS[int(rec[i])] if rec[i] >= 0.0 else "not_logged"
+
+    def axle_sum(rows: list[int], j: int) -> RowReader:
+        per_axle = robot.wheels // 2
+        return lambda _rec, out: per_axle * (sum(float(out[r, j]) for r in rows) / len(rows))
+
+    for name, i in _FLOAT_INDEX.items():
+        readers[name] = output(0, i)
+    readers.update(
+        valid=flag(_ds.R_VALID),
+        used=flag(_ds.R_USED),
+        model_mismatch=flag(_ds.R_MISMATCH),
+        reason=lambda rec, _out: REASONS[int(rec[_ds.R_REASON])],
+        route=lambda rec, _out: ROUTE_LABELS[int(rec[_ds.R_ROUTE])],
+        torque_weight=record(_ds.R_WT),
+        rci_sinkage_kpa=lambda rec, _out: math.exp(rec[_ds.R_XS]),
+        rci_torque_kpa=lambda rec, _out: math.exp(rec[_ds.R_XT]),
+        route_gap=record(_ds.R_GAP),
+    )
+    for k, position in enumerate(WHEEL_POSITIONS):
+        for q in WHEEL_OUTPUTS:
+            name = wheel_output_column(q, position)
+            readers[name] = (
+                record(_ds.R_LOAD + k) if q == "load_kn" else output(1 + k, _FLOAT_INDEX[q])
+            )
+        readers[f"valid_{position}"] = flag(_ds.R_WVALID + k)
+        readers[f"reason_{position}"] = wheel_reason(_ds.R_WREASON + k)
+    for axle in (FRONT, REAR):
+        rows = [1 + k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
+        for q in AXLE_OUTPUTS:
+            readers[axle_output_column(q, axle)] = axle_sum(rows, _FLOAT_INDEX[q])
+    return {name: readers[name] for name in columns}
 
 
 _ESTIMATE_NAMES: tuple[str, ...] = (*_FLOAT_COLUMNS, "valid", "used", "model_mismatch", "reason")

@@ -58,7 +58,7 @@ from terratrac.estimation.drive import WHEEL_OUTPUTS, DriveEstimator, wheel_outp
 from terratrac.estimation.estimator import EstimatorConfig, OnlineEstimator
 from terratrac.io import WheelLayout, log_layout
 from terratrac.io.bag import DEFAULT_MAX_GAP_S, TopicSpec, parse_topic_map, wheel_joints
-from terratrac.models.motor import limited_torque_scalar, wheel_torque_from_current_nm
+from terratrac.models.motor import limited_torque_scalar
 from terratrac.ros.align import AlignedSample, OnlineAligner
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -248,10 +248,8 @@ class LiveEstimator:
         self.joints = tuple(_joint_name(specs, w.position) for w in self._wheels)
         self._use_slip = first.column("slip") is not None
         every_wheel = {k for p in ("fl", "fr", "rl", "rr") for k in self._wheel_keys(p)}
-        fast: dict[str, RowReader] = {}
-        if self._drive is not None:
-            fast = _drive_row_readers(self._drive)
-        self._get: dict[str, RowReader] = {c: fast.get(c) or itemgetter(c) for c in self.columns}
+        # a drive row reads every column in O(1) (DriveEstimator.readers)
+        self._get: dict[str, RowReader] = {c: itemgetter(c) for c in self.columns}
         self._soil_getters = tuple((c, self._get[c]) for c in self.columns if c not in every_wheel)
         self._max_traction_names = tuple(
             wheel_output_column("max_traction_kn", w.position) if w.position else "max_traction_kn"
@@ -327,12 +325,7 @@ class LiveEstimator:
         if torque is not None:
             out["wheel_torque_nm"] = v[torque]
         elif current is not None:
-            robot = self.settings.robot
-            k_t = robot.motor_torque_constant_nm_per_a
-            assert k_t is not None  # checked at construction
-            out["wheel_torque_nm"] = float(
-                wheel_torque_from_current_nm(v[current], k_t, robot.gear_ratio)
-            )
+            out["wheel_torque_nm"] = float(self.settings.robot.wheel_torque_nm(v[current]))
         return out
 
     def statuses(self, row: Mapping[str, float | bool | str]) -> list[WheelStatus]:
@@ -429,61 +422,6 @@ class LiveEstimator:
 
 RowReader = Callable[[Any], float | bool | str]
 """Reads one column of a :class:`~terratrac.estimation.drive.DriveEstimate`."""
-
-
-def _drive_row_readers(estimator: DriveEstimator) -> dict[str, RowReader]:
-    """O(1) readers of a drive estimate's per-wheel and per-axle columns.
-
-    :meth:`DriveEstimate.__getitem__ <terratrac.estimation.drive.DriveEstimate.__getitem__>`
-    finds a wheel's column by building every wheel column name until one
-    matches (14 us a lookup, 0.5 ms for the 52 wheel and axle columns of a
-    four-wheel row, half the node's budget). These read the same cells of the
-    row's record and outputs directly; the equality tests against ``terratrac
-    estimate`` check them. To go once ``DriveEstimate`` looks names up in a
-    table built once (estimation is not this module's to change).
-    """
-    from terratrac.estimation import _drive_step as _ds
-    from terratrac.estimation._step import REASONS
-    from terratrac.estimation.drive import (
-        _FLOAT_INDEX,  # the output record's layout
-        AXLE_OUTPUTS,
-        axle_output_column,
-    )
-    from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS
-
-    def record(i: int) -> RowReader:
-        return lambda r: float(r._rec[i])
-
-    def output(i: int, j: int) -> RowReader:
-        return lambda r: float(r._out[i, j])
-
-    def valid(i: int) -> RowReader:
-        return lambda r: bool(r._rec[i] > 0.0)
-
-    def reason(i: int) -> RowReader:
-        def read(r: Any) -> str:
-            code = int(r._rec[i])
-            return REASONS[code] if code >= 0 else "not_logged"
-
-        return read
-
-    def axle_sum(rows: list[int], j: int, per_axle: int) -> RowReader:
-        return lambda r: per_axle * (sum(float(r._out[i, j]) for i in rows) / len(rows))
-
-    readers: dict[str, RowReader] = {}
-    for k, position in enumerate(WHEEL_POSITIONS):
-        for q in WHEEL_OUTPUTS:
-            name = wheel_output_column(q, position)
-            load = q == "load_kn"
-            readers[name] = record(_ds.R_LOAD + k) if load else output(1 + k, _FLOAT_INDEX[q])
-        readers[f"valid_{position}"] = valid(_ds.R_WVALID + k)
-        readers[f"reason_{position}"] = reason(_ds.R_WREASON + k)
-    for axle in (FRONT, REAR):
-        rows = [1 + k for k, p in enumerate(WHEEL_POSITIONS) if WHEEL_AXLE[p] == axle]
-        for q in AXLE_OUTPUTS:
-            name = axle_output_column(q, axle)
-            readers[name] = axle_sum(rows, _FLOAT_INDEX[q], estimator.robot.wheels // 2)
-    return readers
 
 
 def _online_columns() -> tuple[str, ...]:
