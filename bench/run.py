@@ -11,8 +11,9 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 4. The estimator against truths it does not contain (``mismatch_bench``, issue 10),
    and how fast it follows a drift and a step of the soil (``tracking_bench``).
 5. Four wheels and two routes (``drive_bench``, issue 11): batch and streaming.
-6. Traction control against velocity control, steepest slope, traversability.
-7. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
+6. The live ROS 2 node (``node_bench``, issue 12): processing, latency, memory.
+7. Traction control against velocity control, steepest slope, traversability.
+8. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
    each in a subprocess under ``/usr/bin/time -v``, next to a read-only pass over
    the same file (``python bench/run.py memory [ROWS]`` runs this one alone).
 """
@@ -36,6 +37,7 @@ import estimator_bench
 import fault_bench
 import io_bench
 import mismatch_bench
+import node_bench
 import simulation_bench
 import tracking_bench
 
@@ -109,6 +111,8 @@ def main() -> None:
     tracking_bench.main()
     print("\n== four wheels, two routes: torque and sinkage fused (issue 11) ==")
     drive_bench.main()
+    print("\n== the live node in a ROS 2 graph (issue 12) ==")
+    node_bench.main()
     print("\n== traction control and traversability ==")
     control_bench.main()
     print("\n== memory on a 10-million-row log ==")

@@ -1,0 +1,231 @@
+"""The live node's speed in a real ROS 2 graph (issue 12): processing, latency, memory.
+
+Run with ``.venv/bin/python bench/node_bench.py [SECONDS]`` (default 20 s a rate); ``make
+bench`` runs it too (skipped without the ``ros`` extra). For each rate (100 Hz and
+1 kHz) a four-wheel drive of ``four_wheel_sandy`` is published live by a probe process
+(one burst a sample: the sinkage Range of the front-left wheel, which is the timeline,
+a JointState with the four wheels' speeds and torques, the Odometry), reliable, at the
+rate, into ``terratrac node`` (both routes on the front-left wheel, the torque route on
+the others; ``--input-qos replay``), and the probe subscribes to ``/terratrac/estimate``:
+
+* processing: the node's own work per sample, median and 99th percentile (its
+  ``--stats``), and the callback with the publication of its outputs;
+* latency: from the probe's publishing of a sample's burst (the last inputs that
+  sample needs: the other streams at or after its stamp) to the probe's receiving of
+  its estimate, median and 99th percentile, on the probe's monotonic clock;
+* samples lost: bursts published against estimates received;
+* memory: the node's resident set size a quarter into the run (after its warm-up:
+  numba's LLVM, the middleware) against at the end.
+
+The isolated domain (a random ``ROS_DOMAIN_ID``, localhost discovery) keeps it away from
+any other graph. Targets: processing p99 <= 1 ms, latency p99 <= 5 ms at 100 Hz, no
+sample lost at 1 kHz.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+JOINTS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
+POSITIONS = ("fl", "fr", "rl", "rr")
+PROCESSING_TARGET_MS = 1.0
+LATENCY_TARGET_MS = 5.0
+
+
+def _percentile(values: list[float], q: float) -> float:
+    if not values:
+        return math.nan
+    ordered = sorted(values)
+    return ordered[max(0, math.ceil(q * len(ordered)) - 1)]
+
+
+def _rss_mb(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return math.nan
+
+
+def probe(rate_hz: float, seconds: float, out: str) -> None:
+    """Publish the drive at ``rate_hz`` and time every estimate that comes back."""
+    import numpy as np
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState, Range
+
+    from terratrac.simulation.scenario import load_scenario, simulate
+
+    cols = simulate(load_scenario("four_wheel_sandy")).log_columns()
+    n_log = cols["time_s"].size
+    n = int(rate_hz * seconds)
+    rclpy.init()
+    node = rclpy.create_node("terratrac_bench_probe")
+    reliable = QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000
+    )
+    pub_z = node.create_publisher(Range, "/sinkage_fl", reliable)
+    pub_js = node.create_publisher(JointState, "/joint_states", reliable)
+    pub_od = node.create_publisher(Odometry, "/odom", reliable)
+    sent: dict[int, float] = {}
+    latencies: list[float] = []
+
+    def received(msg: DiagnosticArray) -> None:
+        now = time.monotonic()
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        t0 = sent.pop(stamp, None)
+        if t0 is not None:
+            latencies.append((now - t0) * 1e3)
+
+    node.create_subscription(DiagnosticArray, "/terratrac/estimate", received, reliable)
+    deadline = time.monotonic() + 60.0
+    while (
+        min(p.get_subscription_count() for p in (pub_z, pub_js, pub_od)) == 0
+        or node.count_publishers("/terratrac/estimate") == 0
+    ) and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    time.sleep(1.0)  # the reliable readers and writers of both sides matched
+    start_ns = 1_765_000_000_000_000_000
+    period = 1.0 / rate_hz
+    t_next = time.monotonic()
+    for i in range(n):
+        k = i % n_log
+        stamp = start_ns + round(i * period * 1e9)
+        sec, nsec = divmod(stamp, 1_000_000_000)
+        z = Range()
+        z.header.stamp.sec, z.header.stamp.nanosec = sec, nsec
+        z.range = float(0.4 - cols["sinkage_m_fl"][k])
+        js = JointState()
+        js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+        js.name = list(JOINTS)
+        js.velocity = [float(cols[f"wheel_speed_radps_{p}"][k]) for p in POSITIONS]
+        js.effort = [float(cols[f"wheel_torque_nm_{p}"][k]) for p in POSITIONS]
+        od = Odometry()
+        od.header.stamp.sec, od.header.stamp.nanosec = sec, nsec
+        od.twist.twist.linear.x = float(cols["body_speed_mps"][k])
+        while time.monotonic() < t_next:
+            rclpy.spin_once(node, timeout_sec=max(0.0, t_next - time.monotonic()))
+        # the timeline first, the other streams after: the sample is complete with them
+        pub_z.publish(z)
+        pub_js.publish(js)
+        pub_od.publish(od)
+        sent[stamp] = time.monotonic()
+        t_next += period
+        rclpy.spin_once(node, timeout_sec=0.0)
+    end = time.monotonic() + 5.0
+    while len(latencies) < n and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    Path(out).write_text(json.dumps({"published": n, "latencies_ms": latencies}))
+    node.destroy_node()
+    rclpy.shutdown()
+    del np
+
+
+def run(rate_hz: float, seconds: float) -> dict[str, float]:
+    """Run node and probe at one rate; return the figures."""
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(101, 200))
+    with tempfile.TemporaryDirectory(prefix="terratrac-node-bench-") as tmp:
+        env["ROS_LOG_DIR"] = tmp
+        stats = Path(tmp) / "stats.json"
+        record = Path(tmp) / "probe.json"
+        node_cmd = [
+            sys.executable,
+            "-m",
+            "terratrac",
+            "node",
+            "--stats",
+            str(stats),
+            "--input-qos",
+            "replay",
+            "--map",
+            "sinkage_fl=/sinkage_fl",
+            "--map",
+            "wheels=/joint_states:" + ",".join(JOINTS),
+            "--map",
+            "body_speed=/odom",
+            "--sinkage-offset-m",
+            "0.4",
+        ]
+        node = subprocess.Popen(
+            node_cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
+        probe_proc = subprocess.Popen(
+            [sys.executable, __file__, "probe", str(rate_hz), str(seconds), str(record)], env=env
+        )
+        # the node's resident set over the run: after its warm-up (numba's LLVM, the
+        # middleware) against the end; the probe publishes from about 3 s on
+        start = time.monotonic()
+        samples: list[tuple[float, float]] = []
+        while probe_proc.poll() is None and time.monotonic() - start < seconds + 120:
+            samples.append((time.monotonic() - start, _rss_mb(node.pid)))
+            time.sleep(0.25)
+        probe_proc.wait(timeout=10)
+        settled = 3.0 + 0.25 * seconds
+        after = [m for t, m in samples if t >= settled] or [math.nan]
+        rss_start, rss_end = after[0], after[-1]
+        node.send_signal(signal.SIGINT)
+        node.wait(timeout=30)
+        got = json.loads(record.read_text())
+        node_stats = json.loads(stats.read_text())
+    lat = got["latencies_ms"]
+    return {
+        "rate_hz": rate_hz,
+        "published": got["published"],
+        "received": len(lat),
+        "processing_ms_median": node_stats["processing_ms_median"],
+        "processing_ms_p99": node_stats["processing_ms_p99"],
+        "callback_ms_p99": node_stats["callback_ms_p99"],
+        "latency_ms_median": statistics.median(lat) if lat else math.nan,
+        "latency_ms_p99": _percentile(lat, 0.99),
+        "rss_start_mb": rss_start,
+        "rss_growth_mb": rss_end - rss_start,
+    }
+
+
+def main(seconds: float = 20.0) -> None:
+    try:
+        import rclpy  # noqa: F401
+    except ImportError:
+        print("skipped: the ros extra is not installed (pip install 'terratrac[ros]')")
+        return
+    for rate in (100.0, 1000.0):
+        r = run(rate, seconds)
+        lost = r["published"] - r["received"]
+        print(
+            f"{rate:g} Hz, {seconds:g} s, four wheels: processing {r['processing_ms_median']:.2f}"
+            f" / p99 {r['processing_ms_p99']:.2f} ms (target <= {PROCESSING_TARGET_MS:g}: "
+            f"{'met' if r['processing_ms_p99'] <= PROCESSING_TARGET_MS else 'MISSED'}), callback "
+            f"with publish p99 {r['callback_ms_p99']:.2f} ms; latency {r['latency_ms_median']:.2f}"
+            f" / p99 {r['latency_ms_p99']:.2f} ms"
+            + (
+                f" (target <= {LATENCY_TARGET_MS:g}: "
+                f"{'met' if r['latency_ms_p99'] <= LATENCY_TARGET_MS else 'MISSED'})"
+                if rate == 100.0
+                else ""
+            )
+            + f"; {lost} of {r['published']} samples lost; node RSS {r['rss_start_mb']:.0f} MB, "
+            f"growth {r['rss_growth_mb']:+.1f} MB"
+        )
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "probe":
+        probe(float(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
+    else:
+        main(float(sys.argv[1]) if len(sys.argv) > 1 else 20.0)
