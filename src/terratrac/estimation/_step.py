@@ -311,25 +311,29 @@ def reset_bands(state: FloatArray) -> None:
     state[Z_CNT] = 0.0
 
 
-def learned_variance(
-    state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
+def noise_variance(
+    state: FloatArray,
+    total: int,
+    prev_slot: int,
+    value: float,
+    prior_var: float,
+    prior_samples: float,
+    forgetting: float,
 ) -> float:
     """Fold a reading into its difference-based noise variance; return the variance.
 
     The variance of a sensor's white noise is half the mean squared difference
     of consecutive readings where the true signal moves little between samples
     (Rice, 1984): ``v = E[(x_k - x_(k-1))^2] / 2``. The sums are forgotten with
-    ``noise_forgetting`` and start from ``noise_prior`` pseudo-samples of the
+    ``forgetting`` and start from ``prior_samples`` pseudo-samples of the
     configured variance ``prior_var``; a half squared difference above
     :data:`NOISE_CLIP` times the current variance (a spike) counts at that
     bound, and every one is divided by :data:`NOISE_CLIP_MEAN`, the mean of the
     clipped value for Gaussian noise, so the estimate stays unbiased.
     ``total`` is the state slot of the sum (the count and the variance follow
-    it, the previous reading is at ``Z_PREV`` or ``D_PREV``). Non-finite
-    readings are skipped.
+    it), ``prev_slot`` that of the previous reading. Non-finite readings are
+    skipped. Both routes learn their noise with it.
     """
-    prev_slot = Z_PREV if total == NZ_SUM else D_PREV
-    prior = par[NOISE_PRIOR]
     diff = value - state[prev_slot]
     if math.isfinite(value):
         state[prev_slot] = value
@@ -339,13 +343,22 @@ def learned_variance(
         if not var >= 0.0:  # the first difference: the prior alone
             var = prior_var
         half_sq = min(0.5 * diff * diff, NOISE_CLIP * var) / NOISE_CLIP_MEAN
-        lam = par[NOISE_FORGETTING]
-        state[total] = lam * state[total] + half_sq
-        state[total + 1] = lam * state[total + 1] + 1.0
-    weight = prior + state[total + 1]
-    var = float((prior * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
+        state[total] = forgetting * state[total] + half_sq
+        state[total + 1] = forgetting * state[total + 1] + 1.0
+    weight = prior_samples + state[total + 1]
+    var = float((prior_samples * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
     state[total + 2] = var
     return var
+
+
+def learned_variance(
+    state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
+) -> float:
+    """:func:`noise_variance` of the sinkage (``NZ_SUM``) or the slip (``NS_SUM``) reading."""
+    prev_slot = Z_PREV if total == NZ_SUM else D_PREV
+    return noise_variance(
+        state, total, prev_slot, value, prior_var, par[NOISE_PRIOR], par[NOISE_FORGETTING]
+    )
 
 
 def fold_bands(
@@ -495,11 +508,12 @@ def output_sigma(state: FloatArray, par: FloatArray) -> float:
     return math.sqrt(var)
 
 
-def stuck_sensor(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
+def repeat_runs(state: FloatArray, n: float, v0: float, v1: float, v2: float) -> bool:
     """Advance the repeat runs of three input channels; True if one is stuck.
 
-    ``run_i = run_i + 1`` on a bit-for-bit repeat of channel i, else 0; a run of
-    ``stuck_samples`` (0 disables the check) is a stuck sensor. NaN never repeats.
+    ``run_i = run_i + 1`` on a bit-for-bit repeat of channel i, else 0 (slots
+    ``STUCK_LAST`` and ``STUCK_RUN``, the same in both routes' state records); a
+    run of ``n`` samples (0 disables the check) is a stuck sensor. NaN never repeats.
     """
     r0 = state[STUCK_RUN] + 1.0 if v0 == state[STUCK_LAST] else 0.0
     r1 = state[STUCK_RUN + 1] + 1.0 if v1 == state[STUCK_LAST + 1] else 0.0
@@ -510,8 +524,12 @@ def stuck_sensor(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: f
     state[STUCK_LAST] = v0
     state[STUCK_LAST + 1] = v1
     state[STUCK_LAST + 2] = v2
-    n = par[STUCK_SAMPLES]
     return bool(n > 0.0 and (r0 >= n or r1 >= n or r2 >= n))
+
+
+def stuck_sensor(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
+    """:func:`repeat_runs` with ``stuck_samples``."""
+    return repeat_runs(state, par[STUCK_SAMPLES], v0, v1, v2)
 
 
 def decelerating(state: FloatArray, par: FloatArray, t: float, v: float) -> bool:
@@ -1082,9 +1100,11 @@ HELPERS = (
     reset_filters,
     at_rest,
     fold_rest,
+    noise_variance,
     learned_variance,
     fold_bands,
     output_sigma,
+    repeat_runs,
     stuck_sensor,
     decelerating,
     filter_step,

@@ -15,7 +15,7 @@ One step:
 1. checks the time (finite, increasing; a gap longer than ``gap_reset_s``
    restarts the filter);
 2. gets the slip (measured, or eq. 1 from the speeds) and its noise (learned
-   from the differences of ``r omega - V``, :func:`diff_variance`) and the
+   from the differences of ``r omega - V``, :func:`learned_noise`) and the
    torque noise (learned from the torque's differences);
 3. gates the sample: non-finite input, standstill (and, with the slip from the
    speeds, a speed below ``torque_min_speed_mps``), slip out of range, braking (a
@@ -59,8 +59,6 @@ from terratrac.estimation._step import (
     INPUT_NONFINITE,
     LOAD_GIVEN,
     LOAD_INVALID,
-    NOISE_CLIP,
-    NOISE_CLIP_MEAN,
     OK,
     OUTLIER,
     SCALE_PRIOR,
@@ -137,6 +135,10 @@ SPEED_GIVEN = 4
 ) = range(51)
 N_STATE = 51
 
+if (STUCK_LAST, STUCK_RUN) != (_step.STUCK_LAST, _step.STUCK_RUN):  # pragma: no cover
+    msg = "the stuck-sensor slots must be the sinkage route's (_step.repeat_runs)"
+    raise ImportError(msg)
+
 # -- the settings record ---------------------------------------------------------------
 (
     WALK,  # relative random walk of A [1/sqrt(s)]
@@ -211,48 +213,17 @@ def reset_filter(state: FloatArray) -> None:
     state[B_SPREV] = math.nan
 
 
-def diff_variance(
+def learned_noise(
     state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
 ) -> float:
-    """Fold a reading into its difference-based noise variance; return the variance.
+    """Return the learned noise variance of a reading (the sinkage route's rule).
 
-    Half the forgotten mean squared difference of consecutive readings (Rice,
-    1984), clipped at :data:`~terratrac.estimation._step.NOISE_CLIP` times the
-    current variance and divided by the clipped mean, starting from
-    ``noise_prior`` pseudo-samples of ``prior_var``: the rule of the sinkage
-    route's :func:`~terratrac.estimation._step.learned_variance`, on the slots
-    ``total`` (sum), ``total + 1`` (count), ``total + 2`` (variance) and
-    ``total + 3`` (previous reading).
+    :func:`~terratrac.estimation._step.noise_variance` on this record's slots: sum,
+    count and variance at ``total``, the previous reading after them.
     """
-    prior = par[NOISE_PRIOR]
-    diff = value - state[total + 3]
-    if math.isfinite(value):
-        state[total + 3] = value
-    if math.isfinite(diff):
-        var = state[total + 2]
-        if not var >= 0.0:
-            var = prior_var
-        half_sq = min(0.5 * diff * diff, NOISE_CLIP * var) / NOISE_CLIP_MEAN
-        lam = par[NOISE_FORGETTING]
-        state[total] = lam * state[total] + half_sq
-        state[total + 1] = lam * state[total + 1] + 1.0
-    weight = prior + state[total + 1]
-    var = float((prior * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
-    state[total + 2] = var
-    return var
-
-
-def stuck_torque(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
-    """Advance the repeat runs of the torque, wheel-speed and body-speed channels; True if stuck."""
-    stuck = False
-    n = par[STUCK_SAMPLES]
-    for i, v in enumerate((v0, v1, v2)):
-        run = state[STUCK_RUN + i] + 1.0 if v == state[STUCK_LAST + i] else 0.0
-        state[STUCK_RUN + i] = run
-        state[STUCK_LAST + i] = v
-        if n > 0.0 and run >= n:
-            stuck = True
-    return stuck
+    return _step.noise_variance(
+        state, total, total + 3, value, prior_var, par[NOISE_PRIOR], par[NOISE_FORGETTING]
+    )
 
 
 def load_factor(par: FloatArray, amp_static: float, load: float) -> float:
@@ -438,13 +409,15 @@ def advance_torque(
         denom = max(abs(v), abs(om * radius))
         sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
         reading = om * radius - v
-    stuck = stuck_torque(state, par, torque, om, v if not mode & SLIP_GIVEN else s)
+    stuck = _step.repeat_runs(
+        state, par[STUCK_SAMPLES], torque, om, v if not mode & SLIP_GIVEN else s
+    )
     var_t = par[TORQUE_NOISE] * par[TORQUE_NOISE]
     if par[LEARN_NOISE] > 0.0 and code == OK:
         prior_sd = par[SLIP_NOISE] if mode & SLIP_GIVEN else par[SPEED_NOISE]
-        sd = math.sqrt(diff_variance(state, par, NS_SUM, reading, prior_sd * prior_sd))
+        sd = math.sqrt(learned_noise(state, par, NS_SUM, reading, prior_sd * prior_sd))
         sig_s = sd if mode & SLIP_GIVEN else (sd / denom if denom > 0.0 else math.inf)
-        var_t = diff_variance(state, par, NT_SUM, torque, var_t)
+        var_t = learned_noise(state, par, NT_SUM, torque, var_t)
     load = par[STATIC_LOAD]
     load_ok = True
     if mode & LOAD_GIVEN:
@@ -693,8 +666,7 @@ _COMPILED: dict[str, Callable[..., object]] = {}
 HELPERS = (
     slip_ratio_scalar,
     reset_filter,
-    diff_variance,
-    stuck_torque,
+    learned_noise,
     load_factor,
     ln_rci_of_amplitude,
     fold_torque,
