@@ -18,13 +18,14 @@ import pytest
 from terratrac.estimation.drive import (
     FUSION_COLUMNS,
     DriveEstimator,
+    WheelSignals,
     axle_output_column,
     wheel_output_column,
 )
 from terratrac.estimation.estimator import ESTIMATE_COLUMNS
 from terratrac.io import log_layout
 from terratrac.jobs import wheel_signals
-from terratrac.models.axle import FRONT, REAR, WHEEL_POSITIONS
+from terratrac.models.axle import FRONT, WHEEL_POSITIONS
 from terratrac.reproduce.scoring import interval_coverage, score_run
 from terratrac.robot import GRAVITY_MPS2
 from terratrac.simulation.scenario import load_scenario, simulate
@@ -160,20 +161,28 @@ def test_chunks_give_the_estimates_of_one_call():
 
 
 def test_loads_from_the_acceleration_balance_the_weight_and_the_moment():
-    """Eq. 12-13 from the motion: n (W_f + W_r) = m g cos(beta), and the moment of F_x."""
+    """Eq. 12-13 from the motion, as the step computes them (its ``load_kn_<wheel>`` columns):
+    n (W_f + W_r) = m g cos(beta), and W_r L_r - W_f L_f = L_h F_x, F_x = m (a + g sin beta),
+    on samples at rest (no drag, eq. 11)."""
     _, robot = four_wheel_log()
     est = DriveEstimator(robot, wheels={"fl": ("torque",)})
     acc = np.array([0.0, 1.0, -0.5])
     pitch = np.array([0.0, 5.0, -3.0])
-    speed = np.array([np.nan, 0.0, 0.0])  # no drag
-    loads = est.axle_loads_kn(acc, pitch, speed)
+    table = est.update_many(
+        np.arange(3) * 0.01,
+        {"fl": WheelSignals(wheel_speed_radps=np.zeros(3), wheel_torque_nm=np.zeros(3))},
+        body_speed_mps=np.zeros(3),
+        body_accel_mps2=acc,
+        pitch_deg=pitch,
+    )
+    front, rear = table["load_kn_fl"], table["load_kn_rl"]
+    np.testing.assert_array_equal(front, table["load_kn_fr"])
     n = robot.wheels // 2
     weight = robot.mass_kg * GRAVITY_MPS2 * np.cos(np.radians(pitch)) / 1000.0
-    np.testing.assert_allclose(n * loads.sum(axis=1), weight, rtol=1e-12)
+    np.testing.assert_allclose(n * (front + rear), weight, rtol=1e-12)
     fx = robot.mass_kg * (acc + GRAVITY_MPS2 * np.sin(np.radians(pitch))) / 1000.0
-    moment = n * (loads[:, REAR] * robot.rear_axle_m - loads[:, FRONT] * robot.front_axle_m)
-    # taking moments about the contact points' midline: sum W_i x_i = -L_h F_x ... by hand:
-    # W_r L_r - W_f L_f = L_h F_x (the static terms cancel at L_f = L_r)
+    # moments about the centre of gravity: W_r L_r - W_f L_f = L_h F_x / n at L_f = L_r
+    moment = n * (rear * robot.rear_axle_m - front * robot.front_axle_m)
     np.testing.assert_allclose(moment, robot.cg_height_m * fx, rtol=1e-12, atol=1e-12)
 
 

@@ -69,8 +69,7 @@ from terratrac.estimation.estimator import (
 from terratrac.estimation.torque import torque_settings
 from terratrac.models._array import FloatArray, as_float
 from terratrac.models.axle import AXLE_NAMES, FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS
-from terratrac.models.drag import aerodynamic_drag_n, drag_factor_kg_per_m
-from terratrac.models.load_transfer import wheel_loads
+from terratrac.models.drag import drag_factor_kg_per_m
 from terratrac.robot import GRAVITY_MPS2, Robot
 
 Route = Literal["sinkage", "torque"]
@@ -153,16 +152,6 @@ class WheelSignals:
     sinkage_m: ArrayLike | None = None
     slip: ArrayLike | None = None
     wheel_load_kn: ArrayLike | None = None
-
-    def routes(self) -> tuple[Route, ...]:
-        """Return the routes these signals feed (a route needs its sensor and a slip)."""
-        has_slip = self.slip is not None or self.wheel_speed_radps is not None
-        found: list[Route] = []
-        if has_slip and self.sinkage_m is not None:
-            found.append("sinkage")
-        if has_slip and self.wheel_torque_nm is not None:
-            found.append("torque")
-        return tuple(found)
 
 
 class DriveEstimator:
@@ -294,52 +283,6 @@ class DriveEstimator:
             for axle in (FRONT, REAR):
                 names += [axle_output_column(q, axle) for q in AXLE_OUTPUTS]
         return tuple(names)
-
-    def axle_loads_kn(
-        self,
-        acceleration_mps2: FloatArray,
-        pitch_deg: FloatArray,
-        body_speed_mps: FloatArray,
-    ) -> FloatArray:
-        """Return the loads of one front and one rear wheel [kN] (eq. 12-13), shape ``(n, 2)``.
-
-        The vectorised face of the step's loads (the same equations,
-        :func:`~terratrac.models.load_transfer.wheel_loads`), for users and tests.
-
-        Parameters
-        ----------
-        acceleration_mps2
-            Body acceleration dV/dt [m/s^2].
-        pitch_deg
-            Pitch beta [deg] (nose up positive).
-        body_speed_mps
-            Body speed [m/s], for the drag of eq. 11 (NaN: no drag).
-
-        Returns
-        -------
-        numpy.ndarray
-            ``[:, FRONT]`` and ``[:, REAR]`` [kN], clamped below at
-            :data:`MIN_LOAD_FRACTION` of the static load.
-        """
-        r = self.robot
-        beta = np.radians(pitch_deg)
-        drag = np.nan_to_num(
-            aerodynamic_drag_n(
-                body_speed_mps, r.drag_coefficient, r.frontal_area_m2, r.air_density_kgpm3
-            )
-        )
-        weight = r.mass_kg * GRAVITY_MPS2 * np.cos(beta)
-        fx = r.mass_kg * (acceleration_mps2 + GRAVITY_MPS2 * np.sin(beta)) - drag  # eq. 10
-        loads = wheel_loads(
-            weight,
-            fx,
-            r.front_axle_m,
-            r.rear_axle_m,
-            r.cg_height_m,
-            r.wheels // 2,
-            min_load_n=float(self._dpar[_ds.MIN_LOAD_N]),
-        )
-        return np.asarray(loads / 1000.0, dtype=np.float64)
 
     # -- inputs ----------------------------------------------------------------------
     def _inputs(
