@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from terratrac.errors import ConfigError, InputError
+from terratrac.errors import InputError
 from terratrac.estimation.drive import ROUTE_LABELS, DriveEstimator, WheelSignals
 from terratrac.estimation.estimator import (
     EMPTY_SUMMARY,
@@ -137,8 +137,9 @@ def wheel_signals(
             return None if name is None else columns.get(name)
 
         torque = col("wheel_torque_nm")
-        if torque is None:
-            torque = wheel_torque_from_current(robot, col("motor_current_a"))
+        current = col("motor_current_a")
+        if torque is None and current is not None:
+            torque = np.asarray(robot.wheel_torque_nm(current))  # check_current checked k_t
         signals[wheel.position] = WheelSignals(
             wheel_speed_radps=col("wheel_speed_radps"),
             wheel_torque_nm=torque,
@@ -149,20 +150,25 @@ def wheel_signals(
     return signals
 
 
-def wheel_torque_from_current(robot: Robot, current_a: np.ndarray | None) -> np.ndarray | None:
-    """Return the wheel torque [N m] of a motor current [A] (:meth:`Robot.wheel_torque_nm`).
+def check_current(layout: LogLayout, robot: Robot, source: str) -> None:
+    """Refuse a log whose torque comes from a motor current the robot cannot convert.
 
     Raises
     ------
     InputError
-        If the robot description has no motor torque constant.
+        If a wheel has ``motor_current_a`` and no ``wheel_torque_nm`` and the robot
+        description has no ``motor_torque_constant_nm_per_a``.
     """
-    if current_a is None:
-        return None
-    try:
-        return np.asarray(robot.wheel_torque_nm(current_a))
-    except ConfigError as exc:
-        raise InputError(f"the log has motor_current_a but {exc.message}") from None
+    current = any(
+        "motor_current_a" in w.quantities and "wheel_torque_nm" not in w.quantities
+        for w in layout.per_wheel
+    )
+    if current and robot.motor_torque_constant_nm_per_a is None:
+        raise InputError(
+            "the log has motor_current_a but the robot has no motor_torque_constant_nm_per_a "
+            "(give it in the robot file, or log wheel_torque_nm)",
+            source=source,
+        )
 
 
 def estimate_log(
@@ -232,6 +238,7 @@ def estimate_log(
         str(log_path), robot.tire.section_height_m, robot.radius_m, uses_speeds=not use_slip
     )
     layout = log_layout(names, str(log_path))
+    check_current(layout, robot, str(log_path))
     drive = None
     out_columns: tuple[str, ...] = ESTIMATE_COLUMNS
     if needs_drive_estimator(layout):

@@ -126,3 +126,26 @@ def test_traverse_from_a_four_wheel_estimate_reads_the_fused_soil(capsys, tmp_pa
     assert result.code in (0, 1), result.err
     summary = result.json()
     assert summary["rci_kpa"] == pytest.approx(rci, rel=1e-12)
+
+
+def test_a_current_without_the_robots_torque_constant_is_one_line_and_exit_2(
+    capsys, tmp_path, four_wheel_csv
+):
+    table = read_table(four_wheel_csv)
+    keep = [c for c in table if not c.startswith(("wheel_torque_nm", "sinkage_m", "true_"))]
+    log = tmp_path / "current.csv"
+    _write_csv(log, {c: table[c][:200] for c in keep})
+    from importlib.resources import files
+
+    lines = files("terratrac").joinpath("data/robots/default.toml").read_text().splitlines()
+    robot = tmp_path / "robot.toml"  # the default robot without its motor's torque constant
+    robot.write_text(
+        "\n".join(x for x in lines if not x.startswith(("motor_torque_constant", "gear_ratio")))
+    )
+    out = tmp_path / "est.csv"
+    result = run_cli(capsys, "estimate", log, "--robot", robot, "--out", out)
+    assert result.code == 2
+    assert len(result.err_lines) == 1
+    assert "motor_torque_constant_nm_per_a" in result.err and str(log) in result.err
+    assert "Traceback" not in result.err
+    assert not out.exists()
