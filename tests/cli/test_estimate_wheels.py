@@ -146,6 +146,7 @@ def test_a_current_without_the_robots_torque_constant_is_one_line_and_exit_2(
     result = run_cli(capsys, "estimate", log, "--robot", robot, "--out", out)
     assert result.code == 2
     assert len(result.err_lines) == 1
-    assert "motor_torque_constant_nm_per_a" in result.err and str(log) in result.err
+    assert "motor_torque_constant_nm_per_a" in result.err
+    assert str(log) in result.err
     assert "Traceback" not in result.err
     assert not out.exists()
