@@ -9,10 +9,25 @@ tests call them on valid inputs only.
 from __future__ import annotations
 
 import math
+import signal
 from types import SimpleNamespace
 
 import pytest
 from scipy.optimize import minimize_scalar
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Give the tests' child processes a SIGINT that is not ignored.
+
+    A test run started as a background job (``make test &``, ``nohup``) has SIGINT
+    ignored, and every child inherits that disposition through exec: a
+    ``terratrac`` child then ignores the Ctrl-C that the signal tests send it
+    until it installs its own handler, and one sent earlier leaves it running.
+    With a handler in this process, an exec'd child starts with the default.
+    """
+    del config
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # Bias-ply coefficients as printed in the paper, section II (after eq. 5).
 PAPER_C = (0.88, 0.1, 7.5, 0.04, 1.0, 0.5)

@@ -81,12 +81,8 @@ def test_suffix_of_the_temporary_file(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-# A child started from a background job inherits SIGINT ignored (POSIX shells ignore it
-# for `&` jobs, and Python then installs no handler): restore Python's own, as a terminal
-# would have it, so the test does not depend on how the test run itself was started.
 _SIGNAL_CHILD = """
-import signal, sys, time
-signal.signal(signal.SIGINT, signal.default_int_handler)
+import sys, time
 from terratrac.io.atomic import atomic_path
 with atomic_path(sys.argv[1]) as tmp:
     tmp.write_text("half")
