@@ -29,6 +29,7 @@ def pytest_configure(config: pytest.Config) -> None:
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
+
 # Bias-ply coefficients as printed in the paper, section II (after eq. 5).
 PAPER_C = (0.88, 0.1, 7.5, 0.04, 1.0, 0.5)
 
