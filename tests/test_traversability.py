@@ -81,6 +81,7 @@ def test_flat_firm_ground_is_go():
         "margin",
         "max_slope_deg",
         "limit",
+        "capacity_limit",
         "max_accel_mps2",
         "max_decel_mps2",
         "best_payload_kg",

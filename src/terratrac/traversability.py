@@ -174,6 +174,13 @@ class TraverseResult(Result):
         this payload (:class:`ClimbLimit`); None for an immobile robot.
     limit
         What bounds that climb: ``"traction"``, ``"motor"`` or ``"immobile"``.
+    capacity_limit
+        What bounds the traction available *on this slope* (the limit that
+        decides go here, a mobility map's ``limit`` layer): ``"immobile"`` when
+        the robot is immobile on this soil at this speed, else ``"motor"`` when
+        a wheel's torque is at the drive's envelope in the capacity that sets
+        the margin (driving on a climb; on a downhill the smaller of driving
+        and braking), else ``"traction"`` (the soil).
     max_accel_mps2
         Largest acceleration on flat ground at ``speed_mps`` [m/s^2]: the fixed
         point of ``m a + F_drag = F_drive`` with the loads of ``F_x = m a +
@@ -227,6 +234,7 @@ class TraverseResult(Result):
     margin: float
     max_slope_deg: float | None
     limit: TraverseLimit
+    capacity_limit: TraverseLimit
     max_accel_mps2: float
     max_decel_mps2: float
     best_payload_kg: float
@@ -268,6 +276,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "margin",
     "max_slope_deg",
     "limit",
+    "capacity_limit",
     "max_accel_mps2",
     "max_decel_mps2",
     "best_payload_kg",
@@ -475,12 +484,14 @@ class _Vehicle:
         rear, rear_bound = self.wheel_drive_n(rci_kpa, wr, speed_mps)
         return self.n * (front + rear), front_bound or rear_bound
 
-    def brake_n(self, rci_kpa: float, slope_rad: float, fx_n: float, speed_mps: float) -> float:
-        """Total braking capacity (a retarding force) at the loads of F_x [N]."""
+    def brake_n(
+        self, rci_kpa: float, slope_rad: float, fx_n: float, speed_mps: float
+    ) -> tuple[float, bool]:
+        """Total braking capacity (a retarding force) at the loads of F_x [N], and drive-bound."""
         wf, wr = self.loads_n(slope_rad, fx_n)
-        front, _ = self.wheel_brake_n(rci_kpa, wf, speed_mps)
-        rear, _ = self.wheel_brake_n(rci_kpa, wr, speed_mps)
-        return self.n * (front + rear)
+        front, front_bound = self.wheel_brake_n(rci_kpa, wf, speed_mps)
+        rear, rear_bound = self.wheel_brake_n(rci_kpa, wr, speed_mps)
+        return self.n * (front + rear), front_bound or rear_bound
 
     def required_n(self, slope_rad: float, speed_mps: float) -> float:
         """Steady-state traction force of a climb, m g sin(beta) + |F_d| (eq. 10-11) [N]."""
@@ -493,14 +504,21 @@ class _Vehicle:
 
     def balance_n(
         self, rci_kpa: float, slope_rad: float, speed_mps: float
-    ) -> tuple[float, float, float]:
-        """``(F_req, available, excess)`` [N]; excess >= 0 is go (see :class:`TraverseResult`)."""
+    ) -> tuple[float, float, float, bool]:
+        """``(F_req, available, excess, drive-bound)`` [N]; excess >= 0 is go.
+
+        See :class:`TraverseResult`; drive-bound tells whether the capacity that
+        sets the excess (the driving one on a climb, the smaller of the two on a
+        downhill) is at the drive's torque-speed envelope rather than the soil's.
+        """
         need = self.required_n(slope_rad, speed_mps)
-        drive, _ = self.drive_n(rci_kpa, slope_rad, need, speed_mps)
+        drive, drive_bound = self.drive_n(rci_kpa, slope_rad, need, speed_mps)
         if need >= 0.0:
-            return need, drive, drive - need
-        brake = self.brake_n(rci_kpa, slope_rad, need, speed_mps)
-        return need, brake, min(drive - need, brake + need)
+            return need, drive, drive - need, drive_bound
+        brake, brake_bound = self.brake_n(rci_kpa, slope_rad, need, speed_mps)
+        if brake + need <= drive - need:
+            return need, brake, brake + need, brake_bound
+        return need, brake, drive - need, drive_bound
 
 
 def _check(slope_deg: float, payload_kg: float, speed_mps: float, form: str) -> None:
@@ -630,7 +648,7 @@ def _max_decel_mps2(vehicle: _Vehicle, rci_kpa: float, speed_mps: float) -> floa
     drag = vehicle.drag_n(speed_mps)
     # braking force F_b > 0 acts as F_x = -F_b: the front axle is loaded
     force = _fixed_point_force_n(
-        lambda fb: vehicle.brake_n(rci_kpa, 0.0, -fb, speed_mps) - fb,
+        lambda fb: vehicle.brake_n(rci_kpa, 0.0, -fb, speed_mps)[0] - fb,
         vehicle.mass_kg * GRAVITY_MPS2,
     )
     return (force + drag) / vehicle.mass_kg
@@ -795,7 +813,7 @@ def traverse(
     _check(slope_deg, payload_kg, speed_mps, form)
     vehicle = _Vehicle(robot, payload_kg, form)
     rad = math.radians(slope_deg)
-    need, avail, excess = vehicle.balance_n(rci, rad, speed_mps)
+    need, avail, excess, bound = vehicle.balance_n(rci, rad, speed_mps)
     loads = vehicle.loads_n(rad, need)
     if need != 0.0:
         margin = excess / abs(need)
@@ -822,6 +840,7 @@ def traverse(
         margin=float(margin),
         max_slope_deg=climb.max_slope_deg,
         limit=climb.limit,
+        capacity_limit="immobile" if immobile else ("motor" if bound else "traction"),
         max_accel_mps2=_max_accel_mps2(vehicle, rci, speed_mps),
         max_decel_mps2=_max_decel_mps2(vehicle, rci, speed_mps),
         best_payload_kg=payloads.climb_kg,
@@ -842,6 +861,88 @@ def traverse(
         speed_mps=float(speed_mps),
         traction_form=form,
     )
+
+
+MAX_SPEED_MPS = 100.0
+"""Upper end [m/s] of the speed search of :func:`speed_made_good_mps` for a drive without a
+top speed (``max_wheel_speed_radps`` infinite); otherwise the end is the top wheel speed
+times the rolling radius (no hub speed beyond it at a driving slip)."""
+
+SPEED_XTOL_MPS = 1e-9
+"""Absolute tolerance [m/s] of the speed made good (bisection)."""
+
+
+def _go_at_speed(vehicle: _Vehicle, rci_kpa: float, slope_rad: float, speed_mps: float) -> bool:
+    """:attr:`TraverseResult.go` at one steady speed, as :func:`traverse` decides it."""
+    if vehicle.balance_n(rci_kpa, slope_rad, speed_mps)[2] < 0.0:
+        return False
+    return not (slope_rad >= 0.0 and vehicle.climb_excess_n(rci_kpa, 0.0, speed_mps) < 0.0)
+
+
+def speed_made_good_mps(
+    robot: Robot,
+    rci_kpa: float | str,
+    slope_deg: float,
+    payload_kg: float = 0.0,
+    *,
+    form: TractionForm = "physical",
+) -> float:
+    """Speed made good: the largest steady speed [m/s] at which the climb (or descent) is go.
+
+    The steady speed where the available traction and the drive's torque-speed
+    envelope (peak torque, power, top speed) meet the grade, the motion
+    resistance and the drag (eq. 1-5, 10-13): the largest V in ``[0, V_top]``
+    at which :func:`traverse` at ``speed_mps = V`` says go, found by bisection
+    to :data:`SPEED_XTOL_MPS`. ``V_top`` is the top wheel speed times the
+    rolling radius (:data:`MAX_SPEED_MPS` without a top speed). The bisection
+    assumes go holds on one interval ``[0, V*]``: the drive's envelope does not
+    grow with the wheel speed and the drag grows with V, so a climb's excess
+    falls as V rises (the load transfer of the drag moves at most a few newtons
+    of load; ``tests/test_traversability.py`` scans it on a dense grid).
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    rci_kpa
+        Rating cone index [kPa] or a preset name.
+    slope_deg
+        Slope [deg], positive uphill.
+    payload_kg
+        Payload [kg].
+    form
+        ``"physical"`` or ``"paper"`` (:func:`traverse`).
+
+    Returns
+    -------
+    float
+        V* [m/s]; 0 when the robot is no-go even at a crawl, ``V_top`` when it is
+        go at the top speed.
+
+    Examples
+    --------
+    >>> from terratrac.robot import load_robot
+    >>> round(speed_made_good_mps(load_robot("default"), "sandy", 15.0), 2)
+    4.87
+    """
+    rci = terrain_rci_kpa(rci_kpa)
+    _check(slope_deg, payload_kg, 0.0, form)
+    vehicle = _Vehicle(robot, payload_kg, form)
+    rad = math.radians(slope_deg)
+    top = robot.max_wheel_speed_radps * robot.radius_m
+    top = top if math.isfinite(top) else MAX_SPEED_MPS
+    if not _go_at_speed(vehicle, rci, rad, 0.0):
+        return 0.0
+    if _go_at_speed(vehicle, rci, rad, top):
+        return float(top)
+    lo, hi = 0.0, float(top)
+    while hi - lo > SPEED_XTOL_MPS:
+        mid = 0.5 * (lo + hi)
+        if _go_at_speed(vehicle, rci, rad, mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def critical_rci_kpa(

@@ -92,6 +92,8 @@ output keys (--json):
   max_slope_deg          steepest steady climb [deg]; null when the robot is immobile
   limit                  what bounds that climb: traction (the soil), motor (the drive's
                          torque-speed envelope) or immobile (cannot keep the speed on flat ground)
+  capacity_limit         what bounds the traction available on this slope (the limit that
+                         decides go here; a mobility map's limit layer): traction, motor, immobile
   max_accel_mps2         largest acceleration on flat ground [m/s^2]
   max_decel_mps2         largest braking deceleration on flat ground [m/s^2]
   best_payload_kg        payload of the steepest climb [kg] (0 on soil where lighter climbs steeper)

@@ -112,6 +112,37 @@ def locked_wheel_of(
     return -(amp * -math.expm1(-c3) + c5 / bn + c6 / math.sqrt(bn)), -1.0
 
 
+def friction_coefficient_of(
+    slip: float, bn: float, tau: float, c1: float, c2: float, c3: float, c5: float, c6: float
+) -> float:
+    """Friction coefficient mu of eq. 5 for one float, coefficients as floats (no domain check).
+
+    ``mu = A g(S) - tau (C5 / Bn + C6 |S| / sqrt(Bn))`` with ``A = C1 (1 - e^{-C2 Bn})``
+    and ``g(S) = sgn(S) (1 - e^{-C3 |S|})``: the body of
+    :func:`~terratrac.models.brixius.friction_coefficient_scalar` (which checks the
+    domain first), in its operation order; ``tau = sgn(S)`` is the paper's form.
+
+    Parameters
+    ----------
+    slip
+        Slip S [-], in [-1, 1].
+    bn
+        Mobility number Bn [-], > 0.
+    tau
+        Signed weight of the motion resistance [-] (``sgn(S)`` in the paper form).
+    c1, c2, c3, c5, c6
+        Brixius coefficients C1, C2, C3, C5, C6 of eq. 3-5 [-].
+
+    Returns
+    -------
+    float
+        mu [-].
+    """
+    a = abs(slip)
+    g = (1.0 if slip >= 0.0 else -1.0) * -math.expm1(-c3 * a)
+    return c1 * -math.expm1(-c2 * bn) * g - tau * (c5 / bn + c6 * a / math.sqrt(bn))
+
+
 def willoughby_load_terms(load_kn: float, log_c: float, g: float) -> tuple[float, float]:
     """Return the wheel load's terms of eq. 9 and of eq. 8 cubed: ``(ln c + ln W, G / W^5)``.
 

@@ -15,7 +15,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.models._array import FloatArray, FloatOrArray, as_float, unwrap
-from terratrac.models._compiled import locked_wheel_of, traction_peak_of, traction_terms_of
+from terratrac.models._compiled import (
+    friction_coefficient_of,
+    locked_wheel_of,
+    traction_peak_of,
+    traction_terms_of,
+)
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
 LoadUnit = Literal["kN", "N"]
@@ -387,9 +392,7 @@ def friction_coefficient_scalar(
     if not (bn > 0.0 and abs(slip) <= 1.0 and abs(tau) <= 1.0):
         return math.nan
     c = coefficients
-    a = abs(slip)
-    g = (1.0 if slip >= 0.0 else -1.0) * -math.expm1(-c.c3 * a)
-    return c.c1 * -math.expm1(-c.c2 * bn) * g - tau * (c.c5 / bn + c.c6 * a / math.sqrt(bn))
+    return friction_coefficient_of(slip, bn, tau, c.c1, c.c2, c.c3, c.c5, c.c6)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,642 @@
+"""The per-cell balance of :func:`terratrac.traversability.traverse`, compiled with numba.
+
+Every function here is plain Python on floats, registered with numba and
+compiled into the map kernels (:func:`cells_kernel`, :func:`speed_kernel`,
+:func:`critical_kernel`); each mirrors one method of
+:class:`terratrac.traversability._Vehicle` in its operation order, with the
+same model bodies (:mod:`terratrac.models._compiled`,
+:func:`~terratrac.models.motor.limited_torque_scalar`,
+:func:`~terratrac.models.load_transfer.wheel_loads_scalar`) and the same root
+finder (:func:`brent_root`, Brent's method with scipy's stopping rule), so a
+cell's margin is ``traverse``'s to round-off. ``tests/mobility`` checks them
+cell by cell against :func:`~terratrac.traversability.traverse`.
+
+The robot travels as one parameter vector (:data:`PARAMETERS` names its
+entries), built by :func:`terratrac.mobility.cells.vehicle_parameters`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import cast
+
+import numpy as np
+from numpy.typing import NDArray
+
+from terratrac.estimation._step import compile_cached, register_jitable_once
+from terratrac.models._compiled import (
+    friction_coefficient_of,
+    locked_wheel_of,
+    traction_peak_of,
+    traction_terms_of,
+)
+from terratrac.models.load_transfer import wheel_loads_scalar
+from terratrac.models.motor import limited_torque_scalar
+
+PARAMETERS: tuple[str, ...] = (
+    "k_bn",
+    "c1",
+    "c2",
+    "c3",
+    "c4",
+    "c5",
+    "c6",
+    "mass_kg",
+    "wheels_per_axle",
+    "front_axle_m",
+    "rear_axle_m",
+    "cg_height_m",
+    "radius_m",
+    "peak_torque_nm",
+    "power_w",
+    "max_wheel_speed_radps",
+    "k_drag",
+    "paper_form",
+    "gravity_mps2",
+    "slip_xtol",
+    "braking_slip_steps",
+    "top_speed_mps",
+    "speed_xtol_mps",
+)
+"""Entries of the parameter vector, in order (``paper_form``: 1.0 for the paper form)."""
+
+(
+    K_BN,
+    C1,
+    C2,
+    C3,
+    C4,
+    C5,
+    C6,
+    MASS,
+    N_AXLE,
+    LF,
+    LR,
+    LH,
+    RADIUS,
+    T_PEAK,
+    POWER,
+    W_MAX,
+    K_DRAG,
+    PAPER,
+    GRAVITY,
+    SLIP_XTOL,
+    BRAKE_STEPS,
+    TOP_SPEED,
+    SPEED_XTOL,
+) = range(len(PARAMETERS))
+
+RTOL = 4.0 * float(np.finfo(float).eps)
+"""Relative tolerance of :func:`brent_root`, scipy's ``brentq`` default."""
+
+MAX_ITERATIONS = 100
+"""Iterations of :func:`brent_root` (scipy's default ``maxiter``)."""
+
+DRIVE_MARGIN = 0
+HOLD_MARGIN = 1
+"""Which margin :func:`margin_nm` evaluates: the motoring limit or the braking hold."""
+
+GO = 1
+NO_GO = 0
+NODATA_CODE = 255
+"""Codes of the go layer (uint8); :data:`NODATA_CODE` is also the limit layer's nodata."""
+
+LIMIT_TRACTION = 0
+LIMIT_MOTOR = 1
+LIMIT_IMMOBILE = 2
+"""Codes of the limit layer (uint8), in the order of :data:`LIMIT_NAMES`."""
+
+LIMIT_NAMES: tuple[str, ...] = ("traction", "motor", "immobile")
+"""Names of the limit codes (:data:`terratrac.traversability.TraverseLimit`)."""
+
+
+def ratios_of(slip: float, bn: float, p: NDArray[np.float64]) -> tuple[float, float]:
+    """``(T / (r W), NT / W)`` at slip S (``_Vehicle.ratios``)."""
+    if p[PAPER] > 0.5:
+        tau = 1.0 if slip >= 0.0 else -1.0
+        mu = friction_coefficient_of(slip, bn, tau, p[C1], p[C2], p[C3], p[C5], p[C6])
+        return mu, mu
+    gt, nt, _, _, _, _ = traction_terms_of(slip, bn, 1.0, p[C1], p[C2], p[C3], p[C4], p[C5], p[C6])
+    return gt, nt
+
+
+def wheel_speed_of(slip: float, speed_mps: float, p: NDArray[np.float64]) -> float:
+    """Wheel speed omega [rad/s] at slip S and hub speed V (``_Vehicle.wheel_speed_radps``)."""
+    if speed_mps == 0.0:
+        return 0.0
+    if slip < 0.0:
+        return float(speed_mps * (1.0 + slip) / p[RADIUS])
+    return speed_mps / (p[RADIUS] * (1.0 - slip)) if slip < 1.0 else math.inf
+
+
+def torque_cap_of(wheel_speed_radps: float, motoring: bool, p: NDArray[np.float64]) -> float:
+    """|T_max| of the drive at a wheel speed [N m] (``_Vehicle.torque_cap_nm``)."""
+    command = math.inf if motoring else -math.inf
+    torque, _ = limited_torque_scalar(command, wheel_speed_radps, p[T_PEAK], p[POWER], p[W_MAX])
+    return abs(torque)
+
+
+def margin_nm(
+    kind: int, slip: float, bn: float, load_n: float, speed_mps: float, p: NDArray[np.float64]
+) -> float:
+    """Drive or hold margin [N m] (``_Vehicle.drive_margin_nm``, ``hold_margin_nm``)."""
+    torque = ratios_of(slip, bn, p)[0] * p[RADIUS] * load_n
+    w = wheel_speed_of(slip, speed_mps, p)
+    if kind == DRIVE_MARGIN:
+        return float(torque_cap_of(w, True, p) - torque)
+    return float(torque_cap_of(w, torque >= 0.0, p) - abs(torque))
+
+
+def brent_root(
+    kind: int,
+    xa: float,
+    xb: float,
+    bn: float,
+    load_n: float,
+    speed_mps: float,
+    p: NDArray[np.float64],
+) -> float:
+    """Root of :func:`margin_nm` in the slip on ``[xa, xb]`` (a sign change).
+
+    Brent's method (inverse quadratic interpolation, secant and bisection
+    steps) with scipy's ``brentq`` stopping rule: stop when the bracket's half
+    width is below ``(xtol + rtol |x|) / 2`` with ``xtol`` the slip tolerance
+    of the parameter vector and ``rtol`` = :data:`RTOL`.
+    """
+    xtol = p[SLIP_XTOL]
+    xpre, xcur = xa, xb
+    fpre = margin_nm(kind, xpre, bn, load_n, speed_mps, p)
+    fcur = margin_nm(kind, xcur, bn, load_n, speed_mps, p)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    xblk, fblk, spre, scur = 0.0, 0.0, 0.0, 0.0
+    for _ in range(MAX_ITERATIONS):
+        if fpre != 0.0 and fcur != 0.0 and (fpre < 0.0) != (fcur < 0.0):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = (xtol + RTOL * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:  # secant
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # inverse quadratic interpolation
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre, scur = scur, stry
+            else:
+                spre, scur = sbis, sbis
+        else:
+            spre, scur = sbis, sbis
+        xpre, fpre = xcur, fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0.0 else -delta
+        fcur = margin_nm(kind, xcur, bn, load_n, speed_mps, p)
+    return xcur
+
+
+def wheel_drive_of(
+    rci_kpa: float, load_n: float, speed_mps: float, p: NDArray[np.float64]
+) -> tuple[float, bool]:
+    """Driving capacity of one wheel [N] and drive-bound (``_Vehicle.wheel_drive_n``)."""
+    if load_n <= 0.0:
+        return 0.0, False
+    bn = p[K_BN] * rci_kpa * 1000.0 / load_n
+    mu_p, s_p = traction_peak_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
+    if margin_nm(DRIVE_MARGIN, s_p, bn, load_n, speed_mps, p) >= 0.0:
+        return mu_p * load_n, False
+    lo = 0.0 if p[PAPER] > 0.5 else -1.0
+    if margin_nm(DRIVE_MARGIN, lo, bn, load_n, speed_mps, p) < 0.0:
+        return ratios_of(lo, bn, p)[1] * load_n, True
+    slip = brent_root(DRIVE_MARGIN, lo, s_p, bn, load_n, speed_mps, p)
+    return ratios_of(slip, bn, p)[1] * load_n, True
+
+
+def wheel_brake_of(
+    rci_kpa: float, load_n: float, speed_mps: float, p: NDArray[np.float64]
+) -> tuple[float, bool]:
+    """Braking capacity of one wheel [N] and drive-bound (``_Vehicle.wheel_brake_n``)."""
+    if load_n <= 0.0:
+        return 0.0, False
+    bn = p[K_BN] * rci_kpa * 1000.0 / load_n
+    if p[PAPER] > 0.5:
+        mu_p, s_p = traction_peak_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
+        mu_brake, end = -mu_p, -s_p
+    else:
+        mu_brake, end = locked_wheel_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
+    if margin_nm(HOLD_MARGIN, end, bn, load_n, speed_mps, p) >= 0.0:
+        return -mu_brake * load_n, False
+    steps = int(p[BRAKE_STEPS])
+    lo = end
+    for i in range(1, steps + 1):
+        hi = end * (1.0 - i / steps)
+        if margin_nm(HOLD_MARGIN, hi, bn, load_n, speed_mps, p) >= 0.0:
+            slip = brent_root(HOLD_MARGIN, lo, hi, bn, load_n, speed_mps, p)
+            return -ratios_of(slip, bn, p)[1] * load_n, True
+        lo = hi
+    return -ratios_of(0.0, bn, p)[1] * load_n, True
+
+
+def loads_of(slope_rad: float, fx_n: float, p: NDArray[np.float64]) -> tuple[float, float]:
+    """Load of one front and one rear wheel [N] (``_Vehicle.loads_n``)."""
+    weight = p[MASS] * p[GRAVITY] * math.cos(slope_rad)
+    return wheel_loads_scalar(weight, fx_n, p[LF], p[LR], p[LH], p[N_AXLE], 0.0)
+
+
+def drive_of(
+    rci_kpa: float, slope_rad: float, fx_n: float, speed_mps: float, p: NDArray[np.float64]
+) -> tuple[float, bool]:
+    """Driving capacity of the robot at the loads of F_x [N] (``_Vehicle.drive_n``)."""
+    wf, wr = loads_of(slope_rad, fx_n, p)
+    front, front_bound = wheel_drive_of(rci_kpa, wf, speed_mps, p)
+    rear, rear_bound = wheel_drive_of(rci_kpa, wr, speed_mps, p)
+    return p[N_AXLE] * (front + rear), front_bound or rear_bound
+
+
+def brake_of(
+    rci_kpa: float, slope_rad: float, fx_n: float, speed_mps: float, p: NDArray[np.float64]
+) -> tuple[float, bool]:
+    """Braking capacity of the robot at the loads of F_x [N] (``_Vehicle.brake_n``)."""
+    wf, wr = loads_of(slope_rad, fx_n, p)
+    front, front_bound = wheel_brake_of(rci_kpa, wf, speed_mps, p)
+    rear, rear_bound = wheel_brake_of(rci_kpa, wr, speed_mps, p)
+    return p[N_AXLE] * (front + rear), front_bound or rear_bound
+
+
+def required_of(slope_rad: float, speed_mps: float, p: NDArray[np.float64]) -> float:
+    """F_req = m g sin(beta) + |F_d| [N] (``_Vehicle.required_n``)."""
+    value: float = p[MASS] * p[GRAVITY] * math.sin(slope_rad) + p[K_DRAG] * speed_mps * abs(
+        speed_mps
+    )
+    return value
+
+
+def balance_of(
+    rci_kpa: float, slope_rad: float, speed_mps: float, p: NDArray[np.float64]
+) -> tuple[float, float, bool]:
+    """``(F_req, excess, drive-bound)`` [N] (``_Vehicle.balance_n``)."""
+    need = required_of(slope_rad, speed_mps, p)
+    drive, drive_bound = drive_of(rci_kpa, slope_rad, need, speed_mps, p)
+    if need >= 0.0:
+        return need, drive - need, drive_bound
+    brake, brake_bound = brake_of(rci_kpa, slope_rad, need, speed_mps, p)
+    if brake + need <= drive - need:
+        return need, brake + need, brake_bound
+    return need, drive - need, drive_bound
+
+
+def immobile_of(rci_kpa: float, speed_mps: float, p: NDArray[np.float64]) -> bool:
+    """Tell whether the robot cannot keep the speed on flat ground (``_climb_root_deg``'s test)."""
+    need = required_of(0.0, speed_mps, p)
+    return drive_of(rci_kpa, 0.0, need, speed_mps, p)[0] - need < 0.0
+
+
+def go_of(rci_kpa: float, slope_rad: float, speed_mps: float, p: NDArray[np.float64]) -> bool:
+    """``traverse(...).go`` at one steady speed (``traversability._go_at_speed``)."""
+    if balance_of(rci_kpa, slope_rad, speed_mps, p)[1] < 0.0:
+        return False
+    return not (slope_rad >= 0.0 and immobile_of(rci_kpa, speed_mps, p))
+
+
+def speed_made_good_of(rci_kpa: float, slope_rad: float, p: NDArray[np.float64]) -> float:
+    """Return the largest steady speed that is go [m/s] (``speed_made_good_mps``)."""
+    top = p[TOP_SPEED]
+    if not go_of(rci_kpa, slope_rad, 0.0, p):
+        return 0.0
+    if go_of(rci_kpa, slope_rad, top, p):
+        return float(top)
+    lo, hi = 0.0, top
+    while hi - lo > p[SPEED_XTOL]:
+        mid = 0.5 * (lo + hi)
+        if go_of(rci_kpa, slope_rad, mid, p):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def margin_of(need: float, excess: float) -> float:
+    """``excess / |F_req|``, +-inf where nothing is required (``traverse``'s margin)."""
+    if need != 0.0:
+        return excess / abs(need)
+    if excess > 0.0:
+        return math.inf
+    return -math.inf if excess < 0.0 else 0.0
+
+
+def find_row(rci_kpa: float, rci_nodes: NDArray[np.float64]) -> int:
+    """Index i with ``rci_nodes[i] <= rci_kpa <= rci_nodes[i + 1]`` (or the last node), or -1."""
+    nr = rci_nodes.size
+    if not (rci_nodes[0] <= rci_kpa <= rci_nodes[nr - 1]):
+        return -1
+    lo, hi = 0, nr - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if rci_nodes[mid] <= rci_kpa:
+            lo = mid
+        else:
+            hi = mid
+    return hi if rci_nodes[hi] == rci_kpa else lo
+
+
+def table_speed_of(
+    slope_deg: float,
+    rci_kpa: float,
+    grid: NDArray[np.float64],
+    rci_nodes: NDArray[np.float64],
+    table: NDArray[np.float64],
+    trusted: NDArray[np.bool_],
+    fine_index: NDArray[np.int64],
+    fine_table: NDArray[np.float64],
+    fine_trusted: NDArray[np.bool_],
+    p: NDArray[np.float64],
+) -> float:
+    """Speed made good of one cell from the table, or exactly where the table is not trusted.
+
+    ``grid`` is ``(first slope node, slope step, slope nodes, discrete,
+    sub-intervals)``. Discrete RCI nodes (a constant soil or soil classes): the
+    row of the cell's RCI, linear in the slope; an untrusted slope interval may
+    have a finer sub-table (``fine_index``, ``fine_table``, ``fine_trusted``).
+    Otherwise bilinear in the slope and ln RCI. The exact bisection
+    (:func:`speed_made_good_of`) wherever no trusted (sub-)interval holds the
+    cell: across a jump of the speed, outside the nodes, an RCI that is not a
+    discrete node, an empty table
+    (:meth:`terratrac.mobility.cells.MobilityModel.speed_table`).
+    """
+    ns = int(grid[2])
+    u = (slope_deg - grid[0]) / grid[1] if ns >= 2 else -1.0
+    i = find_row(rci_kpa, rci_nodes) if ns >= 2 else -1
+    discrete = grid[3] > 0.5
+    if u < 0.0 or u > ns - 1.0 or i < 0 or (discrete and rci_nodes[i] != rci_kpa):
+        return speed_made_good_of(rci_kpa, math.radians(slope_deg), p)
+    j = min(int(u), ns - 2)
+    fu = u - j
+    if discrete:
+        if trusted[i, j]:
+            return float(table[i, j] + fu * (table[i, j + 1] - table[i, j]))
+        k = fine_index[i, j]
+        if k >= 0:
+            sub = int(grid[4])
+            v = fu * sub
+            m = min(int(v), sub - 1)
+            if fine_trusted[k, m]:
+                fv = v - m
+                return float(fine_table[k, m] + fv * (fine_table[k, m + 1] - fine_table[k, m]))
+        return speed_made_good_of(rci_kpa, math.radians(slope_deg), p)
+    i = min(i, rci_nodes.size - 2)
+    if not trusted[i, j]:
+        return speed_made_good_of(rci_kpa, math.radians(slope_deg), p)
+    lr = math.log(rci_kpa)
+    lo_r = math.log(rci_nodes[i])
+    fr = (lr - lo_r) / (math.log(rci_nodes[i + 1]) - lo_r)
+    low = table[i, j] + fu * (table[i, j + 1] - table[i, j])
+    high = table[i + 1, j] + fu * (table[i + 1, j + 1] - table[i + 1, j])
+    return float(low + fr * (high - low))
+
+
+def run_cells(
+    slope_deg: NDArray[np.float64],
+    rci_kpa: NDArray[np.float64],
+    speed_mps: float,
+    both_ways: bool,
+    p: NDArray[np.float64],
+    grid: NDArray[np.float64],
+    rci_nodes: NDArray[np.float64],
+    table: NDArray[np.float64],
+    trusted: NDArray[np.bool_],
+    fine_index: NDArray[np.int64],
+    fine_table: NDArray[np.float64],
+    fine_trusted: NDArray[np.bool_],
+    margin: NDArray[np.float64],
+    go: NDArray[np.uint8],
+    limit: NDArray[np.uint8],
+    speed: NDArray[np.float64],
+) -> None:
+    """Margin, go, deciding limit and speed made good of every cell.
+
+    Margin, go and limit are ``traverse``'s at the cell's slope and RCI; the
+    speed made good is :func:`table_speed_of` on GO cells and 0 on NO-GO
+    cells. ``both_ways``: the cell is driven up and down its slope (the worst
+    heading); go only if both are, the smaller margin and its limit, the
+    smaller speed. A NaN slope or RCI gives NaN and :data:`NODATA_CODE`.
+    """
+    last_rci = math.nan
+    last_immobile = False
+    for i in range(slope_deg.size):
+        s = slope_deg[i]
+        r = rci_kpa[i]
+        if math.isnan(s) or math.isnan(r):  # nodata
+            margin[i] = math.nan
+            go[i] = NODATA_CODE
+            limit[i] = NODATA_CODE
+            speed[i] = math.nan
+            continue
+        if r != last_rci:
+            last_rci = r
+            last_immobile = immobile_of(r, speed_mps, p)
+        best_margin = math.inf
+        best_go = True
+        best_bound = False
+        for k in range(2 if both_ways else 1):
+            beta = s if k == 0 else -s
+            need, excess, bound = balance_of(r, math.radians(beta), speed_mps, p)
+            m = margin_of(need, excess)
+            ok = excess >= 0.0 and not (last_immobile and beta >= 0.0)
+            if k == 0 or m < best_margin:
+                best_margin, best_bound = m, bound
+            best_go = best_go and ok
+        margin[i] = best_margin
+        go[i] = GO if best_go else NO_GO
+        if last_immobile:
+            limit[i] = LIMIT_IMMOBILE
+        else:
+            limit[i] = LIMIT_MOTOR if best_bound else LIMIT_TRACTION
+        if not best_go:
+            speed[i] = 0.0
+            continue
+        v = table_speed_of(
+            s, r, grid, rci_nodes, table, trusted, fine_index, fine_table, fine_trusted, p
+        )
+        if both_ways:
+            down = table_speed_of(
+                -s, r, grid, rci_nodes, table, trusted, fine_index, fine_table, fine_trusted, p
+            )
+            v = min(v, down)
+        speed[i] = v
+
+
+def run_speed_table(
+    rci_kpa: NDArray[np.float64],
+    slope_deg: NDArray[np.float64],
+    p: NDArray[np.float64],
+    table: NDArray[np.float64],
+) -> None:
+    """Speed made good at every ``(rci_kpa[i], slope_deg[j])`` node into ``table[i, j]``."""
+    for i in range(rci_kpa.size):
+        for j in range(slope_deg.size):
+            table[i, j] = speed_made_good_of(rci_kpa[i], math.radians(slope_deg[j]), p)
+
+
+def log_critical_of(slope_rad: float, speed_mps: float, p: NDArray[np.float64]) -> float:
+    """Return ln of the smallest RCI [kPa] that is go (``traversability.critical_rci_kpa``).
+
+    Brent's method on ln RCI over [ln 1e-3, ln 1e7] (xtol 1e-12) of the excess;
+    -inf when every soil is go, +inf when none is.
+    """
+    lo, hi = math.log(1e-3), math.log(1e7)
+    f_lo = balance_of(math.exp(lo), slope_rad, speed_mps, p)[1]
+    if f_lo >= 0.0:
+        return -math.inf
+    f_hi = balance_of(math.exp(hi), slope_rad, speed_mps, p)[1]
+    if f_hi < 0.0:
+        return math.inf
+    # bisection to the bracket of brentq's tolerance, then the same float rule
+    a, b, fa = lo, hi, f_lo
+    for _ in range(200):
+        mid = 0.5 * (a + b)
+        if b - a <= 1e-12 + RTOL * abs(mid):
+            break
+        f_mid = balance_of(math.exp(mid), slope_rad, speed_mps, p)[1]
+        if (f_mid < 0.0) == (fa < 0.0):
+            a, fa = mid, f_mid
+        else:
+            b = mid
+    return 0.5 * (a + b)
+
+
+def run_probability(
+    slope_deg: NDArray[np.float64],
+    log_mean: NDArray[np.float64],
+    log_sd: NDArray[np.float64],
+    speed_mps: float,
+    both_ways: bool,
+    p: NDArray[np.float64],
+    probability: NDArray[np.float64],
+) -> None:
+    """P(go) of every cell with ln RCI ~ N(log_mean, log_sd) (``probability_go``'s law).
+
+    ``P = 1 - Phi((ln RCI* - mu) / sigma)`` with RCI* the critical RCI of the
+    cell's slope (of the steeper of the two directions' critical RCIs when
+    ``both_ways``: both must be go). ``log_sd == 0``: P is 0 or 1.
+    """
+    for i in range(slope_deg.size):
+        s = slope_deg[i]
+        mu = log_mean[i]
+        sigma = log_sd[i]
+        if math.isnan(s) or math.isnan(mu) or math.isnan(sigma):
+            probability[i] = math.nan
+            continue
+        crit = log_critical_of(math.radians(s), speed_mps, p)
+        if both_ways:
+            crit = max(crit, log_critical_of(math.radians(-s), speed_mps, p))
+        if crit == -math.inf:
+            probability[i] = 1.0
+        elif crit == math.inf:
+            probability[i] = 0.0
+        elif sigma == 0.0:
+            probability[i] = 1.0 if mu >= crit else 0.0
+        else:
+            probability[i] = 0.5 * math.erfc((crit - mu) / (sigma * math.sqrt(2.0)))
+
+
+HELPERS = (
+    friction_coefficient_of,
+    locked_wheel_of,
+    traction_peak_of,
+    traction_terms_of,
+    wheel_loads_scalar,
+    limited_torque_scalar,
+    ratios_of,
+    wheel_speed_of,
+    torque_cap_of,
+    margin_nm,
+    brent_root,
+    wheel_drive_of,
+    wheel_brake_of,
+    loads_of,
+    drive_of,
+    brake_of,
+    required_of,
+    balance_of,
+    immobile_of,
+    go_of,
+    speed_made_good_of,
+    find_row,
+    table_speed_of,
+    margin_of,
+    log_critical_of,
+)
+"""The plain functions the kernels call, registered with numba once."""
+
+_COMPILED: dict[str, Callable[..., None]] = {}
+
+
+def _compile(name: str) -> Callable[..., None]:
+    """Compile one of the three kernels for its one signature (cached on disk)."""
+    compiled = _COMPILED.get(name)
+    if compiled is not None:
+        return compiled
+    nb = __import__("numba").core.types
+    register_jitable_once(HELPERS)
+    f8, b1 = nb.float64, nb.boolean
+    vec = nb.Array(f8, 1, "C")
+    vec_ro = nb.Array(f8, 1, "C", readonly=True)
+    codes = nb.Array(nb.uint8, 1, "C")
+    fn: Callable[..., None]
+    if name == "cells":
+        table = nb.Array(f8, 2, "C", readonly=True)
+        mask = nb.Array(b1, 2, "C", readonly=True)
+        index = nb.Array(nb.int64, 2, "C", readonly=True)
+        signature = nb.void(
+            vec_ro,  # slope_deg
+            vec_ro,  # rci_kpa
+            f8,  # speed_mps
+            b1,  # both_ways
+            vec_ro,  # p
+            vec_ro,  # grid
+            vec_ro,  # rci_nodes
+            table,
+            mask,  # trusted
+            index,  # fine_index
+            table,  # fine_table
+            mask,  # fine_trusted
+            vec,  # margin
+            codes,  # go
+            codes,  # limit
+            vec,  # speed
+        )
+        fn = run_cells
+    elif name == "speed":
+        signature = nb.void(vec_ro, vec_ro, vec_ro, nb.Array(f8, 2, "C"))
+        fn = run_speed_table
+    else:
+        signature = nb.void(vec_ro, vec_ro, vec_ro, f8, b1, vec_ro, vec)
+        fn = run_probability
+    _COMPILED[name] = cast(Callable[..., None], compile_cached(fn, signature, HELPERS))
+    return _COMPILED[name]
+
+
+def cells_kernel() -> Callable[..., None]:
+    """Return :func:`run_cells`, compiled on the first call."""
+    return _compile("cells")
+
+
+def speed_kernel() -> Callable[..., None]:
+    """Return :func:`run_speed_table`, compiled on the first call."""
+    return _compile("speed")
+
+
+def probability_kernel() -> Callable[..., None]:
+    """Return :func:`run_probability`, compiled on the first call."""
+    return _compile("probability")
