@@ -12,7 +12,7 @@ slope along a compass heading theta (clockwise from north) is
 ``atan(dz/dx sin(theta) + dz/dy cos(theta))``, positive uphill; the steepest
 slope is ``atan(|grad z|)``. At the raster's edge the missing neighbour is the
 linear extrapolation ``2 z_edge - z_inner`` (the difference becomes one-sided);
-a NaN elevation (nodata) makes the slopes of its four neighbours NaN.
+a NaN elevation (nodata) makes its own slopes and its four neighbours' NaN.
 
 The spacings are metres on the ground:
 
@@ -171,6 +171,8 @@ def slopes_deg(
         raise ValueError(msg)
     dz_dx = (z[1:-1, 2:] - z[1:-1, :-2]) / (2.0 * dx)
     dz_dy = (z[:-2, 1:-1] - z[2:, 1:-1]) / (2.0 * dy)
+    centre_missing = np.isnan(z[1:-1, 1:-1])
+    dz_dx[centre_missing] = np.nan  # a nodata cell has no slope of its own either
     steepest = np.degrees(np.arctan(np.hypot(dz_dx, dz_dy)))
     if heading_deg is None:
         along = np.full_like(steepest, np.nan)
