@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pickle
 from pathlib import Path
 
@@ -58,7 +59,7 @@ def write_tif(
 
 def grid_of(crs: str, transform: tuple[float, ...], height: int = 3, width: int = 4) -> RasterGrid:
     t = tuple(float(v) for v in transform)
-    return RasterGrid(pyproj.CRS.from_user_input(crs).to_wkt(), t, width, height)  # type: ignore[arg-type]
+    return RasterGrid(pyproj.CRS.from_user_input(crs).to_wkt(), t, width, height)
 
 
 # --- grids ------------------------------------------------------------------------------
@@ -139,6 +140,27 @@ def test_read_preview_takes_every_stride_th_cell(tmp_path: Path) -> None:
     expected[0, 0] = np.nan
     np.testing.assert_array_equal(preview, expected)
     np.testing.assert_array_equal(read_preview(path, 1)[1:], data[1:])
+
+
+def test_cell_size_in_metres() -> None:
+    # Geographic: the meridian's radius of curvature M and the prime vertical's N of WGS 84 at
+    # the centre latitude give dy = M dphi and dx = N cos(phi) dlambda; the geodesics over one
+    # 3 arc-second cell differ from those arcs by (1.5e-5 rad)^2 ~ 1e-10 relative.
+    cell = 1.0 / 1200.0
+    grid = grid_of("EPSG:4326", (cell, 0.0, -84.4, 0.0, -cell, 36.7), 344, 403)
+    phi = math.radians(36.7 - 344 * cell / 2.0)
+    a, f = 6378137.0, 1.0 / 298.257223563
+    e2 = f * (2.0 - f)
+    w = 1.0 - e2 * math.sin(phi) ** 2
+    meridian_m = a * (1.0 - e2) / w**1.5
+    prime_vertical_m = a / math.sqrt(w)
+    dx_m, dy_m = grid.cell_size_m()
+    assert dy_m == pytest.approx(meridian_m * math.radians(cell), rel=1e-8)
+    assert dx_m == pytest.approx(prime_vertical_m * math.cos(phi) * math.radians(cell), rel=1e-8)
+    # projected: the cell size times the unit (the US survey foot: 1200/3937 m)
+    assert grid_of("EPSG:32616", UTM).cell_size_m() == (30.0, 30.0)
+    feet = grid_of("EPSG:2274", UTM).cell_size_m()
+    assert feet == pytest.approx((30.0 * 1200 / 3937, 30.0 * 1200 / 3937), rel=1e-15)
 
 
 # --- bad inputs ---------------------------------------------------------------------------

@@ -44,6 +44,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     import xarray
 
 __all__ = [
+    "CATEGORY_COLOURS",
     "CATEGORY_NODATA",
     "GO_CATEGORIES",
     "LIMIT_CATEGORIES",
@@ -73,14 +74,14 @@ GO_CATEGORIES: Mapping[int, str] = {0: "NO-GO", 1: "GO"}
 LIMIT_CATEGORIES: Mapping[int, str] = {0: "traction", 1: "motor", 2: "immobile"}
 """Values of the layer of the limit that decides (``terratrac traverse``'s ``limit``)."""
 
-_CATEGORY_COLOURS: Mapping[str, tuple[int, int, int]] = {
+CATEGORY_COLOURS: Mapping[str, tuple[int, int, int]] = {
     "NO-GO": (200, 40, 40),
     "GO": (40, 160, 70),
     "traction": (230, 160, 30),
     "motor": (60, 110, 200),
     "immobile": (120, 60, 140),
 }
-"""Colours of the categories in the GeoTIFF colour table (RGB 0-255), as in the PNG previews."""
+"""Colours of the categories (RGB 0-255): the GeoTIFF colour table and the PNG previews."""
 
 _SAME_GRID_TOLERANCE = 1e-9
 """Transforms of one grid agree to this fraction of a cell (round-off of a written transform)."""
@@ -226,6 +227,35 @@ class RasterGrid:
         self._require_north_up()
         a, _, c, _, _, _ = self.transform
         return c + a * (np.arange(self.width, dtype=np.float64) + 0.5)
+
+    def cell_size_m(self) -> tuple[float, float]:
+        """Cell size ``(dx_m, dy_m)`` in metres at the grid's centre (a preview's hillshade).
+
+        Geographic: the geodesic lengths on the datum's ellipsoid
+        (:class:`pyproj.Geod`) of one cell east-west and north-south through the
+        centre of the grid (the east-west one shrinks with the cosine of the
+        latitude, so it holds at the central latitude only). Projected: the
+        cell size times :attr:`linear_unit_m` (the projection's scale error,
+        e.g. 0.9996 on a UTM central meridian, is not applied).
+
+        Returns
+        -------
+        tuple of (float, float)
+            ``(dx_m, dy_m)`` [m].
+        """
+        dx, dy = self.cell_size()
+        if not self.is_geographic:
+            unit = self.linear_unit_m
+            return dx * unit, dy * unit
+        import pyproj
+
+        semi_major_m, inverse_flattening = self.ellipsoid()
+        geod = pyproj.Geod(a=semi_major_m, rf=inverse_flattening)
+        left, bottom, right, top = self.bounds()
+        lon, lat = (left + right) / 2.0, (bottom + top) / 2.0
+        dx_m = geod.inv(lon - dx / 2.0, lat, lon + dx / 2.0, lat)[2]
+        dy_m = geod.inv(lon, lat - dy / 2.0, lon, lat + dy / 2.0)[2]
+        return float(dx_m), float(dy_m)
 
     def same_grid(self, other: RasterGrid) -> bool:
         """Whether ``other`` is this grid: same CRS, same shape, transform within 1e-9 of a cell.
@@ -648,7 +678,7 @@ class RasterOutputs:
             dataset.write_colormap(
                 1,
                 {
-                    value: (*_CATEGORY_COLOURS.get(name, (128, 128, 128)), 255)
+                    value: (*CATEGORY_COLOURS.get(name, (128, 128, 128)), 255)
                     for value, name in layer.categories.items()
                 },
             )

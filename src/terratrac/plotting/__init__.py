@@ -13,5 +13,6 @@ closes the figure. matplotlib is imported only when a figure is drawn.
 - :mod:`~terratrac.plotting.transition`: mu_p across a terrain change;
 - :mod:`~terratrac.plotting.maneuver`: velocity against traction control on one preset;
 - :mod:`~terratrac.plotting.go_no_go`: steepest climb against RCI;
+- :mod:`~terratrac.plotting.mobility_map`: previews of the mobility map's layers over a hillshade;
 - :mod:`~terratrac.plotting.simulation`: a simulated run, and ``terratrac simulate``'s output.
 """
