@@ -123,6 +123,20 @@ def test_nodata_becomes_nan_and_reading_is_lazy(tmp_path: Path) -> None:
     np.testing.assert_array_equal(out, expected)
 
 
+def test_scale_and_offset_are_applied(tmp_path: Path) -> None:
+    # a DEM stored as int16 decimetres above 100 m: z = 0.1 raw + 100 [m]
+    raw = np.array([[0, 10, 2500], [-32768, 7, 1]], dtype=np.int16)
+    path = write_tif(tmp_path / "dm.tif", raw, nodata=-32768)
+    with rasterio.open(path, "r+") as dataset:
+        dataset.scales = (0.1,)
+        dataset.offsets = (100.0,)
+    values, _ = open_raster(path, chunks=256, what="DEM")
+    expected = np.array([[100.0, 101.0, 350.0], [np.nan, 100.7, 100.1]])
+    # the raw integers times 0.1 in float64: a few ulp of 350 m (1e-12 m is far below them)
+    np.testing.assert_allclose(values.values, expected, rtol=0.0, atol=1e-12)
+    np.testing.assert_array_equal(read_preview(path, 1), values.values)  # the preview agrees
+
+
 def test_the_lazy_array_pickles_for_worker_processes(tmp_path: Path) -> None:
     # a dask.distributed worker receives the graph pickled: the file is reopened there
     data = np.arange(12, dtype=np.float32).reshape(3, 4)

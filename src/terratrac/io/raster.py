@@ -298,7 +298,7 @@ def _is_length(unit_name: str) -> bool:
 
 
 def _wgs84_wkt() -> str:
-    """WKT of EPSG:4326 (for the examples and :func:`jacksboro_dem`)."""
+    """Return the WKT of EPSG:4326 (for the examples)."""
     import pyproj
 
     return str(pyproj.CRS.from_epsg(4326).to_wkt())
@@ -316,8 +316,14 @@ def _grid_of(dataset: object) -> RasterGrid:
     )
 
 
-def _check_raster(path: Path, what: str) -> RasterGrid:
-    """Open ``path``'s header and refuse what a map cannot use (see :func:`open_raster`)."""
+def _check_raster(path: Path, what: str) -> tuple[RasterGrid, float, float]:
+    """Open ``path``'s header and refuse what a map cannot use (see :func:`open_raster`).
+
+    Returns
+    -------
+    tuple of (RasterGrid, float, float)
+        The grid, and the band's scale and offset (value = scale raw + offset).
+    """
     import rasterio
     import rasterio.errors
 
@@ -335,6 +341,8 @@ def _check_raster(path: Path, what: str) -> RasterGrid:
                 count, width, height = dataset.count, dataset.width, dataset.height
                 dtype = np.dtype(dataset.dtypes[0]) if count else None
                 has_gcps = bool(dataset.gcps[0])
+                scale = float(dataset.scales[0]) if count else 1.0
+                offset = float(dataset.offsets[0]) if count else 0.0
                 grid = _grid_of(dataset) if crs is not None else None
     except rasterio.errors.RasterioError as err:
         reason = str(err).splitlines()[0] if str(err) else type(err).__name__
@@ -377,14 +385,19 @@ def _check_raster(path: Path, what: str) -> RasterGrid:
             f"resample it north-up first, e.g. gdalwarp {path} northup.tif",
             source=source,
         )
-    if e > 0.0 or a < 0.0:
-        edge = "row 0 is the southern edge (south-up)" if e > 0.0 else "columns run east to west"
+    if e >= 0.0 or a <= 0.0:
+        if e > 0.0:
+            edge = "row 0 is the southern edge (south-up)"
+        elif a < 0.0:
+            edge = "columns run east to west"
+        else:
+            edge = f"cells of zero size (transform {grid.transform})"
         raise InputError(
             f"{what} is not north-up: {edge}; resample it north-up first, "
             f"e.g. gdalwarp {path} northup.tif",
             source=source,
         )
-    return grid
+    return grid, scale, offset
 
 
 def open_raster(
@@ -393,13 +406,16 @@ def open_raster(
     """Open a single-band raster lazily as float64 with nodata as NaN, and its grid.
 
     The raster is read with :func:`rioxarray.open_rasterio` (``masked=True``:
-    the nodata value and GDAL's mask become NaN) in dask chunks, so nothing is
-    read before the array is computed, and a raster larger than memory is
-    processed chunk by chunk. Its header is checked first: a map needs a CRS
-    (slopes in metres), a north-up unrotated transform (rows and columns are
-    the grid's y and x), and one band. A raster with several bands is refused
-    rather than read as its first band: a DEM or soil raster has one band, and
-    an RGB picture or a stack given by mistake should not become a map.
+    the nodata value and GDAL's mask become NaN; integers up to 16 bits come as
+    float32, wider ones as float64, both exact) in dask chunks, then the band's
+    scale and offset are applied in float64 (a DEM stored in integer
+    decimetres, say). Nothing is read before the array is computed, and a
+    raster larger than memory is processed chunk by chunk. Its header is
+    checked first: a map needs a CRS (slopes in metres), a north-up unrotated
+    transform (rows and columns are the grid's y and x), and one band. A
+    raster with several bands is refused rather than read as its first band:
+    a DEM or soil raster has one band, and an RGB picture or a stack given by
+    mistake should not become a map.
 
     Parameters
     ----------
@@ -425,7 +441,7 @@ def open_raster(
         transform, more than one band, or complex cells.
     """
     path = Path(path)
-    grid = _check_raster(path, what)
+    grid, scale, offset = _check_raster(path, what)
     import rioxarray
 
     rows, cols = (chunks, chunks) if isinstance(chunks, int) else chunks
@@ -445,6 +461,8 @@ def open_raster(
     if not isinstance(opened, xarray.DataArray):  # a file of several subdatasets
         raise InputError(f"{what} holds several datasets", source=str(path))
     band = opened.isel(band=0, drop=True).astype(np.float64)
+    if scale != 1.0 or offset != 0.0:
+        band = band * scale + offset
     band.name = what
     return band, grid
 
@@ -488,9 +506,10 @@ def require_same_grid(grid: RasterGrid, other: RasterGrid, *, what: str, path: s
 def read_preview(path: str | Path, stride: int) -> NDArray[np.float64]:
     """Read every ``stride``-th cell of a single-band raster for a preview, nodata as NaN.
 
-    The result is ``values[::stride, ::stride]`` of the whole raster, read in
-    strips of rows, so memory stays that of the preview and of one strip
-    whatever the raster's size.
+    The result is ``values[::stride, ::stride]`` of the whole raster as
+    :func:`open_raster` reads it (nodata as NaN, scale and offset applied),
+    read in strips of rows, so memory stays that of the preview and of one
+    strip whatever the raster's size.
 
     Parameters
     ----------
@@ -518,7 +537,9 @@ def read_preview(path: str | Path, stride: int) -> NDArray[np.float64]:
             window = Window(0, row0, width, min(strip, height - row0))
             block = dataset.read(1, window=window, masked=True)[::stride, ::stride]
             parts.append(np.ma.filled(block.astype(np.float64), np.nan))
-    return np.concatenate(parts, axis=0)
+        scale, offset = float(dataset.scales[0]), float(dataset.offsets[0])
+    values = np.concatenate(parts, axis=0)
+    return values * scale + offset if scale != 1.0 or offset != 0.0 else values
 
 
 @dataclass(frozen=True)
