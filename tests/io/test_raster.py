@@ -5,6 +5,9 @@ from __future__ import annotations
 import json
 import math
 import pickle
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -405,6 +408,37 @@ def test_an_exception_leaves_an_existing_folder_as_it_was(tmp_path: Path) -> Non
     assert sorted(p.name for p in tmp_path.iterdir()) == ["map"]
     assert [p.name for p in out.iterdir()] == ["margin.tif"]
     assert (out / "margin.tif").read_bytes() == b"old"
+
+
+_SIGNAL_CHILD = """
+import sys, time
+import numpy as np, pyproj
+from terratrac.io.raster import LayerSpec, RasterGrid, RasterOutputs
+grid = RasterGrid(pyproj.CRS.from_epsg(4326).to_wkt(), (0.001, 0.0, 0.0, 0.0, -0.001, 1.0), 4, 3)
+with RasterOutputs(sys.argv[1], grid, [LayerSpec("m", "float32", float("nan"), "1", "m")]) as o:
+    o.write("m", 0, 0, np.zeros((3, 4)))
+    print("ready", flush=True)
+    time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize(
+    ("signum", "code"), [(signal.SIGTERM, 128 + signal.SIGTERM), (signal.SIGINT, -signal.SIGINT)]
+)
+def test_a_signal_mid_map_leaves_nothing(tmp_path: Path, signum: int, code: int) -> None:
+    # as for one atomic file (tests/io/test_io_atomic.py): SIGTERM exits 143, Ctrl-C ends by
+    # SIGINT after the KeyboardInterrupt unwound; both remove the temporary folder
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _SIGNAL_CHILD, str(tmp_path / "map")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdout is not None
+    assert proc.stdout.readline().decode().strip() == "ready"
+    assert [p.name for p in tmp_path.iterdir()] != []  # the temporary folder exists now
+    proc.send_signal(signum)
+    assert proc.wait(timeout=60) == code
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_existing_files_are_replaced_and_others_kept(tmp_path: Path) -> None:
