@@ -275,7 +275,8 @@ def test_another_grid_is_refused(
     assert other.describe() in message
     assert dem.describe() in message
     assert (
-        "EPSG:4326 (WGS 84), 3 x 4 cells, origin (-84.4, 36.7), cells 0.001 x 0.002 deg" in message
+        "EPSG:4326 (WGS 84), 3 rows x 4 columns, origin (-84.4, 36.7), cells 0.001 x 0.002 deg"
+        in message
     )
     # the fix: gdalwarp onto the DEM's CRS, bounds and cell size
     assert "gdalwarp -t_srs EPSG:4326 -te -84.4 36.694 -84.396 36.7 -tr 0.001 0.002" in message

@@ -281,7 +281,7 @@ class RasterGrid:
         _, _, c, _, _, f = self.transform
         unit = self.unit_name
         return (
-            f"{_crs_name(self.crs)}, {self.height} x {self.width} cells, "
+            f"{_crs_name(self.crs)}, {self.height} rows x {self.width} columns, "
             f"origin ({c:.10g}, {f:.10g}), cells {dx:.10g} x {dy:.10g} {unit}"
         )
 
