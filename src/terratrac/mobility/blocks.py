@@ -268,7 +268,9 @@ def _pad_missing_sides(z: F64, halo: tuple[bool, bool, bool, bool]) -> F64:
     return np.concatenate(cols, axis=1)
 
 
-def _on_stride(values: NDArray[np.generic], row0: int, col0: int, stride: int) -> NDArray[np.generic]:
+def _on_stride(
+    values: NDArray[np.generic], row0: int, col0: int, stride: int
+) -> NDArray[np.generic]:
     return values[(-row0) % stride :: stride, (-col0) % stride :: stride]
 
 
@@ -463,7 +465,9 @@ def combine_statistics(blocks: Sequence[BlockStatistics], *, probability: bool) 
         limit_share=share,
         mean_speed_made_good_mps=mean_speed,
         speed_made_good_p90_mps=p90,
-        expected_go_share=(total.p_go_area_m2 / area if area > 0 else None) if probability else None,
+        expected_go_share=(total.p_go_area_m2 / area if area > 0 else None)
+        if probability
+        else None,
     )
 
 

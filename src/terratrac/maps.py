@@ -1,0 +1,629 @@
+"""Layer 4 job: a mobility map of a DEM, in chunks, on this machine or a Dask cluster.
+
+``terratrac map`` runs :func:`mobility_map`: where can this robot go in this
+area, how fast, and how sure are we. Inputs are a DEM (a GeoTIFF in any CRS,
+geographic or projected), the soil (a constant RCI, an RCI raster, or a
+soil-class raster with a table of RCI per class, each with an optional
+spread), the robot and payload, the map's speed and a heading (or the worst
+over all headings). Outputs, in one folder that is never left partial
+(:class:`~terratrac.io.raster.RasterOutputs`): one GeoTIFF per layer on the
+DEM's grid with its CRS and transform, a PNG preview of each over a
+hillshade, and ``summary.json`` with the NRMM-style area summaries.
+
+Layers (:data:`LAYERS`):
+
+* ``slope_steepest_deg`` and (with a heading) ``slope_along_deg`` [deg],
+  float64 (the per-cell slopes are exact to well below 1e-6 deg);
+* ``go`` (uint8: 1 GO, 0 NO-GO, 255 nodata), ``margin`` (float64, the very
+  value :func:`~terratrac.traversability.traverse` gives, to 1e-9),
+  ``limit`` (uint8: 0 traction, 1 motor, 2 immobile, 255 nodata;
+  :attr:`~terratrac.traversability.TraverseResult.capacity_limit`);
+* ``speed_made_good_mps`` (float32): the largest steady speed that is go
+  (:func:`~terratrac.traversability.speed_made_good_mps`), 0 on NO-GO cells,
+  within :data:`~terratrac.mobility.cells.SPEED_TOLERANCE_MPS` of it;
+* ``p_go`` (float32, only where the soil has a spread): P(go) with a
+  log-normal RCI of the cell's mean and standard deviation.
+
+How it runs. The DEM and soil rasters are opened lazily with rioxarray as
+xarray + dask arrays in chunks of ``chunk`` x ``chunk`` cells. Each block is
+one task (:func:`dask.delayed`): it reads its window with a halo of one cell
+(for the slopes), computes :func:`~terratrac.mobility.blocks.map_block` and
+returns its layers, statistics and preview samples; this process writes each
+block's windows into the GeoTIFFs as it arrives and keeps only the
+statistics, with at most ``2 x workers`` blocks in flight
+(:func:`~terratrac.scheduler.compute_in_batches`), so memory is bounded by
+the chunk size, not the raster's. By default the blocks run on a thread pool
+of the local cores (the compiled kernel and GDAL release the GIL); with
+``scheduler="tcp://HOST:PORT"`` on a ``dask.distributed`` cluster, whose
+workers must be able to read the input paths. A block is a pure function of
+its inputs, and the statistics are added in the blocks' order, so the
+rasters are the same bit for bit on any scheduler.
+
+A soil raster must be on the DEM's grid (same CRS, shape and transform): it is
+refused with the ``gdalwarp`` command that puts it there, not silently
+resampled. A nodata cell of the DEM or the soil has nodata in every layer (a
+DEM cell next to one also has no slope); they are counted in the summary.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from terratrac.errors import InputError
+from terratrac.mobility.blocks import (
+    AreaSummary,
+    BlockResult,
+    BlockStatistics,
+    GridGeometry,
+    MapSettings,
+    SoilClasses,
+    combine_statistics,
+    map_block,
+)
+from terratrac.mobility.cells import MobilityModel, SpeedTable, rci_nodes
+from terratrac.models.brixius import TractionForm
+from terratrac.parallel import progress_bar
+from terratrac.results import JsonValue, Result, json_value
+from terratrac.robot import Robot
+from terratrac.traversability import DEFAULT_SPEED_MPS
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import dask.array
+    from dask.delayed import Delayed
+
+    from terratrac.io.raster import LayerSpec, RasterGrid
+
+DEFAULT_CHUNK = 1024
+"""Block size [cells] (four 256-cell tiles of the output GeoTIFFs a side)."""
+
+SoilKind = Literal["constant", "raster", "classes"]
+
+
+@dataclass(frozen=True, slots=True)
+class Soil:
+    """Where the soil strength of the map comes from.
+
+    Attributes
+    ----------
+    kind
+        ``"constant"`` (:attr:`rci_kpa`), ``"raster"`` (an RCI raster at
+        :attr:`path`) or ``"classes"`` (a soil-class raster at :attr:`path`
+        with :attr:`classes`).
+    rci_kpa
+        Constant RCI [kPa].
+    rci_sd_kpa
+        Constant standard deviation of the RCI [kPa] (constant soil or an RCI
+        raster without an SD raster); 0: no spread.
+    path
+        The RCI or soil-class raster.
+    sd_path
+        An RCI standard-deviation raster (with an RCI raster), or None.
+    classes
+        The class table (soil-class raster).
+    """
+
+    kind: SoilKind
+    rci_kpa: float = math.nan
+    rci_sd_kpa: float = 0.0
+    path: Path | None = None
+    sd_path: Path | None = None
+    classes: SoilClasses | None = None
+
+    @property
+    def has_spread(self) -> bool:
+        """Whether P(go) is computed: a spread is given anywhere."""
+        if self.kind == "classes":
+            return self.classes is not None and bool(np.any(self.classes.rci_sd_kpa > 0))
+        return self.sd_path is not None or self.rci_sd_kpa > 0
+
+    def describe(self) -> dict[str, JsonValue]:
+        """Return the soil, JSON-ready (the summary's ``soil``)."""
+        if self.kind == "constant":
+            return {"kind": "constant", "rci_kpa": self.rci_kpa, "rci_sd_kpa": self.rci_sd_kpa}
+        if self.kind == "raster":
+            return {
+                "kind": "raster",
+                "path": str(self.path),
+                "sd_path": None if self.sd_path is None else str(self.sd_path),
+                "rci_sd_kpa": self.rci_sd_kpa,
+            }
+        classes = self.classes
+        assert classes is not None
+        table: dict[str, JsonValue] = {
+            str(int(code)): {"name": name, "rci_kpa": float(m), "rci_sd_kpa": float(s)}
+            for code, name, m, s in zip(
+                classes.codes, classes.names, classes.rci_kpa, classes.rci_sd_kpa, strict=True
+            )
+        }
+        return {"kind": "classes", "path": str(self.path), "classes": table}
+
+
+@dataclass(frozen=True, slots=True)
+class MapRequest:
+    """One mobility map to make (:func:`mobility_map`).
+
+    Attributes
+    ----------
+    dem
+        The DEM raster (GeoTIFF or any single-band raster GDAL reads, with a CRS).
+    out_dir
+        The output folder.
+    soil
+        The soil.
+    robot
+        The robot.
+    payload_kg
+        Payload at the centre of gravity [kg].
+    speed_mps
+        The steady speed of go, margin, limit and P(go) [m/s].
+    form
+        ``"physical"`` or ``"paper"``.
+    heading_deg
+        Compass heading [deg] (0 north, 90 east), or None: the worst over all
+        headings (each cell driven up and down its steepest slope).
+    elevation_unit_m
+        Metres per unit of the DEM's values (0.3048 for feet).
+    chunk
+        Block size [cells].
+    workers
+        Local threads (None: the machine's cores); ignored on a cluster.
+    scheduler
+        ``tcp://HOST:PORT`` of a ``dask.distributed`` scheduler, or None (local).
+    previews
+        Write the PNG previews.
+    progress
+        Draw a progress bar on a terminal.
+    """
+
+    dem: Path
+    out_dir: Path
+    soil: Soil
+    robot: Robot
+    payload_kg: float = 0.0
+    speed_mps: float = DEFAULT_SPEED_MPS
+    form: TractionForm = "physical"
+    heading_deg: float | None = None
+    elevation_unit_m: float = 1.0
+    chunk: int = DEFAULT_CHUNK
+    workers: int | None = None
+    scheduler: str | None = None
+    previews: bool = True
+    progress: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class MapSummary(Result):
+    """What :func:`mobility_map` made and found (``summary.json``).
+
+    Attributes
+    ----------
+    dem, out_dir
+        Input DEM and output folder.
+    grid
+        The DEM's grid (CRS, rows x columns, origin, cell size).
+    robot, payload_kg, speed_mps, traction_form, heading
+        The question (``heading``: degrees, or ``"worst"``).
+    soil
+        The soil (:meth:`Soil.describe`).
+    layers
+        The GeoTIFFs written (names), and ``previews`` the PNGs.
+    area
+        The area summaries (:class:`~terratrac.mobility.blocks.AreaSummary`).
+    speed_table_tolerance_mps, speed_table_trusted_share
+        The speed table's interpolation bound and the share of its intervals
+        it interpolates.
+    blocks, seconds, cells_per_s
+        How it ran.
+    """
+
+    dem: str
+    out_dir: str
+    grid: str
+    robot: str
+    payload_kg: float
+    speed_mps: float
+    traction_form: str
+    heading: JsonValue
+    soil: dict[str, JsonValue]
+    layers: list[str]
+    previews: list[str]
+    area: AreaSummary
+    speed_table_tolerance_mps: float
+    speed_table_trusted_share: float
+    blocks: int
+    seconds: float
+    cells_per_s: float
+    scheduler: str = field(default="local")
+
+    def summary(self) -> dict[str, JsonValue]:
+        """Return the summary, JSON-ready (what ``terratrac map`` prints and writes)."""
+        data = self.to_dict()
+        data["area"] = self.area.to_dict()
+        return {k: json_value(v) for k, v in data.items()}
+
+
+def layer_specs(*, heading: bool, probability: bool) -> list[LayerSpec]:
+    """Return the layers of a map (module docstring).
+
+    Parameters
+    ----------
+    heading
+        A heading was given (``slope_along_deg`` is written).
+    probability
+        The soil has a spread (``p_go`` is written).
+
+    Returns
+    -------
+    list of LayerSpec
+        In the order of the files.
+    """
+    from terratrac.io.raster import CATEGORY_NODATA, GO_CATEGORIES, LIMIT_CATEGORIES, LayerSpec
+
+    nan = math.nan
+    layers = [
+        LayerSpec("slope_steepest_deg", "float64", nan, "deg", "steepest slope of the cell"),
+    ]
+    if heading:
+        layers.append(
+            LayerSpec("slope_along_deg", "float64", nan, "deg", "slope along the heading, + uphill")
+        )
+    layers += [
+        LayerSpec(
+            "go", "uint8", CATEGORY_NODATA, "1", "GO/NO-GO at the map's speed", GO_CATEGORIES
+        ),
+        LayerSpec(
+            "margin", "float64", nan, "1", "traction margin (available - required) / |required|"
+        ),
+        LayerSpec(
+            "limit", "uint8", CATEGORY_NODATA, "1", "the limit that decides", LIMIT_CATEGORIES
+        ),
+        LayerSpec("speed_made_good_mps", "float32", nan, "m/s", "largest steady speed that is go"),
+    ]
+    if probability:
+        layers.append(
+            LayerSpec("p_go", "float32", nan, "1", "probability of GO over the RCI's spread")
+        )
+    return layers
+
+
+def _geometry(grid: RasterGrid, elevation_unit_m: float) -> GridGeometry:
+    cell_x, cell_y = grid.cell_size()
+    top_y = grid.transform[5]
+    if grid.is_geographic:
+        semi_major_m, inverse_flattening = grid.ellipsoid()
+        return GridGeometry(
+            True,
+            cell_x,
+            cell_y,
+            top_y,
+            semi_major_m=semi_major_m,
+            inverse_flattening=inverse_flattening,
+            elevation_unit_m=elevation_unit_m,
+        )
+    return GridGeometry(
+        False,
+        cell_x,
+        cell_y,
+        top_y,
+        linear_unit_m=grid.linear_unit_m,
+        elevation_unit_m=elevation_unit_m,
+    )
+
+
+def _block_task(
+    dem: NDArray[np.float64],
+    halo: tuple[bool, bool, bool, bool],
+    row0: int,
+    col0: int,
+    soil: NDArray[np.float64] | float,
+    sd: NDArray[np.float64] | float | None,
+    classes: SoilClasses | None,
+    settings: MapSettings,
+) -> BlockResult:
+    """One block (runs in a worker): the soil's arrays, then :func:`map_block`."""
+    top = 1 if halo[0] else 0
+    left = 1 if halo[2] else 0
+    rows = dem.shape[0] - top - (1 if halo[1] else 0)
+    cols = dem.shape[1] - left - (1 if halo[3] else 0)
+    shape = (rows, cols)
+    dem_inner = dem[top : top + rows, left : left + cols]
+    missing = np.isnan(dem_inner)
+    if classes is not None:
+        rci, spread = classes.lookup(np.asarray(soil, dtype=float), row0, col0)
+    else:
+        rci = np.broadcast_to(np.asarray(soil, dtype=float), shape).copy()
+        spread = None if sd is None else np.broadcast_to(np.asarray(sd, dtype=float), shape).copy()
+    rci[missing] = np.nan  # a DEM nodata cell has no soil either
+    return map_block(dem, halo, row0, col0, rci, spread, settings)
+
+
+def _speed_table(
+    model: MobilityModel, soil: Soil, soil_array: dask.array.Array | None, client: object
+) -> SpeedTable:
+    """Build the speed table of the soil: its discrete RCIs, or a grid over the raster's range."""
+    if soil.kind == "constant":
+        return model.speed_table([soil.rci_kpa])
+    if soil.kind == "classes":
+        assert soil.classes is not None
+        return model.speed_table(soil.classes.rci_kpa)
+    import dask
+    import dask.array as da
+
+    assert soil_array is not None
+    lo_task, hi_task = da.nanmin(soil_array), da.nanmax(soil_array)
+    if client is not None:
+        lo, hi = client.gather(client.compute([lo_task, hi_task]))  # type: ignore[attr-defined]
+    else:
+        lo, hi = dask.compute(lo_task, hi_task, scheduler="threads")
+    lo, hi = float(lo), float(hi)
+    if not math.isfinite(lo):
+        raise InputError("the RCI raster has no valid cell", source=str(soil.path))
+    if lo <= 0.0:
+        raise InputError(
+            f"the RCI raster has cells <= 0 kPa (smallest {lo:g})", source=str(soil.path)
+        )
+    if lo == hi:
+        return model.speed_table([lo])
+    return model.speed_table(rci_nodes(lo, hi), discrete=False)
+
+
+def _open_soil(
+    request: MapRequest, grid: RasterGrid
+) -> tuple[dask.array.Array | None, dask.array.Array | None]:
+    from terratrac.io.raster import open_raster, require_same_grid
+
+    soil = request.soil
+    if soil.kind == "constant":
+        return None, None
+    assert soil.path is not None
+    what = "RCI raster" if soil.kind == "raster" else "soil-class raster"
+    values, soil_grid = open_raster(soil.path, chunks=request.chunk, what=what)
+    require_same_grid(grid, soil_grid, what=what, path=soil.path)
+    sd_values = None
+    if soil.sd_path is not None:
+        sd_values, sd_grid = open_raster(soil.sd_path, chunks=request.chunk, what="RCI SD raster")
+        require_same_grid(grid, sd_grid, what="RCI SD raster", path=soil.sd_path)
+        sd_values = sd_values.data
+    return values.data, sd_values
+
+
+def mobility_map(request: MapRequest) -> MapSummary:
+    """Make a mobility map (module docstring) and return its summary.
+
+    Parameters
+    ----------
+    request
+        What to map and where to write it.
+
+    Returns
+    -------
+    MapSummary
+        Also written as ``summary.json`` in the output folder.
+
+    Raises
+    ------
+    InputError
+        A bad DEM or soil raster (no CRS, rotated, another grid, unreadable, no
+        valid cell), a soil class without an RCI, a non-positive RCI, an
+        unreachable scheduler; nothing is written then.
+    """
+    import dask
+
+    from terratrac.io.raster import RasterOutputs, open_raster
+    from terratrac.plotting.mobility_map import preview_stride
+    from terratrac.scheduler import compute_in_batches, dask_client
+
+    started = time.perf_counter()
+    dem, grid = open_raster(request.dem, chunks=request.chunk, what="DEM")
+    soil_array, sd_array = _open_soil(request, grid)
+    model = MobilityModel(request.robot, request.payload_kg, request.speed_mps, request.form)
+    probability = request.soil.has_spread
+    layers = layer_specs(heading=request.heading_deg is not None, probability=probability)
+    stride = (
+        preview_stride(grid.height, grid.width)
+        if request.previews
+        else max(grid.height, grid.width)
+    )
+    workers = request.workers or os.cpu_count() or 1
+    with dask_client(request.scheduler) as client:
+        table = _speed_table(model, request.soil, soil_array, client)
+        settings = MapSettings(
+            model=model,
+            table=table,
+            heading_deg=request.heading_deg,
+            geometry=_geometry(grid, request.elevation_unit_m),
+            preview_stride=stride,
+            probability=probability,
+        )
+        tasks, origins = _tasks(dem.data, soil_array, sd_array, request, settings)
+        statistics: dict[int, BlockStatistics] = {}
+        preview_rows = -(-grid.height // stride)
+        preview_cols = -(-grid.width // stride)
+        previews: dict[str, NDArray[np.generic]] = {}
+        with RasterOutputs(request.out_dir, grid, layers) as outputs:
+            bar = progress_bar(len(tasks), progress=request.progress, desc="map", unit="block")
+
+            def write(index: int, value: object) -> None:
+                assert isinstance(value, BlockResult)
+                for name, values in value.layers.items():
+                    outputs.write(name, value.row0, value.col0, values)
+                statistics[index] = value.statistics
+                pr, pc = -(-value.row0 // stride), -(-value.col0 // stride)
+                for name, values in value.preview.items():
+                    if name not in previews:
+                        fill = 255 if values.dtype == np.uint8 else np.nan
+                        previews[name] = np.full((preview_rows, preview_cols), fill, values.dtype)
+                    h, w = values.shape
+                    previews[name][pr : pr + h, pc : pc + w] = values
+                bar.update(1)
+
+            try:
+                compute_in_batches(
+                    tasks,
+                    client=client,
+                    local="threads",
+                    workers=workers,
+                    batch=2 * workers if client is None else 2 * _cluster_threads(client),
+                    on_result=write,
+                )
+            finally:
+                bar.close()
+            area = combine_statistics(
+                [statistics[i] for i in range(len(tasks))], probability=probability
+            )
+            if area.valid_cells == 0:
+                raise InputError(
+                    "no cell of the DEM has an answer (all nodata)", source=str(request.dem)
+                )
+            seconds = time.perf_counter() - started
+            names = [spec.name for spec in layers]
+            pngs = (
+                _write_previews(outputs, previews, grid, stride, request)
+                if request.previews
+                else []
+            )
+            summary = MapSummary(
+                dem=str(request.dem),
+                out_dir=str(request.out_dir),
+                grid=grid.describe(),
+                robot=request.robot.name,
+                payload_kg=request.payload_kg,
+                speed_mps=request.speed_mps,
+                traction_form=request.form,
+                heading="worst" if request.heading_deg is None else request.heading_deg,
+                soil=request.soil.describe(),
+                layers=names,
+                previews=pngs,
+                area=area,
+                speed_table_tolerance_mps=table.tolerance_mps,
+                speed_table_trusted_share=table.trusted_share,
+                blocks=len(tasks),
+                seconds=seconds,
+                cells_per_s=grid.width * grid.height / seconds,
+                scheduler=request.scheduler or "local",
+            )
+            text = json.dumps(summary.summary(), indent=2, allow_nan=False) + "\n"
+            outputs.add_file("summary.json").write_text(text, encoding="utf-8")
+    del dask, origins
+    return summary
+
+
+def _cluster_threads(client: object) -> int:
+    """Threads of a cluster's workers (for the window of blocks in flight), at least 1."""
+    info = client.scheduler_info()  # type: ignore[attr-defined]
+    threads = sum(int(w.get("nthreads", 1)) for w in info.get("workers", {}).values())
+    return max(threads, 1)
+
+
+def _tasks(
+    dem: dask.array.Array,
+    soil: dask.array.Array | None,
+    sd: dask.array.Array | None,
+    request: MapRequest,
+    settings: MapSettings,
+) -> tuple[list[Delayed], list[tuple[int, int]]]:
+    """One delayed :func:`_block_task` per block, with the DEM's window and a one-cell halo."""
+    import dask
+
+    height, width = dem.shape
+    chunk = request.chunk
+    task = dask.delayed(_block_task, pure=True)
+    tasks: list[Delayed] = []
+    origins: list[tuple[int, int]] = []
+    classes = request.soil.classes if request.soil.kind == "classes" else None
+    constant = request.soil.rci_kpa
+    constant_sd: float | None = request.soil.rci_sd_kpa if settings.probability else None
+    for r0 in range(0, height, chunk):
+        r1 = min(r0 + chunk, height)
+        for c0 in range(0, width, chunk):
+            c1 = min(c0 + chunk, width)
+            halo = (r0 > 0, r1 < height, c0 > 0, c1 < width)
+            window = dem[max(r0 - 1, 0) : min(r1 + 1, height), max(c0 - 1, 0) : min(c1 + 1, width)]
+            soil_block: object = constant if soil is None else soil[r0:r1, c0:c1]
+            sd_block: object = constant_sd if sd is None else sd[r0:r1, c0:c1]
+            tasks.append(task(window, halo, r0, c0, soil_block, sd_block, classes, settings))
+            origins.append((r0, c0))
+    return tasks, origins
+
+
+PREVIEWS: Mapping[str, tuple[str, str, str, str]] = {
+    "go": ("go", "", "GO / NO-GO", ""),
+    "limit": ("limit", "", "limit that decides", ""),
+    "margin": ("continuous", "1", "traction margin", "RdYlGn"),
+    "speed_made_good_mps": ("continuous", "m/s", "speed made good", "viridis"),
+    "slope_steepest_deg": ("continuous", "deg", "steepest slope", "magma_r"),
+    "slope_along_deg": ("continuous", "deg", "slope along the heading", "coolwarm"),
+    "p_go": ("continuous", "1", "P(go)", "RdYlGn"),
+}
+"""Preview of each layer: kind, units, label, colour map."""
+
+
+def _write_previews(
+    outputs: object,
+    previews: dict[str, NDArray[np.generic]],
+    grid: RasterGrid,
+    stride: int,
+    request: MapRequest,
+) -> list[str]:
+    """Draw each layer's preview over the hillshade; return the file names."""
+    from terratrac.plotting.mobility_map import plot_map_layer
+
+    dx_m, dy_m = grid.cell_size_m()
+    elevation = previews["elevation_m"].astype(float)
+    heading = (
+        "worst heading" if request.heading_deg is None else f"heading {request.heading_deg:g} deg"
+    )
+    soil = request.soil
+    soil_text = (
+        f"RCI {soil.rci_kpa:g} kPa" if soil.kind == "constant" else f"soil from {soil.path.name}"
+    )  # type: ignore[union-attr]
+    title_base = (
+        f"{request.robot.name} robot + {request.payload_kg:g} kg, {soil_text}, "
+        f"{request.speed_mps:g} m/s, {heading}"
+    )
+    axis_unit = "deg" if grid.is_geographic else grid.unit_name
+    files = []
+    for name, values in previews.items():
+        if name == "elevation_m":
+            continue
+        kind, units, label, cmap = PREVIEWS[name]
+        layer = values.astype(float)
+        vmin = vmax = None
+        if name == "margin":
+            finite = layer[np.isfinite(layer)]
+            vmax = (
+                float(np.clip(np.percentile(np.abs(finite), 95), 0.1, 10.0)) if finite.size else 1.0
+            )
+            vmin = -vmax
+            layer = np.clip(layer, vmin, vmax)
+        elif name == "p_go":
+            vmin, vmax = 0.0, 1.0
+        path = outputs.add_file(f"{name}.png")  # type: ignore[attr-defined]
+        plot_map_layer(
+            elevation,
+            layer,
+            kind=kind,  # type: ignore[arg-type]
+            extent=grid.extent(),
+            dx_m=dx_m * stride,
+            dy_m=dy_m * stride,
+            title=f"{label}: {title_base}",
+            path=path,
+            units=units,
+            label=label,
+            axis_unit=axis_unit,
+            cmap=cmap or "viridis",
+            vmin=vmin,
+            vmax=vmax,
+        )
+        files.append(path.name)
+    return files
