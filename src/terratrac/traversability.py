@@ -73,6 +73,7 @@ Terrain is given as a rating cone index [kPa] or a preset name: ``sandy``
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -120,6 +121,12 @@ DEFAULT_SPEED_MPS = 1.0
 go/no-go chart (the climb speed of the traversability validation): the drive's
 envelope depends on the wheel speed, so a speed must be given; 0 is allowed (no
 drag, the drive at standstill, the limit of a slow crawl)."""
+
+CACHE_SIZE = 4096
+"""Entries of the memos of :func:`traverse`'s slope-free limits and payload searches
+(pure functions of a frozen, hashable :class:`~terratrac.robot.Robot` and floats: a
+sweep or a chart that varies the slope at a fixed robot, soil and payload computes
+its steepest climb once)."""
 
 UNIFORM_TERRAINS: tuple[str, ...] = ("sandy", "firm", "grass")
 """Terrain presets accepted by name (uniform soil)."""
@@ -191,6 +198,8 @@ class TraverseResult(Result):
         ``[0, rated_payload_kg]`` (bounded Brent search,
         :func:`scipy.optimize.minimize_scalar`). On Brixius soil mu_p falls
         with the load, so this is usually 0: the empty robot climbs steepest.
+        None when :func:`traverse` was asked to skip the payload searches
+        (``payloads=False``), as are the five fields below.
     best_payload_limit
         ``"climb"`` or ``"rated_load"`` (:data:`PayloadLimit`).
     best_payload_slope_deg
@@ -229,11 +238,11 @@ class TraverseResult(Result):
     limit: TraverseLimit
     max_accel_mps2: float
     max_decel_mps2: float
-    best_payload_kg: float
-    best_payload_limit: PayloadLimit
+    best_payload_kg: float | None
+    best_payload_limit: PayloadLimit | None
     best_payload_slope_deg: float | None
-    best_payload_drawbar_kg: float
-    best_payload_drawbar_limit: PayloadLimit
+    best_payload_drawbar_kg: float | None
+    best_payload_drawbar_limit: PayloadLimit | None
     best_payload_drawbar_slope_deg: float | None
     rated_payload_kg: float
     probability_go: float | None
@@ -688,8 +697,12 @@ class _Payloads:
     rated_kg: float
 
 
+@functools.lru_cache(maxsize=CACHE_SIZE)
 def _best_payloads(robot: Robot, rci_kpa: float, speed_mps: float, form: TractionForm) -> _Payloads:
-    """Return the climb-optimal and the drawbar-optimal payload, both capped by the rated load."""
+    """Return the climb-optimal and the drawbar-optimal payload, both capped by the rated load.
+
+    Memoized (:data:`CACHE_SIZE`): it does not depend on the slope or the payload.
+    """
     from scipy.optimize import minimize_scalar
 
     rated = rated_payload_kg(robot)
@@ -732,6 +745,26 @@ def _best_payloads(robot: Robot, rci_kpa: float, speed_mps: float, form: Tractio
     )
 
 
+@dataclass(frozen=True, slots=True)
+class _Limits:
+    climb: ClimbLimit
+    accel_mps2: float
+    decel_mps2: float
+
+
+@functools.lru_cache(maxsize=CACHE_SIZE)
+def _limits(
+    robot: Robot, payload_kg: float, rci_kpa: float, speed_mps: float, form: TractionForm
+) -> _Limits:
+    """The slope-free part of :func:`traverse`: steepest climb, acceleration, braking (memoized)."""
+    vehicle = _Vehicle(robot, payload_kg, form)
+    return _Limits(
+        _climb_limit(vehicle, rci_kpa, speed_mps),
+        _max_accel_mps2(vehicle, rci_kpa, speed_mps),
+        _max_decel_mps2(vehicle, rci_kpa, speed_mps),
+    )
+
+
 def traverse(
     robot: Robot,
     rci_kpa: float | str,
@@ -742,6 +775,7 @@ def traverse(
     form: TractionForm = "physical",
     rci_interval_kpa: tuple[float, float] | None = None,
     confidence: float = 0.95,
+    payloads: bool = True,
 ) -> TraverseResult:
     """Go/no-go, margin and limits of a steady climb (paper eq. 1-5, 10-13, 17).
 
@@ -767,6 +801,10 @@ def traverse(
         :attr:`TraverseResult.probability_go` (:func:`probability_go`).
     confidence
         Level of that interval.
+    payloads
+        Search the proposed payloads (``best_payload_*``, about 95 % of the
+        cost of a call); False leaves those fields None and every other field
+        the same floats (``terratrac sweep`` skips them by default).
 
     Returns
     -------
@@ -801,9 +839,10 @@ def traverse(
         margin = excess / abs(need)
     else:
         margin = math.inf if excess > 0 else (-math.inf if excess < 0 else 0.0)
-    climb = _climb_limit(vehicle, rci, speed_mps)
+    limits = _limits(robot, float(payload_kg), rci, speed_mps, form)
+    climb = limits.climb
     immobile = climb.limit == "immobile"
-    payloads = _best_payloads(robot, rci, speed_mps, form)
+    found = _best_payloads(robot, rci, speed_mps, form) if payloads else None
     prob = None
     if rci_interval_kpa is not None:
         lo, hi = rci_interval_kpa
@@ -822,15 +861,17 @@ def traverse(
         margin=float(margin),
         max_slope_deg=climb.max_slope_deg,
         limit=climb.limit,
-        max_accel_mps2=_max_accel_mps2(vehicle, rci, speed_mps),
-        max_decel_mps2=_max_decel_mps2(vehicle, rci, speed_mps),
-        best_payload_kg=payloads.climb_kg,
-        best_payload_limit=payloads.climb_limit,
-        best_payload_slope_deg=payloads.climb_slope.max_slope_deg,
-        best_payload_drawbar_kg=payloads.drawbar_kg,
-        best_payload_drawbar_limit=payloads.drawbar_limit,
-        best_payload_drawbar_slope_deg=payloads.drawbar_slope.max_slope_deg,
-        rated_payload_kg=payloads.rated_kg,
+        max_accel_mps2=limits.accel_mps2,
+        max_decel_mps2=limits.decel_mps2,
+        best_payload_kg=None if found is None else found.climb_kg,
+        best_payload_limit=None if found is None else found.climb_limit,
+        best_payload_slope_deg=None if found is None else found.climb_slope.max_slope_deg,
+        best_payload_drawbar_kg=None if found is None else found.drawbar_kg,
+        best_payload_drawbar_limit=None if found is None else found.drawbar_limit,
+        best_payload_drawbar_slope_deg=(
+            None if found is None else found.drawbar_slope.max_slope_deg
+        ),
+        rated_payload_kg=rated_payload_kg(robot),
         probability_go=prob,
         required_traction_n=float(need),
         available_traction_n=float(avail),

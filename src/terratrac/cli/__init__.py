@@ -32,6 +32,7 @@ from terratrac.cli import (
     replay,
     reproduce,
     simulate,
+    sweep,
     traverse,
 )
 from terratrac.cli._common import (
@@ -76,6 +77,7 @@ COMMANDS: tuple[Command, ...] = (
     node,
     simulate,
     traverse,
+    sweep,
     reproduce,
 )
 """The commands, in the order ``terratrac --help`` lists them."""

@@ -6,7 +6,8 @@
   :class:`~terratrac.estimation.estimator.EstimatorConfig`), for ``estimate``;
 * scenario and its overrides (:func:`scenario_flags`), for ``simulate``;
 * the ROS 2 topic map (``--map``, ``--topics``), for ``estimate``;
-* output paths (figure suffixes, output directories).
+* output paths (figure suffixes, output directories);
+* where a job runs: ``--scheduler`` (a Dask cluster) and ``--workers``, for ``sweep``.
 
 A :class:`FlagTable` maps a configuration key path (``tire.deflection_m``,
 the key of a :class:`~terratrac.errors.ConfigError`), or a bare field name (the
@@ -27,6 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from terratrac.cli._common import (
+    count,
     field_default,
     field_number,
     parameter_default,
@@ -601,3 +603,35 @@ def check_figure_path(path: Path) -> None:
             source=str(path),
         )
     check_output_dir(path)
+
+
+# -- where a job runs ----------------------------------------------------------
+def _scheduler_address(text: str) -> str:
+    """Argparse type of ``--scheduler``: :func:`terratrac.scheduler.check_scheduler_address`."""
+    from terratrac.scheduler import check_scheduler_address
+
+    try:
+        return check_scheduler_address(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(exc.message) from None
+
+
+def add_scheduler_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--scheduler tcp://HOST:PORT`` (default: none, local processes or threads)."""
+    parser.add_argument(
+        "--scheduler",
+        type=_scheduler_address,
+        metavar="tcp://HOST:PORT",
+        help="a dask.distributed scheduler (default: local processes/threads)",
+    )
+
+
+def add_workers_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--workers N``: local worker processes (default: the machine's cores)."""
+    parser.add_argument(
+        "--workers",
+        type=count,
+        metavar="N",
+        help="local worker processes; 1 runs in this process (default: the machine's cores; "
+        "ignored with --scheduler)",
+    )

@@ -463,7 +463,26 @@ def climb(
         Success, and the speed and time at the top.
     """
     test = test or ClimbTest()
-    result = run(test.scenario(robot, slope_deg), controller, config)
+    return climb_outcome(run(test.scenario(robot, slope_deg), controller, config), test, slope_deg)
+
+
+def climb_outcome(result: SimulationResult, test: ClimbTest, slope_deg: float) -> ClimbOutcome:
+    """Decide the success of a simulated climb (definition in the module docstring).
+
+    Parameters
+    ----------
+    result
+        The run of ``test.scenario(robot, slope_deg)``.
+    test
+        The climb definition.
+    slope_deg
+        Slope [deg].
+
+    Returns
+    -------
+    ClimbOutcome
+        Success, and the speed and time at the top.
+    """
     tr = result.trajectory
     speed = tr.body_speed_mps
     jump = np.abs(np.diff(speed)) * result.scenario.sample_hz

@@ -1,0 +1,73 @@
+"""``terratrac sweep``: a design or Monte Carlo study over robot, payload, soil and slope."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from terratrac.cli._common import EXIT_OK, Parser, Subparsers, add_command, print_result
+from terratrac.cli._options import add_scheduler_option, add_workers_option
+
+NAME = "sweep"
+SUMMARY = (
+    "design or Monte Carlo sweep: traverse or simulated climbs over grids or Latin-hypercube "
+    "samples, one Parquet row per case, resumable"
+)
+EXAMPLE = (
+    "terratrac sweep src/terratrac/data/sweeps/tire_payload.toml --out sweep/ --json\n"
+    "  terratrac sweep study.toml --out sweep/ --scheduler tcp://10.0.0.5:8786"
+)
+
+
+def register(subparsers: Subparsers[Parser]) -> None:
+    """Add the ``sweep`` command."""
+    parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run)
+    parser.epilog = (
+        f"{parser.epilog}\n\nThe sweep file's keys: the module docstring of terratrac.sweep "
+        "and the README section 'Design sweeps'. A rerun into the same --out skips the cases "
+        "already there."
+    )
+    parser.add_argument("sweep", type=Path, metavar="SWEEP.toml", help="the sweep file")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="output folder: cases.parquet, sweep.png, sweep.json (created; parent must exist)",
+    )
+    add_scheduler_option(parser)
+    add_workers_option(parser)
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="progress bar over the cases on stderr (shown only when stderr is a terminal)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check the sweep and the scheduler, run the cases not yet in ``--out``, print the counts."""
+    from terratrac.errors import InputError
+    from terratrac.scheduler import dask_client
+    from terratrac.sweep import load_sweep, run_sweep
+
+    spec = load_sweep(args.sweep)
+    out: Path = args.out
+    if not out.parent.is_dir():
+        raise InputError(f"output directory '{out.parent}' does not exist", source=str(out))
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a directory", source=str(out))
+    with dask_client(args.scheduler) as client:
+        result = run_sweep(
+            spec,
+            out,
+            client=client,
+            workers=args.workers,
+            progress=args.progress,
+            scheduler_address=args.scheduler,
+        )
+    summary = result.to_dict()
+    if not args.json:
+        summary.pop("files")
+    print_result(summary, args.json)
+    return EXIT_OK
