@@ -143,8 +143,10 @@ def compute_in_batches(
     """Compute tasks with at most ``batch`` in flight; hand each result over as it arrives.
 
     On a cluster the window slides: a task is submitted as soon as another one
-    finished. Locally the tasks are computed ``batch`` at a time with dask's
-    local scheduler (``processes`` reuses one process pool for every batch).
+    finished. Locally the window slides the same way over one pool of threads
+    or processes, each task computed by dask's synchronous scheduler in a
+    worker (dask's own ``processes`` scheduler computes a batch as one graph,
+    so a slow task would idle the other workers until the batch ends).
 
     Parameters
     ----------
@@ -222,6 +224,11 @@ def _compute_on_cluster(
         raise
 
 
+def _compute_one(task: Delayed) -> object:
+    """Compute one task with dask's synchronous scheduler (in a worker of the local pool)."""
+    return task.compute(scheduler="sync")  # type: ignore[no-untyped-call]
+
+
 def _compute_locally(
     tasks: Sequence[Delayed],
     local: LocalScheduler,
@@ -229,29 +236,48 @@ def _compute_locally(
     batch: int,
     on_result: Callable[[int, object], None],
 ) -> None:
-    """Run ``tasks`` ``batch`` at a time with dask's local scheduler (one process pool)."""
-    import dask
-    from dask.base import compute
+    """Run ``tasks`` on a local pool of threads or processes, a sliding window of ``batch``.
 
-    with contextlib.ExitStack() as stack:
-        options: dict[str, object] = {"scheduler": local}
-        if local == "processes":
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
+    Each task is computed by dask's synchronous scheduler inside a worker of one
+    pool (processes: dask's multiprocessing context, spawn by default), so a
+    slow task holds up only its own worker, not a whole batch. ``sync`` computes
+    the tasks one after the other in this thread.
+    """
+    if local == "sync":
+        for i, task in enumerate(tasks):
+            on_result(i, _compute_one(task))
+        return
+    import concurrent.futures as cf
 
-            # dask's own context (spawn by default), one pool for every batch: starting
-            # the workers (importing terratrac, NumPy, SciPy) costs about a second
-            context = multiprocessing.get_context(
-                dask.config.get("multiprocessing.context", "spawn")
-            )
-            options["pool"] = stack.enter_context(
-                ProcessPoolExecutor(max_workers=workers, mp_context=context)
-            )
-        elif local == "threads" and workers is not None:
-            options["num_workers"] = workers
-        for start in range(0, len(tasks), batch):
-            chunk = tasks[start : start + batch]
-            values = compute(*chunk, **options)  # type: ignore[no-untyped-call]
-            for offset, value in enumerate(values):
-                on_result(start + offset, value)
-            del values
+    pool: cf.Executor
+    if local == "processes":
+        import multiprocessing
+
+        import dask
+
+        context = multiprocessing.get_context(dask.config.get("multiprocessing.context", "spawn"))
+        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    else:
+        pool = cf.ThreadPoolExecutor(max_workers=workers)
+    pending = iter(range(len(tasks)))
+    running: dict[cf.Future[object], int] = {}
+
+    def submit(count: int) -> None:
+        for i in (next(pending, None) for _ in range(count)):
+            if i is None:
+                return
+            running[pool.submit(_compute_one, tasks[i])] = i
+
+    with pool:
+        try:
+            submit(batch)
+            while running:
+                done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                for future in done:
+                    i = running.pop(future)
+                    on_result(i, future.result())  # re-raises the task's exception
+                    submit(1)
+        except BaseException:
+            for future in running:
+                future.cancel()
+            raise

@@ -136,8 +136,8 @@ def plot_sweep(
         ax.plot(xs, mean[0], "o-", color="C0")
         ax.set_ylabel(label)
     else:
-        xs, ys, mean = grid_means(x, y, z)
-        if xs.size * ys.size <= x.size:  # a grid: each pair of values has cases
+        if np.unique(x).size * np.unique(y).size <= x.size:  # a grid: each pair has cases
+            xs, ys, mean = grid_means(x, y, z)
             mesh = ax.pcolormesh(_edges(xs), _edges(ys), mean, cmap="viridis", shading="flat")
             bar = fig.colorbar(mesh, ax=ax)
             bar.set_label(f"{label} (mean over the other factors)")
