@@ -210,7 +210,7 @@ def _compute_on_cluster(
             futures.append(future)
         return futures
 
-    stream = as_completed(submit(batch))  # type: ignore[no-untyped-call]
+    stream = as_completed(submit(batch), loop=client.loop)  # type: ignore[no-untyped-call]
     try:
         for future in stream:
             value = future.result()  # re-raises the task's exception

@@ -21,9 +21,7 @@ def grid(**factors: object) -> dict[str, object]:
 
 def test_grid_is_the_full_factorial_product_with_the_slope_fastest():
     widths, payloads, slopes = [0.2, 0.3], [0, 100, 200], [5.0, 10.0]
-    spec = sweep_from_dict(
-        grid(slope_deg=slopes, **{"tire.width_m": widths}, payload_kg=payloads)
-    )
+    spec = sweep_from_dict(grid(slope_deg=slopes, **{"tire.width_m": widths}, payload_kg=payloads))
     cases = expand(spec)
     assert spec.count == len(cases) == 2 * 3 * 2
     seen = {(c["tire.width_m"], c["payload_kg"], c["slope_deg"]) for c in cases}

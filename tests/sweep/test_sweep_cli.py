@@ -1,0 +1,145 @@
+"""``terratrac sweep`` end to end: the files, the bad inputs, and a real Dask cluster."""
+
+from __future__ import annotations
+
+import socket
+
+import pyarrow.parquet as pq
+import pytest
+from cli_helpers import PNG_SIGNATURE, run_cli
+
+from terratrac.sweep import load_sweep
+
+SWEEP = """\
+kind = "traverse"
+cases_per_task = 4
+
+[factors]
+"tire.width_m" = [0.2, 0.3]
+payload_kg = [0, 150]
+slope_deg = [5.0, 12.0]
+rci_kpa = ["sandy", 900]
+"""
+
+
+@pytest.fixture
+def sweep_file(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text(SWEEP, encoding="utf-8")
+    return path
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_a_small_sweep_writes_the_table_the_figure_and_the_summary(capsys, tmp_path, sweep_file):
+    out = tmp_path / "out"
+    result = run_cli(capsys, "sweep", sweep_file, "--out", out, "--workers", "1", "--json")
+    assert result.code == 0, result.err
+    data = result.json()
+    assert (data["cases"], data["computed"], data["errors"]) == (16, 16, 0)
+    assert (out / "sweep.png").read_bytes()[:8] == PNG_SIGNATURE
+    table = pq.read_table(out / "cases.parquet")
+    assert table.column_names == list(load_sweep(sweep_file).columns())
+    assert table.num_rows == 16
+    assert (out / "sweep.json").is_file()
+    again = run_cli(capsys, "sweep", sweep_file, "--out", out, "--workers", "1", "--json").json()
+    assert (again["computed"], again["skipped"]) == (0, 16)
+
+
+def test_text_output_lists_the_counts(capsys, tmp_path, sweep_file):
+    result = run_cli(capsys, "sweep", sweep_file, "--out", tmp_path / "o", "--workers", "1")
+    assert result.code == 0
+    assert "computed" in result.out
+    assert "files" not in result.out
+
+
+BAD = [
+    ("[factors]\npayload = [1]\nrci_kpa = 300\n", "unknown factor 'payload'"),
+    ("[factors]\nrci_kpa = { range = [300, 200] }\n", "empty or inverted"),
+    ("[factors]\nrci_kpa = { range = [200, 300] }\n", "give samples"),
+    ('[factors]\nrci_kpa = 300\n"tire.wdth_m" = [0.2]\n', "unknown factor"),
+    ("kind = [\n", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), BAD, ids=[m for _, m in BAD])
+def test_bad_sweep_file_is_one_line_exit_2_and_no_output(capsys, tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    result = run_cli(capsys, "sweep", path, "--out", out)
+    assert result.code == 2
+    assert len(result.err_lines) == 1, result.err
+    assert message in result.err
+    assert "Traceback" not in result.err
+    assert not out.exists()
+
+
+def test_a_missing_sweep_file_and_a_missing_parent_are_one_line(capsys, tmp_path, sweep_file):
+    missing = run_cli(capsys, "sweep", tmp_path / "none.toml", "--out", tmp_path / "o")
+    assert missing.code == 2
+    assert "sweep file not found" in missing.err
+    no_parent = run_cli(capsys, "sweep", sweep_file, "--out", tmp_path / "a" / "b")
+    assert no_parent.code == 2
+    assert "does not exist" in no_parent.err
+    assert not (tmp_path / "o").exists()
+    assert not (tmp_path / "a").exists()
+
+
+@pytest.mark.parametrize("address", ["inproc://x/1/2", "tcp://host", "localhost:8786"])
+def test_a_malformed_scheduler_address_is_refused_at_the_flag(
+    capsys, tmp_path, sweep_file, address
+):
+    result = run_cli(capsys, "sweep", sweep_file, "--out", tmp_path / "o", "--scheduler", address)
+    assert result.code == 2
+    assert "--scheduler" in result.err
+    assert len(result.err_lines) == 1
+
+
+def test_an_unreachable_scheduler_is_one_line_exit_2_and_no_output(
+    capsys, tmp_path, sweep_file, monkeypatch
+):
+    import functools
+
+    import terratrac.scheduler
+
+    quick = functools.partial(terratrac.scheduler.dask_client, timeout_s=2.0)
+    monkeypatch.setattr(terratrac.scheduler, "dask_client", quick)
+    address = f"tcp://127.0.0.1:{free_port()}"
+    out = tmp_path / "out"
+    result = run_cli(capsys, "sweep", sweep_file, "--out", out, "--scheduler", address)
+    assert result.code == 2
+    assert len(result.err_lines) == 1, result.err
+    assert f"cannot reach the Dask scheduler at {address}" in result.err
+    assert not out.exists()
+
+
+def test_a_local_cluster_gives_the_local_table_bit_for_bit(capsys, tmp_path, sweep_file):
+    # ~4 s: two worker processes start (local processes equal this process: test_sweep_run)
+    from distributed import LocalCluster
+
+    local = run_cli(capsys, "sweep", sweep_file, "--out", tmp_path / "local", "--workers", "1")
+    assert local.code == 0, local.err
+    with LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        address = cluster.scheduler_address
+        remote = run_cli(
+            capsys,
+            "sweep",
+            sweep_file,
+            "--out",
+            tmp_path / "cluster",
+            "--scheduler",
+            address,
+            "--json",
+        )
+    assert remote.code == 0, remote.err
+    assert remote.json()["where"] == address
+    a = pq.read_table(tmp_path / "local" / "cases.parquet")
+    b = pq.read_table(tmp_path / "cluster" / "cases.parquet")
+    assert a.equals(b)  # every float the same, bit for bit (NaN-free columns compared exactly)
