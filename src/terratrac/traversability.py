@@ -756,7 +756,7 @@ class _Limits:
 def _limits(
     robot: Robot, payload_kg: float, rci_kpa: float, speed_mps: float, form: TractionForm
 ) -> _Limits:
-    """The slope-free part of :func:`traverse`: steepest climb, acceleration, braking (memoized)."""
+    """Return the slope-free part of :func:`traverse`: climb, acceleration, braking (memoized)."""
     vehicle = _Vehicle(robot, payload_kg, form)
     return _Limits(
         _climb_limit(vehicle, rci_kpa, speed_mps),

@@ -6,8 +6,8 @@ import socket
 
 import pyarrow.parquet as pq
 import pytest
-from cli_helpers import PNG_SIGNATURE, run_cli
 
+from cli_helpers import PNG_SIGNATURE, run_cli
 from terratrac.sweep import load_sweep
 
 SWEEP = """\

@@ -158,7 +158,7 @@ def test_a_too_large_grid_is_refused_before_expansion():
     data = grid(slope_deg=values, payload_kg=values, speed_mps=values)
     with pytest.raises(InputError, match="more than the 10,000,000"):
         sweep_from_dict(data)
-    assert 300**3 > MAX_CASES
+    assert MAX_CASES < 300**3
 
 
 def test_a_missing_or_invalid_file_is_named(tmp_path):
