@@ -13,7 +13,9 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 5. Four wheels and two routes (``drive_bench``, issue 11): batch and streaming.
 6. The live ROS 2 node (``node_bench``, issue 12): processing, latency, memory.
 7. Traction control against velocity control, steepest slope, traversability.
-8. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
+8. Design sweeps (``sweep_bench``, issue 13): 10^4 traverse cases locally, and the
+   speed-up of simulated cases on a LocalCluster of 1 and 2 worker processes.
+9. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
    each in a subprocess under ``/usr/bin/time -v``, next to a read-only pass over
    the same file (``python bench/run.py memory [ROWS]`` runs this one alone).
 """
@@ -39,6 +41,7 @@ import io_bench
 import mismatch_bench
 import node_bench
 import simulation_bench
+import sweep_bench
 import tracking_bench
 
 ROWS = 10_000_000
@@ -115,6 +118,8 @@ def main() -> None:
     node_bench.main()
     print("\n== traction control and traversability ==")
     control_bench.main()
+    print("\n== design sweeps: traverse cases locally, simulations on a LocalCluster (issue 13) ==")
+    sweep_bench.main()
     print("\n== memory on a 10-million-row log ==")
     memory_bench()
 
