@@ -338,6 +338,7 @@ def _block_task(
     shape = (rows, cols)
     dem_inner = dem[top : top + rows, left : left + cols]
     missing = np.isnan(dem_inner)
+    spread: NDArray[np.float64] | None
     if classes is not None:
         rci, spread = classes.lookup(np.asarray(soil, dtype=float), row0, col0)
     else:
@@ -356,15 +357,15 @@ def _speed_table(
     if soil.kind == "classes":
         assert soil.classes is not None
         return model.speed_table(soil.classes.rci_kpa)
-    import dask
     import dask.array as da
+    from dask.base import compute
 
     assert soil_array is not None
     lo_task, hi_task = da.nanmin(soil_array), da.nanmax(soil_array)
     if client is not None:
         lo, hi = client.gather(client.compute([lo_task, hi_task]))  # type: ignore[attr-defined]
     else:
-        lo, hi = dask.compute(lo_task, hi_task, scheduler="threads")
+        lo, hi = compute(lo_task, hi_task, scheduler="threads")  # type: ignore[no-untyped-call]
     lo, hi = float(lo), float(hi)
     if not math.isfinite(lo):
         raise InputError("the RCI raster has no valid cell", source=str(soil.path))
@@ -389,12 +390,13 @@ def _open_soil(
     what = "RCI raster" if soil.kind == "raster" else "soil-class raster"
     values, soil_grid = open_raster(soil.path, chunks=request.chunk, what=what)
     require_same_grid(grid, soil_grid, what=what, path=soil.path)
-    sd_values = None
+    sd_values: dask.array.Array | None = None
     if soil.sd_path is not None:
-        sd_values, sd_grid = open_raster(soil.sd_path, chunks=request.chunk, what="RCI SD raster")
+        sd_raster, sd_grid = open_raster(soil.sd_path, chunks=request.chunk, what="RCI SD raster")
         require_same_grid(grid, sd_grid, what="RCI SD raster", path=soil.sd_path)
-        sd_values = sd_values.data
-    return values.data, sd_values
+        sd_values = sd_raster.data
+    soil_values: dask.array.Array = values.data
+    return soil_values, sd_values
 
 
 def mobility_map(request: MapRequest) -> MapSummary:
@@ -417,8 +419,6 @@ def mobility_map(request: MapRequest) -> MapSummary:
         valid cell), a soil class without an RCI, a non-positive RCI, an
         unreachable scheduler; nothing is written then.
     """
-    import dask
-
     from terratrac.io.raster import RasterOutputs, open_raster
     from terratrac.plotting.mobility_map import preview_stride
     from terratrac.scheduler import compute_in_batches, dask_client
@@ -514,7 +514,7 @@ def mobility_map(request: MapRequest) -> MapSummary:
             )
             text = json.dumps(summary.summary(), indent=2, allow_nan=False) + "\n"
             outputs.add_file("summary.json").write_text(text, encoding="utf-8")
-    del dask, origins
+    del origins
     return summary
 
 
@@ -533,11 +533,11 @@ def _tasks(
     settings: MapSettings,
 ) -> tuple[list[Delayed], list[tuple[int, int]]]:
     """One delayed :func:`_block_task` per block, with the DEM's window and a one-cell halo."""
-    import dask
+    from dask.delayed import delayed
 
     height, width = dem.shape
     chunk = request.chunk
-    task = dask.delayed(_block_task, pure=True)
+    task = delayed(_block_task, pure=True)
     tasks: list[Delayed] = []
     origins: list[tuple[int, int]] = []
     classes = request.soil.classes if request.soil.kind == "classes" else None
@@ -584,9 +584,8 @@ def _write_previews(
         "worst heading" if request.heading_deg is None else f"heading {request.heading_deg:g} deg"
     )
     soil = request.soil
-    soil_text = (
-        f"RCI {soil.rci_kpa:g} kPa" if soil.kind == "constant" else f"soil from {soil.path.name}"
-    )  # type: ignore[union-attr]
+    source = Path(soil.path).name if soil.path is not None else ""
+    soil_text = f"RCI {soil.rci_kpa:g} kPa" if soil.kind == "constant" else f"soil from {source}"
     title_base = (
         f"{request.robot.name} robot + {request.payload_kg:g} kg, {soil_text}, "
         f"{request.speed_mps:g} m/s, {heading}"

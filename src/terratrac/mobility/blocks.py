@@ -20,7 +20,6 @@ shrinks with the cosine of its latitude).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -373,7 +372,7 @@ def _statistics(
     is_go = go == GO
     go_area = area_m2[is_go]
     bins = np.floor(speed_mps[is_go] / SPEED_BIN_MPS).astype(np.int64)
-    histogram = np.bincount(bins, weights=go_area) if bins.size else np.zeros(0)
+    histogram = np.bincount(bins, weights=go_area).astype(float) if bins.size else np.zeros(0)
     limit_area = np.array(
         [float(area_m2[valid & (limit == k)].sum()) for k in range(len(LIMIT_NAMES))]
     )
@@ -469,19 +468,3 @@ def combine_statistics(blocks: Sequence[BlockStatistics], *, probability: bool) 
         if probability
         else None,
     )
-
-
-def lower_speed_bin(speed_mps: float) -> float:
-    """Return the lower edge of the histogram bin holding a speed [m/s].
-
-    Parameters
-    ----------
-    speed_mps
-        A speed [m/s], >= 0.
-
-    Returns
-    -------
-    float
-        ``floor(speed / SPEED_BIN_MPS) * SPEED_BIN_MPS``.
-    """
-    return math.floor(speed_mps / SPEED_BIN_MPS) * SPEED_BIN_MPS
