@@ -198,3 +198,12 @@ def read_table(path: Path) -> dict[str, list[Any]]:
     import pyarrow.csv as pacsv
 
     return pacsv.read_csv(path).to_pydict()
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on (bound, then released)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])

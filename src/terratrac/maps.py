@@ -20,7 +20,10 @@ Layers (:data:`LAYERS`):
   :attr:`~terratrac.traversability.TraverseResult.capacity_limit`);
 * ``speed_made_good_mps`` (float32): the largest steady speed that is go
   (:func:`~terratrac.traversability.speed_made_good_mps`), 0 on NO-GO cells,
-  within :data:`~terratrac.mobility.cells.SPEED_TOLERANCE_MPS` of it;
+  within :data:`~terratrac.mobility.cells.SPEED_TOLERANCE_MPS` of it (from a
+  table for a constant soil and soil classes; for an RCI raster from a table
+  over ln RCI, or exactly for each cell when the raster has fewer cells than
+  the table has nodes);
 * ``p_go`` (float32, only where the soil has a spread): P(go) with a
   log-normal RCI of the cell's mean and standard deviation.
 
@@ -70,11 +73,17 @@ from terratrac.mobility.blocks import (
     combine_statistics,
     map_block,
 )
-from terratrac.mobility.cells import MobilityModel, SpeedTable, rci_nodes
+from terratrac.mobility.cells import (
+    SPEED_TABLE_STEP_DEG,
+    MobilityModel,
+    SpeedTable,
+    rci_nodes,
+)
 from terratrac.models.brixius import TractionForm
 from terratrac.parallel import progress_bar
 from terratrac.results import JsonValue, Result, json_value
 from terratrac.robot import Robot
+from terratrac.terrain import MAX_SLOPE_DEG
 from terratrac.traversability import DEFAULT_SPEED_MPS
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -375,7 +384,13 @@ def _speed_table(
         )
     if lo == hi:
         return model.speed_table([lo])
-    return model.speed_table(rci_nodes(lo, hi), discrete=False)
+    nodes = rci_nodes(lo, hi)
+    slope_nodes = round(2 * MAX_SLOPE_DEG / SPEED_TABLE_STEP_DEG) + 1
+    # the table costs three exact speeds a node (nodes, slope and RCI midpoints); a raster
+    # with fewer cells than that gets each cell's speed exactly (twice for the worst heading)
+    if 2 * soil_array.size < 3 * nodes.size * slope_nodes:
+        return SpeedTable.exact()
+    return model.speed_table(nodes, discrete=False)
 
 
 def _open_soil(
@@ -626,3 +641,79 @@ def _write_previews(
         )
         files.append(path.name)
     return files
+
+
+def load_soil_classes(path: str | Path) -> SoilClasses:
+    """Read a soil-class table: the RCI (mean and standard deviation) of each class code.
+
+    The file is TOML with one ``[[class]]`` table per class::
+
+        [[class]]
+        code = 1            # the value of the class in the soil-class raster (integer)
+        name = "dry sand"   # optional
+        rci_kpa = 200.0     # mean rating cone index [kPa], > 0
+        rci_sd_kpa = 60.0   # its standard deviation [kPa], >= 0 (optional, default 0)
+
+    Parameters
+    ----------
+    path
+        The table.
+
+    Returns
+    -------
+    SoilClasses
+        Sorted by code.
+
+    Raises
+    ------
+    InputError
+        Unreadable TOML, no class, a repeated or non-integer code, a missing or
+        non-positive ``rci_kpa``, a negative ``rci_sd_kpa``, an unknown key.
+    """
+    import tomllib
+
+    source = str(path)
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError("soil-class table not found", source=source) from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"soil-class table cannot be read: {exc}", source=source) from None
+    entries = data.get("class")
+    unknown = set(data) - {"class"}
+    if unknown:
+        raise InputError(
+            f"unknown key(s) {sorted(unknown)} (expected [[class]] tables)", source=source
+        )
+    if not isinstance(entries, list) or not entries:
+        raise InputError("no [[class]] table (code, name, rci_kpa, rci_sd_kpa)", source=source)
+    rows: list[tuple[int, str, float, float]] = []
+    for k, entry in enumerate(entries, start=1):
+        where = f"class {k}"
+        extra = set(entry) - {"code", "name", "rci_kpa", "rci_sd_kpa"}
+        if extra:
+            raise InputError(f"{where}: unknown key(s) {sorted(extra)}", source=source)
+        code = entry.get("code")
+        if isinstance(code, bool) or not isinstance(code, int):
+            raise InputError(f"{where}: code must be an integer, got {code!r}", source=source)
+        mean = entry.get("rci_kpa")
+        sd = entry.get("rci_sd_kpa", 0.0)
+        if isinstance(mean, bool) or not isinstance(mean, int | float) or not mean > 0:
+            raise InputError(
+                f"{where} (code {code}): rci_kpa must be > 0, got {mean!r}", source=source
+            )
+        if isinstance(sd, bool) or not isinstance(sd, int | float) or not sd >= 0:
+            raise InputError(
+                f"{where} (code {code}): rci_sd_kpa must be >= 0, got {sd!r}", source=source
+            )
+        rows.append((code, str(entry.get("name", f"class {code}")), float(mean), float(sd)))
+    codes = [r[0] for r in rows]
+    if len(set(codes)) != len(codes):
+        raise InputError(f"class codes repeat: {sorted(codes)}", source=source)
+    rows.sort()
+    return SoilClasses(
+        codes=np.array([r[0] for r in rows], dtype=np.int64),
+        rci_kpa=np.array([r[2] for r in rows]),
+        rci_sd_kpa=np.array([r[3] for r in rows]),
+        names=tuple(r[1] for r in rows),
+    )

@@ -15,8 +15,8 @@ import pyproj
 import pytest
 import rasterio
 from matplotlib import cbook
-from rasterio.transform import Affine
 
+from raster_helpers import GEO, UTM, write_tif
 from terratrac.errors import InputError
 from terratrac.io.raster import (
     CATEGORY_NODATA,
@@ -30,34 +30,6 @@ from terratrac.io.raster import (
     read_preview,
     require_same_grid,
 )
-
-GEO = (0.001, 0.0, -84.4, 0.0, -0.002, 36.7)  # 0.001 deg columns, 0.002 deg rows, NW corner
-UTM = (30.0, 0.0, 500_000.0, 0.0, -30.0, 4_000_000.0)
-
-
-def write_tif(
-    path: Path,
-    data: np.ndarray,
-    *,
-    crs: str | None = "EPSG:4326",
-    transform: tuple[float, ...] = GEO,
-    nodata: float | None = None,
-) -> Path:
-    bands = data if data.ndim == 3 else data[np.newaxis]
-    with rasterio.open(
-        path,
-        "w",
-        driver="GTiff",
-        width=bands.shape[2],
-        height=bands.shape[1],
-        count=bands.shape[0],
-        dtype=bands.dtype,
-        crs=crs,
-        transform=Affine(*transform),
-        nodata=nodata,
-    ) as dataset:
-        dataset.write(bands)
-    return path
 
 
 def grid_of(crs: str, transform: tuple[float, ...], height: int = 3, width: int = 4) -> RasterGrid:

@@ -26,6 +26,7 @@ from terratrac.cli import (
     estimate,
     fit_peak_models,
     inspect,
+    map,
     node,
     peak,
     predict,
@@ -77,6 +78,7 @@ COMMANDS: tuple[Command, ...] = (
     node,
     simulate,
     traverse,
+    map,
     sweep,
     reproduce,
 )

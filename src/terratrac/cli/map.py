@@ -1,0 +1,190 @@
+"""``terratrac map``: a mobility map of a DEM (GO/NO-GO, margin, limit, speed made good, P(go))."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from terratrac.cli._common import (
+    EXIT_OK,
+    Parser,
+    Subparsers,
+    add_command,
+    any_finite,
+    count,
+    non_negative,
+    positive,
+    print_result,
+)
+from terratrac.cli._options import (
+    add_robot_options,
+    add_scheduler_option,
+    add_workers_option,
+    robot_from_args,
+)
+from terratrac.errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.maps import Soil
+
+NAME = "map"
+SUMMARY = (
+    "mobility map of a DEM (GeoTIFF): GO/NO-GO, margin, deciding limit, speed made good and "
+    "P(go) rasters, previews and area summaries"
+)
+EXAMPLE = (
+    "terratrac map dem.tif --rci-kpa 200 --out map/ --json\n"
+    "  terratrac map dem.tif --soil-classes soil.tif --class-table classes.toml "
+    "--heading-deg 90 --out map/\n"
+    "  terratrac map dem.tif --rci-raster rci.tif --rci-sd-raster rci_sd.tif --out map/ "
+    "--scheduler tcp://10.0.0.5:8786"
+)
+
+
+def register(subparsers: Subparsers[Parser]) -> None:
+    """Add the ``map`` command (defaults: :class:`~terratrac.maps.MapRequest`'s)."""
+    from terratrac.models.brixius import TRACTION_FORMS
+    from terratrac.traversability import DEFAULT_SPEED_MPS, UNIFORM_TERRAINS
+
+    parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run)
+    parser.epilog = (
+        f"{parser.epilog}\n\nOutputs in --out: one GeoTIFF per layer on the DEM's grid "
+        "(slope_steepest_deg, slope_along_deg with a heading, go, margin, limit, "
+        "speed_made_good_mps, p_go with a spread), a PNG preview of each, summary.json. "
+        "A soil raster must be on the DEM's grid (gdalwarp it there first)."
+    )
+    parser.add_argument(
+        "dem", type=Path, metavar="DEM.tif", help="the elevation model (with a CRS)"
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="DIR", help="output folder (created)"
+    )
+    soil = parser.add_argument_group("soil (one of)")
+    choice = soil.add_mutually_exclusive_group(required=True)
+    choice.add_argument("--rci-kpa", type=positive, help="one RCI everywhere [kPa]")
+    choice.add_argument(
+        "--terrain", choices=UNIFORM_TERRAINS, help="one terrain preset's RCI everywhere"
+    )
+    choice.add_argument("--rci-raster", type=Path, metavar="RCI.tif", help="an RCI raster [kPa]")
+    choice.add_argument(
+        "--soil-classes",
+        type=Path,
+        metavar="CLASSES.tif",
+        help="a soil-class raster (integer codes); needs --class-table",
+    )
+    soil.add_argument(
+        "--class-table",
+        type=Path,
+        metavar="TABLE.toml",
+        help="RCI mean and standard deviation of each class ([[class]] code, name, rci_kpa, "
+        "rci_sd_kpa)",
+    )
+    soil.add_argument(
+        "--rci-sd-kpa",
+        type=non_negative,
+        default=0.0,
+        help="standard deviation of the RCI everywhere [kPa] (with --rci-kpa, --terrain or "
+        "--rci-raster): P(go) (default: 0, none)",
+    )
+    soil.add_argument(
+        "--rci-sd-raster",
+        type=Path,
+        metavar="SD.tif",
+        help="standard deviation of the RCI per cell [kPa] (with --rci-raster): P(go)",
+    )
+    parser.add_argument(
+        "--heading-deg",
+        type=any_finite,
+        help="compass heading of travel [deg] (0 north, 90 east; default: the worst heading, "
+        "each cell driven up and down its steepest slope)",
+    )
+    parser.add_argument(
+        "--payload-kg", type=non_negative, default=0.0, help="payload at the centre of gravity [kg]"
+    )
+    parser.add_argument(
+        "--speed-mps",
+        type=non_negative,
+        default=DEFAULT_SPEED_MPS,
+        help="steady speed of GO/NO-GO, margin and P(go) [m/s]",
+    )
+    parser.add_argument(
+        "--traction-form", choices=TRACTION_FORMS, default="physical", help="as for traverse"
+    )
+    parser.add_argument(
+        "--elevation-unit-m",
+        type=positive,
+        default=1.0,
+        help="metres per unit of the DEM's values (0.3048 for feet)",
+    )
+    parser.add_argument("--chunk", type=count, default=1024, help="block size [cells]")
+    add_robot_options(parser)
+    add_scheduler_option(parser)
+    add_workers_option(parser)
+    parser.add_argument(
+        "--previews",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="PNG previews of the layers over a hillshade",
+    )
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="progress bar over the blocks on stderr (shown only when stderr is a terminal)",
+    )
+
+
+def _soil(args: argparse.Namespace) -> Soil:
+    from terratrac.maps import Soil, load_soil_classes
+    from terratrac.traversability import terrain_rci_kpa
+
+    if args.class_table is not None and args.soil_classes is None:
+        raise InputError("--class-table goes with --soil-classes")
+    if args.rci_sd_raster is not None and args.rci_raster is None:
+        raise InputError("--rci-sd-raster goes with --rci-raster")
+    if args.soil_classes is not None:
+        if args.class_table is None:
+            raise InputError("--soil-classes needs --class-table TABLE.toml")
+        if args.rci_sd_kpa:
+            raise InputError(
+                "--rci-sd-kpa does not go with --soil-classes (the table has each spread)"
+            )
+        classes = load_soil_classes(args.class_table)
+        return Soil("classes", path=args.soil_classes, classes=classes)
+    if args.rci_raster is not None:
+        sd = 0.0 if args.rci_sd_raster is not None else args.rci_sd_kpa
+        return Soil("raster", rci_sd_kpa=sd, path=args.rci_raster, sd_path=args.rci_sd_raster)
+    rci = args.rci_kpa if args.rci_kpa is not None else terrain_rci_kpa(args.terrain)
+    return Soil("constant", rci_kpa=rci, rci_sd_kpa=args.rci_sd_kpa)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check the inputs, make the map into ``--out`` and print its summary."""
+    from terratrac.maps import MapRequest, mobility_map
+
+    out: Path = args.out
+    if not out.parent.is_dir():
+        raise InputError(f"output directory '{out.parent}' does not exist", source=str(out))
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a directory", source=str(out))
+    soil = _soil(args)
+    request = MapRequest(
+        dem=args.dem,
+        out_dir=out,
+        soil=soil,
+        robot=robot_from_args(args),
+        payload_kg=args.payload_kg,
+        speed_mps=args.speed_mps,
+        form=args.traction_form,
+        heading_deg=None if args.heading_deg is None else args.heading_deg % 360.0,
+        elevation_unit_m=args.elevation_unit_m,
+        chunk=args.chunk,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        previews=args.previews,
+        progress=args.progress,
+    )
+    summary = mobility_map(request).summary()
+    print_result(summary, args.json)
+    return EXIT_OK
