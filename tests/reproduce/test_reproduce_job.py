@@ -23,6 +23,7 @@ from terratrac.reproduce.tables import (
     TABLE2_COLUMNS,
 )
 from terratrac.reproduce.tasks import CLIMB_TEST, COMPARISON_PRESETS, TABLE2_FORMS, TERRAINS
+from terratrac.reproduce.terrain_maps import DEM_FILE, MAP_SOILS, MAPS_DIR
 from terratrac.simulation.comparison import compare_controllers
 
 SEEDS = 2
@@ -55,7 +56,13 @@ def test_files_written_and_nothing_else(reproduced: tuple[ReproductionResult, Pa
     result, out = reproduced
     names = [p.name for p in result.files]
     assert names == [*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE]
-    assert sorted(p.name for p in out.iterdir()) == sorted(names)  # no temporary left
+    assert sorted(p.name for p in out.iterdir()) == sorted([*names, MAPS_DIR])  # no temporary
+    maps = out / MAPS_DIR
+    assert sorted(p.name for p in maps.iterdir()) == sorted([DEM_FILE, *MAP_SOILS])
+    for soil in MAP_SOILS:
+        assert (maps / soil / "summary.json").is_file()
+        assert (maps / soil / "go.png").read_bytes().startswith(PNG_SIGNATURE)
+        assert not [p for p in (maps / soil).iterdir() if p.name.startswith(".")]
     for name in FIGURE_NAMES:
         data = (out / name).read_bytes()
         assert data.startswith(PNG_SIGNATURE), name

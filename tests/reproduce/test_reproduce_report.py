@@ -27,6 +27,7 @@ TEMPLATES = (
     "validation",
     "mismatch",
     "routes",
+    "maps",
 )
 
 

@@ -96,6 +96,7 @@ from terratrac.reproduce.tasks import (
     run_tasks,
     transition_score,
 )
+from terratrac.reproduce.terrain_maps import MAPS_DIR, jacksboro_maps
 from terratrac.simulation import load_scenario
 from terratrac.simulation.comparison import (
     VALIDATION_TEST,
@@ -334,6 +335,13 @@ def reproduce(
     routes = route_rows(seeds=mismatch_seeds, workers=workers, progress=progress)
     failing = failing_wheel()
     t_mismatch = time.perf_counter() - t0
+    # issue 13: mobility maps of a real DEM
+    _, maps = jacksboro_maps(
+        out_dir / MAPS_DIR,
+        load_scenario(TERRAINS[0]).robot,
+        speed_mps=VALIDATION_TEST.speed_mps,
+        workers=workers,
+    )
 
     # maneuverability: controllers on the presets, steepest climb, validation of traverse
     t0 = time.perf_counter()
@@ -451,6 +459,7 @@ def reproduce(
             single_wheel_skipped=single_wheel_skipped,
             routes=routes,
             failing_wheel=failing,
+            maps=maps,
         )
     )
     write_text(path(REPORT_FILE), report)

@@ -87,6 +87,7 @@ from terratrac.reproduce.tasks import (
     SIMULATION_FORM,
     TERRAINS,
 )
+from terratrac.reproduce.terrain_maps import DEM_FILE, TerrainMap
 from terratrac.robot import Robot
 from terratrac.simulation import SimulationResult, load_scenario
 from terratrac.simulation.comparison import (
@@ -261,6 +262,7 @@ class ReportInputs:
     single_wheel_skipped: str = "not run"
     routes: Sequence[MismatchRow] = ()
     failing_wheel: FailingWheel | None = None
+    maps: Sequence[TerrainMap] = ()
 
 
 @cache
@@ -692,6 +694,59 @@ def routes_section(rows: Sequence[MismatchRow], seeds: int, failing: FailingWhee
     )
 
 
+def _share(value: float | None) -> str:
+    return "-" if value is None else f"{100 * value:.1f} %"
+
+
+def _speed(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
+
+
+def maps_section(maps: Sequence[TerrainMap]) -> str:
+    """Return the report's section on the mobility maps of the Jacksboro DEM (issue 13).
+
+    Parameters
+    ----------
+    maps
+        The maps (:func:`~terratrac.reproduce.terrain_maps.jacksboro_maps`).
+
+    Returns
+    -------
+    str
+        Markdown text (empty when no map was made).
+    """
+    if not maps:
+        return ""
+    rows = []
+    for m in maps:
+        area = m.summary.area
+        limits = " / ".join(f"{100 * area.limit_share[k]:.0f} %" for k in area.limit_share)
+        rows.append(
+            f"| {m.soil} | {m.rci_kpa:g} ± {m.rci_sd_kpa:g} | {_share(area.go_share)} | "
+            f"{_speed(area.mean_speed_made_good_mps)} | {_speed(area.speed_made_good_p90_mps)} | "
+            f"{_share(area.expected_go_share)} | {limits} | {m.summary.seconds:.1f} |"
+        )
+    first = maps[0]
+    command = (
+        f"terratrac map maps/{DEM_FILE} --rci-kpa {first.rci_kpa:g} "
+        f"--rci-sd-kpa {first.rci_sd_kpa:g} --speed-mps {first.summary.speed_mps:g} "
+        f"--out maps/{first.soil}"
+    )
+    return _fill(
+        "maps",
+        {
+            "grid": first.summary.grid,
+            "robot": first.summary.robot,
+            "speed": f"{first.summary.speed_mps:g}",
+            "rows": "\n".join(rows),
+            "tolerance": f"{first.summary.speed_table_tolerance_mps:g}",
+            "trusted": f"{100 * first.summary.speed_table_trusted_share:.1f}",
+            "command": command,
+            "first_soil": first.soil,
+        },
+    )
+
+
 def mismatch_section(
     rows: Sequence[MismatchRow],
     seeds: int,
@@ -1026,6 +1081,7 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
         ),
         "single_wheel_section": single_wheel_markdown(inp.single_wheel, inp.single_wheel_skipped),
         "routes_section": routes_section(inp.routes, inp.mismatch_seeds, inp.failing_wheel),
+        "maps_section": maps_section(inp.maps),
         "file_list": ", ".join(f"`{f}`" for f in (*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE)),
     }
     values |= _table2_values(inp)
