@@ -15,7 +15,9 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 7. Traction control against velocity control, steepest slope, traversability.
 8. Design sweeps (``sweep_bench``, issue 13): 10^4 traverse cases locally, and the
    speed-up of simulated cases on a LocalCluster of 1 and 2 worker processes.
-9. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
+9. Mobility maps (``map_bench``, issue 13): cells/s on one core against traverse's
+   Python path, and the peak RSS of a 20,000 x 20,000 raster.
+10. Memory: ``terratrac estimate`` of a 10-million-row CSV to Parquet and to CSV,
    each in a subprocess under ``/usr/bin/time -v``, next to a read-only pass over
    the same file (``python bench/run.py memory [ROWS]`` runs this one alone).
 """
@@ -38,6 +40,7 @@ import drive_bench
 import estimator_bench
 import fault_bench
 import io_bench
+import map_bench
 import mismatch_bench
 import node_bench
 import simulation_bench
@@ -120,6 +123,8 @@ def main() -> None:
     control_bench.main()
     print("\n== design sweeps: traverse cases locally, simulations on a LocalCluster (issue 13) ==")
     sweep_bench.main()
+    print("\n== mobility maps: cells per second and a 20,000 x 20,000 raster (issue 13) ==")
+    map_bench.main()
     print("\n== memory on a 10-million-row log ==")
     memory_bench()
 
