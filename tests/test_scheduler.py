@@ -165,3 +165,19 @@ def test_bad_batch_or_workers_is_a_programming_error():
         compute_in_batches([], client=None, local="sync", workers=None, batch=0, on_result=print)
     with pytest.raises(ValueError, match="workers"):
         compute_in_batches([], client=None, local="sync", workers=0, batch=1, on_result=print)
+
+
+def test_local_processes_compute_closures_and_reraise_failures():
+    # ~2 s: two spawned worker processes; tasks travel as cloudpickle, so a lambda works
+    offset = 10
+    tasks = [dask.delayed(lambda x: x + offset)(i) for i in range(6)]
+    got: dict[int, object] = {}
+    compute_in_batches(
+        tasks, client=None, local="processes", workers=2, batch=2, on_result=got.__setitem__
+    )
+    assert got == {i: i + 10 for i in range(6)}
+    failing = [dask.delayed(fail_on)(i, 1) for i in range(4)]
+    with pytest.raises(ZeroDivisionError, match="task 1 failed"):
+        compute_in_batches(
+            failing, client=None, local="processes", workers=2, batch=2, on_result=print
+        )

@@ -229,6 +229,14 @@ def _compute_one(task: Delayed) -> object:
     return task.compute(scheduler="sync")  # type: ignore[no-untyped-call]
 
 
+def _compute_pickled(payload: bytes) -> object:
+    """Compute a task sent to a worker process as cloudpickle bytes (closures and lambdas too)."""
+    import cloudpickle  # type: ignore[import-untyped]
+
+    task: Delayed = cloudpickle.loads(payload)
+    return _compute_one(task)
+
+
 def _compute_locally(
     tasks: Sequence[Delayed],
     local: LocalScheduler,
@@ -253,12 +261,21 @@ def _compute_locally(
     if local == "processes":
         import multiprocessing
 
+        import cloudpickle
         import dask
 
         context = multiprocessing.get_context(dask.config.get("multiprocessing.context", "spawn"))
         pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=context)
+
+        def start(task: Delayed) -> cf.Future[object]:
+            # as dask's own process scheduler does: cloudpickle, so closures travel too
+            return pool.submit(_compute_pickled, cloudpickle.dumps(task))
     else:
         pool = cf.ThreadPoolExecutor(max_workers=workers)
+
+        def start(task: Delayed) -> cf.Future[object]:
+            return pool.submit(_compute_one, task)
+
     pending = iter(range(len(tasks)))
     running: dict[cf.Future[object], int] = {}
 
@@ -266,7 +283,7 @@ def _compute_locally(
         for i in (next(pending, None) for _ in range(count)):
             if i is None:
                 return
-            running[pool.submit(_compute_one, tasks[i])] = i
+            running[start(tasks[i])] = i
 
     with pool:
         try:
