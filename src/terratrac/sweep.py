@@ -574,11 +574,11 @@ def _figure_spec(
         raise InputError(f"{source}: unknown key figure.{unknown[0]} (output, x, y)")
     outputs = TRAVERSE_OUTPUTS if kind == "traverse" else SIMULATION_OUTPUTS
     output = raw.get("output", DEFAULT_OUTPUT[kind])
-    if output not in outputs or outputs[str(output)] == "string":
+    if not isinstance(output, str) or output not in outputs or outputs[output] == "string":
         drawable = ", ".join(k for k, v in outputs.items() if v != "string")
         raise InputError(f"{source}: figure.output must be one of {drawable}, got {output!r}")
     varying = [f.name for f in factors if f.varies and f.kind != "string"]
-    names = [f.name for f in factors]
+    names = [f.name for f in factors if f.kind != "string"]  # a tire set's name has no axis
     axes: list[str | None] = []
     for axis, fallback in (("x", 0), ("y", 1)):
         value = raw.get(axis)
@@ -586,8 +586,9 @@ def _figure_spec(
             free = [n for n in varying if n not in axes]
             axes.append(free[0] if free and fallback < len(varying) else None)
             continue
-        if value not in names:
-            raise InputError(f"{source}: figure.{axis} must be a factor ({', '.join(names)})")
+        if not isinstance(value, str) or value not in names:
+            known = ", ".join(names)
+            raise InputError(f"{source}: figure.{axis} must be a numeric factor ({known})")
         axes.append(str(value))
     return FigureSpec(str(output), axes[0], axes[1])
 

@@ -139,7 +139,8 @@ BAD = [
     ({**grid(), "samples": -1}, "samples must be an integer"),
     ({**grid(), "robot": "rover"}, "unknown robot 'rover'"),
     ({**grid(), "figure": {"output": "limit"}}, "figure.output must be one of"),
-    ({**grid(), "figure": {"x": "mass_kg"}}, "figure.x must be a factor"),
+    ({**grid(), "figure": {"x": "mass_kg"}}, "figure.x must be a numeric factor"),
+    ({**grid(), "figure": {"output": ["go"]}}, "figure.output must be one of"),
     ({**grid(), "controller": "pid", "kind": "simulation"}, "controller must be"),
 ]
 
