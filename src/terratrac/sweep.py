@@ -83,18 +83,22 @@ end; the sweep needs them as they arrive, to write and to resume.)
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
 import math
 import os
+import signal
+import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, cast
 
 from terratrac.errors import InputError
+from terratrac.io.atomic import EXIT_TERMINATED
 from terratrac.results import JsonValue, Result, json_value
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -1070,14 +1074,15 @@ def run_sweep(
         bar.update(len(rows))
 
     try:
-        compute_in_batches(
-            tasks,
-            client=client,
-            local=local,
-            workers=n_workers,
-            batch=_cluster_batch(client) if client else TASKS_IN_FLIGHT_PER_WORKER * n_workers,
-            on_result=on_result,
-        )
+        with _stop_on_sigterm():
+            compute_in_batches(
+                tasks,
+                client=client,
+                local=local,
+                workers=n_workers,
+                batch=_cluster_batch(client) if client else TASKS_IN_FLIGHT_PER_WORKER * n_workers,
+                on_result=on_result,
+            )
     finally:
         bar.close()
         writer.flush()
@@ -1101,6 +1106,32 @@ def run_sweep(
     )
     _write_summary(spec, result, out / SUMMARY_NAME)
     return result
+
+
+@contextlib.contextmanager
+def _stop_on_sigterm() -> Iterator[None]:
+    """Turn SIGTERM into ``SystemExit(143)`` while the cases run (main thread, default action).
+
+    So a sweep stopped by SIGTERM (a batch system's time limit, ``kill``) writes
+    the rows it has, lets its worker processes finish their task and stop, and
+    exits 143 like a shell reports it; a second SIGTERM is not caught.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
+        yield
+        return
+
+    def stop(_signum: int, _frame: object) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        raise SystemExit(EXIT_TERMINATED)
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _cluster_batch(client: distributed.Client) -> int:
