@@ -23,6 +23,7 @@ is handed over whole).
 from __future__ import annotations
 
 import contextlib
+import os
 import re
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Literal
@@ -158,8 +159,8 @@ def compute_in_batches(
         Dask's local scheduler when there is no client: ``"threads"``,
         ``"processes"`` or ``"sync"`` (this thread, one task at a time).
     workers
-        Threads or processes of the local scheduler (None: dask's default, the
-        number of cores); ignored on a cluster.
+        Threads or processes of the local pool (None: the number of cores);
+        ignored on a cluster.
     batch
         Most tasks in flight at once, >= 1.
     on_result
@@ -271,7 +272,7 @@ def _compute_locally(
             # as dask's own process scheduler does: cloudpickle, so closures travel too
             return pool.submit(_compute_pickled, cloudpickle.dumps(task))
     else:
-        pool = cf.ThreadPoolExecutor(max_workers=workers)
+        pool = cf.ThreadPoolExecutor(max_workers=workers or os.cpu_count())
 
         def start(task: Delayed) -> cf.Future[object]:
             return pool.submit(_compute_one, task)
