@@ -83,18 +83,22 @@ end; the sweep needs them as they arrive, to write and to resume.)
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
 import math
 import os
+import signal
+import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, cast
 
 from terratrac.errors import InputError
+from terratrac.io.atomic import EXIT_TERMINATED
 from terratrac.results import JsonValue, Result, json_value
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -574,11 +578,11 @@ def _figure_spec(
         raise InputError(f"{source}: unknown key figure.{unknown[0]} (output, x, y)")
     outputs = TRAVERSE_OUTPUTS if kind == "traverse" else SIMULATION_OUTPUTS
     output = raw.get("output", DEFAULT_OUTPUT[kind])
-    if output not in outputs or outputs[str(output)] == "string":
+    if not isinstance(output, str) or output not in outputs or outputs[output] == "string":
         drawable = ", ".join(k for k, v in outputs.items() if v != "string")
         raise InputError(f"{source}: figure.output must be one of {drawable}, got {output!r}")
     varying = [f.name for f in factors if f.varies and f.kind != "string"]
-    names = [f.name for f in factors]
+    names = [f.name for f in factors if f.kind != "string"]  # a tire set's name has no axis
     axes: list[str | None] = []
     for axis, fallback in (("x", 0), ("y", 1)):
         value = raw.get(axis)
@@ -586,8 +590,9 @@ def _figure_spec(
             free = [n for n in varying if n not in axes]
             axes.append(free[0] if free and fallback < len(varying) else None)
             continue
-        if value not in names:
-            raise InputError(f"{source}: figure.{axis} must be a factor ({', '.join(names)})")
+        if not isinstance(value, str) or value not in names:
+            known = ", ".join(names)
+            raise InputError(f"{source}: figure.{axis} must be a numeric factor ({known})")
         axes.append(str(value))
     return FigureSpec(str(output), axes[0], axes[1])
 
@@ -1069,14 +1074,15 @@ def run_sweep(
         bar.update(len(rows))
 
     try:
-        compute_in_batches(
-            tasks,
-            client=client,
-            local=local,
-            workers=n_workers,
-            batch=_cluster_batch(client) if client else TASKS_IN_FLIGHT_PER_WORKER * n_workers,
-            on_result=on_result,
-        )
+        with _stop_on_sigterm():
+            compute_in_batches(
+                tasks,
+                client=client,
+                local=local,
+                workers=n_workers,
+                batch=_cluster_batch(client) if client else TASKS_IN_FLIGHT_PER_WORKER * n_workers,
+                on_result=on_result,
+            )
     finally:
         bar.close()
         writer.flush()
@@ -1100,6 +1106,32 @@ def run_sweep(
     )
     _write_summary(spec, result, out / SUMMARY_NAME)
     return result
+
+
+@contextlib.contextmanager
+def _stop_on_sigterm() -> Iterator[None]:
+    """Turn SIGTERM into ``SystemExit(143)`` while the cases run (main thread, default action).
+
+    So a sweep stopped by SIGTERM (a batch system's time limit, ``kill``) writes
+    the rows it has, lets its worker processes finish their task and stop, and
+    exits 143 like a shell reports it; a second SIGTERM is not caught.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
+        yield
+        return
+
+    def stop(_signum: int, _frame: object) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        raise SystemExit(EXIT_TERMINATED)
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _cluster_batch(client: distributed.Client) -> int:
