@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 
 import dask
 import pytest
 
+from cli_helpers import free_port
 from terratrac.errors import InputError
 from terratrac.scheduler import check_scheduler_address, compute_in_batches, dask_client
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @pytest.mark.parametrize(

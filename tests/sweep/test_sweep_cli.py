@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import socket
-
 import pyarrow.parquet as pq
 import pytest
 
-from cli_helpers import PNG_SIGNATURE, run_cli
+from cli_helpers import PNG_SIGNATURE, free_port, run_cli
 from terratrac.sweep import load_sweep
 
 SWEEP = """\
@@ -27,12 +25,6 @@ def sweep_file(tmp_path):
     path = tmp_path / "sweep.toml"
     path.write_text(SWEEP, encoding="utf-8")
     return path
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def test_a_small_sweep_writes_the_table_the_figure_and_the_summary(capsys, tmp_path, sweep_file):
