@@ -301,7 +301,7 @@ def test_outputs_round_trip_window_by_window(tmp_path: Path) -> None:
             assert dataset.crs.to_epsg() == 32616
             assert tuple(dataset.transform)[:6] == UTM
             assert dataset.block_shapes == [(256, 256)]
-            assert dataset.compression.name.lower() == "deflate"
+            assert dataset.compression.name.lower() == "zstd"
             assert dataset.units == (layer.units,)
             assert dataset.descriptions == (layer.description,)
             tags = dataset.tags()

@@ -61,7 +61,9 @@ from terratrac.estimation.rls import EMPTY_INFORMATION, rls_step
 from terratrac.models._array import FloatArray, FloatOrArray
 from terratrac.models._compiled import (
     locked_wheel_of,
+    locked_wheel_parts_of,
     traction_peak_of,
+    traction_peak_parts_of,
     willoughby_load_terms,
     willoughby_log_rci,
     willoughby_regressor,
@@ -1091,7 +1093,9 @@ _COMPILED: dict[str, Callable[..., object]] = {}
 HELPERS = (
     rls_step,
     traction_peak_of,
+    traction_peak_parts_of,
     locked_wheel_of,
+    locked_wheel_parts_of,
     willoughby_load_terms,
     willoughby_log_rci,
     willoughby_regressor,

@@ -9,7 +9,7 @@ a modelling choice (bilinear for RCI, nearest for classes) the user should make
 and see, e.g. with ``gdalwarp`` (the error message gives the command line).
 
 Outputs (:class:`RasterOutputs`) are one GeoTIFF per map layer on the DEM's
-grid (its CRS and transform), tiled 256 x 256 and DEFLATE-compressed, written
+grid (its CRS and transform), tiled 256 x 256 and ZSTD-compressed, written
 window by window into a hidden temporary folder beside the output folder and
 moved into it only when the whole job succeeds: a failed or interrupted map
 leaves no partial output.
@@ -64,6 +64,12 @@ y = d col + e row + f, for the corner of a cell at (col, row)."""
 
 TILE_SIZE = 256
 """Tile size of every output GeoTIFF [cells]; chunks that are multiples of it write whole tiles."""
+
+COMPRESSION = "zstd"
+"""Compression of the output GeoTIFFs: ZSTD at level 1 writes a float64 tile about six times
+faster than DEFLATE at its default level for the same size (measured on 2048 x 2048 cells);
+GDAL reads it since 2.3 (QGIS, the GDAL tools); ``gdal_translate -co COMPRESS=DEFLATE``
+converts a layer for older readers."""
 
 CATEGORY_NODATA = 255
 """Nodata value of the categorical (uint8) layers."""
@@ -595,7 +601,7 @@ class RasterOutputs:
     Use as a context manager. On entry, a hidden temporary folder
     ``.<out_dir name>.XXXX`` is made beside ``out_dir`` with one open GeoTIFF per
     layer (the DEM's CRS and transform, tiled :data:`TILE_SIZE` x :data:`TILE_SIZE`,
-    DEFLATE, nodata set, ``description`` and ``units`` as the band's description,
+    ZSTD (:data:`COMPRESSION`), nodata set, ``description`` and ``units`` as the band's description,
     unit and tags, categories as tags and a colour table). :meth:`write` fills
     windows; :meth:`add_file` gives paths for extra files (summary, previews).
 
@@ -688,7 +694,8 @@ class RasterOutputs:
             tiled=True,
             blockxsize=TILE_SIZE,
             blockysize=TILE_SIZE,
-            compress="deflate",
+            compress=COMPRESSION,
+            zstd_level=1,
             bigtiff="if_safer",
         )
         dataset.set_band_description(1, layer.description)

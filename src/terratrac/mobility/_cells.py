@@ -28,7 +28,9 @@ from terratrac.estimation._step import compile_cached, register_jitable_once
 from terratrac.models._compiled import (
     friction_coefficient_of,
     locked_wheel_of,
+    locked_wheel_parts_of,
     traction_peak_of,
+    traction_peak_parts_of,
     traction_terms_of,
 )
 from terratrac.models.load_transfer import wheel_loads_scalar
@@ -213,8 +215,13 @@ def wheel_drive_of(
     if load_n <= 0.0:
         return 0.0, False
     bn = p[K_BN] * rci_kpa * 1000.0 / load_n
-    mu_p, s_p = traction_peak_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
-    if margin_nm(DRIVE_MARGIN, s_p, bn, load_n, speed_mps, p) >= 0.0:
+    mu_p, s_p, traction = traction_peak_parts_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
+    if p[PAPER] > 0.5:
+        at_peak = margin_nm(DRIVE_MARGIN, s_p, bn, load_n, speed_mps, p)
+    else:  # margin_nm at S_p, with GT/W = A g(S_p) + C4 (eq. 3) from the peak's own terms
+        torque = (traction + p[C4]) * p[RADIUS] * load_n
+        at_peak = torque_cap_of(wheel_speed_of(s_p, speed_mps, p), True, p) - torque
+    if at_peak >= 0.0:
         return mu_p * load_n, False
     lo = 0.0 if p[PAPER] > 0.5 else -1.0
     if margin_nm(DRIVE_MARGIN, lo, bn, load_n, speed_mps, p) < 0.0:
@@ -233,9 +240,13 @@ def wheel_brake_of(
     if p[PAPER] > 0.5:
         mu_p, s_p = traction_peak_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
         mu_brake, end = -mu_p, -s_p
-    else:
-        mu_brake, end = locked_wheel_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
-    if margin_nm(HOLD_MARGIN, end, bn, load_n, speed_mps, p) >= 0.0:
+        held = margin_nm(HOLD_MARGIN, end, bn, load_n, speed_mps, p)
+    else:  # margin_nm at S = -1, with GT/W = A g(-1) + C4 (eq. 3) from the limit's own terms
+        mu_brake, end, traction = locked_wheel_parts_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
+        torque = (traction + p[C4]) * p[RADIUS] * load_n
+        cap = torque_cap_of(wheel_speed_of(end, speed_mps, p), torque >= 0.0, p)
+        held = cap - abs(torque)
+    if held >= 0.0:
         return -mu_brake * load_n, False
     steps = int(p[BRAKE_STEPS])
     lo = end
@@ -553,7 +564,9 @@ def run_probability(
 HELPERS = (
     friction_coefficient_of,
     locked_wheel_of,
+    locked_wheel_parts_of,
     traction_peak_of,
+    traction_peak_parts_of,
     traction_terms_of,
     wheel_loads_scalar,
     limited_torque_scalar,

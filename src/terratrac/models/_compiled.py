@@ -60,8 +60,34 @@ def traction_peak_of(
     >>> round(mu, 4), round(s, 4)
     (0.3662, 0.4364)
     """
+    mu, s, _ = traction_peak_parts_of(bn, c1, c2, c3, c5, c6)
+    return mu, s
+
+
+def traction_peak_parts_of(
+    bn: float, c1: float, c2: float, c3: float, c5: float, c6: float
+) -> tuple[float, float, float]:
+    """:func:`traction_peak_of` and the traction term ``A g(S_p)`` of eq. 3 at the peak.
+
+    The gross traction ratio at the peak is ``GT/W = A g(S_p) + C4`` (eq. 3),
+    so a caller that needs the wheel's torque at its peak (the map's drive
+    check, :mod:`terratrac.mobility._cells`) gets it without evaluating eq. 3
+    again.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+    c1, c2, c3, c5, c6
+        Brixius coefficients C1, C2, C3, C5, C6 of eq. 3-5 [-].
+
+    Returns
+    -------
+    tuple of float
+        (mu_p, S_p, A g(S_p)); NaNs for Bn <= 0 or NaN.
+    """
     if not bn > 0.0:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan
     namp = c1 * math.expm1(-c2 * bn)  # -A
     root = math.sqrt(bn)
     if c6 == 0.0:
@@ -73,7 +99,8 @@ def traction_peak_of(
             s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)  # clip to [0, 1], NaN kept
         else:
             s = 0.0
-    return namp * math.expm1(-c3 * s) - (c5 / bn + c6 * s / root), s
+    traction = namp * math.expm1(-c3 * s)  # (-A)(-g) = A g(S)
+    return traction - (c5 / bn + c6 * s / root), s, traction
 
 
 def locked_wheel_of(
@@ -106,10 +133,32 @@ def locked_wheel_of(
     >>> round(mu, 4), s
     (-0.8141, -1.0)
     """
+    mu, s, _ = locked_wheel_parts_of(bn, c1, c2, c3, c5, c6)
+    return mu, s
+
+
+def locked_wheel_parts_of(
+    bn: float, c1: float, c2: float, c3: float, c5: float, c6: float
+) -> tuple[float, float, float]:
+    """:func:`locked_wheel_of` and the traction term ``A g(-1)`` of eq. 3 at the locked wheel.
+
+    Parameters
+    ----------
+    bn
+        Mobility number Bn [-].
+    c1, c2, c3, c5, c6
+        Brixius coefficients C1, C2, C3, C5, C6 of eq. 3-5 [-].
+
+    Returns
+    -------
+    tuple of float
+        (mu_brake, -1.0, A g(-1) = -A (1 - e^{-C3})); NaNs for Bn <= 0 or NaN.
+    """
     if not bn > 0.0:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan
     amp = c1 * -math.expm1(-c2 * bn)
-    return -(amp * -math.expm1(-c3) + c5 / bn + c6 / math.sqrt(bn)), -1.0
+    pull = amp * -math.expm1(-c3)  # A (1 - e^{-C3}) = -A g(-1)
+    return -(pull + c5 / bn + c6 / math.sqrt(bn)), -1.0, -pull
 
 
 def friction_coefficient_of(
