@@ -62,23 +62,31 @@ def register(subparsers: Subparsers[Parser]) -> None:
     )
     soil = parser.add_argument_group("soil (one of)")
     choice = soil.add_mutually_exclusive_group(required=True)
-    choice.add_argument("--rci-kpa", type=positive, help="one RCI everywhere [kPa]")
     choice.add_argument(
-        "--terrain", choices=UNIFORM_TERRAINS, help="one terrain preset's RCI everywhere"
+        "--rci-kpa",
+        type=positive,
+        help="one RCI everywhere [kPa] (default: none; one soil is required)",
     )
-    choice.add_argument("--rci-raster", type=Path, metavar="RCI.tif", help="an RCI raster [kPa]")
+    choice.add_argument(
+        "--terrain",
+        choices=UNIFORM_TERRAINS,
+        help="one terrain preset's RCI everywhere (default: none)",
+    )
+    choice.add_argument(
+        "--rci-raster", type=Path, metavar="RCI.tif", help="an RCI raster [kPa] (default: none)"
+    )
     choice.add_argument(
         "--soil-classes",
         type=Path,
         metavar="CLASSES.tif",
-        help="a soil-class raster (integer codes); needs --class-table",
+        help="a soil-class raster (integer codes); needs --class-table (default: none)",
     )
     soil.add_argument(
         "--class-table",
         type=Path,
         metavar="TABLE.toml",
         help="RCI mean and standard deviation of each class ([[class]] code, name, rci_kpa, "
-        "rci_sd_kpa)",
+        "rci_sd_kpa; default: none)",
     )
     soil.add_argument(
         "--rci-sd-kpa",
@@ -91,7 +99,8 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--rci-sd-raster",
         type=Path,
         metavar="SD.tif",
-        help="standard deviation of the RCI per cell [kPa] (with --rci-raster): P(go)",
+        help="standard deviation of the RCI per cell [kPa] (with --rci-raster): P(go) "
+        "(default: none)",
     )
     parser.add_argument(
         "--heading-deg",
