@@ -67,6 +67,27 @@ def test_hillshade_of_a_plane_is_its_lambert_cosine(
     np.testing.assert_allclose(shade, expected, atol=1e-12)
 
 
+def test_a_hole_in_the_dem_changes_only_its_rim() -> None:
+    # Against matplotlib's own LightSource.hillshade of the DEM without the hole: cells two or
+    # more cells away from the hole see only valid neighbours in their central differences,
+    # and the contrast stretch runs over valid cells whose extremes are not at the rim, so
+    # their shade is the same to round-off (a filled cliff would restretch every cell)
+    from matplotlib.colors import LightSource
+    from scipy import ndimage
+
+    rows, cols = np.mgrid[0:60, 0:80]
+    elevation = 300.0 + 40.0 * np.sin(rows / 5.0) * np.cos(cols / 7.0) + 2.0 * cols
+    reference = LightSource(azdeg=315, altdeg=45).hillshade(elevation, vert_exag=1, dx=30, dy=30)
+    holed = elevation.copy()
+    holed[20:40, 60:75] = np.nan
+    shade = hillshade(holed, 30.0, 30.0, vert_exag=1.0)
+    rim = ndimage.binary_dilation(np.isnan(holed), iterations=1)
+    np.testing.assert_allclose(shade[~rim], reference[~rim], atol=1e-12)
+    np.testing.assert_allclose(
+        hillshade(elevation, 30.0, 30.0, vert_exag=1.0), reference, atol=1e-12
+    )
+
+
 def test_hillshade_keeps_nodata() -> None:
     elevation = hills()
     elevation[5:8, 10:12] = np.nan

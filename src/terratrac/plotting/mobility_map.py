@@ -130,9 +130,13 @@ def hillshade(
     """Hillshade of a DEM, light from the north-west at 45 degrees.
 
     Row 0 is the north edge (a north-up raster). The intensity is the
-    Lambertian cosine between the surface normal and the light, contrast-
-    stretched to [0, 1] over the picture by :meth:`matplotlib.colors.LightSource.hillshade`
-    (a plane keeps its cosine).
+    Lambertian cosine between the surface normal (-dz/dx, -dz/dy, 1) and the
+    light (:meth:`matplotlib.colors.LightSource.shade_normals`), contrast-
+    stretched to [0, 1] over the valid cells (a plane keeps its cosine): the
+    same numbers as :meth:`~matplotlib.colors.LightSource.hillshade` on a DEM
+    without nodata. Nodata cells are filled with their nearest valid
+    elevation for the gradients only, so that a hole makes no cliff: a cell
+    two or more cells away from a hole is shaded as if there were none.
 
     Parameters
     ----------
@@ -149,15 +153,26 @@ def hillshade(
         Intensity in [0, 1], NaN where the elevation is NaN.
     """
     from matplotlib.colors import LightSource
+    from scipy import ndimage
 
     elevation = np.asarray(elevation_m, dtype=np.float64)
-    missing = np.isnan(elevation)
+    valid = ~np.isnan(elevation)
+    shade = np.full(elevation.shape, np.nan)
+    if not valid.any():
+        return shade
     exaggeration = vertical_exaggeration(elevation, dx_m, dy_m) if vert_exag is None else vert_exag
-    # fill nodata with the mean so that the gradient does not spread NaN to the neighbours
-    filled = np.where(missing, np.nanmean(elevation) if not missing.all() else 0.0, elevation)
+    if not valid.all():
+        nearest = ndimage.distance_transform_edt(
+            ~valid, return_distances=False, return_indices=True
+        )
+        elevation = elevation[tuple(nearest)]
+    d_row, d_col = np.gradient(exaggeration * elevation, dy_m, dx_m)
+    # x east along the columns, y north against the rows
+    normal = np.stack([-d_col, d_row, np.ones_like(elevation)], axis=-1)
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
     light = LightSource(azdeg=_AZIMUTH_DEG, altdeg=_ALTITUDE_DEG)
-    shade = light.hillshade(filled, vert_exag=exaggeration, dx=dx_m, dy=dy_m)
-    return np.where(missing, np.nan, np.asarray(shade, dtype=np.float64))
+    shade[valid] = light.shade_normals(normal[valid])
+    return shade
 
 
 def _aspect(
