@@ -384,6 +384,16 @@ def test_a_window_outside_the_grid_is_refused(tmp_path: Path) -> None:
         outputs.write("margin", 0, 0, np.zeros((3, 4)))
 
 
+def test_values_a_category_cannot_hold_are_refused(tmp_path: Path) -> None:
+    grid = grid_of("EPSG:4326", GEO)
+    with RasterOutputs(tmp_path / "m", grid, LAYERS[2:3]) as outputs:
+        with pytest.raises(ValueError, match="uint8 cannot hold"):
+            outputs.write("go", 0, 0, np.full((3, 4), 0.5))
+        with pytest.raises(ValueError, match="uint8 cannot hold"):
+            outputs.write("go", 0, 0, np.full((3, 4), 300, dtype=np.int64))
+        outputs.write("go", 0, 0, np.ones((3, 4), dtype=np.int64))
+
+
 def write_then_fail(out: Path, grid: RasterGrid, error: BaseException) -> None:
     with RasterOutputs(out, grid, LAYERS) as outputs:
         outputs.write("margin", 0, 0, np.zeros((3, 4)))
