@@ -505,6 +505,21 @@ def test_jacksboro_grid_and_values(jacksboro: Path) -> None:
     np.testing.assert_array_equal(elevation, sample["elevation"])
 
 
+def test_a_jacksboro_window_is_on_the_same_grid(tmp_path: Path, jacksboro: Path) -> None:
+    path = jacksboro_dem(tmp_path / "sub.tif", window=(100, 200, 12, 20))
+    values, grid = open_raster(path, chunks=256, what="DEM")
+    _, full = open_raster(jacksboro, chunks=256, what="DEM")
+    assert (grid.height, grid.width) == (12, 20)
+    # the origin moves by whole cells: 200 columns east and 100 rows south of the full DEM's
+    left, _, _, top = full.bounds()
+    assert grid.transform[2] == pytest.approx(left + 200 / 1200, abs=1e-12)
+    assert grid.transform[5] == pytest.approx(top - 100 / 1200, abs=1e-12)
+    sample = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    np.testing.assert_array_equal(values.values, sample["elevation"][100:112, 200:220])
+    with pytest.raises(ValueError, match="not inside"):
+        jacksboro_dem(tmp_path / "bad.tif", window=(340, 0, 5, 5))
+
+
 def test_jacksboro_ridges_strike_north_east(jacksboro: Path) -> None:
     # The Appalachian Valley and Ridge grain strikes north-east (Pine Mountain, in the north-east
     # of the tile, about N50E). The dominant strike of the relief there is the direction

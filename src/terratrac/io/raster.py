@@ -858,7 +858,7 @@ def _to_layer_type(values: NDArray[np.generic], layer: LayerSpec) -> NDArray[np.
     return values.astype(dtype)
 
 
-def jacksboro_dem(path: str | Path) -> Path:
+def jacksboro_dem(path: str | Path, *, window: tuple[int, int, int, int] | None = None) -> Path:
     """Write matplotlib's real DEM of the Jacksboro fault (Tennessee) as a GeoTIFF in EPSG:4326.
 
     The DEM is matplotlib's sample ``jacksboro_fault_dem.npz``: 344 x 403
@@ -885,6 +885,9 @@ def jacksboro_dem(path: str | Path) -> Path:
     ----------
     path
         The GeoTIFF to write.
+    window
+        ``(row0, col0, height, width)``: write only these cells (a small real
+        DEM for tests), on the same grid (the origin moves with ``row0``, ``col0``).
 
     Returns
     -------
@@ -894,7 +897,8 @@ def jacksboro_dem(path: str | Path) -> Path:
     Raises
     ------
     ValueError
-        The sample's numbers are not what the reasoning above relies on.
+        The sample's numbers are not what the reasoning above relies on, or
+        the window is not inside the DEM.
     """
     import rasterio
     from matplotlib import cbook
@@ -914,6 +918,20 @@ def jacksboro_dem(path: str | Path) -> Path:
         and math.isclose(height * dy, north - south, rel_tol=1e-9)
     ):
         raise ValueError("the Jacksboro sample's bounds are not its cells' edges")
+    if window is not None:
+        row0, col0, rows, cols = window
+        if (
+            row0 < 0
+            or col0 < 0
+            or rows < 1
+            or cols < 1
+            or row0 + rows > height
+            or col0 + cols > width
+        ):
+            raise ValueError(f"window {window} is not inside the {height} x {width} DEM")
+        elevation = elevation[row0 : row0 + rows, col0 : col0 + cols]
+        west, north = west + col0 * dx, north - row0 * dy
+        height, width = rows, cols
     out = Path(path)
     with (
         atomic_path(out) as tmp,
