@@ -39,17 +39,6 @@ def write_tif(
 
 def jacksboro_subset(folder: Path, *, row0: int = 120, col0: int = 150) -> Path:
     """A 40 x 48 window of the Jacksboro DEM (EPSG:4326, 3 arc-seconds) around its ridges."""
-    from rasterio.windows import Window
-
     from terratrac.io.raster import jacksboro_dem
 
-    full = jacksboro_dem(folder / "jacksboro.tif")
-    with rasterio.open(full) as src:
-        values = src.read(1, window=Window(col0, row0, 48, 40))
-        t = src.transform
-        corner = Affine(t.a, 0.0, t.c + col0 * t.a, 0.0, t.e, t.f + row0 * t.e)
-        profile = src.profile | {"width": 48, "height": 40, "transform": corner}
-    path = folder / "subset.tif"
-    with rasterio.open(path, "w", **profile) as dst:
-        dst.write(values, 1)
-    return path
+    return jacksboro_dem(folder / "subset.tif", window=(row0, col0, 40, 48))

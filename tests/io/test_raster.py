@@ -356,6 +356,16 @@ def test_a_window_outside_the_grid_is_refused(tmp_path: Path) -> None:
         outputs.write("margin", 0, 0, np.zeros((3, 4)))
 
 
+def test_values_a_category_cannot_hold_are_refused(tmp_path: Path) -> None:
+    grid = grid_of("EPSG:4326", GEO)
+    with RasterOutputs(tmp_path / "m", grid, LAYERS[2:3]) as outputs:
+        with pytest.raises(ValueError, match="uint8 cannot hold"):
+            outputs.write("go", 0, 0, np.full((3, 4), 0.5))
+        with pytest.raises(ValueError, match="uint8 cannot hold"):
+            outputs.write("go", 0, 0, np.full((3, 4), 300, dtype=np.int64))
+        outputs.write("go", 0, 0, np.ones((3, 4), dtype=np.int64))
+
+
 def write_then_fail(out: Path, grid: RasterGrid, error: BaseException) -> None:
     with RasterOutputs(out, grid, LAYERS) as outputs:
         outputs.write("margin", 0, 0, np.zeros((3, 4)))
@@ -465,6 +475,21 @@ def test_jacksboro_grid_and_values(jacksboro: Path) -> None:
     # row 0 of the GeoTIFF (the north) is row 0 of matplotlib's array, as its example draws it
     sample = cbook.get_sample_data("jacksboro_fault_dem.npz")
     np.testing.assert_array_equal(elevation, sample["elevation"])
+
+
+def test_a_jacksboro_window_is_on_the_same_grid(tmp_path: Path, jacksboro: Path) -> None:
+    path = jacksboro_dem(tmp_path / "sub.tif", window=(100, 200, 12, 20))
+    values, grid = open_raster(path, chunks=256, what="DEM")
+    _, full = open_raster(jacksboro, chunks=256, what="DEM")
+    assert (grid.height, grid.width) == (12, 20)
+    # the origin moves by whole cells: 200 columns east and 100 rows south of the full DEM's
+    left, _, _, top = full.bounds()
+    assert grid.transform[2] == pytest.approx(left + 200 / 1200, abs=1e-12)
+    assert grid.transform[5] == pytest.approx(top - 100 / 1200, abs=1e-12)
+    sample = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    np.testing.assert_array_equal(values.values, sample["elevation"][100:112, 200:220])
+    with pytest.raises(ValueError, match="not inside"):
+        jacksboro_dem(tmp_path / "bad.tif", window=(340, 0, 5, 5))
 
 
 def test_jacksboro_ridges_strike_north_east(jacksboro: Path) -> None:
