@@ -320,3 +320,18 @@ def test_trailing_blank_lines_are_trimmed_with_text_columns(write_csv) -> None:
     (chunk,) = list(reader)
     assert chunk.n_rows == 1
     assert list(chunk.text["frame_id"]) == ["a"]
+
+
+@pytest.mark.parametrize(
+    "message",
+    [
+        "In CSV column #2: CSV conversion error to double: invalid value 'abc'",
+        "In CSV column #2: Row #3: CSV conversion error to double: invalid value 'abc'",
+    ],
+)
+def test_both_forms_of_pyarrows_conversion_error_are_read(message):
+    from terratrac.io.csvlog import _CONVERSION
+
+    match = _CONVERSION.search(message)
+    assert match is not None
+    assert (match.group(1), match.group(2)) == ("2", "abc")

@@ -69,7 +69,12 @@ _SNIFF_BYTES = 64 * 1024
 _GZIP_MAGIC = b"\x1f\x8b"
 _BLOCK_BYTES = 1 << 18
 _OTHER_DELIMITERS = {";": "';' (semicolon)", "\t": "a tab", "|": "'|'"}
-_CONVERSION = re.compile(r"column #(\d+): CSV conversion error to double: invalid value '(.*)'")
+# pyarrow names the row too ("column #2: Row #3: CSV ...") once something in the process has
+# changed its CSV reader's state (seen after rasterio and dask ran in the same process); the line
+# is found by scanning for the value either way
+_CONVERSION = re.compile(
+    r"column #(\d+): (?:Row #\d+: )?CSV conversion error to double: invalid value '(.*)'"
+)
 _COLUMN_COUNT = re.compile(r"Expected (\d+) columns, got (\d+)")
 
 
