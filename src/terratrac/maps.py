@@ -439,6 +439,7 @@ def mobility_map(request: MapRequest) -> MapSummary:
     from terratrac.scheduler import compute_in_batches, dask_client
 
     started = time.perf_counter()
+    _bound_gdal_cache()
     dem, grid = open_raster(request.dem, chunks=request.chunk, what="DEM")
     soil_array, sd_array = _open_soil(request, grid)
     model = MobilityModel(request.robot, request.payload_kg, request.speed_mps, request.form)
@@ -531,6 +532,21 @@ def mobility_map(request: MapRequest) -> MapSummary:
             outputs.add_file("summary.json").write_text(text, encoding="utf-8")
     del origins
     return summary
+
+
+GDAL_CACHE_MB = 256
+"""GDAL's block cache for a map [MB], unless ``GDAL_CACHEMAX`` is set: GDAL's default is 5 %
+of the machine's memory (1.2 GB here), which the tiles of the output GeoTIFFs fill on a
+large raster (a 20,000 x 20,000 map peaked at 2.26 GB with it, ``bench/map_bench.py``)."""
+
+
+def _bound_gdal_cache() -> None:
+    """Cap GDAL's block cache at :data:`GDAL_CACHE_MB` unless the user set ``GDAL_CACHEMAX``."""
+    if "GDAL_CACHEMAX" in os.environ:
+        return
+    from rasterio.env import set_gdal_config
+
+    set_gdal_config("GDAL_CACHEMAX", GDAL_CACHE_MB)
 
 
 def _cluster_threads(client: object) -> int:

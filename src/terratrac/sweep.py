@@ -140,6 +140,7 @@ TRAVERSE_OUTPUTS: dict[str, ColumnType] = {
     "margin": "float",
     "max_slope_deg": "float",
     "limit": "string",
+    "capacity_limit": "string",
     "max_accel_mps2": "float",
     "max_decel_mps2": "float",
     "best_payload_kg": "float",
