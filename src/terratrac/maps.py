@@ -460,6 +460,7 @@ def mobility_map(request: MapRequest) -> MapSummary:
             geometry=_geometry(grid, request.elevation_unit_m),
             preview_stride=stride,
             probability=probability,
+            critical=model.critical_table() if probability else None,
         )
         tasks, origins = _tasks(dem.data, soil_array, sd_array, request, settings)
         statistics: dict[int, BlockStatistics] = {}

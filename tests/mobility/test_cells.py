@@ -200,3 +200,17 @@ def test_log_normal_parameters_give_the_mean_and_sd_back():
     # standard error of the mean of 4e5 draws: 120 / sqrt(4e5) = 0.19 kPa; 5 of them
     assert abs(draws.mean() - 300.0) < 1.0
     assert abs(draws.std() - 120.0) < 2.0
+
+
+def test_the_critical_table_gives_probability_go_within_its_bound():
+    model = MobilityModel(ROBOT)
+    table = model.critical_table()
+    rng = np.random.default_rng(9)
+    slopes = rng.uniform(-45.0, 45.0, 3000)
+    mean, sd = 250.0, 80.0
+    _, sigma = log_normal_parameters(mean, sd)
+    got = model.probability_go(slopes, mean, sd, table=table, both_ways=True)
+    exact = model.probability_go(slopes, mean, sd, both_ways=True)
+    # ln RCI* within the tolerance moves P by at most phi_max / sigma times it
+    bound = table.tolerance / (float(sigma) * math.sqrt(2.0 * math.pi))
+    assert np.max(np.abs(got - exact)) <= bound

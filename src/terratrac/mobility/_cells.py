@@ -526,6 +526,41 @@ def log_critical_of(slope_rad: float, speed_mps: float, p: NDArray[np.float64]) 
     return 0.5 * (a + b)
 
 
+def table_log_critical_of(
+    slope_deg: float,
+    speed_mps: float,
+    grid: NDArray[np.float64],
+    nodes: NDArray[np.float64],
+    trusted: NDArray[np.bool_],
+    p: NDArray[np.float64],
+) -> float:
+    """Return ln RCI* of a slope from the table (linear where trusted), else exactly.
+
+    ``grid`` is ``(first slope node, slope step, nodes)``; ``nodes`` the ln RCI*
+    at the slope nodes (:meth:`terratrac.mobility.cells.MobilityModel.critical_table`).
+    """
+    n = int(grid[2])
+    u = (slope_deg - grid[0]) / grid[1] if n >= 2 else -1.0
+    if u < 0.0 or u > n - 1.0:
+        return log_critical_of(math.radians(slope_deg), speed_mps, p)
+    j = min(int(u), n - 2)
+    if not trusted[j]:
+        return log_critical_of(math.radians(slope_deg), speed_mps, p)
+    value: float = nodes[j] + (u - j) * (nodes[j + 1] - nodes[j])
+    return value
+
+
+def run_critical_table(
+    slope_deg: NDArray[np.float64],
+    speed_mps: float,
+    p: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:
+    """Write ln RCI* (:func:`log_critical_of`) at every slope node into ``out``."""
+    for j in range(slope_deg.size):
+        out[j] = log_critical_of(math.radians(slope_deg[j]), speed_mps, p)
+
+
 def run_probability(
     slope_deg: NDArray[np.float64],
     log_mean: NDArray[np.float64],
@@ -533,13 +568,17 @@ def run_probability(
     speed_mps: float,
     both_ways: bool,
     p: NDArray[np.float64],
+    grid: NDArray[np.float64],
+    nodes: NDArray[np.float64],
+    trusted: NDArray[np.bool_],
     probability: NDArray[np.float64],
 ) -> None:
     """P(go) of every cell with ln RCI ~ N(log_mean, log_sd) (``probability_go``'s law).
 
     ``P = 1 - Phi((ln RCI* - mu) / sigma)`` with RCI* the critical RCI of the
     cell's slope (of the steeper of the two directions' critical RCIs when
-    ``both_ways``: both must be go). ``log_sd == 0``: P is 0 or 1.
+    ``both_ways``: both must be go), from the table where it is trusted
+    (:func:`table_log_critical_of`). ``log_sd == 0``: P is 0 or 1.
     """
     for i in range(slope_deg.size):
         s = slope_deg[i]
@@ -548,9 +587,9 @@ def run_probability(
         if math.isnan(s) or math.isnan(mu) or math.isnan(sigma):
             probability[i] = math.nan
             continue
-        crit = log_critical_of(math.radians(s), speed_mps, p)
+        crit = table_log_critical_of(s, speed_mps, grid, nodes, trusted, p)
         if both_ways:
-            crit = max(crit, log_critical_of(math.radians(-s), speed_mps, p))
+            crit = max(crit, table_log_critical_of(-s, speed_mps, grid, nodes, trusted, p))
         if crit == -math.inf:
             probability[i] = 1.0
         elif crit == math.inf:
@@ -589,6 +628,7 @@ HELPERS = (
     table_speed_of,
     margin_of,
     log_critical_of,
+    table_log_critical_of,
 )
 """The plain functions the kernels call, registered with numba once."""
 
@@ -633,8 +673,12 @@ def _compile(name: str) -> Callable[..., None]:
     elif name == "speed":
         signature = nb.void(vec_ro, vec_ro, vec_ro, nb.Array(f8, 2, "C"))
         fn = run_speed_table
+    elif name == "critical":
+        signature = nb.void(vec_ro, f8, vec_ro, vec)
+        fn = run_critical_table
     else:
-        signature = nb.void(vec_ro, vec_ro, vec_ro, f8, b1, vec_ro, vec)
+        mask = nb.Array(b1, 1, "C", readonly=True)
+        signature = nb.void(vec_ro, vec_ro, vec_ro, f8, b1, vec_ro, vec_ro, vec_ro, mask, vec)
         fn = run_probability
     _COMPILED[name] = cast(Callable[..., None], compile_cached(fn, signature, HELPERS))
     return _COMPILED[name]
@@ -648,6 +692,11 @@ def cells_kernel() -> Callable[..., None]:
 def speed_kernel() -> Callable[..., None]:
     """Return :func:`run_speed_table`, compiled on the first call."""
     return _compile("speed")
+
+
+def critical_kernel() -> Callable[..., None]:
+    """Return :func:`run_critical_table`, compiled on the first call."""
+    return _compile("critical")
 
 
 def probability_kernel() -> Callable[..., None]:

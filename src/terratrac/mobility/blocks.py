@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from terratrac.errors import InputError
 from terratrac.mobility._cells import GO, LIMIT_NAMES
-from terratrac.mobility.cells import MobilityModel, SpeedTable
+from terratrac.mobility.cells import CriticalTable, MobilityModel, SpeedTable
 from terratrac.mobility.slope import metres_per_degree, slopes_deg
 from terratrac.results import Result
 
@@ -166,6 +166,9 @@ class MapSettings:
         Keep one cell in this many along each axis for the previews.
     probability
         Compute P(go) (the soil has a spread).
+    critical
+        The critical-RCI table of P(go)
+        (:meth:`~terratrac.mobility.cells.MobilityModel.critical_table`), or None: exact.
     """
 
     model: MobilityModel
@@ -174,6 +177,7 @@ class MapSettings:
     geometry: GridGeometry
     preview_stride: int = 1
     probability: bool = False
+    critical: CriticalTable | None = None
 
 
 @dataclass(slots=True)
@@ -340,7 +344,7 @@ def map_block(
     if settings.probability and rci_sd_kpa is not None:
         sd = np.asarray(rci_sd_kpa, dtype=float)
         _check_positive(sd, row0, col0, "RCI standard deviation", strict=False)
-        p_go = model.probability_go(asked, rci, sd, both_ways=both_ways)
+        p_go = model.probability_go(asked, rci, sd, both_ways=both_ways, table=settings.critical)
         layers["p_go"] = p_go
     area = (dx_m * dy_m)[:, None] * np.ones((1, cols))
     statistics = _statistics(answers.go, answers.limit, answers.speed_made_good_mps, p_go, area)

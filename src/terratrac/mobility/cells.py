@@ -58,6 +58,12 @@ SPEED_TABLE_STEP_DEG = 0.1
 SPEED_TOLERANCE_MPS = 0.01
 """Largest interpolation error [m/s] of the speed table in the cells it interpolates."""
 
+CRITICAL_TABLE_STEP_DEG = 0.01
+"""Slope step [deg] of :meth:`MobilityModel.critical_table`."""
+
+CRITICAL_TOLERANCE = 1e-6
+"""Largest interpolation error of ln RCI* in the critical table's trusted intervals."""
+
 FINE_SUBINTERVALS = 1000
 """Sub-intervals of an untrusted slope interval of a discrete speed table (0.0001 deg each)."""
 
@@ -421,6 +427,46 @@ class MobilityModel:
         mids = self._speeds(rci_kpa, 0.5 * (slope_deg[:-1] + slope_deg[1:]))
         return np.abs(mids - 0.5 * (speeds[:, :-1] + speeds[:, 1:]))
 
+    def critical_table(
+        self,
+        *,
+        step_deg: float = CRITICAL_TABLE_STEP_DEG,
+        tolerance: float = CRITICAL_TOLERANCE,
+    ) -> CriticalTable:
+        """Tabulate ln of the critical RCI over +-MAX_SLOPE_DEG, and where it is trusted.
+
+        The critical RCI of a cell depends on its slope alone (the robot, payload
+        and speed fixed), so one table serves every cell. An interval is trusted
+        (interpolated linearly) when twice its midpoint's defect is within
+        ``tolerance`` and both nodes are finite; elsewhere (the slopes where
+        every soil or none is go, the kinks of changing limits) each cell's
+        critical RCI is found exactly.
+
+        Parameters
+        ----------
+        step_deg
+            Slope step [deg].
+        tolerance
+            Largest error of ln RCI* accepted in an interval [-].
+
+        Returns
+        -------
+        CriticalTable
+            The nodes and the trusted intervals.
+        """
+        count = round(2 * MAX_SLOPE_DEG / step_deg)
+        slopes = np.linspace(-MAX_SLOPE_DEG, MAX_SLOPE_DEG, count + 1)
+        kernel = _cells.critical_kernel()
+        nodes = np.empty(slopes.size)
+        kernel(slopes, float(self.speed_mps), self.parameters, nodes)
+        mids = np.empty(slopes.size - 1)
+        kernel(0.5 * (slopes[:-1] + slopes[1:]), float(self.speed_mps), self.parameters, mids)
+        with np.errstate(invalid="ignore"):
+            defect = np.abs(mids - 0.5 * (nodes[:-1] + nodes[1:]))
+        finite = np.isfinite(nodes[:-1]) & np.isfinite(nodes[1:]) & np.isfinite(mids)
+        trusted = finite & (2.0 * np.where(finite, defect, np.inf) <= tolerance)
+        return CriticalTable(slopes, nodes, trusted, tolerance)
+
     def probability_go(
         self,
         slope_deg: ArrayLike,
@@ -428,6 +474,7 @@ class MobilityModel:
         rci_sd_kpa: ArrayLike,
         *,
         both_ways: bool = False,
+        table: CriticalTable | None = None,
     ) -> F64:
         """P(go) of every cell whose RCI is log-normal with a mean and a standard deviation.
 
@@ -444,6 +491,8 @@ class MobilityModel:
             Mean (> 0) and standard deviation (>= 0) of the RCI [kPa].
         both_ways
             Both directions must be go (the worst heading).
+        table
+            Critical-RCI table (:meth:`critical_table`); None: each cell's exactly.
 
         Returns
         -------
@@ -456,6 +505,19 @@ class MobilityModel:
         mu, sigma = log_normal_parameters(rci_mean_kpa, rci_sd_kpa)
         s = _flat(slope_deg, shape)
         out = np.empty(s.size)
+        t = (
+            table
+            if table is not None
+            else CriticalTable(np.empty(0), np.empty(0), np.zeros(0, bool), 0.0)
+        )
+        nodes = t.slope_deg
+        grid = np.array(
+            [
+                float(nodes[0]) if nodes.size else 0.0,
+                float(nodes[1] - nodes[0]) if nodes.size >= 2 else 1.0,
+                float(nodes.size),
+            ]
+        )
         _cells.probability_kernel()(
             s,
             _flat(mu, shape),
@@ -463,9 +525,35 @@ class MobilityModel:
             float(self.speed_mps),
             both_ways,
             self.parameters,
+            grid,
+            t.log_rci_kpa if t.log_rci_kpa.size else np.zeros(1),
+            t.trusted if t.trusted.size else np.zeros(1, dtype=bool),
             out,
         )
         return out.reshape(shape)
+
+
+@dataclass(frozen=True, slots=True)
+class CriticalTable:
+    """Natural log of the critical RCI on slope nodes (:meth:`MobilityModel.critical_table`).
+
+    Attributes
+    ----------
+    slope_deg
+        Slope nodes [deg], uniform (empty: no table).
+    log_rci_kpa
+        ln RCI* at the nodes [ln kPa] (-inf: every soil is go, +inf: none is).
+    trusted
+        The intervals interpolated linearly.
+    tolerance
+        Bound of ln RCI*'s interpolation error in trusted intervals [-]; P(go)'s
+        is then at most ``tolerance / (sigma sqrt(2 pi))``.
+    """
+
+    slope_deg: F64
+    log_rci_kpa: F64
+    trusted: NDArray[np.bool_]
+    tolerance: float
 
 
 def log_normal_parameters(mean: ArrayLike, sd: ArrayLike) -> tuple[F64, F64]:
