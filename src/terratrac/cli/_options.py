@@ -595,6 +595,17 @@ def check_output_dir(path: Path) -> None:
         raise InputError(f"output directory '{path.parent}' does not exist", source=str(path))
 
 
+def check_output_folder(path: Path) -> None:
+    """Raise :class:`InputError` (naming ``path``) unless it can be an output folder.
+
+    Its parent must exist and it must not be a file (``map``, ``sweep``: the job
+    creates the folder, or writes into the existing one).
+    """
+    check_output_dir(path)
+    if path.exists() and not path.is_dir():
+        raise InputError("exists and is not a directory", source=str(path))
+
+
 def check_figure_path(path: Path) -> None:
     """Raise :class:`InputError` (naming ``path``) unless it is a writable figure path."""
     if path.suffix.lower() not in FIGURE_SUFFIXES:

@@ -21,6 +21,7 @@ from terratrac.cli._options import (
     add_robot_options,
     add_scheduler_option,
     add_workers_option,
+    check_output_folder,
     robot_from_args,
 )
 from terratrac.errors import InputError
@@ -173,10 +174,7 @@ def run(args: argparse.Namespace) -> int:
     from terratrac.maps import MapRequest, mobility_map
 
     out: Path = args.out
-    if not out.parent.is_dir():
-        raise InputError(f"output directory '{out.parent}' does not exist", source=str(out))
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source=str(out))
+    check_output_folder(out)
     soil = _soil(args)
     request = MapRequest(
         dem=args.dem,

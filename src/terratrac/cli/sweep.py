@@ -6,7 +6,11 @@ import argparse
 from pathlib import Path
 
 from terratrac.cli._common import EXIT_OK, Parser, Subparsers, add_command, print_result
-from terratrac.cli._options import add_scheduler_option, add_workers_option
+from terratrac.cli._options import (
+    add_scheduler_option,
+    add_workers_option,
+    check_output_folder,
+)
 
 NAME = "sweep"
 SUMMARY = (
@@ -47,16 +51,12 @@ def register(subparsers: Subparsers[Parser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check the sweep and the scheduler, run the cases not yet in ``--out``, print the counts."""
-    from terratrac.errors import InputError
     from terratrac.scheduler import dask_client
     from terratrac.sweep import load_sweep, run_sweep
 
     spec = load_sweep(args.sweep)
     out: Path = args.out
-    if not out.parent.is_dir():
-        raise InputError(f"output directory '{out.parent}' does not exist", source=str(out))
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source=str(out))
+    check_output_folder(out)
     with dask_client(args.scheduler) as client:
         result = run_sweep(
             spec,
