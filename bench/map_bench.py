@@ -10,10 +10,12 @@
      margin, limit and speed made good, one thread), and
    - ``terratrac map --workers 1`` end to end (reading, writing the GeoTIFFs and
      previews), in a subprocess;
-   printed as cells/s and as ratios to the baseline, against the target of 2 M cells/s.
+   printed as cells/s and as ratios to the baseline, against the target of 2 M cells/s
+   (with a heading, one balance a cell; the worst heading drives each cell both ways).
 2. ``terratrac map`` of a 20,000 x 20,000 raster (4e8 cells, float32 DEM of 1.6 GB)
    on the machine's cores, under ``/usr/bin/time -v``: peak RSS against the target
-   of 2 GB (``python bench/map_bench.py big [SIZE]`` runs this one alone).
+   of 2 GB (``python bench/map_bench.py big [SIZE]`` runs this one alone,
+   ``throughput`` the first).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from terratrac.mobility.blocks import GridGeometry, MapSettings, map_block
+from terratrac.mobility.blocks import BlockResult, GridGeometry, MapSettings, map_block
 from terratrac.mobility.cells import MobilityModel
 from terratrac.robot import load_robot
 from terratrac.traversability import speed_made_good_mps, traverse
@@ -40,6 +42,7 @@ THROUGHPUT_TARGET = 2e6
 RSS_TARGET_MB = 2048.0
 BASELINE_CELLS = 300
 BIG_SIZE = 20_000
+CHUNK = 1024  # terratrac map's default block
 
 
 def elevation_m(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -104,14 +107,28 @@ def throughput(size: int = 2048) -> None:
     geometry = GridGeometry(False, CELL_M, CELL_M, 4_000_000.0)
     settings = MapSettings(model, table, None, geometry)
     z = elevation_m(np.arange(-1, size + 1), np.arange(-1, size + 1))
-    rci = np.full((size, size), RCI_KPA)
+    rci = np.full((CHUNK, CHUNK), RCI_KPA)
     map_block(z[:66, :66], (True,) * 4, 0, 0, rci[:64, :64], None, settings)  # compile, warm
-    start = time.process_time()
-    block = map_block(z, (True,) * 4, 0, 0, rci, None, settings)
-    kernel_s = time.process_time() - start
     cells = size * size
+    heading = MapSettings(model, table, 90.0, geometry)
+
+    def blocks(settings: MapSettings) -> tuple[float, list[BlockResult]]:
+        """CPU seconds of the map's 1024 x 1024 blocks (with their halos) over the DEM."""
+        start = time.process_time()
+        done = [
+            map_block(
+                z[r : r + CHUNK + 2, c : c + CHUNK + 2], (True,) * 4, r, c, rci, None, settings
+            )
+            for r in range(0, size, CHUNK)
+            for c in range(0, size, CHUNK)
+        ]
+        return time.process_time() - start, done
+
+    heading_s, _ = blocks(heading)
+    heading_rate = cells / heading_s
+    kernel_s, done = blocks(settings)
     kernel_rate = cells / kernel_s
-    steepest = block.layers["slope_steepest_deg"].ravel()
+    steepest = np.concatenate([b.layers["slope_steepest_deg"].ravel() for b in done])
     rng = np.random.default_rng(1)
     sample = rng.choice(cells, BASELINE_CELLS, replace=False)
     start = time.process_time()
@@ -121,7 +138,7 @@ def throughput(size: int = 2048) -> None:
         if up.go and down.go:
             min(speed_made_good_mps(robot, RCI_KPA, s), speed_made_good_mps(robot, RCI_KPA, -s))
     base_rate = BASELINE_CELLS / (time.process_time() - start)
-    go = block.layers["go"]
+    go = np.concatenate([b.layers["go"].ravel() for b in done])
     print(
         f"map throughput, one core, {size} x {size} cells of 10 m hills "
         f"(steepest {np.nanmax(steepest):.0f} deg, {100 * np.mean(go == 1):.0f} % GO), "
@@ -131,9 +148,14 @@ def throughput(size: int = 2048) -> None:
         f"  traverse's Python path     {base_rate:>12,.0f} cells/s   "
         f"(baseline, {BASELINE_CELLS} cells)"
     )
+    verdict = "PASS" if heading_rate >= THROUGHPUT_TARGET else "MISS"
+    print(
+        f"  map block, a heading       {heading_rate:>12,.0f} cells/s   "
+        f"x{heading_rate / base_rate:,.0f}   target >= {THROUGHPUT_TARGET:,.0f}: {verdict}"
+    )
     verdict = "PASS" if kernel_rate >= THROUGHPUT_TARGET else "MISS"
     print(
-        f"  map block, one thread      {kernel_rate:>12,.0f} cells/s   "
+        f"  map block, worst heading   {kernel_rate:>12,.0f} cells/s   "
         f"x{kernel_rate / base_rate:,.0f}"
         f"   target >= {THROUGHPUT_TARGET:,.0f}: {verdict}"
     )
@@ -180,6 +202,9 @@ def main() -> None:
     """Both benchmarks (``big [SIZE]``: the large raster alone)."""
     if sys.argv[1:2] == ["big"]:
         big(int(sys.argv[2]) if len(sys.argv) > 2 else BIG_SIZE)
+        return
+    if sys.argv[1:2] == ["throughput"]:
+        throughput()
         return
     throughput()
     big()

@@ -600,6 +600,43 @@ def run_probability(
             probability[i] = 0.5 * math.erfc((crit - mu) / (sigma * math.sqrt(2.0)))
 
 
+def run_statistics(
+    go: NDArray[np.uint8],
+    limit: NDArray[np.uint8],
+    speed: NDArray[np.float64],
+    p_go: NDArray[np.float64],
+    has_p_go: bool,
+    row_area_m2: NDArray[np.float64],
+    cols: int,
+    bin_mps: float,
+    sums: NDArray[np.float64],
+    histogram: NDArray[np.float64],
+) -> None:
+    """Area sums of a block's cells, in the cells' order (one pass, no temporaries).
+
+    ``sums`` receives ``(valid cells, valid area, GO area, area by limit (3),
+    speed x GO area, P(go) x valid area)``; ``histogram[k]`` the GO area whose
+    speed made good lies in ``[k, k + 1) bin_mps`` (speeds beyond the last bin
+    go into it). Cell ``i`` lies in row ``i // cols`` of area ``row_area_m2``.
+    """
+    last = histogram.size - 1
+    for i in range(go.size):
+        g = go[i]
+        if g == NODATA_CODE:
+            continue
+        a = row_area_m2[i // cols]
+        sums[0] += 1.0
+        sums[1] += a
+        sums[3 + limit[i]] += a
+        if has_p_go:
+            sums[7] += p_go[i] * a
+        if g == GO:
+            sums[2] += a
+            sums[6] += speed[i] * a
+            k = int(speed[i] / bin_mps)
+            histogram[min(max(k, 0), last)] += a
+
+
 HELPERS = (
     friction_coefficient_of,
     locked_wheel_of,
@@ -673,6 +710,20 @@ def _compile(name: str) -> Callable[..., None]:
     elif name == "speed":
         signature = nb.void(vec_ro, vec_ro, vec_ro, nb.Array(f8, 2, "C"))
         fn = run_speed_table
+    elif name == "statistics":
+        signature = nb.void(
+            nb.Array(nb.uint8, 1, "C", readonly=True),
+            nb.Array(nb.uint8, 1, "C", readonly=True),
+            vec_ro,
+            vec_ro,
+            b1,
+            vec_ro,
+            nb.int64,
+            f8,
+            vec,
+            vec,
+        )
+        fn = run_statistics
     elif name == "critical":
         signature = nb.void(vec_ro, f8, vec_ro, vec)
         fn = run_critical_table
@@ -692,6 +743,11 @@ def cells_kernel() -> Callable[..., None]:
 def speed_kernel() -> Callable[..., None]:
     """Return :func:`run_speed_table`, compiled on the first call."""
     return _compile("speed")
+
+
+def statistics_kernel() -> Callable[..., None]:
+    """Return :func:`run_statistics`, compiled on the first call."""
+    return _compile("statistics")
 
 
 def critical_kernel() -> Callable[..., None]:

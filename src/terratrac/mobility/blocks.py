@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from terratrac.errors import InputError
-from terratrac.mobility._cells import GO, LIMIT_NAMES
+from terratrac.mobility._cells import LIMIT_NAMES, TOP_SPEED, statistics_kernel
 from terratrac.mobility.cells import CriticalTable, MobilityModel, SpeedTable
 from terratrac.mobility.slope import metres_per_degree, slopes_deg
 from terratrac.results import Result
@@ -346,8 +346,10 @@ def map_block(
         _check_positive(sd, row0, col0, "RCI standard deviation", strict=False)
         p_go = model.probability_go(asked, rci, sd, both_ways=both_ways, table=settings.critical)
         layers["p_go"] = p_go
-    area = (dx_m * dy_m)[:, None] * np.ones((1, cols))
-    statistics = _statistics(answers.go, answers.limit, answers.speed_made_good_mps, p_go, area)
+    top_speed = float(model.parameters[TOP_SPEED])
+    statistics = _statistics(
+        answers.go, answers.limit, answers.speed_made_good_mps, p_go, dx_m * dy_m, top_speed
+    )
     stride = settings.preview_stride
     preview = {name: _on_stride(values, row0, col0, stride) for name, values in layers.items()}
     preview["elevation_m"] = _on_stride(z[1:-1, 1:-1], row0, col0, stride)
@@ -370,24 +372,33 @@ def _statistics(
     limit: NDArray[np.uint8],
     speed_mps: F64,
     p_go: F64 | None,
-    area_m2: F64,
+    row_area_m2: F64,
+    top_speed_mps: float,
 ) -> BlockStatistics:
-    valid = go != 255
-    is_go = go == GO
-    go_area = area_m2[is_go]
-    bins = np.floor(speed_mps[is_go] / SPEED_BIN_MPS).astype(np.int64)
-    histogram = np.bincount(bins, weights=go_area).astype(float) if bins.size else np.zeros(0)
-    limit_area = np.array(
-        [float(area_m2[valid & (limit == k)].sum()) for k in range(len(LIMIT_NAMES))]
+    """Area sums of a block (:func:`~terratrac.mobility._cells.run_statistics`)."""
+    sums = np.zeros(8)
+    histogram = np.zeros(int(top_speed_mps / SPEED_BIN_MPS) + 2)
+    cols = go.shape[1]
+    statistics_kernel()(
+        np.ascontiguousarray(go).ravel(),
+        np.ascontiguousarray(limit).ravel(),
+        np.ascontiguousarray(speed_mps).ravel(),
+        np.zeros(1) if p_go is None else np.ascontiguousarray(p_go).ravel(),
+        p_go is not None,
+        np.ascontiguousarray(row_area_m2, dtype=float),
+        int(cols),
+        SPEED_BIN_MPS,
+        sums,
+        histogram,
     )
     return BlockStatistics(
         cells=int(go.size),
-        valid_cells=int(np.count_nonzero(valid)),
-        area_m2=float(area_m2[valid].sum()),
-        go_area_m2=float(go_area.sum()),
-        limit_area_m2=limit_area,
-        speed_area_m2s=float((speed_mps[is_go] * go_area).sum()),
-        p_go_area_m2=float((p_go[valid] * area_m2[valid]).sum()) if p_go is not None else 0.0,
+        valid_cells=int(sums[0]),
+        area_m2=float(sums[1]),
+        go_area_m2=float(sums[2]),
+        limit_area_m2=sums[3:6].copy(),
+        speed_area_m2s=float(sums[6]),
+        p_go_area_m2=float(sums[7]),
         speed_histogram_m2=histogram,
     )
 
