@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from test_estimator import assert_same
 
@@ -108,6 +108,21 @@ def inject(log: dict[str, np.ndarray], faults: list[tuple[str, int, int]], seed:
 
 
 @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None)
+# two streams hypothesis found (issue 13's session): zero speeds after a run of NaN speeds
+# looked like a plausible rest, whose rolling sinkage became the zero-slip sinkage (2.7x
+# off on grass, and an unbounded interval marked valid)
+@example(faults=[("nan", 202, 80), ("nan", 349, 36), ("speed_zero", 279, 80)], seed=321, rci=2000.0)
+@example(
+    faults=[
+        ("time_gap", 167, 11),
+        ("speed_zero", 400, 63),
+        ("nan", 463, 61),
+        ("sinkage_nonpositive", 1288, 17),
+        ("dropout", 360, 57),
+    ],
+    seed=1528,
+    rci=2000.0,
+)
 @given(
     faults=st.lists(fault, min_size=1, max_size=12),
     seed=st.integers(0, 2**16),

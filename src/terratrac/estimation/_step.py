@@ -445,7 +445,9 @@ def fold_rest(
 
     A rest counts only if the speed entered it and leaves it as a robot can:
     changing by at most ``rest_max_accel_mps2`` times the time step (plus
-    ``gate_sigma`` of the speed noise) from the sample before. A speed reading
+    ``gate_sigma`` of the speed noise) from the sample before, which must have
+    been read (after a sample with a non-finite input the time before is set
+    to +inf: no jump is plausible). A speed reading
     that drops to zero while the robot drives, or rises from zero to cruise in
     one sample (a sensor that drops out), is a fault whose "rest" readings are
     the sinkage of a moving wheel: they are discarded. The readings of the last
@@ -906,6 +908,11 @@ def advance(
             speed = abs(v) if mode & SLIP_GIVEN else denom
             if fold_rest(state, par, at_rest(par, mode, v, s, sig_s, denom), t, speed, z):
                 code = STANDSTILL
+        else:
+            # a sample whose speeds or sinkage cannot be read breaks the speed history:
+            # the next speed's jump cannot be judged, so a rest it would enter or end is
+            # not trusted (a fault's zero speeds after a run of NaN would otherwise pass)
+            state[REST_T] = math.inf
         z = z - state[ZS_SUM]  # 0 until a rest is confirmed
     if code == OK:
         if not finite:
