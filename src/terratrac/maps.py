@@ -462,7 +462,7 @@ def mobility_map(request: MapRequest) -> MapSummary:
             probability=probability,
             critical=model.critical_table() if probability else None,
         )
-        tasks, origins = _tasks(dem.data, soil_array, sd_array, request, settings)
+        tasks = _tasks(dem.data, soil_array, sd_array, request, settings)
         statistics: dict[int, BlockStatistics] = {}
         preview_rows = -(-grid.height // stride)
         preview_cols = -(-grid.width // stride)
@@ -531,7 +531,6 @@ def mobility_map(request: MapRequest) -> MapSummary:
             )
             text = json.dumps(summary.summary(), indent=2, allow_nan=False) + "\n"
             outputs.add_file("summary.json").write_text(text, encoding="utf-8")
-    del origins
     return summary
 
 
@@ -563,7 +562,7 @@ def _tasks(
     sd: dask.array.Array | None,
     request: MapRequest,
     settings: MapSettings,
-) -> tuple[list[Delayed], list[tuple[int, int]]]:
+) -> list[Delayed]:
     """One delayed :func:`_block_task` per block, with the DEM's window and a one-cell halo."""
     from dask.delayed import delayed
 
@@ -571,7 +570,6 @@ def _tasks(
     chunk = request.chunk
     task = delayed(_block_task, pure=True)
     tasks: list[Delayed] = []
-    origins: list[tuple[int, int]] = []
     classes = request.soil.classes if request.soil.kind == "classes" else None
     constant = request.soil.rci_kpa
     constant_sd: float | None = request.soil.rci_sd_kpa if settings.probability else None
@@ -584,8 +582,7 @@ def _tasks(
             soil_block: object = constant if soil is None else soil[r0:r1, c0:c1]
             sd_block: object = constant_sd if sd is None else sd[r0:r1, c0:c1]
             tasks.append(task(window, halo, r0, c0, soil_block, sd_block, classes, settings))
-            origins.append((r0, c0))
-    return tasks, origins
+    return tasks
 
 
 PREVIEWS: Mapping[str, tuple[str, str, str, str]] = {
