@@ -330,3 +330,16 @@ def test_python_m_terratrac_closed_stdout_exits_without_traceback(tmp_path):
     assert proc.wait(timeout=120) == 141
     assert "Traceback" not in err
     assert err == ""
+
+
+def test_ctrl_c_while_the_parser_is_built_is_one_line_and_130(capsys, monkeypatch):
+    # building a command's parser imports the library (a second or more on a loaded
+    # machine): a Ctrl-C there must end like one during the command, not with a traceback
+    import terratrac.cli
+
+    def interrupted(command=None):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(terratrac.cli, "build_parser", interrupted)
+    assert terratrac.cli.main(["traverse", "--terrain", "sandy", "--slope-deg", "5"]) == 130
+    assert capsys.readouterr().err == "terratrac: interrupted\n"

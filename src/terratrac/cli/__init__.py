@@ -38,6 +38,7 @@ from terratrac.cli import (
 )
 from terratrac.cli._common import (
     EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
     EXIT_INVALID,
     EXIT_OK,
     HelpFormatter,
@@ -136,8 +137,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit code: 0 ok, 1 invalid result, 2 bad input.
     """
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(_command_name(argv) or "")
-    args = parser.parse_args(argv)
+    try:  # building the command's parser imports the library: Ctrl-C may land there
+        parser = build_parser(_command_name(argv) or "")
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("terratrac: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
