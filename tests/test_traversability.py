@@ -27,6 +27,7 @@ from terratrac.traversability import (
     critical_rci_kpa,
     probability_go,
     rated_payload_kg,
+    speed_made_good_mps,
     steepest_climb,
     traverse,
 )
@@ -538,3 +539,17 @@ def test_small_validation_run_agrees():
         assert miss.predicted_go
         assert not miss.simulated_go
         assert -8.5 < miss.distance_deg < 0.0
+
+
+@pytest.mark.parametrize(("rci", "slope"), [(200.0, 15.0), (600.0, 5.0), (200.0, -5.0)])
+def test_speed_made_good_is_where_traverse_stops_saying_go(rci, slope):
+    # the bisection's answer, checked against traverse at speeds just below and above it
+    v = speed_made_good_mps(ROBOT, rci, slope)
+    assert 0.0 < v < ROBOT.max_wheel_speed_radps * ROBOT.radius_m
+    assert traverse(ROBOT, rci, slope, speed_mps=v - 1e-6).go
+    assert not traverse(ROBOT, rci, slope, speed_mps=v + 1e-6).go
+
+
+def test_speed_made_good_is_zero_where_even_a_crawl_is_no_go():
+    assert speed_made_good_mps(ROBOT, "sandy", 30.0) == 0.0
+    assert not traverse(ROBOT, "sandy", 30.0, speed_mps=0.0).go
