@@ -728,6 +728,11 @@ def run_traverse_case(
 ) -> Row:
     """Compute the outputs of one traverse case (:data:`TRAVERSE_OUTPUTS`).
 
+    Without the best payloads, the case is
+    :meth:`~terratrac.mobility.cells.MobilityModel.traverse_case` (``traverse``
+    compiled: the margin to round-off, the steepest slope to ~1e-9 deg, the
+    accelerations to ~1e-12 of themselves); with them, :func:`~terratrac.traversability.traverse`.
+
     Parameters
     ----------
     robot
@@ -744,6 +749,17 @@ def run_traverse_case(
     dict
         Output column -> value.
     """
+    if not best_payloads:  # the compiled case: traverse's answer to round-off, ~30x faster
+        from terratrac.mobility.cells import MobilityModel
+
+        model = MobilityModel(
+            robot,
+            float(case["payload_kg"]),
+            float(case["speed_mps"]),
+            cast("Literal['physical', 'paper']", form),
+        )
+        fast: Row = dict(model.traverse_case(float(case["rci_kpa"]), float(case["slope_deg"])))
+        return {k: fast[k] for k in TRAVERSE_OUTPUTS}
     from terratrac.traversability import traverse
 
     result = traverse(

@@ -214,3 +214,33 @@ def test_the_critical_table_gives_probability_go_within_its_bound():
     # ln RCI* within the tolerance moves P by at most phi_max / sigma times it
     bound = table.tolerance / (float(sigma) * math.sqrt(2.0 * math.pi))
     assert np.max(np.abs(got - exact)) <= bound
+
+
+@pytest.mark.parametrize("form", ["physical", "paper"])
+def test_traverse_case_equals_traverse_without_payload_searches(form):
+    # traverse brackets the climb on the same 0.5-deg walk and stops its brentq at xtol
+    # 1e-9 (deg, N); the compiled case bisects to round-off: the slope agrees to that
+    # xtol, the fixed points' accelerations to ~1e-12 of themselves, the rest to round-off
+    rng = np.random.default_rng(11)
+    for _ in range(25):
+        robot = ROBOT.with_overrides(mass_kg=float(rng.uniform(800.0, 1200.0)))
+        rci = float(np.exp(rng.uniform(math.log(20.0), math.log(3000.0))))
+        slope = float(rng.uniform(-30.0, 30.0))
+        payload = float(rng.uniform(0.0, 300.0))
+        speed = float(rng.choice([0.0, 1.0, 4.0]))
+        got = MobilityModel(robot, payload, speed, form).traverse_case(rci, slope)
+        ref = traverse(robot, rci, slope, payload, speed_mps=speed, form=form, payloads=False)
+        want = {
+            **ref.summary(),
+            "required_traction_n": ref.required_traction_n,
+            "available_traction_n": ref.available_traction_n,
+        }
+        assert got.keys() == want.keys()
+        for key, value in want.items():
+            if isinstance(value, float) and math.isfinite(value):
+                tol = 2e-9 if key == "max_slope_deg" else 1e-12 * max(1.0, abs(value))
+                assert abs(got[key] - value) <= tol, (key, rci, slope, payload, speed)
+            elif isinstance(value, float):
+                assert got[key] == value or (math.isnan(got[key]) and math.isnan(value)), key
+            else:
+                assert got[key] == value, (key, rci, slope, payload, speed)

@@ -600,6 +600,152 @@ def run_probability(
             probability[i] = 0.5 * math.erfc((crit - mu) / (sigma * math.sqrt(2.0)))
 
 
+SLOPE_GRID_DEG = 0.5
+"""Grid step of the climb's first sign change (``traversability.SLOPE_GRID_DEG``)."""
+
+MAX_SLOPE = 60.0
+"""Steepest slope searched [deg] (``terrain.MAX_SLOPE_DEG``)."""
+
+ROOT_STEPS = 200
+"""Bisection steps of :func:`bisect_of` (to a bracket of round-off width)."""
+
+CLIMB = 0
+ACCEL = 1
+DECEL = 2
+"""What :func:`objective_of` evaluates: the climb's excess over the slope [deg], or the
+fixed point of the flat-ground acceleration or braking over the force [N]."""
+
+
+def objective_of(
+    kind: int, x: float, rci_kpa: float, speed_mps: float, p: NDArray[np.float64]
+) -> float:
+    """``traverse``'s root functions: ``climb_excess_n`` (x a slope [deg]) or a fixed point.
+
+    ``ACCEL``: ``F_drive(F_x = x) - x`` on flat ground; ``DECEL``: ``F_brake(F_x = -x) - x``
+    (``traversability._max_accel_mps2``, ``_max_decel_mps2``).
+    """
+    if kind == CLIMB:
+        rad = math.radians(x)
+        need = required_of(rad, speed_mps, p)
+        return drive_of(rci_kpa, rad, need, speed_mps, p)[0] - need
+    if kind == ACCEL:
+        return drive_of(rci_kpa, 0.0, x, speed_mps, p)[0] - x
+    return brake_of(rci_kpa, 0.0, -x, speed_mps, p)[0] - x
+
+
+def bisect_of(
+    kind: int, lo: float, hi: float, rci_kpa: float, speed_mps: float, p: NDArray[np.float64]
+) -> float:
+    """Root of :func:`objective_of` in ``[lo, hi]`` (a sign change), by bisection to round-off.
+
+    ``traverse`` uses scipy's brentq with ``xtol`` 1e-9 (deg or N); bisecting until the
+    bracket stops shrinking puts this root within round-off of the true one, so the two
+    agree to brentq's tolerance.
+    """
+    f_lo = objective_of(kind, lo, rci_kpa, speed_mps, p)
+    for _ in range(ROOT_STEPS):
+        mid = 0.5 * (lo + hi)
+        if mid <= min(lo, hi) or mid >= max(lo, hi):
+            break
+        f_mid = objective_of(kind, mid, rci_kpa, speed_mps, p)
+        if f_mid == 0.0:
+            return mid
+        if (f_mid < 0.0) == (f_lo < 0.0):
+            lo, f_lo = mid, f_mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def climb_root_of(rci_kpa: float, speed_mps: float, p: NDArray[np.float64]) -> tuple[float, bool]:
+    """Slope [deg] of the climb excess's first sign change from flat ground, and immobility.
+
+    ``traversability._climb_root_deg``: the same :data:`SLOPE_GRID_DEG` walk (up, or
+    down for an immobile robot), then :func:`bisect_of` in the bracket.
+    """
+    immobile = objective_of(CLIMB, 0.0, rci_kpa, speed_mps, p) < 0.0
+    step = -SLOPE_GRID_DEG if immobile else SLOPE_GRID_DEG
+    lo = 0.0
+    for i in range(1, round(MAX_SLOPE / SLOPE_GRID_DEG) + 1):
+        hi = i * step
+        if (objective_of(CLIMB, hi, rci_kpa, speed_mps, p) >= 0.0) == immobile:
+            return bisect_of(CLIMB, lo, hi, rci_kpa, speed_mps, p), immobile
+        lo = hi
+    return math.copysign(MAX_SLOPE, step), immobile
+
+
+def fixed_point_of(
+    kind: int, rci_kpa: float, speed_mps: float, scale_n: float, p: NDArray[np.float64]
+) -> float:
+    """Root of a fixed point, bracketed by doubling (``traversability._fixed_point_force_n``)."""
+    g0 = objective_of(kind, 0.0, rci_kpa, speed_mps, p)
+    if g0 == 0.0:
+        return 0.0
+    step = scale_n if g0 > 0.0 else -scale_n
+    for _ in range(60):
+        if (objective_of(kind, step, rci_kpa, speed_mps, p) < 0.0) == (g0 > 0.0):
+            if step > 0.0:
+                return bisect_of(kind, 0.0, step, rci_kpa, speed_mps, p)
+            return bisect_of(kind, step, 0.0, rci_kpa, speed_mps, p)
+        step *= 2.0
+    return math.nan
+
+
+def run_case(
+    rci_kpa: float,
+    slope_deg: float,
+    speed_mps: float,
+    p: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:
+    """``traverse`` without the payload searches, into ``out`` (:data:`CASE_FIELDS`)."""
+    rad = math.radians(slope_deg)
+    need, excess, bound = balance_of(rci_kpa, rad, speed_mps, p)
+    # the driving capacity on a climb, the braking one on a downhill (traverse's)
+    available = excess + need if need >= 0.0 else brake_of(rci_kpa, rad, need, speed_mps, p)[0]
+    root, immobile = climb_root_of(rci_kpa, speed_mps, p)
+    climb_bound = False
+    if not immobile:
+        r = math.radians(root)
+        climb_bound = drive_of(rci_kpa, r, required_of(r, speed_mps, p), speed_mps, p)[1]
+    mass = p[MASS]
+    weight = mass * p[GRAVITY]
+    drag = p[K_DRAG] * speed_mps * abs(speed_mps)
+    accel = (fixed_point_of(ACCEL, rci_kpa, speed_mps, weight, p) - drag) / mass
+    decel = math.nan
+    paper_empty = False
+    if p[PAPER] > 0.5:
+        w_static = weight / (2.0 * p[N_AXLE])
+        bn = p[K_BN] * rci_kpa * 1000.0 / w_static
+        mu_p, _ = traction_peak_of(bn, p[C1], p[C2], p[C3], p[C5], p[C6])
+        paper_empty = not mu_p > 0.0
+    if not paper_empty:
+        decel = (fixed_point_of(DECEL, rci_kpa, speed_mps, weight, p) + drag) / mass
+    out[0] = need
+    out[1] = available
+    out[2] = excess
+    out[3] = 1.0 if bound else 0.0
+    out[4] = 1.0 if immobile else 0.0
+    out[5] = root
+    out[6] = 1.0 if climb_bound else 0.0
+    out[7] = accel
+    out[8] = decel
+
+
+CASE_FIELDS: tuple[str, ...] = (
+    "required_traction_n",
+    "available_traction_n",
+    "excess_n",
+    "drive_bound",
+    "immobile",
+    "climb_root_deg",
+    "climb_drive_bound",
+    "max_accel_mps2",
+    "max_decel_mps2",
+)
+"""Entries of :func:`run_case`'s output."""
+
+
 def run_statistics(
     go: NDArray[np.uint8],
     limit: NDArray[np.uint8],
@@ -666,6 +812,10 @@ HELPERS = (
     margin_of,
     log_critical_of,
     table_log_critical_of,
+    objective_of,
+    bisect_of,
+    climb_root_of,
+    fixed_point_of,
 )
 """The plain functions the kernels call, registered with numba once."""
 
@@ -710,6 +860,9 @@ def _compile(name: str) -> Callable[..., None]:
     elif name == "speed":
         signature = nb.void(vec_ro, vec_ro, vec_ro, nb.Array(f8, 2, "C"))
         fn = run_speed_table
+    elif name == "case":
+        signature = nb.void(f8, f8, f8, vec_ro, vec)
+        fn = run_case
     elif name == "statistics":
         signature = nb.void(
             nb.Array(nb.uint8, 1, "C", readonly=True),
@@ -743,6 +896,11 @@ def cells_kernel() -> Callable[..., None]:
 def speed_kernel() -> Callable[..., None]:
     """Return :func:`run_speed_table`, compiled on the first call."""
     return _compile("speed")
+
+
+def case_kernel() -> Callable[..., None]:
+    """Return :func:`run_case`, compiled on the first call."""
+    return _compile("case")
 
 
 def statistics_kernel() -> Callable[..., None]:

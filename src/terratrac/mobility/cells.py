@@ -325,6 +325,61 @@ class MobilityModel:
             margin.reshape(shape), go.reshape(shape), limit.reshape(shape), speed.reshape(shape)
         )
 
+    def traverse_case(
+        self, rci_kpa: float, slope_deg: float
+    ) -> dict[str, float | bool | str | None]:
+        """:func:`~terratrac.traversability.traverse` without its payload searches, compiled.
+
+        The fields of :meth:`~terratrac.traversability.TraverseResult.summary` with
+        ``payloads=False`` (the ``best_payload_*`` fields None) and the two forces,
+        for one case (``terratrac sweep``'s fast path): the climb's 0.5-deg walk and
+        the flat-ground fixed points of ``traverse``, with bisection to round-off for
+        its brentq (``xtol`` 1e-9 deg and N), so the steepest slope agrees to about
+        1e-9 deg and the margin to round-off (``tests/mobility`` checks them).
+
+        Parameters
+        ----------
+        rci_kpa
+            RCI [kPa], > 0.
+        slope_deg
+            Slope [deg], positive uphill.
+
+        Returns
+        -------
+        dict
+            Output name -> value.
+        """
+        from terratrac.traversability import rated_payload_kg
+
+        out = np.empty(len(_cells.CASE_FIELDS))
+        _cells.case_kernel()(
+            float(rci_kpa), float(slope_deg), float(self.speed_mps), self.parameters, out
+        )
+        need, available, excess = float(out[0]), float(out[1]), float(out[2])
+        immobile = bool(out[4])
+        margin = _cells.margin_of(need, excess)
+        limit = "immobile" if immobile else ("motor" if out[6] else "traction")
+        capacity = "immobile" if immobile else ("motor" if out[3] else "traction")
+        return {
+            "go": bool(excess >= 0.0 and not (immobile and slope_deg >= 0.0)),
+            "margin": margin,
+            "max_slope_deg": None if immobile else float(out[5]),
+            "limit": limit,
+            "capacity_limit": capacity,
+            "max_accel_mps2": float(out[7]),
+            "max_decel_mps2": float(out[8]),
+            "best_payload_kg": None,
+            "best_payload_limit": None,
+            "best_payload_slope_deg": None,
+            "best_payload_drawbar_kg": None,
+            "best_payload_drawbar_limit": None,
+            "best_payload_drawbar_slope_deg": None,
+            "rated_payload_kg": rated_payload_kg(self.robot),
+            "traction_form": self.form,
+            "required_traction_n": need,
+            "available_traction_n": available,
+        }
+
     def speed_made_good(self, slope_deg: ArrayLike, rci_kpa: ArrayLike) -> F64:
         """Exact speed made good of each cell [m/s] (one bisection a cell; the table's reference).
 
