@@ -2,7 +2,8 @@
 
 A sweep runs one *case* per combination of its factors: a steady climb judged
 by :func:`terratrac.traversability.traverse` (kind ``traverse``: fast, about
-5 ms a case; paper eq. 2-5, 10-13, 17) or a simulated climb with the online
+0.3 ms a case compiled, :meth:`~terratrac.mobility.cells.MobilityModel.traverse_case`;
+paper eq. 2-5, 10-13, 17) or a simulated climb with the online
 estimator and the traction controller (kind ``simulation``: seconds a case;
 eq. 10-16 in the simulator of :mod:`terratrac.simulation`). The results go to
 one Parquet table with a row per case, its inputs and its outputs as columns.
