@@ -90,7 +90,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     import dask.array
     from dask.delayed import Delayed
 
-    from terratrac.io.raster import LayerSpec, RasterGrid
+    from terratrac.io.raster import LayerSpec, RasterGrid, RasterOutputs
 
 DEFAULT_CHUNK = 1024
 """Block size [cells] (four 256-cell tiles of the output GeoTIFFs a side)."""
@@ -598,7 +598,7 @@ PREVIEWS: Mapping[str, tuple[str, str, str, str]] = {
 
 
 def _write_previews(
-    outputs: object,
+    outputs: RasterOutputs,
     previews: dict[str, NDArray[np.generic]],
     grid: RasterGrid,
     stride: int,
@@ -636,7 +636,7 @@ def _write_previews(
             layer = np.clip(layer, vmin, vmax)
         elif name == "p_go":
             vmin, vmax = 0.0, 1.0
-        path = outputs.add_file(f"{name}.png")  # type: ignore[attr-defined]
+        path = outputs.add_file(f"{name}.png")
         plot_map_layer(
             elevation,
             layer,

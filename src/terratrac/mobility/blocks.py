@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from terratrac.errors import InputError
 from terratrac.mobility._cells import LIMIT_NAMES, TOP_SPEED, statistics_kernel
 from terratrac.mobility.cells import CriticalTable, MobilityModel, SpeedTable
-from terratrac.mobility.slope import metres_per_degree, slopes_deg
+from terratrac.mobility.slope import extend_edges, metres_per_degree, slopes_deg
 from terratrac.results import Result
 
 SPEED_BIN_MPS = 0.001
@@ -247,30 +247,6 @@ class BlockResult:
     preview: dict[str, NDArray[np.generic]]
 
 
-def _pad_missing_sides(z: F64, halo: tuple[bool, bool, bool, bool]) -> F64:
-    """Give a block the one-cell halo it lacks at the raster's edges, ``2 z_edge - z_inner``.
-
-    ``halo`` says which of (top, bottom, left, right) already have one. The
-    extension is :func:`~terratrac.mobility.slope.extend_edges` side by side,
-    so one-sided differences result at the raster's edge.
-    """
-    top, bottom, left, right = halo
-    rows = []
-    if not top:
-        rows.append(2.0 * z[:1] - z[1:2] if z.shape[0] > 1 else z[:1])
-    rows.append(z)
-    if not bottom:
-        rows.append(2.0 * z[-1:] - z[-2:-1] if z.shape[0] > 1 else z[-1:])
-    z = np.concatenate(rows, axis=0)
-    cols = []
-    if not left:
-        cols.append(2.0 * z[:, :1] - z[:, 1:2] if z.shape[1] > 1 else z[:, :1])
-    cols.append(z)
-    if not right:
-        cols.append(2.0 * z[:, -1:] - z[:, -2:-1] if z.shape[1] > 1 else z[:, -1:])
-    return np.concatenate(cols, axis=1)
-
-
 def _on_stride(
     values: NDArray[np.generic], row0: int, col0: int, stride: int
 ) -> NDArray[np.generic]:
@@ -317,7 +293,8 @@ def map_block(
     InputError
         A non-positive RCI, or a negative standard deviation (the first cell).
     """
-    z = _pad_missing_sides(np.asarray(elevation, dtype=float), halo)
+    missing = (not halo[0], not halo[1], not halo[2], not halo[3])
+    z = extend_edges(np.asarray(elevation, dtype=float), missing)
     z = z * settings.geometry.elevation_unit_m
     rows, cols = z.shape[0] - 2, z.shape[1] - 2
     rci = np.asarray(rci_kpa, dtype=float)

@@ -105,26 +105,38 @@ class Slopes(Result):
     steepest_deg: NDArray[np.float64]
 
 
-def extend_edges(elevation_m: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Pad a whole raster by one cell with the linear extrapolation ``2 z_edge - z_inner``.
+def extend_edges(
+    elevation_m: NDArray[np.float64],
+    sides: tuple[bool, bool, bool, bool] = (True, True, True, True),
+) -> NDArray[np.float64]:
+    """Pad a raster by one cell with the linear extrapolation ``2 z_edge - z_inner``.
 
     Central differences at the padded edge are then the one-sided differences.
-    A raster of one row or column is padded by repetition (a zero difference).
+    Along an axis of one cell the padding repeats it (a zero difference).
 
     Parameters
     ----------
     elevation_m
         Elevations [m], 2-D.
+    sides
+        Which of (top, bottom, left, right) to pad (a map block pads only the
+        sides on the raster's edge; the others carry the neighbours' halo).
 
     Returns
     -------
     numpy.ndarray
-        Shape ``(rows + 2, cols + 2)``.
+        One more row or column for each padded side.
     """
     z = np.asarray(elevation_m, dtype=float)
-    if min(z.shape) < 2:
-        return np.pad(z, 1, mode="edge")
-    return np.pad(z, 1, mode="reflect", reflect_type="odd")
+    top, bottom, left, right = sides
+    for axis, before, after in ((0, top, bottom), (1, left, right)):
+        width = [(0, 0), (0, 0)]
+        width[axis] = (int(before), int(after))
+        if z.shape[axis] < 2:
+            z = np.pad(z, width, mode="edge")
+        else:
+            z = np.pad(z, width, mode="reflect", reflect_type="odd")
+    return z
 
 
 def slopes_deg(
