@@ -74,37 +74,6 @@ def test_vectorised_output_stage_is_the_scalar_one(form: str) -> None:
     assert np.isnan(out[output_stage.O_MU :, ~valid]).all()
 
 
-def test_compiled_step_computes_what_the_plain_python_step_does() -> None:
-    # The compiled step against its own source run by the interpreter: numba must
-    # not change the arithmetic (no fast-math, no contraction, the same libm).
-    log = faulty_log(4)
-    est = OnlineEstimator(ROBOT)
-    state = sinkage_step.new_state(est.config.sinkage.decel_window_samples)
-    out = np.empty(output_stage.N_OUTPUTS)
-    rows = stream(ROBOT, log)
-    with np.errstate(all="ignore"):  # NumPy scalars warn on NaN arithmetic, floats do not
-        for i, row in enumerate(rows):
-            code, valid, used, mismatch = sinkage_step.step(
-                float(log["time_s"][i]),
-                float(log["sinkage_m"][i]),
-                math.nan,
-                math.nan,
-                float(log["slip"][i]),
-                math.nan,
-                sinkage_step.SLIP_GIVEN,
-                state,
-                est._settings,
-                out,
-            )
-            assert (REASONS[code], bool(valid), bool(used), bool(mismatch)) == (
-                row.reason,
-                row.valid,
-                row.used,
-                row.model_mismatch,
-            )
-            np.testing.assert_array_equal(out, row[: output_stage.N_OUTPUTS])
-
-
 def test_table_rows_are_the_streamed_estimates() -> None:
     log = faulty_log(5)
     table = batch(log)

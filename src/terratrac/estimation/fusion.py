@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from terratrac.estimation import fusion_step as _ds
 from terratrac.estimation import output_stage as stage
+from terratrac.estimation import route_step
 from terratrac.estimation.layout import Mounting, Route
 from terratrac.estimation.records import pack
 from terratrac.estimation.results import FLOAT_COLUMNS, REASON_OBJECTS, REASONS, EstimateTable
@@ -224,10 +225,10 @@ class DriveEstimator:
             if route == "sinkage":
                 is_rear = position is not None and WHEEL_AXLE[position] == REAR
                 sink_par.append((rear if is_rear else front).output_stage[0])
-                route_of.append(_ds.SINKAGE)
+                route_of.append(route_step.SINKAGE)
                 slot_of.append(len(sink_par) - 1)
             else:
-                route_of.append(_ds.TORQUE)
+                route_of.append(route_step.TORQUE)
                 slot_of.append(n_torque)
                 n_torque += 1
         self._comp_wheel = np.array(wheel_of, dtype=np.int64)

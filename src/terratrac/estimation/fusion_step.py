@@ -42,8 +42,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
-from terratrac.estimation import output_stage, sinkage_step
-from terratrac.estimation import torque_step as ts
+from terratrac.estimation import output_stage, route_step
 from terratrac.estimation.output_stage import (
     INPUT_NONFINITE,
     LOAD_GIVEN,
@@ -54,14 +53,10 @@ from terratrac.estimation.output_stage import (
     TIME_NOT_INCREASING,
     WARMING_UP,
 )
+from terratrac.estimation.route_step import SINKAGE, held
 from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
 from terratrac.models.load_transfer import wheel_loads_scalar
-
-SINKAGE = 0
-"""Route code of a component: the sinkage route."""
-TORQUE = 1
-"""Route code of a component: the torque route."""
 
 # -- the drive settings ----------------------------------------------------------------
 (
@@ -310,26 +305,19 @@ def advance_drive(
         if not one:
             mode |= LOAD_GIVEN
         slot = comp_slot[c]
-        if comp_route[c] == SINKAGE:
+        route = comp_route[c]
+        if route == SINKAGE:
             state = sink_states[slot]
-            code, ok, used, mm, sl, xi, _ = sinkage_step.advance(
-                t, z[k], v, om[k], s[k], load, mode, state, sink_par[slot]
-            )
-            x[c] = state[sinkage_step.HOLD_LN_RCI]
-            s_lo[c] = state[sinkage_step.OUT_SIGMA]
-            s_hi[c] = state[sinkage_step.OUT_SIGMA]
-            stat[c] = state[sinkage_step.HOLD_SIGMA]
-            band = state[sinkage_step.GAP]
+            signal = z[k]
+            par = sink_par[slot]
         else:
             state = torque_states[slot]
-            code, ok, used, mm, sl, xi, _ = ts.advance_torque(
-                t, torque[k], v, om[k], s[k], load, mode, state, torque_par
-            )
-            x[c] = state[ts.HOLD_LN_RCI]
-            s_lo[c] = state[ts.OUT_SIGMA_T]
-            s_hi[c] = state[ts.OUT_SIGMA_HI]
-            stat[c] = state[ts.HOLD_SIGMA]
-            band = math.nan
+            signal = torque[k]
+            par = torque_par
+        code, ok, used, mm, sl, xi, _ = route_step.advance(
+            route, t, signal, v, om[k], s[k], load, mode, state, par
+        )
+        x[c], s_lo[c], s_hi[c], stat[c], band = held(route, state)
         if c == 0:
             rec[R_SLIP] = sl
             rec[R_BAND] = band
@@ -402,7 +390,7 @@ def _step_drive_signature(nb: ModuleType) -> object:
 
 
 def _helpers() -> tuple[Callable[..., object], ...]:
-    return (*sinkage_step.HELPERS, *ts.HELPERS, *HELPERS)
+    return (*route_step.HELPERS, *HELPERS)
 
 
 @kernel(_run_drive_signature, _helpers)

@@ -229,7 +229,7 @@ def emit_many(
     """Write the estimates of a chunk over whole arrays: :func:`emit`, vectorised.
 
     The output stage is not a recursion: each sample's estimate depends only on
-    what a route's batch loop (:func:`terratrac.estimation.sinkage_step.run`) left
+    what a route's batch loop (:func:`terratrac.estimation.route_step.run`) left
     for it in ``out`` (shape ``(22, n)``), so it is
     computed block by block with NumPy's ufuncs and the traction model's
     vectorised face ``peak`` (eq. 5), one call for the estimate and both interval
@@ -295,11 +295,12 @@ def emit_many(
 def step_signature(nb: ModuleType) -> object:
     """Return the one numba signature of every route's streaming step.
 
-    ``(t, signal, v, om, s, w, mode, state, par, out) -> (code, valid, used, mismatch)``.
+    ``(route, t, signal, v, om, s, w, mode, state, par, out) -> (code, valid, used,
+    mismatch)``.
     """
     f8, i8, b1 = nb.float64, nb.int64, nb.boolean
     vec = nb.Array(f8, 1, "C")
-    return nb.Tuple((i8, b1, b1, b1))(f8, f8, f8, f8, f8, f8, i8, vec, vec, vec)
+    return nb.Tuple((i8, b1, b1, b1))(i8, f8, f8, f8, f8, f8, f8, i8, vec, vec, vec)
 
 
 def run_signature(nb: ModuleType) -> object:
@@ -311,6 +312,7 @@ def run_signature(nb: ModuleType) -> object:
     vec = nb.Array(f8, 1, "C")
     vec_ro = nb.Array(f8, 1, "C", readonly=True)
     return nb.void(
+        i8,
         *(vec_ro,) * 6,
         i8,
         vec,
@@ -324,11 +326,13 @@ def run_signature(nb: ModuleType) -> object:
 
 
 StepFunction = Callable[
-    [float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray],
+    [int, float, float, float, float, float, float, int, FloatArray, FloatArray, FloatArray],
     tuple[int, bool, bool, bool],
 ]
+"""The streaming step of a route, compiled (:func:`step_signature`)."""
 RunFunction = Callable[
     [
+        int,
         FloatArray,
         FloatArray,
         FloatArray,
@@ -346,7 +350,7 @@ RunFunction = Callable[
     ],
     None,
 ]
-"""The streaming step of a route, compiled (:func:`step_signature`)."""
+"""The batch loop of a route, compiled (:func:`run_signature`)."""
 
 
 HELPERS: tuple[Callable[..., object], ...] = (

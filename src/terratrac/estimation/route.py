@@ -4,9 +4,10 @@ A route (the sinkage route, :class:`~terratrac.estimation.sinkage.OnlineEstimato
 the torque route, :class:`~terratrac.estimation.torque.TorqueEstimator`) is a
 compiled recursion over one flat state record and settings record, and the
 output stage every route shares (:mod:`terratrac.estimation.output_stage`).
-:class:`RouteEstimator` holds them and runs them: :meth:`RouteEstimator._update`
-calls the route's streaming step once per sample, :meth:`RouteEstimator._update_many`
-its compiled batch loop over a chunk and then the output stage over whole
+:class:`RouteEstimator` holds them and runs them through the kernels both routes
+share (:mod:`terratrac.estimation.route_step`): :meth:`RouteEstimator._update`
+calls the streaming step once per sample, :meth:`RouteEstimator._update_many`
+the compiled batch loop over a chunk and then the output stage over whole
 arrays (a chunk longer than :data:`PIPELINE_BLOCK` samples block by block, the
 output of one block in a second thread while the recursion runs on). The two
 take the same steps (flags, reasons and slip bit for bit, the estimates to a few
@@ -27,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from terratrac.estimation import output_stage as o
+from terratrac.estimation import route_step
 from terratrac.estimation.results import (
     REASONS,
     Estimate,
@@ -39,7 +41,7 @@ from terratrac.models.arrays import FloatArray, as_float
 from terratrac.models.protocols import BrixiusTraction
 from terratrac.robot import Robot
 
-__all__ = ["PIPELINE_BLOCK", "RouteEstimator", "RouteKernels"]
+__all__ = ["PIPELINE_BLOCK", "RouteEstimator", "RouteKind"]
 
 PIPELINE_BLOCK = 65536
 """Samples per block of a chunk longer than this, whose output is computed in a
@@ -92,21 +94,21 @@ def _mode(slip: object, load: object, wheel_speed: object) -> int:
 
 
 @dataclass(frozen=True, slots=True)
-class RouteKernels:
-    """What makes a route: its compiled step and batch loop, its reset and its own reading.
+class RouteKind:
+    """What makes a route: its code in the shared kernels, its reset and its own reading.
 
     Attributes
     ----------
-    step, run
-        Return the route's streaming step and batch loop, compiled on first use.
+    code
+        :data:`~terratrac.estimation.route_step.SINKAGE` or
+        :data:`~terratrac.estimation.route_step.TORQUE`.
     reset
         Empties the route's filters in a state record (the input history is kept).
     signal
         The name of the route's own reading in error messages (``sinkage_m``, ...).
     """
 
-    step: Callable[[], o.StepFunction]
-    run: Callable[[], o.RunFunction]
+    code: int
     reset: Callable[[FloatArray], None]
     signal: str
 
@@ -115,7 +117,7 @@ class RouteEstimator:
     """One route of one wheel: its recursion's state and settings, streaming and in chunks.
 
     Subclasses name the route's own reading (``sinkage_m``, ``torque_nm``) in
-    their public ``update`` and ``update_many`` and give the route's kernels.
+    their public ``update`` and ``update_many`` and say which route they are (:class:`RouteKind`).
 
     Parameters
     ----------
@@ -130,8 +132,8 @@ class RouteEstimator:
         The route's fresh state record.
     traction
         The traction model whose vectorised faces the batch output stage calls.
-    kernels
-        The route's kernels.
+    route
+        Which route it is.
     """
 
     def __init__(
@@ -141,9 +143,9 @@ class RouteEstimator:
         settings: FloatArray,
         state: FloatArray,
         traction: BrixiusTraction,
-        kernels: RouteKernels,
+        route: RouteKind,
     ) -> None:
-        self._kernels = kernels
+        self._route = route
         self.robot = robot
         self.config = config
         self._settings = settings
@@ -156,7 +158,7 @@ class RouteEstimator:
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
-        self._kernels.reset(self._state)
+        self._route.reset(self._state)
 
     @property
     def output_stage(self) -> tuple[FloatArray, o.PeakFunction, o.PeakFunction]:
@@ -175,10 +177,11 @@ class RouteEstimator:
         """Fold in one sample and return the estimate after it (the subclasses' ``update``)."""
         step = self._step
         if step is None:
-            step = self._step = self._kernels.step()
+            step = self._step = route_step.step_kernel()
         out = self._out
         # NaN where a reading is not given, written out: this is the per-sample hot path
         code, valid, used, mismatch = step(
+            self._route.code,
             float(time_s),
             float(signal),
             math.nan if body_speed_mps is None else float(body_speed_mps),
@@ -204,7 +207,7 @@ class RouteEstimator:
         """Fold in a chunk, continuing the current state (the subclasses' ``update_many``)."""
         t = _column(time_s, None, "time_s")
         n = t.size
-        x = _column(signal, n, self._kernels.signal)
+        x = _column(signal, n, self._route.signal)
         v = _column(body_speed_mps, n, "body_speed_mps")
         om = _column(wheel_speed_radps, n, "wheel_speed_radps")
         s = _column(slip, n, "slip")
@@ -215,7 +218,8 @@ class RouteEstimator:
         used = np.empty(n, dtype=bool)
         code = np.empty(n, dtype=np.int8)
         mismatch = np.empty(n, dtype=bool)
-        run = self._kernels.run()
+        run = route_step.run_kernel()
+        route = self._route.code
         state, par, peak, braking = self._state, self._settings, self._peak, self._braking
         pending: Future[None] | None = None
         # The recursion of block k+1 (compiled, without the GIL) runs while another
@@ -224,6 +228,7 @@ class RouteEstimator:
         for start in range(0, n, block):
             b = slice(start, min(start + block, n))
             run(
+                route,
                 t[b],
                 x[b],
                 v[b] if v.size == n else v,

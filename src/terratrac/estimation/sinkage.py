@@ -54,7 +54,8 @@ the last estimate whose signal-to-noise ratio theta / sigma_theta is at least
 estimate from the last excitation stands.
 
 The whole recursion, every gate included, is one compiled function over one
-flat state record, :func:`terratrac.estimation.sinkage_step.step`:
+flat state record, :func:`terratrac.estimation.sinkage_step.advance`, which the
+kernels every route shares call (:mod:`terratrac.estimation.route_step`):
 :meth:`OnlineEstimator.update` calls it once per sample and
 :meth:`OnlineEstimator.update_many` (and :func:`estimate_batch`) call a compiled
 loop over its recursion half and then compute its output half (RCI, eq. 2,
@@ -76,7 +77,8 @@ from numpy.typing import ArrayLike
 from terratrac.estimation import sinkage_step as ss
 from terratrac.estimation.records import pack, shared_settings
 from terratrac.estimation.results import Estimate, EstimateTable
-from terratrac.estimation.route import RouteEstimator, RouteKernels
+from terratrac.estimation.route import RouteEstimator, RouteKind
+from terratrac.estimation.route_step import SINKAGE
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.arrays import FloatArray
 from terratrac.models.protocols import BrixiusTraction, WilloughbyInversion
@@ -166,7 +168,7 @@ class OnlineEstimator(RouteEstimator):
             sinkage_settings(robot, cfg, traction, sinkage),
             ss.new_state(cfg.sinkage.decel_window_samples),
             traction,
-            KERNELS,
+            ROUTE,
         )
 
     def update(
@@ -245,8 +247,8 @@ class OnlineEstimator(RouteEstimator):
         )
 
 
-KERNELS = RouteKernels(ss.step_kernel, ss.run_kernel, ss.reset_filters, "sinkage_m")
-"""The sinkage route's kernels (:mod:`terratrac.estimation.sinkage_step`)."""
+ROUTE = RouteKind(SINKAGE, ss.reset_filters, "sinkage_m")
+"""The sinkage route (:mod:`terratrac.estimation.sinkage_step`)."""
 
 
 def sinkage_settings(

@@ -1,21 +1,21 @@
 """The sinkage route's one step: every gate and both filters, over one flat state.
 
-:func:`step` folds one sample into the sinkage route's state and writes the
-estimate after it. It is the only place where the route's recursion is
-written: :meth:`~terratrac.estimation.sinkage.OnlineEstimator.update` calls it
-once per sample, and :meth:`~terratrac.estimation.sinkage.OnlineEstimator.update_many`
-runs the two halves of the same step: :func:`run`, the compiled loop of
-:func:`advance` (the recursion, steps 1-4 below) over every sample of a chunk,
-then :func:`~terratrac.estimation.output_stage.emit_many`, the output (step 5,
-shared by every route, :mod:`terratrac.estimation.output_stage`) over the whole
-chunk. The output
-stage is not a recursion, so the batch computes it with the vectorised faces of
-the models (NumPy's SIMD ufuncs; ``emit`` runs libm's scalar ``exp`` and
-``expm1`` about sixteen times a sample, more than the recursion costs), and the
-stream with their scalar faces in :func:`~terratrac.estimation.output_stage.emit`.
-The stream and the batch therefore take the same steps by construction: the flags, reasons, slip and
-held ln RCI are the same floats, and the outputs agree to the rounding of those
-functions (<= 1 ulp each, a few ulps through eq. 5).
+:func:`advance` folds one sample into the sinkage route's state (steps 1-4
+below). It is the only place where the route's recursion is written; the
+kernels every route shares (:mod:`terratrac.estimation.route_step`) call it:
+:func:`~terratrac.estimation.route_step.step` once per sample, then the output
+stage's scalar face (:func:`~terratrac.estimation.output_stage.emit`, step 5),
+for :meth:`~terratrac.estimation.sinkage.OnlineEstimator.update`; and
+:func:`~terratrac.estimation.route_step.run` over every sample of a chunk, then
+:func:`~terratrac.estimation.output_stage.emit_many`, the output over the whole
+chunk, for :meth:`~terratrac.estimation.sinkage.OnlineEstimator.update_many`. The
+output stage is not a recursion, so the batch computes it with the vectorised
+faces of the models (NumPy's SIMD ufuncs; ``emit`` runs libm's scalar ``exp``
+and ``expm1`` about sixteen times a sample, more than the recursion costs), and
+the stream with their scalar faces. The stream and the batch therefore take the
+same steps by construction: the flags, reasons, slip and held ln RCI are the
+same floats, and the outputs agree to the rounding of those functions (<= 1 ulp
+each, a few ulps through eq. 5).
 
 In order, one step:
 
@@ -38,26 +38,18 @@ In order, one step:
    envelope of eq. 17.
 
 State and settings are float64 arrays indexed by the constants below, so one
-compiled function serves the object (which owns the arrays) and the batch
-loop. The functions are plain Python; :func:`step_kernel` and
-:func:`run_kernel` compile them with numba on first use (numba is imported
-only then, so importing the estimator stays fast), cached on disk, and
-compiles in memory when no cache directory is writable. numba's cache tracks
-the source file of the compiled function only; :func:`terratrac.jit.compile_cached`
-drops a cache older than any helper's source (:mod:`terratrac.estimation.rls`,
-:mod:`terratrac.models.scalar`, ...), so an edited model never runs stale.
+compiled function serves the object (which owns the arrays), the batch loop and
+the four-wheel fusion (:mod:`terratrac.estimation.fusion_step`). The functions are
+plain Python, compiled with numba by the kernels that call them.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import cast
 
 import numpy as np
-from numpy.typing import NDArray
 
-from terratrac.estimation import output_stage
 from terratrac.estimation.output_stage import (
     BRAKING,
     CHANGE_RUN,
@@ -72,15 +64,6 @@ from terratrac.estimation.output_stage import (
     N_SHARED_SETTINGS,
     NOISE_FORGETTING,
     NOISE_PRIOR,
-    O_BN,
-    O_GAP,
-    O_MU,
-    O_RCI,
-    O_RCI_HI,
-    O_RCI_LO,
-    O_RCI_RAW,
-    O_SLIP,
-    O_TIME,
     OK,
     OUTLIER,
     OUTLIER2,
@@ -100,14 +83,8 @@ from terratrac.estimation.output_stage import (
     TIME_NOT_INCREASING,
     WARMING_UP,
     WARMUP,
-    RunFunction,
-    StepFunction,
-    emit,
-    run_signature,
-    step_signature,
 )
 from terratrac.estimation.rls import EMPTY_INFORMATION, rls_step
-from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
 from terratrac.models.scalar import (
     willoughby_load_terms,
@@ -646,7 +623,10 @@ def advance(
     state: FloatArray,
     par: FloatArray,
 ) -> tuple[int, bool, bool, bool, float, float, float]:
-    """Fold in one sample (steps 1-4 of the module docstring); see :func:`step`.
+    """Fold in one sample (steps 1-4 of the module docstring).
+
+    The arguments are those of :func:`terratrac.estimation.route_step.step`, the
+    sinkage ``z`` [m] its reading.
 
     Returns
     -------
@@ -765,115 +745,7 @@ def advance(
     return code, valid, used, mismatch and valid, s, x, load
 
 
-@kernel(step_signature, lambda: HELPERS)
-def step(
-    t: float,
-    z: float,
-    v: float,
-    om: float,
-    s_in: float,
-    w_in: float,
-    mode: int,
-    state: FloatArray,
-    par: FloatArray,
-    out: FloatArray,
-) -> tuple[int, bool, bool, bool]:
-    """Fold in one sample and write the estimate after it: the estimator's whole recursion.
-
-    Parameters
-    ----------
-    t
-        Sample time [s].
-    z
-        Measured sinkage [m].
-    v, om
-        Body speed [m/s] and wheel angular speed [rad/s] (NaN: not given).
-    s_in
-        Measured slip [-] (read when ``mode`` has :data:`SLIP_GIVEN`).
-    w_in
-        Wheel load [kN] (read when ``mode`` has :data:`LOAD_GIVEN`).
-    mode
-        :data:`SLIP_GIVEN` | :data:`LOAD_GIVEN` bits.
-    state
-        The state record (read and written).
-    par
-        The settings record.
-    out
-        Output buffer of :data:`~terratrac.estimation.output_stage.N_OUTPUTS` floats
-        (indexed by the ``O_*`` constants).
-
-    Returns
-    -------
-    tuple
-        ``(reason code, valid, used, model mismatch)``.
-    """
-    code, valid, used, mismatch, s, x, load = advance(t, z, v, om, s_in, w_in, mode, state, par)
-    sigma = state[OUT_SIGMA]
-    emit(par, t, s, x, load, valid, state[HOLD_LN_RCI], sigma, sigma, out)
-    out[O_GAP] = state[GAP]
-    return code, valid, used, mismatch
-
-
-@kernel(run_signature, lambda: HELPERS)
-def run(
-    t: FloatArray,
-    z: FloatArray,
-    v: FloatArray,
-    om: FloatArray,
-    s: FloatArray,
-    w: FloatArray,
-    mode: int,
-    state: FloatArray,
-    par: FloatArray,
-    out: FloatArray,
-    valid: NDArray[np.bool_],
-    used: NDArray[np.bool_],
-    code: NDArray[np.int8],
-    mismatch: NDArray[np.bool_],
-) -> None:
-    """Run :func:`advance` over a chunk of samples, leaving what the output stage needs in ``out``.
-
-    ``t`` and ``z`` have one value per sample; ``v``, ``om``, ``s`` and ``w``
-    one per sample or a single value for all (a column that is not given).
-    ``out`` has shape ``(22, len(t))`` (22 rows of estimates, any strides: a
-    block of columns of a larger table); ``valid``, ``used`` and ``code``
-    receive the flags and the reason codes. ``out`` receives, per sample, what
-    the output stage reads: the time and the slip in
-    their own rows, and in rows that
-    :func:`~terratrac.estimation.output_stage.emit_many` then overwrites with the
-    estimates, the sample's own ln RCI (eq. 9) in ``rci_raw_kpa``'s, the
-    wheel load [kN] in ``mobility_number``'s and the held ln RCI, its sigma (below,
-    and in ``mu_peak``'s above the estimate) and the sigma's statistical part (the
-    filter's alone, without the discrepancy terms of :func:`output_sigma`) in
-    ``rci_kpa``'s, ``rci_kpa_lo``'s and ``rci_kpa_hi``'s. Only the recursion runs here, sample
-    by sample; the output stage is not a recursion and runs over whole arrays.
-    """
-    n = t.size
-    dv = 1 if v.size == n else 0
-    dom = 1 if om.size == n else 0
-    ds = 1 if s.size == n else 0
-    dw = 1 if w.size == n else 0
-    for i in range(n):
-        c, ok, u, mm, s_i, x_i, load = advance(
-            t[i], z[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
-        )
-        code[i] = c
-        valid[i] = ok
-        used[i] = u
-        mismatch[i] = mm
-        out[O_GAP, i] = state[GAP]
-        out[O_TIME, i] = t[i]
-        out[O_SLIP, i] = s_i
-        out[O_RCI_RAW, i] = x_i
-        out[O_BN, i] = load
-        out[O_RCI, i] = state[HOLD_LN_RCI]
-        out[O_RCI_LO, i] = state[OUT_SIGMA]
-        out[O_MU, i] = state[OUT_SIGMA]  # the sigma above the estimate: the same
-        out[O_RCI_HI, i] = state[HOLD_SIGMA]  # its statistical part (for fusing wheels)
-
-
 HELPERS: tuple[Callable[..., object], ...] = (
-    *output_stage.HELPERS,
     rls_step,
     willoughby_load_terms,
     willoughby_log_rci,
@@ -893,26 +765,7 @@ HELPERS: tuple[Callable[..., object], ...] = (
     filter_step,
     fold,
     advance,
-    step,
 )
-"""The plain functions :func:`step` and :func:`run` call, registered with numba as jitable."""
-
-
-def step_kernel() -> StepFunction:
-    """Return :func:`step`, compiled on the first call (what the streaming object calls).
-
-    numba is imported here, not at module import, and each of :func:`step` and
-    :func:`run` is compiled only when first needed (a batch-only process never
-    loads the streaming kernel, and the reverse). Each is compiled for one
-    signature, with ``cache=True`` (loaded from disk from the second process
-    on); where no cache directory is writable numba has no cache locator, and
-    the function is compiled in memory instead, without a warning. With
-    ``NUMBA_DISABLE_JIT=1`` in the environment they run as plain Python (the
-    same results, for debugging; about a hundred times slower).
-    """
-    return cast(StepFunction, compiled(step))
-
-
-def run_kernel() -> RunFunction:
-    """Return :func:`run`, compiled on the first call (the batch loop); see :func:`step_kernel`."""
-    return cast(RunFunction, compiled(run))
+"""The plain functions :func:`advance` calls, and itself (registered with numba as jitable by
+the kernels that call it, :mod:`terratrac.estimation.route_step` and
+:mod:`terratrac.estimation.fusion_step`)."""

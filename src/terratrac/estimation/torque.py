@@ -34,7 +34,8 @@ from numpy.typing import ArrayLike
 from terratrac.estimation import torque_step as ts
 from terratrac.estimation.records import pack, shared_settings
 from terratrac.estimation.results import Estimate, EstimateTable
-from terratrac.estimation.route import RouteEstimator, RouteKernels
+from terratrac.estimation.route import RouteEstimator, RouteKind
+from terratrac.estimation.route_step import TORQUE
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.arrays import FloatArray
 from terratrac.models.protocols import BrixiusTraction
@@ -74,7 +75,7 @@ class TorqueEstimator(RouteEstimator):
     def __init__(self, robot: Robot, config: EstimatorConfig | None = None) -> None:
         cfg = config or EstimatorConfig()
         traction = BrixiusTraction(robot.tire.coefficients)
-        super().__init__(robot, cfg, torque_settings(robot, cfg), ts.new_state(), traction, KERNELS)
+        super().__init__(robot, cfg, torque_settings(robot, cfg), ts.new_state(), traction, ROUTE)
 
     def update(
         self,
@@ -147,8 +148,8 @@ class TorqueEstimator(RouteEstimator):
         )
 
 
-KERNELS = RouteKernels(ts.step_kernel, ts.run_kernel, ts.reset_filter, "wheel_torque_nm")
-"""The torque route's kernels (:mod:`terratrac.estimation.torque_step`)."""
+ROUTE = RouteKind(TORQUE, ts.reset_filter, "wheel_torque_nm")
+"""The torque route (:mod:`terratrac.estimation.torque_step`)."""
 
 
 def torque_settings(robot: Robot, cfg: EstimatorConfig) -> FloatArray:

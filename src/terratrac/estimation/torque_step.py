@@ -46,10 +46,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import cast
 
 import numpy as np
-from numpy.typing import NDArray
 
 from terratrac.estimation import sinkage_step
 from terratrac.estimation.output_stage import (
@@ -70,15 +68,6 @@ from terratrac.estimation.output_stage import (
     N_SHARED_SETTINGS,
     NOISE_FORGETTING,
     NOISE_PRIOR,
-    O_BN,
-    O_GAP,
-    O_MU,
-    O_RCI,
-    O_RCI_HI,
-    O_RCI_LO,
-    O_RCI_RAW,
-    O_SLIP,
-    O_TIME,
     OK,
     OUTLIER,
     OUTLIER2,
@@ -101,14 +90,8 @@ from terratrac.estimation.output_stage import (
     WARMING_UP,
     WARMUP,
     Z_CONF,
-    RunFunction,
-    StepFunction,
-    emit,
-    run_signature,
-    step_signature,
 )
 from terratrac.estimation.sinkage_step import SCALE_PRIOR
-from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
 from terratrac.models.slip import slip_ratio_scalar
 
@@ -584,93 +567,6 @@ def fold_block(
     return x, code
 
 
-def _helpers() -> tuple[Callable[..., object], ...]:
-    return (*sinkage_step.HELPERS, *HELPERS)
-
-
-@kernel(step_signature, _helpers)
-def step_torque(
-    t: float,
-    torque: float,
-    v: float,
-    om: float,
-    s_in: float,
-    w_in: float,
-    mode: int,
-    state: FloatArray,
-    par: FloatArray,
-    out: FloatArray,
-) -> tuple[int, bool, bool, bool]:
-    """Fold in one sample and write the estimate after it (the streaming face).
-
-    The output stage (:func:`terratrac.estimation.output_stage.emit`) reads its
-    settings from the shared slots of ``par``.
-    """
-    code, valid, used, mismatch, s, x, load = advance_torque(
-        t, torque, v, om, s_in, w_in, mode, state, par
-    )
-    emit(
-        par,
-        t,
-        s,
-        x,
-        load,
-        valid,
-        state[HOLD_LN_RCI],
-        state[OUT_SIGMA_T],
-        state[OUT_SIGMA_HI],
-        out,
-    )
-    out[O_GAP] = math.nan
-    return code, valid, used, mismatch
-
-
-@kernel(run_signature, _helpers)
-def run_torque(
-    t: FloatArray,
-    torque: FloatArray,
-    v: FloatArray,
-    om: FloatArray,
-    s: FloatArray,
-    w: FloatArray,
-    mode: int,
-    state: FloatArray,
-    par: FloatArray,
-    out: FloatArray,
-    valid: NDArray[np.bool_],
-    used: NDArray[np.bool_],
-    code: NDArray[np.int8],
-    mismatch: NDArray[np.bool_],
-) -> None:
-    """Run :func:`advance_torque` over a chunk, leaving what ``emit_many`` needs in ``out``.
-
-    The layout of :func:`terratrac.estimation.sinkage_step.run`: ``v``, ``om``, ``s``
-    and ``w`` have one value per sample or one for all (not given).
-    """
-    n = t.size
-    dv = 1 if v.size == n else 0
-    dom = 1 if om.size == n else 0
-    ds = 1 if s.size == n else 0
-    dw = 1 if w.size == n else 0
-    for i in range(n):
-        c, ok, u, mm, s_i, x_i, load = advance_torque(
-            t[i], torque[i], v[i * dv], om[i * dom], s[i * ds], w[i * dw], mode, state, par
-        )
-        code[i] = c
-        valid[i] = ok
-        used[i] = u
-        mismatch[i] = mm
-        out[O_GAP, i] = math.nan
-        out[O_TIME, i] = t[i]
-        out[O_SLIP, i] = s_i
-        out[O_RCI_RAW, i] = x_i
-        out[O_BN, i] = load
-        out[O_RCI, i] = state[HOLD_LN_RCI]
-        out[O_RCI_LO, i] = state[OUT_SIGMA_T]
-        out[O_MU, i] = state[OUT_SIGMA_HI]
-        out[O_RCI_HI, i] = state[HOLD_SIGMA]  # the statistical part alone
-
-
 HELPERS: tuple[Callable[..., object], ...] = (
     slip_ratio_scalar,
     reset_filter,
@@ -682,14 +578,5 @@ HELPERS: tuple[Callable[..., object], ...] = (
     advance_torque,
     amplitude_interval,
 )
-"""The plain functions the torque kernels call (the output stage's come from ``_step``)."""
-
-
-def step_kernel() -> StepFunction:
-    """Return :func:`step_torque`, compiled on the first call."""
-    return cast(StepFunction, compiled(step_torque))
-
-
-def run_kernel() -> RunFunction:
-    """Return :func:`run_torque`, compiled on the first call."""
-    return cast(RunFunction, compiled(run_torque))
+"""The plain functions :func:`advance_torque` calls, and itself (the sinkage route's helpers it
+shares are in :data:`terratrac.estimation.sinkage_step.HELPERS`)."""
