@@ -13,7 +13,8 @@ measures, each as the best of 5 with :func:`time.perf_counter`:
 
 The baselines are measured in the same run so that the ratios stay meaningful
 on a loaded machine. Both paths run the same compiled recursion
-(:mod:`terratrac.estimation.sinkage_step`); the batch path then computes the output
+(:mod:`terratrac.estimation.sinkage_step`, through
+:mod:`terratrac.estimation.route_step`); the batch path then computes the output
 stage over whole arrays (:func:`~terratrac.estimation.output_stage.emit_many`). The
 first batch call compiles the recursion (or loads it from numba's cache), and
 that time is printed apart and not timed.

@@ -111,12 +111,17 @@ def register_jitable_once(helpers: tuple[Callable[..., object], ...]) -> None:
     """Register plain functions with numba as callable from compiled code (each only once).
 
     Kernels of several modules share helpers (every estimator route calls the
-    output stage); a function registered twice would have two overloads.
+    output stage); a function registered twice would have two overloads. The
+    helpers are compiled with the kernels' error model, NumPy's (a float
+    division by zero gives inf or NaN, as in the kernel itself): under numba's
+    default, Python's, every division in a helper carries a zero test and an
+    exception path, which kept the routes' shared gates from being inlined and
+    cost their batch loop about a fifth of its speed.
     """
     extending = importlib.import_module("numba.extending")
     for helper in helpers:
         if helper not in _REGISTERED:
-            extending.register_jitable(helper)
+            extending.register_jitable(error_model="numpy")(helper)
             _REGISTERED.add(helper)
 
 

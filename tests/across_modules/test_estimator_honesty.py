@@ -16,6 +16,7 @@ from terratrac.estimation import (
     OnlineEstimator,
     SinkageSettings,
     estimate_batch,
+    gates,
     output_stage,
     sinkage_step,
     summarize,
@@ -68,7 +69,9 @@ def test_learned_variance_is_half_the_mean_squared_difference():
     sigma = 0.5e-3
     var = math.nan
     for x in 0.01 + sigma * rng.standard_normal(2000):
-        var = sinkage_step.learned_variance(state, par, sinkage_step.NZ_SUM, float(x), sigma**2)
+        var = gates.learned_variance(
+            state, par, sinkage_step.NZ_SUM, sinkage_step.Z_PREV, float(x), sigma**2
+        )
     assert var == pytest.approx(sigma**2, rel=0.5)
 
 
@@ -79,12 +82,12 @@ def test_learned_variance_starts_from_the_configured_prior():
     par[output_stage.OUTLIER2] = 25.0
     state = sinkage_step.new_state(1)
     # the first reading has no predecessor: the prior alone
-    assert sinkage_step.learned_variance(
-        state, par, sinkage_step.NZ_SUM, 0.01, 4e-8
+    assert gates.learned_variance(
+        state, par, sinkage_step.NZ_SUM, sinkage_step.Z_PREV, 0.01, 4e-8
     ) == pytest.approx(4e-8)
     # a repeat adds a zero half-square: 20 prior samples and one of 0
-    assert sinkage_step.learned_variance(
-        state, par, sinkage_step.NZ_SUM, 0.01, 4e-8
+    assert gates.learned_variance(
+        state, par, sinkage_step.NZ_SUM, sinkage_step.Z_PREV, 0.01, 4e-8
     ) == pytest.approx(20 * 4e-8 / 21)
 
 

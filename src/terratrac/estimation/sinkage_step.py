@@ -1,4 +1,4 @@
-"""The sinkage route's one step: every gate and both filters, over one flat state.
+"""The sinkage route's one step: its own gates and both filters, over one flat state.
 
 :func:`advance` folds one sample into the sinkage route's state (steps 1-4
 below). It is the only place where the route's recursion is written; the
@@ -17,7 +17,8 @@ same steps by construction: the flags, reasons, slip and held ln RCI are the
 same floats, and the outputs agree to the rounding of those functions (<= 1 ulp
 each, a few ulps through eq. 5).
 
-In order, one step:
+In order, one step (steps 1-3 and the end through the gates both routes share,
+:mod:`terratrac.estimation.gates`; the rest is the sinkage route's own):
 
 1. checks the time (finite, increasing; a gap longer than ``gap_reset_s``
    restarts the filters);
@@ -50,39 +51,33 @@ from collections.abc import Callable
 
 import numpy as np
 
+from terratrac.estimation import gates
+from terratrac.estimation.gates import (
+    check_time,
+    gate,
+    learned_slip_noise,
+    learned_variance,
+    settle,
+    slip_reading,
+    start_shared,
+    stuck_sensor,
+    wheel_load,
+)
 from terratrac.estimation.output_stage import (
-    BRAKING,
     CHANGE_RUN,
-    GAP_RESET,
-    GAP_RESET_S,
     GATE_SIGMA,
-    INPUT_NONFINITE,
     LEARN_NOISE,
-    LOAD_GIVEN,
-    LOAD_INVALID,
     MIN_SNR,
     N_SHARED_SETTINGS,
-    NOISE_FORGETTING,
-    NOISE_PRIOR,
     OK,
     OUTLIER,
     OUTLIER2,
-    RADIUS,
     SCALE_FORGETTING,
     SINKAGE_BELOW_NOISE,
     SLIP_GIVEN,
-    SLIP_NOISE,
-    SLIP_OUT_OF_RANGE,
     SPEED_NOISE,
     STANDSTILL,
     STANDSTILL_SPEED,
-    STATIC_LOAD,
-    STUCK_SAMPLES,
-    STUCK_SENSOR,
-    TIME_INVALID,
-    TIME_NOT_INCREASING,
-    WARMING_UP,
-    WARMUP,
 )
 from terratrac.estimation.rls import EMPTY_INFORMATION, rls_step
 from terratrac.models.arrays import FloatArray
@@ -91,12 +86,9 @@ from terratrac.models.scalar import (
     willoughby_log_rci,
     willoughby_regressor,
 )
-from terratrac.models.slip import slip_ratio_scalar
 
 # -- the state record ------------------------------------------------------------
-T_LAST = 0  # time of the last sample in time order [s] (-inf before the first)
-STUCK_LAST = 1  # 3 slots: the last value of each gated input channel
-STUCK_RUN = 4  # 3 slots: its run of bit-for-bit repeats
+# the shared slots first (gates: T_LAST, STUCK_LAST, STUCK_RUN), then the route's own
 A_THETA = 7  # filter A (fast): theta = RCI^5 [kPa^5] and its covariance P
 A_P = 8
 C_THETA = 9  # filter C (slow)
@@ -148,15 +140,6 @@ REST_SPEED = 54  # the speed [m/s] and time [s] of the previous sample, for the 
 REST_T = 55
 SPEEDS = 56  # window times [s], then as many body speeds [m/s]
 
-NOISE_CLIP = 9.0
-"""A half squared difference of readings counts at most this many times the current
-noise variance (3 sigma of the difference): a spike moves the learned noise little."""
-
-NOISE_CLIP_MEAN = 0.9950073
-"""E[min(X, 9)] for X ~ chi^2 with 1 degree of freedom (1 - integral over x > 9 of
-(x - 9) f(x) dx, by scipy.integrate.quad): the mean of a clipped half squared
-difference of Gaussian noise of unit variance."""
-
 SCALE_PRIOR = 5.0
 """Pseudo-samples of unit normalised innovation the innovation scale starts from."""
 
@@ -192,8 +175,7 @@ N_SETTINGS = N_SHARED_SETTINGS + 23
 def new_state(decel_window: int) -> FloatArray:
     """Return the state record of a fresh estimator (empty filters, no input history)."""
     state = np.full(SPEEDS + 2 * decel_window, math.nan)
-    state[T_LAST] = -math.inf
-    state[STUCK_RUN : STUCK_RUN + 3] = 0.0
+    start_shared(state)
     state[DECEL_HEAD] = 0.0
     state[NZ_SUM] = state[NZ_CNT] = state[NS_SUM] = state[NS_CNT] = 0.0
     state[NZ_VAR] = state[NS_VAR] = math.nan
@@ -239,56 +221,6 @@ def reset_bands(state: FloatArray) -> None:
     state[HI_S] = 0.0
     state[Z_SUM] = 0.0
     state[Z_CNT] = 0.0
-
-
-def noise_variance(
-    state: FloatArray,
-    total: int,
-    prev_slot: int,
-    value: float,
-    prior_var: float,
-    prior_samples: float,
-    forgetting: float,
-) -> float:
-    """Fold a reading into its difference-based noise variance; return the variance.
-
-    The variance of a sensor's white noise is half the mean squared difference
-    of consecutive readings where the true signal moves little between samples
-    (Rice, 1984): ``v = E[(x_k - x_(k-1))^2] / 2``. The sums are forgotten with
-    ``forgetting`` and start from ``prior_samples`` pseudo-samples of the
-    configured variance ``prior_var``; a half squared difference above
-    :data:`NOISE_CLIP` times the current variance (a spike) counts at that
-    bound, and every one is divided by :data:`NOISE_CLIP_MEAN`, the mean of the
-    clipped value for Gaussian noise, so the estimate stays unbiased.
-    ``total`` is the state slot of the sum (the count and the variance follow
-    it), ``prev_slot`` that of the previous reading. Non-finite readings are
-    skipped. Both routes learn their noise with it.
-    """
-    diff = value - state[prev_slot]
-    if math.isfinite(value):
-        state[prev_slot] = value
-    if math.isfinite(diff):
-        # clipped against the variance before this sample (1 division a sample)
-        var = state[total + 2]
-        if not var >= 0.0:  # the first difference: the prior alone
-            var = prior_var
-        half_sq = min(0.5 * diff * diff, NOISE_CLIP * var) / NOISE_CLIP_MEAN
-        state[total] = forgetting * state[total] + half_sq
-        state[total + 1] = forgetting * state[total + 1] + 1.0
-    weight = prior_samples + state[total + 1]
-    var = float((prior_samples * prior_var + state[total]) / weight) if weight > 0.0 else prior_var
-    state[total + 2] = var
-    return var
-
-
-def learned_variance(
-    state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
-) -> float:
-    """:func:`noise_variance` of the sinkage (``NZ_SUM``) or the slip (``NS_SUM``) reading."""
-    prev_slot = Z_PREV if total == NZ_SUM else D_PREV
-    return noise_variance(
-        state, total, prev_slot, value, prior_var, par[NOISE_PRIOR], par[NOISE_FORGETTING]
-    )
 
 
 def fold_bands(
@@ -438,30 +370,6 @@ def output_sigma(state: FloatArray, par: FloatArray) -> float:
         widen = par[WIDEN] * excess * gain
         var += widen * widen
     return math.sqrt(var)
-
-
-def repeat_runs(state: FloatArray, n: float, v0: float, v1: float, v2: float) -> bool:
-    """Advance the repeat runs of three input channels; True if one is stuck.
-
-    ``run_i = run_i + 1`` on a bit-for-bit repeat of channel i, else 0 (slots
-    ``STUCK_LAST`` and ``STUCK_RUN``, the same in both routes' state records); a
-    run of ``n`` samples (0 disables the check) is a stuck sensor. NaN never repeats.
-    """
-    r0 = state[STUCK_RUN] + 1.0 if v0 == state[STUCK_LAST] else 0.0
-    r1 = state[STUCK_RUN + 1] + 1.0 if v1 == state[STUCK_LAST + 1] else 0.0
-    r2 = state[STUCK_RUN + 2] + 1.0 if v2 == state[STUCK_LAST + 2] else 0.0
-    state[STUCK_RUN] = r0
-    state[STUCK_RUN + 1] = r1
-    state[STUCK_RUN + 2] = r2
-    state[STUCK_LAST] = v0
-    state[STUCK_LAST + 1] = v1
-    state[STUCK_LAST + 2] = v2
-    return bool(n > 0.0 and (r0 >= n or r1 >= n or r2 >= n))
-
-
-def stuck_sensor(state: FloatArray, par: FloatArray, v0: float, v1: float, v2: float) -> bool:
-    """:func:`repeat_runs` with ``stuck_samples``."""
-    return repeat_runs(state, par[STUCK_SAMPLES], v0, v1, v2)
 
 
 def decelerating(state: FloatArray, par: FloatArray, t: float, v: float) -> bool:
@@ -636,50 +544,25 @@ def advance(
         the sample's own ln RCI (eq. 9, NaN where it has none) and the wheel
         load [kN] it was taken at, for :func:`~terratrac.estimation.output_stage.emit`.
     """
-    code = OK
-    reset = False
-    t_last = state[T_LAST]
-    if not math.isfinite(t):
-        code = TIME_INVALID
-    elif t <= t_last:
-        code = TIME_NOT_INCREASING
-    else:
-        reset = t - t_last > par[GAP_RESET_S] and t_last > -math.inf
-        state[T_LAST] = t
+    code, reset = check_time(state, par, t)
     if reset:
         reset_filters(state)
+    s, sig_s, denom, reading, readable = slip_reading(par, mode, v, om, s_in)
+    finite = readable and math.isfinite(z)
     if mode & SLIP_GIVEN:
-        s = s_in
-        finite = math.isfinite(s) and math.isfinite(z)
         stuck = stuck_sensor(state, par, z, s, math.nan)
-        sig_s = par[SLIP_NOISE]
-        denom = math.nan
-        reading = s  # the slip reading whose noise is learned
     else:
-        radius = par[RADIUS]
-        s = slip_ratio_scalar(v, om, radius, par[STANDSTILL_SPEED])  # eq. 1
-        finite = math.isfinite(v) and math.isfinite(om) and math.isfinite(z)
         stuck = stuck_sensor(state, par, z, v, om)
-        denom = max(abs(v), abs(om * radius))
-        sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
-        reading = om * radius - v  # the slip velocity, whose noise is the speeds'
     if par[LEARN_NOISE] > 0.0 and code == OK:
         # the configured noise is the prior; the readings' differences update it
-        prior_sd = par[SLIP_NOISE] if mode & SLIP_GIVEN else par[SPEED_NOISE]
-        sd = math.sqrt(learned_variance(state, par, NS_SUM, reading, prior_sd * prior_sd))
-        sig_s = sd if mode & SLIP_GIVEN else (sd / denom if denom > 0.0 else math.inf)
+        sig_s = learned_slip_noise(state, par, mode, NS_SUM, D_PREV, reading, denom)
     decel = decelerating(state, par, t, v)
-    load = par[STATIC_LOAD]
-    load_ok = True
-    if mode & LOAD_GIVEN:
-        load_ok = math.isfinite(w_in) and w_in > 0.0
-        if load_ok:
-            load = w_in
+    load, load_ok = wheel_load(par, mode, w_in)
     # variance of the sinkage reading: abs^2 + rel^2 z^2 / (1 + rel^2), where the
     # division makes rel^2 z^2 an unbiased estimate at the true sinkage
     var_z = par[VAR_ABS] + par[VAR_REL] * (z * z)
     if par[LEARN_NOISE] > 0.0 and code == OK:
-        var_z = learned_variance(state, par, NZ_SUM, z, var_z)
+        var_z = learned_variance(state, par, NZ_SUM, Z_PREV, z, var_z)
     if par[LEARN_REST] > 0.0:
         # At rest the slip is zero by definition, so the reading is the zero-slip sinkage
         # (static sinkage plus laser offset): learned there, subtracted from every reading.
@@ -693,25 +576,13 @@ def advance(
             # not trusted (a fault's zero speeds after a run of NaN would otherwise pass)
             state[REST_T] = math.inf
         z = z - state[ZS_SUM]  # 0 until a rest is confirmed
-    if code == OK:
-        if not finite:
-            code = INPUT_NONFINITE
-        elif math.isnan(s):  # slip from speeds undefined: wheel against travel or standstill
-            code = SLIP_OUT_OF_RANGE if denom >= par[STANDSTILL_SPEED] else STANDSTILL
-        elif s > 1.0 or s < -1.0:
-            code = SLIP_OUT_OF_RANGE
-        elif s < -par[GATE_SIGMA] * sig_s or decel:
-            code = BRAKING
-        elif not (
-            z > par[Z_FLOOR]
-            if par[LEARN_NOISE] == 0.0
-            else z > 0.0 or z * z < par[GATE2] * var_z  # z > -gate sigma_z (z is finite here)
-        ):
-            code = SINKAGE_BELOW_NOISE
-        elif not load_ok:
-            code = LOAD_INVALID
-        elif stuck:
-            code = STUCK_SENSOR
+    below_noise = not (
+        z > par[Z_FLOOR]
+        if par[LEARN_NOISE] == 0.0
+        else z > 0.0 or z * z < par[GATE2] * var_z  # z > -gate sigma_z
+    )
+    own = SINKAGE_BELOW_NOISE if below_noise else OK
+    code = gate(par, code, finite, s, sig_s, denom, decel, own, load_ok, stuck)
     x = math.nan
     x_var = 0.0
     phi = phi_sq = phi_var = 0.0
@@ -737,11 +608,7 @@ def advance(
     used = code == OK
     if used and not accept:
         code = OUTLIER
-    if code == OK and reset:
-        code = GAP_RESET
-    valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
-    if code == OK and not valid:
-        code = WARMING_UP
+    code, valid = settle(par, code, reset, state[ACCEPTED], state[HOLD_LN_RCI])
     return code, valid, used, mismatch and valid, s, x, load
 
 
@@ -750,17 +617,13 @@ HELPERS: tuple[Callable[..., object], ...] = (
     willoughby_load_terms,
     willoughby_log_rci,
     willoughby_regressor,
-    slip_ratio_scalar,
     reset_bands,
     reset_filters,
     at_rest,
     fold_rest,
-    noise_variance,
-    learned_variance,
+    *gates.HELPERS,
     fold_bands,
     output_sigma,
-    repeat_runs,
-    stuck_sensor,
     decelerating,
     filter_step,
     fold,

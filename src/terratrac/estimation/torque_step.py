@@ -15,8 +15,9 @@ One step:
 1. checks the time (finite, increasing; a gap longer than ``gap_reset_s``
    restarts the filter);
 2. gets the slip (measured, or eq. 1 from the speeds) and its noise (learned
-   from the differences of ``r omega - V``, :func:`learned_noise`) and the
-   torque noise (learned from the torque's differences);
+   from the differences of ``r omega - V``,
+   :func:`~terratrac.estimation.gates.learned_slip_noise`) and the torque noise
+   (learned from the torque's differences, :func:`~terratrac.estimation.gates.learned_variance`);
 3. gates the sample: non-finite input, standstill (and, with the slip from the
    speeds, a speed below ``torque.min_speed_mps``), slip out of range, braking (a
    torque that is not positive, or a slip below ``-gate_sigma`` of its noise), an
@@ -49,25 +50,16 @@ from collections.abc import Callable
 
 import numpy as np
 
-from terratrac.estimation import sinkage_step
+from terratrac.estimation import gates
 from terratrac.estimation.output_stage import (
     BN_PER_RCI,
-    BRAKING,
     C1,
     C2,
     C3,
     CHANGE_RUN,
-    GAP_RESET,
-    GAP_RESET_S,
-    GATE_SIGMA,
-    INPUT_NONFINITE,
     LEARN_NOISE,
-    LOAD_GIVEN,
-    LOAD_INVALID,
     MIN_SNR,
     N_SHARED_SETTINGS,
-    NOISE_FORGETTING,
-    NOISE_PRIOR,
     OK,
     OUTLIER,
     OUTLIER2,
@@ -76,34 +68,19 @@ from terratrac.estimation.output_stage import (
     SLIP_BELOW_NOISE,
     SLIP_CHANGING,
     SLIP_GIVEN,
-    SLIP_NOISE,
-    SLIP_OUT_OF_RANGE,
     SPEED_GIVEN,
-    SPEED_NOISE,
     STANDSTILL,
-    STANDSTILL_SPEED,
     STATIC_LOAD,
-    STUCK_SAMPLES,
-    STUCK_SENSOR,
-    TIME_INVALID,
-    TIME_NOT_INCREASING,
-    WARMING_UP,
     WARMUP,
     Z_CONF,
 )
 from terratrac.estimation.sinkage_step import SCALE_PRIOR
 from terratrac.models.arrays import FloatArray
-from terratrac.models.slip import slip_ratio_scalar
 
 # -- the state record ----------------------------------------------------------------
+# the shared slots first (gates: T_LAST; STUCK_LAST and STUCK_RUN watch the torque, the
+# wheel speed and the body speed or the measured slip), then the route's own
 (
-    T_LAST,  # time of the last sample in time order [s]
-    STUCK_LAST,  # 3 slots: last torque, wheel speed, body speed (slip)
-    _S2,
-    _S3,
-    STUCK_RUN,  # 3 slots: their runs of bit-for-bit repeats
-    _R2,
-    _R3,
     THETA,  # the amplitude A of eq. 3
     INFO,  # its information (bias-compensated: sum of w g2_hat, discounted by the walk)
     INFO_RAW,  # the same with w g_hat^2: INFO_RAW / INFO^2 is the sandwich variance of A
@@ -148,12 +125,8 @@ from terratrac.models.slip import slip_ratio_scalar
     OUT_SIGMA_HI,  # the same above the estimate (wider: the amplitude saturates)
     AMP_MAX,  # the largest amplitude eq. 3 allows: C1 (1 - exp(-C2 Bn_max))
     B_SPREV,  # the mean slip of the previous block (the steady-slip test)
-) = range(51)
+) = range(gates.N_SHARED_STATE, 51)
 N_STATE = 51
-
-if (STUCK_LAST, STUCK_RUN) != (sinkage_step.STUCK_LAST, sinkage_step.STUCK_RUN):  # pragma: no cover
-    msg = "the stuck-sensor slots must be the sinkage route's (sinkage_step.repeat_runs)"
-    raise ImportError(msg)
 
 # -- the settings record: the shared slots (output_stage), then the torque route's own -----
 (
@@ -179,8 +152,7 @@ AMPLITUDE_GUESS = 0.5
 def new_state() -> FloatArray:
     """Return the state record of a fresh torque route (empty filter, no input history)."""
     state = np.full(N_STATE, math.nan)
-    state[T_LAST] = -math.inf
-    state[STUCK_RUN : STUCK_RUN + 3] = 0.0
+    gates.start_shared(state)
     state[B_N] = 0.0
     state[T_FOLD] = math.nan
     state[AMP_MAX] = math.nan  # set by the first fold (from the settings)
@@ -206,19 +178,6 @@ def reset_filter(state: FloatArray) -> None:
     state[B_N] = 0.0
     state[B_T0] = math.nan
     state[B_SPREV] = math.nan
-
-
-def learned_noise(
-    state: FloatArray, par: FloatArray, total: int, value: float, prior_var: float
-) -> float:
-    """Return the learned noise variance of a reading (the sinkage route's rule).
-
-    :func:`~terratrac.estimation.sinkage_step.noise_variance` on this record's slots: sum,
-    count and variance at ``total``, the previous reading after them.
-    """
-    return sinkage_step.noise_variance(
-        state, total, total + 3, value, prior_var, par[NOISE_PRIOR], par[NOISE_FORGETTING]
-    )
 
 
 def load_factor(par: FloatArray, amp_static: float, load: float) -> float:
@@ -379,61 +338,20 @@ def advance_torque(
         :func:`terratrac.estimation.sinkage_step.advance`: ``x`` is the sample's own
         ln RCI (its y alone against the current offset), NaN where it has none.
     """
-    code = OK
-    reset = False
-    t_last = state[T_LAST]
-    if not math.isfinite(t):
-        code = TIME_INVALID
-    elif t <= t_last:
-        code = TIME_NOT_INCREASING
-    else:
-        reset = t - t_last > par[GAP_RESET_S] and t_last > -math.inf
-        state[T_LAST] = t
+    code, reset = gates.check_time(state, par, t)
     if reset:
         reset_filter(state)
-    radius = par[RADIUS]
-    denom = math.nan
-    if mode & SLIP_GIVEN:
-        s = s_in
-        finite = math.isfinite(s) and math.isfinite(torque)
-        sig_s = par[SLIP_NOISE]
-        reading = s
-    else:
-        s = slip_ratio_scalar(v, om, radius, par[STANDSTILL_SPEED])  # eq. 1
-        finite = math.isfinite(v) and math.isfinite(om) and math.isfinite(torque)
-        denom = max(abs(v), abs(om * radius))
-        sig_s = par[SPEED_NOISE] / denom if denom > 0.0 else math.inf
-        reading = om * radius - v
-    stuck = sinkage_step.repeat_runs(
-        state, par[STUCK_SAMPLES], torque, om, v if not mode & SLIP_GIVEN else s
-    )
+    s, sig_s, denom, reading, readable = gates.slip_reading(par, mode, v, om, s_in)
+    finite = readable and math.isfinite(torque)
+    stuck = gates.stuck_sensor(state, par, torque, om, v if not mode & SLIP_GIVEN else s)
     var_t = par[TORQUE_NOISE] * par[TORQUE_NOISE]
     if par[LEARN_NOISE] > 0.0 and code == OK:
-        prior_sd = par[SLIP_NOISE] if mode & SLIP_GIVEN else par[SPEED_NOISE]
-        sd = math.sqrt(learned_noise(state, par, NS_SUM, reading, prior_sd * prior_sd))
-        sig_s = sd if mode & SLIP_GIVEN else (sd / denom if denom > 0.0 else math.inf)
-        var_t = learned_noise(state, par, NT_SUM, torque, var_t)
-    load = par[STATIC_LOAD]
-    load_ok = True
-    if mode & LOAD_GIVEN:
-        load_ok = math.isfinite(w_in) and w_in > 0.0
-        if load_ok:
-            load = w_in
-    if code == OK:
-        if not finite:
-            code = INPUT_NONFINITE
-        elif math.isnan(s):
-            code = SLIP_OUT_OF_RANGE if denom >= par[STANDSTILL_SPEED] else STANDSTILL
-        elif s > 1.0 or s < -1.0:
-            code = SLIP_OUT_OF_RANGE
-        elif s < -par[GATE_SIGMA] * sig_s or torque <= 0.0:
-            code = BRAKING
-        elif not mode & SLIP_GIVEN and denom < par[MIN_SPEED]:
-            code = STANDSTILL  # too slow: the contact lags the speeds by sigma / V
-        elif not load_ok:
-            code = LOAD_INVALID
-        elif stuck:
-            code = STUCK_SENSOR
+        sig_s = gates.learned_slip_noise(state, par, mode, NS_SUM, NS_PREV, reading, denom)
+        var_t = gates.learned_variance(state, par, NT_SUM, NT_PREV, torque, var_t)
+    load, load_ok = gates.wheel_load(par, mode, w_in)
+    # too slow: the contact lags the speeds by sigma / V
+    own = STANDSTILL if not mode & SLIP_GIVEN and denom < par[MIN_SPEED] else OK
+    code = gates.gate(par, code, finite, s, sig_s, denom, torque <= 0.0, own, load_ok, stuck)
     x = math.nan
     folded = False
     if code != OK or (mode & SPEED_GIVEN and not math.isfinite(om)):
@@ -467,11 +385,7 @@ def advance_torque(
     used = code == OK or code == OUTLIER  # noqa: PLR1714 - numba compiles this form
     if not folded:
         x = math.nan
-    if code == OK and reset:
-        code = GAP_RESET
-    valid = state[ACCEPTED] >= par[WARMUP] and not math.isnan(state[HOLD_LN_RCI])
-    if code == OK and not valid:
-        code = WARMING_UP
+    code, valid = gates.settle(par, code, reset, state[ACCEPTED], state[HOLD_LN_RCI])
     # the data contradict eq. 3: residuals beyond their noise, or an amplitude beyond C1
     mismatch = valid and (
         state[SCALE_SUM] > par[MISMATCH_SCALE] * state[SCALE_COUNT]
@@ -568,9 +482,8 @@ def fold_block(
 
 
 HELPERS: tuple[Callable[..., object], ...] = (
-    slip_ratio_scalar,
+    *gates.HELPERS,
     reset_filter,
-    learned_noise,
     load_factor,
     ln_rci_of_amplitude,
     fold_torque,
