@@ -28,13 +28,14 @@ def float64(value: float) -> Any:
     return T["std_msgs/msg/Float64"](data=float(value))
 
 
-def odometry(stamp_ns: int, speed: float) -> Any:
+def odometry(stamp_ns: int, speed: float, x: float = 0.0, y: float = 0.0) -> Any:
+    """An Odometry with a forward speed and its pose's position at ``(x, y)``."""
     vec = T["geometry_msgs/msg/Vector3"]
     twist = T["geometry_msgs/msg/Twist"](
         linear=vec(x=speed, y=0.0, z=0.0), angular=vec(0.0, 0.0, 0.0)
     )
     pose = T["geometry_msgs/msg/Pose"](
-        position=T["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+        position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
         orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
     )
     return T["nav_msgs/msg/Odometry"](
@@ -42,6 +43,24 @@ def odometry(stamp_ns: int, speed: float) -> Any:
         child_frame_id="base",
         pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
         twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)),
+    )
+
+
+def nav_sat_fix(stamp_ns: int, lat: float, lon: float, status: int = 0, types: Any = T) -> Any:
+    """A NavSatFix at ``(lat, lon)`` [deg]; ``status`` -1 is the message's STATUS_NO_FIX."""
+    return types["sensor_msgs/msg/NavSatFix"](
+        header=types["std_msgs/msg/Header"](
+            stamp=types["builtin_interfaces/msg/Time"](
+                sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000
+            ),
+            frame_id="gps",
+        ),
+        status=types["sensor_msgs/msg/NavSatStatus"](status=status, service=1),
+        latitude=lat,
+        longitude=lon,
+        altitude=300.0,
+        position_covariance=np.zeros(9),
+        position_covariance_type=0,
     )
 
 
@@ -204,10 +223,28 @@ USER_FOUR_WHEEL_MAP = {
     "sinkage": "/sinkage@fl",
 }
 USER_OFFSET_M = 0.35
+#: The user's drive's positions (``positions=True``): the odometry's pose, the GPS.
+USER_POSITION_MAP = {"position": "/odom", "gps": "/fix"}
+#: The GPS message of the user's drive without a fix (``status = -1``), by its index.
+USER_NO_FIX = 12
+
+
+def user_pose(t_s: float) -> tuple[float, float]:
+    """The user's drive's odometry position [m] at ``t_s`` (a gentle left curve)."""
+    return 0.9 * t_s + 0.05 * np.sin(t_s), 0.02 * t_s**2
+
+
+def user_fix(t_s: float) -> tuple[float, float]:
+    """The user's drive's GPS latitude and longitude [deg] at ``t_s``."""
+    return 36.1 + 1e-5 * t_s + 1e-7 * np.sin(t_s), -97.5 + 2e-5 * t_s
 
 
 def user_drive_messages(
-    store_name: str, seconds: float = 6.0, start_ns: int = 1_765_000_000_000_000_000
+    store_name: str,
+    seconds: float = 6.0,
+    start_ns: int = 1_765_000_000_000_000_000,
+    *,
+    positions: bool = False,
 ) -> list[BagMessage]:
     """A drive as a robot records it, in one release's message types, in receive order.
 
@@ -217,6 +254,10 @@ def user_drive_messages(
     that no map uses. Each message is received 2 ms after its stamp, the
     sinkage 7 ms (receive times are not the stamps). The signals are smooth
     functions of time with a speed-up and a sinking wheel, different per wheel.
+    With ``positions``, the odometry's pose moves (:func:`user_pose`) and a
+    ``sensor_msgs/NavSatFix`` ``/fix`` at 5 Hz, stamped 3 ms later and received
+    40 ms after its stamp, gives :func:`user_fix`, its message
+    :data:`USER_NO_FIX` without a fix.
     """
     store = get_typestore(STORES[store_name])
     types = store.types
@@ -253,8 +294,9 @@ def user_drive_messages(
             twist = types["geometry_msgs/msg/Twist"](
                 linear=vec(x=speed, y=0.0, z=0.0), angular=vec(x=0.0, y=0.0, z=0.0)
             )
+            x, y = user_pose(t_s) if positions else (0.0, 0.0)
             pose = types["geometry_msgs/msg/Pose"](
-                position=types["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+                position=types["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
                 orientation=quaternion,
             )
             odom = types["nav_msgs/msg/Odometry"](
@@ -289,6 +331,11 @@ def user_drive_messages(
                     types["sensor_msgs/msg/Range"](**fields),
                 )
             )
+        if positions and i % 20 == 0:
+            f = t + 3_000_000
+            status = -1 if i // 20 == USER_NO_FIX else 0
+            fix = nav_sat_fix(f, *user_fix((f - start_ns) / 1e9), status, types)
+            out.append(("/fix", "sensor_msgs/msg/NavSatFix", f + 40_000_000, fix))
         imu = types["sensor_msgs/msg/Imu"](
             header=stamped(t + 500_000),
             orientation=quaternion,

@@ -122,6 +122,8 @@ USER_TYPES = {
     "/joint_states": "sensor_msgs/msg/JointState",
     "/sinkage": "sensor_msgs/msg/Range",
 }
+#: The same with the positions of the user's drive (``user_drive_messages(positions=True)``).
+USER_POSITION_TYPES = {**USER_TYPES, "/fix": "sensor_msgs/msg/NavSatFix"}
 #: (topic, receive_ns, message)
 Message = tuple[str, int, Any]
 

@@ -21,6 +21,7 @@ from terratrac.estimation.results import EMPTY_SUMMARY, REASONS, EstimateSummary
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.io import Categorical, open_log, open_writer
 from terratrac.io.bag import BagLogReader
+from terratrac.io.bag_positions import OdomOrigin
 from terratrac.io.bag_sinkage import SinkageOffset
 from terratrac.io.plausibility import PlausibilityCheck
 from terratrac.parallel import progress_bar
@@ -113,6 +114,7 @@ def estimate_log(
     chunk_rows: int = 16_384,
     progress: bool = False,
     drop_incomplete_last_row: bool = False,
+    odom_origin: OdomOrigin | None = None,
 ) -> LogEstimateSummary:
     """Estimate the traction peak along a drive log, chunk by chunk.
 
@@ -147,6 +149,10 @@ def estimate_log(
     drop_incomplete_last_row
         CSV logs: drop a cut last line (fewer values than the header) with a
         warning instead of refusing the log (:func:`~terratrac.io.open_log`).
+    odom_origin
+        ROS 2 bags: where the odometry frame sits on the map; an Odometry's pose
+        then gives the ``x_m``, ``y_m`` carried to the output
+        (:mod:`terratrac.io.bag_positions`).
 
     Returns
     -------
@@ -168,6 +174,7 @@ def estimate_log(
         sinkage_offset_m=sinkage_offset_m,
         sinkage_offset_window_s=sinkage_offset_window_s,
         drop_incomplete_last_row=drop_incomplete_last_row,
+        odom_origin=odom_origin,
     )
     names = reader.columns
     plausible = PlausibilityCheck(

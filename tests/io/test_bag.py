@@ -22,6 +22,7 @@ from io_bag_helpers import (
     imu,
     joint_state,
     joint_state_efforts,
+    nav_sat_fix,
     odometry,
     range_msg,
     twist_stamped,
@@ -33,6 +34,7 @@ from terratrac.cli._options import add_topic_options, topic_map_from_args
 from terratrac.errors import InputError
 from terratrac.io import align_stream, load_topic_map, log_layout, open_log, read_log
 from terratrac.io.bag import BagLogReader
+from terratrac.io.bag_positions import OdomOrigin
 
 T0 = 1_700_000_000_000_000_000
 MS = 1_000_000
@@ -524,3 +526,96 @@ def test_a_sinkage_on_one_wheel_of_four_reads_as_that_wheels(tmp_path: Path) -> 
     layout = log_layout(placed.columns)
     assert [w.position for w in layout.per_wheel] == ["fl", "fr", "rl", "rr"]
     assert layout.per_wheel[0].column("sinkage_m") == "sinkage_m_fl"
+
+
+# -- positions: an odometry's pose on the map, a NavSatFix ----------------------------------------
+def _positions_messages(n: int = 20, no_fix: int = 10) -> list[BagMessage]:
+    """``drive_messages`` with a moving pose (x = 0.1 i, y = 0.05 i) and a fix every 5th stamp."""
+    out: list[BagMessage] = []
+    for topic, msgtype, t, sent in drive_messages(n):
+        i = (t - T0) // (10 * MS)
+        msg = sent
+        if topic == "/odom":
+            msg = odometry(t, float(sent.twist.twist.linear.x), x=0.1 * i, y=0.05 * i)
+            if i % 5 == 0:
+                fix = nav_sat_fix(t, 36.0 + 1e-5 * i, -97.0 - 2e-5 * i, -1 if i == no_fix else 0)
+                out.append(("/fix", "sensor_msgs/msg/NavSatFix", t, fix))
+        out.append((topic, msgtype, t, msg))
+    return out
+
+
+def test_a_position_topic_gives_its_pose_placed_by_the_origin(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", _positions_messages())
+    origin = OdomOrigin(500_000.0, 4_100_000.0, 90.0)  # the x axis north, y west
+    log = read_log(bag, topics={**DRIVE_MAP, "position": "/odom"}, odom_origin=origin)
+    assert list(log)[:4] == ["time_s", "body_speed_mps", "x_m", "y_m"]
+    i = np.arange(20)
+    np.testing.assert_allclose(log["x_m"], 500_000.0 - 0.05 * i, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(log["y_m"], 4_100_000.0 + 0.1 * i, rtol=0, atol=1e-9)
+
+
+def test_a_position_topic_without_an_origin_gives_the_frames_coordinates(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", _positions_messages())
+    log = read_log(bag, topics={**DRIVE_MAP, "position": "/odom"})
+    np.testing.assert_array_equal(log["x_m"], 0.1 * np.arange(20))
+    np.testing.assert_array_equal(log["y_m"], 0.05 * np.arange(20))
+
+
+def test_an_origin_places_the_body_speed_odometry_without_a_position_key(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", _positions_messages())
+    origin = OdomOrigin(10.0, 20.0, 0.0)
+    reader = BagLogReader(bag, DRIVE_MAP, odom_origin=origin)
+    explicit = read_log(bag, topics={**DRIVE_MAP, "position": "/odom"}, odom_origin=origin)
+    assert reader.topic_map["position"] == "/odom"
+    (chunk,) = reader
+    for name in ("x_m", "y_m"):
+        np.testing.assert_array_equal(chunk.columns[name], explicit[name])
+
+
+def test_without_an_origin_the_body_speed_odometry_gives_no_position(tmp_path: Path) -> None:
+    log = read_log(write_bag(tmp_path / "bag", _positions_messages()), topics=DRIVE_MAP)
+    assert not {"x_m", "y_m"} & set(log)
+
+
+def test_a_gps_topic_gives_latitude_and_longitude_nan_without_a_fix(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", _positions_messages())
+    reader = BagLogReader(bag, {**DRIVE_MAP, "gps": "/fix"})
+    (chunk,) = reader
+    lat, lon = chunk.columns["lat_deg"], chunk.columns["lon_deg"]
+    i = np.arange(20)
+    # fixes at 0, 5, 15 (10 has none): interpolated up to 5, NaN where 10 brackets, past 15
+    fixed = i <= 5
+    np.testing.assert_allclose(lat[fixed], 36.0 + 1e-5 * i[fixed], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(lon[fixed], -97.0 - 2e-5 * i[fixed], rtol=0, atol=1e-12)
+    assert lat[15] == 36.0 + 1e-5 * 15
+    assert np.isnan(lat[6:15]).all()
+    assert np.isnan(lon[6:15]).all()
+    assert np.isnan(lat[16:]).all()
+    assert reader.no_fix_messages == {"/fix": 1}
+    assert any("'/fix' has 1 of 4 messages without a fix" in w for w in reader.warnings)
+
+
+def test_every_message_with_a_fix_gives_no_warning(tmp_path: Path) -> None:
+    reader = BagLogReader(
+        write_bag(tmp_path / "bag", _positions_messages(no_fix=-1)), {**DRIVE_MAP, "gps": "/fix"}
+    )
+    assert reader.no_fix_messages == {"/fix": 0}
+    assert not any("without a fix" in w for w in reader.warnings)
+
+
+def test_a_gps_key_on_an_odometry_topic_is_refused(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", _positions_messages())
+    with pytest.raises(InputError, match="type nav_msgs/msg/Odometry, not supported for gps"):
+        open_log(bag, topics={**DRIVE_MAP, "gps": "/odom"})
+
+
+def test_an_origin_with_a_twist_body_speed_is_refused(tmp_path: Path) -> None:
+    messages = [
+        ("/odom", "geometry_msgs/msg/TwistStamped", t, twist_stamped(t, 0.5))
+        if topic == "/odom"
+        else (topic, msgtype, t, msg)
+        for topic, msgtype, t, msg in drive_messages()
+    ]
+    bag = write_bag(tmp_path / "bag", messages)
+    with pytest.raises(InputError, match=r"an odometry origin .* body_speed '/odom' is geometry"):
+        open_log(bag, topics=DRIVE_MAP, odom_origin=OdomOrigin())

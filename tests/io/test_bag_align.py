@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from terratrac.io.bag_align import StreamAligner, align_matrix, align_stream
+from terratrac.io.bag_align import DEFAULT_MAX_GAP_S, StreamAligner, align_matrix, align_stream
 from terratrac.io.bag_topics import map_channels, parse_topic_map
 
 MAP = {"sinkage": "/s", "body_speed": "/v", "wheel_speed": "/w:J", "load": "/f"}
@@ -152,3 +152,54 @@ def test_align_matrix_is_numpy_interp_of_each_column_bit_for_bit(seed: int) -> N
         np.testing.assert_array_equal(
             align_stream(target, source, columns[:, j], max_gap_s=0.05), want
         )
+
+
+GPS_MAP = {**MAP, "gps": "/fix"}
+
+
+def test_a_gps_at_1_hz_is_interpolated_across_its_gaps() -> None:
+    """A topic of positions only is interpolated across gaps up to position_max_gap_s."""
+    core = StreamAligner(map_channels(parse_topic_map(GPS_MAP)), position_max_gap_s=1.5)
+    assert core.max_gap_of("/fix") == 1.5
+    assert core.max_gap_of("/v") == DEFAULT_MAX_GAP_S
+    for topic in ("/v", "/w", "/f"):
+        core.extend(topic, np.array([0, 3_000 * MS]), [np.array([1.0, 1.0])])
+    fixes = np.array([0, 1_000 * MS, 2_000 * MS])
+    core.extend("/fix", fixes, [np.array([36.0, 36.1, 36.2]), np.array([-97.0, -97.2, -97.4])])
+    batch = core.extend("/s", np.arange(0, 2_000 * MS + 1, 250 * MS), [np.full(9, 0.01)])
+    assert batch is not None
+    t = batch.time_s
+    np.testing.assert_allclose(batch.columns["lat_deg"], 36.0 + 0.1 * t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(batch.columns["lon_deg"], -97.0 - 0.2 * t, rtol=0, atol=1e-12)
+
+
+def test_a_gps_gap_longer_than_its_limit_is_nan() -> None:
+    core = StreamAligner(map_channels(parse_topic_map(GPS_MAP)), position_max_gap_s=1.5)
+    for topic in ("/v", "/w", "/f"):
+        core.extend(topic, np.array([0, 3_000 * MS]), [np.array([1.0, 1.0])])
+    core.extend("/fix", np.array([0, 2_000 * MS]), [np.array([36.0, 36.2]), np.array([0.0, 0.0])])
+    batch = core.extend("/s", np.array([0, 1_000 * MS, 2_000 * MS]), [np.full(3, 0.01)])
+    assert batch is not None
+    lat = batch.columns["lat_deg"]
+    assert (lat[0], lat[2]) == (36.0, 36.2)  # on a fix
+    assert math.isnan(lat[1])  # inside the 2 s gap
+
+
+def test_live_rows_wait_for_a_1_hz_gps_beyond_quiet_after_s() -> None:
+    """A 1 Hz fix is not quiet after 1 s of timeline: the rows wait for it up to its gap."""
+    core = StreamAligner(
+        map_channels(parse_topic_map(GPS_MAP)), quiet_after_s=1.0, position_max_gap_s=1.5
+    )
+    for topic in ("/v", "/w", "/f"):
+        core.add(topic, 5_000 * MS, [1.0])
+    core.add("/fix", 0, [36.0, -97.0])
+    emitted = 0
+    for k in range(1, 26):  # 1.25 s of 20 Hz timeline, no second fix yet
+        batch = core.add("/s", k * 50 * MS, [0.01])
+        emitted += 0 if batch is None else len(batch)
+    assert emitted == 0
+    batch = core.add("/fix", 1_300 * MS, [36.13, -97.0])
+    assert batch is not None
+    assert len(batch) == 25
+    stamps_s = batch.stamps_ns / 1e9  # time_s starts at the first timeline stamp, 0.05 s
+    np.testing.assert_allclose(batch.columns["lat_deg"], 36.0 + 0.1 * stamps_s, atol=1e-12)

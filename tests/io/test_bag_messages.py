@@ -16,6 +16,8 @@ from io_bag_helpers import (
     header,
     imu,
     joint_state_efforts,
+    nav_sat_fix,
+    odometry,
     write_bag,
 )
 from terratrac.errors import InputError
@@ -27,7 +29,8 @@ from terratrac.io.bag_messages import (
     pitch_up_deg,
     value_extractor,
 )
-from terratrac.io.bag_topics import IMU, RANGE, Channel, TopicSpec
+from terratrac.io.bag_positions import OdomOrigin
+from terratrac.io.bag_topics import IMU, NAV_SAT_FIX, ODOMETRY, RANGE, Channel, TopicSpec
 
 T0 = 1_700_000_000_000_000_000
 MS = 1_000_000
@@ -151,3 +154,17 @@ def test_imu_extractors_read_the_specific_force_and_the_pitch() -> None:
     pitch = value_extractor(Channel("imu", "pitch_deg", spec), IMU, "bag")
     assert accel(msg) == force
     assert pitch(msg) == pytest.approx(12.0)
+
+
+def test_a_gps_key_refuses_an_odometry_naming_navsatfix() -> None:
+    channel = Channel("gps", "lat_deg", TopicSpec("/odom"))
+    with pytest.raises(InputError, match=r"not supported for gps \(supported: sensor_msgs/msg/Nav"):
+        value_extractor(channel, ODOMETRY, "bag")
+
+
+def test_position_and_gps_extractors_read_the_pose_and_the_fix() -> None:
+    origin = OdomOrigin(100.0, 200.0, 0.0)
+    x = value_extractor(Channel("position", "x_m", TopicSpec("/odom")), ODOMETRY, "bag", origin)
+    lon = value_extractor(Channel("gps", "lon_deg", TopicSpec("/fix")), NAV_SAT_FIX, "bag")
+    assert x(odometry(0, 1.0, x=2.5)) == 102.5
+    assert lon(nav_sat_fix(0, 36.0, -97.5)) == -97.5

@@ -13,6 +13,8 @@ from terratrac.errors import ConfigError, InputError
 from terratrac.io import open_log
 from terratrac.io.bag_topics import (
     COLUMN_ORDER,
+    NAV_SAT_FIX_COLUMNS,
+    ODOMETRY_POSITION_COLUMNS,
     SUPPORTED_TYPES,
     TopicMap,
     TopicSpec,
@@ -221,3 +223,33 @@ def test_bad_at_wheel_names_the_key(mapping: dict[str, str], key: str, words: st
 def test_one_wheel_key_beside_wheels_suggests_the_wheel_form() -> None:
     with pytest.raises(ConfigError, match=re.escape("sinkage=TOPIC@fl, or sinkage_fl=TOPIC")):
         parse_topic_map({**FOUR, "sinkage": "/laser"})
+
+
+def test_position_and_gps_keys_give_their_columns_after_the_imu() -> None:
+    specs = parse_topic_map({**DRIVE_MAP, "gps": "/fix", "position": "/odom", "imu": "/imu"})
+    columns = [(c.column, c.key, c.spec.topic) for c in map_channels(specs)]
+    assert columns[:7] == [
+        ("body_speed_mps", "body_speed", "/odom"),
+        ("imu_accel_x_mps2", "imu", "/imu"),
+        ("pitch_deg", "imu", "/imu"),
+        ("x_m", "position", "/odom"),
+        ("y_m", "position", "/odom"),
+        ("lat_deg", "gps", "/fix"),
+        ("lon_deg", "gps", "/fix"),
+    ]
+
+
+def test_the_position_columns_are_the_log_contracts() -> None:
+    from terratrac.estimation.layout import POSITION_COLUMNS
+
+    assert (*ODOMETRY_POSITION_COLUMNS, *NAV_SAT_FIX_COLUMNS) == POSITION_COLUMNS
+
+
+def test_positions_alone_are_no_route_to_the_soil() -> None:
+    with pytest.raises(ConfigError, match="lacks sinkage, torque or current"):
+        parse_topic_map({"body_speed": "/odom", "wheel_speed": "/js:w", "gps": "/fix"})
+
+
+def test_a_gps_cannot_be_placed_on_a_wheel() -> None:
+    with pytest.raises(ConfigError, match="gps is not one"):
+        parse_topic_map({**DRIVE_MAP, "gps": "/fix@fl"})

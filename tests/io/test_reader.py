@@ -172,3 +172,12 @@ def test_truth_and_raw_columns_are_not_taken_for_misspellings(tmp_path: Path, ex
         path, {name: np.arange(3.0) for name in ["time_s", "slip_fl", "sinkage_m_fl", extra]}
     )
     assert open_log(path).warnings == ()
+
+
+def test_an_odometry_origin_on_a_csv_log_is_refused(tmp_path: Path) -> None:
+    from terratrac.io.bag_positions import OdomOrigin
+
+    path = tmp_path / "run.csv"
+    write_table(path, _four_wheel_table(("fl",), n=10))
+    with pytest.raises(InputError, match="applies to ROS 2 bags with a nav_msgs/Odometry"):
+        open_log(path, odom_origin=OdomOrigin())

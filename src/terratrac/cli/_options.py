@@ -7,7 +7,8 @@
   ``--help``, the sections' calibrations in ``--help-all``) and the sensors'
   mounting (:data:`MOUNTING_FLAGS`), for ``estimate`` and ``node``;
 * scenario and its overrides (:func:`scenario_flags`), for ``simulate``;
-* the ROS 2 topic map (``--map``, ``--topics``), for ``estimate``;
+* the ROS 2 topic map (``--map``, ``--topics``) and the odometry's place on
+  the map (``--odom-origin``), for ``estimate`` and ``node``;
 * output paths (figure suffixes, output directories);
 * where a job runs: ``--scheduler`` (a Dask cluster) and ``--workers``, for ``sweep``.
 
@@ -44,6 +45,7 @@ from terratrac.plotting import check_figure_suffix
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from terratrac.estimation.layout import Mounting
     from terratrac.estimation.settings import EstimatorConfig
+    from terratrac.io.bag_positions import OdomOrigin
     from terratrac.robot import Robot
     from terratrac.simulation import Scenario
 
@@ -837,6 +839,35 @@ def topic_map_from_args(args: argparse.Namespace) -> Mapping[str, str] | Path | 
             raise InputError(f"--map expects INPUT=TOPIC[:JOINT], got '{item}'")
         mapping[name.strip()] = topic.strip()
     return mapping
+
+
+def odom_origin(text: str) -> OdomOrigin:
+    """``--odom-origin E,N,HEADING_DEG``: where the odometry frame sits on the map."""
+    from terratrac.io.bag_positions import OdomOrigin
+
+    try:
+        return OdomOrigin.parse(text)
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(err.message) from None
+
+
+def add_odom_origin_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--odom-origin E,N,HEADING_DEG`` (:mod:`terratrac.io.bag_positions`)."""
+    group = parser.add_argument_group(
+        "ROS 2 positions (--map position=ODOMETRY_TOPIC: x_m, y_m; --map gps=NAVSATFIX_TOPIC: "
+        "lat_deg, lon_deg)"
+    )
+    group.add_argument(
+        "--odom-origin",
+        type=odom_origin,
+        metavar="E,N,HEADING_DEG",
+        help="where the odometry frame sits on the map: its origin at easting E, northing N "
+        "[m] of the map's projected CRS, its x axis at HEADING_DEG counter-clockwise from "
+        "east (0 east, 90 north); the pose of --map position=TOPIC, or else of the "
+        "body_speed nav_msgs/Odometry, then gives x_m, y_m (a negative E: "
+        "--odom-origin=-5,0,90) (default: none: no position from body_speed, and a "
+        "position topic's x, y as they are)",
+    )
 
 
 # -- output paths --------------------------------------------------------------

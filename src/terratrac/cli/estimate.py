@@ -17,6 +17,7 @@ from terratrac.cli._common import (
 )
 from terratrac.cli._options import (
     add_estimator_options,
+    add_odom_origin_option,
     add_progress_option,
     add_robot_options,
     add_topic_options,
@@ -44,7 +45,11 @@ EXAMPLE = (
     "  terratrac estimate run_bag/ --map body_speed=/odom --map imu=/imu "
     "--map wheels=/joint_states:fl,fr,rl,rr --map sinkage=/laser@fl --sinkage-offset-m 0.35 "
     "--out est.csv   # one laser on the front-left wheel, the IMU carried through\n"
-    "  terratrac estimate cut_short.csv --drop-incomplete-last-row --out est.csv"
+    "  terratrac estimate cut_short.csv --drop-incomplete-last-row --out est.csv\n"
+    "  terratrac estimate run_bag/ --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
+    "--odom-origin 500000,4100000,90 --out est.csv   # x_m, y_m from /odom's pose, x axis north\n"
+    "  terratrac estimate run_bag/ --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
+    "--map gps=/fix --out est.csv   # lat_deg, lon_deg from a sensor_msgs/NavSatFix"
 )
 
 _OFFSET_M = number("a finite number", lambda _value: True)
@@ -115,6 +120,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "or rolls on firm ground there) instead of those at standstill "
         "(default: none, the standstill samples)",
     )
+    add_odom_origin_option(parser)
     add_robot_options(parser)
 
 
@@ -139,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
         sinkage_offset_window_s=args.sinkage_offset_window_s,
         progress=args.progress,
         drop_incomplete_last_row=args.drop_incomplete_last_row,
+        odom_origin=args.odom_origin,
     )
     for warning in result.warnings:
         print(f"terratrac: warning: {warning}", file=sys.stderr)

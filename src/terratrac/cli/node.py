@@ -32,10 +32,12 @@ from terratrac.cli._options import (
     MOUNTING_FLAGS,
     ROBOT_FLAGS,
     add_estimator_options,
+    add_odom_origin_option,
     add_robot_options,
     add_topic_options,
     estimator_config_from_args,
     mounting_from_args,
+    odom_origin,
     robot_from_args,
     topic_map_from_args,
 )
@@ -51,7 +53,9 @@ EXAMPLE = (
     "--map body_speed=/ground_speed --map wheel_speed=/joint_states:front_left_wheel "
     "--sinkage-offset-m 0.35\n"
     "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
-    "--robot default --ros-args --params-file node.yaml"
+    "--robot default --ros-args --params-file node.yaml\n"
+    "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
+    "--map gps=/fix --odom-origin 500000,4100000,90   # positions in the soil's status"
 )
 
 INPUT_QOS = ("auto", "sensor", "replay")
@@ -74,6 +78,7 @@ def _node_flags() -> dict[str, Callable[[str], object]]:
     flags["max_gap_s"] = _GAP_S
     flags["sinkage_offset_m"] = _OFFSET_M
     flags["input_qos"] = _input_qos
+    flags["odom_origin"] = odom_origin
     return flags
 
 
@@ -131,6 +136,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
         help="write the per-sample processing times (median, p99) there as JSON on exit "
         "(default: none written)",
     )
+    add_odom_origin_option(parser)
     add_estimator_options(parser)
     add_robot_options(parser)
     parser.add_argument(
@@ -192,7 +198,7 @@ def parameters_of(args: argparse.Namespace, topic_map: Mapping[str, str]) -> dic
     out: dict[str, object] = {}
     for name in (*_node_flags(), *_SWITCHES):
         value = getattr(args, name, None)
-        if isinstance(value, Path):
+        if isinstance(value, Path) or (name == "odom_origin" and value is not None):
             value = str(value)
         if value is not None:
             out[name] = value
@@ -206,8 +212,10 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
     Raises
     ------
     InputError
-        No topic map; a bad map, robot or estimator setting (naming the flag).
+        No topic map; a bad map, robot or estimator setting (naming the flag); an
+        odometry origin without an odometry in the map.
     """
+    from terratrac.io.bag_positions import place_odometry
     from terratrac.io.bag_topics import load_topic_map, parse_topic_map
     from terratrac.ros.node import NodeSettings
 
@@ -218,7 +226,7 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
             "(terratrac inspect BAG suggests one from a recording)"
         )
     mapping = load_topic_map(topics) if isinstance(topics, Path) else dict(topics)
-    parse_topic_map(mapping, "--map")
+    place_odometry(parse_topic_map(mapping, "--map"), None, args.odom_origin, "--map")
     return NodeSettings(
         robot=robot_from_args(args),
         config=estimator_config_from_args(args),
@@ -227,6 +235,7 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
         max_gap_s=args.max_gap_s,
         sinkage_offset_m=args.sinkage_offset_m,
         use_receive_time=args.use_receive_time,
+        odom_origin=args.odom_origin,
         input_qos=args.input_qos,
         parameters=parameters_of(args, mapping),  # type: ignore[arg-type]  # ROS values
     )

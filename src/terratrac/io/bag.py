@@ -9,6 +9,8 @@ it uses the map that :func:`~terratrac.io.bag_inspect.inspect_bag` suggests
 
 Range sinkage topics (a distance to the ground, ``sinkage = offset - range``,
 the offset given, learned or absent): :mod:`terratrac.io.bag_sinkage`.
+Positions (an odometry's pose placed on the map by an origin, a
+``NavSatFix``): :mod:`terratrac.io.bag_positions`.
 
 Time and alignment
 ------------------
@@ -30,7 +32,9 @@ alignment the live node uses too (:mod:`terratrac.io.bag_align`). A row gets
 NaN (a flagged sample, never an extrapolated one) for a stream when its time
 is before the stream's first or after its last message, or when the two
 messages that bracket it are more than ``max_gap_s`` (default 0.2 s) apart,
-unless the time coincides with a message.
+unless the time coincides with a message; a topic of positions only
+(a GPS) across gaps up to 1.5 s
+(:data:`~terratrac.io.bag_align.DEFAULT_POSITION_MAX_GAP_S`).
 A mapped stream whose time range lies entirely more than ``max_gap_s`` away
 from the timeline's is refused (:class:`~terratrac.errors.InputError`):
 that is nearly always header stamps on one clock (e.g. simulation time) and
@@ -62,12 +66,14 @@ from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogChunk, LogRe
 from terratrac.io.bag_align import DEFAULT_MAX_GAP_S, StreamAligner
 from terratrac.io.bag_inspect import suggest_mapping
 from terratrac.io.bag_messages import JointValue, message_stamp_ns, open_bag, value_extractor
+from terratrac.io.bag_positions import FixCoordinate, OdomOrigin, place_odometry
 from terratrac.io.bag_sinkage import (
     MIN_LEARN_SAMPLES,
     SinkageOffset,
     at_standstill,
 )
 from terratrac.io.bag_topics import (
+    NAV_SAT_FIX_COLUMNS,
     RANGE,
     TIMELINE_ORDER,
     Channel,
@@ -131,6 +137,11 @@ class BagLogReader(LogReader):
     sinkage_offset_window_s
         ``(t0, t1)`` [s]: learn the offset from the samples in this time window
         instead of those at standstill.
+    odom_origin
+        Where the odometry frame sits on the map: the ``position`` topic's (or,
+        without one, the ``body_speed`` Odometry's) pose gives ``x_m``, ``y_m``
+        in the map's CRS (:mod:`terratrac.io.bag_positions`); None: no
+        position from ``body_speed``, a ``position`` topic's frame as it is.
 
     Attributes
     ----------
@@ -151,10 +162,14 @@ class BagLogReader(LogReader):
         Every learned offset's number of samples, by column.
     warnings
         One line per thing the user should know (a Range read as a sinkage,
-        a JointState of ``wheels`` without efforts).
+        a JointState of ``wheels`` without efforts, NavSatFix messages
+        without a fix).
     range_sinkage
         Every Range sinkage column read as the sinkage itself (no offset
         given), with its topic (``{"sinkage_m": "/sinkage_laser"}``).
+    no_fix_messages
+        The ``gps`` topic's messages without a fix (NaN ``lat_deg``,
+        ``lon_deg``), by topic; empty without ``gps``.
 
     Raises
     ------
@@ -165,7 +180,8 @@ class BagLogReader(LogReader):
         JointState mapped to a torque without efforts; an offset without a
         Range sinkage, or one that cannot be learned (too few reference
         samples, speeds not mapped); columns that break the log contract (a
-        ``wheels`` JointState without efforts and no sinkage).
+        ``wheels`` JointState without efforts and no sinkage); an odometry
+        origin without an Odometry to place (:func:`~terratrac.io.bag_positions.place_odometry`).
     """
 
     def __init__(
@@ -178,8 +194,11 @@ class BagLogReader(LogReader):
         use_receive_time: bool = False,
         sinkage_offset_m: SinkageOffset = None,
         sinkage_offset_window_s: tuple[float, float] | None = None,
+        odom_origin: OdomOrigin | None = None,
     ) -> None:
         self.source = Path(path)
+        self.odom_origin = odom_origin
+        self.no_fix_messages: dict[str, int] = {}
         self.chunk_rows = chunk_rows
         self.max_gap_s = max_gap_s
         self.use_receive_time = use_receive_time
@@ -214,11 +233,14 @@ class BagLogReader(LogReader):
                     ) from None
             else:
                 specs = parse_topic_map(mapping, map_source)
+            msgtypes = {name: str(info.msgtype) for name, info in bag_topics.items()}
+            specs = place_odometry(specs, msgtypes, odom_origin, src)
             self.topic_map = {name: str(spec) for name, spec in specs.items()}
             streams = self._read_streams(reader, bag_topics, map_channels(specs))
         finally:
             reader.close()
         no_effort = self._drop_missing_efforts(streams)
+        self._count_no_fix(streams)
         self._table = self._align(streams)
         self._ranges_to_sinkage(streams, sinkage_offset_m, sinkage_offset_window_s)
         self.columns = list(self._table)
@@ -245,7 +267,8 @@ class BagLogReader(LogReader):
                     source=src,
                 )
             msgtype = str(info.msgtype)
-            stream = _Stream(channel, msgtype, value_extractor(channel, msgtype, src))
+            extract = value_extractor(channel, msgtype, src, self.odom_origin)
+            stream = _Stream(channel, msgtype, extract)
             streams[channel.column] = stream
             by_topic.setdefault(topic, []).append(stream)
         connections = [c for c in reader.connections if c.topic in by_topic]
@@ -274,6 +297,20 @@ class BagLogReader(LogReader):
     def _timeline(streams: Mapping[str, _Stream]) -> _Stream:
         """Return the stream whose messages are the rows (the map's routes make one exist)."""
         return streams[next(c for c in TIMELINE_ORDER if c in streams)]
+
+    def _count_no_fix(self, streams: Mapping[str, _Stream]) -> None:
+        """Note the ``gps`` messages without a fix (NaN positions) in :attr:`warnings`."""
+        stream = streams.get(NAV_SAT_FIX_COLUMNS[0])
+        if stream is None or not isinstance(stream.extract, FixCoordinate):
+            return
+        topic, extract = stream.channel.spec.topic, stream.extract
+        self.no_fix_messages[topic] = extract.no_fix
+        if extract.no_fix:
+            self.warnings = (
+                *self.warnings,
+                f"{self.source}: gps topic '{topic}' has {extract.no_fix} of {extract.messages} "
+                "messages without a fix (status < 0): lat_deg and lon_deg are NaN there",
+            )
 
     def _drop_missing_efforts(self, streams: dict[str, _Stream]) -> str | None:
         """Drop the torques of ``wheels`` whose joints carry no efforts; refuse explicit ones.
@@ -323,7 +360,9 @@ class BagLogReader(LogReader):
         for topic, columns in aligner.topic_columns.items():
             stamps = np.frombuffer(streams[columns[0]].stamps, dtype=np.int64)
             if topic != aligner.timeline_topic:
-                self._check_overlap(topic, (stamps - origin_ns) / 1e9, t_last_s, timeline.channel)
+                relative_s = (stamps - origin_ns) / 1e9
+                gap_s = aligner.max_gap_of(topic)
+                self._check_overlap(topic, relative_s, t_last_s, timeline.channel, gap_s)
             order = np.argsort(stamps, kind="stable")
             values = [np.frombuffer(streams[c].values, dtype=np.float64)[order] for c in columns]
             batches.append(aligner.extend(topic, stamps[order], values))
@@ -423,13 +462,13 @@ class BagLogReader(LogReader):
         self._table[column] = offset_m - ranges
 
     def _check_overlap(
-        self, topic: str, stamps_s: FloatArray, t_last_s: float, timeline: Channel
+        self, topic: str, stamps_s: FloatArray, t_last_s: float, timeline: Channel, gap_s: float
     ) -> None:
-        """Refuse a stream whose time range is far from the timeline's 0..t_last_s (clocks)."""
+        """Refuse a stream whose time range is more than its gap from the timeline's 0..t_last_s."""
         if stamps_s.size == 0:
             raise InputError(f"topic '{topic}' has no messages", source=str(self.source))
         lo, hi = float(stamps_s.min()), float(stamps_s.max())
-        if lo - t_last_s > self.max_gap_s or -hi > self.max_gap_s:
+        if lo - t_last_s > gap_s or -hi > gap_s:
             hint = (
                 ""
                 if self.use_receive_time

@@ -21,6 +21,14 @@ The rows
   messages longer than ``max_gap_s`` (:data:`DEFAULT_MAX_GAP_S`), unless the
   stamp coincides with a message (:func:`align_stream`); of two messages with
   the same stamp the one that came last is kept;
+- a topic that gives only positions (``x_m``, ``y_m``, ``lat_deg``,
+  ``lon_deg``: a GPS at 1 to 10 Hz, a pose topic of its own) is interpolated
+  the same way, across gaps up to ``position_max_gap_s``
+  (:data:`DEFAULT_POSITION_MAX_GAP_S`, 1.5 s: a 1 Hz receiver's fixes with
+  their jitter, not a lost fix). Interpolation, not sample-and-hold, as every
+  other stream: a robot moves smoothly between fixes (at 1 m/s a held 1 Hz fix
+  lags by up to 1 m, a linear one by the path's curvature), and a row then
+  waits for the fix after it, as for any topic (below);
 - ``time_s`` is in seconds since the first timeline message.
 
 When a row is final
@@ -37,12 +45,14 @@ A timeline message at stamp t becomes a row once every other topic is
 - or, live only (``quiet_after_s``), the topic is *quiet*: the timeline has
   run on by more than ``quiet_after_s`` of its stamps since the topic's last
   message arrived (or since the first timeline message, for a topic not heard
-  yet). Deliveries that lag behind each other do not make a topic quiet; a
+  yet; for a topic of positions only, by more than its gap too).
+  Deliveries that lag behind each other do not make a topic quiet; a
   sensor that stopped does, and its rows then carry what is known (NaN past
   its last message) instead of waiting for it.
 
 So a row waits for one message of each other topic at or after its stamp,
-which is the latency the alignment costs. Rows are emitted in *batches*
+which is the latency the alignment costs (a 1 Hz GPS mapped live: up to a
+second). Rows are emitted in *batches*
 (:class:`AlignedBatch`): a bag gives one or two, a live message usually
 completes none or one.
 
@@ -64,10 +74,17 @@ import numpy as np
 import numpy.typing as npt
 
 from terratrac.io._common import FloatArray
-from terratrac.io.bag_topics import COLUMN_ORDER, TIMELINE_ORDER, Channel
+from terratrac.io.bag_topics import (
+    COLUMN_ORDER,
+    NAV_SAT_FIX_COLUMNS,
+    ODOMETRY_POSITION_COLUMNS,
+    TIMELINE_ORDER,
+    Channel,
+)
 
 __all__ = [
     "DEFAULT_MAX_GAP_S",
+    "DEFAULT_POSITION_MAX_GAP_S",
     "AlignedBatch",
     "StreamAligner",
     "align_matrix",
@@ -76,6 +93,10 @@ __all__ = [
 
 #: Longest gap [s] in a resampled stream across which it is interpolated.
 DEFAULT_MAX_GAP_S = 0.2
+#: Longest gap [s] across which a topic of positions only is interpolated (module docstring).
+DEFAULT_POSITION_MAX_GAP_S = 1.5
+
+_POSITION_COLUMNS = frozenset((*ODOMETRY_POSITION_COLUMNS, *NAV_SAT_FIX_COLUMNS))
 
 _NS_PER_S = 1e9
 
@@ -200,6 +221,10 @@ class _Buffer:
     """One topic's messages in stamp order: stamps [ns] and their values, one row each."""
 
     columns: list[str]
+    #: the longest gap [s] across which this topic is interpolated
+    max_gap_s: float = DEFAULT_MAX_GAP_S
+    #: live: the least silence [ns] of timeline stamps that makes this topic quiet
+    quiet_ns: int = 0
     stamps: array[int] = field(default_factory=lambda: array("q"))
     #: the rows one after another (row-major, ``len(columns)`` values a message)
     values: array[float] = field(default_factory=lambda: array("d"))
@@ -271,10 +296,13 @@ class StreamAligner:
         (:func:`~terratrac.io.bag_topics.map_channels`).
     max_gap_s
         Longest gap [s] across which a topic is interpolated.
+    position_max_gap_s
+        The same for a topic that gives positions only (``x_m``, ``y_m``,
+        ``lat_deg``, ``lon_deg``).
     quiet_after_s
         Live input: a topic not heard while the timeline ran on by this much
-        [s] of its stamps is quiet (its rows no longer wait for it); None (a
-        bag) never.
+        [s] of its stamps (a topic of positions only: and by its gap) is quiet
+        (its rows no longer wait for it); None (a bag) never.
     max_buffered
         Most messages kept per topic (a topic running on while the timeline is
         silent); None keeps all.
@@ -297,6 +325,7 @@ class StreamAligner:
         channels: Sequence[Channel],
         *,
         max_gap_s: float = DEFAULT_MAX_GAP_S,
+        position_max_gap_s: float = DEFAULT_POSITION_MAX_GAP_S,
         quiet_after_s: float | None = None,
         max_buffered: int | None = None,
     ) -> None:
@@ -312,6 +341,12 @@ class StreamAligner:
             topics.setdefault(by_column[column].spec.topic, []).append(column)
         self.topic_columns = topics
         self._buffers = {topic: _Buffer(cols) for topic, cols in topics.items()}
+        for topic, buffer in self._buffers.items():
+            if topic != self.timeline_topic and _POSITION_COLUMNS.issuperset(buffer.columns):
+                buffer.max_gap_s = position_max_gap_s
+                buffer.quiet_ns = round(position_max_gap_s * _NS_PER_S)
+            else:
+                buffer.max_gap_s = max_gap_s
         #: the held timeline rows, a buffer of their own (stamp order, arrival order for ties)
         self._pending = self._buffers[self.timeline_topic]
         self._others = [b for t, b in self._buffers.items() if t != self.timeline_topic]
@@ -324,6 +359,10 @@ class StreamAligner:
     def held(self) -> int:
         """Timeline rows waiting for other topics."""
         return len(self._pending.stamps)
+
+    def max_gap_of(self, topic: str) -> float:
+        """Return the longest gap [s] across which a topic is interpolated."""
+        return self._buffers[topic].max_gap_s
 
     def newest_ns(self, topic: str) -> int | None:
         """Return the newest stamp [ns] a topic has given in this run (None: none yet)."""
@@ -417,7 +456,7 @@ class StreamAligner:
         assert newest is not None  # a row is held
         assert origin is not None
         heard = origin if buffer.heard_ns is None else buffer.heard_ns
-        return newest - heard > self._quiet_ns
+        return newest - heard > max(self._quiet_ns, buffer.quiet_ns)
 
     def _ready(self) -> AlignedBatch | None:
         """Emit the leading held rows that every other topic has decided."""
@@ -445,7 +484,7 @@ class StreamAligner:
         values = {c: rows[:, j] for j, c in enumerate(pending.columns)}
         for buffer in self._others:
             source_s = (buffer.view() - origin) / _NS_PER_S
-            aligned = align_matrix(t_s, source_s, buffer.matrix(), max_gap_s=self.max_gap_s)
+            aligned = align_matrix(t_s, source_s, buffer.matrix(), max_gap_s=buffer.max_gap_s)
             values.update((c, aligned[:, j]) for j, c in enumerate(buffer.columns))
         pending.drop_first(n)
         last = int(stamps[-1])

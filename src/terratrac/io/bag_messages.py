@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from terratrac.errors import InputError
+from terratrac.io.bag_positions import FixCoordinate, OdometryPosition, OdomOrigin
 from terratrac.io.bag_topics import (
     FLOAT64,
     IMU,
@@ -226,7 +227,9 @@ _IMU_FIELDS: dict[str, Callable[[Any], float]] = {
 }
 
 
-def value_extractor(channel: Channel, msgtype: str, source: str) -> Callable[[Any], float]:
+def value_extractor(
+    channel: Channel, msgtype: str, source: str, odom_origin: OdomOrigin | None = None
+) -> Callable[[Any], float]:
     """Return a function message -> value for one output column.
 
     Parameters
@@ -237,13 +240,18 @@ def value_extractor(channel: Channel, msgtype: str, source: str) -> Callable[[An
         The topic's message type (``sensor_msgs/msg/Range``).
     source
         The bag or node, for messages.
+    odom_origin
+        Where the odometry frame sits on the map, for the ``position`` key's
+        ``x_m``, ``y_m`` (None: the frame's own coordinates).
 
     Returns
     -------
     callable
         Message -> float: the field of the type (the table of
         :mod:`terratrac.io.bag_topics`; an Imu's by the channel's column); a
-        :class:`JointValue` for a JointState.
+        :class:`JointValue` for a JointState; for ``position`` an
+        :class:`~terratrac.io.bag_positions.OdometryPosition`, for ``gps`` a
+        :class:`~terratrac.io.bag_positions.FixCoordinate`.
 
     Raises
     ------
@@ -257,6 +265,10 @@ def value_extractor(channel: Channel, msgtype: str, source: str) -> Callable[[An
             f"{channel.key} (supported: {', '.join(supported)})",
             source=source,
         )
+    if channel.key == "position":
+        return OdometryPosition(channel.column, odom_origin)
+    if channel.key == "gps":
+        return FixCoordinate(channel.column)
     if msgtype == IMU:
         return _IMU_FIELDS[channel.column]
     field = _FIELDS.get(msgtype)

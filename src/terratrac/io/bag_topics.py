@@ -56,6 +56,9 @@ slip          std_msgs/msg/Float64                    data [-]
 wheels        sensor_msgs/msg/JointState              velocity[i], effort[i]
 imu           sensor_msgs/msg/Imu                     linear_acceleration.x
                                                       [m/s^2], orientation
+position      nav_msgs/msg/Odometry                   pose.pose.position.x, .y
+                                                      [m]
+gps           sensor_msgs/msg/NavSatFix               latitude, longitude [deg]
 ============  ======================================  ==========================
 
 The body's inertial measurement unit
@@ -72,6 +75,15 @@ quaternion's roll-pitch-yaw: the elevation of the forward axis above the
 horizontal, ``asin(2 (x z - w y))``, whatever the yaw and roll. An
 orientation the IMU does not estimate (``orientation_covariance[0] = -1``, as
 the message definition says) or a zero quaternion gives NaN pitch.
+
+Positions
+---------
+``position`` (a ``nav_msgs/Odometry``, placed on the map by an odometry
+origin, ``--odom-origin E,N,HEADING_DEG``) gives ``x_m`` and ``y_m``
+(:data:`ODOMETRY_POSITION_COLUMNS`), ``gps`` (a ``sensor_msgs/NavSatFix``)
+``lat_deg`` and ``lon_deg`` (:data:`NAV_SAT_FIX_COLUMNS`, NaN without a fix):
+:mod:`terratrac.io.bag_positions`. Both are shared by every wheel, like
+``body_speed``; neither is needed by the estimator.
 """
 
 from __future__ import annotations
@@ -93,10 +105,14 @@ __all__ = [
     "IMU_COLUMNS",
     "INPUT_COLUMNS",
     "JOINT_STATE",
+    "NAV_SAT_FIX",
+    "NAV_SAT_FIX_COLUMNS",
     "ODOMETRY",
+    "ODOMETRY_POSITION_COLUMNS",
     "RANGE",
     "SUPPORTED_TYPES",
     "TIMELINE_ORDER",
+    "TOPIC_COLUMNS",
     "TWIST_STAMPED",
     "Channel",
     "TopicMap",
@@ -116,6 +132,7 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 RANGE = "sensor_msgs/msg/Range"
 FLOAT64 = "std_msgs/msg/Float64"
 IMU = "sensor_msgs/msg/Imu"
+NAV_SAT_FIX = "sensor_msgs/msg/NavSatFix"
 
 #: Message types of each per-wheel input (``wheel_speed``, or ``wheel_speed_fl``, ...).
 _WHEEL_INPUT_TYPES: dict[str, tuple[str, ...]] = {
@@ -147,6 +164,8 @@ SUPPORTED_TYPES: dict[str, tuple[str, ...]] = {
     "current": (FLOAT64,),
     "wheels": (JOINT_STATE,),
     "imu": (IMU,),
+    "position": (ODOMETRY,),
+    "gps": (NAV_SAT_FIX,),
     **{
         f"{name}_{position}": types
         for position in WHEEL_POSITIONS
@@ -156,8 +175,18 @@ SUPPORTED_TYPES: dict[str, tuple[str, ...]] = {
 
 #: The log columns of the ``imu`` input: the forward specific force, the pitch nose up.
 IMU_COLUMNS: tuple[str, ...] = ("imu_accel_x_mps2", "pitch_deg")
+#: The log columns of the ``position`` input: the odometry's easting and northing [m].
+ODOMETRY_POSITION_COLUMNS: tuple[str, ...] = ("x_m", "y_m")
+#: The log columns of the ``gps`` input: the fix's latitude and longitude [deg].
+NAV_SAT_FIX_COLUMNS: tuple[str, ...] = ("lat_deg", "lon_deg")
+#: The log columns of each body input that gives several (``wheels`` gives each wheel's).
+TOPIC_COLUMNS: dict[str, tuple[str, ...]] = {
+    "imu": IMU_COLUMNS,
+    "position": ODOMETRY_POSITION_COLUMNS,
+    "gps": NAV_SAT_FIX_COLUMNS,
+}
 
-#: Log column produced by each input (all but ``wheels`` and ``imu``, which give several).
+#: Log column produced by each input (all but ``wheels`` and those of :data:`TOPIC_COLUMNS`).
 INPUT_COLUMNS: dict[str, str] = {
     "body_speed": "body_speed_mps",
     **_WHEEL_INPUT_QUANTITY,
@@ -321,6 +350,13 @@ class TopicMap:
     imu
         Imu topic of the body: ``linear_acceleration.x`` -> ``imu_accel_x_mps2``
         [m/s^2], the orientation's pitch (nose up) -> ``pitch_deg`` [deg].
+    position
+        Odometry topic of the body's pose: ``pose.pose.position`` -> ``x_m``,
+        ``y_m`` [m], placed on the map by an odometry origin
+        (:class:`~terratrac.io.bag_positions.OdomOrigin`).
+    gps
+        NavSatFix topic: ``latitude``, ``longitude`` -> ``lat_deg``, ``lon_deg``
+        [deg], NaN without a fix.
     wheel_speed_fl, torque_fl, current_fl, sinkage_fl, load_fl, slip_fl, ...
         The inputs above for one wheel (``_fl``, ``_fr``, ``_rl``, ``_rr``); a
         per-wheel key replaces what ``wheels`` gives for that wheel.
@@ -335,6 +371,8 @@ class TopicMap:
     current: Annotated[str | None, _TOPIC] = None
     wheels: Annotated[str | None, _TOPIC] = None
     imu: Annotated[str | None, _TOPIC] = None
+    position: Annotated[str | None, _TOPIC] = None
+    gps: Annotated[str | None, _TOPIC] = None
     wheel_speed_fl: Annotated[str | None, _TOPIC] = None
     torque_fl: Annotated[str | None, _TOPIC] = None
     current_fl: Annotated[str | None, _TOPIC] = None
@@ -576,6 +614,8 @@ class Channel:
 COLUMN_ORDER: tuple[str, ...] = (
     "body_speed_mps",
     *IMU_COLUMNS,
+    *ODOMETRY_POSITION_COLUMNS,
+    *NAV_SAT_FIX_COLUMNS,
     *(
         wheel_column(quantity, position)
         for position in (None, *WHEEL_POSITIONS)
@@ -600,8 +640,9 @@ TIMELINE_ORDER: tuple[str, ...] = tuple(
 def map_channels(specs: Mapping[str, TopicSpec]) -> list[Channel]:
     """Expand a parsed topic map into output columns (a per-wheel key replaces ``wheels``).
 
-    ``wheels`` gives each named wheel's speed and torque, ``imu`` the columns
-    :data:`IMU_COLUMNS`; every other key its :data:`INPUT_COLUMNS` column.
+    ``wheels`` gives each named wheel's speed and torque, ``imu``,
+    ``position`` and ``gps`` their :data:`TOPIC_COLUMNS`; every other key its
+    :data:`INPUT_COLUMNS` column.
 
     Parameters
     ----------
@@ -622,12 +663,11 @@ def map_channels(specs: Mapping[str, TopicSpec]) -> list[Channel]:
             torque = wheel_column("wheel_torque_nm", position)
             by_column[speed] = Channel("wheels", speed, spec)
             by_column[torque] = Channel("wheels", torque, spec, effort=True)
-    imu = specs.get("imu")
-    if imu is not None:
-        for column in IMU_COLUMNS:
-            by_column[column] = Channel("imu", column, imu)
     for key, spec in specs.items():
-        if key not in ("wheels", "imu"):
+        if key in TOPIC_COLUMNS:
+            for column in TOPIC_COLUMNS[key]:
+                by_column[column] = Channel(key, column, spec)
+        elif key != "wheels":
             column = INPUT_COLUMNS[key]
             by_column[column] = Channel(key, column, spec, split_wheel_input(key)[0] == "torque")
     return [by_column[column] for column in COLUMN_ORDER if column in by_column]

@@ -11,6 +11,7 @@ from terratrac.errors import InputError
 from terratrac.io._common import DEFAULT_CHUNK_ROWS, FloatArray, LogReader
 from terratrac.io.bag import BAG_SUFFIXES, BagLogReader
 from terratrac.io.bag_align import DEFAULT_MAX_GAP_S
+from terratrac.io.bag_positions import OdomOrigin
 from terratrac.io.bag_sinkage import SinkageOffset
 from terratrac.io.csvlog import CsvLogReader
 from terratrac.io.parquetlog import ParquetLogReader
@@ -51,6 +52,7 @@ def open_log(
     sinkage_offset_m: SinkageOffset = None,
     sinkage_offset_window_s: tuple[float, float] | None = None,
     drop_incomplete_last_row: bool = False,
+    odom_origin: OdomOrigin | None = None,
 ) -> LogReader:
     """Open a drive log for chunked reading; the format follows the path.
 
@@ -81,6 +83,9 @@ def open_log(
         CSV only: a last line with fewer values than the header (a log cut
         short, e.g. by a power loss) is dropped with a warning instead of
         refused (:class:`~terratrac.io.csvlog.CsvLogReader`).
+    odom_origin
+        Bags only: where the odometry frame sits on the map, for ``x_m``,
+        ``y_m`` from an Odometry's pose (:mod:`terratrac.io.bag_positions`).
 
     Returns
     -------
@@ -107,6 +112,7 @@ def open_log(
             use_receive_time=use_receive_time,
             sinkage_offset_m=sinkage_offset_m,
             sinkage_offset_window_s=sinkage_offset_window_s,
+            odom_origin=odom_origin,
         )
     if topics:
         raise InputError("a topic map applies to ROS 2 bags only", source=str(p))
@@ -114,6 +120,12 @@ def open_log(
         raise InputError(
             "a sinkage offset applies to ROS 2 bags with a sensor_msgs/Range sinkage topic; "
             "a CSV or Parquet log gives sinkage_m",
+            source=str(p),
+        )
+    if odom_origin is not None:
+        raise InputError(
+            "an odometry origin (--odom-origin) applies to ROS 2 bags with a nav_msgs/Odometry; "
+            "a CSV or Parquet log gives x_m, y_m",
             source=str(p),
         )
     if not p.exists():
@@ -138,6 +150,7 @@ def read_log(
     sinkage_offset_m: SinkageOffset = None,
     sinkage_offset_window_s: tuple[float, float] | None = None,
     drop_incomplete_last_row: bool = False,
+    odom_origin: OdomOrigin | None = None,
 ) -> dict[str, FloatArray]:
     """Read a whole (small) drive log into memory.
 
@@ -145,7 +158,7 @@ def read_log(
     ----------
     path, topics, max_gap_s, use_receive_time, validate
         As for :func:`open_log`.
-    sinkage_offset_m, sinkage_offset_window_s, drop_incomplete_last_row
+    sinkage_offset_m, sinkage_offset_window_s, drop_incomplete_last_row, odom_origin
         As for :func:`open_log`.
 
     Returns
@@ -167,6 +180,7 @@ def read_log(
         sinkage_offset_m=sinkage_offset_m,
         sinkage_offset_window_s=sinkage_offset_window_s,
         drop_incomplete_last_row=drop_incomplete_last_row,
+        odom_origin=odom_origin,
     )
     parts: dict[str, list[FloatArray]] = {name: [] for name in reader.columns}
     for chunk in reader:

@@ -9,7 +9,9 @@ row is final: :mod:`terratrac.io.bag_align`); this module reads the messages
 (the topic map's fields, :func:`~terratrac.io.bag_messages.value_extractor`),
 stamps them (``header.stamp``, or the receive time where there is no header or
 the stamp is zero), turns a ``sensor_msgs/Range`` sinkage into
-``sinkage_offset_m - range`` with a given offset, and restarts on a clock jump.
+``sinkage_offset_m - range`` with a given offset, places an odometry's pose on
+the map with a given origin (:mod:`terratrac.io.bag_positions`, as a bag's),
+and restarts on a clock jump.
 
 What equals what
 ----------------
@@ -72,6 +74,7 @@ from typing import Any
 
 from terratrac.io.bag_align import DEFAULT_MAX_GAP_S, AlignedBatch, StreamAligner
 from terratrac.io.bag_messages import message_stamp_ns, value_extractor
+from terratrac.io.bag_positions import FixCoordinate, OdomOrigin, place_odometry
 from terratrac.io.bag_topics import RANGE, TopicSpec, map_channels, split_wheel_input
 
 __all__ = ["CLOCK_JUMP_S", "MAX_BUFFERED", "QUIET_AFTER_S", "AlignedSample", "OnlineAligner"]
@@ -131,6 +134,10 @@ class OnlineAligner:
     quiet_after_s
         A topic not heard while the timeline ran on by this much [s] of its
         stamps no longer holds the samples (module docstring).
+    odom_origin
+        Where the odometry frame sits on the map: the ``position`` topic's (or
+        the ``body_speed`` Odometry's) pose gives ``x_m``, ``y_m``, as
+        :class:`~terratrac.io.bag.BagLogReader` reads them.
 
     Attributes
     ----------
@@ -144,7 +151,8 @@ class OnlineAligner:
     Raises
     ------
     terratrac.errors.InputError
-        A topic's type is not supported for its input.
+        A topic's type is not supported for its input; an odometry origin
+        without an Odometry to place.
     """
 
     def __init__(
@@ -157,8 +165,9 @@ class OnlineAligner:
         clock_jump_s: float = CLOCK_JUMP_S,
         use_receive_time: bool = False,
         quiet_after_s: float = QUIET_AFTER_S,
+        odom_origin: OdomOrigin | None = None,
     ) -> None:
-        channels = map_channels(topic_map)
+        channels = map_channels(place_odometry(topic_map, msgtypes, odom_origin, "topic map"))
         self._core = StreamAligner(
             channels, max_gap_s=max_gap_s, quiet_after_s=quiet_after_s, max_buffered=MAX_BUFFERED
         )
@@ -169,9 +178,15 @@ class OnlineAligner:
         self._jump_ns = round(clock_jump_s * _NS_PER_S)
         by_column = {c.column: c for c in channels}
         self._extract: dict[str, list[Callable[[Any], float]]] = {
-            topic: [value_extractor(by_column[c], msgtypes[topic], topic) for c in columns]
+            topic: [
+                value_extractor(by_column[c], msgtypes[topic], topic, odom_origin) for c in columns
+            ]
             for topic, columns in self._core.topic_columns.items()
         }
+        #: the gps topic's latitude (it counts the messages without a fix), else None
+        self._fix = next(
+            (f for fs in self._extract.values() for f in fs if isinstance(f, FixCoordinate)), None
+        )
         self._offsets: dict[str, float] = {}
         for channel in channels:
             is_sinkage = split_wheel_input(channel.key)[0] == "sinkage"
@@ -193,6 +208,11 @@ class OnlineAligner:
     def held(self) -> int:
         """Timeline samples waiting for other topics."""
         return self._core.held
+
+    @property
+    def no_fix_messages(self) -> int:
+        """Messages of the ``gps`` topic without a fix (NaN ``lat_deg``, ``lon_deg``)."""
+        return 0 if self._fix is None else self._fix.no_fix
 
     @property
     def late_samples(self) -> int:

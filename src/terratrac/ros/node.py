@@ -14,7 +14,9 @@ map) and publishes, for every sample:
     ``terratrac/soil`` with every column of ``terratrac estimate`` that is not
     a wheel's (``rci_kpa``, ``rci_kpa_lo``, ``rci_kpa_hi``, ``mobility_number``,
     ``mu_peak``, ``slip_peak``, ``max_traction_kn``, ``min_traction_kn``,
-    ``valid``, ``reason``, ``model_mismatch``, ``route``, ...) and one per
+    ``valid``, ``reason``, ``model_mismatch``, ``route``, ...; and the
+    sample's positions ``x_m``, ``y_m``, ``lat_deg``, ``lon_deg`` when the map
+    has ``position`` or ``gps``, as ``estimate`` carries them) and one per
     wheel, ``terratrac/<joint>`` (or ``terratrac/<position>`` without a joint
     name), with that wheel's columns (``mu_peak_fl``, ``max_traction_kn_fl_lo``,
     ``valid_fl``, ...; a one-wheel map: the soil's peak and traction columns).
@@ -59,9 +61,10 @@ from typing import TYPE_CHECKING, Any
 
 from terratrac.estimation import LogEstimator, make_estimator
 from terratrac.estimation.fusion import WHEEL_OUTPUTS, wheel_output_column
-from terratrac.estimation.layout import Mounting, WheelLayout, log_layout
+from terratrac.estimation.layout import POSITION_COLUMNS, Mounting, WheelLayout, log_layout
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.io.bag_align import DEFAULT_MAX_GAP_S
+from terratrac.io.bag_positions import OdomOrigin
 from terratrac.io.bag_topics import TopicSpec, parse_topic_map, wheel_joints
 from terratrac.models.motor import limited_torque_scalar
 from terratrac.ros.align import AlignedSample, OnlineAligner
@@ -150,6 +153,9 @@ class NodeSettings:
         range is the sinkage).
     use_receive_time
         Stamp every message with its receive time, ignoring header stamps.
+    odom_origin
+        Where the odometry frame sits on the map, for ``x_m``, ``y_m`` from an
+        Odometry's pose (:mod:`terratrac.io.bag_positions`), or None.
     input_qos
         The inputs' QoS: ``"sensor"`` (best effort, depth 10:
         :func:`~terratrac.ros.graph.sensor_qos`), ``"replay"`` (reliable, keep
@@ -168,6 +174,7 @@ class NodeSettings:
     max_gap_s: float = DEFAULT_MAX_GAP_S
     sinkage_offset_m: float | None = None
     use_receive_time: bool = False
+    odom_origin: OdomOrigin | None = None
     input_qos: str = "auto"
     parameters: Mapping[str, str | float | bool] = field(default_factory=dict)
 
@@ -244,6 +251,7 @@ class LiveEstimator:
             max_gap_s=settings.max_gap_s,
             sinkage_offset_m=settings.sinkage_offset_m,
             use_receive_time=settings.use_receive_time,
+            odom_origin=settings.odom_origin,
         )
         self.layout = log_layout(self.aligner.columns, "topic map", mounting=settings.mounting)
         self._wheels: tuple[WheelLayout, ...] = tuple(self.layout.per_wheel)
@@ -256,6 +264,8 @@ class LiveEstimator:
         # a drive row reads every column in O(1) (DriveEstimator.readers)
         self._get: dict[str, RowReader] = {c: itemgetter(c) for c in self.columns}
         self._soil_getters = tuple((c, self._get[c]) for c in self.columns if c not in every_wheel)
+        #: the sample's positions, carried into the soil's status as estimate carries them
+        self._positions = tuple(c for c in POSITION_COLUMNS if c in self.aligner.columns)
         self._max_traction_names = tuple(
             wheel_output_column("max_traction_kn", w.position) if w.position else "max_traction_kn"
             for w in self._wheels
@@ -271,10 +281,10 @@ class LiveEstimator:
 
     def warm_up(self) -> None:
         """Compile the estimator's step now (numba), not in the first sample's callback."""
-        nan = dict.fromkeys(self.aligner.columns[1:], math.nan)
-        row = self.step(AlignedSample(0, 0.0, nan))
-        self.torque_limits_nm(self.max_tractions_kn(row), AlignedSample(0, 0.0, nan))
-        self.warm_statuses = self.statuses(row)
+        nan = AlignedSample(0, 0.0, dict.fromkeys(self.aligner.columns[1:], math.nan))
+        row = self.step(nan)
+        self.torque_limits_nm(self.max_tractions_kn(row), nan)
+        self.warm_statuses = self.statuses(row, nan)
         self.restart()
 
     def restart(self) -> None:
@@ -298,15 +308,23 @@ class LiveEstimator:
             self.restart()
         return self._estimator.update(sample.time_s, sample.values)
 
-    def statuses(self, row: Mapping[str, float | bool | str]) -> list[WheelStatus]:
-        """Return the ``DiagnosticStatus`` entries of one row: the soil, then each wheel."""
+    def statuses(
+        self, row: Mapping[str, float | bool | str], sample: AlignedSample
+    ) -> list[WheelStatus]:
+        """Return the ``DiagnosticStatus`` entries of one row: the soil, then each wheel.
+
+        The soil's carries the positions of ``sample`` (the row's sample) after the row's columns.
+        """
         reason = str(row["reason"])
         mismatch = bool(row["model_mismatch"])
         soil = WheelStatus(
             "terratrac/soil",
             _level(bool(row["valid"]), mismatch, reason, float(row["rci_kpa"])),
             reason,
-            tuple((k, format_value(get(row))) for k, get in self._soil_getters),
+            (
+                *((k, format_value(get(row))) for k, get in self._soil_getters),
+                *((k, format_value(sample.values[k])) for k in self._positions),
+            ),
         )
         out = [soil]
         get = self._get
@@ -598,7 +616,7 @@ def run_node(
             sec, nanosec = divmod(sample.stamp_ns, 1_000_000_000)
             stamp = time_cls(sec=sec, nanosec=nanosec)
             out.header.stamp = stamp
-            for status_msg, status in zip(out.status, live.statuses(row), strict=True):
+            for status_msg, status in zip(out.status, live.statuses(row, sample), strict=True):
                 status_msg.level = levels[status.level]
                 status_msg.message = status.message
                 for pair, (_, text) in zip(status_msg.values, status.values, strict=True):

@@ -185,6 +185,21 @@ def _imu(src: Any) -> Any:
     )
 
 
+def _nav_sat_fix(src: Any) -> Any:
+    status = message_class("sensor_msgs/msg/NavSatStatus")(
+        status=int(src.status.status), service=int(src.status.service)
+    )
+    return message_class("sensor_msgs/msg/NavSatFix")(
+        header=_header(src.header),
+        status=status,
+        latitude=float(src.latitude),
+        longitude=float(src.longitude),
+        altitude=float(src.altitude),
+        position_covariance=_floats(src.position_covariance),
+        position_covariance_type=int(src.position_covariance_type),
+    )
+
+
 def _float64(src: Any) -> Any:
     return message_class("std_msgs/msg/Float64")(data=float(src.data))
 
@@ -195,6 +210,7 @@ REPLAYED_TYPES: dict[str, Converter] = {
     "sensor_msgs/msg/JointState": _joint_state,
     "sensor_msgs/msg/Range": _range,
     "sensor_msgs/msg/Imu": _imu,
+    "sensor_msgs/msg/NavSatFix": _nav_sat_fix,
     "std_msgs/msg/Float64": _float64,
 }
 """Message type -> its conversion from a rosbags object to the rclpy message."""
