@@ -140,6 +140,16 @@ def drive_messages(
     return out
 
 
+def twist_drive_messages(n: int = 20) -> list[BagMessage]:
+    """:func:`drive_messages` with the body speed a TwistStamped (no pose) on ``/odom``."""
+    return [
+        (topic, "geometry_msgs/msg/TwistStamped", t, twist_stamped(t, msg.twist.twist.linear.x))
+        if topic == "/odom"
+        else (topic, msgtype, t, msg)
+        for topic, msgtype, t, msg in drive_messages(n)
+    ]
+
+
 DRIVE_MAP = {
     "body_speed": "/odom",
     "wheel_speed": "/joint_states:rear_left_wheel",

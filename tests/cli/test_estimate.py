@@ -10,10 +10,12 @@ import pytest
 
 from cli_helpers import (
     ESTIMATE_OUTPUT_COLUMNS,
+    assert_bad_input,
     default_robot,
     ln_rci_noise_std,
     read_table,
     run_cli,
+    snapshot,
     speed_slip_noise,
     willoughby_log,
     write_table,
@@ -386,3 +388,161 @@ def test_estimate_carries_the_imu_columns_and_its_estimate_is_unchanged(capsys, 
     for column, values in plain.items():
         if column != "pitch_deg":
             assert imu[column] == values, column
+
+
+# -- positions from ROS 2 bags: an odometry's pose on the map, a NavSatFix ------------------------
+def _position_bag(tmp_path: Path, store: str) -> Path:
+    from io_bag_helpers import user_drive_messages, write_store_bag
+
+    messages = user_drive_messages(store, seconds=4.0, positions=True)
+    return write_store_bag(tmp_path / f"{store}_bag", messages, store)
+
+
+def _map_flags(mapping: dict[str, str]) -> list[str]:
+    return [arg for key, topic in mapping.items() for arg in ("--map", f"{key}={topic}")]
+
+
+def _numbers(column: list[float | None]) -> np.ndarray:
+    """A CSV column as floats, its empty cells NaN."""
+    return np.array([math.nan if v is None else v for v in column], dtype=float)
+
+
+@pytest.mark.parametrize("store", ["humble", "jazzy"])
+def test_estimate_of_a_bag_carries_the_odometry_and_gps_positions(capsys, tmp_path, store):
+    """x_m, y_m: the odometry's pose with its x axis north; lat_deg, lon_deg: the fixes."""
+    from io_bag_helpers import (
+        USER_FOUR_WHEEL_MAP,
+        USER_NO_FIX,
+        USER_OFFSET_M,
+        user_fix,
+        user_pose,
+    )
+
+    bag = _position_bag(tmp_path, store)
+    out = tmp_path / "est.csv"
+    flags = _map_flags({**USER_FOUR_WHEEL_MAP, "gps": "/fix"})
+    origin = ("--odom-origin", "500000,4100000,90", "--sinkage-offset-m", str(USER_OFFSET_M))
+    result = run_cli(capsys, "estimate", bag, *flags, *origin, "--out", out)
+    assert result.code == 0, result
+    assert "'/fix' has 1 of 21 messages without a fix" in result.err
+    table = {
+        k: _numbers(read_table(out)[k]) for k in ("time_s", "x_m", "y_m", "lat_deg", "lon_deg")
+    }
+    t_s = table["time_s"] + 0.004  # since the drive's start: the first sinkage stamp
+    # the last row (4.004 s) is after the last odometry (4.000 s) and the last fix (3.803 s)
+    assert np.isnan(table["x_m"][-1])
+    assert np.isnan(table["lat_deg"][-1])
+    x, y = user_pose(t_s[:-1])
+    # heading 90: the frame's x axis is north and its y axis west
+    np.testing.assert_allclose(table["x_m"][:-1], 500_000.0 - y, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(table["y_m"][:-1], 4_100_000.0 + x, rtol=0, atol=1e-5)
+    # the fix without one (0.2 s apart, 3 ms after the drive's stamps) makes NaN the rows
+    # it brackets; the others are the fixes interpolated
+    lat, lon = user_fix(t_s)
+    near = np.abs(t_s - (USER_NO_FIX * 0.2 + 0.003)) < 0.2
+    fixed = ~near & (t_s <= 3.803)
+    assert np.isnan(table["lat_deg"][near]).all()
+    assert np.isnan(table["lon_deg"][near]).all()
+    np.testing.assert_allclose(table["lat_deg"][fixed], lat[fixed], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(table["lon_deg"][fixed], lon[fixed], rtol=0, atol=1e-9)
+
+
+def test_estimate_with_an_origin_and_no_position_key_places_the_body_speed_odometry(
+    capsys, tmp_path
+):
+    from io_bag_helpers import USER_OFFSET_M, USER_ONE_WHEEL_MAP
+
+    bag = _position_bag(tmp_path, "jazzy")
+    tables = []
+    for extra in ({}, {"position": "/odom"}):
+        out = tmp_path / f"est{len(tables)}.csv"
+        flags = [*_map_flags({**USER_ONE_WHEEL_MAP, **extra}), "--odom-origin", "10,20,0"]
+        flags += ["--sinkage-offset-m", str(USER_OFFSET_M), "--out", str(out)]
+        result = run_cli(capsys, "estimate", bag, *flags)
+        assert result.code == 0, result
+        tables.append(read_table(out))
+    assert tables[0]["x_m"] == tables[1]["x_m"]
+    assert tables[0]["y_m"] == tables[1]["y_m"]
+    assert np.nanmin(_numbers(tables[0]["x_m"])) >= 10.0  # the drive goes east from x = 10 m
+
+
+def test_estimate_of_a_bag_without_an_origin_writes_no_odometry_position(capsys, tmp_path):
+    from io_bag_helpers import USER_OFFSET_M, USER_ONE_WHEEL_MAP
+
+    out = tmp_path / "est.csv"
+    flags = _map_flags(USER_ONE_WHEEL_MAP)
+    bag = _position_bag(tmp_path, "humble")
+    flags += ["--sinkage-offset-m", str(USER_OFFSET_M), "--out", str(out)]
+    result = run_cli(capsys, "estimate", bag, *flags)
+    assert result.code == 0, result
+    assert not {"x_m", "y_m", "lat_deg", "lon_deg"} & set(read_table(out))
+
+
+def test_a_gps_key_on_an_odometry_topic_is_one_line_and_exit_2(capsys, tmp_path):
+    from io_bag_helpers import USER_ONE_WHEEL_MAP
+
+    bag = _position_bag(tmp_path, "jazzy")
+    before = snapshot(tmp_path)
+    flags = _map_flags({**USER_ONE_WHEEL_MAP, "gps": "/odom"})
+    result = run_cli(capsys, "estimate", bag, *flags, "--out", tmp_path / "est.csv")
+    assert_bad_input(
+        result,
+        mentions=["'/odom'", "not supported for gps", "sensor_msgs/msg/NavSatFix"],
+        directory=tmp_path,
+        before=before,
+    )
+
+
+@pytest.mark.parametrize("text", ["500000,4100000", "1,2,east", "1,2,inf"])
+def test_a_malformed_odom_origin_is_one_line_and_exit_2(capsys, tmp_path, text):
+    from io_bag_helpers import USER_ONE_WHEEL_MAP
+
+    bag = _position_bag(tmp_path, "jazzy")
+    before = snapshot(tmp_path)
+    flags = _map_flags(USER_ONE_WHEEL_MAP)
+    result = run_cli(
+        capsys, "estimate", bag, *flags, f"--odom-origin={text}", "--out", tmp_path / "est.csv"
+    )
+    assert_bad_input(
+        result, mentions=["--odom-origin", "E,N,HEADING_DEG"], directory=tmp_path, before=before
+    )
+
+
+def test_an_odom_origin_without_an_odometry_is_one_line_and_exit_2(capsys, tmp_path):
+    from io_bag_helpers import DRIVE_MAP, twist_drive_messages, write_bag
+
+    bag = write_bag(tmp_path / "bag", twist_drive_messages())
+    before = snapshot(tmp_path)
+    result = run_cli(
+        capsys,
+        "estimate",
+        bag,
+        *_map_flags(DRIVE_MAP),
+        "--odom-origin",
+        "1,2,3",
+        "--out",
+        tmp_path / "est.csv",
+    )
+    assert_bad_input(
+        result,
+        mentions=["odometry origin", "body_speed '/odom' is geometry_msgs/msg/TwistStamped"],
+        directory=tmp_path,
+        before=before,
+    )
+
+
+def test_an_odom_origin_on_a_csv_log_is_one_line_and_exit_2(capsys, tmp_path, slip_log):
+    before = snapshot(tmp_path)
+    result = run_cli(
+        capsys, "estimate", slip_log, "--odom-origin", "1,2,3", "--out", tmp_path / "est.csv"
+    )
+    assert_bad_input(
+        result, mentions=[str(slip_log), "applies to ROS 2 bags"], directory=tmp_path, before=before
+    )
+
+
+def test_estimate_help_states_the_heading_convention(capsys):
+    result = run_cli(capsys, "estimate", "--help")
+    text = " ".join(result.out.split())
+    assert "counter-clockwise from east (0 east, 90 north)" in text
+    assert "--map gps=/fix" in text

@@ -25,6 +25,7 @@ from io_bag_helpers import (
     nav_sat_fix,
     odometry,
     range_msg,
+    twist_drive_messages,
     twist_stamped,
     user_drive_messages,
     write_bag,
@@ -610,12 +611,6 @@ def test_a_gps_key_on_an_odometry_topic_is_refused(tmp_path: Path) -> None:
 
 
 def test_an_origin_with_a_twist_body_speed_is_refused(tmp_path: Path) -> None:
-    messages = [
-        ("/odom", "geometry_msgs/msg/TwistStamped", t, twist_stamped(t, 0.5))
-        if topic == "/odom"
-        else (topic, msgtype, t, msg)
-        for topic, msgtype, t, msg in drive_messages()
-    ]
-    bag = write_bag(tmp_path / "bag", messages)
+    bag = write_bag(tmp_path / "bag", twist_drive_messages())
     with pytest.raises(InputError, match=r"an odometry origin .* body_speed '/odom' is geometry"):
         open_log(bag, topics=DRIVE_MAP, odom_origin=OdomOrigin())

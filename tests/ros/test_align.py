@@ -321,3 +321,39 @@ def test_a_topic_that_stops_releases_the_rows_after_quiet_after_s() -> None:
     speed = np.array([r.values["body_speed_mps"] for r in rows])
     assert np.isfinite(speed[:15]).all()
     assert np.isnan(speed[-40:]).all()
+
+
+def test_an_origin_places_the_body_speed_odometry_live_as_offline(tmp_path: Path) -> None:
+    """``--odom-origin`` without a position key: the body_speed Odometry's pose, as a bag's."""
+    from terratrac.io.bag_positions import OdomOrigin
+
+    origin = OdomOrigin(500_000.0, 4_100_000.0, -45.0)
+    messages = user_drive_messages("jazzy", seconds=2.0, positions=True)
+    bag = write_store_bag(tmp_path / "bag", messages, "jazzy")
+    offline = BagLogReader(
+        bag, USER_ONE_WHEEL_MAP, sinkage_offset_m=USER_OFFSET_M, odom_origin=origin
+    )
+    (chunk,) = offline
+    aligner = OnlineAligner(
+        parse_topic_map(USER_ONE_WHEEL_MAP),
+        USER_TYPES,
+        sinkage_offset_m=USER_OFFSET_M,
+        odom_origin=origin,
+    )
+    samples = []
+    for topic, receive, msg in replayed_messages(bag):
+        samples += aligner.add(topic, msg, receive)
+    samples += aligner.flush()
+    assert aligner.columns == offline.columns
+    for column in ("x_m", "y_m"):
+        got = np.array([s.values[column] for s in samples])
+        np.testing.assert_allclose(got, chunk.columns[column], rtol=0, atol=1e-9)
+
+
+def test_an_origin_with_a_twist_body_speed_is_refused_live() -> None:
+    from terratrac.errors import InputError
+    from terratrac.io.bag_positions import OdomOrigin
+
+    types = {**USER_TYPES, "/odom": "geometry_msgs/msg/TwistStamped"}
+    with pytest.raises(InputError, match="body_speed '/odom' is geometry_msgs/msg/TwistStamped"):
+        OnlineAligner(parse_topic_map(USER_ONE_WHEEL_MAP), types, odom_origin=OdomOrigin())

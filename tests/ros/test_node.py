@@ -592,22 +592,38 @@ def test_settings_are_ros_parameters(ros_env: dict[str, str]) -> None:
 
 
 # -- the node's per-sample work against estimate, on other releases' bags (no graph) --------------
-def _live_rows(bag: Path, mapping: dict[str, str], how: str) -> tuple[Any, list[dict[str, Any]]]:
-    """The bag's messages, as ``terratrac replay`` publishes them, through the node's work."""
+def _live_rows(
+    bag: Path, mapping: dict[str, str], how: str, **settings_kw: Any
+) -> tuple[Any, list[dict[str, Any]]]:
+    """The bag's messages, as ``terratrac replay`` publishes them, through the node's work.
+
+    Each row is the estimate with the soil's status (its positions, if any) after it.
+    """
     from io_bag_helpers import USER_OFFSET_M
-    from ros_helpers import USER_TYPES, interleave, replayed_messages
+    from ros_helpers import USER_POSITION_TYPES, USER_TYPES, interleave, replayed_messages
     from terratrac.estimation import EstimatorConfig
     from terratrac.robot import load_robot
     from terratrac.ros.node import LiveEstimator, NodeSettings
 
     settings = NodeSettings(
-        load_robot("default"), EstimatorConfig(), mapping, sinkage_offset_m=USER_OFFSET_M
+        load_robot("default"),
+        EstimatorConfig(),
+        mapping,
+        sinkage_offset_m=USER_OFFSET_M,
+        **settings_kw,
     )
-    live = LiveEstimator(settings, USER_TYPES)
+    types = USER_POSITION_TYPES if "gps" in mapping else USER_TYPES
+    live = LiveEstimator(settings, types)
+
+    def row(sample: Any) -> dict[str, Any]:
+        estimate = dict(live.step(sample))
+        soil = live.statuses(estimate, sample)[0]
+        return estimate | {k: float(v) for k, v in soil.values if k not in estimate}
+
     rows = []
-    for topic, receive, msg in interleave(replayed_messages(bag), how):
-        rows += [dict(live.step(s)) for s in live.aligner.add(topic, msg, receive)]
-    rows += [dict(live.step(s)) for s in live.aligner.flush()]
+    for topic, receive, msg in interleave(replayed_messages(bag, types), how):
+        rows += [row(s) for s in live.aligner.add(topic, msg, receive)]
+    rows += [row(s) for s in live.aligner.flush()]
     return live, rows
 
 
@@ -655,6 +671,34 @@ def test_live_estimates_equal_estimate_on_other_releases_bags(
 
 
 @pytest.mark.parametrize("store", ["humble", "jazzy"])
+def test_live_positions_equal_estimate_on_other_releases_bags(tmp_path: Path, store: str) -> None:
+    """The odometry's pose on the map and a 5 Hz GPS with a lost fix: the soil's status
+    carries the positions ``estimate`` writes, and every other column is unchanged."""
+    from io_bag_helpers import (
+        USER_FOUR_WHEEL_MAP,
+        USER_OFFSET_M,
+        user_drive_messages,
+        write_store_bag,
+    )
+    from terratrac.io.bag_positions import OdomOrigin
+
+    mapping = {**USER_FOUR_WHEEL_MAP, "gps": "/fix"}
+    origin = OdomOrigin(500_000.0, 4_100_000.0, 30.0)
+    bag = write_store_bag(tmp_path / "bag", user_drive_messages(store, positions=True), store)
+    table = _offline(tmp_path, bag, mapping, sinkage_offset_m=USER_OFFSET_M, odom_origin=origin)
+    live, rows = _live_rows(bag, mapping, "shuffled", odom_origin=origin)
+    assert _assert_rows_equal(rows, table) > 25 * len(rows)
+    positions = ("x_m", "y_m", "lat_deg", "lon_deg")
+    assert all(k in rows[0] for k in positions)
+    assert np.isfinite([rows[len(rows) // 2][k] for k in positions]).all()
+    assert live.aligner.no_fix_messages == 1
+    # the estimate is that of the map without positions
+    plain = _offline(tmp_path, bag, USER_FOUR_WHEEL_MAP, sinkage_offset_m=USER_OFFSET_M)
+    for column, values in plain.items():
+        np.testing.assert_array_equal(table[column], values, err_msg=column)
+
+
+@pytest.mark.parametrize("store", ["humble", "jazzy"])
 def test_restarted_node_missing_messages_equals_estimate_of_what_it_received(
     tmp_path: Path, store: str
 ) -> None:
@@ -674,7 +718,12 @@ def test_restarted_node_missing_messages_equals_estimate_of_what_it_received(
 
 # -- terratrac replay --rate 0 into a fresh node, in a real graph ---------------------------------
 def _replay_into_fresh_node(
-    tmp_path: Path, env: dict[str, str], bag: Path, mapping: dict[str, str], n: int
+    tmp_path: Path,
+    env: dict[str, str],
+    bag: Path,
+    mapping: dict[str, str],
+    n: int,
+    node_flags: tuple[str, ...] = (),
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """Recorder, ``terratrac node`` without QoS flags, ``terratrac replay --rate 0`` without flags.
 
@@ -690,7 +739,7 @@ def _replay_into_fresh_node(
         [sys.executable, str(HERE), "record", str(record), str(n), str(2**62), "150"], env=env
     )
     flags = [arg for key, topic in mapping.items() for arg in ("--map", f"{key}={topic}")]
-    limits = ["--sinkage-offset-m", str(USER_OFFSET_M), "--max-samples", str(n)]
+    limits = ["--sinkage-offset-m", str(USER_OFFSET_M), "--max-samples", str(n), *node_flags]
     node = subprocess.Popen(
         [*_terratrac(), "node", *flags, *limits, "--stats", str(stats)],
         env=env,
@@ -733,6 +782,35 @@ def test_replay_at_rate_0_delivers_every_sample_into_a_fresh_node(
     assert stats["samples"] == n
     assert replay["published"] == sum(replay["messages"].values())
     assert "/imu" not in replay["messages"]
+    assert _assert_equal(record["estimates"], table) > 25 * n
+
+
+def test_replay_of_positions_into_a_fresh_node_publishes_estimates_positions(
+    tmp_path: Path, ros_env: dict[str, str]
+) -> None:
+    """The odometry's pose on the map and a NavSatFix, replayed: the soil's status carries
+    the x_m, y_m, lat_deg, lon_deg that ``estimate`` writes, every sample."""
+    from io_bag_helpers import USER_OFFSET_M, user_drive_messages, write_store_bag
+    from terratrac.io.bag_positions import OdomOrigin
+
+    mapping = {**_user_maps()["one_wheel"], "gps": "/fix"}
+    origin = "500000,4100000,90"
+    bag = write_store_bag(tmp_path / "bag", user_drive_messages("humble", positions=True), "humble")
+    table = _offline(
+        tmp_path,
+        bag,
+        mapping,
+        sinkage_offset_m=USER_OFFSET_M,
+        odom_origin=OdomOrigin.parse(origin),
+    )
+    n = len(table["time_s"])
+    record, stats, replay = _replay_into_fresh_node(
+        tmp_path, ros_env, bag, mapping, n, ("--odom-origin", origin)
+    )
+    assert stats["samples"] == n
+    assert replay["messages"]["/fix"] == 31
+    soil = record["estimates"][n // 2]["status"][0]["values"]
+    assert {"x_m", "y_m", "lat_deg", "lon_deg"} <= set(soil)
     assert _assert_equal(record["estimates"], table) > 25 * n
 
 

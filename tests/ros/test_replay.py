@@ -26,6 +26,7 @@ from io_bag_helpers import (
     header,
     imu,
     joint_state_efforts,
+    nav_sat_fix,
     odometry,
     range_msg,
 )
@@ -368,6 +369,23 @@ def test_imu_conversion_keeps_the_specific_force_and_the_orientation() -> None:
     assert converted.linear_acceleration.x == 1.2
     assert converted.header.stamp.nanosec == source.header.stamp.nanosec
     assert imu_pitch_deg(converted) == pytest.approx(6.0)
+
+
+def test_nav_sat_fix_conversion_keeps_the_fix_and_its_status() -> None:
+    """A NavSatFix replays with what the ``gps`` input reads: latitude, longitude, status."""
+    from terratrac.io.bag_positions import FixCoordinate
+    from terratrac.ros.replay import REPLAYED_TYPES
+
+    for status in (0, -1):
+        source = nav_sat_fix(START_NS + 7, 36.123456789, -97.987654321, status)
+        converted = REPLAYED_TYPES["sensor_msgs/msg/NavSatFix"](source)
+        assert converted.header.stamp.nanosec == source.header.stamp.nanosec
+        assert converted.status.status == status
+        got = (FixCoordinate("lat_deg")(converted), FixCoordinate("lon_deg")(converted))
+        if status == 0:
+            assert got == (36.123456789, -97.987654321)
+        else:
+            assert np.isnan(got).all()
 
 
 @pytest.mark.parametrize(("rate", "waits"), [(0.0, True), (1.0, False)])

@@ -1,0 +1,55 @@
+"""``terratrac node``'s flags and ROS parameters, checked before ROS starts (no graph here;
+the node in a graph: ``tests/ros/test_node.py``)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pytest
+
+from cli_helpers import assert_bad_input, run_cli, snapshot
+from terratrac.cli.node import apply_parameters, parameters_of
+from terratrac.io.bag_positions import OdomOrigin
+
+MAP = ("--map", "sinkage=/sinkage", "--map", "slip=/slip")
+
+
+def test_an_odom_origin_without_an_odometry_is_refused_before_ros_starts(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--odom-origin", "1,2,3")
+    assert_bad_input(
+        result,
+        mentions=["odometry origin", "no body_speed", "position=TOPIC"],
+        directory=tmp_path,
+        before=before,
+    )
+
+
+def test_a_malformed_odom_origin_is_refused_naming_the_flag(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--odom-origin", "1,2")
+    assert_bad_input(
+        result, mentions=["--odom-origin", "E,N,HEADING_DEG"], directory=tmp_path, before=before
+    )
+
+
+def test_the_odom_origin_is_a_ros_parameter_read_back_exactly() -> None:
+    args = argparse.Namespace(map=["body_speed=/odom", "sinkage=/s"], odom_origin=None)
+    apply_parameters(args, {"odom_origin": "500000.5,4100000,90"})
+    assert args.odom_origin == OdomOrigin(500_000.5, 4_100_000.0, 90.0)
+    declared = parameters_of(args, {"body_speed": "/odom"})
+    assert OdomOrigin.parse(str(declared["odom_origin"])) == args.odom_origin
+
+
+def test_a_bad_odom_origin_parameter_names_it() -> None:
+    from terratrac.errors import ConfigError
+
+    args = argparse.Namespace(map=[], odom_origin=None)
+    with pytest.raises(ConfigError, match="E,N,HEADING_DEG") as err:
+        apply_parameters(args, {"odom_origin": "north"})
+    assert err.value.key == "odom_origin"
