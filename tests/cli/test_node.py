@@ -15,27 +15,20 @@ from terratrac.io.bag_positions import OdomOrigin
 MAP = ("--map", "sinkage=/sinkage", "--map", "slip=/slip")
 
 
-def test_an_odom_origin_without_an_odometry_is_refused_before_ros_starts(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
+@pytest.mark.parametrize(
+    ("origin", "mentions"),
+    [
+        ("1,2,3", ["odometry origin", "no body_speed", "position=TOPIC"]),  # nothing to place
+        ("1,2", ["--odom-origin", "E,N,HEADING_DEG"]),  # malformed
+    ],
+    ids=["without_odometry", "malformed"],
+)
+def test_a_bad_odom_origin_is_refused_before_ros_starts(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, origin: str, mentions: list[str]
 ) -> None:
     before = snapshot(tmp_path)
-    result = run_cli(capsys, "node", *MAP, "--odom-origin", "1,2,3")
-    assert_bad_input(
-        result,
-        mentions=["odometry origin", "no body_speed", "position=TOPIC"],
-        directory=tmp_path,
-        before=before,
-    )
-
-
-def test_a_malformed_odom_origin_is_refused_naming_the_flag(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
-) -> None:
-    before = snapshot(tmp_path)
-    result = run_cli(capsys, "node", *MAP, "--odom-origin", "1,2")
-    assert_bad_input(
-        result, mentions=["--odom-origin", "E,N,HEADING_DEG"], directory=tmp_path, before=before
-    )
+    result = run_cli(capsys, "node", *MAP, "--odom-origin", origin)
+    assert_bad_input(result, mentions=mentions, directory=tmp_path, before=before)
 
 
 def test_the_odom_origin_is_a_ros_parameter_read_back_exactly() -> None:
