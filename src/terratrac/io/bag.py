@@ -113,7 +113,9 @@ class BagLogReader(LogReader):
     chunks of the aligned table with columns ``time_s``, ``body_speed_mps``
     and each wheel's ``wheel_speed_radps, wheel_torque_nm, motor_current_a,
     sinkage_m, wheel_load_kn, slip`` (suffixed ``_fl`` ... for a multi-wheel
-    map), each only for a mapped input. ``first_line`` is the 1-based row
+    map), and the positions ``x_m, y_m`` (``position``, or ``body_speed``
+    with ``odom_origin``) and ``lat_deg, lon_deg`` (``gps``), each only for a
+    mapped input. ``first_line`` is the 1-based row
     number. The columns meet the log contract (:func:`~terratrac.io.log_layout`).
 
     Parameters
