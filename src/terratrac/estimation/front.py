@@ -12,7 +12,12 @@ bag), ``terratrac node`` (live) and the reproduction's suites all need:
 * the wheel torque from a motor current where the log has no torque
   (:meth:`~terratrac.robot.Robot.wheel_torque_nm`: the torque constant and the gear
   ratio), refusing a log whose robot cannot convert it;
-* each wheel's readings by quantity from the log's columns.
+* each wheel's readings by quantity from the log's columns;
+* the net-traction route (:class:`~terratrac.estimation.net_route.NetRoute`, the
+  body's force balance) beside the fusion, where the log has the forward
+  accelerometer, the body speed and every wheel's torque (and ``net.enabled``):
+  its columns (:data:`~terratrac.estimation.net_route.NET_COLUMNS`) follow the
+  fusion's, and the fused peak takes it in (:func:`~terratrac.estimation.net_route.fuse_net`).
 
 The :class:`LogEstimator` it returns has one face for both uses: :meth:`~LogEstimator.update`
 folds one sample (the log's columns by name, as an aligned ROS sample gives them)
@@ -22,6 +27,7 @@ steps either way.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -31,6 +37,7 @@ from numpy.typing import ArrayLike
 from terratrac.errors import InputError
 from terratrac.estimation.fusion import DriveEstimator, WheelSignals
 from terratrac.estimation.layout import BODY_COLUMNS, LogLayout, WheelLayout
+from terratrac.estimation.net_route import NET_COLUMNS, NetRoute, fuse_net
 from terratrac.estimation.results import ESTIMATE_COLUMNS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
@@ -107,6 +114,9 @@ class LogEstimator:
         The estimator itself (:class:`OnlineEstimator` or :class:`DriveEstimator`).
     columns
         The columns of its rows and tables, in order.
+    net
+        The net-traction route beside the fusion (None: the log does not allow it
+        or ``net.enabled`` is off; :func:`uses_net_route`).
     """
 
     def __init__(
@@ -135,6 +145,16 @@ class LogEstimator:
         # with a slip column the slip is measured; the speeds then give no eq. 1
         self._use_slip = self._first.column("slip") is not None
         self._has_load = self._first.column("wheel_load_kn") is not None
+        self.net: NetRoute | None = None
+        if self.kind == "drive" and uses_net_route(layout, config):
+            logged = all(w.column("wheel_load_kn") is not None for w in self._wheels)
+            self.net = NetRoute(
+                robot,
+                config,
+                layout.wheels,
+                loads_logged=logged and len(self._wheels) == robot.wheels,
+            )
+            self.columns = (*self.columns, *NET_COLUMNS)
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -161,7 +181,35 @@ class LogEstimator:
         if isinstance(est, OnlineEstimator):
             return est.update(time_s, readings["sinkage_m"], **self._one_wheel(readings))._asdict()
         wheels = {w.position: self._wheel_readings(w, readings) for w in self._wheels}
-        return est.update(time_s, wheels, **_body(readings))
+        row = est.update(time_s, wheels, **_body(readings))
+        if self.net is None:
+            return row
+        merged: dict[str, float | bool | str] = row.to_dict()
+
+        def each(quantity: str) -> np.ndarray:
+            return np.array([wheels[w.position].get(quantity, math.nan) for w in self._wheels])
+
+        loads = [
+            wheels[w.position].get("wheel_load_kn", self._load_of(w, merged)) for w in self._wheels
+        ]
+        net = self.net.update(
+            time_s,
+            readings.get("body_speed_mps", math.nan),
+            readings["imu_accel_x_mps2"],
+            readings.get("pitch_deg", math.nan),
+            each("wheel_speed_radps"),
+            each("wheel_torque_nm"),
+            each("slip"),
+            np.array(loads, dtype=np.float64),
+        )
+        fused = fuse_net(
+            {k: np.array([merged[k]]) for k in _FUSED_INPUTS},
+            {k: np.array([v]) for k, v in net.items()},
+            self._main_load(merged.get("wheel_load_kn", math.nan) if self._has_load else math.nan),
+        )
+        merged.update(net)
+        merged.update({k: v[0].item() for k, v in fused.items()})
+        return merged
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:
         """Fold in a chunk of samples and return its table (the columns of :attr:`columns`).
@@ -182,7 +230,66 @@ class LogEstimator:
         if isinstance(est, OnlineEstimator):
             return est.update_many(time_s, columns["sinkage_m"], **self._one_wheel(columns))
         wheels = {w.position: self._wheel_signals(w, columns) for w in self._wheels}
-        return est.update_many(time_s, wheels, **_body(columns))
+        table = est.update_many(time_s, wheels, **_body(columns))
+        if self.net is None:
+            return table
+        return self._with_net(table, wheels, columns)
+
+    def _with_net(
+        self,
+        table: EstimateTable,
+        wheels: Mapping[str | None, WheelSignals],
+        columns: Mapping[str, np.ndarray],
+    ) -> EstimateTable:
+        """Return the chunk's table with the net route's columns and its fused peak."""
+        assert self.net is not None
+        t = np.asarray(table["time_s"], dtype=np.float64)
+        n = t.size
+
+        def body(name: str) -> np.ndarray:
+            values = columns.get(name)
+            return np.full(n, math.nan) if values is None else np.asarray(values, np.float64)
+
+        def each(values: list[ArrayLike | None]) -> np.ndarray:
+            return np.column_stack(
+                [np.full(n, math.nan) if v is None else np.asarray(v, np.float64) for v in values]
+            )
+
+        signals = [wheels[w.position] for w in self._wheels]
+        loads = [
+            sig.wheel_load_kn if sig.wheel_load_kn is not None else self._load_of(w, table.columns)
+            for w, sig in zip(self._wheels, signals, strict=True)
+        ]
+        net = self.net.update_many(
+            t,
+            body("body_speed_mps"),
+            body("imu_accel_x_mps2"),
+            body("pitch_deg"),
+            each([sig.wheel_speed_radps for sig in signals]),
+            each([sig.wheel_torque_nm for sig in signals]),
+            each([sig.slip for sig in signals]),
+            each(loads),
+        )
+        main = self._main_load(body("wheel_load_kn") if self._has_load else math.nan)
+        cols = dict(table.columns)
+        cols.update(fuse_net(cols, net, main))
+        cols.update(net)
+        ordered = {name: cols[name] for name in self.columns}
+        ordered["route_code"] = cols["route_code"]
+        return EstimateTable(ordered, reason_code=table.reason_code)
+
+    def _load_of(self, wheel: WheelLayout, values: Mapping[str, Any]) -> Any:
+        """Return a wheel's load [kN] from the fusion's output (its load transfer) or static."""
+        if wheel.position is None:
+            return self.robot.wheel_load_kn
+        return values[f"load_kn_{wheel.position}"]
+
+    def _main_load(self, logged: Any) -> Any:
+        """Return the load of the fused envelope [kN]: a one-wheel log's logged one, else static."""
+        static = self.robot.wheel_load_kn
+        if self.layout.one_wheel and self._has_load:
+            return np.where(np.isfinite(logged), logged, static)
+        return static
 
     def _one_wheel(self, values: Mapping[str, Any]) -> dict[str, Any]:
         """Return the sinkage route's inputs besides the sinkage, from a sample or a chunk.
@@ -241,6 +348,36 @@ class LogEstimator:
 def _body(values: Mapping[str, Any]) -> dict[str, Any]:
     """Return the body's inputs of the fusion (speed, acceleration, pitch) from its columns."""
     return {name: values.get(name) for name in BODY_COLUMNS}
+
+
+_FUSED_INPUTS: tuple[str, ...] = (
+    "mu_peak",
+    "mu_peak_lo",
+    "mu_peak_hi",
+    "slip_peak",
+    "slip_peak_lo",
+    "slip_peak_hi",
+    "max_traction_kn",
+    "max_traction_kn_lo",
+    "max_traction_kn_hi",
+    "valid",
+    "model_mismatch",
+)
+"""The fusion's columns :func:`~terratrac.estimation.net_route.fuse_net` reads."""
+
+
+def uses_net_route(layout: LogLayout, config: EstimatorConfig) -> bool:
+    """Return True when the net-traction route runs on a log of this layout.
+
+    It needs ``net.enabled``, the forward accelerometer (``imu_accel_x_mps2``),
+    the body speed and every logged wheel's torque (or motor current).
+    """
+    return (
+        config.net.enabled
+        and "imu_accel_x_mps2" in layout.imu
+        and "body_speed_mps" in layout.body
+        and all("torque" in w.routes for w in layout.per_wheel)
+    )
 
 
 def needs_drive_estimator(layout: LogLayout) -> bool:

@@ -203,12 +203,17 @@ class LogLayout(Result):
         The body columns present (:data:`BODY_COLUMNS` order).
     mounting
         How the sinkage sensors ride (the passes N of eq. 8).
+    imu
+        The IMU columns present (:data:`IMU_COLUMNS` order): with every wheel's
+        torque they allow the net-traction route
+        (:mod:`terratrac.estimation.net_route`).
     """
 
     wheels: tuple[str | None, ...]
     per_wheel: tuple[WheelLayout, ...]
     body: tuple[str, ...]
     mounting: Mounting = field(default_factory=Mounting)
+    imu: tuple[str, ...] = ()
 
     @property
     def one_wheel(self) -> bool:
@@ -336,7 +341,8 @@ def log_layout(
         _check_wheel(layout, "body_speed_mps" in present, unknown, source)
         layouts.append(layout)
     body = tuple(n for n in BODY_COLUMNS if n in present)
-    return LogLayout(wheels, tuple(layouts), body, mounting or Mounting())
+    imu = tuple(n for n in IMU_COLUMNS if n in present)
+    return LogLayout(wheels, tuple(layouts), body, mounting or Mounting(), imu)
 
 
 def _check_wheel(

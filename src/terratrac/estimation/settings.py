@@ -13,7 +13,9 @@ sit in frozen sections:
   tests and its slip-band mismatch test;
 * :class:`TorqueSettings` (``torque``): the torque route's blocks, random walk
   and mismatch test;
-* :class:`FusionSettings` (``fusion``): where two routes disagree.
+* :class:`FusionSettings` (``fusion``): where two routes disagree;
+* :class:`NetSettings` (``net``): the net-traction route's force balance and
+  slip bins (:mod:`terratrac.estimation.net_route`).
 
 A section's field is reached by its dotted key, in code (``cfg.torque.block_s``),
 in a TOML table (``[torque] block_s = 0.2``, :func:`terratrac.config.parse`), in
@@ -41,6 +43,7 @@ __all__ = [
     "EstimatorConfig",
     "FilterSettings",
     "FusionSettings",
+    "NetSettings",
     "SinkageSettings",
     "TorqueSettings",
 ]
@@ -250,6 +253,98 @@ class FusionSettings:
 
 
 @dataclass(frozen=True, slots=True)
+class NetSettings:
+    """The net-traction route: the body's force balance and the slip bins (``cfg.net``).
+
+    The route (:mod:`terratrac.estimation.net_route`) runs on a drive log with
+    the forward accelerometer (``imu_accel_x_mps2``) and every logged wheel's
+    torque (or motor current).
+
+    Attributes
+    ----------
+    enabled
+        Run the route where the log allows it (False: never; the estimate is
+        then that of the sinkage and torque routes alone).
+    block_s
+        The samples are averaged over blocks this long [s] before the force
+        balance and the slip bins take them.
+    memory_s
+        Memory of the balance's regression and of the slip bins [s]: both
+        forget with ``exp(-block_s / memory_s)`` per block.
+    min_speed_mps
+        Blocks slower than this [m/s] are left out (eq. 1 and the motion
+        resistance are ill-defined near rest).
+    slip_bin
+        Width of a slip bin of the DP/W points [-].
+    steady_slip
+        A wheel's block whose mean slip moved from its last block's by more than
+        this [-] is left out of the bins (it still enters the balance, which holds
+        at every instant): while the slip ramps, the contact's slip lags the
+        speeds' by the tire's relaxation length, and the point would fall below
+        the steady curve.
+    load_band
+        A wheel's block whose load is further than this fraction from the static
+        wheel load is left out of the bins (it still enters the balance): DP/W
+        at another load is another curve (its mobility number, eq. 2, goes as
+        one over the load: a climb's front wheels run on a firmer-looking soil),
+        and the route's peak is that of the static load [-].
+    turnover_window
+        Slip range below the largest bin whose slope, with every bin past it,
+        tells whether the curve still rises at its maximum [-]
+        (:func:`~terratrac.estimation.net_route.turned_over`).
+    refit_s
+        The peak (:func:`~terratrac.estimation.net_traction.net_traction_peak`)
+        is recomputed from the bins at most this often [s] of log time; the
+        route's columns hold it in between.
+    min_blocks
+        Blocks the balance needs before the route's estimate is valid.
+    torque_scale_sd
+        Prior standard deviation of the torque scale (true over logged torque,
+        prior 1) [-]: learned from the balance.
+    resistance_prior
+        Prior motion resistance ratio MR/W at zero slip [-].
+    resistance_sd
+        Its prior standard deviation [-].
+    resistance_slope_prior
+        Prior slope d(MR/W)/dS [-].
+    resistance_slope_sd
+        Its prior standard deviation [-].
+    force_noise_n
+        Prior standard deviation of a block's force-balance residual [N] (then learned).
+    accel_bias_sd_mps2
+        Standard deviation of an accelerometer offset [m/s^2] (a calibration
+        residual, a mounting tilt delta reads ``g sin(delta)``). On level ground
+        it cannot be told from the motion resistance at zero slip: it widens
+        the route's interval by ``accel_bias_sd_mps2 / g`` in DP/W.
+    point_sd
+        Smallest standard deviation of one block's DP/W [-] (a bin of one or
+        two blocks cannot estimate its own scatter).
+    """
+
+    enabled: bool = True
+    block_s: Annotated[float, Positive, Unit("s")] = 0.1
+    memory_s: Annotated[float, Positive, Unit("s")] = 120.0
+    min_speed_mps: Annotated[float, NonNegative, Unit("m/s")] = 0.3
+    slip_bin: Annotated[float, Interval(0, 1, closed="right"), Unit("-")] = 0.025
+    steady_slip: Annotated[float, Positive, Unit("-")] = 0.03
+    load_band: Annotated[float, Positive, Unit("-")] = 0.08
+    turnover_window: Annotated[float, Positive, Unit("-")] = 0.05
+    refit_s: Annotated[float, NonNegative, Unit("s")] = 1.0
+    min_blocks: Annotated[int, AT_LEAST_ONE, Unit("-")] = 30
+    torque_scale_sd: Annotated[float, Positive, Unit("-")] = 0.1
+    resistance_prior: Annotated[float, NonNegative, Unit("-")] = 0.1
+    resistance_sd: Annotated[float, Positive, Unit("-")] = 0.1
+    resistance_slope_prior: Annotated[float, NonNegative, Unit("-")] = 0.15
+    resistance_slope_sd: Annotated[float, Positive, Unit("-")] = 0.2
+    force_noise_n: Annotated[float, Positive, Unit("N")] = 100.0
+    accel_bias_sd_mps2: Annotated[float, NonNegative, Unit("m/s^2")] = 0.05
+    point_sd: Annotated[float, Positive, Unit("-")] = 0.01
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True, slots=True)
 class EstimatorConfig:
     """Settings of the online estimator: what a user tunes, then the routes' calibrations.
 
@@ -315,9 +410,9 @@ class EstimatorConfig:
         locked wheel, where motion resistance adds to the braking force) or
         ``"paper"`` (the mirror of the driving peak, eq. 5 and 17 as printed).
         The driving peak is the same in both.
-    filter, sinkage, torque, fusion
+    filter, sinkage, torque, fusion, net
         The calibrations: :class:`FilterSettings`, :class:`SinkageSettings`,
-        :class:`TorqueSettings`, :class:`FusionSettings`.
+        :class:`TorqueSettings`, :class:`FusionSettings`, :class:`NetSettings`.
     """
 
     forgetting: Annotated[float, FORGETTING_RANGE, Unit("-")] = PAPER_FORGETTING
@@ -338,6 +433,7 @@ class EstimatorConfig:
     sinkage: SinkageSettings = field(default_factory=SinkageSettings)
     torque: TorqueSettings = field(default_factory=TorqueSettings)
     fusion: FusionSettings = field(default_factory=FusionSettings)
+    net: NetSettings = field(default_factory=NetSettings)
 
     @classmethod
     def paper_mode(cls) -> EstimatorConfig:

@@ -1,0 +1,664 @@
+r"""The net-traction route, streaming: the body's force balance, each wheel's DP/W, the peak.
+
+A log with the forward accelerometer (``imu_accel_x_mps2``, the specific force
+``f_x = dV/dt + g sin(beta)``) and every logged wheel's torque (or motor current)
+measures the net traction of its wheels without a soil model. The body's force
+balance along its forward axis (eq. 10-11 with the wheels' torque balance,
+eq. 16 in its physical form ``J dw/dt = T - r GT``):
+
+.. math:: \sum_i n_i \frac{\kappa T_i - J \dot\omega_i}{r}
+          - \sum_i n_i MR_i = m f_x - F_d, \qquad F_d = -k_d V|V|,
+
+with ``n_i`` the robot's wheels that logged wheel i stands for (its axle's
+wheels shared among the logged ones of that axle; every wheel when one axle
+is logged) and ``kappa`` the torque scale (true over logged torque). The motion
+resistance of each wheel is a small regression in its load and slip,
+``MR_i = W_i (c_0 + c_1 |S_i|)`` (eq. 4 is of this form at a mobility number:
+``c_0 = C_4 + C_5/Bn``, ``c_1 = C_6/sqrt(Bn)``). :class:`NetRoute` averages
+the samples over blocks of ``net.block_s`` (the wheel's acceleration over a
+block is its speed's change over the block, so the noise of a differentiated
+speed does not enter), and fits ``theta = (kappa, c_0, c_1)`` to the blocks by
+recursive least squares with forgetting (a Kalman filter of a constant with
+the prior of :class:`~terratrac.estimation.settings.NetSettings`, its
+residual noise learned). Each wheel's net traction ratio is then
+
+.. math:: \frac{DP_i}{W_i} = \frac{\kappa T_i - J\dot\omega_i}{r W_i} - c_0 - c_1 S_i,
+
+and its blocks are pooled into slip bins (:data:`NetSettings.slip_bin`) over
+all wheels, each bin keeping the sums of ``(T/(r W), J dw/dt / (r W), S)``
+and of their products, so that its mean DP/W and scatter follow the latest
+``theta`` exactly. Every ``net.refit_s`` the peak is taken from the bins by
+:func:`~terratrac.estimation.net_traction.net_traction_peak` (model-free with
+``peak_observed`` once the slip has passed the peak on any wheel; otherwise the
+best-supported curve and the interval from the observed maximum to the honest
+extrapolation), and its interval widened by what the bins cannot show.
+
+What the balance identifies, and what it does not:
+
+* **identified**: the torque scale ``kappa`` (from the accelerations and
+  slopes, where ``m f_x`` moves the wheels' torques), the slope ``c_1`` (from
+  changes of slip), and a mass error: with the loads logged on every wheel the
+  balance's mass is their sum over ``g cos(beta)``; otherwise the loads come
+  from the robot's mass by the load transfer (eq. 12-13) and a mass error
+  scales the loads and ``m f_x`` alike, which ``kappa`` absorbs (DP/W is
+  unchanged);
+* **not identified**: an accelerometer offset ``b`` adds ``m b`` to every
+  block, which the loads' sum ``m g cos(beta)`` makes indistinguishable from
+  ``c_0`` on level ground; DP/W is off by ``b / g``, and the interval is widened
+  by ``net.accel_bias_sd_mps2 / g`` (in quadrature with the parameters'
+  covariance at the peak).
+
+The route's output columns (:data:`NET_COLUMNS`) hold between refits;
+:func:`fuse_net` puts the route into the fused estimate.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from statistics import NormalDist
+
+import numpy as np
+
+from terratrac.estimation.net_traction import (
+    NetTractionPeak,
+    fit_family,
+    net_traction_peak,
+    observed_peak,
+)
+from terratrac.estimation.settings import EstimatorConfig
+from terratrac.models.arrays import FloatArray
+from terratrac.models.axle import WHEEL_AXLE
+from terratrac.models.drag import drag_factor_kg_per_m
+from terratrac.models.slip import slip_ratio_scalar
+from terratrac.robot import GRAVITY_MPS2, Robot
+
+__all__ = [
+    "NET_COLUMNS",
+    "NET_FLOAT_COLUMNS",
+    "NetRoute",
+    "fill_gap",
+    "fuse_net",
+    "turned_over",
+    "wheel_multiplicity",
+]
+
+NET_FLOAT_COLUMNS: tuple[str, ...] = (
+    "mu_peak_net",
+    "mu_peak_net_lo",
+    "mu_peak_net_hi",
+    "slip_peak_net",
+    "slip_peak_net_lo",
+    "slip_peak_net_hi",
+    "torque_scale_net",
+    "resistance_ratio_net",
+    "resistance_slope_net",
+)
+"""The net route's float columns: its peak mu_p [-] and S_p [-] with their intervals,
+the learned torque scale kappa [-] and motion resistance ``MR/W = c_0 + c_1 S``
+(``resistance_ratio_net`` c_0 [-], ``resistance_slope_net`` c_1 [-])."""
+
+NET_COLUMNS: tuple[str, ...] = (*NET_FLOAT_COLUMNS, "peak_observed", "valid_net")
+"""The net route's columns: its floats, ``peak_observed`` (the slip has passed the
+peak on some wheel: the peak is model-free) and ``valid_net`` (the route has an estimate)."""
+
+_PEAK_FIELDS = ("mu_peak", "mu_peak_lo", "mu_peak_hi", "slip_peak", "slip_peak_lo", "slip_peak_hi")
+"""The fused columns the net route may set (with ``max_traction_kn`` and its bounds)."""
+
+
+def wheel_multiplicity(positions: Sequence[str | None], wheels: int) -> tuple[float, ...]:
+    """Return how many of the robot's wheels each logged wheel stands for in the balance.
+
+    Parameters
+    ----------
+    positions
+        The logged wheels (``"fl"``, ...; None for the one wheel of a one-wheel log).
+    wheels
+        The robot's wheels (two axles of ``wheels // 2``).
+
+    Returns
+    -------
+    tuple of float
+        Per logged wheel: its axle's wheels over the logged wheels of that axle
+        when both axles are logged, else the robot's wheels over the logged ones.
+
+    Examples
+    --------
+    >>> wheel_multiplicity(("fl", "fr", "rl", "rr"), 4)
+    (1.0, 1.0, 1.0, 1.0)
+    >>> wheel_multiplicity(("fl", "rl"), 4), wheel_multiplicity((None,), 4)
+    ((2.0, 2.0), (4.0,))
+    """
+    axles = [None if p is None else WHEEL_AXLE[p] for p in positions]
+    if None in axles or len(set(axles)) < 2:
+        return tuple(wheels / len(positions) for _ in positions)
+    per_axle = wheels // 2
+    return tuple(per_axle / axles.count(a) for a in axles)
+
+
+@dataclass(frozen=True, slots=True)
+class _Block:
+    """One block's means per wheel: rim torque force T/r, J dw/dt / r, load W [N], slip."""
+
+    drive_n: FloatArray
+    inertia_n: FloatArray
+    load_n: FloatArray
+    slip: FloatArray
+
+
+class NetRoute:
+    """The streaming net-traction route of one drive log (module docstring).
+
+    Parameters
+    ----------
+    robot
+        The robot (mass, radius, wheel inertia, drag; its wheels per axle).
+    config
+        Estimator settings (``net`` and ``confidence``; ``filter.gap_reset_s``
+        ends a block at a time gap).
+    positions
+        The logged wheels, in the order of the inputs.
+    loads_logged
+        Whether every wheel of the robot is logged with its load: the balance's
+        mass is then the loads' sum over ``g cos(beta)``.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        config: EstimatorConfig,
+        positions: Sequence[str | None],
+        *,
+        loads_logged: bool = False,
+    ) -> None:
+        self.robot = robot
+        self.settings = net = config.net
+        self.positions = tuple(positions)
+        self._count = np.asarray(wheel_multiplicity(self.positions, robot.wheels))
+        self._n = len(self.positions)
+        self._loads_logged = loads_logged
+        self._z = NormalDist().inv_cdf(0.5 + config.confidence / 2.0)
+        self._gap_s = config.filter.gap_reset_s
+        self._drag = drag_factor_kg_per_m(
+            robot.drag_coefficient, robot.frontal_area_m2, robot.air_density_kgpm3
+        )
+        self._lambda = math.exp(-net.block_s / net.memory_s)
+        self._bins = math.ceil(1.0 / net.slip_bin - 1e-9)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the balance, the bins and the peak."""
+        net = self.settings
+        self.theta = np.array([1.0, net.resistance_prior, net.resistance_slope_prior])
+        self.cov = np.diag(
+            [net.torque_scale_sd**2, net.resistance_sd**2, net.resistance_slope_sd**2]
+        )
+        self._noise_var = net.force_noise_n**2
+        self.blocks = 0
+        self._weight = np.zeros(self._bins)
+        self._sums = np.zeros((self._bins, 3))
+        self._moments = np.zeros((self._bins, 3, 3))
+        self._ref_t = math.nan
+        self._ref_omega = np.full(self._n, math.nan)
+        self._last_slip = np.full(self._n, math.nan)
+        self._held_torque = np.full(self._n, math.nan)
+        self._last_t = math.nan
+        self._clear_block()
+        self._refit_t = -math.inf
+        self._dirty = False
+        self.peak: NetTractionPeak | None = None
+        self._sys_sd = math.nan
+        self._row = self._empty_row()
+
+    def _clear_block(self) -> None:
+        self._k = 0
+        self._sum_f = 0.0
+        self._sum_v = 0.0
+        self._sum_cos = 0.0
+        self._sum_torque = np.zeros(self._n)
+        self._sum_load = np.zeros(self._n)
+        self._sum_slip = np.zeros(self._n)
+        self._omega = np.full(self._n, math.nan)
+
+    def _restart_block(self, t: float, omega: FloatArray, torque: FloatArray) -> None:
+        """Drop the block in progress; the sample at ``t`` is the next block's reference."""
+        self._clear_block()
+        self._ref_t = t
+        self._ref_omega = omega.copy()
+        self._held_torque = torque.copy()
+
+    # -- one sample -------------------------------------------------------------------
+    def update(
+        self,
+        time_s: float,
+        body_speed_mps: float,
+        accel_x_mps2: float,
+        pitch_deg: float,
+        omega: FloatArray,
+        torque_nm: FloatArray,
+        slip: FloatArray,
+        load_kn: FloatArray,
+    ) -> dict[str, float | bool]:
+        """Fold in one sample and return the route's columns after it (:data:`NET_COLUMNS`).
+
+        Parameters
+        ----------
+        time_s
+            Sample time [s].
+        body_speed_mps
+            Body speed V [m/s] (the slips of eq. 1 where none is measured, the drag).
+        accel_x_mps2
+            Forward specific force f_x [m/s^2] (the accelerometer).
+        pitch_deg
+            Pitch beta [deg, nose up] (NaN: level), for the mass from the loads.
+        omega, torque_nm, slip, load_kn
+            Per logged wheel: speed [rad/s], torque [N m], measured slip [-] (NaN:
+            from the speeds, eq. 1) and load [kN].
+
+        Returns
+        -------
+        dict
+            Column -> value, held between refits.
+        """
+        r = self.robot.radius_m
+        t = float(time_s)
+        v = float(body_speed_mps)
+        om = np.asarray(omega, dtype=np.float64)
+        s = np.asarray(slip, dtype=np.float64).copy()
+        missing = ~np.isfinite(s)
+        for k in np.flatnonzero(missing):
+            s[k] = slip_ratio_scalar(v, float(om[k]), r)
+        tq = np.asarray(torque_nm, dtype=np.float64)
+        w = np.asarray(load_kn, dtype=np.float64)
+        ok = (
+            math.isfinite(t)
+            and math.isfinite(v)
+            and math.isfinite(accel_x_mps2)
+            and v >= self.settings.min_speed_mps
+            and bool(np.isfinite(om).all() and np.isfinite(tq).all())
+            and bool(np.isfinite(s).all() and np.isfinite(w).all() and (w > 0.0).all())
+        )
+        gap = not (t - self._last_t <= self._gap_s)  # also the first sample (NaN)
+        self._last_t = t if math.isfinite(t) else self._last_t
+        if not ok or gap or not math.isfinite(self._ref_t):
+            if ok:
+                self._restart_block(t, om, tq)
+            else:
+                self._ref_t = math.nan
+                self._clear_block()
+            return self._after(t)
+        beta = math.radians(pitch_deg) if math.isfinite(pitch_deg) else 0.0
+        self._k += 1
+        self._sum_f += accel_x_mps2
+        self._sum_v += v * abs(v)
+        self._sum_cos += math.cos(beta)
+        # a torque read at a sample drives the wheel until the next one (held)
+        self._sum_torque += self._held_torque
+        self._held_torque = tq.copy()
+        self._sum_load += w
+        self._sum_slip += s
+        self._omega = om.copy()
+        if t - self._ref_t >= self.settings.block_s * (1.0 - 1e-9):
+            self._close_block(t)
+            self._restart_block(t, om, tq)
+        return self._after(t)
+
+    def _close_block(self, t: float) -> None:
+        """Fold the finished block into the balance and the bins."""
+        k = float(self._k)
+        robot = self.robot
+        r = robot.radius_m
+        dt = t - self._ref_t
+        block = _Block(
+            drive_n=self._sum_torque / k / r,
+            inertia_n=robot.wheel_inertia_kgm2 * (self._omega - self._ref_omega) / dt / r,
+            load_n=self._sum_load / k * 1000.0,
+            slip=self._sum_slip / k,
+        )
+        n = self._count
+        if self._loads_logged:
+            mass = float(np.sum(n * block.load_n)) / (GRAVITY_MPS2 * self._sum_cos / k)
+        else:
+            mass = robot.mass_kg
+        x = np.array(
+            [
+                float(np.sum(n * block.drive_n)),
+                -float(np.sum(n * block.load_n)),
+                -float(np.sum(n * block.load_n * np.abs(block.slip))),
+            ]
+        )
+        y = (
+            mass * self._sum_f / k
+            + self._drag * self._sum_v / k
+            + float(np.sum(n * block.inertia_n))
+        )
+        self._fit(x, y)
+        static = self.robot.wheel_load_kn * 1000.0
+        steady = (np.abs(block.slip - self._last_slip) <= self.settings.steady_slip) & (
+            np.abs(block.load_n / static - 1.0) <= self.settings.load_band
+        )
+        self._last_slip = block.slip
+        self._bin(block, steady)
+
+    def _fit(self, x: FloatArray, y: float) -> None:
+        """One step of the balance's recursive least squares (a Kalman filter with forgetting)."""
+        lam = self._lambda
+        cov = self.cov / lam
+        px = cov @ x
+        innovation = y - float(x @ self.theta)
+        s = float(x @ px) + self._noise_var
+        gain = px / s
+        self.theta = self.theta + gain * innovation
+        self.cov = cov - np.outer(gain, px)
+        # the residual noise, learned (an innovation's excess over the parameters' share)
+        excess = max(innovation**2 - float(x @ px), 0.0)
+        self._noise_var = max(0.98 * self._noise_var + 0.02 * excess, 1.0)
+        self.blocks += 1
+
+    def _bin(self, block: _Block, steady: np.ndarray) -> None:
+        """Fade the bins and add each wheel's steady block to the bin of its slip."""
+        self._weight *= self._lambda
+        self._sums *= self._lambda
+        self._moments *= self._lambda
+        width = self.settings.slip_bin
+        for i in range(self._n):
+            s = float(block.slip[i])
+            if not (0.0 <= s <= 1.0 and steady[i]):
+                continue  # braking, a moving slip or a load far from static: off the curve
+            j = min(int(s / width), self._bins - 1)
+            u = np.array(
+                [
+                    block.drive_n[i] / block.load_n[i],
+                    block.inertia_n[i] / block.load_n[i],
+                    s,
+                ]
+            )
+            self._weight[j] += 1.0
+            self._sums[j] += u
+            self._moments[j] += np.outer(u, u)
+        self._dirty = True
+
+    # -- the peak -----------------------------------------------------------------------
+    def points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Return the bins' (slip, mean DP/W, standard error) at the current ``theta``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Per non-empty bin: its mean slip [-], mean net traction ratio DP/W [-]
+            and that mean's standard error [-].
+        """
+        keep = self._weight > 0.5
+        w = self._weight[keep]
+        mean = self._sums[keep] / w[:, None]
+        second = self._moments[keep] / w[:, None, None]
+        cov = second - np.einsum("bi,bj->bij", mean, mean)
+        kappa, c0, c1 = (float(v) for v in self.theta)
+        v = np.array([kappa, -1.0, -c1])
+        ratio = mean @ v - c0
+        var = np.maximum(np.einsum("i,bij,j->b", v, cov, v), self.settings.point_sd**2)
+        return mean[:, 2], ratio, np.sqrt(var / w)
+
+    def systematic_sd(self, slip: float) -> float:
+        """Return the sd of DP/W at ``slip`` [-] that no bin shows: the balance's and the offset's.
+
+        The parameters' covariance along ``d(DP/W)/d theta = (T/(rW), -1, -S)`` at
+        the bin of ``slip``, and the accelerometer offset the balance cannot tell
+        from the motion resistance (``net.accel_bias_sd_mps2 / g``).
+        """
+        keep = np.flatnonzero(self._weight > 0.5)
+        j = keep[np.argmin(np.abs(self._sums[keep, 2] / self._weight[keep] - slip))]
+        drive = self._sums[j, 0] / self._weight[j]
+        grad = np.array([drive, -1.0, -slip])
+        bias = self.settings.accel_bias_sd_mps2 / GRAVITY_MPS2
+        return math.sqrt(max(float(grad @ self.cov @ grad), 0.0) + bias**2)
+
+    def _after(self, t: float) -> dict[str, float | bool]:
+        """Refit the peak when it is due and return the held row."""
+        net = self.settings
+        due = self._dirty and t - self._refit_t >= net.refit_s
+        if due and self.blocks >= net.min_blocks and int((self._weight > 0.5).sum()) >= 3:
+            self._refit_t = t
+            self._dirty = False
+            slip, ratio, se = self.points()
+            peak = net_traction_peak(slip, ratio, se, z=self._z)
+            if not peak.peak_observed and turned_over(
+                slip, ratio, se, self._z, self.settings.turnover_window
+            ):
+                peak = replace(observed_peak(slip, ratio, se, z=self._z), peak_observed=True)
+            if peak.peak_observed:
+                peak = fill_gap(peak, slip, ratio, se, self._z)
+            sys_sd = self.systematic_sd(peak.slip_peak)
+            self.peak = peak
+            self._sys_sd = sys_sd
+            self._row = self._peak_row(peak, sys_sd)
+        return self._row
+
+    def _peak_row(self, peak: NetTractionPeak, sys_sd: float) -> dict[str, float | bool]:
+        """Return the route's columns for a peak, its interval widened by ``sys_sd``."""
+        wide = self._z * sys_sd
+        lo = peak.mu_peak - math.hypot(peak.mu_peak - peak.mu_peak_lo, wide)
+        hi = peak.mu_peak + math.hypot(peak.mu_peak_hi - peak.mu_peak, wide)
+        kappa, c0, c1 = (float(v) for v in self.theta)
+        return {
+            "mu_peak_net": peak.mu_peak,
+            "mu_peak_net_lo": lo,
+            "mu_peak_net_hi": hi,
+            "slip_peak_net": peak.slip_peak,
+            "slip_peak_net_lo": peak.slip_peak_lo,
+            "slip_peak_net_hi": peak.slip_peak_hi,
+            "torque_scale_net": kappa,
+            "resistance_ratio_net": c0,
+            "resistance_slope_net": c1,
+            "peak_observed": peak.peak_observed,
+            "valid_net": True,
+        }
+
+    @staticmethod
+    def _empty_row() -> dict[str, float | bool]:
+        row: dict[str, float | bool] = dict.fromkeys(NET_FLOAT_COLUMNS, math.nan)
+        row["peak_observed"] = False
+        row["valid_net"] = False
+        return row
+
+    # -- a chunk ------------------------------------------------------------------------
+    def update_many(
+        self,
+        time_s: FloatArray,
+        body_speed_mps: FloatArray,
+        accel_x_mps2: FloatArray,
+        pitch_deg: FloatArray,
+        omega: FloatArray,
+        torque_nm: FloatArray,
+        slip: FloatArray,
+        load_kn: FloatArray,
+    ) -> dict[str, np.ndarray]:
+        """Fold in a chunk (per-wheel inputs ``(n, wheels)``) and return its columns.
+
+        The same steps as :meth:`update` sample by sample.
+
+        Returns
+        -------
+        dict
+            Column of :data:`NET_COLUMNS` -> array of the chunk's length.
+        """
+        n = time_s.size
+        out: dict[str, np.ndarray] = {name: np.empty(n) for name in NET_FLOAT_COLUMNS}
+        out["peak_observed"] = np.empty(n, dtype=bool)
+        out["valid_net"] = np.empty(n, dtype=bool)
+        for i in range(n):
+            row = self.update(
+                float(time_s[i]),
+                float(body_speed_mps[i]),
+                float(accel_x_mps2[i]),
+                float(pitch_deg[i]),
+                omega[i],
+                torque_nm[i],
+                slip[i],
+                load_kn[i],
+            )
+            for name, value in row.items():
+                out[name][i] = value
+        return out
+
+
+def turned_over(
+    slip: FloatArray, ratio: FloatArray, se: FloatArray, z: float, window: float
+) -> bool:
+    """Whether the bins show the curve risen to its maximum and no longer rising there.
+
+    The local test beside :func:`~terratrac.estimation.net_traction.observed_peak`'s
+    (which needs bins past the maximum on both sides of it): a probe holds its
+    slip past the peak, where the curve is nearly flat, and its bins' largest
+    mean falls on any of them, the last one too. The peak counts as observed when
+
+    1. a bin below the maximum's slip is significantly lower than the maximum
+       (``m_i + z se_i < m_top - z se_top``: the curve has risen), and
+    2. the bins within ``window`` below the maximum's slip and every bin past
+       it, at least two, have a weighted least-squares slope that is not
+       significantly positive (``slope - z se <= 0``: not rising at the maximum).
+
+    Parameters
+    ----------
+    slip, ratio, se
+        The bins' slips [-] (ascending), mean DP/W and standard errors [-].
+    z
+        Half-width of the tests in standard errors.
+    window
+        Slip range below the maximum of the slope test [-].
+
+    Returns
+    -------
+    bool
+        True when both hold.
+    """
+    top = int(np.argmax(ratio))
+    floor = ratio[top] - z * se[top]
+    risen = bool(np.any(ratio[:top] + z * se[:top] < floor))
+    near = slip >= slip[top] - window
+    if not risen or int(near.sum()) < 2:
+        return False
+    w = 1.0 / se[near] ** 2
+    x = slip[near] - np.sum(w * slip[near]) / np.sum(w)
+    sxx = float(np.sum(w * x**2))
+    if not sxx > 0.0:
+        return False
+    slope = float(np.sum(w * x * ratio[near])) / sxx
+    return slope - z / math.sqrt(sxx) <= 0.0
+
+
+def fill_gap(
+    peak: NetTractionPeak, slip: FloatArray, ratio: FloatArray, se: FloatArray, z: float
+) -> NetTractionPeak:
+    """Return an observed peak with the slips around its maximum that no bin covers.
+
+    The bins that may hold the maximum (:func:`~terratrac.estimation.net_traction.observed_peak`)
+    say nothing of the slips between them and their neighbours without a bin (a
+    probe's ramp passes them too fast for a steady point, and holds its slip
+    past the peak, where the curve has fallen from it). Eq. 5 fitted to every
+    bin (:func:`~terratrac.estimation.net_traction.fit_family`, ``"brixius"``)
+    interpolates there:
+
+    * the slip interval reaches out to the neighbouring bins below and above,
+      and S_p is the fit's, clipped into it;
+    * where the fit's maximum lies in that interval, mu_p is the larger of the
+      bins' maximum and the fit's, and the upper bound the larger of the bins'
+      and the fit's ``mu_p + z se``; the lower bound stays the bins' (a floor
+      the data show); ``peak_observed`` stays True.
+
+    Parameters
+    ----------
+    peak
+        The observed peak of the bins.
+    slip, ratio, se
+        The bins' slips, mean DP/W and standard errors [-], ascending in slip.
+    z
+        Half-width of the fit's interval in standard errors.
+
+    Returns
+    -------
+    NetTractionPeak
+        ``peak`` with its slip (and, where the fit peaks in the gap, its mu_p) filled in.
+    """
+    below = slip[slip < peak.slip_peak_lo]
+    above = slip[slip > peak.slip_peak_hi]
+    lo = float(below.max()) if below.size else peak.slip_peak_lo
+    hi = float(above.min()) if above.size else peak.slip_peak_hi
+    out = replace(peak, slip_peak_lo=lo, slip_peak_hi=hi)
+    if slip.size < 2:
+        return out
+    fit = fit_family("brixius", slip, ratio, se)
+    if not lo <= fit.slip_peak <= hi:
+        return replace(out, slip_peak=min(max(fit.slip_peak, lo), hi))
+    return replace(
+        out,
+        slip_peak=fit.slip_peak,
+        mu_peak=max(peak.mu_peak, fit.mu_peak),
+        mu_peak_hi=max(peak.mu_peak_hi, fit.mu_peak + z * fit.mu_peak_se),
+    )
+
+
+def fuse_net(
+    columns: Mapping[str, np.ndarray],
+    net: Mapping[str, np.ndarray],
+    load_kn: FloatArray | float,
+) -> dict[str, np.ndarray]:
+    """Return the fused columns that the net route changes, where it and the model agree or not.
+
+    Where the model routes' estimate is valid and the net route has one:
+
+    * the net route's peak is observed: its peak is the fused one (a
+      measurement of the curve wins over the models);
+    * it is extrapolated and the two intervals of mu_p overlap: the model's
+      mu_p (S_p) clipped into the net interval, the interval their intersection;
+    * they do not overlap: the net route's point, the interval the span of both,
+      and ``model_mismatch`` raised (the models and the balance contradict each other).
+
+    ``max_traction_kn`` and its bounds follow mu_p at the load ``load_kn`` [kN].
+
+    Parameters
+    ----------
+    columns
+        The model routes' columns (``mu_peak``, ``slip_peak``, their bounds,
+        ``valid``, ``model_mismatch``).
+    net
+        The net route's columns (:data:`NET_COLUMNS`).
+    load_kn
+        The load of the fused columns' envelope [kN] (per row or one).
+
+    Returns
+    -------
+    dict
+        ``mu_peak``, ``slip_peak`` and their bounds, ``max_traction_kn`` and its
+        bounds, ``model_mismatch``: new arrays.
+    """
+    valid = np.asarray(columns["valid"], dtype=bool)
+    use = valid & np.asarray(net["valid_net"], dtype=bool)
+    observed = use & np.asarray(net["peak_observed"], dtype=bool)
+    out = {name: np.array(columns[name], dtype=np.float64) for name in _PEAK_FIELDS}
+    with np.errstate(invalid="ignore"):
+        apart = (out["mu_peak_lo"] > np.asarray(net["mu_peak_net_hi"])) | (
+            out["mu_peak_hi"] < np.asarray(net["mu_peak_net_lo"])
+        )
+    disagree = use & ~observed & apart
+    for quantity in ("mu_peak", "slip_peak"):
+        point, lo, hi = (out[quantity], out[f"{quantity}_lo"], out[f"{quantity}_hi"])
+        n_point = np.asarray(net[f"{quantity}_net"])
+        n_lo = np.asarray(net[f"{quantity}_net_lo"])
+        n_hi = np.asarray(net[f"{quantity}_net_hi"])
+        agree = use & ~observed & ~disagree
+        new_point = np.where(observed | disagree, n_point, np.clip(point, n_lo, n_hi))
+        new_lo = np.where(observed, n_lo, np.where(disagree, np.fmin(lo, n_lo), np.fmax(lo, n_lo)))
+        new_hi = np.where(observed, n_hi, np.where(disagree, np.fmax(hi, n_hi), np.fmin(hi, n_hi)))
+        take = observed | disagree | agree
+        point[take] = new_point[take]
+        lo[take] = np.minimum(new_lo, point)[take]
+        hi[take] = np.maximum(new_hi, point)[take]
+    load = np.asarray(load_kn, dtype=np.float64)
+    for bound in ("", "_lo", "_hi"):
+        out[f"max_traction_kn{bound}"] = np.where(
+            use, out[f"mu_peak{bound}"] * load, np.asarray(columns[f"max_traction_kn{bound}"])
+        )
+    out["model_mismatch"] = np.asarray(columns["model_mismatch"], dtype=bool) | disagree
+    return out
