@@ -9,15 +9,17 @@ currents dropped, so the route reads the scaled torque) and the estimator's robo
 heavier than the simulated one. Two controllers:
 
 * ``probe``: traction control with a slip probe past the peak every 10 s;
-* ``traction``: traction control alone (the slip stays below the peak).
+* ``traction``: traction control alone (the slip stays below the peak);
+* ``velocity``: the PI speed controller (the slip stays low).
 
-At the last row of each drive: the net route's ``mu_peak_net`` against the simulator's
-``true_mu_peak`` (|error| median and p95, in %), ``slip_peak_net`` against
-``true_slip_peak``, whether ``[mu_peak_net_lo, mu_peak_net_hi]`` covers the truth,
-``peak_observed``, and on the traction drives the count of *confidently wrong* intervals
-(more than 10 % of the truth away from it). Targets: probed median <= 3 %, p95 <= 8 %,
-|S_p error| <= 0.06 on 90 %, coverage >= 90 %, peak_observed >= 95 %; unprobed coverage
->= 90 %, none confidently wrong, peak_observed false >= 95 %.
+At the last row of each drive: the net route's ``mu_peak_net`` against the
+simulator's ``true_mu_peak`` (|error| median and p95, in %; the fused ``mu_peak``'s
+beside it), ``slip_peak_net`` against ``true_slip_peak``, whether the interval
+``[mu_peak_net_lo, mu_peak_net_hi]`` covers the truth, ``peak_observed``, and on the
+unprobed drives the count of *confidently wrong* intervals (more than 10 % of the
+truth away from it). Targets: probed median <= 3 %, p95 <= 8 %, |S_p error| <= 0.06
+on 90 %, coverage >= 90 %, peak_observed >= 95 %; unprobed coverage >= 90 %, none
+confidently wrong, peak_observed false >= 95 %.
 """
 
 from __future__ import annotations
@@ -70,6 +72,7 @@ def drive(seed: int, controller: str) -> dict[str, float]:
             table["mu_peak_net_lo"][i] > 1.1 * true_mu or table["mu_peak_net_hi"][i] < 0.9 * true_mu
         ),
         "kappa": float(table["torque_scale_net"][i]),
+        "fused_err": (float(table["mu_peak"][i]) - true_mu) / true_mu,
     }
 
 
@@ -81,23 +84,25 @@ def _share(rows: list[dict[str, float]], key: str) -> float:
 def main() -> None:
     """Print each drive and the targets."""
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 20
-    for controller in ("probe", "traction"):
+    for controller in ("probe", "traction", "velocity"):
         rows = [drive(seed, controller) for seed in range(1, seeds + 1)]
         for seed, r in enumerate(rows, start=1):
             print(
                 f"{controller:>8} seed {seed:>2} RCI {r['rci']:5.0f}: "
                 f"mu err {100 * r['mu_err']:+6.2f} %  S_p err {r['sp_err']:+.3f}  "
                 f"covered {r['covered']:.0f}  observed {r['observed']:.0f}  "
-                f"kappa {r['kappa']:.3f}"
+                f"kappa {r['kappa']:.3f}  fused mu_peak err {100 * r['fused_err']:+6.2f} %"
             )
         err = np.abs([100 * r["mu_err"] for r in rows])
         sp = np.abs([r["sp_err"] for r in rows])
+        fused = np.abs([100 * r["fused_err"] for r in rows])
         print(
             f"{controller}: {len(rows)} drives, |mu_p err| median {np.median(err):.2f} % "
             f"p95 {np.percentile(err, 95):.2f} %, |S_p err| <= 0.06 on "
             f"{100 * np.mean(sp <= 0.06):.0f} %, coverage {_share(rows, 'covered'):.0f} %, "
             f"peak_observed {_share(rows, 'observed'):.0f} %, "
-            f"confidently wrong {int(sum(r['wrong'] for r in rows))}"
+            f"confidently wrong {int(sum(r['wrong'] for r in rows))}; fused mu_peak |err| "
+            f"median {np.median(fused):.2f} % p95 {np.percentile(fused, 95):.2f} %"
         )
 
 

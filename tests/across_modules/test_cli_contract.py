@@ -252,6 +252,11 @@ def test_paper_mode_flag_is_the_paper_mode_config():
     assert fixed == dataclasses.replace(EstimatorConfig(), learn_noise=False)
 
 
+def test_no_net_route_flag_switches_the_net_route_off():
+    config = estimator_config_from_args(_parse("estimate", "run.csv", "--no-net-route"))
+    assert config == EstimatorConfig().with_keys({"net.enabled": False})
+
+
 @pytest.mark.parametrize("flag", ["--gap-reset-s", "--filter.gap-reset-s"])
 def test_a_sections_setting_is_set_by_its_dotted_flag_or_its_former_one(flag):
     config = estimator_config_from_args(_parse("estimate", "run.csv", flag, "0.7"))

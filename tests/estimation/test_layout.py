@@ -86,6 +86,7 @@ def test_layout_to_dict_is_json() -> None:
         "per_wheel": [{"position": "fr", "quantities": ["wheel_torque_nm", "slip"]}],
         "body": [],
         "mounting": {"passes": 1.0, "rear_passes": 1.0},
+        "imu": [],
     }
     assert isinstance(layout, LogLayout)
 
@@ -109,3 +110,8 @@ def test_a_log_with_positions_has_the_layout_of_one_without() -> None:
 def test_a_wheel_with_only_a_load_needs_a_route() -> None:
     with pytest.raises(InputError, match=r"wheel rr: missing column 'sinkage_m_rr'"):
         log_layout(["time_s", "slip_fl", "sinkage_m_fl", "wheel_load_kn_rr"], "run.csv")
+
+
+def test_the_layout_names_the_imu_columns_present():
+    layout = log_layout(["time_s", "sinkage_m", "slip", "imu_accel_x_mps2"])
+    assert layout.imu == ("imu_accel_x_mps2",)

@@ -598,11 +598,45 @@ ESTIMATOR_FLAGS = FlagTable(
             "fusion.mismatch_sigma",
             "routes whose ln RCI differ by more than this many stds disagree [-]",
         ),
+        _setting("net.block_s", "the net route averages the samples over blocks this long [s]"),
+        _setting("net.memory_s", "memory of the net route's force balance and slip bins [s]"),
+        _setting("net.min_speed_mps", "the net route leaves out blocks slower than this [m/s]"),
+        _setting("net.slip_bin", "width of the net route's slip bins [-]"),
+        _setting(
+            "net.steady_slip",
+            "a block whose slip moved by more than this is left out of the slip bins [-]",
+        ),
+        _setting(
+            "net.load_band",
+            "a block whose load is further than this fraction from static is left out "
+            "of the slip bins [-]",
+        ),
+        _setting(
+            "net.turnover_window",
+            "slip range below the largest bin whose slope tells a turned-over curve [-]",
+        ),
+        _setting("net.refit_s", "the net route's peak is recomputed at most this often [s]"),
+        _setting(
+            "net.min_blocks",
+            "blocks the force balance needs before the net route is valid",
+            count=True,
+        ),
+        _setting("net.torque_scale_sd", "prior std of the torque scale [-]"),
+        _setting("net.resistance_prior", "prior motion resistance ratio MR/W at zero slip [-]"),
+        _setting("net.resistance_sd", "prior std of MR/W at zero slip [-]"),
+        _setting("net.resistance_slope_prior", "prior slope d(MR/W)/dS [-]"),
+        _setting("net.resistance_slope_sd", "prior std of d(MR/W)/dS [-]"),
+        _setting("net.force_noise_n", "prior std of a block's force-balance residual [N]"),
+        _setting(
+            "net.accel_bias_sd_mps2",
+            "std of an accelerometer offset the balance cannot tell (widens) [m/s^2]",
+        ),
+        _setting("net.point_sd", "smallest std of one block's DP/W [-]"),
     )
 )
 """Estimator settings: flag, :class:`EstimatorConfig` key path, type, help (every setting
-but ``learn_noise`` and ``learn_zero_slip_sinkage``, which ``--fixed-noise`` and
-``--paper-mode`` set)."""
+but ``learn_noise``, ``learn_zero_slip_sinkage`` and ``net.enabled``, which
+``--fixed-noise``, ``--paper-mode`` and ``--no-net-route`` set)."""
 
 COMMON_SETTINGS = frozenset(f.key for f in ESTIMATOR_FLAGS.flags if "." not in f.key)
 """The settings ``--help`` shows (the top level); the sections' show with ``--help-all``."""
@@ -727,12 +761,18 @@ def add_estimator_options(parser: argparse.ArgumentParser) -> None:
         help="use the noise flags as given instead of learning the noise from the readings",
     )
     group.add_argument(
+        "--no-net-route",
+        action="store_true",
+        help="do not run the net-traction route (the force balance of a log with "
+        "imu_accel_x_mps2 and every wheel's torque): the sinkage and torque routes alone",
+    )
+    group.add_argument(
         "--paper-mode",
         action="store_true",
         help="the estimator's own world, as the reproduction's Table II: --slow-forgetting "
         "0.995, --fixed-noise, no zero-slip sinkage learned at rest, no model discrepancy, "
-        "no unknown zero-slip sinkage, no widening by the slip bands (overrides those "
-        "flags; model_mismatch is still computed)",
+        "no unknown zero-slip sinkage, no widening by the slip bands, no net-traction "
+        "route (overrides those flags; model_mismatch is still computed)",
     )
     group.add_argument(
         "--help-all",
@@ -756,6 +796,8 @@ def estimator_config_from_args(args: argparse.Namespace) -> EstimatorConfig:
         values["slow_forgetting"] = None
     if getattr(args, "fixed_noise", False):
         values["learn_noise"] = False
+    if getattr(args, "no_net_route", False):
+        values["net.enabled"] = False
     if getattr(args, "paper_mode", False):
         # the settings in which paper mode differs from the defaults, whatever the flags say
         paper, default = _leaves(EstimatorConfig.paper_mode()), _leaves(EstimatorConfig())

@@ -203,6 +203,7 @@ class NetRoute:
         self._ref_omega = np.full(self._n, math.nan)
         self._last_slip = np.full(self._n, math.nan)
         self._held_torque = np.full(self._n, math.nan)
+        self._level = np.full(3 + 2 * self._n, math.nan)
         self._last_t = math.nan
         self._clear_block()
         self._refit_t = -math.inf
@@ -213,20 +214,19 @@ class NetRoute:
 
     def _clear_block(self) -> None:
         self._k = 0
-        self._sum_f = 0.0
-        self._sum_v = 0.0
-        self._sum_cos = 0.0
+        self._sum_level = np.zeros(3 + 2 * self._n)
         self._sum_torque = np.zeros(self._n)
-        self._sum_load = np.zeros(self._n)
-        self._sum_slip = np.zeros(self._n)
         self._omega = np.full(self._n, math.nan)
 
-    def _restart_block(self, t: float, omega: FloatArray, torque: FloatArray) -> None:
+    def _restart_block(
+        self, t: float, omega: FloatArray, torque: FloatArray, level: FloatArray
+    ) -> None:
         """Drop the block in progress; the sample at ``t`` is the next block's reference."""
         self._clear_block()
         self._ref_t = t
         self._ref_omega = omega.copy()
         self._held_torque = torque.copy()
+        self._level = level
 
     # -- one sample -------------------------------------------------------------------
     def update(
@@ -281,27 +281,27 @@ class NetRoute:
         )
         gap = not (t - self._last_t <= self._gap_s)  # also the first sample (NaN)
         self._last_t = t if math.isfinite(t) else self._last_t
+        beta = math.radians(pitch_deg) if math.isfinite(pitch_deg) else 0.0
+        # what the forces act at: f_x, V|V|, cos(beta), then each wheel's load and slip
+        level = np.concatenate(([accel_x_mps2, v * abs(v), math.cos(beta)], w, s))
         if not ok or gap or not math.isfinite(self._ref_t):
             if ok:
-                self._restart_block(t, om, tq)
+                self._restart_block(t, om, tq, level)
             else:
                 self._ref_t = math.nan
                 self._clear_block()
             return self._after(t)
-        beta = math.radians(pitch_deg) if math.isfinite(pitch_deg) else 0.0
+        # a torque read at a sample drives the wheel until the next one (held), so it
+        # pairs with the forces between the two samples: their mean (the trapezoid)
         self._k += 1
-        self._sum_f += accel_x_mps2
-        self._sum_v += v * abs(v)
-        self._sum_cos += math.cos(beta)
-        # a torque read at a sample drives the wheel until the next one (held)
         self._sum_torque += self._held_torque
         self._held_torque = tq.copy()
-        self._sum_load += w
-        self._sum_slip += s
+        self._sum_level += 0.5 * (self._level + level)
+        self._level = level
         self._omega = om.copy()
         if t - self._ref_t >= self.settings.block_s * (1.0 - 1e-9):
             self._close_block(t)
-            self._restart_block(t, om, tq)
+            self._restart_block(t, om, tq, level)
         return self._after(t)
 
     def _close_block(self, t: float) -> None:
@@ -310,15 +310,17 @@ class NetRoute:
         robot = self.robot
         r = robot.radius_m
         dt = t - self._ref_t
+        mean = self._sum_level / k
+        f_x, v_abs_v, cos_beta = (float(value) for value in mean[:3])
         block = _Block(
             drive_n=self._sum_torque / k / r,
             inertia_n=robot.wheel_inertia_kgm2 * (self._omega - self._ref_omega) / dt / r,
-            load_n=self._sum_load / k * 1000.0,
-            slip=self._sum_slip / k,
+            load_n=mean[3 : 3 + self._n] * 1000.0,
+            slip=mean[3 + self._n :],
         )
         n = self._count
         if self._loads_logged:
-            mass = float(np.sum(n * block.load_n)) / (GRAVITY_MPS2 * self._sum_cos / k)
+            mass = float(np.sum(n * block.load_n)) / (GRAVITY_MPS2 * cos_beta)
         else:
             mass = robot.mass_kg
         x = np.array(
@@ -328,11 +330,7 @@ class NetRoute:
                 -float(np.sum(n * block.load_n * np.abs(block.slip))),
             ]
         )
-        y = (
-            mass * self._sum_f / k
-            + self._drag * self._sum_v / k
-            + float(np.sum(n * block.inertia_n))
-        )
+        y = mass * f_x + self._drag * v_abs_v + float(np.sum(n * block.inertia_n))
         self._fit(x, y)
         static = self.robot.wheel_load_kn * 1000.0
         steady = (np.abs(block.slip - self._last_slip) <= self.settings.steady_slip) & (

@@ -445,7 +445,7 @@ class EstimatorConfig:
         intervals of a log made by exactly the
         models the estimator inverts, with the noise it assumes. Table II and the
         coverage study of the reproduction use it; the mismatch suite uses the
-        defaults.
+        defaults. The paper's estimator has no net-traction route: it is off.
         """
         return cls(
             slow_forgetting=0.995,
@@ -454,6 +454,7 @@ class EstimatorConfig:
             model_discrepancy=0.0,
             zero_slip_sinkage_sd_m=0.0,
             sinkage=SinkageSettings(mismatch_widening=0.0),
+            net=NetSettings(enabled=False),
         )
 
     def with_keys(self, changes: Mapping[str, object]) -> EstimatorConfig:
