@@ -617,6 +617,10 @@ ESTIMATOR_FLAGS = FlagTable(
         ),
         _setting("net.refit_s", "the net route's peak is recomputed at most this often [s]"),
         _setting(
+            "net.refit_growth",
+            "... and once the bins took this fraction of their weight in new blocks [-]",
+        ),
+        _setting(
             "net.min_blocks",
             "blocks the force balance needs before the net route is valid",
             count=True,

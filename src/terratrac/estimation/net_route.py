@@ -207,7 +207,8 @@ class NetRoute:
         self._last_t = math.nan
         self._clear_block()
         self._refit_t = -math.inf
-        self._dirty = False
+        self._fresh = 0.0  # bin weight added since the last refit
+        self._new_bin = False  # a bin filled since the last refit
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
         self._row = self._empty_row()
@@ -372,10 +373,11 @@ class NetRoute:
                     s,
                 ]
             )
+            self._new_bin = self._new_bin or self._weight[j] <= 0.5 < self._weight[j] + 1.0
             self._weight[j] += 1.0
             self._sums[j] += u
             self._moments[j] += np.outer(u, u)
-        self._dirty = True
+            self._fresh += 1.0
 
     # -- the peak -----------------------------------------------------------------------
     def points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -415,10 +417,12 @@ class NetRoute:
     def _after(self, t: float) -> dict[str, float | bool]:
         """Refit the peak when it is due and return the held row."""
         net = self.settings
-        due = self._dirty and t - self._refit_t >= net.refit_s
+        grown = self._new_bin or self._fresh >= net.refit_growth * float(self._weight.sum())
+        due = self._fresh > 0.0 and grown and t - self._refit_t >= net.refit_s
         if due and self.blocks >= net.min_blocks and int((self._weight > 0.5).sum()) >= 3:
             self._refit_t = t
-            self._dirty = False
+            self._fresh = 0.0
+            self._new_bin = False
             slip, ratio, se = self.points()
             peak = net_traction_peak(slip, ratio, se, z=self._z)
             if not peak.peak_observed and turned_over(

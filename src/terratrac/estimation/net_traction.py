@@ -15,8 +15,8 @@ slip S_p. This module estimates that peak from points, two ways:
   observed maximum's lower bound (a floor) to the largest upper confidence bound
   of the fitted families' extrapolated maxima.
 
-Library functions only (no I/O); not yet wired into the streaming estimator or
-the command line.
+Library functions only (no I/O); the streaming estimator's net-traction route
+(:mod:`terratrac.estimation.net_route`) takes its peak from them.
 """
 
 from __future__ import annotations

@@ -296,6 +296,11 @@ class NetSettings:
         The peak (:func:`~terratrac.estimation.net_traction.net_traction_peak`)
         is recomputed from the bins at most this often [s] of log time; the
         route's columns hold it in between.
+    refit_growth
+        ... and only once a bin has filled or the bins have taken this fraction
+        of their weight in new blocks since the last time [-] (a long steady
+        drive adds little the last fit did not see, and each fit of the curve
+        families costs about 0.1 s).
     min_blocks
         Blocks the balance needs before the route's estimate is valid.
     torque_scale_sd
@@ -330,6 +335,7 @@ class NetSettings:
     load_band: Annotated[float, Positive, Unit("-")] = 0.08
     turnover_window: Annotated[float, Positive, Unit("-")] = 0.05
     refit_s: Annotated[float, NonNegative, Unit("s")] = 1.0
+    refit_growth: Annotated[float, NonNegative, Unit("-")] = 0.1
     min_blocks: Annotated[int, AT_LEAST_ONE, Unit("-")] = 30
     torque_scale_sd: Annotated[float, Positive, Unit("-")] = 0.1
     resistance_prior: Annotated[float, NonNegative, Unit("-")] = 0.1
