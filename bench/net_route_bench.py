@@ -14,12 +14,13 @@ heavier than the simulated one. Two controllers:
 
 At the last row of each drive: the net route's ``mu_peak_net`` against the
 simulator's ``true_mu_peak`` (|error| median and p95, in %; the fused ``mu_peak``'s
-beside it), ``slip_peak_net`` against ``true_slip_peak``, whether the interval
-``[mu_peak_net_lo, mu_peak_net_hi]`` covers the truth, ``peak_observed``, and on the
-unprobed drives the count of *confidently wrong* intervals (more than 10 % of the
-truth away from it). Targets: probed median <= 3 %, p95 <= 8 %, |S_p error| <= 0.06
-on 90 %, coverage >= 90 %, peak_observed >= 95 %; unprobed coverage >= 90 %, none
-confidently wrong, peak_observed false >= 95 %.
+beside it, and the fusion's without the net route), ``slip_peak_net`` against
+``true_slip_peak``, whether the interval ``[mu_peak_net_lo, mu_peak_net_hi]``
+covers the truth, ``peak_observed``, and on the unprobed drives the count of
+*confidently wrong* intervals (more than 10 % of the truth away from it). Targets:
+probed median <= 3 %, p95 <= 8 %, |S_p error| <= 0.06 on 90 %, coverage >= 90 %,
+peak_observed >= 95 %; unprobed coverage >= 90 %, none confidently wrong,
+peak_observed false >= 95 %.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import sys
 
 import numpy as np
 
-from terratrac.estimation import log_layout, make_estimator
+from terratrac.estimation import EstimatorConfig, log_layout, make_estimator
 from terratrac.robot import GRAVITY_MPS2
 from terratrac.simulation import load_scenario
 from terratrac.simulation.controllers import run
@@ -59,6 +60,8 @@ def drive(seed: int, controller: str) -> dict[str, float]:
     robot = dataclasses.replace(scenario.robot, mass_kg=scenario.robot.mass_kg * MASS_SCALE)
     names = [k for k in log if not k.startswith("true_")]
     table = make_estimator(robot, None, log_layout(names)).update_many(log["time_s"], log)
+    alone = EstimatorConfig().with_keys({"net.enabled": False})
+    models = make_estimator(robot, alone, log_layout(names)).update_many(log["time_s"], log)
     i = -1
     true_mu = float(cols["true_mu_peak"][i])
     mu = float(table["mu_peak_net"][i])
@@ -73,6 +76,7 @@ def drive(seed: int, controller: str) -> dict[str, float]:
         ),
         "kappa": float(table["torque_scale_net"][i]),
         "fused_err": (float(table["mu_peak"][i]) - true_mu) / true_mu,
+        "model_err": (float(models["mu_peak"][i]) - true_mu) / true_mu,
     }
 
 
@@ -96,13 +100,15 @@ def main() -> None:
         err = np.abs([100 * r["mu_err"] for r in rows])
         sp = np.abs([r["sp_err"] for r in rows])
         fused = np.abs([100 * r["fused_err"] for r in rows])
+        model = np.abs([100 * r["model_err"] for r in rows])
         print(
             f"{controller}: {len(rows)} drives, |mu_p err| median {np.median(err):.2f} % "
             f"p95 {np.percentile(err, 95):.2f} %, |S_p err| <= 0.06 on "
             f"{100 * np.mean(sp <= 0.06):.0f} %, coverage {_share(rows, 'covered'):.0f} %, "
             f"peak_observed {_share(rows, 'observed'):.0f} %, "
             f"confidently wrong {int(sum(r['wrong'] for r in rows))}; fused mu_peak |err| "
-            f"median {np.median(fused):.2f} % p95 {np.percentile(fused, 95):.2f} %"
+            f"median {np.median(fused):.2f} % p95 {np.percentile(fused, 95):.2f} % "
+            f"(without the net route {np.median(model):.2f} %, {np.percentile(model, 95):.2f} %)"
         )
 
 

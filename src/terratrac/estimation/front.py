@@ -195,7 +195,7 @@ class LogEstimator:
         net = self.net.update(
             time_s,
             readings.get("body_speed_mps", math.nan),
-            readings["imu_accel_x_mps2"],
+            readings.get("imu_accel_x_mps2", math.nan),
             readings.get("pitch_deg", math.nan),
             each("wheel_speed_radps"),
             each("wheel_torque_nm"),

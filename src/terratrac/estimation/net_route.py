@@ -66,6 +66,7 @@ from terratrac.estimation.net_traction import (
     fit_family,
     net_traction_peak,
     observed_peak,
+    weighted_slope,
 )
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.arrays import FloatArray
@@ -539,15 +540,10 @@ def turned_over(
     floor = ratio[top] - z * se[top]
     risen = bool(np.any(ratio[:top] + z * se[:top] < floor))
     near = slip >= slip[top] - window
-    if not risen or int(near.sum()) < 2:
+    if not risen or int(np.unique(slip[near]).size) < 2:
         return False
-    w = 1.0 / se[near] ** 2
-    x = slip[near] - np.sum(w * slip[near]) / np.sum(w)
-    sxx = float(np.sum(w * x**2))
-    if not sxx > 0.0:
-        return False
-    slope = float(np.sum(w * x * ratio[near])) / sxx
-    return slope - z / math.sqrt(sxx) <= 0.0
+    slope, slope_se = weighted_slope(slip[near], ratio[near], se[near])
+    return slope - z * slope_se <= 0.0
 
 
 def fill_gap(

@@ -46,6 +46,7 @@ __all__ = [
     "net_traction_peak",
     "observed_peak",
     "saturating_net_traction",
+    "weighted_slope",
 ]
 
 Family = Literal["brixius", "saturating", "hyperbolic"]
@@ -205,10 +206,21 @@ def _pooled(mean: NDArray[np.float64], se: NDArray[np.float64]) -> tuple[float, 
     return float(np.sum(w * mean) / np.sum(w)), float(1.0 / math.sqrt(np.sum(w)))
 
 
-def _slope(
+def weighted_slope(
     slip: NDArray[np.float64], mean: NDArray[np.float64], se: NDArray[np.float64]
 ) -> tuple[float, float]:
-    """Weighted least-squares slope d(DP/W)/dS [-] and its standard error."""
+    """Return the weighted least-squares slope d(DP/W)/dS [-] and its standard error.
+
+    Parameters
+    ----------
+    slip, mean, se
+        Bins' slips [-], mean DP/W [-] and standard errors [-] (at least two slips).
+
+    Returns
+    -------
+    tuple of float
+        The slope [-] and its standard error [-], weights ``1 / se^2``.
+    """
     w = 1.0 / se**2
     x = slip - np.sum(w * slip) / np.sum(w)
     sxx = float(np.sum(w * x**2))
@@ -222,7 +234,7 @@ def _is_observed(bins: SlipBins, top: int, z: float) -> bool:
     if top == 0 or n_beyond == 0:
         return False
     if n_beyond >= 2:
-        slope, slope_se = _slope(bins.slip[beyond], bins.mean[beyond], bins.se[beyond])
+        slope, slope_se = weighted_slope(bins.slip[beyond], bins.mean[beyond], bins.se[beyond])
         return slope - z * slope_se <= 0.0  # not rising significantly past the maximum
     m_beyond, se_beyond = _pooled(bins.mean[beyond], bins.se[beyond])
     return bool(m_beyond + z * se_beyond < bins.mean[top] - z * bins.se[top])
