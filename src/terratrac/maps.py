@@ -71,7 +71,6 @@ from terratrac.mobility.blocks import (
     AreaSummary,
     BlockResult,
     BlockStatistics,
-    GridGeometry,
     MapSettings,
     SoilClasses,
     combine_statistics,
@@ -308,30 +307,6 @@ def layer_specs(*, heading: bool, probability: bool) -> list[LayerSpec]:
     return layers
 
 
-def _geometry(grid: RasterGrid, elevation_unit_m: float) -> GridGeometry:
-    cell_x, cell_y = grid.cell_size()
-    top_y = grid.transform[5]
-    if grid.is_geographic:
-        semi_major_m, inverse_flattening = grid.ellipsoid()
-        return GridGeometry(
-            True,
-            cell_x,
-            cell_y,
-            top_y,
-            semi_major_m=semi_major_m,
-            inverse_flattening=inverse_flattening,
-            elevation_unit_m=elevation_unit_m,
-        )
-    return GridGeometry(
-        False,
-        cell_x,
-        cell_y,
-        top_y,
-        linear_unit_m=grid.linear_unit_m,
-        elevation_unit_m=elevation_unit_m,
-    )
-
-
 def _block_task(
     dem: NDArray[np.float64],
     halo: tuple[bool, bool, bool, bool],
@@ -517,6 +492,7 @@ def mobility_map(request: MapRequest) -> MapSummary:
         valid cell, a DEM of one cell), a soil class without an RCI, a non-positive RCI, an
         unreachable scheduler; nothing is written then.
     """
+    from terratrac.io.grid_frames import grid_geometry
     from terratrac.io.raster import RasterOutputs, open_raster
     from terratrac.plotting.mobility_map import preview_stride
     from terratrac.scheduler import dask_client
@@ -540,7 +516,7 @@ def mobility_map(request: MapRequest) -> MapSummary:
             model=model,
             table=table,
             heading_deg=request.heading_deg,
-            geometry=_geometry(grid, request.elevation_unit_m),
+            geometry=grid_geometry(grid, request.elevation_unit_m),
             preview_stride=stride,
             probability=probability,
             critical=model.critical_table() if probability else None,

@@ -27,7 +27,6 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -36,17 +35,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from terratrac.errors import InputError
+from terratrac.io.grid_frames import MetricFrame, predict_cells
 from terratrac.mobility.soil_field import (
     DEFAULT_STEP_M,
-    MAX_FIT_POINTS,
     Measurements,
-    RangeFit,
     SoilField,
     SoilPrior,
-    fit_range_m,
+    learn_soil,
     measurements,
-    path_length_m,
-    thin,
 )
 from terratrac.results import JsonValue, Result, json_value
 
@@ -194,52 +190,6 @@ def layer_specs() -> list[LayerSpec]:
     ]
 
 
-@dataclass(frozen=True)
-class MetricFrame:
-    """Metres from a grid's CRS: a projected CRS's unit, or a local azimuthal equidistant.
-
-    Attributes
-    ----------
-    crs_wkt
-        The grid's CRS.
-    geographic
-        Whether it is geographic (degrees).
-    unit_m
-        Metres per unit of a projected CRS.
-    centre
-        ``(lon, lat)`` of the projection's centre [deg] (geographic only).
-    """
-
-    crs_wkt: str
-    geographic: bool
-    unit_m: float
-    centre: tuple[float, float]
-
-    @staticmethod
-    def of(grid: RasterGrid) -> MetricFrame:
-        """Return the frame of a grid (centred on the grid for a geographic CRS)."""
-        left, bottom, right, top = grid.bounds()
-        unit = 1.0 if grid.is_geographic else grid.linear_unit_m
-        centre = ((left + right) / 2.0, (bottom + top) / 2.0)
-        return MetricFrame(grid.crs_wkt, grid.is_geographic, unit, centre)
-
-    def to_metric(
-        self, x: NDArray[np.float64], y: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Coordinates in the grid's CRS to metres (any equal shapes)."""
-        if not self.geographic:
-            return x * self.unit_m, y * self.unit_m
-        import pyproj
-
-        lon0, lat0 = self.centre
-        local = pyproj.CRS.from_proj4(f"+proj=aeqd +lat_0={lat0!r} +lon_0={lon0!r} +units=m")
-        to_local = pyproj.Transformer.from_crs(
-            pyproj.CRS.from_wkt(self.crs_wkt), local, always_xy=True
-        )
-        east, north = to_local.transform(x, y)
-        return np.asarray(east, dtype=float), np.asarray(north, dtype=float)
-
-
 def _on_grid(
     table: EstimateTable, grid: RasterGrid, crs: str | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -326,12 +276,6 @@ def _read_drive(
     return _Drive(points, int(table.rci_kpa.size), int(np.sum(kept & table.mismatch)))
 
 
-def _step_m(drives: Sequence[Measurements], step_m: float) -> float:
-    """Return the thinning step: ``step_m``, widened to keep at most MAX_FIT_POINTS points."""
-    total = sum(path_length_m(d) for d in drives)
-    return max(step_m, total / MAX_FIT_POINTS)
-
-
 def _block_task(
     field: SoilField,
     frame: MetricFrame,
@@ -341,9 +285,7 @@ def _block_task(
     col0: int,
 ) -> tuple[int, int, NDArray[np.float64], NDArray[np.float64]]:
     """Krige one block of cells: its centres in metres, the log-normal mean and SD [kPa]."""
-    gx, gy = np.meshgrid(xs, ys)
-    mx, my = frame.to_metric(gx, gy)
-    mean, sd = field.predict_kpa(mx, my)
+    mean, sd = predict_cells(field, frame, xs, ys)
     return row0, col0, mean, sd
 
 
@@ -399,13 +341,8 @@ def soil_map(request: SoilMapRequest) -> SoilMapSummary:
             "x_m/y_m, rci_kpa_lo or rci_kpa_hi are empty, on every row)",
             source=names,
         )
-    step = _step_m(measured, request.step_m)
-    points = Measurements.concatenate([thin(m, step) for m in measured if len(m)])
-    if request.range_m is not None:
-        fit = RangeFit(request.range_m, "given", "")
-    else:
-        fit = fit_range_m(points, request.prior, step_m=step)
-    field = SoilField(points, request.prior, fit.range_m)
+    learned = learn_soil(measured, request.prior, step_m=request.step_m, range_m=request.range_m)
+    field, fit, step, points = learned.field, learned.fit, learned.step_m, learned.points
     layers = layer_specs()
     with dask_client(request.scheduler) as client:
         tasks = _tasks(field, frame, grid, request.chunk)

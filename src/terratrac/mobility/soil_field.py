@@ -33,6 +33,10 @@ The steps, each a function here (NumPy, SciPy and scikit-learn; no I/O):
    log-normal's mean and SD [kPa] that ``terratrac map --rci-raster
    --rci-sd-raster`` reads back into the same ln-space mean and SD
    (:func:`~terratrac.mobility.cells.log_normal_parameters`).
+
+:func:`learn_soil` runs steps 2 to 4 on the measurements of one or more drives: what
+``terratrac soil-map`` does offline and the live node's soil map does each time new
+thinned points arrived, so that both give the same field on the same rows.
 """
 
 from __future__ import annotations
@@ -53,12 +57,14 @@ __all__ = [
     "MAX_FIT_POINTS",
     "MISMATCH_NOISE_FACTOR",
     "NEIGHBOURHOOD_RANGES",
+    "LearnedSoil",
     "Measurements",
     "RangeFit",
     "SoilField",
     "SoilPrior",
     "covariance",
     "fit_range_m",
+    "learn_soil",
     "measurements",
     "thin",
 ]
@@ -468,3 +474,62 @@ class SoilField:
         dy = np.maximum(np.maximum(y0 - p.y_m, p.y_m - y1), 0.0)
         keep = np.hypot(dx, dy) <= self.reach_m
         return Measurements(*(getattr(p, name)[keep] for name in _FIELDS))
+
+
+@dataclass(frozen=True)
+class LearnedSoil:
+    """The field learned from some drives, and how (:func:`learn_soil`).
+
+    Attributes
+    ----------
+    field
+        The kriged ln RCI.
+    fit
+        Its correlation length and where it comes from.
+    step_m
+        The thinning step used [m].
+    points
+        The thinned measurements.
+    """
+
+    field: SoilField
+    fit: RangeFit
+    step_m: float
+    points: Measurements
+
+
+def learn_soil(
+    drives: Sequence[Measurements],
+    prior: SoilPrior,
+    *,
+    step_m: float = DEFAULT_STEP_M,
+    range_m: float | None = None,
+) -> LearnedSoil:
+    """Thin each drive, fit (or take) the correlation length and krige (steps 2 to 4).
+
+    Parameters
+    ----------
+    drives
+        Each drive's measurements in the order driven (:func:`measurements`); at
+        least one measurement in all.
+    prior
+        The soil far from the drives.
+    step_m
+        Thinning step [m], widened to ``total path / MAX_FIT_POINTS`` so that at most
+        :data:`MAX_FIT_POINTS` points are kriged.
+    range_m
+        The correlation length [m]; None fits it (:func:`fit_range_m`).
+
+    Returns
+    -------
+    LearnedSoil
+        The field, the length's origin, the step and the thinned points.
+    """
+    total = sum(path_length_m(d) for d in drives)
+    step = max(step_m, total / MAX_FIT_POINTS)
+    points = Measurements.concatenate([thin(m, step) for m in drives if len(m)])
+    if range_m is not None:
+        fit = RangeFit(range_m, "given", "")
+    else:
+        fit = fit_range_m(points, prior, step_m=step)
+    return LearnedSoil(SoilField(points, prior, fit.range_m), fit, step, points)
