@@ -1,5 +1,8 @@
 """``terratrac node``: the live estimator on ROS 2 (``~/estimate``, ``~/wheel_torque_limit``).
 
+With ``--dem`` and the soil's prior it also publishes ``~/costmap`` and ``~/soil_map``
+(:mod:`terratrac.ros.costmap`), learning the soil as ``terratrac soil-map`` does.
+
 Every flag is also a ROS parameter of the node, named as the flag's
 attribute (``--slip-noise`` -> ``slip_noise``, ``--robot`` -> ``robot``,
 ``--torque.block-s`` -> ``torque.block_s``) and ``map.<input>`` for
@@ -24,6 +27,7 @@ from terratrac.cli._common import (
     add_command,
     integer,
     number,
+    positive,
     preset_or_file,
     print_result,
 )
@@ -39,19 +43,26 @@ from terratrac.cli._options import (
     robot_from_args,
     topic_map_from_args,
 )
+from terratrac.cli.soil_map import add_soil_options
 from terratrac.errors import ConfigError, InputError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.ros.costmap import CostmapSettings
     from terratrac.ros.node import NodeSettings
 
 NAME = "node"
-SUMMARY = "live estimator on ROS 2: publishes ~/estimate and ~/wheel_torque_limit per sample"
+SUMMARY = (
+    "live estimator on ROS 2: publishes ~/estimate and ~/wheel_torque_limit per sample "
+    "(with --dem also ~/costmap and ~/soil_map)"
+)
 EXAMPLE = (
     "terratrac node --map sinkage=/sinkage_laser --map load=/wheel_load "
     "--map body_speed=/ground_speed --map wheel_speed=/joint_states:front_left_wheel "
     "--sinkage-offset-m 0.35\n"
     "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
-    "--robot default --ros-args --params-file node.yaml"
+    "--robot default --ros-args --params-file node.yaml\n"
+    "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
+    "--dem dem.tif --prior-rci-kpa 300 --prior-rci-sd-kpa 150 --pose-topic /odom"
 )
 
 INPUT_QOS = ("auto", "sensor", "replay")
@@ -74,7 +85,23 @@ def _node_flags() -> dict[str, Callable[[str], object]]:
     flags["max_gap_s"] = _GAP_S
     flags["sinkage_offset_m"] = _OFFSET_M
     flags["input_qos"] = _input_qos
+    flags.update(dem=Path, pose_topic=str, costmap_frame=str, costmap_cells=integer(1))
+    flags.update(dict.fromkeys(_COSTMAP_NUMBERS, positive))
     return flags
+
+
+_COSTMAP_NUMBERS = (
+    "prior_rci_kpa",
+    "prior_rci_sd_kpa",
+    "range_m",
+    "step_m",
+    "costmap_resolution",
+    "costmap_rate_hz",
+)
+_COSTMAP_PARAMETERS = frozenset(
+    {"dem", "pose_topic", "costmap_frame", "costmap_cells", *_COSTMAP_NUMBERS}
+)
+"""The costmap's parameters: declared on the node only with a DEM (``--dem`` or ``dem:=``)."""
 
 
 def _input_qos(text: str) -> str:
@@ -131,6 +158,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
         help="write the per-sample processing times (median, p99) there as JSON on exit "
         "(default: none written)",
     )
+    _add_costmap_options(parser)
     add_estimator_options(parser)
     add_robot_options(parser)
     parser.add_argument(
@@ -139,6 +167,82 @@ def register(subparsers: Subparsers[Parser]) -> None:
         default=None,
         help="the rest goes to ROS (-p name:=value, --params-file FILE.yaml, -r remaps; "
         "default: none)",
+    )
+
+
+def _add_costmap_options(parser: Parser) -> None:
+    """Add ``--dem``, the soil's options and the costmap's window (:mod:`terratrac.ros.costmap`)."""
+    group = parser.add_argument_group(
+        "costmap and soil map (with --dem: ~/costmap, ~/soil_map around the robot)"
+    )
+    group.add_argument(
+        "--dem",
+        type=Path,
+        metavar="DEM.tif",
+        help="DEM in a projected CRS, whose x east and y north are the map frame's "
+        "(default: no costmap)",
+    )
+    group.add_argument(
+        "--pose-topic",
+        metavar="TOPIC",
+        help="the robot's position in the map frame: nav_msgs/Odometry, geometry_msgs/"
+        "PoseStamped or PoseWithCovarianceStamped (needed with --dem)",
+    )
+    group.add_argument(
+        "--costmap-frame", default="map", help="frame_id of ~/costmap (nav2's global frame)"
+    )
+    group.add_argument(
+        "--costmap-cells", type=integer(1), default=200, help="window size [cells] a side"
+    )
+    group.add_argument(
+        "--costmap-resolution",
+        type=positive,
+        help="cell size [DEM CRS units] (default: the DEM's cell size)",
+    )
+    group.add_argument(
+        "--costmap-rate-hz", type=positive, default=1.0, help="publication rate [Hz]"
+    )
+    add_soil_options(parser, required=False)
+
+
+def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
+    """Return the costmap's settings of the flags, or None without ``--dem``.
+
+    Raises
+    ------
+    InputError
+        ``--dem`` without the prior or the pose topic; a DEM the costmap cannot use.
+    """
+    from terratrac.mobility.soil_field import SoilPrior
+    from terratrac.ros.costmap import CostmapSettings, check_dem
+
+    if args.dem is None:
+        return None
+    missing = [
+        flag
+        for flag, value in (
+            ("--prior-rci-kpa", args.prior_rci_kpa),
+            ("--prior-rci-sd-kpa", args.prior_rci_sd_kpa),
+            ("--pose-topic", args.pose_topic),
+        )
+        if value is None
+    ]
+    if missing:
+        raise InputError(
+            f"--dem needs {' and '.join(missing)} too (the costmap's soil prior "
+            "and the robot's position)"
+        )
+    check_dem(args.dem)
+    return CostmapSettings(
+        dem=args.dem,
+        prior=SoilPrior(args.prior_rci_kpa, args.prior_rci_sd_kpa),
+        pose_topic=args.pose_topic,
+        range_m=args.range_m,
+        step_m=args.step_m,
+        frame_id=args.costmap_frame,
+        cells=args.costmap_cells,
+        resolution=args.costmap_resolution,
+        rate_hz=args.costmap_rate_hz,
     )
 
 
@@ -191,6 +295,8 @@ def parameters_of(args: argparse.Namespace, topic_map: Mapping[str, str]) -> dic
     """Return the effective settings as ROS parameters (declared on the node for ``ros2 param``)."""
     out: dict[str, object] = {}
     for name in (*_node_flags(), *_SWITCHES):
+        if name in _COSTMAP_PARAMETERS and getattr(args, "dem", None) is None:
+            continue
         value = getattr(args, name, None)
         if isinstance(value, Path):
             value = str(value)
@@ -229,6 +335,7 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
         use_receive_time=args.use_receive_time,
         input_qos=args.input_qos,
         parameters=parameters_of(args, mapping),  # type: ignore[arg-type]  # ROS values
+        costmap=_costmap_settings(args),
     )
 
 
@@ -243,6 +350,7 @@ def run(args: argparse.Namespace) -> int:
         robot_from_args(args)
         estimator_config_from_args(args)
         mounting_from_args(args)
+        _costmap_settings(args)
     ros_args = None if args.ros_args is None else ["--ros-args", *args.ros_args]
 
     def settings_from(parameters: Mapping[str, object]) -> NodeSettings:

@@ -39,9 +39,48 @@ OUTPUTS = (
 """The help's paragraph on what a soil map writes."""
 
 
+def add_soil_options(parser: argparse.ArgumentParser, *, required: bool) -> None:
+    """Add the soil's prior and kriging options (``soil-map``; ``node`` with ``--dem``).
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    required
+        Whether the prior's two flags must be given (``node``: only with ``--dem``,
+        which it checks).
+    """
+    from terratrac.mobility.soil_field import DEFAULT_RANGE_M, DEFAULT_STEP_M, MAX_FIT_POINTS
+
+    parser.add_argument(
+        "--prior-rci-kpa",
+        type=positive,
+        required=required,
+        help="mean RCI expected where the drive did not go [kPa] (a log-normal prior)",
+    )
+    parser.add_argument(
+        "--prior-rci-sd-kpa",
+        type=positive,
+        required=required,
+        help="its standard deviation [kPa]: the spread of the soil far from the drive",
+    )
+    parser.add_argument(
+        "--range-m",
+        type=positive,
+        help="correlation length of ln RCI [m] (Matern 3/2); default: fitted to the estimates "
+        f"by marginal likelihood, or {DEFAULT_RANGE_M:g} m when they do not identify it",
+    )
+    parser.add_argument(
+        "--step-m",
+        type=positive,
+        default=DEFAULT_STEP_M,
+        help="thinning: consecutive estimates averaged over this length of path [m] (widened "
+        f"to keep at most {MAX_FIT_POINTS} points)",
+    )
+
+
 def register(subparsers: Subparsers[Parser]) -> None:
     """Add the ``soil-map`` command (defaults: :class:`~terratrac.soil_map.SoilMapRequest`'s)."""
-    from terratrac.mobility.soil_field import DEFAULT_RANGE_M, DEFAULT_STEP_M, MAX_FIT_POINTS
     from terratrac.soil_map import DEFAULT_SOIL_CHUNK
 
     parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run, OUTPUTS)
@@ -62,31 +101,7 @@ def register(subparsers: Subparsers[Parser]) -> None:
     parser.add_argument(
         "--out", type=Path, required=True, metavar="DIR", help="output folder (created)"
     )
-    parser.add_argument(
-        "--prior-rci-kpa",
-        type=positive,
-        required=True,
-        help="mean RCI expected where the drive did not go [kPa] (a log-normal prior)",
-    )
-    parser.add_argument(
-        "--prior-rci-sd-kpa",
-        type=positive,
-        required=True,
-        help="its standard deviation [kPa]: the spread of the soil far from the drive",
-    )
-    parser.add_argument(
-        "--range-m",
-        type=positive,
-        help="correlation length of ln RCI [m] (Matern 3/2); default: fitted to the estimates "
-        f"by marginal likelihood, or {DEFAULT_RANGE_M:g} m when they do not identify it",
-    )
-    parser.add_argument(
-        "--step-m",
-        type=positive,
-        default=DEFAULT_STEP_M,
-        help="thinning: consecutive estimates averaged over this length of path [m] (widened "
-        f"to keep at most {MAX_FIT_POINTS} points)",
-    )
+    add_soil_options(parser, required=True)
     parser.add_argument(
         "--crs",
         metavar="CRS",

@@ -30,7 +30,7 @@ from terratrac.errors import InputError
 from terratrac.jit import compiled
 from terratrac.mobility._cells import LIMIT_NAMES, TOP_SPEED, run_statistics
 from terratrac.mobility.cells import CriticalTable, MobilityModel, SpeedTable
-from terratrac.mobility.slope import extend_edges, metres_per_degree, slopes_deg
+from terratrac.mobility.slope import Slopes, extend_edges, metres_per_degree, slopes_deg
 from terratrac.results import Result
 
 SPEED_BIN_MPS = 0.001
@@ -254,6 +254,44 @@ def _on_stride(
     return values[(-row0) % stride :: stride, (-col0) % stride :: stride]
 
 
+def block_slopes(
+    elevation: F64,
+    halo: tuple[bool, bool, bool, bool],
+    row0: int,
+    geometry: GridGeometry,
+    heading_deg: float | None,
+) -> tuple[F64, Slopes, tuple[F64, F64]]:
+    """Return a block's slopes: its padded elevations [m], slopes and cell spacing [m].
+
+    Parameters
+    ----------
+    elevation
+        The block's elevations [DEM units] with the halo cells that exist
+        (``halo``: top, bottom, left, right); NaN for nodata.
+    halo
+        Which sides carry a halo row or column (False at the raster's edge: the
+        edge is extended linearly, :func:`~terratrac.mobility.slope.extend_edges`).
+    row0
+        The block's first row in the DEM's grid (a geographic cell's width by latitude).
+    geometry
+        The grid on the ground.
+    heading_deg
+        Compass heading [deg] of the slope along, or None (steepest only).
+
+    Returns
+    -------
+    tuple
+        The elevations [m] padded by one cell, the
+        :class:`~terratrac.mobility.slope.Slopes` of the inner cells, and the
+        spacing ``(dx_m, dy_m)`` of its rows [m].
+    """
+    missing = (not halo[0], not halo[1], not halo[2], not halo[3])
+    z = extend_edges(np.asarray(elevation, dtype=float), missing)
+    z = z * geometry.elevation_unit_m
+    spacing = geometry.spacing_m(row0, z.shape[0] - 2)
+    return z, slopes_deg(z, spacing[0], spacing[1], heading_deg), spacing
+
+
 def map_block(
     elevation: F64,
     halo: tuple[bool, bool, bool, bool],
@@ -294,17 +332,15 @@ def map_block(
     InputError
         A non-positive RCI, or a negative standard deviation (the first cell).
     """
-    missing = (not halo[0], not halo[1], not halo[2], not halo[3])
-    z = extend_edges(np.asarray(elevation, dtype=float), missing)
-    z = z * settings.geometry.elevation_unit_m
+    z, slopes, (dx_m, dy_m) = block_slopes(
+        elevation, halo, row0, settings.geometry, settings.heading_deg
+    )
     rows, cols = z.shape[0] - 2, z.shape[1] - 2
     rci = np.asarray(rci_kpa, dtype=float)
     if rci.shape != (rows, cols):
         msg = f"the soil block is {rci.shape}, the DEM block {(rows, cols)}"
         raise ValueError(msg)
     _check_positive(rci, row0, col0, "RCI", strict=True)
-    dx_m, dy_m = settings.geometry.spacing_m(row0, rows)
-    slopes = slopes_deg(z, dx_m, dy_m, settings.heading_deg)
     both_ways = settings.heading_deg is None
     asked = slopes.steepest_deg if both_ways else slopes.along_deg
     model = settings.model

@@ -68,6 +68,7 @@ from terratrac.ros.align import AlignedSample, OnlineAligner
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from terratrac.robot import Robot
+    from terratrac.ros.costmap import CostmapPublisher, CostmapSettings
     from terratrac.ros.graph import RosSession
 
 __all__ = [
@@ -159,6 +160,9 @@ class NodeSettings:
     parameters
         The effective settings as ROS parameters (declared on the node, for
         ``ros2 param``).
+    costmap
+        The costmap and soil map (``~/costmap``, ``~/soil_map``:
+        :mod:`terratrac.ros.costmap`), or None: not published.
     """
 
     robot: Robot
@@ -170,6 +174,7 @@ class NodeSettings:
     use_receive_time: bool = False
     input_qos: str = "auto"
     parameters: Mapping[str, str | float | bool] = field(default_factory=dict)
+    costmap: CostmapSettings | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -430,6 +435,9 @@ class NodeStats:
         write to every matched reader, the middleware's share).
     restarts, late_samples
         From the aligner.
+    costmap_s
+        With a costmap: ``{"tick": [s, ...], "compute": [s, ...]}``, the timer's own
+        work per tick and the worker's per window (the newest :data:`KEEP`).
     """
 
     samples: int = 0
@@ -437,6 +445,7 @@ class NodeStats:
     publish_s: array[float] = field(default_factory=lambda: array("d"))
     restarts: int = 0
     late_samples: int = 0
+    costmap_s: dict[str, array[float]] | None = None
 
     KEEP = 100_000
 
@@ -449,19 +458,32 @@ class NodeStats:
             if len(times) > 2 * self.KEEP:
                 del times[: -self.KEEP]
 
+    def record_costmap(self, what: str, seconds: float) -> None:
+        """Note one costmap tick or window computation (``what``: ``tick``, ``compute``)."""
+        if self.costmap_s is None:
+            self.costmap_s = {"tick": array("d"), "compute": array("d")}
+        times = self.costmap_s[what]
+        times.append(seconds)
+        if len(times) > 2 * self.KEEP:
+            del times[: -self.KEEP]
+
     def to_dict(self) -> dict[str, float | int | None]:
         """Return the median and 99th percentile [ms] of each time, and the counts.
 
         ``processing`` (the node's own work), ``publish`` (the middleware's) and
-        ``callback`` (both).
+        ``callback`` (both); with a costmap also ``costmap_tick`` and
+        ``costmap_compute`` (:attr:`costmap_s`).
         """
         callback = [p + q for p, q in zip(self.processing_s, self.publish_s, strict=True)]
         out: dict[str, float | int | None] = {"samples": self.samples}
-        for name, values in (
+        timed: list[tuple[str, Sequence[float]]] = [
             ("processing", self.processing_s),
             ("publish", self.publish_s),
             ("callback", callback),
-        ):
+        ]
+        if self.costmap_s is not None:
+            timed += [(f"costmap_{k}", v) for k, v in self.costmap_s.items()]
+        for name, values in timed:
             times = sorted(values)
             p99 = times[max(0, math.ceil(0.99 * len(times)) - 1)] if times else None
             out[f"{name}_ms_median"] = statistics.median(times) * 1e3 if times else None
@@ -491,6 +513,18 @@ def _discover_types(
 
     session.spin_until(done, period_s=0.1)
     return found
+
+
+def _start_costmap(
+    node: Any, settings: NodeSettings, msgtypes: Mapping[str, str], stats: NodeStats
+) -> CostmapPublisher:
+    """Start ``~/costmap`` and ``~/soil_map`` (:mod:`terratrac.ros.costmap`)."""
+    from terratrac.ros.costmap import CostmapPublisher, LiveCostmap
+
+    assert settings.costmap is not None
+    computation = LiveCostmap(settings.costmap, settings.robot)
+    pose_type = msgtypes[settings.costmap.pose_topic]
+    return CostmapPublisher(node, computation, pose_type, stats.record_costmap)
 
 
 def run_node(
@@ -561,12 +595,17 @@ def run_node(
     say = log or info
     stats = NodeStats()
     live: LiveEstimator | None = None
+    costmap: CostmapPublisher | None = None
     specs = parse_topic_map(settings.topic_map, "topic map")
     topics = list(dict.fromkeys(spec.topic for spec in specs.values()))
+    if settings.costmap is not None:
+        topics = list(dict.fromkeys([*topics, settings.costmap.pose_topic]))
     try:
         msgtypes = _discover_types(session, node, topics, say)
         live = LiveEstimator(settings, msgtypes)
         live.warm_up()
+        if settings.costmap is not None:
+            costmap = _start_costmap(node, settings, msgtypes, stats)
         diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
         status_cls = message_class("diagnostic_msgs/msg/DiagnosticStatus")
         key_value = message_class("diagnostic_msgs/msg/KeyValue")
@@ -595,6 +634,8 @@ def run_node(
         def publish(sample: AlignedSample) -> float:
             """Publish a sample's outputs; return the time [s] the publish calls took."""
             row = live.step(sample)
+            if costmap is not None:
+                costmap.add(row)
             sec, nanosec = divmod(sample.stamp_ns, 1_000_000_000)
             stamp = time_cls(sec=sec, nanosec=nanosec)
             out.header.stamp = stamp
@@ -649,6 +690,8 @@ def run_node(
             while not publisher.wait_for_all_acked(_ack_poll()) and time.monotonic() < deadline:
                 session.check()
     finally:
+        if costmap is not None:
+            costmap.close()
         if live is not None:
             stats.restarts = live.aligner.restarts
             stats.late_samples = live.aligner.late_samples
