@@ -11,7 +11,8 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 4. The estimator against truths it does not contain (``mismatch_bench``),
    and how fast it follows a drift and a step of the soil (``tracking_bench``).
 5. Four wheels and two routes (``drive_bench``): batch and streaming.
-6. The live ROS 2 node (``node_bench``): processing, latency, memory.
+6. The live ROS 2 node (``node_bench``): processing, latency, memory; and its costmap
+   (``costmap_bench``): the p99 of a 200 x 200 window's update as the robot drives.
 7. Traction control against velocity control, steepest slope, traversability.
 8. Design sweeps (``sweep_bench``): 10^4 traverse cases locally, and the
    speed-up of simulated cases on a LocalCluster of 1 and 2 worker processes.
@@ -42,6 +43,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import control_bench
+import costmap_bench
 import drive_bench
 import estimator_bench
 import fault_bench
@@ -128,6 +130,8 @@ def main() -> None:
     drive_bench.main()
     print("\n== the live node in a ROS 2 graph ==")
     node_bench.main()
+    print("\n== the live node's costmap: a 200 x 200 window's soil and P(go) ==")
+    costmap_bench.main()
     print("\n== traction control and traversability ==")
     control_bench.main()
     print("\n== design sweeps: traverse cases locally, simulations on a LocalCluster ==")
