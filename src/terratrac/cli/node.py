@@ -186,7 +186,7 @@ def _add_costmap_options(parser: Parser) -> None:
         "--pose-topic",
         metavar="TOPIC",
         help="the robot's position in the map frame: nav_msgs/Odometry, geometry_msgs/"
-        "PoseStamped or PoseWithCovarianceStamped (needed with --dem)",
+        "PoseStamped or PoseWithCovarianceStamped (needed with --dem; default: none)",
     )
     group.add_argument(
         "--costmap-frame", default="map", help="frame_id of ~/costmap (nav2's global frame)"

@@ -52,17 +52,18 @@ def add_soil_options(parser: argparse.ArgumentParser, *, required: bool) -> None
     """
     from terratrac.mobility.soil_field import DEFAULT_RANGE_M, DEFAULT_STEP_M, MAX_FIT_POINTS
 
+    needed = "" if required else " (needed with --dem; default: none)"
     parser.add_argument(
         "--prior-rci-kpa",
         type=positive,
         required=required,
-        help="mean RCI expected where the drive did not go [kPa] (a log-normal prior)",
+        help="mean RCI expected where the drive did not go [kPa] (a log-normal prior)" + needed,
     )
     parser.add_argument(
         "--prior-rci-sd-kpa",
         type=positive,
         required=required,
-        help="its standard deviation [kPa]: the spread of the soil far from the drive",
+        help="its standard deviation [kPa]: the spread of the soil far from the drive" + needed,
     )
     parser.add_argument(
         "--range-m",
