@@ -42,3 +42,25 @@ def jacksboro_subset(folder: Path, *, row0: int = 120, col0: int = 150) -> Path:
     from terratrac.io.sample_dem import jacksboro_dem
 
     return jacksboro_dem(folder / "subset.tif", window=(row0, col0, 40, 48))
+
+
+def drive_estimates(n: int = 600) -> dict[str, np.ndarray]:
+    """Estimates of a 150 m drive across the 40 x 40 cells of 5 m at (500000, 4000200) (UTM 33N).
+
+    Its RCI varies along x (``200 exp(0.3 sin((x - 500000) / 20))`` kPa), every row valid
+    and unflagged, with a 95 % interval of a factor 0.85.
+    """
+    t = np.linspace(0.0, 1.0, n)
+    x = 500_020.0 + 150.0 * t
+    y = 4_000_100.0 + 30.0 * np.sin(6.0 * t)
+    rci = np.exp(np.log(200.0) + 0.3 * np.sin((x - 500_000.0) / 20.0))
+    return {
+        "time_s": 100.0 * t,
+        "rci_kpa": rci,
+        "rci_kpa_lo": rci * 0.85,
+        "rci_kpa_hi": rci / 0.85,
+        "valid": np.ones(n, bool),
+        "model_mismatch": np.zeros(n, bool),
+        "x_m": x,
+        "y_m": y,
+    }

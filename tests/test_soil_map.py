@@ -9,7 +9,7 @@ import pytest
 import rasterio
 
 from cli_helpers import write_table
-from raster_helpers import write_tif
+from raster_helpers import drive_estimates, write_tif
 from terratrac.errors import InputError
 from terratrac.mobility.cells import log_normal_parameters
 from terratrac.mobility.soil_field import SoilField, SoilPrior, measurements, thin
@@ -23,23 +23,6 @@ def _dem(tmp_path: Path, *, crs="EPSG:32633", transform=UTM_DEM) -> Path:
     return write_tif(tmp_path / "dem.tif", np.full((40, 40), 100.0), crs=crs, transform=transform)
 
 
-def _drive(n=600):
-    t = np.linspace(0.0, 1.0, n)
-    x = 500_020.0 + 150.0 * t
-    y = 4_000_100.0 + 30.0 * np.sin(6.0 * t)
-    rci = np.exp(np.log(200.0) + 0.3 * np.sin((x - 500_000.0) / 20.0))
-    return {
-        "time_s": 100.0 * t,
-        "rci_kpa": rci,
-        "rci_kpa_lo": rci * 0.85,
-        "rci_kpa_hi": rci / 0.85,
-        "valid": np.ones(n, bool),
-        "model_mismatch": np.zeros(n, bool),
-        "x_m": x,
-        "y_m": y,
-    }
-
-
 def _request(tmp_path, estimates, dem, **kwargs):
     return SoilMapRequest(
         estimates=tuple(estimates), dem=dem, out_dir=tmp_path / "soil", prior=PRIOR, **kwargs
@@ -47,7 +30,7 @@ def _request(tmp_path, estimates, dem, **kwargs):
 
 
 def test_the_rasters_read_as_a_log_normal_are_the_kriged_posterior(tmp_path):
-    cols = _drive()
+    cols = drive_estimates()
     est = tmp_path / "est.csv"
     write_table(est, cols)
     summary = soil_map(_request(tmp_path, [est], _dem(tmp_path), range_m=25.0, workers=1))
@@ -83,7 +66,7 @@ def test_the_rasters_read_as_a_log_normal_are_the_kriged_posterior(tmp_path):
 def test_a_geographic_dem_takes_latitude_and_longitude(tmp_path):
     dem = _dem(tmp_path, crs="EPSG:4326", transform=(0.0005, 0.0, -84.4, 0.0, -0.0005, 36.7))
     n = 300
-    cols = _drive(n)
+    cols = drive_estimates(n)
     del cols["x_m"], cols["y_m"]
     cols["lat_deg"] = np.full(n, 36.69025)  # the centres of row 19
     cols["lon_deg"] = np.linspace(-84.395, -84.385, n)
@@ -102,7 +85,7 @@ def test_a_geographic_dem_takes_latitude_and_longitude(tmp_path):
 def test_x_and_y_in_a_geographic_crs_are_refused(tmp_path):
     dem = _dem(tmp_path, crs="EPSG:4326", transform=(0.0005, 0.0, -84.4, 0.0, -0.0005, 36.7))
     est = tmp_path / "est.csv"
-    write_table(est, _drive())
+    write_table(est, drive_estimates())
     with pytest.raises(InputError, match="geographic: give --crs"):
         soil_map(_request(tmp_path, [est], dem))
     assert not (tmp_path / "soil").exists()
@@ -110,7 +93,7 @@ def test_x_and_y_in_a_geographic_crs_are_refused(tmp_path):
 
 def test_positions_in_another_crs_are_moved_onto_the_dem(tmp_path):
     dem = _dem(tmp_path, crs="EPSG:4326", transform=(0.0005, 0.0, 15.0, 0.0, -0.0005, 0.01))
-    cols = _drive(200)
+    cols = drive_estimates(200)
     cols["x_m"] = np.linspace(500_100.0, 500_200.0, 200)  # UTM 33N: 15 deg E is x 500 km
     cols["y_m"] = np.full(200, 500.0)
     est = tmp_path / "est.csv"
@@ -120,7 +103,7 @@ def test_positions_in_another_crs_are_moved_onto_the_dem(tmp_path):
 
 
 def test_a_position_outside_the_dem_is_refused_naming_its_line(tmp_path):
-    cols = _drive()
+    cols = drive_estimates()
     cols["x_m"][7] = 600_000.0
     est = tmp_path / "est.csv"
     write_table(est, cols)
@@ -131,7 +114,7 @@ def test_a_position_outside_the_dem_is_refused_naming_its_line(tmp_path):
 
 
 def test_estimates_without_a_valid_row_are_refused(tmp_path):
-    cols = _drive()
+    cols = drive_estimates()
     cols["valid"][:] = False
     est = tmp_path / "est.csv"
     write_table(est, cols)
@@ -140,7 +123,7 @@ def test_estimates_without_a_valid_row_are_refused(tmp_path):
 
 
 def test_two_drives_are_kriged_together(tmp_path):
-    first, second = _drive(300), _drive(300)
+    first, second = drive_estimates(300), drive_estimates(300)
     second["y_m"] = second["y_m"] + 50.0
     paths = [tmp_path / "a.csv", tmp_path / "b.csv"]
     for path, cols in zip(paths, (first, second), strict=True):

@@ -14,7 +14,7 @@ import pytest
 import rasterio
 
 from cli_helpers import write_table
-from raster_helpers import write_tif
+from raster_helpers import drive_estimates, write_tif
 from ros_helpers import STARTUP_TIMEOUT_S
 from terratrac.errors import InputError
 from terratrac.io.raster import raster_grid
@@ -48,20 +48,10 @@ def _costmap(dem: Path, **kw) -> LiveCostmap:
 
 
 def _drive(n: int = 600) -> dict[str, np.ndarray]:
-    t = np.linspace(0.0, 1.0, n)
-    x = 500_020.0 + 150.0 * t
-    y = 4_000_100.0 + 30.0 * np.sin(6.0 * t)
-    rci = np.exp(np.log(200.0) + 0.3 * np.sin((x - 500_000.0) / 20.0))
-    return {
-        "time_s": 100.0 * t,
-        "rci_kpa": rci,
-        "rci_kpa_lo": rci * 0.85,
-        "rci_kpa_hi": rci / 0.85,
-        "valid": np.arange(n) % 7 != 0,
-        "model_mismatch": np.arange(n) % 11 == 0,
-        "x_m": x,
-        "y_m": y,
-    }
+    drive = drive_estimates(n)
+    drive["valid"] = np.arange(n) % 7 != 0  # some invalid rows, some flagged
+    drive["model_mismatch"] = np.arange(n) % 11 == 0
+    return drive
 
 
 def test_cost_is_100_times_the_probability_of_no_go_rounded():

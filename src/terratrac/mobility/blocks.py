@@ -265,12 +265,9 @@ def block_slopes(
 
     Parameters
     ----------
-    elevation
-        The block's elevations [DEM units] with the halo cells that exist
-        (``halo``: top, bottom, left, right); NaN for nodata.
-    halo
-        Which sides carry a halo row or column (False at the raster's edge: the
-        edge is extended linearly, :func:`~terratrac.mobility.slope.extend_edges`).
+    elevation, halo
+        As :func:`map_block`'s; a side without a halo is extended linearly
+        (:func:`~terratrac.mobility.slope.extend_edges`).
     row0
         The block's first row in the DEM's grid (a geographic cell's width by latitude).
     geometry
