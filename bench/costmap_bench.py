@@ -10,7 +10,9 @@ the robot and computes it on the worker's path (:meth:`LiveCostmap.compute`: lea
 krige the window's 40,000 cells, P(go)); the timer's own share (the newest window moved
 onto the robot's, :meth:`~terratrac.ros.costmap.WindowMaps.moved_to`) is timed apart.
 Printed: median and 99th percentile of each, against the target p99 < 50 ms for the
-update, and the split of one update into learning, kriging and P(go).
+update, and the split of one update into learning, kriging and P(go); for every cell
+kriged (``--soil-lattice 1``, as ``terratrac soil-map``) and for lattices of 4 and 8
+cells (with the largest relative difference of their RCI from every cell kriged).
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ def _row(x: float) -> dict[str, float | bool]:
     }
 
 
-def main(updates: int = 20) -> None:
+def _run(updates: int, lattice: int) -> None:
     from terratrac.io.grid_frames import predict_cells
     from terratrac.mobility.soil_field import SoilPrior
     from terratrac.robot import load_robot
@@ -67,7 +69,9 @@ def main(updates: int = 20) -> None:
 
     with tempfile.TemporaryDirectory(prefix="terratrac-costmap-") as tmp:
         dem = _dem(Path(tmp) / "dem.tif")
-        settings = CostmapSettings(dem, SoilPrior(300.0, 150.0), "/pose", range_m=20.0)
+        settings = CostmapSettings(
+            dem, SoilPrior(300.0, 150.0), "/pose", range_m=20.0, soil_lattice=lattice
+        )
         costmap = LiveCostmap(settings, load_robot("default"))
 
         def position(s: float) -> tuple[float, float]:
@@ -97,18 +101,25 @@ def main(updates: int = 20) -> None:
         costmap.soil.learn()
         learn_ms = (time.perf_counter() - start) * 1e3
         start = time.perf_counter()
-        mean, sd = predict_cells(
-            costmap.field(), costmap.soil.frame, window.centres_x, window.centres_y
-        )
+        field = costmap.field()
+        with costmap.one_blas_thread():  # as LiveCostmap.compute
+            mean, sd = costmap.soil_of(window, field)
         krige_ms = (time.perf_counter() - start) * 1e3
         start = time.perf_counter()
         costmap.p_go(window, mean, sd)
         p_go_ms = (time.perf_counter() - start) * 1e3
+        if lattice > 1:
+            with costmap.one_blas_thread():
+                exact, _ = predict_cells(
+                    field, costmap.soil.frame, window.centres_x, window.centres_y
+                )
+            error = float(np.max(np.abs(mean / exact - 1.0)))
     p99 = _percentile(update_ms, 0.99)
     verdict = "met" if p99 < TARGET_MS else "MISSED"
+    what = "every cell kriged" if lattice == 1 else f"kriged every {lattice} cells"
     print(
-        f"costmap {CELLS} x {CELLS}, {len(costmap.soil):,} rows, {len(learned.points)} thinned "
-        f"points, {updates} updates (each one more metre: a new point)"
+        f"costmap {CELLS} x {CELLS}, {what}: {len(costmap.soil):,} rows, "
+        f"{len(learned.points)} thinned points, {updates} updates (each a new point)"
     )
     print(
         f"  update (worker: learn, krige, P(go))  median {np.median(update_ms):8.1f} ms   "
@@ -118,10 +129,18 @@ def main(updates: int = 20) -> None:
         f"    of one update: learn {learn_ms:.1f} ms, krige {krige_ms:.1f} ms, "
         f"P(go) {p_go_ms:.1f} ms"
     )
+    if lattice > 1:
+        print(f"    largest relative difference of the RCI from every cell kriged: {error:.2%}")
     print(
         f"  tick (timer: newest window moved)      median {np.median(tick_ms):8.2f} ms   "
         f"p99 {_percentile(tick_ms, 0.99):8.2f} ms"
     )
+
+
+def main(updates: int = 20) -> None:
+    """Time the updates with every cell kriged (as soil-map) and on lattices of 4 and 8 cells."""
+    for lattice in (1, 4, 8):
+        _run(updates, lattice)
 
 
 if __name__ == "__main__":

@@ -125,13 +125,14 @@ def test_the_live_soil_map_equals_soil_map_on_the_same_rows(tmp_path):
         estimates=(tmp_path / "est.csv",), dem=dem, out_dir=tmp_path / "soil", prior=PRIOR
     )
     offline = soil_map(request)
-    costmap = _costmap(dem, cells=40)
+    costmap = _costmap(dem, cells=40, soil_lattice=1)
     for i in range(drive["x_m"].size):
         row = {k: v[i] for k, v in drive.items()}
         costmap.soil.add(float(drive["x_m"][i]), float(drive["y_m"][i]), row)
     maps = costmap.compute(costmap.window_at(LEFT + 100.0, TOP - 100.0))
     assert costmap.soil.learned is not None
-    assert costmap.soil.learned.fit.range_m == offline.range_m
+    # the same optimum; the node's one BLAS thread rounds otherwise than soil-map's several
+    assert costmap.soil.learned.fit.range_m == pytest.approx(offline.range_m, rel=1e-6)
     with rasterio.open(tmp_path / "soil" / "rci_kpa.tif") as src:
         mean = src.read(1)
     with rasterio.open(tmp_path / "soil" / "rci_sd_kpa.tif") as src:
@@ -247,3 +248,31 @@ def test_the_costmap_reaches_a_subscriber_in_a_graph(tmp_path, ros_env):
     ]
     soil = np.array(got["soil"]).reshape(2, 10, 10)
     np.testing.assert_array_equal(soil[0], expected.rci_kpa)
+
+
+def _learned_costmap(tmp_path: Path, **kw) -> LiveCostmap:
+    costmap = _costmap(_dem(tmp_path), cells=40, **kw)
+    drive = _drive()
+    for i in range(drive["x_m"].size):
+        row = {k: v[i] for k, v in drive.items()}
+        costmap.soil.add(float(drive["x_m"][i]), float(drive["y_m"][i]), row)
+    return costmap
+
+
+def test_a_soil_lattice_krige_its_nodes_as_every_cell(tmp_path):
+    exact = _learned_costmap(tmp_path, soil_lattice=1)
+    window = exact.window_at(LEFT + 100.0, TOP - 100.0)
+    coarse = _learned_costmap(tmp_path, soil_lattice=4).compute(window)
+    every = exact.compute(window)
+    nodes = np.r_[0:40:4, 39]
+    sub = np.ix_(nodes, nodes)
+    np.testing.assert_allclose(coarse.rci_kpa[sub], every.rci_kpa[sub], rtol=1e-6)
+
+
+def test_a_soil_lattice_of_4_cells_moves_no_cost_by_more_than_1(tmp_path):
+    exact = _learned_costmap(tmp_path, soil_lattice=1)
+    window = exact.window_at(LEFT + 100.0, TOP - 100.0)
+    coarse = _learned_costmap(tmp_path, soil_lattice=4).compute(window)
+    every = exact.compute(window)
+    diff = np.abs(coarse.cost.astype(int) - every.cost.astype(int))
+    assert diff.max() <= 1

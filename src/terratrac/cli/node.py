@@ -86,6 +86,7 @@ def _node_flags() -> dict[str, Callable[[str], object]]:
     flags["sinkage_offset_m"] = _OFFSET_M
     flags["input_qos"] = _input_qos
     flags.update(dem=Path, pose_topic=str, costmap_frame=str, costmap_cells=integer(1))
+    flags["soil_lattice"] = integer(1)
     flags.update(dict.fromkeys(_COSTMAP_NUMBERS, positive))
     return flags
 
@@ -99,7 +100,7 @@ _COSTMAP_NUMBERS = (
     "costmap_rate_hz",
 )
 _COSTMAP_PARAMETERS = frozenset(
-    {"dem", "pose_topic", "costmap_frame", "costmap_cells", *_COSTMAP_NUMBERS}
+    {"dem", "pose_topic", "costmap_frame", "costmap_cells", "soil_lattice", *_COSTMAP_NUMBERS}
 )
 """The costmap's parameters: declared on the node only with a DEM (``--dem`` or ``dem:=``)."""
 
@@ -202,6 +203,14 @@ def _add_costmap_options(parser: Parser) -> None:
     group.add_argument(
         "--costmap-rate-hz", type=positive, default=1.0, help="publication rate [Hz]"
     )
+    group.add_argument(
+        "--soil-lattice",
+        type=integer(1),
+        default=4,
+        metavar="K",
+        help="krige every K-th cell of the window and interpolate the others, in ln RCI "
+        "(faster by about K^2; 1: every cell, as terratrac soil-map)",
+    )
     add_soil_options(parser, required=False)
 
 
@@ -243,6 +252,7 @@ def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
         cells=args.costmap_cells,
         resolution=args.costmap_resolution,
         rate_hz=args.costmap_rate_hz,
+        soil_lattice=args.soil_lattice,
     )
 
 

@@ -58,7 +58,7 @@ from terratrac.errors import InputError
 from terratrac.io.grid_frames import MetricFrame, grid_geometry, predict_cells
 from terratrac.mobility import DEFAULT_SPEED_MPS
 from terratrac.mobility.blocks import block_slopes
-from terratrac.mobility.cells import MobilityModel
+from terratrac.mobility.cells import MobilityModel, log_normal_moments, log_normal_parameters
 from terratrac.mobility.soil_field import (
     DEFAULT_RANGE_M,
     DEFAULT_STEP_M,
@@ -128,6 +128,11 @@ class CostmapSettings:
         Cell size [CRS units], or None: the DEM's (its x cell size).
     rate_hz
         Publication rate [Hz].
+    soil_lattice
+        Krige every this many cells of the window and interpolate between
+        (:meth:`LiveCostmap.soil_of`); 1: every cell, as ``terratrac soil-map``. The
+        default 4 keeps a 200 x 200 update near 40 ms with ~500 points (every cell:
+        ~0.8 s), 1 % off every cell's RCI (``bench/costmap_bench.py``).
     payload_kg, speed_mps
         The payload and the speed of P(go) (``terratrac map``'s defaults).
     """
@@ -141,6 +146,7 @@ class CostmapSettings:
     cells: int = 200
     resolution: float | None = None
     rate_hz: float = 1.0
+    soil_lattice: int = 4
     payload_kg: float = 0.0
     speed_mps: float = DEFAULT_SPEED_MPS
 
@@ -412,6 +418,10 @@ class LiveCostmap:
         self.resolution = settings.resolution or grid.cell_size()[0]
         self.model = MobilityModel(robot, settings.payload_kg, settings.speed_mps)
         self._critical = self.model.critical_table()
+        self._slopes: tuple[int, int, int, int, F64] | None = None
+        from threadpoolctl import ThreadpoolController
+
+        self._blas = ThreadpoolController()
         self.soil = LiveSoil(grid, settings.prior, range_m=settings.range_m, step_m=settings.step_m)
         self._field: SoilField | None = None
         #: the rows the current field was learned from (-1: none learned yet)
@@ -429,6 +439,32 @@ class LiveCostmap:
             self.learned_rows = n
         return self._field
 
+    def _steepest_over(self, r0: int, r1: int, c0: int, c1: int) -> tuple[int, int, F64]:
+        """Return the first row, first column and steepest slopes [deg] of cells covering these.
+
+        The slopes of a region a window wider on each side are kept (a cell's slope is
+        the same in any block: its neighbours, or the DEM's extended edge), and read
+        again only when the window leaves it.
+        """
+        cached = self._slopes
+        if cached is not None:
+            top, bottom, left, right, steepest = cached
+            if top <= r0 and r1 <= bottom and left <= c0 and c1 <= right:
+                return top, left, steepest
+        height, width = self.grid.height, self.grid.width
+        top, bottom = max(0, 2 * r0 - r1), min(height, 2 * r1 - r0)
+        left, right = max(0, 2 * c0 - c1), min(width, 2 * c1 - c0)
+        halo = (top > 0, bottom < height, left > 0, right < width)
+        block = self._dem[top - halo[0] : bottom + halo[1], left - halo[2] : right + halo[3]]
+        elevation = np.asarray(block.compute(scheduler="synchronous"), dtype=float)
+        _, slopes, _ = block_slopes(elevation, halo, top, self._geometry, None)
+        self._slopes = (top, bottom, left, right, slopes.steepest_deg)
+        return top, left, slopes.steepest_deg
+
+    def one_blas_thread(self) -> Any:
+        """Return a context with one BLAS thread (the kriging's: see :meth:`compute`)."""
+        return self._blas.limit(limits=1, user_api="blas")
+
     def p_go(self, window: Window, rci_kpa: F64, rci_sd_kpa: F64) -> F64:
         """P(go) of the window's cells of a soil (NaN off the DEM and on its nodata)."""
         out = np.full((window.cells, window.cells), np.nan)
@@ -438,29 +474,46 @@ class LiveCostmap:
             return out
         r0, r1 = int(on_rows.min()), int(on_rows.max()) + 1
         c0, c1 = int(on_cols.min()), int(on_cols.max()) + 1
-        top, bottom = r0 > 0, r1 < self.grid.height
-        left, right = c0 > 0, c1 < self.grid.width
-        block = self._dem[r0 - top : r1 + bottom, c0 - left : c1 + right]
-        elevation = np.asarray(block.compute(scheduler="synchronous"), dtype=float)
-        _, slopes, _ = block_slopes(elevation, (top, bottom, left, right), r0, self._geometry, None)
+        top, left, steepest = self._steepest_over(r0, r1, c0, c1)
         wr = np.flatnonzero(rows >= 0)
         wc = np.flatnonzero(cols >= 0)
         sub = np.ix_(wr, wc)
-        slope = slopes.steepest_deg[np.ix_(rows[wr] - r0, cols[wc] - c0)]
+        slope = steepest[np.ix_(rows[wr] - top, cols[wc] - left)]
         out[sub] = self.model.probability_go(
             slope, rci_kpa[sub], rci_sd_kpa[sub], both_ways=True, table=self._critical
         )
         return out
 
+    def soil_of(self, window: Window, field: SoilField) -> tuple[F64, F64]:
+        """Return the log-normal RCI's mean and SD [kPa] of the window's cells.
+
+        With ``soil_lattice`` 1 each cell is kriged at its centre
+        (:func:`~terratrac.io.grid_frames.predict_cells`, as ``terratrac soil-map``);
+        with ``k`` > 1 the cells of every ``k``-th row and column (and the last) are,
+        and the others get the bilinear interpolation of their ln-space mean and SD
+        (the kriged field is smooth on the scale of its correlation length).
+        """
+        xs, ys = window.centres_x, window.centres_y
+        k = self.settings.soil_lattice
+        if k == 1:
+            return predict_cells(field, self.soil.frame, xs, ys)
+        nodes = np.unique(np.r_[np.arange(0, window.cells, k), window.cells - 1])
+        mean, sd = predict_cells(field, self.soil.frame, xs[nodes], ys[nodes])
+        weights = _linear_weights(nodes, window.cells)  # bilinear: W v W^T
+        mu, sigma = (weights @ v @ weights.T for v in log_normal_parameters(mean, sd))
+        return log_normal_moments(mu, sigma)
+
     def compute(self, window: Window, rows: int | None = None) -> WindowMaps:
         """Return the window's costmap and soil map from the first ``rows`` rows (all by default).
 
-        The soil is the field of :meth:`field` at the cells' centres
-        (:func:`~terratrac.io.grid_frames.predict_cells`), P(go) that of
-        :meth:`p_go`; a cell off the DEM or on its nodata has -1 and NaN.
+        The soil is the field of :meth:`field` (:meth:`soil_of`, with one BLAS
+        thread), P(go) that of :meth:`p_go`; a cell off the DEM or on its nodata has
+        -1 and NaN.
         """
-        field = self.field(rows)
-        mean, sd = predict_cells(field, self.soil.frame, window.centres_x, window.centres_y)
+        # one BLAS thread: OpenBLAS's threads spinning against the estimator and each other
+        # on a busy machine made a 500-point Cholesky 40 times slower (bench/costmap_bench.py)
+        with self.one_blas_thread():
+            mean, sd = self.soil_of(window, self.field(rows))
         p_go = self.p_go(window, mean, sd)
         known = np.isfinite(p_go)
         return WindowMaps(
@@ -488,6 +541,18 @@ def pose_position(msgtype: str, topic: str) -> Callable[[Any], tuple[float, floa
     if msgtype == "geometry_msgs/msg/PoseStamped":
         return lambda msg: (float(msg.pose.position.x), float(msg.pose.position.y))
     return lambda msg: (float(msg.pose.pose.position.x), float(msg.pose.pose.position.y))
+
+
+def _linear_weights(nodes: NDArray[np.intp], cells: int) -> F64:
+    """Return the ``(cells, nodes)`` weights of linear interpolation from the nodes' indices."""
+    at = np.arange(cells, dtype=float)
+    right = np.clip(np.searchsorted(nodes, at, side="right"), 1, nodes.size - 1)
+    left = right - 1
+    t = (at - nodes[left]) / (nodes[right] - nodes[left])
+    weights = np.zeros((cells, nodes.size))
+    weights[np.arange(cells), left] = 1.0 - t
+    weights[np.arange(cells), right] += t
+    return weights
 
 
 class CostmapPublisher:
