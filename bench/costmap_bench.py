@@ -4,8 +4,8 @@ Run with ``.venv/bin/python bench/costmap_bench.py [UPDATES]`` (default 20); ``m
 runs it too. A 600 x 600 DEM of 1 m cells (EPSG:32633, gentle slopes and ripples) and a
 drive of 500 m at 10 estimates a metre (5,000 rows, about 500 thinned points within the
 kriging's reach of the window) are fed to :class:`~terratrac.ros.costmap.LiveCostmap`
-(the node's computation without rclpy). Each update then drives one more metre (ten
-rows, so one new thinned point: the kriging is learned again), moves the window with
+(the node's computation without rclpy). Each update then drives 1.1-1.2 m more (twelve
+rows, so a new thinned point: the kriging is learned again), moves the window with
 the robot and computes it on the worker's path (:meth:`LiveCostmap.compute`: learn,
 krige the window's 40,000 cells, P(go)); the timer's own share (the newest window moved
 onto the robot's, :meth:`~terratrac.ros.costmap.WindowMaps.moved_to`) is timed apart.
@@ -28,6 +28,7 @@ import numpy as np
 TARGET_MS = 50.0
 CELLS = 200
 ROWS_PER_M = 10
+STEP_ROWS = 12
 DRIVE_M = 500
 
 
@@ -85,8 +86,8 @@ def _run(updates: int, lattice: int) -> None:
         update_ms: list[float] = []
         tick_ms: list[float] = []
         for i in range(updates):
-            for k in range(ROWS_PER_M):
-                x, y = position(DRIVE_M + i + k / ROWS_PER_M)
+            for k in range(STEP_ROWS):  # 1.2 s of path, >= 1.08 m: a new thinned point
+                x, y = position(DRIVE_M + 1.2 * i + k / ROWS_PER_M)
                 costmap.soil.add(x, y, _row(x))
             window = costmap.window_at(x, y)
             start = time.perf_counter()

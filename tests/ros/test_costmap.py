@@ -276,3 +276,32 @@ def test_a_soil_lattice_of_4_cells_moves_no_cost_by_more_than_1(tmp_path):
     every = exact.compute(window)
     diff = np.abs(coarse.cost.astype(int) - every.cost.astype(int))
     assert diff.max() <= 1
+
+
+def _row_at(rci: float) -> dict[str, float | bool]:
+    return {
+        "rci_kpa": rci,
+        "rci_kpa_lo": 0.8 * rci,
+        "rci_kpa_hi": rci / 0.8,
+        "valid": True,
+        "model_mismatch": False,
+    }
+
+
+def test_a_row_within_the_last_step_of_path_leaves_the_maps_as_they_were(tmp_path):
+    costmap = _costmap(_dem(tmp_path))
+    window = costmap.window_at(LEFT + 100.0, TOP - 100.0)
+    costmap.soil.add(LEFT + 100.0, TOP - 100.0, _row_at(100.0))
+    first = costmap.compute(window)
+    costmap.soil.add(LEFT + 100.3, TOP - 100.0, _row_at(900.0))  # the same 1 m step
+    assert costmap.compute(window) is first
+
+
+def test_a_new_thinned_point_krige_the_window_again(tmp_path):
+    costmap = _costmap(_dem(tmp_path))
+    window = costmap.window_at(LEFT + 100.0, TOP - 100.0)
+    costmap.soil.add(LEFT + 100.0, TOP - 100.0, _row_at(100.0))
+    first = costmap.compute(window)
+    costmap.soil.add(LEFT + 102.0, TOP - 100.0, _row_at(900.0))  # two steps on
+    second = costmap.compute(window)
+    assert second.rci_kpa[5, 5] != first.rci_kpa[5, 5]

@@ -34,10 +34,11 @@ The robot's position is the newest message on ``pose_topic`` (``nav_msgs/Odometr
 ``geometry_msgs/PoseStamped`` or ``PoseWithCovarianceStamped``, its position in the map
 frame); each estimate row is a measurement at the position held when it is made.
 
-The work per tick (:class:`LiveCostmap`): the kriging (refitted only when new
-thinned points arrived) and the window's P(go) run on one worker thread, never in the
-estimator's callbacks; the tick publishes the newest finished window, moved onto the
-robot's current window (the cells it has not predicted yet are -1).
+The work per tick (:class:`LiveCostmap`): the kriging (done again only when new
+thinned points arrived or the window moved) and the window's P(go) run on one worker
+thread, never in the estimator's callbacks; the tick publishes the newest finished
+window, moved onto the robot's current window (the cells it has not predicted yet are
+-1).
 """
 
 from __future__ import annotations
@@ -424,6 +425,8 @@ class LiveCostmap:
         self._blas = ThreadpoolController()
         self.soil = LiveSoil(grid, settings.prior, range_m=settings.range_m, step_m=settings.step_m)
         self._field: SoilField | None = None
+        self._points = 0  # thinned points of the field
+        self._last: tuple[SoilField, WindowMaps] | None = None  # the newest maps and their field
         #: the rows the current field was learned from (-1: none learned yet)
         self.learned_rows = -1
 
@@ -432,10 +435,19 @@ class LiveCostmap:
         return window_at(self.grid, x, y, self.settings.cells, self.resolution)
 
     def field(self, rows: int | None = None) -> SoilField:
-        """Return the field of the first ``rows`` rows, learned again only when rows came."""
+        """Return the field of the first ``rows`` rows: a new one only when thinned points came.
+
+        The rows are thinned again when rows came (cheap); the field changes only when
+        that gave another number of thinned points (rows within the last step of path,
+        a robot at rest, leave it), so that the window is kriged again only then.
+        """
         n = len(self.soil) if rows is None else rows
         if self._field is None or n != self.learned_rows:
-            self._field = self.soil.learn(n)
+            field = self.soil.learn(n)
+            learned = self.soil.learned
+            points = 0 if learned is None else len(learned.points)
+            if self._field is None or points != self._points:
+                self._field, self._points = field, points
             self.learned_rows = n
         return self._field
 
@@ -508,20 +520,27 @@ class LiveCostmap:
 
         The soil is the field of :meth:`field` (:meth:`soil_of`, with one BLAS
         thread), P(go) that of :meth:`p_go`; a cell off the DEM or on its nodata has
-        -1 and NaN.
+        -1 and NaN. The same window of the same field (no new thinned point) is the
+        last maps again.
         """
         # one BLAS thread: OpenBLAS's threads spinning against the estimator and each other
         # on a busy machine made a 500-point Cholesky 40 times slower (bench/costmap_bench.py)
         with self.one_blas_thread():
-            mean, sd = self.soil_of(window, self.field(rows))
+            field = self.field(rows)
+            last = self._last
+            if last is not None and last[0] is field and last[1].window.key == window.key:
+                return last[1]  # no new thinned point, the same window
+            mean, sd = self.soil_of(window, field)
         p_go = self.p_go(window, mean, sd)
         known = np.isfinite(p_go)
-        return WindowMaps(
+        maps = WindowMaps(
             window,
             costs_of(p_go),
             np.where(known, mean, np.nan).astype(np.float32),
             np.where(known, sd, np.nan).astype(np.float32),
         )
+        self._last = (field, maps)
+        return maps
 
 
 def pose_position(msgtype: str, topic: str) -> Callable[[Any], tuple[float, float]]:
