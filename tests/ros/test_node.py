@@ -758,3 +758,19 @@ def test_a_node_restarted_mid_bag_equals_estimate_of_what_it_received(
         record, stats, _ = _replay_into_fresh_node(run, ros_env, bag, mapping, n)
         assert stats["samples"] == n
         assert _assert_equal(record["estimates"], table) > 25 * n
+
+
+def test_stats_give_the_costmaps_times_only_with_a_costmap() -> None:
+    from terratrac.ros.node import NodeStats
+
+    plain = NodeStats()
+    plain.record(0.002, 0.001, 1)
+    assert not any(key.startswith("costmap") for key in plain.to_dict())
+    stats = NodeStats()
+    for seconds in (0.010, 0.030, 0.020):
+        stats.record_costmap("compute", seconds)
+    stats.record_costmap("tick", 0.0001)
+    out = stats.to_dict()
+    assert out["costmap_compute_ms_median"] == pytest.approx(20.0)
+    assert out["costmap_compute_ms_p99"] == pytest.approx(30.0)
+    assert out["costmap_tick_ms_p99"] == pytest.approx(0.1)
