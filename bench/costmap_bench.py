@@ -12,7 +12,8 @@ onto the robot's, :meth:`~terratrac.ros.costmap.WindowMaps.moved_to`) is timed a
 Printed: median and 99th percentile of each, against the target p99 < 50 ms for the
 update, and the split of one update into learning, kriging and P(go); for every cell
 kriged (``--soil-lattice 1``, as ``terratrac soil-map``) and for lattices of 4 and 8
-cells (with the largest relative difference of their RCI from every cell kriged).
+cells (8: the default for these 1 m cells and a length of 20 m), with the largest
+differences of their RCI and costs from every cell kriged.
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def _run(updates: int, lattice: int) -> None:
     from terratrac.io.grid_frames import predict_cells
     from terratrac.mobility.soil_field import SoilPrior
     from terratrac.robot import load_robot
-    from terratrac.ros.costmap import CostmapSettings, LiveCostmap
+    from terratrac.ros.costmap import CostmapSettings, LiveCostmap, costs_of, soil_lattice_for
 
     with tempfile.TemporaryDirectory(prefix="terratrac-costmap-") as tmp:
         dem = _dem(Path(tmp) / "dem.tif")
@@ -111,13 +112,18 @@ def _run(updates: int, lattice: int) -> None:
         p_go_ms = (time.perf_counter() - start) * 1e3
         if lattice > 1:
             with costmap.one_blas_thread():
-                exact, _ = predict_cells(
+                exact, exact_sd = predict_cells(
                     field, costmap.soil.frame, window.centres_x, window.centres_y
                 )
             error = float(np.max(np.abs(mean / exact - 1.0)))
+            costs = costs_of(costmap.p_go(window, mean, sd)).astype(int)
+            exact_costs = costs_of(costmap.p_go(window, exact, exact_sd)).astype(int)
+            cost_error = int(np.max(np.abs(costs - exact_costs)))
     p99 = _percentile(update_ms, 0.99)
     verdict = "met" if p99 < TARGET_MS else "MISSED"
     what = "every cell kriged" if lattice == 1 else f"kriged every {lattice} cells"
+    if lattice == soil_lattice_for(settings.range_m or 0.0, 1.0):
+        what += " (the default here)"
     print(
         f"costmap {CELLS} x {CELLS}, {what}: {len(costmap.soil):,} rows, "
         f"{len(learned.points)} thinned points, {updates} updates (each a new point)"
@@ -131,7 +137,9 @@ def _run(updates: int, lattice: int) -> None:
         f"P(go) {p_go_ms:.1f} ms"
     )
     if lattice > 1:
-        print(f"    largest relative difference of the RCI from every cell kriged: {error:.2%}")
+        print(
+            f"    from every cell kriged: RCI up to {error:.2%} off, costs up to {cost_error} off"
+        )
     print(
         f"  tick (timer: newest window moved)      median {np.median(tick_ms):8.2f} ms   "
         f"p99 {_percentile(tick_ms, 0.99):8.2f} ms"

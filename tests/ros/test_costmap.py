@@ -26,6 +26,7 @@ from terratrac.ros.costmap import (
     CostmapSettings,
     LiveCostmap,
     costs_of,
+    soil_lattice_for,
     window_at,
 )
 from terratrac.soil_map import SoilMapRequest, soil_map
@@ -305,3 +306,19 @@ def test_a_new_thinned_point_krige_the_window_again(tmp_path):
     costmap.soil.add(LEFT + 102.0, TOP - 100.0, _row_at(900.0))  # two steps on
     second = costmap.compute(window)
     assert second.rci_kpa[5, 5] != first.rci_kpa[5, 5]
+
+
+def test_the_default_lattice_keeps_its_nodes_within_0_4_lengths():
+    assert soil_lattice_for(20.0, 1.0) == 8  # 8 m <= 0.4 x 20 m < 9 m
+    assert soil_lattice_for(20.0, 5.0) == 1  # a coarse DEM: every cell
+
+
+def test_without_a_lattice_the_fields_length_sets_it(tmp_path):
+    auto = _learned_costmap(tmp_path)
+    window = auto.window_at(LEFT + 100.0, TOP - 100.0)
+    maps = auto.compute(window)
+    assert auto.soil.learned is not None
+    k = soil_lattice_for(auto.soil.learned.fit.range_m, 5.0)
+    assert k > 1  # the test drive's fitted length spans several cells
+    given = _learned_costmap(tmp_path, soil_lattice=k).compute(window)
+    np.testing.assert_array_equal(maps.rci_kpa, given.rci_kpa)

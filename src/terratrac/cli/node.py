@@ -206,10 +206,10 @@ def _add_costmap_options(parser: Parser) -> None:
     group.add_argument(
         "--soil-lattice",
         type=integer(1),
-        default=4,
         metavar="K",
         help="krige every K-th cell of the window and interpolate the others, in ln RCI "
-        "(faster by about K^2; 1: every cell, as terratrac soil-map)",
+        "(faster by about K^2; 1: every cell, as terratrac soil-map; default: nodes at "
+        "most 0.4 correlation lengths apart)",
     )
     add_soil_options(parser, required=False)
 

@@ -79,6 +79,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 __all__ = [
     "COST_UNKNOWN",
+    "LATTICE_RANGES",
     "POSE_TYPES",
     "CostmapPublisher",
     "CostmapSettings",
@@ -88,6 +89,7 @@ __all__ = [
     "WindowMaps",
     "check_dem",
     "costs_of",
+    "soil_lattice_for",
     "window_at",
 ]
 
@@ -131,9 +133,8 @@ class CostmapSettings:
         Publication rate [Hz].
     soil_lattice
         Krige every this many cells of the window and interpolate between
-        (:meth:`LiveCostmap.soil_of`); 1: every cell, as ``terratrac soil-map``. The
-        default 4 keeps a 200 x 200 update near 40 ms with ~500 points (every cell:
-        ~0.8 s), 1 % off every cell's RCI (``bench/costmap_bench.py``).
+        (:meth:`LiveCostmap.soil_of`); 1: every cell, as ``terratrac soil-map``;
+        None: :func:`soil_lattice_for` the field's correlation length.
     payload_kg, speed_mps
         The payload and the speed of P(go) (``terratrac map``'s defaults).
     """
@@ -147,7 +148,7 @@ class CostmapSettings:
     cells: int = 200
     resolution: float | None = None
     rate_hz: float = 1.0
-    soil_lattice: int = 4
+    soil_lattice: int | None = None
     payload_kg: float = 0.0
     speed_mps: float = DEFAULT_SPEED_MPS
 
@@ -209,6 +210,36 @@ class Window:
     def inside(self) -> NDArray[np.bool_]:
         """Which cells lie on the DEM, ``(cells, cells)``."""
         return (self.dem_rows >= 0)[:, None] & (self.dem_cols >= 0)[None, :]
+
+
+LATTICE_RANGES = 0.4
+"""Widest spacing of a window's kriged nodes [correlation lengths] (:func:`soil_lattice_for`):
+on a 200 x 200 window of 1 m cells with a length of 20 m (8 cells), the interpolated RCI is
+within 4.5 % of every cell's kriging and no cost is more than 2 off, and an update with ~500
+points takes 25-30 ms p99 against 0.75 s for every cell (``bench/costmap_bench.py``)."""
+
+
+def soil_lattice_for(range_m: float, cell_m: float) -> int:
+    """Return the default lattice [cells]: nodes at most :data:`LATTICE_RANGES` lengths apart.
+
+    Parameters
+    ----------
+    range_m
+        The field's correlation length [m].
+    cell_m
+        The window's cell size [m].
+
+    Returns
+    -------
+    int
+        ``max(1, floor(LATTICE_RANGES range_m / cell_m))``.
+
+    Examples
+    --------
+    >>> soil_lattice_for(20.0, 1.0), soil_lattice_for(20.0, 5.0)
+    (8, 1)
+    """
+    return max(1, math.floor(LATTICE_RANGES * range_m / cell_m))
 
 
 def check_dem(path: Path) -> RasterGrid:
@@ -499,14 +530,17 @@ class LiveCostmap:
     def soil_of(self, window: Window, field: SoilField) -> tuple[F64, F64]:
         """Return the log-normal RCI's mean and SD [kPa] of the window's cells.
 
-        With ``soil_lattice`` 1 each cell is kriged at its centre
+        With a lattice (``soil_lattice``, or :func:`soil_lattice_for` the field's
+        length) of 1 each cell is kriged at its centre
         (:func:`~terratrac.io.grid_frames.predict_cells`, as ``terratrac soil-map``);
         with ``k`` > 1 the cells of every ``k``-th row and column (and the last) are,
         and the others get the bilinear interpolation of their ln-space mean and SD
         (the kriged field is smooth on the scale of its correlation length).
         """
         xs, ys = window.centres_x, window.centres_y
-        k = self.settings.soil_lattice
+        k = self.settings.soil_lattice or soil_lattice_for(
+            field.range_m, window.resolution * self.soil.frame.unit_m
+        )
         if k == 1:
             return predict_cells(field, self.soil.frame, xs, ys)
         nodes = np.unique(np.r_[np.arange(0, window.cells, k), window.cells - 1])
