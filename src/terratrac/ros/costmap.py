@@ -35,8 +35,9 @@ The robot's position is the newest message on ``pose_topic`` (``nav_msgs/Odometr
 frame); each estimate row is a measurement at the position held when it is made.
 
 The work per tick (:class:`LiveCostmap`): the kriging (done again only when new
-thinned points arrived or the window moved) and the window's P(go) run on one worker
-thread, never in the estimator's callbacks; the tick publishes the newest finished
+thinned points arrived or the window moved; on a lattice of the window's cells,
+:func:`soil_lattice_for`, the others interpolated) and the window's P(go) run on one
+worker thread, never in the estimator's callbacks; the tick publishes the newest finished
 window, moved onto the robot's current window (the cells it has not predicted yet are
 -1).
 """
