@@ -62,7 +62,7 @@ EXAMPLE = (
     "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
     "--robot default --ros-args --params-file node.yaml\n"
     "  terratrac node --map body_speed=/odom --map wheels=/joint_states:fl,fr,rl,rr "
-    "--dem dem.tif --prior-rci-kpa 300 --prior-rci-sd-kpa 150 --pose-topic /odom"
+    "--dem dem.tif --prior-rci-kpa 300 --prior-rci-sd-kpa 150 --pose-topic /amcl_pose"
 )
 
 INPUT_QOS = ("auto", "sensor", "replay")
