@@ -1,14 +1,16 @@
 """``terratrac node``'s flags and ROS parameters, checked before ROS starts (no graph here;
-the node in a graph: ``tests/ros/test_node.py``)."""
+the node in a graph: ``tests/ros/test_node.py``): the odometry origin's and the costmap's."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cli_helpers import assert_bad_input, run_cli, snapshot
+from raster_helpers import UTM, write_tif
 from terratrac.cli.node import apply_parameters, parameters_of
 from terratrac.io.bag_positions import OdomOrigin
 
@@ -46,3 +48,32 @@ def test_a_bad_odom_origin_parameter_names_it() -> None:
     with pytest.raises(ConfigError, match="E,N,HEADING_DEG") as err:
         apply_parameters(args, {"odom_origin": "north"})
     assert err.value.key == "odom_origin"
+
+
+PRIOR = ("--prior-rci-kpa", "300", "--prior-rci-sd-kpa", "150")
+
+
+def test_a_dem_without_the_prior_is_refused_naming_the_flags(tmp_path, capsys):
+    dem = write_tif(tmp_path / "dem.tif", np.full((5, 5), 1.0), crs="EPSG:32633", transform=UTM)
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--dem", dem, "--pose-topic", "/pose")
+    assert_bad_input(
+        result,
+        mentions=["--dem", "--prior-rci-kpa", "--prior-rci-sd-kpa"],
+        directory=tmp_path,
+        before=before,
+    )
+
+
+def test_a_dem_without_the_pose_topic_is_refused(tmp_path, capsys):
+    dem = write_tif(tmp_path / "dem.tif", np.full((5, 5), 1.0), crs="EPSG:32633", transform=UTM)
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--dem", dem, *PRIOR)
+    assert_bad_input(result, mentions=["--pose-topic"], directory=tmp_path, before=before)
+
+
+def test_a_geographic_dem_is_refused_before_ros_starts(tmp_path, capsys):
+    dem = write_tif(tmp_path / "geo.tif", np.full((5, 5), 1.0))
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--dem", dem, *PRIOR, "--pose-topic", "/pose")
+    assert_bad_input(result, mentions=["geo.tif", "geographic"], directory=tmp_path, before=before)
