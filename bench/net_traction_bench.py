@@ -4,11 +4,11 @@ Run with ``PYTHONPATH=src .venv/bin/python bench/net_traction_bench.py`` (the sh
 folder, ``TERRATRAC_SHARED_DATA`` or ``../shared/data/single_wheel``, must exist). For each
 measured wheel test, its points' DP/W = drawbar pull / vertical load against slip, with a
 reading error of 0.01 in DP/W: the measured maximum and its slip; the peak predicted from
-the points with S <= 0.3 (:func:`~terratrac.estimation.net_traction.net_traction_peak`)
-with its interval, whether the interval covers the measured maximum and the point error;
-and the model-free peak of all points (:func:`~terratrac.estimation.net_traction.
-observed_peak`) with ``peak_observed``. Targets: the interval covers the measured maximum
-on >= 4 of 5 tests, point error <= 25 % on each.
+the points with S <= 0.3 with its interval, whether the interval covers the measured
+maximum and the point error; and the model-free peak of all points with ``peak_observed``
+(:func:`~terratrac.reproduce.single_wheel.net_traction_peaks`, which ``terratrac
+reproduce`` tabulates too). Targets: the interval covers the measured maximum on all tests
+but one, point error <= 25 % on each.
 """
 
 from __future__ import annotations
@@ -16,15 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from terratrac.errors import InputError
-from terratrac.estimation.net_traction import net_traction_peak, observed_peak
 from terratrac.io.single_wheel import read_single_wheel_tests
-
-READING_SD = 0.01
-"""DP/W reading error of the digitised figures [-] (about 0.6-0.8 N on 59-80 N loads)."""
-TRUNCATION = 0.3
-"""Largest slip [-] of the points the prediction sees."""
-COVER_TARGET = 4
-ERROR_TARGET = 0.25
+from terratrac.reproduce.single_wheel import (
+    NET_COVER_MISSES,
+    NET_ERROR_TARGET,
+    net_traction_peaks,
+)
 
 
 def main() -> None:
@@ -46,9 +43,7 @@ def main() -> None:
     for t in tests:
         ratio = t.drawbar_pull_ratio
         top = int(np.argmax(ratio))
-        early = t.slip <= TRUNCATION + 1e-9
-        pred = net_traction_peak(t.slip[early], ratio[early], READING_SD)
-        full = observed_peak(t.slip, ratio, READING_SD)
+        pred, full = net_traction_peaks(t)
         measured = float(ratio[top])
         hit = pred.covers(measured)
         covered += hit
@@ -60,10 +55,11 @@ def main() -> None:
             f"{'yes' if hit else 'no':>7} {100 * error:6.1f}% | "
             f"{full.mu_peak:9.4f} {full.slip_peak:5.2f} {full.peak_observed!s:>8}"
         )
-    ok = "PASS" if covered >= COVER_TARGET else "MISS"
-    print(f"covered {covered} of {len(tests)} (target >= {COVER_TARGET}): {ok}")
+    need = len(tests) - NET_COVER_MISSES
+    ok = "PASS" if covered >= need else "MISS"
+    print(f"covered {covered} of {len(tests)} (target >= {need}): {ok}")
     for t, error in zip(tests, errors, strict=True):
-        verdict = "PASS" if error <= ERROR_TARGET else "MISS"
+        verdict = "PASS" if error <= NET_ERROR_TARGET else "MISS"
         print(f"  {t.case:<22} point error {100 * error:5.1f}% <= 25%: {verdict}")
 
 

@@ -300,7 +300,14 @@ def test_robot_defaults_are_the_default_preset_unchanged():
         (
             ["reproduce", "--out", "x"],
             "terratrac.reproduce:reproduce",
-            ["seeds", "coverage_runs", "validation_cases", "mismatch_seeds", "progress"],
+            [
+                "seeds",
+                "coverage_runs",
+                "validation_cases",
+                "mismatch_seeds",
+                "net_seeds",
+                "progress",
+            ],
         ),
     ],
 )

@@ -25,6 +25,12 @@ def test_reproduce_bad_seeds(
     assert_bad_input(res, mentions=["--seeds"], directory=tmp_path, before=before)
 
 
+def test_reproduce_bad_net_seeds(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    before = snapshot(tmp_path)
+    res = run_cli(capsys, "reproduce", "--out", tmp_path / "out", "--net-seeds", "0")
+    assert_bad_input(res, mentions=["--net-seeds"], directory=tmp_path, before=before)
+
+
 def test_reproduce_unknown_bekker_soil_set(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
@@ -58,6 +64,8 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
         "4",
         "--mismatch-seeds",
         "1",
+        "--net-seeds",
+        "1",
         "--json",
         "--no-progress",
     )
@@ -75,7 +83,17 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
     assert (out / "table2.csv").is_file()
     assert res.err == ""  # no progress bar when asked not to
     res = run_cli(
-        capsys, "reproduce", "--out", out, "--seeds", "2", "--mismatch-seeds", "1", "--no-progress"
+        capsys,
+        "reproduce",
+        "--out",
+        out,
+        "--seeds",
+        "2",
+        "--mismatch-seeds",
+        "1",
+        "--net-seeds",
+        "1",
+        "--no-progress",
     )
     assert res.code == 0, res  # an existing directory is reused
     assert "transition_time_s" in res.out

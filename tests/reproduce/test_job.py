@@ -14,6 +14,7 @@ from terratrac.errors import InputError
 from terratrac.reproduce import ReproductionResult, measure_coverage, reproduce
 from terratrac.reproduce.controller_study import compare_controllers
 from terratrac.reproduce.mismatch import CONDITIONS
+from terratrac.reproduce.net_route import NET_CONTROLLERS, NET_ROUTE_COLUMNS, NET_ROUTE_FILE
 from terratrac.reproduce.report import FIGURE_NAMES, REPORT_FILE, TABLE_FILES
 from terratrac.reproduce.results import METHODS, CoverageRow
 from terratrac.reproduce.tables import (
@@ -32,6 +33,7 @@ COVERAGE_RUNS = 4
 VALIDATION_CASES = 4
 CLIMB_TOL_DEG = 1.0  # coarse: 6 bisection steps per controller keep the fixture fast
 MISMATCH_SEEDS = 1
+NET_SEEDS = 1
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +49,7 @@ def reproduced(tmp_path_factory: pytest.TempPathFactory) -> tuple[ReproductionRe
         validation_cases=VALIDATION_CASES,
         climb_tol_deg=CLIMB_TOL_DEG,
         mismatch_seeds=MISMATCH_SEEDS,
+        net_seeds=NET_SEEDS,
     )
     return result, out
 
@@ -130,6 +133,19 @@ def test_mismatch_csv_is_the_suite_and_the_report_has_its_section(
 
 
 @pytest.mark.slow
+def test_net_route_csv_has_one_row_per_controller_and_the_report_its_section(
+    reproduced: tuple[ReproductionResult, Path],
+) -> None:
+    _, out = reproduced
+    table = read_table(out / NET_ROUTE_FILE)
+    assert tuple(table) == NET_ROUTE_COLUMNS
+    assert list(table["controller"]) == list(NET_CONTROLLERS)
+    assert set(table["seeds"]) == {NET_SEEDS}
+    report = (out / REPORT_FILE).read_text(encoding="utf-8")
+    assert "## The net-traction route" in report
+
+
+@pytest.mark.slow
 def test_report_embeds_every_figure_and_has_no_placeholder(
     reproduced: tuple[ReproductionResult, Path],
 ) -> None:
@@ -205,6 +221,7 @@ def test_results_do_not_depend_on_workers(tmp_path: Path) -> None:
         "validation_cases": 2,
         "climb_tol_deg": 4.0,
         "mismatch_seeds": 1,
+        "net_seeds": 1,
     }
     reproduce(tmp_path / "a", workers=1, **kwargs)  # type: ignore[arg-type]
     reproduce(tmp_path / "b", workers=2, **kwargs)  # type: ignore[arg-type]
@@ -236,6 +253,7 @@ def test_refuses_a_file(tmp_path: Path) -> None:
         {"coverage_runs": True},
         {"validation_cases": 0},
         {"mismatch_seeds": 0},
+        {"net_seeds": 0},
         {"climb_tol_deg": 0.0},
         {"climb_tol_deg": math.nan},
         {"bekker_soils": "fitted"},

@@ -30,6 +30,7 @@ TEMPLATES = (
     "validation",
     "mismatch",
     "routes",
+    "net_route",
     "maps",
     "single_wheel",
 )

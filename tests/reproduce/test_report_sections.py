@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from suite_helpers import paper_world
 from terratrac.reproduce.mismatch import BEKKER, CONDITIONS, upper_bound
-from terratrac.reproduce.report_sections import BEKKER_MISSES, mismatch_section, routes_section
+from terratrac.reproduce.net_route import NetRouteRow
+from terratrac.reproduce.report_sections import (
+    BEKKER_MISSES,
+    mismatch_section,
+    net_route_section,
+    routes_section,
+)
 from terratrac.reproduce.results import MismatchRow
 from terratrac.reproduce.routes import BEKKER_FUSED, BEKKER_TORQUE, ROUTE_CONDITIONS
 from terratrac.reproduce.tasks import TERRAINS
@@ -78,3 +84,38 @@ def test_the_routes_describe_the_bekker_wong_rig_only_when_it_ran() -> None:
     assert BEKKER_MISSES not in skipped
     assert "$" not in skipped
     assert "issue" not in (ran + skipped).lower()
+
+
+def _net_row(controller: str, observed_pct: float) -> NetRouteRow:
+    return NetRouteRow(
+        controller=controller,
+        probed=controller == "probe",
+        seeds=3,
+        mu_peak_error_median_pct=1.0,
+        mu_peak_error_p95_pct=2.0,
+        slip_peak_close_pct=100.0,
+        coverage_pct=100.0,
+        peak_observed_pct=observed_pct,
+        confidently_wrong=0,
+        torque_scale_median=0.952,
+        fused_error_median_pct=1.0,
+        fused_error_p95_pct=2.0,
+        without_net_error_median_pct=6.0,
+        without_net_error_p95_pct=7.0,
+    )
+
+
+def test_the_net_route_section_is_empty_when_not_run() -> None:
+    assert net_route_section(()) == ""
+
+
+def test_the_net_route_section_tabulates_each_controller_and_meets_its_targets() -> None:
+    text = net_route_section([_net_row("probe", 100.0), _net_row("velocity", 0.0)])
+    rows = [line.split(" | ")[0][2:] for line in text.splitlines() if line.startswith("| ")]
+    assert rows[1:] == ["probe", "velocity"]
+    assert "All are met." in text
+
+
+def test_the_net_route_section_names_a_missed_target() -> None:
+    text = net_route_section([_net_row("velocity", 100.0)])
+    assert "Missed: velocity: peak_observed on <= 5 % (on 100 %)." in text

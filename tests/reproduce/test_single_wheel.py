@@ -11,12 +11,8 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from terratrac.io.single_wheel import (
-    EXPERIMENTS_FILE,
-    SHARED_DATA_ENV,
-    WheelTest,
-    default_single_wheel_dir,
-)
+from single_wheel_helpers import SHARED, needs_shared_data
+from terratrac.io.single_wheel import EXPERIMENTS_FILE, WheelTest
 from terratrac.models.brixius import (
     friction_coefficient,
     gross_traction_ratio,
@@ -31,11 +27,9 @@ from terratrac.reproduce.single_wheel import (
     SINGLE_WHEEL_COLUMNS,
     SINGLE_WHEEL_FILE,
     TORQUE_SLIP_MAX,
-    compare_single_wheel_tests,
     compare_wheel_test,
     meets_target,
-    single_wheel_for_report,
-    single_wheel_markdown,
+    net_traction_peaks,
     torque_route_table,
     wheel_robot,
 )
@@ -206,12 +200,6 @@ def test_the_target_is_within_20_percent_or_flagged_and_covered(error, covers, m
 
 # ---------------------------------------------------------------- the measured wheels
 
-SHARED = default_single_wheel_dir()
-needs_shared_data = pytest.mark.skipif(
-    not (SHARED / EXPERIMENTS_FILE).is_file(),
-    reason=f"the measured single-wheel data are not at {SHARED} (set {SHARED_DATA_ENV})",
-)
-
 # Measured maximum DP/W and its slip, read off the file by hand (DP_max / W).
 MEASURED = {
     "ding2011_smooth_w80": (15.0 / 80.0, 0.3),
@@ -242,13 +230,6 @@ POINT_RATIO = {
 # interval), so 18 % on mu_p, plus 3 % on DP: +/- 25 % relative. A change of the route
 # larger than that fails the test.
 RATIO_BAND = 0.25
-
-
-@pytest.fixture(scope="module")
-def comparison():
-    if not (SHARED / EXPERIMENTS_FILE).is_file():
-        pytest.skip(f"the measured single-wheel data are not at {SHARED} (set {SHARED_DATA_ENV})")
-    return compare_single_wheel_tests()
 
 
 @needs_shared_data
@@ -458,49 +439,36 @@ def test_every_wheel_is_outside_the_models_domain(comparison):
 # ---------------------------------------------------------------- in the reproduction's report
 
 
-def test_the_report_section_says_why_it_was_skipped(tmp_path):
-    comparison, skipped = single_wheel_for_report(tmp_path / "absent")
-    assert comparison is None
-    assert str(tmp_path / "absent") in skipped
-    assert SHARED_DATA_ENV in skipped
-    text = single_wheel_markdown(comparison, skipped)
-    assert text.startswith("Skipped: the measured single-wheel data are not at")
-    assert "|" not in text  # no table
-
-
 def test_the_csv_of_a_skipped_comparison_is_its_header(tmp_path):
     path = tmp_path / SINGLE_WHEEL_FILE
     write_rows(path, SINGLE_WHEEL_COLUMNS, ())
     assert path.read_text(encoding="utf-8").strip() == ",".join(SINGLE_WHEEL_COLUMNS)
 
 
+# ---------------------------------------------------------------- the offline net-traction peak
+
+
+def test_the_net_traction_prediction_sees_only_the_points_up_to_its_slip():
+    test = dataclasses.replace(
+        _synthetic(800.0), drawbar_pull_n=np.array([6.0, 10.0, 12.0, 13.0, 12.5, 11.0])
+    )
+    pred, full = net_traction_peaks(test)
+    assert pred.n_points == int(np.count_nonzero(SLIPS <= TORQUE_SLIP_MAX))
+    assert full.n_points == SLIPS.size
+
+
+def test_the_observed_net_traction_peak_of_a_turning_curve_is_its_largest_point():
+    dp = np.array([6.0, 10.0, 12.0, 13.0, 12.5, 11.0])
+    test = dataclasses.replace(_synthetic(800.0), drawbar_pull_n=dp)
+    _, full = net_traction_peaks(test)
+    assert full.peak_observed
+    assert full.mu_peak == pytest.approx(dp.max() / test.load_n)
+    assert full.slip_peak == pytest.approx(SLIPS[np.argmax(dp)])
+
+
 @needs_shared_data
-def test_the_report_section_tabulates_the_five_wheels(comparison):
-    text = single_wheel_markdown(comparison, "")
-    rows = [
-        line for line in text.splitlines() if line.startswith("| ") and "wheel test" not in line
-    ]
-    assert [r.split(" | ")[0][2:] for r in rows] == list(MEASURED)
-    assert "covers the measured maximum on 0 of 5 wheels" in text
-    assert "`model_mismatch` is raised on 0" in text
-    assert "kls1_smooth_w59, kls1_lug10_w59 it gives none" in text
-    # both routes side by side, and the target's verdict as computed
-    header = text.splitlines()[0]
-    assert "sinkage route mu_p [95 %]" in header
-    assert "torque route mu_p [95 %]" in header
-    met, torque = comparison.target_met_wheels, comparison.torque_wheels
-    assert f"met by the torque route on {len(met)} of {len(torque)} wheels" in text
-    for row in rows:
-        case = row.split(" | ")[0][2:]
-        w = {w.case: w for w in comparison.wheels}[case]
-        cells = row.split(" | ")
-        assert cells[-2] == ("yes" if w.torque_target_met else "no" if w.has_torque else "-")
-
-
-def test_a_skipped_single_wheel_section_describes_no_result() -> None:
-    text = single_wheel_markdown(None, "the measured single-wheel data are not at /x")
-    assert text.startswith("Skipped: the measured single-wheel data are not at /x.")
-    assert "|" not in text  # no table
-    assert "sinkage and torque routes with the measured traction" in text  # what it would do
-    assert "TorqueEstimator" not in text  # no route described as run
-    assert "eq. 9" not in text
+def test_the_net_traction_interval_flag_says_whether_it_holds_the_measured_maximum(comparison):
+    for w in comparison.wheels:
+        inside = w.net_mu_peak_lo <= w.measured_dp_ratio_max <= w.net_mu_peak_hi
+        assert w.net_covers_mu == inside, w.case
+        assert w.net_relative_error == pytest.approx(w.net_mu_peak / w.measured_dp_ratio_max - 1)

@@ -54,6 +54,11 @@ def register(subparsers: Subparsers[Parser]) -> None:
             "--mismatch-seeds",
             "seeds per condition and terrain of the mismatch suite (bench/mismatch_bench.py: 30)",
         ),
+        (
+            "--net-seeds",
+            "drives per controller of the net-traction route's suite (bench/net_route_bench.py: "
+            "20)",
+        ),
     ):
         add_parameter_option(parser, reproduce, flag, int, help_text, type=count)
     parser.add_argument(
@@ -76,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
         validation_cases=args.validation_cases,
         mismatch_seeds=args.mismatch_seeds,
         bekker_soils=args.bekker_soils,
+        net_seeds=args.net_seeds,
     )
     if args.json:
         print_result(result.to_dict(), True)

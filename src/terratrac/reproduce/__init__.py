@@ -24,6 +24,10 @@ Files, one idea each:
   control (the presets' runs and metrics, the steepest climb of each);
 - :mod:`~terratrac.reproduce.traversability_validation`: the go/no-go model
   against simulated climbs;
+- :mod:`~terratrac.reproduce.net_route`: the net-traction route on probed and
+  unprobed drives with sensor errors;
+- :mod:`~terratrac.reproduce.single_wheel`, :mod:`~terratrac.reproduce.single_wheel_report`:
+  the measured single-wheel tests through every route, and their report section;
 - :mod:`~terratrac.reproduce.job`: :func:`reproduce` and :func:`measure_coverage`.
 
 The figures are drawn by :mod:`terratrac.plotting`.

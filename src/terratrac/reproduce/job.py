@@ -2,7 +2,8 @@
 
 :func:`reproduce` runs every task of :func:`~terratrac.reproduce.tasks.reproduction_tasks`
 (Table II, the noise sweep, the coverage, the transition), the mismatch suite
-(:mod:`terratrac.reproduce.mismatch`), the controller comparison and the
+(:mod:`terratrac.reproduce.mismatch`), the routes (:mod:`terratrac.reproduce.routes`,
+:mod:`terratrac.reproduce.net_route`), the controller comparison and the
 traversability validation, then writes the tables, the
 figures and the report, each file atomically.
 """
@@ -36,6 +37,8 @@ from terratrac.reproduce.mismatch import (
     bekker_rows,
     mismatch_rows,
 )
+from terratrac.reproduce.net_route import NET_ROUTE_COLUMNS, NET_ROUTE_FILE, net_route_rows
+from terratrac.reproduce.net_route import REPORT_SEEDS as NET_REPORT_SEEDS
 from terratrac.reproduce.report import (
     ESTIMATION_FIGURES,
     REPORT_FILE,
@@ -229,6 +232,7 @@ def reproduce(
     climb_tol_deg: float = CLIMB_TOL_DEG,
     mismatch_seeds: int = REPORT_SEEDS,
     bekker_soils: SoilSet = "published",
+    net_seeds: int = NET_REPORT_SEEDS,
 ) -> ReproductionResult:
     """Reproduce the paper's Table II and figures, plus a noise sweep and a transition study.
 
@@ -237,7 +241,10 @@ def reproduce(
     ``table2_paper.md`` (the same runs' seeds simulated with the paper's form:
     eq. 16 with mu W and the mirrored braking of eq. 5), ``noise_sweep.csv``,
     ``coverage.csv``, ``mismatch.csv`` (the estimator against truths it does not
-    contain, :func:`~terratrac.reproduce.mismatch.mismatch_rows`), ``controllers.csv``,
+    contain, :func:`~terratrac.reproduce.mismatch.mismatch_rows`), ``routes.csv`` (the
+    torque route and the four-wheel fusion), ``net_route.csv`` (the net-traction route
+    on probed and unprobed drives, :func:`~terratrac.reproduce.net_route.net_route_rows`),
+    ``controllers.csv``,
     ``validation.csv``, ``single_wheel.csv`` (the measured single-wheel tests
     against the estimator's route, when the shared data folder exists; a header
     only otherwise), the figures of
@@ -285,6 +292,10 @@ def reproduce(
         parameters, the default) or ``"calibrated"`` (fitted to the measured
         single-wheel tests, :mod:`terratrac.simulation.rig_calibration`; the rows'
         terrain is then ``"<soil> calibrated"``).
+    net_seeds
+        Drives per controller of the net-traction suite, >= 1 (the default
+        :data:`~terratrac.reproduce.net_route.REPORT_SEEDS` keeps ``make demo``
+        short; ``bench/net_route_bench.py`` runs 20).
 
     Returns
     -------
@@ -296,8 +307,8 @@ def reproduce(
     ------
     InputError
         Bad ``seeds``, ``duration_s``, ``workers``, ``coverage_runs``,
-        ``validation_cases``, ``climb_tol_deg``, ``mismatch_seeds`` or
-        ``bekker_soils``; ``out_dir`` not creatable.
+        ``validation_cases``, ``climb_tol_deg``, ``mismatch_seeds``,
+        ``bekker_soils`` or ``net_seeds``; ``out_dir`` not creatable.
     """
     start = time.perf_counter()
     _check_count("seeds", seeds)
@@ -307,6 +318,7 @@ def reproduce(
     _check_count("coverage_runs", coverage_runs)
     _check_count("validation_cases", validation_cases)
     _check_count("mismatch_seeds", mismatch_seeds)
+    _check_count("net_seeds", net_seeds)
     check_soil_set(bekker_soils)
     if not (isinstance(climb_tol_deg, int | float) and 0 < climb_tol_deg < 10):
         raise InputError(f"climb_tol_deg must be in (0, 10) deg, got {climb_tol_deg!r}")
@@ -362,6 +374,10 @@ def reproduce(
     )
     failing = failing_wheel()
     t_mismatch = time.perf_counter() - t0
+    # the net-traction route on probed and unprobed drives with the sensor errors
+    t0 = time.perf_counter()
+    net_route = net_route_rows(net_seeds, workers=workers, progress=progress)
+    t_net = time.perf_counter() - t0
     # mobility maps of a real DEM
     _, maps = jacksboro_maps(
         out_dir / MAPS_DIR,
@@ -401,6 +417,7 @@ def reproduce(
     write_rows(path("coverage.csv"), COVERAGE_COLUMNS, coverage)
     write_rows(path("mismatch.csv"), MISMATCH_COLUMNS, mismatch)
     write_rows(path("routes.csv"), MISMATCH_COLUMNS, routes)
+    write_rows(path(NET_ROUTE_FILE), NET_ROUTE_COLUMNS, net_route)
     write_table(path("controllers.csv"), controller_table(comparison))
     write_table(path("validation.csv"), validation.columns())
     single_wheel, single_wheel_skipped = single_wheel_for_report()
@@ -481,11 +498,12 @@ def reproduce(
             go_no_go=go_no_go,
             validation=validation,
             runtime_s=runtime,
-            timings=Timings(t_runs, t_cmp, t_val, t_mismatch),
+            timings=Timings(t_runs, t_cmp, t_val, t_mismatch, t_net),
             single_wheel=single_wheel,
             single_wheel_skipped=single_wheel_skipped,
             routes=routes,
             failing_wheel=failing,
+            net_route=net_route,
             maps=maps,
             bekker_skipped=bekker_skipped,
         )

@@ -34,6 +34,7 @@ from terratrac.reproduce.controller_study import ControllerComparison, Controlle
 from terratrac.reproduce.mismatch import (
     BEKKER,
 )
+from terratrac.reproduce.net_route import NET_ROUTE_FILE, NetRouteRow
 from terratrac.reproduce.report_sections import (
     and_list,
     bekker_soils,
@@ -41,6 +42,7 @@ from terratrac.reproduce.report_sections import (
     fill,
     maps_section,
     mismatch_section,
+    net_route_section,
     routes_section,
     table2_row,
 )
@@ -62,8 +64,8 @@ from terratrac.reproduce.scoring import SCORE_START_S, SETTLE_TOLERANCE, clopper
 from terratrac.reproduce.single_wheel import (
     SINGLE_WHEEL_FILE,
     SingleWheelComparison,
-    single_wheel_markdown,
 )
+from terratrac.reproduce.single_wheel_report import single_wheel_markdown
 from terratrac.reproduce.tables import (
     coverage_markdown,
     coverage_verdict,
@@ -104,6 +106,7 @@ TABLE_FILES: tuple[str, ...] = (
     "coverage.csv",
     "mismatch.csv",
     "routes.csv",
+    NET_ROUTE_FILE,
     "controllers.csv",
     "validation.csv",
     SINGLE_WHEEL_FILE,
@@ -176,6 +179,7 @@ class Timings:
     comparison_s: float
     validation_s: float
     mismatch_s: float = math.nan
+    net_route_s: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
@@ -226,6 +230,8 @@ class ReportInputs:
         Why they were skipped ("" when they were not).
     bekker_skipped
         Why the Bekker-Wong truth was skipped, when the suites have no row of it.
+    net_route
+        The net-traction route's rows, one per controller (none: not run).
     """
 
     table2: Sequence[Table2Row]
@@ -257,6 +263,7 @@ class ReportInputs:
     single_wheel_skipped: str = "not run"
     routes: Sequence[MismatchRow] = ()
     failing_wheel: FailingWheel | None = None
+    net_route: Sequence[NetRouteRow] = ()
     maps: Sequence[TerrainMap] = ()
     bekker_skipped: str = "not run"
 
@@ -871,6 +878,8 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
         "routes_section": routes_section(
             inp.routes, inp.mismatch_seeds, inp.failing_wheel, inp.bekker_skipped
         ),
+        "net_route_section": net_route_section(inp.net_route),
+        "time_net_route_s": f"{inp.timings.net_route_s:.1f}",
         "maps_section": maps_section(inp.maps),
         "file_list": ", ".join(f"`{f}`" for f in (*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE)),
     }

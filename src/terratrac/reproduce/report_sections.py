@@ -2,7 +2,8 @@
 
 :func:`mismatch_section` (the estimator against truths it does not contain),
 :func:`routes_section` (the torque route and four wheels) and :func:`maps_section`
-(mobility maps of a real DEM), each filled from its ``templates/*.md`` with one
+(mobility maps of a real DEM) and :func:`net_route_section` (the net-traction route,
+probed and unprobed), each filled from its ``templates/*.md`` with one
 run's rows; the Bekker-Wong rows are described only when the run computed them.
 """
 
@@ -25,6 +26,25 @@ from terratrac.reproduce.mismatch import (
     pooled_confidently_wrong,
     target_checks,
     upper_bound,
+)
+from terratrac.reproduce.net_route import (
+    ACCEL_BIAS_MPS2,
+    COVERAGE_PCT,
+    MASS_SCALE,
+    NET_CONTROLLERS,
+    PITCH_BIAS_DEG,
+    PROBED_MEDIAN_PCT,
+    PROBED_OBSERVED_PCT,
+    PROBED_P95_PCT,
+    PROBED_SLIP_PCT,
+    RCI_RANGE_KPA,
+    SCENARIO,
+    SLIP_TOLERANCE,
+    TORQUE_SCALE,
+    UNPROBED_OBSERVED_PCT,
+    WRONG_MARGIN,
+    NetRouteRow,
+    net_route_target_checks,
 )
 from terratrac.reproduce.results import (
     CoverageRow,
@@ -172,7 +192,8 @@ BEKKER_MISSES = (
     "through eq. 8, is far too low: the routes disagree, the flag is up, and the widened "
     "interval holds the truth only where it is wide enough. Telling the two apart needs the "
     "net traction itself (a drawbar pull, or the body's force balance from its acceleration "
-    "and pitch): not done."
+    "and pitch): the net-traction route does that on four-wheel drives (next section), but "
+    "the rig has no body to balance."
 )
 """What the Bekker-Wong rows of the routes show (said only when they were computed)."""
 
@@ -246,6 +267,106 @@ def routes_section(
             "condition_list": "; ".join(conditions),
             "routes_table": mismatch_markdown(rows),
             "failing": failing_text,
+            "targets_met": sum(c.passed for c in checks),
+            "targets_total": len(checks),
+            "target_misses": miss_text,
+        },
+    )
+
+
+NET_CONTROLLER_TEXT = {
+    "probe": "`probe`, traction control with a slip probe past the peak every 10 s",
+    "traction": "`traction`, traction control alone (the slip stays below the peak)",
+    "velocity": "`velocity`, the PI speed controller (the slip stays low)",
+}
+"""What each controller of the net-traction suite does, in the report's words."""
+
+NET_BENCH_SEEDS = 20
+"""Seeds per controller of ``bench/net_route_bench.py`` (quoted by the report)."""
+
+
+def _net_table(rows: Sequence[NetRouteRow]) -> str:
+    """Return the net-traction suite's rows as a Markdown table."""
+    header = (
+        "controller",
+        "drives",
+        "net mu_p abs. error median / p95",
+        f"S_p abs. error <= {SLIP_TOLERANCE:g}",
+        "coverage",
+        "peak_observed",
+        "confidently wrong",
+        "torque scale (median)",
+        "fused mu_p abs. error median / p95",
+        "without the net route",
+    )
+    body = [
+        (
+            r.controller,
+            str(r.seeds),
+            f"{fmt(r.mu_peak_error_median_pct)} / {fmt(r.mu_peak_error_p95_pct)} %",
+            f"{fmt(r.slip_peak_close_pct, 0)} %",
+            f"{fmt(r.coverage_pct, 0)} %",
+            f"{fmt(r.peak_observed_pct, 0)} %",
+            str(r.confidently_wrong),
+            fmt(r.torque_scale_median, 3),
+            f"{fmt(r.fused_error_median_pct)} / {fmt(r.fused_error_p95_pct)} %",
+            f"{fmt(r.without_net_error_median_pct)} / {fmt(r.without_net_error_p95_pct)} %",
+        )
+        for r in rows
+    ]
+    return markdown_table(header, body)
+
+
+def net_route_section(rows: Sequence[NetRouteRow]) -> str:
+    """Return the report's section on the net-traction route, probed and unprobed.
+
+    Parameters
+    ----------
+    rows
+        Rows of :func:`~terratrac.reproduce.net_route.net_route_rows` (one per controller).
+
+    Returns
+    -------
+    str
+        Markdown text (empty when the suite was not run): the drives and their sensor
+        errors, the table, every target with the missed ones named, what it says.
+    """
+    if not rows:
+        return ""
+    checks = net_route_target_checks(rows)
+    misses = [c for c in checks if not c.passed]
+    miss_text = (
+        "Missed: " + "; ".join(f"{c.condition}: {c.target} ({c.measured})" for c in misses) + "."
+        if misses
+        else "All are met."
+    )
+    lo, hi = RCI_RANGE_KPA
+    names = [r.controller for r in rows]
+    return fill(
+        "net_route",
+        {
+            "bench_seeds": NET_BENCH_SEEDS,
+            "scenario": SCENARIO,
+            "rci_range": f"{lo:g}-{hi:g}",
+            "torque_pct": f"{100 * (TORQUE_SCALE - 1):g}",
+            "torque_scale": f"{TORQUE_SCALE:g}",
+            "kappa_true": f"{1 / TORQUE_SCALE:.3f}",
+            "pitch_deg": f"{PITCH_BIAS_DEG:g}",
+            "accel_bias": f"{ACCEL_BIAS_MPS2:.4f}",
+            "mass_pct": f"{100 * (MASS_SCALE - 1):g}",
+            "seeds": rows[0].seeds,
+            "controller_list": "; ".join(
+                NET_CONTROLLER_TEXT[c] for c in NET_CONTROLLERS if c in names
+            ),
+            "wrong_pct": f"{100 * WRONG_MARGIN:g}",
+            "net_table": _net_table(rows),
+            "probed_median": f"{PROBED_MEDIAN_PCT:g}",
+            "probed_p95": f"{PROBED_P95_PCT:g}",
+            "slip_tol": f"{SLIP_TOLERANCE:g}",
+            "probed_slip": f"{PROBED_SLIP_PCT:g}",
+            "coverage": f"{COVERAGE_PCT:g}",
+            "probed_observed": f"{PROBED_OBSERVED_PCT:g}",
+            "unprobed_observed": f"{UNPROBED_OBSERVED_PCT:g}",
             "targets_met": sum(c.passed for c in checks),
             "targets_total": len(checks),
             "target_misses": miss_text,

@@ -27,6 +27,13 @@ same wheel, so ``T / (r W) - DP/W`` is the motion resistance MR/W it saw: at the
 measured peak it is set against eq. 4 at the torque route's Bn, a check of the model
 itself.
 
+A third route needs no soil model: the measured DP/W points themselves, through the
+offline net-traction peak (:func:`~terratrac.estimation.net_traction.net_traction_peak`
+of the points at slip <= 0.3, a prediction with its interval, and
+:func:`~terratrac.estimation.net_traction.observed_peak` of all points, the observed
+peak with ``peak_observed``), with a reading error of :data:`NET_READING_SD` in DP/W
+(:func:`net_traction_peaks`).
+
 The predicted mu_p and S_p of both routes are compared with the measured maximum
 drawbar-pull ratio DP/W and the slip where it is reached, and the single-wheel target
 (mu_p within 20 % of the measured maximum, or ``model_mismatch`` raised and the
@@ -59,6 +66,11 @@ from terratrac.estimation import (
     estimate_batch,
     summarize,
 )
+from terratrac.estimation.net_traction import (
+    NetTractionPeak,
+    net_traction_peak,
+    observed_peak,
+)
 from terratrac.estimation.torque import TorqueEstimator
 from terratrac.io.single_wheel import (
     EXPERIMENTS_FILE,
@@ -74,12 +86,14 @@ from terratrac.models.brixius import (
     traction_peak,
 )
 from terratrac.models.torque import gross_traction_ratio_from_torque, slip_shape
-from terratrac.reproduce.tables import fmt, markdown_table
 from terratrac.results import Result
 from terratrac.robot import GRAVITY_MPS2, Robot, Tire
 
 __all__ = [
     "DIGITISED_TORQUE_REL",
+    "NET_COVER_MISSES",
+    "NET_ERROR_TARGET",
+    "NET_READING_SD",
     "SAMPLE_PERIOD_S",
     "SIMULANTS_FILE",
     "SINGLE_WHEEL_COLUMNS",
@@ -91,8 +105,8 @@ __all__ = [
     "compare_single_wheel_tests",
     "compare_wheel_test",
     "meets_target",
+    "net_traction_peaks",
     "single_wheel_for_report",
-    "single_wheel_markdown",
     "torque_route_config",
     "torque_route_table",
     "wheel_robot",
@@ -109,7 +123,15 @@ _WHEELS = 4
 """Wheels of the stand-in robot (only ``load_kn`` matters: it is set explicitly)."""
 TORQUE_SLIP_MAX = 0.3
 """The torque route takes the points at slip <= this [-]: the rising
-part of the traction-slip curve, from which the peak is a prediction, not a reading."""
+part of the traction-slip curve, from which the peak is a prediction, not a reading
+(the offline net-traction peak's prediction takes the same points)."""
+NET_READING_SD = 0.01
+"""DP/W reading error of the digitised figures [-] (about 0.6-0.8 N on 59-80 N loads):
+the offline net-traction peak's point error."""
+NET_COVER_MISSES = 1
+"""Target: the net-traction interval covers the measured maximum on all tests but this many."""
+NET_ERROR_TARGET = 0.25
+"""Target: the net-traction point error on every test, at most this [-]."""
 TARGET_RELATIVE_ERROR = 0.20
 """The single-wheel target: the predicted maximum DP/W within this relative error of the
 measured one [-] (or the mismatch flag raised and the interval covering it)."""
@@ -212,6 +234,23 @@ class WheelComparison(Result):
     torque_target_met
         The single-wheel target (:func:`meets_target`) for the torque route; False without
         a torque.
+    net_points
+        Points the net-traction prediction sees (slip <= :data:`TORQUE_SLIP_MAX`).
+    net_mu_peak, net_mu_peak_lo, net_mu_peak_hi
+        The offline net-traction peak predicted from those points (the measured DP/W,
+        no soil model) [-] and its interval.
+    net_slip_peak
+        Its S_p [-].
+    net_family
+        The curve family that gave it (``observed`` when those points turn over).
+    net_relative_error
+        ``net_mu_peak / measured_dp_ratio_max - 1`` [-].
+    net_covers_mu
+        Whether its interval contains the measured DP/W maximum.
+    net_observed_mu_peak, net_observed_slip_peak
+        The model-free peak of all points [-] and its S_p [-].
+    net_peak_observed
+        Whether all points show the curve turning over or levelling off past it.
     outside_domain
         Why the test lies outside the domain of eq. 3-5 and eq. 8 (``;``-separated).
     """
@@ -275,6 +314,17 @@ class WheelComparison(Result):
     measured_mr_ratio_at_max: float
     predicted_mr_ratio_at_max: float
     torque_target_met: bool
+    net_points: int
+    net_mu_peak: float
+    net_mu_peak_lo: float
+    net_mu_peak_hi: float
+    net_slip_peak: float
+    net_family: str
+    net_relative_error: float
+    net_covers_mu: bool
+    net_observed_mu_peak: float
+    net_observed_slip_peak: float
+    net_peak_observed: bool
     outside_domain: str
 
 
@@ -530,6 +580,49 @@ def _route_fields(
     }
 
 
+def net_traction_peaks(test: WheelTest) -> tuple[NetTractionPeak, NetTractionPeak]:
+    """Return the offline net-traction peaks of a wheel test's measured DP/W points.
+
+    Parameters
+    ----------
+    test
+        The wheel test.
+
+    Returns
+    -------
+    tuple of NetTractionPeak
+        The peak predicted from the points at slip <= :data:`TORQUE_SLIP_MAX`
+        (:func:`~terratrac.estimation.net_traction.net_traction_peak`), and the
+        model-free peak of all points
+        (:func:`~terratrac.estimation.net_traction.observed_peak`), each with a
+        reading error of :data:`NET_READING_SD`.
+    """
+    ratio = test.drawbar_pull_ratio
+    early = test.slip <= TORQUE_SLIP_MAX + 1e-9
+    return (
+        net_traction_peak(test.slip[early], ratio[early], NET_READING_SD),
+        observed_peak(test.slip, ratio, NET_READING_SD),
+    )
+
+
+def _net_fields(test: WheelTest, measured: float) -> dict[str, Any]:
+    """Return the net-traction fields of :class:`WheelComparison` (``net_points`` onwards)."""
+    pred, full = net_traction_peaks(test)
+    return {
+        "net_points": pred.n_points,
+        "net_mu_peak": pred.mu_peak,
+        "net_mu_peak_lo": pred.mu_peak_lo,
+        "net_mu_peak_hi": pred.mu_peak_hi,
+        "net_slip_peak": pred.slip_peak,
+        "net_family": pred.family,
+        "net_relative_error": pred.mu_peak / measured - 1.0,
+        "net_covers_mu": bool(pred.covers(measured)),
+        "net_observed_mu_peak": full.mu_peak,
+        "net_observed_slip_peak": full.slip_peak,
+        "net_peak_observed": full.peak_observed,
+    }
+
+
 def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> WheelComparison:
     """Run both routes on one wheel test's points and compare with its DP/W peak.
 
@@ -614,6 +707,7 @@ def compare_wheel_test(test: WheelTest, *, simulants: Path | None = None) -> Whe
         predicted_gt_ratio_at_max=float(gross_traction_ratio(measured_slip, t_bn, coefficients)),
         measured_mr_ratio_at_max=measured_mr,
         predicted_mr_ratio_at_max=predicted_mr,
+        **_net_fields(test, measured),
         outside_domain=_outside_domain(test, _soil_note(test, simulants)),
     )
 
@@ -686,211 +780,3 @@ def single_wheel_for_report(
         return compare_single_wheel_tests(root), ""
     except InputError as error:
         return None, f"the measured single-wheel data cannot be used: {error}"
-
-
-def _interval(mid: float, lo: float, hi: float, digits: int) -> str:
-    if not math.isfinite(mid):
-        return "none"
-    return f"{fmt(mid, digits)} [{fmt(lo, digits)}, {fmt(hi, digits)}]"
-
-
-def _signed_pct(fraction: float) -> str:
-    """``-0.458`` -> ``-46 %`` (``n/a`` if not finite)."""
-    return "n/a" if not math.isfinite(fraction) else f"{100.0 * fraction:+.0f} %"
-
-
-def _yes(flag: bool) -> str:
-    return "yes" if flag else "no"
-
-
-def _wheel_row(w: WheelComparison) -> tuple[str, ...]:
-    """One row of the report's table (the torque route's cells ``no torque`` without one)."""
-    if w.has_torque:
-        torque = (
-            _interval(w.torque_mu_peak, w.torque_mu_peak_lo, w.torque_mu_peak_hi, 3),
-            _interval(w.torque_slip_peak, w.torque_slip_peak_lo, w.torque_slip_peak_hi, 2),
-            _signed_pct(w.torque_relative_error),
-            f"{_yes(w.covers_mu)} / {_yes(w.torque_covers_mu)}",
-            f"{_yes(w.model_mismatch)} / {_yes(w.torque_model_mismatch)}",
-            f"{fmt(w.measured_mr_ratio_at_max, 3)} / {fmt(w.predicted_mr_ratio_at_max, 3)}",
-            _yes(w.torque_target_met),
-            f"{w.reasons}; {w.torque_reasons}",
-        )
-    else:
-        torque = (
-            "no torque",
-            "",
-            "",
-            f"{_yes(w.covers_mu)} / -",
-            f"{_yes(w.model_mismatch)} / -",
-            "",
-            "-",
-            w.reasons,
-        )
-    return (
-        w.case,
-        f"{w.measured_dp_ratio_max:.3f} at S {w.measured_slip_at_max:g}",
-        _interval(w.mu_peak, w.mu_peak_lo, w.mu_peak_hi, 3),
-        _interval(w.slip_peak, w.slip_peak_lo, w.slip_peak_hi, 2),
-        _signed_pct(w.relative_error),
-        f"{fmt(w.point_mu_peak_median, 3)} ({fmt(w.point_mu_peak_min, 3)} .. "
-        f"{fmt(w.point_mu_peak_max, 3)})",
-        *torque,
-    )
-
-
-_HEADER = (
-    "wheel test",
-    "measured DP/W max",
-    "sinkage route mu_p [95 %]",
-    "sinkage route S_p [95 %]",
-    "sinkage route error",
-    "mu_p per point: median (range)",
-    "torque route mu_p [95 %]",
-    "torque route S_p [95 %]",
-    "torque route error",
-    "interval covers (sinkage / torque)",
-    "model_mismatch (sinkage / torque)",
-    "MR/W at the max: measured / eq. 4",
-    "target met (torque route)",
-    "reasons (sinkage; torque)",
-)
-
-
-def _sinkage_sentences(comparison: SingleWheelComparison) -> list[str]:
-    """Say what the sinkage route's columns show."""
-    wheels = comparison.wheels
-    valid = [w for w in wheels if w.valid]
-    none = [w.case for w in wheels if not w.valid]
-    covered = [w.case for w in wheels if w.covers_mu]
-    flagged = [w.case for w in wheels if w.model_mismatch]
-    ratios = [w.ratio for w in valid]
-    parts = []
-    if ratios:
-        parts.append(
-            f"Where the sinkage route gives an estimate ({len(valid)} of {len(wheels)} "
-            f"wheels) its mu_p is {min(ratios):.2f} to {max(ratios):.2f} times the measured "
-            "maximum drawbar-pull ratio."
-        )
-    point = [w.point_ratio for w in wheels if math.isfinite(w.point_ratio)]
-    if point:
-        parts.append(
-            "Point by point (`terratrac predict`), the median mu_p is "
-            f"{min(point):.2f} to {max(point):.2f} times it."
-        )
-    if none:
-        parts.append(
-            f"On {', '.join(none)} it gives none: after the warm-up it rejects every point "
-            "as an outlier, too few in a row to restart."
-        )
-    parts.append(
-        f"Its 95 % interval (with the model discrepancy) covers the measured maximum on "
-        f"{len(covered)} of {len(wheels)} wheels, and `model_mismatch` is raised "
-        f"on {len(flagged)}: a test of 5 or 6 points is far too short for the slip-band test "
-        "(it needs 20 points in each band), so nothing in its output says that the "
-        "wheels are outside the models' domain."
-    )
-    return parts
-
-
-def _torque_sentences(comparison: SingleWheelComparison) -> list[str]:
-    """Say what the torque route's columns show, and whether it meets the single-wheel target."""
-    wheels = [w for w in comparison.wheels if w.has_torque]
-    if not wheels:
-        return ["No wheel test reports a torque: the torque route did not run."]
-    valid = [w for w in wheels if w.torque_valid]
-    parts = [
-        f"The torque route ran on the {len(wheels)} wheels that report a torque "
-        f"({', '.join(w.case for w in wheels)}), on their points at S <= {TORQUE_SLIP_MAX:g} "
-        f"with a torque noise of {100 * DIGITISED_TORQUE_REL:g} % of each test's largest torque "
-        "(digitised curves)."
-    ]
-    if valid:
-        errors = ", ".join(f"{w.case} {_signed_pct(w.torque_relative_error)}" for w in valid)
-        parts.append(f"Its mu_p against the measured maximum: {errors}.")
-    for w in wheels:
-        if w.torque_valid:
-            continue
-        above = (
-            f"; {w.torque_points_above_eq3} of its {w.torque_points} points "
-            f"{'lies' if w.torque_points_above_eq3 == 1 else 'lie'} above the "
-            "largest gross traction eq. 3 allows at their slip (C1 g(S) + C4, Bn -> inf)"
-            if w.torque_points_above_eq3
-            else ""
-        )
-        gate = (
-            ", the name under which the torque route reports its gate on the slip noise in g(S)"
-            if "sinkage_below_noise" in w.torque_reasons
-            else ""
-        )
-        parts.append(f"On {w.case} it gives no estimate (reasons {w.torque_reasons}{gate}){above}.")
-    covered = [w.case for w in wheels if w.torque_covers_mu]
-    flagged = [w.case for w in wheels if w.torque_model_mismatch]
-    parts.append(
-        f"Its interval covers the measured maximum on {len(covered)} of {len(wheels)} "
-        f"({', '.join(covered) or 'none'}) and its `model_mismatch` is raised on "
-        f"{len(flagged)} ({', '.join(flagged) or 'none'})."
-    )
-    mr = [w for w in valid if math.isfinite(w.measured_mr_ratio_at_max)]
-    if mr:
-        pairs = ", ".join(
-            f"{w.case} {w.measured_mr_ratio_at_max:.3f} against {w.predicted_mr_ratio_at_max:.3f}"
-            for w in mr
-        )
-        split = ", ".join(
-            f"{w.case} {w.predicted_gt_ratio_at_max - w.measured_gt_ratio_at_max:+.3f} "
-            f"and {w.measured_mr_ratio_at_max - w.predicted_mr_ratio_at_max:+.3f}"
-            for w in mr
-        )
-        parts.append(
-            "The rig measures the gross traction (the torque) and the net traction (the "
-            "drawbar pull) of the same wheel, so T/(r W) - DP/W is the motion resistance it "
-            f"saw; at the measured maximum, against eq. 4 at the torque route's Bn: {pairs}. "
-            "The route's error in DP/W at that slip is the error of eq. 3's gross traction "
-            "plus that of eq. 4's resistance (eq. 3 predicted minus measured GT/W, measured "
-            f"minus eq. 4's MR/W): {split}."
-        )
-    met = comparison.target_met_wheels
-    parts.append(
-        f"The single-wheel target (mu_p within {100 * TARGET_RELATIVE_ERROR:g} % of the measured "
-        "maximum, or the mismatch flag raised and the interval covering it) is met by the "
-        f"torque route on {len(met)} of {len(wheels)} wheels ({', '.join(met) or 'none'})"
-        + (
-            "."
-            if comparison.target_met
-            else f"; it is not met. Domain per wheel, and every number: `{SINGLE_WHEEL_FILE}`."
-        )
-    )
-    return parts
-
-
-def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str) -> str:
-    """Return the variable part of the report's section on the measured single-wheel tests.
-
-    Parameters
-    ----------
-    comparison
-        The comparison, or None when it was skipped.
-    skipped
-        Why it was skipped.
-
-    Returns
-    -------
-    str
-        Markdown: the table (wheel, measured DP/W maximum and its slip, both routes'
-        mu_p and S_p with their 95 % intervals and errors, coverage and flags of both,
-        the motion resistance at the maximum against eq. 4, the target's verdict, the
-        routes' reasons) and what it says, or that the section was skipped, why, and what
-        it would compare (no result described).
-    """
-    if comparison is None:
-        return (
-            f"Skipped: {skipped}. `{SINGLE_WHEEL_FILE}` holds its header only. With the "
-            "published data (five single-wheel tests: Ding et al. 2011, Wang & Han 2016, "
-            "Hurrell et al. 2025), this section compares the estimator's sinkage and torque "
-            "routes with the measured traction of real wheels."
-        )
-    parts = [markdown_table(_HEADER, [_wheel_row(w) for w in comparison.wheels])]
-    parts += _sinkage_sentences(comparison)
-    parts += _torque_sentences(comparison)
-    return "\n\n".join(parts)
