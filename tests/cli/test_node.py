@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from cli_helpers import assert_bad_input, run_cli, snapshot
+from terratrac.cli import build_parser
 from terratrac.cli.node import apply_parameters, parameters_of
 from terratrac.io.bag_positions import OdomOrigin
 
@@ -46,3 +47,20 @@ def test_a_bad_odom_origin_parameter_names_it() -> None:
     with pytest.raises(ConfigError, match="E,N,HEADING_DEG") as err:
         apply_parameters(args, {"odom_origin": "north"})
     assert err.value.key == "odom_origin"
+
+
+def test_a_non_positive_probe_distance_is_refused_before_ros_starts(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--probe-after-m", "0")
+    assert_bad_input(result, mentions=["--probe-after-m"], directory=tmp_path, before=before)
+
+
+def test_the_probe_distance_is_a_ros_parameter_the_settings_take() -> None:
+    from terratrac.cli.node import node_settings
+
+    args = build_parser().parse_args(["node", *MAP])
+    apply_parameters(args, {"probe_after_m": 20})
+    assert node_settings(args).probe_after_m == 20.0
+    assert parameters_of(args, {})["probe_after_m"] == 20.0

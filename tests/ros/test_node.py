@@ -836,3 +836,84 @@ def test_a_node_restarted_mid_bag_equals_estimate_of_what_it_received(
         record, stats, _ = _replay_into_fresh_node(run, ros_env, bag, mapping, n)
         assert stats["samples"] == n
         assert _assert_equal(record["estimates"], table) > 25 * n
+
+
+# -- when to probe: the distance driven without an observed peak (no graph) --------------------
+IMU_MAP = {"body_speed": "/odom", "wheels": "/joint_states:fl,fr,rl,rr", "imu": "/imu"}
+IMU_TYPES = {
+    "/odom": "nav_msgs/msg/Odometry",
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/imu": "sensor_msgs/msg/Imu",
+}
+
+
+def _imu_drive(controller: str, probe_after_m: float) -> tuple[Any, dict[str, Any], list[Any]]:
+    """A simulated four-wheel drive with the IMU, sample by sample through the node's work.
+
+    Returns the node, the log and per sample ``(peak_observed, distance, soil status)``.
+    """
+    from terratrac.estimation import EstimatorConfig
+    from terratrac.ros.align import AlignedSample
+    from terratrac.ros.node import LiveEstimator, NodeSettings
+    from terratrac.simulation import load_scenario
+    from terratrac.simulation.controllers import run
+
+    scenario = load_scenario("four_wheel_sandy").with_overrides(seed=1, log_imu=True)
+    log = run(scenario, controller).log_columns()  # type: ignore[arg-type]
+    settings = NodeSettings(scenario.robot, EstimatorConfig(), IMU_MAP, probe_after_m=probe_after_m)
+    live = LiveEstimator(settings, IMU_TYPES)
+    names = live.aligner.columns[1:]
+    out = []
+    for i, t in enumerate(log["time_s"]):
+        sample = AlignedSample(i, float(t), {c: float(log[c][i]) for c in names})
+        row = live.step(sample)
+        soil = dict(live.statuses(row, sample)[0].values)
+        out.append((bool(row["peak_observed"]), live.distance_since_peak_m, soil))
+    return live, log, out
+
+
+def test_a_drive_below_the_peak_says_probe_due_once_it_has_driven_the_distance() -> None:
+    _, log, rows = _imu_drive("velocity", probe_after_m=10.0)
+    assert not any(observed for observed, _, _ in rows)
+    t, v = log["time_s"], log["body_speed_mps"]
+    driven = np.concatenate([[0.0], np.cumsum(np.abs(v[1:]) * np.diff(t))])
+    distance = np.array([d for _, d, _ in rows])
+    np.testing.assert_allclose(distance, driven, rtol=1e-9, atol=1e-12)
+    due = np.array([soil["probe_due"] == "True" for _, _, soil in rows])
+    np.testing.assert_array_equal(due, driven >= 10.0)
+    assert due[-1]
+    assert float(rows[-1][2]["distance_since_peak_m"]) == distance[-1]
+
+
+def test_an_observed_peak_resets_the_distance_and_the_probe() -> None:
+    _, _, rows = _imu_drive("probe", probe_after_m=10.0)
+    at_peak = [(d, soil) for observed, d, soil in rows if observed]
+    assert at_peak  # the probe passes the peak
+    assert all(d == 0.0 and soil["probe_due"] == "False" for d, soil in at_peak)
+
+
+def test_a_restart_forgets_the_distance() -> None:
+    from terratrac.ros.align import AlignedSample
+
+    live, log, _ = _imu_drive("velocity", probe_after_m=10.0)
+    assert live.distance_since_peak_m > 0.0
+    names = live.aligner.columns[1:]
+    live.step(AlignedSample(0, 0.0, {c: float(log[c][0]) for c in names}, restart=True))
+    assert live.distance_since_peak_m == 0.0
+
+
+def test_a_map_without_the_imu_has_no_probe_keys() -> None:
+    from terratrac.estimation import EstimatorConfig
+    from terratrac.robot import load_robot
+    from terratrac.ros.node import LiveEstimator, NodeSettings
+
+    types = {
+        "/odom": "nav_msgs/msg/Odometry",
+        "/joint_states": "sensor_msgs/msg/JointState",
+        "/sinkage_fl": "sensor_msgs/msg/Range",
+    }
+    live = LiveEstimator(NodeSettings(load_robot("default"), EstimatorConfig(), FOUR_MAP), types)
+    live.warm_up()
+    keys = {k for k, _ in live.warm_statuses[0].values}
+    assert not live.has_net_route
+    assert not keys & {"distance_since_peak_m", "probe_due"}

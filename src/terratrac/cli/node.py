@@ -79,6 +79,7 @@ def _node_flags() -> dict[str, Callable[[str], object]]:
     flags["sinkage_offset_m"] = _OFFSET_M
     flags["input_qos"] = _input_qos
     flags["odom_origin"] = odom_origin
+    flags["probe_after_m"] = _GAP_S
     return flags
 
 
@@ -95,6 +96,7 @@ _OFFSET_M = number("a finite number", lambda _value: True)
 def register(subparsers: Subparsers[Parser]) -> None:
     """Add the ``node`` command."""
     from terratrac.io.bag_align import DEFAULT_MAX_GAP_S
+    from terratrac.ros.node import PROBE_AFTER_M
 
     parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run)
     add_topic_options(parser, live=True)
@@ -135,6 +137,15 @@ def register(subparsers: Subparsers[Parser]) -> None:
         type=Path,
         help="write the per-sample processing times (median, p99) there as JSON on exit "
         "(default: none written)",
+    )
+    group.add_argument(
+        "--probe-after-m",
+        type=_GAP_S,
+        default=PROBE_AFTER_M,
+        metavar="M",
+        help="with an imu and the wheels' torques in the map: the soil's status says "
+        "probe_due once the robot has driven this far [m] since the net-traction route last "
+        "observed the peak (distance_since_peak_m, from the body speed)",
     )
     add_odom_origin_option(parser)
     add_estimator_options(parser)
@@ -237,6 +248,7 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
         use_receive_time=args.use_receive_time,
         odom_origin=args.odom_origin,
         input_qos=args.input_qos,
+        probe_after_m=args.probe_after_m,
         parameters=parameters_of(args, mapping),  # type: ignore[arg-type]  # ROS values
     )
 

@@ -23,7 +23,14 @@ map) and publishes, for every sample:
     Numbers are ``repr(float)`` (they read back exactly with ``float()``),
     flags ``True``/``False``. ``level`` is OK when the estimate is valid and
     not flagged, WARN while warming up, flagged (``model_mismatch``) or
-    invalid with an estimate, ERROR when no estimate exists (NaN).
+    invalid with an estimate, ERROR when no estimate exists (NaN). With the
+    net-traction route (an ``imu`` and the wheels' torques in the map) the
+    soil's status ends with ``distance_since_peak_m``, the distance [m]
+    driven (the integral of ``|body_speed_mps|`` over the samples' times)
+    since a row last had ``peak_observed``, and ``probe_due``, whether that
+    distance has reached ``probe_after_m`` (``--probe-after-m``, default
+    :data:`PROBE_AFTER_M`): the peak is then an extrapolation and the
+    robot's controller can schedule a slip probe (docs/ros2.md).
 ``~/wheel_torque_limit`` (``sensor_msgs/JointState``)
     The wheels' joint names and ``effort`` [N m] = r times each wheel's max
     traction (``max_traction_kn_<pos>``, one wheel: ``max_traction_kn``, in N),
@@ -80,6 +87,7 @@ __all__ = [
     "LEVEL_OK",
     "LEVEL_WARN",
     "NODE_NAME",
+    "PROBE_AFTER_M",
     "LiveEstimator",
     "NodeSettings",
     "NodeStats",
@@ -101,6 +109,9 @@ RCLPY_PARAMETERS = frozenset({"use_sim_time", "start_type_description_service"})
 
 IDLE_FLUSH_S = 0.5
 """Wall time [s] without any message after which the held samples are emitted."""
+
+PROBE_AFTER_M = 50.0
+"""Distance [m] without an observed peak after which the soil's status says ``probe_due``."""
 
 ACK_WAIT_S = 5.0
 """Longest wait [s], after ``max_samples``, for the subscribers to acknowledge the last outputs."""
@@ -165,6 +176,9 @@ class NodeSettings:
     parameters
         The effective settings as ROS parameters (declared on the node, for
         ``ros2 param``).
+    probe_after_m
+        Distance [m] driven without an observed peak (the net-traction route's
+        ``peak_observed``) after which the soil's status says ``probe_due``.
     """
 
     robot: Robot
@@ -177,6 +191,7 @@ class NodeSettings:
     odom_origin: OdomOrigin | None = None
     input_qos: str = "auto"
     parameters: Mapping[str, str | float | bool] = field(default_factory=dict)
+    probe_after_m: float = PROBE_AFTER_M
 
 
 @dataclass(frozen=True, slots=True)
@@ -273,6 +288,9 @@ class LiveEstimator:
         self._wheel_getters = tuple(
             tuple((k, self._get[k]) for k in self._wheel_keys(w.position)) for w in self._wheels
         )
+        #: whether the estimate has the net-traction route (its ``peak_observed``)
+        self.has_net_route = "peak_observed" in self.columns
+        self._reset_distance()
 
     def _new_estimator(self) -> LogEstimator:
         return make_estimator(
@@ -290,6 +308,23 @@ class LiveEstimator:
     def restart(self) -> None:
         """Start the estimator afresh (a clock jump backwards: a new run)."""
         self._estimator = self._new_estimator()
+        self._reset_distance()
+
+    def _reset_distance(self) -> None:
+        #: distance [m] driven since a row last had ``peak_observed`` (or since the start)
+        self.distance_since_peak_m = 0.0
+        self._last_time_s = math.nan
+
+    def _advance(self, sample: AlignedSample, peak_observed: bool) -> None:
+        """Add the distance since the last sample, ``|V| dt`` (V unknown: none); 0 at a peak."""
+        speed = abs(sample.values.get("body_speed_mps", math.nan))
+        dt = sample.time_s - self._last_time_s
+        if dt > 0.0 and math.isfinite(speed):
+            self.distance_since_peak_m += speed * dt
+        if math.isfinite(sample.time_s):
+            self._last_time_s = sample.time_s
+        if peak_observed:
+            self.distance_since_peak_m = 0.0
 
     def step(self, sample: AlignedSample) -> Mapping[str, float | bool | str]:
         """Fold one aligned sample into the estimator and return its estimate row.
@@ -306,14 +341,19 @@ class LiveEstimator:
         """
         if sample.restart:
             self.restart()
-        return self._estimator.update(sample.time_s, sample.values)
+        row = self._estimator.update(sample.time_s, sample.values)
+        if self.has_net_route:
+            self._advance(sample, bool(row["peak_observed"]))
+        return row
 
     def statuses(
         self, row: Mapping[str, float | bool | str], sample: AlignedSample
     ) -> list[WheelStatus]:
         """Return the ``DiagnosticStatus`` entries of one row: the soil, then each wheel.
 
-        The soil's carries the positions of ``sample`` (the row's sample) after the row's columns.
+        The soil's carries the positions of ``sample`` (the row's sample) after the row's
+        columns, then, with the net-traction route, ``distance_since_peak_m`` and
+        ``probe_due`` (as of the last :meth:`step`).
         """
         reason = str(row["reason"])
         mismatch = bool(row["model_mismatch"])
@@ -324,6 +364,7 @@ class LiveEstimator:
             (
                 *((k, format_value(get(row))) for k, get in self._soil_getters),
                 *((k, format_value(sample.values[k])) for k in self._positions),
+                *self._probe_values(),
             ),
         )
         out = [soil]
@@ -347,6 +388,14 @@ class LiveEstimator:
                 )
             )
         return out
+
+    def _probe_values(self) -> tuple[tuple[str, str], ...]:
+        """``distance_since_peak_m`` and ``probe_due`` (none without the net-traction route)."""
+        if not self.has_net_route:
+            return ()
+        distance = self.distance_since_peak_m
+        due = distance >= self.settings.probe_after_m
+        return (("distance_since_peak_m", format_value(distance)), ("probe_due", format_value(due)))
 
     def _wheel_keys(self, position: str | None) -> tuple[str, ...]:
         if position is None:
