@@ -801,11 +801,12 @@ def verdict(inp: ReportInputs) -> str:
         skipped.append(f"the Bekker-Wong truth, as {inp.bekker_skipped}")
     beyond = (
         "Beyond the paper, the estimator was also run against truths it does not contain, "
-        "on four wheels through the torque route, against the measured single-wheel tests "
-        "and on the Bekker-Wong truth (sections below)."
+        "on four wheels through the torque and the net-traction routes, against the measured "
+        "single-wheel tests and on the Bekker-Wong truth (sections below)."
         if not skipped
         else "Beyond the paper, the estimator was also run against truths it does not "
-        "contain and on four wheels through the torque route (sections below). Skipped: "
+        "contain and on four wheels through the torque and the net-traction routes (sections "
+        "below). Skipped: "
         + "; ".join(skipped)
         + "."
     )

@@ -1,4 +1,4 @@
-"""Measured single-wheel tests against the estimator's two routes: mu_p, S_p and the DP/W peak.
+"""Measured single-wheel tests against the estimator's routes and the net-traction peak: mu_p, S_p.
 
 For each published wheel test (``single_wheel_experiments.csv``, read from the shared
 data folder, never copied) the wheel becomes the robot the estimator needs: a rigid
