@@ -806,9 +806,7 @@ def verdict(inp: ReportInputs) -> str:
         if not skipped
         else "Beyond the paper, the estimator was also run against truths it does not "
         "contain and on four wheels through the torque and the net-traction routes (sections "
-        "below). Skipped: "
-        + "; ".join(skipped)
-        + "."
+        "below). Skipped: " + "; ".join(skipped) + "."
     )
     return (
         f"**Verdict.** Table II is reproduced on the paper's three terrains ({inp.seeds} "
