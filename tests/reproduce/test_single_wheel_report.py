@@ -52,7 +52,7 @@ def test_a_skipped_single_wheel_section_describes_no_result() -> None:
     text = single_wheel_markdown(None, "the measured single-wheel data are not at /x")
     assert text.startswith("Skipped: the measured single-wheel data are not at /x.")
     assert "|" not in text  # no table
-    assert "sinkage and torque routes with the measured traction" in text  # what it would do
+    assert "sinkage and torque routes, and the offline net-traction peak, with" in text
     assert "TorqueEstimator" not in text  # no route described as run
     assert "eq. 9" not in text
 

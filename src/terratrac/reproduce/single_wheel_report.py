@@ -279,7 +279,8 @@ def single_wheel_markdown(comparison: SingleWheelComparison | None, skipped: str
             f"Skipped: {skipped}. `{SINGLE_WHEEL_FILE}` holds its header only. With the "
             "published data (five single-wheel tests: Ding et al. 2011, Wang & Han 2016, "
             "Hurrell et al. 2025), this section compares the estimator's sinkage and torque "
-            "routes with the measured traction of real wheels."
+            "routes, and the offline net-traction peak, with the measured traction of real "
+            "wheels."
         )
     parts = [markdown_table(_HEADER, [_wheel_row(w) for w in comparison.wheels])]
     parts += _sinkage_sentences(comparison)
