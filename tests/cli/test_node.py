@@ -11,6 +11,7 @@ import pytest
 
 from cli_helpers import assert_bad_input, run_cli, snapshot
 from raster_helpers import UTM, write_tif
+from terratrac.cli import build_parser
 from terratrac.cli.node import apply_parameters, parameters_of
 from terratrac.io.bag_positions import OdomOrigin
 
@@ -77,3 +78,20 @@ def test_a_geographic_dem_is_refused_before_ros_starts(tmp_path, capsys):
     before = snapshot(tmp_path)
     result = run_cli(capsys, "node", *MAP, "--dem", dem, *PRIOR, "--pose-topic", "/pose")
     assert_bad_input(result, mentions=["geo.tif", "geographic"], directory=tmp_path, before=before)
+
+
+def test_a_non_positive_probe_distance_is_refused_before_ros_starts(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    before = snapshot(tmp_path)
+    result = run_cli(capsys, "node", *MAP, "--probe-after-m", "0")
+    assert_bad_input(result, mentions=["--probe-after-m"], directory=tmp_path, before=before)
+
+
+def test_the_probe_distance_is_a_ros_parameter_the_settings_take() -> None:
+    from terratrac.cli.node import node_settings
+
+    args = build_parser().parse_args(["node", *MAP])
+    apply_parameters(args, {"probe_after_m": 20})
+    assert node_settings(args).probe_after_m == 20.0
+    assert parameters_of(args, {})["probe_after_m"] == 20.0
