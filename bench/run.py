@@ -16,7 +16,8 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 8. Design sweeps (``sweep_bench``): 10^4 traverse cases locally, and the
    speed-up of simulated cases on a LocalCluster of 1 and 2 worker processes.
 9. Mobility maps (``map_bench``): cells/s on one core against traverse a
-   call a cell, and the peak RSS of a 20,000 x 20,000 raster.
+   call a cell, and the peak RSS of a 20,000 x 20,000 raster; the soil map
+   (``soil_map_bench``): an hour of 100 Hz estimates onto a 4,000 x 4,000 DEM.
 10. The Bekker-Wong rig against the measured single-wheel tests, published and calibrated
    soils (``rig_calibration_bench``): DP/W RMSE and the worst sinkage ratio per test.
 11. The net-traction peak (``net_traction_bench``): the model-free peak and the S <= 0.3
@@ -53,6 +54,7 @@ import node_bench
 import response_bench
 import rig_calibration_bench
 import simulation_bench
+import soil_map_bench
 import sweep_bench
 import tracking_bench
 
@@ -134,6 +136,8 @@ def main() -> None:
     sweep_bench.main()
     print("\n== mobility maps: cells per second and a 20,000 x 20,000 raster ==")
     map_bench.main()
+    print("\n== the soil map: an hour of 100 Hz estimates onto a 4,000 x 4,000 DEM ==")
+    soil_map_bench.main()
     print("\n== the Bekker-Wong rig calibrated against the measured single-wheel tests ==")
     rig_calibration_bench.main()
     print("\n== the net-traction peak on the measured single-wheel tests (offline) ==")
