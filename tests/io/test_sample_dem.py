@@ -80,3 +80,42 @@ def test_jacksboro_ridges_strike_north_east(jacksboro: Path) -> None:
     # the Cumberland Mountains (west of the Jacksboro fault) stand above the valley to the east
     elevation = values.values
     assert np.mean(elevation[:, :100]) > np.mean(elevation[:, -100:]) + 100.0
+
+
+def test_the_utm_square_is_on_the_fine_grid_asked_for(tmp_path: Path) -> None:
+    from terratrac.io.sample_dem import UTM_EPSG, jacksboro_utm_dem
+
+    path = jacksboro_utm_dem(tmp_path / "utm.tif", (-84.265, 36.63), 40, 5.0)
+    values, grid = open_raster(path, chunks=256, what="DEM")
+    assert (grid.height, grid.width) == (40, 40)
+    assert grid.crs.to_epsg() == UTM_EPSG
+    assert grid.cell_size() == pytest.approx((5.0, 5.0))
+    left, bottom, right, top = grid.bounds()
+    centre = pyproj.Transformer.from_crs(UTM_EPSG, 4326, always_xy=True).transform(
+        (left + right) / 2, (bottom + top) / 2
+    )
+    assert centre == pytest.approx((-84.265, 36.63), abs=1e-9)
+    elevation = values.values
+    assert np.isfinite(elevation).all()
+    assert 236.0 <= np.min(elevation) <= np.max(elevation) <= 1076.0  # inside the sample's range
+
+
+def test_the_utm_square_is_the_sample_between_its_cells(tmp_path: Path) -> None:
+    from terratrac.io.sample_dem import jacksboro_utm_dem
+
+    # one fine cell at the centre of a sample cell: bilinear resampling gives that cell's value
+    sample = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    row, col = 120, 200
+    lon = float(sample["xmin"]) + (col + 0.5) / 1200
+    lat = float(sample["ymin"]) - (row + 0.5) / 1200
+    with rasterio.open(jacksboro_utm_dem(tmp_path / "one.tif", (lon, lat), 1, 1.0)) as f:
+        value = float(f.read(1)[0, 0])
+    assert value == pytest.approx(float(sample["elevation"][row, col]), abs=0.5)
+
+
+def test_a_utm_square_beyond_the_sample_is_refused(tmp_path: Path) -> None:
+    from terratrac.io.sample_dem import jacksboro_utm_dem
+
+    with pytest.raises(ValueError, match="not inside the Jacksboro sample"):
+        jacksboro_utm_dem(tmp_path / "out.tif", (-84.41, 36.72), 400, 5.0)
+    assert not (tmp_path / "out.tif").exists()

@@ -164,3 +164,12 @@ def test_the_interval_covers_a_known_random_field_near_the_drive():
     coverage = covered / cells
     print(f"coverage of the 95 % interval within 40 m of the drive: {coverage:.3f} ({cells})")
     assert 0.90 <= coverage <= 0.99
+
+
+def test_a_lower_bound_near_zero_gives_an_infinite_noise_without_a_warning():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # hi / lo overflows: the row carries no information
+        m = measurements([0.0], [0.0], [200.0], [1e-310], [5e5], [True], [False])
+    assert m.ln_sd.tolist() == [np.inf]

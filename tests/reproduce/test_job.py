@@ -13,6 +13,7 @@ from cli_helpers import PNG_SIGNATURE, read_table
 from terratrac.errors import InputError
 from terratrac.reproduce import ReproductionResult, measure_coverage, reproduce
 from terratrac.reproduce.controller_study import compare_controllers
+from terratrac.reproduce.learned_soil import FOLDER as LEARNED_SOIL_DIR
 from terratrac.reproduce.mismatch import CONDITIONS
 from terratrac.reproduce.report import FIGURE_NAMES, REPORT_FILE, TABLE_FILES
 from terratrac.reproduce.results import METHODS, CoverageRow
@@ -56,7 +57,7 @@ def test_files_written_and_nothing_else(reproduced: tuple[ReproductionResult, Pa
     result, out = reproduced
     names = [p.name for p in result.files]
     assert names == [*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE]
-    assert sorted(p.name for p in out.iterdir()) == sorted([*names, MAPS_DIR])  # no temporary
+    assert sorted(p.name for p in out.iterdir()) == sorted([*names, MAPS_DIR, LEARNED_SOIL_DIR])
     maps = out / MAPS_DIR
     assert sorted(p.name for p in maps.iterdir()) == sorted([DEM_FILE, *MAP_SOILS])
     for soil in MAP_SOILS:

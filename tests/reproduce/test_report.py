@@ -32,6 +32,7 @@ TEMPLATES = (
     "routes",
     "maps",
     "single_wheel",
+    "learned_soil",
 )
 
 
@@ -109,6 +110,7 @@ def _run(*, single_wheel: object, bekker: bool) -> SimpleNamespace:
         mismatch=rig,
         routes=[],
         bekker_skipped="its soil parameters cannot be read",
+        learned_soil=None,
     )
 
 

@@ -13,12 +13,15 @@ from terratrac.estimation import EstimateTable
 from terratrac.models.brixius import paper_peak_friction
 from terratrac.reproduce.results import CoverageCounts, MethodError, RunScore
 from terratrac.reproduce.scoring import (
+    brier_score,
     clopper_pearson,
+    corrected_shares,
     coverage_rows,
     interval_coverage,
     mape_pct,
     mean_ci95,
     pooled_ci95,
+    reliability_bins,
     score_run,
     seeds_for_bound,
     settling_time,
@@ -231,3 +234,35 @@ def test_the_zero_failure_bound_is_the_closed_form_and_the_seed_count_inverts_it
 def test_the_bound_is_the_one_sided_exact_binomial_bound(k, n):
     ci = binomtest(k, n, alternative="less").proportion_ci(confidence_level=0.95, method="exact")
     assert upper_bound(k, n) == pytest.approx(ci.high, rel=1e-9)
+
+
+def test_brier_score_is_the_mean_squared_miss_of_the_forecast() -> None:
+    # (0.9 - 1)^2 = 0.01, (0.3 - 0)^2 = 0.09, (0.6 - 0)^2 = 0.36, (1 - 1)^2 = 0: mean 0.115
+    assert brier_score([0.9, 0.3, 0.6, 1.0], [True, False, False, True]) == pytest.approx(0.115)
+
+
+def test_brier_score_of_certain_right_forecasts_is_zero_and_of_no_cell_nan() -> None:
+    assert brier_score([1.0, 0.0], [True, False]) == 0.0
+    assert math.isnan(brier_score([], []))
+
+
+def test_reliability_bins_hold_the_mean_forecast_and_the_share_of_go() -> None:
+    p = [0.05, 0.25, 0.35, 0.30, 0.95, 1.0]
+    go = [False, True, False, False, True, True]
+    mean, share, count = reliability_bins(p, go, bins=4)  # [0, .25) [.25, .5) [.5, .75) [.75, 1]
+    assert count.tolist() == [1, 3, 0, 2]
+    assert mean[[0, 1, 3]] == pytest.approx([0.05, 0.30, 0.975])
+    assert share[[0, 1, 3]] == pytest.approx([0.0, 1.0 / 3.0, 1.0])
+    assert math.isnan(mean[2])
+    assert math.isnan(share[2])
+
+
+def test_corrected_shares_count_wrong_to_right_and_right_to_wrong() -> None:
+    truth = [True, True, False, False, True]
+    before = [False, True, True, False, True]  # cells 0 and 2 wrong
+    after = [True, True, True, True, True]  # cell 0 corrected, 2 still wrong, 3 made wrong
+    assert corrected_shares(before, after, truth) == (pytest.approx(0.2), pytest.approx(0.2))
+
+
+def test_corrected_shares_without_a_cell_are_nan() -> None:
+    assert all(math.isnan(v) for v in corrected_shares([], [], []))

@@ -206,7 +206,7 @@ def measurements(
     rci = np.asarray(rci_kpa, dtype=float)
     lo = np.asarray(rci_lo_kpa, dtype=float)
     hi = np.asarray(rci_hi_kpa, dtype=float)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         usable = (
             np.asarray(valid, dtype=bool)
             & np.isfinite(x)

@@ -25,12 +25,19 @@ from terratrac.plotting.envelope import plot_envelopes
 from terratrac.plotting.estimation import plot_estimation
 from terratrac.plotting.friction import plot_friction_curves
 from terratrac.plotting.go_no_go import plot_go_no_go
+from terratrac.plotting.learned_soil import plot_reliability, plot_soil_panels
 from terratrac.plotting.maneuver import plot_maneuver
 from terratrac.plotting.noise_sweep import plot_noise_sweep
 from terratrac.plotting.peak_models import plot_peak_models
 from terratrac.plotting.traction_vs_weight import plot_traction_vs_weight
 from terratrac.plotting.transition import plot_transition
 from terratrac.reproduce.controller_study import compare_controllers, controller_runs
+from terratrac.reproduce.learned_soil import (
+    BRIER_M,
+    FIGURE_FILE,
+    RELIABILITY_FIGURE,
+    learned_soil,
+)
 from terratrac.reproduce.mismatch import (
     REPORT_SEEDS,
     bekker_rows,
@@ -252,7 +259,10 @@ def reproduce(
     velocity against traction control on the maneuver presets
     (:func:`~terratrac.reproduce.controller_study.compare_controllers`), the
     go/no-go chart and the traversability validation
-    (:func:`~terratrac.reproduce.traversability_validation.validate_traversability`).
+    (:func:`~terratrac.reproduce.traversability_validation.validate_traversability`),
+    and the soil learned from a drive over a random soil
+    (:func:`~terratrac.reproduce.learned_soil.learned_soil`: ``learned_soil.csv``,
+    ``learned_soil_reliability.csv``, its two figures and the ``learned_soil/`` folder).
 
     Parameters
     ----------
@@ -369,6 +379,8 @@ def reproduce(
         speed_mps=VALIDATION_TEST.speed_mps,
         workers=workers,
     )
+    # the soil learned from a drive over a random soil, scored against it
+    learned = learned_soil(out_dir, workers=workers)
 
     # maneuverability: controllers on the presets, steepest climb, validation of traverse
     t0 = time.perf_counter()
@@ -406,6 +418,7 @@ def reproduce(
     single_wheel, single_wheel_skipped = single_wheel_for_report()
     wheels = single_wheel.wheels if single_wheel is not None else ()
     write_rows(path(SINGLE_WHEEL_FILE), SINGLE_WHEEL_COLUMNS, wheels)
+    files += list(learned.files)  # learned_soil.csv, learned_soil_reliability.csv
 
     # figures
     plot_friction_curves(FRICTION_CURVE_BNS, path("fig03_friction_slip.png"), form=FIGURE_FORM)
@@ -454,6 +467,19 @@ def reproduce(
         terrains=TERRAINS,
     )
 
+    plot_soil_panels(
+        learned.rci_kpa,
+        learned.go,
+        (learned.path.x_m, learned.path.y_m),
+        learned.extent,
+        path(FIGURE_FILE),
+    )
+    plot_reliability(
+        learned.reliability,
+        path(RELIABILITY_FIGURE),
+        f"P(go) within {BRIER_M:g} m of the path against the true GO/NO-GO",
+    )
+
     runtime = time.perf_counter() - start
     report = report_markdown(
         ReportInputs(
@@ -488,6 +514,8 @@ def reproduce(
             failing_wheel=failing,
             maps=maps,
             bekker_skipped=bekker_skipped,
+            learned_soil=learned.scores,
+            learned_soil_grid=learned.grid,
         )
     )
     write_text(path(REPORT_FILE), report)

@@ -31,6 +31,13 @@ from terratrac.models.brixius import (
 from terratrac.plotting.go_no_go import GoNoGoMarks
 from terratrac.plotting.traction_vs_weight import BestWeight
 from terratrac.reproduce.controller_study import ControllerComparison, ControllerRuns
+from terratrac.reproduce.learned_soil import (
+    FIGURE_FILE,
+    RELIABILITY_FIGURE,
+    RELIABILITY_FILE,
+    SCORES_FILE,
+    LearnedSoilScores,
+)
 from terratrac.reproduce.mismatch import (
     BEKKER,
 )
@@ -39,6 +46,8 @@ from terratrac.reproduce.report_sections import (
     bekker_soils,
     error_ci,
     fill,
+    learned_soil_misses,
+    learned_soil_section,
     maps_section,
     mismatch_section,
     routes_section,
@@ -107,6 +116,8 @@ TABLE_FILES: tuple[str, ...] = (
     "controllers.csv",
     "validation.csv",
     SINGLE_WHEEL_FILE,
+    SCORES_FILE,
+    RELIABILITY_FILE,
 )
 """Table files of the reproduction, in the order they are written."""
 
@@ -139,6 +150,8 @@ FIGURE_NAMES: tuple[str, ...] = (
     "noise_sweep.png",
     "transition.png",
     *MANEUVER_FIGURE_NAMES,
+    FIGURE_FILE,
+    RELIABILITY_FIGURE,
 )
 """Figure files :func:`terratrac.reproduce.reproduce` writes."""
 
@@ -226,6 +239,8 @@ class ReportInputs:
         Why they were skipped ("" when they were not).
     bekker_skipped
         Why the Bekker-Wong truth was skipped, when the suites have no row of it.
+    learned_soil, learned_soil_grid
+        The learned-soil demo's figures (None: not run) and its DEM's grid in words.
     """
 
     table2: Sequence[Table2Row]
@@ -259,6 +274,8 @@ class ReportInputs:
     failing_wheel: FailingWheel | None = None
     maps: Sequence[TerrainMap] = ()
     bekker_skipped: str = "not run"
+    learned_soil: LearnedSoilScores | None = None
+    learned_soil_grid: str = ""
 
 
 def _paragraphs(text: str) -> str:
@@ -815,7 +832,19 @@ def verdict(inp: ReportInputs) -> str:
         f"{paper_acc[1]:.0f} %. The 95 % interval of mu_p covers the truth in {covers} of the "
         f"scored samples ({inside} of {len(inp.coverage)} terrains inside the "
         f"{100 * lo:g}-{100 * hi:g} % target). These logs follow the estimator's own models "
-        f"(a best case). {beyond}"
+        f"(a best case). {beyond}{_learned_soil_verdict(inp.learned_soil)}"
+    )
+
+
+def _learned_soil_verdict(scores: LearnedSoilScores | None) -> str:
+    """Return the verdict's sentence on the soil learned from a drive (empty when not run)."""
+    if scores is None:
+        return ""
+    checks = scores.checks()
+    met = sum(c[3] for c in checks)
+    return (
+        f" The soil learned from a drive over a random soil meets {met} of {len(checks)} "
+        f"targets: {learned_soil_misses(scores)}"
     )
 
 
@@ -872,6 +901,7 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
             inp.routes, inp.mismatch_seeds, inp.failing_wheel, inp.bekker_skipped
         ),
         "maps_section": maps_section(inp.maps),
+        "learned_soil_section": learned_soil_section(inp.learned_soil, inp.learned_soil_grid),
         "file_list": ", ".join(f"`{f}`" for f in (*TABLE_FILES, *FIGURE_NAMES, REPORT_FILE)),
     }
     values |= _table2_values(inp)

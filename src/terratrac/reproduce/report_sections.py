@@ -2,7 +2,8 @@
 
 :func:`mismatch_section` (the estimator against truths it does not contain),
 :func:`routes_section` (the torque route and four wheels) and :func:`maps_section`
-(mobility maps of a real DEM), each filled from its ``templates/*.md`` with one
+(mobility maps of a real DEM) and :func:`learned_soil_section` (the soil learned from a
+drive over a random soil), each filled from its ``templates/*.md`` with one
 run's rows; the Bekker-Wong rows are described only when the run computed them.
 """
 
@@ -16,6 +17,7 @@ from string import Template
 
 import numpy as np
 
+from terratrac.reproduce import learned_soil as ls
 from terratrac.reproduce.mismatch import (
     BEKKER,
     CONDITIONS,
@@ -374,5 +376,73 @@ def mismatch_section(
             "targets_met": sum(c.passed for c in checks),
             "targets_total": len(checks),
             "target_misses": _target_misses(rows),
+        },
+    )
+
+
+def learned_soil_misses(scores: ls.LearnedSoilScores) -> str:
+    """Name every missed target of the learned-soil demo with its measured figure."""
+    misses = [
+        f"{what} ({measured}, target {target})"
+        for what, target, measured, met in scores.checks()
+        if not met
+    ]
+    return "Missed: " + "; ".join(misses) + "." if misses else "Every target is met."
+
+
+def learned_soil_section(scores: ls.LearnedSoilScores | None, grid: str = "") -> str:
+    """Return the report's section on the soil learned from a drive over a random soil.
+
+    Parameters
+    ----------
+    scores
+        The demo's figures (:func:`~terratrac.reproduce.learned_soil.learned_soil`), or
+        None when it was not run.
+    grid
+        The DEM's grid in words.
+
+    Returns
+    -------
+    str
+        Markdown text (empty when not run): the setting, the figures against their
+        targets, the corrected GO/NO-GO and every missed target.
+    """
+    if scores is None:
+        return ""
+    cells = (
+        scores.on_path_cells,
+        scores.near_cells,
+        scores.coverage_cells,
+        scores.far_cells,
+        scores.brier_cells,
+    )
+    body = [
+        (what, str(n), measured, target, "yes" if met else "**no**")
+        for (what, target, measured, met), n in zip(scores.checks(), cells, strict=True)
+    ]
+    table = markdown_table(("figure", "cells", "measured", "target", "met"), body)
+    rows = table.rstrip("\n").split("\n")[2:]  # the template has the header
+    return fill(
+        "learned_soil",
+        {
+            "grid": grid,
+            "prior": f"{ls.PRIOR.rci_kpa:g} ± {ls.PRIOR.rci_sd_kpa:g} kPa",
+            "true_range_m": f"{ls.RANGE_M:g}",
+            "seed": ls.FIELD_SEED,
+            "path_m": f"{scores.path_m:.0f}",
+            "speed_mps": f"{ls.SPEED_MPS:g}",
+            "segment_m": f"{ls.SEGMENT_M:g}",
+            "rows": f"{scores.rows:,}",
+            "valid_rows": f"{scores.valid_rows:,}",
+            "mismatch_rows": f"{scores.mismatch_rows:,}",
+            "range_m": f"{scores.range_m:.1f}",
+            "range_source": scores.range_source,
+            "map_speed_mps": f"{ls.MAP_SPEED_MPS:g}",
+            "brier_m": f"{ls.BRIER_M:g}",
+            "rows_table": "\n".join(rows),
+            "corrected": pct(scores.corrected_share),
+            "made_wrong": pct(scores.made_wrong_share),
+            "misses": learned_soil_misses(scores),
+            "seconds": f"{scores.seconds:.1f}",
         },
     )

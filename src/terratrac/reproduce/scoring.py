@@ -18,7 +18,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from terratrac.estimation import EstimateTable
 from terratrac.models.arrays import FloatArray, as_float
@@ -190,6 +190,98 @@ def pooled_ci95(covered: FloatArray, scored: FloatArray) -> tuple[float, float]:
 
 
 # ---------------------------------------------------------------- one run
+
+
+def brier_score(p_go: ArrayLike, go: ArrayLike) -> float:
+    """Brier score of forecasts of GO: the mean of ``(p - o)^2`` [-] (NaN without a cell).
+
+    Parameters
+    ----------
+    p_go
+        Forecast probabilities of GO, in [0, 1].
+    go
+        The outcomes: True (1) where the cell is GO.
+
+    Returns
+    -------
+    float
+        0 for certain, right forecasts; 0.25 for 0.5 everywhere.
+
+    Examples
+    --------
+    >>> brier_score([1.0, 0.5, 0.2], [True, False, False])
+    0.09666666666666668
+    """
+    p = np.asarray(p_go, dtype=float)
+    o = np.asarray(go, dtype=float)
+    return float(np.mean((p - o) ** 2)) if p.size else math.nan
+
+
+def reliability_bins(
+    p_go: ArrayLike, go: ArrayLike, bins: int = 10
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """Reliability of forecasts of GO: the mean P(go) and the share of GO in equal bins.
+
+    Bin k holds ``k / bins <= p < (k + 1) / bins`` (the last also p = 1).
+
+    Parameters
+    ----------
+    p_go
+        Forecast probabilities of GO, in [0, 1].
+    go
+        The outcomes (True: GO).
+    bins
+        Number of bins, >= 1.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Per bin: the mean forecast, the share of GO (both NaN in an empty bin) and the
+        count. A reliable forecast has the two equal.
+
+    Examples
+    --------
+    >>> mean, share, count = reliability_bins([0.05, 0.15, 0.95, 0.9], [False, True, True, True], 2)
+    >>> mean.tolist(), share.tolist(), count.tolist()
+    ([0.1, 0.925], [0.5, 1.0], [2, 2])
+    """
+    p = np.asarray(p_go, dtype=float).ravel()
+    o = np.asarray(go, dtype=float).ravel()
+    k = np.minimum((p * bins).astype(np.int64), bins - 1)
+    count = np.bincount(k, minlength=bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.bincount(k, weights=p, minlength=bins) / count
+        share = np.bincount(k, weights=o, minlength=bins) / count
+    return mean, share, count.astype(np.int64)
+
+
+def corrected_shares(before: ArrayLike, after: ArrayLike, truth: ArrayLike) -> tuple[float, float]:
+    """Share of cells whose GO/NO-GO a new map corrected, and the share it made wrong.
+
+    Parameters
+    ----------
+    before, after
+        GO (True) or NO-GO of each cell on the old map (the prior's) and the new one.
+    truth
+        The true GO/NO-GO of each cell.
+
+    Returns
+    -------
+    tuple of float
+        Of all the cells: those wrong before and right after, and those right before
+        and wrong after (NaN, NaN without a cell).
+
+    Examples
+    --------
+    >>> corrected_shares([1, 1, 0, 0], [0, 1, 1, 0], [0, 0, 0, 0])
+    (0.25, 0.25)
+    """
+    b = np.asarray(before, dtype=bool)
+    a = np.asarray(after, dtype=bool)
+    t = np.asarray(truth, dtype=bool)
+    if not t.size:
+        return math.nan, math.nan
+    return float(np.mean((b != t) & (a == t))), float(np.mean((b == t) & (a != t)))
 
 
 def mape_pct(estimate: FloatArray, truth: FloatArray) -> float:

@@ -1,0 +1,141 @@
+"""The learned-soil demo: the path's geometry, the figures against their targets, its files."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from terratrac.reproduce import learned_soil as ls
+from terratrac.reproduce.learned_soil import LearnedSoilScores, Polyline, learned_soil, true_field
+
+L_PATH = Polyline(np.array([0.0, 30.0, 30.0]), np.array([0.0, 0.0, 40.0]))  # 30 m east, 40 north
+
+
+def _scores(**changes: object) -> LearnedSoilScores:
+    base = LearnedSoilScores(
+        path_m=70.0,
+        rows=7000,
+        valid_rows=6990,
+        mismatch_rows=10,
+        range_m=35.0,
+        range_source="fitted",
+        on_path_cells=14,
+        on_path_median_error=0.05,
+        near_cells=100,
+        near_error_learned=0.1,
+        near_error_prior=0.2,
+        near_reduction=0.5,
+        coverage_cells=200,
+        coverage=0.95,
+        far_cells=50,
+        far_max_difference=0.0,
+        brier_cells=300,
+        brier_prior=0.2,
+        brier_learned=0.1,
+        brier_reduction=0.5,
+        corrected_share=0.1,
+        made_wrong_share=0.02,
+        seconds=12.0,
+    )
+    return dataclasses.replace(base, **changes)  # type: ignore[arg-type]
+
+
+def test_the_polyline_reads_positions_by_the_distance_along_it() -> None:
+    assert L_PATH.length_m == 70.0
+    x, y = L_PATH.at(np.array([-5.0, 15.0, 50.0, 99.0]))
+    assert x.tolist() == [0.0, 15.0, 30.0, 30.0]  # clamped at both ends
+    assert y.tolist() == [0.0, 0.0, 20.0, 40.0]
+
+
+def test_the_polyline_cut_ends_at_the_distance_driven() -> None:
+    cut = L_PATH.cut(45.0)
+    assert cut.x_m.tolist() == [0.0, 30.0, 30.0]
+    assert cut.y_m.tolist() == [0.0, 0.0, 15.0]
+    assert cut.length_m == 45.0
+
+
+def test_the_distance_to_the_polyline_is_to_its_nearest_segment() -> None:
+    x = np.array([15.0, 33.0, -3.0, 40.0])
+    y = np.array([-2.0, 20.0, -4.0, 50.0])
+    # below the first leg, beside the second, beyond the start (3-4-5), beyond the end
+    assert L_PATH.distance_m(x, y) == pytest.approx([2.0, 3.0, 5.0, np.hypot(10.0, 10.0)])
+
+
+def test_the_truth_is_the_seeded_field_about_the_prior() -> None:
+    a, b = true_field((40, 40), 5.0), true_field((40, 40), 5.0)
+    np.testing.assert_array_equal(a, b)
+    # 40 x 40 cells of 5 m hold ~45 correlation lengths squared: the mean is near mu0
+    assert abs(float(np.mean(a)) - ls.PRIOR.ln_mean) < 3.0 * ls.PRIOR.ln_sd
+
+
+def test_every_target_is_met_by_figures_inside_them() -> None:
+    assert all(met for *_, met in _scores().checks())
+
+
+@pytest.mark.parametrize(
+    ("changes", "missed"),
+    [
+        ({"on_path_median_error": 0.08}, 0),
+        ({"near_reduction": 0.39}, 1),
+        ({"coverage": 0.89}, 2),
+        ({"coverage": 0.995}, 2),
+        ({"far_max_difference": 1e-9}, 3),
+        ({"brier_reduction": 0.29}, 4),
+    ],
+)
+def test_a_figure_outside_its_target_is_missed(changes: dict[str, float], missed: int) -> None:
+    checks = _scores(**changes).checks()
+    assert [i for i, c in enumerate(checks) if not c[3]] == [missed]
+
+
+def test_the_csv_rows_are_the_numeric_figures_with_their_targets_and_no_wall_time() -> None:
+    rows = _scores().rows_for_csv()
+    assert "seconds" not in rows["figure"]
+    assert "range_source" not in rows["figure"]
+    where = rows["figure"].index("coverage")
+    assert (rows["value"][where], rows["target"][where], rows["met"][where]) == (
+        0.95,
+        "90-99 %",
+        "true",
+    )
+    assert rows["target"][rows["figure"].index("rows")] == ""
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[ls.LearnedSoil, Path]:
+    out = tmp_path_factory.mktemp("learned")
+    return learned_soil(out, workers=1), out
+
+
+@pytest.mark.slow
+def test_the_demo_writes_its_tables_and_its_folder(demo: tuple[ls.LearnedSoil, Path]) -> None:
+    result, out = demo
+    assert [p.name for p in result.files] == [ls.SCORES_FILE, ls.RELIABILITY_FILE]
+    folder = out / ls.FOLDER
+    expected = {"dem.tif", "true_rci_kpa.tif", "drive.parquet", "estimates.parquet", "learned"}
+    assert expected | {"map_prior", "map_learned", "map_truth"} == {
+        p.name for p in folder.iterdir()
+    }
+    with (out / ls.SCORES_FILE).open(encoding="utf-8") as f:
+        figures = {row["figure"]: float(row["value"]) for row in csv.DictReader(f)}
+    assert figures["rows"] == result.scores.rows
+    with (out / ls.RELIABILITY_FILE).open(encoding="utf-8") as f:
+        bins = list(csv.DictReader(f))
+    assert len(bins) == ls.RELIABILITY_BINS
+    assert sum(float(b["prior_cells"]) for b in bins) == result.scores.brier_cells
+
+
+@pytest.mark.slow
+def test_the_demo_learns_the_soil_near_the_path_and_keeps_the_prior_far(
+    demo: tuple[ls.LearnedSoil, Path],
+) -> None:
+    scores = demo[0].scores
+    assert scores.valid_rows > 0.99 * scores.rows
+    assert scores.on_path_median_error < scores.near_error_prior
+    assert scores.near_error_learned < scores.near_error_prior
+    assert scores.far_cells > 0
+    assert scores.far_max_difference == 0.0
