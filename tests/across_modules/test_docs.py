@@ -28,6 +28,7 @@ from docs_helpers import (
     relative_links,
 )
 from terratrac.cli import COMMANDS, build_parser
+from terratrac.reproduce.learned_soil import FOLDER as LEARNED_SOIL_DIR
 from terratrac.reproduce.report import FIGURE_NAMES, REPORT_FILE, TABLE_FILES
 from terratrac.reproduce.terrain_maps import DEM_FILE, MAP_SOILS, MAPS_DIR
 
@@ -190,6 +191,7 @@ def test_reproduce_page_lists_every_file_reproduce_writes() -> None:
         REPORT_FILE,
         f"{MAPS_DIR}/{DEM_FILE}",
         *(f"{MAPS_DIR}/{soil}/" for soil in MAP_SOILS),
+        f"{LEARNED_SOIL_DIR}/",
     }
     listed = {
         name
