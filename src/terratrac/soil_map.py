@@ -383,6 +383,8 @@ def soil_map(request: SoilMapRequest) -> SoilMapSummary:
         in a geographic CRS, no valid estimate with a position in any file, an
         unreachable scheduler; nothing is written then.
     """
+    from threadpoolctl import threadpool_limits
+
     from terratrac.io.raster import RasterOutputs, raster_grid
     from terratrac.maps import run_blocks
     from terratrac.scheduler import dask_client
@@ -399,48 +401,58 @@ def soil_map(request: SoilMapRequest) -> SoilMapSummary:
             "x_m/y_m, rci_kpa_lo or rci_kpa_hi are empty, on every row)",
             source=names,
         )
-    step = _step_m(measured, request.step_m)
-    points = Measurements.concatenate([thin(m, step) for m in measured if len(m)])
-    if request.range_m is not None:
-        fit = RangeFit(request.range_m, "given", "")
-    else:
-        fit = fit_range_m(points, request.prior, step_m=step)
-    field = SoilField(points, request.prior, fit.range_m)
-    layers = layer_specs()
-    with dask_client(request.scheduler) as client:
-        tasks = _tasks(field, frame, grid, request.chunk)
-        with RasterOutputs(request.out_dir, grid, layers, replaces=SOIL_MAP_FILES) as outputs:
+    # one BLAS thread: the blocks run on `workers` threads already, and a multi-threaded
+    # BLAS under them (or beside other processes) oversubscribes the cores (a 910-point
+    # Cholesky took 0.46 s with two OpenBLAS threads on a busy 2-core machine, 0.015 s
+    # with one)
+    with threadpool_limits(limits=1, user_api="blas"):
+        step = _step_m(measured, request.step_m)
+        points = Measurements.concatenate([thin(m, step) for m in measured if len(m)])
+        if request.range_m is not None:
+            fit = RangeFit(request.range_m, "given", "")
+        else:
+            fit = fit_range_m(points, request.prior, step_m=step)
+        field = SoilField(points, request.prior, fit.range_m)
+        layers = layer_specs()
+        with dask_client(request.scheduler) as client:
+            tasks = _tasks(field, frame, grid, request.chunk)
+            with RasterOutputs(request.out_dir, grid, layers, replaces=SOIL_MAP_FILES) as outputs:
 
-            def write(index: int, value: object) -> None:
-                del index
-                assert isinstance(value, tuple)
-                row0, col0, mean, sd = value
-                outputs.write("rci_kpa", row0, col0, mean)
-                outputs.write("rci_sd_kpa", row0, col0, sd)
+                def write(index: int, value: object) -> None:
+                    del index
+                    assert isinstance(value, tuple)
+                    row0, col0, mean, sd = value
+                    outputs.write("rci_kpa", row0, col0, mean)
+                    outputs.write("rci_sd_kpa", row0, col0, sd)
 
-            run_blocks(
-                tasks, client, request.workers, write, progress=request.progress, desc="soil map"
-            )
-            summary = SoilMapSummary(
-                estimates=[str(p) for p in request.estimates],
-                dem=str(request.dem),
-                out_dir=str(request.out_dir),
-                grid=grid.describe(),
-                prior_rci_kpa=request.prior.rci_kpa,
-                prior_rci_sd_kpa=request.prior.rci_sd_kpa,
-                rows=sum(d.rows for d in drives),
-                measurements=sum(len(m) for m in measured),
-                mismatch_rows=sum(d.mismatch_rows for d in drives),
-                points=len(points),
-                step_m=step,
-                range_m=fit.range_m,
-                range_source=fit.source,
-                range_note=fit.note,
-                layers=[spec.filename for spec in layers],
-                blocks=len(tasks),
-                seconds=time.perf_counter() - started,
-                scheduler=request.scheduler or "local",
-            )
-            text = json.dumps(summary.summary(), indent=2, allow_nan=False) + "\n"
-            outputs.add_file(SUMMARY_FILE).write_text(text, encoding="utf-8")
+                run_blocks(
+                    tasks,
+                    client,
+                    request.workers,
+                    write,
+                    progress=request.progress,
+                    desc="soil map",
+                )
+                summary = SoilMapSummary(
+                    estimates=[str(p) for p in request.estimates],
+                    dem=str(request.dem),
+                    out_dir=str(request.out_dir),
+                    grid=grid.describe(),
+                    prior_rci_kpa=request.prior.rci_kpa,
+                    prior_rci_sd_kpa=request.prior.rci_sd_kpa,
+                    rows=sum(d.rows for d in drives),
+                    measurements=sum(len(m) for m in measured),
+                    mismatch_rows=sum(d.mismatch_rows for d in drives),
+                    points=len(points),
+                    step_m=step,
+                    range_m=fit.range_m,
+                    range_source=fit.source,
+                    range_note=fit.note,
+                    layers=[spec.filename for spec in layers],
+                    blocks=len(tasks),
+                    seconds=time.perf_counter() - started,
+                    scheduler=request.scheduler or "local",
+                )
+                text = json.dumps(summary.summary(), indent=2, allow_nan=False) + "\n"
+                outputs.add_file(SUMMARY_FILE).write_text(text, encoding="utf-8")
     return summary
