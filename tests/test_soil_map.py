@@ -148,3 +148,23 @@ def test_two_drives_are_kriged_together(tmp_path):
     summary = soil_map(_request(tmp_path, paths, _dem(tmp_path), range_m=20.0))
     assert summary.measurements == 600
     assert summary.rows == 600
+
+
+def test_the_length_fit_and_the_blocks_run_with_one_blas_thread(tmp_path, monkeypatch):
+    from threadpoolctl import threadpool_info
+
+    import terratrac.soil_map as job
+
+    seen: list[int] = []
+    fit = job.fit_range_m
+
+    def recording_fit(*args, **kwargs):
+        seen.extend(p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas")
+        return fit(*args, **kwargs)
+
+    monkeypatch.setattr(job, "fit_range_m", recording_fit)
+    est = tmp_path / "est.csv"
+    write_table(est, _drive())
+    soil_map(_request(tmp_path, [est], _dem(tmp_path), workers=2))
+    assert seen  # numpy's BLAS is there
+    assert set(seen) == {1}
