@@ -1,7 +1,11 @@
-"""Rows of the paper's world for the report's suite sections (Table II and the coverage)."""
+"""Rows of the paper's world for the report's suite sections (Table II and the coverage), and
+the learned-soil demo's figures."""
 
 from __future__ import annotations
 
+import dataclasses
+
+from terratrac.reproduce.learned_soil import LearnedSoilScores
 from terratrac.reproduce.results import CoverageRow, Table2Row
 from terratrac.reproduce.tasks import TERRAINS
 
@@ -18,3 +22,33 @@ def paper_world(seeds: int) -> tuple[list[Table2Row], list[CoverageRow]]:
         for t in TERRAINS
     ]
     return table2, coverage
+
+
+def learned_soil_scores(**changes: object) -> LearnedSoilScores:
+    """Figures of the learned-soil demo inside every target, with ``changes`` replaced."""
+    base = LearnedSoilScores(
+        path_m=70.0,
+        rows=7000,
+        valid_rows=6990,
+        mismatch_rows=10,
+        range_m=35.0,
+        range_source="fitted",
+        on_path_cells=14,
+        on_path_median_error=0.05,
+        near_cells=100,
+        near_error_learned=0.1,
+        near_error_prior=0.2,
+        near_reduction=0.5,
+        coverage_cells=200,
+        coverage=0.95,
+        far_cells=50,
+        far_max_difference=0.0,
+        brier_cells=300,
+        brier_prior=0.2,
+        brier_learned=0.1,
+        brier_reduction=0.5,
+        corrected_share=0.1,
+        made_wrong_share=0.02,
+        seconds=12.0,
+    )
+    return dataclasses.replace(base, **changes)  # type: ignore[arg-type]

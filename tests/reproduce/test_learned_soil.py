@@ -3,45 +3,16 @@
 from __future__ import annotations
 
 import csv
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from suite_helpers import learned_soil_scores as _scores
 from terratrac.reproduce import learned_soil as ls
-from terratrac.reproduce.learned_soil import LearnedSoilScores, Polyline, learned_soil, true_field
+from terratrac.reproduce.learned_soil import Polyline, learned_soil, true_field
 
 L_PATH = Polyline(np.array([0.0, 30.0, 30.0]), np.array([0.0, 0.0, 40.0]))  # 30 m east, 40 north
-
-
-def _scores(**changes: object) -> LearnedSoilScores:
-    base = LearnedSoilScores(
-        path_m=70.0,
-        rows=7000,
-        valid_rows=6990,
-        mismatch_rows=10,
-        range_m=35.0,
-        range_source="fitted",
-        on_path_cells=14,
-        on_path_median_error=0.05,
-        near_cells=100,
-        near_error_learned=0.1,
-        near_error_prior=0.2,
-        near_reduction=0.5,
-        coverage_cells=200,
-        coverage=0.95,
-        far_cells=50,
-        far_max_difference=0.0,
-        brier_cells=300,
-        brier_prior=0.2,
-        brier_learned=0.1,
-        brier_reduction=0.5,
-        corrected_share=0.1,
-        made_wrong_share=0.02,
-        seconds=12.0,
-    )
-    return dataclasses.replace(base, **changes)  # type: ignore[arg-type]
 
 
 def test_the_polyline_reads_positions_by_the_distance_along_it() -> None:

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import pytest
 from scipy.stats import binomtest
 
+from suite_helpers import learned_soil_scores
 from terratrac.reproduce.report import (
     eq6_error_pct,
     validation_markdown,
@@ -132,3 +133,14 @@ def test_the_verdict_names_what_was_skipped_and_why() -> None:
     text = verdict(_run(single_wheel=None, bekker=False))
     assert "Skipped: the measured single-wheel tests, as the measured single-wheel data " in text
     assert "the Bekker-Wong truth, as its soil parameters cannot be read." in text
+
+
+def test_the_verdict_counts_the_learned_soil_targets_and_names_the_missed() -> None:
+    run = _run(single_wheel=object(), bekker=True)
+    assert "learned" not in verdict(run)  # not run: nothing said
+    run.learned_soil = learned_soil_scores(coverage=0.8)
+    text = verdict(run)
+    assert text.endswith(
+        "The soil learned from a drive over a random soil meets 4 of 5 targets. Missed: 95 % "
+        "interval coverage within 40 m (80.0 %, target 90-99 %)."
+    )

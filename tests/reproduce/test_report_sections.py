@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import dataclasses
-
-from suite_helpers import paper_world
-from terratrac.reproduce.learned_soil import LearnedSoilScores
+from suite_helpers import learned_soil_scores, paper_world
 from terratrac.reproduce.mismatch import BEKKER, CONDITIONS, upper_bound
 from terratrac.reproduce.report_sections import (
     BEKKER_MISSES,
@@ -88,31 +85,17 @@ def test_the_routes_describe_the_bekker_wong_rig_only_when_it_ran() -> None:
     assert "issue" not in (ran + skipped).lower()
 
 
-def _learned(**changes: object) -> LearnedSoilScores:
-    values: dict[str, object] = {
-        f.name: 0.5 for f in dataclasses.fields(LearnedSoilScores) if f.type == "float"
-    }
-    values |= {f.name: 10 for f in dataclasses.fields(LearnedSoilScores) if f.type == "int"}
-    values |= {
-        "range_source": "fitted",
-        "on_path_median_error": 0.05,
-        "coverage": 0.95,
-        "far_max_difference": 0.0,
-    }
-    return LearnedSoilScores(**(values | changes))  # type: ignore[arg-type]
-
-
 def test_the_learned_soil_section_is_empty_when_the_demo_did_not_run() -> None:
     assert learned_soil_section(None) == ""
 
 
 def test_the_learned_soil_section_names_each_missed_target_with_its_figure() -> None:
-    text = learned_soil_section(_learned(coverage=0.8, brier_reduction=0.1), "a grid")
+    text = learned_soil_section(learned_soil_scores(coverage=0.8, brier_reduction=0.1), "a grid")
     assert "Missed: 95 % interval coverage within 40 m (80.0 %, target 90-99 %); Brier" in text
-    assert "10.0 % (0.500 against 0.500), target >= 30 %)." in text
-    assert "| 95 % interval coverage within 40 m | 10 | 80.0 % | 90-99 % | **no** |" in text
+    assert "10.0 % (0.100 against 0.200), target >= 30 %)." in text
+    assert "| 95 % interval coverage within 40 m | 200 | 80.0 % | 90-99 % | **no** |" in text
     assert "$" not in text
 
 
 def test_the_learned_soil_section_says_when_every_target_is_met() -> None:
-    assert "Every target is met." in learned_soil_section(_learned(), "a grid")
+    assert "Every target is met." in learned_soil_section(learned_soil_scores(), "a grid")

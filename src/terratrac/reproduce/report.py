@@ -844,7 +844,7 @@ def _learned_soil_verdict(scores: LearnedSoilScores | None) -> str:
     met = sum(c[3] for c in checks)
     return (
         f" The soil learned from a drive over a random soil meets {met} of {len(checks)} "
-        f"targets: {learned_soil_misses(scores)}"
+        f"targets. {learned_soil_misses(scores)}"
     )
 
 
