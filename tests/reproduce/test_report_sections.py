@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from suite_helpers import paper_world
+from suite_helpers import learned_soil_scores, paper_world
 from terratrac.reproduce.mismatch import BEKKER, CONDITIONS, upper_bound
 from terratrac.reproduce.net_route import NetRouteRow
 from terratrac.reproduce.report_sections import (
     BEKKER_MISSES,
+    learned_soil_section,
     mismatch_section,
     net_route_section,
     routes_section,
@@ -119,3 +120,19 @@ def test_the_net_route_section_tabulates_each_controller_and_meets_its_targets()
 def test_the_net_route_section_names_a_missed_target() -> None:
     text = net_route_section([_net_row("velocity", 100.0)])
     assert "Missed: velocity: peak_observed on <= 5 % (on 100 %)." in text
+
+
+def test_the_learned_soil_section_is_empty_when_the_demo_did_not_run() -> None:
+    assert learned_soil_section(None) == ""
+
+
+def test_the_learned_soil_section_names_each_missed_target_with_its_figure() -> None:
+    text = learned_soil_section(learned_soil_scores(coverage=0.8, brier_reduction=0.1), "a grid")
+    assert "Missed: 95 % interval coverage within 40 m (80.0 %, target 90-99 %); Brier" in text
+    assert "10.0 % (0.100 against 0.200), target >= 30 %)." in text
+    assert "| 95 % interval coverage within 40 m | 200 | 80.0 % | 90-99 % | **no** |" in text
+    assert "$" not in text
+
+
+def test_the_learned_soil_section_says_when_every_target_is_met() -> None:
+    assert "Every target is met." in learned_soil_section(learned_soil_scores(), "a grid")
