@@ -10,8 +10,10 @@ import pytest
 from scipy.stats import binomtest
 
 from suite_helpers import learned_soil_scores
+from terratrac.reproduce.controller_study import ProbeCost
 from terratrac.reproduce.report import (
     eq6_error_pct,
+    probe_cost_text,
     validation_markdown,
     verdict,
     zero_traction_bn,
@@ -145,3 +147,32 @@ def test_the_verdict_counts_the_learned_soil_targets_and_names_the_missed() -> N
         "The soil learned from a drive over a random soil meets 4 of 5 targets. Missed: 95 % "
         "interval coverage within 40 m (80.0 %, target 90-99 %)."
     )
+
+
+def _probe_cost(probes: int = 3) -> ProbeCost:
+    return ProbeCost(
+        scenario="sandy",
+        probes=probes,
+        probe_s=4.0,
+        traction_distance_m=31.25,
+        probe_distance_m=31.24,
+        traction_energy_j=60_000.0,
+        probe_energy_j=75_000.0,
+        traction_slip_above_0_5_s=0.0,
+        probe_slip_above_0_5_s=2.8,
+        probe_max_speed_error_mps=0.025,
+    )
+
+
+def test_the_probe_cost_paragraph_gives_the_extra_work_per_probe_and_its_share() -> None:
+    # 15 kJ more over 3 probes: 5 kJ a probe, +25 % of the 60 kJ run
+    text = probe_cost_text(_probe_cost())
+    assert "5.00 kJ per probe, 15.00 kJ in all (+25.0 % of the traction-control run's 60.0 kJ)" in (
+        text
+    )
+    assert "2.80 s against 0.00 s" in text
+    assert "31.240 m against 31.250 m" in text
+
+
+def test_no_probe_cost_paragraph_when_the_probe_did_not_run() -> None:
+    assert probe_cost_text(None) == ""

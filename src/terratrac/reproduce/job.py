@@ -32,7 +32,11 @@ from terratrac.plotting.noise_sweep import plot_noise_sweep
 from terratrac.plotting.peak_models import plot_peak_models
 from terratrac.plotting.traction_vs_weight import plot_traction_vs_weight
 from terratrac.plotting.transition import plot_transition
-from terratrac.reproduce.controller_study import compare_controllers, controller_runs
+from terratrac.reproduce.controller_study import (
+    compare_controllers,
+    controller_runs,
+    probe_cost,
+)
 from terratrac.reproduce.learned_soil import (
     BRIER_M,
     FIGURE_FILE,
@@ -101,6 +105,7 @@ from terratrac.reproduce.tasks import (
     MANEUVER_PRESETS,
     NOISE_FACTORS,
     NOISE_SWEEP_SEEDS,
+    PROBE_PRESET,
     SIMULATION_FORM,
     TABLE2_FORMS,
     TERRAINS,
@@ -404,6 +409,7 @@ def reproduce(
     comparison = compare_controllers(
         climb_test=CLIMB_TEST, tol_deg=climb_tol_deg, workers=workers, runs=maneuvers
     )
+    probing = probe_cost(PROBE_PRESET)  # the slip probe against traction control
     t_cmp = time.perf_counter() - t0
     t0 = time.perf_counter()
     validation = validate_traversability(
@@ -520,6 +526,7 @@ def reproduce(
             transition_mean_s=settle_mean,
             transition_ci95_s=settle_ci,
             comparison=comparison,
+            probe_cost=probing,
             maneuvers=maneuvers,
             go_no_go=go_no_go,
             validation=validation,

@@ -30,7 +30,12 @@ from terratrac.models.brixius import (
 )
 from terratrac.plotting.go_no_go import GoNoGoMarks
 from terratrac.plotting.traction_vs_weight import BestWeight
-from terratrac.reproduce.controller_study import ControllerComparison, ControllerRuns
+from terratrac.reproduce.controller_study import (
+    PROBE_SLIP,
+    ControllerComparison,
+    ControllerRuns,
+    ProbeCost,
+)
 from terratrac.reproduce.learned_soil import (
     FIGURE_FILE,
     RELIABILITY_FIGURE,
@@ -247,6 +252,8 @@ class ReportInputs:
         The net-traction route's rows, one per controller (none: not run).
     learned_soil, learned_soil_grid
         The learned-soil demo's figures (None: not run) and its DEM's grid in words.
+    probe_cost
+        The slip probe against plain traction control (None: not run).
     """
 
     table2: Sequence[Table2Row]
@@ -283,6 +290,7 @@ class ReportInputs:
     bekker_skipped: str = "not run"
     learned_soil: LearnedSoilScores | None = None
     learned_soil_grid: str = ""
+    probe_cost: ProbeCost | None = None
 
 
 def _paragraphs(text: str) -> str:
@@ -597,6 +605,28 @@ def _maneuver_section(
     )
 
 
+def probe_cost_text(cost: ProbeCost | None) -> str:
+    """Return the report's paragraph on what the slip probe costs ("" when not run)."""
+    if cost is None:
+        return ""
+    base_j = cost.traction_energy_j
+    extra_j = cost.probe_energy_j - base_j
+    share = extra_j / base_j if base_j > 0.0 else math.nan
+    return (
+        f"**What the slip probe costs** (`terratrac.reproduce.controller_study.probe_cost`, "
+        f"`terratrac simulate --controller probe`, the probe's defaults): on `{cost.scenario}` "
+        f"the probe ran {cost.probes} times ({cost.probe_s:.2f} s under a probe) against plain "
+        f"traction control. Extra motor work: {cost.energy_per_probe_j / 1000:.2f} kJ per probe, "
+        f"{extra_j / 1000:.2f} kJ in all ({100 * share:+.1f} % of the traction-control run's "
+        f"{base_j / 1000:.1f} kJ); time with "
+        f"an axle's slip above {PROBE_SLIP:g}: {cost.probe_slip_above_0_5_s:.2f} s against "
+        f"{cost.traction_slip_above_0_5_s:.2f} s; distance made good "
+        f"{cost.probe_distance_m:.3f} m against {cost.traction_distance_m:.3f} m; the largest "
+        f"speed error under a probe {cost.probe_max_speed_error_mps:.3f} m/s. The net-traction "
+        "route needs such a probe to observe the peak (its section above)."
+    )
+
+
 def _maneuver_values(inp: ReportInputs) -> dict[str, object]:
     cmp = inp.comparison
     climb = cmp.climb
@@ -688,6 +718,7 @@ def _maneuver_values(inp: ReportInputs) -> dict[str, object]:
             ("", "steepest slope [deg]", "against the limit"), climb_rows
         ),
         "traction_slope_deg": fmt(climb.traction_deg, 2),
+        "probe_cost": probe_cost_text(inp.probe_cost),
         "traction_slope_error": f"{100 * climb.relative_error('traction'):+.2f}",
         "physical_limit_deg": fmt(climb.physical_limit_deg, 2),
         "velocity_slope_deg": fmt(climb.velocity_deg, 2),

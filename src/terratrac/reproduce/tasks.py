@@ -76,6 +76,9 @@ traction control where the velocity controller saturates)."""
 COMPARISON_PRESETS: tuple[str, ...] = (*TERRAINS, "transition", *MANEUVER_PRESETS)
 """Every closed-loop scenario preset, in the comparison table of the report."""
 
+PROBE_PRESET = "sandy"
+"""Scenario of the slip probe's cost against plain traction control (its climb needs traction)."""
+
 CLIMB_TOL_DEG = 0.05
 """Bisection tolerance [deg] of the steepest sandy slope climbed (the report's default)."""
 
