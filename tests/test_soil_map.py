@@ -151,3 +151,20 @@ def test_the_length_fit_and_the_blocks_run_with_one_blas_thread(tmp_path, monkey
     soil_map(_request(tmp_path, [est], _dem(tmp_path), workers=2))
     assert seen  # numpy's BLAS is there
     assert set(seen) == {1}
+
+
+def test_the_summary_gives_the_lengths_mixed_about_a_fitted_one(tmp_path):
+    est = tmp_path / "est.csv"
+    write_table(est, drive_estimates())
+    summary = soil_map(_request(tmp_path, [est], _dem(tmp_path), workers=1))
+    assert summary.range_source == "fitted"
+    assert len(summary.ranges_m) == 3
+    assert summary.ranges_m[1] == summary.range_m
+    assert sum(summary.range_weights) == pytest.approx(1.0)
+
+
+def test_the_summary_gives_a_given_length_alone(tmp_path):
+    est = tmp_path / "est.csv"
+    write_table(est, drive_estimates())
+    summary = soil_map(_request(tmp_path, [est], _dem(tmp_path), range_m=25.0, workers=1))
+    assert (summary.ranges_m, summary.range_weights) == ([25.0], [1.0])

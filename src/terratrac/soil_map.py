@@ -136,6 +136,10 @@ class SoilMapSummary(Result):
         Points after thinning; ``step_m`` the thinning step [m].
     range_m, range_source, range_note
         The correlation length [m], ``given``, ``fitted`` or ``default``, and why.
+    ranges_m, range_weights
+        The lengths the kriging mixed [m] and their weights: a fitted length's
+        uncertainty (:func:`~terratrac.mobility.soil_field.length_mixture`), else
+        ``[range_m]`` and ``[1.0]``.
     layers
         The GeoTIFFs written.
     seconds
@@ -156,6 +160,8 @@ class SoilMapSummary(Result):
     range_m: float
     range_source: str
     range_note: str
+    ranges_m: list[float]
+    range_weights: list[float]
     layers: list[str]
     blocks: int
     seconds: float
@@ -387,6 +393,8 @@ def soil_map(request: SoilMapRequest) -> SoilMapSummary:
                     range_m=fit.range_m,
                     range_source=fit.source,
                     range_note=fit.note,
+                    ranges_m=[length for length, _ in fit.mixture],
+                    range_weights=[weight for _, weight in fit.mixture],
                     layers=[spec.filename for spec in layers],
                     blocks=len(tasks),
                     seconds=time.perf_counter() - started,

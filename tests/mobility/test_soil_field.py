@@ -15,6 +15,9 @@ from terratrac.mobility.soil_field import (
     SoilPrior,
     covariance,
     fit_range_m,
+    learn_soil,
+    length_weights,
+    log_marginal_likelihood,
     measurements,
     thin,
 )
@@ -156,7 +159,7 @@ def test_the_interval_covers_a_known_random_field_near_the_drive():
             1.0,
         )
         fit = fit_range_m(points, PRIOR)
-        mean, sd = SoilField(points, PRIOR, fit.range_m).predict_ln(gx, gy)
+        mean, sd = SoilField(points, PRIOR, fit.range_m, fit.mixture).predict_ln(gx, gy)
         near = np.min(np.hypot(gx[..., None] - px, gy[..., None] - py), axis=-1) <= 40.0
         inside = np.abs(truth - mean) <= Z95 * sd
         covered += int(np.sum(inside & near))
@@ -173,3 +176,102 @@ def test_a_lower_bound_near_zero_gives_an_infinite_noise_without_a_warning():
         warnings.simplefilter("error")  # hi / lo overflows: the row carries no information
         m = measurements([0.0], [0.0], [200.0], [1e-310], [5e5], [True], [False])
     assert m.ln_sd.tolist() == [np.inf]
+
+
+# a tiny case for the mixture of lengths, solved by hand
+TINY_X, TINY_Y = np.array([0.0, 6.0, 2.0]), np.array([0.0, 1.0, 7.0])
+TINY_RCI, TINY_NOISE = np.array([140.0, 520.0, 300.0]), np.array([0.1, 0.2, 0.15])
+TINY_LENGTHS = (4.0, 12.0)
+
+
+def _tiny_kriging(length, qx, qy):
+    """Simple kriging of the tiny case with one length: K, y, and the mean and SD at (qx, qy)."""
+    mu0, s0 = log_normal_parameters(PRIOR.rci_kpa, PRIOR.rci_sd_kpa)
+    pts = np.column_stack([TINY_X, TINY_Y])
+    big_k = _matern32(np.linalg.norm(pts[:, None] - pts[None], axis=2), length, s0**2)
+    big_k += np.diag(TINY_NOISE**2)
+    y = np.log(TINY_RCI) - mu0
+    q = np.column_stack([qx, qy])
+    k = _matern32(np.linalg.norm(q[:, None] - pts[None], axis=2), length, s0**2)
+    weights = np.linalg.solve(big_k, k.T)
+    return big_k, y, mu0 + weights.T @ y, np.sqrt(s0**2 - np.sum(k * weights.T, axis=1))
+
+
+def _tiny_lml(length):
+    big_k, y, _, _ = _tiny_kriging(length, np.zeros(1), np.zeros(1))
+    _, logdet = np.linalg.slogdet(big_k)
+    return -0.5 * (y @ np.linalg.solve(big_k, y) + logdet + y.size * np.log(2.0 * np.pi))
+
+
+def test_the_log_marginal_likelihood_is_the_gaussian_densitys_of_the_data():
+    points = _points(TINY_X, TINY_Y, TINY_RCI, TINY_NOISE)
+    for length in TINY_LENGTHS:
+        assert log_marginal_likelihood(points, PRIOR, length) == pytest.approx(
+            _tiny_lml(length), rel=1e-12
+        )
+
+
+def test_the_length_weights_are_the_normalised_likelihoods():
+    points = _points(TINY_X, TINY_Y, TINY_RCI, TINY_NOISE)
+    lml = np.array([_tiny_lml(length) for length in TINY_LENGTHS])
+    want = np.exp(lml) / np.sum(np.exp(lml))
+    np.testing.assert_allclose(length_weights(points, PRIOR, TINY_LENGTHS), want, rtol=1e-12)
+    assert 0.01 < want[0] < 0.99  # both lengths count: a real mixture
+
+
+def test_a_mixture_of_lengths_predicts_the_weighted_mean_and_the_spread_of_means():
+    points = _points(TINY_X, TINY_Y, TINY_RCI, TINY_NOISE)
+    lml = np.array([_tiny_lml(length) for length in TINY_LENGTHS])
+    w = np.exp(lml - lml.max()) / np.sum(np.exp(lml - lml.max()))
+    qx, qy = np.array([1.0, 4.0, 15.0]), np.array([1.0, 3.0, -6.0])
+    parts = [_tiny_kriging(length, qx, qy)[2:] for length in TINY_LENGTHS]
+    want_mean = w[0] * parts[0][0] + w[1] * parts[1][0]
+    want_var = sum(wk * (s**2 + (m - want_mean) ** 2) for wk, (m, s) in zip(w, parts, strict=True))
+    field = SoilField(points, PRIOR, TINY_LENGTHS[1], list(zip(TINY_LENGTHS, w, strict=True)))
+    mean, sd = field.predict_ln(qx, qy)
+    # 3 x 3 solves of condition ~1e2: 1e-10 is generous
+    np.testing.assert_allclose(mean, want_mean, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(sd, np.sqrt(want_var), rtol=0, atol=1e-10)
+    assert np.all(sd > np.minimum(parts[0][1], parts[1][1]))  # wider than the narrower length's
+
+
+def test_a_given_length_is_kriged_alone_exactly_as_one_gaussian_process():
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern
+
+    n = 60
+    x = np.linspace(0.0, 59.0, n)
+    y = 3.0 * np.sin(x / 9.0)
+    rci = 300.0 * np.exp(0.4 * np.sin(x / 7.0))
+    points = _points(x, y, rci, np.full(n, 0.1))
+    learned = learn_soil([points], PRIOR, range_m=15.0)
+    assert learned.fit.mixture == ((15.0, 1.0),)
+    kernel = ConstantKernel(PRIOR.ln_sd**2, "fixed") * Matern(15.0, "fixed", nu=1.5)
+    gp = GaussianProcessRegressor(kernel, alpha=learned.points.ln_sd**2, optimizer=None)
+    gp.fit(learned.points.positions, learned.points.ln_rci - PRIOR.ln_mean)
+    qx, qy = np.linspace(-10.0, 70.0, 41), np.linspace(-20.0, 20.0, 41)
+    want_mean, want_sd = gp.predict(np.column_stack([qx, qy]), return_std=True)
+    mean, sd = learned.field.predict_ln(qx, qy)
+    np.testing.assert_array_equal(mean, PRIOR.ln_mean + want_mean)
+    np.testing.assert_array_equal(sd, want_sd)
+
+
+def test_a_fitted_length_mixes_three_lengths_about_the_best():
+    *_, px, py, at_path, _ = _drive_and_field(0, 15.0, PRIOR.ln_sd)
+    points = thin(_points(px, py, np.exp(at_path), np.full(px.size, 0.15)), 1.0)
+    fit = fit_range_m(points, PRIOR)
+    lengths, weights = fit.lengths_m, fit.weights
+    assert fit.source == "fitted"
+    assert lengths[0] < lengths[1] == fit.range_m < lengths[2]
+    assert np.log(lengths[1] / lengths[0]) == pytest.approx(np.log(lengths[2] / lengths[1]))
+    np.testing.assert_allclose(weights, length_weights(points, PRIOR, lengths), rtol=1e-9)
+    assert sum(weights) == pytest.approx(1.0)
+
+
+def test_a_point_of_infinite_noise_leaves_the_likelihood_unchanged():
+    points = _points(TINY_X, TINY_Y, TINY_RCI, TINY_NOISE)
+    more = _points(
+        np.append(TINY_X, 3.0), np.append(TINY_Y, 3.0), np.append(TINY_RCI, 90.0),
+        np.append(TINY_NOISE, np.inf),
+    )  # fmt: skip
+    assert log_marginal_likelihood(more, PRIOR, 5.0) == log_marginal_likelihood(points, PRIOR, 5.0)

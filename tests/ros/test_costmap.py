@@ -318,7 +318,20 @@ def test_without_a_lattice_the_fields_length_sets_it(tmp_path):
     window = auto.window_at(LEFT + 100.0, TOP - 100.0)
     maps = auto.compute(window)
     assert auto.soil.learned is not None
-    k = soil_lattice_for(auto.soil.learned.fit.range_m, 5.0)
-    assert k > 1  # the test drive's fitted length spans several cells
+    k = soil_lattice_for(auto.soil.learned.field.shortest_m, 5.0)
+    assert k > 1  # the test drive's shortest mixed length spans several cells
     given = _learned_costmap(tmp_path, soil_lattice=k).compute(window)
     np.testing.assert_array_equal(maps.rci_kpa, given.rci_kpa)
+
+
+def test_between_fits_the_live_soil_keeps_the_fitted_lengths_and_weights(tmp_path):
+    costmap = _learned_costmap(tmp_path)
+    first = costmap.soil.learn(rows=500)
+    fitted = costmap.soil.learned
+    assert fitted is not None
+    assert fitted.fit.source == "fitted"
+    assert len(first.mixture) == 3
+    second = costmap.soil.learn(rows=600)  # fewer than twice the thinned points: no new fit
+    assert costmap.soil.learned is not None
+    assert costmap.soil.learned.fit is fitted.fit
+    assert second.mixture == first.mixture

@@ -26,9 +26,15 @@ The steps, each a function here (NumPy, SciPy and scikit-learn; no I/O):
    (scikit-learn's :class:`~sklearn.gaussian_process.GaussianProcessRegressor`,
    variance fixed at the prior's), between the thinning step and the extent of the
    points; when there are too few points or the optimum is at a bound, the data
-   do not identify it and :data:`DEFAULT_RANGE_M` is used.
+   do not identify it and :data:`DEFAULT_RANGE_M` is used. A fitted length is
+   uncertain (one path identifies it poorly): :func:`length_mixture` takes its
+   standard deviation in ln l from the likelihood's curvature and mixes three
+   lengths about the optimum, weighted by their likelihoods (a Bayesian model
+   average). A given length is used alone.
 4. :class:`SoilField`: the kriged ln RCI and its standard deviation at any points,
-   from the measurements within :data:`NEIGHBOURHOOD_RANGES` lengths of them;
+   from the measurements within :data:`NEIGHBOURHOOD_RANGES` lengths of them (with
+   several lengths, the predictive mixture: the weighted mean, and the weighted
+   variances plus the spread of the means);
    :func:`~terratrac.mobility.cells.log_normal_moments` turns them into the
    log-normal's mean and SD [kPa] that ``terratrac map --rci-raster
    --rci-sd-raster`` reads back into the same ln-space mean and SD
@@ -55,6 +61,7 @@ __all__ = [
     "DEFAULT_RANGE_M",
     "DEFAULT_STEP_M",
     "MAX_FIT_POINTS",
+    "MIN_MIXED_SD_LN",
     "MISMATCH_NOISE_FACTOR",
     "NEIGHBOURHOOD_RANGES",
     "LearnedSoil",
@@ -65,6 +72,9 @@ __all__ = [
     "covariance",
     "fit_range_m",
     "learn_soil",
+    "length_mixture",
+    "length_weights",
+    "log_marginal_likelihood",
     "measurements",
     "thin",
 ]
@@ -100,6 +110,21 @@ their kriging: the Matérn 3/2 correlation there is (1 + 8 sqrt(3)) exp(-8 sqrt(
 
 _PREDICT_BATCH = 2048
 """Cells per kriging call (bounds the cells x points covariance matrix in memory)."""
+
+CURVATURE_STEP_LN = 0.1
+"""Step in ln l of the second difference of the log marginal likelihood (:func:`length_mixture`)."""
+
+MIN_MIXED_SD_LN = 0.075
+"""A fitted length whose SD in ln l is under this is used alone (:func:`length_mixture`).
+Mixing it would change the kriged SD little (on three of the soil-field tests' Matérn
+fields an SD of 0.075 moved it by 2.8 % at most, 0.8 % at the 95th percentile; 0.05 by
+1.4 % and 0.3 %) for three krigings' cost: long drives know the length this well (the
+soil-map benchmark's 3.6 km drives: 0.026 and 0.050), and mixing the costlier of them took
+its soil map from ~50 s to 92 s."""
+
+MIXTURE_NODES = 3
+"""Lengths a fitted field mixes (:func:`length_mixture`): each is kriged, so the cost is this times
+one length's."""
 
 _BOUND_TOLERANCE = 0.02
 """A fitted length within 2 % (in ln) of a bound of the search is at the bound."""
@@ -161,6 +186,10 @@ class Measurements:
     def positions(self) -> F64:
         """The positions as an ``(n, 2)`` array [m]."""
         return np.column_stack([self.x_m, self.y_m])
+
+    def where(self, keep: NDArray[np.bool_]) -> Measurements:
+        """Return the measurements where ``keep`` is true (in their order)."""
+        return Measurements(*(getattr(self, name)[keep] for name in _FIELDS))
 
     @staticmethod
     def concatenate(parts: Sequence[Measurements]) -> Measurements:
@@ -330,16 +359,29 @@ class RangeFit:
     Attributes
     ----------
     range_m
-        The correlation length used [m].
+        The correlation length [m]: given, the default, or the likelihood's best.
     source
         ``"given"``, ``"fitted"`` (marginal likelihood) or ``"default"``.
     note
         Why the default, or the search's bounds; empty when given.
+    lengths_m, weights
+        The lengths mixed by the kriging [m] and their weights (summing to 1): a
+        fitted length's :func:`length_mixture`; empty for a given or default length,
+        which is used alone.
     """
 
     range_m: float
     source: str
     note: str
+    lengths_m: tuple[float, ...] = ()
+    weights: tuple[float, ...] = ()
+
+    @property
+    def mixture(self) -> tuple[tuple[float, float], ...]:
+        """The ``(length [m], weight)`` pairs the field mixes: ``range_m`` alone by default."""
+        if not self.lengths_m:
+            return ((self.range_m, 1.0),)
+        return tuple(zip(self.lengths_m, self.weights, strict=True))
 
 
 def fit_range_m(
@@ -387,7 +429,106 @@ def fit_range_m(
             f"the likelihood's best length {fitted:.3g} m is at a bound ({span}): the data "
             "do not identify it",
         )
-    return RangeFit(fitted, "fitted", span)
+    lengths, weights, sd_ln = length_mixture(points, prior, fitted, (low, high))
+    mixed = ", ".join(
+        f"{length:.3g} m ({weight:.2f})" for length, weight in zip(lengths, weights, strict=True)
+    )
+    how = f"mixed {mixed}" if len(lengths) > 1 else f"under {MIN_MIXED_SD_LN:g}: the best alone"
+    note = f"{span}; SD of ln length {sd_ln:.3g}, {how}"
+    return RangeFit(fitted, "fitted", note, lengths, weights)
+
+
+def log_marginal_likelihood(points: Measurements, prior: SoilPrior, range_m: float) -> float:
+    """Log marginal likelihood of the points' ln RCI under a correlation length [-].
+
+    ``-(y^T K^-1 y + ln det K + n ln 2 pi) / 2`` with ``y`` the ln RCI less the prior's
+    ln mean and ``K`` the :func:`covariance` of the points plus their noise variances
+    (scikit-learn's ``log_marginal_likelihood_value_``). Points with an infinite noise
+    carry no information and are left out (their term, ``-ln sigma``, is the same at
+    every length, and infinite).
+    """
+    keep = np.isfinite(points.ln_sd)
+    if not keep.all():
+        points = points.where(keep)
+    gp = _regressor(points, prior, range_m, None)
+    return float(gp.log_marginal_likelihood_value_)  # type: ignore[attr-defined]
+
+
+def length_weights(points: Measurements, prior: SoilPrior, lengths_m: Sequence[float]) -> F64:
+    """Posterior weights of some correlation lengths, from their marginal likelihoods [-].
+
+    With a uniform prior over the lengths (nodes spaced evenly in ln l, as
+    :func:`length_mixture`'s), the weight of ``l_k`` is ``exp(L_k) / sum_j exp(L_j)``, ``L``
+    the :func:`log_marginal_likelihood`.
+    """
+    return _posterior([log_marginal_likelihood(points, prior, length) for length in lengths_m])
+
+
+def _posterior(lml: Sequence[float]) -> F64:
+    """Weights ``exp(L_k) / sum_j exp(L_j)`` of log marginal likelihoods ``L`` [-]."""
+    values = np.asarray(lml, dtype=float)
+    w = np.exp(values - values.max())
+    return np.asarray(w / w.sum(), dtype=np.float64)
+
+
+def length_mixture(
+    points: Measurements,
+    prior: SoilPrior,
+    fitted_m: float,
+    bounds_m: tuple[float, float],
+) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+    """Return the lengths a fitted field mixes and their weights: the length's uncertainty.
+
+    One drive's path identifies the correlation length poorly (its points see the
+    field along a line), and kriging with the likelihood's best length alone is
+    over-confident away from the path when the length is too long. The length's
+    uncertainty is the curvature of the log marginal likelihood ``L`` in ``ln l`` at
+    the optimum: ``sd = (-d^2 L / d(ln l)^2)^(-1/2)`` (a second difference over
+    :data:`CURVATURE_STEP_LN`), and the field is a Bayesian model average over
+    :data:`MIXTURE_NODES` lengths: the 3-point Gauss-Hermite nodes ``ln l* +- sqrt(3)
+    sd`` and ``l*`` (kept within the search's bounds), weighted by their likelihoods
+    (:func:`length_weights`). A length known better than :data:`MIN_MIXED_SD_LN` is
+    used alone.
+
+    Parameters
+    ----------
+    points, prior
+        The thinned measurements and the soil's prior.
+    fitted_m
+        The likelihood's best length ``l*`` [m].
+    bounds_m
+        The search's bounds [m].
+
+    Returns
+    -------
+    tuple
+        The lengths [m] (ascending; ``l*`` alone when ``sd`` is under
+        :data:`MIN_MIXED_SD_LN`), their weights, and ``sd`` [-] (inf when ``L`` is not
+        concave at ``l*``: the nodes are then at the bounds).
+    """
+    centre = math.log(fitted_m)
+    lml_at_fit = log_marginal_likelihood(points, prior, fitted_m)
+    h = CURVATURE_STEP_LN
+    below, above = (log_marginal_likelihood(points, prior, math.exp(centre + d)) for d in (-h, h))
+    curvature = (below - 2.0 * lml_at_fit + above) / h**2
+    sd_ln = 1.0 / math.sqrt(-curvature) if curvature < 0 else math.inf
+    if sd_ln < MIN_MIXED_SD_LN:
+        return (fitted_m,), (1.0,), sd_ln
+    low, high = (math.log(b) for b in bounds_m)
+    offset = math.sqrt(3.0) * sd_ln
+    lengths = (
+        math.exp(max(low, centre - offset)),
+        fitted_m,
+        math.exp(min(high, centre + offset)),
+    )
+    weights = _posterior(
+        [
+            log_marginal_likelihood(points, prior, lengths[0]),
+            lml_at_fit,
+            log_marginal_likelihood(points, prior, lengths[2]),
+        ]
+    )
+    return lengths, tuple(float(v) for v in weights), sd_ln
 
 
 class SoilField:
@@ -401,26 +542,45 @@ class SoilField:
         The soil's prior: the mean and SD far from the points.
     range_m
         The correlation length [m], > 0.
+    mixture
+        ``(length [m], weight)`` pairs to mix (:func:`length_mixture`; the weights sum
+        to 1); None: ``range_m`` alone.
     """
 
-    def __init__(self, points: Measurements, prior: SoilPrior, range_m: float) -> None:
-        if not range_m > 0:
-            raise ValueError(f"range_m must be > 0, got {range_m!r}")
+    def __init__(
+        self,
+        points: Measurements,
+        prior: SoilPrior,
+        range_m: float,
+        mixture: Sequence[tuple[float, float]] | None = None,
+    ) -> None:
+        pairs = tuple(mixture) if mixture else ((range_m, 1.0),)
+        if not all(length > 0 for length, _ in pairs) or not range_m > 0:
+            raise ValueError(f"range_m must be > 0, got {range_m!r} (mixture {mixture!r})")
         self.points = points
         self.prior = prior
         self.range_m = float(range_m)
+        self.mixture = tuple((float(length), float(weight)) for length, weight in pairs)
 
     @property
     def reach_m(self) -> float:
         """Distance beyond which a measurement is left out of a cell's kriging [m]."""
-        return NEIGHBOURHOOD_RANGES * self.range_m
+        return NEIGHBOURHOOD_RANGES * max(length for length, _ in self.mixture)
+
+    @property
+    def shortest_m(self) -> float:
+        """The shortest length mixed [m]: the scale on which the field is smooth."""
+        return min(length for length, _ in self.mixture)
 
     def predict_ln(self, x_m: ArrayLike, y_m: ArrayLike) -> tuple[F64, F64]:
         """Kriged ln RCI and its standard deviation at points [ln kPa, -].
 
-        The measurements within :attr:`reach_m` of the points' bounding box are
-        kriged together; a point farther than :attr:`reach_m` from all of them has
-        the prior's ln mean and SD.
+        For each length of the mixture, the measurements within
+        :data:`NEIGHBOURHOOD_RANGES` lengths of the points' bounding box are kriged
+        together, and a point farther than that from all of them has the prior's ln
+        mean and SD. Several lengths make the predictive mixture: the mean
+        ``sum w_k m_k`` and the variance ``sum w_k (s_k^2 + (m_k - mean)^2)`` (the
+        lengths' variances and the spread of their means).
 
         Parameters
         ----------
@@ -432,28 +592,39 @@ class SoilField:
         tuple of numpy.ndarray
             The posterior ln-space mean and standard deviation, in the shape of ``x_m``.
         """
-        from scipy.spatial import cKDTree
-
         x = np.asarray(x_m, dtype=float)
         y = np.asarray(y_m, dtype=float)
         shape = np.broadcast_shapes(x.shape, y.shape)
         query = np.column_stack(
             [np.broadcast_to(x, shape).ravel(), np.broadcast_to(y, shape).ravel()]
         )
+        if len(self.mixture) == 1:
+            mean, sd = self._krige(query, self.mixture[0][0])
+            return mean.reshape(shape), sd.reshape(shape)
+        parts = [(weight, *self._krige(query, length)) for length, weight in self.mixture]
+        mean = sum((w * m for w, m, _ in parts), np.zeros(query.shape[0]))
+        var = sum((w * (s**2 + (m - mean) ** 2) for w, m, s in parts), np.zeros(query.shape[0]))
+        return mean.reshape(shape), np.sqrt(var).reshape(shape)
+
+    def _krige(self, query: F64, range_m: float) -> tuple[F64, F64]:
+        """Krige with one length at ``(n, 2)`` points: the ln mean and SD, flat."""
+        from scipy.spatial import cKDTree
+
+        reach = NEIGHBOURHOOD_RANGES * range_m
         mean = np.full(query.shape[0], self.prior.ln_mean)
         sd = np.full(query.shape[0], self.prior.ln_sd)
-        local = self._near(query)
+        local = self._near(query, reach)
         if len(local) and query.size:
-            distance, _ = cKDTree(local.positions).query(query, distance_upper_bound=self.reach_m)
+            distance, _ = cKDTree(local.positions).query(query, distance_upper_bound=reach)
             near = np.flatnonzero(np.isfinite(distance))
             if near.size:
-                gp = _regressor(local, self.prior, self.range_m, None)
+                gp = _regressor(local, self.prior, range_m, None)
                 for start in range(0, near.size, _PREDICT_BATCH):
                     rows = near[start : start + _PREDICT_BATCH]
                     m, s = gp.predict(query[rows], return_std=True)  # type: ignore[attr-defined]
                     mean[rows] = self.prior.ln_mean + m
                     sd[rows] = s
-        return mean.reshape(shape), sd.reshape(shape)
+        return mean, sd
 
     def predict_kpa(self, x_m: ArrayLike, y_m: ArrayLike) -> tuple[F64, F64]:
         """Return the log-normal RCI's mean and standard deviation at points [kPa].
@@ -464,16 +635,16 @@ class SoilField:
         """
         return log_normal_moments(*self.predict_ln(x_m, y_m))
 
-    def _near(self, query: F64) -> Measurements:
-        """Return the measurements within :attr:`reach_m` of the query's bounding box."""
+    def _near(self, query: F64, reach_m: float) -> Measurements:
+        """Return the measurements within ``reach_m`` of the query's bounding box."""
         p = self.points
         if not query.size or not len(p):
             return p
         (x0, y0), (x1, y1) = query.min(axis=0), query.max(axis=0)
         dx = np.maximum(np.maximum(x0 - p.x_m, p.x_m - x1), 0.0)
         dy = np.maximum(np.maximum(y0 - p.y_m, p.y_m - y1), 0.0)
-        keep = np.hypot(dx, dy) <= self.reach_m
-        return Measurements(*(getattr(p, name)[keep] for name in _FIELDS))
+        keep = np.hypot(dx, dy) <= reach_m
+        return p.where(keep)
 
 
 @dataclass(frozen=True)
@@ -503,7 +674,7 @@ def learn_soil(
     prior: SoilPrior,
     *,
     step_m: float = DEFAULT_STEP_M,
-    range_m: float | None = None,
+    range_m: float | RangeFit | None = None,
 ) -> LearnedSoil:
     """Thin each drive, fit (or take) the correlation length and krige (steps 2 to 4).
 
@@ -518,7 +689,9 @@ def learn_soil(
         Thinning step [m], widened to ``total path / MAX_FIT_POINTS`` so that at most
         :data:`MAX_FIT_POINTS` points are kriged.
     range_m
-        The correlation length [m]; None fits it (:func:`fit_range_m`).
+        The correlation length [m], used alone (given: no uncertainty); a
+        :class:`RangeFit` to use again as it is (its lengths and weights); None fits it
+        (:func:`fit_range_m`, mixing lengths about the best).
 
     Returns
     -------
@@ -528,8 +701,10 @@ def learn_soil(
     total = sum(path_length_m(d) for d in drives)
     step = max(step_m, total / MAX_FIT_POINTS)
     points = Measurements.concatenate([thin(m, step) for m in drives if len(m)])
-    if range_m is not None:
+    if isinstance(range_m, RangeFit):
+        fit = range_m
+    elif range_m is not None:
         fit = RangeFit(range_m, "given", "")
     else:
         fit = fit_range_m(points, prior, step_m=step)
-    return LearnedSoil(SoilField(points, prior, fit.range_m), fit, step, points)
+    return LearnedSoil(SoilField(points, prior, fit.range_m, fit.mixture), fit, step, points)

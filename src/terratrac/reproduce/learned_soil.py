@@ -475,7 +475,7 @@ def learned_soil(out_dir: Path, *, workers: int = 2) -> LearnedSoil:
     prior_error = np.abs(PRIOR.ln_mean - truth_ln)
     near = distance <= NEAR_M
     covered = distance <= COVERAGE_M
-    far = distance > NEIGHBOURHOOD_RANGES * summary.range_m + CELL_M
+    far = distance > NEIGHBOURHOOD_RANGES * max(summary.ranges_m) + CELL_M
     scored = distance <= BRIER_M
     brier = {k: brier_score(p_go[k][scored], go["truth"][scored]) for k in ("prior", "learned")}
     corrected, made_wrong = corrected_shares(

@@ -66,6 +66,7 @@ from terratrac.mobility.soil_field import (
     DEFAULT_STEP_M,
     LearnedSoil,
     Measurements,
+    RangeFit,
     SoilField,
     SoilPrior,
     learn_soil,
@@ -135,7 +136,7 @@ class CostmapSettings:
     soil_lattice
         Krige every this many cells of the window and interpolate between
         (:meth:`LiveCostmap.soil_of`); 1: every cell, as ``terratrac soil-map``;
-        None: :func:`soil_lattice_for` the field's correlation length.
+        None: :func:`soil_lattice_for` the field's (shortest) correlation length.
     payload_kg, speed_mps
         The payload and the speed of P(go) (``terratrac map``'s defaults).
     """
@@ -305,7 +306,8 @@ class LiveSoil:
     :meth:`learn` runs :func:`~terratrac.mobility.soil_field.learn_soil` on all of
     them, as ``terratrac soil-map`` does on an estimate file of the same rows. With
     no correlation length given it is fitted at the first learn and again each
-    time the thinned points doubled; in between the last fitted length is used.
+    time the thinned points doubled; in between the last fit is used (its lengths and
+    their weights).
 
     Parameters
     ----------
@@ -331,7 +333,7 @@ class LiveSoil:
         self.step_m = step_m
         self._columns = tuple(array("d") for _ in range(7))
         self._lock = threading.Lock()  # rows come in the executor's thread, are read in the worker
-        self._fitted: tuple[float, int] | None = None  # (length, thinned points at the fit)
+        self._fitted: tuple[RangeFit, int] | None = None  # (the fit, thinned points at it)
         self.learned: LearnedSoil | None = None
 
     def __len__(self) -> int:
@@ -367,7 +369,7 @@ class LiveSoil:
         points = self.measurements(rows)
         if not len(points):
             return SoilField(points, self.prior, self.range_m or DEFAULT_RANGE_M)
-        length = self.range_m
+        length: float | RangeFit | None = self.range_m
         if length is None and self._fitted is not None:
             length = self._fitted[0]
         learned = learn_soil([points], self.prior, step_m=self.step_m, range_m=length)
@@ -376,7 +378,7 @@ class LiveSoil:
         ):
             if self._fitted is not None:  # doubled: fit the length again
                 learned = learn_soil([points], self.prior, step_m=self.step_m)
-            self._fitted = (learned.fit.range_m, len(learned.points))
+            self._fitted = (learned.fit, len(learned.points))
         self.learned = learned
         return learned.field
 
@@ -532,7 +534,7 @@ class LiveCostmap:
         """Return the log-normal RCI's mean and SD [kPa] of the window's cells.
 
         With a lattice (``soil_lattice``, or :func:`soil_lattice_for` the field's
-        length) of 1 each cell is kriged at its centre
+        shortest length) of 1 each cell is kriged at its centre
         (:func:`~terratrac.io.grid_frames.predict_cells`, as ``terratrac soil-map``);
         with ``k`` > 1 the cells of every ``k``-th row and column (and the last) are,
         and the others get the bilinear interpolation of their ln-space mean and SD
@@ -540,7 +542,7 @@ class LiveCostmap:
         """
         xs, ys = window.centres_x, window.centres_y
         k = self.settings.soil_lattice or soil_lattice_for(
-            field.range_m, window.resolution * self.soil.frame.unit_m
+            field.shortest_m, window.resolution * self.soil.frame.unit_m
         )
         if k == 1:
             return predict_cells(field, self.soil.frame, xs, ys)
