@@ -36,3 +36,32 @@ def test_the_suggested_command_gives_the_range_topic_its_offset(capsys) -> None:
 def test_the_json_summary_has_the_suggested_offset(capsys) -> None:
     data = run_cli(capsys, "inspect", BAG, "--json").json()
     assert data["suggested_sinkage_offset_m"] == LASER_HEIGHT_M
+
+
+def _positions_bag(tmp_path: Path) -> Path:
+    from io_bag_helpers import user_drive_messages, write_store_bag
+
+    return write_store_bag(
+        tmp_path / "bag", user_drive_messages("humble", 2.0, positions=True), "humble"
+    )
+
+
+def test_the_suggested_command_of_a_bag_with_a_fix_maps_it_as_gps(capsys, tmp_path: Path) -> None:
+    argv = _suggested(run_cli(capsys, "inspect", _positions_bag(tmp_path)).out)
+    assert "gps=/fix" in argv
+    argv[argv.index("--out") + 1] = str(tmp_path / "est.csv")
+    result = run_cli(capsys, *argv[1:])
+    assert result.code == 0, result.err
+    assert "lat_deg" in (tmp_path / "est.csv").read_text().splitlines()[0]
+
+
+def test_an_odometry_gets_a_note_on_its_origin(capsys, tmp_path: Path) -> None:
+    out = run_cli(capsys, "inspect", _positions_bag(tmp_path)).out
+    (note,) = [line for line in out.splitlines() if "--odom-origin" in line]
+    assert "--map position=/odom --odom-origin E,N,HEADING_DEG" in note
+
+
+def test_the_example_bag_gets_no_position_key_or_note(capsys) -> None:
+    out = run_cli(capsys, "inspect", BAG).out  # a TwistStamped speed: no pose, no fix
+    assert "gps=" not in out
+    assert "--odom-origin" not in out

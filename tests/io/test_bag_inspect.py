@@ -208,3 +208,38 @@ def test_a_float64_sinkage_needs_no_offset(tmp_path: Path) -> None:
     assert summary.suggested_mapping["sinkage"] == "/sinkage_laser"
     assert summary.range_sinkage_topics == ()
     assert summary.suggested_sinkage_offset_m is None
+
+
+def _positions_bag(tmp_path: Path) -> Path:
+    from io_bag_helpers import user_drive_messages, write_store_bag
+
+    return write_store_bag(
+        tmp_path / "bag", user_drive_messages("humble", 2.0, positions=True), "humble"
+    )
+
+
+def test_a_navsatfix_topic_is_suggested_as_the_gps_position(tmp_path: Path) -> None:
+    summary = inspect_bag(_positions_bag(tmp_path))
+    assert summary.suggested_positions["gps"] == "/fix"
+
+
+def test_an_odometry_topic_is_suggested_as_the_position(tmp_path: Path) -> None:
+    summary = inspect_bag(write_bag(tmp_path / "bag", drive_messages()))
+    assert summary.suggested_positions == {"position": "/odom"}
+
+
+def test_a_bag_without_a_fix_or_an_odometry_suggests_no_position(tmp_path: Path) -> None:
+    from io_bag_helpers import twist_drive_messages
+
+    summary = inspect_bag(write_bag(tmp_path / "bag", twist_drive_messages()))
+    assert summary.suggested_positions == {}
+
+
+def test_the_position_keys_stay_out_of_the_suggested_map(tmp_path: Path) -> None:
+    summary = inspect_bag(_positions_bag(tmp_path))  # a bag read without a map: no positions
+    assert not {"gps", "position"} & set(summary.suggested_mapping)
+
+
+def test_the_json_summary_has_the_suggested_positions(tmp_path: Path) -> None:
+    data = json.loads(json.dumps(inspect_bag(_positions_bag(tmp_path)).to_dict()))
+    assert data["suggested_positions"] == {"gps": "/fix", "position": "/odom"}

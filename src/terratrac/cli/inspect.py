@@ -20,7 +20,12 @@ def register(subparsers: Subparsers[Parser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the topics (name, type, count, rate), the wheels and the suggested ``--map`` flags."""
+    """Print the topics (name, type, count, rate), the wheels and the suggested ``--map`` flags.
+
+    A ``sensor_msgs/NavSatFix`` adds ``--map gps=TOPIC`` to the suggested command; a
+    ``nav_msgs/Odometry`` a note on ``--map position=TOPIC --odom-origin``, whose origin
+    the bag cannot tell.
+    """
     from terratrac.io import inspect_bag
 
     summary = inspect_bag(args.bag)
@@ -46,10 +51,24 @@ def run(args: argparse.Namespace) -> int:
         offset = summary.suggested_sinkage_offset_m
         if ranges:
             flags += f" --sinkage-offset-m {'M' if offset is None else f'{offset:g}'}"
+        if gps := summary.suggested_positions.get("gps"):
+            flags += f" --map gps={gps}"
         print(f"suggested: terratrac estimate {args.bag} {flags} --out est.csv")
         if ranges:
             print(_range_note(ranges, offset))
+        if odometry := summary.suggested_positions.get("position"):
+            print(_odometry_note(odometry))
     return EXIT_OK
+
+
+def _odometry_note(topic: str) -> str:
+    """Say how an odometry's pose places the log on a map (its origin is not in the bag)."""
+    return (
+        f"note: {topic} is a nav_msgs/Odometry: its pose places the log on a map (for "
+        f"terratrac soil-map) with --map position={topic} --odom-origin E,N,HEADING_DEG, the "
+        "odometry frame's origin at easting E, northing N [m] of the map's CRS and its x axis "
+        "HEADING_DEG counter-clockwise from east, which the bag cannot tell"
+    )
 
 
 def _range_note(ranges: tuple[str, ...], offset_m: float | None) -> str:

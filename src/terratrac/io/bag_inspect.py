@@ -9,6 +9,12 @@ wheels with efforts (the joints' names say the position: ``front_left_wheel``,
 odometry is not suggested as the body speed (it comes from the wheel speed and
 would hide the slip). A bag opened without a topic map is read with this
 suggestion (:class:`~terratrac.io.bag.BagLogReader`).
+
+The position keys are suggested apart (:func:`suggest_positions`), for a soil
+map: ``gps`` for a ``sensor_msgs/NavSatFix``, ``position`` for a
+``nav_msgs/Odometry`` (which also needs ``--odom-origin``, the odometry frame's
+place on the map, that the bag cannot tell). They are not in the suggested map,
+so a bag read without one has no position columns.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ import contextlib
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +33,7 @@ from terratrac.io.bag_sinkage import suggest_offset_m
 from terratrac.io.bag_topics import (
     FLOAT64,
     JOINT_STATE,
+    NAV_SAT_FIX,
     ODOMETRY,
     RANGE,
     TWIST_STAMPED,
@@ -38,7 +45,7 @@ from terratrac.io.bag_topics import (
 from terratrac.models.axle import WHEEL_POSITIONS, wheel_column
 from terratrac.results import JsonValue, json_value
 
-__all__ = ["BagSummary", "TopicSummary", "inspect_bag", "suggest_mapping"]
+__all__ = ["BagSummary", "TopicSummary", "inspect_bag", "suggest_mapping", "suggest_positions"]
 
 
 @dataclass(frozen=True)
@@ -94,6 +101,9 @@ class BagSummary:
         distance to the ground): an offset [m] for it, its first range when
         the robot stands at the start of the bag
         (:func:`~terratrac.io.bag_sinkage.suggest_offset_m`); else None.
+    suggested_positions
+        The position keys of a topic map (:func:`suggest_positions`): ``gps`` and
+        ``position`` (needs ``--odom-origin``), when the bag has such topics.
     """
 
     source: str
@@ -101,6 +111,7 @@ class BagSummary:
     topics: list[TopicSummary]
     suggested_mapping: dict[str, str]
     suggested_sinkage_offset_m: float | None = None
+    suggested_positions: dict[str, str] = field(default_factory=dict)
 
     @property
     def range_sinkage_topics(self) -> tuple[str, ...]:
@@ -119,9 +130,9 @@ class BagSummary:
         -------
         dict
             ``source``, ``duration_s``, ``suggested_mapping``,
-            ``suggested_sinkage_offset_m`` and ``topics``, a list of ``{name,
-            type, count, rate_hz, joints, efforts, wheels}`` (``rate_hz`` is
-            None when it cannot be measured).
+            ``suggested_sinkage_offset_m``, ``suggested_positions`` and ``topics``,
+            a list of ``{name, type, count, rate_hz, joints, efforts, wheels}``
+            (``rate_hz`` is None when it cannot be measured).
         """
         data = asdict(self)
         for topic in data["topics"]:
@@ -273,12 +284,41 @@ def _suggest_from(
     return suggestion
 
 
+_ODOMETRY_PREFERRED = ("gps", "ground", "visual", "filtered", "odom")
+"""Words of an odometry topic's name, most wanted first (body speed and position)."""
+
+_ODOMETRY_AVOIDED = ("wheel", "cmd")
+"""Words of an odometry topic's name to avoid: wheel odometry comes from the wheel speed (it
+hides the slip, and drifts with it), a command is not a measurement."""
+
+
 def _suggest_body_speed(odoms: list[str], suggestion: dict[str, str]) -> None:
     if odoms:
-        # Wheel odometry is derived from wheel speed and would hide the slip.
-        suggestion["body_speed"] = _pick(
-            odoms, ("gps", "ground", "visual", "filtered", "odom"), ("wheel", "cmd")
-        )
+        suggestion["body_speed"] = _pick(odoms, _ODOMETRY_PREFERRED, _ODOMETRY_AVOIDED)
+
+
+def suggest_positions(topics: Mapping[str, str]) -> dict[str, str]:
+    """Guess the position keys of a topic map from ``{topic: msgtype}``.
+
+    Parameters
+    ----------
+    topics
+        The bag's topics and their message types.
+
+    Returns
+    -------
+    dict[str, str]
+        ``gps``: a ``sensor_msgs/NavSatFix`` topic (names with ``fix``, ``gps``,
+        ``gnss`` first); ``position``: a ``nav_msgs/Odometry`` topic, by the body
+        speed's preferences (placed on the map only with ``--odom-origin``, which
+        the bag cannot tell). Empty without such topics.
+    """
+    suggestion: dict[str, str] = {}
+    if fixes := [t for t, m in topics.items() if m == NAV_SAT_FIX]:
+        suggestion["gps"] = _pick(fixes, ("fix", "gps", "gnss"))
+    if odoms := [t for t, m in topics.items() if m == ODOMETRY]:
+        suggestion["position"] = _pick(odoms, _ODOMETRY_PREFERRED, _ODOMETRY_AVOIDED)
+    return suggestion
 
 
 def _suggest_wheels(
@@ -463,4 +503,4 @@ def inspect_bag(path: str | Path) -> BagSummary:
                 None if wheels is None else _wheels_value(name, wheels),
             )
         )
-    return BagSummary(src, duration_s, summaries, suggestion, offset_m)
+    return BagSummary(src, duration_s, summaries, suggestion, offset_m, suggest_positions(types))
