@@ -372,6 +372,11 @@ def write_store_bag(path: Path, messages: Sequence[BagMessage], store_name: str)
     return path
 
 
+def write_positions_bag(path: Path, seconds: float = 2.0) -> Path:
+    """Write :func:`user_drive_messages` with positions (``/odom``'s pose, ``/fix``) at ``path``."""
+    return write_store_bag(path, user_drive_messages("humble", seconds, positions=True), "humble")
+
+
 def read_bag_messages(path: Path) -> list[tuple[str, int, Any]]:
     """Every message of a bag as (topic, receive_ns, message), in the bag's order."""
     from rosbags.highlevel import AnyReader

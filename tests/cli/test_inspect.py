@@ -7,6 +7,7 @@ from pathlib import Path
 
 import terratrac
 from cli_helpers import run_cli
+from io_bag_helpers import write_positions_bag
 
 BAG = Path(terratrac.__file__).parent / "data" / "example_bag"
 LASER_HEIGHT_M = 0.35  # scripts/make_example_bag.py: the laser over undisturbed ground
@@ -38,16 +39,8 @@ def test_the_json_summary_has_the_suggested_offset(capsys) -> None:
     assert data["suggested_sinkage_offset_m"] == LASER_HEIGHT_M
 
 
-def _positions_bag(tmp_path: Path) -> Path:
-    from io_bag_helpers import user_drive_messages, write_store_bag
-
-    return write_store_bag(
-        tmp_path / "bag", user_drive_messages("humble", 2.0, positions=True), "humble"
-    )
-
-
 def test_the_suggested_command_of_a_bag_with_a_fix_maps_it_as_gps(capsys, tmp_path: Path) -> None:
-    argv = _suggested(run_cli(capsys, "inspect", _positions_bag(tmp_path)).out)
+    argv = _suggested(run_cli(capsys, "inspect", write_positions_bag(tmp_path / "bag")).out)
     assert "gps=/fix" in argv
     argv[argv.index("--out") + 1] = str(tmp_path / "est.csv")
     result = run_cli(capsys, *argv[1:])
@@ -56,7 +49,7 @@ def test_the_suggested_command_of_a_bag_with_a_fix_maps_it_as_gps(capsys, tmp_pa
 
 
 def test_an_odometry_gets_a_note_on_its_origin(capsys, tmp_path: Path) -> None:
-    out = run_cli(capsys, "inspect", _positions_bag(tmp_path)).out
+    out = run_cli(capsys, "inspect", write_positions_bag(tmp_path / "bag")).out
     (note,) = [line for line in out.splitlines() if "--odom-origin" in line]
     assert "--map position=/odom --odom-origin E,N,HEADING_DEG" in note
 

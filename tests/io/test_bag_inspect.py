@@ -21,6 +21,7 @@ from io_bag_helpers import (
     range_msg,
     twist_stamped,
     write_bag,
+    write_positions_bag,
 )
 from terratrac.cli import main
 from terratrac.io import inspect_bag, read_log
@@ -210,16 +211,8 @@ def test_a_float64_sinkage_needs_no_offset(tmp_path: Path) -> None:
     assert summary.suggested_sinkage_offset_m is None
 
 
-def _positions_bag(tmp_path: Path) -> Path:
-    from io_bag_helpers import user_drive_messages, write_store_bag
-
-    return write_store_bag(
-        tmp_path / "bag", user_drive_messages("humble", 2.0, positions=True), "humble"
-    )
-
-
 def test_a_navsatfix_topic_is_suggested_as_the_gps_position(tmp_path: Path) -> None:
-    summary = inspect_bag(_positions_bag(tmp_path))
+    summary = inspect_bag(write_positions_bag(tmp_path / "bag"))
     assert summary.suggested_positions["gps"] == "/fix"
 
 
@@ -236,10 +229,12 @@ def test_a_bag_without_a_fix_or_an_odometry_suggests_no_position(tmp_path: Path)
 
 
 def test_the_position_keys_stay_out_of_the_suggested_map(tmp_path: Path) -> None:
-    summary = inspect_bag(_positions_bag(tmp_path))  # a bag read without a map: no positions
+    summary = inspect_bag(
+        write_positions_bag(tmp_path / "bag")
+    )  # a bag read without a map: no positions
     assert not {"gps", "position"} & set(summary.suggested_mapping)
 
 
 def test_the_json_summary_has_the_suggested_positions(tmp_path: Path) -> None:
-    data = json.loads(json.dumps(inspect_bag(_positions_bag(tmp_path)).to_dict()))
+    data = json.loads(json.dumps(inspect_bag(write_positions_bag(tmp_path / "bag")).to_dict()))
     assert data["suggested_positions"] == {"gps": "/fix", "position": "/odom"}
