@@ -19,6 +19,7 @@ from io_bag_helpers import (
     joint_state_efforts,
     odometry,
     range_msg,
+    twist_drive_messages,
     twist_stamped,
     write_bag,
     write_positions_bag,
@@ -222,16 +223,13 @@ def test_an_odometry_topic_is_suggested_as_the_position(tmp_path: Path) -> None:
 
 
 def test_a_bag_without_a_fix_or_an_odometry_suggests_no_position(tmp_path: Path) -> None:
-    from io_bag_helpers import twist_drive_messages
-
     summary = inspect_bag(write_bag(tmp_path / "bag", twist_drive_messages()))
     assert summary.suggested_positions == {}
 
 
 def test_the_position_keys_stay_out_of_the_suggested_map(tmp_path: Path) -> None:
-    summary = inspect_bag(
-        write_positions_bag(tmp_path / "bag")
-    )  # a bag read without a map: no positions
+    # a bag read without a map uses the suggested map: it has no position columns
+    summary = inspect_bag(write_positions_bag(tmp_path / "bag"))
     assert not {"gps", "position"} & set(summary.suggested_mapping)
 
 
