@@ -275,3 +275,13 @@ def test_a_point_of_infinite_noise_leaves_the_likelihood_unchanged():
         np.append(TINY_NOISE, np.inf),
     )  # fmt: skip
     assert log_marginal_likelihood(more, PRIOR, 5.0) == log_marginal_likelihood(points, PRIOR, 5.0)
+
+
+def test_a_length_known_better_than_the_threshold_is_used_alone(monkeypatch):
+    from terratrac.mobility import soil_field
+
+    *_, px, py, at_path, _ = _drive_and_field(0, 15.0, PRIOR.ln_sd)
+    points = thin(_points(px, py, np.exp(at_path), np.full(px.size, 0.15)), 1.0)
+    monkeypatch.setattr(soil_field, "MIN_MIXED_SD_LN", 1.0)  # this drive's SD is ~0.13
+    fit = fit_range_m(points, PRIOR)
+    assert fit.mixture == ((fit.range_m, 1.0),)
