@@ -70,8 +70,7 @@ def add_soil_options(parser: argparse.ArgumentParser, *, required: bool) -> None
         type=positive,
         help="correlation length of ln RCI [m] (Matern 3/2), used alone; default: fitted to "
         "the estimates by marginal likelihood, with its uncertainty (up to three lengths mixed), "
-        "or "
-        f"{DEFAULT_RANGE_M:g} m when they do not identify it",
+        f"or {DEFAULT_RANGE_M:g} m when they do not identify it",
     )
     parser.add_argument(
         "--step-m",
