@@ -19,8 +19,10 @@ from io_bag_helpers import (
     joint_state_efforts,
     odometry,
     range_msg,
+    twist_drive_messages,
     twist_stamped,
     write_bag,
+    write_positions_bag,
 )
 from terratrac.cli import main
 from terratrac.io import inspect_bag, read_log
@@ -208,3 +210,29 @@ def test_a_float64_sinkage_needs_no_offset(tmp_path: Path) -> None:
     assert summary.suggested_mapping["sinkage"] == "/sinkage_laser"
     assert summary.range_sinkage_topics == ()
     assert summary.suggested_sinkage_offset_m is None
+
+
+def test_a_navsatfix_topic_is_suggested_as_the_gps_position(tmp_path: Path) -> None:
+    summary = inspect_bag(write_positions_bag(tmp_path / "bag"))
+    assert summary.suggested_positions["gps"] == "/fix"
+
+
+def test_an_odometry_topic_is_suggested_as_the_position(tmp_path: Path) -> None:
+    summary = inspect_bag(write_bag(tmp_path / "bag", drive_messages()))
+    assert summary.suggested_positions == {"position": "/odom"}
+
+
+def test_a_bag_without_a_fix_or_an_odometry_suggests_no_position(tmp_path: Path) -> None:
+    summary = inspect_bag(write_bag(tmp_path / "bag", twist_drive_messages()))
+    assert summary.suggested_positions == {}
+
+
+def test_the_position_keys_stay_out_of_the_suggested_map(tmp_path: Path) -> None:
+    # a bag read without a map uses the suggested map: it has no position columns
+    summary = inspect_bag(write_positions_bag(tmp_path / "bag"))
+    assert not {"gps", "position"} & set(summary.suggested_mapping)
+
+
+def test_the_json_summary_has_the_suggested_positions(tmp_path: Path) -> None:
+    data = json.loads(json.dumps(inspect_bag(write_positions_bag(tmp_path / "bag")).to_dict()))
+    assert data["suggested_positions"] == {"gps": "/fix", "position": "/odom"}
