@@ -11,7 +11,13 @@ four-wheel drive of ``four_wheel_sandy`` (sensor noise, torque logged) is tiled 
   the front-left wheel's columns;
 * streaming (:meth:`~terratrac.estimation.fusion.DriveEstimator.update`, one time step
   of four wheels and both routes per call), median of 5 repeats of 3,000 steps,
-  against the one-wheel ``OnlineEstimator.update``.
+  against the one-wheel ``OnlineEstimator.update``;
+* every route on four wheels: the same drive with its inertial measurement unit logged
+  (``log_imu``), so that :func:`~terratrac.estimation.front.make_estimator` runs the
+  sinkage and torque routes with the net-traction route beside them
+  (:class:`~terratrac.estimation.front.LogEstimator`, as ``terratrac estimate`` does):
+  batch over the first 40,000 time steps (its peak refits cost far more than a
+  sample) and streaming as above, as ratios to the one-wheel baseline.
 
 Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step.
 """
@@ -24,18 +30,21 @@ import time
 import numpy as np
 
 from terratrac.estimation import OnlineEstimator
+from terratrac.estimation.front import LogEstimator, make_estimator
 from terratrac.estimation.fusion import DriveEstimator, WheelSignals
+from terratrac.estimation.layout import log_layout
 from terratrac.models.axle import WHEEL_POSITIONS
 from terratrac.simulation.scenario import load_scenario, simulate
 
 STEPS = 400_000
+NET_STEPS = 40_000
 CHUNK = 65_536
 BATCH_TARGET = 2.0e6
 STREAM_TARGET_US = 20.0
 
 
-def _log() -> tuple[object, dict[str, np.ndarray]]:
-    scenario = load_scenario("four_wheel_sandy")
+def _log(*, imu: bool = False) -> tuple[object, dict[str, np.ndarray]]:
+    scenario = load_scenario("four_wheel_sandy").with_overrides(log_imu=imu)
     cols = simulate(scenario).log_columns()
     n = cols["time_s"].size
     reps = -(-STEPS // n)
@@ -130,6 +139,38 @@ def stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> tuple[float, floa
     return statistics.median(drive), statistics.median(single)
 
 
+def _every_route(robot, cols) -> LogEstimator:
+    est = make_estimator(robot, None, log_layout(list(cols)))
+    assert est.net is not None, "the log must carry the net route's columns"
+    return est
+
+
+def net_batch_rate(robot, cols) -> float:
+    _every_route(robot, cols).update_many(
+        cols["time_s"][:100], {k: v[:100] for k, v in cols.items()}
+    )  # compile
+    est = _every_route(robot, cols)
+    t0 = time.perf_counter()
+    for a in range(0, NET_STEPS, CHUNK):
+        b = min(a + CHUNK, NET_STEPS)
+        est.update_many(cols["time_s"][a:b], {k: v[a:b] for k, v in cols.items()})
+    return NET_STEPS / (time.perf_counter() - t0)
+
+
+def net_stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> float:
+    rows = [{k: float(v[i]) for k, v in cols.items()} for i in range(n)]
+    t = cols["time_s"]
+    times = []
+    for _ in range(repeats):
+        _every_route(robot, cols).update(float(t[0]), rows[0])  # compile
+        est = _every_route(robot, cols)
+        t0 = time.perf_counter()
+        for i in range(n):
+            est.update(float(t[i]), rows[i])
+        times.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(times)
+
+
 def main() -> None:
     robot, cols = _log()
     base = baseline_rate(robot, cols)
@@ -149,6 +190,17 @@ def main() -> None:
         f"four wheels, both routes: streaming {drive:.1f} us a time step "
         f"({drive / single:.1f} x the one-wheel update's {single:.2f} us; target <= "
         f"{STREAM_TARGET_US:g} us: {verdict})"
+    )
+    robot, imu = _log(imu=True)
+    rate = net_batch_rate(robot, imu)
+    every = net_stream_us(robot, imu)
+    stream_ok = "met" if every <= 4.0 * single else "MISSED"
+    batch_ok = "met" if rate >= 0.5 * base else "MISSED"
+    print(
+        f"four wheels with the IMU, every route (net route too): streaming {every:.1f} us a "
+        f"time step ({every / single:.1f} x the one-wheel update; target <= 4 x: {stream_ok}), "
+        f"batch {rate / 1e6:.3f} M time steps/s ({rate / base:.3f} x the one-wheel baseline; "
+        f"target >= 0.5 x: {batch_ok})"
     )
 
 

@@ -56,11 +56,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from statistics import NormalDist
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from terratrac.estimation import net_step
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
     fit_family,
@@ -72,7 +74,6 @@ from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.arrays import FloatArray
 from terratrac.models.axle import WHEEL_AXLE
 from terratrac.models.drag import drag_factor_kg_per_m
-from terratrac.models.slip import slip_ratio_scalar
 from terratrac.robot import GRAVITY_MPS2, Robot
 
 __all__ = [
@@ -138,18 +139,13 @@ def wheel_multiplicity(positions: Sequence[str | None], wheels: int) -> tuple[fl
     return tuple(per_axle / axles.count(a) for a in axles)
 
 
-@dataclass(frozen=True, slots=True)
-class _Block:
-    """One block's means per wheel: rim torque force T/r, J dw/dt / r, load W [N], slip."""
-
-    drive_n: FloatArray
-    inertia_n: FloatArray
-    load_n: FloatArray
-    slip: FloatArray
-
-
 class NetRoute:
     """The streaming net-traction route of one drive log (module docstring).
+
+    The per-sample recursion (the blocks, the balance's least squares, the slip
+    bins) runs in the compiled kernels of :mod:`terratrac.estimation.net_step`
+    over this object's records; the peak's refit, when the kernel says it is
+    due, runs here.
 
     Parameters
     ----------
@@ -178,14 +174,28 @@ class NetRoute:
         self.positions = tuple(positions)
         self._count = np.asarray(wheel_multiplicity(self.positions, robot.wheels))
         self._n = len(self.positions)
-        self._loads_logged = loads_logged
         self._z = NormalDist().inv_cdf(0.5 + config.confidence / 2.0)
-        self._gap_s = config.filter.gap_reset_s
-        self._drag = drag_factor_kg_per_m(
+        self._bins = math.ceil(1.0 / net.slip_bin - 1e-9)
+        par = np.zeros(net_step.PAR_SIZE)
+        par[net_step.P_RADIUS] = robot.radius_m
+        par[net_step.P_MIN_SPEED] = net.min_speed_mps
+        par[net_step.P_GAP] = config.filter.gap_reset_s
+        par[net_step.P_BLOCK] = net.block_s
+        par[net_step.P_LAMBDA] = math.exp(-net.block_s / net.memory_s)
+        par[net_step.P_INERTIA] = robot.wheel_inertia_kgm2
+        par[net_step.P_DRAG] = drag_factor_kg_per_m(
             robot.drag_coefficient, robot.frontal_area_m2, robot.air_density_kgpm3
         )
-        self._lambda = math.exp(-net.block_s / net.memory_s)
-        self._bins = math.ceil(1.0 / net.slip_bin - 1e-9)
+        par[net_step.P_MASS] = robot.mass_kg
+        par[net_step.P_LOADS_LOGGED] = 1.0 if loads_logged else 0.0
+        par[net_step.P_STATIC_N] = robot.wheel_load_kn * 1000.0
+        par[net_step.P_STEADY_SLIP] = net.steady_slip
+        par[net_step.P_LOAD_BAND] = net.load_band
+        par[net_step.P_SLIP_BIN] = net.slip_bin
+        par[net_step.P_REFIT_S] = net.refit_s
+        par[net_step.P_REFIT_GROWTH] = net.refit_growth
+        par[net_step.P_MIN_BLOCKS] = net.min_blocks
+        self._par = par
         self.reset()
 
     def reset(self) -> None:
@@ -195,40 +205,41 @@ class NetRoute:
         self.cov = np.diag(
             [net.torque_scale_sd**2, net.resistance_sd**2, net.resistance_slope_sd**2]
         )
-        self._noise_var = net.force_noise_n**2
-        self.blocks = 0
+        state = np.zeros(net_step.STATE_SIZE)
+        state[net_step.REF_T] = math.nan
+        state[net_step.LAST_T] = math.nan
+        state[net_step.NOISE_VAR] = net.force_noise_n**2
+        state[net_step.REFIT_T] = -math.inf
+        self._state = state
+        self._wheel = np.full((self._n, net_step.WHEEL_SIZE), math.nan)
+        self._level = np.full((3, 3 + 2 * self._n), math.nan)
+        net_step.clear_block(state, self._wheel, self._level)
         self._weight = np.zeros(self._bins)
         self._sums = np.zeros((self._bins, 3))
         self._moments = np.zeros((self._bins, 3, 3))
-        self._ref_t = math.nan
-        self._ref_omega = np.full(self._n, math.nan)
-        self._last_slip = np.full(self._n, math.nan)
-        self._held_torque = np.full(self._n, math.nan)
-        self._level = np.full(3 + 2 * self._n, math.nan)
-        self._last_t = math.nan
-        self._clear_block()
-        self._refit_t = -math.inf
-        self._fresh = 0.0  # bin weight added since the last refit
-        self._new_bin = False  # a bin filled since the last refit
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
         self._row = self._empty_row()
 
-    def _clear_block(self) -> None:
-        self._k = 0
-        self._sum_level = np.zeros(3 + 2 * self._n)
-        self._sum_torque = np.zeros(self._n)
-        self._omega = np.full(self._n, math.nan)
+    @property
+    def blocks(self) -> int:
+        """Blocks folded into the balance."""
+        return int(self._state[net_step.BLOCKS])
 
-    def _restart_block(
-        self, t: float, omega: FloatArray, torque: FloatArray, level: FloatArray
-    ) -> None:
-        """Drop the block in progress; the sample at ``t`` is the next block's reference."""
-        self._clear_block()
-        self._ref_t = t
-        self._ref_omega = omega.copy()
-        self._held_torque = torque.copy()
-        self._level = level
+    def _records(self) -> tuple[FloatArray, ...]:
+        """Return the kernels' records, in the order they follow the inputs."""
+        return (
+            self._state,
+            self.theta,
+            self.cov,
+            self._wheel,
+            self._level,
+            self._weight,
+            self._sums,
+            self._moments,
+            self._count,
+            self._par,
+        )
 
     # -- one sample -------------------------------------------------------------------
     def update(
@@ -263,122 +274,20 @@ class NetRoute:
         dict
             Column -> value, held between refits.
         """
-        r = self.robot.radius_m
         t = float(time_s)
-        v = float(body_speed_mps)
-        om = np.asarray(omega, dtype=np.float64)
-        s = np.asarray(slip, dtype=np.float64).copy()
-        missing = ~np.isfinite(s)
-        for k in np.flatnonzero(missing):
-            s[k] = slip_ratio_scalar(v, float(om[k]), r)
-        tq = np.asarray(torque_nm, dtype=np.float64)
-        w = np.asarray(load_kn, dtype=np.float64)
-        ok = (
-            math.isfinite(t)
-            and math.isfinite(v)
-            and math.isfinite(accel_x_mps2)
-            and v >= self.settings.min_speed_mps
-            and bool(np.isfinite(om).all() and np.isfinite(tq).all())
-            and bool(np.isfinite(s).all() and np.isfinite(w).all() and (w > 0.0).all())
+        code = net_step.step_kernel()(
+            t,
+            float(body_speed_mps),
+            float(accel_x_mps2),
+            float(pitch_deg),
+            _vector(omega),
+            _vector(torque_nm),
+            _vector(slip),
+            _vector(load_kn),
+            *self._records(),
         )
-        gap = not (t - self._last_t <= self._gap_s)  # also the first sample (NaN)
-        self._last_t = t if math.isfinite(t) else self._last_t
-        beta = math.radians(pitch_deg) if math.isfinite(pitch_deg) else 0.0
-        # what the forces act at: f_x, V|V|, cos(beta), then each wheel's load and slip
-        level = np.concatenate(([accel_x_mps2, v * abs(v), math.cos(beta)], w, s))
-        if not ok or gap or not math.isfinite(self._ref_t):
-            if ok:
-                self._restart_block(t, om, tq, level)
-            else:
-                self._ref_t = math.nan
-                self._clear_block()
-            return self._after(t)
-        # a torque read at a sample drives the wheel until the next one (held), so it
-        # pairs with the forces between the two samples: their mean (the trapezoid)
-        self._k += 1
-        self._sum_torque += self._held_torque
-        self._held_torque = tq.copy()
-        self._sum_level += 0.5 * (self._level + level)
-        self._level = level
-        self._omega = om.copy()
-        if t - self._ref_t >= self.settings.block_s * (1.0 - 1e-9):
-            self._close_block(t)
-            self._restart_block(t, om, tq, level)
-        return self._after(t)
-
-    def _close_block(self, t: float) -> None:
-        """Fold the finished block into the balance and the bins."""
-        k = float(self._k)
-        robot = self.robot
-        r = robot.radius_m
-        dt = t - self._ref_t
-        mean = self._sum_level / k
-        f_x, v_abs_v, cos_beta = (float(value) for value in mean[:3])
-        block = _Block(
-            drive_n=self._sum_torque / k / r,
-            inertia_n=robot.wheel_inertia_kgm2 * (self._omega - self._ref_omega) / dt / r,
-            load_n=mean[3 : 3 + self._n] * 1000.0,
-            slip=mean[3 + self._n :],
-        )
-        n = self._count
-        if self._loads_logged:
-            mass = float(np.sum(n * block.load_n)) / (GRAVITY_MPS2 * cos_beta)
-        else:
-            mass = robot.mass_kg
-        x = np.array(
-            [
-                float(np.sum(n * block.drive_n)),
-                -float(np.sum(n * block.load_n)),
-                -float(np.sum(n * block.load_n * np.abs(block.slip))),
-            ]
-        )
-        y = mass * f_x + self._drag * v_abs_v + float(np.sum(n * block.inertia_n))
-        self._fit(x, y)
-        static = self.robot.wheel_load_kn * 1000.0
-        steady = (np.abs(block.slip - self._last_slip) <= self.settings.steady_slip) & (
-            np.abs(block.load_n / static - 1.0) <= self.settings.load_band
-        )
-        self._last_slip = block.slip
-        self._bin(block, steady)
-
-    def _fit(self, x: FloatArray, y: float) -> None:
-        """One step of the balance's recursive least squares (a Kalman filter with forgetting)."""
-        lam = self._lambda
-        cov = self.cov / lam
-        px = cov @ x
-        innovation = y - float(x @ self.theta)
-        s = float(x @ px) + self._noise_var
-        gain = px / s
-        self.theta = self.theta + gain * innovation
-        self.cov = cov - np.outer(gain, px)
-        # the residual noise, learned (an innovation's excess over the parameters' share)
-        excess = max(innovation**2 - float(x @ px), 0.0)
-        self._noise_var = max(0.98 * self._noise_var + 0.02 * excess, 1.0)
-        self.blocks += 1
-
-    def _bin(self, block: _Block, steady: np.ndarray) -> None:
-        """Fade the bins and add each wheel's steady block to the bin of its slip."""
-        self._weight *= self._lambda
-        self._sums *= self._lambda
-        self._moments *= self._lambda
-        width = self.settings.slip_bin
-        for i in range(self._n):
-            s = float(block.slip[i])
-            if not (0.0 <= s <= 1.0 and steady[i]):
-                continue  # braking, a moving slip or a load far from static: off the curve
-            j = min(int(s / width), self._bins - 1)
-            u = np.array(
-                [
-                    block.drive_n[i] / block.load_n[i],
-                    block.inertia_n[i] / block.load_n[i],
-                    s,
-                ]
-            )
-            self._new_bin = self._new_bin or self._weight[j] <= 0.5 < self._weight[j] + 1.0
-            self._weight[j] += 1.0
-            self._sums[j] += u
-            self._moments[j] += np.outer(u, u)
-            self._fresh += 1.0
+        self._refit(t, code)
+        return self._row
 
     # -- the peak -----------------------------------------------------------------------
     def points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -415,28 +324,30 @@ class NetRoute:
         bias = self.settings.accel_bias_sd_mps2 / GRAVITY_MPS2
         return math.sqrt(max(float(grad @ self.cov @ grad), 0.0) + bias**2)
 
-    def _after(self, t: float) -> dict[str, float | bool]:
-        """Refit the peak when it is due and return the held row."""
-        net = self.settings
-        grown = self._new_bin or self._fresh >= net.refit_growth * float(self._weight.sum())
-        due = self._fresh > 0.0 and grown and t - self._refit_t >= net.refit_s
-        if due and self.blocks >= net.min_blocks and int((self._weight > 0.5).sum()) >= 3:
-            self._refit_t = t
-            self._fresh = 0.0
-            self._new_bin = False
-            slip, ratio, se = self.points()
-            peak = net_traction_peak(slip, ratio, se, z=self._z)
-            if not peak.peak_observed and turned_over(
-                slip, ratio, se, self._z, self.settings.turnover_window
-            ):
-                peak = replace(observed_peak(slip, ratio, se, z=self._z), peak_observed=True)
-            if peak.peak_observed:
-                peak = fill_gap(peak, slip, ratio, se, self._z)
-            sys_sd = self.systematic_sd(peak.slip_peak)
-            self.peak = peak
-            self._sys_sd = sys_sd
-            self._row = self._peak_row(peak, sys_sd)
-        return self._row
+    def _refit(self, t: float, code: int) -> None:
+        """Refit the peak at ``t`` where the kernel says it is due (``net_step.refit_code``)."""
+        if code == net_step.NOT_DUE:
+            return
+        state = self._state
+        if code == net_step.ASK and not (
+            state[net_step.FRESH] >= self.settings.refit_growth * float(self._weight.sum())
+        ):
+            return
+        state[net_step.REFIT_T] = t
+        state[net_step.FRESH] = 0.0
+        state[net_step.NEW_BIN] = 0.0
+        slip, ratio, se = self.points()
+        peak = net_traction_peak(slip, ratio, se, z=self._z)
+        if not peak.peak_observed and turned_over(
+            slip, ratio, se, self._z, self.settings.turnover_window
+        ):
+            peak = replace(observed_peak(slip, ratio, se, z=self._z), peak_observed=True)
+        if peak.peak_observed:
+            peak = fill_gap(peak, slip, ratio, se, self._z)
+        sys_sd = self.systematic_sd(peak.slip_peak)
+        self.peak = peak
+        self._sys_sd = sys_sd
+        self._row = self._peak_row(peak, sys_sd)
 
     def _peak_row(self, peak: NetTractionPeak, sys_sd: float) -> dict[str, float | bool]:
         """Return the route's columns for a peak, its interval widened by ``sys_sd``."""
@@ -490,20 +401,35 @@ class NetRoute:
         out: dict[str, np.ndarray] = {name: np.empty(n) for name in NET_FLOAT_COLUMNS}
         out["peak_observed"] = np.empty(n, dtype=bool)
         out["valid_net"] = np.empty(n, dtype=bool)
-        for i in range(n):
-            row = self.update(
-                float(time_s[i]),
-                float(body_speed_mps[i]),
-                float(accel_x_mps2[i]),
-                float(pitch_deg[i]),
-                omega[i],
-                torque_nm[i],
-                slip[i],
-                load_kn[i],
-            )
-            for name, value in row.items():
-                out[name][i] = value
+        inputs = (
+            *(_vector(a) for a in (time_s, body_speed_mps, accel_x_mps2, pitch_deg)),
+            *(_matrix(a, self._n) for a in (omega, torque_nm, slip, load_kn)),
+        )
+        run = net_step.run_kernel()
+        start = 0
+        while start < n:
+            i, code = run(*inputs, start, *self._records())
+            self._hold(out, start, i)
+            if i < n:
+                self._refit(float(time_s[i]), code)
+                self._hold(out, i, i + 1)
+            start = i + 1
         return out
+
+    def _hold(self, out: dict[str, np.ndarray], a: int, b: int) -> None:
+        """Write the held row into rows ``a:b`` of the chunk's columns."""
+        for name, value in self._row.items():
+            out[name][a:b] = value
+
+
+def _vector(values: ArrayLike) -> FloatArray:
+    """Return ``values`` as a contiguous float64 vector (the kernels' inputs)."""
+    return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+
+
+def _matrix(values: ArrayLike, wheels: int) -> FloatArray:
+    """Return per-wheel inputs as a contiguous float64 ``(samples, wheels)`` matrix."""
+    return np.ascontiguousarray(values, dtype=np.float64).reshape(-1, wheels)
 
 
 def turned_over(
