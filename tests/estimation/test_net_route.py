@@ -273,8 +273,10 @@ def test_the_stream_and_the_chunk_give_the_same_net_columns():
         stream.update(t, {k: float(v[i]) for k, v in log.items()})
         for i, t in enumerate(log["time_s"])
     ]
-    for name in ("mu_peak_net", "torque_scale_net", "mu_peak"):
-        np.testing.assert_allclose([row[name] for row in rows], chunk[name], rtol=1e-9)
+    for name in NET_COLUMNS:  # the net route's recursion is the same kernel code
+        np.testing.assert_array_equal([row[name] for row in rows], chunk[name])
+    # the fused peak also takes the model routes', whose stream and batch agree to round-off
+    np.testing.assert_allclose([row["mu_peak"] for row in rows], chunk["mu_peak"], rtol=1e-9)
 
 
 def test_chunks_one_after_another_give_the_one_calls_net_columns():
