@@ -19,7 +19,8 @@ four-wheel drive of ``four_wheel_sandy`` (sensor noise, torque logged) is tiled 
   batch over the first 40,000 time steps (its peak refits cost far more than a
   sample) and streaming as above, as ratios to the one-wheel baseline.
 
-Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step.
+Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step; with
+every route, streaming <= 4 x the one-wheel update and batch >= 0.5 x the one-wheel rate.
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ machine at hand. Nothing here is a unit test: no timing is asserted.
 3. Fault recovery: samples until the estimate is back after each kind of fault.
 4. The estimator against truths it does not contain (``mismatch_bench``),
    and how fast it follows a drift and a step of the soil (``tracking_bench``).
-5. Four wheels and two routes (``drive_bench``): batch and streaming.
+5. Four wheels and two routes (``drive_bench``): batch and streaming; every route with the IMU.
 6. The live ROS 2 node (``node_bench``): processing, latency, memory; and its costmap
    (``costmap_bench``): the p99 of a 200 x 200 window's update as the robot drives.
 7. Traction control against velocity control, steepest slope, traversability.
