@@ -70,23 +70,27 @@ def _constructed_drive(n: int = 6000) -> dict[str, np.ndarray]:
     return log
 
 
-def _route_on(log: dict[str, np.ndarray]) -> NetRoute:
-    route = NetRoute(ROBOT, EstimatorConfig(), POSITIONS, loads_logged=True)
-    n = log["time_s"].size
+def net_inputs(log: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """The arguments of :meth:`NetRoute.update_many` from a four-wheel log (level ground)."""
 
     def each(quantity: str) -> np.ndarray:
         return np.column_stack([log[f"{quantity}_{p}"] for p in POSITIONS])
 
-    route.update_many(
+    return (
         log["time_s"],
         log["body_speed_mps"],
         log["imu_accel_x_mps2"],
-        np.zeros(n),
+        np.zeros(log["time_s"].size),
         each("wheel_speed_radps"),
         each("wheel_torque_nm"),
         each("slip"),
         each("wheel_load_kn"),
     )
+
+
+def _route_on(log: dict[str, np.ndarray]) -> NetRoute:
+    route = NetRoute(ROBOT, EstimatorConfig(), POSITIONS, loads_logged=True)
+    route.update_many(*net_inputs(log))
     return route
 
 

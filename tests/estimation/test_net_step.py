@@ -9,26 +9,9 @@ import pytest
 
 from terratrac.estimation import EstimatorConfig, net_step
 from terratrac.estimation.net_route import NET_COLUMNS, NetRoute
-from tests.estimation.test_net_route import POSITIONS, ROBOT, _constructed_drive
+from tests.estimation.test_net_route import POSITIONS, ROBOT, _constructed_drive, net_inputs
 
 LOG = _constructed_drive(800)
-
-
-def _inputs(log: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
-    def each(quantity: str) -> np.ndarray:
-        return np.column_stack([log[f"{quantity}_{p}"] for p in POSITIONS])
-
-    n = log["time_s"].size
-    return (
-        log["time_s"],
-        log["body_speed_mps"],
-        log["imu_accel_x_mps2"],
-        np.zeros(n),
-        each("wheel_speed_radps"),
-        each("wheel_torque_nm"),
-        each("slip"),
-        each("wheel_load_kn"),
-    )
 
 
 def _route(config: EstimatorConfig | None = None) -> NetRoute:
@@ -46,7 +29,7 @@ def _stream(route: NetRoute, inputs: tuple[np.ndarray, ...]) -> dict[str, np.nda
 
 
 def test_the_compiled_batch_loop_computes_what_the_plain_python_loop_does(monkeypatch):
-    inputs = _inputs(LOG)
+    inputs = net_inputs(LOG)
     fast = _route()
     fast_out = fast.update_many(*inputs)
     monkeypatch.setattr(net_step, "run_kernel", lambda: net_step.net_run)
@@ -59,7 +42,7 @@ def test_the_compiled_batch_loop_computes_what_the_plain_python_loop_does(monkey
 
 
 def test_the_compiled_step_computes_what_the_plain_python_step_does(monkeypatch):
-    inputs = tuple(x[:400] for x in _inputs(LOG))
+    inputs = tuple(x[:400] for x in net_inputs(LOG))
     fast = _route()
     fast_rows = _stream(fast, inputs)
     monkeypatch.setattr(net_step, "step_kernel", lambda: net_step.net_step)
@@ -71,7 +54,7 @@ def test_the_compiled_step_computes_what_the_plain_python_step_does(monkeypatch)
 
 
 def test_the_route_streamed_gives_its_batch_columns_bit_for_bit():
-    inputs = _inputs(LOG)
+    inputs = net_inputs(LOG)
     whole = _route().update_many(*inputs)
     rows = _stream(_route(), inputs)
     assert whole["valid_net"].any()
@@ -109,6 +92,6 @@ def test_bins_within_the_pairwise_block_decide_the_growth_test_themselves():
 def test_a_route_of_more_bins_than_the_pairwise_block_still_refits_its_peak():
     config = EstimatorConfig().with_keys({"net.slip_bin": 0.005})
     route = _route(config)
-    out = route.update_many(*_inputs(LOG))
+    out = route.update_many(*net_inputs(LOG))
     assert route._weight.size > net_step.PAIRWISE_BLOCK
     assert out["valid_net"][-1]

@@ -4,11 +4,11 @@ r"""The net-traction route's per-sample recursion, compiled: blocks, balance, sl
 records (indexed by the constants below) and calls one of two kernels, written
 once as plain functions:
 
-* :func:`net_step` (streaming): one sample;
+* :func:`net_step` (streaming): one sample (the batch loop calls it too);
 * :func:`net_run` (batch): samples from ``start`` on, until one after which the
   peak's refit is due (or the chunk ends).
 
-Per sample (:func:`advance`) the forces are averaged over a block of
+Per sample (:func:`net_step`) the forces are averaged over a block of
 ``net.block_s`` (the torque held from the sample before, the other forces by the
 trapezoid); a closed block (:func:`close_block`) is one step of the force
 balance's recursive least squares (eq. 10-11 and 16, :func:`fit_balance`) and,
@@ -342,7 +342,28 @@ def refit_code(t: float, state: FloatArray, weight: FloatArray, par: FloatArray)
     return DUE if grown else NOT_DUE
 
 
-def advance(
+def _record_types(nb: ModuleType) -> tuple[object, ...]:
+    """Return the numba types of the records both kernels take after their inputs."""
+    f8 = nb.float64
+    vec, mat = nb.Array(f8, 1, "C"), nb.Array(f8, 2, "C")
+    vec_ro = nb.Array(f8, 1, "C", readonly=True)
+    return (vec, vec, mat, mat, mat, vec, mat, nb.Array(f8, 3, "C"), vec_ro, vec_ro)
+
+
+def _step_signature(nb: ModuleType) -> object:
+    f8 = nb.float64
+    return nb.int64(f8, f8, f8, f8, *(nb.Array(f8, 1, "C", readonly=True),) * 4, *_record_types(nb))
+
+
+def _run_signature(nb: ModuleType) -> object:
+    f8, i8 = nb.float64, nb.int64
+    vec_ro = nb.Array(f8, 1, "C", readonly=True)
+    mat_ro = nb.Array(f8, 2, "C", readonly=True)
+    return nb.UniTuple(i8, 2)(*(vec_ro,) * 4, *(mat_ro,) * 4, i8, *_record_types(nb))
+
+
+@kernel(_step_signature, lambda: HELPERS)
+def net_step(
     t: float,
     v: float,
     accel_x: float,
@@ -369,6 +390,23 @@ def advance(
     ``filter.gap_reset_s`` (and the first sample) starts a new one. A torque
     read at a sample drives the wheel until the next one (held), so it pairs
     with the forces between the two samples: their mean (the trapezoid).
+
+    Parameters
+    ----------
+    t, v, accel_x, pitch_deg
+        Sample time [s], body speed [m/s], forward specific force [m/s^2], pitch [deg].
+    om, tq, s_in, w_kn
+        Per logged wheel: speed [rad/s], torque [N m], measured slip [-] (NaN:
+        eq. 1) and load [kN].
+    state, theta, cov, wheel, level, weight, sums, moments
+        The route's records (read and written; module constants).
+    count, par
+        The wheels' multiplicities in the balance and the settings record.
+
+    Returns
+    -------
+    int
+        :data:`NOT_DUE`, :data:`DUE` or :data:`ASK`.
     """
     n = om.size
     r = par[P_RADIUS]
@@ -415,73 +453,6 @@ def advance(
     return refit_code(t, state, weight, par)
 
 
-def _step_signature(nb: ModuleType) -> object:
-    f8, i8 = nb.float64, nb.int64
-    vec = nb.Array(f8, 1, "C")
-    vec_ro = nb.Array(f8, 1, "C", readonly=True)
-    mat = nb.Array(f8, 2, "C")
-    cube = nb.Array(f8, 3, "C")
-    records = (vec, vec, mat, mat, mat, vec, mat, cube, vec_ro, vec_ro)
-    return i8(f8, f8, f8, f8, *(vec_ro,) * 4, *records)
-
-
-def _run_signature(nb: ModuleType) -> object:
-    f8, i8 = nb.float64, nb.int64
-    vec = nb.Array(f8, 1, "C")
-    vec_ro = nb.Array(f8, 1, "C", readonly=True)
-    mat = nb.Array(f8, 2, "C")
-    mat_ro = nb.Array(f8, 2, "C", readonly=True)
-    cube = nb.Array(f8, 3, "C")
-    records = (vec, vec, mat, mat, mat, vec, mat, cube, vec_ro, vec_ro)
-    return nb.UniTuple(i8, 2)(*(vec_ro,) * 4, *(mat_ro,) * 4, i8, *records)
-
-
-@kernel(_step_signature, lambda: HELPERS)
-def net_step(
-    t: float,
-    v: float,
-    accel_x: float,
-    pitch_deg: float,
-    om: FloatArray,
-    tq: FloatArray,
-    s_in: FloatArray,
-    w_kn: FloatArray,
-    state: FloatArray,
-    theta: FloatArray,
-    cov: FloatArray,
-    wheel: FloatArray,
-    level: FloatArray,
-    weight: FloatArray,
-    sums: FloatArray,
-    moments: FloatArray,
-    count: FloatArray,
-    par: FloatArray,
-) -> int:
-    """Fold in one sample (:func:`advance`) and return :func:`refit_code` after it.
-
-    Parameters
-    ----------
-    t, v, accel_x, pitch_deg
-        Sample time [s], body speed [m/s], forward specific force [m/s^2], pitch [deg].
-    om, tq, s_in, w_kn
-        Per logged wheel: speed [rad/s], torque [N m], measured slip [-] (NaN:
-        eq. 1) and load [kN].
-    state, theta, cov, wheel, level, weight, sums, moments
-        The route's records (read and written; module constants).
-    count, par
-        The wheels' multiplicities in the balance and the settings record.
-
-    Returns
-    -------
-    int
-        :data:`NOT_DUE`, :data:`DUE` or :data:`ASK`.
-    """
-    return advance(
-        t, v, accel_x, pitch_deg, om, tq, s_in, w_kn,
-        state, theta, cov, wheel, level, weight, sums, moments, count, par,
-    )  # fmt: skip
-
-
 @kernel(_run_signature, lambda: HELPERS)
 def net_run(
     t: FloatArray,
@@ -504,7 +475,7 @@ def net_run(
     count: FloatArray,
     par: FloatArray,
 ) -> tuple[int, int]:
-    """Run :func:`advance` over samples ``start, start + 1, ...`` until a refit is due.
+    """Run :func:`net_step` over samples ``start, start + 1, ...`` until a refit is due.
 
     The per-wheel inputs have shape ``(samples, wheels)``; the other arguments
     are those of :func:`net_step`.
@@ -517,7 +488,7 @@ def net_run(
         chunk's end.
     """
     for i in range(start, t.size):
-        code = advance(
+        code = net_step(
             t[i], v[i], accel_x[i], pitch_deg[i], om[i], tq[i], s_in[i], w_kn[i],
             state, theta, cov, wheel, level, weight, sums, moments, count, par,
         )  # fmt: skip
@@ -535,7 +506,7 @@ HELPERS: tuple[Callable[..., object], ...] = (
     add_to_bins,
     close_block,
     refit_code,
-    advance,
+    net_step,
 )
 """The plain functions :func:`net_step` and :func:`net_run` call, registered with numba."""
 
