@@ -241,8 +241,10 @@ class DriveEstimator:
         self._torque_states = np.stack([new_torque_state() for _ in range(max(n_torque, 1))])
         self._dpar = self._drive_settings()
         self._dstate = _ds.new_drive_state(window, len(components))
+        self._columns = self._column_names()
         #: an O(1) reader of every column of a streamed row
-        self.readers = row_readers(robot, self.columns())
+        self.readers = row_readers(robot, self._columns)
+        self._row_readers = tuple((name, self.readers[name]) for name in self._columns)
         self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
 
@@ -286,6 +288,10 @@ class DriveEstimator:
 
     def columns(self) -> tuple[str, ...]:
         """Return the column names of the tables :meth:`update_many` returns, in order."""
+        return self._columns
+
+    def _column_names(self) -> tuple[str, ...]:
+        """Build :meth:`columns` (once: every streamed row's dict reads it)."""
         names = [*_ESTIMATE_NAMES, *FUSION_COLUMNS]
         if not self.one_wheel:
             for position in WHEEL_POSITIONS:
@@ -560,7 +566,8 @@ class DriveEstimate(Mapping[str, float | bool | str]):
 
     def to_dict(self) -> dict[str, float | bool | str]:
         """Return the row as a plain dict, in column order."""
-        return {name: self[name] for name in self._est.columns()}
+        rec, out = self._rec, self._out
+        return {name: read(rec, out) for name, read in self._est._row_readers}
 
 
 RowReader = Callable[[FloatArray, FloatArray], float | bool | str]
