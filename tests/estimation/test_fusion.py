@@ -67,6 +67,20 @@ def test_the_columns_are_the_one_wheel_estimates_then_the_fusion_then_every_whee
     assert set(names) <= set(table)
 
 
+def test_a_streamed_rows_dict_reads_every_column_by_name_in_column_order():
+    cols, robot = four_wheel_log()
+    est = DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, ("sinkage", "torque")))
+    fields = ("wheel_speed_radps", "sinkage_m", "wheel_torque_nm")
+    wheels = {p: {f: float(cols[f"{f}_{p}"][200]) for f in fields} for p in WHEEL_POSITIONS}
+    row = est.update(2.0, wheels, body_speed_mps=float(cols["body_speed_mps"][200]))
+    as_dict = row.to_dict()
+    assert tuple(as_dict) == est.columns()
+    for name in est.columns():
+        value = row[name]
+        nan = isinstance(value, float) and math.isnan(value)
+        assert as_dict[name] == value or (nan and math.isnan(as_dict[name]))
+
+
 def test_four_wheels_without_a_sinkage_sensor_read_the_soil_through_torque():
     """Torque only: the fused soil's mu_p (scored like Table II, at the static load) within 5 %.
 
