@@ -17,7 +17,9 @@ four-wheel drive of ``four_wheel_sandy`` (sensor noise, torque logged) is tiled 
   sinkage and torque routes with the net-traction route beside them
   (:class:`~terratrac.estimation.front.LogEstimator`, as ``terratrac estimate`` does):
   batch over the first 40,000 time steps (its peak refits cost far more than a
-  sample) and streaming as above, as ratios to the one-wheel baseline.
+  sample) and streaming as above, as ratios to the one-wheel baseline; then the same
+  with the peak never refitted (``net.min_blocks`` out of reach: the net route's
+  compiled recursion alone, without SciPy's curve fits).
 
 Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step; with
 every route, streaming <= 4 x the one-wheel update and batch >= 0.5 x the one-wheel rate.
@@ -34,6 +36,7 @@ from terratrac.estimation import OnlineEstimator
 from terratrac.estimation.front import LogEstimator, make_estimator
 from terratrac.estimation.fusion import DriveEstimator, WheelSignals
 from terratrac.estimation.layout import log_layout
+from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.axle import WHEEL_POSITIONS
 from terratrac.simulation.scenario import load_scenario, simulate
 
@@ -140,17 +143,21 @@ def stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> tuple[float, floa
     return statistics.median(drive), statistics.median(single)
 
 
-def _every_route(robot, cols) -> LogEstimator:
-    est = make_estimator(robot, None, log_layout(list(cols)))
+NO_REFITS = EstimatorConfig().with_keys({"net.min_blocks": 10**9})
+"""The settings with the net route's peak never refitted: its per-sample recursion alone."""
+
+
+def _every_route(robot, cols, config: EstimatorConfig | None = None) -> LogEstimator:
+    est = make_estimator(robot, config, log_layout(list(cols)))
     assert est.net is not None, "the log must carry the net route's columns"
     return est
 
 
-def net_batch_rate(robot, cols) -> float:
-    _every_route(robot, cols).update_many(
+def net_batch_rate(robot, cols, config: EstimatorConfig | None = None) -> float:
+    _every_route(robot, cols, config).update_many(
         cols["time_s"][:100], {k: v[:100] for k, v in cols.items()}
     )  # compile
-    est = _every_route(robot, cols)
+    est = _every_route(robot, cols, config)
     t0 = time.perf_counter()
     for a in range(0, NET_STEPS, CHUNK):
         b = min(a + CHUNK, NET_STEPS)
@@ -158,13 +165,15 @@ def net_batch_rate(robot, cols) -> float:
     return NET_STEPS / (time.perf_counter() - t0)
 
 
-def net_stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> float:
+def net_stream_us(
+    robot, cols, config: EstimatorConfig | None = None, n: int = 3000, repeats: int = 5
+) -> float:
     rows = [{k: float(v[i]) for k, v in cols.items()} for i in range(n)]
     t = cols["time_s"]
     times = []
     for _ in range(repeats):
-        _every_route(robot, cols).update(float(t[0]), rows[0])  # compile
-        est = _every_route(robot, cols)
+        _every_route(robot, cols, config).update(float(t[0]), rows[0])  # compile
+        est = _every_route(robot, cols, config)
         t0 = time.perf_counter()
         for i in range(n):
             est.update(float(t[i]), rows[i])
@@ -202,6 +211,13 @@ def main() -> None:
         f"time step ({every / single:.1f} x the one-wheel update; target <= 4 x: {stream_ok}), "
         f"batch {rate / 1e6:.3f} M time steps/s ({rate / base:.3f} x the one-wheel baseline; "
         f"target >= 0.5 x: {batch_ok})"
+    )
+    rate = net_batch_rate(robot, imu, NO_REFITS)
+    every = net_stream_us(robot, imu, NO_REFITS)
+    print(
+        f"  the same without the net route's peak refits (its recursion alone): streaming "
+        f"{every:.1f} us a time step ({every / single:.1f} x), batch {rate / 1e6:.3f} M "
+        f"time steps/s ({rate / base:.3f} x)"
     )
 
 
