@@ -390,7 +390,9 @@ class NetRoute:
     ) -> dict[str, np.ndarray]:
         """Fold in a chunk (per-wheel inputs ``(n, wheels)``) and return its columns.
 
-        The same steps as :meth:`update` sample by sample.
+        The same steps as :meth:`update` sample by sample: the compiled loop
+        (:func:`~terratrac.estimation.net_step.net_run`) runs the recursion and
+        stops at each sample after which the peak's refit is due.
 
         Returns
         -------
