@@ -70,23 +70,27 @@ def _constructed_drive(n: int = 6000) -> dict[str, np.ndarray]:
     return log
 
 
-def _route_on(log: dict[str, np.ndarray]) -> NetRoute:
-    route = NetRoute(ROBOT, EstimatorConfig(), POSITIONS, loads_logged=True)
-    n = log["time_s"].size
+def net_inputs(log: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """The arguments of :meth:`NetRoute.update_many` from a four-wheel log (level ground)."""
 
     def each(quantity: str) -> np.ndarray:
         return np.column_stack([log[f"{quantity}_{p}"] for p in POSITIONS])
 
-    route.update_many(
+    return (
         log["time_s"],
         log["body_speed_mps"],
         log["imu_accel_x_mps2"],
-        np.zeros(n),
+        np.zeros(log["time_s"].size),
         each("wheel_speed_radps"),
         each("wheel_torque_nm"),
         each("slip"),
         each("wheel_load_kn"),
     )
+
+
+def _route_on(log: dict[str, np.ndarray]) -> NetRoute:
+    route = NetRoute(ROBOT, EstimatorConfig(), POSITIONS, loads_logged=True)
+    route.update_many(*net_inputs(log))
     return route
 
 
@@ -273,8 +277,10 @@ def test_the_stream_and_the_chunk_give_the_same_net_columns():
         stream.update(t, {k: float(v[i]) for k, v in log.items()})
         for i, t in enumerate(log["time_s"])
     ]
-    for name in ("mu_peak_net", "torque_scale_net", "mu_peak"):
-        np.testing.assert_allclose([row[name] for row in rows], chunk[name], rtol=1e-9)
+    for name in NET_COLUMNS:  # the net route's recursion is the same kernel code
+        np.testing.assert_array_equal([row[name] for row in rows], chunk[name])
+    # the fused peak also takes the model routes', whose stream and batch agree to round-off
+    np.testing.assert_allclose([row["mu_peak"] for row in rows], chunk["mu_peak"], rtol=1e-9)
 
 
 def test_chunks_one_after_another_give_the_one_calls_net_columns():
