@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -82,23 +84,44 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
     assert (out / "report.md").is_file()
     assert (out / "table2.csv").is_file()
     assert res.err == ""  # no progress bar when asked not to
-    res = run_cli(
-        capsys,
-        "reproduce",
-        "--out",
-        out,
-        "--seeds",
-        "2",
-        "--coverage-runs",
-        "3",
-        "--validation-cases",
-        "4",
-        "--mismatch-seeds",
-        "1",
-        "--net-seeds",
-        "1",
-        "--no-progress",
+
+
+def test_the_text_output_gives_both_forms_of_table_ii_and_the_transition(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the job itself is the slow test above; here its result is printed as text
+    import terratrac.cli.reproduce as cli
+
+    row = SimpleNamespace(
+        terrain="sandy",
+        method="exact",
+        mu_peak_error_pct=0.2,
+        mu_peak_ci95_pct=0.02,
+        slip_peak_error_pct=0.05,
+        slip_peak_ci95_pct=0.01,
+        paper_mu_peak_error_pct=11.43,
+        paper_slip_peak_error_pct=8.92,
     )
-    assert res.code == 0, res  # an existing directory is reused
+    result = SimpleNamespace(
+        out_dir=tmp_path,
+        seeds=2,
+        table2=[row],
+        table2_paper=[row],
+        transition_time_s=0.23,
+        runtime_s=1.0,
+        files=[tmp_path / "report.md"],
+    )
+    real = cli._job()
+
+    @functools.wraps(real)  # the parser reads the job's defaults from its signature
+    def job(*args: object, **kwargs: object) -> SimpleNamespace:
+        del args, kwargs
+        return result
+
+    monkeypatch.setattr(cli, "_job", lambda: job)
+    res = run_cli(capsys, "reproduce", "--out", tmp_path, "--no-progress")
+    assert res.code == 0, res  # an existing directory is taken
     assert "transition_time_s" in res.out
     assert "table2_paper_form" in res.out
+    assert "sandy exact" in res.out
+    assert "mu_p 0.20 +/- 0.02 %" in res.out

@@ -225,6 +225,7 @@ def test_results_do_not_depend_on_workers(tmp_path: Path) -> None:
         "net_seeds": 1,
     }
     reproduce(tmp_path / "a", workers=1, **kwargs)  # type: ignore[arg-type]
+    (tmp_path / "b").mkdir()  # an existing directory is reused
     reproduce(tmp_path / "b", workers=2, **kwargs)  # type: ignore[arg-type]
     for name in TABLE_FILES:
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
