@@ -35,23 +35,24 @@ VALIDATION_CASES = 4
 CLIMB_TOL_DEG = 1.0  # coarse: 6 bisection steps per controller keep the fixture fast
 MISMATCH_SEEDS = 1
 NET_SEEDS = 1
+REDUCED = {
+    "seeds": SEEDS,
+    "duration_s": DURATION_S,
+    "noise_seeds": 1,
+    "progress": False,
+    "coverage_runs": COVERAGE_RUNS,
+    "validation_cases": VALIDATION_CASES,
+    "climb_tol_deg": CLIMB_TOL_DEG,
+    "mismatch_seeds": MISMATCH_SEEDS,
+    "net_seeds": NET_SEEDS,
+}
+"""The reduced reproduction every slow test here reads (the fixture's, on two workers)."""
 
 
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory: pytest.TempPathFactory) -> tuple[ReproductionResult, Path]:
     out = tmp_path_factory.mktemp("repro") / "results"  # does not exist yet: created
-    result = reproduce(
-        out,
-        seeds=SEEDS,
-        duration_s=DURATION_S,
-        noise_seeds=1,
-        progress=False,
-        coverage_runs=COVERAGE_RUNS,
-        validation_cases=VALIDATION_CASES,
-        climb_tol_deg=CLIMB_TOL_DEG,
-        mismatch_seeds=MISMATCH_SEEDS,
-        net_seeds=NET_SEEDS,
-    )
+    result = reproduce(out, workers=2, **REDUCED)  # type: ignore[arg-type]
     return result, out
 
 
@@ -212,23 +213,14 @@ def test_summary_is_json_ready(reproduced: tuple[ReproductionResult, Path]) -> N
 
 
 @pytest.mark.slow
-def test_results_do_not_depend_on_workers(tmp_path: Path) -> None:
-    kwargs = {
-        "seeds": 2,
-        "duration_s": 3.0,
-        "noise_seeds": 1,
-        "progress": False,
-        "coverage_runs": 3,
-        "validation_cases": 2,
-        "climb_tol_deg": 4.0,
-        "mismatch_seeds": 1,
-        "net_seeds": 1,
-    }
-    reproduce(tmp_path / "a", workers=1, **kwargs)  # type: ignore[arg-type]
-    (tmp_path / "b").mkdir()  # an existing directory is reused
-    reproduce(tmp_path / "b", workers=2, **kwargs)  # type: ignore[arg-type]
+def test_results_do_not_depend_on_workers(
+    reproduced: tuple[ReproductionResult, Path], tmp_path: Path
+) -> None:
+    _, two = reproduced  # on two workers
+    (tmp_path / "one").mkdir()  # an existing directory is reused
+    reproduce(tmp_path / "one", workers=1, **REDUCED)  # type: ignore[arg-type]
     for name in TABLE_FILES:
-        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+        assert (tmp_path / "one" / name).read_bytes() == (two / name).read_bytes(), name
 
 
 def test_refuses_missing_parent(tmp_path: Path) -> None:
