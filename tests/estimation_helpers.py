@@ -109,15 +109,7 @@ def sinkage_log(n: int = 3000, rci: float = 200.0, seed: int = 0) -> Log:
     rng = np.random.default_rng(seed)
     t = np.arange(n) / 100.0
     s_true = 0.12 + 0.04 * np.sin(0.7 * t)
-    z_true = willoughby_sinkage(
-        rci,
-        s_true,
-        ROBOT.wheel_load_kn,
-        T.width_m,
-        T.diameter_m,
-        T.section_height_m,
-        T.deflection_m,
-    )
+    z_true = sinkage(rci, s_true)
     return {
         "time_s": t,
         "slip": s_true + rng.normal(0, 0.005, n),

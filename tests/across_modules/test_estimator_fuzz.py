@@ -13,9 +13,8 @@ import numpy as np
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from estimation_helpers import assert_same
+from estimation_helpers import assert_same, sinkage
 from terratrac.estimation import ESTIMATE_COLUMNS, OnlineEstimator, estimate_batch
-from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.robot import load_robot
 
 ROBOT = load_robot("default")
@@ -51,15 +50,7 @@ def clean_log(seed: int, rci: float) -> dict[str, np.ndarray]:
     t = np.arange(N_SAMPLES) / 100.0
     s_true = 0.08 + 0.04 * np.sin(0.5 * t + seed)
     v = 1.0 + 0.3 * np.sin(0.2 * t)
-    z_true = willoughby_sinkage(
-        rci,
-        s_true,
-        ROBOT.wheel_load_kn,
-        T.width_m,
-        T.diameter_m,
-        T.section_height_m,
-        T.deflection_m,
-    )
+    z_true = sinkage(rci, s_true)
     return {
         "time_s": t,
         "body_speed_mps": v + rng.normal(0, 0.01, N_SAMPLES),
