@@ -9,7 +9,7 @@ PIP_VERSION := 26.3.1
 COMPILE := pip-compile --quiet --strip-extras --allow-unsafe --no-emit-index-url \
 	--no-emit-find-links --extra test --extra ros --output-file $(LOCK) pyproject.toml
 
-.PHONY: demo test test-slow test-latest lint typecheck pytest bench lock clean
+.PHONY: demo test test-slow test-latest lint typecheck kernels pytest bench lock clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -33,6 +33,10 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy --strict src
 
+# numba's kernels compiled into their disk cache (about 40 s on one core the first time).
+kernels: $(STAMP)
+	$(BIN)/terratrac compile-kernels
+
 # `make test` skips the tests marked slow (under 5 minutes on 2 cores); CI runs them too.
 pytest: $(STAMP)
 	$(BIN)/pytest -m "not slow"
@@ -40,7 +44,11 @@ pytest: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/pytest -m slow
 
-test: lint typecheck pytest
+# The kernels compile on one core while the linters run on the other, so the tests load them
+# from the cache instead of compiling them one by one.
+test: $(STAMP)
+	$(MAKE) --no-print-directory -j2 --output-sync=target kernels lint typecheck
+	$(MAKE) --no-print-directory pytest
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py

@@ -84,3 +84,14 @@ def test_a_cache_older_than_a_helper_source_is_dropped(tmp_path, monkeypatch):
     os.utime(tmp_path / "help.py", (2_000_000, 2_000_000))  # the helper was edited
     drop_stale_cache(mods["kern"].fn, (mods["help"].h,))
     assert not any(f.exists() for f in files)
+
+
+def test_compile_all_readies_every_marked_kernel_and_says_which_came_from_the_cache() -> None:
+    from terratrac.jit import compile_all
+
+    compiled(_weighted_sum)  # compiled once already: the second call is the same dispatcher
+    ready = {k.name: k for k in compile_all()}
+    name = f"{_weighted_sum.__module__}._weighted_sum"
+    assert name in ready
+    assert ready[name].seconds >= 0.0
+    assert compiled(_weighted_sum)(2.0, np.array([1.0, 2.0])) == 6.0

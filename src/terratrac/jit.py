@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -105,6 +106,49 @@ def compiled(fn: F) -> F:
         done = compile_cached(fn, spec.signature(types), helpers)
         _COMPILED[fn] = done
     return cast(F, done)
+
+
+@dataclass(frozen=True, slots=True)
+class CompiledKernel:
+    """One kernel made ready by :func:`compile_all`.
+
+    Attributes
+    ----------
+    name
+        The kernel's module and function, ``module.function``.
+    seconds
+        Wall time to compile it, or to load it from numba's disk cache [s].
+    from_cache
+        True when numba loaded it from its disk cache instead of compiling it.
+    """
+
+    name: str
+    seconds: float
+    from_cache: bool
+
+
+def compile_all() -> tuple[CompiledKernel, ...]:
+    """Compile (or load from the disk cache) every kernel marked so far in this process.
+
+    Only the kernels of the modules imported so far are marked:
+    :func:`terratrac.jobs.compile_kernels` imports every module that has one.
+    Compiling them ahead, on a robot at install time or on an idle core before
+    the tests, leaves every later process to load them from numba's cache.
+
+    Returns
+    -------
+    tuple of CompiledKernel
+        One per kernel, in the order they were marked.
+    """
+    done: list[CompiledKernel] = []
+    for fn in tuple(_SPECS):
+        start = time.perf_counter()
+        dispatcher = compiled(fn)
+        seconds = time.perf_counter() - start
+        stats = getattr(dispatcher, "stats", None)
+        hits = sum(getattr(stats, "cache_hits", {}).values()) if stats is not None else 0
+        done.append(CompiledKernel(f"{fn.__module__}.{fn.__name__}", seconds, hits > 0))
+    return tuple(done)
 
 
 def register_jitable_once(helpers: tuple[Callable[..., object], ...]) -> None:

@@ -6,6 +6,7 @@ The CLI calls these; they are also the library entry points for scripts.
 from __future__ import annotations
 
 import contextlib
+import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,7 @@ from terratrac.io.bag import BagLogReader
 from terratrac.io.bag_positions import OdomOrigin
 from terratrac.io.bag_sinkage import SinkageOffset
 from terratrac.io.plausibility import PlausibilityCheck
+from terratrac.jit import CompiledKernel, compile_all
 from terratrac.parallel import progress_bar
 from terratrac.robot import Robot
 
@@ -296,3 +298,32 @@ def last_valid_terrain(estimate_path: str | Path) -> tuple[float, float, float]:
     i = int(valid[-1])
     rci, lo, hi = (float(table.column(c)[i].as_py()) for c in needed[:3])
     return rci, lo, hi
+
+
+KERNEL_MODULES: tuple[str, ...] = (
+    "terratrac.estimation.route_step",
+    "terratrac.estimation.fusion_step",
+    "terratrac.estimation.net_step",
+    "terratrac.simulation._integrator",
+    "terratrac.mobility._cells",
+)
+"""Every module that marks a compiled kernel (:func:`terratrac.jit.kernel`)."""
+
+
+def compile_kernels() -> tuple[CompiledKernel, ...]:
+    """Compile every kernel of terratrac into numba's disk cache (``terratrac compile``).
+
+    The first use of a kernel in a process without a cache compiles it (about
+    40 s for all of them on a laptop core); from then on each process loads it
+    from the cache next to the source in well under a second. Run once after
+    installing (on a robot, so that the first estimate is not late), or on an
+    idle core beside other work (``make test`` does this while the linters run).
+
+    Returns
+    -------
+    tuple of CompiledKernel
+        One per kernel: its name, the seconds it took and whether it came from the cache.
+    """
+    for name in KERNEL_MODULES:
+        importlib.import_module(name)
+    return compile_all()

@@ -22,6 +22,7 @@ from typing import NoReturn, Protocol
 
 from terratrac import __version__
 from terratrac.cli import (
+    compile_kernels,
     curves,
     estimate,
     fit_peak_models,
@@ -84,6 +85,7 @@ COMMANDS: tuple[Command, ...] = (
     soil_map,
     sweep,
     reproduce,
+    compile_kernels,
 )
 """The commands, in the order ``terratrac --help`` lists them."""
 
