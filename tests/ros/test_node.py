@@ -26,6 +26,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -132,10 +133,15 @@ def _publish(bag: str, speed: float, repeat: int, pause_s: float, warm: str) -> 
     rclpy.shutdown()
 
 
-def _record(out: str, expected: int, before_ns: int, timeout_s: float) -> None:
+def _record(
+    out: str, expected: int, before_ns: int, timeout_s: float, gates: Sequence[str] = ()
+) -> None:
     """Record the node's outputs until ``expected`` of each stamped before ``before_ns`` arrived.
 
-    Writes ``out.warm`` at its first estimate (the end of the publisher's warm-up).
+    Writes ``out.warm`` at its first estimate (the end of the publisher's warm-up). Once
+    its estimate subscription is matched to the node's publisher, it also subscribes to
+    each ``TYPE=TOPIC`` of ``gates`` (the replayed topics): a replay that waits for two
+    subscribers a topic then starts only when nothing the node publishes can be missed.
     """
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -177,10 +183,13 @@ def _record(out: str, expected: int, before_ns: int, timeout_s: float) -> None:
 
     diag = message_class("diagnostic_msgs/msg/DiagnosticArray")
     joint_state = message_class("sensor_msgs/msg/JointState")
-    node.create_subscription(diag, f"/{NODE}/estimate", on_estimate, qos)
-    node.create_subscription(joint_state, f"/{NODE}/wheel_torque_limit", on_limit, qos)
+    subscriptions = (
+        node.create_subscription(diag, f"/{NODE}/estimate", on_estimate, qos),
+        node.create_subscription(joint_state, f"/{NODE}/wheel_torque_limit", on_limit, qos),
+    )
     deadline = time.monotonic() + timeout_s
     warm = Path(out + ".warm")
+    gated: list[Any] = []
 
     def count(items: list[dict[str, Any]]) -> int:
         return sum(m["stamp_ns"] < before_ns for m in items)
@@ -189,6 +198,12 @@ def _record(out: str, expected: int, before_ns: int, timeout_s: float) -> None:
         rclpy.spin_once(node, timeout_sec=0.05)
         if estimates and not warm.exists():
             warm.write_text("")
+        if gates and not gated and subscriptions[0].get_publisher_count():
+            for gate in gates:
+                msgtype, _, topic = gate.partition("=")
+                gated.append(
+                    node.create_subscription(message_class(msgtype), topic, lambda _m: None, qos)
+                )
     Path(out).write_text(json.dumps({"estimates": estimates, "limits": limits}))
     node.destroy_node()
     rclpy.shutdown()
@@ -199,7 +214,7 @@ if __name__ == "__main__":  # pragma: no cover - the tests' child processes
     if role == "publish":
         _publish(rest[0], float(rest[1]), int(rest[2]), float(rest[3]), rest[4])
     else:
-        _record(rest[0], int(rest[1]), int(rest[2]), float(rest[3]))
+        _record(rest[0], int(rest[1]), int(rest[2]), float(rest[3]), rest[4:])
     sys.exit(0)
 
 
@@ -717,6 +732,17 @@ def test_restarted_node_missing_messages_equals_estimate_of_what_it_received(
 
 
 # -- terratrac replay --rate 0 into a fresh node, in a real graph ---------------------------------
+def _bag_topic_types(bag: Path, mapping: dict[str, str]) -> dict[str, str]:
+    """The message type of each mapped topic of ``bag`` (topic -> ``pkg/msg/Type``)."""
+    from rosbags.highlevel import AnyReader
+
+    from terratrac.io.bag_topics import parse_topic_map
+
+    wanted = {spec.topic for spec in parse_topic_map(mapping).values()}
+    with AnyReader([bag]) as reader:
+        return {c.topic: c.msgtype for c in reader.connections if c.topic in wanted}
+
+
 def _replay_into_fresh_node(
     tmp_path: Path,
     env: dict[str, str],
@@ -735,8 +761,10 @@ def _replay_into_fresh_node(
     from ros_helpers import finish, replay_process
 
     record, stats = tmp_path / "record.json", tmp_path / "stats.json"
+    gates = [f"{t}={topic}" for topic, t in _bag_topic_types(bag, mapping).items()]
     recorder = subprocess.Popen(
-        [sys.executable, str(HERE), "record", str(record), str(n), str(2**62), "150"], env=env
+        [sys.executable, str(HERE), "record", str(record), str(n), str(2**62), "150", *gates],
+        env=env,
     )
     flags = [arg for key, topic in mapping.items() for arg in ("--map", f"{key}={topic}")]
     limits = ["--sinkage-offset-m", str(USER_OFFSET_M), "--max-samples", str(n), *node_flags]
@@ -748,7 +776,12 @@ def _replay_into_fresh_node(
         text=True,
     )
     try:
-        replay = replay_process(env, bag, *flags, "--rate", "0", "--json", cwd=tmp_path)
+        # a replay at rate 0 is over in seconds: what the node published before the recorder
+        # matched it would be lost (seen on a loaded machine: 0 recorded). The recorder is
+        # the second subscriber of each replayed topic once it has matched the node.
+        replay = replay_process(
+            env, bag, *flags, "--rate", "0", "--wait-for-subscribers", "2", "--json", cwd=tmp_path
+        )
         code, replayed, err, _ = finish(replay, timeout_s=150)
         assert code == 0, err
         try:
