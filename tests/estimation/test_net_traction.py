@@ -10,6 +10,7 @@ import pytest
 
 from terratrac.estimation.net_traction import (
     FAMILIES,
+    akaike_weights,
     bin_points,
     brixius_net_traction,
     fit_family,
@@ -140,6 +141,66 @@ def test_a_curve_of_another_family_is_covered_before_its_peak(seed):
     assert peak.covers(float(_janosi(1.0)))
 
 
+@pytest.mark.parametrize("seed", SEEDS)
+def test_before_the_peak_of_eq5_the_point_is_within_a_tenth_of_it(seed):
+    # The curve's own family, eq. 5, peaks at S_p ~ 0.56; the plateau families
+    # still rising at full slip must not carry the point there.
+    s, y = _noisy(_brixius, SLIPS[SLIPS <= 0.3], seed)
+    assert net_traction_peak(s, y, SD).mu_peak == pytest.approx(TRUE_MU, rel=0.10)
+
+
+def test_akaike_weights_are_the_normalised_relative_likelihoods():
+    e1, e3 = math.exp(-1.0), math.exp(-3.0)
+    total = 1.0 + e1 + e3
+    np.testing.assert_allclose(
+        akaike_weights([12.0, 10.0, 16.0]), [e1 / total, 1.0 / total, e3 / total], rtol=1e-14
+    )
+
+
+def test_a_fit_still_rising_at_full_slip_has_no_peak_in_the_domain():
+    s = np.array([0.1, 0.2, 0.3])
+    line = fit_family("brixius", s, np.array([0.0, 0.03, 0.06]), SD)
+    assert line.slip_peak == 1.0
+    assert not line.peaks_in_domain
+    plateau = fit_family("saturating", SLIPS, saturating_net_traction(SLIPS, 0.4, 12.0, 0.05), SD)
+    assert plateau.slip_peak == pytest.approx(math.log(20.0) / 12.0, rel=1e-6)
+    assert plateau.peaks_in_domain
+
+
+def _hand_average(fits):
+    """The Akaike-weighted mean (mu_p, S_p) of ``fits``, weights by hand."""
+    best = min(f.aic for f in fits)
+    w = [math.exp(-(f.aic - best) / 2.0) for f in fits]
+    mu = sum(wi * f.mu_peak for wi, f in zip(w, fits, strict=True)) / sum(w)
+    slip = sum(wi * f.slip_peak for wi, f in zip(w, fits, strict=True)) / sum(w)
+    return mu, slip
+
+
+def test_the_point_averages_the_families_that_peak_below_full_slip():
+    # Three points rising nearly linearly with a slight bend (the smooth KLS-1
+    # wheel's shape): Brixius fits them best as a line still rising at S = 1.
+    s = np.array([0.1, 0.2, 0.3])
+    y = np.array([-0.0085, 0.017, 0.034])
+    fits = [fit_family(family, s, y, SD) for family in FAMILIES]
+    inside = [f for f in fits if f.slip_peak < 1.0]
+    assert 0 < len(inside) < len(fits)
+    mu, slip = _hand_average(inside)
+    peak = net_traction_peak(s, y, SD)
+    assert peak.mu_peak == pytest.approx(max(mu, float(y.max())), rel=1e-9)
+    assert peak.slip_peak == pytest.approx(slip, rel=1e-9)
+    assert peak.family in {f.family for f in inside}
+    assert peak.mu_peak_hi == pytest.approx(max(f.mu_peak + 2.0 * f.mu_peak_se for f in fits))
+
+
+def test_with_no_family_peaking_below_full_slip_the_point_averages_all():
+    s = np.array([0.1, 0.2, 0.3])
+    y = np.array([0.0, 0.03, 0.06])  # a straight rise: every family still rising at S = 1
+    fits = [fit_family(family, s, y, SD) for family in FAMILIES]
+    assert not any(f.peaks_in_domain for f in fits)
+    mu, _ = _hand_average(fits)
+    assert net_traction_peak(s, y, SD).mu_peak == pytest.approx(mu, rel=1e-9)
+
+
 def test_the_brixius_fit_recovers_its_parameters_from_noiseless_points():
     s = SLIPS
     fit = fit_family("brixius", s, brixius_net_traction(s, 12.0, 9.0), SD)
@@ -170,14 +231,15 @@ needs_data = pytest.mark.skipif(
 MEASURED_SD = 0.01  # DP/W reading error of the digitised figures (bench/net_traction_bench.py)
 TRUNCATION = 0.3
 # Measured with bench/net_traction_bench.py: per test, the S <= 0.3 prediction of the
-# maximum DP/W (point errors 1.5, 7.2, 257, 0.8 and 15.5 %), its interval (covering the
-# measured maximum on all five) and whether the model-free peak of all points is observed.
+# maximum DP/W (point errors +7.5, -7.2, +55, -21 and -14.5 %), its interval (covering
+# the measured maximum on all five) and whether the model-free peak of all points is
+# observed.
 MEASURED = {
-    "ding2011_smooth_w80": (0.1903, 0.1675, 0.2470, True),
+    "ding2011_smooth_w80": (0.2015, 0.1675, 0.2470, True),
     "ding2011_lug10_w80": (0.2841, 0.2550, 0.3733, False),
-    "kls1_smooth_w59": (0.1517, 0.0140, 0.3269, False),
-    "kls1_lug10_w59": (0.2175, 0.1499, 0.6669, True),
-    "rashid1_fjs1_w24": (0.3620, 0.3392, 0.4712, False),
+    "kls1_smooth_w59": (0.0660, 0.0140, 0.3269, False),
+    "kls1_lug10_w59": (0.1699, 0.1499, 0.6669, True),
+    "rashid1_fjs1_w24": (0.3662, 0.3392, 0.4712, False),
 }
 
 

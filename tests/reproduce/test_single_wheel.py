@@ -12,7 +12,8 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from single_wheel_helpers import SHARED, needs_shared_data
-from terratrac.io.single_wheel import EXPERIMENTS_FILE, WheelTest
+from terratrac.estimation.net_traction import FAMILIES, fit_family
+from terratrac.io.single_wheel import EXPERIMENTS_FILE, WheelTest, read_single_wheel_tests
 from terratrac.models.brixius import (
     friction_coefficient,
     gross_traction_ratio,
@@ -24,6 +25,7 @@ from terratrac.models.coefficients import BIAS_PLY
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.reproduce.single_wheel import (
     DIGITISED_TORQUE_REL,
+    NET_READING_SD,
     SINGLE_WHEEL_COLUMNS,
     SINGLE_WHEEL_FILE,
     TORQUE_SLIP_MAX,
@@ -464,6 +466,18 @@ def test_the_observed_net_traction_peak_of_a_turning_curve_is_its_largest_point(
     assert full.peak_observed
     assert full.mu_peak == pytest.approx(dp.max() / test.load_n)
     assert full.slip_peak == pytest.approx(SLIPS[np.argmax(dp)])
+
+
+@needs_shared_data
+def test_the_net_traction_prediction_comes_from_the_families_peaking_below_full_slip():
+    for test in read_single_wheel_tests():
+        early = test.slip <= TORQUE_SLIP_MAX + 1e-9
+        points = (test.slip[early], test.drawbar_pull_ratio[early], NET_READING_SD)
+        inside = {f for f in FAMILIES if fit_family(f, *points).slip_peak < 1.0}
+        pred, _ = net_traction_peaks(test)
+        if inside:
+            assert pred.family in inside, test.case
+            assert pred.slip_peak < 1.0, test.case
 
 
 @needs_shared_data

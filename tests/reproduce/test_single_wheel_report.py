@@ -69,6 +69,12 @@ def test_the_report_section_has_the_net_traction_columns_and_their_verdict(compa
 
 
 @needs_shared_data
+def test_the_report_says_how_the_net_traction_point_is_made(comparison):
+    text = single_wheel_markdown(comparison, "")
+    assert "the Akaike-weighted peak of the curve families that peak below full slip" in text
+
+
+@needs_shared_data
 def test_a_net_traction_point_error_beyond_the_target_is_named(comparison):
     first = comparison.wheels[0]
     far = dataclasses.replace(first, net_relative_error=2 * NET_ERROR_TARGET)

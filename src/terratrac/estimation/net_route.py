@@ -30,8 +30,9 @@ and of their products, so that its mean DP/W and scatter follow the latest
 ``theta`` exactly. Every ``net.refit_s`` the peak is taken from the bins by
 :func:`~terratrac.estimation.net_traction.net_traction_peak` (model-free with
 ``peak_observed`` once the slip has passed the peak on any wheel; otherwise the
-best-supported curve and the interval from the observed maximum to the honest
-extrapolation), and its interval widened by what the bins cannot show.
+Akaike-weighted peak of the curve families that peak below full slip and the
+interval from the observed maximum to the honest extrapolation), and its
+interval widened by what the bins cannot show.
 
 What the balance identifies, and what it does not:
 

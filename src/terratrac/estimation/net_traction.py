@@ -10,10 +10,11 @@ slip S_p. This module estimates that peak from points, two ways:
   :func:`observed_peak` for the exact rule) when the data show the curve
   turning over or levelling off past that maximum.
 * :func:`net_traction_peak`: the observed peak when it is observed; otherwise
-  the point estimate of the best-supported curve (by AIC, among the families of
-  :data:`FAMILIES` fitted by weighted least squares) and an interval from the
-  observed maximum's lower bound (a floor) to the largest upper confidence bound
-  of the fitted families' extrapolated maxima.
+  the Akaike-weighted average of the extrapolated peaks of the families of
+  :data:`FAMILIES` (fitted by weighted least squares) that reach their peak
+  below full slip, and an interval from the observed maximum's lower bound (a
+  floor) to the largest upper confidence bound of the fitted families'
+  extrapolated maxima.
 
 Library functions only (no I/O); the streaming estimator's net-traction route
 (:mod:`terratrac.estimation.net_route`) takes its peak from them.
@@ -39,6 +40,7 @@ __all__ = [
     "Family",
     "NetTractionPeak",
     "SlipBins",
+    "akaike_weights",
     "bin_points",
     "brixius_net_traction",
     "fit_family",
@@ -79,8 +81,9 @@ class NetTractionPeak:
         the maximum (the rule of :func:`observed_peak`); the estimate is then
         model-free. False: the maximum is extrapolated by a fitted curve.
     family
-        ``"observed"`` (model-free), or the fitted family that gave the point
-        estimate (:data:`FAMILIES`).
+        ``"observed"`` (model-free), or the fitted family with the largest
+        Akaike weight in the point estimate (:data:`FAMILIES`; see
+        :func:`net_traction_peak`).
     n_points
         Number of (slip, DP/W) points used.
     """
@@ -410,7 +413,8 @@ class CurveFit:
         (:func:`~terratrac.models.brixius.traction_peak`); for ``"saturating"``
         and ``"hyperbolic"`` (no interior maximum; the maximum over [0, 1] is at
         S = 1) the slip where they reach :data:`SATURATION_FRACTION` of their
-        rise, ``ln(20) / k`` and ``19 s0``, at most 1.
+        rise, ``ln(20) / k`` and ``19 s0``, at most 1. ``slip_peak = 1`` means the
+        curve is still rising at full slip (:attr:`peaks_in_domain` False).
     """
 
     family: Family
@@ -421,6 +425,17 @@ class CurveFit:
     mu_peak_se: float
     slip_peak: float
     slip_peak_se: float
+
+    @property
+    def peaks_in_domain(self) -> bool:
+        """Whether the curve reaches its peak at a slip below 1.
+
+        True when ``slip_peak < 1``: Brixius' maximum is interior, a plateau family
+        reaches :data:`SATURATION_FRACTION` of its rise before full slip. False: the
+        curve is still rising at S = 1, and its maximum over [0, 1] is where the slip
+        domain ends, not a peak of the curve.
+        """
+        return self.slip_peak < 1.0
 
     def curve(self, slip: ArrayLike) -> NDArray[np.float64]:
         """Evaluate the fitted NT/W [-] at the slips ``slip`` [-].
@@ -623,6 +638,30 @@ def fit_family(
     return _fit_bins(family, bins)
 
 
+def akaike_weights(aic: ArrayLike) -> NDArray[np.float64]:
+    r"""Return the Akaike weights of candidate models from their AIC values.
+
+    .. math:: w_i = \frac{e^{-(AIC_i - AIC_{min})/2}}{\sum_j e^{-(AIC_j - AIC_{min})/2}}
+
+    the relative likelihood of each model given the data, normalised over the
+    candidates (Burnham and Anderson, *Model Selection and Multimodel
+    Inference*, 2002, sec. 2.9).
+
+    Parameters
+    ----------
+    aic
+        AIC of each candidate [-] (finite, at least one).
+
+    Returns
+    -------
+    numpy.ndarray
+        The weights [-], non-negative, summing to 1.
+    """
+    a = np.asarray(aic, dtype=np.float64).ravel()
+    w = np.exp(-0.5 * (a - a.min()))
+    return np.asarray(w / w.sum(), dtype=np.float64)
+
+
 def net_traction_peak(
     slip: ArrayLike,
     ratio: ArrayLike,
@@ -637,15 +676,40 @@ def net_traction_peak(
     estimate is returned. Otherwise every family of :data:`FAMILIES` with no
     more parameters than distinct slips is fitted (:func:`fit_family`), and:
 
-    * ``mu_peak`` is the extrapolated maximum of the family with the lowest AIC,
-      but not below the observed maximum bin mean;
+    * the point is the Akaike-weighted average (:func:`akaike_weights` of the
+      fits' AIC) of the extrapolated peaks of the families that reach their peak
+      below full slip (:attr:`CurveFit.peaks_in_domain`), renormalised over
+      them; when none does, of all the fitted families. ``mu_peak`` is that
+      average of their mu_p, but not below the observed maximum bin mean;
+      ``slip_peak`` the same average of their S_p; ``family`` the one with the
+      largest weight among them (the first of :data:`FAMILIES` on a tie);
     * ``mu_peak_lo`` is the observed floor, the observed peak's ``mu_peak_lo``;
-    * ``mu_peak_hi`` is the largest ``mu_peak + z mu_peak_se`` over the fitted
-      families (and at least the observed peak's ``mu_peak_hi``): the upper
-      confidence bound of the more optimistic extrapolation;
-    * ``slip_peak`` is the best family's S_p; ``slip_peak_lo`` the observed
-      peak's ``slip_peak_lo``; ``slip_peak_hi`` the largest ``S_p + z se`` over
-      the families, at most 1.
+    * ``mu_peak_hi`` is the largest ``mu_peak + z mu_peak_se`` over all the
+      fitted families, those still rising at full slip too (and at least the
+      observed peak's ``mu_peak_hi``): the upper confidence bound of the more
+      optimistic extrapolation;
+    * ``slip_peak_lo`` is the smaller of the observed peak's ``slip_peak_lo``
+      and ``slip_peak``; ``slip_peak_hi`` the largest ``S_p + z se`` over the
+      families, at most 1.
+
+    Why the point is not simply the lowest-AIC family's maximum:
+
+    * a family still rising at S = 1 has no peak the data place: its maximum
+      over [0, 1] is its value where the slip domain ends, a continuation of the
+      observed rise out to full spin. From points at low slip that rise nearly
+      linearly, the two-parameter Brixius fit (C3 small: a straight line) or a
+      plateau family far from its plateau carry the rise to S = 1, several times
+      the observed slip range away (on the smooth KLS-1 wheel, from S <= 0.3, a
+      DP/W of 0.15 where 0.04 was measured; on simulated drives that stay below
+      S = 0.1, DP/W above 2). Such a family can still be the truth (a curve that
+      rises to full spin), so it keeps its place in the interval's upper bound,
+      but it gives no point;
+    * AIC ranks the families but, with a handful of bins, rarely by much (three
+      families fit three points about equally well): picking the best one makes
+      the point jump between families' extrapolations, far apart, on a change of
+      the data within its noise. The Akaike-weighted average is the estimate that
+      carries that model-selection uncertainty (Burnham and Anderson 2002, sec.
+      4.2); it is the best family's maximum when that family holds all the weight.
 
     With fewer distinct slips than any family needs, the observed peak is
     returned as it is (``peak_observed`` False, ``family = "observed"``).
@@ -679,15 +743,17 @@ def net_traction_peak(
     ]
     if not fits:
         return observed
-    best = min(fits, key=lambda f: f.aic)
+    point = [f for f in fits if f.peaks_in_domain] or fits
+    weight = akaike_weights([f.aic for f in point])
+    slip_peak = float(weight @ np.array([f.slip_peak for f in point]))
     return NetTractionPeak(
-        mu_peak=max(best.mu_peak, observed.mu_peak),
+        mu_peak=max(float(weight @ np.array([f.mu_peak for f in point])), observed.mu_peak),
         mu_peak_lo=observed.mu_peak_lo,
         mu_peak_hi=max(observed.mu_peak_hi, *(f.mu_peak + z * f.mu_peak_se for f in fits)),
-        slip_peak=best.slip_peak,
-        slip_peak_lo=min(observed.slip_peak_lo, best.slip_peak),
+        slip_peak=slip_peak,
+        slip_peak_lo=min(observed.slip_peak_lo, slip_peak),
         slip_peak_hi=min(1.0, max(f.slip_peak + z * f.slip_peak_se for f in fits)),
         peak_observed=False,
-        family=best.family,
+        family=point[int(np.argmax(weight))].family,
         n_points=observed.n_points,
     )

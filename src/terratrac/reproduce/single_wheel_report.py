@@ -242,8 +242,9 @@ def _net_sentences(comparison: SingleWheelComparison) -> list[str]:
     return [
         "The net-traction columns take no soil model: the measured DP/W points themselves, "
         f"with a reading error of {NET_READING_SD:g} in DP/W. Fitted on the points at "
-        f"S <= {TORQUE_SLIP_MAX:g} (`net_traction_peak`: the best-supported curve family and "
-        "an interval from the observed maximum to the honest extrapolation) the predicted "
+        f"S <= {TORQUE_SLIP_MAX:g} (`net_traction_peak`: the Akaike-weighted peak of the curve "
+        "families that peak below full slip, and an interval from the observed maximum to the "
+        "honest extrapolation, the families still rising at full slip included) the predicted "
         f"peak's error against the measured maximum is {errors}; its interval covers it on "
         f"{len(covered)} of {len(wheels)} ({', '.join(covered) or 'none'}). On all points "
         "(`observed_peak`) the curve is seen turning over or levelling off on "
