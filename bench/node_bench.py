@@ -18,7 +18,8 @@ the others; ``--input-qos replay``), and the probe subscribes to ``/terratrac/es
   sends right after each burst; the round trip from that publication to the echo's
   arrival is the least any Python node's answer can take here, and the node's latency
   is printed beside it, as the difference and the ratio;
-* samples lost: bursts published against estimates received;
+* samples lost: bursts published against estimates received (a burst the middleware
+  refused to take, its reliable history full because the node fell behind, is lost too);
 * memory: the node's resident set size a quarter into the run (after its warm-up:
   numba's LLVM, the middleware) against at the end.
 
@@ -71,8 +72,11 @@ def probe(rate_hz: float, seconds: float, out: str) -> None:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
+    from rclpy.impl.implementation_singleton import rclpy_implementation
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState, Range
+
+    refused_error = rclpy_implementation.RCLError  # what a refused publish raises
 
     from terratrac.simulation.scenario import load_scenario, simulate
 
@@ -120,6 +124,7 @@ def probe(rate_hz: float, seconds: float, out: str) -> None:
     start_ns = 1_765_000_000_000_000_000
     period = 1.0 / rate_hz
     t_next = time.monotonic()
+    refused = 0
     for i in range(n):
         k = i % n_log
         stamp = start_ns + round(i * period * 1e9)
@@ -138,9 +143,14 @@ def probe(rate_hz: float, seconds: float, out: str) -> None:
         while time.monotonic() < t_next:
             rclpy.spin_once(node, timeout_sec=max(0.0, t_next - time.monotonic()))
         # the timeline first, the other streams after: the sample is complete with them
-        pub_z.publish(z)
-        pub_js.publish(js)
-        pub_od.publish(od)
+        try:
+            pub_z.publish(z)
+            pub_js.publish(js)
+            pub_od.publish(od)
+        except refused_error:  # the reliable writer's history stayed full: the node fell behind
+            refused += 1
+            t_next += period
+            continue
         sent[stamp] = time.monotonic()
         ping = JointState()  # the middleware's floor: the same kind of message, echoed
         ping.header.stamp.sec, ping.header.stamp.nanosec = sec, nsec
@@ -152,7 +162,8 @@ def probe(rate_hz: float, seconds: float, out: str) -> None:
     end = time.monotonic() + 5.0
     while (len(latencies) < n or len(echoes) < n) and time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
-    Path(out).write_text(json.dumps({"published": n, "latencies_ms": latencies, "echo_ms": echoes}))
+    record = {"published": n, "refused": refused, "latencies_ms": latencies, "echo_ms": echoes}
+    Path(out).write_text(json.dumps(record))
     node.destroy_node()
     rclpy.shutdown()
     del np
