@@ -235,6 +235,18 @@ def test_a_mixture_of_lengths_predicts_the_weighted_mean_and_the_spread_of_means
     assert np.all(sd > np.minimum(parts[0][1], parts[1][1]))  # wider than the narrower length's
 
 
+def test_beyond_every_lengths_reach_a_mixture_is_the_prior_exactly():
+    points = _points(TINY_X, TINY_Y, TINY_RCI, TINY_NOISE)
+    weights = (0.2, 0.4, 0.4)
+    # in floats the weighted sum of the prior's ln mean misses it (by 9e-16)
+    assert sum(w * PRIOR.ln_mean for w in weights) != PRIOR.ln_mean
+    field = SoilField(points, PRIOR, 6.0, list(zip((3.0, 6.0, 9.0), weights, strict=True)))
+    far = 10.0 * field.reach_m
+    mean, sd = field.predict_ln(np.array([far, -far]), np.array([0.0, far]))
+    assert mean.tolist() == [PRIOR.ln_mean] * 2
+    assert sd.tolist() == [PRIOR.ln_sd] * 2
+
+
 def test_a_given_length_is_kriged_alone_exactly_as_one_gaussian_process():
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import ConstantKernel, Matern

@@ -580,7 +580,9 @@ class SoilField:
         together, and a point farther than that from all of them has the prior's ln
         mean and SD. Several lengths make the predictive mixture: the mean
         ``sum w_k m_k`` and the variance ``sum w_k (s_k^2 + (m_k - mean)^2)`` (the
-        lengths' variances and the spread of their means).
+        lengths' variances and the spread of their means), summed as departures from
+        the prior's (``sum w_k = 1``), so that a point no length reaches has the prior's
+        ln mean and SD exactly.
 
         Parameters
         ----------
@@ -602,8 +604,14 @@ class SoilField:
             mean, sd = self._krige(query, self.mixture[0][0])
             return mean.reshape(shape), sd.reshape(shape)
         parts = [(weight, *self._krige(query, length)) for length, weight in self.mixture]
-        mean = sum((w * m for w, m, _ in parts), np.zeros(query.shape[0]))
-        var = sum((w * (s**2 + (m - mean) ** 2) for w, m, s in parts), np.zeros(query.shape[0]))
+        # about the prior: where no length reaches, every term is 0 and the mixture is the
+        # prior exactly, even when the weights' float sum is not exactly 1
+        mu0, s0 = self.prior.ln_mean, self.prior.ln_sd
+        mean = mu0 + sum((w * (m - mu0) for w, m, _ in parts), np.zeros(query.shape[0]))
+        var = s0**2 + sum(
+            (w * ((s**2 - s0**2) + (m - mean) ** 2) for w, m, s in parts),
+            np.zeros(query.shape[0]),
+        )
         return mean.reshape(shape), np.sqrt(var).reshape(shape)
 
     def _krige(self, query: F64, range_m: float) -> tuple[F64, F64]:
