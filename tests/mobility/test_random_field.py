@@ -70,3 +70,25 @@ def test_the_grid_field_is_the_cell_value_at_a_centre_and_bilinear_between() -> 
 def test_the_grid_field_holds_its_edge_value_beyond_the_outer_centres() -> None:
     field = GridField(np.array([[1.0, 2.0]]), x0_m=0.0, y0_m=0.0, dx_m=1.0, dy_m=1.0)
     assert field.at([-5.0, 9.0], [3.0, -3.0]).tolist() == [1.0, 2.0]
+
+
+def test_block_centres_are_the_centre_cells_values_on_a_grid_step_times_as_coarse() -> None:
+    values = np.arange(30.0 * 45.0).reshape(30, 45)
+    fine = GridField(values, x0_m=100.5, y0_m=49.5, dx_m=1.0, dy_m=1.0)
+    coarse = fine.block_centres(5)
+    assert coarse.values.shape == (6, 9)
+    assert (coarse.x0_m, coarse.y0_m, coarse.dx_m, coarse.dy_m) == (102.5, 47.5, 5.0, 5.0)
+    # block (1, 2) holds fine rows 5-9 and columns 10-14: its centre is fine cell (7, 12)
+    assert coarse.values[1, 2] == values[7, 12]
+    # each coarse centre read on the fine field is the coarse cell's value
+    cx = coarse.x0_m + coarse.dx_m * np.arange(9)
+    cy = coarse.y0_m - coarse.dy_m * np.arange(6)
+    gx, gy = np.meshgrid(cx, cy)
+    np.testing.assert_array_equal(fine.at(gx, gy), coarse.values)
+
+
+@pytest.mark.parametrize("step", [0, 2])
+def test_an_even_or_empty_block_is_refused(step: int) -> None:
+    field = GridField(np.zeros((4, 4)), x0_m=0.0, y0_m=0.0, dx_m=1.0, dy_m=1.0)
+    with pytest.raises(ValueError, match="odd"):
+        field.block_centres(step)

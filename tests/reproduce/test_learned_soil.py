@@ -38,9 +38,22 @@ def test_the_distance_to_the_polyline_is_to_its_nearest_segment() -> None:
 
 def test_the_truth_is_the_seeded_field_about_the_prior() -> None:
     a, b = true_field((40, 40), 5.0), true_field((40, 40), 5.0)
-    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a.values, b.values)
+    assert not np.array_equal(a.values, true_field((40, 40), 5.0, seed=ls.FIELD_SEED + 1).values)
     # 40 x 40 cells of 5 m hold ~45 correlation lengths squared: the mean is near mu0
-    assert abs(float(np.mean(a)) - ls.PRIOR.ln_mean) < 3.0 * ls.PRIOR.ln_sd
+    assert abs(float(np.mean(a.values)) - ls.PRIOR.ln_mean) < 3.0 * ls.PRIOR.ln_sd
+
+
+def test_the_truth_is_drawn_on_fine_cells_whose_centres_include_the_grids() -> None:
+    fine = true_field((4, 6), 5.0, x0_m=1002.5, y0_m=497.5)
+    assert fine.values.shape == (4 * ls.TRUTH_STEP, 6 * ls.TRUTH_STEP)
+    assert fine.dx_m == fine.dy_m == 5.0 / ls.TRUTH_STEP
+    # the fine grid covers the 5 m cells exactly: its outer edges are theirs
+    half = 0.5 * fine.dx_m
+    assert (fine.x0_m - half, fine.y0_m + half) == (1000.0, 500.0)
+    cells = fine.block_centres(ls.TRUTH_STEP)
+    assert (cells.x0_m, cells.y0_m, cells.dx_m, cells.dy_m) == (1002.5, 497.5, 5.0, 5.0)
+    assert cells.values.shape == (4, 6)
 
 
 def test_every_target_is_met_by_figures_inside_them() -> None:

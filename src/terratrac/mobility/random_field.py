@@ -10,7 +10,9 @@ size and :data:`PAD_RANGES` correlation lengths more, whose eigenvalues are one 
 the real and imaginary parts of the FFT of complex white noise scaled by their
 square roots are two independent draws), seeded with ``numpy.random.default_rng``.
 :class:`GridField` reads such a field between the cell centres (bilinear), e.g.
-along a path.
+along a path, and on a coarser grid whose cell centres are some of its own
+(:meth:`GridField.block_centres`: a fine draw read at the centres of coarse cells is the
+same Matérn field there, point values).
 """
 
 from __future__ import annotations
@@ -142,3 +144,43 @@ class GridField:
         top = v[r0, c0] * (1.0 - fc) + v[r0, c1] * fc
         bottom = v[r1, c0] * (1.0 - fc) + v[r1, c1] * fc
         return np.asarray(top * (1.0 - fr) + bottom * fr, dtype=np.float64)
+
+    def block_centres(self, step: int) -> GridField:
+        """Return the field at the centres of blocks of ``step`` x ``step`` cells.
+
+        The blocks tile the grid from cell ``(0, 0)``; ``step`` is odd, so each block's
+        centre is the centre of one of its cells and the values are that cell's (point
+        values, not block means): the field on a grid ``step`` times as coarse.
+
+        Parameters
+        ----------
+        step
+            Cells a side of a block, odd and >= 1.
+
+        Returns
+        -------
+        GridField
+            One value a whole block, at its centre; spacing ``step`` times the cells'.
+
+        Raises
+        ------
+        ValueError
+            An even or non-positive ``step``.
+
+        Examples
+        --------
+        >>> f = GridField(np.arange(36.0).reshape(6, 6), 0.5, 5.5, 1.0, 1.0)
+        >>> c = f.block_centres(3)
+        >>> c.values.tolist(), (c.x0_m, c.y0_m, c.dx_m, c.dy_m)
+        ([[7.0, 10.0], [25.0, 28.0]], (1.5, 4.5, 3.0, 3.0))
+        """
+        if step < 1 or step % 2 == 0:
+            raise ValueError(f"step must be odd and >= 1, got {step!r}")
+        half = step // 2
+        return GridField(
+            np.ascontiguousarray(self.values[half::step, half::step]),
+            self.x0_m + half * self.dx_m,
+            self.y0_m - half * self.dy_m,
+            step * self.dx_m,
+            step * self.dy_m,
+        )

@@ -4,16 +4,20 @@ A square of the Jacksboro DEM (:func:`~terratrac.io.sample_dem.jacksboro_utm_dem
 :data:`SIZE_CELLS` cells of :data:`CELL_M` in UTM 16N) gets a random soil: ln RCI a
 Gaussian random field about :data:`PRIOR` with the soil map's own covariance (Matérn
 3/2, correlation length :data:`RANGE_M`; :func:`~terratrac.mobility.random_field.gaussian_field`,
-seed :data:`FIELD_SEED`). The robot drives the polyline :data:`PATH_M`: the sandy
-preset's robot, sensors and paper-mode noise, at :data:`SPEED_MPS`, on terrain
-segments of :data:`SEGMENT_M` whose RCI is the field under each (bilinear between the
-cells' centres) and on the level (the simulator's path has no heading: the drive
-measures the soil, the map's slopes come from the DEM). Its log, with the measured
-wheel's ``x_m`` and ``y_m``, goes through ``terratrac estimate``'s job
-(:func:`~terratrac.jobs.estimate_log`, the default settings: the soil changes under
-the wheel, which the paper mode's interval does not allow for) and ``terratrac soil-map``'s
-(:func:`~terratrac.soil_map.soil_map`, the correlation length fitted); ``terratrac
-map``'s job (:func:`~terratrac.maps.mobility_map`) maps P(go) and GO/NO-GO on the
+seed :data:`FIELD_SEED`), drawn on fine cells, :data:`TRUTH_STEP` a side of each map
+cell (:func:`true_field`: 1 m cells), so that the map's cells' centres are fine cells'
+centres. The robot drives the polyline :data:`PATH_M`: the sandy preset's robot,
+sensors and paper-mode noise, at :data:`SPEED_MPS`, on terrain segments of
+:data:`SEGMENT_M` whose RCI is the fine field at each one's middle (bilinear between
+the 1 m centres: 0.4 % of the field's SD) and on the level (the simulator's path has
+no heading: the drive measures the soil, the map's slopes come from the DEM). The
+truth the map is scored on, and the truth raster ``true_rci_kpa.tif``, are the fine
+field at the map cells' centres (point values, as the kriged map's). The drive's log,
+with the measured wheel's ``x_m`` and ``y_m``, goes through ``terratrac estimate``'s
+job (:func:`~terratrac.jobs.estimate_log`, the default settings: the soil changes
+under the wheel, which the paper mode's interval does not allow for) and ``terratrac
+soil-map``'s (:func:`~terratrac.soil_map.soil_map`, the correlation length fitted);
+``terratrac map``'s job (:func:`~terratrac.maps.mobility_map`) maps P(go) and GO/NO-GO on the
 prior, the learned soil and the truth.
 
 Scored over the cells by their distance to the driven path (:func:`score`): the
@@ -59,6 +63,16 @@ RANGE_M = 30.0
 
 FIELD_SEED = 11
 """Seed of the true field (``numpy.random.default_rng``)."""
+
+TRUTH_STEP = 5
+"""Cells of the true field a side of a map cell: 1 m cells under the 5 m grid (odd, so the
+map cells' centres are fine cells' centres, whose values the map is scored on). The robot
+reads the fine field bilinearly: against the Matérn field of :data:`RANGE_M`, the RMS
+error of the interpolation is 0.4 % of the field's SD (0.0013 in ln RCI) between 1 m
+centres and 4.3 % between 5 m ones; on 910 m transects of exact Matérn values read in
+:data:`SEGMENT_M` segments (8 draws), the length fitted to the segments' values is longer
+by 0.018 in ln l when they are interpolated between 1 m points, by 0.18 between 5 m ones
+(the likelihood's SD of ln l is 0.03)."""
 
 PATH_M: tuple[tuple[float, float], ...] = (
     (-330.0, -280.0),
@@ -326,11 +340,44 @@ class LearnedSoil:
     files: tuple[Path, ...]
 
 
-def true_field(shape: tuple[int, int], cell_m: float) -> F64:
-    """Return the true ln RCI of each cell [ln kPa]: :data:`PRIOR`'s ln mean plus the field."""
-    rng = np.random.default_rng(FIELD_SEED)
-    draw = gaussian_field(shape, (cell_m, cell_m), RANGE_M, PRIOR.ln_sd, rng)
-    return PRIOR.ln_mean + draw
+def true_field(
+    shape: tuple[int, int],
+    cell_m: float,
+    x0_m: float = 0.0,
+    y0_m: float = 0.0,
+    *,
+    seed: int = FIELD_SEED,
+) -> GridField:
+    """Return the true ln RCI [ln kPa] on fine cells under a grid: the field the robot drives.
+
+    :data:`PRIOR`'s ln mean plus the seeded field on cells of ``cell_m / TRUTH_STEP``
+    covering the grid, :data:`TRUTH_STEP` a side of each of its cells; the grid's cells
+    are the fine field at their centres (``true_field(...).block_centres(TRUTH_STEP)``).
+
+    Parameters
+    ----------
+    shape
+        ``(rows, cols)`` of the grid.
+    cell_m
+        The grid's cell size [m].
+    x0_m, y0_m
+        The centre of the grid's cell ``(0, 0)`` (its north-west one) [m].
+    seed
+        Seed of the field (``numpy.random.default_rng``; the demo's is :data:`FIELD_SEED`).
+
+    Returns
+    -------
+    GridField
+        The fine field, ``TRUTH_STEP`` times the grid's rows and columns.
+    """
+    fine_m = cell_m / TRUTH_STEP
+    rows, cols = shape
+    rng = np.random.default_rng(seed)
+    draw = gaussian_field(
+        (TRUTH_STEP * rows, TRUTH_STEP * cols), (fine_m, fine_m), RANGE_M, PRIOR.ln_sd, rng
+    )
+    half = (TRUTH_STEP // 2) * fine_m
+    return GridField(PRIOR.ln_mean + draw, x0_m - half, y0_m + half, fine_m, fine_m)
 
 
 def _read(path: Path) -> NDArray[np.generic]:
@@ -392,7 +439,7 @@ def _drive(field: GridField, path: Polyline, folder: Path) -> tuple[Path, Polyli
     return log, path.cut(float(wheel_m[-1])), int(wheel_m.size)
 
 
-def learned_soil(out_dir: Path, *, workers: int = 2) -> LearnedSoil:
+def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> LearnedSoil:
     """Run the demo (module docstring) into ``out_dir`` and score it.
 
     Parameters
@@ -402,6 +449,9 @@ def learned_soil(out_dir: Path, *, workers: int = 2) -> LearnedSoil:
         the truth, the drive's log and estimates and the maps into :data:`FOLDER`.
     workers
         Local threads of the soil map and the maps.
+    seed
+        Seed of the true field (:func:`true_field`; the reproduction's is
+        :data:`FIELD_SEED`, other seeds are for studies of the demo's spread).
 
     Returns
     -------
@@ -424,9 +474,9 @@ def learned_soil(out_dir: Path, *, workers: int = 2) -> LearnedSoil:
     dem = jacksboro_utm_dem(folder / "dem.tif", CENTRE_LONLAT, SIZE_CELLS, CELL_M)
     grid = raster_grid(dem, what="DEM")
     xs, ys = grid.col_centres_x(), grid.row_centres_y()
-    truth_ln = true_field((grid.height, grid.width), CELL_M)
+    field = true_field((grid.height, grid.width), CELL_M, float(xs[0]), float(ys[0]), seed=seed)
+    truth_ln = field.block_centres(TRUTH_STEP).values
     truth_tif = _write_like(dem, folder / "true_rci_kpa.tif", np.exp(truth_ln), "true RCI")
-    field = GridField(truth_ln, float(xs[0]), float(ys[0]), CELL_M, CELL_M)
     cx, cy = 0.5 * (xs[0] + xs[-1]), 0.5 * (ys[0] + ys[-1])
     path = Polyline(np.array([cx + p[0] for p in PATH_M]), np.array([cy + p[1] for p in PATH_M]))
     log, driven, rows = _drive(field, path, folder)

@@ -550,6 +550,7 @@ def learned_soil_section(scores: ls.LearnedSoilScores | None, grid: str = "") ->
             "prior": f"{ls.PRIOR.rci_kpa:g} ± {ls.PRIOR.rci_sd_kpa:g} kPa",
             "true_range_m": f"{ls.RANGE_M:g}",
             "seed": ls.FIELD_SEED,
+            "truth_cell_m": f"{ls.CELL_M / ls.TRUTH_STEP:g}",
             "path_m": f"{scores.path_m:.0f}",
             "speed_mps": f"{ls.SPEED_MPS:g}",
             "segment_m": f"{ls.SEGMENT_M:g}",
