@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from terratrac.errors import InputError
+from terratrac.models.arrays import as_float
 from terratrac.models.axle import FRONT, REAR
+from terratrac.models.bekker import BekkerSoil, wheel_forces
 from terratrac.models.brixius import (
     friction_coefficient,
     gross_traction_ratio,
@@ -16,6 +19,7 @@ from terratrac.models.brixius import (
     traction_terms_scalar,
 )
 from terratrac.models.motor import torque_limit_nm
+from terratrac.models.traction_table import GROSS, NET, table_value_of
 from terratrac.robot import GRAVITY_MPS2, load_robot
 from terratrac.simulation.control import (
     OpenLoopTorque,
@@ -24,6 +28,7 @@ from terratrac.simulation.control import (
     TorqueProfile,
 )
 from terratrac.simulation.dynamics import LongitudinalModel, integrate, rest_state
+from terratrac.simulation.ground import BekkerGround
 from terratrac.simulation.scenario import load_scenario, scenario_names, simulate
 from terratrac.terrain import TerrainProfile, TerrainSegment, terrain_preset, uniform
 
@@ -386,3 +391,63 @@ def test_potential_energy_is_the_potential_of_the_pitch_force():
         dpe = (model.potential_energy_j(x + h) - model.potential_energy_j(x - h)) / (2 * h)
         pitch = model.evaluate((x, 1.0, 3.0, 3.0, 0.0, 0.0), (0.0, 0.0)).slope_rad
         assert dpe == pytest.approx(ROBOT.mass_kg * GRAVITY_MPS2 * math.sin(pitch), abs=1e-6)
+
+
+# -- a tabulated Bekker-Wong ground law ---------------------------------------------------
+
+# Ding et al. (2011)'s smooth wheel on the published Ding soil (models.bekker's example)
+DING = BekkerSoil(1.10, 15.6, 2407.4, 0.25, 31.9, 0.011)
+DING_WHEEL = BekkerGround(DING, 0.15735, 0.165, 0.080)
+
+
+@pytest.fixture(scope="module")
+def bekker_climb():
+    # a steady climb at 1 m/s up 4 deg (level start, then the slope)
+    terrain = TerrainProfile((TerrainSegment(0.0, 200.0, 0.0), TerrainSegment(2.0, 200.0, 4.0)))
+    profile = SpeedProfile((0.0, 2.0, 14.0), (0.0, 1.0, 1.0))
+    return run(terrain, profile, 14.0, traction_table=DING_WHEEL.table(ROBOT))
+
+
+def test_a_steady_climb_on_a_bekker_table_balances_the_body_with_bekkers_drawbar_pull(
+    bekker_climb,
+):
+    # sum of DP = m g sin(beta) - F_d + m dV/dt, the DP of each axle from models.bekker
+    # at its recorded slip and load (the wheel mapped as the table maps it), dV/dt by
+    # differences of the recorded speed: independent of the table and the integrator
+    t = bekker_climb
+    late = slice(-300, None, 25)
+    slip, load_kn = t.slip[late], t.load_kn[late]
+    test_load = DING_WHEEL.load_kn * load_kn / ROBOT.wheel_load_kn
+    dp = wheel_forces(slip, test_load, DING_WHEEL.radius_m, DING_WHEEL.width_m, DING)
+    pull_n = N_AXLE * np.sum(as_float(dp.drawbar_pull_ratio) * load_kn * 1e3, axis=1)
+    m = ROBOT.mass_kg
+    accel = np.gradient(t.body_speed_mps, t.time_s)[late]
+    beta = np.radians(t.slope_deg[late])
+    need_n = m * GRAVITY_MPS2 * np.sin(beta) - t.drag_n[late] + m * accel
+    assert np.all(slip > 0.01)
+    np.testing.assert_allclose(pull_n, need_n, rtol=5e-4)  # the table: ~1e-4 of DP/W
+
+
+def test_a_drive_on_a_bekker_table_keeps_its_energy_balance(bekker_climb):
+    assert bekker_climb.energy_balance().relative_residual < 1e-4
+
+
+def test_the_body_force_of_a_bekker_table_is_its_drawbar_pull_at_the_dynamic_load():
+    table = DING_WHEEL.table(ROBOT)
+    model = LongitudinalModel(ROBOT, uniform(200.0), traction_table=table)
+    v, omega = 1.0, 3.4
+    s = 1.0 - v / (R_M * omega)
+    ev = model.evaluate((0.0, v, omega, omega, s, s), (0.0, 0.0))
+    for i in (FRONT, REAR):
+        load = ev.load_n[i]
+        assert ev.force_n[i] / load == pytest.approx(table_value_of(s, load, NET, table.flat)[0])
+        assert ev.rim_force_n[i] / load == pytest.approx(
+            table_value_of(s, load, GROSS, table.flat)[0]
+        )
+
+
+def test_a_table_law_with_the_paper_form_is_an_input_error():
+    with pytest.raises(InputError, match="physical"):
+        LongitudinalModel(
+            ROBOT, uniform(200.0), traction_form="paper", traction_table=DING_WHEEL.table(ROBOT)
+        )

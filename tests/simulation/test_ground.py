@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from terratrac.errors import ConfigError
+from terratrac.models.bekker import BekkerSoil, wheel_forces
 from terratrac.models.willoughby import willoughby_sinkage
 from terratrac.robot import load_robot
-from terratrac.simulation.ground import REFERENCE_SLIP, GroundModel
+from terratrac.simulation.ground import REFERENCE_SLIP, BekkerGround, GroundModel
 
 TIRE = load_robot("default").tire
 GEOMETRY = (TIRE.width_m, TIRE.diameter_m, TIRE.section_height_m, TIRE.deflection_m)
@@ -71,3 +73,47 @@ def test_a_scenario_can_log_the_rear_wheel():
         run.true_rci_kpa, run.true_slip, run.wheel_load_kn, TIRE, rear=True
     )
     np.testing.assert_array_equal(run.true_sinkage_m, expect)
+
+
+# -- the Bekker-Wong traction law of [ground.traction] ------------------------------------
+
+ROBOT = load_robot("default")
+DING = BekkerSoil(1.10, 15.6, 2407.4, 0.25, 31.9, 0.011, name="Ding")
+DING_WHEEL = BekkerGround(DING, 0.15735, 0.165, 0.080)
+
+
+def test_the_default_ground_has_no_traction_table():
+    assert GroundModel().table_for(ROBOT) is None
+
+
+def test_a_traction_law_is_not_eq8():
+    assert not GroundModel(traction=DING_WHEEL).is_willoughby
+
+
+def test_the_traction_table_is_built_once_per_law_and_robot():
+    ground = GroundModel(traction=DING_WHEEL)
+    assert ground.table_for(ROBOT) is GroundModel(traction=DING_WHEEL).table_for(ROBOT)
+
+
+def test_the_table_maps_the_robots_static_load_onto_the_wheels_load():
+    table = DING_WHEEL.table(ROBOT)
+    exact = wheel_forces(0.2, DING_WHEEL.load_kn, DING_WHEEL.radius_m, DING_WHEEL.width_m, DING)
+    assert table.sinkage_of(0.2, 1000.0 * ROBOT.wheel_load_kn) == pytest.approx(
+        exact.sinkage_m * ROBOT.radius_m / DING_WHEEL.radius_m, rel=1e-3
+    )
+
+
+def test_the_robots_own_wheel_is_its_tire_as_a_rigid_wheel_at_its_static_load():
+    law = BekkerGround.robot_wheel(DING, ROBOT)
+    assert (law.radius_m, law.width_m) == (0.5 * TIRE.diameter_m, TIRE.width_m)
+    assert law.load_kn == ROBOT.wheel_load_kn
+
+
+def test_a_traction_law_with_its_own_sinkage_keys_is_a_config_error():
+    with pytest.raises(ConfigError, match="traction"):
+        GroundModel(static_sinkage_m=0.01, traction=DING_WHEEL)
+
+
+def test_a_bekker_wheel_needs_a_positive_load():
+    with pytest.raises(ConfigError, match="load_kn"):
+        BekkerGround(DING, 0.15, 0.16, 0.0)

@@ -360,3 +360,44 @@ def test_imu_bias_reaches_the_log_of_four_wheels() -> None:
     np.testing.assert_allclose(log["imu_accel_x_mps2"] - log["true_imu_accel_x_mps2"], 0.2)
     np.testing.assert_allclose(log["pitch_deg"] - log["true_pitch_deg"], -1.5)
     np.testing.assert_allclose(log["true_imu_accel_x_mps2"], log["body_accel_mps2"], atol=1e-12)
+
+
+# -- a Bekker-Wong ground ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def bekker_four_wheel():
+    from dataclasses import replace
+
+    from terratrac.models.bekker import BekkerSoil
+    from terratrac.simulation.ground import BekkerGround, GroundModel
+
+    soil = BekkerSoil(1.10, 15.6, 2407.4, 0.25, 31.9, 0.011, name="Ding")
+    ground = GroundModel(traction=BekkerGround(soil, 0.15735, 0.165, 0.080))
+    base = load_scenario("four_wheel_sandy", duration_s=4.0)
+    return simulate(replace(base, ground=ground))
+
+
+def test_a_bekker_ground_logs_the_tables_peak_at_the_static_load(bekker_four_wheel):
+    run = bekker_four_wheel
+    table = run.scenario.ground.table_for(run.scenario.robot)
+    cols = run.log_columns()
+    mu, slip = table.peak(1000.0 * run.scenario.robot.wheel_load_kn)
+    np.testing.assert_array_equal(cols["true_mu_peak"], np.full(len(run.time_s), mu))
+    np.testing.assert_array_equal(cols["true_slip_peak"], np.full(len(run.time_s), slip))
+    rear_mu, _ = table.peak(1000.0 * run.trajectory.load_kn[:, REAR])
+    np.testing.assert_array_equal(cols["true_mu_peak_rl"], rear_mu)
+
+
+def test_a_bekker_ground_sinks_each_wheel_by_its_table(bekker_four_wheel):
+    run = bekker_four_wheel
+    table = run.scenario.ground.table_for(run.scenario.robot)
+    traj = run.trajectory
+    expect = table.sinkage_at(traj.slip[:, FRONT], 1000.0 * traj.load_kn[:, FRONT])
+    np.testing.assert_array_equal(run.true_sinkage_m, expect)
+
+
+def test_a_bekker_ground_round_trips_through_toml(tmp_path, bekker_four_wheel):
+    sc = bekker_four_wheel.scenario
+    again = load_scenario(_write(tmp_path, scenario_to_toml(sc)))
+    assert again.ground == sc.ground

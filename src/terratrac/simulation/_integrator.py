@@ -7,7 +7,8 @@ right-hand side with its Jacobian entries and algebraic quantities,
 :func:`advance` integrates one sample period with error-controlled ROS2 steps
 (and steps exactly onto every RCI boundary). They call the models' scalar
 bodies (:mod:`terratrac.models.slip`, :mod:`terratrac.models.brixius`'s
-:func:`~terratrac.models.scalar.traction_terms_of`,
+:func:`~terratrac.models.scalar.traction_terms_of` or a tabulated ground law's
+:func:`~terratrac.models.traction_table.table_terms_of`,
 :mod:`terratrac.models.motor`, :mod:`terratrac.models.load_transfer`,
 :func:`terratrac.terrain.height_on`), registered with numba as jitable.
 
@@ -33,6 +34,7 @@ from terratrac.models.load_transfer import static_wheel_loads, transferred_wheel
 from terratrac.models.motor import limited_torque_scalar
 from terratrac.models.scalar import traction_terms_of
 from terratrac.models.slip import relaxed_slip_scalar
+from terratrac.models.traction_table import TABLE_HELPERS, table_terms_of
 from terratrac.terrain import height_on
 
 # Parameter vector P
@@ -69,14 +71,14 @@ for the Brixius force law, so the error left after such a step is below 1e-9 N."
 def _evaluate_signature(nb: ModuleType) -> object:
     """:func:`evaluate_into`'s one numba signature."""
     f8, vec = nb.float64, nb.Array(nb.float64, 1, "C")
-    return f8(f8, f8, f8, f8, f8, f8, f8, vec, vec, vec, vec, vec, vec, vec)
+    return f8(f8, f8, f8, f8, f8, f8, f8, vec, vec, vec, vec, vec, vec, vec, vec)
 
 
 def _advance_signature(nb: ModuleType) -> object:
     """:func:`advance`'s one numba signature."""
     f8, vec = nb.float64, nb.Array(nb.float64, 1, "C")
     return nb.Tuple((f8, f8, nb.int64))(
-        vec, vec, f8, f8, f8, f8, f8, f8, vec, vec, vec, vec, vec, vec, vec, vec, vec
+        vec, vec, f8, f8, f8, f8, f8, f8, vec, vec, vec, vec, vec, vec, vec, vec, vec, vec
     )
 
 
@@ -95,13 +97,17 @@ def evaluate_into(
     start_m: FloatArray,
     height_m: FloatArray,
     sine: FloatArray,
+    table: FloatArray,
     out: FloatArray,
 ) -> float:
     """Write the right-hand side at a state into ``out``; return the solved F_x [N].
 
     ``xt`` is the position for the terrain lookup (x, or x held on one side of
     an RCI boundary while a step ends exactly on it); ``fx`` the warm start of
-    the load-transfer solve (eq. 12-13 with eq. 10: Newton on F_x).
+    the load-transfer solve (eq. 12-13 with eq. 10: Newton on F_x). ``table``
+    is empty for eq. 3-5, or a tabulated ground law
+    (:attr:`terratrac.models.traction_table.TractionTable.flat`, evaluated by
+    :func:`~terratrac.models.traction_table.table_terms_of`) that replaces them.
     """
     m, g, r, inv_j, n = p[P_M], p[P_G], p[P_R], p[P_INV_J], p[P_N]
     lf, lr = p[P_LF], p[P_LR]
@@ -121,6 +127,7 @@ def evaluate_into(
     # signed weight of the motion resistance: against the hub's travel (physical),
     # or sgn(kappa) faded in from rest (eq. 5 as printed)
     paper = p[P_PAPER] != 0.0
+    tabulated = table.size > 0
     if paper:
         tvf = travel_direction_scalar(uf, v0)[0] * (1.0 if kaf >= 0.0 else -1.0)
         tvr = travel_direction_scalar(ur, v0)[0] * (1.0 if kar >= 0.0 else -1.0)
@@ -138,8 +145,16 @@ def evaluate_into(
         w_f, w_r = transferred_wheel_loads_scalar(w0f, w0r, a_load, fx, w_min)
         bnf = kf / w_f
         bnr = kr / w_r
-        gtf, ntf, dgsf, dgbf, dnsf, dnbf = traction_terms_of(kaf, bnf, tvf, c1, c2, c3, c4, c5, c6)
-        gtr, ntr, dgsr, dgbr, dnsr, dnbr = traction_terms_of(kar, bnr, tvr, c1, c2, c3, c4, c5, c6)
+        if tabulated:
+            gtf, ntf, dgsf, dgbf, dnsf, dnbf = table_terms_of(kaf, w_f, bnf, tvf, table)
+            gtr, ntr, dgsr, dgbr, dnsr, dnbr = table_terms_of(kar, w_r, bnr, tvr, table)
+        else:
+            gtf, ntf, dgsf, dgbf, dnsf, dnbf = traction_terms_of(
+                kaf, bnf, tvf, c1, c2, c3, c4, c5, c6
+            )
+            gtr, ntr, dgsr, dgbr, dnsr, dnbr = traction_terms_of(
+                kar, bnr, tvr, c1, c2, c3, c4, c5, c6
+            )
         bf = w_f * ntf
         br = w_r * ntr
         # d(W NT)/dW = NT - Bn dNT/dBn
@@ -271,6 +286,7 @@ def ros2_step(
     start_m: FloatArray,
     height_m: FloatArray,
     sine: FloatArray,
+    table: FloatArray,
     y_new: FloatArray,
     energy: FloatArray,
 ) -> tuple[float, float]:
@@ -324,6 +340,7 @@ def ros2_step(
         start_m,
         height_m,
         sine,
+        table,
         o2,
     )
     tf2 = drive_of(p, cf, wf2)[0]
@@ -383,6 +400,7 @@ def advance(
     start_m: FloatArray,
     height_m: FloatArray,
     sine: FloatArray,
+    table: FloatArray,
     crossings: FloatArray,
 ) -> tuple[float, float, int]:
     """Integrate one sample period ``dt`` in place (``y``, ``energy``; ``o``: evaluation at ``y``).
@@ -422,6 +440,7 @@ def advance(
             start_m,
             height_m,
             sine,
+            table,
             y_new,
             de,
         )
@@ -458,6 +477,7 @@ def advance(
                             start_m,
                             height_m,
                             sine,
+                            table,
                             y_new,
                             de,
                         )
@@ -481,7 +501,21 @@ def advance(
         h_try = max(h_try, c[C_H_MIN])
         if remaining > 1e-12:
             fx = evaluate_into(
-                y[1], y[2], y[3], y[4], y[5], y[0], fx, p, bounds, rci_k, start_m, height_m, sine, o
+                y[1],
+                y[2],
+                y[3],
+                y[4],
+                y[5],
+                y[0],
+                fx,
+                p,
+                bounds,
+                rci_k,
+                start_m,
+                height_m,
+                sine,
+                table,
+                o,
             )
     return h_try, fx, steps
 
@@ -493,6 +527,7 @@ _HELPERS: tuple[Callable[..., object], ...] = (
     relaxed_slip_scalar,
     travel_direction_scalar,
     traction_terms_of,
+    *TABLE_HELPERS,
     static_wheel_loads,
     transferred_wheel_loads_scalar,
     limited_torque_scalar,

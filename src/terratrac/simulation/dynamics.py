@@ -51,6 +51,11 @@ Equations (physical form, the default)
   forces depend on the loads through Bn), solved exactly (to 1e-9 N) by Newton's
   method on F_x, warm started.
 
+A tabulated ground law (``traction_table``, :mod:`terratrac.models.traction_table`:
+the Bekker-Wong driven wheel of :mod:`terratrac.models.bekker` tabulated against
+slip and load) replaces eq. 3-5 in the same places: its ``GT/W`` at the rim, its
+``NT/W = DP/W`` on the body, at the dynamic load of the same load-transfer solve.
+
 The paper's form (``traction_form="paper"``) keeps the same states and
 integrator but uses eq. 16 as printed, ``J domega/dt = T - r mu W`` with the net
 traction, and eq. 5's odd mirror for S < 0 (the motion-resistance weight is
@@ -112,6 +117,7 @@ from terratrac.models.brixius import TRACTION_FORMS, TractionForm, mobility_numb
 from terratrac.models.drag import drag_factor_kg_per_m
 from terratrac.models.load_transfer import load_transfer_rate
 from terratrac.models.motor import limited_torque_scalar
+from terratrac.models.traction_table import TractionTable
 from terratrac.results import Result
 from terratrac.robot import GRAVITY_MPS2, Robot
 from terratrac.simulation import _integrator as ig
@@ -270,6 +276,9 @@ class LongitudinalModel:
         Relaxation length sigma of the contact slip [m].
     contact_damping_s
         Damping time tau_c of the contact [s].
+    traction_table
+        A tabulated ground law that replaces eq. 3-5 at every wheel
+        (:mod:`terratrac.models.traction_table`; physical form only), or None.
     """
 
     def __init__(
@@ -281,6 +290,7 @@ class LongitudinalModel:
         standstill_mps: float = STANDSTILL_MPS,
         relaxation_length_m: float = RELAXATION_LENGTH_M,
         contact_damping_s: float = CONTACT_DAMPING_S,
+        traction_table: TractionTable | None = None,
     ) -> None:
         if not (math.isfinite(standstill_mps) and standstill_mps > 0):
             raise InputError(f"standstill_mps must be positive, got {standstill_mps}")
@@ -290,6 +300,8 @@ class LongitudinalModel:
             raise InputError(f"contact_damping_s must be >= 0, got {contact_damping_s}")
         if traction_form not in TRACTION_FORMS:
             raise InputError(f"traction_form must be 'physical' or 'paper', got {traction_form!r}")
+        if traction_table is not None and traction_form == "paper":
+            raise InputError("a tabulated ground law needs traction_form 'physical'")
         self.robot = robot
         self.terrain = terrain
         self.elevation = terrain.elevation()
@@ -298,6 +310,10 @@ class LongitudinalModel:
         self.relaxation_length_m = relaxation_length_m
         self.contact_damping_s = contact_damping_s
         self._last_fx_n = 0.0
+        self.traction_table = traction_table
+        self.table_array: FloatArray = (
+            np.empty(0) if traction_table is None else traction_table.flat
+        )
         self.parameters = self._parameters()
         start, height, sine = self.elevation.arrays()
         rci_k = [self.parameters[ig.P_K_BN] * seg.rci_kpa for seg in terrain.segments]
@@ -380,6 +396,7 @@ class LongitudinalModel:
             self._last_fx_n,
             self.parameters,
             *self.terrain_arrays,
+            self.table_array,
             buf,
         )
         return buf
@@ -851,6 +868,7 @@ def integrate(
             model.parameters,
             control,
             *model.terrain_arrays,
+            model.table_array,
             crossings,
         )
         if not math.isfinite(sum(y.tolist())):

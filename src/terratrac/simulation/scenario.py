@@ -100,6 +100,7 @@ from terratrac.errors import ConfigError
 from terratrac.models.arrays import FloatArray, as_float
 from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS, wheel_column
 from terratrac.models.brixius import TractionForm, TractionPeak, mobility_number, traction_peak
+from terratrac.models.traction_table import TractionTable
 from terratrac.presets import preset_names_in, read_preset_or_file
 from terratrac.results import DataFrame, import_pandas
 from terratrac.robot import Robot, load_robot, robot_preset_name
@@ -554,15 +555,19 @@ class SimulationResult:
         measured("wheel_torque_nm", lambda m: m.wheel_torque_nm)
         measured("motor_current_a", lambda m: m.motor_current_a)
         cols["true_rci_kpa"] = traj.rci_kpa[:, FRONT].copy()
-        peak = traction_peak(traj.mobility_number, self.scenario.robot.tire.coefficients)
+        robot = self.scenario.robot
+        table = self.scenario.ground.table_for(robot)
+        mu, sp = _true_peak(robot, table, traj.mobility_number, traj.load_kn)
         per_axle("true_mobility_number", traj.mobility_number)
-        per_axle("true_mu_peak", as_float(peak.mu_peak))
-        per_axle("true_slip_peak", as_float(peak.slip_peak))
+        per_axle("true_mu_peak", mu)
+        per_axle("true_slip_peak", sp)
         per_axle("true_slip", traj.slip)
         per_axle("true_torque_nm", traj.torque_nm)
-        static = _static_load_peak(self.scenario.robot, traj.rci_kpa[:, FRONT])
-        cols["true_mu_peak"] = as_float(static.mu_peak).copy()
-        cols["true_slip_peak"] = as_float(static.slip_peak).copy()
+        static_load = np.full(len(self.time_s), robot.wheel_load_kn)
+        static_bn = _static_load_bn(robot, traj.rci_kpa[:, FRONT])
+        mu0, sp0 = _true_peak(robot, table, static_bn, static_load)
+        cols["true_mu_peak"] = mu0.copy()
+        cols["true_slip_peak"] = sp0.copy()
         cols["true_body_speed_mps"] = self.true_body_speed_mps
         cols.update(self.imu_truth_columns())
         return cols
@@ -572,8 +577,8 @@ class SimulationResult:
         return import_pandas().DataFrame(self.log_columns())
 
 
-def _static_load_peak(robot: Robot, rci_kpa: FloatArray) -> TractionPeak:
-    """Return the exact peak of eq. 5 at the Bn (eq. 2) of the static wheel load on ``rci_kpa``."""
+def _static_load_bn(robot: Robot, rci_kpa: FloatArray) -> FloatArray:
+    """Return the Bn (eq. 2) of the static wheel load on ``rci_kpa``."""
     tire = robot.tire
     bn = mobility_number(
         rci_kpa,
@@ -583,7 +588,21 @@ def _static_load_peak(robot: Robot, rci_kpa: FloatArray) -> TractionPeak:
         tire.section_height_m,
         tire.deflection_m,
     )
-    return traction_peak(bn, tire.coefficients)
+    return as_float(bn)
+
+
+def _true_peak(
+    robot: Robot, table: TractionTable | None, bn: FloatArray, load_kn: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Return the ground's true ``(mu_p, S_p)``: eq. 5's peak at Bn, or the table's at the load.
+
+    The table's is the numerical maximum of its DP/W over the slip
+    (:meth:`~terratrac.models.traction_table.TractionTable.peak`).
+    """
+    if table is not None:
+        return table.peak(1000.0 * load_kn)
+    peak: TractionPeak = traction_peak(bn, robot.tire.coefficients)
+    return as_float(peak.mu_peak).copy(), as_float(peak.slip_peak).copy()
 
 
 def simulate(
@@ -629,7 +648,7 @@ def simulate(
     child 4 (:data:`IMU_STREAM`), so no other reading depends on it.
     """
     robot = scenario.robot
-    tire = robot.tire
+    table = scenario.ground.table_for(robot)
     model = LongitudinalModel(
         robot,
         scenario.terrain,
@@ -637,6 +656,7 @@ def simulate(
         standstill_mps=scenario.standstill_mps,
         relaxation_length_m=scenario.relaxation_length_m,
         contact_damping_s=scenario.contact_damping_s,
+        traction_table=table,
     )
     if controller is None and scenario.torque_profile is not None:
         controller = OpenLoopTorque(scenario.torque_profile)
@@ -666,8 +686,8 @@ def simulate(
     bn = traj.mobility_number[:, axle]
     load = traj.load_kn[:, axle]
     slip = traj.slip[:, axle]
-    peak = traction_peak(bn, tire.coefficients)
-    sinkage = scenario.ground.sinkage_m(rci, slip, load, tire, rear=axle == REAR)
+    mu_peak, slip_peak = _true_peak(robot, table, bn, load)
+    sinkage = _true_sinkage(scenario, traj, axle, table)
     meas = _measure_axle(scenario, traj, axle, scenario.seed, sinkage)
     wheels: dict[str, Measurements] | None = None
     if scenario.log_wheels == "all":
@@ -676,7 +696,13 @@ def simulate(
         wheels = {
             pos: meas
             if pos == logged
-            else _measure_axle(scenario, traj, WHEEL_AXLE[pos], streams[i])
+            else _measure_axle(
+                scenario,
+                traj,
+                WHEEL_AXLE[pos],
+                streams[i],
+                _true_sinkage(scenario, traj, WHEEL_AXLE[pos], table),
+            )
             for i, pos in enumerate(WHEEL_POSITIONS)
         }
     imu: tuple[FloatArray, FloatArray] | tuple[None, None] = (None, None)
@@ -697,8 +723,8 @@ def simulate(
         wheel_load_kn=load.copy(),
         true_rci_kpa=rci.copy(),
         true_mobility_number=bn.copy(),
-        true_mu_peak=as_float(peak.mu_peak).copy(),
-        true_slip_peak=as_float(peak.slip_peak).copy(),
+        true_mu_peak=mu_peak,
+        true_slip_peak=slip_peak,
         true_slip=slip.copy(),
         true_body_speed_mps=traj.body_speed_mps.copy(),
         true_sinkage_m=sinkage,
@@ -711,20 +737,28 @@ def simulate(
     )
 
 
+def _true_sinkage(
+    scenario: Scenario, traj: Trajectory, axle: int, table: TractionTable | None
+) -> FloatArray:
+    """Return the true sinkage of one wheel of an axle [m]: the ground's law, or the table's."""
+    slip = traj.slip[:, axle]
+    load = traj.load_kn[:, axle]
+    if table is not None:
+        return table.sinkage_at(slip, 1000.0 * load)
+    rci = traj.rci_kpa[:, axle]
+    return scenario.ground.sinkage_m(rci, slip, load, scenario.robot.tire, rear=axle == REAR)
+
+
 def _measure_axle(
     scenario: Scenario,
     traj: Trajectory,
     axle: int,
     seed: int | np.random.SeedSequence,
-    sinkage_m: FloatArray | None = None,
+    sinkage_m: FloatArray,
 ) -> Measurements:
-    """Return the readings of one wheel of an axle (``sinkage_m``: its true sinkage, if known)."""
+    """Return the readings of one wheel of an axle, whose true sinkage is ``sinkage_m``."""
     robot = scenario.robot
     slip = traj.slip[:, axle]
-    if sinkage_m is None:
-        sinkage_m = scenario.ground.sinkage_m(
-            traj.rci_kpa[:, axle], slip, traj.load_kn[:, axle], robot.tire, rear=axle == REAR
-        )
     return measure(
         scenario.noise,
         body_speed_mps=traj.body_speed_mps,

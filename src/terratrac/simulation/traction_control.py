@@ -142,6 +142,7 @@ from terratrac.models.brixius import (
 )
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 from terratrac.models.slip import slip_ratio_scalar
+from terratrac.models.traction_table import TractionTable
 from terratrac.models.willoughby import sinkage_from_mobility_scalar, sinkage_mobility_constant
 from terratrac.robot import Robot
 from terratrac.simulation.control import PISpeedController, Reference, VehicleState, drive_limit_nm
@@ -296,6 +297,7 @@ class SimulatedAxleSensors:
     _draws_by_axle: tuple[FloatArray, FloatArray] = field(init=False)
     _spill: np.random.Generator = field(init=False)
     _c_sinkage: float = field(init=False)
+    _table: TractionTable | None = field(init=False)
 
     def __post_init__(self) -> None:
         if self.samples < 1 or not (math.isfinite(self.sample_hz) and self.sample_hz > 0):
@@ -305,6 +307,7 @@ class SimulatedAxleSensors:
         self._c_sinkage = sinkage_mobility_constant(
             tire.width_m, tire.diameter_m, tire.section_height_m, tire.deflection_m
         )
+        self._table = self.ground.table_for(self.robot)
         self.reset()
 
     @classmethod
@@ -346,18 +349,23 @@ class SimulatedAxleSensors:
         draws = self._draws(k)
         nz = self.noise
         # the true sinkage under each axle: eq. 8 (N = 1), then the ground's own law
-        z = [
-            float(
-                self.ground.from_willoughby(
-                    sinkage_from_mobility_scalar(
-                        state.slip[i], state.mobility_number[i], self._c_sinkage
-                    ),
-                    state.slip[i],
-                    rear=i == REAR,
+        # (or the ground's traction table, at the axle's slip and load)
+        table = self._table
+        if table is not None:
+            z = [table.sinkage_of(state.slip[i], 1000.0 * state.load_kn[i]) for i in AXLES]
+        else:
+            z = [
+                float(
+                    self.ground.from_willoughby(
+                        sinkage_from_mobility_scalar(
+                            state.slip[i], state.mobility_number[i], self._c_sinkage
+                        ),
+                        state.slip[i],
+                        rear=i == REAR,
+                    )
                 )
-            )
-            for i in AXLES
-        ]
+                for i in AXLES
+            ]
         if nz.mode == "paper":
             slip = [state.slip[i] + nz.slip_noise * draws[i][0] for i in AXLES]
             sinkage = [
