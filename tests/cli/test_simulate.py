@@ -222,6 +222,37 @@ def test_simulate_refuses_a_scenario_with_both_profiles(
     )
 
 
+MUD_TRACTION = """
+[ground.traction]
+radius_m = 0.35
+width_m = 0.25
+load_kn = 2.45
+[ground.traction.soil]
+n = 1.0
+k_c_kn_per_m_n_plus_1 = 0.0
+k_phi_kn_per_m_n_plus_2 = 1.0
+cohesion_kpa = 0.0
+friction_angle_deg = 20.0
+shear_modulus_m = 0.01
+name = "mud"
+"""
+"""A Bekker-Wong soil that cannot carry the wheel's load (the rim would sink past the axle)."""
+
+
+def test_a_traction_table_soil_that_cannot_carry_the_load_is_bad_input(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = tmp_path / "mud.toml"
+    path.write_text(COAST_DOWN + MUD_TRACTION, encoding="utf-8")
+    before = snapshot(tmp_path)
+    assert_bad_input(
+        run_cli(capsys, "simulate", "--terrain", path, "--out", tmp_path / "x.csv"),
+        mentions=["traction table", "mud", "does not carry"],
+        directory=tmp_path,
+        before=before,
+    )
+
+
 def test_traction_control_of_an_open_loop_scenario_is_bad_input(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:

@@ -237,9 +237,12 @@ class TractionTable:
     def __post_init__(self) -> None:
         shape = (self.loads_n.size, self.slips.size)
         grids = {"gross": self.gross, "net": self.net, "sinkage_m": self.sinkage_m}
+        where = f"traction table ({self.source or '?'})"
         for name, grid in grids.items():
-            if grid.shape != shape or not np.all(np.isfinite(grid)):
-                msg = f"traction table {self.source or '?'}: {name} needs finite values of {shape}"
+            if grid.shape != shape:
+                raise InputError(f"{where}: {name} has shape {grid.shape}, not {shape}")
+            if not np.all(np.isfinite(grid)):
+                msg = f"{where}: {name} is not finite everywhere (the soil does not carry a load)"
                 raise InputError(msg)
         if self.slips.size < 2 or self.slips[0] != 0.0 or self.slips[-1] != 1.0:
             raise InputError("traction table: the slips must run from 0 to 1")

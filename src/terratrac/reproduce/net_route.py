@@ -38,7 +38,7 @@ from terratrac.reproduce.mismatch import TargetCheck
 from terratrac.reproduce.routes import drive_table
 from terratrac.results import Result
 from terratrac.robot import GRAVITY_MPS2
-from terratrac.simulation import load_scenario
+from terratrac.simulation import Scenario, load_scenario
 from terratrac.simulation.controllers import ControllerKind, run
 
 __all__ = [
@@ -53,10 +53,13 @@ __all__ = [
     "TORQUE_SCALE",
     "NetDrive",
     "NetRouteRow",
+    "golden_draw",
     "net_drive",
     "net_route_row",
     "net_route_rows",
     "net_route_target_checks",
+    "net_scenario",
+    "score_net_drive",
 ]
 
 SCENARIO: Final = "four_wheel_sandy"
@@ -154,18 +157,64 @@ def net_drive(seed: int, controller: ControllerKind) -> NetDrive:
     NetDrive
         The net route's and the fused estimate's errors at the last row.
     """
-    lo, hi = RCI_RANGE_KPA
-    rci = lo + (hi - lo) * ((seed * 0.618034) % 1.0)
-    base = load_scenario(SCENARIO).with_overrides(
+    rci = golden_draw(seed, RCI_RANGE_KPA)
+    base = net_scenario(seed)
+    segments = tuple(dataclasses.replace(s, rci_kpa=rci) for s in base.terrain.segments)
+    scenario = dataclasses.replace(
+        base, terrain=dataclasses.replace(base.terrain, segments=segments)
+    )
+    return score_net_drive(scenario, controller)
+
+
+def golden_draw(seed: int, bounds: tuple[float, float]) -> float:
+    """Return seed's value in ``bounds`` by golden-ratio steps (evenly spread over the seeds)."""
+    lo, hi = bounds
+    return lo + (hi - lo) * ((seed * 0.618034) % 1.0)
+
+
+def net_scenario(seed: int) -> Scenario:
+    """Return :data:`SCENARIO` with the seed and the IMU logged with its bias.
+
+    Parameters
+    ----------
+    seed
+        Noise seed.
+
+    Returns
+    -------
+    Scenario
+        The scenario of the net route's drives before its soil is set.
+    """
+    return load_scenario(SCENARIO).with_overrides(
         seed=seed,
         log_imu=True,
         imu_accel_bias_mps2=ACCEL_BIAS_MPS2,
         imu_pitch_bias_deg=PITCH_BIAS_DEG,
     )
-    segments = tuple(dataclasses.replace(s, rci_kpa=rci) for s in base.terrain.segments)
-    scenario = dataclasses.replace(
-        base, terrain=dataclasses.replace(base.terrain, segments=segments)
-    )
+
+
+def score_net_drive(scenario: Scenario, controller: ControllerKind) -> NetDrive:
+    """Simulate one drive with the sensor errors and score its last row against the log's truth.
+
+    The logged torques are :data:`TORQUE_SCALE` times the true ones (the motor
+    currents dropped), the estimator's robot :data:`MASS_SCALE` times as heavy;
+    the truth is the log's ``true_mu_peak`` and ``true_slip_peak`` (the soil's
+    peak at the static wheel load: eq. 5's, or a tabulated ground law's).
+
+    Parameters
+    ----------
+    scenario
+        The drive (with the IMU logged, :func:`net_scenario`).
+    controller
+        One of :data:`NET_CONTROLLERS`.
+
+    Returns
+    -------
+    NetDrive
+        The net route's and the fused estimate's errors at the last row.
+    """
+    seed = scenario.seed
+    rci = float(scenario.terrain.segments[0].rci_kpa)
     cols = run(scenario, controller).log_columns()
     log = {k: v * TORQUE_SCALE if k.startswith("wheel_torque_nm") else v for k, v in cols.items()}
     robot = dataclasses.replace(scenario.robot, mass_kg=scenario.robot.mass_kg * MASS_SCALE)

@@ -48,7 +48,10 @@ and ``stall_time_s`` (end an immobilised run after this long; 0 never ends it).
 
 Truths beyond the estimator's model (the mismatch suite's): a ``[ground]`` table sets how the
 ground really sinks (``static_sinkage_m``, ``sinkage_exponent``;
-:mod:`terratrac.simulation.ground`), and ``[noise]`` takes a laser offset and
+:mod:`terratrac.simulation.ground`) and, with a ``[ground.traction]`` table, how it
+pulls: the Bekker-Wong driven wheel tabulated against slip and load in place of
+eq. 3-5 and eq. 8 (:class:`~terratrac.simulation.ground.BekkerGround`; the truth
+columns are then the table's), and ``[noise]`` takes a laser offset and
 scale error (``sinkage_offset_m``, ``sinkage_scale``) beside its noise; ``measured_axle =
 "rear"`` logs a rear wheel, which runs in the front wheels' ruts
 (``[ground] rear_passes``).
@@ -365,7 +368,9 @@ class SimulationResult:
     true_mobility_number
         True Bn of the front-left wheel at its dynamic load (eq. 2) [-].
     true_mu_peak, true_slip_peak
-        Exact peak of eq. 5 at that Bn (:func:`~terratrac.models.brixius.traction_peak`) [-].
+        Exact peak of eq. 5 at that Bn (:func:`~terratrac.models.brixius.traction_peak`),
+        or with a ``[ground.traction]`` law its table's DP/W peak at the wheel's load
+        (:meth:`~terratrac.models.traction_table.TractionTable.peak`) [-].
     true_slip
         True contact slip of the front-left wheel (eq. 1 in steady state, relaxed
         through transients and rest, :mod:`terratrac.simulation.dynamics`) [-].
@@ -510,7 +515,8 @@ class SimulationResult:
             * truth: ``true_rci_kpa`` (under the front axle),
               ``true_mobility_number_<pos>``, ``true_mu_peak_<pos>``,
               ``true_slip_peak_<pos>`` (eq. 2 and the exact peak of eq. 5 at
-              each wheel's dynamic load), ``true_slip_<pos>``,
+              each wheel's dynamic load, or the ``[ground.traction]`` table's
+              DP/W peak at it), ``true_slip_<pos>``,
               ``true_torque_nm_<pos>``, then ``true_mu_peak`` and
               ``true_slip_peak`` at the robot's static wheel load (the soil's
               peak, for scoring one fused soil estimate) and
