@@ -6,16 +6,24 @@ the drives and their truth are those of :mod:`terratrac.reproduce.net_route_bekk
 rig's calibrations on the measured single-wheel tests and the published Ding 2011 soil,
 each tabulated on its test wheel scaled to the robot; the sensor errors, controllers,
 scores and targets are the net route bench's (:mod:`terratrac.reproduce.net_route`). It
-prints each drive, each controller's pooled row and soil by soil, then the targets on
-the pooled rows. Without the shared single-wheel data it says so and exits.
+prints each drive, each controller's rows soil by soil and pooled, then the targets on
+every soil (a drive without an estimate counts as not covered) and on the soils where
+every drive has one. Without the shared single-wheel data it says so and exits.
 """
 
 from __future__ import annotations
 
+import math
 import sys
+from collections.abc import Sequence
 
 from terratrac.errors import InputError
-from terratrac.reproduce.net_route import NET_CONTROLLERS, net_route_row, net_route_target_checks
+from terratrac.reproduce.net_route import (
+    NetDrive,
+    NetRouteRow,
+    net_route_row,
+    net_route_target_checks,
+)
 from terratrac.reproduce.net_route_bekker import bekker_net_rows, bekker_net_soils
 
 
@@ -29,9 +37,8 @@ def main() -> None:
         print(f"skipped: the single-wheel data are not readable ({error})")
         return
     rows, drives = bekker_net_rows(range(1, seeds + 1), soils, workers=workers)
-    per = seeds
     for i, d in enumerate(drives):
-        soil = soils[(i // per) % len(soils)]
+        soil = soils[(i // seeds) % len(soils)]
         print(
             f"{d.controller:>8} {soil.label:<34} seed {d.seed:>2}: "
             f"mu err {100 * d.mu_peak_error:+7.2f} %  S_p err {d.slip_peak_error:+.3f}  "
@@ -39,27 +46,35 @@ def main() -> None:
             f"wrong {d.confidently_wrong:d}  kappa {d.torque_scale:.3f}  "
             f"fused err {100 * d.fused_error:+7.2f} %"
         )
-    for c, r in zip(NET_CONTROLLERS, rows, strict=True):
-        first = NET_CONTROLLERS.index(c) * len(soils) * per
+
+    def of(controller: int, soil: int) -> list[NetDrive]:
+        start = (controller * len(soils) + soil) * seeds
+        return list(drives[start : start + seeds])
+
+    for i, r in enumerate(rows):
         for j, soil in enumerate(soils):
-            start = first + j * per
-            s = net_route_row(c, drives[start : start + per])
-            print(
-                f"{c:>8} {soil.label:<34}: |mu_p err| median {s.mu_peak_error_median_pct:7.2f} % "
-                f"p95 {s.mu_peak_error_p95_pct:7.2f} %, |S_p err| <= 0.06 on "
-                f"{s.slip_peak_close_pct:3.0f} %, coverage {s.coverage_pct:3.0f} %, "
-                f"peak_observed {s.peak_observed_pct:3.0f} %, wrong {s.confidently_wrong}"
-            )
-        print(
-            f"{c}: {r.seeds} drives, |mu_p err| median {r.mu_peak_error_median_pct:.2f} % "
-            f"p95 {r.mu_peak_error_p95_pct:.2f} %, |S_p err| <= 0.06 on "
-            f"{r.slip_peak_close_pct:.0f} %, coverage {r.coverage_pct:.0f} %, "
-            f"peak_observed {r.peak_observed_pct:.0f} %, "
-            f"confidently wrong {r.confidently_wrong}; fused mu_peak |err| "
-            f"median {r.fused_error_median_pct:.2f} % p95 {r.fused_error_p95_pct:.2f} % "
-            f"(without the net route {r.without_net_error_median_pct:.2f} %, "
-            f"{r.without_net_error_p95_pct:.2f} %)"
-        )
+            print(f"  {soil.label}: {net_route_row(r.controller, of(i, j)).summary()}")
+        print(r.summary())
+    print("targets, every soil (a drive without an estimate is not covered, its error NaN):")
+    _print_checks(rows)
+    # the soils on which every drive has an estimate
+    kept = [
+        j
+        for j in range(len(soils))
+        if all(math.isfinite(d.mu_peak_error) for i in range(len(rows)) for d in of(i, j))
+    ]
+    left = ", ".join(soils[j].label for j in range(len(soils)) if j not in kept)
+    print(f"targets without the soils where some drive has no estimate ({left}):")
+    pooled = [
+        net_route_row(r.controller, [d for j in kept for d in of(i, j)]) for i, r in enumerate(rows)
+    ]
+    for r in pooled:
+        print(r.summary())
+    _print_checks(pooled)
+
+
+def _print_checks(rows: Sequence[NetRouteRow]) -> None:
+    """Print each target's verdict on the rows."""
     for check in net_route_target_checks(rows):
         verdict = "PASS" if check.passed else "MISS"
         print(f"  {check.condition:>8} {check.target}: {check.measured}: {verdict}")

@@ -36,16 +36,7 @@ def main() -> None:
             )
         r = net_route_row(controller, drives)
         rows.append(r)
-        print(
-            f"{controller}: {r.seeds} drives, |mu_p err| median {r.mu_peak_error_median_pct:.2f} % "
-            f"p95 {r.mu_peak_error_p95_pct:.2f} %, |S_p err| <= 0.06 on "
-            f"{r.slip_peak_close_pct:.0f} %, coverage {r.coverage_pct:.0f} %, "
-            f"peak_observed {r.peak_observed_pct:.0f} %, "
-            f"confidently wrong {r.confidently_wrong}; fused mu_peak |err| "
-            f"median {r.fused_error_median_pct:.2f} % p95 {r.fused_error_p95_pct:.2f} % "
-            f"(without the net route {r.without_net_error_median_pct:.2f} %, "
-            f"{r.without_net_error_p95_pct:.2f} %)"
-        )
+        print(r.summary())
     for c in net_route_target_checks(rows):
         print(f"  {c.condition:>8} {c.target}: {c.measured}: {'PASS' if c.passed else 'MISS'}")
 

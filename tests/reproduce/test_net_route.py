@@ -83,3 +83,10 @@ def test_a_probed_row_within_its_targets_passes_them_all() -> None:
     checks = net_route_target_checks([row])
     assert all(c.passed for c in checks)
     assert f"coverage >= {COVERAGE_PCT:g} %" in [c.target for c in checks]
+
+
+def test_the_rows_summary_names_the_controller_and_its_scores() -> None:
+    row = net_route_row("probe", [_drive(1, 0.01, covered=False), _drive(2, -0.03)])
+    line = row.summary()
+    assert line.startswith("probe: 2 drives, |mu_p err| median 2.00 %")
+    assert "coverage 50 %" in line

@@ -62,7 +62,8 @@ def test_a_drive_is_the_net_routes_drive_level_on_the_soils_law(soils):
 @needs_data
 @pytest.mark.slow
 def test_the_net_routes_interval_covers_the_tables_peak_on_probed_drives(soils):
-    soil = soils[0]  # Ding 2011's smooth wheel, calibrated
+    # Ding 2011's lugged wheel, calibrated: a drawbar-pull peak at S 0.38 that the probe passes
+    soil = next(s for s in soils if s.label == "ding2011_lug10_w80 calibrated")
     drives = [bekker_drive(seed, "probe", soil) for seed in (1, 2)]
     assert all(d.peak_observed for d in drives)
-    assert all(not d.confidently_wrong for d in drives)
+    assert all(d.covered for d in drives)

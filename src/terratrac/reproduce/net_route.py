@@ -286,6 +286,19 @@ class NetRouteRow(Result):
     without_net_error_median_pct: float
     without_net_error_p95_pct: float
 
+    def summary(self) -> str:
+        """Return the row in one line, as the net route's benches print it."""
+        return (
+            f"{self.controller}: {self.seeds} drives, |mu_p err| median "
+            f"{self.mu_peak_error_median_pct:.2f} % p95 {self.mu_peak_error_p95_pct:.2f} %, "
+            f"|S_p err| <= 0.06 on {self.slip_peak_close_pct:.0f} %, "
+            f"coverage {self.coverage_pct:.0f} %, peak_observed {self.peak_observed_pct:.0f} %, "
+            f"confidently wrong {self.confidently_wrong}; fused mu_peak |err| "
+            f"median {self.fused_error_median_pct:.2f} % p95 {self.fused_error_p95_pct:.2f} % "
+            f"(without the net route {self.without_net_error_median_pct:.2f} %, "
+            f"{self.without_net_error_p95_pct:.2f} %)"
+        )
+
 
 NET_ROUTE_COLUMNS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(NetRouteRow))
 """The columns of :data:`NET_ROUTE_FILE`: every field of :class:`NetRouteRow`."""
