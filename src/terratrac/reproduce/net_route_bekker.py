@@ -28,9 +28,10 @@ peak at the static wheel load (a numerical maximum over slip).
 
 Two soils do not give the route a drive to read. On KLS-1's smooth wheel the
 calibrated DP/W peaks at 0.04, below the rut's rolling resistance (DP/W -0.062 at zero
-slip): the robot digs in and is immobilised within 4 s. On FJS-1 (Hurrell 2025's
-grousered wheel) DP/W is +0.10 at zero slip (a deeply sunk wheel, B5), so the robot
-cruises at a small negative slip (about -0.017), where the estimator reads nothing.
+slip): the robot digs in (immobilised after 4 s on seed 1's speed-controlled drive).
+On FJS-1 (Hurrell 2025's grousered wheel) DP/W is +0.10 at zero slip (a deeply sunk
+wheel, B5), so the robot cruises at a small negative slip (about -0.017), where the
+estimator reads nothing.
 Both stay in the set, scored as drives without an estimate (not covered).
 """
 

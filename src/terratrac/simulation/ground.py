@@ -1,4 +1,4 @@
-"""How the ground really sinks under the measured wheel: truths beyond the estimator's model.
+"""How the ground really sinks and pulls under the wheels: truths beyond the estimator's model.
 
 The estimator inverts the Willoughby model (paper eq. 8): ``z = k(RCI, W) S^(1/3)``,
 zero at zero slip. Real soil is not that model. A scenario's ``[ground]`` table
