@@ -48,7 +48,10 @@ and ``stall_time_s`` (end an immobilised run after this long; 0 never ends it).
 
 Truths beyond the estimator's model (the mismatch suite's): a ``[ground]`` table sets how the
 ground really sinks (``static_sinkage_m``, ``sinkage_exponent``;
-:mod:`terratrac.simulation.ground`), and ``[noise]`` takes a laser offset and
+:mod:`terratrac.simulation.ground`) and, with a ``[ground.traction]`` table, how it
+pulls: the Bekker-Wong driven wheel tabulated against slip and load in place of
+eq. 3-5 and eq. 8 (:class:`~terratrac.simulation.ground.BekkerGround`; the truth
+columns are then the table's), and ``[noise]`` takes a laser offset and
 scale error (``sinkage_offset_m``, ``sinkage_scale``) beside its noise; ``measured_axle =
 "rear"`` logs a rear wheel, which runs in the front wheels' ruts
 (``[ground] rear_passes``).
@@ -100,6 +103,7 @@ from terratrac.errors import ConfigError
 from terratrac.models.arrays import FloatArray, as_float
 from terratrac.models.axle import FRONT, REAR, WHEEL_AXLE, WHEEL_POSITIONS, wheel_column
 from terratrac.models.brixius import TractionForm, TractionPeak, mobility_number, traction_peak
+from terratrac.models.traction_table import TractionTable
 from terratrac.presets import preset_names_in, read_preset_or_file
 from terratrac.results import DataFrame, import_pandas
 from terratrac.robot import Robot, load_robot, robot_preset_name
@@ -364,7 +368,9 @@ class SimulationResult:
     true_mobility_number
         True Bn of the front-left wheel at its dynamic load (eq. 2) [-].
     true_mu_peak, true_slip_peak
-        Exact peak of eq. 5 at that Bn (:func:`~terratrac.models.brixius.traction_peak`) [-].
+        Exact peak of eq. 5 at that Bn (:func:`~terratrac.models.brixius.traction_peak`),
+        or with a ``[ground.traction]`` law its table's DP/W peak at the wheel's load
+        (:meth:`~terratrac.models.traction_table.TractionTable.peak`) [-].
     true_slip
         True contact slip of the front-left wheel (eq. 1 in steady state, relaxed
         through transients and rest, :mod:`terratrac.simulation.dynamics`) [-].
@@ -509,7 +515,8 @@ class SimulationResult:
             * truth: ``true_rci_kpa`` (under the front axle),
               ``true_mobility_number_<pos>``, ``true_mu_peak_<pos>``,
               ``true_slip_peak_<pos>`` (eq. 2 and the exact peak of eq. 5 at
-              each wheel's dynamic load), ``true_slip_<pos>``,
+              each wheel's dynamic load, or the ``[ground.traction]`` table's
+              DP/W peak at it), ``true_slip_<pos>``,
               ``true_torque_nm_<pos>``, then ``true_mu_peak`` and
               ``true_slip_peak`` at the robot's static wheel load (the soil's
               peak, for scoring one fused soil estimate) and
@@ -554,15 +561,19 @@ class SimulationResult:
         measured("wheel_torque_nm", lambda m: m.wheel_torque_nm)
         measured("motor_current_a", lambda m: m.motor_current_a)
         cols["true_rci_kpa"] = traj.rci_kpa[:, FRONT].copy()
-        peak = traction_peak(traj.mobility_number, self.scenario.robot.tire.coefficients)
+        robot = self.scenario.robot
+        table = self.scenario.ground.table_for(robot)
+        mu, sp = _true_peak(robot, table, traj.mobility_number, traj.load_kn)
         per_axle("true_mobility_number", traj.mobility_number)
-        per_axle("true_mu_peak", as_float(peak.mu_peak))
-        per_axle("true_slip_peak", as_float(peak.slip_peak))
+        per_axle("true_mu_peak", mu)
+        per_axle("true_slip_peak", sp)
         per_axle("true_slip", traj.slip)
         per_axle("true_torque_nm", traj.torque_nm)
-        static = _static_load_peak(self.scenario.robot, traj.rci_kpa[:, FRONT])
-        cols["true_mu_peak"] = as_float(static.mu_peak).copy()
-        cols["true_slip_peak"] = as_float(static.slip_peak).copy()
+        static_load = np.full(len(self.time_s), robot.wheel_load_kn)
+        static_bn = _static_load_bn(robot, traj.rci_kpa[:, FRONT])
+        mu0, sp0 = _true_peak(robot, table, static_bn, static_load)
+        cols["true_mu_peak"] = mu0.copy()
+        cols["true_slip_peak"] = sp0.copy()
         cols["true_body_speed_mps"] = self.true_body_speed_mps
         cols.update(self.imu_truth_columns())
         return cols
@@ -572,8 +583,8 @@ class SimulationResult:
         return import_pandas().DataFrame(self.log_columns())
 
 
-def _static_load_peak(robot: Robot, rci_kpa: FloatArray) -> TractionPeak:
-    """Return the exact peak of eq. 5 at the Bn (eq. 2) of the static wheel load on ``rci_kpa``."""
+def _static_load_bn(robot: Robot, rci_kpa: FloatArray) -> FloatArray:
+    """Return the Bn (eq. 2) of the static wheel load on ``rci_kpa``."""
     tire = robot.tire
     bn = mobility_number(
         rci_kpa,
@@ -583,7 +594,21 @@ def _static_load_peak(robot: Robot, rci_kpa: FloatArray) -> TractionPeak:
         tire.section_height_m,
         tire.deflection_m,
     )
-    return traction_peak(bn, tire.coefficients)
+    return as_float(bn)
+
+
+def _true_peak(
+    robot: Robot, table: TractionTable | None, bn: FloatArray, load_kn: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Return the ground's true ``(mu_p, S_p)``: eq. 5's peak at Bn, or the table's at the load.
+
+    The table's is the numerical maximum of its DP/W over the slip
+    (:meth:`~terratrac.models.traction_table.TractionTable.peak`).
+    """
+    if table is not None:
+        return table.peak(1000.0 * load_kn)
+    peak: TractionPeak = traction_peak(bn, robot.tire.coefficients)
+    return as_float(peak.mu_peak).copy(), as_float(peak.slip_peak).copy()
 
 
 def simulate(
@@ -629,7 +654,7 @@ def simulate(
     child 4 (:data:`IMU_STREAM`), so no other reading depends on it.
     """
     robot = scenario.robot
-    tire = robot.tire
+    table = scenario.ground.table_for(robot)
     model = LongitudinalModel(
         robot,
         scenario.terrain,
@@ -637,6 +662,7 @@ def simulate(
         standstill_mps=scenario.standstill_mps,
         relaxation_length_m=scenario.relaxation_length_m,
         contact_damping_s=scenario.contact_damping_s,
+        traction_table=table,
     )
     if controller is None and scenario.torque_profile is not None:
         controller = OpenLoopTorque(scenario.torque_profile)
@@ -666,8 +692,8 @@ def simulate(
     bn = traj.mobility_number[:, axle]
     load = traj.load_kn[:, axle]
     slip = traj.slip[:, axle]
-    peak = traction_peak(bn, tire.coefficients)
-    sinkage = scenario.ground.sinkage_m(rci, slip, load, tire, rear=axle == REAR)
+    mu_peak, slip_peak = _true_peak(robot, table, bn, load)
+    sinkage = _true_sinkage(scenario, traj, axle, table)
     meas = _measure_axle(scenario, traj, axle, scenario.seed, sinkage)
     wheels: dict[str, Measurements] | None = None
     if scenario.log_wheels == "all":
@@ -676,7 +702,13 @@ def simulate(
         wheels = {
             pos: meas
             if pos == logged
-            else _measure_axle(scenario, traj, WHEEL_AXLE[pos], streams[i])
+            else _measure_axle(
+                scenario,
+                traj,
+                WHEEL_AXLE[pos],
+                streams[i],
+                _true_sinkage(scenario, traj, WHEEL_AXLE[pos], table),
+            )
             for i, pos in enumerate(WHEEL_POSITIONS)
         }
     imu: tuple[FloatArray, FloatArray] | tuple[None, None] = (None, None)
@@ -697,8 +729,8 @@ def simulate(
         wheel_load_kn=load.copy(),
         true_rci_kpa=rci.copy(),
         true_mobility_number=bn.copy(),
-        true_mu_peak=as_float(peak.mu_peak).copy(),
-        true_slip_peak=as_float(peak.slip_peak).copy(),
+        true_mu_peak=mu_peak,
+        true_slip_peak=slip_peak,
         true_slip=slip.copy(),
         true_body_speed_mps=traj.body_speed_mps.copy(),
         true_sinkage_m=sinkage,
@@ -711,20 +743,28 @@ def simulate(
     )
 
 
+def _true_sinkage(
+    scenario: Scenario, traj: Trajectory, axle: int, table: TractionTable | None
+) -> FloatArray:
+    """Return the true sinkage of one wheel of an axle [m]: the ground's law, or the table's."""
+    slip = traj.slip[:, axle]
+    load = traj.load_kn[:, axle]
+    if table is not None:
+        return table.sinkage_at(slip, 1000.0 * load)
+    rci = traj.rci_kpa[:, axle]
+    return scenario.ground.sinkage_m(rci, slip, load, scenario.robot.tire, rear=axle == REAR)
+
+
 def _measure_axle(
     scenario: Scenario,
     traj: Trajectory,
     axle: int,
     seed: int | np.random.SeedSequence,
-    sinkage_m: FloatArray | None = None,
+    sinkage_m: FloatArray,
 ) -> Measurements:
-    """Return the readings of one wheel of an axle (``sinkage_m``: its true sinkage, if known)."""
+    """Return the readings of one wheel of an axle, whose true sinkage is ``sinkage_m``."""
     robot = scenario.robot
     slip = traj.slip[:, axle]
-    if sinkage_m is None:
-        sinkage_m = scenario.ground.sinkage_m(
-            traj.rci_kpa[:, axle], slip, traj.load_kn[:, axle], robot.tire, rear=axle == REAR
-        )
     return measure(
         scenario.noise,
         body_speed_mps=traj.body_speed_mps,
