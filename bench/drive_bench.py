@@ -16,10 +16,10 @@ four-wheel drive of ``four_wheel_sandy`` (sensor noise, torque logged) is tiled 
   (``log_imu``), so that :func:`~terratrac.estimation.front.make_estimator` runs the
   sinkage and torque routes with the net-traction route beside them
   (:class:`~terratrac.estimation.front.LogEstimator`, as ``terratrac estimate`` does):
-  batch over the first 40,000 time steps (its peak refits cost far more than a
-  sample) and streaming as above, as ratios to the one-wheel baseline; then the same
-  with the peak never refitted (``net.min_blocks`` out of reach: the net route's
-  compiled recursion alone, without SciPy's curve fits).
+  batch over the first 40,000 time steps and streaming as above, as ratios to the
+  one-wheel baseline; then the same with the peak never refitted (``net.min_blocks``
+  out of reach: the net route's compiled recursion alone, without the curve fits of
+  its refits, about one a second of log time).
 
 Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step; with
 every route, streaming <= 4 x the one-wheel update and batch >= 0.5 x the one-wheel rate.

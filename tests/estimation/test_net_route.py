@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from net_fit_helpers import assert_no_worse, assert_same_fit, scipy_fit
 from terratrac.estimation import EstimatorConfig, log_layout, make_estimator
 from terratrac.estimation.net_route import (
     NET_COLUMNS,
@@ -16,7 +17,7 @@ from terratrac.estimation.net_route import (
     fuse_net,
     turned_over,
 )
-from terratrac.estimation.net_traction import observed_peak
+from terratrac.estimation.net_traction import FAMILIES, _fit_bins, bin_points, observed_peak
 from terratrac.models.brixius import friction_coefficient
 from terratrac.robot import GRAVITY_MPS2, load_robot
 from terratrac.simulation import load_scenario
@@ -112,6 +113,14 @@ def test_the_binned_net_traction_follows_the_constructed_curve(constructed):
     slip, ratio, _ = constructed.points()
     expected = np.asarray(friction_coefficient(slip, BN))
     np.testing.assert_allclose(ratio, expected, atol=0.01)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_the_constructed_drives_bins_fit_as_under_scipy(constructed, family):
+    bins = bin_points(*constructed.points())
+    fit, reference = _fit_bins(family, bins), scipy_fit(family, bins)
+    assert_no_worse(fit, reference)
+    assert_same_fit(fit, reference)
 
 
 def test_a_drive_below_the_peak_does_not_observe_it(constructed):

@@ -16,8 +16,9 @@ for each wheel whose slip and load are steady, a point of its slip bin
 (:func:`add_to_bins`). After each sample :func:`refit_code` applies the refit
 rule (at most every ``net.refit_s``, once a bin has filled or the bins have
 taken ``net.refit_growth`` of their weight since the last refit, with
-``net.min_blocks`` blocks and three bins); the refit itself (the peak fits of
-:mod:`terratrac.estimation.net_traction`, SciPy) stays in Python.
+``net.min_blocks`` blocks and three bins); the refit itself
+(:mod:`terratrac.estimation.net_traction`, its curve fits compiled in
+:mod:`terratrac.estimation.net_fit`) is called from Python.
 
 Every operation is the one NumPy did in the route's uncompiled form, in the
 same order: elementwise arithmetic, sums in NumPy's pairwise order

@@ -11,7 +11,8 @@ slip S_p. This module estimates that peak from points, two ways:
   turning over or levelling off past that maximum.
 * :func:`net_traction_peak`: the observed peak when it is observed; otherwise
   the point estimate of the best-supported curve (by AIC, among the families of
-  :data:`FAMILIES` fitted by weighted least squares) and an interval from the
+  :data:`FAMILIES` fitted by weighted least squares, compiled in
+  :mod:`terratrac.estimation.net_fit`) and an interval from the
   observed maximum's lower bound (a floor) to the largest upper confidence bound
   of the fitted families' extrapolated maxima.
 
@@ -29,7 +30,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from terratrac.models.brixius import friction_coefficient, traction_peak
+from terratrac.estimation import net_fit
+from terratrac.models.brixius import friction_coefficient, traction_peak_scalar
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
 
 __all__ = [
@@ -443,11 +445,12 @@ Params = tuple[float, ...]
 
 @dataclass(frozen=True, slots=True)
 class _Spec:
-    """A family: its curve and peak in the parameters, and the fit's space and starts."""
+    """A family: its curve and peak, its compiled fit's code (``net_fit``), space and starts."""
 
     curve: Callable[[NDArray[np.float64], Params], NDArray[np.float64]]
     peak: Callable[[Params], tuple[float, float]]
     to_params: Callable[[NDArray[np.float64]], Params]
+    code: int
     lower: tuple[float, ...]
     upper: tuple[float, ...]
     starts: tuple[tuple[float, ...], ...]
@@ -455,8 +458,8 @@ class _Spec:
 
 def _brixius_peak(p: Params) -> tuple[float, float]:
     """Exact peak (mu_p, S_p) of eq. 5 with C3 = p[1] and Bn = p[0]."""
-    peak = traction_peak(p[0], replace(BIAS_PLY, c3=p[1]))
-    return float(peak.mu_peak), float(peak.slip_peak)
+    mu_p, s_p = traction_peak_scalar(p[0], replace(BIAS_PLY, c3=p[1]))
+    return float(mu_p), float(s_p)
 
 
 def _saturating_peak(p: Params) -> tuple[float, float]:
@@ -479,6 +482,7 @@ _SPECS: dict[Family, _Spec] = {
         curve=lambda s, p: brixius_net_traction(s, p[0], p[1]),
         peak=_brixius_peak,
         to_params=lambda x: (math.exp(x[0]), math.exp(x[1])),
+        code=net_fit.BRIXIUS,
         lower=(math.log(0.1), math.log(0.1)),
         upper=(math.log(1e4), math.log(1e3)),
         starts=tuple(
@@ -490,6 +494,7 @@ _SPECS: dict[Family, _Spec] = {
         curve=lambda s, p: saturating_net_traction(s, p[0], p[1], p[2]),
         peak=_saturating_peak,
         to_params=lambda x: (float(x[0]), math.exp(x[1]), float(x[2])),
+        code=net_fit.SATURATING,
         lower=(0.0, math.log(0.05), -2.0),
         upper=(10.0, math.log(500.0), 2.0),
         starts=tuple((0.5, math.log(k), 0.0) for k in (2.0, 10.0, 40.0)),
@@ -499,6 +504,7 @@ _SPECS: dict[Family, _Spec] = {
         curve=lambda s, p: hyperbolic_net_traction(s, p[0], p[1], p[2]),
         peak=_hyperbolic_peak,
         to_params=lambda x: (float(x[0]), math.exp(x[1]), float(x[2])),
+        code=net_fit.HYPERBOLIC,
         lower=(0.0, math.log(1e-3), -2.0),
         upper=(10.0, math.log(10.0), 2.0),
         starts=tuple((0.5, math.log(s0), 0.0) for s0 in (0.02, 0.1, 0.5)),
@@ -521,39 +527,35 @@ def _peak_gradient(spec: _Spec, x: NDArray[np.float64]) -> NDArray[np.float64]:
     return grad
 
 
-def _fit_bins(family: Family, bins: SlipBins) -> CurveFit:
-    """Fit one family to binned points (see :func:`fit_family`)."""
-    from scipy.optimize import least_squares
+def solved_fit(
+    family: Family, x: NDArray[np.float64], jac: NDArray[np.float64], cost: float
+) -> CurveFit:
+    """Return the fit of a family at its least-squares minimum, with its peak's errors.
 
+    Parameters
+    ----------
+    family
+        The family.
+    x
+        The minimum in the fit's coordinates.
+    jac
+        The weighted residuals' Jacobian at ``x``, shape ``(bins, len(x))``.
+    cost
+        The cost ``1/2 chi2`` at ``x`` [-].
+
+    Returns
+    -------
+    CurveFit
+        The parameters, chi2, AIC and the extrapolated peak; the covariance is
+        ``pinv(J^T J)``, carried to (mu_p, S_p) by :func:`_peak_gradient`.
+    """
     spec = _SPECS[family]
-
-    def residuals(x: NDArray[np.float64]) -> NDArray[np.float64]:
-        return (spec.curve(bins.slip, spec.to_params(x)) - bins.mean) / bins.se
-
-    best = None
-    for start in spec.starts:
-        result = least_squares(
-            residuals,
-            np.array(start),
-            bounds=(spec.lower, spec.upper),
-            method="trf",
-            x_scale="jac",
-            ftol=1e-14,
-            xtol=1e-14,
-            gtol=1e-14,
-            max_nfev=2000,
-        )
-        if best is None or result.cost < best.cost:
-            best = result
-    assert best is not None
-    x = np.asarray(best.x, dtype=np.float64)
-    jac = np.asarray(best.jac, dtype=np.float64)
     cov = np.linalg.pinv(jac.T @ jac)
     grad = _peak_gradient(spec, x)
     var = np.einsum("ij,jk,ik->i", grad, cov, grad)
     params = spec.to_params(x)
     mu_p, s_p = spec.peak(params)
-    chi2 = 2.0 * float(best.cost)
+    chi2 = 2.0 * float(cost)
     return CurveFit(
         family=family,
         params=params,
@@ -564,6 +566,30 @@ def _fit_bins(family: Family, bins: SlipBins) -> CurveFit:
         slip_peak=s_p,
         slip_peak_se=float(math.sqrt(max(var[1], 0.0))),
     )
+
+
+_BRIXIUS_CONSTANTS = np.array([BIAS_PLY.c1, BIAS_PLY.c2, BIAS_PLY.c5, BIAS_PLY.c6])
+"""Eq. 5's coefficients held fixed in the ``"brixius"`` fit, ``(C1, C2, C5, C6)``."""
+
+
+def _fit_bins(family: Family, bins: SlipBins) -> CurveFit:
+    """Fit one family to binned points (see :func:`fit_family`)."""
+    spec = _SPECS[family]
+    x = np.empty(len(spec.lower))
+    jac = np.empty((bins.slip.size, x.size + 1))
+    cost = net_fit.fit_kernel()(
+        spec.code,
+        np.ascontiguousarray(bins.slip),
+        np.ascontiguousarray(bins.mean),
+        np.ascontiguousarray(bins.se),
+        _BRIXIUS_CONSTANTS,
+        np.array(spec.starts),
+        np.array(spec.lower),
+        np.array(spec.upper),
+        x,
+        jac,
+    )
+    return solved_fit(family, x, jac[:, 1:], cost)
 
 
 def fit_family(
@@ -577,9 +603,15 @@ def fit_family(
     """Fit one curve family to (slip, DP/W) points by weighted least squares.
 
     The points are binned (:func:`bin_points`) and the family fitted to the bin
-    means weighted by their standard errors with
-    :func:`scipy.optimize.least_squares` (trust-region reflective, within
-    bounds, from a few starts; the best is kept). Families:
+    means weighted by their standard errors by the compiled bounded
+    Levenberg-Marquardt of :mod:`terratrac.estimation.net_fit` (exact
+    Jacobians, within bounds, from a few starts and, for the two plateau
+    families, the best point of their profile over the rate; the lowest cost is
+    kept). Its tolerances are the 1e-14 (relative cost decrease, step and
+    gradient) the fit had under SciPy's trust-region reflective
+    ``least_squares``, which the tests use as the independent optimiser. The
+    parameters' covariance is ``pinv(J^T J)`` with the exact Jacobian at the
+    minimum. Families:
 
     * ``"brixius"``: :func:`brixius_net_traction`, Bn in [0.1, 1e4] and C3 in
       [0.1, 1e3] free, the other coefficients the paper's bias-ply set;

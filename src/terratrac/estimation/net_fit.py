@@ -1,0 +1,488 @@
+r"""The net-traction families' weighted least squares, compiled: a bounded Levenberg-Marquardt.
+
+:func:`~terratrac.estimation.net_traction.fit_family` fits a curve family of
+NT/W(S) to slip bins (means ``m_i`` with standard errors ``se_i``) by minimising
+``1/2 sum r_i^2``, ``r_i = (f(S_i; x) - m_i) / se_i``, over a box of the fit's
+coordinates ``x``, from a few starts. The bins are few (at most one per
+``net.slip_bin``) and the families have two or three parameters, so the work
+of a fit is its iterations, not its arithmetic: this module runs them compiled
+(:func:`fit_kernel`), with the families' exact Jacobians (:func:`model`).
+
+The iteration (:func:`descend`) is Levenberg-Marquardt with Marquardt's
+scaling ``diag(J^T J)``, projected on the box: a coordinate at a bound whose
+gradient pushes it out is held there, the others take the damped Gauss-Newton
+step, clipped into the box. A step is kept when it lowers the cost (the
+damping then falls threefold, else it rises tenfold), and the descent stops
+when a kept step lowers the cost by at most :data:`FTOL` of it, moves no
+coordinate by more than :data:`XTOL` of its size, the projected gradient is
+below :data:`GTOL` of ``|J| |r|``, no damping up to :data:`MAX_DAMPING` lowers
+the cost, or after :data:`MAX_ITERATIONS` steps. These are the tolerances the
+fits had under SciPy's trust-region reflective ``least_squares`` (1e-14 each),
+so both optimisers stop at the same minimum to within them.
+
+Families (their codes, coordinates and exact derivatives):
+
+* :data:`BRIXIUS`: eq. 5 in ``x = (ln Bn, ln C3)``, the other coefficients
+  ``c = (C1, C2, C5, C6)``:
+  ``f = C1 (1 - e^{-C2 Bn}) (1 - e^{-C3 S}) - C5/Bn - C6 S / sqrt(Bn)``;
+* :data:`SATURATING`: ``f = a (1 - e^{-k S}) - c`` in ``x = (a, ln k, c)``;
+* :data:`HYPERBOLIC`: ``f = a S / (s0 + S) - c`` in ``x = (a, ln s0, c)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Protocol, cast
+
+import numpy as np
+
+from terratrac.jit import compiled, kernel
+from terratrac.models.arrays import FloatArray
+from terratrac.models.scalar import friction_coefficient_of
+
+BRIXIUS = 0
+"""Code of eq. 5 with Bn and C3 free."""
+SATURATING = 1
+"""Code of the exponential saturation ``a (1 - e^{-k S}) - c``."""
+HYPERBOLIC = 2
+"""Code of the hyperbolic saturation ``a S / (s0 + S) - c``."""
+
+FTOL = 1e-14
+"""Relative decrease of the cost below which a kept step ends the descent [-]."""
+XTOL = 1e-14
+"""Relative step below which a kept step ends the descent [-]."""
+GTOL = 1e-14
+"""Projected gradient, relative to ``|J| |r|``, below which the descent ends [-]."""
+MAX_ITERATIONS = 2000
+"""Most kept or refused steps of one descent."""
+PROFILE_POINTS = 64
+"""Rates of a plateau family's profile (:func:`profile_start`), evenly over its range."""
+MAX_DAMPING = 1e16
+"""Damping (relative to Marquardt's scaling) past which no step is sought [-]."""
+
+
+def model(code: int, x: FloatArray, consts: FloatArray, s: FloatArray, jac: FloatArray) -> None:
+    """Write each bin's derivatives of the family's curve into ``jac`` (module docstring).
+
+    Parameters
+    ----------
+    code
+        The family (:data:`BRIXIUS`, :data:`SATURATING` or :data:`HYPERBOLIC`).
+    x
+        The fit's coordinates.
+    consts
+        Eq. 5's fixed coefficients ``(C1, C2, C5, C6)`` (read by :data:`BRIXIUS`).
+    s
+        The bins' slips S [-], in [0, 1].
+    jac
+        Output, shape ``(bins, len(x) + 1)``: column 0 the curve f(S) [-], column
+        ``1 + j`` its derivative in ``x[j]``.
+    """
+    if code == BRIXIUS:
+        bn = math.exp(x[0])
+        c3 = math.exp(x[1])
+        c1, c2, c5, c6 = consts[0], consts[1], consts[2], consts[3]
+        rise = c1 * -math.expm1(-c2 * bn)
+        root = math.sqrt(bn)
+        for i in range(s.size):
+            g = -math.expm1(-c3 * s[i])
+            jac[i, 0] = friction_coefficient_of(s[i], bn, 1.0, c1, c2, c3, c5, c6)
+            jac[i, 1] = (
+                bn * (c1 * c2 * math.exp(-c2 * bn) * g + c5 / bn**2) + 0.5 * c6 * s[i] / root
+            )
+            jac[i, 2] = c3 * rise * s[i] * math.exp(-c3 * s[i])
+    elif code == SATURATING:
+        a, k, c = x[0], math.exp(x[1]), x[2]
+        for i in range(s.size):
+            g = -math.expm1(-k * s[i])
+            jac[i, 0] = a * g - c
+            jac[i, 1] = g
+            jac[i, 2] = k * a * s[i] * math.exp(-k * s[i])
+            jac[i, 3] = -1.0
+    else:
+        a, s0, c = x[0], math.exp(x[1]), x[2]
+        for i in range(s.size):
+            q = s[i] / (s0 + s[i])
+            jac[i, 0] = a * q - c
+            jac[i, 1] = q
+            jac[i, 2] = -a * q * s0 / (s0 + s[i])
+            jac[i, 3] = -1.0
+
+
+def residuals(
+    code: int,
+    x: FloatArray,
+    consts: FloatArray,
+    s: FloatArray,
+    m: FloatArray,
+    se: FloatArray,
+    jac: FloatArray,
+    r: FloatArray,
+) -> float:
+    """Write the weighted residuals and their Jacobian at ``x``; return the cost.
+
+    ``r_i = (f(S_i) - m_i) / se_i`` into ``r`` and ``dr_i/dx_j`` into ``jac[:, 1 + j]``
+    (:func:`model`'s columns, divided by ``se_i``).
+
+    Returns
+    -------
+    float
+        The cost ``1/2 sum r_i^2`` [-].
+    """
+    model(code, x, consts, s, jac)
+    cost = 0.0
+    for i in range(s.size):
+        r[i] = (jac[i, 0] - m[i]) / se[i]
+        cost += 0.5 * r[i] * r[i]
+        for j in range(1, jac.shape[1]):
+            jac[i, j] = jac[i, j] / se[i]
+    return cost
+
+
+def damped_step(
+    a: FloatArray, g: FloatArray, scale: FloatArray, free: FloatArray, damping: float, d: FloatArray
+) -> bool:
+    """Solve ``(A + damping diag(scale)) d = -g`` over the free coordinates, by Cholesky.
+
+    Parameters
+    ----------
+    a
+        ``J^T J``, shape ``(p, p)``.
+    g
+        The gradient ``J^T r``.
+    scale
+        Marquardt's scaling (positive).
+    free
+        1.0 for a coordinate that moves, 0.0 for one held at its bound.
+    damping
+        The damping [-].
+    d
+        Output: the step (0 for the held coordinates).
+
+    Returns
+    -------
+    bool
+        False when the damped matrix is not positive definite (no step).
+    """
+    p = g.size
+    low = np.zeros((p, p))
+    for i in range(p):
+        d[i] = 0.0
+    for i in range(p):
+        if free[i] == 0.0:
+            continue
+        for j in range(i + 1):
+            if free[j] == 0.0:
+                continue
+            total = a[i, j] + (damping * scale[i] if i == j else 0.0)
+            for k in range(j):
+                total -= low[i, k] * low[j, k]
+            if i == j:
+                if not total > 0.0:
+                    return False
+                low[i, i] = math.sqrt(total)
+            else:
+                low[i, j] = total / low[j, j]
+    for i in range(p):  # forward: L y = -g
+        if free[i] != 0.0:
+            total = -g[i]
+            for k in range(i):
+                total -= low[i, k] * d[k]
+            d[i] = total / low[i, i]
+    for i in range(p - 1, -1, -1):  # back: L^T d = y
+        if free[i] != 0.0:
+            total = d[i]
+            for k in range(i + 1, p):
+                total -= low[k, i] * d[k]
+            d[i] = total / low[i, i]
+    return True
+
+
+def predicted_decrease(a: FloatArray, g: FloatArray, x: FloatArray, trial: FloatArray) -> float:
+    """Return the cost's decrease the Gauss-Newton model predicts for the step ``trial - x``.
+
+    ``-(g . d + d^T A d / 2)`` with ``d = trial - x`` (the clipped step), ``A = J^T J``
+    and ``g = J^T r`` at ``x``.
+    """
+    p = g.size
+    total = 0.0
+    for i in range(p):
+        di = trial[i] - x[i]
+        quad = 0.0
+        for j in range(p):
+            quad += a[i, j] * (trial[j] - x[j])
+        total += g[i] * di + 0.5 * di * quad
+    return -total
+
+
+def descend(
+    code: int,
+    x: FloatArray,
+    consts: FloatArray,
+    s: FloatArray,
+    m: FloatArray,
+    se: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    jac: FloatArray,
+) -> float:
+    """Run the bounded Levenberg-Marquardt descent from ``x`` (module docstring), in place.
+
+    Parameters
+    ----------
+    code
+        The family.
+    x
+        The start, clipped into the box; on return the minimum.
+    consts
+        Eq. 5's fixed coefficients (:func:`model`).
+    s, m, se
+        The bins' slips [-], mean DP/W [-] and standard errors [-].
+    lower, upper
+        The box of ``x``.
+    jac
+        Output: :func:`residuals`' columns at the returned ``x``.
+
+    Returns
+    -------
+    float
+        The cost ``1/2 sum r_i^2`` at the returned ``x``.
+    """
+    p = x.size
+    n = s.size
+    for j in range(p):
+        x[j] = min(max(x[j], lower[j]), upper[j])
+    r = np.empty(n)
+    trial_r = np.empty(n)
+    trial_jac = np.empty_like(jac)
+    trial = np.empty(p)
+    a = np.empty((p, p))
+    g = np.empty(p)
+    scale = np.empty(p)
+    free = np.empty(p)
+    d = np.empty(p)
+    cost = residuals(code, x, consts, s, m, se, jac, r)
+    damping = 1e-3
+    iterations = 0
+    while iterations < MAX_ITERATIONS:
+        r_norm = math.sqrt(2.0 * cost)
+        g_max = 0.0
+        big = 0.0
+        for i in range(p):
+            total = 0.0
+            col = 0.0
+            for k in range(n):
+                total += jac[k, 1 + i] * r[k]
+                col += jac[k, 1 + i] * jac[k, 1 + i]
+            g[i] = total
+            a[i, i] = col
+            for j in range(i):
+                cross = 0.0
+                for k in range(n):
+                    cross += jac[k, 1 + i] * jac[k, 1 + j]
+                a[i, j] = cross
+                a[j, i] = cross
+            held = (x[i] <= lower[i] and total > 0.0) or (x[i] >= upper[i] and total < 0.0)
+            free[i] = 0.0 if held else 1.0
+            if not held:
+                g_max = max(g_max, abs(total))
+            big = max(big, math.sqrt(col))
+        if g_max <= GTOL * big * r_norm:
+            return cost
+        for i in range(p):
+            scale[i] = max(a[i, i], 1e-30 * big * big, 1e-300)
+        kept = False
+        while iterations < MAX_ITERATIONS and damping <= MAX_DAMPING:
+            iterations += 1
+            if damped_step(a, g, scale, free, damping, d):
+                step = 0.0
+                size = 0.0
+                for j in range(p):
+                    trial[j] = min(max(x[j] + d[j], lower[j]), upper[j])
+                    step = max(step, abs(trial[j] - x[j]))
+                    size = max(size, abs(x[j]))
+                trial_cost = residuals(code, trial, consts, s, m, se, trial_jac, trial_r)
+                if trial_cost < cost:
+                    ratio = (cost - trial_cost) / predicted_decrease(a, g, x, trial)
+                    done = (cost - trial_cost <= FTOL * cost and ratio > 0.25) or (
+                        step <= XTOL * (XTOL + size)
+                    )
+                    cost = trial_cost
+                    x[:] = trial
+                    r[:] = trial_r
+                    jac[:, :] = trial_jac
+                    if ratio > 0.75:
+                        damping = max(damping / 3.0, 1e-15)
+                    elif ratio < 0.25:
+                        damping *= 2.0
+                    if done:
+                        return cost
+                    kept = True
+                    break
+            damping *= 10.0
+        if not kept:
+            return cost
+    return cost
+
+
+def profile_start(
+    code: int,
+    consts: FloatArray,
+    s: FloatArray,
+    m: FloatArray,
+    se: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    x: FloatArray,
+) -> None:
+    """Write into ``x`` the best point of a plateau family's profile over its rate.
+
+    For :data:`SATURATING` and :data:`HYPERBOLIC`, ``f = a phi(S; x_1) - c`` is
+    linear in ``a`` and ``c``: at each of :data:`PROFILE_POINTS` values of ``x_1``
+    evenly over its range, the weighted least squares in ``(a, c)`` within their
+    box is solved exactly (the unconstrained solution where it is inside, else
+    the best of the four edges, each a clipped one-dimensional fit), and the
+    point with the lowest cost is written.
+    """
+    n = s.size
+    jac = np.empty((n, 4))
+    here = np.empty(3)
+    best = math.inf
+    for k in range(PROFILE_POINTS):
+        here[0] = 1.0
+        here[1] = lower[1] + (upper[1] - lower[1]) * k / (PROFILE_POINTS - 1)
+        here[2] = 0.0
+        model(code, here, consts, s, jac)
+        sw = sp = spp = sm = spm = 0.0
+        for i in range(n):
+            w = 1.0 / (se[i] * se[i])
+            phi = jac[i, 1]
+            sw += w
+            sp += w * phi
+            spp += w * phi * phi
+            sm += w * m[i]
+            spm += w * phi * m[i]
+        det = spp * sw - sp * sp
+        pairs = np.empty((5, 2))
+        pairs[0, 0] = (spm * sw - sp * sm) / det if det > 0.0 else math.nan
+        pairs[0, 1] = (spm * sp - spp * sm) / det if det > 0.0 else math.nan
+        for e in range(2):
+            a = lower[0] if e == 0 else upper[0]
+            pairs[1 + e, 0] = a
+            pairs[1 + e, 1] = min(max((a * sp - sm) / sw, lower[2]), upper[2])
+            c = lower[2] if e == 0 else upper[2]
+            pairs[3 + e, 0] = (
+                min(max((spm + c * sp) / spp, lower[0]), upper[0]) if spp > 0.0 else lower[0]
+            )
+            pairs[3 + e, 1] = c
+        for q in range(5):
+            a, c = pairs[q, 0], pairs[q, 1]
+            if not (lower[0] <= a <= upper[0] and lower[2] <= c <= upper[2]):
+                continue  # the unconstrained solution outside the box (or none)
+            cost = 0.0
+            for i in range(n):
+                res = (a * jac[i, 1] - c - m[i]) / se[i]
+                cost += 0.5 * res * res
+            if cost < best:
+                best = cost
+                x[0] = a
+                x[1] = here[1]
+                x[2] = c
+
+
+@kernel(
+    lambda nb: nb.float64(
+        nb.int64,
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 2, "C"),
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 1, "C"),
+        nb.Array(nb.float64, 2, "C"),
+    ),
+    lambda: HELPERS,
+)
+def fit_bins(
+    code: int,
+    s: FloatArray,
+    m: FloatArray,
+    se: FloatArray,
+    consts: FloatArray,
+    starts: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    x: FloatArray,
+    jac: FloatArray,
+) -> float:
+    """Descend from every start and keep the lowest cost (the first on a tie).
+
+    The plateau families descend from one start more after the given ones: the
+    best point of their profile over the rate (:func:`profile_start`), which
+    finds the valley of the global minimum where the starts' descents end in
+    another one.
+
+    Parameters
+    ----------
+    code
+        The family (:data:`BRIXIUS`, :data:`SATURATING` or :data:`HYPERBOLIC`).
+    s, m, se
+        The bins' slips [-], mean DP/W [-] and standard errors [-] (> 0).
+    consts
+        Eq. 5's fixed coefficients ``(C1, C2, C5, C6)``.
+    starts
+        The starts, one row each, in the fit's coordinates.
+    lower, upper
+        The box of the coordinates.
+    x
+        Output: the best minimum.
+    jac
+        Output, shape ``(bins, len(x) + 1)``: the curve and the residuals'
+        Jacobian at ``x`` (:func:`residuals`).
+
+    Returns
+    -------
+    float
+        The best cost ``1/2 sum r_i^2`` [-].
+    """
+    best = math.inf
+    here = np.empty(x.size)
+    here_jac = np.empty_like(jac)
+    extra = 0 if code == BRIXIUS else 1
+    for k in range(starts.shape[0] + extra):
+        if k < starts.shape[0]:
+            here[:] = starts[k]
+        else:
+            profile_start(code, consts, s, m, se, lower, upper, here)
+        cost = descend(code, here, consts, s, m, se, lower, upper, here_jac)
+        if cost < best:
+            best = cost
+            x[:] = here
+            jac[:, :] = here_jac
+    return best
+
+
+HELPERS: tuple[Callable[..., object], ...] = (
+    friction_coefficient_of,
+    model,
+    residuals,
+    damped_step,
+    predicted_decrease,
+    descend,
+    profile_start,
+)
+"""The plain functions :func:`fit_bins` calls, registered with numba."""
+
+
+class FitFunction(Protocol):
+    """The type of :func:`fit_bins`, plain or compiled."""
+
+    def __call__(self, code: int, *arrays: FloatArray) -> float: ...  # noqa: D102
+
+
+def fit_kernel() -> FitFunction:
+    """Return :func:`fit_bins`, compiled on the first call (``NUMBA_DISABLE_JIT=1``: plain)."""
+    return cast(FitFunction, compiled(fit_bins))

@@ -1,0 +1,123 @@
+"""Tests of the compiled fits of the net-traction families (:mod:`terratrac.estimation.net_fit`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from net_fit_helpers import assert_no_worse, assert_same_fit, identified, scipy_fit
+from terratrac.estimation import net_fit
+from terratrac.estimation.net_traction import (
+    _BRIXIUS_CONSTANTS,
+    _SPECS,
+    FAMILIES,
+    _fit_bins,
+    bin_points,
+    brixius_net_traction,
+    hyperbolic_net_traction,
+    saturating_net_traction,
+)
+
+SEEDED = settings(derandomize=True, max_examples=25, deadline=None)
+CURVES = {
+    "brixius": lambda s, x: brixius_net_traction(s, np.exp(x[0]), np.exp(x[1])),
+    "saturating": lambda s, x: saturating_net_traction(s, x[0], np.exp(x[1]), x[2]),
+    "hyperbolic": lambda s, x: hyperbolic_net_traction(s, x[0], np.exp(x[1]), x[2]),
+}
+POINTS = {
+    "brixius": np.log([12.0, 9.0]),
+    "saturating": np.array([0.45, np.log(12.0), 0.05]),
+    "hyperbolic": np.array([0.6, np.log(0.08), 0.04]),
+}
+SLIPS = np.array([0.02, 0.05, 0.1, 0.18, 0.3, 0.45, 0.7, 1.0])
+
+
+def _columns(family, x, slips=SLIPS):
+    jac = np.empty((slips.size, x.size + 1))
+    net_fit.model(_SPECS[family].code, x, _BRIXIUS_CONSTANTS, slips, jac)
+    return jac
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_the_compiled_curve_is_the_family_curve(family):
+    x = POINTS[family]
+    np.testing.assert_allclose(_columns(family, x)[:, 0], CURVES[family](SLIPS, x), rtol=1e-14)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_the_compiled_jacobian_is_the_curve_derivative(family):
+    x = POINTS[family]
+    jac = _columns(family, x)
+    for j in range(x.size):
+        h = 1e-6 * (1.0 + abs(x[j]))
+        up, dn = x.copy(), x.copy()
+        up[j] += h
+        dn[j] -= h
+        central = (CURVES[family](SLIPS, up) - CURVES[family](SLIPS, dn)) / (2.0 * h)
+        np.testing.assert_allclose(jac[:, 1 + j], central, rtol=1e-7, atol=1e-9)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_the_fit_recovers_a_noiseless_curve_from_every_start(family):
+    bins = bin_points(SLIPS, CURVES[family](SLIPS, POINTS[family]), 0.01)
+    np.testing.assert_allclose(_fit_bins(family, bins).curve(SLIPS), bins.mean, atol=1e-9)
+
+
+def _random_bins(draw):
+    n = draw(st.integers(3, 12))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    slips = np.sort(rng.uniform(0.0, rng.uniform(0.1, 1.0), n))
+    truth = FAMILIES[draw(st.integers(0, 2))]
+    if truth == "brixius":
+        x = np.log([rng.uniform(3.0, 60.0), rng.uniform(2.0, 30.0)])
+    elif truth == "saturating":
+        x = np.array([rng.uniform(0.2, 1.0), np.log(rng.uniform(2.0, 40.0)), rng.uniform(0, 0.15)])
+    else:
+        x = np.array([rng.uniform(0.2, 1.0), np.log(rng.uniform(0.02, 0.5)), rng.uniform(0, 0.15)])
+    se = rng.uniform(0.002, 0.03, n)
+    mean = CURVES[truth](slips, x) + se * rng.standard_normal(n) * rng.uniform(0.0, 2.0)
+    return bin_points(slips, mean, se)
+
+
+random_bins = st.composite(_random_bins)
+
+
+@SEEDED
+@given(bins=random_bins(), family=st.sampled_from(FAMILIES))
+def test_the_fit_is_never_a_worse_minimum_than_scipys(bins, family):
+    if bins.slip.size < len(_SPECS[family].lower):
+        return
+    assert_no_worse(_fit_bins(family, bins), scipy_fit(family, bins))
+
+
+@SEEDED
+@given(bins=random_bins(), family=st.sampled_from(FAMILIES))
+def test_at_an_identified_minimum_the_peak_is_scipys(bins, family):
+    fit = _fit_bins(family, bins)
+    reference = scipy_fit(family, bins) if bins.slip.size >= len(_SPECS[family].lower) else None
+    if reference is None or not identified(fit, bins) or fit.chi2 < reference.chi2 * (1 - 1e-8):
+        return  # not identified, or SciPy stopped in another (worse) minimum
+    assert_same_fit(fit, reference)
+
+
+def test_the_profile_start_finds_the_minimum_the_starts_miss():
+    # eight saturating bins (one draw of many) whose three starts all descend into a
+    # local minimum; the global one, about 1.5 % lower, is at the rate's lower bound
+    rng = np.random.default_rng(2833)
+    slips = np.sort(rng.uniform(0.0, 0.6, 8))
+    se = np.full(8, 0.01)
+    curve = saturating_net_traction(slips, 0.6, rng.uniform(5.0, 60.0), 0.05)
+    bins = bin_points(slips, curve + 1.5 * se * rng.standard_normal(8), se)
+    spec = _SPECS["saturating"]
+    jac = np.empty((bins.slip.size, 4))
+    from_starts = min(
+        net_fit.descend(
+            spec.code, np.array(start), _BRIXIUS_CONSTANTS, bins.slip, bins.mean, bins.se,
+            np.array(spec.lower), np.array(spec.upper), jac,
+        )
+        for start in spec.starts
+    )  # fmt: skip
+    assert _fit_bins("saturating", bins).chi2 < 0.99 * 2.0 * from_starts
