@@ -31,8 +31,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.estimation import net_fit
-from terratrac.models.brixius import friction_coefficient, traction_peak_scalar
+from terratrac.models.brixius import friction_coefficient
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
+from terratrac.models.scalar import traction_peak_of
 
 __all__ = [
     "FAMILIES",
@@ -457,8 +458,9 @@ class _Spec:
 
 
 def _brixius_peak(p: Params) -> tuple[float, float]:
-    """Exact peak (mu_p, S_p) of eq. 5 with C3 = p[1] and Bn = p[0]."""
-    mu_p, s_p = traction_peak_scalar(p[0], replace(BIAS_PLY, c3=p[1]))
+    """Exact peak (mu_p, S_p) of eq. 5 with C3 = p[1] and Bn = p[0] (the scalar closed form)."""
+    c = BIAS_PLY
+    mu_p, s_p = traction_peak_of(p[0], c.c1, c.c2, p[1], c.c5, c.c6)
     return float(mu_p), float(s_p)
 
 

@@ -299,8 +299,8 @@ class NetSettings:
     refit_growth
         ... and only once a bin has filled or the bins have taken this fraction
         of their weight in new blocks since the last time [-] (a long steady
-        drive adds little the last fit did not see, and each fit of the curve
-        families costs about 0.1 s).
+        drive adds little the last fit did not see; a refit's compiled curve
+        fits, :mod:`~terratrac.estimation.net_fit`, cost about 1 ms).
     min_blocks
         Blocks the balance needs before the route's estimate is valid.
     torque_scale_sd
