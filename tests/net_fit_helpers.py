@@ -3,13 +3,16 @@
 :func:`scipy_fit` is the fit :func:`~terratrac.estimation.net_traction.fit_family` ran
 before it was compiled: :func:`scipy.optimize.least_squares` (trust-region reflective,
 ``x_scale="jac"``, ``ftol``, ``xtol`` and ``gtol`` 1e-14, a 2-point finite-difference
-Jacobian) from the family's starts, the lowest cost kept. :func:`assert_same_fit` holds
+Jacobian) from the family's starts of that fit (:data:`SCIPY_STARTS`), the lowest cost
+kept. :func:`assert_same_fit` holds
 the compiled fit to it within the tolerances below.
 
 Used by ``tests/estimation/test_net_fit.py`` and ``tests/estimation/test_net_route.py``.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -41,6 +44,15 @@ MAX_CONDITION = 1e8
 """Largest condition number of ``J^T J`` at the minimum counted as identified."""
 
 
+SCIPY_STARTS: dict[Family, tuple[tuple[float, ...], ...]] = {
+    "brixius": _SPECS["brixius"].starts,
+    "saturating": tuple((0.5, math.log(k), 0.0) for k in (2.0, 10.0, 40.0)),
+    "hyperbolic": tuple((0.5, math.log(s0), 0.0) for s0 in (0.02, 0.1, 0.5)),
+}
+"""The starts of the SciPy fits: the compiled fit's for eq. 5; for the plateau families
+(which the compiled fit starts from their profile instead) those they had under SciPy."""
+
+
 def scipy_fit(family: Family, bins: SlipBins) -> CurveFit:
     """Fit ``family`` to ``bins`` with SciPy's least squares (module docstring)."""
     spec = _SPECS[family]
@@ -49,7 +61,7 @@ def scipy_fit(family: Family, bins: SlipBins) -> CurveFit:
         return (spec.curve(bins.slip, spec.to_params(x)) - bins.mean) / bins.se
 
     best = None
-    for start in spec.starts:
+    for start in SCIPY_STARTS[family]:
         result = least_squares(
             residuals,
             np.array(start),

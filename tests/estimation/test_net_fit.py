@@ -7,7 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from net_fit_helpers import assert_no_worse, assert_same_fit, identified, scipy_fit
+from net_fit_helpers import (
+    SCIPY_STARTS,
+    assert_no_worse,
+    assert_same_fit,
+    identified,
+    scipy_fit,
+)
 from terratrac.estimation import net_fit
 from terratrac.estimation.net_traction import (
     _BRIXIUS_CONSTANTS,
@@ -103,9 +109,10 @@ def test_at_an_identified_minimum_the_peak_is_scipys(bins, family):
     assert_same_fit(fit, reference)
 
 
-def test_the_profile_start_finds_the_minimum_the_starts_miss():
-    # eight saturating bins (one draw of many) whose three starts all descend into a
-    # local minimum; the global one, about 1.5 % lower, is at the rate's lower bound
+def test_the_profile_start_finds_the_minimum_scipys_starts_miss():
+    # eight saturating bins (one draw of many) whose three starts of the SciPy fit all
+    # descend into a local minimum; the global one, about 1.5 % lower, is at the rate's
+    # lower bound
     rng = np.random.default_rng(2833)
     slips = np.sort(rng.uniform(0.0, 0.6, 8))
     se = np.full(8, 0.01)
@@ -118,6 +125,27 @@ def test_the_profile_start_finds_the_minimum_the_starts_miss():
             spec.code, np.array(start), _BRIXIUS_CONSTANTS, bins.slip, bins.mean, bins.se,
             np.array(spec.lower), np.array(spec.upper), jac,
         )
-        for start in spec.starts
+        for start in SCIPY_STARTS["saturating"]
     )  # fmt: skip
     assert _fit_bins("saturating", bins).chi2 < 0.99 * 2.0 * from_starts
+
+
+def test_the_grid_start_finds_the_minimum_the_brixius_starts_miss():
+    # ten bins of a hyperbolic curve (one draw of many) where every start of eq. 5's
+    # fit descends into a local minimum (chi2 70); the global one (chi2 39) is at
+    # Bn ~ 560, C3 ~ 0.24, far from the starts
+    rng = np.random.default_rng(120)
+    slips = np.sort(rng.uniform(0.0, 1.0, 10))
+    se = np.full(10, 0.01)
+    curve = hyperbolic_net_traction(slips, rng.uniform(0.2, 1.0), rng.uniform(0.02, 0.5), 0.05)
+    bins = bin_points(slips, curve + se * rng.standard_normal(10), se)
+    spec = _SPECS["brixius"]
+    jac = np.empty((bins.slip.size, 3))
+    from_starts = min(
+        net_fit.descend(
+            spec.code, np.array(start), _BRIXIUS_CONSTANTS, bins.slip, bins.mean, bins.se,
+            np.array(spec.lower), np.array(spec.upper), jac,
+        )
+        for start in spec.starts
+    )  # fmt: skip
+    assert _fit_bins("brixius", bins).chi2 < 0.9 * 2.0 * from_starts

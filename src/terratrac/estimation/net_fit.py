@@ -3,22 +3,40 @@ r"""The net-traction families' weighted least squares, compiled: a bounded Leven
 :func:`~terratrac.estimation.net_traction.fit_family` fits a curve family of
 NT/W(S) to slip bins (means ``m_i`` with standard errors ``se_i``) by minimising
 ``1/2 sum r_i^2``, ``r_i = (f(S_i; x) - m_i) / se_i``, over a box of the fit's
-coordinates ``x``, from a few starts. The bins are few (at most one per
-``net.slip_bin``) and the families have two or three parameters, so the work
-of a fit is its iterations, not its arithmetic: this module runs them compiled
+coordinates ``x``. The bins are few (at most one per ``net.slip_bin``) and the
+families have two or three parameters, so the work of a fit is its
+iterations, not its arithmetic: this module runs them compiled
 (:func:`fit_kernel`), with the families' exact Jacobians (:func:`model`).
 
-The iteration (:func:`descend`) is Levenberg-Marquardt with Marquardt's
-scaling ``diag(J^T J)``, projected on the box: a coordinate at a bound whose
-gradient pushes it out is held there, the others take the damped Gauss-Newton
-step, clipped into the box. A step is kept when it lowers the cost (the
-damping then falls threefold, else it rises tenfold), and the descent stops
-when a kept step lowers the cost by at most :data:`FTOL` of it, moves no
-coordinate by more than :data:`XTOL` of its size, the projected gradient is
-below :data:`GTOL` of ``|J| |r|``, no damping up to :data:`MAX_DAMPING` lowers
-the cost, or after :data:`MAX_ITERATIONS` steps. These are the tolerances the
-fits had under SciPy's trust-region reflective ``least_squares`` (1e-14 each),
-so both optimisers stop at the same minimum to within them.
+The fit (:func:`fit_bins`) descends from each of the family's starts and from
+one point found by a scan of the whole box, and keeps the lowest cost:
+
+* eq. 5 (:data:`BRIXIUS`): its nine starts and the best point of a
+  :data:`GRID_POINTS` x :data:`GRID_POINTS` grid over ``(ln Bn, ln C3)``
+  (:func:`grid_start`);
+* the plateau families (:data:`SATURATING`, :data:`HYPERBOLIC`): no starts, the
+  best point of their profile over the rate (:func:`profile_start`): ``a`` and
+  ``c`` enter linearly, so at each of :data:`PROFILE_POINTS` rates their
+  bounded weighted least squares is solved exactly. This replaces the three
+  starts of the SciPy fit, whose descents crawl along the valley of a
+  rate and a rise the bins cannot tell apart (hundreds of steps), and end in a
+  worse local minimum on some bins.
+
+The descent (:func:`descend`) is Levenberg-Marquardt with Marquardt's scaling
+``diag(J^T J)``, projected on the box: a coordinate at a bound whose gradient
+pushes it out is held there, the others take the damped Gauss-Newton step,
+clipped into the box. A step is kept when it lowers the cost; the damping
+then falls threefold where the decrease is more than 3/4 of the one the
+Gauss-Newton model predicts (:func:`predicted_decrease`) and doubles where it
+is less than 1/4, and a refused step raises it tenfold. The descent stops when
+a kept step that the model predicted well (more than 1/4) lowers the cost by
+at most :data:`FTOL` of it, a kept step moves no coordinate by more than
+:data:`XTOL` of its size, the projected gradient is below :data:`GTOL` of
+``|J| |r|``, no damping up to :data:`MAX_DAMPING` lowers the cost, or after
+:data:`MAX_ITERATIONS` steps. These are the tolerances the fits had under
+SciPy's trust-region reflective ``least_squares`` (1e-14 each, the same
+meaning), so where both optimisers reach one minimum they stop at it to
+within them.
 
 Families (their codes, coordinates and exact derivatives):
 
@@ -56,6 +74,8 @@ GTOL = 1e-14
 """Projected gradient, relative to ``|J| |r|``, below which the descent ends [-]."""
 MAX_ITERATIONS = 2000
 """Most kept or refused steps of one descent."""
+GRID_POINTS = 16
+"""Values of each coordinate of a two-parameter family's grid (:func:`grid_start`)."""
 PROFILE_POINTS = 64
 """Rates of a plateau family's profile (:func:`profile_start`), evenly over its range."""
 MAX_DAMPING = 1e16
@@ -391,6 +411,40 @@ def profile_start(
                 x[2] = c
 
 
+def grid_start(
+    code: int,
+    consts: FloatArray,
+    s: FloatArray,
+    m: FloatArray,
+    se: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    x: FloatArray,
+) -> None:
+    """Write into ``x`` the lowest-cost point of a grid over a two-parameter family's box.
+
+    :data:`GRID_POINTS` values of each coordinate, evenly over its range (both
+    ends included): for :data:`BRIXIUS`, ln Bn and ln C3.
+    """
+    n = s.size
+    jac = np.empty((n, 3))
+    here = np.empty(2)
+    best = math.inf
+    for u in range(GRID_POINTS):
+        here[0] = lower[0] + (upper[0] - lower[0]) * u / (GRID_POINTS - 1)
+        for v in range(GRID_POINTS):
+            here[1] = lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1)
+            model(code, here, consts, s, jac)
+            cost = 0.0
+            for i in range(n):
+                res = (jac[i, 0] - m[i]) / se[i]
+                cost += 0.5 * res * res
+            if cost < best:
+                best = cost
+                x[0] = here[0]
+                x[1] = here[1]
+
+
 @kernel(
     lambda nb: nb.float64(
         nb.int64,
@@ -420,10 +474,9 @@ def fit_bins(
 ) -> float:
     """Descend from every start and keep the lowest cost (the first on a tie).
 
-    The plateau families descend from one start more after the given ones: the
-    best point of their profile over the rate (:func:`profile_start`), which
-    finds the valley of the global minimum where the starts' descents end in
-    another one.
+    After the given starts, one more descent starts from the scan of the box:
+    :func:`grid_start` for eq. 5, :func:`profile_start` for the plateau
+    families (module docstring).
 
     Parameters
     ----------
@@ -451,10 +504,11 @@ def fit_bins(
     best = math.inf
     here = np.empty(x.size)
     here_jac = np.empty_like(jac)
-    extra = 0 if code == BRIXIUS else 1
-    for k in range(starts.shape[0] + extra):
+    for k in range(starts.shape[0] + 1):
         if k < starts.shape[0]:
             here[:] = starts[k]
+        elif code == BRIXIUS:
+            grid_start(code, consts, s, m, se, lower, upper, here)
         else:
             profile_start(code, consts, s, m, se, lower, upper, here)
         cost = descend(code, here, consts, s, m, se, lower, upper, here_jac)
@@ -473,6 +527,7 @@ HELPERS: tuple[Callable[..., object], ...] = (
     predicted_decrease,
     descend,
     profile_start,
+    grid_start,
 )
 """The plain functions :func:`fit_bins` calls, registered with numba."""
 

@@ -499,7 +499,7 @@ _SPECS: dict[Family, _Spec] = {
         code=net_fit.SATURATING,
         lower=(0.0, math.log(0.05), -2.0),
         upper=(10.0, math.log(500.0), 2.0),
-        starts=tuple((0.5, math.log(k), 0.0) for k in (2.0, 10.0, 40.0)),
+        starts=(),  # the profile over the rate (net_fit.profile_start) instead
     ),
     # fitted in (a, ln s0, c)
     "hyperbolic": _Spec(
@@ -509,7 +509,7 @@ _SPECS: dict[Family, _Spec] = {
         code=net_fit.HYPERBOLIC,
         lower=(0.0, math.log(1e-3), -2.0),
         upper=(10.0, math.log(10.0), 2.0),
-        starts=tuple((0.5, math.log(s0), 0.0) for s0 in (0.02, 0.1, 0.5)),
+        starts=(),  # the profile over the half-rise slip instead
     ),
 }
 
@@ -585,7 +585,7 @@ def _fit_bins(family: Family, bins: SlipBins) -> CurveFit:
         np.ascontiguousarray(bins.mean),
         np.ascontiguousarray(bins.se),
         _BRIXIUS_CONSTANTS,
-        np.array(spec.starts),
+        np.array(spec.starts, dtype=np.float64).reshape(-1, x.size),
         np.array(spec.lower),
         np.array(spec.upper),
         x,
@@ -607,9 +607,10 @@ def fit_family(
     The points are binned (:func:`bin_points`) and the family fitted to the bin
     means weighted by their standard errors by the compiled bounded
     Levenberg-Marquardt of :mod:`terratrac.estimation.net_fit` (exact
-    Jacobians, within bounds, from a few starts and, for the two plateau
-    families, the best point of their profile over the rate; the lowest cost is
-    kept). Its tolerances are the 1e-14 (relative cost decrease, step and
+    Jacobians, within bounds; eq. 5 from nine starts and the best point of a
+    grid over its box, the two plateau families from the best point of their
+    profile over the rate, where their rise and offset are solved exactly; the
+    lowest cost is kept). Its tolerances are the 1e-14 (relative cost decrease, step and
     gradient) the fit had under SciPy's trust-region reflective
     ``least_squares``, which the tests use as the independent optimiser. The
     parameters' covariance is ``pinv(J^T J)`` with the exact Jacobian at the
