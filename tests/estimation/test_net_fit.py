@@ -149,3 +149,23 @@ def test_the_grid_start_finds_the_minimum_the_brixius_starts_miss():
         for start in spec.starts
     )  # fmt: skip
     assert _fit_bins("brixius", bins).chi2 < 0.9 * 2.0 * from_starts
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_the_compiled_fit_is_the_plain_fit(family):
+    rng = np.random.default_rng(3)
+    mean = CURVES[family](SLIPS, POINTS[family]) + 0.01 * rng.standard_normal(SLIPS.size)
+    bins = bin_points(SLIPS, mean, 0.01)
+    spec = _SPECS[family]
+    outputs = []
+    for fit in (net_fit.fit_bins, net_fit.fit_kernel()):
+        x = np.empty(len(spec.lower))
+        jac = np.empty((bins.slip.size, x.size + 1))
+        starts = np.array(spec.starts, dtype=np.float64).reshape(-1, x.size)
+        args = (bins.slip, bins.mean, bins.se, _BRIXIUS_CONSTANTS, starts)
+        cost = fit(spec.code, *args, np.array(spec.lower), np.array(spec.upper), x, jac)
+        outputs.append((cost, x, jac))
+    (cost, x, jac), (cost_c, x_c, jac_c) = outputs
+    np.testing.assert_allclose(x_c, x, rtol=1e-12)
+    np.testing.assert_allclose(jac_c, jac, rtol=1e-12)
+    assert cost_c == pytest.approx(cost, rel=1e-12)
