@@ -109,6 +109,15 @@ def test_at_an_identified_minimum_the_peak_is_scipys(bins, family):
     assert_same_fit(fit, reference)
 
 
+def _best_descent(family, bins, starts):
+    """The lowest chi2 of the descents from ``starts`` alone (no scan of the box)."""
+    spec = _SPECS[family]
+    jac = np.empty((bins.slip.size, len(spec.lower) + 1))
+    box = (np.array(spec.lower), np.array(spec.upper))
+    args = (_BRIXIUS_CONSTANTS, bins.slip, bins.mean, bins.se, *box, jac)
+    return min(2.0 * net_fit.descend(spec.code, np.array(start), *args) for start in starts)
+
+
 def test_the_profile_start_finds_the_minimum_scipys_starts_miss():
     # eight saturating bins (one draw of many) whose three starts of the SciPy fit all
     # descend into a local minimum; the global one, about 1.5 % lower, is at the rate's
@@ -118,16 +127,8 @@ def test_the_profile_start_finds_the_minimum_scipys_starts_miss():
     se = np.full(8, 0.01)
     curve = saturating_net_traction(slips, 0.6, rng.uniform(5.0, 60.0), 0.05)
     bins = bin_points(slips, curve + 1.5 * se * rng.standard_normal(8), se)
-    spec = _SPECS["saturating"]
-    jac = np.empty((bins.slip.size, 4))
-    from_starts = min(
-        net_fit.descend(
-            spec.code, np.array(start), _BRIXIUS_CONSTANTS, bins.slip, bins.mean, bins.se,
-            np.array(spec.lower), np.array(spec.upper), jac,
-        )
-        for start in SCIPY_STARTS["saturating"]
-    )  # fmt: skip
-    assert _fit_bins("saturating", bins).chi2 < 0.99 * 2.0 * from_starts
+    from_starts = _best_descent("saturating", bins, SCIPY_STARTS["saturating"])
+    assert _fit_bins("saturating", bins).chi2 < 0.99 * from_starts
 
 
 def test_the_grid_start_finds_the_minimum_the_brixius_starts_miss():
@@ -139,16 +140,8 @@ def test_the_grid_start_finds_the_minimum_the_brixius_starts_miss():
     se = np.full(10, 0.01)
     curve = hyperbolic_net_traction(slips, rng.uniform(0.2, 1.0), rng.uniform(0.02, 0.5), 0.05)
     bins = bin_points(slips, curve + se * rng.standard_normal(10), se)
-    spec = _SPECS["brixius"]
-    jac = np.empty((bins.slip.size, 3))
-    from_starts = min(
-        net_fit.descend(
-            spec.code, np.array(start), _BRIXIUS_CONSTANTS, bins.slip, bins.mean, bins.se,
-            np.array(spec.lower), np.array(spec.upper), jac,
-        )
-        for start in spec.starts
-    )  # fmt: skip
-    assert _fit_bins("brixius", bins).chi2 < 0.9 * 2.0 * from_starts
+    from_starts = _best_descent("brixius", bins, _SPECS["brixius"].starts)
+    assert _fit_bins("brixius", bins).chi2 < 0.9 * from_starts
 
 
 @pytest.mark.parametrize("family", FAMILIES)

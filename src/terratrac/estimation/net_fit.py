@@ -426,19 +426,15 @@ def grid_start(
     :data:`GRID_POINTS` values of each coordinate, evenly over its range (both
     ends included): for :data:`BRIXIUS`, ln Bn and ln C3.
     """
-    n = s.size
-    jac = np.empty((n, 3))
+    jac = np.empty((s.size, 3))
+    r = np.empty(s.size)
     here = np.empty(2)
     best = math.inf
     for u in range(GRID_POINTS):
         here[0] = lower[0] + (upper[0] - lower[0]) * u / (GRID_POINTS - 1)
         for v in range(GRID_POINTS):
             here[1] = lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1)
-            model(code, here, consts, s, jac)
-            cost = 0.0
-            for i in range(n):
-                res = (jac[i, 0] - m[i]) / se[i]
-                cost += 0.5 * res * res
+            cost = residuals(code, here, consts, s, m, se, jac, r)
             if cost < best:
                 best = cost
                 x[0] = here[0]
