@@ -13,61 +13,40 @@ every drive has one. Without the shared single-wheel data it says so and exits.
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Sequence
 
-from terratrac.errors import InputError
-from terratrac.reproduce.net_route import (
-    NetDrive,
-    NetRouteRow,
-    net_route_row,
-    net_route_target_checks,
-)
-from terratrac.reproduce.net_route_bekker import bekker_net_rows, bekker_net_soils
+from terratrac.reproduce.net_route import NetRouteRow, net_route_row, net_route_target_checks
+from terratrac.reproduce.net_route_bekker import bekker_net_for_report
 
 
 def main() -> None:
     """Print each drive, each controller's row (pooled and per soil) and the targets."""
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 5
     workers = int(sys.argv[2]) if len(sys.argv) > 2 else 1
-    try:
-        soils = bekker_net_soils()
-    except InputError as error:
-        print(f"skipped: the single-wheel data are not readable ({error})")
+    report = bekker_net_for_report(seeds, workers=workers)
+    if report.skipped:
+        print(f"skipped: {report.skipped}")
         return
-    rows, drives = bekker_net_rows(range(1, seeds + 1), soils, workers=workers)
-    for i, d in enumerate(drives):
-        soil = soils[(i // seeds) % len(soils)]
+    soils = report.soils
+    for i, d in enumerate(report.drives):
         print(
-            f"{d.controller:>8} {soil.label:<34} seed {d.seed:>2}: "
+            f"{d.controller:>8} {soils[(i // seeds) % len(soils)]:<34} seed {d.seed:>2}: "
             f"mu err {100 * d.mu_peak_error:+7.2f} %  S_p err {d.slip_peak_error:+.3f}  "
             f"covered {d.covered:d}  observed {d.peak_observed:d}  "
             f"wrong {d.confidently_wrong:d}  kappa {d.torque_scale:.3f}  "
             f"fused err {100 * d.fused_error:+7.2f} %"
         )
-
-    def of(controller: int, soil: int) -> list[NetDrive]:
-        start = (controller * len(soils) + soil) * seeds
-        return list(drives[start : start + seeds])
-
-    for i, r in enumerate(rows):
+    for i, r in enumerate(report.rows):
         for j, soil in enumerate(soils):
-            print(f"  {soil.label}: {net_route_row(r.controller, of(i, j)).summary()}")
+            print(f"  {soil}: {net_route_row(r.controller, report.of(i, j)).summary()}")
         print(r.summary())
     print("targets, every soil (a drive without an estimate is not covered, its error NaN):")
-    _print_checks(rows)
-    # the soils on which every drive has an estimate
-    kept = [
-        j
-        for j in range(len(soils))
-        if all(math.isfinite(d.mu_peak_error) for i in range(len(rows)) for d in of(i, j))
-    ]
-    left = ", ".join(soils[j].label for j in range(len(soils)) if j not in kept)
+    _print_checks(report.rows)
+    kept = report.soils_with_estimates()
+    left = ", ".join(soils[j] for j in range(len(soils)) if j not in kept)
     print(f"targets without the soils where some drive has no estimate ({left}):")
-    pooled = [
-        net_route_row(r.controller, [d for j in kept for d in of(i, j)]) for i, r in enumerate(rows)
-    ]
+    pooled = report.rows_on(kept)
     for r in pooled:
         print(r.summary())
     _print_checks(pooled)

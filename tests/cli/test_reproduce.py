@@ -68,6 +68,8 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
         "1",
         "--net-seeds",
         "1",
+        "--bekker-net-seeds",
+        "1",
         "--json",
         "--no-progress",
     )

@@ -11,11 +11,14 @@ import pytest
 
 from cli_helpers import PNG_SIGNATURE, read_table
 from terratrac.errors import InputError
+from terratrac.io.single_wheel import EXPERIMENTS_FILE, default_single_wheel_dir
+from terratrac.io.soils import SOIL_FILE
 from terratrac.reproduce import ReproductionResult, measure_coverage, reproduce
 from terratrac.reproduce.controller_study import compare_controllers
 from terratrac.reproduce.learned_soil import FOLDER as LEARNED_SOIL_DIR
 from terratrac.reproduce.mismatch import CONDITIONS
 from terratrac.reproduce.net_route import NET_CONTROLLERS, NET_ROUTE_COLUMNS, NET_ROUTE_FILE
+from terratrac.reproduce.net_route_bekker import NET_BEKKER_FILE
 from terratrac.reproduce.report import FIGURE_NAMES, REPORT_FILE, TABLE_FILES
 from terratrac.reproduce.results import METHODS, CoverageRow
 from terratrac.reproduce.tables import (
@@ -28,6 +31,8 @@ from terratrac.reproduce.tables import (
 from terratrac.reproduce.tasks import CLIMB_TEST, COMPARISON_PRESETS, TABLE2_FORMS, TERRAINS
 from terratrac.reproduce.terrain_maps import DEM_FILE, MAP_SOILS, MAPS_DIR
 
+SHARED = default_single_wheel_dir()
+HAVE_BEKKER_DATA = (SHARED / EXPERIMENTS_FILE).is_file() and (SHARED / SOIL_FILE).is_file()
 SEEDS = 2
 DURATION_S = 12.0  # long enough to include the start and the climb of every preset
 COVERAGE_RUNS = 4
@@ -35,6 +40,7 @@ VALIDATION_CASES = 4
 CLIMB_TOL_DEG = 1.0  # coarse: 6 bisection steps per controller keep the fixture fast
 MISMATCH_SEEDS = 1
 NET_SEEDS = 1
+BEKKER_NET_SEEDS = 1
 REDUCED = {
     "seeds": SEEDS,
     "duration_s": DURATION_S,
@@ -45,6 +51,7 @@ REDUCED = {
     "climb_tol_deg": CLIMB_TOL_DEG,
     "mismatch_seeds": MISMATCH_SEEDS,
     "net_seeds": NET_SEEDS,
+    "bekker_net_seeds": BEKKER_NET_SEEDS,
 }
 """The reduced reproduction every slow test here reads (the fixture's, on two workers)."""
 
@@ -132,6 +139,22 @@ def test_mismatch_csv_is_the_suite_and_the_report_has_its_section(
     report = (out / REPORT_FILE).read_text(encoding="utf-8")
     assert "## Estimator against truths it does not contain" in report
     assert "best case without model mismatch" in report
+
+
+@pytest.mark.slow
+def test_net_route_bekker_csv_has_a_row_per_controller_with_the_data_and_none_without(
+    reproduced: tuple[ReproductionResult, Path],
+) -> None:
+    _, out = reproduced
+    table = read_table(out / NET_BEKKER_FILE)
+    report = (out / REPORT_FILE).read_text(encoding="utf-8")
+    if HAVE_BEKKER_DATA:
+        assert list(table["controller"]) == list(NET_CONTROLLERS)
+        assert "### The net-traction route on Bekker-Wong soils" in report
+    else:  # a clone without the shared data: the file has its header only, the report says why
+        assert tuple(table) == NET_ROUTE_COLUMNS
+        assert all(len(column) == 0 for column in table.values())
+        assert "The net-traction route on Bekker-Wong soils was skipped: " in report
 
 
 @pytest.mark.slow
@@ -248,6 +271,7 @@ def test_refuses_a_file(tmp_path: Path) -> None:
         {"validation_cases": 0},
         {"mismatch_seeds": 0},
         {"net_seeds": 0},
+        {"bekker_net_seeds": 0},
         {"climb_tol_deg": 0.0},
         {"climb_tol_deg": math.nan},
         {"bekker_soils": "fitted"},

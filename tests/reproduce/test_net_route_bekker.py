@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from terratrac.io.single_wheel import EXPERIMENTS_FILE, SHARED_DATA_ENV, default_single_wheel_dir
 from terratrac.io.soils import SOIL_FILE
-from terratrac.reproduce.net_route import net_scenario
+from terratrac.reproduce.net_route import NetDrive, net_route_row, net_scenario
 from terratrac.reproduce.net_route_bekker import (
     LOAD_RANGE,
     PUBLISHED_CASE,
+    BekkerNetReport,
     bekker_drive,
+    bekker_net_for_report,
     bekker_net_soils,
     bekker_scenario,
 )
@@ -67,3 +71,54 @@ def test_the_net_routes_interval_covers_the_tables_peak_on_probed_drives(soils):
     drives = [bekker_drive(seed, "probe", soil) for seed in (1, 2)]
     assert all(d.peak_observed for d in drives)
     assert all(d.covered for d in drives)
+
+
+def _drive(controller: str, seed: int, error: float) -> NetDrive:
+    return NetDrive(
+        controller=controller,
+        seed=seed,
+        rci_kpa=math.nan,
+        mu_peak_error=error,
+        slip_peak_error=0.0,
+        covered=math.isfinite(error),
+        peak_observed=controller == "probe",
+        confidently_wrong=False,
+        torque_scale=0.95,
+        fused_error=error,
+        without_net_error=error,
+    )
+
+
+def _report(errors: dict[str, list[list[float]]]) -> BekkerNetReport:
+    """A report of drives with the given errors: controller -> soil -> seeds."""
+    soils = ("soil a", "soil b")
+    drives = tuple(
+        _drive(c, k + 1, e)
+        for c, per_soil in errors.items()
+        for seeds in per_soil
+        for k, e in enumerate(seeds)
+    )
+    rows = tuple(net_route_row(c, [d for d in drives if d.controller == c]) for c in errors)
+    return BekkerNetReport(rows, drives, soils, 2, "")
+
+
+def test_a_report_reads_each_controllers_drives_on_each_soil() -> None:
+    report = _report({"probe": [[0.01, 0.02], [0.03, 0.04]], "velocity": [[0.1, 0.2], [0.3, 0.4]]})
+    assert [d.mu_peak_error for d in report.of(0, 1)] == [0.03, 0.04]
+    assert [d.mu_peak_error for d in report.of(1, 0)] == [0.1, 0.2]
+
+
+def test_a_soil_where_some_drive_gave_no_estimate_is_left_out_of_the_pooled_rows() -> None:
+    nan = math.nan
+    report = _report({"probe": [[0.01, 0.02], [0.03, 0.04]], "velocity": [[0.1, 0.2], [nan, 0.4]]})
+    assert report.soils_with_estimates() == (0,)
+    probe, velocity = report.rows_on((0,))
+    assert probe.seeds == velocity.seeds == 2
+    assert probe.mu_peak_error_median_pct == pytest.approx(1.5)  # |0.01|, |0.02| in %
+    assert velocity.mu_peak_error_median_pct == pytest.approx(15.0)
+
+
+def test_without_the_measured_data_the_report_says_why_and_has_no_drive(tmp_path) -> None:
+    report = bekker_net_for_report(1, folder=tmp_path)
+    assert report.rows == report.drives == ()
+    assert str(tmp_path) in report.skipped

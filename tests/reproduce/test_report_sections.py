@@ -5,10 +5,12 @@ from __future__ import annotations
 from suite_helpers import learned_soil_scores, paper_world
 from terratrac.reproduce.mismatch import BEKKER, CONDITIONS, upper_bound
 from terratrac.reproduce.net_route import NetRouteRow
+from terratrac.reproduce.net_route_bekker import BekkerNetReport
 from terratrac.reproduce.report_sections import (
     BEKKER_MISSES,
     learned_soil_section,
     mismatch_section,
+    net_route_bekker_section,
     net_route_section,
     routes_section,
 )
@@ -120,6 +122,12 @@ def test_the_net_route_section_tabulates_each_controller_and_meets_its_targets()
 def test_the_net_route_section_names_a_missed_target() -> None:
     text = net_route_section([_net_row("velocity", 100.0)])
     assert "Missed: velocity: peak_observed on <= 5 % (on 100 %)." in text
+
+
+def test_the_bekker_net_section_is_empty_when_not_run_and_one_line_when_skipped() -> None:
+    assert net_route_bekker_section(None) == ""
+    skipped = net_route_bekker_section(BekkerNetReport((), (), (), 1, "no data at /x"))
+    assert skipped == "The net-traction route on Bekker-Wong soils was skipped: no data at /x."
 
 
 def test_the_learned_soil_section_is_empty_when_the_demo_did_not_run() -> None:

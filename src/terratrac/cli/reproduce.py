@@ -59,6 +59,11 @@ def register(subparsers: Subparsers[Parser]) -> None:
             "drives per controller of the net-traction route's suite (bench/net_route_bench.py: "
             "20)",
         ),
+        (
+            "--bekker-net-seeds",
+            "drives per soil and controller of the net-traction route on Bekker-Wong soils "
+            "(bench/net_route_bekker_bench.py: 5)",
+        ),
     ):
         add_parameter_option(parser, reproduce, flag, int, help_text, type=count)
     parser.add_argument(
@@ -82,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         mismatch_seeds=args.mismatch_seeds,
         bekker_soils=args.bekker_soils,
         net_seeds=args.net_seeds,
+        bekker_net_seeds=args.bekker_net_seeds,
     )
     if args.json:
         print_result(result.to_dict(), True)

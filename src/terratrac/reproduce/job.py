@@ -50,6 +50,8 @@ from terratrac.reproduce.mismatch import (
 )
 from terratrac.reproduce.net_route import NET_ROUTE_COLUMNS, NET_ROUTE_FILE, net_route_rows
 from terratrac.reproduce.net_route import REPORT_SEEDS as NET_REPORT_SEEDS
+from terratrac.reproduce.net_route_bekker import NET_BEKKER_FILE, bekker_net_for_report
+from terratrac.reproduce.net_route_bekker import REPORT_SEEDS as BEKKER_NET_REPORT_SEEDS
 from terratrac.reproduce.report import (
     ESTIMATION_FIGURES,
     REPORT_FILE,
@@ -245,6 +247,7 @@ def reproduce(
     mismatch_seeds: int = REPORT_SEEDS,
     bekker_soils: SoilSet = "published",
     net_seeds: int = NET_REPORT_SEEDS,
+    bekker_net_seeds: int = BEKKER_NET_REPORT_SEEDS,
 ) -> ReproductionResult:
     """Reproduce the paper's Table II and figures, plus a noise sweep and a transition study.
 
@@ -256,6 +259,8 @@ def reproduce(
     contain, :func:`~terratrac.reproduce.mismatch.mismatch_rows`), ``routes.csv`` (the
     torque route and the four-wheel fusion), ``net_route.csv`` (the net-traction route
     on probed and unprobed drives, :func:`~terratrac.reproduce.net_route.net_route_rows`),
+    ``net_route_bekker.csv`` (the same on Bekker-Wong soils,
+    :func:`~terratrac.reproduce.net_route_bekker.bekker_net_for_report`),
     ``controllers.csv``,
     ``validation.csv``, ``single_wheel.csv`` (the measured single-wheel tests
     against the estimator's route, when the shared data folder exists; a header
@@ -311,6 +316,10 @@ def reproduce(
         Drives per controller of the net-traction suite, >= 1 (the default
         :data:`~terratrac.reproduce.net_route.REPORT_SEEDS` keeps ``make demo``
         short; ``bench/net_route_bench.py`` runs 20).
+    bekker_net_seeds
+        Drives per soil and controller of the net-traction route on Bekker-Wong
+        soils, >= 1 (skipped with the reason where the measured single-wheel data
+        are absent; ``bench/net_route_bekker_bench.py`` runs more).
 
     Returns
     -------
@@ -323,7 +332,7 @@ def reproduce(
     InputError
         Bad ``seeds``, ``duration_s``, ``workers``, ``coverage_runs``,
         ``validation_cases``, ``climb_tol_deg``, ``mismatch_seeds``,
-        ``bekker_soils`` or ``net_seeds``; ``out_dir`` not creatable.
+        ``bekker_soils``, ``net_seeds`` or ``bekker_net_seeds``; ``out_dir`` not creatable.
     """
     start = time.perf_counter()
     _check_count("seeds", seeds)
@@ -334,6 +343,7 @@ def reproduce(
     _check_count("validation_cases", validation_cases)
     _check_count("mismatch_seeds", mismatch_seeds)
     _check_count("net_seeds", net_seeds)
+    _check_count("bekker_net_seeds", bekker_net_seeds)
     check_soil_set(bekker_soils)
     if not (isinstance(climb_tol_deg, int | float) and 0 < climb_tol_deg < 10):
         raise InputError(f"climb_tol_deg must be in (0, 10) deg, got {climb_tol_deg!r}")
@@ -392,6 +402,8 @@ def reproduce(
     # the net-traction route on probed and unprobed drives with the sensor errors
     t0 = time.perf_counter()
     net_route = net_route_rows(net_seeds, workers=workers, progress=progress)
+    # and on Bekker-Wong soils (the measured single-wheel tests' calibrations)
+    net_bekker = bekker_net_for_report(bekker_net_seeds, workers=workers)
     t_net = time.perf_counter() - t0
     # mobility maps of a real DEM
     _, maps = jacksboro_maps(
@@ -436,6 +448,7 @@ def reproduce(
     write_rows(path("mismatch.csv"), MISMATCH_COLUMNS, mismatch)
     write_rows(path("routes.csv"), MISMATCH_COLUMNS, routes)
     write_rows(path(NET_ROUTE_FILE), NET_ROUTE_COLUMNS, net_route)
+    write_rows(path(NET_BEKKER_FILE), NET_ROUTE_COLUMNS, net_bekker.rows)
     write_table(path("controllers.csv"), controller_table(comparison))
     write_table(path("validation.csv"), validation.columns())
     single_wheel, single_wheel_skipped = single_wheel_for_report()
@@ -537,6 +550,7 @@ def reproduce(
             routes=routes,
             failing_wheel=failing,
             net_route=net_route,
+            net_route_bekker=net_bekker,
             maps=maps,
             bekker_skipped=bekker_skipped,
             learned_soil=learned.scores,

@@ -38,9 +38,11 @@ Both stay in the set, scored as drives without an estimate (not covered).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
+from terratrac.errors import InputError
 from terratrac.io.single_wheel import (
     EXPERIMENTS_FILE,
     WheelTest,
@@ -66,9 +68,13 @@ from terratrac.simulation.rig_calibration import RIG_CALIBRATIONS
 
 __all__ = [
     "LOAD_RANGE",
+    "NET_BEKKER_FILE",
     "PUBLISHED_CASE",
+    "REPORT_SEEDS",
+    "BekkerNetReport",
     "BekkerNetSoil",
     "bekker_drive",
+    "bekker_net_for_report",
     "bekker_net_rows",
     "bekker_net_soils",
     "bekker_scenario",
@@ -227,3 +233,84 @@ def bekker_net_rows(
         net_route_row(c, drives[i * per : (i + 1) * per]) for i, c in enumerate(controllers)
     )
     return rows, tuple(drives)
+
+
+REPORT_SEEDS = 2
+"""Seeds per soil and controller in ``terratrac reproduce`` (the bench runs more)."""
+
+NET_BEKKER_FILE = "net_route_bekker.csv"
+"""The reproduction's table of the net route on Bekker-Wong soils (one row a controller)."""
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class BekkerNetReport:
+    """The net route on Bekker-Wong soils for ``terratrac reproduce``, or why it was skipped.
+
+    Attributes
+    ----------
+    rows
+        One row per controller, every soil pooled (empty when skipped).
+    drives
+        Every drive, in the order controller, soil, seed (empty when skipped).
+    soils
+        The soils' labels, in their order.
+    seeds
+        Seeds per soil and controller.
+    skipped
+        Why the drives were not run ("" when they were).
+    """
+
+    rows: tuple[NetRouteRow, ...]
+    drives: tuple[NetDrive, ...]
+    soils: tuple[str, ...]
+    seeds: int
+    skipped: str
+
+    def of(self, controller: int, soil: int) -> list[NetDrive]:
+        """Return the drives of the ``controller``-th row on the ``soil``-th soil."""
+        start = (controller * len(self.soils) + soil) * self.seeds
+        return list(self.drives[start : start + self.seeds])
+
+    def soils_with_estimates(self) -> tuple[int, ...]:
+        """Return the soils on which every controller's every drive gave an estimate."""
+        return tuple(
+            j
+            for j in range(len(self.soils))
+            if all(
+                math.isfinite(d.mu_peak_error) for i in range(len(self.rows)) for d in self.of(i, j)
+            )
+        )
+
+    def rows_on(self, soils: Sequence[int]) -> tuple[NetRouteRow, ...]:
+        """Return one row per controller, pooled over the drives on ``soils`` only."""
+        return tuple(
+            net_route_row(r.controller, [d for j in soils for d in self.of(i, j)])
+            for i, r in enumerate(self.rows)
+        )
+
+
+def bekker_net_for_report(
+    seeds: int, *, workers: int = 1, folder: str | Path | None = None
+) -> BekkerNetReport:
+    """Drive every controller on every soil of :func:`bekker_net_soils`, or say why not.
+
+    Parameters
+    ----------
+    seeds
+        Seeds per soil and controller (seeds 1 .. ``seeds``).
+    workers
+        Worker processes; the results do not depend on them.
+    folder
+        The single-wheel data folder (default: the shared one).
+
+    Returns
+    -------
+    BekkerNetReport
+        The pooled rows and the drives, or empty with the reason (the data are absent).
+    """
+    try:
+        soils = bekker_net_soils(folder)
+    except InputError as error:
+        return BekkerNetReport((), (), (), seeds, f"the Bekker-Wong soils cannot be read: {error}")
+    rows, drives = bekker_net_rows(range(1, seeds + 1), soils, workers=workers)
+    return BekkerNetReport(rows, drives, tuple(s.label for s in soils), seeds, "")

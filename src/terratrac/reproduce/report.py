@@ -47,6 +47,7 @@ from terratrac.reproduce.mismatch import (
     BEKKER,
 )
 from terratrac.reproduce.net_route import NET_ROUTE_FILE, NetRouteRow
+from terratrac.reproduce.net_route_bekker import NET_BEKKER_FILE, BekkerNetReport
 from terratrac.reproduce.report_sections import (
     and_list,
     bekker_soils,
@@ -56,6 +57,7 @@ from terratrac.reproduce.report_sections import (
     learned_soil_section,
     maps_section,
     mismatch_section,
+    net_route_bekker_section,
     net_route_section,
     routes_section,
     table2_row,
@@ -121,6 +123,7 @@ TABLE_FILES: tuple[str, ...] = (
     "mismatch.csv",
     "routes.csv",
     NET_ROUTE_FILE,
+    NET_BEKKER_FILE,
     "controllers.csv",
     "validation.csv",
     SINGLE_WHEEL_FILE,
@@ -250,6 +253,8 @@ class ReportInputs:
         Why the Bekker-Wong truth was skipped, when the suites have no row of it.
     net_route
         The net-traction route's rows, one per controller (none: not run).
+    net_route_bekker
+        The net-traction route on Bekker-Wong soils (None: not run).
     learned_soil, learned_soil_grid
         The learned-soil demo's figures (None: not run) and its DEM's grid in words.
     probe_cost
@@ -286,6 +291,7 @@ class ReportInputs:
     routes: Sequence[MismatchRow] = ()
     failing_wheel: FailingWheel | None = None
     net_route: Sequence[NetRouteRow] = ()
+    net_route_bekker: BekkerNetReport | None = None
     maps: Sequence[TerrainMap] = ()
     bekker_skipped: str = "not run"
     learned_soil: LearnedSoilScores | None = None
@@ -938,6 +944,7 @@ def report_values(inp: ReportInputs) -> dict[str, object]:
             inp.routes, inp.mismatch_seeds, inp.failing_wheel, inp.bekker_skipped
         ),
         "net_route_section": net_route_section(inp.net_route),
+        "net_route_bekker_section": net_route_bekker_section(inp.net_route_bekker),
         "time_net_route_s": f"{inp.timings.net_route_s:.1f}",
         "maps_section": maps_section(inp.maps),
         "learned_soil_section": learned_soil_section(inp.learned_soil, inp.learned_soil_grid),

@@ -24,6 +24,7 @@ from terratrac.reproduce.mismatch import (
     CONDITIONS,
     DEFAULT_SEEDS,
     SLOPE_MARGIN,
+    TargetCheck,
     go_no_go_slopes,
     pooled_confidently_wrong,
     target_checks,
@@ -46,8 +47,10 @@ from terratrac.reproduce.net_route import (
     UNPROBED_OBSERVED_PCT,
     WRONG_MARGIN,
     NetRouteRow,
+    net_route_row,
     net_route_target_checks,
 )
+from terratrac.reproduce.net_route_bekker import BekkerNetReport
 from terratrac.reproduce.results import (
     CoverageRow,
     MismatchRow,
@@ -287,10 +290,10 @@ NET_BENCH_SEEDS = 20
 """Seeds per controller of ``bench/net_route_bench.py`` (quoted by the report)."""
 
 
-def _net_table(rows: Sequence[NetRouteRow]) -> str:
-    """Return the net-traction suite's rows as a Markdown table."""
+def _net_table(rows: Sequence[NetRouteRow], label: str = "controller") -> str:
+    """Return the net-traction suite's rows as a Markdown table (first column ``label``)."""
     header = (
-        "controller",
+        label,
         "drives",
         "net mu_p abs. error median / p95",
         f"S_p abs. error <= {SLIP_TOLERANCE:g}",
@@ -319,6 +322,14 @@ def _net_table(rows: Sequence[NetRouteRow]) -> str:
     return markdown_table(header, body)
 
 
+def _missed(checks: Sequence[TargetCheck]) -> str:
+    """Return the sentence naming the missed targets with their measured figures."""
+    misses = [c for c in checks if not c.passed]
+    if not misses:
+        return "All are met."
+    return "Missed: " + "; ".join(f"{c.condition}: {c.target} ({c.measured})" for c in misses) + "."
+
+
 def net_route_section(rows: Sequence[NetRouteRow]) -> str:
     """Return the report's section on the net-traction route, probed and unprobed.
 
@@ -336,12 +347,6 @@ def net_route_section(rows: Sequence[NetRouteRow]) -> str:
     if not rows:
         return ""
     checks = net_route_target_checks(rows)
-    misses = [c for c in checks if not c.passed]
-    miss_text = (
-        "Missed: " + "; ".join(f"{c.condition}: {c.target} ({c.measured})" for c in misses) + "."
-        if misses
-        else "All are met."
-    )
     lo, hi = RCI_RANGE_KPA
     names = [r.controller for r in rows]
     return fill(
@@ -371,7 +376,7 @@ def net_route_section(rows: Sequence[NetRouteRow]) -> str:
             "unprobed_observed": f"{UNPROBED_OBSERVED_PCT:g}",
             "targets_met": sum(c.passed for c in checks),
             "targets_total": len(checks),
-            "target_misses": miss_text,
+            "target_misses": _missed(checks),
         },
     )
 
@@ -566,5 +571,63 @@ def learned_soil_section(scores: ls.LearnedSoilScores | None, grid: str = "") ->
             "made_wrong": pct(scores.made_wrong_share),
             "misses": learned_soil_misses(scores),
             "seconds": f"{scores.seconds:.1f}",
+        },
+    )
+
+
+def net_route_bekker_section(report: BekkerNetReport | None) -> str:
+    """Return the report's section on the net-traction route on Bekker-Wong soils.
+
+    Parameters
+    ----------
+    report
+        :func:`~terratrac.reproduce.net_route_bekker.bekker_net_for_report` (None: not run).
+
+    Returns
+    -------
+    str
+        Markdown text: the pooled table, the probed drives per soil and the targets;
+        one sentence saying why when the drives were skipped; empty when not run.
+    """
+    if report is None:
+        return ""
+    if report.skipped:
+        return f"The net-traction route on Bekker-Wong soils was skipped: {report.skipped}."
+    per = len(report.soils) * report.seeds
+    probe = NET_CONTROLLERS.index("probe")
+    probed = report.drives[probe * per : (probe + 1) * per]
+    soil_rows = [
+        net_route_row(soil, probed[k * report.seeds : (k + 1) * report.seeds])
+        for k, soil in enumerate(report.soils)
+    ]
+    kept = report.soils_with_estimates()
+    left = [s for j, s in enumerate(report.soils) if j not in kept]
+    on_kept = report.rows_on(kept) if kept else ()
+    checks = net_route_target_checks(on_kept or report.rows)
+    met = sum(c.passed for c in checks)
+    where = (
+        f"on the soils where every drive gave an estimate (not {and_list(left)})"
+        if left and kept
+        else "on every soil"
+    )
+    sentence = (
+        f"{where[0].upper()}{where[1:]}, {met} of the suite's {len(checks)} targets are met. "
+        + _missed(checks)
+    )
+    return fill(
+        "net_route_bekker",
+        {
+            "soil_list": and_list([f"`{s}`" for s in report.soils]),
+            "seeds": report.seeds,
+            "net_table": _net_table(report.rows),
+            "kept_table": _net_table(on_kept) if left and kept else "",
+            "kept_note": (
+                f"Without {and_list(left)}, where some drive gave no estimate (its error is NaN "
+                "above, and it is not covered):"
+                if left and kept
+                else ""
+            ),
+            "soil_table": _net_table(soil_rows, "soil (probed drives)"),
+            "target_sentence": sentence,
         },
     )
