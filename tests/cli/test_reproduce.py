@@ -8,7 +8,19 @@ from types import SimpleNamespace
 
 import pytest
 
-from cli_helpers import assert_bad_input, run_cli, run_subprocess, snapshot
+from cli_helpers import assert_bad_input, read_table, run_cli, run_subprocess, snapshot
+from terratrac.errors import InputError
+from terratrac.reproduce.net_route import NET_CONTROLLERS
+from terratrac.reproduce.net_route_bekker import NET_BEKKER_FILE, bekker_net_soils
+
+
+def bekker_net_soils_readable() -> bool:
+    """Whether the Bekker-Wong soils of the net route's drives can be read here."""
+    try:
+        bekker_net_soils()
+    except InputError:
+        return False
+    return True
 
 
 def test_reproduce_missing_parent(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
@@ -25,6 +37,14 @@ def test_reproduce_bad_seeds(
     before = snapshot(tmp_path)
     res = run_cli(capsys, "reproduce", "--out", tmp_path / "out", "--seeds", seeds)
     assert_bad_input(res, mentions=["--seeds"], directory=tmp_path, before=before)
+
+
+def test_reproduce_negative_bekker_net_seeds_is_bad_input(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    before = snapshot(tmp_path)
+    res = run_cli(capsys, "reproduce", "--out", tmp_path / "out", "--bekker-net-seeds", "-1")
+    assert_bad_input(res, mentions=["--bekker-net-seeds"], directory=tmp_path, before=before)
 
 
 def test_reproduce_bad_net_seeds(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
@@ -86,6 +106,16 @@ def test_reproduce_through_the_cli(capsys: pytest.CaptureFixture[str], tmp_path:
     assert (out / "report.md").is_file()
     assert (out / "table2.csv").is_file()
     assert res.err == ""  # no progress bar when asked not to
+    # the net route on Bekker-Wong soils: a row per controller, or skipped for want of the data
+    bekker = read_table(out / NET_BEKKER_FILE)
+    report = (out / "report.md").read_text(encoding="utf-8")
+    if bekker_net_soils_readable():
+        assert list(bekker["controller"]) == list(NET_CONTROLLERS)
+        assert set(bekker["seeds"]) == {len(bekker_net_soils())}  # one seed on each soil
+        assert "### The net-traction route on Bekker-Wong soils" in report
+    else:
+        assert all(len(column) == 0 for column in bekker.values())
+        assert "The net-traction route on Bekker-Wong soils was skipped: " in report
 
 
 def test_the_text_output_gives_both_forms_of_table_ii_and_the_transition(

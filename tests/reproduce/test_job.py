@@ -11,8 +11,6 @@ import pytest
 
 from cli_helpers import PNG_SIGNATURE, read_table
 from terratrac.errors import InputError
-from terratrac.io.single_wheel import EXPERIMENTS_FILE, default_single_wheel_dir
-from terratrac.io.soils import SOIL_FILE
 from terratrac.reproduce import ReproductionResult, measure_coverage, reproduce
 from terratrac.reproduce.controller_study import compare_controllers
 from terratrac.reproduce.learned_soil import FOLDER as LEARNED_SOIL_DIR
@@ -31,8 +29,6 @@ from terratrac.reproduce.tables import (
 from terratrac.reproduce.tasks import CLIMB_TEST, COMPARISON_PRESETS, TABLE2_FORMS, TERRAINS
 from terratrac.reproduce.terrain_maps import DEM_FILE, MAP_SOILS, MAPS_DIR
 
-SHARED = default_single_wheel_dir()
-HAVE_BEKKER_DATA = (SHARED / EXPERIMENTS_FILE).is_file() and (SHARED / SOIL_FILE).is_file()
 SEEDS = 2
 DURATION_S = 12.0  # long enough to include the start and the climb of every preset
 COVERAGE_RUNS = 4
@@ -40,7 +36,7 @@ VALIDATION_CASES = 4
 CLIMB_TOL_DEG = 1.0  # coarse: 6 bisection steps per controller keep the fixture fast
 MISMATCH_SEEDS = 1
 NET_SEEDS = 1
-BEKKER_NET_SEEDS = 1
+BEKKER_NET_SEEDS = 0  # skipped here (the CLI test runs them): they double the fixture's time
 REDUCED = {
     "seeds": SEEDS,
     "duration_s": DURATION_S,
@@ -142,19 +138,15 @@ def test_mismatch_csv_is_the_suite_and_the_report_has_its_section(
 
 
 @pytest.mark.slow
-def test_net_route_bekker_csv_has_a_row_per_controller_with_the_data_and_none_without(
+def test_net_route_bekker_csv_of_no_seeds_has_no_row_and_the_report_says_why(
     reproduced: tuple[ReproductionResult, Path],
 ) -> None:
-    _, out = reproduced
+    _, out = reproduced  # with bekker_net_seeds 0: the header only, and the report says so
     table = read_table(out / NET_BEKKER_FILE)
+    assert tuple(table) == NET_ROUTE_COLUMNS
+    assert all(len(column) == 0 for column in table.values())
     report = (out / REPORT_FILE).read_text(encoding="utf-8")
-    if HAVE_BEKKER_DATA:
-        assert list(table["controller"]) == list(NET_CONTROLLERS)
-        assert "### The net-traction route on Bekker-Wong soils" in report
-    else:  # a clone without the shared data: the file has its header only, the report says why
-        assert tuple(table) == NET_ROUTE_COLUMNS
-        assert all(len(column) == 0 for column in table.values())
-        assert "The net-traction route on Bekker-Wong soils was skipped: " in report
+    assert "Bekker-Wong soils was skipped: not asked for (bekker_net_seeds 0)." in report
 
 
 @pytest.mark.slow
@@ -271,7 +263,7 @@ def test_refuses_a_file(tmp_path: Path) -> None:
         {"validation_cases": 0},
         {"mismatch_seeds": 0},
         {"net_seeds": 0},
-        {"bekker_net_seeds": 0},
+        {"bekker_net_seeds": -1},
         {"climb_tol_deg": 0.0},
         {"climb_tol_deg": math.nan},
         {"bekker_soils": "fitted"},

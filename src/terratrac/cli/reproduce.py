@@ -16,6 +16,7 @@ from terratrac.cli._common import (
     count,
     parameter_default,
     print_result,
+    seed,
 )
 from terratrac.cli._options import add_progress_option
 
@@ -59,13 +60,17 @@ def register(subparsers: Subparsers[Parser]) -> None:
             "drives per controller of the net-traction route's suite (bench/net_route_bench.py: "
             "20)",
         ),
-        (
-            "--bekker-net-seeds",
-            "drives per soil and controller of the net-traction route on Bekker-Wong soils "
-            "(bench/net_route_bekker_bench.py: 5)",
-        ),
     ):
         add_parameter_option(parser, reproduce, flag, int, help_text, type=count)
+    add_parameter_option(
+        parser,
+        reproduce,
+        "--bekker-net-seeds",
+        int,
+        "drives per soil and controller of the net-traction route on Bekker-Wong soils, 0 "
+        "skips them (bench/net_route_bekker_bench.py: 5)",
+        type=seed,
+    )
     parser.add_argument(
         "--bekker-soils",
         choices=SOIL_SETS,

@@ -50,7 +50,11 @@ from terratrac.reproduce.mismatch import (
 )
 from terratrac.reproduce.net_route import NET_ROUTE_COLUMNS, NET_ROUTE_FILE, net_route_rows
 from terratrac.reproduce.net_route import REPORT_SEEDS as NET_REPORT_SEEDS
-from terratrac.reproduce.net_route_bekker import NET_BEKKER_FILE, bekker_net_for_report
+from terratrac.reproduce.net_route_bekker import (
+    NET_BEKKER_FILE,
+    BekkerNetReport,
+    bekker_net_for_report,
+)
 from terratrac.reproduce.net_route_bekker import REPORT_SEEDS as BEKKER_NET_REPORT_SEEDS
 from terratrac.reproduce.report import (
     ESTIMATION_FIGURES,
@@ -318,8 +322,8 @@ def reproduce(
         short; ``bench/net_route_bench.py`` runs 20).
     bekker_net_seeds
         Drives per soil and controller of the net-traction route on Bekker-Wong
-        soils, >= 1 (skipped with the reason where the measured single-wheel data
-        are absent; ``bench/net_route_bekker_bench.py`` runs more).
+        soils, >= 0 (0 skips them; skipped with the reason where the measured
+        single-wheel data are absent; ``bench/net_route_bekker_bench.py`` runs more).
 
     Returns
     -------
@@ -343,7 +347,8 @@ def reproduce(
     _check_count("validation_cases", validation_cases)
     _check_count("mismatch_seeds", mismatch_seeds)
     _check_count("net_seeds", net_seeds)
-    _check_count("bekker_net_seeds", bekker_net_seeds)
+    if bekker_net_seeds != 0:  # 0 skips the Bekker-Wong drives
+        _check_count("bekker_net_seeds", bekker_net_seeds)
     check_soil_set(bekker_soils)
     if not (isinstance(climb_tol_deg, int | float) and 0 < climb_tol_deg < 10):
         raise InputError(f"climb_tol_deg must be in (0, 10) deg, got {climb_tol_deg!r}")
@@ -403,7 +408,11 @@ def reproduce(
     t0 = time.perf_counter()
     net_route = net_route_rows(net_seeds, workers=workers, progress=progress)
     # and on Bekker-Wong soils (the measured single-wheel tests' calibrations)
-    net_bekker = bekker_net_for_report(bekker_net_seeds, workers=workers)
+    net_bekker = (
+        bekker_net_for_report(bekker_net_seeds, workers=workers)
+        if bekker_net_seeds
+        else BekkerNetReport((), (), (), 0, "not asked for (bekker_net_seeds 0)")
+    )
     t_net = time.perf_counter() - t0
     # mobility maps of a real DEM
     _, maps = jacksboro_maps(
