@@ -34,6 +34,7 @@ TEMPLATES = (
     "mismatch",
     "routes",
     "net_route",
+    "net_route_bekker",
     "maps",
     "single_wheel",
     "learned_soil",

@@ -8,12 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from single_wheel_helpers import SHARED, needs_shared_soils
 from terratrac.errors import InputError
 from terratrac.io.single_wheel import (
     EXPERIMENTS_FILE,
-    SHARED_DATA_ENV,
     WheelTest,
-    default_single_wheel_dir,
     read_single_wheel_tests,
 )
 from terratrac.io.soils import SOIL_FILE, load_bekker_soil
@@ -30,13 +29,6 @@ from terratrac.simulation.rig_calibration import (
     fit_rig_soil,
     rig_errors,
     rig_points,
-)
-
-SHARED = default_single_wheel_dir()
-HAVE_DATA = (SHARED / EXPERIMENTS_FILE).is_file() and (SHARED / SOIL_FILE).is_file()
-needs_data = pytest.mark.skipif(
-    not HAVE_DATA,
-    reason=f"the measured single-wheel data are not at {SHARED} (set {SHARED_DATA_ENV})",
 )
 
 # The published Ding et al. (2011) simulant, typed in (test_rig.py checks it against the file).
@@ -94,14 +86,14 @@ def _stored(case: str):
 # ------------------------------------------------------------- the recorded figures
 
 
-@needs_data
+@needs_shared_soils
 def test_every_measured_test_has_a_calibration_and_a_recorded_figure(measured):
     cases = [t.case for t, _ in measured]
     assert [c.case for c in RIG_CALIBRATIONS] == cases
     assert list(RECORDED) == cases
 
 
-@needs_data
+@needs_shared_soils
 def test_the_calibrated_rig_reproduces_its_recorded_dp_rmse_and_sinkage_error(measured):
     for test, published in measured:
         errors = rig_errors(test, _stored(test.case).soil(published))
@@ -114,7 +106,7 @@ def test_the_calibrated_rig_reproduces_its_recorded_dp_rmse_and_sinkage_error(me
         assert errors.worst_sinkage_ratio == pytest.approx(worst, rel=FIGURE_REL), test.case
 
 
-@needs_data
+@needs_shared_soils
 def test_the_published_rig_keeps_its_recorded_misses(measured):
     # the rig as it was: published soil, the test's shear-box K, grousers ignored
     for test, published in measured:
@@ -124,14 +116,14 @@ def test_the_published_rig_keeps_its_recorded_misses(measured):
         assert errors.worst_sinkage_ratio == pytest.approx(worst, rel=FIGURE_REL), test.case
 
 
-@needs_data
+@needs_shared_soils
 def test_the_calibrated_rig_meets_the_dp_rmse_target_on_every_test(measured):
     for test, published in measured:
         errors = rig_errors(test, _stored(test.case).soil(published))
         assert errors.dp_ratio_rmse <= DP_RMSE_TARGET, test.case
 
 
-@needs_data
+@needs_shared_soils
 def test_the_calibrated_sinkage_is_within_a_factor_of_two_at_every_point(measured):
     for test, published in measured:
         ratio = rig_errors(test, _stored(test.case).soil(published)).sinkage_ratio
@@ -141,7 +133,7 @@ def test_the_calibrated_sinkage_is_within_a_factor_of_two_at_every_point(measure
         )
 
 
-@needs_data
+@needs_shared_soils
 def test_the_calibrated_sinkage_grows_with_slip_as_measured(measured):
     # over each test's slips the published rig's sinkage grows x1.09-1.2, the measured one
     # x3.3-8 and the calibrated rig's x2.9-6.6
@@ -156,7 +148,7 @@ def test_the_calibrated_sinkage_grows_with_slip_as_measured(measured):
 # ------------------------------------------------------------------- the fit
 
 
-@needs_data
+@needs_shared_soils
 def test_refitting_gives_the_stored_parameters(measured):
     for test, published in measured:
         fit = fit_rig_soil(test, published)
@@ -174,7 +166,7 @@ def test_refitting_gives_the_stored_parameters(measured):
         )
 
 
-@needs_data
+@needs_shared_soils
 def test_only_the_smallest_wheel_reaches_a_bound_of_the_fit(measured):
     # Rashid-1 (20 mm grousers, DP/W flat from S = 0.1) wants K below 0.5 mm
     bounded = {t.case: fit_rig_soil(t, soil).at_bound for t, soil in measured}
