@@ -33,7 +33,7 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy --strict src
 
-# numba's kernels compiled into their disk cache (about 40 s on one core the first time).
+# numba's kernels compiled into their disk cache (40-50 s on one core the first time).
 kernels: $(STAMP)
 	$(BIN)/terratrac compile-kernels
 

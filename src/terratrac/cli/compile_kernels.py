@@ -10,7 +10,7 @@ NAME = "compile-kernels"
 SUMMARY = "compile the estimator's, simulator's and map's kernels ahead of their first use"
 EXAMPLE = "terratrac compile-kernels"
 NOTES = (
-    "A kernel's first use in a process without numba's disk cache compiles it (about 40 s for "
+    "A kernel's first use in a process without numba's disk cache compiles it (40-50 s for "
     "all of them); afterwards every process loads it from the cache beside the installed "
     "source. Run this once after installing, on a robot before its first drive."
 )
