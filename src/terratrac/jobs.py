@@ -314,8 +314,8 @@ KERNEL_MODULES: tuple[str, ...] = (
 def compile_kernels() -> tuple[CompiledKernel, ...]:
     """Compile every kernel of terratrac into numba's disk cache (``terratrac compile``).
 
-    The first use of a kernel in a process without a cache compiles it (about
-    40-50 s for all of them on one core here); from then on each process loads it
+    The first use of a kernel in a process without a cache compiles it
+    (40-50 s for all of them on one core here); from then on each process loads it
     from the cache next to the source in well under a second. Run once after
     installing (on a robot, so that the first estimate is not late), or on an
     idle core beside other work (``make test`` does this while the linters run).
