@@ -38,11 +38,15 @@ kernels: $(STAMP)
 	$(BIN)/terratrac compile-kernels
 
 # `make test` skips the tests marked slow (under 5 minutes on 2 cores); CI runs them too.
+# Both run on two pytest-xdist workers (the machines here have 2 cores); a module's tests
+# stay on one worker (--dist loadscope), so its module-scoped fixtures are built once.
+# `make pytest XDIST=` runs them in one process.
+XDIST ?= -n 2 --dist loadscope
 pytest: $(STAMP)
-	$(BIN)/pytest -m "not slow"
+	$(BIN)/pytest -m "not slow" $(XDIST)
 
 test-slow: $(STAMP)
-	$(BIN)/pytest -m slow
+	$(BIN)/pytest -m slow $(XDIST)
 
 # The kernels compile on one core while the linters run on the other, so the tests load them
 # from the cache instead of compiling them one by one.

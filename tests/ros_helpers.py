@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
+import random
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,21 @@ HERE = Path(__file__).parent
 RECORDER = HERE / "ros" / "recorder.py"
 #: Longest wait [s] for a child's start-up (rclpy import, DDS discovery) on a loaded 2-core box.
 STARTUP_TIMEOUT_S = 30.0
+
+
+def domain_id(environ: Mapping[str, str]) -> int:
+    """Return this test process's ``ROS_DOMAIN_ID`` (1..100).
+
+    Under pytest-xdist, every worker of a run sees the run's id
+    (``PYTEST_XDIST_TESTRUNUID``, random hex) and its own name (``gw0``, ``gw1``, ...):
+    the run's draw is ``uid mod 100`` and worker ``gwK`` takes ``K`` after it, so the
+    workers' domains differ as long as there are at most 100. Without xdist, a draw.
+    """
+    uid = environ.get("PYTEST_XDIST_TESTRUNUID")
+    worker = environ.get("PYTEST_XDIST_WORKER", "")
+    if uid is None or not worker.startswith("gw"):
+        return random.SystemRandom().randint(1, 100)
+    return 1 + (int(uid, 16) + int(worker[2:])) % 100
 
 
 class Recorder:

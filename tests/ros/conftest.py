@@ -1,8 +1,10 @@
 """Isolation of the ROS 2 graph tests: an own domain, localhost discovery, logs in tmp.
 
 Every test process (replay, recorder, node) gets :func:`ros_env`: a
-``ROS_DOMAIN_ID`` drawn once per test session (1..100), so that two test runs
-on one machine (several agents, CI) rarely share a graph,
+``ROS_DOMAIN_ID`` drawn once per test run (1..100), so that two test runs on
+one machine (several agents, CI) rarely share a graph, and one of its own for
+each of the run's pytest-xdist workers (``ros_helpers.domain_id``: the run's draw plus
+the worker's number), so that two workers never do,
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` so that no other host is ever
 seen, and ``ROS_LOG_DIR`` in the session's temporary directory. Graph
 participants run in separate processes (subprocess), never in pytest's own.
@@ -12,7 +14,6 @@ The tests skip, with the reason, where the ``ros`` extra is not installed.
 from __future__ import annotations
 
 import os
-import random
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -22,14 +23,14 @@ pytest.importorskip(
     "rclpy", reason="the ros extra is not installed: pip install -e '.[ros]' in the checkout"
 )
 
-from ros_helpers import Recorder
+from ros_helpers import Recorder, domain_id
 
 
 @pytest.fixture(scope="session")
 def ros_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     """Environment of every graph process of this test session (see the module docstring)."""
     env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))
+    env["ROS_DOMAIN_ID"] = str(domain_id(os.environ))
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_LOG_DIR"] = str(tmp_path_factory.mktemp("ros_log"))
     env.pop("ROS_STATIC_PEERS", None)
