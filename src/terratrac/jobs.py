@@ -304,6 +304,7 @@ KERNEL_MODULES: tuple[str, ...] = (
     "terratrac.estimation.route_step",
     "terratrac.estimation.fusion_step",
     "terratrac.estimation.net_step",
+    "terratrac.estimation.net_fusion",
     "terratrac.estimation.net_fit",
     "terratrac.simulation._integrator",
     "terratrac.mobility._cells",

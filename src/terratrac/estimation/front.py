@@ -28,22 +28,31 @@ steps either way.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from terratrac.errors import InputError
-from terratrac.estimation.fusion import DriveEstimator, WheelSignals
+from terratrac.estimation.fusion import (
+    FIELD_MODES,
+    INPUT_FIELDS,
+    DriveEstimate,
+    DriveEstimator,
+    WheelSignals,
+)
 from terratrac.estimation.layout import BODY_COLUMNS, LogLayout, WheelLayout
+from terratrac.estimation.net_fusion import MODEL_FIELDS, fused_peak
 from terratrac.estimation.net_route import NET_COLUMNS, NetRoute, fuse_net
+from terratrac.estimation.output_stage import LOAD_GIVEN
 from terratrac.estimation.results import ESTIMATE_COLUMNS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
+from terratrac.models.axle import WHEEL_POSITIONS
 from terratrac.robot import Robot
 
-__all__ = ["WHEEL_QUANTITIES", "LogEstimator", "make_estimator"]
+__all__ = ["WHEEL_QUANTITIES", "LayeredRow", "LogEstimator", "make_estimator"]
 
 WHEEL_QUANTITIES: tuple[str, ...] = ("wheel_speed_radps", "sinkage_m", "slip", "wheel_load_kn")
 """A wheel's readings that reach its routes as logged (its torque may come from a current)."""
@@ -155,6 +164,15 @@ class LogEstimator:
                 loads_logged=logged and len(self._wheels) == robot.wheels,
             )
             self.columns = (*self.columns, *NET_COLUMNS)
+        # a streamed sample's columns -> the drive step's input record, mapped once
+        self._feeds, self._currents = self._stream_feeds()
+        self._inputs = np.empty((len(INPUT_FIELDS), len(WHEEL_POSITIONS)))
+        self._modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
+        index = [_wheel_index(w) for w in self._wheels]
+        # the net route's wheels in the record: a view where they are its first columns
+        self._net_wheels: slice | NDArray[np.intp] = (
+            slice(0, len(index)) if index == list(range(len(index))) else np.array(index)
+        )
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -180,36 +198,62 @@ class LogEstimator:
         est = self.estimator
         if isinstance(est, OnlineEstimator):
             return est.update(time_s, readings["sinkage_m"], **self._one_wheel(readings))._asdict()
-        wheels = {w.position: self._wheel_readings(w, readings) for w in self._wheels}
-        row = est.update(time_s, wheels, **_body(readings))
+        inputs, modes = self._inputs, self._modes
+        inputs.fill(math.nan)
+        modes.fill(0)
+        get = readings.get
+        for name, field, k, bit in self._feeds:
+            value = get(name)
+            if value is not None:
+                inputs[field, k] = value
+                modes[k] |= bit
+        for name, k in self._currents:
+            value = get(name)
+            if value is not None:
+                inputs[_TORQUE, k] = float(self.robot.wheel_torque_nm(value))
+        row = est.update_inputs(time_s, inputs, modes, *(_scalar(get(n)) for n in BODY_COLUMNS))
         if self.net is None:
             return row
-        merged: dict[str, float | bool | str] = row.to_dict()
+        return self._with_net_row(time_s, readings, row)
 
-        def each(quantity: str) -> np.ndarray:
-            return np.array([wheels[w.position].get(quantity, math.nan) for w in self._wheels])
-
-        loads = [
-            wheels[w.position].get("wheel_load_kn", self._load_of(w, merged)) for w in self._wheels
-        ]
+    def _with_net_row(
+        self, time_s: float, readings: Mapping[str, float], row: DriveEstimate
+    ) -> LayeredRow:
+        """Return a sample's row with the net route's columns and its fused peak."""
+        assert self.net is not None
+        inputs, wheels = self._inputs, self._net_wheels
+        if self.layout.one_wheel:  # the one wheel's logged load, else the static one
+            given = bool(self._modes[0] & LOAD_GIVEN)
+            loads = inputs[_LOAD, :1] if given else np.array([self.robot.wheel_load_kn])
+        else:  # each wheel's logged load, else its load transfer's (the fusion's)
+            loads = row.wheel_loads_kn()[wheels]
+        nan = math.nan
         net = self.net.update(
             time_s,
-            readings.get("body_speed_mps", math.nan),
-            readings.get("imu_accel_x_mps2", math.nan),
-            readings.get("pitch_deg", math.nan),
-            each("wheel_speed_radps"),
-            each("wheel_torque_nm"),
-            each("slip"),
-            np.array(loads, dtype=np.float64),
+            readings.get("body_speed_mps", nan),
+            readings.get("imu_accel_x_mps2", nan),
+            readings.get("pitch_deg", nan),
+            inputs[_SPEED, wheels],
+            inputs[_TORQUE, wheels],
+            inputs[_SLIP, wheels],
+            loads,
         )
-        fused = fuse_net(
-            {k: np.array([merged[k]]) for k in _FUSED_INPUTS},
-            {k: np.array([v]) for k, v in net.items()},
-            self._main_load(merged.get("wheel_load_kn", math.nan) if self._has_load else math.nan),
+        model = [float(row[name]) for name in MODEL_FIELDS]
+        mu, slip, traction, disagree = fused_peak(
+            bool(row["valid"]),
+            bool(net["valid_net"]),
+            bool(net["peak_observed"]),
+            (model[0], model[1], model[2]),
+            (model[3], model[4], model[5]),
+            (model[6], model[7], model[8]),
+            (net["mu_peak_net"], net["mu_peak_net_lo"], net["mu_peak_net_hi"]),
+            (net["slip_peak_net"], net["slip_peak_net_lo"], net["slip_peak_net_hi"]),
+            self.robot.wheel_load_kn,
         )
-        merged.update(net)
-        merged.update({k: v[0].item() for k, v in fused.items()})
-        return merged
+        top: dict[str, float | bool | str] = dict(net)
+        top.update(zip(MODEL_FIELDS, (*mu, *slip, *traction), strict=True))
+        top["model_mismatch"] = bool(row["model_mismatch"]) or disagree
+        return LayeredRow(row, top, self.columns)
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:
         """Fold in a chunk of samples and return its table (the columns of :attr:`columns`).
@@ -304,17 +348,29 @@ class LogEstimator:
             "wheel_load_kn": values.get("wheel_load_kn") if self._has_load else None,
         }
 
-    def _wheel_readings(self, wheel: WheelLayout, values: Mapping[str, float]) -> dict[str, float]:
-        """Return one wheel's readings at a sample by quantity (a motor current as its torque)."""
-        out: dict[str, float] = {}
-        for quantity in WHEEL_QUANTITIES:
-            name = wheel.column(quantity)
-            if name is not None and name in values:
-                out[quantity] = values[name]
-        torque = self._torque(wheel, values)
-        if torque is not None:
-            out["wheel_torque_nm"] = float(torque)
-        return out
+    def _stream_feeds(self) -> tuple[tuple[_Feed, ...], tuple[tuple[str, int], ...]]:
+        """Return where each column of a streamed sample goes in the drive step's input record.
+
+        Returns
+        -------
+        tuple
+            ``(column, input row, wheel, mode bit)`` per logged reading (a
+            logged torque among them), and ``(column, wheel)`` per motor current
+            that stands for a wheel's torque.
+        """
+        feeds: list[_Feed] = []
+        currents: list[tuple[str, int]] = []
+        for wheel in self._wheels:
+            k = _wheel_index(wheel)
+            for quantity in (*WHEEL_QUANTITIES, "wheel_torque_nm"):
+                name = wheel.column(quantity)
+                if name is not None:
+                    field = INPUT_FIELDS.index(quantity)
+                    feeds.append((name, field, k, FIELD_MODES[field]))
+            current = wheel.column("motor_current_a")
+            if wheel.column("wheel_torque_nm") is None and current is not None:
+                currents.append((current, k))
+        return tuple(feeds), tuple(currents)
 
     def _wheel_signals(self, wheel: WheelLayout, columns: Mapping[str, np.ndarray]) -> WheelSignals:
         """Return one wheel's columns over a chunk (a motor current as its torque)."""
@@ -350,20 +406,56 @@ def _body(values: Mapping[str, Any]) -> dict[str, Any]:
     return {name: values.get(name) for name in BODY_COLUMNS}
 
 
-_FUSED_INPUTS: tuple[str, ...] = (
-    "mu_peak",
-    "mu_peak_lo",
-    "mu_peak_hi",
-    "slip_peak",
-    "slip_peak_lo",
-    "slip_peak_hi",
-    "max_traction_kn",
-    "max_traction_kn_lo",
-    "max_traction_kn_hi",
-    "valid",
-    "model_mismatch",
+def _scalar(value: float | None) -> float:
+    """Return a body reading as a float (NaN: not given)."""
+    return math.nan if value is None else float(value)
+
+
+def _wheel_index(wheel: WheelLayout) -> int:
+    """Return a wheel's column in the drive step's input record (the one wheel's: the first)."""
+    return 0 if wheel.position is None else WHEEL_POSITIONS.index(wheel.position)
+
+
+_Feed = tuple[str, int, int, int]
+"""Where a streamed column goes: (column, input row, wheel, mode bit)."""
+
+_SPEED, _TORQUE, _SLIP, _LOAD = (
+    INPUT_FIELDS.index(q) for q in ("wheel_speed_radps", "wheel_torque_nm", "slip", "wheel_load_kn")
 )
-"""The fusion's columns :func:`~terratrac.estimation.net_route.fuse_net` reads."""
+"""The input record's rows that the net route reads too."""
+
+
+class LayeredRow(Mapping[str, float | bool | str]):
+    """A streamed row of :class:`LogEstimator`: the fusion's row under the net route's columns.
+
+    A read-only mapping over :attr:`LogEstimator.columns`: a column of ``top``
+    (the net route's and the fused peak's) is read from it, any other from
+    ``base`` (the fusion's lazy row,
+    :class:`~terratrac.estimation.fusion.DriveEstimate`), so that a sample builds
+    only the columns the net route changes.
+    """
+
+    __slots__ = ("_base", "_columns", "_top")
+
+    def __init__(
+        self,
+        base: Mapping[str, float | bool | str],
+        top: Mapping[str, float | bool | str],
+        columns: tuple[str, ...],
+    ) -> None:
+        self._base = base
+        self._top = top
+        self._columns = columns
+
+    def __getitem__(self, name: str) -> float | bool | str:
+        top = self._top
+        return top[name] if name in top else self._base[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
 
 
 def uses_net_route(layout: LogLayout, config: EstimatorConfig) -> bool:

@@ -308,10 +308,9 @@ class DriveEstimator:
         """Return the ``(n, 4)`` inputs (om, torque, z, s, w) and each wheel's mode bits."""
         arrays = [np.full((n, _ds.WHEEL_MODES), np.nan) for _ in range(5)]
         modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
-        fields = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "slip", "wheel_load_kn")
         for position, sig in wheels.items():
             k = 0 if position is None else WHEEL_POSITIONS.index(position)
-            for array, name in zip(arrays, fields, strict=True):
+            for array, name in zip(arrays, INPUT_FIELDS, strict=True):
                 values = getattr(sig, name)
                 if values is not None:
                     array[:, k] = as_float(values).ravel()
@@ -426,13 +425,56 @@ class DriveEstimator:
                 row = _FIELD_ROW[name]
                 inputs[row, k] = value
                 modes[k] |= _FIELD_MODE[row]
+        return self.update_inputs(
+            time_s,
+            inputs,
+            modes,
+            math.nan if body_speed_mps is None else float(body_speed_mps),
+            math.nan if body_accel_mps2 is None else float(body_accel_mps2),
+            math.nan if pitch_deg is None else float(pitch_deg),
+        )
+
+    def update_inputs(
+        self,
+        time_s: float,
+        inputs: FloatArray,
+        modes: NDArray[np.int64],
+        body_speed_mps: float,
+        body_accel_mps2: float,
+        pitch_deg: float,
+    ) -> DriveEstimate:
+        """Fold in one sample given as the step's input record (the stream without the dicts).
+
+        :meth:`update` fills this record from its readings; a caller that maps
+        the same readings for every sample (:class:`~terratrac.estimation.front.LogEstimator`)
+        fills it directly (:data:`INPUT_FIELDS`, :data:`FIELD_MODES`).
+
+        Parameters
+        ----------
+        time_s
+            Sample time [s].
+        inputs
+            ``(5, 4)`` float64: per :data:`INPUT_FIELDS` row (wheel speed [rad/s],
+            torque [N m], sinkage [m], slip [-], load [kN]), each wheel's reading
+            in :data:`~terratrac.models.axle.WHEEL_POSITIONS` order (the one wheel
+            of a one-wheel log first); NaN: not given.
+        modes
+            Per wheel, the :data:`FIELD_MODES` bits of the fields given.
+        body_speed_mps, body_accel_mps2, pitch_deg
+            Body speed [m/s], acceleration [m/s^2] and pitch [deg] (NaN: not given).
+
+        Returns
+        -------
+        DriveEstimate
+            The row, as :meth:`update` returns it.
+        """
         rec = np.empty(_ds.N_RECORD)
         out = np.empty((1 + _ds.WHEEL_MODES, stage.N_OUTPUTS))
         _ds.step_kernel()(
             float(time_s),
-            math.nan if body_speed_mps is None else float(body_speed_mps),
-            math.nan if body_accel_mps2 is None else float(body_accel_mps2),
-            math.nan if pitch_deg is None else float(pitch_deg),
+            body_speed_mps,
+            body_accel_mps2,
+            pitch_deg,
             inputs[0],
             inputs[1],
             inputs[2],
@@ -529,12 +571,18 @@ _ROUTE_OBJECTS = np.asarray(ROUTE_LABELS, dtype=object)
 """The route labels as an object array (``_ROUTE_OBJECTS[code]``)."""
 
 _WHEEL_INDEX = {p: k for k, p in enumerate(WHEEL_POSITIONS)}
-_FIELDS = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "slip", "wheel_load_kn")
-_FIELD_ROW = {name: k for k, name in enumerate(_FIELDS)}
-_FIELD_MODE = np.array(
-    [stage.SPEED_GIVEN, 0, 0, stage.SLIP_GIVEN, stage.LOAD_GIVEN], dtype=np.int64
+INPUT_FIELDS: tuple[str, ...] = (
+    "wheel_speed_radps",
+    "wheel_torque_nm",
+    "sinkage_m",
+    "slip",
+    "wheel_load_kn",
 )
+"""The rows of a streamed step's input record (:meth:`DriveEstimator.update_inputs`)."""
+_FIELD_ROW = {name: k for k, name in enumerate(INPUT_FIELDS)}
+FIELD_MODES: tuple[int, ...] = (stage.SPEED_GIVEN, 0, 0, stage.SLIP_GIVEN, stage.LOAD_GIVEN)
 """The mode bit each input field sets (a torque or a sinkage only makes its route run)."""
+_FIELD_MODE = np.array(FIELD_MODES, dtype=np.int64)
 _FLOAT_INDEX = {name: i for i, name in enumerate(FLOAT_COLUMNS)}
 
 
@@ -563,6 +611,14 @@ class DriveEstimate(Mapping[str, float | bool | str]):
 
     def __len__(self) -> int:
         return len(self._est.columns())
+
+    def wheel_loads_kn(self) -> FloatArray:
+        """Return each wheel's load [kN] in :data:`~terratrac.models.axle.WHEEL_POSITIONS` order.
+
+        The logged load where the sample gave one, else the load transfer's
+        (eq. 12-13); a one-wheel log's first (NaN: not given). A view of the row's record.
+        """
+        return self._rec[_ds.R_LOAD : _ds.R_LOAD + _ds.WHEEL_MODES]
 
     def to_dict(self) -> dict[str, float | bool | str]:
         """Return the row as a plain dict, in column order."""
@@ -641,7 +697,9 @@ _ESTIMATE_NAMES: tuple[str, ...] = (*FLOAT_COLUMNS, "valid", "used", "model_mism
 
 __all__ = [
     "AXLE_OUTPUTS",
+    "FIELD_MODES",
     "FUSION_COLUMNS",
+    "INPUT_FIELDS",
     "ROUTES",
     "ROUTE_LABELS",
     "WHEEL_OUTPUTS",

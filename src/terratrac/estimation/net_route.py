@@ -61,9 +61,10 @@ from dataclasses import replace
 from statistics import NormalDist
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from terratrac.estimation import net_step
+from terratrac.estimation import net_fusion, net_step
+from terratrac.estimation.net_fusion import MODEL_FIELDS, NET_FIELDS
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
     fit_family,
@@ -105,9 +106,6 @@ the learned torque scale kappa [-] and motion resistance ``MR/W = c_0 + c_1 S``
 NET_COLUMNS: tuple[str, ...] = (*NET_FLOAT_COLUMNS, "peak_observed", "valid_net")
 """The net route's columns: its floats, ``peak_observed`` (the slip has passed the
 peak on some wheel: the peak is model-free) and ``valid_net`` (the route has an estimate)."""
-
-_PEAK_FIELDS = ("mu_peak", "mu_peak_lo", "mu_peak_hi", "slip_peak", "slip_peak_lo", "slip_peak_hi")
-"""The fused columns the net route may set (with ``max_traction_kn`` and its bounds)."""
 
 
 def wheel_multiplicity(positions: Sequence[str | None], wheels: int) -> tuple[float, ...]:
@@ -543,6 +541,9 @@ def fuse_net(
       and ``model_mismatch`` raised (the models and the balance contradict each other).
 
     ``max_traction_kn`` and its bounds follow mu_p at the load ``load_kn`` [kN].
+    Each row is :func:`~terratrac.estimation.net_fusion.fused_peak`, in the compiled
+    loop :func:`~terratrac.estimation.net_fusion.fuse_rows` (a streamed sample calls
+    the plain function on its floats).
 
     Parameters
     ----------
@@ -560,32 +561,26 @@ def fuse_net(
         ``mu_peak``, ``slip_peak`` and their bounds, ``max_traction_kn`` and its
         bounds, ``model_mismatch``: new arrays.
     """
-    valid = np.asarray(columns["valid"], dtype=bool)
-    use = valid & np.asarray(net["valid_net"], dtype=bool)
-    observed = use & np.asarray(net["peak_observed"], dtype=bool)
-    out = {name: np.array(columns[name], dtype=np.float64) for name in _PEAK_FIELDS}
-    with np.errstate(invalid="ignore"):
-        apart = (out["mu_peak_lo"] > np.asarray(net["mu_peak_net_hi"])) | (
-            out["mu_peak_hi"] < np.asarray(net["mu_peak_net_lo"])
-        )
-    disagree = use & ~observed & apart
-    for quantity in ("mu_peak", "slip_peak"):
-        point, lo, hi = (out[quantity], out[f"{quantity}_lo"], out[f"{quantity}_hi"])
-        n_point = np.asarray(net[f"{quantity}_net"])
-        n_lo = np.asarray(net[f"{quantity}_net_lo"])
-        n_hi = np.asarray(net[f"{quantity}_net_hi"])
-        agree = use & ~observed & ~disagree
-        new_point = np.where(observed | disagree, n_point, np.clip(point, n_lo, n_hi))
-        new_lo = np.where(observed, n_lo, np.where(disagree, np.fmin(lo, n_lo), np.fmax(lo, n_lo)))
-        new_hi = np.where(observed, n_hi, np.where(disagree, np.fmax(hi, n_hi), np.fmin(hi, n_hi)))
-        take = observed | disagree | agree
-        point[take] = new_point[take]
-        lo[take] = np.minimum(new_lo, point)[take]
-        hi[take] = np.maximum(new_hi, point)[take]
-    load = np.asarray(load_kn, dtype=np.float64)
-    for bound in ("", "_lo", "_hi"):
-        out[f"max_traction_kn{bound}"] = np.where(
-            use, out[f"mu_peak{bound}"] * load, np.asarray(columns[f"max_traction_kn{bound}"])
-        )
-    out["model_mismatch"] = np.asarray(columns["model_mismatch"], dtype=bool) | disagree
-    return out
+    valid = _flags(columns["valid"])
+    n = valid.size
+    out = np.empty((len(MODEL_FIELDS), n))
+    mismatch = np.empty(n, dtype=bool)
+    net_fusion.rows_kernel()(
+        valid,
+        _flags(columns["model_mismatch"]),
+        _flags(net["valid_net"]),
+        _flags(net["peak_observed"]),
+        np.array([columns[name] for name in MODEL_FIELDS], dtype=np.float64).reshape(-1, n),
+        np.array([net[name] for name in NET_FIELDS], dtype=np.float64).reshape(-1, n),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(load_kn, dtype=np.float64), (n,))),
+        out,
+        mismatch,
+    )
+    fused = dict(zip(MODEL_FIELDS, out, strict=True))
+    fused["model_mismatch"] = mismatch
+    return fused
+
+
+def _flags(values: ArrayLike) -> NDArray[np.bool_]:
+    """Return ``values`` as a contiguous boolean vector (the fusion kernel's flags)."""
+    return np.ascontiguousarray(values, dtype=bool).reshape(-1)
