@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -49,6 +50,7 @@ from terratrac.estimation.output_stage import LOAD_GIVEN
 from terratrac.estimation.results import ESTIMATE_COLUMNS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
+from terratrac.models.arrays import FloatArray
 from terratrac.models.axle import WHEEL_POSITIONS
 from terratrac.robot import Robot
 
@@ -164,8 +166,13 @@ class LogEstimator:
                 loads_logged=logged and len(self._wheels) == robot.wheels,
             )
             self.columns = (*self.columns, *NET_COLUMNS)
+            readers = drive.readers
+            # the fusion's columns the fused peak reads, in fused_peak's order
+            self._model_readers = tuple(
+                readers[name] for name in (*MODEL_FIELDS, "valid", "model_mismatch")
+            )
         # a streamed sample's columns -> the drive step's input record, mapped once
-        self._feeds, self._currents = self._stream_feeds()
+        self._feeds = SampleFeeds(self._wheels, robot)
         self._inputs = np.empty((len(INPUT_FIELDS), len(WHEEL_POSITIONS)))
         self._modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
         index = [_wheel_index(w) for w in self._wheels]
@@ -199,18 +206,8 @@ class LogEstimator:
         if isinstance(est, OnlineEstimator):
             return est.update(time_s, readings["sinkage_m"], **self._one_wheel(readings))._asdict()
         inputs, modes = self._inputs, self._modes
-        inputs.fill(math.nan)
-        modes.fill(0)
+        self._feeds.fill(readings, inputs, modes)
         get = readings.get
-        for name, field, k, bit in self._feeds:
-            value = get(name)
-            if value is not None:
-                inputs[field, k] = value
-                modes[k] |= bit
-        for name, k in self._currents:
-            value = get(name)
-            if value is not None:
-                inputs[_TORQUE, k] = float(self.robot.wheel_torque_nm(value))
         row = est.update_inputs(time_s, inputs, modes, *(_scalar(get(n)) for n in BODY_COLUMNS))
         if self.net is None:
             return row
@@ -228,31 +225,31 @@ class LogEstimator:
         else:  # each wheel's logged load, else its load transfer's (the fusion's)
             loads = row.wheel_loads_kn()[wheels]
         nan = math.nan
-        net = self.net.update(
-            time_s,
-            readings.get("body_speed_mps", nan),
-            readings.get("imu_accel_x_mps2", nan),
-            readings.get("pitch_deg", nan),
+        net = self.net.step(
+            float(time_s),
+            float(readings.get("body_speed_mps", nan)),
+            float(readings.get("imu_accel_x_mps2", nan)),
+            float(readings.get("pitch_deg", nan)),
             inputs[_SPEED, wheels],
             inputs[_TORQUE, wheels],
             inputs[_SLIP, wheels],
             loads,
         )
-        model = [float(row[name]) for name in MODEL_FIELDS]
+        model = row.read(self._model_readers)
         mu, slip, traction, disagree = fused_peak(
-            bool(row["valid"]),
+            bool(model[9]),
             bool(net["valid_net"]),
             bool(net["peak_observed"]),
-            (model[0], model[1], model[2]),
-            (model[3], model[4], model[5]),
-            (model[6], model[7], model[8]),
+            (float(model[0]), float(model[1]), float(model[2])),
+            (float(model[3]), float(model[4]), float(model[5])),
+            (float(model[6]), float(model[7]), float(model[8])),
             (net["mu_peak_net"], net["mu_peak_net_lo"], net["mu_peak_net_hi"]),
             (net["slip_peak_net"], net["slip_peak_net_lo"], net["slip_peak_net_hi"]),
             self.robot.wheel_load_kn,
         )
         top: dict[str, float | bool | str] = dict(net)
         top.update(zip(MODEL_FIELDS, (*mu, *slip, *traction), strict=True))
-        top["model_mismatch"] = bool(row["model_mismatch"]) or disagree
+        top["model_mismatch"] = bool(model[10]) or disagree
         return LayeredRow(row, top, self.columns)
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:
@@ -348,30 +345,6 @@ class LogEstimator:
             "wheel_load_kn": values.get("wheel_load_kn") if self._has_load else None,
         }
 
-    def _stream_feeds(self) -> tuple[tuple[_Feed, ...], tuple[tuple[str, int], ...]]:
-        """Return where each column of a streamed sample goes in the drive step's input record.
-
-        Returns
-        -------
-        tuple
-            ``(column, input row, wheel, mode bit)`` per logged reading (a
-            logged torque among them), and ``(column, wheel)`` per motor current
-            that stands for a wheel's torque.
-        """
-        feeds: list[_Feed] = []
-        currents: list[tuple[str, int]] = []
-        for wheel in self._wheels:
-            k = _wheel_index(wheel)
-            for quantity in (*WHEEL_QUANTITIES, "wheel_torque_nm"):
-                name = wheel.column(quantity)
-                if name is not None:
-                    field = INPUT_FIELDS.index(quantity)
-                    feeds.append((name, field, k, FIELD_MODES[field]))
-            current = wheel.column("motor_current_a")
-            if wheel.column("wheel_torque_nm") is None and current is not None:
-                currents.append((current, k))
-        return tuple(feeds), tuple(currents)
-
     def _wheel_signals(self, wheel: WheelLayout, columns: Mapping[str, np.ndarray]) -> WheelSignals:
         """Return one wheel's columns over a chunk (a motor current as its torque)."""
 
@@ -416,13 +389,77 @@ def _wheel_index(wheel: WheelLayout) -> int:
     return 0 if wheel.position is None else WHEEL_POSITIONS.index(wheel.position)
 
 
-_Feed = tuple[str, int, int, int]
-"""Where a streamed column goes: (column, input row, wheel, mode bit)."""
-
 _SPEED, _TORQUE, _SLIP, _LOAD = (
     INPUT_FIELDS.index(q) for q in ("wheel_speed_radps", "wheel_torque_nm", "slip", "wheel_load_kn")
 )
 """The input record's rows that the net route reads too."""
+
+
+class SampleFeeds:
+    """Where each column of a streamed sample goes in the drive step's input record.
+
+    Built once per log from its wheels' columns, so that a sample only gathers
+    its readings and scatters them into the record
+    (:meth:`~terratrac.estimation.fusion.DriveEstimator.update_inputs`).
+
+    Parameters
+    ----------
+    wheels
+        The log's wheels (:attr:`~terratrac.estimation.layout.LogLayout.per_wheel`).
+    robot
+        The robot (its motor's torque constant and gear ratio, for a motor current).
+    """
+
+    def __init__(self, wheels: tuple[WheelLayout, ...], robot: Robot) -> None:
+        self.robot = robot
+        feeds: list[tuple[str, int, int, int]] = []
+        currents: list[tuple[str, int]] = []
+        for wheel in wheels:
+            k = _wheel_index(wheel)
+            for quantity in (*WHEEL_QUANTITIES, "wheel_torque_nm"):
+                name = wheel.column(quantity)
+                if name is not None:
+                    field = INPUT_FIELDS.index(quantity)
+                    feeds.append((name, field, k, FIELD_MODES[field]))
+            current = wheel.column("motor_current_a")
+            if wheel.column("wheel_torque_nm") is None and current is not None:
+                currents.append((current, k))
+        #: (column, input row, wheel, mode bit) per logged reading (a logged torque among them)
+        self.feeds = tuple(feeds)
+        #: (column, wheel) per motor current that stands for a wheel's torque
+        self.currents = tuple(currents)
+        names = [name for name, *_ in feeds]
+        # every feed's reading (one name: the value alone, which fills its one cell alike)
+        self._gather = itemgetter(*names) if names else None
+        width = len(WHEEL_POSITIONS)
+        self._cells = np.array([field * width + k for _, field, k, _ in feeds], dtype=np.intp)
+        self._modes = np.zeros(width, dtype=np.int64)
+        for _, _, k, bit in feeds:
+            self._modes[k] |= bit
+
+    def fill(
+        self, readings: Mapping[str, float], inputs: FloatArray, modes: NDArray[np.int64]
+    ) -> None:
+        """Write a sample's readings into ``inputs`` (``(5, 4)``), their mode bits into ``modes``.
+
+        A column of the layout missing from ``readings`` is not given: NaN, its bit unset.
+        """
+        inputs.fill(math.nan)
+        try:  # every column given (the usual sample): one gather, one scatter
+            if self._gather is not None:
+                inputs.reshape(-1)[self._cells] = self._gather(readings)
+            modes[:] = self._modes
+        except KeyError:
+            modes.fill(0)
+            for name, field, k, bit in self.feeds:
+                value = readings.get(name)
+                if value is not None:
+                    inputs[field, k] = value
+                    modes[k] |= bit
+        for name, k in self.currents:
+            value = readings.get(name)
+            if value is not None:
+                inputs[_TORQUE, k] = float(self.robot.wheel_torque_nm(value))
 
 
 class LayeredRow(Mapping[str, float | bool | str]):

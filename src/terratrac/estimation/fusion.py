@@ -246,6 +246,8 @@ class DriveEstimator:
         self.readers = row_readers(robot, self._columns)
         self._row_readers = tuple((name, self.readers[name]) for name in self._columns)
         self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
+        # the step's tables and settings (updated in place, never rebound), gathered once
+        self._stream_tables = (*self._tables(), self._out_settings, robot.wheel_load_kn)
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
 
     def _drive_settings(self) -> FloatArray:
@@ -475,15 +477,9 @@ class DriveEstimator:
             body_speed_mps,
             body_accel_mps2,
             pitch_deg,
-            inputs[0],
-            inputs[1],
-            inputs[2],
-            inputs[3],
-            inputs[4],
+            inputs,
             modes,
-            *self._tables(),
-            self._out_settings,
-            self.robot.wheel_load_kn,
+            *self._stream_tables,
             rec,
             out,
         )
@@ -619,6 +615,11 @@ class DriveEstimate(Mapping[str, float | bool | str]):
         (eq. 12-13); a one-wheel log's first (NaN: not given). A view of the row's record.
         """
         return self._rec[_ds.R_LOAD : _ds.R_LOAD + _ds.WHEEL_MODES]
+
+    def read(self, readers: Sequence[RowReader]) -> list[float | bool | str]:
+        """Return the columns of ``readers`` (of :attr:`DriveEstimator.readers`), in order."""
+        rec, out = self._rec, self._out
+        return [read(rec, out) for read in readers]
 
     def to_dict(self) -> dict[str, float | bool | str]:
         """Return the row as a plain dict, in column order."""

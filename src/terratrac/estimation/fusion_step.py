@@ -386,7 +386,7 @@ def _step_drive_signature(nb: ModuleType) -> object:
     """:func:`step_drive`'s one numba signature."""
     f8 = nb.float64
     vec, mat = nb.Array(f8, 1, "C"), nb.Array(f8, 2, "C")
-    return nb.void(f8, f8, f8, f8, vec, vec, vec, vec, vec, *_tables(nb), vec, f8, vec, mat)
+    return nb.void(f8, f8, f8, f8, mat, *_tables(nb), vec, f8, vec, mat)
 
 
 def _helpers() -> tuple[Callable[..., object], ...]:
@@ -451,11 +451,7 @@ def step_drive(
     v: float,
     acc: float,
     pitch: float,
-    om: FloatArray,
-    torque: FloatArray,
-    z: FloatArray,
-    s: FloatArray,
-    w: FloatArray,
+    inputs: FloatArray,
     modes: NDArray[np.int64],
     comp_wheel: NDArray[np.int64],
     comp_route: NDArray[np.int64],
@@ -473,9 +469,11 @@ def step_drive(
 ) -> None:
     """Fold in one sample and write its outputs (the stream): ``out`` is ``(5, 22)``.
 
-    Row 0 of ``out``: the one-wheel columns (at the one wheel's load, or the robot's
-    static load ``static_load``), rows 1-4: each wheel's, by
-    :func:`terratrac.estimation.output_stage.emit` (the output stage of the routes).
+    ``inputs`` is ``(5, 4)``: the rows ``om``, ``torque``, ``z``, ``s``, ``w`` of
+    :func:`advance_drive`. Row 0 of ``out``: the one-wheel columns (at the one
+    wheel's load, or the robot's static load ``static_load``), rows 1-4: each
+    wheel's, by :func:`terratrac.estimation.output_stage.emit` (the output stage
+    of the routes).
     """
     scratch = np.empty((7, comp_wheel.size))
     advance_drive(
@@ -483,11 +481,11 @@ def step_drive(
         v,
         acc,
         pitch,
-        om,
-        torque,
-        z,
-        s,
-        w,
+        inputs[0],
+        inputs[1],
+        inputs[2],
+        inputs[3],
+        inputs[4],
         modes,
         comp_wheel,
         comp_route,

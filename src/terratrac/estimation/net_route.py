@@ -219,6 +219,7 @@ class NetRoute:
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
         self._row = self._empty_row()
+        self._recs = self._records()
 
     @property
     def blocks(self) -> int:
@@ -273,9 +274,8 @@ class NetRoute:
         dict
             Column -> value, held between refits.
         """
-        t = float(time_s)
-        code = net_step.step_kernel()(
-            t,
+        return self.step(
+            float(time_s),
             float(body_speed_mps),
             float(accel_x_mps2),
             float(pitch_deg),
@@ -283,9 +283,38 @@ class NetRoute:
             _vector(torque_nm),
             _vector(slip),
             _vector(load_kn),
-            *self._records(),
         )
-        self._refit(t, code)
+
+    def step(
+        self,
+        time_s: float,
+        body_speed_mps: float,
+        accel_x_mps2: float,
+        pitch_deg: float,
+        omega: FloatArray,
+        torque_nm: FloatArray,
+        slip: FloatArray,
+        load_kn: FloatArray,
+    ) -> dict[str, float | bool]:
+        """:meth:`update` of inputs already in the kernel's types (floats, contiguous float64).
+
+        Returns
+        -------
+        dict
+            Column -> value, held between refits (do not change it).
+        """
+        code = net_step.step_kernel()(
+            time_s,
+            body_speed_mps,
+            accel_x_mps2,
+            pitch_deg,
+            omega,
+            torque_nm,
+            slip,
+            load_kn,
+            *self._recs,
+        )
+        self._refit(time_s, code)
         return self._row
 
     # -- the peak -----------------------------------------------------------------------
@@ -409,7 +438,7 @@ class NetRoute:
         run = net_step.run_kernel()
         start = 0
         while start < n:
-            i, code = run(*inputs, start, *self._records())
+            i, code = run(*inputs, start, *self._recs)
             self._hold(out, start, i)
             if i < n:
                 self._refit(float(time_s[i]), code)
