@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from terratrac.estimation import ESTIMATE_COLUMNS, Mounting, log_layout, make_es
 from terratrac.estimation.fusion import DriveEstimator
 from terratrac.estimation.sinkage import OnlineEstimator
 from terratrac.robot import load_robot
+from terratrac.simulation.scenario import load_scenario, simulate
 
 ROBOT = load_robot("default")
 N = 400
@@ -108,3 +110,64 @@ def test_the_layouts_mounting_sets_the_passes_of_the_sinkage_route():
     # eq. 9: told the sinkage is of two passes, the soil under one pass is firmer by 2^(3/10)
     ratio = twice["rci_kpa"][-1] / once["rci_kpa"][-1]
     assert ratio == pytest.approx(2**0.3, rel=1e-9)
+
+
+def _same_rows(a, b) -> bool:
+    """Whether two rows have the same columns and values (NaN equal to NaN)."""
+    return list(a) == list(b) and all(
+        a[k] == b[k] or (isinstance(a[k], float) and math.isnan(a[k]) and math.isnan(b[k]))
+        for k in a
+    )
+
+
+def test_a_sample_missing_a_column_streams_as_the_fusions_sample_without_that_reading():
+    cols = _columns("body_speed_mps", "wheel_speed_radps_fl", "wheel_torque_nm_fl", "sinkage_m_fl")
+    est = make_estimator(ROBOT, None, log_layout(cols))
+    drive = DriveEstimator(ROBOT, wheels={"fl": ("sinkage", "torque")})
+    fields = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m")
+    same = []
+    for i in range(N):
+        sample = {c: float(v[i]) for c, v in cols.items()}
+        wheel = {f: sample[f"{f}_fl"] for f in fields}
+        if i % 7 == 3:  # the wheel's speed not read at this sample
+            del sample["wheel_speed_radps_fl"], wheel["wheel_speed_radps"]
+        row = est.update(sample["time_s"], sample)
+        direct = drive.update(sample["time_s"], {"fl": wheel}, body_speed_mps=1.5)
+        same.append(_same_rows(dict(row), direct.to_dict()))
+    assert all(same)
+    assert row["valid"]
+
+
+def test_a_streamed_motor_current_reads_as_the_torque_it_drives():
+    scenario = load_scenario("four_wheel_sandy").with_overrides(duration_s=8.0)
+    robot = scenario.robot
+    torque = {
+        k: v
+        for k, v in simulate(scenario).log_columns().items()
+        if not k.startswith(("true_", "motor_current_a"))
+    }
+    # the current that drives the logged torque (k_t times the gear ratio per ampere)
+    current = {
+        k.replace("wheel_torque_nm", "motor_current_a"): (
+            v / robot.wheel_torque_nm(1.0) if k.startswith("wheel_torque_nm") else v
+        )
+        for k, v in torque.items()
+    }
+    streams = []
+    for log in (torque, current):
+        est = make_estimator(robot, None, log_layout(log))
+        streams.append(
+            [
+                est.update(float(log["time_s"][i]), {c: float(v[i]) for c, v in log.items()})
+                for i in range(log["time_s"].size)
+            ]
+        )
+    by_torque, by_current = streams
+    assert any(row["valid"] for row in by_current)
+    assert [r["reason"] for r in by_current] == [r["reason"] for r in by_torque]
+    np.testing.assert_allclose(  # the torque through the current, to a few ulps
+        [r["rci_kpa"] for r in by_current],
+        [r["rci_kpa"] for r in by_torque],
+        rtol=1e-9,
+        equal_nan=True,
+    )

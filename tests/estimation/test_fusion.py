@@ -16,7 +16,9 @@ import pytest
 
 from terratrac.estimation import ESTIMATE_COLUMNS, log_layout, make_estimator
 from terratrac.estimation.fusion import (
+    FIELD_MODES,
     FUSION_COLUMNS,
+    INPUT_FIELDS,
     DriveEstimator,
     WheelSignals,
     axle_output_column,
@@ -79,6 +81,41 @@ def test_a_streamed_rows_dict_reads_every_column_by_name_in_column_order():
         value = row[name]
         nan = isinstance(value, float) and math.isnan(value)
         assert as_dict[name] == value or (nan and math.isnan(as_dict[name]))
+
+
+def _streamed_both_ways(cols, robot, n: int = 300):
+    """The row after ``n`` samples streamed by readings (update) and by input record."""
+    fields = ("wheel_speed_radps", "sinkage_m", "wheel_torque_nm")
+    by_readings, by_inputs = (
+        DriveEstimator(robot, wheels=dict.fromkeys(WHEEL_POSITIONS, ("sinkage", "torque")))
+        for _ in range(2)
+    )
+    inputs = np.full((len(INPUT_FIELDS), len(WHEEL_POSITIONS)), np.nan)
+    modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
+    for i in range(n):
+        wheels = {p: {f: float(cols[f"{f}_{p}"][i]) for f in fields} for p in WHEEL_POSITIONS}
+        for k, p in enumerate(WHEEL_POSITIONS):
+            for f, value in wheels[p].items():
+                inputs[INPUT_FIELDS.index(f), k] = value
+                modes[k] |= FIELD_MODES[INPUT_FIELDS.index(f)]
+        t, speed = float(cols["time_s"][i]), float(cols["body_speed_mps"][i])
+        a = by_readings.update(t, wheels, body_speed_mps=speed)
+        b = by_inputs.update_inputs(t, inputs, modes, speed, math.nan, math.nan)
+    return a, b
+
+
+def test_a_sample_as_the_steps_input_record_gives_the_row_of_its_readings():
+    cols, robot = four_wheel_log()
+    by_readings, by_inputs = _streamed_both_ways(cols, robot)
+    a, b = by_readings.to_dict(), by_inputs.to_dict()
+    assert a["valid"]
+    assert all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]) for k in a)
+
+
+def test_a_streamed_rows_wheel_loads_are_its_load_columns():
+    cols, robot = four_wheel_log()
+    row = _streamed_both_ways(cols, robot)[1]
+    assert list(row.wheel_loads_kn()) == [row[f"load_kn_{p}"] for p in WHEEL_POSITIONS]
 
 
 def test_four_wheels_without_a_sinkage_sensor_read_the_soil_through_torque():

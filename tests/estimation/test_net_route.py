@@ -308,3 +308,11 @@ def test_chunks_one_after_another_give_the_one_calls_net_columns():
 def test_paper_mode_has_no_net_route():
     names = list(_constructed_drive(10))
     assert make_estimator(ROBOT, EstimatorConfig.paper_mode(), log_layout(names)).net is None
+
+
+def test_a_streamed_row_with_the_net_route_lists_the_estimators_columns_in_order():
+    log = _constructed_drive(50)
+    est = make_estimator(ROBOT, None, log_layout(list(log)))
+    row = est.update(0.0, {k: float(v[0]) for k, v in log.items()})
+    assert tuple(dict(row)) == est.columns
+
