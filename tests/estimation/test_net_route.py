@@ -316,3 +316,22 @@ def test_a_streamed_row_with_the_net_route_lists_the_estimators_columns_in_order
     row = est.update(0.0, {k: float(v[0]) for k, v in log.items()})
     assert tuple(dict(row)) == est.columns
 
+
+def test_a_one_wheel_logs_stream_fuses_its_envelope_at_the_logged_load_as_its_chunk():
+    scenario = load_scenario("sandy").with_overrides(log_imu=True, log_torque=True)
+    log = {
+        k: v
+        for k, v in run(scenario, "velocity").log_columns().items()
+        if not k.startswith(("true_", "motor_current_a"))
+    }
+    layout = log_layout(list(log))
+    chunk = make_estimator(scenario.robot, None, layout).update_many(log["time_s"], log)
+    est = make_estimator(scenario.robot, None, layout)
+    rows = [
+        est.update(t, {k: float(v[i]) for k, v in log.items()}) for i, t in enumerate(log["time_s"])
+    ]
+    assert chunk["valid_net"].any()
+    assert np.ptp(log["wheel_load_kn"]) > 0.1  # the logged load moves: not the static one
+    np.testing.assert_allclose(
+        [row["max_traction_kn"] for row in rows], chunk["max_traction_kn"], rtol=1e-9
+    )

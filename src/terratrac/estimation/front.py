@@ -245,7 +245,7 @@ class LogEstimator:
             (float(model[6]), float(model[7]), float(model[8])),
             (net["mu_peak_net"], net["mu_peak_net_lo"], net["mu_peak_net_hi"]),
             (net["slip_peak_net"], net["slip_peak_net_lo"], net["slip_peak_net_hi"]),
-            self.robot.wheel_load_kn,
+            float(self._main_load(inputs[_LOAD, 0])),  # as the chunk's (update_many)
         )
         top: dict[str, float | bool | str] = dict(net)
         top.update(zip(MODEL_FIELDS, (*mu, *slip, *traction), strict=True))
