@@ -56,7 +56,7 @@ The route's output columns (:data:`NET_COLUMNS`) hold between refits;
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from statistics import NormalDist
 
@@ -89,12 +89,7 @@ __all__ = [
 ]
 
 NET_FLOAT_COLUMNS: tuple[str, ...] = (
-    "mu_peak_net",
-    "mu_peak_net_lo",
-    "mu_peak_net_hi",
-    "slip_peak_net",
-    "slip_peak_net_lo",
-    "slip_peak_net_hi",
+    *NET_FIELDS,
     "torque_scale_net",
     "resistance_ratio_net",
     "resistance_slope_net",
@@ -279,42 +274,26 @@ class NetRoute:
             float(body_speed_mps),
             float(accel_x_mps2),
             float(pitch_deg),
-            _vector(omega),
-            _vector(torque_nm),
-            _vector(slip),
-            _vector(load_kn),
+            *(_vector(a) for a in (omega, torque_nm, slip, load_kn)),
         )
 
-    def step(
-        self,
-        time_s: float,
-        body_speed_mps: float,
-        accel_x_mps2: float,
-        pitch_deg: float,
-        omega: FloatArray,
-        torque_nm: FloatArray,
-        slip: FloatArray,
-        load_kn: FloatArray,
-    ) -> dict[str, float | bool]:
-        """:meth:`update` of inputs already in the kernel's types (floats, contiguous float64).
+    def step(self, *inputs: float | FloatArray) -> dict[str, float | bool]:
+        """:meth:`update` of inputs already in the kernel's types.
+
+        Parameters
+        ----------
+        *inputs
+            :meth:`update`'s, its four scalars as floats and its four per-wheel
+            inputs as contiguous float64 vectors.
 
         Returns
         -------
         dict
             Column -> value, held between refits (do not change it).
         """
-        code = net_step.step_kernel()(
-            time_s,
-            body_speed_mps,
-            accel_x_mps2,
-            pitch_deg,
-            omega,
-            torque_nm,
-            slip,
-            load_kn,
-            *self._recs,
-        )
-        self._refit(time_s, code)
+        kernel: Callable[..., int] = net_step.step_kernel()
+        code = kernel(*inputs, *self._recs)
+        self._refit(float(inputs[0]), code)
         return self._row
 
     # -- the peak -----------------------------------------------------------------------
