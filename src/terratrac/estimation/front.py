@@ -153,6 +153,7 @@ class LogEstimator:
         else:
             self.estimator = OnlineEstimator(robot, config, passes=layout.mounting.passes)
             self.columns = ESTIMATE_COLUMNS
+        self._single = layout.one_wheel  # a one-wheel log (unsuffixed columns)
         # with a slip column the slip is measured; the speeds then give no eq. 1
         self._use_slip = self._first.column("slip") is not None
         self._has_load = self._first.column("wheel_load_kn") is not None
@@ -219,7 +220,7 @@ class LogEstimator:
         """Return a sample's row with the net route's columns and its fused peak."""
         assert self.net is not None
         inputs, wheels = self._inputs, self._net_wheels
-        if self.layout.one_wheel:  # the one wheel's logged load, else the static one
+        if self._single:  # the one wheel's logged load, else the static one
             given = bool(self._modes[0] & LOAD_GIVEN)
             loads = inputs[_LOAD, :1] if given else np.array([self.robot.wheel_load_kn])
         else:  # each wheel's logged load, else its load transfer's (the fusion's)
@@ -236,9 +237,11 @@ class LogEstimator:
             loads,
         )
         model = row.read(self._model_readers)
+        if not (net["valid_net"] and model[9]):  # the fused peak is the model routes' own
+            return LayeredRow(row, net, self.columns)
         mu, slip, traction, disagree = fused_peak(
-            bool(model[9]),
-            bool(net["valid_net"]),
+            True,
+            True,
             bool(net["peak_observed"]),
             (float(model[0]), float(model[1]), float(model[2])),
             (float(model[3]), float(model[4]), float(model[5])),
@@ -328,7 +331,7 @@ class LogEstimator:
     def _main_load(self, logged: Any) -> Any:
         """Return the load of the fused envelope [kN]: a one-wheel log's logged one, else static."""
         static = self.robot.wheel_load_kn
-        if self.layout.one_wheel and self._has_load:
+        if self._single and self._has_load:
             return np.where(np.isfinite(logged), logged, static)
         return static
 

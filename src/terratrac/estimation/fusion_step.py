@@ -526,9 +526,9 @@ HELPERS: tuple[Callable[..., object], ...] = (
 
 def run_kernel() -> Callable[..., None]:
     """Return :func:`run_drive`, compiled on the first call."""
-    return cast(Callable[..., None], compiled(run_drive))
+    return cast("Callable[..., None]", compiled(run_drive))  # a string: no alias built per call
 
 
 def step_kernel() -> Callable[..., None]:
     """Return :func:`step_drive`, compiled on the first call."""
-    return cast(Callable[..., None], compiled(step_drive))
+    return cast("Callable[..., None]", compiled(step_drive))  # a string: no alias built per call

@@ -233,4 +233,4 @@ HELPERS: tuple[Callable[..., object], ...] = (
 
 def rows_kernel() -> Callable[..., None]:
     """Return :func:`fuse_rows`, compiled on the first call (``NUMBA_DISABLE_JIT=1``: plain)."""
-    return cast(Callable[..., None], compiled(fuse_rows))
+    return cast("Callable[..., None]", compiled(fuse_rows))  # a string: no alias built per call
