@@ -54,7 +54,7 @@ from terratrac.models.arrays import FloatArray
 from terratrac.models.axle import WHEEL_POSITIONS
 from terratrac.robot import Robot
 
-__all__ = ["WHEEL_QUANTITIES", "LayeredRow", "LogEstimator", "make_estimator"]
+__all__ = ["WHEEL_QUANTITIES", "LayeredRow", "LogEstimator", "SampleFeeds", "make_estimator"]
 
 WHEEL_QUANTITIES: tuple[str, ...] = ("wheel_speed_radps", "sinkage_m", "slip", "wheel_load_kn")
 """A wheel's readings that reach its routes as logged (its torque may come from a current)."""
