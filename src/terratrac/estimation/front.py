@@ -28,22 +28,33 @@ steps either way.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from terratrac.errors import InputError
-from terratrac.estimation.fusion import DriveEstimator, WheelSignals
+from terratrac.estimation.fusion import (
+    FIELD_MODES,
+    INPUT_FIELDS,
+    DriveEstimate,
+    DriveEstimator,
+    WheelSignals,
+)
 from terratrac.estimation.layout import BODY_COLUMNS, LogLayout, WheelLayout
+from terratrac.estimation.net_fusion import MODEL_FIELDS, fused_peak
 from terratrac.estimation.net_route import NET_COLUMNS, NetRoute, fuse_net
+from terratrac.estimation.output_stage import LOAD_GIVEN
 from terratrac.estimation.results import ESTIMATE_COLUMNS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
+from terratrac.models.arrays import FloatArray
+from terratrac.models.axle import WHEEL_POSITIONS
 from terratrac.robot import Robot
 
-__all__ = ["WHEEL_QUANTITIES", "LogEstimator", "make_estimator"]
+__all__ = ["WHEEL_QUANTITIES", "LayeredRow", "LogEstimator", "SampleFeeds", "make_estimator"]
 
 WHEEL_QUANTITIES: tuple[str, ...] = ("wheel_speed_radps", "sinkage_m", "slip", "wheel_load_kn")
 """A wheel's readings that reach its routes as logged (its torque may come from a current)."""
@@ -142,6 +153,7 @@ class LogEstimator:
         else:
             self.estimator = OnlineEstimator(robot, config, passes=layout.mounting.passes)
             self.columns = ESTIMATE_COLUMNS
+        self._single = layout.one_wheel  # a one-wheel log (unsuffixed columns)
         # with a slip column the slip is measured; the speeds then give no eq. 1
         self._use_slip = self._first.column("slip") is not None
         self._has_load = self._first.column("wheel_load_kn") is not None
@@ -155,6 +167,20 @@ class LogEstimator:
                 loads_logged=logged and len(self._wheels) == robot.wheels,
             )
             self.columns = (*self.columns, *NET_COLUMNS)
+            readers = drive.readers
+            # the fusion's columns the fused peak reads, in fused_peak's order
+            self._model_readers = tuple(
+                readers[name] for name in (*MODEL_FIELDS, "valid", "model_mismatch")
+            )
+        # a streamed sample's columns -> the drive step's input record, mapped once
+        self._feeds = SampleFeeds(self._wheels, robot)
+        self._inputs = np.empty((len(INPUT_FIELDS), len(WHEEL_POSITIONS)))
+        self._modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
+        index = [_wheel_index(w) for w in self._wheels]
+        # the net route's wheels in the record: a view where they are its first columns
+        self._net_wheels: slice | NDArray[np.intp] = (
+            slice(0, len(index)) if index == list(range(len(index))) else np.array(index)
+        )
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -180,36 +206,54 @@ class LogEstimator:
         est = self.estimator
         if isinstance(est, OnlineEstimator):
             return est.update(time_s, readings["sinkage_m"], **self._one_wheel(readings))._asdict()
-        wheels = {w.position: self._wheel_readings(w, readings) for w in self._wheels}
-        row = est.update(time_s, wheels, **_body(readings))
+        inputs, modes = self._inputs, self._modes
+        self._feeds.fill(readings, inputs, modes)
+        get = readings.get
+        row = est.update_inputs(time_s, inputs, modes, *(_scalar(get(n)) for n in BODY_COLUMNS))
         if self.net is None:
             return row
-        merged: dict[str, float | bool | str] = row.to_dict()
+        return self._with_net_row(time_s, readings, row)
 
-        def each(quantity: str) -> np.ndarray:
-            return np.array([wheels[w.position].get(quantity, math.nan) for w in self._wheels])
-
-        loads = [
-            wheels[w.position].get("wheel_load_kn", self._load_of(w, merged)) for w in self._wheels
-        ]
-        net = self.net.update(
-            time_s,
-            readings.get("body_speed_mps", math.nan),
-            readings.get("imu_accel_x_mps2", math.nan),
-            readings.get("pitch_deg", math.nan),
-            each("wheel_speed_radps"),
-            each("wheel_torque_nm"),
-            each("slip"),
-            np.array(loads, dtype=np.float64),
+    def _with_net_row(
+        self, time_s: float, readings: Mapping[str, float], row: DriveEstimate
+    ) -> LayeredRow:
+        """Return a sample's row with the net route's columns and its fused peak."""
+        assert self.net is not None
+        inputs, wheels = self._inputs, self._net_wheels
+        if self._single:  # the one wheel's logged load, else the static one
+            given = bool(self._modes[0] & LOAD_GIVEN)
+            loads = inputs[_LOAD, :1] if given else np.array([self.robot.wheel_load_kn])
+        else:  # each wheel's logged load, else its load transfer's (the fusion's)
+            loads = row.wheel_loads_kn()[wheels]
+        nan = math.nan
+        net = self.net.step(
+            float(time_s),
+            float(readings.get("body_speed_mps", nan)),
+            float(readings.get("imu_accel_x_mps2", nan)),
+            float(readings.get("pitch_deg", nan)),
+            inputs[_SPEED, wheels],
+            inputs[_TORQUE, wheels],
+            inputs[_SLIP, wheels],
+            loads,
         )
-        fused = fuse_net(
-            {k: np.array([merged[k]]) for k in _FUSED_INPUTS},
-            {k: np.array([v]) for k, v in net.items()},
-            self._main_load(merged.get("wheel_load_kn", math.nan) if self._has_load else math.nan),
+        model = row.read(self._model_readers)
+        if not (net["valid_net"] and model[9]):  # the fused peak is the model routes' own
+            return LayeredRow(row, net, self.columns)
+        mu, slip, traction, disagree = fused_peak(
+            True,
+            True,
+            bool(net["peak_observed"]),
+            (float(model[0]), float(model[1]), float(model[2])),
+            (float(model[3]), float(model[4]), float(model[5])),
+            (float(model[6]), float(model[7]), float(model[8])),
+            (net["mu_peak_net"], net["mu_peak_net_lo"], net["mu_peak_net_hi"]),
+            (net["slip_peak_net"], net["slip_peak_net_lo"], net["slip_peak_net_hi"]),
+            float(self._main_load(inputs[_LOAD, 0])),  # as the chunk's (update_many)
         )
-        merged.update(net)
-        merged.update({k: v[0].item() for k, v in fused.items()})
-        return merged
+        top: dict[str, float | bool | str] = dict(net)
+        top.update(zip(MODEL_FIELDS, (*mu, *slip, *traction), strict=True))
+        top["model_mismatch"] = bool(model[10]) or disagree
+        return LayeredRow(row, top, self.columns)
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:
         """Fold in a chunk of samples and return its table (the columns of :attr:`columns`).
@@ -287,7 +331,7 @@ class LogEstimator:
     def _main_load(self, logged: Any) -> Any:
         """Return the load of the fused envelope [kN]: a one-wheel log's logged one, else static."""
         static = self.robot.wheel_load_kn
-        if self.layout.one_wheel and self._has_load:
+        if self._single and self._has_load:
             return np.where(np.isfinite(logged), logged, static)
         return static
 
@@ -303,18 +347,6 @@ class LogEstimator:
             "slip": values["slip"] if self._use_slip else None,
             "wheel_load_kn": values.get("wheel_load_kn") if self._has_load else None,
         }
-
-    def _wheel_readings(self, wheel: WheelLayout, values: Mapping[str, float]) -> dict[str, float]:
-        """Return one wheel's readings at a sample by quantity (a motor current as its torque)."""
-        out: dict[str, float] = {}
-        for quantity in WHEEL_QUANTITIES:
-            name = wheel.column(quantity)
-            if name is not None and name in values:
-                out[quantity] = values[name]
-        torque = self._torque(wheel, values)
-        if torque is not None:
-            out["wheel_torque_nm"] = float(torque)
-        return out
 
     def _wheel_signals(self, wheel: WheelLayout, columns: Mapping[str, np.ndarray]) -> WheelSignals:
         """Return one wheel's columns over a chunk (a motor current as its torque)."""
@@ -350,20 +382,120 @@ def _body(values: Mapping[str, Any]) -> dict[str, Any]:
     return {name: values.get(name) for name in BODY_COLUMNS}
 
 
-_FUSED_INPUTS: tuple[str, ...] = (
-    "mu_peak",
-    "mu_peak_lo",
-    "mu_peak_hi",
-    "slip_peak",
-    "slip_peak_lo",
-    "slip_peak_hi",
-    "max_traction_kn",
-    "max_traction_kn_lo",
-    "max_traction_kn_hi",
-    "valid",
-    "model_mismatch",
+def _scalar(value: float | None) -> float:
+    """Return a body reading as a float (NaN: not given)."""
+    return math.nan if value is None else float(value)
+
+
+def _wheel_index(wheel: WheelLayout) -> int:
+    """Return a wheel's column in the drive step's input record (the one wheel's: the first)."""
+    return 0 if wheel.position is None else WHEEL_POSITIONS.index(wheel.position)
+
+
+_SPEED, _TORQUE, _SLIP, _LOAD = (
+    INPUT_FIELDS.index(q) for q in ("wheel_speed_radps", "wheel_torque_nm", "slip", "wheel_load_kn")
 )
-"""The fusion's columns :func:`~terratrac.estimation.net_route.fuse_net` reads."""
+"""The input record's rows that the net route reads too."""
+
+
+class SampleFeeds:
+    """Where each column of a streamed sample goes in the drive step's input record.
+
+    Built once per log from its wheels' columns, so that a sample only gathers
+    its readings and scatters them into the record
+    (:meth:`~terratrac.estimation.fusion.DriveEstimator.update_inputs`).
+
+    Parameters
+    ----------
+    wheels
+        The log's wheels (:attr:`~terratrac.estimation.layout.LogLayout.per_wheel`).
+    robot
+        The robot (its motor's torque constant and gear ratio, for a motor current).
+    """
+
+    def __init__(self, wheels: tuple[WheelLayout, ...], robot: Robot) -> None:
+        self.robot = robot
+        feeds: list[tuple[str, int, int, int]] = []
+        currents: list[tuple[str, int]] = []
+        for wheel in wheels:
+            k = _wheel_index(wheel)
+            for quantity in (*WHEEL_QUANTITIES, "wheel_torque_nm"):
+                name = wheel.column(quantity)
+                if name is not None:
+                    field = INPUT_FIELDS.index(quantity)
+                    feeds.append((name, field, k, FIELD_MODES[field]))
+            current = wheel.column("motor_current_a")
+            if wheel.column("wheel_torque_nm") is None and current is not None:
+                currents.append((current, k))
+        #: (column, input row, wheel, mode bit) per logged reading (a logged torque among them)
+        self.feeds = tuple(feeds)
+        #: (column, wheel) per motor current that stands for a wheel's torque
+        self.currents = tuple(currents)
+        names = [name for name, *_ in feeds]
+        # every feed's reading (one name: the value alone, which fills its one cell alike)
+        self._gather = itemgetter(*names) if names else None
+        width = len(WHEEL_POSITIONS)
+        self._cells = np.array([field * width + k for _, field, k, _ in feeds], dtype=np.intp)
+        self._modes = np.zeros(width, dtype=np.int64)
+        for _, _, k, bit in feeds:
+            self._modes[k] |= bit
+
+    def fill(
+        self, readings: Mapping[str, float], inputs: FloatArray, modes: NDArray[np.int64]
+    ) -> None:
+        """Write a sample's readings into ``inputs`` (``(5, 4)``), their mode bits into ``modes``.
+
+        A column of the layout missing from ``readings`` is not given: NaN, its bit unset.
+        """
+        inputs.fill(math.nan)
+        try:  # every column given (the usual sample): one gather, one scatter
+            if self._gather is not None:
+                inputs.reshape(-1)[self._cells] = self._gather(readings)
+            modes[:] = self._modes
+        except KeyError:
+            modes.fill(0)
+            for name, field, k, bit in self.feeds:
+                value = readings.get(name)
+                if value is not None:
+                    inputs[field, k] = value
+                    modes[k] |= bit
+        for name, k in self.currents:
+            value = readings.get(name)
+            if value is not None:
+                inputs[_TORQUE, k] = float(self.robot.wheel_torque_nm(value))
+
+
+class LayeredRow(Mapping[str, float | bool | str]):
+    """A streamed row of :class:`LogEstimator`: the fusion's row under the net route's columns.
+
+    A read-only mapping over :attr:`LogEstimator.columns`: a column of ``top``
+    (the net route's and the fused peak's) is read from it, any other from
+    ``base`` (the fusion's lazy row,
+    :class:`~terratrac.estimation.fusion.DriveEstimate`), so that a sample builds
+    only the columns the net route changes.
+    """
+
+    __slots__ = ("_base", "_columns", "_top")
+
+    def __init__(
+        self,
+        base: Mapping[str, float | bool | str],
+        top: Mapping[str, float | bool | str],
+        columns: tuple[str, ...],
+    ) -> None:
+        self._base = base
+        self._top = top
+        self._columns = columns
+
+    def __getitem__(self, name: str) -> float | bool | str:
+        top = self._top
+        return top[name] if name in top else self._base[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        return len(self._columns)
 
 
 def uses_net_route(layout: LogLayout, config: EstimatorConfig) -> bool:

@@ -56,14 +56,15 @@ The route's output columns (:data:`NET_COLUMNS`) hold between refits;
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from statistics import NormalDist
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from terratrac.estimation import net_step
+from terratrac.estimation import net_fusion, net_step
+from terratrac.estimation.net_fusion import MODEL_FIELDS, NET_FIELDS
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
     fit_family,
@@ -88,12 +89,7 @@ __all__ = [
 ]
 
 NET_FLOAT_COLUMNS: tuple[str, ...] = (
-    "mu_peak_net",
-    "mu_peak_net_lo",
-    "mu_peak_net_hi",
-    "slip_peak_net",
-    "slip_peak_net_lo",
-    "slip_peak_net_hi",
+    *NET_FIELDS,
     "torque_scale_net",
     "resistance_ratio_net",
     "resistance_slope_net",
@@ -105,9 +101,6 @@ the learned torque scale kappa [-] and motion resistance ``MR/W = c_0 + c_1 S``
 NET_COLUMNS: tuple[str, ...] = (*NET_FLOAT_COLUMNS, "peak_observed", "valid_net")
 """The net route's columns: its floats, ``peak_observed`` (the slip has passed the
 peak on some wheel: the peak is model-free) and ``valid_net`` (the route has an estimate)."""
-
-_PEAK_FIELDS = ("mu_peak", "mu_peak_lo", "mu_peak_hi", "slip_peak", "slip_peak_lo", "slip_peak_hi")
-"""The fused columns the net route may set (with ``max_traction_kn`` and its bounds)."""
 
 
 def wheel_multiplicity(positions: Sequence[str | None], wheels: int) -> tuple[float, ...]:
@@ -221,6 +214,7 @@ class NetRoute:
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
         self._row = self._empty_row()
+        self._recs = self._records()
 
     @property
     def blocks(self) -> int:
@@ -275,19 +269,31 @@ class NetRoute:
         dict
             Column -> value, held between refits.
         """
-        t = float(time_s)
-        code = net_step.step_kernel()(
-            t,
+        return self.step(
+            float(time_s),
             float(body_speed_mps),
             float(accel_x_mps2),
             float(pitch_deg),
-            _vector(omega),
-            _vector(torque_nm),
-            _vector(slip),
-            _vector(load_kn),
-            *self._records(),
+            *(_vector(a) for a in (omega, torque_nm, slip, load_kn)),
         )
-        self._refit(t, code)
+
+    def step(self, *inputs: float | FloatArray) -> dict[str, float | bool]:
+        """:meth:`update` of inputs already in the kernel's types.
+
+        Parameters
+        ----------
+        *inputs
+            :meth:`update`'s, its four scalars as floats and its four per-wheel
+            inputs as contiguous float64 vectors.
+
+        Returns
+        -------
+        dict
+            Column -> value, held between refits (do not change it).
+        """
+        kernel: Callable[..., int] = net_step.step_kernel()
+        code = kernel(*inputs, *self._recs)
+        self._refit(float(inputs[0]), code)
         return self._row
 
     # -- the peak -----------------------------------------------------------------------
@@ -411,7 +417,7 @@ class NetRoute:
         run = net_step.run_kernel()
         start = 0
         while start < n:
-            i, code = run(*inputs, start, *self._records())
+            i, code = run(*inputs, start, *self._recs)
             self._hold(out, start, i)
             if i < n:
                 self._refit(float(time_s[i]), code)
@@ -543,6 +549,9 @@ def fuse_net(
       and ``model_mismatch`` raised (the models and the balance contradict each other).
 
     ``max_traction_kn`` and its bounds follow mu_p at the load ``load_kn`` [kN].
+    Each row is :func:`~terratrac.estimation.net_fusion.fused_peak`, in the compiled
+    loop :func:`~terratrac.estimation.net_fusion.fuse_rows` (a streamed sample calls
+    the plain function on its floats).
 
     Parameters
     ----------
@@ -560,32 +569,26 @@ def fuse_net(
         ``mu_peak``, ``slip_peak`` and their bounds, ``max_traction_kn`` and its
         bounds, ``model_mismatch``: new arrays.
     """
-    valid = np.asarray(columns["valid"], dtype=bool)
-    use = valid & np.asarray(net["valid_net"], dtype=bool)
-    observed = use & np.asarray(net["peak_observed"], dtype=bool)
-    out = {name: np.array(columns[name], dtype=np.float64) for name in _PEAK_FIELDS}
-    with np.errstate(invalid="ignore"):
-        apart = (out["mu_peak_lo"] > np.asarray(net["mu_peak_net_hi"])) | (
-            out["mu_peak_hi"] < np.asarray(net["mu_peak_net_lo"])
-        )
-    disagree = use & ~observed & apart
-    for quantity in ("mu_peak", "slip_peak"):
-        point, lo, hi = (out[quantity], out[f"{quantity}_lo"], out[f"{quantity}_hi"])
-        n_point = np.asarray(net[f"{quantity}_net"])
-        n_lo = np.asarray(net[f"{quantity}_net_lo"])
-        n_hi = np.asarray(net[f"{quantity}_net_hi"])
-        agree = use & ~observed & ~disagree
-        new_point = np.where(observed | disagree, n_point, np.clip(point, n_lo, n_hi))
-        new_lo = np.where(observed, n_lo, np.where(disagree, np.fmin(lo, n_lo), np.fmax(lo, n_lo)))
-        new_hi = np.where(observed, n_hi, np.where(disagree, np.fmax(hi, n_hi), np.fmin(hi, n_hi)))
-        take = observed | disagree | agree
-        point[take] = new_point[take]
-        lo[take] = np.minimum(new_lo, point)[take]
-        hi[take] = np.maximum(new_hi, point)[take]
-    load = np.asarray(load_kn, dtype=np.float64)
-    for bound in ("", "_lo", "_hi"):
-        out[f"max_traction_kn{bound}"] = np.where(
-            use, out[f"mu_peak{bound}"] * load, np.asarray(columns[f"max_traction_kn{bound}"])
-        )
-    out["model_mismatch"] = np.asarray(columns["model_mismatch"], dtype=bool) | disagree
-    return out
+    valid = _flags(columns["valid"])
+    n = valid.size
+    out = np.empty((len(MODEL_FIELDS), n))
+    mismatch = np.empty(n, dtype=bool)
+    net_fusion.rows_kernel()(
+        valid,
+        _flags(columns["model_mismatch"]),
+        _flags(net["valid_net"]),
+        _flags(net["peak_observed"]),
+        np.array([columns[name] for name in MODEL_FIELDS], dtype=np.float64).reshape(-1, n),
+        np.array([net[name] for name in NET_FIELDS], dtype=np.float64).reshape(-1, n),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(load_kn, dtype=np.float64), (n,))),
+        out,
+        mismatch,
+    )
+    fused = dict(zip(MODEL_FIELDS, out, strict=True))
+    fused["model_mismatch"] = mismatch
+    return fused
+
+
+def _flags(values: ArrayLike) -> NDArray[np.bool_]:
+    """Return ``values`` as a contiguous boolean vector (the fusion kernel's flags)."""
+    return np.ascontiguousarray(values, dtype=bool).reshape(-1)
