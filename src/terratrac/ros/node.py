@@ -60,14 +60,13 @@ import math
 import statistics
 import time
 from array import array
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from operator import itemgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from terratrac.estimation import LogEstimator, make_estimator
-from terratrac.estimation.fusion import WHEEL_OUTPUTS, wheel_output_column
+from terratrac.estimation.fusion import WHEEL_OUTPUTS, DriveEstimate, wheel_output_column
 from terratrac.estimation.layout import POSITION_COLUMNS, Mounting, WheelLayout, log_layout
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.io.bag_align import DEFAULT_MAX_GAP_S
@@ -94,6 +93,8 @@ __all__ = [
     "NodeStats",
     "WheelStatus",
     "format_value",
+    "format_values",
+    "plain_row",
     "run_node",
 ]
 
@@ -142,6 +143,55 @@ def format_value(value: float | bool | str) -> str:
     if isinstance(value, bool | str):
         return str(value)
     return repr(float(value))
+
+
+_FORMATS: dict[type, Callable[[Any], str]] = {float: repr, bool: str, str: str}
+""":func:`format_value` of a value of each exact type (``repr(float(v))`` is ``repr(v)``)."""
+
+
+def format_values(values: Iterable[float | bool | str]) -> list[str]:
+    """Return :func:`format_value` of each value, in order (a row's values in one pass).
+
+    A float, flag or text (exact types) takes its writer from :data:`_FORMATS`
+    without the checks of :func:`format_value`; any other value (an int, a
+    NumPy scalar) goes through :func:`format_value` itself.
+
+    Parameters
+    ----------
+    values
+        The values.
+
+    Returns
+    -------
+    list of str
+        Their texts.
+    """
+    formats = _FORMATS
+    return [formats.get(v.__class__, format_value)(v) for v in values]
+
+
+def plain_row(row: Mapping[str, float | bool | str]) -> dict[str, float | bool | str]:
+    """Return an estimate row as a dict: a drive's streamed row read once, a dict as is.
+
+    A :class:`~terratrac.estimation.fusion.DriveEstimate` reads its columns
+    lazily, each through its reader; its ``to_dict`` reads every column once,
+    after which the statuses, the torque limits and the costmap read a dict.
+
+    Parameters
+    ----------
+    row
+        From the estimator's ``update``.
+
+    Returns
+    -------
+    dict
+        Column -> value, in the row's column order.
+    """
+    if type(row) is dict:
+        return row
+    if isinstance(row, DriveEstimate):
+        return row.to_dict()
+    return dict(row)
 
 
 @dataclass(frozen=True)
@@ -221,6 +271,33 @@ class WheelStatus:
     values: tuple[tuple[str, str], ...]
 
 
+@dataclass(frozen=True, slots=True)
+class _WheelKeys:
+    """A wheel's status: its name, its columns, and the columns its level reads.
+
+    ``flags`` are its ``valid``, ``reason`` and ``mu_peak`` columns; None for
+    the one-wheel map, whose wheel's level is the soil's.
+    """
+
+    name: str
+    keys: tuple[str, ...]
+    flags: tuple[str, str, str] | None
+
+    @classmethod
+    def of(cls, position: str | None, joint: str, keys: tuple[str, ...]) -> _WheelKeys:
+        """Return the keys of the wheel at ``position`` (None: the one-wheel map's)."""
+        flags = (
+            None
+            if position is None
+            else (
+                f"valid_{position}",
+                f"reason_{position}",
+                wheel_output_column("mu_peak", position),
+            )
+        )
+        return cls(f"terratrac/{joint}", keys, flags)
+
+
 def _level(valid: bool, mismatch: bool, reason: str, estimate: float) -> int:
     """OK when valid and not flagged; WARN warming up, flagged or with an estimate; else ERROR."""
     if valid and not mismatch:
@@ -281,17 +358,18 @@ class LiveEstimator:
         self.columns: tuple[str, ...] = self._estimator.columns
         self.joints = tuple(_joint_name(specs, w.position) for w in self._wheels)
         every_wheel = {k for p in ("fl", "fr", "rl", "rr") for k in self._wheel_keys(p)}
-        # a drive row reads every column in O(1) (DriveEstimator.readers)
-        self._get: dict[str, RowReader] = {c: itemgetter(c) for c in self.columns}
-        self._soil_getters = tuple((c, self._get[c]) for c in self.columns if c not in every_wheel)
+        # the statuses' keys are fixed by the layout: a sample only reads and formats values
+        self._soil_keys = tuple(c for c in self.columns if c not in every_wheel)
         #: the sample's positions, carried into the soil's status as estimate carries them
         self._positions = tuple(c for c in POSITION_COLUMNS if c in self.aligner.columns)
+        self._soil_status_keys = (*self._soil_keys, *self._positions)
         self._max_traction_names = tuple(
             wheel_output_column("max_traction_kn", w.position) if w.position else "max_traction_kn"
             for w in self._wheels
         )
-        self._wheel_getters = tuple(
-            tuple((k, self._get[k]) for k in self._wheel_keys(w.position)) for w in self._wheels
+        self._wheel_statuses = tuple(
+            _WheelKeys.of(w.position, joint, self._wheel_keys(w.position))
+            for w, joint in zip(self._wheels, self.joints, strict=True)
         )
         #: whether the estimate has the net-traction route (its ``peak_observed``)
         self.has_net_route = "peak_observed" in self.columns
@@ -331,7 +409,7 @@ class LiveEstimator:
         if peak_observed:
             self.distance_since_peak_m = 0.0
 
-    def step(self, sample: AlignedSample) -> Mapping[str, float | bool | str]:
+    def step(self, sample: AlignedSample) -> dict[str, float | bool | str]:
         """Fold one aligned sample into the estimator and return its estimate row.
 
         Parameters
@@ -341,12 +419,13 @@ class LiveEstimator:
 
         Returns
         -------
-        Mapping
-            Column -> value, the row ``terratrac estimate`` writes for it.
+        dict
+            Column -> value, the row ``terratrac estimate`` writes for it (read
+            once: :func:`plain_row`).
         """
         if sample.restart:
             self.restart()
-        row = self._estimator.update(sample.time_s, sample.values)
+        row = plain_row(self._estimator.update(sample.time_s, sample.values))
         if self.has_net_route:
             self._advance(sample, bool(row["peak_observed"]))
         return row
@@ -360,36 +439,37 @@ class LiveEstimator:
         columns, then, with the net-traction route, ``distance_since_peak_m`` and
         ``probe_due`` (as of the last :meth:`step`).
         """
+        row = plain_row(row)
         reason = str(row["reason"])
         mismatch = bool(row["model_mismatch"])
+        values = [
+            *map(row.__getitem__, self._soil_keys),
+            *map(sample.values.__getitem__, self._positions),
+        ]
         soil = WheelStatus(
             "terratrac/soil",
             _level(bool(row["valid"]), mismatch, reason, float(row["rci_kpa"])),
             reason,
             (
-                *((k, format_value(get(row))) for k, get in self._soil_getters),
-                *((k, format_value(sample.values[k])) for k in self._positions),
+                *zip(self._soil_status_keys, format_values(values), strict=True),
                 *self._probe_values(),
             ),
         )
         out = [soil]
-        get = self._get
-        for wheel, joint, getters in zip(
-            self._wheels, self.joints, self._wheel_getters, strict=True
-        ):
-            position = wheel.position
-            if position is None:
+        for wheel in self._wheel_statuses:
+            if wheel.flags is None:  # one wheel: the soil's flags
                 valid, wreason, estimate = bool(row["valid"]), reason, float(row["mu_peak"])
             else:
-                valid = bool(get[f"valid_{position}"](row))
-                wreason = str(get[f"reason_{position}"](row))
-                estimate = float(get[wheel_output_column("mu_peak", position)](row))
+                valid_key, reason_key, estimate_key = wheel.flags
+                valid, wreason = bool(row[valid_key]), str(row[reason_key])
+                estimate = float(row[estimate_key])
+            texts = format_values(map(row.__getitem__, wheel.keys))
             out.append(
                 WheelStatus(
-                    f"terratrac/{joint}",
+                    wheel.name,
                     _level(valid, mismatch, wreason, estimate),
                     wreason,
-                    tuple((k, format_value(g(row))) for k, g in getters),
+                    tuple(zip(wheel.keys, texts, strict=True)),
                 )
             )
         return out
@@ -412,7 +492,7 @@ class LiveEstimator:
 
     def max_tractions_kn(self, row: Mapping[str, float | bool | str]) -> list[float]:
         """Return each wheel's max traction [kN] in a row (``max_traction_kn_<pos>``)."""
-        return [float(self._get[name](row)) for name in self._max_traction_names]
+        return [float(row[name]) for name in self._max_traction_names]
 
     def torque_limits_nm(
         self, max_traction_kn: Sequence[float], sample: AlignedSample
@@ -460,11 +540,6 @@ class LiveEstimator:
                 )[0]
             )
         return out
-
-
-RowReader = Callable[[Any], float | bool | str]
-"""Reads one column of an estimate row (a dict, or a
-:class:`~terratrac.estimation.fusion.DriveEstimate`)."""
 
 
 def _joint_name(specs: Mapping[str, TopicSpec], position: str | None) -> str:
