@@ -12,7 +12,13 @@ import math
 import numpy as np
 import pytest
 
-from terratrac.io.bag_align import DEFAULT_MAX_GAP_S, StreamAligner, align_matrix, align_stream
+from terratrac.io.bag_align import (
+    DEFAULT_MAX_GAP_S,
+    StreamAligner,
+    align_matrix,
+    align_row,
+    align_stream,
+)
 from terratrac.io.bag_topics import map_channels, parse_topic_map
 
 MAP = {"sinkage": "/s", "body_speed": "/v", "wheel_speed": "/w:J", "load": "/f"}
@@ -152,6 +158,30 @@ def test_align_matrix_is_numpy_interp_of_each_column_bit_for_bit(seed: int) -> N
         np.testing.assert_array_equal(
             align_stream(target, source, columns[:, j], max_gap_s=0.05), want
         )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_align_row_is_align_matrix_at_each_time_bit_for_bit(seed: int) -> None:
+    """One time at a time in Python floats: duplicates, NaN, infinities, plateaus, gaps, ends."""
+    rng = np.random.default_rng(seed)
+    source = np.round(np.sort(rng.uniform(0, 2, 60)), 2)  # rounded: duplicate stamps
+    target = np.concatenate([np.linspace(-0.1, 2.1, 90), source[::7], [source[0], source[-1]]])
+    columns = rng.normal(size=(60, 4)) * 10.0 ** rng.integers(-3, 4, 4)
+    columns[7, 1] = np.nan
+    columns[20, 2] = np.inf
+    columns[30:34, 3] = 5.0  # a plateau
+    columns[40, 0], columns[41, 0] = np.inf, np.inf
+    columns[50, 0], columns[51, 0] = -np.inf, np.inf
+    want = align_matrix(target, source, columns, max_gap_s=0.05)
+    flat, times = columns.ravel().tolist(), source.tolist()
+    got = np.array([align_row(t, times, flat, 4, max_gap_s=0.05) for t in target.tolist()])
+    np.testing.assert_array_equal(got, want)
+
+
+def test_align_row_of_a_stream_without_messages_is_nan() -> None:
+    got = align_row(0.5, [], [], 3)
+    assert len(got) == 3
+    assert all(math.isnan(v) for v in got)
 
 
 GPS_MAP = {**MAP, "gps": "/fix"}

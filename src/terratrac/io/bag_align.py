@@ -65,6 +65,7 @@ stamp per message; the held timeline rows as much.
 
 from __future__ import annotations
 
+import math
 from array import array
 from bisect import bisect_right
 from collections.abc import Sequence
@@ -88,6 +89,7 @@ __all__ = [
     "AlignedBatch",
     "StreamAligner",
     "align_matrix",
+    "align_row",
     "align_stream",
 ]
 
@@ -158,6 +160,68 @@ def align_matrix(
             out = np.where(np.isnan(out) & (v_lo == v_hi), v_lo, out)
     out = np.where(exact[:, None], v_lo, out)
     out[~ok] = np.nan
+    return out
+
+
+def align_row(
+    t_target_s: float,
+    t_source_s: Sequence[float],
+    values: Sequence[float],
+    width: int,
+    *,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+) -> list[float]:
+    """Interpolate the columns of a sorted stream at one time, in Python floats.
+
+    :func:`align_matrix` at one target, bit for bit (the same IEEE steps on the
+    same doubles, ``numpy.interp``'s), without NumPy's cost per call: the live
+    aligner's one row from a few buffered messages (:class:`StreamAligner`).
+    The stream's times must be sorted, equal times in arrival order (the last
+    of them is kept, as :func:`align_matrix` keeps it).
+
+    Parameters
+    ----------
+    t_target_s
+        The time to interpolate at [s].
+    t_source_s
+        The stream's times [s], sorted.
+    values
+        The stream's values row after row, ``width`` a time (row-major).
+    width
+        Columns of the stream.
+    max_gap_s
+        The longest gap [s] interpolated across (:func:`align_stream`).
+
+    Returns
+    -------
+    list of float
+        One value per column: NaN before the first time, after the last and
+        inside a longer gap, unless ``t_target_s`` is on a time.
+    """
+    t = t_target_s
+    right = bisect_right(t_source_s, t)  # t_source_s[right - 1] <= t < t_source_s[right]
+    if right == 0:
+        return [math.nan] * width
+    t_lo = t_source_s[right - 1]
+    lo = (right - 1) * width  # the last of equal times: bisect_right passed them all
+    if t_lo == t:  # on a sample: its value
+        return list(values[lo : lo + width])
+    if right == len(t_source_s):
+        return [math.nan] * width
+    t_hi = t_source_s[right]
+    dt = t_hi - t_lo
+    if dt > max_gap_s:
+        return [math.nan] * width
+    hi = (bisect_right(t_source_s, t_hi, right) - 1) * width  # the last of equal times
+    out = []
+    for v_lo, v_hi in zip(values[lo : lo + width], values[hi : hi + width], strict=True):
+        slope = (v_hi - v_lo) / dt
+        x = slope * (t - t_lo) + v_lo
+        if math.isnan(x):  # as numpy.interp: from the other end, then a plateau
+            x = slope * (t - t_hi) + v_hi
+            if math.isnan(x) and v_lo == v_hi:
+                x = v_lo
+        out.append(x)
     return out
 
 
@@ -475,6 +539,8 @@ class StreamAligner:
     def _emit(self, n: int) -> AlignedBatch | None:
         if n <= 0:
             return None
+        if n == 1:  # a live message's one row: without NumPy's cost per call
+            return self._emit_one()
         origin = self.origin_ns
         assert origin is not None
         pending = self._pending
@@ -486,7 +552,31 @@ class StreamAligner:
             source_s = (buffer.view() - origin) / _NS_PER_S
             aligned = align_matrix(t_s, source_s, buffer.matrix(), max_gap_s=buffer.max_gap_s)
             values.update((c, aligned[:, j]) for j, c in enumerate(buffer.columns))
-        pending.drop_first(n)
+        return self._emitted(stamps, t_s, values)
+
+    def _emit_one(self) -> AlignedBatch:
+        """Emit the first held row as :meth:`_emit` does, in Python floats (:func:`align_row`)."""
+        origin = self.origin_ns
+        assert origin is not None
+        pending = self._pending
+        stamp = pending.stamps[0]
+        t_s = (stamp - origin) / _NS_PER_S
+        row = dict(zip(pending.columns, pending.values[: len(pending.columns)], strict=True))
+        for buffer in self._others:
+            source_s = [(s - origin) / _NS_PER_S for s in buffer.stamps]
+            aligned = align_row(
+                t_s, source_s, buffer.values, len(buffer.columns), max_gap_s=buffer.max_gap_s
+            )
+            row.update(zip(buffer.columns, aligned, strict=True))
+        one = np.array([[row[c] for c in self.columns[1:]]])
+        values = {c: one[:, j] for j, c in enumerate(self.columns[1:])}
+        return self._emitted(np.array([stamp], dtype=np.int64), np.array([t_s]), values)
+
+    def _emitted(
+        self, stamps: IntArray, t_s: FloatArray, values: dict[str, FloatArray]
+    ) -> AlignedBatch:
+        """Drop the emitted rows and what no later row needs; return them as a batch."""
+        self._pending.drop_first(stamps.size)
         last = int(stamps[-1])
         self._last_emitted_ns = last
         for buffer in self._others:  # all but the left bracket of the last row
