@@ -23,6 +23,11 @@ the others; ``--input-qos replay``), and the probe subscribes to ``/terratrac/es
 * memory: the node's resident set size a quarter into the run (after its warm-up:
   numba's LLVM, the middleware) against at the end.
 
+First, without a graph (also alone: ``bench/node_bench.py in-process``), the node's
+per-sample work in one process: the same messages fed to a
+:class:`~terratrac.ros.node.LiveEstimator` (the aligner, the estimator's step, the
+statuses' texts, the torque limits), the median time a sample of each of five repeats.
+
 The isolated domain (a random ``ROS_DOMAIN_ID``, localhost discovery) keeps it away from
 any other graph. Targets: processing p99 <= 1 ms, latency p99 <= 5 ms at 100 Hz, no
 sample lost at 1 kHz.
@@ -64,6 +69,84 @@ def _rss_mb(pid: int) -> float:
     except OSError:
         pass
     return math.nan
+
+
+START_NS = 1_765_000_000_000_000_000
+"""The first sample's stamp [ns]."""
+NODE_MAP = {
+    "sinkage_fl": "/sinkage_fl",
+    "wheels": "/joint_states:" + ",".join(JOINTS),
+    "body_speed": "/odom",
+}
+"""The node's topic map (``--map``): both routes on the front-left wheel, torques on all."""
+SINKAGE_OFFSET_M = 0.4
+"""The Range's distance [m] over undisturbed ground (``--sinkage-offset-m``)."""
+
+
+def _burst(cols: dict, k: int, stamp: int) -> tuple:
+    """One sample's messages at ``stamp``: the Range (timeline), JointState, Odometry."""
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState, Range
+
+    sec, nsec = divmod(stamp, 1_000_000_000)
+    z = Range()
+    z.header.stamp.sec, z.header.stamp.nanosec = sec, nsec
+    z.range = float(SINKAGE_OFFSET_M - cols["sinkage_m_fl"][k])
+    js = JointState()
+    js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+    js.name = list(JOINTS)
+    js.velocity = [float(cols[f"wheel_speed_radps_{p}"][k]) for p in POSITIONS]
+    js.effort = [float(cols[f"wheel_torque_nm_{p}"][k]) for p in POSITIONS]
+    od = Odometry()
+    od.header.stamp.sec, od.header.stamp.nanosec = sec, nsec
+    od.twist.twist.linear.x = float(cols["body_speed_mps"][k])
+    return z, js, od
+
+
+def in_process(samples: int = 3000, repeats: int = 5) -> list[float]:
+    """The node's per-sample work without the graph: median [ms] of each repeat.
+
+    The same messages as the probe's at 100 Hz, fed to a warmed-up
+    :class:`~terratrac.ros.node.LiveEstimator` as its callbacks do (the aligner,
+    the estimator's step, the statuses' texts, the torque limits), timed per
+    sample; the first 200 samples of a repeat (the filters' warm-up) are left out.
+    """
+    from terratrac.estimation import EstimatorConfig
+    from terratrac.robot import load_robot
+    from terratrac.ros.node import LiveEstimator, NodeSettings
+    from terratrac.simulation.scenario import load_scenario, simulate
+
+    cols = simulate(load_scenario("four_wheel_sandy")).log_columns()
+    n_log = cols["time_s"].size
+    types = {  # in the order the probe publishes a sample's messages
+        "/sinkage_fl": "sensor_msgs/msg/Range",
+        "/joint_states": "sensor_msgs/msg/JointState",
+        "/odom": "nav_msgs/msg/Odometry",
+    }
+    topics = tuple(types)
+    bursts = [
+        (stamp, list(zip(topics, _burst(cols, i % n_log, stamp), strict=True)))
+        for i in range(samples)
+        for stamp in [START_NS + i * 10_000_000]
+    ]
+    settings = NodeSettings(
+        load_robot("default"), EstimatorConfig(), NODE_MAP, sinkage_offset_m=SINKAGE_OFFSET_M
+    )
+    medians = []
+    for _ in range(repeats):
+        live = LiveEstimator(settings, types)
+        live.warm_up()
+        times = []
+        for stamp, burst in bursts:
+            start = time.perf_counter()
+            for topic, msg in burst:
+                for sample in live.aligner.add(topic, msg, stamp):
+                    row = live.step(sample)
+                    live.statuses(row, sample)
+                    live.torque_limits_nm(live.max_tractions_kn(row), sample)
+            times.append(time.perf_counter() - start)
+        medians.append(statistics.median(times[200:]) * 1e3)
+    return medians
 
 
 def probe(rate_hz: float, seconds: float, out: str) -> None:
@@ -121,25 +204,13 @@ def probe(rate_hz: float, seconds: float, out: str) -> None:
     ) and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
     time.sleep(1.0)  # the reliable readers and writers of both sides matched
-    start_ns = 1_765_000_000_000_000_000
     period = 1.0 / rate_hz
     t_next = time.monotonic()
     refused = 0
     for i in range(n):
-        k = i % n_log
-        stamp = start_ns + round(i * period * 1e9)
+        stamp = START_NS + round(i * period * 1e9)
         sec, nsec = divmod(stamp, 1_000_000_000)
-        z = Range()
-        z.header.stamp.sec, z.header.stamp.nanosec = sec, nsec
-        z.range = float(0.4 - cols["sinkage_m_fl"][k])
-        js = JointState()
-        js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
-        js.name = list(JOINTS)
-        js.velocity = [float(cols[f"wheel_speed_radps_{p}"][k]) for p in POSITIONS]
-        js.effort = [float(cols[f"wheel_torque_nm_{p}"][k]) for p in POSITIONS]
-        od = Odometry()
-        od.header.stamp.sec, od.header.stamp.nanosec = sec, nsec
-        od.twist.twist.linear.x = float(cols["body_speed_mps"][k])
+        z, js, od = _burst(cols, i % n_log, stamp)
         while time.monotonic() < t_next:
             rclpy.spin_once(node, timeout_sec=max(0.0, t_next - time.monotonic()))
         # the timeline first, the other streams after: the sample is complete with them
@@ -209,14 +280,9 @@ def run(rate_hz: float, seconds: float) -> dict[str, float]:
             str(stats),
             "--input-qos",
             "replay",
-            "--map",
-            "sinkage_fl=/sinkage_fl",
-            "--map",
-            "wheels=/joint_states:" + ",".join(JOINTS),
-            "--map",
-            "body_speed=/odom",
+            *(a for key, topic in NODE_MAP.items() for a in ("--map", f"{key}={topic}")),
             "--sinkage-offset-m",
-            "0.4",
+            str(SINKAGE_OFFSET_M),
         ]
         node = subprocess.Popen(
             node_cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
@@ -264,12 +330,22 @@ def run(rate_hz: float, seconds: float) -> dict[str, float]:
     }
 
 
+def print_in_process() -> None:
+    """Print :func:`in_process`'s figure."""
+    medians = in_process()
+    print(
+        f"in one process (no graph), four wheels: {statistics.median(medians):.3f} ms a sample,"
+        f" median of {len(medians)} repeats' medians ({min(medians):.3f}-{max(medians):.3f})"
+    )
+
+
 def main(seconds: float = 20.0) -> None:
     try:
         import rclpy  # noqa: F401
     except ImportError:
         print("skipped: the ros extra is not installed (pip install 'terratrac[ros]')")
         return
+    print_in_process()
     for rate in (100.0, 1000.0):
         r = run(rate, seconds)
         lost = r["published"] - r["received"]
@@ -301,5 +377,7 @@ if __name__ == "__main__":
         probe(float(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
     elif len(sys.argv) > 1 and sys.argv[1] == "echo":
         echo()
+    elif len(sys.argv) > 1 and sys.argv[1] == "in-process":
+        print_in_process()
     else:
         main(float(sys.argv[1]) if len(sys.argv) > 1 else 20.0)
