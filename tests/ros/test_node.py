@@ -966,3 +966,16 @@ def test_a_map_without_the_imu_has_no_probe_keys() -> None:
     keys = {k for k, _ in live.warm_statuses[0].values}
     assert not live.has_net_route
     assert not keys & {"distance_since_peak_m", "probe_due"}
+
+
+def test_freezing_the_start_up_keeps_its_objects_out_of_the_collectors_passes() -> None:
+    import gc
+
+    from terratrac.ros.node import freeze_start_up
+
+    made = {id(o): o for o in ([k] for k in range(1000))}  # objects the collector tracks
+    try:
+        assert freeze_start_up() == gc.get_freeze_count() >= len(made)
+        assert not any(id(o) in made for o in gc.get_objects())
+    finally:
+        gc.unfreeze()

@@ -3,7 +3,8 @@
 :class:`StreamAligner` takes each topic's messages (a stamp [ns] and the
 values of the log columns the topic feeds) and returns the *aligned rows*:
 one per message of the timeline topic, with every other topic linearly
-interpolated at its stamp (:func:`align_matrix`).
+interpolated at its stamp (:func:`align_matrix`; a live message's one row:
+:func:`align_row`, the same bit for bit in Python floats).
 :class:`~terratrac.io.bag.BagLogReader` feeds it a whole bag (each topic
 sorted by stamp) and :class:`~terratrac.ros.align.OnlineAligner` the messages
 of a live graph one at a time, in the order they arrive: both get their rows

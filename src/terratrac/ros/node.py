@@ -50,11 +50,14 @@ which is ROS time with ``use_sim_time``. A clock jump backwards restarts the est
 
 The per-sample work is pure Python and NumPy in :class:`LiveEstimator` (no
 rclpy), which the tests compare with ``terratrac estimate`` on a bag of the
-same messages; :func:`run_node` is the rclpy shell around it.
+same messages; :func:`run_node` is the rclpy shell around it. Once warmed up,
+before its first callback, the node freezes what the start-up made out of the
+garbage collector's passes (:func:`freeze_start_up`).
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import statistics
@@ -94,6 +97,7 @@ __all__ = [
     "WheelStatus",
     "format_value",
     "format_values",
+    "freeze_start_up",
     "plain_row",
     "run_node",
 ]
@@ -635,6 +639,25 @@ class NodeStats:
         return out
 
 
+def freeze_start_up() -> int:
+    """Keep the objects made so far out of the garbage collector's passes; return how many.
+
+    After the start-up (numba's compiled step, the middleware's message types,
+    the estimator: ~135,000 objects) a full pass of the collector visits them
+    all, ~0.1 s in the middle of some callback; frozen (:func:`gc.freeze`, after
+    one last collection, so that no garbage is kept) the passes visit only the
+    objects made since. Nothing the node computes changes.
+
+    Returns
+    -------
+    int
+        The objects frozen in all (:func:`gc.get_freeze_count`).
+    """
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def _discover_types(
     session: RosSession, node: Any, topics: Sequence[str], log: Callable[[str], None]
 ) -> dict[str, str]:
@@ -805,6 +828,7 @@ def run_node(
 
             return callback
 
+        freeze_start_up()
         qos_names = {}
         for topic in live.aligner.topics:
             qos_names[topic] = input_qos_name(node, topic, settings.input_qos)
