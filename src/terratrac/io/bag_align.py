@@ -211,7 +211,7 @@ def align_row(
         return [math.nan] * width
     t_hi = t_source_s[right]
     dt = t_hi - t_lo
-    if dt > max_gap_s:
+    if not dt <= max_gap_s:  # as align_matrix's test (a NaN limit interpolates nothing)
         return [math.nan] * width
     hi = (bisect_right(t_source_s, t_hi, right) - 1) * width  # the last of equal times
     out = []
