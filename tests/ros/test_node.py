@@ -979,3 +979,10 @@ def test_freezing_the_start_up_keeps_its_objects_out_of_the_collectors_passes() 
         assert not any(id(o) in made for o in gc.get_objects())
     finally:
         gc.unfreeze()
+
+
+def test_format_values_equals_format_value_of_each_value() -> None:
+    from terratrac.ros.node import format_value, format_values
+
+    values = [0.1, -0.0, math.nan, math.inf, 1e-300, True, False, "ok", 3, np.float64(2.5)]
+    assert format_values(values) == [format_value(v) for v in values]

@@ -1,4 +1,4 @@
-"""The node's statuses, read and formatted in one pass per row, against the column-by-column way.
+"""The live node's statuses (terratrac.ros.node) against the estimator's rows read key by key.
 
 :meth:`~terratrac.ros.node.LiveEstimator.statuses` reads a row once
 (:func:`~terratrac.ros.node.plain_row`) and formats its values together
@@ -29,7 +29,6 @@ from terratrac.ros.node import (
     NodeSettings,
     WheelStatus,
     format_value,
-    format_values,
     plain_row,
 )
 from terratrac.simulation import load_scenario
@@ -153,11 +152,6 @@ def test_net_route_statuses_with_positions_equal_each_value_formatted_in_turn() 
     log["lon_deg"] = 13.0 - 1e-6 * np.arange(n)
     log["lat_deg"][100:120] = math.nan
     assert LEVEL_OK in _drive(NET_MAP, log)
-
-
-def test_format_values_equals_format_value_of_each_value() -> None:
-    values = [0.1, -0.0, math.nan, math.inf, 1e-300, True, False, "ok", 3, np.float64(2.5)]
-    assert format_values(values) == [format_value(v) for v in values]
 
 
 def test_a_plain_row_of_a_drive_estimate_has_its_every_column() -> None:
