@@ -966,3 +966,23 @@ def test_a_map_without_the_imu_has_no_probe_keys() -> None:
     keys = {k for k, _ in live.warm_statuses[0].values}
     assert not live.has_net_route
     assert not keys & {"distance_since_peak_m", "probe_due"}
+
+
+def test_freezing_the_start_up_keeps_its_objects_out_of_the_collectors_passes() -> None:
+    import gc
+
+    from terratrac.ros.node import freeze_start_up
+
+    made = {id(o): o for o in ([k] for k in range(1000))}  # objects the collector tracks
+    try:
+        assert freeze_start_up() == gc.get_freeze_count() >= len(made)
+        assert not any(id(o) in made for o in gc.get_objects())
+    finally:
+        gc.unfreeze()
+
+
+def test_format_values_equals_format_value_of_each_value() -> None:
+    from terratrac.ros.node import format_value, format_values
+
+    values = [0.1, -0.0, math.nan, math.inf, 1e-300, True, False, "ok", 3, np.float64(2.5)]
+    assert format_values(values) == [format_value(v) for v in values]
