@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from terratrac.estimation import EstimatorConfig, make_estimator
+from terratrac.estimation.front import LayeredRow
 from terratrac.robot import load_robot
 from terratrac.ros.align import AlignedSample
 from terratrac.ros.node import (
@@ -164,3 +165,16 @@ def test_a_plain_row_of_a_drive_estimate_has_its_every_column() -> None:
     assert type(row) is dict
     assert list(row) == list(live.columns)
     assert all(format_value(row[k]) == format_value(lazy[k]) for k in live.columns)
+
+
+def test_a_plain_row_of_a_net_route_row_has_its_every_column_in_order() -> None:
+    robot = load_robot("default")
+    live = LiveEstimator(NodeSettings(robot, EstimatorConfig(), NET_MAP), TYPES)
+    reference = make_estimator(robot, EstimatorConfig(), live.layout, source="topic map")
+    sample = AlignedSample(0, 0.0, dict.fromkeys(live.aligner.columns[1:], 0.5))
+    layered = reference.update(sample.time_s, sample.values)
+    row = plain_row(layered)
+    assert isinstance(layered, LayeredRow)
+    assert type(row) is dict
+    assert list(row) == list(live.columns)
+    assert all(format_value(row[k]) == format_value(layered[k]) for k in live.columns)

@@ -497,6 +497,13 @@ class LayeredRow(Mapping[str, float | bool | str]):
     def __len__(self) -> int:
         return len(self._columns)
 
+    def to_dict(self) -> dict[str, float | bool | str]:
+        """Return the row as a plain dict, in column order (the fusion's row read once)."""
+        base = self._base
+        below = base.to_dict() if isinstance(base, DriveEstimate) else dict(base)
+        top = self._top
+        return {name: top[name] if name in top else below[name] for name in self._columns}
+
 
 def uses_net_route(layout: LogLayout, config: EstimatorConfig) -> bool:
     """Return True when the net-traction route runs on a log of this layout.

@@ -69,6 +69,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from terratrac.estimation import LogEstimator, make_estimator
+from terratrac.estimation.front import LayeredRow
 from terratrac.estimation.fusion import WHEEL_OUTPUTS, DriveEstimate, wheel_output_column
 from terratrac.estimation.layout import POSITION_COLUMNS, Mounting, WheelLayout, log_layout
 from terratrac.estimation.settings import EstimatorConfig
@@ -177,8 +178,10 @@ def format_values(values: Iterable[float | bool | str]) -> list[str]:
 def plain_row(row: Mapping[str, float | bool | str]) -> dict[str, float | bool | str]:
     """Return an estimate row as a dict: a drive's streamed row read once, a dict as is.
 
-    A :class:`~terratrac.estimation.fusion.DriveEstimate` reads its columns
-    lazily, each through its reader; its ``to_dict`` reads every column once,
+    A :class:`~terratrac.estimation.fusion.DriveEstimate` (and the
+    :class:`~terratrac.estimation.front.LayeredRow` over it, with the net-traction
+    route) reads its columns lazily, each through its reader; its ``to_dict``
+    reads every column once,
     after which the statuses, the torque limits and the costmap read a dict.
 
     Parameters
@@ -193,7 +196,7 @@ def plain_row(row: Mapping[str, float | bool | str]) -> dict[str, float | bool |
     """
     if type(row) is dict:
         return row
-    if isinstance(row, DriveEstimate):
+    if isinstance(row, DriveEstimate | LayeredRow):
         return row.to_dict()
     return dict(row)
 
