@@ -49,6 +49,7 @@ def test_the_rasters_read_as_a_log_normal_are_the_kriged_posterior(tmp_path):
             cols["rci_kpa_hi"],
             cols["valid"],
             cols["model_mismatch"],
+            shared_sd=summary.model_discrepancy,
         ),
         summary.step_m,
     )
@@ -74,7 +75,10 @@ def test_a_geographic_dem_takes_latitude_and_longitude(tmp_path):
     cols["rci_kpa_lo"], cols["rci_kpa_hi"] = np.full(n, 75.0), np.full(n, 85.0)
     est = tmp_path / "est.parquet"
     write_table(est, cols)
-    soil_map(_request(tmp_path, [est], dem, range_m=20.0, workers=1))
+    # intervals narrower than the estimator's model discrepancy: each row's error its own,
+    # so that the drive's value is the estimates' (a shared error would take part of their
+    # offset from the prior)
+    soil_map(_request(tmp_path, [est], dem, range_m=20.0, model_discrepancy=0.0, workers=1))
     with rasterio.open(tmp_path / "soil" / "rci_kpa.tif") as f:
         row, col = f.index(-84.39, 36.69025)
         values = f.read(1)

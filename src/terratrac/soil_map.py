@@ -4,7 +4,8 @@
 interval, flags and positions, :func:`~terratrac.io.estimates.read_estimates`), puts
 the positions on the DEM's grid and in metres, and krige ln RCI about a log-normal
 prior (:mod:`terratrac.mobility.soil_field`: measurement noise from each estimate's
-interval, thinning along the path, the correlation length fitted or given). It writes,
+interval, its ``model_discrepancy`` part an error shared by the drive's rows, thinning
+along the path, the correlation length fitted or given). It writes,
 on the DEM's grid (:class:`~terratrac.io.raster.RasterOutputs`: tiled GeoTIFFs, never a
 partial folder), ``rci_kpa.tif`` and ``rci_sd_kpa.tif``: the mean and standard
 deviation of the log-normal whose ln is the kriged posterior, which
@@ -38,6 +39,7 @@ from terratrac.errors import InputError
 from terratrac.io.grid_frames import MetricFrame, predict_cells
 from terratrac.mobility.soil_field import (
     DEFAULT_STEP_M,
+    MODEL_DISCREPANCY_LN,
     Measurements,
     SoilField,
     SoilPrior,
@@ -89,6 +91,11 @@ class SoilMapRequest:
     step_m
         Thinning step along the path [m] (widened to keep at most
         :data:`~terratrac.mobility.soil_field.MAX_FIT_POINTS` points).
+    model_discrepancy
+        The estimator's ``model_discrepancy`` the estimates were made with [-], >= 0:
+        the part of each interval's ln-SD shared by all the rows of a file (one error
+        of the drive, :func:`~terratrac.mobility.soil_field.measurements`); 0: every
+        row's error its own.
     crs
         CRS of the ``x_m``, ``y_m`` columns (anything pyproj reads); None: the DEM's.
     chunk
@@ -107,6 +114,7 @@ class SoilMapRequest:
     prior: SoilPrior
     range_m: float | None = None
     step_m: float = DEFAULT_STEP_M
+    model_discrepancy: float = MODEL_DISCREPANCY_LN
     crs: str | None = None
     chunk: int = DEFAULT_SOIL_CHUNK
     workers: int | None = None
@@ -134,6 +142,8 @@ class SoilMapSummary(Result):
         Valid rows with a position flagged ``model_mismatch`` (their noise inflated).
     points
         Points after thinning; ``step_m`` the thinning step [m].
+    model_discrepancy
+        The ln-SD of each drive's shared error [-] (the request's).
     range_m, range_source, range_note
         The correlation length [m], ``given``, ``fitted`` or ``default``, and why.
     ranges_m, range_weights
@@ -157,6 +167,7 @@ class SoilMapSummary(Result):
     mismatch_rows: int
     points: int
     step_m: float
+    model_discrepancy: float
     range_m: float
     range_source: str
     range_note: str
@@ -276,7 +287,14 @@ def _read_drive(
     _check_inside(table, x, y, usable, grid, request.dem)
     mx, my = frame.to_metric(x, y)
     points = measurements(
-        mx, my, table.rci_kpa, table.rci_lo_kpa, table.rci_hi_kpa, table.valid, table.mismatch
+        mx,
+        my,
+        table.rci_kpa,
+        table.rci_lo_kpa,
+        table.rci_hi_kpa,
+        table.valid,
+        table.mismatch,
+        shared_sd=request.model_discrepancy,
     )
     kept = usable & np.isfinite(table.rci_lo_kpa) & np.isfinite(table.rci_hi_kpa)
     return _Drive(points, int(table.rci_kpa.size), int(np.sum(kept & table.mismatch)))
@@ -390,6 +408,7 @@ def soil_map(request: SoilMapRequest) -> SoilMapSummary:
                     mismatch_rows=sum(d.mismatch_rows for d in drives),
                     points=len(points),
                     step_m=step,
+                    model_discrepancy=request.model_discrepancy,
                     range_m=fit.range_m,
                     range_source=fit.source,
                     range_note=fit.note,

@@ -10,6 +10,7 @@ from terratrac.cli._common import (
     Parser,
     Subparsers,
     add_command,
+    field_number,
     integer,
     positive,
     print_result,
@@ -83,6 +84,7 @@ def add_soil_options(parser: argparse.ArgumentParser, *, required: bool) -> None
 
 def register(subparsers: Subparsers[Parser]) -> None:
     """Add the ``soil-map`` command (defaults: :class:`~terratrac.soil_map.SoilMapRequest`'s)."""
+    from terratrac.mobility.soil_field import MODEL_DISCREPANCY_LN
     from terratrac.soil_map import DEFAULT_SOIL_CHUNK
 
     parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run, OUTPUTS)
@@ -104,6 +106,15 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--out", type=Path, required=True, metavar="DIR", help="output folder (created)"
     )
     add_soil_options(parser, required=True)
+    parser.add_argument(
+        "--model-discrepancy",
+        type=field_number("terratrac.estimation.settings:EstimatorConfig", "model_discrepancy"),
+        default=MODEL_DISCREPANCY_LN,
+        metavar="LN_SD",
+        help="the model_discrepancy terratrac estimate ran with (its default here): the part "
+        "of every interval's ln-SD that all the rows of an estimate file share, kriged as one "
+        "error of that drive; 0: every row's error its own",
+    )
     parser.add_argument(
         "--crs",
         metavar="CRS",
@@ -134,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
         prior=SoilPrior(args.prior_rci_kpa, args.prior_rci_sd_kpa),
         range_m=args.range_m,
         step_m=args.step_m,
+        model_discrepancy=args.model_discrepancy,
         crs=args.crs,
         chunk=args.chunk,
         workers=args.workers,

@@ -12,10 +12,20 @@ The steps, each a function here (NumPy, SciPy and scikit-learn; no I/O):
 
 1. :func:`measurements`: each valid estimate is a measurement of ln RCI with the
    ln-space standard deviation of its own interval, ``ln(hi / lo) / (2 * 1.96)``; a
-   row flagged ``model_mismatch`` has it times :data:`MISMATCH_NOISE_FACTOR` (its
-   data contradict the estimator's model, so its interval is too narrow: doubling
-   the SD gives it a quarter of the weight of a clean row with the same interval);
-   invalid rows, and rows without a finite position or interval, are left out.
+   row flagged ``model_mismatch`` has :data:`MISMATCH_NOISE_FACTOR` times the
+   smaller of its own and the drive's unflagged rows' median (their data contradict
+   the estimator's model: doubling the SD gives them a quarter of the weight of a
+   clean row). Not their own interval alone: the estimator widens a flagged row's
+   interval by the gap between its slip bands, which on a soil that changes under
+   the wheel is the change of the soil between the bands' samples, not the error of
+   the estimate (on the learned-soil demo's drives the flagged rows' intervals say an
+   ln-SD of 2.7-4.3 for a real error of 0.04-0.10, the unflagged rows' 0.08-0.11 for
+   0.02-0.03). Of that SD, ``shared_sd`` (the estimator's ``model_discrepancy``,
+   :data:`MODEL_DISCREPANCY_LN` by default) is an error shared by every row of the
+   drive (a tire width or load it is wrongly told biases all of them alike): the
+   kriging takes it as one error of the drive (:mod:`~terratrac.mobility.shared_error`),
+   the rest as the row's own. Invalid rows, and rows without a finite position or
+   interval, are left out.
 2. :func:`thin`: consecutive measurements are averaged over steps of the distance
    driven (``floor(s / step)``, s the path length), so that a 100 Hz log does not
    make an n^3 problem. The noise is not divided by sqrt(k): the estimator's
@@ -50,7 +60,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -63,6 +73,7 @@ __all__ = [
     "MAX_FIT_POINTS",
     "MIN_MIXED_SD_LN",
     "MISMATCH_NOISE_FACTOR",
+    "MODEL_DISCREPANCY_LN",
     "NEIGHBOURHOOD_RANGES",
     "LearnedSoil",
     "Measurements",
@@ -86,6 +97,10 @@ Z95 = 1.959963984540054
 
 MISMATCH_NOISE_FACTOR = 2.0
 """Factor on the ln-SD of a row flagged ``model_mismatch`` (a quarter of the weight)."""
+
+MODEL_DISCREPANCY_LN = 0.05
+"""The estimator's default ``model_discrepancy`` [-] (``EstimatorConfig``): the ln-SD of
+its intervals that no number of samples removes, an error shared by all of a drive's rows."""
 
 NOISE_FLOOR_LN = 0.01
 """Smallest ln-SD of a measurement [-] (1 %): a zero-width interval is not certainty, and
@@ -171,13 +186,25 @@ class Measurements:
     ln_rci
         ln RCI [ln kPa].
     ln_sd
-        Standard deviation of each ln RCI's error [-].
+        Standard deviation of each ln RCI's own error [-] (independent of the others').
+    shared_sd
+        Standard deviation of the error each shares with its drive [-] (one draw for
+        the drive); empty: zeros.
+    drive
+        The drive of each (an integer as a float); empty: zeros (one drive).
     """
 
     x_m: F64
     y_m: F64
     ln_rci: F64
     ln_sd: F64
+    shared_sd: F64 = field(default_factory=lambda: np.empty(0))
+    drive: F64 = field(default_factory=lambda: np.empty(0))
+
+    def __post_init__(self) -> None:
+        for name in ("shared_sd", "drive"):
+            if getattr(self, name).size == 0:
+                object.__setattr__(self, name, np.zeros(self.x_m.size))
 
     def __len__(self) -> int:
         return int(self.x_m.size)
@@ -186,6 +213,11 @@ class Measurements:
     def positions(self) -> F64:
         """The positions as an ``(n, 2)`` array [m]."""
         return np.column_stack([self.x_m, self.y_m])
+
+    @property
+    def shares_error(self) -> bool:
+        """Whether some measurement has an error shared with its drive (``shared_sd > 0``)."""
+        return bool(np.any(self.shared_sd > 0))
 
     def where(self, keep: NDArray[np.bool_]) -> Measurements:
         """Return the measurements where ``keep`` is true (in their order)."""
@@ -199,7 +231,7 @@ class Measurements:
         )
 
 
-_FIELDS = ("x_m", "y_m", "ln_rci", "ln_sd")
+_FIELDS = ("x_m", "y_m", "ln_rci", "ln_sd", "shared_sd", "drive")
 
 
 def measurements(
@@ -210,8 +242,10 @@ def measurements(
     rci_hi_kpa: ArrayLike,
     valid: ArrayLike,
     mismatch: ArrayLike,
+    *,
+    shared_sd: float = 0.0,
 ) -> Measurements:
-    """Return the measurements of ln RCI in an estimate's rows (module docstring, step 1).
+    """Return the measurements of ln RCI in one drive's rows (module docstring, step 1).
 
     Parameters
     ----------
@@ -222,20 +256,33 @@ def measurements(
     valid
         Rows with an estimate.
     mismatch
-        Rows flagged ``model_mismatch``: their ln-SD is times :data:`MISMATCH_NOISE_FACTOR`.
+        Rows flagged ``model_mismatch``: their ln-SD is :data:`MISMATCH_NOISE_FACTOR`
+        times the smaller of their own and the median of the drive's unflagged rows'
+        (their own when no row is unflagged).
+    shared_sd
+        The part of every row's ln-SD that all the drive's rows share [-], >= 0 (the
+        estimator's ``model_discrepancy``); 0: each row's error is its own.
 
     Returns
     -------
     Measurements
         The usable rows (valid, finite and positive RCI and bounds, finite position),
-        in their order, with ln-SD ``max(ln(hi / lo) / (2 Z95), NOISE_FLOOR_LN)``.
+        in their order: a row's total ln-SD ``s`` is ``max(ln(hi / lo) / (2 Z95),
+        NOISE_FLOOR_LN)`` (for a flagged row as above), its own
+        ``max(sqrt(s^2 - shared_sd^2), NOISE_FLOOR_LN)`` and its shared ``shared_sd``.
 
     Examples
     --------
     >>> m = measurements([0.0], [0.0], [100.0], [50.0], [200.0], [True], [False])
     >>> round(float(m.ln_sd[0]), 4)
     0.3536
+    >>> m = measurements([0.0, 1.0], [0.0, 0.0], [100.0, 100.0], [50.0, 1.0], [200.0, 1e4],
+    ...                  [True, True], [False, True], shared_sd=0.1)
+    >>> np.round(m.ln_sd, 4).tolist(), m.shared_sd.tolist()
+    ([0.3392, 0.7002], [0.1, 0.1])
     """
+    if not (shared_sd >= 0 and math.isfinite(shared_sd)):
+        raise ValueError(f"shared_sd must be >= 0 and finite, got {shared_sd!r}")
     x = np.asarray(x_m, dtype=float)
     y = np.asarray(y_m, dtype=float)
     rci = np.asarray(rci_kpa, dtype=float)
@@ -255,7 +302,14 @@ def measurements(
         )
         sd = np.log(hi[usable] / lo[usable]) / (2.0 * Z95)
     sd = np.maximum(sd, NOISE_FLOOR_LN)
-    sd = np.where(np.asarray(mismatch, dtype=bool)[usable], MISMATCH_NOISE_FACTOR * sd, sd)
+    flagged = np.asarray(mismatch, dtype=bool)[usable]
+    if flagged.any():
+        typical = float(np.median(sd[~flagged])) if not flagged.all() else math.inf
+        sd = np.where(flagged, MISMATCH_NOISE_FACTOR * np.minimum(sd, typical), sd)
+    if shared_sd > 0:
+        own = np.sqrt(np.maximum(sd**2 - shared_sd**2, NOISE_FLOOR_LN**2))
+        shared = np.full(sd.size, float(shared_sd))
+        return Measurements(x[usable], y[usable], np.log(rci[usable]), own, shared)
     return Measurements(x[usable], y[usable], np.log(rci[usable]), sd)
 
 
@@ -273,8 +327,8 @@ def thin(points: Measurements, step_m: float) -> Measurements:
     -------
     Measurements
         One point per step with a measurement: the mean position and ln RCI, and the
-        root mean square of the members' ln-SDs (module docstring: not divided by
-        sqrt(k)).
+        root mean square of the members' ln-SDs, own and shared (module docstring: not
+        divided by sqrt(k)), of the members' drive.
 
     Examples
     --------
@@ -297,7 +351,12 @@ def thin(points: Measurements, step_m: float) -> Measurements:
         return np.asarray(np.bincount(group, weights=values) / count, dtype=np.float64)
 
     return Measurements(
-        mean(points.x_m), mean(points.y_m), mean(points.ln_rci), np.sqrt(mean(points.ln_sd**2))
+        mean(points.x_m),
+        mean(points.y_m),
+        mean(points.ln_rci),
+        np.sqrt(mean(points.ln_sd**2)),
+        np.sqrt(mean(points.shared_sd**2)),
+        mean(points.drive),
     )
 
 
@@ -321,13 +380,38 @@ def covariance(distance_m: ArrayLike, range_m: float, ln_sd: float) -> F64:
     return np.asarray(ln_sd**2 * (1.0 + r) * np.exp(-r), dtype=np.float64)
 
 
-def _kernel(prior: SoilPrior, range_m: float, bounds: tuple[float, float] | str) -> object:
-    """scikit-learn's kernel of :func:`covariance` (variance fixed, length in ``bounds``)."""
+def _kernel(
+    prior: SoilPrior, range_m: float, bounds: tuple[float, float] | str, *, shared: bool
+) -> object:
+    """scikit-learn's kernel of :func:`covariance` (variance fixed, length in ``bounds``).
+
+    With ``shared``, of inputs ``(x, y, drive, shared_sd)``: the field's kernel of the
+    positions plus the drives' shared errors (:mod:`~terratrac.mobility.shared_error`).
+    """
     from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
-    return ConstantKernel(prior.ln_sd**2, constant_value_bounds="fixed") * Matern(
+    field_kernel = ConstantKernel(prior.ln_sd**2, constant_value_bounds="fixed") * Matern(
         length_scale=range_m, length_scale_bounds=bounds, nu=1.5
     )
+    if not shared:
+        return field_kernel
+    from terratrac.mobility.shared_error import OnPlane, SharedError
+
+    return OnPlane(field_kernel) + SharedError()
+
+
+def _inputs(points: Measurements) -> F64:
+    """Return the regressor's inputs of the points: positions (with drive and shared SD if any)."""
+    if not points.shares_error:
+        return points.positions
+    return np.column_stack([points.x_m, points.y_m, points.drive, points.shared_sd])
+
+
+def _length_of(gp: object, shared: bool) -> float:
+    """Return the correlation length of a fitted regressor's kernel [m]."""
+    kernel = gp.kernel_  # type: ignore[attr-defined]
+    field_kernel = kernel.k1.kernel if shared else kernel
+    return float(field_kernel.k2.length_scale)
 
 
 def _regressor(
@@ -337,7 +421,9 @@ def _regressor(
     from sklearn.gaussian_process import GaussianProcessRegressor
 
     gp = GaussianProcessRegressor(
-        kernel=_kernel(prior, range_m, bounds if bounds is not None else "fixed"),
+        kernel=_kernel(
+            prior, range_m, bounds if bounds is not None else "fixed", shared=points.shares_error
+        ),
         alpha=points.ln_sd**2,
         optimizer="fmin_l_bfgs_b" if bounds is not None else None,
         n_restarts_optimizer=2 if bounds is not None else 0,
@@ -348,8 +434,17 @@ def _regressor(
     with warnings.catch_warnings():
         # a length at a bound of the search is reported by fit_range_m, not as a warning
         warnings.simplefilter("ignore")
-        gp.fit(points.positions, points.ln_rci - prior.ln_mean)
+        gp.fit(_inputs(points), points.ln_rci - prior.ln_mean)
     return gp
+
+
+def _query_inputs(query: F64, shared: bool) -> F64:
+    """Return the regressor's inputs of ``(n, 2)`` points to predict at (no shared error)."""
+    if not shared:
+        return query
+    from terratrac.mobility.shared_error import query_inputs
+
+    return query_inputs(query)
 
 
 @dataclass(frozen=True, slots=True)
@@ -420,7 +515,7 @@ def fit_range_m(
         )
     start = min(max(DEFAULT_RANGE_M, low), high)
     gp = _regressor(points, prior, start, (low, high))
-    fitted = float(gp.kernel_.k2.length_scale)  # type: ignore[attr-defined]
+    fitted = _length_of(gp, points.shares_error)
     span = f"searched {low:.3g} to {high:.3g} m"
     if min(math.log(fitted / low), math.log(high / fitted)) < _BOUND_TOLERANCE:
         return RangeFit(
@@ -629,7 +724,8 @@ class SoilField:
                 gp = _regressor(local, self.prior, range_m, None)
                 for start in range(0, near.size, _PREDICT_BATCH):
                     rows = near[start : start + _PREDICT_BATCH]
-                    m, s = gp.predict(query[rows], return_std=True)  # type: ignore[attr-defined]
+                    at = _query_inputs(query[rows], local.shares_error)
+                    m, s = gp.predict(at, return_std=True)  # type: ignore[attr-defined]
                     mean[rows] = self.prior.ln_mean + m
                     sd[rows] = s
         return mean, sd
@@ -708,7 +804,13 @@ def learn_soil(
     """
     total = sum(path_length_m(d) for d in drives)
     step = max(step_m, total / MAX_FIT_POINTS)
-    points = Measurements.concatenate([thin(m, step) for m in drives if len(m)])
+    points = Measurements.concatenate(
+        [
+            replace(thinned, drive=np.full(len(thinned), float(k)))
+            for k, thinned in enumerate(thin(m, step) for m in drives)
+            if len(thinned)
+        ]
+    )
     if isinstance(range_m, RangeFit):
         fit = range_m
     elif range_m is not None:

@@ -64,6 +64,7 @@ from terratrac.mobility.cells import MobilityModel, log_normal_moments, log_norm
 from terratrac.mobility.soil_field import (
     DEFAULT_RANGE_M,
     DEFAULT_STEP_M,
+    MODEL_DISCREPANCY_LN,
     LearnedSoil,
     Measurements,
     RangeFit,
@@ -125,6 +126,9 @@ class CostmapSettings:
         each time the thinned points doubled (:class:`LiveSoil`).
     step_m
         Thinning step [m] (widened as ``terratrac soil-map`` widens it).
+    model_discrepancy
+        The ln-SD of the intervals shared by all the drive's rows [-] (as
+        ``terratrac soil-map --model-discrepancy``).
     frame_id
         The costmap's frame.
     cells
@@ -146,6 +150,7 @@ class CostmapSettings:
     pose_topic: str
     range_m: float | None = None
     step_m: float = DEFAULT_STEP_M
+    model_discrepancy: float = MODEL_DISCREPANCY_LN
     frame_id: str = "map"
     cells: int = 200
     resolution: float | None = None
@@ -315,7 +320,7 @@ class LiveSoil:
         The DEM's grid (projected).
     prior
         The soil far from the drive.
-    range_m, step_m
+    range_m, step_m, model_discrepancy
         As :class:`CostmapSettings`.
     """
 
@@ -326,11 +331,13 @@ class LiveSoil:
         *,
         range_m: float | None = None,
         step_m: float = DEFAULT_STEP_M,
+        model_discrepancy: float = MODEL_DISCREPANCY_LN,
     ) -> None:
         self.frame = MetricFrame.of(grid)
         self.prior = prior
         self.range_m = range_m
         self.step_m = step_m
+        self.model_discrepancy = model_discrepancy
         self._columns = tuple(array("d") for _ in range(7))
         self._lock = threading.Lock()  # rows come in the executor's thread, are read in the worker
         self._fitted: tuple[RangeFit, int] | None = None  # (the fit, thinned points at it)
@@ -362,7 +369,16 @@ class LiveSoil:
                 np.frombuffer(c, dtype=float, count=n).copy() for c in self._columns
             )
         mx, my = self.frame.to_metric(x, y)
-        return measurements(mx, my, rci, lo, hi, valid.astype(bool), mismatch.astype(bool))
+        return measurements(
+            mx,
+            my,
+            rci,
+            lo,
+            hi,
+            valid.astype(bool),
+            mismatch.astype(bool),
+            shared_sd=self.model_discrepancy,
+        )
 
     def learn(self, rows: int | None = None) -> SoilField:
         """Learn the field from the first ``rows`` rows (class docstring); the prior without any."""
@@ -457,7 +473,13 @@ class LiveCostmap:
         from threadpoolctl import ThreadpoolController
 
         self._blas = ThreadpoolController()
-        self.soil = LiveSoil(grid, settings.prior, range_m=settings.range_m, step_m=settings.step_m)
+        self.soil = LiveSoil(
+            grid,
+            settings.prior,
+            range_m=settings.range_m,
+            step_m=settings.step_m,
+            model_discrepancy=settings.model_discrepancy,
+        )
         self._field: SoilField | None = None
         self._points = 0  # thinned points of the field
         self._last: tuple[SoilField, WindowMaps] | None = None  # the newest maps and their field
