@@ -93,11 +93,33 @@ def test_a_given_range_is_used(capsys, tmp_path, inputs):
     assert (summary["range_m"], summary["range_source"]) == (12.5, "given")
 
 
+def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path, inputs):
+    dem, est = inputs
+    sds = {}
+    for value in ("0", "0.05"):
+        out = tmp_path / f"s{value}"
+        args = ("soil-map", est, "--dem", dem, *PRIOR, "--range-m", "20", "--out", out)
+        summary = run_cli(capsys, *args, "--model-discrepancy", value, "--json").json()
+        assert summary["model_discrepancy"] == float(value)
+        with rasterio.open(out / "rci_kpa.tif") as m, rasterio.open(out / "rci_sd_kpa.tif") as f:
+            mean, sd = m.read(1)[14, 10], f.read(1)[14, 10]  # on the drive (x 52.5 m, t 0.22)
+        sds[value] = np.sqrt(np.log1p((sd / mean) ** 2))  # the kriged ln-SD
+    assert sds["0.05"] > sds["0"]  # the drive's shared error is not averaged away
+
+
 @pytest.mark.parametrize(
     ("flag", "value"),
-    [("--range-m", "0"), ("--range-m", "-3"), ("--prior-rci-sd-kpa", "0")],
+    [
+        ("--range-m", "0"),
+        ("--range-m", "-3"),
+        ("--prior-rci-sd-kpa", "0"),
+        ("--model-discrepancy", "-0.1"),
+        ("--model-discrepancy", "nan"),
+    ],
 )
-def test_a_non_positive_range_or_prior_sd_is_bad_input(capsys, tmp_path, inputs, flag, value):
+def test_a_bad_range_prior_sd_or_model_discrepancy_is_bad_input(
+    capsys, tmp_path, inputs, flag, value
+):
     dem, est = inputs
     options = {"--prior-rci-kpa": "300", "--prior-rci-sd-kpa": "150", flag: value}
     flags = [text for pair in options.items() for text in pair]

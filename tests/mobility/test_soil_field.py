@@ -9,6 +9,8 @@ from terratrac.mobility.cells import log_normal_parameters
 from terratrac.mobility.soil_field import (
     DEFAULT_RANGE_M,
     MISMATCH_NOISE_FACTOR,
+    MODEL_DISCREPANCY_LN,
+    NOISE_FLOOR_LN,
     Z95,
     Measurements,
     SoilField,
@@ -297,3 +299,124 @@ def test_a_length_known_better_than_the_threshold_is_used_alone(monkeypatch):
     monkeypatch.setattr(soil_field, "MIN_MIXED_SD_LN", 1.0)  # this drive's SD is ~0.13
     fit = fit_range_m(points, PRIOR)
     assert fit.mixture == ((fit.range_m, 1.0),)
+
+
+def test_a_mismatch_row_takes_the_drives_clean_median_when_its_own_interval_is_wider():
+    # two clean rows (ln-SD 0.1 and 0.3: median 0.2) and a flagged row of ln-SD 3
+    half = np.exp(Z95 * np.array([0.1, 0.3, 3.0]))
+    m = measurements(
+        [0.0, 1.0, 2.0], [0.0] * 3, [100.0] * 3, 100.0 / half, 100.0 * half, [True] * 3,
+        [False, False, True],
+    )  # fmt: skip
+    np.testing.assert_allclose(m.ln_sd, [0.1, 0.3, MISMATCH_NOISE_FACTOR * 0.2], rtol=1e-12)
+
+
+def test_a_mismatch_row_narrower_than_the_clean_median_keeps_its_own_interval():
+    half = np.exp(Z95 * np.array([0.4, 0.4, 0.05]))
+    m = measurements(
+        [0.0, 1.0, 2.0], [0.0] * 3, [100.0] * 3, 100.0 / half, 100.0 * half, [True] * 3,
+        [False, False, True],
+    )  # fmt: skip
+    assert m.ln_sd[2] == pytest.approx(MISMATCH_NOISE_FACTOR * 0.05, rel=1e-12)
+
+
+def test_the_shared_part_of_an_interval_is_taken_out_of_each_rows_own_noise():
+    half = np.exp(Z95 * np.array([0.13, 0.02]))
+    m = measurements(
+        [0.0, 1.0], [0.0, 0.0], [100.0, 100.0], 100.0 / half, 100.0 * half, [True, True],
+        [False, False], shared_sd=0.05,
+    )  # fmt: skip
+    # sqrt(0.13^2 - 0.05^2) = 0.12; an interval narrower than the shared part: the floor
+    np.testing.assert_allclose(m.ln_sd, [0.12, NOISE_FLOOR_LN], rtol=1e-12)
+    np.testing.assert_array_equal(m.shared_sd, [0.05, 0.05])
+
+
+def test_a_negative_shared_sd_is_refused():
+    with pytest.raises(ValueError, match="shared_sd must be >= 0"):
+        measurements([0.0], [0.0], [100.0], [50.0], [200.0], [True], [False], shared_sd=-0.1)
+
+
+def test_the_default_shared_sd_is_the_estimators_model_discrepancy():
+    from terratrac.estimation import EstimatorConfig
+
+    assert EstimatorConfig().model_discrepancy == MODEL_DISCREPANCY_LN
+
+
+def _two_drives():
+    # two short drives with an error shared within each (SDs 0.1 and 0.2) and their own noise
+    x = np.array([0.0, 6.0, 11.0, 2.0, 9.0])
+    y = np.array([0.0, 1.0, 3.0, 8.0, 10.0])
+    rci = np.array([150.0, 420.0, 260.0, 90.0, 200.0])
+    own = np.array([0.05, 0.2, 0.1, 0.3, 0.15])
+    shared = np.array([0.1, 0.1, 0.1, 0.2, 0.2])
+    drive = np.array([0.0, 0.0, 0.0, 1.0, 1.0])
+    points = Measurements(x, y, np.log(rci), own, shared, drive)
+    mu0, s0 = log_normal_parameters(PRIOR.rci_kpa, PRIOR.rci_sd_kpa)
+    pts = np.column_stack([x, y])
+    return points, pts, rci, own, shared, drive, mu0, s0
+
+
+def _shared_system(length):
+    # written out here: K = field + s_i s_j [same drive] + own^2 on the diagonal
+    points, pts, rci, own, shared, drive, mu0, s0 = _two_drives()
+    big_k = _matern32(np.linalg.norm(pts[:, None] - pts[None], axis=2), length, s0**2)
+    big_k += np.outer(shared, shared) * (drive[:, None] == drive[None, :]) + np.diag(own**2)
+    return points, pts, big_k, np.log(rci) - mu0, mu0, s0
+
+
+def test_kriging_with_errors_shared_within_drives_equals_the_system_solved_by_hand():
+    length = 8.0
+    points, pts, big_k, y, mu0, s0 = _shared_system(length)
+    qx, qy = np.array([1.0, 5.0, 7.0]), np.array([1.0, 4.0, 9.0])
+    mean, sd = SoilField(points, PRIOR, length).predict_ln(qx, qy)
+
+    q = np.column_stack([qx, qy])
+    k = _matern32(np.linalg.norm(q[:, None] - pts[None], axis=2), length, s0**2)  # field only
+    weights = np.linalg.solve(big_k, k.T)
+    np.testing.assert_allclose(mean, mu0 + weights.T @ y, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(sd, np.sqrt(s0**2 - np.sum(k * weights.T, axis=1)), atol=1e-10)
+
+
+def test_the_likelihood_with_shared_errors_is_the_gaussian_densitys_of_the_data():
+    for length in (4.0, 8.0, 16.0):
+        points, _, big_k, y, _, _ = _shared_system(length)
+        _, logdet = np.linalg.slogdet(big_k)
+        want = -0.5 * (y @ np.linalg.solve(big_k, y) + logdet + y.size * np.log(2.0 * np.pi))
+        assert log_marginal_likelihood(points, PRIOR, length) == pytest.approx(want, rel=1e-12)
+
+
+def test_a_shared_error_widens_the_map_on_a_well_measured_drive():
+    # many precise rows on a line: their own noise averages out, the shared one does not
+    x = np.linspace(0.0, 50.0, 200)
+    half = np.exp(Z95 * np.full(200, 0.06))
+    rows = (x, np.zeros(200), np.full(200, 250.0), 250.0 / half, 250.0 * half)
+    flags = (np.ones(200, bool), np.zeros(200, bool))
+    sds = []
+    for shared in (0.0, 0.05):
+        learned = learn_soil([measurements(*rows, *flags, shared_sd=shared)], PRIOR, range_m=20.0)
+        sds.append(float(learned.field.predict_ln(np.array([25.0]), np.array([0.0]))[1][0]))
+    # the rows' own noise averages down along the drive; the drive's error of 0.05 does not
+    # (a little of it is told apart from the field by the prior's mean): it adds nearly all
+    # of its variance
+    assert 0.04 < np.sqrt(sds[1] ** 2 - sds[0] ** 2) <= 0.05
+
+
+def test_each_drive_of_a_soil_map_gets_its_own_shared_error():
+    half = np.exp(Z95 * np.full(20, 0.1))
+    one = measurements(
+        np.arange(20.0), np.zeros(20), np.full(20, 200.0), 200.0 / half, 200.0 * half,
+        np.ones(20, bool), np.zeros(20, bool), shared_sd=0.05,
+    )  # fmt: skip
+    learned = learn_soil([one, one, one], PRIOR, range_m=10.0)
+    assert sorted(set(learned.points.drive.tolist())) == [0.0, 1.0, 2.0]
+    np.testing.assert_array_equal(learned.points.shared_sd, 0.05)
+
+
+def test_thinning_keeps_the_shared_error_and_the_drive():
+    p = Measurements(
+        np.array([0.0, 0.4, 1.2]), np.zeros(3), np.zeros(3), np.full(3, 0.1), np.full(3, 0.05),
+        np.full(3, 2.0),
+    )  # fmt: skip
+    t = thin(p, 1.0)
+    np.testing.assert_allclose(t.shared_sd, [0.05, 0.05], rtol=1e-15)
+    np.testing.assert_array_equal(t.drive, [2.0, 2.0])

@@ -144,6 +144,16 @@ def test_the_live_soil_map_equals_soil_map_on_the_same_rows(tmp_path):
     assert np.ptp(mean) > 10.0  # the drive moved the map off the prior
 
 
+def test_the_live_soil_shares_the_model_discrepancy_it_is_given_within_the_drive(tmp_path):
+    drive = _drive()
+    costmap = _costmap(_dem(tmp_path), model_discrepancy=0.03)
+    for i in range(drive["x_m"].size):
+        costmap.soil.add(
+            float(drive["x_m"][i]), float(drive["y_m"][i]), {k: v[i] for k, v in drive.items()}
+        )
+    np.testing.assert_array_equal(costmap.soil.measurements().shared_sd, 0.03)
+
+
 def test_maps_moved_one_cell_keep_the_overlap_and_are_unknown_where_new(tmp_path):
     costmap = _costmap(_dem(tmp_path))
     first = costmap.window_at(LEFT + 100.0, TOP - 100.0)

@@ -83,6 +83,10 @@ class SharedError(Kernel):  # type: ignore[misc]  # scikit-learn is untyped
     ) -> Any:  # an array, or an array and its (empty) gradient
         """Return ``s_i s_j [drive_i = drive_j]`` (and an empty gradient: nothing to fit)."""
         other = x if y is None else y
+        if not (x[:, SHARED_COLUMN].any() and other[:, SHARED_COLUMN].any()):
+            # points to predict at share nothing: no products to form (the kriging's cost)
+            k = np.zeros((x.shape[0], other.shape[0]))
+            return (k, np.empty((x.shape[0], x.shape[0], 0))) if eval_gradient else k
         same = x[:, DRIVE_COLUMN][:, np.newaxis] == other[:, DRIVE_COLUMN][np.newaxis, :]
         k = np.outer(x[:, SHARED_COLUMN], other[:, SHARED_COLUMN]) * same
         if eval_gradient:

@@ -16,7 +16,8 @@ field at the map cells' centres (point values, as the kriged map's). The drive's
 with the measured wheel's ``x_m`` and ``y_m``, goes through ``terratrac estimate``'s
 job (:func:`~terratrac.jobs.estimate_log`, the default settings: the soil changes
 under the wheel, which the paper mode's interval does not allow for) and ``terratrac
-soil-map``'s (:func:`~terratrac.soil_map.soil_map`, the correlation length fitted);
+soil-map``'s (:func:`~terratrac.soil_map.soil_map`, its defaults: the correlation length
+fitted, the estimator's default ``model_discrepancy`` an error shared by the drive's rows);
 ``terratrac map``'s job (:func:`~terratrac.maps.mobility_map`) maps P(go) and GO/NO-GO on the
 prior, the learned soil and the truth.
 
