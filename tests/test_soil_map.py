@@ -13,7 +13,7 @@ from raster_helpers import drive_estimates, write_tif
 from terratrac.errors import InputError
 from terratrac.mobility.cells import log_normal_parameters
 from terratrac.mobility.soil_field import SoilField, SoilPrior, measurements, thin
-from terratrac.soil_map import SoilMapRequest, soil_map
+from terratrac.soil_map import SoilMapRequest, estimate_lag_rows, soil_map
 
 PRIOR = SoilPrior(300.0, 150.0)
 UTM_DEM = (5.0, 0.0, 500_000.0, 0.0, -5.0, 4_000_200.0)  # 40 x 40 cells of 5 m
@@ -172,3 +172,31 @@ def test_the_summary_gives_a_given_length_alone(tmp_path):
     write_table(est, drive_estimates())
     summary = soil_map(_request(tmp_path, [est], _dem(tmp_path), range_m=25.0, workers=1))
     assert (summary.ranges_m, summary.range_weights) == ([25.0], [1.0])
+
+
+def test_the_estimates_lag_is_the_mean_age_of_the_estimators_slow_filter():
+    from terratrac.estimation import EstimatorConfig
+
+    # the weights (1 - l) l^k of the samples k rows back, summed by hand over 20,000 rows
+    k = np.arange(20_000)
+    for forgetting in (0.99, 0.995):
+        weights = (1.0 - forgetting) * forgetting**k
+        lag = estimate_lag_rows(EstimatorConfig(slow_forgetting=forgetting))
+        assert lag == pytest.approx(np.sum(k * weights), rel=1e-9)
+
+
+def test_without_a_slow_filter_the_lag_is_the_fast_filters():
+    from terratrac.estimation import EstimatorConfig
+
+    lag = estimate_lag_rows(EstimatorConfig(slow_forgetting=None, forgetting=0.93))
+    assert lag == pytest.approx(0.93 / 0.07, rel=1e-12)
+
+
+def test_the_summary_gives_the_lag_and_the_shared_error_it_ran_with(tmp_path):
+    est = tmp_path / "est.csv"
+    write_table(est, drive_estimates())
+    request = _request(
+        tmp_path, [est], _dem(tmp_path), range_m=25.0, lag_rows=3.0, model_discrepancy=0.02
+    )
+    summary = soil_map(request)
+    assert (summary.lag_rows, summary.model_discrepancy) == (3.0, 0.02)

@@ -51,6 +51,7 @@ from terratrac.results import JsonValue, Result, json_value
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from dask.delayed import Delayed
 
+    from terratrac.estimation import EstimatorConfig
     from terratrac.io.estimates import EstimateTable
     from terratrac.io.raster import LayerSpec, RasterGrid
 
@@ -59,6 +60,7 @@ __all__ = [
     "SOIL_MAP_FILES",
     "SoilMapRequest",
     "SoilMapSummary",
+    "estimate_lag_rows",
     "soil_map",
 ]
 
@@ -96,6 +98,10 @@ class SoilMapRequest:
         the part of each interval's ln-SD shared by all the rows of a file (one error
         of the drive, :func:`~terratrac.mobility.soil_field.measurements`); 0: every
         row's error its own.
+    lag_rows
+        Rows by which an estimate lags the soil under the wheel (:func:`estimate_lag_rows`
+        of the estimator's settings): each is placed where the wheel was that many rows
+        earlier; 0: at its own row.
     crs
         CRS of the ``x_m``, ``y_m`` columns (anything pyproj reads); None: the DEM's.
     chunk
@@ -115,6 +121,7 @@ class SoilMapRequest:
     range_m: float | None = None
     step_m: float = DEFAULT_STEP_M
     model_discrepancy: float = MODEL_DISCREPANCY_LN
+    lag_rows: float = 0.0
     crs: str | None = None
     chunk: int = DEFAULT_SOIL_CHUNK
     workers: int | None = None
@@ -142,8 +149,9 @@ class SoilMapSummary(Result):
         Valid rows with a position flagged ``model_mismatch`` (their noise inflated).
     points
         Points after thinning; ``step_m`` the thinning step [m].
-    model_discrepancy
-        The ln-SD of each drive's shared error [-] (the request's).
+    model_discrepancy, lag_rows
+        The ln-SD of each drive's shared error [-] and the estimates' lag [rows] (the
+        request's).
     range_m, range_source, range_note
         The correlation length [m], ``given``, ``fitted`` or ``default``, and why.
     ranges_m, range_weights
@@ -168,6 +176,7 @@ class SoilMapSummary(Result):
     points: int
     step_m: float
     model_discrepancy: float
+    lag_rows: float
     range_m: float
     range_source: str
     range_note: str
@@ -183,6 +192,37 @@ class SoilMapSummary(Result):
         out = json_value(self.to_dict())
         assert isinstance(out, dict)
         return out
+
+
+def estimate_lag_rows(config: EstimatorConfig) -> float:
+    """Return the rows by which the estimator's estimate lags the soil under the wheel.
+
+    The estimate is its slow filter's (the fast one's without it) recursive least
+    squares with forgetting ``lambda``: a weighted mean of the samples ``k`` rows back
+    with weights ``(1 - lambda) lambda^k``, whose mean age is ``lambda / (1 - lambda)``
+    rows (99 at the default 0.99: 1.8 m at 1.8 m/s and 100 Hz; on the learned-soil
+    demo's drives the unflagged rows' estimates are closest to the truth 1.5 m behind
+    them, in steps of 0.5 m, on each of four seeds). 0 for ``lambda = 1`` (no
+    forgetting: no position to place the estimate at).
+
+    Parameters
+    ----------
+    config
+        The settings ``terratrac estimate`` ran with.
+
+    Returns
+    -------
+    float
+        The mean age [rows], for :class:`SoilMapRequest`'s ``lag_rows``.
+
+    Examples
+    --------
+    >>> from terratrac.estimation import EstimatorConfig
+    >>> round(estimate_lag_rows(EstimatorConfig()), 6)
+    99.0
+    """
+    forgetting = config.slow_forgetting or config.forgetting
+    return forgetting / (1.0 - forgetting) if forgetting < 1.0 else 0.0
 
 
 def layer_specs() -> list[LayerSpec]:
@@ -295,6 +335,7 @@ def _read_drive(
         table.valid,
         table.mismatch,
         shared_sd=request.model_discrepancy,
+        lag_rows=request.lag_rows,
     )
     kept = usable & np.isfinite(table.rci_lo_kpa) & np.isfinite(table.rci_hi_kpa)
     return _Drive(points, int(table.rci_kpa.size), int(np.sum(kept & table.mismatch)))
@@ -409,6 +450,7 @@ def soil_map(request: SoilMapRequest) -> SoilMapSummary:
                     points=len(points),
                     step_m=step,
                     model_discrepancy=request.model_discrepancy,
+                    lag_rows=request.lag_rows,
                     range_m=fit.range_m,
                     range_source=fit.source,
                     range_note=fit.note,

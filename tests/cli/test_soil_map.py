@@ -107,6 +107,19 @@ def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path
     assert sds["0.05"] > sds["0"]  # the drive's shared error is not averaged away
 
 
+def test_the_lag_given_moves_the_map_along_the_drive(capsys, tmp_path, inputs):
+    dem, est = inputs
+    means = {}
+    for value in ("0", "40"):
+        out = tmp_path / f"s{value}"
+        args = ("soil-map", est, "--dem", dem, *PRIOR, "--range-m", "20", "--out", out)
+        summary = run_cli(capsys, *args, "--lag-rows", value, "--json").json()
+        assert summary["lag_rows"] == float(value)
+        with rasterio.open(out / "rci_kpa.tif") as f:
+            means[value] = f.read(1)
+    assert not np.array_equal(means["0"], means["40"])
+
+
 @pytest.mark.parametrize(
     ("flag", "value"),
     [
@@ -115,9 +128,10 @@ def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path
         ("--prior-rci-sd-kpa", "0"),
         ("--model-discrepancy", "-0.1"),
         ("--model-discrepancy", "nan"),
+        ("--lag-rows", "-1"),
     ],
 )
-def test_a_bad_range_prior_sd_or_model_discrepancy_is_bad_input(
+def test_a_bad_range_prior_sd_model_discrepancy_or_lag_is_bad_input(
     capsys, tmp_path, inputs, flag, value
 ):
     dem, est = inputs

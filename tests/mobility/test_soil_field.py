@@ -420,3 +420,29 @@ def test_thinning_keeps_the_shared_error_and_the_drive():
     t = thin(p, 1.0)
     np.testing.assert_allclose(t.shared_sd, [0.05, 0.05], rtol=1e-15)
     np.testing.assert_array_equal(t.drive, [2.0, 2.0])
+
+
+def test_a_lagged_estimate_is_placed_where_the_wheel_was_that_many_rows_before():
+    x = np.array([0.0, 1.0, 3.0, 6.0, 10.0])
+    m = measurements(
+        x, 2.0 * x, [100.0] * 5, [50.0] * 5, [200.0] * 5, [True] * 5, [False] * 5,
+        lag_rows=1.5,
+    )  # fmt: skip
+    # rows 0-1.5 (clamped to row 0), -0.5, 0.5, 1.5, 2.5: between the rows' own positions
+    np.testing.assert_allclose(m.x_m, [0.0, 0.0, 0.5, 2.0, 4.5], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(m.y_m, 2.0 * m.x_m, rtol=0, atol=1e-12)
+
+
+def test_a_lag_interpolates_across_a_row_without_a_position_and_leaves_it_out():
+    x = np.array([0.0, np.nan, 4.0, 6.0])
+    m = measurements(
+        x, np.zeros(4), [100.0] * 4, [50.0] * 4, [200.0] * 4, [True] * 4, [False] * 4,
+        lag_rows=1.0,
+    )  # fmt: skip
+    # row 2 takes row 1's position, between rows 0 and 2's; row 1 itself has none
+    np.testing.assert_allclose(m.x_m, [0.0, 2.0, 4.0], rtol=0, atol=1e-12)
+
+
+def test_a_negative_lag_is_refused():
+    with pytest.raises(ValueError, match="lag_rows must be >= 0"):
+        measurements([0.0], [0.0], [100.0], [50.0], [200.0], [True], [False], lag_rows=-1.0)

@@ -19,7 +19,7 @@ from ros_helpers import STARTUP_TIMEOUT_S
 from terratrac.errors import InputError
 from terratrac.io.raster import raster_grid
 from terratrac.mobility.cells import MobilityModel
-from terratrac.mobility.soil_field import SoilPrior
+from terratrac.mobility.soil_field import SoilPrior, measurements
 from terratrac.robot import load_robot
 from terratrac.ros.costmap import (
     COST_UNKNOWN,
@@ -144,14 +144,23 @@ def test_the_live_soil_map_equals_soil_map_on_the_same_rows(tmp_path):
     assert np.ptp(mean) > 10.0  # the drive moved the map off the prior
 
 
-def test_the_live_soil_shares_the_model_discrepancy_it_is_given_within_the_drive(tmp_path):
+def test_the_live_soil_takes_the_shared_error_and_the_lag_it_is_given(tmp_path):
     drive = _drive()
-    costmap = _costmap(_dem(tmp_path), model_discrepancy=0.03)
+    costmap = _costmap(_dem(tmp_path), model_discrepancy=0.03, lag_rows=5.0)
     for i in range(drive["x_m"].size):
         costmap.soil.add(
             float(drive["x_m"][i]), float(drive["y_m"][i]), {k: v[i] for k, v in drive.items()}
         )
-    np.testing.assert_array_equal(costmap.soil.measurements().shared_sd, 0.03)
+    points = costmap.soil.measurements()
+    np.testing.assert_array_equal(points.shared_sd, 0.03)
+    lagged = measurements(
+        *(drive[k] for k in ("x_m", "y_m", "rci_kpa", "rci_kpa_lo", "rci_kpa_hi")),
+        drive["valid"],
+        drive["model_mismatch"],
+        shared_sd=0.03,
+        lag_rows=5.0,
+    )
+    np.testing.assert_allclose(points.x_m, lagged.x_m, rtol=1e-12)
 
 
 def test_maps_moved_one_cell_keep_the_overlap_and_are_unknown_where_new(tmp_path):

@@ -12,6 +12,7 @@ from terratrac.cli._common import (
     add_command,
     field_number,
     integer,
+    non_negative,
     positive,
     print_result,
 )
@@ -116,6 +117,16 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "error of that drive; 0: every row's error its own",
     )
     parser.add_argument(
+        "--lag-rows",
+        type=non_negative,
+        default=0.0,
+        metavar="ROWS",
+        help="rows by which an estimate lags the soil under the wheel, for estimates of every "
+        "sample of a log: the mean age lambda / (1 - lambda) of terratrac estimate's slow "
+        "filter (99 at its default slow_forgetting 0.99); each estimate is placed where the "
+        "wheel was that many rows earlier; 0: at its own row",
+    )
+    parser.add_argument(
         "--crs",
         metavar="CRS",
         help="CRS of the x_m, y_m columns (EPSG:32633, a WKT, a PROJ string; default: the DEM's)",
@@ -146,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
         range_m=args.range_m,
         step_m=args.step_m,
         model_discrepancy=args.model_discrepancy,
+        lag_rows=args.lag_rows,
         crs=args.crs,
         chunk=args.chunk,
         workers=args.workers,

@@ -24,8 +24,11 @@ The steps, each a function here (NumPy, SciPy and scikit-learn; no I/O):
    :data:`MODEL_DISCREPANCY_LN` by default) is an error shared by every row of the
    drive (a tire width or load it is wrongly told biases all of them alike): the
    kriging takes it as one error of the drive (:mod:`~terratrac.mobility.shared_error`),
-   the rest as the row's own. Invalid rows, and rows without a finite position or
-   interval, are left out.
+   the rest as the row's own. An estimate is the estimator's slow filter's weighted
+   mean of the samples before it (weights ``lambda^k``), so it can be placed where the
+   wheel was ``lag_rows`` rows earlier: the filter's mean age ``lambda / (1 - lambda)``
+   (99 rows at the estimator's default 0.99; ``terratrac.soil_map.estimate_lag_rows``).
+   Invalid rows, and rows without a finite position or interval, are left out.
 2. :func:`thin`: consecutive measurements are averaged over steps of the distance
    driven (``floor(s / step)``, s the path length), so that a 100 Hz log does not
    make an n^3 problem. The noise is not divided by sqrt(k): the estimator's
@@ -244,6 +247,7 @@ def measurements(
     mismatch: ArrayLike,
     *,
     shared_sd: float = 0.0,
+    lag_rows: float = 0.0,
 ) -> Measurements:
     """Return the measurements of ln RCI in one drive's rows (module docstring, step 1).
 
@@ -262,6 +266,12 @@ def measurements(
     shared_sd
         The part of every row's ln-SD that all the drive's rows share [-], >= 0 (the
         estimator's ``model_discrepancy``); 0: each row's error is its own.
+    lag_rows
+        Rows by which an estimate lags the soil under the wheel, >= 0 (the estimator's
+        slow filter's mean age): a row's position is the one ``lag_rows`` rows earlier,
+        interpolated between the rows with a position (the first row's before it); 0:
+        its own. Meant for the log's consecutive samples (``terratrac estimate`` writes
+        one row a sample).
 
     Returns
     -------
@@ -283,8 +293,12 @@ def measurements(
     """
     if not (shared_sd >= 0 and math.isfinite(shared_sd)):
         raise ValueError(f"shared_sd must be >= 0 and finite, got {shared_sd!r}")
+    if not (lag_rows >= 0 and math.isfinite(lag_rows)):
+        raise ValueError(f"lag_rows must be >= 0 and finite, got {lag_rows!r}")
     x = np.asarray(x_m, dtype=float)
     y = np.asarray(y_m, dtype=float)
+    if lag_rows > 0:
+        x, y = _lagged(x, y, lag_rows)
     rci = np.asarray(rci_kpa, dtype=float)
     lo = np.asarray(rci_lo_kpa, dtype=float)
     hi = np.asarray(rci_hi_kpa, dtype=float)
@@ -311,6 +325,18 @@ def measurements(
         shared = np.full(sd.size, float(shared_sd))
         return Measurements(x[usable], y[usable], np.log(rci[usable]), own, shared)
     return Measurements(x[usable], y[usable], np.log(rci[usable]), sd)
+
+
+def _lagged(x_m: F64, y_m: F64, lag_rows: float) -> tuple[F64, F64]:
+    """Return the positions ``lag_rows`` rows earlier (interpolated by row; NaN stays NaN) [m]."""
+    known = np.isfinite(x_m) & np.isfinite(y_m)
+    if not known.any():
+        return x_m, y_m
+    row = np.arange(x_m.size, dtype=float)
+    at = row - lag_rows
+    x = np.interp(at, row[known], x_m[known])
+    y = np.interp(at, row[known], y_m[known])
+    return np.where(known, x, np.nan), np.where(known, y, np.nan)
 
 
 def thin(points: Measurements, step_m: float) -> Measurements:

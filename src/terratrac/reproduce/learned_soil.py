@@ -16,8 +16,10 @@ field at the map cells' centres (point values, as the kriged map's). The drive's
 with the measured wheel's ``x_m`` and ``y_m``, goes through ``terratrac estimate``'s
 job (:func:`~terratrac.jobs.estimate_log`, the default settings: the soil changes
 under the wheel, which the paper mode's interval does not allow for) and ``terratrac
-soil-map``'s (:func:`~terratrac.soil_map.soil_map`, its defaults: the correlation length
-fitted, the estimator's default ``model_discrepancy`` an error shared by the drive's rows);
+soil-map``'s (:func:`~terratrac.soil_map.soil_map`: the correlation length fitted, the
+estimator's default ``model_discrepancy`` an error shared by the drive's rows, each estimate
+placed where the wheel was its slow filter's mean age before,
+:func:`~terratrac.soil_map.estimate_lag_rows`);
 ``terratrac map``'s job (:func:`~terratrac.maps.mobility_map`) maps P(go) and GO/NO-GO on the
 prior, the learned soil and the truth.
 
@@ -467,7 +469,7 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     from terratrac.maps import MapRequest, Soil, mobility_map
     from terratrac.reproduce.tables import write_table
     from terratrac.simulation import load_scenario
-    from terratrac.soil_map import SoilMapRequest, soil_map
+    from terratrac.soil_map import SoilMapRequest, estimate_lag_rows, soil_map
 
     started = time.perf_counter()
     folder = Path(out_dir) / FOLDER
@@ -483,11 +485,17 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     log, driven, rows = _drive(field, path, folder)
     robot = load_scenario("sandy").robot
     estimates = folder / "estimates.parquet"
-    estimated = estimate_log(log, estimates, robot, EstimatorConfig())
+    config = EstimatorConfig()
+    estimated = estimate_log(log, estimates, robot, config)
     learned_dir = folder / "learned"
     summary = soil_map(
         SoilMapRequest(
-            estimates=(estimates,), dem=dem, out_dir=learned_dir, prior=PRIOR, workers=workers
+            estimates=(estimates,),
+            dem=dem,
+            out_dir=learned_dir,
+            prior=PRIOR,
+            lag_rows=estimate_lag_rows(config),
+            workers=workers,
         )
     )
     soils = {

@@ -126,9 +126,10 @@ class CostmapSettings:
         each time the thinned points doubled (:class:`LiveSoil`).
     step_m
         Thinning step [m] (widened as ``terratrac soil-map`` widens it).
-    model_discrepancy
-        The ln-SD of the intervals shared by all the drive's rows [-] (as
-        ``terratrac soil-map --model-discrepancy``).
+    model_discrepancy, lag_rows
+        The ln-SD of the intervals shared by all the drive's rows [-] and the rows by
+        which an estimate lags the soil under the wheel (as ``terratrac soil-map
+        --model-discrepancy --lag-rows``).
     frame_id
         The costmap's frame.
     cells
@@ -151,6 +152,7 @@ class CostmapSettings:
     range_m: float | None = None
     step_m: float = DEFAULT_STEP_M
     model_discrepancy: float = MODEL_DISCREPANCY_LN
+    lag_rows: float = 0.0
     frame_id: str = "map"
     cells: int = 200
     resolution: float | None = None
@@ -320,7 +322,7 @@ class LiveSoil:
         The DEM's grid (projected).
     prior
         The soil far from the drive.
-    range_m, step_m, model_discrepancy
+    range_m, step_m, model_discrepancy, lag_rows
         As :class:`CostmapSettings`.
     """
 
@@ -332,12 +334,14 @@ class LiveSoil:
         range_m: float | None = None,
         step_m: float = DEFAULT_STEP_M,
         model_discrepancy: float = MODEL_DISCREPANCY_LN,
+        lag_rows: float = 0.0,
     ) -> None:
         self.frame = MetricFrame.of(grid)
         self.prior = prior
         self.range_m = range_m
         self.step_m = step_m
         self.model_discrepancy = model_discrepancy
+        self.lag_rows = lag_rows
         self._columns = tuple(array("d") for _ in range(7))
         self._lock = threading.Lock()  # rows come in the executor's thread, are read in the worker
         self._fitted: tuple[RangeFit, int] | None = None  # (the fit, thinned points at it)
@@ -378,6 +382,7 @@ class LiveSoil:
             valid.astype(bool),
             mismatch.astype(bool),
             shared_sd=self.model_discrepancy,
+            lag_rows=self.lag_rows,
         )
 
     def learn(self, rows: int | None = None) -> SoilField:
@@ -479,6 +484,7 @@ class LiveCostmap:
             range_m=settings.range_m,
             step_m=settings.step_m,
             model_discrepancy=settings.model_discrepancy,
+            lag_rows=settings.lag_rows,
         )
         self._field: SoilField | None = None
         self._points = 0  # thinned points of the field
