@@ -93,13 +93,18 @@ def test_a_given_range_is_used(capsys, tmp_path, inputs):
     assert (summary["range_m"], summary["range_source"]) == (12.5, "given")
 
 
-def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path, inputs):
+def _soil_map_with(capsys, tmp_path, inputs, flag, value):
+    """Run soil-map with a 20 m length and one more option; return its summary and folder."""
     dem, est = inputs
+    out = tmp_path / f"s{value}"
+    args = ("soil-map", est, "--dem", dem, *PRIOR, "--range-m", "20", "--out", out)
+    return run_cli(capsys, *args, flag, value, "--json").json(), out
+
+
+def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path, inputs):
     sds = {}
     for value in ("0", "0.05"):
-        out = tmp_path / f"s{value}"
-        args = ("soil-map", est, "--dem", dem, *PRIOR, "--range-m", "20", "--out", out)
-        summary = run_cli(capsys, *args, "--model-discrepancy", value, "--json").json()
+        summary, out = _soil_map_with(capsys, tmp_path, inputs, "--model-discrepancy", value)
         assert summary["model_discrepancy"] == float(value)
         with rasterio.open(out / "rci_kpa.tif") as m, rasterio.open(out / "rci_sd_kpa.tif") as f:
             mean, sd = m.read(1)[14, 10], f.read(1)[14, 10]  # on the drive (x 52.5 m, t 0.22)
@@ -108,12 +113,9 @@ def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path
 
 
 def test_the_lag_given_moves_the_map_along_the_drive(capsys, tmp_path, inputs):
-    dem, est = inputs
     means = {}
     for value in ("0", "40"):
-        out = tmp_path / f"s{value}"
-        args = ("soil-map", est, "--dem", dem, *PRIOR, "--range-m", "20", "--out", out)
-        summary = run_cli(capsys, *args, "--lag-rows", value, "--json").json()
+        summary, out = _soil_map_with(capsys, tmp_path, inputs, "--lag-rows", value)
         assert summary["lag_rows"] == float(value)
         with rasterio.open(out / "rci_kpa.tif") as f:
             means[value] = f.read(1)

@@ -301,31 +301,29 @@ def test_a_length_known_better_than_the_threshold_is_used_alone(monkeypatch):
     assert fit.mixture == ((fit.range_m, 1.0),)
 
 
+def _rows(ln_sds, flagged, **kwargs):
+    # valid rows of 100 kPa a metre apart whose 95 % intervals have the given ln-SDs
+    n = len(ln_sds)
+    half = np.exp(Z95 * np.asarray(ln_sds))
+    return measurements(
+        np.arange(n, dtype=float), np.zeros(n), np.full(n, 100.0), 100.0 / half, 100.0 * half,
+        np.ones(n, bool), flagged, **kwargs,
+    )  # fmt: skip
+
+
 def test_a_mismatch_row_takes_the_drives_clean_median_when_its_own_interval_is_wider():
     # two clean rows (ln-SD 0.1 and 0.3: median 0.2) and a flagged row of ln-SD 3
-    half = np.exp(Z95 * np.array([0.1, 0.3, 3.0]))
-    m = measurements(
-        [0.0, 1.0, 2.0], [0.0] * 3, [100.0] * 3, 100.0 / half, 100.0 * half, [True] * 3,
-        [False, False, True],
-    )  # fmt: skip
+    m = _rows([0.1, 0.3, 3.0], [False, False, True])
     np.testing.assert_allclose(m.ln_sd, [0.1, 0.3, MISMATCH_NOISE_FACTOR * 0.2], rtol=1e-12)
 
 
 def test_a_mismatch_row_narrower_than_the_clean_median_keeps_its_own_interval():
-    half = np.exp(Z95 * np.array([0.4, 0.4, 0.05]))
-    m = measurements(
-        [0.0, 1.0, 2.0], [0.0] * 3, [100.0] * 3, 100.0 / half, 100.0 * half, [True] * 3,
-        [False, False, True],
-    )  # fmt: skip
+    m = _rows([0.4, 0.4, 0.05], [False, False, True])
     assert m.ln_sd[2] == pytest.approx(MISMATCH_NOISE_FACTOR * 0.05, rel=1e-12)
 
 
 def test_the_shared_part_of_an_interval_is_taken_out_of_each_rows_own_noise():
-    half = np.exp(Z95 * np.array([0.13, 0.02]))
-    m = measurements(
-        [0.0, 1.0], [0.0, 0.0], [100.0, 100.0], 100.0 / half, 100.0 * half, [True, True],
-        [False, False], shared_sd=0.05,
-    )  # fmt: skip
+    m = _rows([0.13, 0.02], [False, False], shared_sd=0.05)
     # sqrt(0.13^2 - 0.05^2) = 0.12; an interval narrower than the shared part: the floor
     np.testing.assert_allclose(m.ln_sd, [0.12, NOISE_FLOOR_LN], rtol=1e-12)
     np.testing.assert_array_equal(m.shared_sd, [0.05, 0.05])
