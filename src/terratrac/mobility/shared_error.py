@@ -42,9 +42,10 @@ SHARED_COLUMN = 3
 class OnPlane(Exponentiation):  # type: ignore[misc]  # scikit-learn is untyped
     """A kernel of the positions alone: the wrapped kernel of the inputs' first two columns.
 
-    scikit-learn's :class:`~sklearn.gaussian_process.kernels.Exponentiation` to the
-    power one, which keeps the wrapped kernel's hyperparameters (the length to fit)
-    and their gradient exactly (``K ** 1.0`` is ``K``).
+    Built on scikit-learn's :class:`~sklearn.gaussian_process.kernels.Exponentiation`
+    for its handling of the wrapped kernel's hyperparameters (the length to fit, as
+    ``kernel__...``), with the power one: the kernel and its gradient are the wrapped
+    kernel's of the positions, unchanged (not raised to the power: no pass over them).
 
     Parameters
     ----------
@@ -61,11 +62,11 @@ class OnPlane(Exponentiation):  # type: ignore[misc]  # scikit-learn is untyped
         self, x: F64, y: F64 | None = None, eval_gradient: bool = False
     ) -> Any:  # an array, or an array and its gradient
         """Return the wrapped kernel of the positions (and its gradient)."""
-        return super().__call__(x[:, :2], None if y is None else y[:, :2], eval_gradient)
+        return self.kernel(x[:, :2], None if y is None else y[:, :2], eval_gradient=eval_gradient)
 
     def diag(self, x: F64) -> F64:
         """Return the wrapped kernel's diagonal at the positions."""
-        return np.asarray(super().diag(x[:, :2]), dtype=np.float64)
+        return np.asarray(self.kernel.diag(x[:, :2]), dtype=np.float64)
 
 
 class SharedError(Kernel):  # type: ignore[misc]  # scikit-learn is untyped
@@ -83,10 +84,6 @@ class SharedError(Kernel):  # type: ignore[misc]  # scikit-learn is untyped
     ) -> Any:  # an array, or an array and its (empty) gradient
         """Return ``s_i s_j [drive_i = drive_j]`` (and an empty gradient: nothing to fit)."""
         other = x if y is None else y
-        if not (x[:, SHARED_COLUMN].any() and other[:, SHARED_COLUMN].any()):
-            # points to predict at share nothing: no products to form (the kriging's cost)
-            k = np.zeros((x.shape[0], other.shape[0]))
-            return (k, np.empty((x.shape[0], x.shape[0], 0))) if eval_gradient else k
         same = x[:, DRIVE_COLUMN][:, np.newaxis] == other[:, DRIVE_COLUMN][np.newaxis, :]
         k = np.outer(x[:, SHARED_COLUMN], other[:, SHARED_COLUMN]) * same
         if eval_gradient:

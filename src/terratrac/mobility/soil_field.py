@@ -748,6 +748,11 @@ class SoilField:
             near = np.flatnonzero(np.isfinite(distance))
             if near.size:
                 gp = _regressor(local, self.prior, range_m, None)
+                if local.shares_error:
+                    # a cell's covariance with the measurements is the field's alone (its
+                    # inputs share no error): predict with the field's kernel, the fit's
+                    # factor and weights holding the drives' shared errors
+                    gp.kernel_ = gp.kernel_.k1  # type: ignore[attr-defined]
                 for start in range(0, near.size, _PREDICT_BATCH):
                     rows = near[start : start + _PREDICT_BATCH]
                     at = _query_inputs(query[rows], local.shares_error)
