@@ -817,7 +817,8 @@ def learn_soil(
     ----------
     drives
         Each drive's measurements in the order driven (:func:`measurements`); at
-        least one measurement in all.
+        least one measurement in all. The k-th drive's points get ``drive`` k: the
+        errors they share are the drive's own, independent of the other drives'.
     prior
         The soil far from the drives.
     step_m
