@@ -93,11 +93,49 @@ def test_a_given_range_is_used(capsys, tmp_path, inputs):
     assert (summary["range_m"], summary["range_source"]) == (12.5, "given")
 
 
+def _soil_map_with(capsys, tmp_path, inputs, flag, value):
+    """Run soil-map with a 20 m length and one more option; return its summary and folder."""
+    dem, est = inputs
+    out = tmp_path / f"s{value}"
+    args = ("soil-map", est, "--dem", dem, *PRIOR, "--range-m", "20", "--out", out)
+    return run_cli(capsys, *args, flag, value, "--json").json(), out
+
+
+def test_the_model_discrepancy_given_is_the_drives_shared_error(capsys, tmp_path, inputs):
+    sds = {}
+    for value in ("0", "0.05"):
+        summary, out = _soil_map_with(capsys, tmp_path, inputs, "--model-discrepancy", value)
+        assert summary["model_discrepancy"] == float(value)
+        with rasterio.open(out / "rci_kpa.tif") as m, rasterio.open(out / "rci_sd_kpa.tif") as f:
+            mean, sd = m.read(1)[14, 10], f.read(1)[14, 10]  # on the drive (x 52.5 m, t 0.22)
+        sds[value] = np.sqrt(np.log1p((sd / mean) ** 2))  # the kriged ln-SD
+    assert sds["0.05"] > sds["0"]  # the drive's shared error is not averaged away
+
+
+def test_the_lag_given_moves_the_map_along_the_drive(capsys, tmp_path, inputs):
+    means = {}
+    for value in ("0", "40"):
+        summary, out = _soil_map_with(capsys, tmp_path, inputs, "--lag-rows", value)
+        assert summary["lag_rows"] == float(value)
+        with rasterio.open(out / "rci_kpa.tif") as f:
+            means[value] = f.read(1)
+    assert not np.array_equal(means["0"], means["40"])
+
+
 @pytest.mark.parametrize(
     ("flag", "value"),
-    [("--range-m", "0"), ("--range-m", "-3"), ("--prior-rci-sd-kpa", "0")],
+    [
+        ("--range-m", "0"),
+        ("--range-m", "-3"),
+        ("--prior-rci-sd-kpa", "0"),
+        ("--model-discrepancy", "-0.1"),
+        ("--model-discrepancy", "nan"),
+        ("--lag-rows", "-1"),
+    ],
 )
-def test_a_non_positive_range_or_prior_sd_is_bad_input(capsys, tmp_path, inputs, flag, value):
+def test_a_bad_range_prior_sd_model_discrepancy_or_lag_is_bad_input(
+    capsys, tmp_path, inputs, flag, value
+):
     dem, est = inputs
     options = {"--prior-rci-kpa": "300", "--prior-rci-sd-kpa": "150", flag: value}
     flags = [text for pair in options.items() for text in pair]

@@ -10,7 +10,9 @@ from terratrac.cli._common import (
     Parser,
     Subparsers,
     add_command,
+    field_number,
     integer,
+    non_negative,
     positive,
     print_result,
 )
@@ -83,6 +85,7 @@ def add_soil_options(parser: argparse.ArgumentParser, *, required: bool) -> None
 
 def register(subparsers: Subparsers[Parser]) -> None:
     """Add the ``soil-map`` command (defaults: :class:`~terratrac.soil_map.SoilMapRequest`'s)."""
+    from terratrac.mobility.soil_field import MODEL_DISCREPANCY_LN
     from terratrac.soil_map import DEFAULT_SOIL_CHUNK
 
     parser = add_command(subparsers, NAME, SUMMARY, EXAMPLE, run, OUTPUTS)
@@ -104,6 +107,25 @@ def register(subparsers: Subparsers[Parser]) -> None:
         "--out", type=Path, required=True, metavar="DIR", help="output folder (created)"
     )
     add_soil_options(parser, required=True)
+    parser.add_argument(
+        "--model-discrepancy",
+        type=field_number("terratrac.estimation.settings:EstimatorConfig", "model_discrepancy"),
+        default=MODEL_DISCREPANCY_LN,
+        metavar="LN_SD",
+        help="the model_discrepancy terratrac estimate ran with (its default here): the part "
+        "of every interval's ln-SD that all the rows of an estimate file share, kriged as one "
+        "error of that drive; 0: every row's error its own",
+    )
+    parser.add_argument(
+        "--lag-rows",
+        type=non_negative,
+        default=0.0,
+        metavar="ROWS",
+        help="rows by which an estimate lags the soil under the wheel, for estimates of every "
+        "sample of a log: the mean age lambda / (1 - lambda) of terratrac estimate's slow "
+        "filter (99 at its default slow_forgetting 0.99); each estimate is placed where the "
+        "wheel was that many rows earlier; 0: at its own row",
+    )
     parser.add_argument(
         "--crs",
         metavar="CRS",
@@ -134,6 +156,8 @@ def run(args: argparse.Namespace) -> int:
         prior=SoilPrior(args.prior_rci_kpa, args.prior_rci_sd_kpa),
         range_m=args.range_m,
         step_m=args.step_m,
+        model_discrepancy=args.model_discrepancy,
+        lag_rows=args.lag_rows,
         crs=args.crs,
         chunk=args.chunk,
         workers=args.workers,
