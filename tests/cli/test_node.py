@@ -95,3 +95,16 @@ def test_the_probe_distance_is_a_ros_parameter_the_settings_take() -> None:
     apply_parameters(args, {"probe_after_m": 20})
     assert node_settings(args).probe_after_m == 20.0
     assert parameters_of(args, {})["probe_after_m"] == 20.0
+
+
+def test_the_costmaps_soil_map_takes_the_nodes_estimator_error_and_lag(tmp_path: Path) -> None:
+    from terratrac.cli.node import node_settings
+
+    dem = write_tif(tmp_path / "dem.tif", np.full((5, 5), 1.0), crs="EPSG:32633", transform=UTM)
+    flags = ["--dem", str(dem), *PRIOR, "--pose-topic", "/pose"]
+    tuned = ["--slow-forgetting", "0.98", "--model-discrepancy", "0.08"]
+    costmap = node_settings(build_parser().parse_args(["node", *MAP, *flags, *tuned])).costmap
+    assert costmap is not None
+    assert costmap.model_discrepancy == 0.08
+    # the slow filter's mean age lambda / (1 - lambda) rows
+    assert costmap.lag_rows == pytest.approx(0.98 / 0.02, rel=1e-12)

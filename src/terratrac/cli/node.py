@@ -234,6 +234,10 @@ def _add_costmap_options(parser: Parser) -> None:
 def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
     """Return the costmap's settings of the flags, or None without ``--dem``.
 
+    The soil map's shared error and lag are the node's estimator's (its
+    ``model_discrepancy`` and :func:`~terratrac.soil_map.estimate_lag_rows`: the node
+    notes every estimate row, as ``soil-map`` reads a log's).
+
     Raises
     ------
     InputError
@@ -241,6 +245,7 @@ def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
     """
     from terratrac.mobility.soil_field import SoilPrior
     from terratrac.ros.costmap import CostmapSettings, check_dem
+    from terratrac.soil_map import estimate_lag_rows
 
     if args.dem is None:
         return None
@@ -259,6 +264,7 @@ def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
             "and the robot's position)"
         )
     check_dem(args.dem)
+    config = estimator_config_from_args(args)
     return CostmapSettings(
         dem=args.dem,
         prior=SoilPrior(args.prior_rci_kpa, args.prior_rci_sd_kpa),
@@ -270,6 +276,8 @@ def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
         resolution=args.costmap_resolution,
         rate_hz=args.costmap_rate_hz,
         soil_lattice=args.soil_lattice,
+        model_discrepancy=config.model_discrepancy,
+        lag_rows=estimate_lag_rows(config),
     )
 
 
