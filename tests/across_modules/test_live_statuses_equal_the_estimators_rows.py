@@ -20,6 +20,7 @@ import pytest
 
 from terratrac.estimation import EstimatorConfig, make_estimator
 from terratrac.estimation.front import LayeredRow
+from terratrac.estimation.fusion import DriveEstimate
 from terratrac.robot import load_robot
 from terratrac.ros.align import AlignedSample
 from terratrac.ros.node import (
@@ -155,26 +156,21 @@ def test_net_route_statuses_with_positions_equal_each_value_formatted_in_turn() 
     assert LEVEL_OK in _drive(NET_MAP, log)
 
 
-def test_a_plain_row_of_a_drive_estimate_has_its_every_column() -> None:
+@pytest.mark.parametrize(
+    ("mapping", "lazy_type"),
+    [(FOUR_MAP, DriveEstimate), (NET_MAP, LayeredRow)],
+    ids=["drive_estimate", "net_route_layered_row"],
+)
+def test_a_plain_row_has_the_lazy_rows_every_column_in_order(
+    mapping: dict[str, str], lazy_type: type
+) -> None:
     robot = load_robot("default")
-    live = LiveEstimator(NodeSettings(robot, EstimatorConfig(), FOUR_MAP), TYPES)
+    live = LiveEstimator(NodeSettings(robot, EstimatorConfig(), mapping), TYPES)
     reference = make_estimator(robot, EstimatorConfig(), live.layout, source="topic map")
     sample = AlignedSample(0, 0.0, dict.fromkeys(live.aligner.columns[1:], 0.5))
     lazy = reference.update(sample.time_s, sample.values)
     row = plain_row(lazy)
+    assert isinstance(lazy, lazy_type)
     assert type(row) is dict
     assert list(row) == list(live.columns)
     assert all(format_value(row[k]) == format_value(lazy[k]) for k in live.columns)
-
-
-def test_a_plain_row_of_a_net_route_row_has_its_every_column_in_order() -> None:
-    robot = load_robot("default")
-    live = LiveEstimator(NodeSettings(robot, EstimatorConfig(), NET_MAP), TYPES)
-    reference = make_estimator(robot, EstimatorConfig(), live.layout, source="topic map")
-    sample = AlignedSample(0, 0.0, dict.fromkeys(live.aligner.columns[1:], 0.5))
-    layered = reference.update(sample.time_s, sample.values)
-    row = plain_row(layered)
-    assert isinstance(layered, LayeredRow)
-    assert type(row) is dict
-    assert list(row) == list(live.columns)
-    assert all(format_value(row[k]) == format_value(layered[k]) for k in live.columns)
