@@ -202,6 +202,29 @@ def test_the_gap_below_an_observed_maximum_widens_its_slip_interval():
     assert peak.slip_peak_lo == pytest.approx(0.1)
 
 
+def test_an_observed_peak_beside_a_gap_is_the_apex_of_the_parabola_through_its_neighbours():
+    slip = np.array([0.1, 0.2, 0.4, 0.45, 0.7, 0.8])
+    ratio = 0.3 - 2.0 * (slip - 0.42) ** 2  # a parabola, outside eq. 5's family, peak 0.3
+    se = np.full(slip.size, 0.003)
+    peak = fill_gap(observed_peak(slip, ratio, se), slip, ratio, se, 2.0)
+    assert peak.mu_peak == pytest.approx(0.3, abs=1e-12)
+
+
+def test_an_observed_peak_beside_a_gap_reaches_down_to_its_parabolas_lower_bound():
+    rng = np.random.default_rng(6)  # noise that puts the apex's bound below the bins'
+    slip = np.array([0.1, 0.2, 0.4, 0.45, 0.7, 0.8])
+    se = np.full(slip.size, 0.01)
+    ratio = 0.3 - 2.0 * (slip - 0.42) ** 2 + rng.normal(0.0, 0.01, slip.size)
+    near = (slip >= 0.2) & (slip <= 0.7)  # the maximum's bins and their neighbours
+    (c2, c1, c0), cov = np.polyfit(slip[near], ratio[near], 2, w=1.0 / se[near], cov="unscaled")
+    grad = np.array([c1**2 / (4 * c2**2), -c1 / (2 * c2), 1.0])
+    apex, apex_se = c0 - c1**2 / (4 * c2), math.sqrt(grad @ cov @ grad)
+    bins = observed_peak(slip, ratio, se)
+    peak = fill_gap(bins, slip, ratio, se, 2.0)
+    assert apex - 2.0 * apex_se < bins.mu_peak_lo
+    assert peak.mu_peak_lo == pytest.approx(apex - 2.0 * apex_se, rel=1e-9)
+
+
 # -- fusion ---------------------------------------------------------------------------
 def _model(lo: float, mu: float, hi: float) -> dict[str, np.ndarray]:
     cols = {

@@ -16,6 +16,7 @@ from terratrac.estimation.net_traction import (
     fit_family,
     net_traction_peak,
     observed_peak,
+    quadratic_apex,
     saturating_net_traction,
 )
 from terratrac.io.single_wheel import (
@@ -215,6 +216,47 @@ def test_the_saturating_fit_recovers_its_parameters_from_noiseless_points():
     fit = fit_family("saturating", s, saturating_net_traction(s, 0.4, 12.0, 0.05), SD)
     np.testing.assert_allclose(fit.params, (0.4, 12.0, 0.05), rtol=1e-6)
     np.testing.assert_allclose(fit.curve(s), saturating_net_traction(s, 0.4, 12.0, 0.05))
+
+
+def test_the_quadratic_apex_of_an_exact_parabola_is_its_vertex():
+    slip = np.array([0.2, 0.3, 0.4, 0.5, 0.6])
+    ratio = 0.3 - 2.0 * (slip - 0.42) ** 2  # vertex (0.42, 0.3)
+    apex = quadratic_apex(slip, ratio, np.full(slip.size, 0.01))
+    assert apex is not None
+    assert apex[:2] == pytest.approx((0.42, 0.3), abs=1e-12)
+
+
+def test_the_quadratic_apex_of_noisy_bins_is_numpys_weighted_polyfits():
+    rng = np.random.default_rng(3)
+    slip = np.linspace(0.2, 0.6, 9)
+    se = rng.uniform(0.003, 0.01, slip.size)
+    ratio = 0.3 - 2.0 * (slip - 0.42) ** 2 + rng.normal(0.0, 1.0, slip.size) * se
+    c2, c1, c0 = np.polyfit(slip, ratio, 2, w=1.0 / se)
+    apex = quadratic_apex(slip, ratio, se)
+    assert apex is not None
+    assert apex[:2] == pytest.approx((-c1 / (2 * c2), c0 - c1**2 / (4 * c2)), rel=1e-9)
+
+
+def test_the_quadratic_apexs_error_is_the_delta_method_on_polyfits_covariance():
+    rng = np.random.default_rng(4)
+    slip = np.linspace(0.2, 0.6, 9)
+    se = np.full(slip.size, 0.005)
+    ratio = 0.3 - 2.0 * (slip - 0.42) ** 2 + rng.normal(0.0, 0.005, slip.size)
+    (c2, c1, _), cov = np.polyfit(slip, ratio, 2, w=1.0 / se, cov="unscaled")
+    grad = np.array([c1**2 / (4 * c2**2), -c1 / (2 * c2), 1.0])  # d(apex value)/d(c2, c1, c0)
+    apex = quadratic_apex(slip, ratio, se)
+    assert apex is not None
+    assert apex[2] == pytest.approx(math.sqrt(grad @ cov @ grad), rel=1e-6)
+
+
+def test_bins_that_curve_upwards_have_no_quadratic_apex():
+    slip = np.array([0.2, 0.3, 0.4, 0.5])
+    assert quadratic_apex(slip, slip**2, np.full(slip.size, 0.01)) is None
+
+
+def test_two_slips_have_no_quadratic_apex():
+    slip = np.array([0.2, 0.2, 0.4])
+    assert quadratic_apex(slip, -(slip**2), np.full(slip.size, 0.01)) is None
 
 
 def test_a_family_needs_as_many_slips_as_parameters():

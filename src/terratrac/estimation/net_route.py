@@ -70,6 +70,7 @@ from terratrac.estimation.net_traction import (
     fit_family,
     net_traction_peak,
     observed_peak,
+    quadratic_apex,
     weighted_slope,
 )
 from terratrac.estimation.settings import EstimatorConfig
@@ -489,16 +490,25 @@ def fill_gap(
     The bins that may hold the maximum (:func:`~terratrac.estimation.net_traction.observed_peak`)
     say nothing of the slips between them and their neighbours without a bin (a
     probe's ramp passes them too fast for a steady point, and holds its slip
-    past the peak, where the curve has fallen from it). Eq. 5 fitted to every
-    bin (:func:`~terratrac.estimation.net_traction.fit_family`, ``"brixius"``)
-    interpolates there:
+    past the peak, where the curve has fallen from it). Two fits interpolate there:
 
     * the slip interval reaches out to the neighbouring bins below and above,
-      and S_p is the fit's, clipped into it;
-    * where the fit's maximum lies in that interval, mu_p is the larger of the
-      bins' maximum and the fit's, and the upper bound the larger of the bins'
-      and the fit's ``mu_p + z se``; the lower bound stays the bins' (a floor
-      the data show); ``peak_observed`` stays True.
+      and S_p is that of eq. 5 fitted to every bin
+      (:func:`~terratrac.estimation.net_traction.fit_family`, ``"brixius"``),
+      clipped into it; where that fit's maximum lies in the interval, the upper
+      bound is the larger of the bins' and the fit's ``mu_p + z se``;
+    * mu_p is the apex of the weighted parabola through the bins in that slip
+      interval (:func:`~terratrac.estimation.net_traction.quadratic_apex`) where
+      it is concave with its apex in the interval, and the interval of mu_p then
+      spans the apex's ``+- z se`` too; otherwise mu_p stays the bins' maximum.
+      A local fit, not eq. 5's maximum: on a soil outside eq. 5's family (a
+      Bekker-Wong curve, flat at its top) eq. 5 misfits the bins (reduced chi2
+      50-100 on the rig's calibrated soils, 7-12 on eq. 5's own drives) and its
+      maximum in the gap overshoots the curve by 10-17 %, while the parabola
+      only assumes a smooth maximum; it also pools the bins near the top
+      instead of taking the largest of their noisy means.
+
+    ``peak_observed`` stays True.
 
     Parameters
     ----------
@@ -522,13 +532,19 @@ def fill_gap(
     if slip.size < 2:
         return out
     fit = fit_family("brixius", slip, ratio, se)
-    if not lo <= fit.slip_peak <= hi:
-        return replace(out, slip_peak=min(max(fit.slip_peak, lo), hi))
+    out = replace(out, slip_peak=min(max(fit.slip_peak, lo), hi))
+    if lo <= fit.slip_peak <= hi:
+        out = replace(out, mu_peak_hi=max(peak.mu_peak_hi, fit.mu_peak + z * fit.mu_peak_se))
+    near = (slip >= lo) & (slip <= hi)
+    apex = quadratic_apex(slip[near], ratio[near], se[near])
+    if apex is None or not lo <= apex[0] <= hi:
+        return out
+    mu, mu_se = apex[1], apex[2]
     return replace(
         out,
-        slip_peak=fit.slip_peak,
-        mu_peak=max(peak.mu_peak, fit.mu_peak),
-        mu_peak_hi=max(peak.mu_peak_hi, fit.mu_peak + z * fit.mu_peak_se),
+        mu_peak=mu,
+        mu_peak_lo=min(out.mu_peak_lo, mu - z * mu_se),
+        mu_peak_hi=max(out.mu_peak_hi, mu + z * mu_se),
     )
 
 

@@ -49,6 +49,7 @@ __all__ = [
     "hyperbolic_net_traction",
     "net_traction_peak",
     "observed_peak",
+    "quadratic_apex",
     "saturating_net_traction",
     "weighted_slope",
 ]
@@ -230,6 +231,46 @@ def weighted_slope(
     x = slip - np.sum(w * slip) / np.sum(w)
     sxx = float(np.sum(w * x**2))
     return float(np.sum(w * x * mean) / sxx), 1.0 / math.sqrt(sxx)
+
+
+def quadratic_apex(
+    slip: NDArray[np.float64], mean: NDArray[np.float64], se: NDArray[np.float64]
+) -> tuple[float, float, float] | None:
+    r"""Return the apex of the weighted least-squares parabola through bins, with its error.
+
+    The parabola :math:`m(S) = a + b x + c x^2`, ``x = S - S_bar`` (``S_bar`` the
+    weighted mean slip, for conditioning), is fitted with weights ``1 / se^2``; its
+    apex is at :math:`x^* = -b / (2c)` with the value :math:`m^* = a - b^2 / (4c)`,
+    whose standard error is the delta method on the fit's covariance
+    ``(X^T W X)^{-1}``, gradient :math:`(1, -b/(2c), b^2/(4c^2))` in ``(a, b, c)``.
+    A smoothed maximum: it pools the bins near the top instead of picking the
+    largest of their noisy means.
+
+    Parameters
+    ----------
+    slip, mean, se
+        Bins' slips [-], mean DP/W [-] and standard errors [-] (> 0).
+
+    Returns
+    -------
+    tuple of float or None
+        ``(S*, m*, se(m*))`` [-]: the apex's slip, its DP/W and that value's
+        standard error. None when fewer than three distinct slips are given or
+        the parabola is not concave (``c >= 0``: no maximum).
+    """
+    if np.unique(slip).size < 3:
+        return None
+    w = 1.0 / se**2
+    centre = float(np.sum(w * slip) / np.sum(w))
+    x = slip - centre
+    design = np.column_stack((np.ones_like(x), x, x**2))
+    cov = np.linalg.inv(design.T @ (w[:, None] * design))
+    a, b, c = (float(v) for v in cov @ (design.T @ (w * mean)))
+    if not c < 0.0:
+        return None
+    grad = np.array([1.0, -b / (2.0 * c), b * b / (4.0 * c * c)])
+    value_se = math.sqrt(max(float(grad @ cov @ grad), 0.0))
+    return centre - b / (2.0 * c), a - b * b / (4.0 * c), value_se
 
 
 def _is_observed(bins: SlipBins, top: int, z: float) -> bool:
