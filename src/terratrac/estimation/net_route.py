@@ -506,7 +506,9 @@ def fill_gap(
       50-100 on the rig's calibrated soils, 7-12 on eq. 5's own drives) and its
       maximum in the gap overshoots the curve by 10-17 %, while the parabola
       only assumes a smooth maximum; it also pools the bins near the top
-      instead of taking the largest of their noisy means.
+      instead of taking the largest of their noisy means. On eq. 5's own
+      drives, whose peak is skewed, the parabola reads 1.5-2 % below eq. 5's
+      exact maximum.
 
     ``peak_observed`` stays True.
 
