@@ -49,6 +49,7 @@ from terratrac.cli.soil_map import add_soil_options
 from terratrac.errors import ConfigError, InputError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from terratrac.estimation.settings import EstimatorConfig
     from terratrac.ros.costmap import CostmapSettings
     from terratrac.ros.node import NodeSettings
 
@@ -231,7 +232,7 @@ def _add_costmap_options(parser: Parser) -> None:
     add_soil_options(parser, required=False)
 
 
-def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
+def _costmap_settings(args: argparse.Namespace, config: EstimatorConfig) -> CostmapSettings | None:
     """Return the costmap's settings of the flags, or None without ``--dem``.
 
     The soil map's shared error and lag are the node's estimator's (its
@@ -264,7 +265,6 @@ def _costmap_settings(args: argparse.Namespace) -> CostmapSettings | None:
             "and the robot's position)"
         )
     check_dem(args.dem)
-    config = estimator_config_from_args(args)
     return CostmapSettings(
         dem=args.dem,
         prior=SoilPrior(args.prior_rci_kpa, args.prior_rci_sd_kpa),
@@ -362,9 +362,10 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
         )
     mapping = load_topic_map(topics) if isinstance(topics, Path) else dict(topics)
     place_odometry(parse_topic_map(mapping, "--map"), None, args.odom_origin, "--map")
+    config = estimator_config_from_args(args)
     return NodeSettings(
         robot=robot_from_args(args),
-        config=estimator_config_from_args(args),
+        config=config,
         topic_map=mapping,
         mounting=mounting_from_args(args),
         max_gap_s=args.max_gap_s,
@@ -374,7 +375,7 @@ def node_settings(args: argparse.Namespace) -> NodeSettings:
         input_qos=args.input_qos,
         probe_after_m=args.probe_after_m,
         parameters=parameters_of(args, mapping),  # type: ignore[arg-type]  # ROS values
-        costmap=_costmap_settings(args),
+        costmap=_costmap_settings(args, config),
     )
 
 
@@ -387,9 +388,9 @@ def run(args: argparse.Namespace) -> int:
         node_settings(args)  # bad flags: exit 2 before ROS starts
     else:  # the map may come from ROS parameters: check the rest now
         robot_from_args(args)
-        estimator_config_from_args(args)
+        config = estimator_config_from_args(args)
         mounting_from_args(args)
-        _costmap_settings(args)
+        _costmap_settings(args, config)
     ros_args = None if args.ros_args is None else ["--ros-args", *args.ros_args]
 
     def settings_from(parameters: Mapping[str, object]) -> NodeSettings:

@@ -31,6 +31,8 @@ SUMMARY = (
 EXAMPLE = (
     "terratrac soil-map est.csv --dem dem.tif --prior-rci-kpa 300 --prior-rci-sd-kpa 150 "
     "--out soil/\n"
+    "  terratrac soil-map est.csv --dem dem.tif --prior-rci-kpa 300 --prior-rci-sd-kpa 150 "
+    "--lag-rows 99 --out soil/\n"
     "  terratrac map dem.tif --rci-raster soil/rci_kpa.tif --rci-sd-raster soil/rci_sd_kpa.tif "
     "--out map/"
 )
