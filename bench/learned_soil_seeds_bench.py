@@ -4,10 +4,12 @@
 :data:`~terratrac.reproduce.learned_soil.FIELD_SEED`). This runs the same demo
 (:func:`~terratrac.reproduce.learned_soil.learned_soil`: the same DEM, path, drive,
 prior and targets) on that seed and on :data:`OTHER_SEEDS`, chosen before any was
-scored, and prints each run's figures against their targets and the soil map's
-correlation length with its uncertainty. About a minute a seed on 2 cores, so it is
-not part of ``bench/run.py``: ``python bench/learned_soil_seeds_bench.py [OUT]`` (OUT
-keeps each run's folder, ``OUT/seed_<n>``; default: a temporary folder).
+scored, and prints each run's figures against their targets, the near reduction and
+Brier score of the map learned from exact estimates on the same path (what the path
+allows), and the soil map's correlation length with its uncertainty. About a minute
+a seed on 2 cores, so it is not part of ``bench/run.py``:
+``python bench/learned_soil_seeds_bench.py [OUT]`` (OUT keeps each run's folder,
+``OUT/seed_<n>``; default: a temporary folder).
 """
 
 from __future__ import annotations
@@ -33,8 +35,11 @@ def run(out: Path, seeds: tuple[int, ...]) -> None:
         met = sum(c[3] for c in result.scores.checks())
         print(
             f"seed {seed:>3}: on-path {figures['on_path_median_error']:.3f}, near "
-            f"{100 * figures['near_reduction']:.1f} %, coverage {100 * figures['coverage']:.1f} %, "
-            f"Brier {100 * figures['brier_reduction']:.1f} % below the prior's, corrected "
+            f"{100 * figures['near_reduction']:.1f} % (exact estimates "
+            f"{100 * figures['exact_near_reduction']:.1f} %), coverage "
+            f"{100 * figures['coverage']:.1f} %, Brier {100 * figures['brier_reduction']:.1f} % "
+            f"below the prior's (exact estimates {100 * figures['exact_brier_reduction']:.1f} %), "
+            "corrected "
             f"{100 * figures['corrected_share']:.1f} % / made wrong "
             f"{100 * figures['made_wrong_share']:.1f} %, targets met {met}/5; length "
             f"{figures['range_m']:.1f} m ({summary['range_note']}); {figures['seconds']:.0f} s",

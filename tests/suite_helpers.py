@@ -49,6 +49,8 @@ def learned_soil_scores(**changes: object) -> LearnedSoilScores:
         brier_reduction=0.5,
         corrected_share=0.1,
         made_wrong_share=0.02,
+        exact_near_reduction=0.6,
+        exact_brier_reduction=0.55,
         seconds=12.0,
     )
     return dataclasses.replace(base, **changes)  # type: ignore[arg-type]

@@ -10,7 +10,11 @@ import pytest
 
 from suite_helpers import learned_soil_scores as _scores
 from terratrac.reproduce import learned_soil as ls
-from terratrac.reproduce.learned_soil import Polyline, learned_soil, true_field
+from terratrac.io.estimates import read_estimates
+from terratrac.io.writer import open_writer
+from terratrac.mobility.random_field import GridField
+from terratrac.mobility.soil_field import Z95
+from terratrac.reproduce.learned_soil import Polyline, exact_estimates, learned_soil, true_field
 
 L_PATH = Polyline(np.array([0.0, 30.0, 30.0]), np.array([0.0, 0.0, 40.0]))  # 30 m east, 40 north
 
@@ -54,6 +58,32 @@ def test_the_truth_is_drawn_on_fine_cells_whose_centres_include_the_grids() -> N
     cells = fine.block_centres(ls.TRUTH_STEP)
     assert (cells.x0_m, cells.y0_m, cells.dx_m, cells.dy_m) == (1002.5, 497.5, 5.0, 5.0)
     assert cells.values.shape == (4, 6)
+
+
+def test_exact_estimates_are_the_true_field_at_the_valid_rows_tightly_known(
+    tmp_path: Path,
+) -> None:
+    field = GridField(np.log([[100.0, 200.0], [300.0, 400.0]]), 0.0, 10.0, 10.0, 10.0)
+    cols = {
+        "x_m": np.array([0.0, 10.0, 0.0, 10.0, np.nan]),  # the four cell centres, no position
+        "y_m": np.array([10.0, 10.0, 0.0, 0.0, 5.0]),
+        "rci_kpa": np.array([1.0, 2.0, 3.0, 4.0, 5.0]),
+        "rci_kpa_lo": np.full(5, 0.5),
+        "rci_kpa_hi": np.full(5, 9.0),
+        "valid": np.array([True, True, False, True, True]),
+        "model_mismatch": np.array([True, False, False, False, False]),
+    }
+    estimates = tmp_path / "estimates.parquet"
+    with open_writer(estimates, list(cols)) as writer:
+        writer.write(cols)
+    table = read_estimates(exact_estimates(estimates, field, tmp_path / "exact.parquet"))
+    assert table.valid.tolist() == [True, True, False, True, False]
+    np.testing.assert_allclose(table.rci_kpa[table.valid], [100.0, 200.0, 400.0], rtol=1e-12)
+    assert np.isnan(table.rci_kpa[~table.valid]).all()
+    ln_sd = np.log(table.rci_hi_kpa / table.rci_lo_kpa)[table.valid] / (2.0 * Z95)
+    np.testing.assert_allclose(ln_sd, ls.EXACT_LN_SD, rtol=1e-12)
+    assert not table.mismatch.any()
+    np.testing.assert_array_equal(table.first, cols["x_m"])
 
 
 def test_every_target_is_met_by_figures_inside_them() -> None:
@@ -101,7 +131,8 @@ def test_the_demo_writes_its_tables_and_its_folder(demo: tuple[ls.LearnedSoil, P
     assert [p.name for p in result.files] == [ls.SCORES_FILE, ls.RELIABILITY_FILE]
     folder = out / ls.FOLDER
     expected = {"dem.tif", "true_rci_kpa.tif", "drive.parquet", "estimates.parquet", "learned"}
-    assert expected | {"map_prior", "map_learned", "map_truth"} == {
+    expected |= {"exact_estimates.parquet", "exact"}
+    assert expected | {"map_prior", "map_learned", "map_exact", "map_truth"} == {
         p.name for p in folder.iterdir()
     }
     with (out / ls.SCORES_FILE).open(encoding="utf-8") as f:
@@ -121,5 +152,7 @@ def test_the_demo_learns_the_soil_near_the_path_and_keeps_the_prior_far(
     assert scores.valid_rows > 0.99 * scores.rows
     assert scores.on_path_median_error < scores.near_error_prior
     assert scores.near_error_learned < scores.near_error_prior
+    # exact estimates on the same path learn the soil near it at least as well
+    assert scores.exact_near_reduction >= scores.near_reduction
     assert scores.far_cells > 0
     assert scores.far_max_difference == 0.0

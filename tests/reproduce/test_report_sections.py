@@ -137,7 +137,7 @@ def test_the_learned_soil_section_is_empty_when_the_demo_did_not_run() -> None:
 def test_the_learned_soil_section_names_each_missed_target_with_its_figure() -> None:
     text = learned_soil_section(learned_soil_scores(coverage=0.8, brier_reduction=0.1), "a grid")
     assert "Missed: 95 % interval coverage within 40 m (80.0 %, target 90-99 %); Brier" in text
-    assert "10.0 % (0.100 against 0.200), target >= 30 %)." in text
+    assert "10.0 % (0.100 against 0.200; exact estimates 55.0 %), target >= 30 %)." in text
     assert "| 95 % interval coverage within 40 m | 200 | 80.0 % | 90-99 % | **no** |" in text
     assert "$" not in text
 

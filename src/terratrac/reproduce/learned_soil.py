@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from terratrac.mobility.cells import log_normal_parameters
 from terratrac.mobility.random_field import GridField, gaussian_field
-from terratrac.mobility.soil_field import NEIGHBOURHOOD_RANGES, Z95, SoilPrior
+from terratrac.mobility.soil_field import NEIGHBOURHOOD_RANGES, NOISE_FLOOR_LN, Z95, SoilPrior
 from terratrac.reproduce.scoring import brier_score, corrected_shares, reliability_bins
 from terratrac.results import Result
 
@@ -215,6 +215,10 @@ class LearnedSoilScores(Result):
     corrected_share, made_wrong_share
         Within :data:`BRIER_M`: cells whose GO/NO-GO was wrong on the prior and is right on
         the learned soil, and those right on the prior and wrong on the learned soil.
+    exact_near_reduction, exact_brier_reduction
+        ``near_reduction`` and ``brier_reduction`` of the reference map learned from
+        exact estimates on the same drive (:func:`exact_estimates`): what this path's
+        geometry allows the two figures to reach, whatever the estimator.
     seconds
         Wall time of the demo [s].
     """
@@ -241,6 +245,8 @@ class LearnedSoilScores(Result):
     brier_reduction: float
     corrected_share: float
     made_wrong_share: float
+    exact_near_reduction: float
+    exact_brier_reduction: float
     seconds: float
 
     def checks(self) -> tuple[tuple[str, str, str, bool], ...]:
@@ -257,7 +263,8 @@ class LearnedSoilScores(Result):
                 f"mean absolute ln RCI error within {NEAR_M:g} m, below the prior's",
                 f">= {100 * NEAR_TARGET:g} %",
                 f"{100 * self.near_reduction:.1f} % ({self.near_error_learned:.3f} against "
-                f"{self.near_error_prior:.3f})",
+                f"{self.near_error_prior:.3f}; exact estimates "
+                f"{100 * self.exact_near_reduction:.1f} %)",
                 self.near_reduction >= NEAR_TARGET,
             ),
             (
@@ -276,7 +283,8 @@ class LearnedSoilScores(Result):
                 f"Brier score of P(go) within {BRIER_M:g} m, below the prior's",
                 f">= {100 * BRIER_TARGET:g} %",
                 f"{100 * self.brier_reduction:.1f} % ({self.brier_learned:.3f} against "
-                f"{self.brier_prior:.3f})",
+                f"{self.brier_prior:.3f}; exact estimates "
+                f"{100 * self.exact_brier_reduction:.1f} %)",
                 self.brier_reduction >= BRIER_TARGET,
             ),
         )
@@ -442,6 +450,57 @@ def _drive(field: GridField, path: Polyline, folder: Path) -> tuple[Path, Polyli
     return log, path.cut(float(wheel_m[-1])), int(wheel_m.size)
 
 
+EXACT_LN_SD = NOISE_FLOOR_LN
+"""ln-SD of the exact estimates' intervals [-]: the soil map's floor (1 %)."""
+
+
+def exact_estimates(estimates: Path, field: GridField, out: Path) -> Path:
+    """Write a drive's estimates as exact: the true soil where the wheel was, tightly known.
+
+    The reference the demo's two path-bound figures are read against: every row the
+    estimator made valid keeps its position and gets the field's RCI there, with a 95 %
+    interval of ln-SD :data:`EXACT_LN_SD`, unflagged; the other rows stay invalid. A
+    soil map of these rows (no lag, no shared error) is what a perfect estimator on the
+    same path would give, so that the learned map's near reduction and Brier score can
+    be read against what this path's geometry allows.
+
+    Parameters
+    ----------
+    estimates
+        The drive's ``terratrac estimate`` output (with ``x_m``, ``y_m``).
+    field
+        The true ln RCI (:func:`true_field`).
+    out
+        The exact estimates' file (Parquet).
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    from terratrac.io.estimates import read_estimates
+    from terratrac.io.writer import open_writer
+
+    table = read_estimates(estimates)
+    x, y = table.first, table.second
+    valid = table.valid & np.isfinite(x) & np.isfinite(y)
+    rci = np.full(x.size, np.nan)
+    rci[valid] = np.exp(field.at(x[valid], y[valid]))
+    half = math.exp(Z95 * EXACT_LN_SD)
+    cols = {
+        "x_m": x,
+        "y_m": y,
+        "rci_kpa": rci,
+        "rci_kpa_lo": rci / half,
+        "rci_kpa_hi": rci * half,
+        "valid": valid,
+        "model_mismatch": np.zeros(x.size, dtype=bool),
+    }
+    with open_writer(out, list(cols)) as writer:
+        writer.write(cols)
+    return out
+
+
 def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> LearnedSoil:
     """Run the demo (module docstring) into ``out_dir`` and score it.
 
@@ -498,10 +557,24 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
             workers=workers,
         )
     )
+    exact_dir = folder / "exact"
+    soil_map(
+        SoilMapRequest(
+            estimates=(exact_estimates(estimates, field, folder / "exact_estimates.parquet"),),
+            dem=dem,
+            out_dir=exact_dir,
+            prior=PRIOR,
+            model_discrepancy=0.0,
+            workers=workers,
+        )
+    )
     soils = {
         "prior": Soil("constant", rci_kpa=PRIOR.rci_kpa, rci_sd_kpa=PRIOR.rci_sd_kpa),
         "learned": Soil(
             "raster", path=learned_dir / "rci_kpa.tif", sd_path=learned_dir / "rci_sd_kpa.tif"
+        ),
+        "exact": Soil(
+            "raster", path=exact_dir / "rci_kpa.tif", sd_path=exact_dir / "rci_sd_kpa.tif"
         ),
         "truth": Soil("raster", path=truth_tif),
     }
@@ -528,6 +601,9 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     mu, sd = log_normal_parameters(
         _read(learned_dir / "rci_kpa.tif"), _read(learned_dir / "rci_sd_kpa.tif")
     )
+    exact_mu, _ = log_normal_parameters(
+        _read(exact_dir / "rci_kpa.tif"), _read(exact_dir / "rci_sd_kpa.tif")
+    )
     gx, gy = np.meshgrid(xs, ys)
     distance = driven.distance_m(gx, gy)
     error = np.abs(mu - truth_ln)
@@ -536,13 +612,16 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     covered = distance <= COVERAGE_M
     far = distance > NEIGHBOURHOOD_RANGES * max(summary.ranges_m) + CELL_M
     scored = distance <= BRIER_M
-    brier = {k: brier_score(p_go[k][scored], go["truth"][scored]) for k in ("prior", "learned")}
+    brier = {
+        k: brier_score(p_go[k][scored], go["truth"][scored]) for k in ("prior", "learned", "exact")
+    }
     corrected, made_wrong = corrected_shares(
         go["prior"][scored], go["learned"][scored], go["truth"][scored]
     )
     far_diff = np.maximum(np.abs(mu - PRIOR.ln_mean), np.abs(sd - PRIOR.ln_sd))[far]
     near_learned = float(np.mean(error[near]))
     near_prior = float(np.mean(prior_error[near]))
+    near_exact = float(np.mean(np.abs(exact_mu - truth_ln)[near]))
     scores = LearnedSoilScores(
         path_m=driven.length_m,
         rows=rows,
@@ -566,6 +645,8 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
         brier_reduction=1.0 - brier["learned"] / brier["prior"],
         corrected_share=corrected,
         made_wrong_share=made_wrong,
+        exact_near_reduction=1.0 - near_exact / near_prior,
+        exact_brier_reduction=1.0 - brier["exact"] / brier["prior"],
         seconds=time.perf_counter() - started,
     )
     reliability = {
