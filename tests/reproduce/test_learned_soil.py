@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from suite_helpers import learned_soil_scores as _scores
-from terratrac.reproduce import learned_soil as ls
 from terratrac.io.estimates import read_estimates
 from terratrac.io.writer import open_writer
 from terratrac.mobility.random_field import GridField
 from terratrac.mobility.soil_field import Z95
+from terratrac.reproduce import learned_soil as ls
 from terratrac.reproduce.learned_soil import Polyline, exact_estimates, learned_soil, true_field
 
 L_PATH = Polyline(np.array([0.0, 30.0, 30.0]), np.array([0.0, 0.0, 40.0]))  # 30 m east, 40 north

@@ -28,3 +28,18 @@ def test_a_missing_message_package_says_to_install_the_extra_from_the_checkout(
     with pytest.raises(RosUnavailableError, match="sensor_msgs/msg/Range is not installed") as info:
         message_class("sensor_msgs/msg/Range")
     assert CHECKOUT_INSTALL in str(info.value)
+
+
+def test_results_keep_all_only_when_every_input_is_a_replays() -> None:
+    pytest.importorskip("rclpy")
+    from rclpy.qos import HistoryPolicy, ReliabilityPolicy
+
+    from terratrac.ros.graph import OUTPUT_DEPTH, results_qos
+
+    replayed = results_qos(["replay", "replay"])
+    assert replayed.history == HistoryPolicy.KEEP_ALL
+    assert replayed.reliability == ReliabilityPolicy.RELIABLE
+    for names in (["replay", "sensor"], ["sensor"], []):
+        live = results_qos(names)
+        assert (live.history, live.depth) == (HistoryPolicy.KEEP_LAST, OUTPUT_DEPTH)
+        assert live.reliability == ReliabilityPolicy.RELIABLE

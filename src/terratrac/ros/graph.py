@@ -31,7 +31,7 @@ import contextlib
 import importlib
 import signal
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from types import FrameType, ModuleType
 from typing import TYPE_CHECKING
@@ -58,6 +58,7 @@ __all__ = [
     "output_qos",
     "replay_qos",
     "require_rclpy",
+    "results_qos",
     "ros_session",
     "sensor_qos",
     "stamp_ns",
@@ -195,6 +196,20 @@ def replay_qos() -> QoSProfile:
     before publishing starts (volatile: ``--wait-for-subscribers``).
     """
     return _qos(reliable=True, depth=None)
+
+
+def results_qos(input_names: Iterable[str]) -> QoSProfile:
+    """QoS of a node's results given its inputs' (:func:`input_qos_name` of each).
+
+    A replay delivered reliably is passed on reliably: when every input is
+    ``"replay"``, the results are :func:`replay_qos` (keep all: a subscriber that
+    falls behind a burst at ``--rate 0`` gets every result, the writer holding them
+    until it acknowledges), else :func:`output_qos` (a live robot's results: the
+    newest :data:`OUTPUT_DEPTH` matter, and a slow subscriber must not hold the
+    node back).
+    """
+    names = list(input_names)
+    return replay_qos() if names and all(n == "replay" for n in names) else output_qos()
 
 
 def input_qos_name(node: Node, topic: str, choice: str) -> str:

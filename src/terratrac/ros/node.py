@@ -43,7 +43,8 @@ Inputs are reliable and keep all (:func:`~terratrac.ros.graph.replay_qos`) on
 topics whose publishers are all reliable when the node subscribes (a
 ``terratrac replay``: nothing lost, even at ``--rate 0``), else best effort with
 a small history (:func:`~terratrac.ros.graph.sensor_qos`); ``input_qos``
-chooses one for all. Outputs are reliable (:func:`~terratrac.ros.graph.output_qos`).
+chooses one for all. Outputs are reliable, with a small history or, when every
+input is a replay's, keeping all (:func:`~terratrac.ros.graph.results_qos`).
 A message without header stamp is stamped with the node clock's receive time,
 which is ROS time with ``use_sim_time``. A clock jump backwards restarts the estimator
 (:mod:`terratrac.ros.align`).
@@ -741,8 +742,8 @@ def run_node(
     from terratrac.ros.graph import (
         input_qos_name,
         message_class,
-        output_qos,
         replay_qos,
+        results_qos,
         sensor_qos,
     )
 
@@ -779,8 +780,10 @@ def run_node(
         key_value = message_class("diagnostic_msgs/msg/KeyValue")
         joint_state = message_class("sensor_msgs/msg/JointState")
         time_cls = message_class("builtin_interfaces/msg/Time")
-        estimate_pub: Any = node.create_publisher(diag, "~/estimate", output_qos())
-        limit_pub: Any = node.create_publisher(joint_state, "~/wheel_torque_limit", output_qos())
+        qos_names = {t: input_qos_name(node, t, settings.input_qos) for t in live.aligner.topics}
+        outputs_qos = results_qos(qos_names.values())
+        estimate_pub: Any = node.create_publisher(diag, "~/estimate", outputs_qos)
+        limit_pub: Any = node.create_publisher(joint_state, "~/wheel_torque_limit", outputs_qos)
         clock = node.get_clock()
         last_message = [time.perf_counter()]
 
@@ -832,9 +835,7 @@ def run_node(
             return callback
 
         freeze_start_up()
-        qos_names = {}
         for topic in live.aligner.topics:
-            qos_names[topic] = input_qos_name(node, topic, settings.input_qos)
             qos = replay_qos() if qos_names[topic] == "replay" else sensor_qos()
             node.create_subscription(
                 message_class(msgtypes[topic]), topic, callback_for(topic), qos
