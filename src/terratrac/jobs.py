@@ -305,6 +305,7 @@ KERNEL_MODULES: tuple[str, ...] = (
     "terratrac.estimation.fusion_step",
     "terratrac.estimation.net_step",
     "terratrac.estimation.net_fusion",
+    "terratrac.estimation.log_step",
     "terratrac.estimation.net_fit",
     "terratrac.simulation._integrator",
     "terratrac.mobility._cells",

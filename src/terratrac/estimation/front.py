@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.errors import InputError
+from terratrac.estimation import log_step
 from terratrac.estimation.fusion import (
     FIELD_MODES,
     INPUT_FIELDS,
@@ -43,10 +44,10 @@ from terratrac.estimation.fusion import (
     DriveEstimator,
     WheelSignals,
 )
+from terratrac.estimation.fusion_step import N_ROW
 from terratrac.estimation.layout import BODY_COLUMNS, LogLayout, WheelLayout
-from terratrac.estimation.net_fusion import MODEL_FIELDS, fused_peak
 from terratrac.estimation.net_route import NET_COLUMNS, NetRoute, fuse_net
-from terratrac.estimation.output_stage import LOAD_GIVEN
+from terratrac.estimation.net_step import NOT_DUE
 from terratrac.estimation.results import ESTIMATE_COLUMNS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
@@ -167,20 +168,12 @@ class LogEstimator:
                 loads_logged=logged and len(self._wheels) == robot.wheels,
             )
             self.columns = (*self.columns, *NET_COLUMNS)
-            readers = drive.readers
-            # the fusion's columns the fused peak reads, in fused_peak's order
-            self._model_readers = tuple(
-                readers[name] for name in (*MODEL_FIELDS, "valid", "model_mismatch")
-            )
         # a streamed sample's columns -> the drive step's input record, mapped once
         self._feeds = SampleFeeds(self._wheels, robot)
         self._inputs = np.empty((len(INPUT_FIELDS), len(WHEEL_POSITIONS)))
         self._modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
-        index = [_wheel_index(w) for w in self._wheels]
-        # the net route's wheels in the record: a view where they are its first columns
-        self._net_wheels: slice | NDArray[np.intp] = (
-            slice(0, len(index)) if index == list(range(len(index))) else np.array(index)
-        )
+        # the net route's wheels: their columns in the input record
+        self._net_wheels = np.array([_wheel_index(w) for w in self._wheels], dtype=np.int64)
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -209,51 +202,32 @@ class LogEstimator:
         inputs, modes = self._inputs, self._modes
         self._feeds.fill(readings, inputs, modes)
         get = readings.get
-        row = est.update_inputs(time_s, inputs, modes, *(_scalar(get(n)) for n in BODY_COLUMNS))
+        v, acc, pitch = (_scalar(get(n)) for n in BODY_COLUMNS)
         if self.net is None:
-            return row
-        return self._with_net_row(time_s, readings, row)
+            return est.update_inputs(time_s, inputs, modes, v, acc, pitch)
+        return self._with_net_row(float(time_s), v, acc, pitch, _scalar(get("imu_accel_x_mps2")))
 
     def _with_net_row(
-        self, time_s: float, readings: Mapping[str, float], row: DriveEstimate
+        self, t: float, v: float, acc: float, pitch: float, accel_x: float
     ) -> LayeredRow:
-        """Return a sample's row with the net route's columns and its fused peak."""
-        assert self.net is not None
-        inputs, wheels = self._inputs, self._net_wheels
-        if self._single:  # the one wheel's logged load, else the static one
-            given = bool(self._modes[0] & LOAD_GIVEN)
-            loads = inputs[_LOAD, :1] if given else np.array([self.robot.wheel_load_kn])
-        else:  # each wheel's logged load, else its load transfer's (the fusion's)
-            loads = row.wheel_loads_kn()[wheels]
-        nan = math.nan
-        net = self.net.step(
-            float(time_s),
-            float(readings.get("body_speed_mps", nan)),
-            float(readings.get("imu_accel_x_mps2", nan)),
-            float(readings.get("pitch_deg", nan)),
-            inputs[_SPEED, wheels],
-            inputs[_TORQUE, wheels],
-            inputs[_SLIP, wheels],
-            loads,
-        )
-        model = row.read(self._model_readers)
-        if not (net["valid_net"] and model[9]):  # the fused peak is the model routes' own
-            return LayeredRow(row, net, self.columns)
-        mu, slip, traction, disagree = fused_peak(
-            True,
-            True,
-            bool(net["peak_observed"]),
-            (float(model[0]), float(model[1]), float(model[2])),
-            (float(model[3]), float(model[4]), float(model[5])),
-            (float(model[6]), float(model[7]), float(model[8])),
-            (net["mu_peak_net"], net["mu_peak_net_lo"], net["mu_peak_net_hi"]),
-            (net["slip_peak_net"], net["slip_peak_net_lo"], net["slip_peak_net_hi"]),
-            float(self._main_load(inputs[_LOAD, 0])),  # as the chunk's (update_many)
-        )
-        top: dict[str, float | bool | str] = dict(net)
-        top.update(zip(MODEL_FIELDS, (*mu, *slip, *traction), strict=True))
-        top["model_mismatch"] = bool(model[10]) or disagree
-        return LayeredRow(row, top, self.columns)
+        """Return a sample's row with the net route's columns and its fused peak.
+
+        One compiled call (:func:`~terratrac.estimation.log_step.step_log`) steps
+        the fusion and the net route and fuses the peak; where the net route's
+        refit is due it refits in between and a second call fuses.
+        """
+        net, drive = self.net, self.estimator
+        assert net is not None
+        assert isinstance(drive, DriveEstimator)
+        row = np.empty(N_ROW)
+        tables = (*drive.stream_tables, self._net_wheels, *net.stream_records, row)
+        step = log_step.step_kernel()
+        inputs, modes = self._inputs, self._modes
+        code = step(log_step.STEP, t, v, acc, pitch, accel_x, inputs, modes, *tables)
+        if code != NOT_DUE:
+            net.refit(t, code)
+            step(log_step.FUSE, t, v, acc, pitch, accel_x, inputs, modes, *tables)
+        return LayeredRow(DriveEstimate(drive, row), net.row, self.columns)
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:
         """Fold in a chunk of samples and return its table (the columns of :attr:`columns`).
@@ -392,10 +366,8 @@ def _wheel_index(wheel: WheelLayout) -> int:
     return 0 if wheel.position is None else WHEEL_POSITIONS.index(wheel.position)
 
 
-_SPEED, _TORQUE, _SLIP, _LOAD = (
-    INPUT_FIELDS.index(q) for q in ("wheel_speed_radps", "wheel_torque_nm", "slip", "wheel_load_kn")
-)
-"""The input record's rows that the net route reads too."""
+_TORQUE = INPUT_FIELDS.index("wheel_torque_nm")
+"""The input record's row of the wheel torques (a motor current's, converted)."""
 
 
 class SampleFeeds:

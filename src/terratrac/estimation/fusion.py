@@ -247,7 +247,11 @@ class DriveEstimator:
         self._row_readers = tuple((name, self.readers[name]) for name in self._columns)
         self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
         # the step's tables and settings (updated in place, never rebound), gathered once
-        self._stream_tables = (*self._tables(), self._out_settings, robot.wheel_load_kn)
+        self._stream_tables: tuple[np.ndarray | float, ...] = (
+            *self._tables(),
+            self._out_settings,
+            robot.wheel_load_kn,
+        )
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
 
     def _drive_settings(self) -> FloatArray:
@@ -470,8 +474,7 @@ class DriveEstimator:
         DriveEstimate
             The row, as :meth:`update` returns it.
         """
-        rec = np.empty(_ds.N_RECORD)
-        out = np.empty((1 + _ds.WHEEL_MODES, stage.N_OUTPUTS))
+        row = np.empty(_ds.N_ROW)
         _ds.step_kernel()(
             float(time_s),
             body_speed_mps,
@@ -480,10 +483,18 @@ class DriveEstimator:
             inputs,
             modes,
             *self._stream_tables,
-            rec,
-            out,
+            row,
         )
-        return DriveEstimate(self, rec, out)
+        return DriveEstimate(self, row)
+
+    @property
+    def stream_tables(self) -> tuple[np.ndarray | float, ...]:
+        """The streamed step's tables, states and settings, in the order of its kernel's arguments.
+
+        The arguments of :func:`~terratrac.estimation.fusion_step.stream_drive` after its
+        inputs and mode bits and before its row: updated in place, never rebound.
+        """
+        return self._stream_tables
 
     # -- outputs -------------------------------------------------------------------
     def _table(self, t: FloatArray, rec: FloatArray) -> EstimateTable:
@@ -589,18 +600,17 @@ class DriveEstimate(Mapping[str, float | bool | str]):
     ``row["max_traction_kn_front"]``; :meth:`to_dict` copies it.
     """
 
-    __slots__ = ("_est", "_out", "_rec")
+    __slots__ = ("_est", "_row")
 
-    def __init__(self, estimator: DriveEstimator, rec: FloatArray, out: FloatArray) -> None:
+    def __init__(self, estimator: DriveEstimator, row: FloatArray) -> None:
         self._est = estimator
-        self._rec = rec
-        self._out = out
+        self._row = row
 
     def __getitem__(self, name: str) -> float | bool | str:
         reader = self._est.readers.get(name)
         if reader is None:
             raise KeyError(name)
-        return reader(self._rec, self._out)
+        return reader(self._row)
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._est.columns())
@@ -614,21 +624,21 @@ class DriveEstimate(Mapping[str, float | bool | str]):
         The logged load where the sample gave one, else the load transfer's
         (eq. 12-13); a one-wheel log's first (NaN: not given). A view of the row's record.
         """
-        return self._rec[_ds.R_LOAD : _ds.R_LOAD + _ds.WHEEL_MODES]
+        return self._row[_ds.R_LOAD : _ds.R_LOAD + _ds.WHEEL_MODES]
 
     def read(self, readers: Sequence[RowReader]) -> list[float | bool | str]:
         """Return the columns of ``readers`` (of :attr:`DriveEstimator.readers`), in order."""
-        rec, out = self._rec, self._out
-        return [read(rec, out) for read in readers]
+        row = self._row
+        return [read(row) for read in readers]
 
     def to_dict(self) -> dict[str, float | bool | str]:
         """Return the row as a plain dict, in column order."""
-        rec, out = self._rec, self._out
-        return {name: read(rec, out) for name, read in self._est._row_readers}
+        row = self._row
+        return {name: read(row) for name, read in self._est._row_readers}
 
 
-RowReader = Callable[[FloatArray, FloatArray], float | bool | str]
-"""Reads one column of a streamed row from the step's record and its output stage."""
+RowReader = Callable[[FloatArray], float | bool | str]
+"""Reads one column of a streamed row from the step's row (its record, then its outputs)."""
 
 
 def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
@@ -644,25 +654,32 @@ def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
     Returns
     -------
     dict
-        Column -> ``reader(record, outputs)``.
+        Column -> ``reader(row)``, of the row
+        (:func:`~terratrac.estimation.fusion_step.stream_drive`'s: the record, then
+        the outputs' rows).
     """
     readers: dict[str, RowReader] = {}
 
+    def at(row: int, j: int) -> int:
+        return _ds.N_RECORD + row * stage.N_OUTPUTS + j
+
     def output(row: int, j: int) -> RowReader:
-        return lambda _rec, out: float(out[row, j])
+        i = at(row, j)
+        return lambda r: float(r[i])
 
     def record(i: int) -> RowReader:
-        return lambda rec, _out: float(rec[i])
+        return lambda r: float(r[i])
 
     def flag(i: int) -> RowReader:
-        return lambda rec, _out: bool(rec[i] > 0.0)
+        return lambda r: bool(r[i] > 0.0)
 
     def wheel_reason(i: int) -> RowReader:
-        return lambda rec, _out: REASONS[int(rec[i])] if rec[i] >= 0.0 else "not_logged"
+        return lambda r: REASONS[int(r[i])] if r[i] >= 0.0 else "not_logged"
 
     def axle_sum(rows: list[int], j: int) -> RowReader:
         per_axle = robot.wheels // 2
-        return lambda _rec, out: per_axle * (sum(float(out[r, j]) for r in rows) / len(rows))
+        cells = [at(row, j) for row in rows]
+        return lambda r: per_axle * (sum(float(r[i]) for i in cells) / len(cells))
 
     for name, i in _FLOAT_INDEX.items():
         readers[name] = output(0, i)
@@ -670,11 +687,11 @@ def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
         valid=flag(_ds.R_VALID),
         used=flag(_ds.R_USED),
         model_mismatch=flag(_ds.R_MISMATCH),
-        reason=lambda rec, _out: REASONS[int(rec[_ds.R_REASON])],
-        route=lambda rec, _out: ROUTE_LABELS[int(rec[_ds.R_ROUTE])],
+        reason=lambda r: REASONS[int(r[_ds.R_REASON])],
+        route=lambda r: ROUTE_LABELS[int(r[_ds.R_ROUTE])],
         torque_weight=record(_ds.R_WT),
-        rci_sinkage_kpa=lambda rec, _out: math.exp(rec[_ds.R_XS]),
-        rci_torque_kpa=lambda rec, _out: math.exp(rec[_ds.R_XT]),
+        rci_sinkage_kpa=lambda r: math.exp(r[_ds.R_XS]),
+        rci_torque_kpa=lambda r: math.exp(r[_ds.R_XT]),
         route_gap=record(_ds.R_GAP),
     )
     for k, position in enumerate(WHEEL_POSITIONS):

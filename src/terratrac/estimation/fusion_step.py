@@ -125,6 +125,9 @@ SENSOR_FAULTS = (
 WHEEL_MODES = 4
 """Wheels per sample in the inputs (one-wheel logs use the first)."""
 
+N_ROW = N_RECORD + (1 + WHEEL_MODES) * output_stage.N_OUTPUTS
+"""Floats of a streamed row (:func:`stream_drive`): the record, then its outputs' rows."""
+
 
 def new_drive_state(window: int, components: int) -> FloatArray:
     """Return the drive state: the acceleration window (empty) and each component's last use."""
@@ -368,7 +371,7 @@ def advance_drive(
     rec[R_REASON] = reason
 
 
-def _tables(nb: ModuleType) -> tuple[object, ...]:
+def table_types(nb: ModuleType) -> tuple[object, ...]:
     """Return the component tables and route records both drive kernels take."""
     f8, i8 = nb.float64, nb.int64
     vec, mat, ivec = nb.Array(f8, 1, "C"), nb.Array(f8, 2, "C"), nb.Array(i8, 1, "C")
@@ -379,14 +382,14 @@ def _run_drive_signature(nb: ModuleType) -> object:
     """:func:`run_drive`'s one numba signature."""
     mat = nb.Array(nb.float64, 2, "C")
     vec_ro = nb.Array(nb.float64, 1, "C", readonly=True)
-    return nb.void(vec_ro, vec_ro, vec_ro, vec_ro, mat, mat, mat, mat, mat, *_tables(nb), mat)
+    return nb.void(vec_ro, vec_ro, vec_ro, vec_ro, mat, mat, mat, mat, mat, *table_types(nb), mat)
 
 
 def _step_drive_signature(nb: ModuleType) -> object:
     """:func:`step_drive`'s one numba signature."""
     f8 = nb.float64
     vec, mat = nb.Array(f8, 1, "C"), nb.Array(f8, 2, "C")
-    return nb.void(f8, f8, f8, f8, mat, *_tables(nb), vec, f8, vec, mat)
+    return nb.void(f8, f8, f8, f8, mat, *table_types(nb), vec, f8, vec)
 
 
 def _helpers() -> tuple[Callable[..., object], ...]:
@@ -445,8 +448,7 @@ def run_drive(
         )
 
 
-@kernel(_step_drive_signature, _helpers)
-def step_drive(
+def stream_drive(
     t: float,
     v: float,
     acc: float,
@@ -464,17 +466,19 @@ def step_drive(
     dpar: FloatArray,
     out_par: FloatArray,
     static_load: float,
-    rec: FloatArray,
-    out: FloatArray,
+    row: FloatArray,
 ) -> None:
-    """Fold in one sample and write its outputs (the stream): ``out`` is ``(5, 22)``.
+    """Fold in one sample and write its outputs into ``row`` (the stream's step, in any kernel).
 
     ``inputs`` is ``(5, 4)``: the rows ``om``, ``torque``, ``z``, ``s``, ``w`` of
-    :func:`advance_drive`. Row 0 of ``out``: the one-wheel columns (at the one
-    wheel's load, or the robot's static load ``static_load``), rows 1-4: each
-    wheel's, by :func:`terratrac.estimation.output_stage.emit` (the output stage
-    of the routes).
+    :func:`advance_drive`. ``row`` (:data:`N_ROW` floats) is the step's record
+    (its first :data:`N_RECORD`) and then the outputs ``(5, 22)``
+    (:func:`row_outputs`): row 0 the one-wheel columns (at the one wheel's load,
+    or the robot's static load ``static_load``), rows 1-4 each wheel's, by
+    :func:`terratrac.estimation.output_stage.emit` (the output stage of the routes).
     """
+    rec = row[:N_RECORD]
+    out = row_outputs(row)
     scratch = np.empty((7, comp_wheel.size))
     advance_drive(
         t,
@@ -503,8 +507,7 @@ def step_drive(
     x = rec[R_X]
     lo = rec[R_SLO]
     hi = rec[R_SHI]
-    one = dpar[ONE_WHEEL] > 0.0
-    main = rec[R_LOAD] if one and math.isfinite(rec[R_LOAD]) else static_load
+    main = main_load(rec, dpar, static_load)
     output_stage.emit(out_par, t, rec[R_SLIP], rec[R_RAW], main, valid, x, lo, hi, out[0])
     out[0, output_stage.O_GAP] = rec[R_BAND]
     for k in range(WHEEL_MODES):
@@ -514,12 +517,70 @@ def step_drive(
         output_stage.emit(out_par, t, math.nan, math.nan, load, valid, x, lo, hi, out[1 + k])
 
 
+def main_load(rec: FloatArray, dpar: FloatArray, static_load: float) -> float:
+    """Return the load [kN] of a streamed row's one-wheel columns: a one-wheel log's, or static."""
+    one = dpar[ONE_WHEEL] > 0.0
+    return rec[R_LOAD] if one and math.isfinite(rec[R_LOAD]) else static_load
+
+
+def row_outputs(row: FloatArray) -> FloatArray:
+    """Return the outputs ``(1 + WHEEL_MODES, N_OUTPUTS)`` of a streamed row, a view of it."""
+    return row[N_RECORD:].reshape((1 + WHEEL_MODES, output_stage.N_OUTPUTS))
+
+
+@kernel(_step_drive_signature, _helpers)
+def step_drive(
+    t: float,
+    v: float,
+    acc: float,
+    pitch: float,
+    inputs: FloatArray,
+    modes: NDArray[np.int64],
+    comp_wheel: NDArray[np.int64],
+    comp_route: NDArray[np.int64],
+    comp_slot: NDArray[np.int64],
+    sink_states: FloatArray,
+    sink_par: FloatArray,
+    torque_states: FloatArray,
+    torque_par: FloatArray,
+    dstate: FloatArray,
+    dpar: FloatArray,
+    out_par: FloatArray,
+    static_load: float,
+    row: FloatArray,
+) -> None:
+    """Run :func:`stream_drive`: fold in one sample and write its row (the stream)."""
+    stream_drive(
+        t,
+        v,
+        acc,
+        pitch,
+        inputs,
+        modes,
+        comp_wheel,
+        comp_route,
+        comp_slot,
+        sink_states,
+        sink_par,
+        torque_states,
+        torque_par,
+        dstate,
+        dpar,
+        out_par,
+        static_load,
+        row,
+    )
+
+
 HELPERS: tuple[Callable[..., object], ...] = (
     acceleration,
     fuse_route,
     combine_routes,
     advance_drive,
     wheel_loads_scalar,
+    main_load,
+    row_outputs,
+    stream_drive,
 )
 """The plain functions the drive kernels call (the routes' come from their modules)."""
 

@@ -38,6 +38,9 @@ from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
 
 __all__ = [
+    "HELD_OBSERVED",
+    "HELD_SIZE",
+    "HELD_VALID",
     "MODEL_FIELDS",
     "NET_FIELDS",
     "clip",
@@ -77,6 +80,13 @@ NET_FIELDS: tuple[str, ...] = (
 )
 """The net route's columns the fusion reads (with ``valid_net`` and ``peak_observed``), in the
 rows of :func:`fuse_rows`'s net record."""
+
+HELD_OBSERVED = len(NET_FIELDS)
+"""Slot of ``peak_observed`` (1.0 or 0.0) in the net route's held peak, after :data:`NET_FIELDS`."""
+HELD_VALID = HELD_OBSERVED + 1
+"""Slot of ``valid_net`` (1.0 or 0.0) in the net route's held peak."""
+HELD_SIZE = HELD_VALID + 1
+"""Length of the net route's held peak (:meth:`~terratrac.estimation.net_route.NetRoute.held`)."""
 
 
 def minimum(a: float, b: float) -> float:

@@ -64,7 +64,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.estimation import net_fusion, net_step
-from terratrac.estimation.net_fusion import MODEL_FIELDS, NET_FIELDS
+from terratrac.estimation.net_fusion import (
+    HELD_OBSERVED,
+    HELD_SIZE,
+    HELD_VALID,
+    MODEL_FIELDS,
+    NET_FIELDS,
+)
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
     fit_family,
@@ -214,13 +220,43 @@ class NetRoute:
         self._moments = np.zeros((self._bins, 3, 3))
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
-        self._row = self._empty_row()
+        self._held = np.empty(HELD_SIZE)
+        self._hold_row(self._empty_row())
         self._recs = self._records()
+        self._stream_records = (*self._recs, self._held)
 
     @property
     def blocks(self) -> int:
         """Blocks folded into the balance."""
         return int(self._state[net_step.BLOCKS])
+
+    @property
+    def row(self) -> dict[str, float | bool]:
+        """The route's columns after the last sample (:data:`NET_COLUMNS`), held between refits.
+
+        Do not change it: it is the row of every sample until the next refit.
+        """
+        return self._row
+
+    @property
+    def stream_records(self) -> tuple[FloatArray, ...]:
+        """The kernels' records (:meth:`_records`' order), then the held peak.
+
+        The held peak is the row's :data:`~terratrac.estimation.net_fusion.NET_FIELDS`,
+        ``peak_observed`` and ``valid_net`` as floats, for the fused peak of a compiled
+        streamed step (:func:`~terratrac.estimation.log_step.step_log`); rebuilt by
+        :meth:`reset`.
+        """
+        return self._stream_records
+
+    def _hold_row(self, row: dict[str, float | bool]) -> None:
+        """Hold ``row`` as the route's columns, and its peak as the held record."""
+        self._row = row
+        held = self._held
+        for i, name in enumerate(NET_FIELDS):
+            held[i] = row[name]
+        held[HELD_OBSERVED] = 1.0 if row["peak_observed"] else 0.0
+        held[HELD_VALID] = 1.0 if row["valid_net"] else 0.0
 
     def _records(self) -> tuple[FloatArray, ...]:
         """Return the kernels' records, in the order they follow the inputs."""
@@ -294,7 +330,7 @@ class NetRoute:
         """
         kernel: Callable[..., int] = net_step.step_kernel()
         code = kernel(*inputs, *self._recs)
-        self._refit(float(inputs[0]), code)
+        self.refit(float(inputs[0]), code)
         return self._row
 
     # -- the peak -----------------------------------------------------------------------
@@ -332,8 +368,16 @@ class NetRoute:
         bias = self.settings.accel_bias_sd_mps2 / GRAVITY_MPS2
         return math.sqrt(max(float(grad @ self.cov @ grad), 0.0) + bias**2)
 
-    def _refit(self, t: float, code: int) -> None:
-        """Refit the peak at ``t`` where the kernel says it is due (``net_step.refit_code``)."""
+    def refit(self, t: float, code: int) -> None:
+        """Refit the peak at ``t`` where the kernel says it is due (``net_step.refit_code``).
+
+        Parameters
+        ----------
+        t
+            Time of the sample after which the kernel returned ``code`` [s].
+        code
+            What the kernel said: ``net_step.NOT_DUE``, ``DUE`` or ``ASK``.
+        """
         if code == net_step.NOT_DUE:
             return
         state = self._state
@@ -355,7 +399,7 @@ class NetRoute:
         sys_sd = self.systematic_sd(peak.slip_peak)
         self.peak = peak
         self._sys_sd = sys_sd
-        self._row = self._peak_row(peak, sys_sd)
+        self._hold_row(self._peak_row(peak, sys_sd))
 
     def _peak_row(self, peak: NetTractionPeak, sys_sd: float) -> dict[str, float | bool]:
         """Return the route's columns for a peak, its interval widened by ``sys_sd``."""
@@ -421,7 +465,7 @@ class NetRoute:
             i, code = run(*inputs, start, *self._recs)
             self._hold(out, start, i)
             if i < n:
-                self._refit(float(time_s[i]), code)
+                self.refit(float(time_s[i]), code)
                 self._hold(out, i, i + 1)
             start = i + 1
         return out

@@ -343,7 +343,7 @@ def refit_code(t: float, state: FloatArray, weight: FloatArray, par: FloatArray)
     return DUE if grown else NOT_DUE
 
 
-def _record_types(nb: ModuleType) -> tuple[object, ...]:
+def record_types(nb: ModuleType) -> tuple[object, ...]:
     """Return the numba types of the records both kernels take after their inputs."""
     f8 = nb.float64
     vec, mat = nb.Array(f8, 1, "C"), nb.Array(f8, 2, "C")
@@ -353,14 +353,14 @@ def _record_types(nb: ModuleType) -> tuple[object, ...]:
 
 def _step_signature(nb: ModuleType) -> object:
     f8 = nb.float64
-    return nb.int64(f8, f8, f8, f8, *(nb.Array(f8, 1, "C", readonly=True),) * 4, *_record_types(nb))
+    return nb.int64(f8, f8, f8, f8, *(nb.Array(f8, 1, "C", readonly=True),) * 4, *record_types(nb))
 
 
 def _run_signature(nb: ModuleType) -> object:
     f8, i8 = nb.float64, nb.int64
     vec_ro = nb.Array(f8, 1, "C", readonly=True)
     mat_ro = nb.Array(f8, 2, "C", readonly=True)
-    return nb.UniTuple(i8, 2)(*(vec_ro,) * 4, *(mat_ro,) * 4, i8, *_record_types(nb))
+    return nb.UniTuple(i8, 2)(*(vec_ro,) * 4, *(mat_ro,) * 4, i8, *record_types(nb))
 
 
 @kernel(_step_signature, lambda: HELPERS)
