@@ -511,10 +511,26 @@ def stream_drive(
     output_stage.emit(out_par, t, rec[R_SLIP], rec[R_RAW], main, valid, x, lo, hi, out[0])
     out[0, output_stage.O_GAP] = rec[R_BAND]
     for k in range(WHEEL_MODES):
-        load = rec[R_LOAD + k]
-        if not math.isfinite(load):
-            load = static_load
-        output_stage.emit(out_par, t, math.nan, math.nan, load, valid, x, lo, hi, out[1 + k])
+        load = wheel_load(rec, k, static_load)
+        # the left and right wheels of an axle often share a load (eq. 12-13): a wheel
+        # at the load of one before it takes that wheel's outputs (emit is a function
+        # of its arguments, and they are the same, the load's sign too)
+        same = -1
+        for j in range(k):
+            other = wheel_load(rec, j, static_load)
+            if other == load and math.copysign(1.0, other) == math.copysign(1.0, load):
+                same = j
+                break
+        if same < 0:
+            output_stage.emit(out_par, t, math.nan, math.nan, load, valid, x, lo, hi, out[1 + k])
+        else:
+            out[1 + k, :] = out[1 + same, :]
+
+
+def wheel_load(rec: FloatArray, k: int, static_load: float) -> float:
+    """Return the load [kN] of wheel ``k``'s streamed outputs: its record's, else static."""
+    load = rec[R_LOAD + k]
+    return load if math.isfinite(load) else static_load
 
 
 def main_load(rec: FloatArray, dpar: FloatArray, static_load: float) -> float:
@@ -579,6 +595,7 @@ HELPERS: tuple[Callable[..., object], ...] = (
     advance_drive,
     wheel_loads_scalar,
     main_load,
+    wheel_load,
     row_outputs,
     stream_drive,
 )
