@@ -151,6 +151,9 @@ class LogEstimator:
             )
             self.estimator = drive
             self.columns: tuple[str, ...] = drive.columns()
+            self._drive_buffers = drive.stream_buffers
+            # a streamed sample's record: the drive's own (its compiled step reads it there)
+            self._inputs, self._modes = drive.stream_inputs
         else:
             self.estimator = OnlineEstimator(robot, config, passes=layout.mounting.passes)
             self.columns = ESTIMATE_COLUMNS
@@ -170,8 +173,6 @@ class LogEstimator:
             self.columns = (*self.columns, *NET_COLUMNS)
         # a streamed sample's columns -> the drive step's input record, mapped once
         self._feeds = SampleFeeds(self._wheels, robot)
-        self._inputs = np.empty((len(INPUT_FIELDS), len(WHEEL_POSITIONS)))
-        self._modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
         # the net route's wheels: their columns in the input record
         self._net_wheels = np.array([_wheel_index(w) for w in self._wheels], dtype=np.int64)
 
@@ -220,13 +221,13 @@ class LogEstimator:
         assert net is not None
         assert isinstance(drive, DriveEstimator)
         row = np.empty(N_ROW)
-        tables = (*drive.stream_tables, self._net_wheels, *net.stream_records, row)
+        records = (*self._drive_buffers, *net.stream_buffer, self._net_wheels, row)
         step = log_step.step_kernel()
-        inputs, modes = self._inputs, self._modes
-        code = step(log_step.STEP, t, v, acc, pitch, accel_x, inputs, modes, *tables)
+        static = self.robot.wheel_load_kn
+        code = step(log_step.STEP, t, v, acc, pitch, accel_x, static, *records)
         if code != NOT_DUE:
             net.refit(t, code)
-            step(log_step.FUSE, t, v, acc, pitch, accel_x, inputs, modes, *tables)
+            step(log_step.FUSE, t, v, acc, pitch, accel_x, static, *records)
         return LayeredRow(DriveEstimate(drive, row), net.row, self.columns)
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:

@@ -59,7 +59,7 @@ from terratrac.estimation import fusion_step as _ds
 from terratrac.estimation import output_stage as stage
 from terratrac.estimation import route_step
 from terratrac.estimation.layout import Mounting, Route
-from terratrac.estimation.records import pack
+from terratrac.estimation.records import gather, pack
 from terratrac.estimation.results import FLOAT_COLUMNS, REASON_OBJECTS, REASONS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
@@ -246,13 +246,42 @@ class DriveEstimator:
         self.readers = row_readers(robot, self._columns)
         self._row_readers = tuple((name, self.readers[name]) for name in self._columns)
         self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
+        self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
+        # the streamed step's records in two buffers, each kept as its view there: the
+        # floats in the order of stream_drive's arguments, then the input record; the
+        # mode bits, then the component tables
+        self._floats, self._float_layout, views = gather(
+            [
+                self._sink_states,
+                self._sink_par,
+                self._torque_states,
+                self._torque_par,
+                self._dstate,
+                self._dpar,
+                self._out_settings,
+                self._stream_inputs,
+            ]
+        )
+        (
+            self._sink_states,
+            self._sink_par,
+            self._torque_states,
+            self._torque_par,
+            self._dstate,
+            self._dpar,
+            self._out_settings,
+            self._stream_inputs,
+        ) = views
+        self._ints, self._int_layout, views = gather(
+            [self._stream_modes, self._comp_wheel, self._comp_route, self._comp_slot]
+        )
+        self._stream_modes, self._comp_wheel, self._comp_route, self._comp_slot = views
         # the step's tables and settings (updated in place, never rebound), gathered once
         self._stream_tables: tuple[np.ndarray | float, ...] = (
             *self._tables(),
             self._out_settings,
             robot.wheel_load_kn,
         )
-        self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
 
     def _drive_settings(self) -> FloatArray:
         """Return the drive step's settings record (:mod:`terratrac.estimation.fusion_step`)."""
@@ -488,13 +517,27 @@ class DriveEstimator:
         return DriveEstimate(self, row)
 
     @property
-    def stream_tables(self) -> tuple[np.ndarray | float, ...]:
-        """The streamed step's tables, states and settings, in the order of its kernel's arguments.
+    def stream_inputs(self) -> tuple[FloatArray, NDArray[np.int64]]:
+        """The streamed step's input record ``(5, 4)`` and mode bits (in :attr:`stream_buffers`).
 
-        The arguments of :func:`~terratrac.estimation.fusion_step.stream_drive` after its
-        inputs and mode bits and before its row: updated in place, never rebound.
+        :meth:`update` fills them; a caller that fills them itself passes them to
+        :meth:`update_inputs` or to a compiled step that takes the buffers.
         """
-        return self._stream_tables
+        return self._stream_inputs, self._stream_modes
+
+    @property
+    def stream_buffers(
+        self,
+    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+        """The streamed step's records in two buffers, with their layouts (``records.gather``).
+
+        ``(floats, float_layout, ints, int_layout)``: the floats are the sinkage
+        states and settings, the torque states and settings, the drive state and
+        settings, the output stage's settings (the order of
+        :func:`~terratrac.estimation.fusion_step.stream_drive`'s arguments) and the
+        input record; the ints the mode bits and the component tables (wheel, route, slot).
+        """
+        return self._floats, self._float_layout, self._ints, self._int_layout
 
     # -- outputs -------------------------------------------------------------------
     def _table(self, t: FloatArray, rec: FloatArray) -> EstimateTable:
@@ -636,6 +679,9 @@ class DriveEstimate(Mapping[str, float | bool | str]):
         row = self._row
         return {name: read(row) for name, read in self._est._row_readers}
 
+
+IntArray = NDArray[np.int64]
+"""An int64 array (the component tables, the mode bits, a buffer's layout)."""
 
 RowReader = Callable[[FloatArray], float | bool | str]
 """Reads one column of a streamed row from the step's row (its record, then its outputs)."""

@@ -40,6 +40,7 @@ from terratrac.estimation.net_fusion import (
     fused_peak,
 )
 from terratrac.estimation.output_stage import LOAD_GIVEN
+from terratrac.estimation.records import part1, part2, part3
 from terratrac.estimation.results import FLOAT_COLUMNS
 from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
@@ -88,13 +89,42 @@ def fuse_held(held: FloatArray, row: FloatArray, dpar: FloatArray, static_load: 
         row[R_MISMATCH] = 1.0
 
 
+(
+    F_SINK_STATES,
+    F_SINK_PAR,
+    F_TORQUE_STATES,
+    F_TORQUE_PAR,
+    F_DSTATE,
+    F_DPAR,
+    F_OUT_PAR,
+    F_INPUTS,
+) = range(8)
+"""The drive's float records in its buffer
+(:attr:`~terratrac.estimation.fusion.DriveEstimator.stream_buffers`)."""
+I_MODES, I_COMP_WHEEL, I_COMP_ROUTE, I_COMP_SLOT = range(4)
+"""The drive's int records in its buffer."""
+(
+    N_STATE,
+    N_THETA,
+    N_COV,
+    N_WHEEL,
+    N_LEVEL,
+    N_WEIGHT,
+    N_SUMS,
+    N_MOMENTS,
+    N_COUNT,
+    N_PAR,
+    N_HELD,
+) = range(11)
+"""The net route's records in its buffer
+(:attr:`~terratrac.estimation.net_route.NetRoute.stream_buffer`)."""
+
+
 def _signature(nb: ModuleType) -> object:
     """:func:`step_log`'s one numba signature."""
     f8, i8 = nb.float64, nb.int64
-    vec, mat = nb.Array(f8, 1, "C"), nb.Array(f8, 2, "C")
-    ivec = nb.Array(i8, 1, "C")
-    drive = (*fusion_step.table_types(nb), vec, f8)
-    return i8(i8, f8, f8, f8, f8, f8, mat, *drive, ivec, *net_step.record_types(nb), vec, vec)
+    vec, ivec, imat = nb.Array(f8, 1, "C"), nb.Array(i8, 1, "C"), nb.Array(i8, 2, "C")
+    return i8(i8, f8, f8, f8, f8, f8, f8, vec, imat, ivec, imat, vec, imat, ivec, vec)
 
 
 @kernel(_signature, lambda: HELPERS)
@@ -105,31 +135,14 @@ def step_log(
     acc: float,
     pitch: float,
     accel_x: float,
-    inputs: FloatArray,
-    modes: NDArray[np.int64],
-    comp_wheel: NDArray[np.int64],
-    comp_route: NDArray[np.int64],
-    comp_slot: NDArray[np.int64],
-    sink_states: FloatArray,
-    sink_par: FloatArray,
-    torque_states: FloatArray,
-    torque_par: FloatArray,
-    dstate: FloatArray,
-    dpar: FloatArray,
-    out_par: FloatArray,
     static_load: float,
+    floats: FloatArray,
+    float_layout: NDArray[np.int64],
+    ints: NDArray[np.int64],
+    int_layout: NDArray[np.int64],
+    net: FloatArray,
+    net_layout: NDArray[np.int64],
     net_wheels: NDArray[np.int64],
-    state: FloatArray,
-    theta: FloatArray,
-    cov: FloatArray,
-    wheel: FloatArray,
-    level: FloatArray,
-    weight: FloatArray,
-    sums: FloatArray,
-    moments: FloatArray,
-    count: FloatArray,
-    par: FloatArray,
-    held: FloatArray,
     row: FloatArray,
 ) -> int:
     """Fold one sample into the drive and the net route and write its fused row (module docstring).
@@ -141,18 +154,16 @@ def step_log(
     t, v, acc, pitch, accel_x
         Sample time [s], body speed [m/s], body acceleration [m/s^2] (NaN: from
         the speed), pitch [deg] and forward specific force [m/s^2] (NaN: not given).
-    inputs, modes
-        The drive step's input record ``(5, 4)`` and each wheel's mode bits.
-    comp_wheel, comp_route, comp_slot, sink_states, sink_par, torque_states, torque_par, \
-dstate, dpar, out_par, static_load
-        The drive step's tables, states and settings
-        (:func:`~terratrac.estimation.fusion_step.stream_drive`).
+    static_load
+        The robot's static wheel load [kN].
+    floats, float_layout, ints, int_layout
+        The drive's records, the sample's input record and mode bits among them
+        (:attr:`~terratrac.estimation.fusion.DriveEstimator.stream_buffers`; ``F_*``, ``I_*``).
+    net, net_layout
+        The net route's records and held peak
+        (:attr:`~terratrac.estimation.net_route.NetRoute.stream_buffer`; ``N_*``).
     net_wheels
         The net route's wheels: their columns in the input record.
-    state, theta, cov, wheel, level, weight, sums, moments, count, par
-        The net route's records (:func:`~terratrac.estimation.net_step.net_step`).
-    held
-        The net route's held peak (:func:`fuse_held`).
     row
         The sample's row (``fusion_step.N_ROW`` floats), written.
 
@@ -162,12 +173,31 @@ dstate, dpar, out_par, static_load
         The net route's refit code after the sample (``net_step.NOT_DUE``: the
         row is fused; else the caller refits and calls with :data:`FUSE`).
     """
+    dpar = part1(floats, float_layout, F_DPAR)
+    held = part1(net, net_layout, N_HELD)
     if phase == STEP:
+        inputs = part2(floats, float_layout, F_INPUTS)
+        modes = part1(ints, int_layout, I_MODES)
         fusion_step.stream_drive(
-            t, v, acc, pitch, inputs, modes, comp_wheel, comp_route, comp_slot,
-            sink_states, sink_par, torque_states, torque_par, dstate, dpar, out_par,
-            static_load, row,
-        )  # fmt: skip
+            t,
+            v,
+            acc,
+            pitch,
+            inputs,
+            modes,
+            part1(ints, int_layout, I_COMP_WHEEL),
+            part1(ints, int_layout, I_COMP_ROUTE),
+            part1(ints, int_layout, I_COMP_SLOT),
+            part2(floats, float_layout, F_SINK_STATES),
+            part2(floats, float_layout, F_SINK_PAR),
+            part2(floats, float_layout, F_TORQUE_STATES),
+            part1(floats, float_layout, F_TORQUE_PAR),
+            part1(floats, float_layout, F_DSTATE),
+            dpar,
+            part1(floats, float_layout, F_OUT_PAR),
+            static_load,
+            row,
+        )
         n = net_wheels.size
         om = np.empty(n)
         tq = np.empty(n)
@@ -186,9 +216,25 @@ dstate, dpar, out_par, static_load
             else:
                 load[i] = static_load
         code = net_step.net_step(
-            t, v, accel_x, pitch, om, tq, slip, load,
-            state, theta, cov, wheel, level, weight, sums, moments, count, par,
-        )  # fmt: skip
+            t,
+            v,
+            accel_x,
+            pitch,
+            om,
+            tq,
+            slip,
+            load,
+            part1(net, net_layout, N_STATE),
+            part1(net, net_layout, N_THETA),
+            part2(net, net_layout, N_COV),
+            part2(net, net_layout, N_WHEEL),
+            part2(net, net_layout, N_LEVEL),
+            part1(net, net_layout, N_WEIGHT),
+            part2(net, net_layout, N_SUMS),
+            part3(net, net_layout, N_MOMENTS),
+            part1(net, net_layout, N_COUNT),
+            part1(net, net_layout, N_PAR),
+        )
         if code != net_step.NOT_DUE:
             return code
     fuse_held(held, row, dpar, static_load)
@@ -201,6 +247,9 @@ HELPERS: tuple[Callable[..., object], ...] = (
     *net_step.HELPERS,
     *net_fusion.HELPERS,
     fuse_held,
+    part1,
+    part2,
+    part3,
 )
 """The plain functions :func:`step_log` calls, registered with numba (the routes' with them)."""
 

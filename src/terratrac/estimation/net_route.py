@@ -79,6 +79,7 @@ from terratrac.estimation.net_traction import (
     quadratic_apex,
     weighted_slope,
 )
+from terratrac.estimation.records import gather
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.arrays import FloatArray
 from terratrac.models.axle import WHEEL_AXLE
@@ -222,8 +223,22 @@ class NetRoute:
         self._sys_sd = math.nan
         self._held = np.empty(HELD_SIZE)
         self._hold_row(self._empty_row())
+        # every record in one buffer, each kept as its view there (a streamed step's two arguments)
+        self._buffer, self._layout, views = gather([*self._records(), self._held])
+        (
+            self._state,
+            self.theta,
+            self.cov,
+            self._wheel,
+            self._level,
+            self._weight,
+            self._sums,
+            self._moments,
+            self._count,
+            self._par,
+            self._held,
+        ) = views
         self._recs = self._records()
-        self._stream_records = (*self._recs, self._held)
 
     @property
     def blocks(self) -> int:
@@ -239,15 +254,15 @@ class NetRoute:
         return self._row
 
     @property
-    def stream_records(self) -> tuple[FloatArray, ...]:
-        """The kernels' records (:meth:`_records`' order), then the held peak.
+    def stream_buffer(self) -> tuple[FloatArray, NDArray[np.int64]]:
+        """Every record in one buffer and its layout (:func:`~terratrac.estimation.records.gather`).
 
-        The held peak is the row's :data:`~terratrac.estimation.net_fusion.NET_FIELDS`,
-        ``peak_observed`` and ``valid_net`` as floats, for the fused peak of a compiled
-        streamed step (:func:`~terratrac.estimation.log_step.step_log`); rebuilt by
-        :meth:`reset`.
+        The kernels' records in :meth:`_records`' order, then the held peak: the
+        row's :data:`~terratrac.estimation.net_fusion.NET_FIELDS`, ``peak_observed``
+        and ``valid_net`` as floats, for the fused peak of a compiled streamed step
+        (:func:`~terratrac.estimation.log_step.step_log`). A new buffer after :meth:`reset`.
         """
-        return self._stream_records
+        return self._buffer, self._layout
 
     def _hold_row(self, row: dict[str, float | bool]) -> None:
         """Hold ``row`` as the route's columns, and its peak as the held record."""

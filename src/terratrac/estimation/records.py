@@ -8,15 +8,22 @@ slot left out or named twice; :func:`shared_settings` gives the slots that every
 route's record starts with (:data:`~terratrac.estimation.output_stage.N_SHARED_SETTINGS`:
 the output stage's and the gates both routes read), each computed once from the
 robot and the settings.
+
+:func:`gather` lays a streamed step's records one after another in one flat
+buffer and returns their views in it, so that a compiled step takes the buffer
+and its layout (two arguments, each unboxed once a call: numba's dispatch costs
+about 80 ns an array argument) and takes its records apart again with
+:func:`part1`, :func:`part2` and :func:`part3` (views, no copies).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from statistics import NormalDist
 
 import numpy as np
+from numpy.typing import NDArray
 
 from terratrac.estimation import output_stage as o
 from terratrac.estimation.settings import EstimatorConfig
@@ -25,7 +32,7 @@ from terratrac.models.brixius import mobility_number_coefficient
 from terratrac.models.coefficients import BrixiusCoefficients
 from terratrac.robot import Robot
 
-__all__ = ["pack", "shared_settings"]
+__all__ = ["gather", "pack", "part1", "part2", "part3", "shared_settings"]
 
 
 def pack(size: int, values: Mapping[int, float]) -> FloatArray:
@@ -118,3 +125,57 @@ def shared_settings(
         o.NOISE_FORGETTING: gates.noise_forgetting,
         o.NOISE_PRIOR: gates.noise_prior_samples,
     }
+
+
+def gather(arrays: Sequence[np.ndarray]) -> tuple[np.ndarray, NDArray[np.int64], list[np.ndarray]]:
+    """Lay ``arrays`` (of one dtype) one after another in one flat buffer; return their views.
+
+    Parameters
+    ----------
+    arrays
+        The records (1 to 3 dimensions), copied in.
+
+    Returns
+    -------
+    tuple
+        The buffer, its layout ``(len(arrays), 4)`` (each record's offset and
+        shape, for :func:`part1`, :func:`part2`, :func:`part3`) and each record's
+        view in the buffer (C-contiguous, of its shape), to keep in its place.
+
+    Examples
+    --------
+    >>> flat, layout, (a, b) = gather([np.zeros(2), np.ones((2, 3))])
+    >>> b[1, 2] = 5.0
+    >>> flat.tolist(), layout[1].tolist()
+    ([0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0], [2, 2, 3, 0])
+    """
+    flat = np.empty(sum(a.size for a in arrays), dtype=arrays[0].dtype)
+    layout = np.zeros((len(arrays), 4), dtype=np.int64)
+    views = []
+    offset = 0
+    for i, array in enumerate(arrays):
+        layout[i, 0] = offset
+        layout[i, 1 : 1 + array.ndim] = array.shape
+        view = flat[offset : offset + array.size].reshape(array.shape)
+        view[...] = array
+        views.append(view)
+        offset += array.size
+    return flat, layout, views
+
+
+def part1(flat: np.ndarray, layout: NDArray[np.int64], i: int) -> np.ndarray:
+    """Return record ``i`` (one dimension) of a buffer of :func:`gather`, a view."""
+    o = layout[i, 0]
+    return flat[o : o + layout[i, 1]]
+
+
+def part2(flat: np.ndarray, layout: NDArray[np.int64], i: int) -> np.ndarray:
+    """Return record ``i`` (two dimensions) of a buffer of :func:`gather`, a view."""
+    o, a, b = layout[i, 0], layout[i, 1], layout[i, 2]
+    return flat[o : o + a * b].reshape((a, b))
+
+
+def part3(flat: np.ndarray, layout: NDArray[np.int64], i: int) -> np.ndarray:
+    """Return record ``i`` (three dimensions) of a buffer of :func:`gather`, a view."""
+    o, a, b, c = layout[i, 0], layout[i, 1], layout[i, 2], layout[i, 3]
+    return flat[o : o + a * b * c].reshape((a, b, c))
