@@ -152,8 +152,10 @@ class LogEstimator:
             self.estimator = drive
             self.columns: tuple[str, ...] = drive.columns()
             self._drive_buffers = drive.stream_buffers
-            # a streamed sample's record: the drive's own (its compiled step reads it there)
+            # a streamed sample's record: the drive's own (its compiled step reads it there),
+            # filled from the log's columns as mapped once
             self._inputs, self._modes = drive.stream_inputs
+            self._feeds = SampleFeeds(self._wheels, robot, self._inputs, self._modes)
         else:
             self.estimator = OnlineEstimator(robot, config, passes=layout.mounting.passes)
             self.columns = ESTIMATE_COLUMNS
@@ -171,8 +173,6 @@ class LogEstimator:
                 loads_logged=logged and len(self._wheels) == robot.wheels,
             )
             self.columns = (*self.columns, *NET_COLUMNS)
-        # a streamed sample's columns -> the drive step's input record, mapped once
-        self._feeds = SampleFeeds(self._wheels, robot)
         # the net route's wheels: their columns in the input record
         self._net_wheels = np.array([_wheel_index(w) for w in self._wheels], dtype=np.int64)
 
@@ -201,7 +201,7 @@ class LogEstimator:
         if isinstance(est, OnlineEstimator):
             return est.update(time_s, readings["sinkage_m"], **self._one_wheel(readings))._asdict()
         inputs, modes = self._inputs, self._modes
-        self._feeds.fill(readings, inputs, modes)
+        self._feeds.fill(readings)
         get = readings.get
         v, acc, pitch = (_scalar(get(n)) for n in BODY_COLUMNS)
         if self.net is None:
@@ -384,9 +384,17 @@ class SampleFeeds:
         The log's wheels (:attr:`~terratrac.estimation.layout.LogLayout.per_wheel`).
     robot
         The robot (its motor's torque constant and gear ratio, for a motor current).
+    inputs, modes
+        The record ``(5, 4)`` and the mode bits it fills (no one else writes them).
     """
 
-    def __init__(self, wheels: tuple[WheelLayout, ...], robot: Robot) -> None:
+    def __init__(
+        self,
+        wheels: tuple[WheelLayout, ...],
+        robot: Robot,
+        inputs: FloatArray,
+        modes: NDArray[np.int64],
+    ) -> None:
         self.robot = robot
         feeds: list[tuple[str, int, int, int]] = []
         currents: list[tuple[str, int]] = []
@@ -412,30 +420,42 @@ class SampleFeeds:
         self._modes = np.zeros(width, dtype=np.int64)
         for _, _, k, bit in feeds:
             self._modes[k] |= bit
+        self._inputs = inputs
+        self._flat = inputs.reshape(-1)  # a view: the record is C-contiguous
+        self._modes_out = modes
+        # whether the record holds a sample with every column: NaN outside the feeds'
+        # and the currents' cells, every feed's bit set (a next such sample writes its cells)
+        self._full = False
 
-    def fill(
-        self, readings: Mapping[str, float], inputs: FloatArray, modes: NDArray[np.int64]
-    ) -> None:
-        """Write a sample's readings into ``inputs`` (``(5, 4)``), their mode bits into ``modes``.
+    def fill(self, readings: Mapping[str, float]) -> None:
+        """Write a sample's readings into the record and their mode bits into the modes.
 
         A column of the layout missing from ``readings`` is not given: NaN, its bit unset.
         """
-        inputs.fill(math.nan)
+        inputs, modes = self._inputs, self._modes_out
         try:  # every column given (the usual sample): one gather, one scatter
-            if self._gather is not None:
-                inputs.reshape(-1)[self._cells] = self._gather(readings)
-            modes[:] = self._modes
+            values = () if self._gather is None else self._gather(readings)
         except KeyError:
+            self._full = False
+            inputs.fill(math.nan)
             modes.fill(0)
             for name, field, k, bit in self.feeds:
                 value = readings.get(name)
                 if value is not None:
                     inputs[field, k] = value
                     modes[k] |= bit
+        else:
+            if not self._full:  # the sample before missed a column, or there was none
+                inputs.fill(math.nan)
+                modes[:] = self._modes
+                self._full = True
+            if self._gather is not None:
+                self._flat[self._cells] = values
         for name, k in self.currents:
             value = readings.get(name)
-            if value is not None:
-                inputs[_TORQUE, k] = float(self.robot.wheel_torque_nm(value))
+            inputs[_TORQUE, k] = (
+                math.nan if value is None else float(self.robot.wheel_torque_nm(value))
+            )
 
 
 class LayeredRow(Mapping[str, float | bool | str]):

@@ -245,7 +245,10 @@ class DriveEstimator:
         #: an O(1) reader of every column of a streamed row
         self.readers = row_readers(robot, self._columns)
         self._row_readers = tuple((name, self.readers[name]) for name in self._columns)
-        self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
+        self._update_inputs = np.empty((5, _ds.WHEEL_MODES))  # update()'s, from its dicts
+        self._update_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
+        # the record of a caller that fills it itself (stream_inputs), NaN and no bit until then
+        self._stream_inputs = np.full((5, _ds.WHEEL_MODES), math.nan)
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
         # the streamed step's records in two buffers, each kept as its view there: the
         # floats in the order of stream_drive's arguments, then the input record; the
@@ -450,9 +453,9 @@ class DriveEstimator:
         DriveEstimate
             The row: ``estimate["mu_peak_fl"]``, ``estimate.to_dict()``.
         """
-        inputs = self._stream_inputs
+        inputs = self._update_inputs
         inputs.fill(math.nan)
-        modes = self._stream_modes
+        modes = self._update_modes
         modes.fill(0)
         for position, readings in wheels.items():
             k = 0 if position is None else _WHEEL_INDEX[position]
@@ -520,8 +523,9 @@ class DriveEstimator:
     def stream_inputs(self) -> tuple[FloatArray, NDArray[np.int64]]:
         """The streamed step's input record ``(5, 4)`` and mode bits (in :attr:`stream_buffers`).
 
-        :meth:`update` fills them; a caller that fills them itself passes them to
-        :meth:`update_inputs` or to a compiled step that takes the buffers.
+        Only their caller writes them (:meth:`update` has its own): it fills them
+        and passes them to :meth:`update_inputs` or to a compiled step that takes
+        the buffers.
         """
         return self._stream_inputs, self._stream_modes
 
