@@ -10,7 +10,8 @@ import pytest
 
 from terratrac.errors import InputError
 from terratrac.estimation import ESTIMATE_COLUMNS, Mounting, log_layout, make_estimator
-from terratrac.estimation.fusion import DriveEstimator
+from terratrac.estimation.front import SampleFeeds
+from terratrac.estimation.fusion import INPUT_FIELDS, DriveEstimator
 from terratrac.estimation.sinkage import OnlineEstimator
 from terratrac.robot import load_robot
 from terratrac.simulation.scenario import load_scenario, simulate
@@ -171,3 +172,37 @@ def test_a_streamed_motor_current_reads_as_the_torque_it_drives():
         rtol=1e-9,
         equal_nan=True,
     )
+
+
+def _feeds(robot, *names: str) -> tuple[SampleFeeds, np.ndarray, np.ndarray]:
+    inputs = np.empty((5, 4))
+    modes = np.zeros(4, dtype=np.int64)
+    return (
+        SampleFeeds(
+            log_layout(["time_s", "body_speed_mps", *names]).per_wheel, robot, inputs, modes
+        ),
+        inputs,
+        modes,
+    )
+
+
+def test_a_sample_after_one_missing_a_column_gets_every_cell_and_bit_back():
+    feeds, inputs, modes = _feeds(ROBOT, "wheel_speed_radps_fl", "sinkage_m_fl", "wheel_load_kn_fl")
+    sample = {"wheel_speed_radps_fl": 3.0, "sinkage_m_fl": 0.01, "wheel_load_kn_fl": 2.0}
+    feeds.fill(sample)
+    full = (inputs.copy(), modes.copy())
+    feeds.fill({k: v for k, v in sample.items() if k != "wheel_load_kn_fl"})  # no load
+    assert math.isnan(inputs[INPUT_FIELDS.index("wheel_load_kn"), 0])
+    feeds.fill(sample)
+    np.testing.assert_array_equal(inputs, full[0])
+    np.testing.assert_array_equal(modes, full[1])
+
+
+def test_a_sample_missing_a_motor_current_has_no_torque_at_its_wheel():
+    robot = dataclasses.replace(ROBOT, motor_torque_constant_nm_per_a=0.1)
+    feeds, inputs, _ = _feeds(robot, "wheel_speed_radps_fl", "motor_current_a_fl")
+    torque = INPUT_FIELDS.index("wheel_torque_nm")
+    feeds.fill({"wheel_speed_radps_fl": 3.0, "motor_current_a_fl": 50.0})
+    assert inputs[torque, 0] == robot.wheel_torque_nm(50.0)
+    feeds.fill({"wheel_speed_radps_fl": 3.0})
+    assert math.isnan(inputs[torque, 0])
