@@ -250,41 +250,22 @@ class DriveEstimator:
         # the record of a caller that fills it itself (stream_inputs), NaN and no bit until then
         self._stream_inputs = np.full((5, _ds.WHEEL_MODES), math.nan)
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
-        # the streamed step's records in two buffers, each kept as its view there: the
-        # floats in the order of stream_drive's arguments, then the input record; the
-        # mode bits, then the component tables
-        self._floats, self._float_layout, views = gather(
-            [
-                self._sink_states,
-                self._sink_par,
-                self._torque_states,
-                self._torque_par,
-                self._dstate,
-                self._dpar,
-                self._out_settings,
-                self._stream_inputs,
-            ]
-        )
-        (
-            self._sink_states,
-            self._sink_par,
-            self._torque_states,
-            self._torque_par,
-            self._dstate,
-            self._dpar,
-            self._out_settings,
-            self._stream_inputs,
-        ) = views
-        self._ints, self._int_layout, views = gather(
-            [self._stream_modes, self._comp_wheel, self._comp_route, self._comp_slot]
-        )
-        self._stream_modes, self._comp_wheel, self._comp_route, self._comp_slot = views
+        # the streamed step's records in two buffers, each kept as its view there
+        self._floats, self._float_layout = self._gather(_STREAM_FLOATS)
+        self._ints, self._int_layout = self._gather(_STREAM_INTS)
         # the step's tables and settings (updated in place, never rebound), gathered once
         self._stream_tables: tuple[np.ndarray | float, ...] = (
             *self._tables(),
             self._out_settings,
             robot.wheel_load_kn,
         )
+
+    def _gather(self, names: tuple[str, ...]) -> tuple[np.ndarray, IntArray]:
+        """Lay the records ``names`` (attributes) in one buffer, each kept as its view there."""
+        flat, layout, views = gather([getattr(self, name) for name in names])
+        for name, view in zip(names, views, strict=True):
+            setattr(self, name, view)
+        return flat, layout
 
     def _drive_settings(self) -> FloatArray:
         """Return the drive step's settings record (:mod:`terratrac.estimation.fusion_step`)."""
@@ -538,7 +519,7 @@ class DriveEstimator:
         ``(floats, float_layout, ints, int_layout)``: the floats are the sinkage
         states and settings, the torque states and settings, the drive state and
         settings, the output stage's settings (the order of
-        :func:`~terratrac.estimation.fusion_step.stream_drive`'s arguments) and the
+        :func:`~terratrac.estimation.fusion_step.step_drive`'s arguments) and the
         input record; the ints the mode bits and the component tables (wheel, route, slot).
         """
         return self._floats, self._float_layout, self._ints, self._int_layout
@@ -620,6 +601,21 @@ class DriveEstimator:
                 mean = np.mean([cols[wheel_output_column(q, p)] for p in positions], axis=0)
                 cols[axle_output_column(q, axle)] = per_axle * mean
 
+
+_STREAM_FLOATS = (
+    "_sink_states",
+    "_sink_par",
+    "_torque_states",
+    "_torque_par",
+    "_dstate",
+    "_dpar",
+    "_out_settings",
+    "_stream_inputs",
+)
+"""The float records of the streamed step's buffer, in the order of
+:func:`~terratrac.estimation.fusion_step.step_drive`'s arguments, then its input record."""
+_STREAM_INTS = ("_stream_modes", "_comp_wheel", "_comp_route", "_comp_slot")
+"""The int records of the streamed step's buffer: the mode bits, then the component tables."""
 
 _ROUTE_OBJECTS = np.asarray(ROUTE_LABELS, dtype=object)
 """The route labels as an object array (``_ROUTE_OBJECTS[code]``)."""
@@ -705,7 +701,7 @@ def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
     -------
     dict
         Column -> ``reader(row)``, of the row
-        (:func:`~terratrac.estimation.fusion_step.stream_drive`'s: the record, then
+        (:func:`~terratrac.estimation.fusion_step.step_drive`'s: the record, then
         the outputs' rows).
     """
     readers: dict[str, RowReader] = {}

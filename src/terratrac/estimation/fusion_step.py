@@ -4,7 +4,8 @@
 :class:`~terratrac.estimation.fusion.DriveEstimator` and writes its fused soil
 estimate into one column of a record: the only place where the per-sample work
 of the drive estimator is written. The batch (:func:`run_drive`) loops over it
-in compiled code; the stream (:func:`step_drive`) calls it once and then the
+in compiled code; the stream (:func:`step_drive`, the every-route streamed step
+:func:`terratrac.estimation.log_step.step_log` too) calls it once and then the
 output stage of the routes (:func:`terratrac.estimation.output_stage.emit`) for the
 one-wheel columns and each wheel, as the batch does with
 :func:`~terratrac.estimation.output_stage.emit_many`. Both run the same steps.
@@ -126,7 +127,7 @@ WHEEL_MODES = 4
 """Wheels per sample in the inputs (one-wheel logs use the first)."""
 
 N_ROW = N_RECORD + (1 + WHEEL_MODES) * output_stage.N_OUTPUTS
-"""Floats of a streamed row (:func:`stream_drive`): the record, then its outputs' rows."""
+"""Floats of a streamed row (:func:`step_drive`): the record, then its outputs' rows."""
 
 
 def new_drive_state(window: int, components: int) -> FloatArray:
@@ -448,7 +449,8 @@ def run_drive(
         )
 
 
-def stream_drive(
+@kernel(_step_drive_signature, _helpers)
+def step_drive(
     t: float,
     v: float,
     acc: float,
@@ -468,7 +470,7 @@ def stream_drive(
     static_load: float,
     row: FloatArray,
 ) -> None:
-    """Fold in one sample and write its outputs into ``row`` (the stream's step, in any kernel).
+    """Fold in one sample and write its outputs into ``row`` (the stream; other kernels call it).
 
     ``inputs`` is ``(5, 4)``: the rows ``om``, ``torque``, ``z``, ``s``, ``w`` of
     :func:`advance_drive`. ``row`` (:data:`N_ROW` floats) is the step's record
@@ -544,50 +546,6 @@ def row_outputs(row: FloatArray) -> FloatArray:
     return row[N_RECORD:].reshape((1 + WHEEL_MODES, output_stage.N_OUTPUTS))
 
 
-@kernel(_step_drive_signature, _helpers)
-def step_drive(
-    t: float,
-    v: float,
-    acc: float,
-    pitch: float,
-    inputs: FloatArray,
-    modes: NDArray[np.int64],
-    comp_wheel: NDArray[np.int64],
-    comp_route: NDArray[np.int64],
-    comp_slot: NDArray[np.int64],
-    sink_states: FloatArray,
-    sink_par: FloatArray,
-    torque_states: FloatArray,
-    torque_par: FloatArray,
-    dstate: FloatArray,
-    dpar: FloatArray,
-    out_par: FloatArray,
-    static_load: float,
-    row: FloatArray,
-) -> None:
-    """Run :func:`stream_drive`: fold in one sample and write its row (the stream)."""
-    stream_drive(
-        t,
-        v,
-        acc,
-        pitch,
-        inputs,
-        modes,
-        comp_wheel,
-        comp_route,
-        comp_slot,
-        sink_states,
-        sink_par,
-        torque_states,
-        torque_par,
-        dstate,
-        dpar,
-        out_par,
-        static_load,
-        row,
-    )
-
-
 HELPERS: tuple[Callable[..., object], ...] = (
     acceleration,
     fuse_route,
@@ -597,7 +555,7 @@ HELPERS: tuple[Callable[..., object], ...] = (
     main_load,
     wheel_load,
     row_outputs,
-    stream_drive,
+    step_drive,
 )
 """The plain functions the drive kernels call (the routes' come from their modules)."""
 

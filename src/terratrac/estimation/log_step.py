@@ -6,7 +6,7 @@ compiled call, :func:`step_log`, instead of one per route and the fused peak in
 Python:
 
 1. the drive step and its outputs
-   (:func:`~terratrac.estimation.fusion_step.stream_drive`) into the sample's row;
+   (:func:`~terratrac.estimation.fusion_step.step_drive`) into the sample's row;
 2. the net route's recursion (:func:`~terratrac.estimation.net_step.net_step`) on
    the same readings, each wheel at the load the Python path gave it (a
    one-wheel log's logged load, else its static one; otherwise each wheel's logged
@@ -178,7 +178,7 @@ def step_log(
     if phase == STEP:
         inputs = part2(floats, float_layout, F_INPUTS)
         modes = part1(ints, int_layout, I_MODES)
-        fusion_step.stream_drive(
+        fusion_step.step_drive(
             t,
             v,
             acc,

@@ -225,19 +225,8 @@ class NetRoute:
         self._hold_row(self._empty_row())
         # every record in one buffer, each kept as its view there (a streamed step's two arguments)
         self._buffer, self._layout, views = gather([*self._records(), self._held])
-        (
-            self._state,
-            self.theta,
-            self.cov,
-            self._wheel,
-            self._level,
-            self._weight,
-            self._sums,
-            self._moments,
-            self._count,
-            self._par,
-            self._held,
-        ) = views
+        for name, view in zip((*_RECORDS, "_held"), views, strict=True):
+            setattr(self, name, view)
         self._recs = self._records()
 
     @property
@@ -274,19 +263,8 @@ class NetRoute:
         held[HELD_VALID] = 1.0 if row["valid_net"] else 0.0
 
     def _records(self) -> tuple[FloatArray, ...]:
-        """Return the kernels' records, in the order they follow the inputs."""
-        return (
-            self._state,
-            self.theta,
-            self.cov,
-            self._wheel,
-            self._level,
-            self._weight,
-            self._sums,
-            self._moments,
-            self._count,
-            self._par,
-        )
+        """Return the kernels' records, in the order they follow the inputs (:data:`_RECORDS`)."""
+        return tuple(getattr(self, name) for name in _RECORDS)
 
     # -- one sample -------------------------------------------------------------------
     def update(
@@ -489,6 +467,21 @@ class NetRoute:
         """Write the held row into rows ``a:b`` of the chunk's columns."""
         for name, value in self._row.items():
             out[name][a:b] = value
+
+
+_RECORDS = (
+    "_state",
+    "theta",
+    "cov",
+    "_wheel",
+    "_level",
+    "_weight",
+    "_sums",
+    "_moments",
+    "_count",
+    "_par",
+)
+"""The attributes of :class:`NetRoute` that the kernels take after their inputs, in order."""
 
 
 def _vector(values: ArrayLike) -> FloatArray:
