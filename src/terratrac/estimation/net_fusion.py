@@ -1,4 +1,4 @@
-"""The fused peak with the net-traction route, row by row: plain for a sample, compiled for a chunk.
+"""The fused peak with the net-traction route, row by row, compiled: for a chunk and for a sample.
 
 Where the model routes' estimate is valid and the net route
 (:class:`~terratrac.estimation.net_route.NetRoute`) has one, :func:`fused_peak`
@@ -14,9 +14,10 @@ puts the route into the fused peak:
 
 and the envelope ``max_traction_kn`` and its bounds follow mu_p at the load.
 
-A streamed sample calls :func:`fused_peak` as plain Python on its floats (no
-one-row arrays); a chunk runs it over every row in the compiled loop
-:func:`fuse_rows` (through :func:`~terratrac.estimation.net_route.fuse_net`).
+A chunk runs :func:`fused_peak` over every row in the compiled loop
+:func:`fuse_rows` (through :func:`~terratrac.estimation.net_route.fuse_net`); a
+streamed sample runs it in the compiled step of every route
+(:func:`~terratrac.estimation.log_step.fuse_held`, on the net route's held peak).
 Each operation is the one NumPy's elementwise form of the rule took, NaN
 included: ``numpy.minimum`` and ``numpy.maximum`` (and ``numpy.clip``) carry a
 NaN through, ``numpy.fmin`` and ``numpy.fmax`` drop it (:func:`minimum`,
