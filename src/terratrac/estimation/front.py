@@ -150,6 +150,8 @@ class LogEstimator:
                 mounting=layout.mounting,
             )
             self.estimator = drive
+            self._drive = drive
+            self._static_load = robot.wheel_load_kn
             self.columns: tuple[str, ...] = drive.columns()
             self._drive_buffers = drive.stream_buffers
             # a streamed sample's record: the drive's own (its compiled step reads it there),
@@ -217,13 +219,12 @@ class LogEstimator:
         the fusion and the net route and fuses the peak; where the net route's
         refit is due it refits in between and a second call fuses.
         """
-        net, drive = self.net, self.estimator
+        net, drive = self.net, self._drive
         assert net is not None
-        assert isinstance(drive, DriveEstimator)
         row = np.empty(N_ROW)
         records = (*self._drive_buffers, *net.stream_buffer, self._net_wheels, row)
         step = log_step.step_kernel()
-        static = self.robot.wheel_load_kn
+        static = self._static_load
         code = step(log_step.STEP, t, v, acc, pitch, accel_x, static, *records)
         if code != NOT_DUE:
             net.refit(t, code)
