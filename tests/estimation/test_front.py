@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -206,3 +207,20 @@ def test_a_sample_missing_a_motor_current_has_no_torque_at_its_wheel():
     assert inputs[torque, 0] == robot.wheel_torque_nm(50.0)
     feeds.fill({"wheel_speed_radps_fl": 3.0})
     assert math.isnan(inputs[torque, 0])
+
+
+def test_a_copy_of_a_streaming_estimator_streams_as_the_original():
+    scenario = load_scenario("four_wheel_sandy").with_overrides(log_imu=True, duration_s=12.0)
+    cols = {k: v for k, v in simulate(scenario).log_columns().items() if not k.startswith("true_")}
+    est = make_estimator(scenario.robot, None, log_layout(list(cols)))
+    assert est.net is not None
+    samples = [{k: float(v[i]) for k, v in cols.items()} for i in range(cols["time_s"].size)]
+    half = len(samples) // 2
+    for sample in samples[:half]:
+        est.update(sample["time_s"], sample)
+    twin = copy.deepcopy(est)
+    same = [
+        _same_rows(est.update(s["time_s"], s).to_dict(), twin.update(s["time_s"], s).to_dict())
+        for s in samples[half:]
+    ]
+    assert all(same)

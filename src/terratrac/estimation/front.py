@@ -153,11 +153,10 @@ class LogEstimator:
             self._drive = drive
             self._static_load = robot.wheel_load_kn
             self.columns: tuple[str, ...] = drive.columns()
-            self._drive_buffers = drive.stream_buffers
             # a streamed sample's record: the drive's own (its compiled step reads it there),
             # filled from the log's columns as mapped once
-            self._inputs, self._modes = drive.stream_inputs
-            self._feeds = SampleFeeds(self._wheels, robot, self._inputs, self._modes)
+            self._feeds = SampleFeeds(self._wheels, robot, *drive.stream_inputs)
+            self._bind(drive)
         else:
             self.estimator = OnlineEstimator(robot, config, passes=layout.mounting.passes)
             self.columns = ESTIMATE_COLUMNS
@@ -177,6 +176,18 @@ class LogEstimator:
             self.columns = (*self.columns, *NET_COLUMNS)
         # the net route's wheels: their columns in the input record
         self._net_wheels = np.array([_wheel_index(w) for w in self._wheels], dtype=np.int64)
+
+    def _bind(self, drive: DriveEstimator) -> None:
+        """Read the drive's streamed buffers and fill its input record (a copy: the copy's)."""
+        self._drive_buffers = drive.stream_buffers
+        self._inputs, self._modes = drive.stream_inputs
+        self._feeds.bind(self._inputs, self._modes)
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy (``copy.deepcopy``, pickle): bound to its own drive's records."""
+        self.__dict__.update(state)
+        if self.kind == "drive":
+            self._bind(self._drive)
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -421,12 +432,16 @@ class SampleFeeds:
         self._modes = np.zeros(width, dtype=np.int64)
         for _, _, k, bit in feeds:
             self._modes[k] |= bit
-        self._inputs = inputs
-        self._flat = inputs.reshape(-1)  # a view: the record is C-contiguous
-        self._modes_out = modes
+        self.bind(inputs, modes)
         # whether the record holds a sample with every column: NaN outside the feeds'
         # and the currents' cells, every feed's bit set (a next such sample writes its cells)
         self._full = False
+
+    def bind(self, inputs: FloatArray, modes: NDArray[np.int64]) -> None:
+        """Fill ``inputs`` and ``modes`` from now on (a copy's: they hold the same values)."""
+        self._inputs = inputs
+        self._flat = inputs.reshape(-1)  # a view: the record is C-contiguous
+        self._modes_out = modes
 
     def fill(self, readings: Mapping[str, float]) -> None:
         """Write a sample's readings into the record and their mode bits into the modes.

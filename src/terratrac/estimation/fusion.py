@@ -250,15 +250,26 @@ class DriveEstimator:
         # the record of a caller that fills it itself (stream_inputs), NaN and no bit until then
         self._stream_inputs = np.full((5, _ds.WHEEL_MODES), math.nan)
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
-        # the streamed step's records in two buffers, each kept as its view there
+        self._lay_out_stream()
+
+    def _lay_out_stream(self) -> None:
+        """Lay the streamed step's records in two buffers, each kept as its view there."""
         self._floats, self._float_layout = self._gather(_STREAM_FLOATS)
         self._ints, self._int_layout = self._gather(_STREAM_INTS)
         # the step's tables and settings (updated in place, never rebound), gathered once
         self._stream_tables: tuple[np.ndarray | float, ...] = (
             *self._tables(),
             self._out_settings,
-            robot.wheel_load_kn,
+            self.robot.wheel_load_kn,
         )
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy (``copy.deepcopy``, pickle): its records in buffers of its own again.
+
+        A copy's records are copies of the original's, no longer views of one buffer.
+        """
+        self.__dict__.update(state)
+        self._lay_out_stream()
 
     def _gather(self, names: tuple[str, ...]) -> tuple[np.ndarray, IntArray]:
         """Lay the records ``names`` (attributes) in one buffer, each kept as its view there."""

@@ -223,11 +223,22 @@ class NetRoute:
         self._sys_sd = math.nan
         self._held = np.empty(HELD_SIZE)
         self._hold_row(self._empty_row())
-        # every record in one buffer, each kept as its view there (a streamed step's two arguments)
+        self._lay_out()
+
+    def _lay_out(self) -> None:
+        """Lay every record in one buffer, each kept as its view there (a streamed step's)."""
         self._buffer, self._layout, views = gather([*self._records(), self._held])
         for name, view in zip((*_RECORDS, "_held"), views, strict=True):
             setattr(self, name, view)
         self._recs = self._records()
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy (``copy.deepcopy``, pickle): its records in a buffer of its own again.
+
+        A copy's records are copies of the original's, no longer views of one buffer.
+        """
+        self.__dict__.update(state)
+        self._lay_out()
 
     @property
     def blocks(self) -> int:
