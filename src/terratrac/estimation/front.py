@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.errors import InputError
+from terratrac.estimation import log_step
 from terratrac.estimation.fusion import (
     FIELD_MODES,
     INPUT_FIELDS,
@@ -43,10 +44,10 @@ from terratrac.estimation.fusion import (
     DriveEstimator,
     WheelSignals,
 )
+from terratrac.estimation.fusion_step import N_ROW
 from terratrac.estimation.layout import BODY_COLUMNS, LogLayout, WheelLayout
-from terratrac.estimation.net_fusion import MODEL_FIELDS, fused_peak
 from terratrac.estimation.net_route import NET_COLUMNS, NetRoute, fuse_net
-from terratrac.estimation.output_stage import LOAD_GIVEN
+from terratrac.estimation.net_step import NOT_DUE
 from terratrac.estimation.results import ESTIMATE_COLUMNS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
@@ -149,7 +150,13 @@ class LogEstimator:
                 mounting=layout.mounting,
             )
             self.estimator = drive
+            self._drive = drive
+            self._static_load = robot.wheel_load_kn
             self.columns: tuple[str, ...] = drive.columns()
+            # a streamed sample's record: the drive's own (its compiled step reads it there),
+            # filled from the log's columns as mapped once
+            self._feeds = SampleFeeds(self._wheels, robot, *drive.stream_inputs)
+            self._bind(drive)
         else:
             self.estimator = OnlineEstimator(robot, config, passes=layout.mounting.passes)
             self.columns = ESTIMATE_COLUMNS
@@ -167,20 +174,20 @@ class LogEstimator:
                 loads_logged=logged and len(self._wheels) == robot.wheels,
             )
             self.columns = (*self.columns, *NET_COLUMNS)
-            readers = drive.readers
-            # the fusion's columns the fused peak reads, in fused_peak's order
-            self._model_readers = tuple(
-                readers[name] for name in (*MODEL_FIELDS, "valid", "model_mismatch")
-            )
-        # a streamed sample's columns -> the drive step's input record, mapped once
-        self._feeds = SampleFeeds(self._wheels, robot)
-        self._inputs = np.empty((len(INPUT_FIELDS), len(WHEEL_POSITIONS)))
-        self._modes = np.zeros(len(WHEEL_POSITIONS), dtype=np.int64)
-        index = [_wheel_index(w) for w in self._wheels]
-        # the net route's wheels in the record: a view where they are its first columns
-        self._net_wheels: slice | NDArray[np.intp] = (
-            slice(0, len(index)) if index == list(range(len(index))) else np.array(index)
-        )
+        # the net route's wheels: their columns in the input record
+        self._net_wheels = np.array([_wheel_index(w) for w in self._wheels], dtype=np.int64)
+
+    def _bind(self, drive: DriveEstimator) -> None:
+        """Read the drive's streamed buffers and fill its input record (a copy: the copy's)."""
+        self._drive_buffers = drive.stream_buffers
+        self._inputs, self._modes = drive.stream_inputs
+        self._feeds.bind(self._inputs, self._modes)
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy (``copy.deepcopy``, pickle): bound to its own drive's records."""
+        self.__dict__.update(state)
+        if self.kind == "drive":
+            self._bind(self._drive)
 
     def reset(self) -> None:
         """Forget the terrain (the input history for time order is kept)."""
@@ -207,53 +214,33 @@ class LogEstimator:
         if isinstance(est, OnlineEstimator):
             return est.update(time_s, readings["sinkage_m"], **self._one_wheel(readings))._asdict()
         inputs, modes = self._inputs, self._modes
-        self._feeds.fill(readings, inputs, modes)
+        self._feeds.fill(readings)
         get = readings.get
-        row = est.update_inputs(time_s, inputs, modes, *(_scalar(get(n)) for n in BODY_COLUMNS))
+        v, acc, pitch = (_scalar(get(n)) for n in BODY_COLUMNS)
         if self.net is None:
-            return row
-        return self._with_net_row(time_s, readings, row)
+            return est.update_inputs(time_s, inputs, modes, v, acc, pitch)
+        return self._with_net_row(float(time_s), v, acc, pitch, _scalar(get("imu_accel_x_mps2")))
 
     def _with_net_row(
-        self, time_s: float, readings: Mapping[str, float], row: DriveEstimate
+        self, t: float, v: float, acc: float, pitch: float, accel_x: float
     ) -> LayeredRow:
-        """Return a sample's row with the net route's columns and its fused peak."""
-        assert self.net is not None
-        inputs, wheels = self._inputs, self._net_wheels
-        if self._single:  # the one wheel's logged load, else the static one
-            given = bool(self._modes[0] & LOAD_GIVEN)
-            loads = inputs[_LOAD, :1] if given else np.array([self.robot.wheel_load_kn])
-        else:  # each wheel's logged load, else its load transfer's (the fusion's)
-            loads = row.wheel_loads_kn()[wheels]
-        nan = math.nan
-        net = self.net.step(
-            float(time_s),
-            float(readings.get("body_speed_mps", nan)),
-            float(readings.get("imu_accel_x_mps2", nan)),
-            float(readings.get("pitch_deg", nan)),
-            inputs[_SPEED, wheels],
-            inputs[_TORQUE, wheels],
-            inputs[_SLIP, wheels],
-            loads,
-        )
-        model = row.read(self._model_readers)
-        if not (net["valid_net"] and model[9]):  # the fused peak is the model routes' own
-            return LayeredRow(row, net, self.columns)
-        mu, slip, traction, disagree = fused_peak(
-            True,
-            True,
-            bool(net["peak_observed"]),
-            (float(model[0]), float(model[1]), float(model[2])),
-            (float(model[3]), float(model[4]), float(model[5])),
-            (float(model[6]), float(model[7]), float(model[8])),
-            (net["mu_peak_net"], net["mu_peak_net_lo"], net["mu_peak_net_hi"]),
-            (net["slip_peak_net"], net["slip_peak_net_lo"], net["slip_peak_net_hi"]),
-            float(self._main_load(inputs[_LOAD, 0])),  # as the chunk's (update_many)
-        )
-        top: dict[str, float | bool | str] = dict(net)
-        top.update(zip(MODEL_FIELDS, (*mu, *slip, *traction), strict=True))
-        top["model_mismatch"] = bool(model[10]) or disagree
-        return LayeredRow(row, top, self.columns)
+        """Return a sample's row with the net route's columns and its fused peak.
+
+        One compiled call (:func:`~terratrac.estimation.log_step.step_log`) steps
+        the fusion and the net route and fuses the peak; where the net route's
+        refit is due it refits in between and a second call fuses.
+        """
+        net, drive = self.net, self._drive
+        assert net is not None
+        row = np.empty(N_ROW)
+        records = (*self._drive_buffers, *net.stream_buffer, self._net_wheels, row)
+        step = log_step.step_kernel()
+        static = self._static_load
+        code = step(log_step.STEP, t, v, acc, pitch, accel_x, static, *records)
+        if code != NOT_DUE:
+            net.refit(t, code)
+            step(log_step.FUSE, t, v, acc, pitch, accel_x, static, *records)
+        return LayeredRow(DriveEstimate(drive, row), net.row, self.columns)
 
     def update_many(self, time_s: ArrayLike, columns: Mapping[str, np.ndarray]) -> EstimateTable:
         """Fold in a chunk of samples and return its table (the columns of :attr:`columns`).
@@ -392,10 +379,8 @@ def _wheel_index(wheel: WheelLayout) -> int:
     return 0 if wheel.position is None else WHEEL_POSITIONS.index(wheel.position)
 
 
-_SPEED, _TORQUE, _SLIP, _LOAD = (
-    INPUT_FIELDS.index(q) for q in ("wheel_speed_radps", "wheel_torque_nm", "slip", "wheel_load_kn")
-)
-"""The input record's rows that the net route reads too."""
+_TORQUE = INPUT_FIELDS.index("wheel_torque_nm")
+"""The input record's row of the wheel torques (a motor current's, converted)."""
 
 
 class SampleFeeds:
@@ -411,9 +396,17 @@ class SampleFeeds:
         The log's wheels (:attr:`~terratrac.estimation.layout.LogLayout.per_wheel`).
     robot
         The robot (its motor's torque constant and gear ratio, for a motor current).
+    inputs, modes
+        The record ``(5, 4)`` and the mode bits it fills (no one else writes them).
     """
 
-    def __init__(self, wheels: tuple[WheelLayout, ...], robot: Robot) -> None:
+    def __init__(
+        self,
+        wheels: tuple[WheelLayout, ...],
+        robot: Robot,
+        inputs: FloatArray,
+        modes: NDArray[np.int64],
+    ) -> None:
         self.robot = robot
         feeds: list[tuple[str, int, int, int]] = []
         currents: list[tuple[str, int]] = []
@@ -439,30 +432,46 @@ class SampleFeeds:
         self._modes = np.zeros(width, dtype=np.int64)
         for _, _, k, bit in feeds:
             self._modes[k] |= bit
+        self.bind(inputs, modes)
+        # whether the record holds a sample with every column: NaN outside the feeds'
+        # and the currents' cells, every feed's bit set (a next such sample writes its cells)
+        self._full = False
 
-    def fill(
-        self, readings: Mapping[str, float], inputs: FloatArray, modes: NDArray[np.int64]
-    ) -> None:
-        """Write a sample's readings into ``inputs`` (``(5, 4)``), their mode bits into ``modes``.
+    def bind(self, inputs: FloatArray, modes: NDArray[np.int64]) -> None:
+        """Fill ``inputs`` and ``modes`` from now on (a copy's: they hold the same values)."""
+        self._inputs = inputs
+        self._flat = inputs.reshape(-1)  # a view: the record is C-contiguous
+        self._modes_out = modes
+
+    def fill(self, readings: Mapping[str, float]) -> None:
+        """Write a sample's readings into the record and their mode bits into the modes.
 
         A column of the layout missing from ``readings`` is not given: NaN, its bit unset.
         """
-        inputs.fill(math.nan)
+        inputs, modes = self._inputs, self._modes_out
         try:  # every column given (the usual sample): one gather, one scatter
-            if self._gather is not None:
-                inputs.reshape(-1)[self._cells] = self._gather(readings)
-            modes[:] = self._modes
+            values = () if self._gather is None else self._gather(readings)
         except KeyError:
+            self._full = False
+            inputs.fill(math.nan)
             modes.fill(0)
             for name, field, k, bit in self.feeds:
                 value = readings.get(name)
                 if value is not None:
                     inputs[field, k] = value
                     modes[k] |= bit
+        else:
+            if not self._full:  # the sample before missed a column, or there was none
+                inputs.fill(math.nan)
+                modes[:] = self._modes
+                self._full = True
+            if self._gather is not None:
+                self._flat[self._cells] = values
         for name, k in self.currents:
             value = readings.get(name)
-            if value is not None:
-                inputs[_TORQUE, k] = float(self.robot.wheel_torque_nm(value))
+            inputs[_TORQUE, k] = (
+                math.nan if value is None else float(self.robot.wheel_torque_nm(value))
+            )
 
 
 class LayeredRow(Mapping[str, float | bool | str]):

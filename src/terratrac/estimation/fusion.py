@@ -59,7 +59,7 @@ from terratrac.estimation import fusion_step as _ds
 from terratrac.estimation import output_stage as stage
 from terratrac.estimation import route_step
 from terratrac.estimation.layout import Mounting, Route
-from terratrac.estimation.records import pack
+from terratrac.estimation.records import gather, pack
 from terratrac.estimation.results import FLOAT_COLUMNS, REASON_OBJECTS, REASONS, EstimateTable
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.estimation.sinkage import OnlineEstimator
@@ -245,10 +245,38 @@ class DriveEstimator:
         #: an O(1) reader of every column of a streamed row
         self.readers = row_readers(robot, self._columns)
         self._row_readers = tuple((name, self.readers[name]) for name in self._columns)
-        self._stream_inputs = np.empty((5, _ds.WHEEL_MODES))
-        # the step's tables and settings (updated in place, never rebound), gathered once
-        self._stream_tables = (*self._tables(), self._out_settings, robot.wheel_load_kn)
+        self._update_inputs = np.empty((5, _ds.WHEEL_MODES))  # update()'s, from its dicts
+        self._update_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
+        # the record of a caller that fills it itself (stream_inputs), NaN and no bit until then
+        self._stream_inputs = np.full((5, _ds.WHEEL_MODES), math.nan)
         self._stream_modes = np.zeros(_ds.WHEEL_MODES, dtype=np.int64)
+        self._lay_out_stream()
+
+    def _lay_out_stream(self) -> None:
+        """Lay the streamed step's records in two buffers, each kept as its view there."""
+        self._floats, self._float_layout = self._gather(_STREAM_FLOATS)
+        self._ints, self._int_layout = self._gather(_STREAM_INTS)
+        # the step's tables and settings (updated in place, never rebound), gathered once
+        self._stream_tables: tuple[np.ndarray | float, ...] = (
+            *self._tables(),
+            self._out_settings,
+            self.robot.wheel_load_kn,
+        )
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy (``copy.deepcopy``, pickle): its records in buffers of its own again.
+
+        A copy's records are copies of the original's, no longer views of one buffer.
+        """
+        self.__dict__.update(state)
+        self._lay_out_stream()
+
+    def _gather(self, names: tuple[str, ...]) -> tuple[np.ndarray, IntArray]:
+        """Lay the records ``names`` (attributes) in one buffer, each kept as its view there."""
+        flat, layout, views = gather([getattr(self, name) for name in names])
+        for name, view in zip(names, views, strict=True):
+            setattr(self, name, view)
+        return flat, layout
 
     def _drive_settings(self) -> FloatArray:
         """Return the drive step's settings record (:mod:`terratrac.estimation.fusion_step`)."""
@@ -417,9 +445,9 @@ class DriveEstimator:
         DriveEstimate
             The row: ``estimate["mu_peak_fl"]``, ``estimate.to_dict()``.
         """
-        inputs = self._stream_inputs
+        inputs = self._update_inputs
         inputs.fill(math.nan)
-        modes = self._stream_modes
+        modes = self._update_modes
         modes.fill(0)
         for position, readings in wheels.items():
             k = 0 if position is None else _WHEEL_INDEX[position]
@@ -470,8 +498,7 @@ class DriveEstimator:
         DriveEstimate
             The row, as :meth:`update` returns it.
         """
-        rec = np.empty(_ds.N_RECORD)
-        out = np.empty((1 + _ds.WHEEL_MODES, stage.N_OUTPUTS))
+        row = np.empty(_ds.N_ROW)
         _ds.step_kernel()(
             float(time_s),
             body_speed_mps,
@@ -480,10 +507,33 @@ class DriveEstimator:
             inputs,
             modes,
             *self._stream_tables,
-            rec,
-            out,
+            row,
         )
-        return DriveEstimate(self, rec, out)
+        return DriveEstimate(self, row)
+
+    @property
+    def stream_inputs(self) -> tuple[FloatArray, NDArray[np.int64]]:
+        """The streamed step's input record ``(5, 4)`` and mode bits (in :attr:`stream_buffers`).
+
+        Only their caller writes them (:meth:`update` has its own): it fills them
+        and passes them to :meth:`update_inputs` or to a compiled step that takes
+        the buffers.
+        """
+        return self._stream_inputs, self._stream_modes
+
+    @property
+    def stream_buffers(
+        self,
+    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+        """The streamed step's records in two buffers, with their layouts (``records.gather``).
+
+        ``(floats, float_layout, ints, int_layout)``: the floats are the sinkage
+        states and settings, the torque states and settings, the drive state and
+        settings, the output stage's settings (the order of
+        :func:`~terratrac.estimation.fusion_step.step_drive`'s arguments) and the
+        input record; the ints the mode bits and the component tables (wheel, route, slot).
+        """
+        return self._floats, self._float_layout, self._ints, self._int_layout
 
     # -- outputs -------------------------------------------------------------------
     def _table(self, t: FloatArray, rec: FloatArray) -> EstimateTable:
@@ -563,6 +613,21 @@ class DriveEstimator:
                 cols[axle_output_column(q, axle)] = per_axle * mean
 
 
+_STREAM_FLOATS = (
+    "_sink_states",
+    "_sink_par",
+    "_torque_states",
+    "_torque_par",
+    "_dstate",
+    "_dpar",
+    "_out_settings",
+    "_stream_inputs",
+)
+"""The float records of the streamed step's buffer, in the order of
+:func:`~terratrac.estimation.fusion_step.step_drive`'s arguments, then its input record."""
+_STREAM_INTS = ("_stream_modes", "_comp_wheel", "_comp_route", "_comp_slot")
+"""The int records of the streamed step's buffer: the mode bits, then the component tables."""
+
 _ROUTE_OBJECTS = np.asarray(ROUTE_LABELS, dtype=object)
 """The route labels as an object array (``_ROUTE_OBJECTS[code]``)."""
 
@@ -589,18 +654,17 @@ class DriveEstimate(Mapping[str, float | bool | str]):
     ``row["max_traction_kn_front"]``; :meth:`to_dict` copies it.
     """
 
-    __slots__ = ("_est", "_out", "_rec")
+    __slots__ = ("_est", "_row")
 
-    def __init__(self, estimator: DriveEstimator, rec: FloatArray, out: FloatArray) -> None:
+    def __init__(self, estimator: DriveEstimator, row: FloatArray) -> None:
         self._est = estimator
-        self._rec = rec
-        self._out = out
+        self._row = row
 
     def __getitem__(self, name: str) -> float | bool | str:
         reader = self._est.readers.get(name)
         if reader is None:
             raise KeyError(name)
-        return reader(self._rec, self._out)
+        return reader(self._row)
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._est.columns())
@@ -614,21 +678,24 @@ class DriveEstimate(Mapping[str, float | bool | str]):
         The logged load where the sample gave one, else the load transfer's
         (eq. 12-13); a one-wheel log's first (NaN: not given). A view of the row's record.
         """
-        return self._rec[_ds.R_LOAD : _ds.R_LOAD + _ds.WHEEL_MODES]
+        return self._row[_ds.R_LOAD : _ds.R_LOAD + _ds.WHEEL_MODES]
 
     def read(self, readers: Sequence[RowReader]) -> list[float | bool | str]:
         """Return the columns of ``readers`` (of :attr:`DriveEstimator.readers`), in order."""
-        rec, out = self._rec, self._out
-        return [read(rec, out) for read in readers]
+        row = self._row
+        return [read(row) for read in readers]
 
     def to_dict(self) -> dict[str, float | bool | str]:
         """Return the row as a plain dict, in column order."""
-        rec, out = self._rec, self._out
-        return {name: read(rec, out) for name, read in self._est._row_readers}
+        row = self._row
+        return {name: read(row) for name, read in self._est._row_readers}
 
 
-RowReader = Callable[[FloatArray, FloatArray], float | bool | str]
-"""Reads one column of a streamed row from the step's record and its output stage."""
+IntArray = NDArray[np.int64]
+"""An int64 array (the component tables, the mode bits, a buffer's layout)."""
+
+RowReader = Callable[[FloatArray], float | bool | str]
+"""Reads one column of a streamed row from the step's row (its record, then its outputs)."""
 
 
 def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
@@ -644,25 +711,32 @@ def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
     Returns
     -------
     dict
-        Column -> ``reader(record, outputs)``.
+        Column -> ``reader(row)``, of the row
+        (:func:`~terratrac.estimation.fusion_step.step_drive`'s: the record, then
+        the outputs' rows).
     """
     readers: dict[str, RowReader] = {}
 
+    def at(row: int, j: int) -> int:
+        return _ds.N_RECORD + row * stage.N_OUTPUTS + j
+
     def output(row: int, j: int) -> RowReader:
-        return lambda _rec, out: float(out[row, j])
+        i = at(row, j)
+        return lambda r: float(r[i])
 
     def record(i: int) -> RowReader:
-        return lambda rec, _out: float(rec[i])
+        return lambda r: float(r[i])
 
     def flag(i: int) -> RowReader:
-        return lambda rec, _out: bool(rec[i] > 0.0)
+        return lambda r: bool(r[i] > 0.0)
 
     def wheel_reason(i: int) -> RowReader:
-        return lambda rec, _out: REASONS[int(rec[i])] if rec[i] >= 0.0 else "not_logged"
+        return lambda r: REASONS[int(r[i])] if r[i] >= 0.0 else "not_logged"
 
     def axle_sum(rows: list[int], j: int) -> RowReader:
         per_axle = robot.wheels // 2
-        return lambda _rec, out: per_axle * (sum(float(out[r, j]) for r in rows) / len(rows))
+        cells = [at(row, j) for row in rows]
+        return lambda r: per_axle * (sum(float(r[i]) for i in cells) / len(cells))
 
     for name, i in _FLOAT_INDEX.items():
         readers[name] = output(0, i)
@@ -670,11 +744,11 @@ def row_readers(robot: Robot, columns: Sequence[str]) -> dict[str, RowReader]:
         valid=flag(_ds.R_VALID),
         used=flag(_ds.R_USED),
         model_mismatch=flag(_ds.R_MISMATCH),
-        reason=lambda rec, _out: REASONS[int(rec[_ds.R_REASON])],
-        route=lambda rec, _out: ROUTE_LABELS[int(rec[_ds.R_ROUTE])],
+        reason=lambda r: REASONS[int(r[_ds.R_REASON])],
+        route=lambda r: ROUTE_LABELS[int(r[_ds.R_ROUTE])],
         torque_weight=record(_ds.R_WT),
-        rci_sinkage_kpa=lambda rec, _out: math.exp(rec[_ds.R_XS]),
-        rci_torque_kpa=lambda rec, _out: math.exp(rec[_ds.R_XT]),
+        rci_sinkage_kpa=lambda r: math.exp(r[_ds.R_XS]),
+        rci_torque_kpa=lambda r: math.exp(r[_ds.R_XT]),
         route_gap=record(_ds.R_GAP),
     )
     for k, position in enumerate(WHEEL_POSITIONS):

@@ -1,4 +1,4 @@
-"""The fused peak with the net-traction route, row by row: plain for a sample, compiled for a chunk.
+"""The fused peak with the net-traction route, row by row, compiled: for a chunk and for a sample.
 
 Where the model routes' estimate is valid and the net route
 (:class:`~terratrac.estimation.net_route.NetRoute`) has one, :func:`fused_peak`
@@ -14,9 +14,10 @@ puts the route into the fused peak:
 
 and the envelope ``max_traction_kn`` and its bounds follow mu_p at the load.
 
-A streamed sample calls :func:`fused_peak` as plain Python on its floats (no
-one-row arrays); a chunk runs it over every row in the compiled loop
-:func:`fuse_rows` (through :func:`~terratrac.estimation.net_route.fuse_net`).
+A chunk runs :func:`fused_peak` over every row in the compiled loop
+:func:`fuse_rows` (through :func:`~terratrac.estimation.net_route.fuse_net`); a
+streamed sample runs it in the compiled step of every route
+(:func:`~terratrac.estimation.log_step.fuse_held`, on the net route's held peak).
 Each operation is the one NumPy's elementwise form of the rule took, NaN
 included: ``numpy.minimum`` and ``numpy.maximum`` (and ``numpy.clip``) carry a
 NaN through, ``numpy.fmin`` and ``numpy.fmax`` drop it (:func:`minimum`,
@@ -38,6 +39,9 @@ from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
 
 __all__ = [
+    "HELD_OBSERVED",
+    "HELD_SIZE",
+    "HELD_VALID",
     "MODEL_FIELDS",
     "NET_FIELDS",
     "clip",
@@ -77,6 +81,13 @@ NET_FIELDS: tuple[str, ...] = (
 )
 """The net route's columns the fusion reads (with ``valid_net`` and ``peak_observed``), in the
 rows of :func:`fuse_rows`'s net record."""
+
+HELD_OBSERVED = len(NET_FIELDS)
+"""Slot of ``peak_observed`` (1.0 or 0.0) in the net route's held peak, after :data:`NET_FIELDS`."""
+HELD_VALID = HELD_OBSERVED + 1
+"""Slot of ``valid_net`` (1.0 or 0.0) in the net route's held peak."""
+HELD_SIZE = HELD_VALID + 1
+"""Length of the net route's held peak (:meth:`~terratrac.estimation.net_route.NetRoute.held`)."""
 
 
 def minimum(a: float, b: float) -> float:

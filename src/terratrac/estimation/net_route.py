@@ -64,7 +64,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from terratrac.estimation import net_fusion, net_step
-from terratrac.estimation.net_fusion import MODEL_FIELDS, NET_FIELDS
+from terratrac.estimation.net_fusion import (
+    HELD_OBSERVED,
+    HELD_SIZE,
+    HELD_VALID,
+    MODEL_FIELDS,
+    NET_FIELDS,
+)
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
     fit_family,
@@ -73,6 +79,7 @@ from terratrac.estimation.net_traction import (
     quadratic_apex,
     weighted_slope,
 )
+from terratrac.estimation.records import gather
 from terratrac.estimation.settings import EstimatorConfig
 from terratrac.models.arrays import FloatArray
 from terratrac.models.axle import WHEEL_AXLE
@@ -214,28 +221,61 @@ class NetRoute:
         self._moments = np.zeros((self._bins, 3, 3))
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
-        self._row = self._empty_row()
+        self._held = np.empty(HELD_SIZE)
+        self._hold_row(self._empty_row())
+        self._lay_out()
+
+    def _lay_out(self) -> None:
+        """Lay every record in one buffer, each kept as its view there (a streamed step's)."""
+        self._buffer, self._layout, views = gather([*self._records(), self._held])
+        for name, view in zip((*_RECORDS, "_held"), views, strict=True):
+            setattr(self, name, view)
         self._recs = self._records()
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore a copy (``copy.deepcopy``, pickle): its records in a buffer of its own again.
+
+        A copy's records are copies of the original's, no longer views of one buffer.
+        """
+        self.__dict__.update(state)
+        self._lay_out()
 
     @property
     def blocks(self) -> int:
         """Blocks folded into the balance."""
         return int(self._state[net_step.BLOCKS])
 
+    @property
+    def row(self) -> dict[str, float | bool]:
+        """The route's columns after the last sample (:data:`NET_COLUMNS`), held between refits.
+
+        Do not change it: it is the row of every sample until the next refit.
+        """
+        return self._row
+
+    @property
+    def stream_buffer(self) -> tuple[FloatArray, NDArray[np.int64]]:
+        """Every record in one buffer and its layout (:func:`~terratrac.estimation.records.gather`).
+
+        The kernels' records in :meth:`_records`' order, then the held peak: the
+        row's :data:`~terratrac.estimation.net_fusion.NET_FIELDS`, ``peak_observed``
+        and ``valid_net`` as floats, for the fused peak of a compiled streamed step
+        (:func:`~terratrac.estimation.log_step.step_log`). A new buffer after :meth:`reset`.
+        """
+        return self._buffer, self._layout
+
+    def _hold_row(self, row: dict[str, float | bool]) -> None:
+        """Hold ``row`` as the route's columns, and its peak as the held record."""
+        self._row = row
+        held = self._held
+        for i, name in enumerate(NET_FIELDS):
+            held[i] = row[name]
+        held[HELD_OBSERVED] = 1.0 if row["peak_observed"] else 0.0
+        held[HELD_VALID] = 1.0 if row["valid_net"] else 0.0
+
     def _records(self) -> tuple[FloatArray, ...]:
-        """Return the kernels' records, in the order they follow the inputs."""
-        return (
-            self._state,
-            self.theta,
-            self.cov,
-            self._wheel,
-            self._level,
-            self._weight,
-            self._sums,
-            self._moments,
-            self._count,
-            self._par,
-        )
+        """Return the kernels' records, in the order they follow the inputs (:data:`_RECORDS`)."""
+        return tuple(getattr(self, name) for name in _RECORDS)
 
     # -- one sample -------------------------------------------------------------------
     def update(
@@ -294,7 +334,7 @@ class NetRoute:
         """
         kernel: Callable[..., int] = net_step.step_kernel()
         code = kernel(*inputs, *self._recs)
-        self._refit(float(inputs[0]), code)
+        self.refit(float(inputs[0]), code)
         return self._row
 
     # -- the peak -----------------------------------------------------------------------
@@ -332,8 +372,16 @@ class NetRoute:
         bias = self.settings.accel_bias_sd_mps2 / GRAVITY_MPS2
         return math.sqrt(max(float(grad @ self.cov @ grad), 0.0) + bias**2)
 
-    def _refit(self, t: float, code: int) -> None:
-        """Refit the peak at ``t`` where the kernel says it is due (``net_step.refit_code``)."""
+    def refit(self, t: float, code: int) -> None:
+        """Refit the peak at ``t`` where the kernel says it is due (``net_step.refit_code``).
+
+        Parameters
+        ----------
+        t
+            Time of the sample after which the kernel returned ``code`` [s].
+        code
+            What the kernel said: ``net_step.NOT_DUE``, ``DUE`` or ``ASK``.
+        """
         if code == net_step.NOT_DUE:
             return
         state = self._state
@@ -355,7 +403,7 @@ class NetRoute:
         sys_sd = self.systematic_sd(peak.slip_peak)
         self.peak = peak
         self._sys_sd = sys_sd
-        self._row = self._peak_row(peak, sys_sd)
+        self._hold_row(self._peak_row(peak, sys_sd))
 
     def _peak_row(self, peak: NetTractionPeak, sys_sd: float) -> dict[str, float | bool]:
         """Return the route's columns for a peak, its interval widened by ``sys_sd``."""
@@ -421,7 +469,7 @@ class NetRoute:
             i, code = run(*inputs, start, *self._recs)
             self._hold(out, start, i)
             if i < n:
-                self._refit(float(time_s[i]), code)
+                self.refit(float(time_s[i]), code)
                 self._hold(out, i, i + 1)
             start = i + 1
         return out
@@ -430,6 +478,21 @@ class NetRoute:
         """Write the held row into rows ``a:b`` of the chunk's columns."""
         for name, value in self._row.items():
             out[name][a:b] = value
+
+
+_RECORDS = (
+    "_state",
+    "theta",
+    "cov",
+    "_wheel",
+    "_level",
+    "_weight",
+    "_sums",
+    "_moments",
+    "_count",
+    "_par",
+)
+"""The attributes of :class:`NetRoute` that the kernels take after their inputs, in order."""
 
 
 def _vector(values: ArrayLike) -> FloatArray:
