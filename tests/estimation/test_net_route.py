@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from net_fit_helpers import assert_no_worse, assert_same_fit, scipy_fit
-from terratrac.estimation import EstimatorConfig, log_layout, make_estimator
+from terratrac.estimation import EstimatorConfig, log_layout, make_estimator, net_step
 from terratrac.estimation.net_route import (
     NET_COLUMNS,
     NetRoute,
@@ -180,6 +180,45 @@ def test_a_drive_that_never_passes_the_peak_brackets_the_true_peak(unprobed):
     table, truth = unprobed
     true_mu = truth["true_mu_peak"][-1]
     assert table["mu_peak_net_lo"][-1] <= true_mu <= table["mu_peak_net_hi"][-1]
+
+
+# -- the bins' standard errors on a correlated stream -----------------------------------
+def _ar1_bins(rho: float, blocks: int, seed: int) -> tuple[float, float]:
+    """Fold an AR(1) stream of one wheel's DP/W (sd 0.05) into a route's bins by hand.
+
+    Returns the bin's mean DP/W and its standard error (the route's theta is its
+    prior, kappa = 1, c0 0.1, c1 0.15; the slip is held at 0.2, the inertia at 0).
+    """
+    config = EstimatorConfig().with_keys({"net.slip_bin": 0.5})
+    route = NetRoute(ROBOT, config, ("fl",))
+    kappa, c0, c1 = route.theta
+    rng = np.random.default_rng(seed)
+    x = rng.normal()
+    load, slip = np.array([1000.0]), np.array([0.2])
+    zero, steady = np.zeros(1), np.ones(1)
+    for _ in range(blocks):
+        ratio = 0.3 + 0.05 * x  # DP/W
+        drive = (ratio + c0 + c1 * slip) * load / kappa
+        net_step.add_to_bins(
+            drive, zero, load, slip, steady, route._state, route._weight,
+            route._sums, route._moments, route._par,
+        )  # fmt: skip
+        x = rho * x + math.sqrt(1.0 - rho * rho) * rng.normal()
+    _, ratio, se = route.points()
+    return float(ratio[0]), float(se[0])
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.9])
+def test_a_bins_standard_error_is_the_scatter_of_its_mean_over_correlated_streams(rho):
+    runs = [_ar1_bins(rho, 300, seed) for seed in range(200)]
+    means, se = np.array(runs).T
+    # the scatter of 200 means is known to about sqrt(1/400) = 5 % (four of that: 20 %)
+    assert float(np.sqrt(np.mean(se**2))) == pytest.approx(float(np.std(means)), rel=0.2)
+
+
+def test_a_correlated_streams_bins_are_wider_than_independent_samples_would_be():
+    se = np.median([_ar1_bins(0.9, 300, seed)[1] for seed in range(20)])
+    assert se > 3.0 * 0.05 / math.sqrt(300)  # n_eff = n (1 - rho) / (1 + rho): sqrt(19) wider
 
 
 # -- the local turnover test and the gap around an observed maximum -------------------

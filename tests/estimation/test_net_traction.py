@@ -13,6 +13,7 @@ from terratrac.estimation.net_traction import (
     akaike_weights,
     bin_points,
     brixius_net_traction,
+    effective_sample_size,
     fit_family,
     net_traction_peak,
     observed_peak,
@@ -148,6 +149,39 @@ def test_before_the_peak_of_eq5_the_point_is_within_a_tenth_of_it(seed):
     # still rising at full slip must not carry the point there.
     s, y = _noisy(_brixius, SLIPS[SLIPS <= 0.3], seed)
     assert net_traction_peak(s, y, SD).mu_peak == pytest.approx(TRUE_MU, rel=0.10)
+
+
+def _ar1_series(rho: float, n: int, replicates: int, seed: int) -> np.ndarray:
+    """``replicates`` stationary AR(1) series of unit variance, shape (replicates, n)."""
+    rng = np.random.default_rng(seed)
+    x = np.empty((replicates, n))
+    x[:, 0] = rng.normal(size=replicates)
+    shock = math.sqrt(1.0 - rho * rho)
+    for k in range(1, n):
+        x[:, k] = rho * x[:, k - 1] + shock * rng.normal(size=replicates)
+    return x
+
+
+@pytest.mark.parametrize(("rho", "n"), [(0.3, 5), (0.8, 40), (0.95, 10), (0.95, 400)])
+def test_the_effective_sample_size_gives_the_simulated_variance_of_an_ar1_mean(rho, n):
+    replicates = 8000
+    means = _ar1_series(rho, n, replicates, seed=n).mean(axis=1)
+    expected = 1.0 / float(effective_sample_size(n, rho))  # unit variance
+    # the sample variance of 8000 normal means is within 4 of its relative sd sqrt(2/8000)
+    assert float(np.var(means)) == pytest.approx(expected, rel=4.0 * math.sqrt(2.0 / replicates))
+
+
+def test_independent_samples_have_their_count_as_effective_sample_size():
+    np.testing.assert_allclose(effective_sample_size([1.0, 7.0, 300.0], 0.0), [1.0, 7.0, 300.0])
+
+
+def test_identical_samples_have_an_effective_sample_size_of_one():
+    assert float(effective_sample_size(50.0, 1.0)) == pytest.approx(1.0, rel=1e-4)
+
+
+def test_a_long_ar1_series_has_the_textbook_effective_sample_size():
+    n, rho = 1e7, 0.9
+    assert float(effective_sample_size(n, rho)) == pytest.approx(n * (1 - rho) / (1 + rho))
 
 
 def test_akaike_weights_are_the_normalised_relative_likelihoods():

@@ -67,6 +67,7 @@ from terratrac.estimation import net_fusion, net_step
 from terratrac.estimation.net_fusion import MODEL_FIELDS, NET_FIELDS
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
+    effective_sample_size,
     fit_family,
     net_traction_peak,
     observed_peak,
@@ -210,8 +211,8 @@ class NetRoute:
         self._level = np.full((3, 3 + 2 * self._n), math.nan)
         net_step.clear_block(state, self._wheel, self._level)
         self._weight = np.zeros(self._bins)
-        self._sums = np.zeros((self._bins, 3))
-        self._moments = np.zeros((self._bins, 3, 3))
+        self._sums = np.zeros((self._bins, net_step.SUMS_SIZE))
+        self._moments = np.zeros((self._bins, net_step.MOMENTS_ROWS, 3))
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
         self._row = self._empty_row()
@@ -301,6 +302,12 @@ class NetRoute:
     def points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Return the bins' (slip, mean DP/W, standard error) at the current ``theta``.
 
+        A bin's points are blocks of a stream (a wheel's consecutive blocks at
+        one slip, the axle's wheels at one block), not independent samples:
+        its standard error is that of the mean of an AR(1) series of its weight,
+        ``sqrt(var / n_eff)`` (:func:`~terratrac.estimation.net_traction.effective_sample_size`),
+        with the lag-1 autocorrelation :meth:`autocorrelation` of the bins.
+
         Returns
         -------
         tuple of numpy.ndarray
@@ -309,14 +316,51 @@ class NetRoute:
         """
         keep = self._weight > 0.5
         w = self._weight[keep]
-        mean = self._sums[keep] / w[:, None]
-        second = self._moments[keep] / w[:, None, None]
+        mean = self._sums[keep, :3] / w[:, None]
+        second = self._moments[keep, :3] / w[:, None, None]
         cov = second - np.einsum("bi,bj->bij", mean, mean)
         kappa, c0, c1 = (float(v) for v in self.theta)
         v = np.array([kappa, -1.0, -c1])
         ratio = mean @ v - c0
-        var = np.maximum(np.einsum("i,bij,j->b", v, cov, v), self.settings.point_sd**2)
-        return mean[:, 2], ratio, np.sqrt(var / w)
+        raw = np.einsum("i,bij,j->b", v, cov, v)
+        var = np.maximum(raw, self.settings.point_sd**2)
+        n_eff = effective_sample_size(w, self.autocorrelation(keep, mean, raw, v))
+        return mean[:, 2], ratio, np.sqrt(var / n_eff)
+
+    def autocorrelation(
+        self, keep: NDArray[np.bool_], mean: FloatArray, var: FloatArray, v: FloatArray
+    ) -> float:
+        """Return the lag-1 autocorrelation of the bins' DP/W points, pooled over the bins [-].
+
+        Each bin's lag-1 autocovariance about its mean, ``v^T (sum u_k u_{k-1}^T /
+        pairs - mean mean^T) v`` over its lag pairs (a point and the one that
+        entered the bin before it, :func:`~terratrac.estimation.net_step.add_to_bins`),
+        pooled over the bins as ``sum pairs acov / sum pairs var`` (0 without pairs).
+
+        Parameters
+        ----------
+        keep
+            The non-empty bins.
+        mean, var
+            Their mean ``u`` and the variance of their DP/W points [-].
+        v
+            ``d(DP/W)/du`` at the current ``theta``: ``(kappa, -1, -c_1)``.
+
+        Returns
+        -------
+        float
+            The pooled autocorrelation [-] (not clipped).
+        """
+        pairs = self._sums[keep, net_step.B_PAIRS]
+        has = pairs > 0.0
+        if not has.any():
+            return 0.0
+        p, m = pairs[has], mean[has]
+        lagged = self._moments[keep, net_step.M_LAG :][has] / p[:, None, None]
+        lag_cov = lagged - np.einsum("bi,bj->bij", m, m)
+        acov = np.einsum("i,bij,j->b", v, lag_cov, v)
+        total = float(p @ var[has])
+        return float(p @ acov) / total if total > 0.0 else 0.0
 
     def systematic_sd(self, slip: float) -> float:
         """Return the sd of DP/W at ``slip`` [-] that no bin shows: the balance's and the offset's.

@@ -83,6 +83,18 @@ L_SUM = 1
 L_NEW = 2
 """The forces at the sample being folded in (scratch)."""
 
+# -- the bins' records: ``sums`` (bins, SUMS_SIZE), ``moments`` (bins, MOMENTS_ROWS, 3) ------
+B_LAST = 3
+"""Columns 3-5 of ``sums``: the last point ``u`` that entered the bin (not faded)."""
+B_PAIRS = 6
+"""Column 6 of ``sums``: the faded count of the bin's lag pairs (a point and the one before it)."""
+SUMS_SIZE = 7
+"""Columns of ``sums``: columns 0-2 the faded sum of ``u``, then :data:`B_LAST`, :data:`B_PAIRS`."""
+M_LAG = 3
+"""Rows 3-5 of ``moments``: the faded sum of ``u_k u_{k-1}^T`` over the bin's lag pairs."""
+MOMENTS_ROWS = 6
+"""Rows of ``moments``: rows 0-2 the faded sum of ``u u^T``, then :data:`M_LAG`."""
+
 # -- the settings record --------------------------------------------------------------------
 P_RADIUS = 0
 """Wheel radius r [m]."""
@@ -234,16 +246,23 @@ def add_to_bins(
 
     A bin keeps the forgotten sums of ``u = (T/(r W), J dw/dt / (r W), S)`` and
     of ``u u^T`` (``sums``, ``moments``) and its weight; braking, a moving slip
-    or a load far from static keeps a block off the curve.
+    or a load far from static keeps a block off the curve. It also keeps its
+    stream's lag-1 products: each point after the bin's first pairs with the
+    point that entered the bin before it (:data:`B_LAST`), and the bin sums
+    ``u_k u_{k-1}^T`` (:data:`M_LAG`) and counts the pairs (:data:`B_PAIRS`),
+    faded alike, from which :meth:`~terratrac.estimation.net_route.NetRoute.points`
+    estimates the autocorrelation of the bins' points.
     """
     lam = par[P_LAMBDA]
     bins = weight.size
     for j in range(bins):
         weight[j] *= lam
+        sums[j, B_PAIRS] *= lam
         for a in range(3):
             sums[j, a] *= lam
             for b in range(3):
                 moments[j, a, b] *= lam
+                moments[j, M_LAG + a, b] *= lam
     width = par[P_SLIP_BIN]
     u = np.empty(3)
     for i in range(slip.size):
@@ -256,9 +275,15 @@ def add_to_bins(
         u[2] = s
         if weight[j] <= 0.5 < weight[j] + 1.0:
             state[NEW_BIN] = 1.0
+        if weight[j] > 0.0:  # the bin has a point before this one
+            sums[j, B_PAIRS] += 1.0
+            for a in range(3):
+                for b in range(3):
+                    moments[j, M_LAG + a, b] += u[a] * sums[j, B_LAST + b]
         weight[j] += 1.0
         for a in range(3):
             sums[j, a] += u[a]
+            sums[j, B_LAST + a] = u[a]
             for b in range(3):
                 moments[j, a, b] += u[a] * u[b]
         state[FRESH] += 1.0

@@ -45,6 +45,7 @@ __all__ = [
     "akaike_weights",
     "bin_points",
     "brixius_net_traction",
+    "effective_sample_size",
     "fit_family",
     "hyperbolic_net_traction",
     "net_traction_peak",
@@ -204,6 +205,52 @@ def bin_points(
         se=1.0 / np.sqrt(wsum),
         count=np.bincount(index).astype(np.int64),
     )
+
+
+MAX_CORRELATION = 1.0 - 1e-6
+"""Largest lag-1 autocorrelation :func:`effective_sample_size` takes (its closed form
+divides by ``1 - rho``; at this correlation it is within 1e-9 of its limit 1) [-]."""
+
+
+def effective_sample_size(n: ArrayLike, rho: float) -> NDArray[np.float64]:
+    r"""Return the effective sample size of the mean of ``n`` samples of an AR(1) series.
+
+    The mean of ``n`` samples of a stationary series with variance
+    :math:`\sigma^2` and lag-k autocorrelation :math:`\rho^k` (a first-order
+    autoregression) has the variance
+
+    .. math:: \operatorname{var}(\bar x) = \frac{\sigma^2}{n}\Big[1 + 2\sum_{k=1}^{n-1}
+              \Big(1 - \frac{k}{n}\Big)\rho^k\Big]
+              = \frac{\sigma^2}{n}\Big[\frac{1+\rho}{1-\rho}
+              - \frac{2\rho(1-\rho^n)}{n(1-\rho)^2}\Big],
+
+    that of ``n_eff = sigma^2 / var`` independent samples: ``n (1 - rho) / (1 + rho)``
+    for a long series, 1 for ``rho -> 1`` (every sample the same). The closed
+    form is taken for a real ``n`` too (a faded weight). A negative ``rho`` is
+    taken as 0 (no narrower than independent samples) and a ``rho`` above
+    :data:`MAX_CORRELATION` as that; the bracket is at least 1.
+
+    Parameters
+    ----------
+    n
+        Samples (or their faded weight) [-], > 0.
+    rho
+        Lag-1 autocorrelation of the samples [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        The effective sample size [-], at most ``n``.
+
+    Examples
+    --------
+    >>> effective_sample_size([1.0, 2.0, 1e6], 0.5).round(3).tolist()
+    [1.0, 1.333, 333333.778]
+    """
+    size = np.asarray(n, dtype=np.float64)
+    r = min(max(float(rho), 0.0), MAX_CORRELATION)
+    bracket = (1.0 + r) / (1.0 - r) - 2.0 * r * (1.0 - r**size) / (size * (1.0 - r) ** 2)
+    return np.asarray(size / np.maximum(bracket, 1.0), dtype=np.float64)
 
 
 def _pooled(mean: NDArray[np.float64], se: NDArray[np.float64]) -> tuple[float, float]:
