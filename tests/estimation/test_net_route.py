@@ -216,6 +216,28 @@ def test_a_bins_standard_error_is_the_scatter_of_its_mean_over_correlated_stream
     assert float(np.sqrt(np.mean(se**2))) == pytest.approx(float(np.std(means)), rel=0.2)
 
 
+def test_a_bins_slope_in_a_slowly_moving_slip_is_not_counted_as_its_noise():
+    # DP/W on a line of slope 2 in the slip, the slip drifting slowly over the bin
+    # (0.15-0.25), white noise 0.005 (below net.point_sd, 0.01): the bin's mean at its
+    # mean slip is known to point_sd / sqrt(n), not to the slip-driven spread of 0.07
+    config = EstimatorConfig().with_keys({"net.slip_bin": 0.5})
+    route = NetRoute(ROBOT, config, ("fl",))
+    kappa, c0, c1 = route.theta
+    rng = np.random.default_rng(5)
+    load, zero, steady = np.array([1000.0]), np.zeros(1), np.ones(1)
+    blocks = 300
+    for k in range(blocks):
+        slip = np.array([0.2 + 0.05 * math.sin(2.0 * math.pi * k / blocks)])
+        ratio = 0.3 + 2.0 * (slip - 0.2) + 0.005 * rng.normal()
+        drive = (ratio + c0 + c1 * slip) * load / kappa
+        net_step.add_to_bins(
+            drive, zero, load, slip, steady, route._state, route._weight,
+            route._sums, route._moments, route._par,
+        )  # fmt: skip
+    _, _, se = route.points()
+    assert float(se[0]) == pytest.approx(0.01 / math.sqrt(blocks), rel=0.2)
+
+
 def test_a_correlated_streams_bins_are_wider_than_independent_samples_would_be():
     se = np.median([_ar1_bins(0.9, 300, seed)[1] for seed in range(20)])
     assert se > 3.0 * 0.05 / math.sqrt(300)  # n_eff = n (1 - rho) / (1 + rho): sqrt(19) wider

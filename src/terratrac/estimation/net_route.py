@@ -27,7 +27,9 @@ residual noise learned). Each wheel's net traction ratio is then
 and its blocks are pooled into slip bins (:data:`NetSettings.slip_bin`) over
 all wheels, each bin keeping the sums of ``(T/(r W), J dw/dt / (r W), S)``
 and of their products, so that its mean DP/W and scatter follow the latest
-``theta`` exactly. Every ``net.refit_s`` the peak is taken from the bins by
+``theta`` exactly; its standard error is that of the mean of an AR(1) stream, the
+lag-1 autocorrelation of the bins' points pooled over the bins
+(:meth:`NetRoute.points`). Every ``net.refit_s`` the peak is taken from the bins by
 :func:`~terratrac.estimation.net_traction.net_traction_peak` (model-free with
 ``peak_observed`` once the slip has passed the peak on any wheel; otherwise the
 Akaike-weighted peak of the curve families that peak below full slip and the
@@ -306,7 +308,12 @@ class NetRoute:
         one slip, the axle's wheels at one block), not independent samples:
         its standard error is that of the mean of an AR(1) series of its weight,
         ``sqrt(var / n_eff)`` (:func:`~terratrac.estimation.net_traction.effective_sample_size`),
-        with the lag-1 autocorrelation :meth:`autocorrelation` of the bins.
+        with the lag-1 autocorrelation :meth:`autocorrelation` of the bins. Both
+        are those of the points' residuals about the bin's own line in slip
+        (DP/W less ``beta (S - S_bar)``, ``beta`` the bin's regression of DP/W on
+        S): within a bin the curve's slope moves DP/W with the slip, which moves
+        slowly, and that is neither noise about the curve at the bin's mean slip
+        nor its autocorrelation.
 
         Returns
         -------
@@ -322,9 +329,13 @@ class NetRoute:
         kappa, c0, c1 = (float(v) for v in self.theta)
         v = np.array([kappa, -1.0, -c1])
         ratio = mean @ v - c0
-        raw = np.einsum("i,bij,j->b", v, cov, v)
+        slip_var = cov[:, 2, 2]
+        spread = slip_var > 0.0
+        beta = np.divide(cov[:, 2] @ v, slip_var, out=np.zeros(w.size), where=spread)
+        resid = v - beta[:, None] * np.array([0.0, 0.0, 1.0])  # d(residual)/du, per bin
+        raw = np.einsum("bi,bij,bj->b", resid, cov, resid)
         var = np.maximum(raw, self.settings.point_sd**2)
-        n_eff = effective_sample_size(w, self.autocorrelation(keep, mean, raw, v))
+        n_eff = effective_sample_size(w, self.autocorrelation(keep, mean, raw, resid))
         return mean[:, 2], ratio, np.sqrt(var / n_eff)
 
     def autocorrelation(
@@ -342,9 +353,9 @@ class NetRoute:
         keep
             The non-empty bins.
         mean, var
-            Their mean ``u`` and the variance of their DP/W points [-].
+            Their mean ``u`` and the variance of their points' residuals [-].
         v
-            ``d(DP/W)/du`` at the current ``theta``: ``(kappa, -1, -c_1)``.
+            Per bin, the residual's gradient in ``u`` (:meth:`points`), shape ``(bins, 3)``.
 
         Returns
         -------
@@ -358,7 +369,7 @@ class NetRoute:
         p, m = pairs[has], mean[has]
         lagged = self._moments[keep, net_step.M_LAG :][has] / p[:, None, None]
         lag_cov = lagged - np.einsum("bi,bj->bij", m, m)
-        acov = np.einsum("i,bij,j->b", v, lag_cov, v)
+        acov = np.einsum("bi,bij,bj->b", v[has], lag_cov, v[has])
         total = float(p @ var[has])
         return float(p @ acov) / total if total > 0.0 else 0.0
 
