@@ -27,7 +27,9 @@ residual noise learned). Each wheel's net traction ratio is then
 and its blocks are pooled into slip bins (:data:`NetSettings.slip_bin`) over
 all wheels, each bin keeping the sums of ``(T/(r W), J dw/dt / (r W), S)``
 and of their products, so that its mean DP/W and scatter follow the latest
-``theta`` exactly. Every ``net.refit_s`` the peak is taken from the bins by
+``theta`` exactly; its standard error is that of the mean of an AR(1) stream, the
+lag-1 autocorrelation of the bins' points pooled over the bins
+(:meth:`NetRoute.points`). Every ``net.refit_s`` the peak is taken from the bins by
 :func:`~terratrac.estimation.net_traction.net_traction_peak` (model-free with
 ``peak_observed`` once the slip has passed the peak on any wheel; otherwise the
 Akaike-weighted peak of the curve families that peak below full slip and the
@@ -73,6 +75,7 @@ from terratrac.estimation.net_fusion import (
 )
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
+    effective_sample_size,
     fit_family,
     net_traction_peak,
     observed_peak,
@@ -217,8 +220,8 @@ class NetRoute:
         self._level = np.full((3, 3 + 2 * self._n), math.nan)
         net_step.clear_block(state, self._wheel, self._level)
         self._weight = np.zeros(self._bins)
-        self._sums = np.zeros((self._bins, 3))
-        self._moments = np.zeros((self._bins, 3, 3))
+        self._sums = np.zeros((self._bins, net_step.SUMS_SIZE))
+        self._moments = np.zeros((self._bins, net_step.MOMENTS_ROWS, 3))
         self.peak: NetTractionPeak | None = None
         self._sys_sd = math.nan
         self._held = np.empty(HELD_SIZE)
@@ -341,6 +344,17 @@ class NetRoute:
     def points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Return the bins' (slip, mean DP/W, standard error) at the current ``theta``.
 
+        A bin's points are blocks of a stream (a wheel's consecutive blocks at
+        one slip, the axle's wheels at one block), not independent samples:
+        its standard error is that of the mean of an AR(1) series of its weight,
+        ``sqrt(var / n_eff)`` (:func:`~terratrac.estimation.net_traction.effective_sample_size`),
+        with the lag-1 autocorrelation :meth:`autocorrelation` of the bins. Both
+        are those of the points' residuals about the bin's own line in slip
+        (DP/W less ``beta (S - S_bar)``, ``beta`` the bin's regression of DP/W on
+        S): within a bin the curve's slope moves DP/W with the slip, which moves
+        slowly, and that is neither noise about the curve at the bin's mean slip
+        nor its autocorrelation.
+
         Returns
         -------
         tuple of numpy.ndarray
@@ -349,14 +363,55 @@ class NetRoute:
         """
         keep = self._weight > 0.5
         w = self._weight[keep]
-        mean = self._sums[keep] / w[:, None]
-        second = self._moments[keep] / w[:, None, None]
+        mean = self._sums[keep, :3] / w[:, None]
+        second = self._moments[keep, :3] / w[:, None, None]
         cov = second - np.einsum("bi,bj->bij", mean, mean)
         kappa, c0, c1 = (float(v) for v in self.theta)
         v = np.array([kappa, -1.0, -c1])
         ratio = mean @ v - c0
-        var = np.maximum(np.einsum("i,bij,j->b", v, cov, v), self.settings.point_sd**2)
-        return mean[:, 2], ratio, np.sqrt(var / w)
+        slip_var = cov[:, 2, 2]
+        spread = slip_var > 0.0
+        beta = np.divide(cov[:, 2] @ v, slip_var, out=np.zeros(w.size), where=spread)
+        resid = v - beta[:, None] * np.array([0.0, 0.0, 1.0])  # d(residual)/du, per bin
+        raw = np.einsum("bi,bij,bj->b", resid, cov, resid)
+        var = np.maximum(raw, self.settings.point_sd**2)
+        n_eff = effective_sample_size(w, self.autocorrelation(keep, mean, raw, resid))
+        return mean[:, 2], ratio, np.sqrt(var / n_eff)
+
+    def autocorrelation(
+        self, keep: NDArray[np.bool_], mean: FloatArray, var: FloatArray, v: FloatArray
+    ) -> float:
+        """Return the lag-1 autocorrelation of the bins' DP/W points, pooled over the bins [-].
+
+        Each bin's lag-1 autocovariance about its mean, ``v^T (sum u_k u_{k-1}^T /
+        pairs - mean mean^T) v`` over its lag pairs (a point and the one that
+        entered the bin before it, :func:`~terratrac.estimation.net_step.add_to_bins`),
+        pooled over the bins as ``sum pairs acov / sum pairs var`` (0 without pairs).
+
+        Parameters
+        ----------
+        keep
+            The non-empty bins.
+        mean, var
+            Their mean ``u`` and the variance of their points' residuals [-].
+        v
+            Per bin, the residual's gradient in ``u`` (:meth:`points`), shape ``(bins, 3)``.
+
+        Returns
+        -------
+        float
+            The pooled autocorrelation [-] (not clipped).
+        """
+        pairs = self._sums[keep, net_step.B_PAIRS]
+        has = pairs > 0.0
+        if not has.any():
+            return 0.0
+        p, m = pairs[has], mean[has]
+        lagged = self._moments[keep, net_step.M_LAG :][has] / p[:, None, None]
+        lag_cov = lagged - np.einsum("bi,bj->bij", m, m)
+        acov = np.einsum("bi,bij,bj->b", v[has], lag_cov, v[has])
+        total = float(p @ var[has])
+        return float(p @ acov) / total if total > 0.0 else 0.0
 
     def systematic_sd(self, slip: float) -> float:
         """Return the sd of DP/W at ``slip`` [-] that no bin shows: the balance's and the offset's.
