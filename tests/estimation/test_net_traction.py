@@ -10,6 +10,7 @@ import pytest
 
 from terratrac.estimation.net_traction import (
     FAMILIES,
+    Z_DEFAULT,
     akaike_weights,
     bin_points,
     brixius_net_traction,
@@ -227,13 +228,18 @@ def test_the_point_averages_the_families_that_peak_below_full_slip():
     assert peak.mu_peak_hi == pytest.approx(max(f.mu_peak + 2.0 * f.mu_peak_se for f in fits))
 
 
-def test_with_no_family_peaking_below_full_slip_the_point_averages_all():
+def test_with_no_family_peaking_below_full_slip_the_point_is_what_was_observed():
     s = np.array([0.1, 0.2, 0.3])
     y = np.array([0.0, 0.03, 0.06])  # a straight rise: every family still rising at S = 1
     fits = [fit_family(family, s, y, SD) for family in FAMILIES]
     assert not any(f.peaks_in_domain for f in fits)
-    mu, _ = _hand_average(fits)
-    assert net_traction_peak(s, y, SD).mu_peak == pytest.approx(mu, rel=1e-9)
+    peak, seen = net_traction_peak(s, y, SD), observed_peak(s, y, SD)
+    assert (peak.mu_peak, peak.slip_peak, peak.mu_peak_lo) == (0.06, 0.3, seen.mu_peak_lo)
+    assert (peak.family, peak.peak_observed) == ("observed", False)
+    # the upper end stays the more optimistic extrapolation's upper confidence bound
+    upper = max(f.mu_peak + Z_DEFAULT * f.mu_peak_se for f in fits)
+    assert peak.mu_peak_hi == pytest.approx(max(upper, seen.mu_peak_hi), rel=1e-12)
+    assert peak.mu_peak_hi > 2.0 * peak.mu_peak
 
 
 def test_the_brixius_fit_recovers_its_parameters_from_noiseless_points():

@@ -801,10 +801,13 @@ def net_traction_peak(
     * the point is the Akaike-weighted average (:func:`akaike_weights` of the
       fits' AIC) of the extrapolated peaks of the families that reach their peak
       below full slip (:attr:`CurveFit.peaks_in_domain`), renormalised over
-      them; when none does, of all the fitted families. ``mu_peak`` is that
-      average of their mu_p, but not below the observed maximum bin mean;
-      ``slip_peak`` the same average of their S_p; ``family`` the one with the
-      largest weight among them (the first of :data:`FAMILIES` on a tie);
+      them. ``mu_peak`` is that average of their mu_p, but not below the
+      observed maximum bin mean; ``slip_peak`` the same average of their S_p;
+      ``family`` the one with the largest weight among them (the first of
+      :data:`FAMILIES` on a tie). When none does, the data place no peak (below):
+      the point is the observed one, ``mu_peak`` and ``slip_peak`` of the largest
+      bin and ``family`` ``"observed"``, what has been seen, with the intervals
+      below (their upper ends from the families);
     * ``mu_peak_lo`` is the observed floor, the observed peak's ``mu_peak_lo``;
     * ``mu_peak_hi`` is the largest ``mu_peak + z mu_peak_se`` over all the
       fitted families, those still rising at full slip too (and at least the
@@ -825,7 +828,9 @@ def net_traction_peak(
       DP/W of 0.15 where 0.04 was measured; on simulated drives that stay below
       S = 0.1, DP/W above 2). Such a family can still be the truth (a curve that
       rises to full spin), so it keeps its place in the interval's upper bound,
-      but it gives no point;
+      but it gives no point (when every family is such, their maxima at S = 1
+      were 2.5-5 times the truth on Bekker-Wong drives that never passed the
+      peak; the largest bin is the answer that stays within the data);
     * AIC ranks the families but, with a handful of bins, rarely by much (three
       families fit three points about equally well): picking the best one makes
       the point jump between families' extrapolations, far apart, on a change of
@@ -865,16 +870,22 @@ def net_traction_peak(
     ]
     if not fits:
         return observed
-    point = [f for f in fits if f.peaks_in_domain] or fits
+    mu_peak_hi = max(observed.mu_peak_hi, *(f.mu_peak + z * f.mu_peak_se for f in fits))
+    slip_peak_hi = min(1.0, max(f.slip_peak + z * f.slip_peak_se for f in fits))
+    point = [f for f in fits if f.peaks_in_domain]
+    if not point:
+        return replace(
+            observed, mu_peak_hi=mu_peak_hi, slip_peak_hi=max(slip_peak_hi, observed.slip_peak_hi)
+        )
     weight = akaike_weights([f.aic for f in point])
     slip_peak = float(weight @ np.array([f.slip_peak for f in point]))
     return NetTractionPeak(
         mu_peak=max(float(weight @ np.array([f.mu_peak for f in point])), observed.mu_peak),
         mu_peak_lo=observed.mu_peak_lo,
-        mu_peak_hi=max(observed.mu_peak_hi, *(f.mu_peak + z * f.mu_peak_se for f in fits)),
+        mu_peak_hi=mu_peak_hi,
         slip_peak=slip_peak,
         slip_peak_lo=min(observed.slip_peak_lo, slip_peak),
-        slip_peak_hi=min(1.0, max(f.slip_peak + z * f.slip_peak_se for f in fits)),
+        slip_peak_hi=slip_peak_hi,
         peak_observed=False,
         family=point[int(np.argmax(weight))].family,
         n_points=observed.n_points,
