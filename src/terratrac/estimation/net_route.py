@@ -92,7 +92,9 @@ from terratrac.robot import GRAVITY_MPS2, Robot
 __all__ = [
     "NET_COLUMNS",
     "NET_FLOAT_COLUMNS",
+    "APEX_HALF_WIDTH",
     "NetRoute",
+    "apex_bins",
     "fill_gap",
     "fuse_net",
     "turned_over",
@@ -112,6 +114,11 @@ the learned torque scale kappa [-] and motion resistance ``MR/W = c_0 + c_1 S``
 NET_COLUMNS: tuple[str, ...] = (*NET_FLOAT_COLUMNS, "peak_observed", "valid_net")
 """The net route's columns: its floats, ``peak_observed`` (the slip has passed the
 peak on some wheel: the peak is model-free) and ``valid_net`` (the route has an estimate)."""
+
+APEX_HALF_WIDTH = 0.1
+"""Half-width in slip of the bins about the largest one that smooth an observed peak
+(:func:`fill_gap`) [-]: four bins of :data:`NetSettings.slip_bin` each side, over which the
+rig's DP/W stays within 2-5 % of its peak (a parabola's reach), short of its skewed flanks."""
 
 
 def wheel_multiplicity(positions: Sequence[str | None], wheels: int) -> tuple[float, ...]:
@@ -603,30 +610,33 @@ def turned_over(
 def fill_gap(
     peak: NetTractionPeak, slip: FloatArray, ratio: FloatArray, se: FloatArray, z: float
 ) -> NetTractionPeak:
-    """Return an observed peak with the slips around its maximum that no bin covers.
+    """Return an observed peak smoothed over the bins about its maximum, gaps filled.
 
-    The bins that may hold the maximum (:func:`~terratrac.estimation.net_traction.observed_peak`)
+    The largest of the bins' noisy means is a rough maximum, and the bins that
+    may hold the maximum (:func:`~terratrac.estimation.net_traction.observed_peak`)
     say nothing of the slips between them and their neighbours without a bin (a
-    probe's ramp passes them too fast for a steady point, and holds its slip
-    past the peak, where the curve has fallen from it). Two fits interpolate there:
+    probe's ramp that passes them too fast for a steady point). So:
 
-    * the slip interval reaches out to the neighbouring bins below and above,
-      and S_p is that of eq. 5 fitted to every bin
-      (:func:`~terratrac.estimation.net_traction.fit_family`, ``"brixius"``),
-      clipped into it; where that fit's maximum lies in the interval, the upper
-      bound is the larger of the bins' and the fit's ``mu_p + z se``;
-    * mu_p is the apex of the weighted parabola through the bins in that slip
-      interval (:func:`~terratrac.estimation.net_traction.quadratic_apex`) where
-      it is concave with its apex in the interval, and the interval of mu_p then
-      spans the apex's ``+- z se`` too; otherwise mu_p stays the bins' maximum.
-      A local fit, not eq. 5's maximum: on a soil outside eq. 5's family (a
-      Bekker-Wong curve, flat at its top) eq. 5 misfits the bins (reduced chi2
-      50-100 on the rig's calibrated soils, 7-12 on eq. 5's own drives) and its
-      maximum in the gap overshoots the curve by 10-17 %, while the parabola
-      only assumes a smooth maximum; it also pools the bins near the top
-      instead of taking the largest of their noisy means. On eq. 5's own
-      drives, whose peak is skewed, the parabola reads 1.5-2 % below eq. 5's
-      exact maximum.
+    * the slip interval reaches out to the neighbouring bins below and above;
+      where eq. 5 fitted to every bin (:func:`~terratrac.estimation.net_traction.fit_family`,
+      ``"brixius"``) peaks in that interval, the upper bound of mu_p is the larger
+      of the bins' and the fit's ``mu_p + z se``;
+    * mu_p and S_p are the apex of the weighted parabola
+      (:func:`~terratrac.estimation.net_traction.quadratic_apex`) through the bins
+      within :data:`APEX_HALF_WIDTH` in slip of the largest one, and on a side
+      with none of them, the nearest bin on that side (across a gap). Where the
+      parabola is concave with its apex inside those bins' slips, the intervals
+      of mu_p and S_p then span the apex too (mu_p its ``+- z se``). Otherwise
+      mu_p stays the largest bin's, and S_p is eq. 5's maximum clipped into the
+      slip interval.
+
+    A local fit, not eq. 5's maximum: on a soil outside eq. 5's family (a
+    Bekker-Wong curve, flat at its top and falling slower than it rose) eq. 5
+    misfits the bins (reduced chi2 50-100 on the rig's calibrated soils, 7-12 on
+    eq. 5's own drives) and its maximum overshoots the curve by 10-17 %, while
+    the parabola only assumes a smooth maximum; kept to the top's own slips, the
+    skewed flanks do not pull its apex (through every bin of the slip interval,
+    the apex read S_p 0.05-0.08 too high on the rig's calibrated soils).
 
     ``peak_observed`` stays True.
 
@@ -642,7 +652,7 @@ def fill_gap(
     Returns
     -------
     NetTractionPeak
-        ``peak`` with its slip (and, where the fit peaks in the gap, its mu_p) filled in.
+        ``peak`` with its slip and mu_p smoothed and its slip interval filled in.
     """
     below = slip[slip < peak.slip_peak_lo]
     above = slip[slip > peak.slip_peak_hi]
@@ -655,17 +665,46 @@ def fill_gap(
     out = replace(out, slip_peak=min(max(fit.slip_peak, lo), hi))
     if lo <= fit.slip_peak <= hi:
         out = replace(out, mu_peak_hi=max(peak.mu_peak_hi, fit.mu_peak + z * fit.mu_peak_se))
-    near = (slip >= lo) & (slip <= hi)
+    near = apex_bins(slip, peak.slip_peak)
     apex = quadratic_apex(slip[near], ratio[near], se[near])
-    if apex is None or not lo <= apex[0] <= hi:
+    if apex is None or not slip[near].min() <= apex[0] <= slip[near].max():
         return out
-    mu, mu_se = apex[1], apex[2]
+    s_p, mu, mu_se = apex
     return replace(
         out,
         mu_peak=mu,
         mu_peak_lo=min(out.mu_peak_lo, mu - z * mu_se),
         mu_peak_hi=max(out.mu_peak_hi, mu + z * mu_se),
+        slip_peak=s_p,
+        slip_peak_lo=min(lo, s_p),
+        slip_peak_hi=max(hi, s_p),
     )
+
+
+def apex_bins(slip: FloatArray, top_slip: float) -> NDArray[np.bool_]:
+    """Return which bins the parabola of :func:`fill_gap` goes through.
+
+    Parameters
+    ----------
+    slip
+        The bins' slips [-], ascending.
+    top_slip
+        The slip of the largest bin [-].
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        The bins within :data:`APEX_HALF_WIDTH` of ``top_slip``, and on a side
+        (below or above it) with none of them, the nearest bin on that side.
+    """
+    near = np.abs(slip - top_slip) <= APEX_HALF_WIDTH
+    below = slip < top_slip
+    above = slip > top_slip
+    if below.any() and not (near & below).any():
+        near[np.flatnonzero(below)[-1]] = True
+    if above.any() and not (near & above).any():
+        near[np.flatnonzero(above)[0]] = True
+    return near
 
 
 def fuse_net(

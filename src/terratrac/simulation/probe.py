@@ -95,8 +95,8 @@ class ProbeConfig:
     period_s: float = 10.0
     first_s: float = 5.0
     depth: float = 0.6
-    duration_s: float = 1.5
-    ramp_s: float = 0.5
+    duration_s: float = 2.5
+    ramp_s: float = 2.0
     axle: ProbeAxle = "alternate"
     min_speed_mps: float = 0.3
     bandwidth_per_s: float = 20.0
