@@ -337,14 +337,30 @@ def test_simulate_with_the_slip_probe(capsys: pytest.CaptureFixture[str], tmp_pa
     )
     assert res.code == 0, res
     slip = np.asarray(read_table(out)["true_slip"])  # the front-left wheel, probed first
-    assert slip[560:620].mean() == pytest.approx(0.55, abs=0.01)  # 5.6-6.2 s: held at the depth
+    # a 0.7 s ramp from 5 s (the default 0.5 s hold kept), then 5.8-6.2 s held at the depth
+    assert slip[580:620].mean() == pytest.approx(0.55, abs=0.01)
     assert slip[650:].max() < 0.5  # back under traction control
+
+
+def test_simulate_sets_the_probes_ramp(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out = tmp_path / "probe.csv"
+    probe = ["--controller", "probe", "--probe-duration-s", "1.5", "--probe-ramp-s", "0.5"]
+    res = run_cli(
+        capsys, "simulate", "--terrain", "sandy", "--duration-s", "7", *probe, "--out", out
+    )
+    assert res.code == 0, res
+    slip = np.asarray(read_table(out)["true_slip"])
+    assert slip[560:640].mean() == pytest.approx(0.6, abs=0.01)  # held from 5.5 s, to 6.5 s
 
 
 @pytest.mark.parametrize(
     ("flags", "words"),
     [
         (["--probe-depth", "0.5"], "--probe-depth: only with --controller probe"),
+        (
+            ["--controller", "probe", "--probe-ramp-s", "3"],
+            "--probe-ramp-s: probe ramp_s must be in",
+        ),
         (["--controller", "probe", "--probe-depth", "1.5"], "--probe-depth: probe depth must be"),
         (["--controller", "probe", "--probe-period-s", "1"], "--probe-period-s: probe period_s"),
     ],

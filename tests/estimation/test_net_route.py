@@ -13,6 +13,7 @@ from terratrac.estimation import EstimatorConfig, log_layout, make_estimator, ne
 from terratrac.estimation.net_route import (
     NET_COLUMNS,
     NetRoute,
+    apex_bins,
     fill_gap,
     fuse_net,
     turned_over,
@@ -276,7 +277,7 @@ def test_an_observed_peak_beside_a_gap_reaches_down_to_its_parabolas_lower_bound
     slip = np.array([0.1, 0.2, 0.4, 0.45, 0.7, 0.8])
     se = np.full(slip.size, 0.01)
     ratio = 0.3 - 2.0 * (slip - 0.42) ** 2 + rng.normal(0.0, 0.01, slip.size)
-    near = (slip >= 0.2) & (slip <= 0.7)  # the maximum's bins and their neighbours
+    near = apex_bins(slip, float(slip[np.argmax(ratio)]))
     (c2, c1, c0), cov = np.polyfit(slip[near], ratio[near], 2, w=1.0 / se[near], cov="unscaled")
     grad = np.array([c1**2 / (4 * c2**2), -c1 / (2 * c2), 1.0])
     apex, apex_se = c0 - c1**2 / (4 * c2), math.sqrt(grad @ cov @ grad)
@@ -284,6 +285,33 @@ def test_an_observed_peak_beside_a_gap_reaches_down_to_its_parabolas_lower_bound
     peak = fill_gap(bins, slip, ratio, se, 2.0)
     assert apex - 2.0 * apex_se < bins.mu_peak_lo
     assert peak.mu_peak_lo == pytest.approx(apex - 2.0 * apex_se, rel=1e-9)
+
+
+def test_the_apex_bins_are_the_top_and_its_neighbours_within_the_half_width():
+    slip = np.array([0.05, 0.1, 0.2, 0.25, 0.3, 0.32, 0.38, 0.6])
+    near = apex_bins(slip, 0.25)  # within 0.1: 0.2 to 0.32 (0.38 is 0.13 away)
+    np.testing.assert_array_equal(near, [False, False, True, True, True, True, False, False])
+
+
+def test_the_apex_bins_reach_across_a_gap_to_the_nearest_bin_on_each_side():
+    slip = np.array([0.1, 0.2, 0.4, 0.45, 0.7, 0.8])
+    np.testing.assert_array_equal(apex_bins(slip, 0.4), [False, True, True, True, False, False])
+    np.testing.assert_array_equal(apex_bins(slip, 0.45), [False, False, True, True, True, False])
+
+
+def test_an_observed_peak_on_a_skewed_curve_is_at_its_slip_of_maximum():
+    # a curve outside eq. 5's family that rises fast and falls slowly:
+    # DP/W = 0.5 (1 - exp(-S / 0.1)) - 0.3 S, maximum at S* = 0.1 ln(50 / 3) = 0.281
+    slip = np.arange(0.0125, 0.6, 0.025)
+    ratio = 0.5 * (1.0 - np.exp(-slip / 0.1)) - 0.3 * slip
+    se = np.full(slip.size, 0.002)
+    peak = fill_gap(observed_peak(slip, ratio, se), slip, ratio, se, 2.0)
+    # a least-squares parabola over a window of half-width h about the top picks up
+    # the cubic term: its apex moves by about f3 h^2 / (10 |f2|) = 30 * 0.01 / 30
+    # = 0.01 towards the slow side (f2, f3 the curve's 2nd and 3rd derivatives at
+    # S*), plus up to half a bin (0.0125) for the window centred on the top bin
+    assert peak.slip_peak == pytest.approx(0.1 * math.log(50.0 / 3.0), abs=0.01 + 0.0125)
+    assert peak.slip_peak_lo <= peak.slip_peak <= peak.slip_peak_hi
 
 
 # -- fusion ---------------------------------------------------------------------------

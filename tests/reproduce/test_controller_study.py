@@ -125,12 +125,15 @@ def test_probe_cost_is_energy_and_time_past_slip_half_not_distance():
     from terratrac.reproduce.controller_study import probe_cost
     from terratrac.simulation.probe import ProbeConfig
 
-    probe = ProbeConfig(depth=0.6, duration_s=1.5)
+    probe = ProbeConfig(depth=0.6)
     cost = probe_cost("sandy", probe)
-    assert cost.probes == 3  # at 5, 15 and 25 s of the 26 s run
-    # time above slip 0.5: about 1.1 s of each probe's hold (the ramp reaches 0.5 at 0.37 s)
+    # at 5 s (2.5 s), 15 s (ended at 17 s by the speed-up) and 25 s (cut at 26 s)
+    assert cost.probes == 3
+    assert cost.probe_s == pytest.approx(2.5 + 2.0 + 1.0, abs=0.02)
+    # above slip 0.5: the first probe's 0.5 s hold and at least the last 0.5 s of its
+    # 2 s ramp to 0.6 (from a cruise slip >= 0.2); never beyond the probes themselves
     assert cost.traction_slip_above_0_5_s == 0.0
-    assert 2.0 <= cost.probe_slip_above_0_5_s <= cost.probe_s
+    assert 1.0 <= cost.probe_slip_above_0_5_s <= cost.probe_s
     assert cost.probe_energy_j > cost.traction_energy_j
     assert cost.energy_per_probe_j == pytest.approx(
         (cost.probe_energy_j - cost.traction_energy_j) / 3

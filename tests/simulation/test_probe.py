@@ -13,7 +13,7 @@ from terratrac.models.axle import FRONT, REAR
 from terratrac.models.brixius import traction_peak
 from terratrac.simulation import Scenario, load_scenario, scenario_from_dict, simulate
 from terratrac.simulation.controllers import run
-from terratrac.simulation.probe import ProbeConfig, ProbeController
+from terratrac.simulation.probe import ProbeConfig, ProbeController, ramp_for_duration
 from terratrac.simulation.scenario import SimulationResult
 from terratrac.simulation.traction_control import TractionController
 
@@ -48,8 +48,8 @@ def _under(result: SimulationResult, start_s: float, end_s: float) -> np.ndarray
 def test_probes_take_turns_on_the_axles_at_the_period(probed) -> None:
     controller, _ = probed
     assert [(w.start_s, w.end_s, w.axle) for w in controller.windows] == [
-        (5.0, 6.5, FRONT),
-        (15.0, 16.5, REAR),
+        (5.0, 7.5, FRONT),
+        (15.0, 17.5, REAR),
     ]
 
 
@@ -85,7 +85,7 @@ def test_between_probes_the_torques_are_traction_controls(probed) -> None:
     controller, _ = probed
     outside = [s for s in controller.probe_history if s.probed_axle is None]
     inside = [s for s in controller.probe_history if s.probed_axle is not None]
-    assert len(inside) == 300  # two probes of 1.5 s at 100 Hz
+    assert len(inside) == 500  # two probes of 2.5 s at 100 Hz
     assert all(s.torque_nm == s.traction_nm for s in outside)
     assert any(s.torque_nm != s.traction_nm for s in inside)
 
@@ -127,10 +127,43 @@ def test_a_probe_run_from_standstill_is_stable() -> None:
 
 
 def test_run_drives_the_probe_controller() -> None:
-    scenario = _flat_sand().with_overrides(duration_s=6.0)
+    scenario = _flat_sand().with_overrides(duration_s=7.5)
     result = run(scenario, "probe", probe=ProbeConfig(depth=0.5))
-    held = _under(result, 5.6, 6.0)
+    held = _under(result, 7.1, 7.5)  # the ramp of 5-7 s done
     assert result.trajectory.slip[held, FRONT].mean() == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_probe_ends_when_the_speed_reference_changes_and_waits_for_the_cruise() -> None:
+    # flat sand at 1.2 m/s, a speed-up to 1.8 m/s over 6-8 s: the probe of 5 s stops
+    # at 6 s, and the next one, due at 7.6 s, waits for the cruise at 8 s
+    scenario = scenario_from_dict(
+        {
+            "name": "speed_up",
+            "duration_s": 9.0,
+            "seed": 3,
+            "speed_profile": {"time_s": [0.0, 3.0, 6.0, 8.0], "speed_mps": [0.0, 1.2, 1.2, 1.8]},
+            "terrain": {"segments": [{"start_m": 0.0, "rci_kpa": 200.0}]},
+        }
+    )
+    controller = ProbeController.for_probe(scenario, ProbeConfig(period_s=2.6))
+    simulate(scenario, controller=controller)
+    windows = [(w.start_s, w.end_s) for w in controller.windows]
+    assert windows == [(5.0, 6.0), (8.0, math.inf)]
+
+
+@pytest.mark.parametrize(
+    ("duration_s", "ramp_s"),
+    [
+        (2.5, 2.0),  # the defaults
+        (4.0, 2.0),  # longer: the default ramp, a longer hold
+        (1.2, 0.7),  # shorter: the default 0.5 s hold kept
+        (0.6, 0.3),  # shorter still: half the probe
+    ],
+)
+def test_a_probes_ramp_for_its_length_keeps_the_default_hold(
+    duration_s: float, ramp_s: float
+) -> None:
+    assert ramp_for_duration(duration_s) == pytest.approx(ramp_s)
 
 
 @pytest.mark.parametrize(
@@ -138,7 +171,8 @@ def test_run_drives_the_probe_controller() -> None:
     [
         ({"depth": 1.0}, "depth must be in (0, 1)"),
         ({"duration_s": 0.0}, "duration_s must be positive"),
-        ({"ramp_s": 2.0}, "ramp_s must be in (0, duration_s]"),
+        ({"ramp_s": 3.0}, "ramp_s must be in (0, duration_s]"),
+        ({"cruise_accel_mps2": -0.1}, "cruise_accel_mps2 must be >= 0"),
         ({"period_s": 1.0}, "period_s must exceed duration_s"),
         ({"axle": "left"}, "axle must be alternate, front or rear"),
         ({"min_speed_mps": math.nan}, "min_speed_mps must be positive"),

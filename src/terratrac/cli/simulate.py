@@ -44,7 +44,13 @@ EXAMPLE = (
 PROBE_FLAGS: tuple[tuple[str, str, str], ...] = (
     ("--probe-period-s", "period_s", "time from one probe's start to the next's [s]"),
     ("--probe-depth", "depth", "slip the probed axle is driven to, past its peak [-]"),
-    ("--probe-duration-s", "duration_s", "length of a probe, its 0.5 s ramp included [s]"),
+    ("--probe-duration-s", "duration_s", "length of a probe, its ramp included [s]"),
+    (
+        "--probe-ramp-s",
+        "ramp_s",
+        "time the slip takes to rise to the depth [s]; with only --probe-duration-s, "
+        "the default hold at the depth is kept (the ramp at least half the probe)",
+    ),
 )
 """The probe's flags: flag, field of :class:`~terratrac.simulation.probe.ProbeConfig`, help."""
 
@@ -115,7 +121,7 @@ def _probe_config(args: argparse.Namespace) -> ProbeConfig | None:
         A probe flag without ``--controller probe``, or a value the settings refuse
         (naming the flag).
     """
-    from terratrac.simulation.probe import ProbeConfig
+    from terratrac.simulation.probe import ProbeConfig, ramp_for_duration
 
     given = {name: getattr(args, flag[2:].replace("-", "_")) for flag, name, _ in PROBE_FLAGS}
     given = {name: value for name, value in given.items() if value is not None}
@@ -125,8 +131,8 @@ def _probe_config(args: argparse.Namespace) -> ProbeConfig | None:
     if args.controller != "probe":
         named = ", ".join(flags[name] for name in given)
         raise InputError(f"{named}: only with --controller probe")
-    if "duration_s" in given:  # the ramp stays 0.5 s, or the whole probe if shorter
-        given["ramp_s"] = min(field_default(ProbeConfig, "ramp_s", float), given["duration_s"])
+    if "duration_s" in given and "ramp_s" not in given:
+        given["ramp_s"] = ramp_for_duration(given["duration_s"])
     try:
         return ProbeConfig(**given)
     except InputError as exc:  # "probe <field> must ..."

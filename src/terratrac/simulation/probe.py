@@ -39,9 +39,12 @@ traction control resumes where it left off.
   (it never goes past its own peak). The speed loop's feedback corrects the
   rest (on flat sand the speed stays within about 0.05 m/s of its reference).
 
-A probe starts only while the robot drives forwards (speed above
-:attr:`ProbeConfig.min_speed_mps`, a positive demand) with both axles'
-estimates valid, and ends early when that stops.
+A probe starts only while the robot cruises forwards (speed above
+:attr:`ProbeConfig.min_speed_mps`, a positive demand, a steady speed
+reference: its acceleration within :attr:`ProbeConfig.cruise_accel_mps2`) with
+both axles' estimates valid, and ends early when that stops: a probe is a
+cruise manoeuvre (a speed change under one would be the other axle's alone to
+follow, and overshot by 0.24 m/s on the ``sandy`` preset's speed-up).
 
 The recommended manoeuvre and what it costs are in ``docs/simulator.md``.
 """
@@ -60,7 +63,14 @@ from terratrac.simulation.dynamics import AxlePair
 from terratrac.simulation.scenario import Scenario
 from terratrac.simulation.traction_control import TractionControlConfig, TractionController
 
-__all__ = ["ProbeAxle", "ProbeConfig", "ProbeController", "ProbeSample", "ProbeWindow"]
+__all__ = [
+    "ProbeAxle",
+    "ProbeConfig",
+    "ProbeController",
+    "ProbeSample",
+    "ProbeWindow",
+    "ramp_for_duration",
+]
 
 ProbeAxle = Literal["alternate", "front", "rear"]
 """Which axle a probe drives past its peak: the axles in turn (front first), or always one."""
@@ -87,6 +97,9 @@ class ProbeConfig:
         ``"alternate"`` (front, rear, front, ...), ``"front"`` or ``"rear"``.
     min_speed_mps
         Slowest body speed at which a probe starts or goes on [m/s].
+    cruise_accel_mps2
+        Largest reference acceleration (either sign) under which a probe
+        starts or goes on [m/s^2].
     bandwidth_per_s
         Integral gain of the probed axle's slip loop relative to the plant
         gain ``r W dGT/dS`` [1/s] (``bandwidth_per_s * dt < 1``).
@@ -99,6 +112,7 @@ class ProbeConfig:
     ramp_s: float = 2.0
     axle: ProbeAxle = "alternate"
     min_speed_mps: float = 0.3
+    cruise_accel_mps2: float = 0.05
     bandwidth_per_s: float = 20.0
 
     def __post_init__(self) -> None:
@@ -118,8 +132,34 @@ class ProbeConfig:
             raise InputError(f"probe axle must be alternate, front or rear, got {self.axle!r}")
         if not (math.isfinite(self.min_speed_mps) and self.min_speed_mps > 0):
             raise InputError(f"probe min_speed_mps must be positive, got {self.min_speed_mps}")
+        if not (math.isfinite(self.cruise_accel_mps2) and self.cruise_accel_mps2 >= 0):
+            msg = f"probe cruise_accel_mps2 must be >= 0, got {self.cruise_accel_mps2}"
+            raise InputError(msg)
         if not (math.isfinite(self.bandwidth_per_s) and self.bandwidth_per_s > 0):
             raise InputError(f"probe bandwidth_per_s must be positive, got {self.bandwidth_per_s}")
+
+
+def ramp_for_duration(duration_s: float) -> float:
+    """Return the ramp of a probe of a given length when only its length is set [s].
+
+    The default ramp (:attr:`ProbeConfig.ramp_s`), shortened so that the default
+    hold at the depth (the default duration less the default ramp, 0.5 s) still
+    fits, but never below half the probe: a faster ramp leaves no steady slips
+    between the cruise and the depth for the net route's bins.
+
+    Parameters
+    ----------
+    duration_s
+        Length of the probe [s].
+
+    Returns
+    -------
+    float
+        Its ramp [s] (``duration_s`` or less where ``duration_s`` is positive).
+    """
+    default = ProbeConfig()
+    hold = default.duration_s - default.ramp_s
+    return min(default.ramp_s, max(duration_s - hold, 0.5 * duration_s))
 
 
 @dataclass(frozen=True, slots=True)
@@ -249,10 +289,11 @@ class ProbeController(TractionController):
         return self._active is not None
 
     # -- the schedule ------------------------------------------------------------
-    def _may_probe(self, state: VehicleState) -> bool:
-        """Tell whether a probe may run: forwards, fast enough, driving, both estimates valid."""
+    def _may_probe(self, state: VehicleState, reference: Reference) -> bool:
+        """Tell whether a probe may run: cruising forwards, driving, both estimates valid."""
         return (
             state.body_speed_mps >= self.probe.min_speed_mps
+            and abs(reference.acceleration_mps2) <= self.probe.cruise_accel_mps2
             and self._demand_nm > 0.0
             and all(math.isfinite(self._axles[i].mobility_number) for i in AXLES)
         )
@@ -340,11 +381,11 @@ class ProbeController(TractionController):
         traction = TractionController.torque_nm(self, t_s, state, reference)
         probe = self._active
         if probe is not None and (
-            t_s - probe.start_s >= self.probe.duration_s - 1e-9 or not self._may_probe(state)
+            t_s - probe.start_s >= self.probe.duration_s - 1e-9 or not self._may_probe(state, reference)
         ):
             self._stop(t_s)  # this sample is traction control's, its limiters updated
             probe = None
-        if probe is None and t_s >= self._next_s - 1e-9 and self._may_probe(state):
+        if probe is None and t_s >= self._next_s - 1e-9 and self._may_probe(state, reference):
             meas = self._reading
             axle = self._next_axle()
             self._start(t_s, math.nan if meas is None else meas.slip[axle], traction[axle])
