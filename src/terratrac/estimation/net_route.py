@@ -90,9 +90,9 @@ from terratrac.models.drag import drag_factor_kg_per_m
 from terratrac.robot import GRAVITY_MPS2, Robot
 
 __all__ = [
+    "APEX_HALF_WIDTH",
     "NET_COLUMNS",
     "NET_FLOAT_COLUMNS",
-    "APEX_HALF_WIDTH",
     "NetRoute",
     "apex_bins",
     "fill_gap",

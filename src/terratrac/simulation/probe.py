@@ -381,7 +381,8 @@ class ProbeController(TractionController):
         traction = TractionController.torque_nm(self, t_s, state, reference)
         probe = self._active
         if probe is not None and (
-            t_s - probe.start_s >= self.probe.duration_s - 1e-9 or not self._may_probe(state, reference)
+            t_s - probe.start_s >= self.probe.duration_s - 1e-9
+            or not self._may_probe(state, reference)
         ):
             self._stop(t_s)  # this sample is traction control's, its limiters updated
             probe = None
