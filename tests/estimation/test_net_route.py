@@ -252,8 +252,14 @@ def test_bins_that_still_rise_at_their_maximum_have_not_turned_over():
 
 def test_a_flat_hold_after_a_rise_has_turned_over():
     slip = np.array([0.05, 0.1, 0.57, 0.59])
-    ratio = np.array([0.1, 0.2, 0.44, 0.445])
+    ratio = np.array([0.1, 0.2, 0.445, 0.44])  # the last bin within the noise of the top
     assert turned_over(slip, ratio, np.full(4, 0.004), 2.0, 0.05)
+
+
+def test_a_maximum_on_the_deepest_slip_has_not_turned_over():
+    slip = np.array([0.05, 0.1, 0.57, 0.59])
+    ratio = np.array([0.1, 0.2, 0.44, 0.445])  # flat within the noise, but nothing past it
+    assert not turned_over(slip, ratio, np.full(4, 0.004), 2.0, 0.05)
 
 
 def test_the_gap_below_an_observed_maximum_widens_its_slip_interval():

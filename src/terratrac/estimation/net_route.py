@@ -573,15 +573,19 @@ def turned_over(
     """Whether the bins show the curve risen to its maximum and no longer rising there.
 
     The local test beside :func:`~terratrac.estimation.net_traction.observed_peak`'s
-    (which needs bins past the maximum on both sides of it): a probe holds its
-    slip past the peak, where the curve is nearly flat, and its bins' largest
-    mean falls on any of them, the last one too. The peak counts as observed when
+    (which needs bins significantly below the maximum on both sides of it): past
+    the peak a probe's curve is nearly flat, and the bins past the maximum may
+    not fall significantly below it. The peak counts as observed when
 
     1. a bin below the maximum's slip is significantly lower than the maximum
-       (``m_i + z se_i < m_top - z se_top``: the curve has risen), and
-    2. the bins within ``window`` below the maximum's slip and every bin past
-       it, at least two, have a weighted least-squares slope that is not
-       significantly positive (``slope - z se <= 0``: not rising at the maximum).
+       (``m_i + z se_i < m_top - z se_top``: the curve has risen),
+    2. some bin lies past the maximum's slip (the largest mean on the last
+       bin, the deepest slip held, is no maximum: the curve may go on rising
+       beyond it, as the published Ding soil's does to S 0.82 past a probe's
+       0.6, where it is still 2-10 % short of its peak), and
+    3. the bins within ``window`` below the maximum's slip and every bin past
+       it have a weighted least-squares slope that is not significantly
+       positive (``slope - z se <= 0``: not rising at the maximum).
 
     Parameters
     ----------
@@ -595,13 +599,13 @@ def turned_over(
     Returns
     -------
     bool
-        True when both hold.
+        True when all three hold.
     """
     top = int(np.argmax(ratio))
     floor = ratio[top] - z * se[top]
     risen = bool(np.any(ratio[:top] + z * se[:top] < floor))
     near = slip >= slip[top] - window
-    if not risen or int(np.unique(slip[near]).size) < 2:
+    if not risen or top == slip.size - 1 or int(np.unique(slip[near]).size) < 2:
         return False
     slope, slope_se = weighted_slope(slip[near], ratio[near], se[near])
     return slope - z * slope_se <= 0.0
