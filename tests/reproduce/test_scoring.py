@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.special import ndtr
 from scipy.stats import binomtest
 from scipy.stats import t as student_t
 
@@ -17,6 +18,7 @@ from terratrac.reproduce.scoring import (
     clopper_pearson,
     corrected_shares,
     coverage_rows,
+    expected_brier,
     interval_coverage,
     mape_pct,
     mean_ci95,
@@ -266,3 +268,46 @@ def test_corrected_shares_count_wrong_to_right_and_right_to_wrong() -> None:
 
 def test_corrected_shares_without_a_cell_are_nan() -> None:
     assert all(math.isnan(v) for v in corrected_shares([], [], []))
+
+
+# -- the Brier score a calibrated map expects ------------------------------------------
+PRIOR_LN_SD = 0.5
+
+
+def test_expected_brier_of_the_prior_itself_is_its_own_p_one_minus_p() -> None:
+    p0 = np.array([0.05, 0.3, 0.5, 0.9])
+    expected = expected_brier(p0, np.full(4, PRIOR_LN_SD), PRIOR_LN_SD)
+    np.testing.assert_allclose(expected, p0 * (1.0 - p0), rtol=1e-12)
+
+
+def test_expected_brier_of_a_certain_map_or_cell_is_zero() -> None:
+    assert np.all(expected_brier([0.2, 0.7], [0.0, 0.0], PRIOR_LN_SD) == 0.0)
+    assert np.all(expected_brier([0.0, 1.0], [0.3, 0.3], PRIOR_LN_SD) == 0.0)
+
+
+@pytest.mark.parametrize(("p0", "sigma"), [(0.2, 0.1), (0.5, 0.3), (0.85, 0.45)])
+def test_expected_brier_is_p0_less_the_bivariate_normal_cdf(p0: float, sigma: float) -> None:
+    from scipy.stats import multivariate_normal, norm
+
+    a = norm.ppf(p0)
+    rho = 1.0 - sigma**2 / PRIOR_LN_SD**2
+    cov = [[1.0, rho], [rho, 1.0]]
+    both = multivariate_normal.cdf([a, a], mean=[0.0, 0.0], cov=cov, abseps=1e-10, releps=1e-10)
+    # E[p (1 - p)] = p0 - E[p^2], E[p^2] = P(Z1 <= a, Z2 <= a) at correlation rho
+    assert expected_brier([p0], [sigma], PRIOR_LN_SD)[0] == pytest.approx(p0 - both, abs=1e-8)
+
+
+def test_expected_brier_is_the_mean_brier_of_calibrated_maps_over_prior_fields() -> None:
+    rng = np.random.default_rng(22)
+    n, mu0, sigma = 400_000, 5.3, 0.3
+    critical = np.array([4.8, 5.3, 5.9])  # ln RCI* of three cells
+    for c in critical:
+        mean = mu0 + math.sqrt(PRIOR_LN_SD**2 - sigma**2) * rng.standard_normal(n)
+        truth = mean + sigma * rng.standard_normal(n)  # calibrated: the truth about the mean
+        p = 1.0 - ndtr((c - mean) / sigma)
+        miss = (p - (truth >= c)) ** 2
+        p0 = 1.0 - ndtr((c - mu0) / PRIOR_LN_SD)
+        # five Monte Carlo standard errors of the mean
+        tolerance = 5.0 * miss.std() / math.sqrt(n)
+        got = expected_brier([p0], [sigma], PRIOR_LN_SD)[0]
+        assert got == pytest.approx(miss.mean(), abs=tolerance)

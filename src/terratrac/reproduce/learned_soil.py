@@ -44,7 +44,12 @@ from numpy.typing import NDArray
 from terratrac.mobility.cells import log_normal_parameters
 from terratrac.mobility.random_field import GridField, gaussian_field
 from terratrac.mobility.soil_field import NEIGHBOURHOOD_RANGES, NOISE_FLOOR_LN, Z95, SoilPrior
-from terratrac.reproduce.scoring import brier_score, corrected_shares, reliability_bins
+from terratrac.reproduce.scoring import (
+    brier_score,
+    corrected_shares,
+    expected_brier,
+    reliability_bins,
+)
 from terratrac.results import Result
 
 F64 = NDArray[np.float64]
@@ -219,6 +224,12 @@ class LearnedSoilScores(Result):
         ``near_reduction`` and ``brier_reduction`` of the reference map learned from
         exact estimates on the same drive (:func:`exact_estimates`): what this path's
         geometry allows the two figures to reach, whatever the estimator.
+    expected_brier_reduction, exact_expected_brier_reduction
+        ``brier_reduction`` that a calibrated map with the learned map's (the
+        exact-estimates map's) standard deviation of ln RCI expects over the fields
+        the prior allows (:func:`~terratrac.reproduce.scoring.expected_brier`): what
+        the map's own uncertainty promises, against which ``brier_reduction`` on one
+        field is a draw.
     seconds
         Wall time of the demo [s].
     """
@@ -247,6 +258,8 @@ class LearnedSoilScores(Result):
     made_wrong_share: float
     exact_near_reduction: float
     exact_brier_reduction: float
+    expected_brier_reduction: float
+    exact_expected_brier_reduction: float
     seconds: float
 
     def checks(self) -> tuple[tuple[str, str, str, bool], ...]:
@@ -284,7 +297,10 @@ class LearnedSoilScores(Result):
                 f">= {100 * BRIER_TARGET:g} %",
                 f"{100 * self.brier_reduction:.1f} % ({self.brier_learned:.3f} against "
                 f"{self.brier_prior:.3f}; exact estimates "
-                f"{100 * self.exact_brier_reduction:.1f} %)",
+                f"{100 * self.exact_brier_reduction:.1f} %; a calibrated map expects "
+                f"{100 * self.expected_brier_reduction:.1f} % with the learned map's "
+                f"uncertainty, {100 * self.exact_expected_brier_reduction:.1f} % with the "
+                "exact estimates')",
                 self.brier_reduction >= BRIER_TARGET,
             ),
         )
@@ -601,7 +617,7 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     mu, sd = log_normal_parameters(
         _read(learned_dir / "rci_kpa.tif"), _read(learned_dir / "rci_sd_kpa.tif")
     )
-    exact_mu, _ = log_normal_parameters(
+    exact_mu, exact_sd = log_normal_parameters(
         _read(exact_dir / "rci_kpa.tif"), _read(exact_dir / "rci_sd_kpa.tif")
     )
     gx, gy = np.meshgrid(xs, ys)
@@ -614,6 +630,13 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     scored = distance <= BRIER_M
     brier = {
         k: brier_score(p_go[k][scored], go["truth"][scored]) for k in ("prior", "learned", "exact")
+    }
+    prior_expected = float(np.sum(expected_brier(p_go["prior"][scored], PRIOR.ln_sd, PRIOR.ln_sd)))
+    expected = {
+        k: 1.0
+        - float(np.sum(expected_brier(p_go["prior"][scored], v[scored], PRIOR.ln_sd)))
+        / prior_expected
+        for k, v in (("learned", sd), ("exact", exact_sd))
     }
     corrected, made_wrong = corrected_shares(
         go["prior"][scored], go["learned"][scored], go["truth"][scored]
@@ -647,6 +670,8 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
         made_wrong_share=made_wrong,
         exact_near_reduction=1.0 - near_exact / near_prior,
         exact_brier_reduction=1.0 - brier["exact"] / brier["prior"],
+        expected_brier_reduction=expected["learned"],
+        exact_expected_brier_reduction=expected["exact"],
         seconds=time.perf_counter() - started,
     )
     reliability = {

@@ -19,6 +19,7 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.special import ndtri, owens_t
 
 from terratrac.estimation import EstimateTable
 from terratrac.models.arrays import FloatArray, as_float
@@ -215,6 +216,46 @@ def brier_score(p_go: ArrayLike, go: ArrayLike) -> float:
     p = np.asarray(p_go, dtype=float)
     o = np.asarray(go, dtype=float)
     return float(np.mean((p - o) ** 2)) if p.size else math.nan
+
+
+def expected_brier(p_prior: ArrayLike, ln_sd: ArrayLike, prior_ln_sd: float) -> FloatArray:
+    r"""Return the Brier score a calibrated map of P(go) expects on each cell [-].
+
+    A cell is go where its ln RCI is at least a critical value ``c`` (go is monotone in
+    RCI, :func:`~terratrac.mobility.probability.critical_rci_kpa`). Before any data ln
+    RCI is ``N(mu_0, s_0^2)``, so the prior's P(go) is ``p_0 = Phi(a)``, ``a = (mu_0 -
+    c) / s_0``. A map learned from data that is calibrated (the truth is ``N(m,
+    sigma^2)`` about its mean ``m``) has, over the fields the prior allows, its mean
+    ``m ~ N(mu_0, s_0^2 - sigma^2)``, and forecasts ``p = Phi((m - c) / sigma)``. Its
+    expected Brier score is ``E[p (1 - p)] = p_0 - E[p^2]`` with ``E[p^2] =
+    Phi_2(a, a; rho)``, ``rho = 1 - sigma^2 / s_0^2`` (the bivariate normal CDF), which
+    by Owen's T function is ``Phi(a) - 2 T(a, alpha)``:
+
+    .. math:: E[\mathrm{Brier}] = 2\, T\!\left(a, \sqrt{\frac{1 - \rho}{1 + \rho}}\right)
+              = 2\, T\!\left(a, \frac{\sigma}{\sqrt{2 s_0^2 - \sigma^2}}\right)
+
+    ``sigma = s_0`` gives the prior's own ``p_0 (1 - p_0)``, ``sigma = 0`` a perfect
+    forecast, 0. It needs no critical value: ``a`` is ``Phi^-1`` of the prior's P(go).
+
+    Parameters
+    ----------
+    p_prior
+        The prior's P(go) per cell, in [0, 1] (0 or 1: a certain cell, expected 0).
+    ln_sd
+        The learned map's standard deviation of ln RCI per cell [-], clipped to
+        ``[0, prior_ln_sd]``.
+    prior_ln_sd
+        The prior's standard deviation of ln RCI, ``s_0`` [-], > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        The expected Brier score per cell [-], in [0, 0.25].
+    """
+    a = ndtri(np.clip(as_float(p_prior), 0.0, 1.0))
+    sigma = np.clip(as_float(ln_sd), 0.0, prior_ln_sd)
+    alpha = sigma / np.sqrt(2.0 * prior_ln_sd**2 - sigma**2)
+    return np.asarray(2.0 * owens_t(a, alpha), dtype=np.float64)
 
 
 def reliability_bins(
