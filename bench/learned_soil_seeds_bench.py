@@ -38,8 +38,11 @@ def run(out: Path, seeds: tuple[int, ...]) -> None:
             f"{100 * figures['near_reduction']:.1f} % (exact estimates "
             f"{100 * figures['exact_near_reduction']:.1f} %), coverage "
             f"{100 * figures['coverage']:.1f} %, Brier {100 * figures['brier_reduction']:.1f} % "
-            f"below the prior's (exact estimates {100 * figures['exact_brier_reduction']:.1f} %), "
-            "corrected "
+            f"below the prior's (exact estimates {100 * figures['exact_brier_reduction']:.1f} %; "
+            "a calibrated map expects "
+            f"{100 * figures['expected_brier_reduction']:.1f} % with the learned map's SD, "
+            f"{100 * figures['exact_expected_brier_reduction']:.1f} % with the exact "
+            "estimates'), corrected "
             f"{100 * figures['corrected_share']:.1f} % / made wrong "
             f"{100 * figures['made_wrong_share']:.1f} %, targets met {met}/5; length "
             f"{figures['range_m']:.1f} m ({summary['range_note']}); {figures['seconds']:.0f} s",

@@ -329,27 +329,27 @@ def test_simulate_negative_imu_noise_names_the_flag(
     assert not out.exists()
 
 
-def test_simulate_with_the_slip_probe(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    out = tmp_path / "probe.csv"
-    probe = ["--controller", "probe", "--probe-depth", "0.55", "--probe-duration-s", "1.2"]
+def _probed_slip(capsys: pytest.CaptureFixture[str], out: Path, *probe: str) -> np.ndarray:
+    """Simulate 7 s of ``sandy`` under the probe with the flags; the front-left true slip."""
     res = run_cli(
-        capsys, "simulate", "--terrain", "sandy", "--duration-s", "7", *probe, "--out", out
-    )
+        capsys, "simulate", "--terrain", "sandy", "--duration-s", "7", "--controller", "probe",
+        *probe, "--out", out,
+    )  # fmt: skip
     assert res.code == 0, res
-    slip = np.asarray(read_table(out)["true_slip"])  # the front-left wheel, probed first
+    return np.asarray(read_table(out)["true_slip"])  # the front-left wheel, probed first
+
+
+def test_simulate_with_the_slip_probe(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    probe = ("--probe-depth", "0.55", "--probe-duration-s", "1.2")
+    slip = _probed_slip(capsys, tmp_path / "probe.csv", *probe)
     # a 0.7 s ramp from 5 s (the default 0.5 s hold kept), then 5.8-6.2 s held at the depth
     assert slip[580:620].mean() == pytest.approx(0.55, abs=0.01)
     assert slip[650:].max() < 0.5  # back under traction control
 
 
 def test_simulate_sets_the_probes_ramp(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    out = tmp_path / "probe.csv"
-    probe = ["--controller", "probe", "--probe-duration-s", "1.5", "--probe-ramp-s", "0.5"]
-    res = run_cli(
-        capsys, "simulate", "--terrain", "sandy", "--duration-s", "7", *probe, "--out", out
-    )
-    assert res.code == 0, res
-    slip = np.asarray(read_table(out)["true_slip"])
+    probe = ("--probe-duration-s", "1.5", "--probe-ramp-s", "0.5")
+    slip = _probed_slip(capsys, tmp_path / "probe.csv", *probe)
     assert slip[560:640].mean() == pytest.approx(0.6, abs=0.01)  # held from 5.5 s, to 6.5 s
 
 
