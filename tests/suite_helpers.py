@@ -52,7 +52,7 @@ def learned_soil_scores(**changes: object) -> LearnedSoilScores:
         exact_near_reduction=0.6,
         exact_brier_reduction=0.55,
         expected_brier_reduction=0.48,
-        exact_expected_brier_reduction=0.53,
+        bound_brier_reduction=0.53,
         seconds=12.0,
     )
     return dataclasses.replace(base, **changes)  # type: ignore[arg-type]

@@ -131,7 +131,7 @@ def test_the_demo_writes_its_tables_and_its_folder(demo: tuple[ls.LearnedSoil, P
     assert [p.name for p in result.files] == [ls.SCORES_FILE, ls.RELIABILITY_FILE]
     folder = out / ls.FOLDER
     expected = {"dem.tif", "true_rci_kpa.tif", "drive.parquet", "estimates.parquet", "learned"}
-    expected |= {"exact_estimates.parquet", "exact"}
+    expected |= {"exact_estimates.parquet", "exact", "oracle"}
     assert expected | {"map_prior", "map_learned", "map_exact", "map_truth"} == {
         p.name for p in folder.iterdir()
     }
@@ -156,3 +156,14 @@ def test_the_demo_learns_the_soil_near_the_path_and_keeps_the_prior_far(
     assert scores.exact_near_reduction >= scores.near_reduction
     assert scores.far_cells > 0
     assert scores.far_max_difference == 0.0
+
+
+@pytest.mark.slow
+def test_the_demos_expected_brier_reductions_are_fractions_below_certainty(
+    demo: tuple[ls.LearnedSoil, Path],
+) -> None:
+    scores = demo[0].scores
+    # a map with data on the path, SD below the prior's there, expects some gain; none is
+    # certain (the SD stays above 0 off the path)
+    assert 0.0 < scores.expected_brier_reduction < 1.0
+    assert 0.0 < scores.bound_brier_reduction < 1.0

@@ -137,8 +137,8 @@ def test_the_learned_soil_section_is_empty_when_the_demo_did_not_run() -> None:
 def test_the_learned_soil_section_names_each_missed_target_with_its_figure() -> None:
     text = learned_soil_section(learned_soil_scores(coverage=0.8, brier_reduction=0.1), "a grid")
     assert "Missed: 95 % interval coverage within 40 m (80.0 %, target 90-99 %); Brier" in text
-    assert "10.0 % (0.100 against 0.200; exact estimates 55.0 %; a calibrated map expects " in text
-    assert "48.0 % with the learned map's uncertainty, 53.0 % with the exact estimates')" in text
+    assert "10.0 % (0.100 against 0.200; exact estimates 55.0 %; expected over the prior's " in text
+    assert "48.0 % by the learned map's own uncertainty, 53.0 % for exact estimates" in text
     assert "| 95 % interval coverage within 40 m | 200 | 80.0 % | 90-99 % | **no** |" in text
     assert "$" not in text
 

@@ -28,7 +28,11 @@ median |ln RCI error| on the path, the mean |error| within :data:`NEAR_M` agains
 prior's, the 95 % interval's coverage within :data:`COVERAGE_M`, the largest
 difference from the prior beyond the kriging's reach, the Brier score of P(go) within
 :data:`BRIER_M` and the share of cells whose GO/NO-GO the learning corrected or made
-wrong (:mod:`terratrac.reproduce.scoring`).
+wrong (:mod:`terratrac.reproduce.scoring`). Beside them, what paths and fields allow:
+the same two figures for a map of exact estimates (:func:`exact_estimates`), and the
+Brier reduction expected over the prior's fields for the learned map's own SD and for
+the oracle, the exact estimates kriged with the truth's correlation length
+(:func:`~terratrac.reproduce.scoring.expected_brier`).
 """
 
 from __future__ import annotations
@@ -224,12 +228,16 @@ class LearnedSoilScores(Result):
         ``near_reduction`` and ``brier_reduction`` of the reference map learned from
         exact estimates on the same drive (:func:`exact_estimates`): what this path's
         geometry allows the two figures to reach, whatever the estimator.
-    expected_brier_reduction, exact_expected_brier_reduction
-        ``brier_reduction`` that a calibrated map with the learned map's (the
-        exact-estimates map's) standard deviation of ln RCI expects over the fields
-        the prior allows (:func:`~terratrac.reproduce.scoring.expected_brier`): what
-        the map's own uncertainty promises, against which ``brier_reduction`` on one
-        field is a draw.
+    expected_brier_reduction
+        ``brier_reduction`` that a calibrated map with the learned map's standard
+        deviation of ln RCI expects over the fields the prior allows
+        (:func:`~terratrac.reproduce.scoring.expected_brier`): what the map's own
+        uncertainty promises, against which ``brier_reduction`` on one field is a draw.
+    bound_brier_reduction
+        The same expectation for the oracle: the exact estimates kriged with the
+        truth's own correlation length (:data:`RANGE_M`), calibrated by construction
+        (the truth is drawn from the prior with that covariance). What a perfect
+        estimator can expect on this path, over the fields the prior allows.
     seconds
         Wall time of the demo [s].
     """
@@ -259,7 +267,7 @@ class LearnedSoilScores(Result):
     exact_near_reduction: float
     exact_brier_reduction: float
     expected_brier_reduction: float
-    exact_expected_brier_reduction: float
+    bound_brier_reduction: float
     seconds: float
 
     def checks(self) -> tuple[tuple[str, str, str, bool], ...]:
@@ -297,10 +305,10 @@ class LearnedSoilScores(Result):
                 f">= {100 * BRIER_TARGET:g} %",
                 f"{100 * self.brier_reduction:.1f} % ({self.brier_learned:.3f} against "
                 f"{self.brier_prior:.3f}; exact estimates "
-                f"{100 * self.exact_brier_reduction:.1f} %; a calibrated map expects "
-                f"{100 * self.expected_brier_reduction:.1f} % with the learned map's "
-                f"uncertainty, {100 * self.exact_expected_brier_reduction:.1f} % with the "
-                "exact estimates')",
+                f"{100 * self.exact_brier_reduction:.1f} %; expected over the prior's "
+                f"fields: {100 * self.expected_brier_reduction:.1f} % by the learned map's "
+                f"own uncertainty, {100 * self.bound_brier_reduction:.1f} % for exact "
+                "estimates with the truth's correlation length)",
                 self.brier_reduction >= BRIER_TARGET,
             ),
         )
@@ -584,6 +592,21 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
             workers=workers,
         )
     )
+    oracle_dir = folder / "oracle"
+    soil_map(
+        SoilMapRequest(
+            estimates=(folder / "exact_estimates.parquet",),
+            dem=dem,
+            out_dir=oracle_dir,
+            prior=PRIOR,
+            range_m=RANGE_M,
+            model_discrepancy=0.0,
+            workers=workers,
+        )
+    )
+    _, oracle_sd = log_normal_parameters(
+        _read(oracle_dir / "rci_kpa.tif"), _read(oracle_dir / "rci_sd_kpa.tif")
+    )
     soils = {
         "prior": Soil("constant", rci_kpa=PRIOR.rci_kpa, rci_sd_kpa=PRIOR.rci_sd_kpa),
         "learned": Soil(
@@ -617,7 +640,7 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
     mu, sd = log_normal_parameters(
         _read(learned_dir / "rci_kpa.tif"), _read(learned_dir / "rci_sd_kpa.tif")
     )
-    exact_mu, exact_sd = log_normal_parameters(
+    exact_mu, _ = log_normal_parameters(
         _read(exact_dir / "rci_kpa.tif"), _read(exact_dir / "rci_sd_kpa.tif")
     )
     gx, gy = np.meshgrid(xs, ys)
@@ -636,7 +659,7 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
         k: 1.0
         - float(np.sum(expected_brier(p_go["prior"][scored], v[scored], PRIOR.ln_sd)))
         / prior_expected
-        for k, v in (("learned", sd), ("exact", exact_sd))
+        for k, v in (("learned", sd), ("bound", oracle_sd))
     }
     corrected, made_wrong = corrected_shares(
         go["prior"][scored], go["learned"][scored], go["truth"][scored]
@@ -671,7 +694,7 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
         exact_near_reduction=1.0 - near_exact / near_prior,
         exact_brier_reduction=1.0 - brier["exact"] / brier["prior"],
         expected_brier_reduction=expected["learned"],
-        exact_expected_brier_reduction=expected["exact"],
+        bound_brier_reduction=expected["bound"],
         seconds=time.perf_counter() - started,
     )
     reliability = {
