@@ -8,7 +8,10 @@ each tabulated on its test wheel scaled to the robot; the sensor errors, control
 scores and targets are the net route bench's (:mod:`terratrac.reproduce.net_route`). It
 prints each drive, each controller's rows soil by soil and pooled, then the targets on
 every soil (a drive without an estimate counts as not covered) and on the soils where
-every drive has one. Without the shared single-wheel data it says so and exits.
+every drive has one, and on those with the probed drives split by whether the probe's
+depth passes the truth's S_p
+(:meth:`~terratrac.reproduce.net_route_bekker.BekkerNetReport.rows_by_reach`).
+Without the shared single-wheel data it says so and exits.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from collections.abc import Sequence
 
 from terratrac.reproduce.net_route import NetRouteRow, net_route_row, net_route_target_checks
 from terratrac.reproduce.net_route_bekker import bekker_net_for_report
+from terratrac.simulation.probe import ProbeConfig
 
 
 def main() -> None:
@@ -50,6 +54,15 @@ def main() -> None:
     for r in pooled:
         print(r.summary())
     _print_checks(pooled)
+    depth = ProbeConfig().depth
+    print(
+        f"the same soils, the probed drives split by whether the probe's depth ({depth:g}) "
+        "passes the truth's S_p (past it: the targets of drives that never pass the peak):"
+    )
+    by_reach = report.rows_by_reach(kept, depth)
+    for r in by_reach:
+        print(r.summary())
+    _print_checks(by_reach)
 
 
 def _print_checks(rows: Sequence[NetRouteRow]) -> None:

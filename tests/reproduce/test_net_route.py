@@ -25,6 +25,7 @@ def _drive(seed: int, error: float, **changes: object) -> NetDrive:
         rci_kpa=200.0,
         mu_peak_error=error,
         slip_peak_error=0.0,
+        true_slip_peak=0.44,
         covered=True,
         peak_observed=True,
         confidently_wrong=False,

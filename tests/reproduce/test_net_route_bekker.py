@@ -65,15 +65,18 @@ def test_the_net_routes_interval_covers_the_tables_peak_on_probed_drives(soils):
     assert all(d.covered for d in drives)
 
 
-def _drive(controller: str, seed: int, error: float) -> NetDrive:
+def _drive(
+    controller: str, seed: int, error: float, slip_peak: float = 0.4, *, observed: bool = True
+) -> NetDrive:
     return NetDrive(
         controller=controller,
         seed=seed,
         rci_kpa=math.nan,
         mu_peak_error=error,
         slip_peak_error=0.0,
+        true_slip_peak=slip_peak,
         covered=math.isfinite(error),
-        peak_observed=controller == "probe",
+        peak_observed=controller == "probe" and observed,
         confidently_wrong=False,
         torque_scale=0.95,
         fused_error=error,
@@ -81,13 +84,19 @@ def _drive(controller: str, seed: int, error: float) -> NetDrive:
     )
 
 
-def _report(errors: dict[str, list[list[float]]]) -> BekkerNetReport:
-    """A report of drives with the given errors: controller -> soil -> seeds."""
+def _report(
+    errors: dict[str, list[list[float]]], slip_peaks: tuple[float, float] = (0.4, 0.4)
+) -> BekkerNetReport:
+    """A report of drives with the given errors: controller -> soil -> seeds.
+
+    A probed drive on a soil whose S_p (``slip_peaks``, per soil) is past 0.6 does not
+    observe the peak.
+    """
     soils = ("soil a", "soil b")
     drives = tuple(
-        _drive(c, k + 1, e)
+        _drive(c, k + 1, e, slip_peaks[j], observed=slip_peaks[j] <= 0.6)
         for c, per_soil in errors.items()
-        for seeds in per_soil
+        for j, seeds in enumerate(per_soil)
         for k, e in enumerate(seeds)
     )
     rows = tuple(net_route_row(c, [d for d in drives if d.controller == c]) for c in errors)
@@ -108,6 +117,29 @@ def test_a_soil_where_some_drive_gave_no_estimate_is_left_out_of_the_pooled_rows
     assert probe.seeds == velocity.seeds == 2
     assert probe.mu_peak_error_median_pct == pytest.approx(1.5)  # |0.01|, |0.02| in %
     assert velocity.mu_peak_error_median_pct == pytest.approx(15.0)
+
+
+def test_probed_drives_on_a_soil_peaking_past_the_probes_depth_are_scored_as_unpassed() -> None:
+    errors = {"probe": [[0.01, 0.02], [0.1, 0.12]], "velocity": [[0.3, 0.2], [0.3, 0.4]]}
+    report = _report(errors, slip_peaks=(0.35, 0.82))
+    within, past, velocity = report.rows_by_reach((0, 1), 0.6)
+    assert (within.controller, within.probed, within.seeds) == (
+        "probe, peak within its depth",
+        True,
+        2,
+    )
+    assert within.mu_peak_error_median_pct == pytest.approx(1.5)  # soil a's 1 and 2 %
+    assert (past.controller, past.probed, past.seeds) == ("probe, peak past its depth", False, 2)
+    assert past.peak_observed_pct == 0.0
+    assert (velocity.controller, velocity.seeds) == ("velocity", 4)
+
+
+def test_a_split_with_every_peak_within_the_depth_has_no_past_row() -> None:
+    report = _report({"probe": [[0.01, 0.02], [0.03, 0.04]], "velocity": [[0.1, 0.2], [0.3, 0.4]]})
+    assert [r.controller for r in report.rows_by_reach((0, 1), 0.6)] == [
+        "probe, peak within its depth",
+        "velocity",
+    ]
 
 
 def test_without_the_measured_data_the_report_says_why_and_has_no_drive(tmp_path) -> None:

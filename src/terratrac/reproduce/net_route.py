@@ -115,6 +115,8 @@ class NetDrive(Result):
         ``(mu_peak_net - true_mu_peak) / true_mu_peak`` [-].
     slip_peak_error
         ``slip_peak_net - true_slip_peak`` [-].
+    true_slip_peak
+        The truth's S_p at the last row [-] (whether a probe's depth passes it).
     covered
         Whether ``[mu_peak_net_lo, mu_peak_net_hi]`` holds the truth.
     peak_observed
@@ -134,6 +136,7 @@ class NetDrive(Result):
     rci_kpa: float
     mu_peak_error: float
     slip_peak_error: float
+    true_slip_peak: float
     covered: bool
     peak_observed: bool
     confidently_wrong: bool
@@ -230,6 +233,7 @@ def score_net_drive(scenario: Scenario, controller: ControllerKind) -> NetDrive:
         rci_kpa=rci,
         mu_peak_error=(float(table["mu_peak_net"][-1]) - true_mu) / true_mu,
         slip_peak_error=float(table["slip_peak_net"][-1]) - float(cols["true_slip_peak"][-1]),
+        true_slip_peak=float(cols["true_slip_peak"][-1]),
         covered=bool(mu_lo <= true_mu <= mu_hi),
         peak_observed=bool(table["peak_observed"][-1]),
         confidently_wrong=bool(
@@ -309,15 +313,20 @@ def _share_pct(flags: Sequence[bool]) -> float:
     return 100.0 * float(np.mean(flags))
 
 
-def net_route_row(controller: str, drives: Sequence[NetDrive]) -> NetRouteRow:
+def net_route_row(
+    controller: str, drives: Sequence[NetDrive], *, probed: bool | None = None
+) -> NetRouteRow:
     """Pool one controller's drives into a row.
 
     Parameters
     ----------
     controller
-        The controller.
+        The controller (or a label of the drives).
     drives
         Its drives (at least one).
+    probed
+        Whether the drives pass the peak, so that the probed targets apply (default:
+        the controller is :data:`PROBED`).
 
     Returns
     -------
@@ -329,7 +338,7 @@ def net_route_row(controller: str, drives: Sequence[NetDrive]) -> NetRouteRow:
     without = np.abs([100.0 * d.without_net_error for d in drives])
     return NetRouteRow(
         controller=controller,
-        probed=controller == PROBED,
+        probed=controller == PROBED if probed is None else probed,
         seeds=len(drives),
         mu_peak_error_median_pct=float(np.median(err)),
         mu_peak_error_p95_pct=float(np.percentile(err, 95)),

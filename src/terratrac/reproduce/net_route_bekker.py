@@ -288,6 +288,44 @@ class BekkerNetReport:
             for i, r in enumerate(self.rows)
         )
 
+    def rows_by_reach(self, soils: Sequence[int], depth: float) -> tuple[NetRouteRow, ...]:
+        """Return the rows of :meth:`rows_on` with the probed drives split by the truth's S_p.
+
+        A probe holds its slip at ``depth``: on a soil whose S_p lies beyond it the
+        probed drive never passes the peak, and the targets of the drives that never
+        pass it are the ones that apply there (the targets split the drives by
+        whether the peak was passed, not by the controller).
+
+        Parameters
+        ----------
+        soils
+            The soils pooled (indices into :attr:`soils`).
+        depth
+            The probe's depth [-] (:attr:`~terratrac.simulation.probe.ProbeConfig.depth`).
+
+        Returns
+        -------
+        tuple of NetRouteRow
+            ``probe, peak within its depth`` (probed), ``probe, peak past its depth``
+            (unprobed; left out when it has no drive, as is the other), then the
+            other controllers' rows.
+        """
+        out: list[NetRouteRow] = []
+        for i, r in enumerate(self.rows):
+            drives = [d for j in soils for d in self.of(i, j)]
+            if not r.probed:
+                out.append(net_route_row(r.controller, drives))
+                continue
+            within = [d for d in drives if d.true_slip_peak <= depth]
+            past = [d for d in drives if d.true_slip_peak > depth]
+            if within:
+                label = f"{r.controller}, peak within its depth"
+                out.append(net_route_row(label, within, probed=True))
+            if past:
+                label = f"{r.controller}, peak past its depth"
+                out.append(net_route_row(label, past, probed=False))
+        return tuple(out)
+
 
 def bekker_net_for_report(
     seeds: int, *, workers: int = 1, folder: str | Path | None = None

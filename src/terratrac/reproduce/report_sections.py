@@ -75,6 +75,7 @@ from terratrac.reproduce.tasks import (
 )
 from terratrac.reproduce.terrain_maps import DEM_FILE, TerrainMap
 from terratrac.simulation import load_scenario
+from terratrac.simulation.probe import ProbeConfig
 
 
 @cache
@@ -603,7 +604,9 @@ def net_route_bekker_section(report: BekkerNetReport | None) -> str:
     kept = report.soils_with_estimates()
     left = [s for j, s in enumerate(report.soils) if j not in kept]
     on_kept = report.rows_on(kept) if kept else ()
-    checks = net_route_target_checks(on_kept or report.rows)
+    depth = ProbeConfig().depth
+    by_reach = report.rows_by_reach(kept or range(len(report.soils)), depth)
+    checks = net_route_target_checks(by_reach)
     met = sum(c.passed for c in checks)
     where = (
         f"on the soils where every drive gave an estimate (not {and_list(left)})"
@@ -611,8 +614,8 @@ def net_route_bekker_section(report: BekkerNetReport | None) -> str:
         else "on every soil"
     )
     sentence = (
-        f"{where[0].upper()}{where[1:]}, {met} of the suite's {len(checks)} targets are met. "
-        + _missed(checks)
+        f"Scored by whether the peak was passed, {where}, {met} of the suite's "
+        f"{len(checks)} targets are met. " + _missed(checks)
     )
     return fill(
         "net_route_bekker",
@@ -628,6 +631,8 @@ def net_route_bekker_section(report: BekkerNetReport | None) -> str:
                 else ""
             ),
             "soil_table": _net_table(soil_rows, "soil (probed drives)"),
+            "depth": f"{depth:g}",
+            "reach_table": _net_table(by_reach, "drives"),
             "target_sentence": sentence,
         },
     )
