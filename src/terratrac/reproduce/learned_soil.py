@@ -581,29 +581,20 @@ def learned_soil(out_dir: Path, *, workers: int = 2, seed: int = FIELD_SEED) -> 
             workers=workers,
         )
     )
-    exact_dir = folder / "exact"
-    soil_map(
-        SoilMapRequest(
-            estimates=(exact_estimates(estimates, field, folder / "exact_estimates.parquet"),),
-            dem=dem,
-            out_dir=exact_dir,
-            prior=PRIOR,
-            model_discrepancy=0.0,
-            workers=workers,
+    exact_file = exact_estimates(estimates, field, folder / "exact_estimates.parquet")
+    exact_dir, oracle_dir = folder / "exact", folder / "oracle"
+    for out, range_m in ((exact_dir, None), (oracle_dir, RANGE_M)):  # fitted; the truth's
+        soil_map(
+            SoilMapRequest(
+                estimates=(exact_file,),
+                dem=dem,
+                out_dir=out,
+                prior=PRIOR,
+                range_m=range_m,
+                model_discrepancy=0.0,
+                workers=workers,
+            )
         )
-    )
-    oracle_dir = folder / "oracle"
-    soil_map(
-        SoilMapRequest(
-            estimates=(folder / "exact_estimates.parquet",),
-            dem=dem,
-            out_dir=oracle_dir,
-            prior=PRIOR,
-            range_m=RANGE_M,
-            model_discrepancy=0.0,
-            workers=workers,
-        )
-    )
     _, oracle_sd = log_normal_parameters(
         _read(oracle_dir / "rci_kpa.tif"), _read(oracle_dir / "rci_sd_kpa.tif")
     )
