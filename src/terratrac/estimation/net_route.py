@@ -119,7 +119,7 @@ APEX_HALF_WIDTH = 0.1
 """Half-width in slip of the bins about the largest one that smooth an observed peak
 (:func:`fill_gap`) [-]: four bins of :data:`NetSettings.slip_bin` each side. 0.1 either
 side of the peak the calibrated rig's DP/W is 3.5-4.4 % below it on Ding's two wheels and
-6.5-14 % on the lugged KLS-1 one (its tables at the measured load): near enough the top
+6.5-14 % on the lugged KLS-1 one (its tables at the static wheel load): near enough the top
 for a parabola, short of the skewed flanks."""
 
 
