@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import brentq, minimize_scalar
 
 from net_fit_helpers import (
     SCIPY_STARTS,
     assert_no_worse,
     assert_same_fit,
+    fit_coordinates,
     identified,
     scipy_fit,
 )
@@ -19,9 +21,9 @@ from terratrac.estimation.net_traction import (
     _BRIXIUS_CONSTANTS,
     _SPECS,
     FAMILIES,
-    _fit_bins,
     bin_points,
     brixius_net_traction,
+    fit_binned,
     hyperbolic_net_traction,
     saturating_net_traction,
 )
@@ -68,7 +70,7 @@ def test_the_compiled_jacobian_is_the_curve_derivative(family):
 @pytest.mark.parametrize("family", FAMILIES)
 def test_the_fit_recovers_a_noiseless_curve_from_every_start(family):
     bins = bin_points(SLIPS, CURVES[family](SLIPS, POINTS[family]), 0.01)
-    np.testing.assert_allclose(_fit_bins(family, bins).curve(SLIPS), bins.mean, atol=1e-9)
+    np.testing.assert_allclose(fit_binned(family, bins).curve(SLIPS), bins.mean, atol=1e-9)
 
 
 def _random_bins(draw):
@@ -96,13 +98,13 @@ random_bins = st.composite(_random_bins)
 def test_the_fit_is_never_a_worse_minimum_than_scipys(bins, family):
     if bins.slip.size < len(_SPECS[family].lower):
         return
-    assert_no_worse(_fit_bins(family, bins), scipy_fit(family, bins))
+    assert_no_worse(fit_binned(family, bins), scipy_fit(family, bins))
 
 
 @SEEDED
 @given(bins=random_bins(), family=st.sampled_from(FAMILIES))
 def test_at_an_identified_minimum_the_peak_is_scipys(bins, family):
-    fit = _fit_bins(family, bins)
+    fit = fit_binned(family, bins)
     reference = scipy_fit(family, bins) if bins.slip.size >= len(_SPECS[family].lower) else None
     if reference is None or not identified(fit, bins) or fit.chi2 < reference.chi2 * (1 - 1e-8):
         return  # not identified, or SciPy stopped in another (worse) minimum
@@ -128,7 +130,7 @@ def test_the_profile_start_finds_the_minimum_scipys_starts_miss():
     curve = saturating_net_traction(slips, 0.6, rng.uniform(5.0, 60.0), 0.05)
     bins = bin_points(slips, curve + 1.5 * se * rng.standard_normal(8), se)
     from_starts = _best_descent("saturating", bins, SCIPY_STARTS["saturating"])
-    assert _fit_bins("saturating", bins).chi2 < 0.99 * from_starts
+    assert fit_binned("saturating", bins).chi2 < 0.99 * from_starts
 
 
 def test_the_grid_start_finds_the_minimum_the_brixius_starts_miss():
@@ -141,7 +143,7 @@ def test_the_grid_start_finds_the_minimum_the_brixius_starts_miss():
     curve = hyperbolic_net_traction(slips, rng.uniform(0.2, 1.0), rng.uniform(0.02, 0.5), 0.05)
     bins = bin_points(slips, curve + se * rng.standard_normal(10), se)
     from_starts = _best_descent("brixius", bins, _SPECS["brixius"].starts)
-    assert _fit_bins("brixius", bins).chi2 < 0.9 * from_starts
+    assert fit_binned("brixius", bins).chi2 < 0.9 * from_starts
 
 
 @pytest.mark.parametrize("family", FAMILIES)
@@ -154,11 +156,76 @@ def test_the_compiled_fit_is_the_plain_fit(family):
     for fit in (net_fit.fit_bins, net_fit.fit_kernel()):
         x = np.empty(len(spec.lower))
         jac = np.empty((bins.slip.size, x.size + 1))
+        peak = np.empty(4)
         starts = np.array(spec.starts, dtype=np.float64).reshape(-1, x.size)
         args = (bins.slip, bins.mean, bins.se, _BRIXIUS_CONSTANTS, starts)
-        cost = fit(spec.code, *args, np.array(spec.lower), np.array(spec.upper), x, jac)
-        outputs.append((cost, x, jac))
-    (cost, x, jac), (cost_c, x_c, jac_c) = outputs
+        cost = fit(spec.code, *args, np.array(spec.lower), np.array(spec.upper), x, jac, peak)
+        outputs.append((cost, x, jac, peak))
+    (cost, x, jac, peak), (cost_c, x_c, jac_c, peak_c) = outputs
     np.testing.assert_allclose(x_c, x, rtol=1e-12)
     np.testing.assert_allclose(jac_c, jac, rtol=1e-12)
     assert cost_c == pytest.approx(cost, rel=1e-12)
+    np.testing.assert_allclose(peak_c, peak, rtol=1e-9)
+
+
+# eq. 5 at points whose maximum is inside (0, 1), at 1 (still rising) and near 0
+BRIXIUS_POINTS = [np.log([12.0, 9.0]), np.log([3.0, 2.0]), np.log([400.0, 30.0])]
+
+
+@pytest.mark.parametrize("x", BRIXIUS_POINTS)
+def test_the_brixius_peak_is_the_curves_maximum_over_the_slip_domain(x):
+    # Brent's bounded search to 1e-12 in slip: at a smooth maximum the curve is then
+    # within |f''| 1e-24 of its top, and S_p within 1e-12 plus the search's own
+    # spread (the top is flat to rounding over sqrt(eps / |f''|) ~ 1e-8 of slip)
+    found = minimize_scalar(
+        lambda s: -CURVES["brixius"](np.array([s]), x)[0],
+        bounds=(0.0, 1.0),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
+    mu_p, s_p = net_fit.peak_of(net_fit.BRIXIUS, x, _BRIXIUS_CONSTANTS)
+    assert mu_p == pytest.approx(max(-found.fun, CURVES["brixius"](np.array([1.0]), x)[0]))
+    assert s_p == pytest.approx(found.x, abs=1e-6)
+
+
+@pytest.mark.parametrize("family", ["saturating", "hyperbolic"])
+def test_a_plateau_familys_peak_is_its_value_at_full_slip_and_its_95_percent_rise(family):
+    x = POINTS[family]
+    a, c = x[0], x[2]
+    mu_p, s_p = net_fit.peak_of(_SPECS[family].code, x, _BRIXIUS_CONSTANTS)
+    assert mu_p == pytest.approx(CURVES[family](np.array([1.0]), x)[0], rel=1e-14)
+    # the rise (f + c) / a reaches 0.95 at S_p (at most 1), found by root finding on the
+    # curve continued past full slip (the hyperbolic point reaches it at S = 1.52)
+    rise = lambda s: (CURVES[family](np.array([s]), x)[0] + c) / a - 0.95  # noqa: E731
+    assert s_p == pytest.approx(min(brentq(rise, 1e-9, 100.0, xtol=1e-14), 1.0), rel=1e-10)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_the_peaks_standard_errors_are_the_delta_method_on_the_fits_covariance(family):
+    # the covariance inverted by NumPy and the peak's gradient by a five-point stencil
+    # of step 1e-4 (truncation h^4 f^(5) / 30 ~ 1e-17, rounding eps / h ~ 2e-12): the
+    # kernel's central differences of step 1e-6 (error ~ 1e-10) agree to 1e-7
+    rng = np.random.default_rng(11)
+    mean = CURVES[family](SLIPS, POINTS[family]) + 0.01 * rng.standard_normal(SLIPS.size)
+    bins = bin_points(SLIPS, mean, 0.01)
+    fit = fit_binned(family, bins)
+    x = fit_coordinates(fit)
+    jac = np.empty((bins.slip.size, x.size + 1))
+    r = np.empty(bins.slip.size)
+    net_fit.residuals(_SPECS[family].code, x, _BRIXIUS_CONSTANTS, *_bins(bins), jac, r)
+    cov = np.linalg.inv(jac[:, 1:].T @ jac[:, 1:])
+    grad = np.empty((2, x.size))
+    for j in range(x.size):
+        h = 1e-4
+        values = []
+        for k in (-2, -1, 1, 2):
+            probe = x.copy()
+            probe[j] += k * h
+            values.append(np.array(net_fit.peak_of(_SPECS[family].code, probe, _BRIXIUS_CONSTANTS)))
+        grad[:, j] = (values[0] - 8 * values[1] + 8 * values[2] - values[3]) / (12 * h)
+    se = np.sqrt(np.einsum("qi,ij,qj->q", grad, cov, grad))
+    np.testing.assert_allclose([fit.mu_peak_se, fit.slip_peak_se], se, rtol=1e-7)
+
+
+def _bins(bins):
+    return bins.slip, bins.mean, bins.se

@@ -18,7 +18,7 @@ from terratrac.estimation.net_route import (
     fuse_net,
     turned_over,
 )
-from terratrac.estimation.net_traction import FAMILIES, _fit_bins, bin_points, observed_peak
+from terratrac.estimation.net_traction import FAMILIES, bin_points, fit_binned, observed_peak
 from terratrac.models.brixius import friction_coefficient
 from terratrac.robot import GRAVITY_MPS2, load_robot
 from terratrac.simulation import load_scenario
@@ -119,7 +119,7 @@ def test_the_binned_net_traction_follows_the_constructed_curve(constructed):
 @pytest.mark.parametrize("family", FAMILIES)
 def test_the_constructed_drives_bins_fit_as_under_scipy(constructed, family):
     bins = bin_points(*constructed.points())
-    fit, reference = _fit_bins(family, bins), scipy_fit(family, bins)
+    fit, reference = fit_binned(family, bins), scipy_fit(family, bins)
     assert_no_worse(fit, reference)
     assert_same_fit(fit, reference)
 
@@ -266,7 +266,7 @@ def test_the_gap_below_an_observed_maximum_widens_its_slip_interval():
     slip = np.array([0.02, 0.05, 0.08, 0.1, 0.57, 0.59, 0.61])
     ratio = np.asarray(friction_coefficient(slip, BN))
     se = np.full(slip.size, 0.003)
-    peak = fill_gap(observed_peak(slip, ratio, se), slip, ratio, se, 2.0)
+    peak = fill_gap(observed_peak(slip, ratio, se), bin_points(slip, ratio, se), 2.0)
     assert peak.slip_peak_lo == pytest.approx(0.1)
 
 
@@ -274,7 +274,7 @@ def test_an_observed_peak_beside_a_gap_is_the_apex_of_the_parabola_through_its_n
     slip = np.array([0.1, 0.2, 0.4, 0.45, 0.7, 0.8])
     ratio = 0.3 - 2.0 * (slip - 0.42) ** 2  # a parabola, outside eq. 5's family, peak 0.3
     se = np.full(slip.size, 0.003)
-    peak = fill_gap(observed_peak(slip, ratio, se), slip, ratio, se, 2.0)
+    peak = fill_gap(observed_peak(slip, ratio, se), bin_points(slip, ratio, se), 2.0)
     assert peak.mu_peak == pytest.approx(0.3, abs=1e-12)
 
 
@@ -288,7 +288,7 @@ def test_an_observed_peak_beside_a_gap_reaches_down_to_its_parabolas_lower_bound
     grad = np.array([c1**2 / (4 * c2**2), -c1 / (2 * c2), 1.0])
     apex, apex_se = c0 - c1**2 / (4 * c2), math.sqrt(grad @ cov @ grad)
     bins = observed_peak(slip, ratio, se)
-    peak = fill_gap(bins, slip, ratio, se, 2.0)
+    peak = fill_gap(bins, bin_points(slip, ratio, se), 2.0)
     assert apex - 2.0 * apex_se < bins.mu_peak_lo
     assert peak.mu_peak_lo == pytest.approx(apex - 2.0 * apex_se, rel=1e-9)
 
@@ -311,7 +311,7 @@ def test_an_observed_peak_on_a_skewed_curve_is_at_its_slip_of_maximum():
     slip = np.arange(0.0125, 0.6, 0.025)
     ratio = 0.5 * (1.0 - np.exp(-slip / 0.1)) - 0.3 * slip
     se = np.full(slip.size, 0.002)
-    peak = fill_gap(observed_peak(slip, ratio, se), slip, ratio, se, 2.0)
+    peak = fill_gap(observed_peak(slip, ratio, se), bin_points(slip, ratio, se), 2.0)
     # a least-squares parabola over a window of half-width h about the top picks up
     # the cubic term: its apex moves by about f3 h^2 / (10 |f2|) = 30 * 0.01 / 30
     # = 0.01 towards the slow side (f2, f3 the curve's 2nd and 3rd derivatives at

@@ -57,7 +57,7 @@ import numpy as np
 
 from terratrac.jit import compiled, kernel
 from terratrac.models.arrays import FloatArray
-from terratrac.models.scalar import friction_coefficient_of
+from terratrac.models.scalar import traction_peak_of, traction_peak_parts_of
 
 BRIXIUS = 0
 """Code of eq. 5 with Bn and C3 free."""
@@ -80,6 +80,13 @@ PROFILE_POINTS = 64
 """Rates of a plateau family's profile (:func:`profile_start`), evenly over its range."""
 MAX_DAMPING = 1e16
 """Damping (relative to Marquardt's scaling) past which no step is sought [-]."""
+SATURATION_FRACTION = 0.95
+"""The plateau families' S_p: the slip where they reach this fraction of their rise."""
+PEAK_STEP = 1e-6
+"""Central-difference step of the peak's gradient in the fit's coordinates, relative to
+``1 + |x_j|`` (:func:`peak_errors`): the peaks are smooth closed forms, so its truncation
+error (~1e-12) and its rounding error (~eps / 1e-6 = 2e-10) stay far below any standard
+error they are carried into."""
 
 
 def model(code: int, x: FloatArray, consts: FloatArray, s: FloatArray, jac: FloatArray) -> None:
@@ -103,15 +110,21 @@ def model(code: int, x: FloatArray, consts: FloatArray, s: FloatArray, jac: Floa
         bn = math.exp(x[0])
         c3 = math.exp(x[1])
         c1, c2, c5, c6 = consts[0], consts[1], consts[2], consts[3]
+        # the bin-free terms once (friction_coefficient_of's operation order, so the
+        # curve is the same floats as eq. 5's): A, C5 / Bn, sqrt(Bn) and dA/d ln Bn's
         rise = c1 * -math.expm1(-c2 * bn)
         root = math.sqrt(bn)
+        floor = c5 / bn
+        d_rise = bn * c1 * c2 * math.exp(-c2 * bn)
+        d_floor = bn * (c5 / bn**2)
+        d_slope = 0.5 * c6 / root
         for i in range(s.size):
             g = -math.expm1(-c3 * s[i])
-            jac[i, 0] = friction_coefficient_of(s[i], bn, 1.0, c1, c2, c3, c5, c6)
-            jac[i, 1] = (
-                bn * (c1 * c2 * math.exp(-c2 * bn) * g + c5 / bn**2) + 0.5 * c6 * s[i] / root
-            )
-            jac[i, 2] = c3 * rise * s[i] * math.exp(-c3 * s[i])
+            jac[i, 0] = rise * g - (floor + c6 * s[i] / root)
+            jac[i, 1] = d_rise * g + d_floor + d_slope * s[i]
+            # e^{-C3 S} as 1 - g: exact to eps / e^{-C3 S} of itself, and where that is
+            # large the term is below 1e-8 of the others
+            jac[i, 2] = c3 * rise * s[i] * (1.0 - g)
     elif code == SATURATING:
         a, k, c = x[0], math.exp(x[1]), x[2]
         for i in range(s.size):
@@ -412,7 +425,6 @@ def profile_start(
 
 
 def grid_start(
-    code: int,
     consts: FloatArray,
     s: FloatArray,
     m: FloatArray,
@@ -421,24 +433,120 @@ def grid_start(
     upper: FloatArray,
     x: FloatArray,
 ) -> None:
-    """Write into ``x`` the lowest-cost point of a grid over a two-parameter family's box.
+    """Write into ``x`` the lowest-cost point of a grid over eq. 5's box (:data:`BRIXIUS`).
 
-    :data:`GRID_POINTS` values of each coordinate, evenly over its range (both
-    ends included): for :data:`BRIXIUS`, ln Bn and ln C3.
+    :data:`GRID_POINTS` values of each coordinate, ln Bn and ln C3, evenly over
+    its range (both ends included). Each point's cost is :func:`residuals`' (the
+    same floats), with the curve's slip terms ``1 - e^{-C3 S}`` computed once
+    per value of C3 and its load terms once per value of Bn: the scan is then
+    arithmetic, not :data:`GRID_POINTS` squared evaluations of every bin's
+    exponentials.
     """
-    jac = np.empty((s.size, 3))
-    r = np.empty(s.size)
-    here = np.empty(2)
+    n = s.size
+    c1, c2, c5, c6 = consts[0], consts[1], consts[2], consts[3]
+    rises = np.empty((GRID_POINTS, n))
+    for v in range(GRID_POINTS):
+        c3 = math.exp(lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1))
+        for i in range(n):
+            rises[v, i] = -math.expm1(-c3 * s[i])
     best = math.inf
     for u in range(GRID_POINTS):
-        here[0] = lower[0] + (upper[0] - lower[0]) * u / (GRID_POINTS - 1)
+        ln_bn = lower[0] + (upper[0] - lower[0]) * u / (GRID_POINTS - 1)
+        bn = math.exp(ln_bn)
+        rise = c1 * -math.expm1(-c2 * bn)
+        root = math.sqrt(bn)
+        floor = c5 / bn
         for v in range(GRID_POINTS):
-            here[1] = lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1)
-            cost = residuals(code, here, consts, s, m, se, jac, r)
+            cost = 0.0
+            for i in range(n):
+                r = (rise * rises[v, i] - (floor + c6 * s[i] / root) - m[i]) / se[i]
+                cost += 0.5 * r * r
             if cost < best:
                 best = cost
-                x[0] = here[0]
-                x[1] = here[1]
+                x[0] = ln_bn
+                x[1] = lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1)
+
+
+def peak_of(code: int, x: FloatArray, consts: FloatArray) -> tuple[float, float]:
+    """Return the fitted curve's peak ``(mu_p, S_p)`` at the coordinates ``x``.
+
+    * :data:`BRIXIUS`: eq. 5's exact maximum over S in [0, 1]
+      (:func:`~terratrac.models.scalar.traction_peak_of`);
+    * :data:`SATURATING`, :data:`HYPERBOLIC` (no interior maximum): mu_p the value
+      at S = 1, the maximum over [0, 1], and S_p the slip where the curve reaches
+      :data:`SATURATION_FRACTION` of its rise, ``ln(20) / k`` and ``19 s0``, at most 1.
+
+    Parameters
+    ----------
+    code
+        The family.
+    x
+        The fit's coordinates (module docstring).
+    consts
+        Eq. 5's fixed coefficients ``(C1, C2, C5, C6)``.
+
+    Returns
+    -------
+    tuple of float
+        (mu_p [-], S_p [-]).
+    """
+    if code == BRIXIUS:
+        bn, c3 = math.exp(x[0]), math.exp(x[1])
+        return traction_peak_of(bn, consts[0], consts[1], c3, consts[2], consts[3])
+    if code == SATURATING:
+        a, k, c = x[0], math.exp(x[1]), x[2]
+        return a * -math.expm1(-k) - c, min(1.0, -math.log(1.0 - SATURATION_FRACTION) / k)
+    a, s0, c = x[0], math.exp(x[1]), x[2]
+    fraction = SATURATION_FRACTION
+    return a / (s0 + 1.0) - c, min(1.0, s0 * fraction / (1.0 - fraction))
+
+
+def peak_errors(
+    code: int, x: FloatArray, consts: FloatArray, normal: FloatArray, out: FloatArray
+) -> None:
+    """Write the fit's peak and its standard errors: ``(mu_p, se, S_p, se)`` into ``out``.
+
+    The parameters' covariance is ``pinv(J^T J)`` (the weighted residuals'
+    Jacobian at the minimum, ``normal = J^T J``; the pseudo-inverse keeps a
+    direction the bins do not identify from blowing up the others), carried to
+    (mu_p, S_p) by the delta method with the central-difference gradient of
+    :func:`peak_of` (:data:`PEAK_STEP`).
+
+    Parameters
+    ----------
+    code
+        The family.
+    x
+        The minimum in the fit's coordinates.
+    consts
+        Eq. 5's fixed coefficients.
+    normal
+        ``J^T J`` at ``x``, shape ``(p, p)``.
+    out
+        Output, length 4: mu_p [-], its standard error, S_p [-], its standard error.
+    """
+    p = x.size
+    cov = np.linalg.pinv(normal)
+    grad = np.empty((2, p))
+    probe = x.copy()
+    for j in range(p):
+        h = PEAK_STEP * (1.0 + abs(x[j]))
+        probe[j] = x[j] + h
+        mu_up, s_up = peak_of(code, probe, consts)
+        probe[j] = x[j] - h
+        mu_dn, s_dn = peak_of(code, probe, consts)
+        probe[j] = x[j]
+        grad[0, j] = (mu_up - mu_dn) / (2.0 * h)
+        grad[1, j] = (s_up - s_dn) / (2.0 * h)
+    mu_p, s_p = peak_of(code, x, consts)
+    for q in range(2):
+        var = 0.0
+        for i in range(p):
+            for j in range(p):
+                var += grad[q, i] * cov[i, j] * grad[q, j]
+        out[2 * q + 1] = math.sqrt(max(var, 0.0))
+    out[0] = mu_p
+    out[2] = s_p
 
 
 @kernel(
@@ -453,6 +561,7 @@ def grid_start(
         nb.Array(nb.float64, 1, "C"),
         nb.Array(nb.float64, 1, "C"),
         nb.Array(nb.float64, 2, "C"),
+        nb.Array(nb.float64, 1, "C"),
     ),
     lambda: HELPERS,
 )
@@ -467,8 +576,9 @@ def fit_bins(
     upper: FloatArray,
     x: FloatArray,
     jac: FloatArray,
+    peak: FloatArray,
 ) -> float:
-    """Descend from every start and keep the lowest cost (the first on a tie).
+    """Descend from every start, keep the lowest cost (the first on a tie), and its peak.
 
     After the given starts, one more descent starts from the scan of the box:
     :func:`grid_start` for eq. 5, :func:`profile_start` for the plateau
@@ -491,6 +601,9 @@ def fit_bins(
     jac
         Output, shape ``(bins, len(x) + 1)``: the curve and the residuals'
         Jacobian at ``x`` (:func:`residuals`).
+    peak
+        Output, length 4: the peak at ``x`` and its standard errors
+        (:func:`peak_errors`).
 
     Returns
     -------
@@ -504,7 +617,7 @@ def fit_bins(
         if k < starts.shape[0]:
             here[:] = starts[k]
         elif code == BRIXIUS:
-            grid_start(code, consts, s, m, se, lower, upper, here)
+            grid_start(consts, s, m, se, lower, upper, here)
         else:
             profile_start(code, consts, s, m, se, lower, upper, here)
         cost = descend(code, here, consts, s, m, se, lower, upper, here_jac)
@@ -512,11 +625,21 @@ def fit_bins(
             best = cost
             x[:] = here
             jac[:, :] = here_jac
+    p = x.size
+    normal = np.empty((p, p))
+    for i in range(p):
+        for j in range(p):
+            total = 0.0
+            for k in range(s.size):
+                total += jac[k, 1 + i] * jac[k, 1 + j]
+            normal[i, j] = total
+    peak_errors(code, x, consts, normal, peak)
     return best
 
 
 HELPERS: tuple[Callable[..., object], ...] = (
-    friction_coefficient_of,
+    traction_peak_parts_of,
+    traction_peak_of,
     model,
     residuals,
     damped_step,
@@ -524,6 +647,8 @@ HELPERS: tuple[Callable[..., object], ...] = (
     descend,
     profile_start,
     grid_start,
+    peak_of,
+    peak_errors,
 )
 """The plain functions :func:`fit_bins` calls, registered with numba."""
 

@@ -75,10 +75,12 @@ from terratrac.estimation.net_fusion import (
 )
 from terratrac.estimation.net_traction import (
     NetTractionPeak,
+    SlipBins,
+    bin_points,
     effective_sample_size,
-    fit_family,
-    net_traction_peak,
-    observed_peak,
+    fit_binned,
+    observed_of_bins,
+    peak_of_bins,
     quadratic_apex,
     weighted_slope,
 )
@@ -456,14 +458,14 @@ class NetRoute:
         state[net_step.REFIT_T] = t
         state[net_step.FRESH] = 0.0
         state[net_step.NEW_BIN] = 0.0
-        slip, ratio, se = self.points()
-        peak = net_traction_peak(slip, ratio, se, z=self._z)
+        bins = bin_points(*self.points())
+        peak = peak_of_bins(bins, z=self._z)
         if not peak.peak_observed and turned_over(
-            slip, ratio, se, self._z, self.settings.turnover_window
+            bins.slip, bins.mean, bins.se, self._z, self.settings.turnover_window
         ):
-            peak = replace(observed_peak(slip, ratio, se, z=self._z), peak_observed=True)
+            peak = replace(observed_of_bins(bins, self._z), peak_observed=True)
         if peak.peak_observed:
-            peak = fill_gap(peak, slip, ratio, se, self._z)
+            peak = fill_gap(peak, bins, self._z)
         sys_sd = self.systematic_sd(peak.slip_peak)
         self.peak = peak
         self._sys_sd = sys_sd
@@ -613,9 +615,7 @@ def turned_over(
     return slope - z * slope_se <= 0.0
 
 
-def fill_gap(
-    peak: NetTractionPeak, slip: FloatArray, ratio: FloatArray, se: FloatArray, z: float
-) -> NetTractionPeak:
+def fill_gap(peak: NetTractionPeak, bins: SlipBins, z: float) -> NetTractionPeak:
     """Return an observed peak smoothed over the bins about its maximum, gaps filled.
 
     The largest of the bins' noisy means is a rough maximum, and the bins that
@@ -624,7 +624,7 @@ def fill_gap(
     probe's ramp that passes them too fast for a steady point). So:
 
     * the slip interval reaches out to the neighbouring bins below and above;
-      where eq. 5 fitted to every bin (:func:`~terratrac.estimation.net_traction.fit_family`,
+      where eq. 5 fitted to every bin (:func:`~terratrac.estimation.net_traction.fit_binned`,
       ``"brixius"``) peaks in that interval, the upper bound of mu_p is the larger
       of the bins' and the fit's ``mu_p + z se``;
     * mu_p and S_p are the apex of the weighted parabola
@@ -650,8 +650,9 @@ def fill_gap(
     ----------
     peak
         The observed peak of the bins.
-    slip, ratio, se
-        The bins' slips, mean DP/W and standard errors [-], ascending in slip.
+    bins
+        The bins (:func:`~terratrac.estimation.net_traction.bin_points`): slips,
+        mean DP/W and standard errors [-], ascending in slip.
     z
         Half-width of the fit's interval in standard errors.
 
@@ -660,6 +661,7 @@ def fill_gap(
     NetTractionPeak
         ``peak`` with its slip and mu_p smoothed and its slip interval filled in.
     """
+    slip, ratio, se = bins.slip, bins.mean, bins.se
     below = slip[slip < peak.slip_peak_lo]
     above = slip[slip > peak.slip_peak_hi]
     lo = float(below.max()) if below.size else peak.slip_peak_lo
@@ -667,7 +669,7 @@ def fill_gap(
     out = replace(peak, slip_peak_lo=lo, slip_peak_hi=hi)
     if slip.size < 2:
         return out
-    fit = fit_family("brixius", slip, ratio, se)
+    fit = fit_binned("brixius", bins)
     out = replace(out, slip_peak=min(max(fit.slip_peak, lo), hi))
     if lo <= fit.slip_peak <= hi:
         out = replace(out, mu_peak_hi=max(peak.mu_peak_hi, fit.mu_peak + z * fit.mu_peak_se))

@@ -33,7 +33,6 @@ from numpy.typing import ArrayLike, NDArray
 from terratrac.estimation import net_fit
 from terratrac.models.brixius import friction_coefficient
 from terratrac.models.coefficients import BIAS_PLY, BrixiusCoefficients
-from terratrac.models.scalar import traction_peak_of
 
 __all__ = [
     "FAMILIES",
@@ -46,10 +45,13 @@ __all__ = [
     "bin_points",
     "brixius_net_traction",
     "effective_sample_size",
+    "fit_binned",
     "fit_family",
     "hyperbolic_net_traction",
     "net_traction_peak",
+    "observed_of_bins",
     "observed_peak",
+    "peak_of_bins",
     "quadratic_apex",
     "saturating_net_traction",
     "weighted_slope",
@@ -66,7 +68,7 @@ Z_DEFAULT = 2.0
 """Default half-width of the confidence intervals, in standard errors (about 95 %)."""
 SLIP_RESOLUTION = 1e-6
 """Default width of a slip bin [-]: points closer in slip than this are pooled."""
-SATURATION_FRACTION = 0.95
+SATURATION_FRACTION = net_fit.SATURATION_FRACTION
 """The plateau families' S_p: the slip where they reach this fraction of their rise."""
 
 
@@ -333,8 +335,22 @@ def _is_observed(bins: SlipBins, top: int, z: float) -> bool:
     return bool(m_beyond + z * se_beyond < bins.mean[top] - z * bins.se[top])
 
 
-def _observed_from_bins(bins: SlipBins, z: float, n_points: int) -> NetTractionPeak:
-    """Return the model-free peak of binned points (see :func:`observed_peak`)."""
+def observed_of_bins(bins: SlipBins, z: float) -> NetTractionPeak:
+    """Return the model-free peak of points already binned (:func:`observed_peak`'s rule).
+
+    Parameters
+    ----------
+    bins
+        The points' bins (:func:`bin_points`).
+    z
+        Half-width of the intervals in standard errors.
+
+    Returns
+    -------
+    NetTractionPeak
+        With ``family = "observed"``.
+    """
+    n_points = int(bins.count.sum())
     top = int(np.argmax(bins.mean))
     lower = bins.mean - z * bins.se
     upper = bins.mean + z * bins.se
@@ -403,7 +419,7 @@ def observed_peak(
         With ``family = "observed"``.
     """
     bins = bin_points(slip, ratio, sd, slip_resolution=slip_resolution)
-    return _observed_from_bins(bins, z, int(bins.count.sum()))
+    return observed_of_bins(bins, z)
 
 
 def brixius_net_traction(
@@ -548,10 +564,9 @@ Params = tuple[float, ...]
 
 @dataclass(frozen=True, slots=True)
 class _Spec:
-    """A family: its curve and peak, its compiled fit's code (``net_fit``), space and starts."""
+    """A family: its curve, its compiled fit's code (``net_fit``, with its peak), box, starts."""
 
     curve: Callable[[NDArray[np.float64], Params], NDArray[np.float64]]
-    peak: Callable[[Params], tuple[float, float]]
     to_params: Callable[[NDArray[np.float64]], Params]
     code: int
     lower: tuple[float, ...]
@@ -559,32 +574,10 @@ class _Spec:
     starts: tuple[tuple[float, ...], ...]
 
 
-def _brixius_peak(p: Params) -> tuple[float, float]:
-    """Exact peak (mu_p, S_p) of eq. 5 with C3 = p[1] and Bn = p[0] (the scalar closed form)."""
-    c = BIAS_PLY
-    mu_p, s_p = traction_peak_of(p[0], c.c1, c.c2, p[1], c.c5, c.c6)
-    return float(mu_p), float(s_p)
-
-
-def _saturating_peak(p: Params) -> tuple[float, float]:
-    """Maximum over [0, 1] of the saturating curve (at S = 1) and its saturation slip."""
-    a, k, c = p
-    slip = min(1.0, -math.log(1.0 - SATURATION_FRACTION) / k)
-    return float(a * -math.expm1(-k) - c), slip
-
-
-def _hyperbolic_peak(p: Params) -> tuple[float, float]:
-    """Maximum over [0, 1] of the hyperbolic curve (at S = 1) and its saturation slip."""
-    a, s0, c = p
-    fraction = SATURATION_FRACTION
-    return float(a / (s0 + 1.0) - c), min(1.0, s0 * fraction / (1.0 - fraction))
-
-
 _SPECS: dict[Family, _Spec] = {
     # fitted in (ln Bn, ln C3)
     "brixius": _Spec(
         curve=lambda s, p: brixius_net_traction(s, p[0], p[1]),
-        peak=_brixius_peak,
         to_params=lambda x: (math.exp(x[0]), math.exp(x[1])),
         code=net_fit.BRIXIUS,
         lower=(math.log(0.1), math.log(0.1)),
@@ -596,7 +589,6 @@ _SPECS: dict[Family, _Spec] = {
     # fitted in (a, ln k, c)
     "saturating": _Spec(
         curve=lambda s, p: saturating_net_traction(s, p[0], p[1], p[2]),
-        peak=_saturating_peak,
         to_params=lambda x: (float(x[0]), math.exp(x[1]), float(x[2])),
         code=net_fit.SATURATING,
         lower=(0.0, math.log(0.05), -2.0),
@@ -606,7 +598,6 @@ _SPECS: dict[Family, _Spec] = {
     # fitted in (a, ln s0, c)
     "hyperbolic": _Spec(
         curve=lambda s, p: hyperbolic_net_traction(s, p[0], p[1], p[2]),
-        peak=_hyperbolic_peak,
         to_params=lambda x: (float(x[0]), math.exp(x[1]), float(x[2])),
         code=net_fit.HYPERBOLIC,
         lower=(0.0, math.log(1e-3), -2.0),
@@ -614,21 +605,6 @@ _SPECS: dict[Family, _Spec] = {
         starts=(),  # the profile over the half-rise slip instead
     ),
 }
-
-
-def _peak_gradient(spec: _Spec, x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Central-difference gradient of (mu_p, S_p) in the fit's coordinates, shape (2, p)."""
-    grad = np.empty((2, x.size))
-    for j in range(x.size):
-        h = 1e-6 * (1.0 + abs(float(x[j])))
-        up = x.copy()
-        dn = x.copy()
-        up[j] += h
-        dn[j] -= h
-        grad[:, j] = (
-            np.array(spec.peak(spec.to_params(up))) - np.array(spec.peak(spec.to_params(dn)))
-        ) / (2.0 * h)
-    return grad
 
 
 def solved_fit(
@@ -651,24 +627,32 @@ def solved_fit(
     -------
     CurveFit
         The parameters, chi2, AIC and the extrapolated peak; the covariance is
-        ``pinv(J^T J)``, carried to (mu_p, S_p) by :func:`_peak_gradient`.
+        ``pinv(J^T J)``, carried to (mu_p, S_p) by the delta method
+        (:func:`~terratrac.estimation.net_fit.peak_errors`, run as plain Python:
+        the reference the compiled fit is held to).
     """
-    spec = _SPECS[family]
-    cov = np.linalg.pinv(jac.T @ jac)
-    grad = _peak_gradient(spec, x)
-    var = np.einsum("ij,jk,ik->i", grad, cov, grad)
-    params = spec.to_params(x)
-    mu_p, s_p = spec.peak(params)
+    x = np.asarray(x, dtype=np.float64)
+    jac = np.asarray(jac, dtype=np.float64)
+    peak = np.empty(4)
+    net_fit.peak_errors(_SPECS[family].code, x, _BRIXIUS_CONSTANTS, jac.T @ jac, peak)
+    return _curve_fit(family, x, cost, peak)
+
+
+def _curve_fit(
+    family: Family, x: NDArray[np.float64], cost: float, peak: NDArray[np.float64]
+) -> CurveFit:
+    """Return the :class:`CurveFit` of a minimum ``x``, its cost and its peak with errors."""
+    params = _SPECS[family].to_params(x)
     chi2 = 2.0 * float(cost)
     return CurveFit(
         family=family,
         params=params,
         chi2=chi2,
         aic=chi2 + 2.0 * len(params),
-        mu_peak=mu_p,
-        mu_peak_se=float(math.sqrt(max(var[0], 0.0))),
-        slip_peak=s_p,
-        slip_peak_se=float(math.sqrt(max(var[1], 0.0))),
+        mu_peak=float(peak[0]),
+        mu_peak_se=float(peak[1]),
+        slip_peak=float(peak[2]),
+        slip_peak_se=float(peak[3]),
     )
 
 
@@ -676,11 +660,26 @@ _BRIXIUS_CONSTANTS = np.array([BIAS_PLY.c1, BIAS_PLY.c2, BIAS_PLY.c5, BIAS_PLY.c
 """Eq. 5's coefficients held fixed in the ``"brixius"`` fit, ``(C1, C2, C5, C6)``."""
 
 
-def _fit_bins(family: Family, bins: SlipBins) -> CurveFit:
-    """Fit one family to binned points (see :func:`fit_family`)."""
+def fit_binned(family: Family, bins: SlipBins) -> CurveFit:
+    """Fit one family to points already binned (:func:`fit_family`, without its checks).
+
+    Parameters
+    ----------
+    family
+        The family (:data:`FAMILIES`).
+    bins
+        The points' bins (:func:`bin_points`), at least as many as the family has
+        parameters.
+
+    Returns
+    -------
+    CurveFit
+        The fit and its extrapolated peak.
+    """
     spec = _SPECS[family]
     x = np.empty(len(spec.lower))
     jac = np.empty((bins.slip.size, x.size + 1))
+    peak = np.empty(4)
     cost = net_fit.fit_kernel()(
         spec.code,
         np.ascontiguousarray(bins.slip),
@@ -692,8 +691,9 @@ def _fit_bins(family: Family, bins: SlipBins) -> CurveFit:
         np.array(spec.upper),
         x,
         jac,
+        peak,
     )
-    return solved_fit(family, x, jac[:, 1:], cost)
+    return _curve_fit(family, x, cost, peak)
 
 
 def fit_family(
@@ -757,7 +757,7 @@ def fit_family(
     if bins.slip.size < n_params:
         msg = f"the {family} family needs {n_params} distinct slips, got {bins.slip.size}"
         raise ValueError(msg)
-    return _fit_bins(family, bins)
+    return fit_binned(family, bins)
 
 
 def akaike_weights(aic: ArrayLike) -> NDArray[np.float64]:
@@ -859,12 +859,29 @@ def net_traction_peak(
     NetTractionPeak
         The estimate and its intervals.
     """
-    bins = bin_points(slip, ratio, sd, slip_resolution=slip_resolution)
-    observed = _observed_from_bins(bins, z, int(bins.count.sum()))
+    return peak_of_bins(bin_points(slip, ratio, sd, slip_resolution=slip_resolution), z=z)
+
+
+def peak_of_bins(bins: SlipBins, *, z: float = Z_DEFAULT) -> NetTractionPeak:
+    """Return :func:`net_traction_peak`'s estimate from points already binned.
+
+    Parameters
+    ----------
+    bins
+        The points' bins (:func:`bin_points`).
+    z
+        Half-width of the intervals in standard errors (default 2).
+
+    Returns
+    -------
+    NetTractionPeak
+        The estimate and its intervals.
+    """
+    observed = observed_of_bins(bins, z)
     if observed.peak_observed:
         return observed
     fits = [
-        _fit_bins(family, bins)
+        fit_binned(family, bins)
         for family in FAMILIES
         if len(_SPECS[family].lower) <= bins.slip.size
     ]
