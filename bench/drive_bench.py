@@ -11,15 +11,20 @@ four-wheel drive of ``four_wheel_sandy`` (sensor noise, torque logged) is tiled 
   the front-left wheel's columns;
 * streaming (:meth:`~terratrac.estimation.fusion.DriveEstimator.update`, one time step
   of four wheels and both routes per call), median of 5 repeats of 3,000 steps,
-  against the one-wheel ``OnlineEstimator.update``;
+  against the one-wheel ``OnlineEstimator.update`` timed after each repeat;
 * every route on four wheels: the same drive with its inertial measurement unit logged
   (``log_imu``), so that :func:`~terratrac.estimation.front.make_estimator` runs the
   sinkage and torque routes with the net-traction route beside them
   (:class:`~terratrac.estimation.front.LogEstimator`, as ``terratrac estimate`` does):
   batch over the first 40,000 time steps and streaming as above, as ratios to the
-  one-wheel baseline; then the same with the peak never refitted (``net.min_blocks``
-  out of reach: the net route's compiled recursion alone, without the curve fits of
-  its refits, about one a second of log time).
+  one-wheel baseline (streaming: the median of the five repeats' ratios, each to the
+  one-wheel update timed right after it; batch: to the baseline timed again right after
+  it; so that the machine's speed, which drifts by a third over a minute here, moves
+  both sides of a ratio alike); then the same with the
+  peak never refitted (``net.min_blocks`` out of reach: the net route's compiled
+  recursion alone, without the curve fits of its refits, about one a second of log time);
+  between the two, one refit's time on the drive's bins after 30 s (the least of 7
+  repeats of 100).
 
 Targets: batch >= 2 M time steps/s over four wheels, streaming <= 20 us a time step; with
 every route, streaming <= 4 x the one-wheel update and batch >= 0.5 x the one-wheel rate.
@@ -29,10 +34,11 @@ from __future__ import annotations
 
 import statistics
 import time
+import timeit
 
 import numpy as np
 
-from terratrac.estimation import OnlineEstimator
+from terratrac.estimation import OnlineEstimator, net_step
 from terratrac.estimation.front import LogEstimator, make_estimator
 from terratrac.estimation.fusion import DriveEstimator, WheelSignals
 from terratrac.estimation.layout import log_layout
@@ -112,6 +118,23 @@ def baseline_rate(robot, cols) -> float:
     return STEPS / (time.perf_counter() - t0)
 
 
+def one_wheel_us(robot, cols, n: int = 3000) -> float:
+    """Time the one-wheel ``OnlineEstimator.update`` over ``n`` samples [us a sample]."""
+    t = cols["time_s"]
+    v = cols["body_speed_mps"]
+    z = cols["sinkage_m_fl"]
+    om = cols["wheel_speed_radps_fl"]
+    one = OnlineEstimator(robot)
+    one.update(0.0, 0.01, body_speed_mps=1.0, wheel_speed_radps=3.0)  # compile
+    one = OnlineEstimator(robot)
+    t0 = time.perf_counter()
+    for i in range(n):
+        one.update(
+            float(t[i]), float(z[i]), body_speed_mps=float(v[i]), wheel_speed_radps=float(om[i])
+        )
+    return (time.perf_counter() - t0) / n * 1e6
+
+
 def stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> tuple[float, float]:
     fields = ("wheel_speed_radps", "wheel_torque_nm", "sinkage_m", "wheel_load_kn")
     rows = [
@@ -129,17 +152,7 @@ def stream_us(robot, cols, n: int = 3000, repeats: int = 5) -> tuple[float, floa
         for i in range(n):
             est.update(float(t[i]), rows[i], body_speed_mps=float(v[i]))
         drive.append((time.perf_counter() - t0) / n * 1e6)
-        one = OnlineEstimator(robot)
-        one.update(0.0, 0.01, body_speed_mps=1.0, wheel_speed_radps=3.0)
-        one = OnlineEstimator(robot)
-        z = cols["sinkage_m_fl"]
-        om = cols["wheel_speed_radps_fl"]
-        t0 = time.perf_counter()
-        for i in range(n):
-            one.update(
-                float(t[i]), float(z[i]), body_speed_mps=float(v[i]), wheel_speed_radps=float(om[i])
-            )
-        single.append((time.perf_counter() - t0) / n * 1e6)
+        single.append(one_wheel_us(robot, cols, n))
     return statistics.median(drive), statistics.median(single)
 
 
@@ -167,10 +180,16 @@ def net_batch_rate(robot, cols, config: EstimatorConfig | None = None) -> float:
 
 def net_stream_us(
     robot, cols, config: EstimatorConfig | None = None, n: int = 3000, repeats: int = 5
-) -> float:
+) -> tuple[float, float]:
+    """Time every route's streamed step, each repeat beside a one-wheel update's.
+
+    Returns the median time a step [us] and the median of the repeats' ratios to the
+    one-wheel update timed right after each (so that a machine whose speed drifts
+    between the two does not move the ratio).
+    """
     rows = [{k: float(v[i]) for k, v in cols.items()} for i in range(n)]
     t = cols["time_s"]
-    times = []
+    times, ratios = [], []
     for _ in range(repeats):
         _every_route(robot, cols, config).update(float(t[0]), rows[0])  # compile
         est = _every_route(robot, cols, config)
@@ -178,7 +197,23 @@ def net_stream_us(
         for i in range(n):
             est.update(float(t[i]), rows[i])
         times.append((time.perf_counter() - t0) / n * 1e6)
-    return statistics.median(times)
+        ratios.append(times[-1] / one_wheel_us(robot, cols, n))
+    return statistics.median(times), statistics.median(ratios)
+
+
+def refit_ms(robot, cols, n: int = 3000) -> tuple[float, int]:
+    """Time one refit of the net route's peak on its bins after ``n`` streamed steps.
+
+    The least of 7 repeats of 100 refits [ms] (``net_step.DUE``: refitted whether
+    due or not; the bins do not change), and the number of bins.
+    """
+    est = _every_route(robot, cols)
+    est.update_many(cols["time_s"][:n], {k: v[:n] for k, v in cols.items()})
+    net = est.net
+    t = float(cols["time_s"][n - 1])
+    net.refit(t, net_step.DUE)
+    best = min(timeit.repeat(lambda: net.refit(t, net_step.DUE), number=100, repeat=7))
+    return best / 100 * 1e3, len(net.points()[0])
 
 
 def main() -> None:
@@ -202,22 +237,27 @@ def main() -> None:
         f"{STREAM_TARGET_US:g} us: {verdict})"
     )
     robot, imu = _log(imu=True)
+    # each batch ratio to the baseline measured again right after it (the machine drifts)
     rate = net_batch_rate(robot, imu)
-    every = net_stream_us(robot, imu)
-    stream_ok = "met" if every <= 4.0 * single else "MISSED"
-    batch_ok = "met" if rate >= 0.5 * base else "MISSED"
+    batch_ratio = rate / baseline_rate(robot, cols)
+    every, ratio = net_stream_us(robot, imu)
+    stream_ok = "met" if ratio <= 4.0 else "MISSED"
+    batch_ok = "met" if batch_ratio >= 0.5 else "MISSED"
     print(
         f"four wheels with the IMU, every route (net route too): streaming {every:.1f} us a "
-        f"time step ({every / single:.1f} x the one-wheel update; target <= 4 x: {stream_ok}), "
-        f"batch {rate / 1e6:.3f} M time steps/s ({rate / base:.3f} x the one-wheel baseline; "
-        f"target >= 0.5 x: {batch_ok})"
+        f"time step ({ratio:.1f} x the one-wheel update timed beside it; target <= 4 x: "
+        f"{stream_ok}), batch {rate / 1e6:.3f} M time steps/s ({batch_ratio:.3f} x the "
+        f"one-wheel baseline timed after it; target >= 0.5 x: {batch_ok})"
     )
+    ms, bins = refit_ms(robot, imu)
+    print(f"  a refit of the net route's peak on its {bins} bins after 30 s: {ms:.3f} ms")
     rate = net_batch_rate(robot, imu, NO_REFITS)
-    every = net_stream_us(robot, imu, NO_REFITS)
+    batch_ratio = rate / baseline_rate(robot, cols)
+    every, ratio = net_stream_us(robot, imu, NO_REFITS)
     print(
         f"  the same without the net route's peak refits (its recursion alone): streaming "
-        f"{every:.1f} us a time step ({every / single:.1f} x), batch {rate / 1e6:.3f} M "
-        f"time steps/s ({rate / base:.3f} x)"
+        f"{every:.1f} us a time step ({ratio:.1f} x), batch {rate / 1e6:.3f} M "
+        f"time steps/s ({batch_ratio:.3f} x)"
     )
 
 
