@@ -9,7 +9,10 @@ iterations, not its arithmetic: this module runs them compiled
 (:func:`fit_kernel`), with the families' exact Jacobians (:func:`model`).
 
 The fit (:func:`fit_bins`) descends from each of the family's starts and from
-one point found by a scan of the whole box, and keeps the lowest cost:
+one point found by a scan of the whole box, keeps the lowest cost, and writes
+that minimum's peak with its standard errors (:func:`peak_errors`: the
+covariance ``pinv(J^T J)`` and the delta method), so that a refit's fits are
+one compiled call each:
 
 * eq. 5 (:data:`BRIXIUS`): its nine starts and the best point of a
   :data:`GRID_POINTS` x :data:`GRID_POINTS` grid over ``(ln Bn, ln C3)``
