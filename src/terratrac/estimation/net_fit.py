@@ -447,9 +447,11 @@ def grid_start(
     """
     n = s.size
     c1, c2, c5, c6 = consts[0], consts[1], consts[2], consts[3]
+    ln_c3 = np.empty(GRID_POINTS)
     rises = np.empty((GRID_POINTS, n))
     for v in range(GRID_POINTS):
-        c3 = math.exp(lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1))
+        ln_c3[v] = lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1)
+        c3 = math.exp(ln_c3[v])
         for i in range(n):
             rises[v, i] = -math.expm1(-c3 * s[i])
     best = math.inf
@@ -467,7 +469,7 @@ def grid_start(
             if cost < best:
                 best = cost
                 x[0] = ln_bn
-                x[1] = lower[1] + (upper[1] - lower[1]) * v / (GRID_POINTS - 1)
+                x[1] = ln_c3[v]
 
 
 def peak_of(code: int, x: FloatArray, consts: FloatArray) -> tuple[float, float]:

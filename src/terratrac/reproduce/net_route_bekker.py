@@ -281,11 +281,14 @@ class BekkerNetReport:
             )
         )
 
+    def pooled(self, controller: int, soils: Sequence[int]) -> list[NetDrive]:
+        """Return the drives of the ``controller``-th row on ``soils``, soil by soil."""
+        return [d for j in soils for d in self.of(controller, j)]
+
     def rows_on(self, soils: Sequence[int]) -> tuple[NetRouteRow, ...]:
         """Return one row per controller, pooled over the drives on ``soils`` only."""
         return tuple(
-            net_route_row(r.controller, [d for j in soils for d in self.of(i, j)])
-            for i, r in enumerate(self.rows)
+            net_route_row(r.controller, self.pooled(i, soils)) for i, r in enumerate(self.rows)
         )
 
     def rows_by_reach(self, soils: Sequence[int], depth: float) -> tuple[NetRouteRow, ...]:
@@ -311,11 +314,11 @@ class BekkerNetReport:
             other controllers' rows.
         """
         out: list[NetRouteRow] = []
-        for i, r in enumerate(self.rows):
-            drives = [d for j in soils for d in self.of(i, j)]
+        for i, (r, row) in enumerate(zip(self.rows, self.rows_on(soils), strict=True)):
             if not r.probed:
-                out.append(net_route_row(r.controller, drives))
+                out.append(row)
                 continue
+            drives = self.pooled(i, soils)
             within = [d for d in drives if d.true_slip_peak <= depth]
             past = [d for d in drives if d.true_slip_peak > depth]
             if within:
