@@ -95,3 +95,26 @@ def test_compile_all_readies_every_marked_kernel_and_says_which_came_from_the_ca
     assert name in ready
     assert ready[name].seconds >= 0.0
     assert compiled(_weighted_sum)(2.0, np.array([1.0, 2.0])) == 6.0
+
+
+def test_a_cache_file_dropped_by_another_process_meanwhile_is_not_an_error(tmp_path, monkeypatch):
+    # two processes with a stale cache: the other one deletes a file this one listed
+    import importlib.util
+    import os
+    from pathlib import Path
+
+    (tmp_path / "kern.py").write_text("def fn():\n    return 1\n", encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("kern", tmp_path / "kern.py")
+    kern = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(kern)
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    kept = cache / "kern.fn-1.py311.nbi"
+    kept.write_bytes(b"x")
+    os.utime(kept, (1_000_000, 1_000_000))
+    gone = cache / "kern.fn-1.py311.1.nbc"  # listed, then deleted by the other process
+    real_glob = Path.glob
+    monkeypatch.setattr(Path, "glob", lambda self, pattern: [*real_glob(self, pattern), gone])
+    os.utime(tmp_path / "kern.py", (2_000_000, 2_000_000))  # the source is newer
+    drop_stale_cache(kern.fn, ())
+    assert not kept.exists()

@@ -192,12 +192,26 @@ def compile_cached(
 
 
 def drop_stale_cache(fn: Callable[..., object], helpers: tuple[Callable[..., object], ...]) -> None:
-    """Delete numba's cache files of ``fn`` next to its source if a helper's source is newer."""
+    """Delete numba's cache files of ``fn`` next to its source if a helper's source is newer.
+
+    Another process (a worker of the same run, a second test worker) may drop the
+    same files between their listing and their reading: a file gone by then is
+    not counted.
+    """
     source = Path(inspect.getfile(fn))
-    cached = list((source.parent / "__pycache__").glob(f"{source.stem}.{fn.__name__}-*.nb*"))
-    if not cached:
+    cached = (source.parent / "__pycache__").glob(f"{source.stem}.{fn.__name__}-*.nb*")
+    ages = [age for age in map(_mtime, cached) if age is not None]
+    if not ages:
         return
     newest = max(Path(inspect.getfile(h)).stat().st_mtime for h in (fn, *helpers))
-    if min(c.stat().st_mtime for c in cached) < newest:
-        for c in cached:
+    if min(ages) < newest:
+        for c in (source.parent / "__pycache__").glob(f"{source.stem}.{fn.__name__}-*.nb*"):
             c.unlink(missing_ok=True)
+
+
+def _mtime(path: Path) -> float | None:
+    """Return a file's modification time [s], or None where it no longer exists."""
+    try:
+        return path.stat().st_mtime
+    except FileNotFoundError:
+        return None
